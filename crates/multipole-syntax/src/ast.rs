@@ -1,0 +1,403 @@
+//! The syntax tree. Every node keeps the span it was parsed from; spans do not take part in equality
+//! (see [`Span`]), so a tree printed and parsed again compares equal to the original.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Span;
+
+/// One `.spec` file: an optional package declaration, then imports, classes and schemes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SourceFile {
+    pub package: Option<PackageDecl>,
+    pub items: Vec<Item>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PackageDecl {
+    pub docs: Vec<String>,
+    pub path: Path,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Item {
+    Use(UseDecl),
+    Class(ClassDecl),
+    Scheme(SchemeDecl),
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+/// A dotted name: `hydraulics.ResH`, `pv.Q1`.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Path {
+    pub segments: Vec<Ident>,
+    pub span: Span,
+}
+
+impl Path {
+    /// The path as written, segments joined by dots.
+    pub fn dotted(&self) -> String {
+        let names: Vec<&str> = self.segments.iter().map(|s| s.name.as_str()).collect();
+        names.join(".")
+    }
+}
+
+/// `use hydraulics.*;` or `use hydraulics.ResH;`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UseDecl {
+    pub docs: Vec<String>,
+    pub path: Path,
+    pub glob: bool,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClassDecl {
+    pub docs: Vec<String>,
+    pub name: Ident,
+    pub extends: Vec<Path>,
+    pub members: Vec<Member>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Member {
+    pub docs: Vec<String>,
+    pub kind: MemberKind,
+    pub span: Span,
+}
+
+/// The kinds of declared variables.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum DeclKind {
+    Param,
+    Pole,
+    Var,
+    Input,
+    State,
+}
+
+impl DeclKind {
+    pub fn keyword(self) -> &'static str {
+        match self {
+            DeclKind::Param => "param",
+            DeclKind::Pole => "pole",
+            DeclKind::Var => "var",
+            DeclKind::Input => "input",
+            DeclKind::State => "state",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum MemberKind {
+    /// `param`, `pole`, `var`, `input` or `state`, with an optional unit and value.
+    Decl(Decl),
+    /// `der x = expr;`
+    Der { name: Ident, rhs: Expr },
+    /// `limit x in [lo, hi];`
+    Limit { name: Ident, lo: Expr, hi: Expr },
+    /// `split p1e: Pa = p1 start 1e5;`
+    Split {
+        name: Ident,
+        unit: Option<Unit>,
+        partner: Ident,
+        start: Option<Expr>,
+    },
+    /// `mode open = false { on cond; off cond; }`
+    Mode {
+        name: Ident,
+        initial: bool,
+        on: Expr,
+        off: Expr,
+    },
+    /// `rel (outs) from (ins) { ... }`
+    Rel(RelDecl),
+    /// `lhs = rhs;`
+    Equation { lhs: Expr, rhs: Expr },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Decl {
+    pub kind: DeclKind,
+    pub name: Ident,
+    pub unit: Option<Unit>,
+    pub value: Option<Expr>,
+}
+
+/// A unit as written, kept as canonical text without spaces (`Pa*s/m3`).
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Unit {
+    pub text: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RelDecl {
+    pub outputs: Vec<Ident>,
+    pub inputs: Vec<Ident>,
+    pub body: Block,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Block {
+    pub stmts: Vec<Stmt>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Stmt {
+    pub kind: StmtKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum StmtKind {
+    Let { name: Ident, value: Expr },
+    Assign { name: Ident, value: Expr },
+    If {
+        cond: Expr,
+        then: Block,
+        otherwise: Option<Box<Else>>,
+    },
+    Repeat { count: u32, body: Block },
+    Break,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Else {
+    If(Stmt),
+    Block(Block),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum UnaryOp {
+    Neg,
+    Not,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum BinaryOp {
+    Or,
+    And,
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
+
+impl BinaryOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinaryOp::Or => "||",
+            BinaryOp::And => "&&",
+            BinaryOp::Eq => "==",
+            BinaryOp::Ne => "!=",
+            BinaryOp::Lt => "<",
+            BinaryOp::Le => "<=",
+            BinaryOp::Gt => ">",
+            BinaryOp::Ge => ">=",
+            BinaryOp::Add => "+",
+            BinaryOp::Sub => "-",
+            BinaryOp::Mul => "*",
+            BinaryOp::Div => "/",
+            BinaryOp::Pow => "^",
+        }
+    }
+
+    /// Binding power: higher binds tighter.
+    pub fn precedence(self) -> u8 {
+        match self {
+            BinaryOp::Or => 1,
+            BinaryOp::And => 2,
+            BinaryOp::Eq | BinaryOp::Ne => 3,
+            BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => 4,
+            BinaryOp::Add | BinaryOp::Sub => 5,
+            BinaryOp::Mul | BinaryOp::Div => 6,
+            BinaryOp::Pow => 8,
+        }
+    }
+
+    pub fn right_assoc(self) -> bool {
+        self == BinaryOp::Pow
+    }
+}
+
+/// Precedence of unary minus and `!`: below `^` (so `-x^2` is `-(x^2)`), above `*`.
+pub const UNARY_PRECEDENCE: u8 = 7;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ExprKind {
+    /// A number, with the text it was written as (printing keeps it).
+    Number { value: f64, text: String },
+    Bool(bool),
+    /// A name (`p1`) or a dotted name (`pv.Q1`).
+    Path(Path),
+    Call { func: Ident, args: Vec<Expr> },
+    Unary { op: UnaryOp, operand: Box<Expr> },
+    Binary { op: BinaryOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    If {
+        cond: Box<Expr>,
+        then: Box<Expr>,
+        otherwise: Box<Expr>,
+    },
+    /// `[a, b, c]`, for table arguments.
+    List(Vec<Expr>),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SchemeDecl {
+    pub docs: Vec<String>,
+    pub name: Ident,
+    pub items: Vec<SchemeItem>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SchemeItem {
+    Use(UseDecl),
+    Instance(InstanceDecl),
+    Connect(ConnectDecl),
+    Process(ProcessBlock),
+}
+
+/// `md: MD(n = 1500);`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InstanceDecl {
+    pub docs: Vec<String>,
+    pub name: Ident,
+    pub class: Path,
+    pub args: Vec<NamedArg>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NamedArg {
+    pub name: Ident,
+    pub value: Expr,
+    pub span: Span,
+}
+
+/// `connect a.p2 = b.p1;` (two or more ends, all bound together)
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConnectDecl {
+    pub docs: Vec<String>,
+    pub ends: Vec<Path>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum ProcessKind {
+    Static,
+    Dynamic,
+}
+
+impl ProcessKind {
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ProcessKind::Static => "static",
+            ProcessKind::Dynamic => "dynamic",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProcessBlock {
+    pub docs: Vec<String>,
+    pub kind: ProcessKind,
+    pub items: Vec<ProcessItem>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProcessItem {
+    pub docs: Vec<String>,
+    pub kind: ProcessItemKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ProcessItemKind {
+    /// `sweep acr.M2 from 0 to 1200 points 121;` or `sweep md.n over [1000, 1500];`
+    Sweep { target: Path, range: SweepRange },
+    /// `iterate max 100 adjust 0.8 abs 1e-9 rel 1e-9 method newton;`
+    Iterate(Vec<IterSetting>),
+    /// `record a.x, b.y every 1e-3;`
+    Record {
+        vars: Vec<Path>,
+        rate: Option<RecordRate>,
+    },
+    /// `plot "title" a.x, b.y against c.z;`
+    Plot { title: String, ys: Vec<Path>, x: Path },
+    /// `method rk4;`
+    Method(Ident),
+    /// `step 1e-6;`
+    Step(Expr),
+    /// `until 3;`
+    Until(Expr),
+    /// `init steady;`
+    Init(Ident),
+    /// `input acr.M2 = pulse(base = 100, height = 200, ...);`
+    Input {
+        target: Path,
+        source: Ident,
+        args: Vec<NamedArg>,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SweepRange {
+    Points { from: Expr, to: Expr, points: u32 },
+    List(Vec<Expr>),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IterSetting {
+    pub kind: IterSettingKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum IterSettingKind {
+    Max(u32),
+    Adjust(Expr),
+    Abs(Expr),
+    Rel(Expr),
+    Method(Ident),
+}
+
+impl IterSettingKind {
+    pub fn keyword(&self) -> &'static str {
+        match self {
+            IterSettingKind::Max(_) => "max",
+            IterSettingKind::Adjust(_) => "adjust",
+            IterSettingKind::Abs(_) => "abs",
+            IterSettingKind::Rel(_) => "rel",
+            IterSettingKind::Method(_) => "method",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RecordRate {
+    Every(Expr),
+    Each(u32),
+}

@@ -1,0 +1,810 @@
+//! The parser: pest pairs into the syntax tree, and pest errors into diagnostics (here, once).
+
+use std::sync::LazyLock;
+
+use pest::Parser as _;
+use pest::iterators::{Pair, Pairs};
+use pest::pratt_parser::{Assoc, Op, PrattParser};
+
+use crate::ast::*;
+use crate::{Code, Diagnostic, FileId, Span};
+
+#[derive(pest_derive::Parser)]
+#[grammar = "grammar.pest"]
+struct SpecParser;
+
+static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
+    PrattParser::new()
+        .op(Op::infix(Rule::or, Assoc::Left))
+        .op(Op::infix(Rule::and, Assoc::Left))
+        .op(Op::infix(Rule::eq, Assoc::Left) | Op::infix(Rule::ne, Assoc::Left))
+        .op(Op::infix(Rule::lt, Assoc::Left)
+            | Op::infix(Rule::le, Assoc::Left)
+            | Op::infix(Rule::gt, Assoc::Left)
+            | Op::infix(Rule::ge, Assoc::Left))
+        .op(Op::infix(Rule::add, Assoc::Left) | Op::infix(Rule::sub, Assoc::Left))
+        .op(Op::infix(Rule::mul, Assoc::Left) | Op::infix(Rule::div, Assoc::Left))
+        .op(Op::prefix(Rule::neg) | Op::prefix(Rule::not))
+        .op(Op::infix(Rule::pow, Assoc::Right))
+});
+
+/// Parses one file. Returns the tree when the text follows the grammar, and the diagnostics found.
+/// Never panics, whatever the input.
+pub fn parse_file(file: FileId, src: &str) -> (Option<SourceFile>, Vec<Diagnostic>) {
+    match SpecParser::parse(Rule::file, src) {
+        Ok(mut pairs) => {
+            let mut cx = Cx {
+                file,
+                diags: Vec::new(),
+            };
+            let Some(top) = pairs.next() else {
+                return (None, vec![]);
+            };
+            let tree = cx.file(top);
+            (Some(tree), cx.diags)
+        }
+        Err(err) => (None, vec![syntax_diagnostic(file, src, err)]),
+    }
+}
+
+fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> Diagnostic {
+    use pest::error::{ErrorVariant, InputLocation};
+    let (start, end) = match err.location {
+        InputLocation::Pos(p) => (p, p),
+        InputLocation::Span((s, e)) => (s, e),
+    };
+    // Point at the offending character (or token) rather than at nothing.
+    let end = if end > start {
+        end
+    } else {
+        let rest = &src[start.min(src.len())..];
+        start + rest.chars().next().map_or(0, char::len_utf8)
+    };
+    let found = describe_found(&src[start.min(src.len())..]);
+    let message = match &err.variant {
+        ErrorVariant::ParsingError {
+            positives,
+            negatives,
+        } => {
+            let mut expected: Vec<&str> = positives.iter().filter_map(|r| rule_name(*r)).collect();
+            expected.sort_unstable();
+            expected.dedup();
+            if expected.is_empty() && !negatives.is_empty() {
+                format!("unexpected {found}")
+            } else if expected.is_empty() {
+                format!("unexpected {found}")
+            } else {
+                format!("expected {}, found {found}", join_or(&expected))
+            }
+        }
+        ErrorVariant::CustomError { message } => message.clone(),
+    };
+    Diagnostic::new(Code::Syntax, Span::new(file, start, end), message)
+        .with_primary_label("here")
+}
+
+fn describe_found(rest: &str) -> String {
+    let rest = rest.trim_start_matches([' ', '\t']);
+    match rest.chars().next() {
+        None => "end of file".to_string(),
+        Some('\n' | '\r') => "end of line".to_string(),
+        Some(c) if c.is_alphanumeric() || c == '_' => {
+            let word: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '.')
+                .take(24)
+                .collect();
+            format!("`{word}`")
+        }
+        Some(c) => format!("`{c}`"),
+    }
+}
+
+fn join_or(items: &[&str]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+/// Readable names of the rules that appear in "expected ..." lists; `None` hides a rule.
+fn rule_name(rule: Rule) -> Option<&'static str> {
+    Some(match rule {
+        Rule::EOI => "end of file",
+        Rule::ident => "a name",
+        Rule::path => "a name",
+        Rule::number => "a number",
+        Rule::integer => "an integer",
+        Rule::string => "a string",
+        Rule::boolean => "`true` or `false`",
+        Rule::expr => "an expression",
+        Rule::unit => "a unit",
+        Rule::unit_factor | Rule::unit_base | Rule::unit_name => "a unit",
+        Rule::kw_package => "`package`",
+        Rule::kw_use | Rule::use_decl => "`use`",
+        Rule::kw_class | Rule::class_decl => "`class`",
+        Rule::kw_scheme | Rule::scheme_decl => "`scheme`",
+        Rule::kw_extends | Rule::extends => "`extends`",
+        Rule::param_decl | Rule::kw_param => "`param`",
+        Rule::pole_decl | Rule::kw_pole => "`pole`",
+        Rule::var_decl | Rule::kw_var => "`var`",
+        Rule::input_decl | Rule::kw_input | Rule::source_item => "`input`",
+        Rule::state_decl | Rule::kw_state => "`state`",
+        Rule::der_decl | Rule::kw_der => "`der`",
+        Rule::limit_decl | Rule::kw_limit => "`limit`",
+        Rule::split_decl | Rule::kw_split => "`split`",
+        Rule::mode_decl | Rule::kw_mode => "`mode`",
+        Rule::rel_decl | Rule::kw_rel => "`rel`",
+        Rule::equation => "an equation",
+        Rule::kw_let | Rule::let_stmt => "`let`",
+        Rule::kw_if | Rule::if_stmt | Rule::if_expr => "`if`",
+        Rule::kw_then => "`then`",
+        Rule::kw_else => "`else`",
+        Rule::kw_repeat | Rule::repeat_stmt => "`repeat`",
+        Rule::kw_break | Rule::break_stmt => "`break`",
+        Rule::assign_stmt => "an assignment",
+        Rule::kw_connect | Rule::connect_decl => "`connect`",
+        Rule::kw_static | Rule::static_block => "`static`",
+        Rule::kw_dynamic | Rule::dynamic_block => "`dynamic`",
+        Rule::instance_decl => "an instance",
+        Rule::kw_from => "`from`",
+        Rule::kw_to => "`to`",
+        Rule::kw_in => "`in`",
+        Rule::kw_on => "`on`",
+        Rule::kw_off => "`off`",
+        Rule::kw_start => "`start`",
+        Rule::sweep_item => "`sweep`",
+        Rule::sweep_range => "`from`",
+        Rule::sweep_list => "`over`",
+        Rule::iterate_item => "`iterate`",
+        Rule::iterate_setting
+        | Rule::iter_max
+        | Rule::iter_adjust
+        | Rule::iter_abs
+        | Rule::iter_rel
+        | Rule::iter_method => "an iteration setting (max, adjust, abs, rel, method)",
+        Rule::record_item => "`record`",
+        Rule::record_rate | Rule::record_every | Rule::record_each => "`every` or `each`",
+        Rule::plot_item => "`plot`",
+        Rule::method_item => "`method`",
+        Rule::step_item => "`step`",
+        Rule::until_item => "`until`",
+        Rule::init_item => "`init`",
+        Rule::args => "`(`",
+        Rule::named_arg => "an argument `name = value`",
+        Rule::list => "a list `[...]`",
+        Rule::unit_ann => "`:`",
+        Rule::init => "`=`",
+        Rule::block => "`{`",
+        Rule::rel_names => "a name list `(a, b)`",
+        Rule::use_glob => "`.*`",
+        Rule::split_start => "`start`",
+        Rule::or
+        | Rule::and
+        | Rule::eq
+        | Rule::ne
+        | Rule::lt
+        | Rule::le
+        | Rule::gt
+        | Rule::ge
+        | Rule::add
+        | Rule::sub
+        | Rule::mul
+        | Rule::div
+        | Rule::pow => "an operator",
+        Rule::unit_op => "`*` or `/`",
+        Rule::neg | Rule::not | Rule::call => return None,
+        Rule::doc | Rule::docs => "a doc comment",
+        _ => return None,
+    })
+}
+
+struct Cx {
+    file: FileId,
+    diags: Vec<Diagnostic>,
+}
+
+impl Cx {
+    fn span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let s = pair.as_span();
+        Span::new(self.file, s.start(), s.end())
+    }
+
+    fn file(&mut self, pair: Pair<'_, Rule>) -> SourceFile {
+        let mut package = None;
+        let mut items = Vec::new();
+        for p in pair.into_inner() {
+            match p.as_rule() {
+                Rule::package_decl => {
+                    let span = self.span(&p);
+                    let mut inner = p.into_inner();
+                    let docs = self.docs(inner.next());
+                    inner.next(); // kw_package
+                    let path = self.path(inner.next());
+                    package = Some(PackageDecl { docs, path, span });
+                }
+                Rule::use_decl => items.push(Item::Use(self.use_decl(p))),
+                Rule::class_decl => items.push(Item::Class(self.class_decl(p))),
+                Rule::scheme_decl => items.push(Item::Scheme(self.scheme_decl(p))),
+                _ => {}
+            }
+        }
+        SourceFile { package, items }
+    }
+
+    fn docs(&mut self, pair: Option<Pair<'_, Rule>>) -> Vec<String> {
+        let Some(pair) = pair else { return vec![] };
+        pair.into_inner()
+            .map(|d| {
+                let text = d.into_inner().next().map_or("", |t| t.as_str());
+                text.strip_prefix(' ').unwrap_or(text).trim_end().to_string()
+            })
+            .collect()
+    }
+
+    fn ident(&mut self, pair: Option<Pair<'_, Rule>>) -> Ident {
+        match pair {
+            Some(p) => Ident {
+                name: p.as_str().to_string(),
+                span: self.span(&p),
+            },
+            None => Ident {
+                name: String::new(),
+                span: Span::default(),
+            },
+        }
+    }
+
+    fn path(&mut self, pair: Option<Pair<'_, Rule>>) -> Path {
+        let Some(pair) = pair else {
+            return Path {
+                segments: vec![],
+                span: Span::default(),
+            };
+        };
+        let span = self.span(&pair);
+        let segments = pair
+            .into_inner()
+            .map(|p| Ident {
+                name: p.as_str().to_string(),
+                span: self.span(&p),
+            })
+            .collect();
+        Path { segments, span }
+    }
+
+    fn integer(&mut self, pair: Option<Pair<'_, Rule>>) -> u32 {
+        let Some(pair) = pair else { return 0 };
+        match pair.as_str().parse::<u32>() {
+            Ok(n) => n,
+            Err(_) => {
+                let span = self.span(&pair);
+                self.diags.push(
+                    Diagnostic::new(Code::BadNumber, span, "integer too large")
+                        .with_primary_label(format!("at most {}", u32::MAX)),
+                );
+                0
+            }
+        }
+    }
+
+    fn use_decl(&mut self, pair: Pair<'_, Rule>) -> UseDecl {
+        let span = self.span(&pair);
+        let mut inner = pair.into_inner();
+        let docs = self.docs(inner.next());
+        inner.next(); // kw_use
+        let path = self.path(inner.next());
+        let glob = inner.next().is_some();
+        UseDecl {
+            docs,
+            path,
+            glob,
+            span,
+        }
+    }
+
+    fn class_decl(&mut self, pair: Pair<'_, Rule>) -> ClassDecl {
+        let span = self.span(&pair);
+        let mut inner = pair.into_inner();
+        let docs = self.docs(inner.next());
+        inner.next(); // kw_class
+        let name = self.ident(inner.next());
+        let mut extends = Vec::new();
+        let mut members = Vec::new();
+        for p in inner {
+            if p.as_rule() == Rule::extends {
+                extends = p
+                    .into_inner()
+                    .filter(|q| q.as_rule() == Rule::path)
+                    .map(|q| self.path(Some(q)))
+                    .collect();
+            } else {
+                members.push(self.member(p));
+            }
+        }
+        ClassDecl {
+            docs,
+            name,
+            extends,
+            members,
+            span,
+        }
+    }
+
+    fn member(&mut self, pair: Pair<'_, Rule>) -> Member {
+        let span = self.span(&pair);
+        let rule = pair.as_rule();
+        let mut inner = pair.into_inner();
+        let docs = self.docs(inner.next());
+        let decl_kind = match rule {
+            Rule::param_decl => Some(DeclKind::Param),
+            Rule::pole_decl => Some(DeclKind::Pole),
+            Rule::var_decl => Some(DeclKind::Var),
+            Rule::input_decl => Some(DeclKind::Input),
+            Rule::state_decl => Some(DeclKind::State),
+            _ => None,
+        };
+        let kind = if let Some(kind) = decl_kind {
+            inner.next(); // keyword
+            let name = self.ident(inner.next());
+            let mut unit = None;
+            let mut value = None;
+            for p in inner {
+                match p.as_rule() {
+                    Rule::unit_ann => unit = Some(self.unit_ann(p)),
+                    Rule::init => value = Some(self.expr(p.into_inner().next())),
+                    _ => {}
+                }
+            }
+            MemberKind::Decl(Decl {
+                kind,
+                name,
+                unit,
+                value,
+            })
+        } else {
+            match rule {
+                Rule::der_decl => {
+                    inner.next();
+                    let name = self.ident(inner.next());
+                    let rhs = self.expr(inner.next());
+                    MemberKind::Der { name, rhs }
+                }
+                Rule::limit_decl => {
+                    inner.next();
+                    let name = self.ident(inner.next());
+                    inner.next(); // kw_in
+                    let lo = self.expr(inner.next());
+                    let hi = self.expr(inner.next());
+                    MemberKind::Limit { name, lo, hi }
+                }
+                Rule::split_decl => {
+                    inner.next();
+                    let name = self.ident(inner.next());
+                    let mut unit = None;
+                    let mut partner = None;
+                    let mut start = None;
+                    for p in inner {
+                        match p.as_rule() {
+                            Rule::unit_ann => unit = Some(self.unit_ann(p)),
+                            Rule::ident => partner = Some(self.ident(Some(p))),
+                            Rule::split_start => start = Some(self.expr(p.into_inner().nth(1))),
+                            _ => {}
+                        }
+                    }
+                    let partner = partner.unwrap_or_else(|| self.ident(None));
+                    MemberKind::Split {
+                        name,
+                        unit,
+                        partner,
+                        start,
+                    }
+                }
+                Rule::mode_decl => {
+                    inner.next();
+                    let name = self.ident(inner.next());
+                    let initial = inner.next().is_some_and(|b| b.as_str() == "true");
+                    inner.next(); // kw_on
+                    let on = self.expr(inner.next());
+                    inner.next(); // kw_off
+                    let off = self.expr(inner.next());
+                    MemberKind::Mode {
+                        name,
+                        initial,
+                        on,
+                        off,
+                    }
+                }
+                Rule::rel_decl => {
+                    inner.next();
+                    let outputs = self.names(inner.next());
+                    inner.next(); // kw_from
+                    let inputs = self.names(inner.next());
+                    let body = self.block(inner.next());
+                    MemberKind::Rel(RelDecl {
+                        outputs,
+                        inputs,
+                        body,
+                    })
+                }
+                _ => {
+                    // equation
+                    let lhs = self.expr(inner.next());
+                    let rhs = self.expr(inner.next());
+                    MemberKind::Equation { lhs, rhs }
+                }
+            }
+        };
+        Member { docs, kind, span }
+    }
+
+    fn unit_ann(&mut self, pair: Pair<'_, Rule>) -> Unit {
+        let unit = pair.into_inner().next();
+        let span = unit.as_ref().map_or_else(Span::default, |u| self.span(u));
+        let text: String = unit
+            .map(|u| u.as_str().chars().filter(|c| !c.is_whitespace()).collect())
+            .unwrap_or_default();
+        Unit { text, span }
+    }
+
+    fn names(&mut self, pair: Option<Pair<'_, Rule>>) -> Vec<Ident> {
+        let Some(pair) = pair else { return vec![] };
+        pair.into_inner().map(|p| self.ident(Some(p))).collect()
+    }
+
+    fn block(&mut self, pair: Option<Pair<'_, Rule>>) -> Block {
+        let Some(pair) = pair else {
+            return Block {
+                stmts: vec![],
+                span: Span::default(),
+            };
+        };
+        let span = self.span(&pair);
+        let stmts = pair.into_inner().map(|p| self.stmt(p)).collect();
+        Block { stmts, span }
+    }
+
+    fn stmt(&mut self, pair: Pair<'_, Rule>) -> Stmt {
+        let span = self.span(&pair);
+        let rule = pair.as_rule();
+        let mut inner = pair.into_inner();
+        let kind = match rule {
+            Rule::let_stmt => {
+                inner.next();
+                let name = self.ident(inner.next());
+                let value = self.expr(inner.next());
+                StmtKind::Let { name, value }
+            }
+            Rule::assign_stmt => {
+                let name = self.ident(inner.next());
+                let value = self.expr(inner.next());
+                StmtKind::Assign { name, value }
+            }
+            Rule::if_stmt => {
+                inner.next();
+                let cond = self.expr(inner.next());
+                let then = self.block(inner.next());
+                let mut otherwise = None;
+                if inner.next().is_some() {
+                    // kw_else, then either an if_stmt or a block
+                    if let Some(p) = inner.next() {
+                        otherwise = Some(Box::new(if p.as_rule() == Rule::if_stmt {
+                            Else::If(self.stmt(p))
+                        } else {
+                            Else::Block(self.block(Some(p)))
+                        }));
+                    }
+                }
+                StmtKind::If {
+                    cond,
+                    then,
+                    otherwise,
+                }
+            }
+            Rule::repeat_stmt => {
+                inner.next();
+                let count = self.integer(inner.next());
+                let body = self.block(inner.next());
+                StmtKind::Repeat { count, body }
+            }
+            _ => StmtKind::Break,
+        };
+        Stmt { kind, span }
+    }
+
+    fn expr(&mut self, pair: Option<Pair<'_, Rule>>) -> Expr {
+        let Some(pair) = pair else {
+            return Expr {
+                kind: ExprKind::Bool(false),
+                span: Span::default(),
+            };
+        };
+        let file = self.file;
+        PRATT
+            .map_primary(|p| self.primary(p))
+            .map_prefix(|op, operand| {
+                let s = op.as_span();
+                let span = Span::new(file, s.start(), s.end()).to(operand.span);
+                let op = if op.as_rule() == Rule::neg {
+                    UnaryOp::Neg
+                } else {
+                    UnaryOp::Not
+                };
+                Expr {
+                    kind: ExprKind::Unary {
+                        op,
+                        operand: Box::new(operand),
+                    },
+                    span,
+                }
+            })
+            .map_infix(|lhs, op, rhs| {
+                let op = match op.as_rule() {
+                    Rule::or => BinaryOp::Or,
+                    Rule::and => BinaryOp::And,
+                    Rule::eq => BinaryOp::Eq,
+                    Rule::ne => BinaryOp::Ne,
+                    Rule::lt => BinaryOp::Lt,
+                    Rule::le => BinaryOp::Le,
+                    Rule::gt => BinaryOp::Gt,
+                    Rule::ge => BinaryOp::Ge,
+                    Rule::add => BinaryOp::Add,
+                    Rule::sub => BinaryOp::Sub,
+                    Rule::mul => BinaryOp::Mul,
+                    Rule::div => BinaryOp::Div,
+                    _ => BinaryOp::Pow,
+                };
+                let span = lhs.span.to(rhs.span);
+                Expr {
+                    kind: ExprKind::Binary {
+                        op,
+                        lhs: Box::new(lhs),
+                        rhs: Box::new(rhs),
+                    },
+                    span,
+                }
+            })
+            .parse(pair.into_inner())
+    }
+
+    fn exprs(&mut self, pairs: Pairs<'_, Rule>) -> Vec<Expr> {
+        pairs
+            .filter(|p| p.as_rule() == Rule::expr)
+            .map(|p| self.expr(Some(p)))
+            .collect()
+    }
+
+    fn primary(&mut self, pair: Pair<'_, Rule>) -> Expr {
+        let span = self.span(&pair);
+        let kind = match pair.as_rule() {
+            Rule::number => {
+                let text = pair.as_str().to_string();
+                let value: f64 = text.parse().unwrap_or(f64::NAN);
+                if !value.is_finite() {
+                    self.diags.push(
+                        Diagnostic::new(Code::BadNumber, span, "number out of range")
+                            .with_primary_label("this is not a finite number"),
+                    );
+                }
+                ExprKind::Number { value, text }
+            }
+            Rule::boolean => ExprKind::Bool(pair.as_str() == "true"),
+            Rule::path => ExprKind::Path(self.path(Some(pair))),
+            Rule::list => ExprKind::List(self.exprs(pair.into_inner())),
+            Rule::call => {
+                let mut inner = pair.into_inner();
+                let func = self.ident(inner.next());
+                ExprKind::Call {
+                    func,
+                    args: self.exprs(inner),
+                }
+            }
+            Rule::if_expr => {
+                let mut inner = pair.into_inner().filter(|p| p.as_rule() == Rule::expr);
+                let cond = self.expr(inner.next());
+                let then = self.expr(inner.next());
+                let otherwise = self.expr(inner.next());
+                ExprKind::If {
+                    cond: Box::new(cond),
+                    then: Box::new(then),
+                    otherwise: Box::new(otherwise),
+                }
+            }
+            // A parenthesised expression.
+            _ => return self.expr(Some(pair)),
+        };
+        Expr { kind, span }
+    }
+
+    fn scheme_decl(&mut self, pair: Pair<'_, Rule>) -> SchemeDecl {
+        let span = self.span(&pair);
+        let mut inner = pair.into_inner();
+        let docs = self.docs(inner.next());
+        inner.next(); // kw_scheme
+        let name = self.ident(inner.next());
+        let items = inner.map(|p| self.scheme_item(p)).collect();
+        SchemeDecl {
+            docs,
+            name,
+            items,
+            span,
+        }
+    }
+
+    fn scheme_item(&mut self, pair: Pair<'_, Rule>) -> SchemeItem {
+        let span = self.span(&pair);
+        match pair.as_rule() {
+            Rule::use_decl => SchemeItem::Use(self.use_decl(pair)),
+            Rule::instance_decl => {
+                let mut inner = pair.into_inner();
+                let docs = self.docs(inner.next());
+                let name = self.ident(inner.next());
+                let class = self.path(inner.next());
+                let args = self.args(inner.next());
+                SchemeItem::Instance(InstanceDecl {
+                    docs,
+                    name,
+                    class,
+                    args,
+                    span,
+                })
+            }
+            Rule::connect_decl => {
+                let mut inner = pair.into_inner();
+                let docs = self.docs(inner.next());
+                inner.next(); // kw_connect
+                let ends = inner.map(|p| self.path(Some(p))).collect();
+                SchemeItem::Connect(ConnectDecl { docs, ends, span })
+            }
+            rule => {
+                let kind = if rule == Rule::static_block {
+                    ProcessKind::Static
+                } else {
+                    ProcessKind::Dynamic
+                };
+                let mut inner = pair.into_inner();
+                let docs = self.docs(inner.next());
+                inner.next(); // keyword
+                let items = inner.map(|p| self.process_item(p)).collect();
+                SchemeItem::Process(ProcessBlock {
+                    docs,
+                    kind,
+                    items,
+                    span,
+                })
+            }
+        }
+    }
+
+    fn args(&mut self, pair: Option<Pair<'_, Rule>>) -> Vec<NamedArg> {
+        let Some(pair) = pair else { return vec![] };
+        pair.into_inner()
+            .map(|a| {
+                let span = self.span(&a);
+                let mut inner = a.into_inner();
+                let name = self.ident(inner.next());
+                let value = self.expr(inner.next());
+                NamedArg { name, value, span }
+            })
+            .collect()
+    }
+
+    fn process_item(&mut self, pair: Pair<'_, Rule>) -> ProcessItem {
+        let span = self.span(&pair);
+        let rule = pair.as_rule();
+        let mut inner = pair.into_inner();
+        let docs = self.docs(inner.next());
+        let kind = match rule {
+            Rule::sweep_item => {
+                let target = self.path(inner.next());
+                let range = match inner.next() {
+                    Some(r) if r.as_rule() == Rule::sweep_range => {
+                        let mut r = r.into_inner();
+                        r.next(); // kw_from
+                        let from = self.expr(r.next());
+                        r.next(); // kw_to
+                        let to = self.expr(r.next());
+                        let points = self.integer(r.next());
+                        SweepRange::Points { from, to, points }
+                    }
+                    Some(r) => {
+                        let list = r.into_inner().next();
+                        SweepRange::List(list.map(|l| self.exprs(l.into_inner())).unwrap_or_default())
+                    }
+                    None => SweepRange::List(vec![]),
+                };
+                ProcessItemKind::Sweep { target, range }
+            }
+            Rule::iterate_item => {
+                let settings = inner
+                    .map(|s| {
+                        let span = self.span(&s);
+                        let Some(setting) = s.into_inner().next() else {
+                            return IterSetting {
+                                kind: IterSettingKind::Max(0),
+                                span,
+                            };
+                        };
+                        let rule = setting.as_rule();
+                        let mut v = setting.into_inner();
+                        let kind = match rule {
+                            Rule::iter_max => IterSettingKind::Max(self.integer(v.next())),
+                            Rule::iter_adjust => IterSettingKind::Adjust(self.expr(v.next())),
+                            Rule::iter_abs => IterSettingKind::Abs(self.expr(v.next())),
+                            Rule::iter_rel => {
+                                v.next(); // kw_rel
+                                IterSettingKind::Rel(self.expr(v.next()))
+                            }
+                            _ => IterSettingKind::Method(self.ident(v.next())),
+                        };
+                        IterSetting { kind, span }
+                    })
+                    .collect();
+                ProcessItemKind::Iterate(settings)
+            }
+            Rule::record_item => {
+                let mut vars = Vec::new();
+                let mut rate = None;
+                for p in inner {
+                    match p.as_rule() {
+                        Rule::path => vars.push(self.path(Some(p))),
+                        _ => {
+                            if let Some(r) = p.into_inner().next() {
+                                rate = Some(if r.as_rule() == Rule::record_every {
+                                    RecordRate::Every(self.expr(r.into_inner().next()))
+                                } else {
+                                    RecordRate::Each(self.integer(r.into_inner().next()))
+                                });
+                            }
+                        }
+                    }
+                }
+                ProcessItemKind::Record { vars, rate }
+            }
+            Rule::plot_item => {
+                let title = inner
+                    .next()
+                    .and_then(|s| s.into_inner().next())
+                    .map(|s| unescape(s.as_str()))
+                    .unwrap_or_default();
+                let mut paths: Vec<Path> = inner.map(|p| self.path(Some(p))).collect();
+                let x = paths.pop().unwrap_or_else(|| self.path(None));
+                ProcessItemKind::Plot { title, ys: paths, x }
+            }
+            Rule::method_item => ProcessItemKind::Method(self.ident(inner.next())),
+            Rule::step_item => ProcessItemKind::Step(self.expr(inner.next())),
+            Rule::until_item => ProcessItemKind::Until(self.expr(inner.next())),
+            Rule::init_item => ProcessItemKind::Init(self.ident(inner.next())),
+            _ => {
+                inner.next(); // kw_input
+                let target = self.path(inner.next());
+                let source = self.ident(inner.next());
+                let args = self.args(inner.next());
+                ProcessItemKind::Input {
+                    target,
+                    source,
+                    args,
+                }
+            }
+        };
+        ProcessItem { docs, kind, span }
+    }
+}
+
+fn unescape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut chars = s.chars();
+    while let Some(c) = chars.next() {
+        if c == '\\' {
+            match chars.next() {
+                Some('n') => out.push('\n'),
+                Some(other) => out.push(other),
+                None => {}
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
