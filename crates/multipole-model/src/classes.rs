@@ -1,0 +1,874 @@
+//! The class table: packages, imports, inheritance, and each class compiled once into a
+//! [`Template`] that instantiation copies.
+
+use std::collections::{BTreeMap, HashMap};
+
+use multipole_syntax::ast::{self, DeclKind, Item, MemberKind};
+use multipole_syntax::{Code, Diagnostic, FileId, Span};
+
+use crate::flat::{Expr, RelKind, Stmt, VarId, VarKind};
+use crate::lower::{Lowerer, Names, Scopes, did_you_mean};
+use crate::units;
+
+/// A parsed file handed to the model.
+#[derive(Clone, Debug)]
+pub struct ParsedFile {
+    pub file: FileId,
+    pub ast: ast::SourceFile,
+}
+
+/// The names a file (or scheme) can see.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Scope {
+    pub package: String,
+    /// `use a.b.C;`: the simple name and the qualified one.
+    pub single: Vec<(String, String)>,
+    /// `use a.b.*;`: the packages.
+    pub globs: Vec<String>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum EntryKind {
+    Class,
+    Scheme,
+}
+
+#[derive(Debug)]
+pub(crate) struct Entry {
+    pub qualified: String,
+    pub kind: EntryKind,
+    pub file: usize,
+    /// Index in the file's items.
+    pub item: usize,
+    pub name_span: Span,
+}
+
+/// A variable of a template.
+#[derive(Clone, Debug)]
+pub(crate) struct TVar {
+    pub name: String,
+    pub kind: VarKind,
+    pub unit: Option<String>,
+    pub span: Span,
+    /// Parameter definition, input default, state initial value, split start: over parameters.
+    pub value: Option<Expr>,
+    /// A mode's initial value.
+    pub initial_mode: bool,
+}
+
+/// A class compiled: its variables (inherited first), relations and rules over local ids.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Template {
+    pub vars: Vec<TVar>,
+    pub by_name: HashMap<String, u32>,
+    pub relations: Vec<(RelKind, Span)>,
+    pub states: Vec<(VarId, Expr, Span, Option<(Expr, Expr)>)>,
+    pub splits: Vec<(VarId, VarId)>,
+    pub modes: Vec<(VarId, Expr, Expr)>,
+}
+
+/// All classes and schemes of the files given, by qualified name.
+#[derive(Debug)]
+pub struct Library {
+    pub(crate) files: Vec<ParsedFile>,
+    pub(crate) scopes: Vec<Scope>,
+    pub(crate) entries: Vec<Entry>,
+    pub(crate) by_name: BTreeMap<String, usize>,
+    pub(crate) templates: Vec<Option<Template>>,
+}
+
+impl Library {
+    /// Builds the class table and compiles every class. Diagnostics cover imports, duplicate
+    /// names, inheritance and every class body.
+    pub fn new(files: Vec<ParsedFile>) -> (Library, Vec<Diagnostic>) {
+        let mut diags = Vec::new();
+        let mut lib = Library {
+            files,
+            scopes: Vec::new(),
+            entries: Vec::new(),
+            by_name: BTreeMap::new(),
+            templates: Vec::new(),
+        };
+        lib.collect(&mut diags);
+        for fi in 0..lib.files.len() {
+            let scope = lib.file_scope(fi, &mut diags);
+            lib.scopes.push(scope);
+        }
+        lib.templates = vec![None; lib.entries.len()];
+        let mut state = vec![Visit::New; lib.entries.len()];
+        for e in 0..lib.entries.len() {
+            if lib.entries[e].kind == EntryKind::Class {
+                lib.compile(e, &mut state, &mut Vec::new(), &mut diags);
+            }
+        }
+        (lib, diags)
+    }
+
+    /// Qualified names of the schemes declared in `file`.
+    pub fn schemes_in(&self, file: FileId) -> Vec<String> {
+        self.entries
+            .iter()
+            .filter(|e| e.kind == EntryKind::Scheme && self.files[e.file].file == file)
+            .map(|e| e.qualified.clone())
+            .collect()
+    }
+
+    /// Qualified names of every class.
+    pub fn classes(&self) -> Vec<String> {
+        self.entries
+            .iter()
+            .filter(|e| e.kind == EntryKind::Class)
+            .map(|e| e.qualified.clone())
+            .collect()
+    }
+
+    fn collect(&mut self, diags: &mut Vec<Diagnostic>) {
+        for (fi, f) in self.files.iter().enumerate() {
+            let package = f.ast.package.as_ref().map(|p| p.path.dotted()).unwrap_or_default();
+            for (ii, item) in f.ast.items.iter().enumerate() {
+                let (name, kind) = match item {
+                    Item::Class(c) => (&c.name, EntryKind::Class),
+                    Item::Scheme(s) => (&s.name, EntryKind::Scheme),
+                    Item::Use(_) => continue,
+                };
+                let qualified = qualify(&package, &name.name);
+                if let Some(&prev) = self.by_name.get(&qualified) {
+                    diags.push(
+                        Diagnostic::new(
+                            Code::DuplicateClass,
+                            name.span,
+                            format!("`{qualified}` is declared twice"),
+                        )
+                        .with_primary_label("second declaration")
+                        .with_label(self.entries[prev].name_span, "first declared here"),
+                    );
+                    continue;
+                }
+                self.by_name.insert(qualified.clone(), self.entries.len());
+                self.entries.push(Entry {
+                    qualified,
+                    kind,
+                    file: fi,
+                    item: ii,
+                    name_span: name.span,
+                });
+            }
+        }
+    }
+
+    fn packages(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|e| package_of(&e.qualified))
+    }
+
+    fn package_exists(&self, pkg: &str) -> bool {
+        self.packages()
+            .any(|p| p == pkg || p.starts_with(&format!("{pkg}.")))
+    }
+
+    fn file_scope(&self, fi: usize, diags: &mut Vec<Diagnostic>) -> Scope {
+        let f = &self.files[fi];
+        let mut scope = Scope {
+            package: f.ast.package.as_ref().map(|p| p.path.dotted()).unwrap_or_default(),
+            ..Scope::default()
+        };
+        for item in &f.ast.items {
+            if let Item::Use(u) = item {
+                self.add_use(&mut scope, u, diags);
+            }
+        }
+        scope
+    }
+
+    pub(crate) fn add_use(&self, scope: &mut Scope, u: &ast::UseDecl, diags: &mut Vec<Diagnostic>) {
+        let path = u.path.dotted();
+        if u.glob {
+            if self.packages().any(|p| p == path) {
+                scope.globs.push(path);
+            } else {
+                let mut d = Diagnostic::new(
+                    Code::UnknownImport,
+                    u.path.span,
+                    format!("no package `{path}`"),
+                )
+                .with_primary_label("no file declares this package");
+                let pkgs: Vec<String> = self.packages().map(str::to_string).collect();
+                if let Some(note) = did_you_mean(&path, &pkgs) {
+                    d = d.with_note(note);
+                } else if !self.package_exists(&path) {
+                    d = d.with_note("library files are found with `--lib DIR`");
+                }
+                diags.push(d);
+            }
+        } else if self.by_name.contains_key(&path) {
+            let simple = u.path.segments.last().map(|s| s.name.clone()).unwrap_or_default();
+            scope.single.push((simple, path));
+        } else {
+            diags.push(
+                Diagnostic::new(Code::UnknownImport, u.path.span, format!("no class `{path}`"))
+                    .with_primary_label("not declared in any file"),
+            );
+        }
+    }
+
+    /// Resolves a class name as seen from `scope`.
+    pub(crate) fn resolve(&self, scope: &Scope, path: &ast::Path) -> Result<usize, Diagnostic> {
+        let dotted = path.dotted();
+        let mut found: Vec<usize> = Vec::new();
+        if path.segments.len() > 1 {
+            if let Some(&e) = self.by_name.get(&dotted) {
+                found.push(e);
+            }
+        } else {
+            let local = qualify(&scope.package, &dotted);
+            if let Some(&e) = self.by_name.get(&local) {
+                found.push(e);
+            } else if let Some((_, q)) = scope.single.iter().find(|(s, _)| *s == dotted) {
+                found.extend(self.by_name.get(q));
+            } else {
+                for g in &scope.globs {
+                    if let Some(&e) = self.by_name.get(&qualify(g, &dotted)) {
+                        if !found.contains(&e) {
+                            found.push(e);
+                        }
+                    }
+                }
+            }
+        }
+        match found.as_slice() {
+            [e] => Ok(*e),
+            [] => {
+                let mut d = Diagnostic::new(
+                    Code::UnknownClass,
+                    path.span,
+                    format!("unknown class `{dotted}`"),
+                )
+                .with_primary_label("not declared here or in an imported package");
+                let simple: Vec<String> = self
+                    .entries
+                    .iter()
+                    .map(|e| e.qualified.rsplit('.').next().unwrap_or("").to_string())
+                    .collect();
+                if let Some(note) = did_you_mean(&dotted, &simple) {
+                    d = d.with_note(note);
+                }
+                if let Some(e) = self.entries.iter().find(|e| e.qualified.ends_with(&format!(".{dotted}"))) {
+                    d = d.with_note(format!(
+                        "`{}` exists: import it with `use {};`",
+                        e.qualified, e.qualified
+                    ));
+                }
+                Err(d)
+            }
+            many => {
+                let names: Vec<&str> = many.iter().map(|&e| self.entries[e].qualified.as_str()).collect();
+                Err(Diagnostic::new(
+                    Code::UnknownClass,
+                    path.span,
+                    format!("`{dotted}` is ambiguous: {}", names.join(", ")),
+                )
+                .with_primary_label("write the qualified name"))
+            }
+        }
+    }
+
+    pub(crate) fn class_decl(&self, e: usize) -> &ast::ClassDecl {
+        let entry = &self.entries[e];
+        match &self.files[entry.file].ast.items[entry.item] {
+            Item::Class(c) => c,
+            _ => unreachable!("entry {} is not a class", entry.qualified),
+        }
+    }
+
+    pub(crate) fn scheme_decl(&self, e: usize) -> &ast::SchemeDecl {
+        let entry = &self.entries[e];
+        match &self.files[entry.file].ast.items[entry.item] {
+            Item::Scheme(s) => s,
+            _ => unreachable!("entry {} is not a scheme", entry.qualified),
+        }
+    }
+
+    /// Compiles class `e` (and its bases first). Returns whether it compiled.
+    fn compile(
+        &mut self,
+        e: usize,
+        state: &mut [Visit],
+        stack: &mut Vec<(usize, Span)>,
+        diags: &mut Vec<Diagnostic>,
+    ) -> bool {
+        match state[e] {
+            Visit::Done => return self.templates[e].is_some(),
+            Visit::Active => return false,
+            Visit::New => {}
+        }
+        state[e] = Visit::Active;
+        let fi = self.entries[e].file;
+        let decl = self.class_decl(e).clone();
+        let mut bases = Vec::new();
+        let mut ok = true;
+        for base in &decl.extends {
+            match self.resolve(&self.scopes[fi], base) {
+                Ok(b) if self.entries[b].kind == EntryKind::Scheme => {
+                    diags.push(
+                        Diagnostic::new(
+                            Code::NotAClass,
+                            base.span,
+                            format!("`{}` is a scheme, not a class", base.dotted()),
+                        )
+                        .with_label(self.entries[b].name_span, "declared here"),
+                    );
+                    ok = false;
+                }
+                Ok(b) if state[b] == Visit::Active => {
+                    let mut d = Diagnostic::new(
+                        Code::CyclicInheritance,
+                        base.span,
+                        format!("`{}` inherits from itself", self.entries[e].qualified),
+                    )
+                    .with_primary_label(format!("`{}` extends this", decl.name.name));
+                    for (c, span) in stack.iter().rev() {
+                        d = d.with_label(
+                            *span,
+                            format!("`{}` extends this", self.entries[*c].qualified),
+                        );
+                        if *c == b {
+                            break;
+                        }
+                    }
+                    diags.push(d);
+                    ok = false;
+                }
+                Ok(b) => {
+                    stack.push((e, base.span));
+                    let compiled = self.compile(b, state, stack, diags);
+                    stack.pop();
+                    if compiled {
+                        bases.push(b);
+                    } else {
+                        ok = false;
+                    }
+                }
+                Err(d) => {
+                    diags.push(d);
+                    ok = false;
+                }
+            }
+        }
+        let template = if ok {
+            let mut own = Vec::new();
+            let t = self.build_template(&decl, &bases, &mut own);
+            let failed = own.iter().any(Diagnostic::is_error);
+            diags.extend(own);
+            (!failed).then_some(t)
+        } else {
+            None
+        };
+        self.templates[e] = template;
+        state[e] = Visit::Done;
+        self.templates[e].is_some()
+    }
+
+    fn build_template(
+        &self,
+        decl: &ast::ClassDecl,
+        bases: &[usize],
+        diags: &mut Vec<Diagnostic>,
+    ) -> Template {
+        let mut t = Template::default();
+        // Inherited members first, each base once, in `extends` order.
+        let mut seen_base_vars: HashMap<String, Span> = HashMap::new();
+        for &b in bases {
+            let Some(bt) = &self.templates[b] else { continue };
+            let offset = t.vars.len() as u32;
+            let mut remap: Vec<u32> = Vec::with_capacity(bt.vars.len());
+            let mut fresh = 0u32;
+            for v in &bt.vars {
+                if let Some(&existing) = t.by_name.get(&v.name) {
+                    // Diamond: the same member reached through two bases is one member; two
+                    // different members of the same name are a conflict.
+                    if !same_place(t.vars[existing as usize].span, v.span) {
+                        diags.push(
+                            Diagnostic::new(
+                                Code::DuplicateMember,
+                                decl.name.span,
+                                format!("two inherited members are named `{}`", v.name),
+                            )
+                            .with_label(t.vars[existing as usize].span, "one is declared here")
+                            .with_label(v.span, "the other here"),
+                        );
+                    }
+                    remap.push(existing);
+                } else {
+                    remap.push(offset + fresh);
+                    fresh += 1;
+                }
+            }
+            let map = |id: VarId| VarId(remap[id.index()]);
+            for (i, v) in bt.vars.iter().enumerate() {
+                if remap[i] >= offset {
+                    let mut v = v.clone();
+                    if let Some(val) = &mut v.value {
+                        val.map_vars(&map);
+                    }
+                    seen_base_vars.insert(v.name.clone(), v.span);
+                    t.by_name.insert(v.name.clone(), remap[i]);
+                    t.vars.push(v);
+                }
+            }
+            for (kind, span) in &bt.relations {
+                let mut kind = kind.clone();
+                map_rel(&mut kind, &map);
+                t.relations.push((kind, *span));
+            }
+            for (v, der, span, limit) in &bt.states {
+                let mut der = der.clone();
+                der.map_vars(&map);
+                let limit = limit.clone().map(|(mut lo, mut hi)| {
+                    lo.map_vars(&map);
+                    hi.map_vars(&map);
+                    (lo, hi)
+                });
+                t.states.push((map(*v), der, *span, limit));
+            }
+            for (s, p) in &bt.splits {
+                t.splits.push((map(*s), map(*p)));
+            }
+            for (m, on, off) in &bt.modes {
+                let (mut on, mut off) = (on.clone(), off.clone());
+                on.map_vars(&map);
+                off.map_vars(&map);
+                t.modes.push((map(*m), on, off));
+            }
+        }
+
+        // Own declarations: the names, so that every expression can see every member.
+        let mut redeclared_params: Vec<(u32, &ast::Expr)> = Vec::new();
+        for m in &decl.members {
+            let (name, kind, unit) = match &m.kind {
+                MemberKind::Decl(d) => (&d.name, decl_kind(d.kind), d.unit.as_ref()),
+                MemberKind::Split { name, unit, .. } => (name, VarKind::Split, unit.as_ref()),
+                MemberKind::Mode { name, .. } => (name, VarKind::Mode, None),
+                _ => continue,
+            };
+            if let Some(&existing) = t.by_name.get(&name.name) {
+                let prev = &t.vars[existing as usize];
+                let inherited = seen_base_vars.contains_key(&name.name);
+                if inherited && prev.kind == VarKind::Param && kind == VarKind::Param {
+                    // A subclass may give an inherited parameter a new default.
+                    if let MemberKind::Decl(d) = &m.kind {
+                        if let Some(v) = &d.value {
+                            redeclared_params.push((existing, v));
+                        }
+                    }
+                    continue;
+                }
+                diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateMember,
+                        name.span,
+                        format!("`{}` is declared twice", name.name),
+                    )
+                    .with_primary_label("second declaration")
+                    .with_label(prev.span, if inherited { "inherited from here" } else { "first declared here" })
+                    .with_note(if inherited {
+                        "only an inherited `param` may be declared again, to change its default"
+                    } else {
+                        "each member needs its own name"
+                    }),
+                );
+                continue;
+            }
+            if let Some(u) = unit {
+                if let Err(bad) = units::dimension(&u.text) {
+                    diags.push(
+                        Diagnostic::new(Code::UnknownUnit, u.span, format!("unknown unit `{bad}` in `{}`", u.text))
+                            .with_primary_label("kept as written; its dimension is not checked"),
+                    );
+                }
+            }
+            let id = t.vars.len() as u32;
+            t.by_name.insert(name.name.clone(), id);
+            t.vars.push(TVar {
+                name: name.name.clone(),
+                kind,
+                unit: unit.map(|u| u.text.clone()),
+                span: name.span,
+                value: None,
+                initial_mode: matches!(&m.kind, MemberKind::Mode { initial: true, .. }),
+            });
+        }
+
+        let mut lw = Lowerer { diags };
+        let all = AllNames(&t);
+        let params = ParamNames(&t);
+        let mut values: Vec<(u32, Expr)> = Vec::new();
+        let mut relations = Vec::new();
+        let mut states: Vec<(VarId, Expr, Span, Option<(Expr, Expr)>)> = Vec::new();
+        let mut der_spans: HashMap<u32, Span> = HashMap::new();
+        let mut limits: HashMap<u32, (Expr, Expr, Span)> = HashMap::new();
+        let mut splits = Vec::new();
+        let mut modes = Vec::new();
+        let scopes = Scopes::default();
+        for (id, e) in redeclared_params {
+            let v = lw.expr(e, &params, &scopes);
+            values.push((id, v));
+        }
+        for m in &decl.members {
+            match &m.kind {
+                MemberKind::Decl(d) => {
+                    let Some(&id) = t.by_name.get(&d.name.name) else { continue };
+                    if !same_place(t.vars[id as usize].span, d.name.span) {
+                        continue; // a redeclared parameter, handled above
+                    }
+                    let Some(value) = &d.value else { continue };
+                    match d.kind {
+                        DeclKind::Var | DeclKind::Pole => {
+                            // `var x = e;` is the equation `x = e`.
+                            let rhs = lw.expr(value, &all, &scopes);
+                            relations.push((
+                                RelKind::Equation {
+                                    lhs: Expr::Var(VarId(id)),
+                                    rhs,
+                                },
+                                m.span,
+                            ));
+                        }
+                        DeclKind::Param | DeclKind::Input | DeclKind::State => {
+                            let v = lw.expr(value, &params, &scopes);
+                            values.push((id, v));
+                        }
+                    }
+                }
+                MemberKind::Split {
+                    name,
+                    partner,
+                    start,
+                    ..
+                } => {
+                    let Some(&id) = t.by_name.get(&name.name) else { continue };
+                    match t.by_name.get(&partner.name) {
+                        Some(&p) if t.vars[p as usize].kind != VarKind::Split && p != id => {
+                            splits.push((VarId(id), VarId(p)));
+                        }
+                        found => {
+                            let why = if found.is_some() {
+                                "a split's partner must be a variable that is not itself a split"
+                            } else {
+                                "no member of the class has this name"
+                            };
+                            let mut d = Diagnostic::new(
+                                Code::SplitWithoutPartner,
+                                partner.span,
+                                format!("split `{}` has no partner `{}`", name.name, partner.name),
+                            )
+                            .with_primary_label(why)
+                            .with_label(name.span, "the split");
+                            let cands: Vec<String> = t.by_name.keys().cloned().collect();
+                            if let Some(note) = did_you_mean(&partner.name, &cands) {
+                                d = d.with_note(note);
+                            }
+                            lw.diags.push(d);
+                        }
+                    }
+                    if let Some(s) = start {
+                        let v = lw.expr(s, &params, &scopes);
+                        values.push((id, v));
+                    }
+                }
+                MemberKind::Mode { name, on, off, .. } => {
+                    let Some(&id) = t.by_name.get(&name.name) else { continue };
+                    let on = lw.expr(on, &all, &scopes);
+                    let off = lw.expr(off, &all, &scopes);
+                    modes.push((VarId(id), on, off));
+                }
+                MemberKind::Equation { lhs, rhs } => {
+                    let lhs = lw.expr(lhs, &all, &scopes);
+                    let rhs = lw.expr(rhs, &all, &scopes);
+                    relations.push((RelKind::Equation { lhs, rhs }, m.span));
+                }
+                MemberKind::Der { name, rhs } => {
+                    let Some(id) = state_of(&t, name, "der", lw.diags) else { continue };
+                    let der = lw.expr(rhs, &all, &scopes);
+                    if let Some(prev) = der_spans.insert(id, m.span) {
+                        lw.diags.push(
+                            Diagnostic::new(
+                                Code::StateDerivative,
+                                m.span,
+                                format!("state `{}` has two derivatives", name.name),
+                            )
+                            .with_primary_label("second `der`")
+                            .with_label(prev, "first `der` here"),
+                        );
+                        continue;
+                    }
+                    states.push((VarId(id), der, m.span, None));
+                }
+                MemberKind::Limit { name, lo, hi } => {
+                    let Some(id) = state_of(&t, name, "limit", lw.diags) else { continue };
+                    let lo = lw.expr(lo, &params, &scopes);
+                    let hi = lw.expr(hi, &params, &scopes);
+                    if let Some((_, _, prev)) = limits.get(&id) {
+                        lw.diags.push(
+                            Diagnostic::new(
+                                Code::DuplicateMember,
+                                m.span,
+                                format!("state `{}` has two limits", name.name),
+                            )
+                            .with_label(*prev, "first `limit` here"),
+                        );
+                        continue;
+                    }
+                    limits.insert(id, (lo, hi, m.span));
+                }
+                MemberKind::Rel(r) => {
+                    if let Some(rel) = lower_rel(&t, r, &mut lw) {
+                        relations.push((rel, m.span));
+                    }
+                }
+            }
+        }
+        // Every own state needs exactly one derivative (inherited ones were checked in the base).
+        for m in &decl.members {
+            if let MemberKind::Decl(d) = &m.kind {
+                if d.kind == DeclKind::State {
+                    if let Some(&id) = t.by_name.get(&d.name.name) {
+                        let inherited = t.states.iter().any(|s| s.0 == VarId(id));
+                        if !inherited && !der_spans.contains_key(&id) {
+                            lw.diags.push(
+                                Diagnostic::new(
+                                    Code::StateDerivative,
+                                    d.name.span,
+                                    format!("state `{}` has no derivative", d.name.name),
+                                )
+                                .with_primary_label("declared here")
+                                .with_note(format!("add `der {} = ...;`", d.name.name)),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        for s in &mut states {
+            if let Some((lo, hi, _)) = limits.remove(&s.0.0) {
+                s.3 = Some((lo, hi));
+            }
+        }
+        for (id, v) in values {
+            t.vars[id as usize].value = Some(v);
+        }
+        t.relations.extend(relations);
+        t.states.extend(states);
+        t.splits.extend(splits);
+        t.modes.extend(modes);
+        t
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Visit {
+    New,
+    Active,
+    Done,
+}
+
+pub(crate) fn qualify(package: &str, name: &str) -> String {
+    if package.is_empty() {
+        name.to_string()
+    } else {
+        format!("{package}.{name}")
+    }
+}
+
+fn package_of(qualified: &str) -> &str {
+    qualified.rsplit_once('.').map_or("", |(p, _)| p)
+}
+
+fn same_place(a: Span, b: Span) -> bool {
+    a.file == b.file && a.range() == b.range()
+}
+
+fn decl_kind(k: DeclKind) -> VarKind {
+    match k {
+        DeclKind::Param => VarKind::Param,
+        DeclKind::Pole => VarKind::Pole,
+        DeclKind::Var => VarKind::Inner,
+        DeclKind::Input => VarKind::Input,
+        DeclKind::State => VarKind::State,
+    }
+}
+
+fn map_rel(kind: &mut RelKind, map: &impl Fn(VarId) -> VarId) {
+    match kind {
+        RelKind::Equation { lhs, rhs } => {
+            lhs.map_vars(map);
+            rhs.map_vars(map);
+        }
+        RelKind::Directed {
+            inputs,
+            outputs,
+            body,
+            ..
+        } => {
+            for v in inputs.iter_mut() {
+                *v = map(*v);
+            }
+            for o in outputs.iter_mut() {
+                o.0 = map(o.0);
+            }
+            body.iter_mut().for_each(|s: &mut Stmt| s.map_vars(map));
+        }
+    }
+}
+
+fn state_of(t: &Template, name: &ast::Ident, what: &str, diags: &mut Vec<Diagnostic>) -> Option<u32> {
+    match t.by_name.get(&name.name) {
+        Some(&id) if t.vars[id as usize].kind == VarKind::State => Some(id),
+        Some(&id) => {
+            let v = &t.vars[id as usize];
+            diags.push(
+                Diagnostic::new(
+                    Code::NotAState,
+                    name.span,
+                    format!("`{what} {}`: `{}` is a {}, not a state", name.name, name.name, v.kind.keyword()),
+                )
+                .with_label(v.span, "declared here")
+                .with_note(format!("declare it with `state {}`", name.name)),
+            );
+            None
+        }
+        None => {
+            diags.push(
+                Diagnostic::new(Code::NotAState, name.span, format!("`{what} {}`: no state `{}`", name.name, name.name))
+                    .with_primary_label("not declared in this class"),
+            );
+            None
+        }
+    }
+}
+
+fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<RelKind> {
+    let mut ok = true;
+    let lookup = |id: &ast::Ident, role: &str, diags: &mut Vec<Diagnostic>| -> Option<VarId> {
+        match t.by_name.get(&id.name) {
+            Some(&v) => Some(VarId(v)),
+            None => {
+                let mut d = Diagnostic::new(
+                    Code::UnknownName,
+                    id.span,
+                    format!("unknown {role} `{}` of a relation", id.name),
+                )
+                .with_primary_label("not a member of the class");
+                let cands: Vec<String> = t.by_name.keys().cloned().collect();
+                if let Some(note) = did_you_mean(&id.name, &cands) {
+                    d = d.with_note(note);
+                }
+                diags.push(d);
+                None
+            }
+        }
+    };
+    let mut inputs = HashMap::new();
+    let mut input_ids = Vec::new();
+    for i in &r.inputs {
+        let found = lookup(i, "input", lw.diags);
+        ok &= found.is_some();
+        if let Some(v) = found {
+            if inputs.insert(i.name.clone(), v).is_some() {
+                lw.diags.push(Diagnostic::new(
+                    Code::RelScope,
+                    i.span,
+                    format!("input `{}` listed twice", i.name),
+                ));
+            } else {
+                input_ids.push(v);
+            }
+        }
+    }
+    let mut outputs = Vec::new();
+    let mut output_ids: Vec<(VarId, u32)> = Vec::new();
+    for o in &r.outputs {
+        let found = lookup(o, "output", lw.diags);
+        ok &= found.is_some();
+        if let Some(v) = found {
+            if inputs.contains_key(&o.name) || output_ids.iter().any(|x| x.0 == v) {
+                lw.diags.push(
+                    Diagnostic::new(
+                        Code::RelScope,
+                        o.span,
+                        format!("`{}` is listed twice among the inputs and outputs", o.name),
+                    )
+                    .with_primary_label("a relation computes each output once from its inputs"),
+                );
+                ok = false;
+                continue;
+            }
+            let kind = t.vars[v.index()].kind;
+            if matches!(kind, VarKind::Param | VarKind::Input | VarKind::State) {
+                lw.diags.push(
+                    Diagnostic::new(
+                        Code::RelScope,
+                        o.span,
+                        format!("a relation cannot compute the {} `{}`", kind.keyword(), o.name),
+                    )
+                    .with_primary_label("known before the relation runs"),
+                );
+                ok = false;
+                continue;
+            }
+            output_ids.push((v, outputs.len() as u32));
+            outputs.push((o.name.clone(), o.span));
+        }
+    }
+    if r.outputs.is_empty() {
+        lw.diags.push(
+            Diagnostic::new(Code::RelScope, r.body.span, "a relation without outputs")
+                .with_primary_label("nothing to compute"),
+        );
+        ok = false;
+    }
+    let all = AllNames(t);
+    let (body, locals) = lw.rel_body(&r.body, &all, &outputs, &inputs);
+    ok.then_some(RelKind::Directed {
+        inputs: input_ids,
+        outputs: output_ids,
+        locals,
+        body,
+    })
+}
+
+/// Every member of the class.
+struct AllNames<'a>(&'a Template);
+
+impl Names for AllNames<'_> {
+    fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
+        self.0.by_name.get(name).map(|&id| Ok(VarId(id)))
+    }
+    fn candidates(&self) -> Vec<String> {
+        self.0.by_name.keys().cloned().collect()
+    }
+}
+
+/// Only parameters: for defaults, initial values and limits, known before the run.
+struct ParamNames<'a>(&'a Template);
+
+impl Names for ParamNames<'_> {
+    fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
+        let &id = self.0.by_name.get(name)?;
+        let v = &self.0.vars[id as usize];
+        Some(if v.kind == VarKind::Param {
+            Ok(VarId(id))
+        } else {
+            Err((Code::BadParameter, format!(
+                "`{name}` is a {}; values known before the run may use only parameters",
+                v.kind.keyword()
+            )))
+        })
+    }
+    fn candidates(&self) -> Vec<String> {
+        self.0
+            .vars
+            .iter()
+            .filter(|v| v.kind == VarKind::Param)
+            .map(|v| v.name.clone())
+            .collect()
+    }
+}

@@ -1,0 +1,283 @@
+//! The flat model: a scheme with every instance expanded, every variable named by its dotted path,
+//! and every equation and relation over typed variable ids.
+
+use serde::{Deserialize, Serialize};
+
+use multipole_syntax::Span;
+use multipole_syntax::ast::{BinaryOp, UnaryOp};
+
+use crate::builtins::Builtin;
+
+/// A variable of the flat model: an index into [`FlatModel::vars`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct VarId(pub u32);
+
+/// A relation (equation or directed relation) of the flat model: an index into
+/// [`FlatModel::relations`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct RelId(pub u32);
+
+/// An instance of the scheme: an index into [`FlatModel::instances`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct InstanceId(pub u32);
+
+impl VarId {
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl RelId {
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum VarKind {
+    /// Known before the run; its value may come from a default, an override or a sweep.
+    Param,
+    /// Connected to other components' poles.
+    Pole,
+    /// An inner variable of a component.
+    Inner,
+    /// Known from outside at run time: a sweep, a source or its default.
+    Input,
+    /// Integrated over time from its derivative.
+    State,
+    /// A split variable: handed to neighbours and iterated until it equals its partner.
+    Split,
+    /// A discrete switch, 0 or 1.
+    Mode,
+}
+
+impl VarKind {
+    pub fn keyword(self) -> &'static str {
+        match self {
+            VarKind::Param => "param",
+            VarKind::Pole => "pole",
+            VarKind::Inner => "var",
+            VarKind::Input => "input",
+            VarKind::State => "state",
+            VarKind::Split => "split",
+            VarKind::Mode => "mode",
+        }
+    }
+
+    /// Whether a connection may bind it.
+    pub fn connectable(self) -> bool {
+        matches!(self, VarKind::Pole | VarKind::State | VarKind::Split)
+    }
+}
+
+/// An expression over flat variables and, inside relation blocks, locals.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Expr {
+    Num(f64),
+    Var(VarId),
+    /// A local of a relation block (a `let`, or an output before it is written out).
+    Local(u32),
+    Unary(UnaryOp, Box<Expr>),
+    Binary(BinaryOp, Box<Expr>, Box<Expr>),
+    Call(Builtin, Vec<Expr>),
+    If(Box<Expr>, Box<Expr>, Box<Expr>),
+    /// A constant table column, only as an argument of `interp`.
+    List(Vec<f64>),
+}
+
+impl Expr {
+    /// Calls `f` on every variable the expression reads, in order, with repeats.
+    pub fn visit_vars(&self, f: &mut impl FnMut(VarId)) {
+        match self {
+            Expr::Var(v) => f(*v),
+            Expr::Num(_) | Expr::Local(_) | Expr::List(_) => {}
+            Expr::Unary(_, a) => a.visit_vars(f),
+            Expr::Binary(_, a, b) => {
+                a.visit_vars(f);
+                b.visit_vars(f);
+            }
+            Expr::Call(_, args) => args.iter().for_each(|a| a.visit_vars(f)),
+            Expr::If(c, a, b) => {
+                c.visit_vars(f);
+                a.visit_vars(f);
+                b.visit_vars(f);
+            }
+        }
+    }
+
+    /// Rewrites every variable id.
+    pub fn map_vars(&mut self, f: &impl Fn(VarId) -> VarId) {
+        match self {
+            Expr::Var(v) => *v = f(*v),
+            Expr::Num(_) | Expr::Local(_) | Expr::List(_) => {}
+            Expr::Unary(_, a) => a.map_vars(f),
+            Expr::Binary(_, a, b) => {
+                a.map_vars(f);
+                b.map_vars(f);
+            }
+            Expr::Call(_, args) => args.iter_mut().for_each(|a| a.map_vars(f)),
+            Expr::If(c, a, b) => {
+                c.map_vars(f);
+                a.map_vars(f);
+                b.map_vars(f);
+            }
+        }
+    }
+}
+
+/// A statement of a directed relation block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Stmt {
+    /// `local = expr` (both `let` and assignment).
+    Set(u32, Expr),
+    If(Expr, Vec<Stmt>, Vec<Stmt>),
+    Repeat(u32, Vec<Stmt>),
+    Break,
+}
+
+impl Stmt {
+    pub fn map_vars(&mut self, f: &impl Fn(VarId) -> VarId) {
+        match self {
+            Stmt::Set(_, e) => e.map_vars(f),
+            Stmt::If(c, a, b) => {
+                c.map_vars(f);
+                a.iter_mut().for_each(|s| s.map_vars(f));
+                b.iter_mut().for_each(|s| s.map_vars(f));
+            }
+            Stmt::Repeat(_, body) => body.iter_mut().for_each(|s| s.map_vars(f)),
+            Stmt::Break => {}
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Var {
+    /// Dotted name: `pv.Q1`.
+    pub name: String,
+    pub kind: VarKind,
+    /// The unit as written, if any.
+    pub unit: Option<String>,
+    pub instance: InstanceId,
+    /// The declaration in its class.
+    pub span: Span,
+    /// For a parameter: its value after overrides (already evaluated); for an input: its default;
+    /// for a state: its initial value; for a split: its start value; for a mode: 0 or 1.
+    pub value: Option<f64>,
+    /// For a parameter defined by other parameters: the definition, so that a sweep of one
+    /// parameter moves those defined by it.
+    pub definition: Option<Expr>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RelKind {
+    /// `lhs = rhs`, usable in any direction the planner can invert.
+    Equation { lhs: Expr, rhs: Expr },
+    /// A relation block with a fixed direction. The inputs are read as variables; the body works
+    /// on `locals` locals, of which `outputs[i].1` holds the value of `outputs[i].0` at the end.
+    Directed {
+        inputs: Vec<VarId>,
+        outputs: Vec<(VarId, u32)>,
+        locals: u32,
+        body: Vec<Stmt>,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Relation {
+    pub kind: RelKind,
+    pub instance: InstanceId,
+    pub span: Span,
+}
+
+impl Relation {
+    /// The variables the relation mentions, sorted, without repeats.
+    pub fn vars(&self) -> Vec<VarId> {
+        let mut out = Vec::new();
+        match &self.kind {
+            RelKind::Equation { lhs, rhs } => {
+                lhs.visit_vars(&mut |v| out.push(v));
+                rhs.visit_vars(&mut |v| out.push(v));
+            }
+            RelKind::Directed {
+                inputs, outputs, ..
+            } => {
+                out.extend(inputs);
+                out.extend(outputs.iter().map(|o| o.0));
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+}
+
+/// A state variable's rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    pub var: VarId,
+    pub der: Expr,
+    pub der_span: Span,
+    /// Hard stops `[lo, hi]`.
+    pub limit: Option<(Expr, Expr)>,
+}
+
+/// A split variable and the variable it stands in for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Split {
+    pub var: VarId,
+    pub partner: VarId,
+}
+
+/// A discrete switch with hysteresis: it turns on when `on` holds and off when `off` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Mode {
+    pub var: VarId,
+    pub on: Expr,
+    pub off: Expr,
+}
+
+/// Two connected variables, which are one value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Binding {
+    pub a: VarId,
+    pub b: VarId,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Instance {
+    pub name: String,
+    /// Qualified class name: `hydraulics.ResH`.
+    pub class: String,
+    pub span: Span,
+}
+
+/// A scheme flattened.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FlatModel {
+    /// Qualified scheme name.
+    pub name: String,
+    pub instances: Vec<Instance>,
+    pub vars: Vec<Var>,
+    pub relations: Vec<Relation>,
+    pub states: Vec<State>,
+    pub splits: Vec<Split>,
+    pub modes: Vec<Mode>,
+    pub bindings: Vec<Binding>,
+    pub static_process: Option<crate::process::StaticProcess>,
+    pub dynamic_process: Option<crate::process::DynamicProcess>,
+}
+
+impl FlatModel {
+    pub fn var(&self, id: VarId) -> &Var {
+        &self.vars[id.index()]
+    }
+
+    /// The variable with this dotted name.
+    pub fn var_by_name(&self, name: &str) -> Option<VarId> {
+        self.vars
+            .iter()
+            .position(|v| v.name == name)
+            .map(|i| VarId(i as u32))
+    }
+}

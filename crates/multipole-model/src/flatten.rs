@@ -1,0 +1,1021 @@
+//! Instantiation of a scheme: instances from templates, parameter overrides, connections and
+//! processes, into a [`FlatModel`].
+
+use std::collections::HashMap;
+
+use multipole_syntax::ast::{self, ProcessItemKind, SchemeItem};
+use multipole_syntax::{Code, Diagnostic, Span};
+
+use crate::classes::{EntryKind, Library, Template};
+use crate::flat::*;
+use crate::lower::{Lowerer, did_you_mean, eval};
+use crate::process::*;
+use crate::units;
+
+/// Flattens the scheme named `scheme` (qualified, or simple when that is unique).
+/// Returns the model when there were no errors, and every diagnostic found.
+pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnostic>) {
+    let mut diags = Vec::new();
+    let Some(e) = find_scheme(lib, scheme) else {
+        let names: Vec<String> = lib
+            .entries
+            .iter()
+            .filter(|e| e.kind == EntryKind::Scheme)
+            .map(|e| e.qualified.clone())
+            .collect();
+        let mut d = Diagnostic::new(
+            Code::UnknownScheme,
+            Span::default(),
+            format!("no scheme `{scheme}`"),
+        );
+        d = d.with_note(if names.is_empty() {
+            "the files declare no scheme".to_string()
+        } else {
+            format!("schemes: {}", names.join(", "))
+        });
+        return (None, vec![d]);
+    };
+    let decl = lib.scheme_decl(e);
+    let mut cx = Flattener {
+        lib,
+        model: FlatModel {
+            name: lib.entries[e].qualified.clone(),
+            instances: Vec::new(),
+            vars: Vec::new(),
+            relations: Vec::new(),
+            states: Vec::new(),
+            splits: Vec::new(),
+            modes: Vec::new(),
+            bindings: Vec::new(),
+            static_process: None,
+            dynamic_process: None,
+        },
+        diags: &mut diags,
+        instances: HashMap::new(),
+        var_index: HashMap::new(),
+    };
+    let mut scope = lib.scopes[lib.entries[e].file].clone();
+    for item in &decl.items {
+        if let SchemeItem::Use(u) = item {
+            lib.add_use(&mut scope, u, cx.diags);
+        }
+    }
+    for item in &decl.items {
+        if let SchemeItem::Instance(i) = item {
+            cx.instance(&scope, i);
+        }
+    }
+    for item in &decl.items {
+        if let SchemeItem::Connect(c) = item {
+            cx.connect(c);
+        }
+    }
+    cx.check_bindings();
+    let mut seen: HashMap<ast::ProcessKind, Span> = HashMap::new();
+    for item in &decl.items {
+        if let SchemeItem::Process(p) = item {
+            if let Some(prev) = seen.insert(p.kind, p.span) {
+                cx.diags.push(
+                    Diagnostic::new(
+                        Code::ProcessSetting,
+                        p.span,
+                        format!("a second `{}` process", p.kind.keyword()),
+                    )
+                    .with_label(prev, "the first one")
+                    .with_note("a scheme has at most one static and one dynamic process"),
+                );
+                continue;
+            }
+            cx.process(p);
+        }
+    }
+    let model = cx.model;
+    let failed = diags.iter().any(Diagnostic::is_error);
+    ((!failed).then_some(model), diags)
+}
+
+fn find_scheme(lib: &Library, name: &str) -> Option<usize> {
+    if let Some(&e) = lib.by_name.get(name) {
+        return (lib.entries[e].kind == EntryKind::Scheme).then_some(e);
+    }
+    let mut found = lib.entries.iter().enumerate().filter(|(_, e)| {
+        e.kind == EntryKind::Scheme && e.qualified.rsplit('.').next() == Some(name)
+    });
+    let first = found.next()?;
+    found.next().is_none().then_some(first.0)
+}
+
+struct Flattener<'a> {
+    lib: &'a Library,
+    model: FlatModel,
+    diags: &'a mut Vec<Diagnostic>,
+    /// Instance name to its id, declaration span and template.
+    instances: HashMap<String, (InstanceId, Span, &'a Template)>,
+    var_index: HashMap<String, VarId>,
+}
+
+impl<'a> Flattener<'a> {
+    fn instance(&mut self, scope: &crate::classes::Scope, i: &ast::InstanceDecl) {
+        if let Some((_, prev, _)) = self.instances.get(&i.name.name) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::DuplicateInstance,
+                    i.name.span,
+                    format!("a second instance named `{}`", i.name.name),
+                )
+                .with_label(*prev, "the first one"),
+            );
+            return;
+        }
+        let class = match self.lib.resolve(scope, &i.class) {
+            Ok(c) => c,
+            Err(d) => {
+                self.diags.push(d);
+                return;
+            }
+        };
+        if self.lib.entries[class].kind == EntryKind::Scheme {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::NotAClass,
+                    i.class.span,
+                    format!("`{}` is a scheme, not a class", i.class.dotted()),
+                )
+                .with_label(self.lib.entries[class].name_span, "declared here")
+                .with_note("schemes cannot be nested; use its components instead"),
+            );
+            return;
+        }
+        // A class with errors was reported where it is declared.
+        let Some(t) = &self.lib.templates[class] else { return };
+        let id = InstanceId(self.model.instances.len() as u32);
+        self.model.instances.push(Instance {
+            name: i.name.name.clone(),
+            class: self.lib.entries[class].qualified.clone(),
+            span: i.name.span,
+        });
+        self.instances.insert(i.name.name.clone(), (id, i.name.span, t));
+        let base = self.model.vars.len() as u32;
+        let at = |v: VarId| VarId(v.0 + base);
+
+        // Overrides, as constants.
+        let mut overrides: HashMap<u32, f64> = HashMap::new();
+        let mut given: HashMap<&str, Span> = HashMap::new();
+        for arg in &i.args {
+            if let Some(prev) = given.insert(&arg.name.name, arg.span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateInstance,
+                        arg.span,
+                        format!("`{}` given twice", arg.name.name),
+                    )
+                    .with_label(prev, "first given here"),
+                );
+                continue;
+            }
+            let target = t.by_name.get(&arg.name.name).copied();
+            let ok_kind = target.map(|v| t.vars[v as usize].kind).filter(|k| {
+                matches!(k, VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split)
+            });
+            let Some(target) = target.filter(|_| ok_kind.is_some()) else {
+                let settable: Vec<String> = t
+                    .vars
+                    .iter()
+                    .filter(|v| {
+                        matches!(v.kind, VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split)
+                    })
+                    .map(|v| v.name.clone())
+                    .collect();
+                let mut d = Diagnostic::new(
+                    Code::BadOverride,
+                    arg.name.span,
+                    match target {
+                        Some(v) => format!(
+                            "`{}` is a {} of `{}`; only parameters, inputs, states and splits take values",
+                            arg.name.name,
+                            t.vars[v as usize].kind.keyword(),
+                            i.class.dotted()
+                        ),
+                        None => format!("`{}` has no parameter `{}`", i.class.dotted(), arg.name.name),
+                    },
+                );
+                if let Some(note) = did_you_mean(&arg.name.name, &settable) {
+                    d = d.with_note(note);
+                } else if !settable.is_empty() {
+                    d = d.with_note(format!("it takes: {}", settable.join(", ")));
+                }
+                self.diags.push(d);
+                continue;
+            };
+            let mut lw = Lowerer { diags: self.diags };
+            if let Some(v) = lw.constant(&arg.value) {
+                overrides.insert(target, v);
+            }
+        }
+
+        // Values: parameters in dependency order, then the rest from them.
+        let n = t.vars.len();
+        let mut values: Vec<Option<f64>> = vec![None; n];
+        let mut state = vec![0u8; n]; // 0 new, 1 active, 2 done
+        for v in 0..n {
+            if t.vars[v].kind == VarKind::Param {
+                self.param_value(t, v, &overrides, &mut values, &mut state, i);
+            }
+        }
+        for (v, tv) in t.vars.iter().enumerate() {
+            if tv.kind == VarKind::Param {
+                continue;
+            }
+            values[v] = if let Some(&o) = overrides.get(&(v as u32)) {
+                Some(o)
+            } else if tv.kind == VarKind::Mode {
+                Some(if tv.initial_mode { 1.0 } else { 0.0 })
+            } else {
+                tv.value
+                    .as_ref()
+                    .map(|e| eval(e, &|p| values[p.index()].unwrap_or(f64::NAN), &[]))
+            };
+        }
+        for (v, tv) in t.vars.iter().enumerate() {
+            let name = format!("{}.{}", i.name.name, tv.name);
+            let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
+                (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {
+                    let mut e = e.clone();
+                    e.map_vars(&at);
+                    let mut reads = false;
+                    e.visit_vars(&mut |_| reads = true);
+                    reads.then_some(e)
+                }
+                _ => None,
+            };
+            self.var_index.insert(name.clone(), VarId(base + v as u32));
+            self.model.vars.push(Var {
+                name,
+                kind: tv.kind,
+                unit: tv.unit.clone(),
+                instance: id,
+                span: tv.span,
+                value: values[v],
+                definition,
+            });
+        }
+        for (kind, span) in &t.relations {
+            let mut kind = kind.clone();
+            match &mut kind {
+                RelKind::Equation { lhs, rhs } => {
+                    lhs.map_vars(&at);
+                    rhs.map_vars(&at);
+                }
+                RelKind::Directed {
+                    inputs,
+                    outputs,
+                    body,
+                    ..
+                } => {
+                    inputs.iter_mut().for_each(|v| *v = at(*v));
+                    outputs.iter_mut().for_each(|o| o.0 = at(o.0));
+                    body.iter_mut().for_each(|s| s.map_vars(&at));
+                }
+            }
+            self.model.relations.push(Relation {
+                kind,
+                instance: id,
+                span: *span,
+            });
+        }
+        for (v, der, span, limit) in &t.states {
+            let mut der = der.clone();
+            der.map_vars(&at);
+            let limit = limit.clone().map(|(mut lo, mut hi)| {
+                lo.map_vars(&at);
+                hi.map_vars(&at);
+                (lo, hi)
+            });
+            self.model.states.push(State {
+                var: at(*v),
+                der,
+                der_span: *span,
+                limit,
+            });
+        }
+        for (s, p) in &t.splits {
+            self.model.splits.push(Split {
+                var: at(*s),
+                partner: at(*p),
+            });
+        }
+        for (m, on, off) in &t.modes {
+            let (mut on, mut off) = (on.clone(), off.clone());
+            on.map_vars(&at);
+            off.map_vars(&at);
+            self.model.modes.push(Mode {
+                var: at(*m),
+                on,
+                off,
+            });
+        }
+    }
+
+    fn param_value(
+        &mut self,
+        t: &Template,
+        v: usize,
+        overrides: &HashMap<u32, f64>,
+        values: &mut [Option<f64>],
+        state: &mut [u8],
+        inst: &ast::InstanceDecl,
+    ) -> Option<f64> {
+        if state[v] == 2 {
+            return values[v];
+        }
+        if state[v] == 1 {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::BadParameter,
+                    t.vars[v].span,
+                    format!("parameter `{}` depends on itself", t.vars[v].name),
+                )
+                .with_label(inst.name.span, "in this instance"),
+            );
+            state[v] = 2;
+            return None;
+        }
+        state[v] = 1;
+        let value = if let Some(&o) = overrides.get(&(v as u32)) {
+            Some(o)
+        } else if let Some(e) = &t.vars[v].value {
+            let mut deps = Vec::new();
+            e.visit_vars(&mut |d| deps.push(d.index()));
+            let mut ok = true;
+            for d in deps {
+                ok &= self.param_value(t, d, overrides, values, state, inst).is_some();
+            }
+            ok.then(|| eval(e, &|p| values[p.index()].unwrap_or(f64::NAN), &[]))
+        } else {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::BadParameter,
+                    inst.name.span,
+                    format!("parameter `{}` of `{}` has no value", t.vars[v].name, inst.name.name),
+                )
+                .with_label(t.vars[v].span, "declared without a default")
+                .with_note(format!(
+                    "give it in the instance: `{}: {}({} = ...)`",
+                    inst.name.name,
+                    inst.class.dotted(),
+                    t.vars[v].name
+                )),
+            );
+            None
+        };
+        values[v] = value;
+        state[v] = 2;
+        value
+    }
+
+    /// Resolves `inst.member` to a variable.
+    fn path(&mut self, p: &ast::Path) -> Option<VarId> {
+        let segs = &p.segments;
+        let Some(first) = segs.first() else { return None };
+        let Some(&(_, _, t)) = self.instances.get(&first.name) else {
+            let names: Vec<String> = self.instances.keys().cloned().collect();
+            let mut d = Diagnostic::new(
+                Code::UnknownInstance,
+                first.span,
+                format!("no instance `{}` in this scheme", first.name),
+            )
+            .with_primary_label("unknown instance");
+            if let Some(note) = did_you_mean(&first.name, &names) {
+                d = d.with_note(note);
+            }
+            self.diags.push(d);
+            return None;
+        };
+        if segs.len() != 2 {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::UnknownMember,
+                    p.span,
+                    format!("`{}` is not of the form `instance.member`", p.dotted()),
+                )
+                .with_primary_label("write an instance and one of its members"),
+            );
+            return None;
+        }
+        let member = &segs[1];
+        match self.var_index.get(&p.dotted()) {
+            Some(&v) => Some(v),
+            None => {
+                let cands: Vec<String> = t.vars.iter().map(|v| v.name.clone()).collect();
+                let inst_class = self
+                    .model
+                    .instances
+                    .iter()
+                    .find(|i| i.name == first.name)
+                    .map(|i| i.class.clone())
+                    .unwrap_or_default();
+                let mut d = Diagnostic::new(
+                    Code::UnknownMember,
+                    member.span,
+                    format!("`{}` ({inst_class}) has no member `{}`", first.name, member.name),
+                )
+                .with_primary_label("unknown member");
+                if let Some(note) = did_you_mean(&member.name, &cands) {
+                    d = d.with_note(note);
+                }
+                self.diags.push(d);
+                None
+            }
+        }
+    }
+
+    fn connect(&mut self, c: &ast::ConnectDecl) {
+        let mut ends: Vec<(VarId, Span)> = Vec::new();
+        for p in &c.ends {
+            let Some(v) = self.path(p) else { continue };
+            let var = self.model.var(v);
+            if !var.kind.connectable() {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::NotAPole,
+                        p.span,
+                        format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
+                    )
+                    .with_label(var.span, "declared here")
+                    .with_note("only poles, states and splits can be connected"),
+                );
+                continue;
+            }
+            if let Some((_, prev)) = ends.iter().find(|(e, _)| *e == v) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::SelfConnection,
+                        p.span,
+                        format!("`{}` is connected to itself", var.name),
+                    )
+                    .with_label(*prev, "the same pole"),
+                );
+                continue;
+            }
+            ends.push((v, p.span));
+        }
+        for w in ends.windows(2) {
+            let (a, b) = (w[0].0, w[1].0);
+            let dup = self
+                .model
+                .bindings
+                .iter()
+                .find(|x| (x.a == a && x.b == b) || (x.a == b && x.b == a));
+            if let Some(prev) = dup {
+                let d = Diagnostic::new(
+                    Code::DuplicateConnection,
+                    w[1].1,
+                    format!(
+                        "`{}` and `{}` are already connected",
+                        self.model.var(a).name,
+                        self.model.var(b).name
+                    ),
+                )
+                .with_label(prev.span, "connected here");
+                self.diags.push(d);
+                continue;
+            }
+            self.model.bindings.push(Binding {
+                a,
+                b,
+                span: w[0].1.to(w[1].1),
+            });
+        }
+    }
+
+    /// Checks each group of connected variables: at most one state, one unit.
+    fn check_bindings(&mut self) {
+        let n = self.model.vars.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        let mut first_span: HashMap<u32, Span> = HashMap::new();
+        for b in &self.model.bindings {
+            let (ra, rb) = (find(&mut parent, b.a.0), find(&mut parent, b.b.0));
+            if ra != rb {
+                parent[rb as usize] = ra;
+            }
+            first_span.entry(b.a.0).or_insert(b.span);
+            first_span.entry(b.b.0).or_insert(b.span);
+        }
+        let mut groups: HashMap<u32, Vec<VarId>> = HashMap::new();
+        for b in &self.model.bindings {
+            for v in [b.a, b.b] {
+                let r = find(&mut parent, v.0);
+                let g = groups.entry(r).or_default();
+                if !g.contains(&v) {
+                    g.push(v);
+                }
+            }
+        }
+        let mut roots: Vec<u32> = groups.keys().copied().collect();
+        roots.sort_unstable();
+        for r in roots {
+            let g = &groups[&r];
+            let states: Vec<VarId> = g
+                .iter()
+                .copied()
+                .filter(|v| self.model.var(*v).kind == VarKind::State)
+                .collect();
+            if states.len() > 1 {
+                let (a, b) = (self.model.var(states[0]), self.model.var(states[1]));
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::ConflictingConnection,
+                        first_span[&states[1].0],
+                        format!("connections bind two states, `{}` and `{}`", a.name, b.name),
+                    )
+                    .with_label(first_span[&states[0].0], format!("`{}` is connected here", a.name))
+                    .with_note("each state is integrated on its own; connect a state to poles that read it"),
+                );
+            }
+            let mut unit_of: Option<(VarId, units::Dimension)> = None;
+            for &v in g {
+                let Some(u) = &self.model.var(v).unit else { continue };
+                let Ok(d) = units::dimension(u) else { continue };
+                match unit_of {
+                    None => unit_of = Some((v, d)),
+                    Some((w, dw)) if !units::same(dw, d) => {
+                        let (a, b) = (self.model.var(w), self.model.var(v));
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ConflictingConnection,
+                                first_span[&v.0],
+                                format!(
+                                    "`{}` [{}] is connected to `{}` [{}]",
+                                    b.name,
+                                    b.unit.as_deref().unwrap_or(""),
+                                    a.name,
+                                    a.unit.as_deref().unwrap_or("")
+                                ),
+                            )
+                            .with_primary_label("different units")
+                            .with_label(a.span, format!("`{}` declared here", a.name))
+                            .with_label(b.span, format!("`{}` declared here", b.name)),
+                        );
+                        break;
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+    }
+
+    fn process(&mut self, p: &ast::ProcessBlock) {
+        let mut seen: HashMap<&'static str, Span> = HashMap::new();
+        let mut st = StaticProcess::default();
+        let mut dy = DynamicProcess::default();
+        let mut iterate = IterSettings::default();
+        let dynamic = p.kind == ast::ProcessKind::Dynamic;
+        for item in &p.items {
+            let key = match &item.kind {
+                ProcessItemKind::Method(_) => Some("method"),
+                ProcessItemKind::Step(_) => Some("step"),
+                ProcessItemKind::Until(_) => Some("until"),
+                ProcessItemKind::Init(_) => Some("init"),
+                ProcessItemKind::Iterate(_) => Some("iterate"),
+                _ => None,
+            };
+            if let Some(key) = key {
+                if !dynamic && key != "iterate" {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::ProcessSetting,
+                            item.span,
+                            format!("`{key}` belongs in a `dynamic` process"),
+                        )
+                        .with_note("a static process computes steady states; it has no clock"),
+                    );
+                    continue;
+                }
+                if let Some(prev) = seen.insert(key, item.span) {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::ProcessSetting,
+                            item.span,
+                            format!("`{key}` given twice"),
+                        )
+                        .with_label(prev, "first given here"),
+                    );
+                    continue;
+                }
+            }
+            match &item.kind {
+                ProcessItemKind::Sweep { target, range } => {
+                    if dynamic {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                item.span,
+                                "`sweep` belongs in a `static` process",
+                            )
+                            .with_note("drive an input over time with `input x = source(...)`"),
+                        );
+                        continue;
+                    }
+                    let Some(v) = self.input_target(target, "sweep") else { continue };
+                    let values = match range {
+                        SweepRange::Points { from, to, points } => {
+                            let (a, b) = (self.number(from), self.number(to));
+                            let (Some(a), Some(b)) = (a, b) else { continue };
+                            if *points == 0 {
+                                self.diags.push(
+                                    Diagnostic::new(Code::ProcessSetting, item.span, "a sweep of 0 points")
+                                        .with_note("give at least one point"),
+                                );
+                                continue;
+                            }
+                            let n = *points as usize;
+                            (0..n)
+                                .map(|k| {
+                                    if n == 1 {
+                                        a
+                                    } else {
+                                        a + (b - a) * k as f64 / (n - 1) as f64
+                                    }
+                                })
+                                .collect()
+                        }
+                        SweepRange::List(items) => {
+                            let vals: Vec<Option<f64>> = items.iter().map(|e| self.number(e)).collect();
+                            if vals.is_empty() {
+                                self.diags.push(Diagnostic::new(
+                                    Code::ProcessSetting,
+                                    item.span,
+                                    "a sweep over an empty list",
+                                ));
+                                continue;
+                            }
+                            vals.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect()
+                        }
+                    };
+                    if let Some(prev) = st.sweeps.iter().find(|s| s.var == v) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                target.span,
+                                format!("`{}` is swept twice", target.dotted()),
+                            )
+                            .with_label(prev.span, "first sweep"),
+                        );
+                        continue;
+                    }
+                    st.sweeps.push(Sweep {
+                        var: v,
+                        values,
+                        span: item.span,
+                    });
+                }
+                ProcessItemKind::Iterate(settings) => {
+                    self.iterate(settings, &mut iterate);
+                }
+                ProcessItemKind::Record { vars, rate } => {
+                    let ids: Vec<VarId> = vars.iter().filter_map(|v| self.path(v)).collect();
+                    let rate = match rate {
+                        None => None,
+                        Some(ast::RecordRate::Each(n)) => Some(RecordRate::Each((*n).max(1))),
+                        Some(ast::RecordRate::Every(e)) => match self.positive(e, "recording interval") {
+                            Some(dt) => Some(RecordRate::Every(dt)),
+                            None => continue,
+                        },
+                    };
+                    if rate.is_some() && !dynamic {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                item.span,
+                                "a recording rate in a `static` process",
+                            )
+                            .with_note("a static process records every sweep point"),
+                        );
+                    }
+                    let rec = Record {
+                        vars: ids,
+                        rate,
+                        span: item.span,
+                    };
+                    if dynamic { dy.records.push(rec) } else { st.records.push(rec) }
+                }
+                ProcessItemKind::Plot { title, ys, x } => {
+                    let ys: Vec<VarId> = ys.iter().filter_map(|v| self.path(v)).collect();
+                    let axis = if x.dotted() == "time" {
+                        if !dynamic {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::ProcessSetting,
+                                    x.span,
+                                    "a plot against `time` in a `static` process",
+                                )
+                                .with_note("plot against a swept variable"),
+                            );
+                            continue;
+                        }
+                        PlotAxis::Time
+                    } else {
+                        match self.path(x) {
+                            Some(v) => PlotAxis::Var(v),
+                            None => continue,
+                        }
+                    };
+                    let plot = Plot {
+                        title: title.clone(),
+                        ys,
+                        x: axis,
+                        span: item.span,
+                    };
+                    if dynamic { dy.plots.push(plot) } else { st.plots.push(plot) }
+                }
+                ProcessItemKind::Method(m) => match Method::NAMES.iter().find(|(n, _)| *n == m.name) {
+                    Some((_, method)) => dy.method = *method,
+                    None => self.unknown_choice(m, "method", Method::NAMES.iter().map(|x| x.0)),
+                },
+                ProcessItemKind::Init(m) => match InitMode::NAMES.iter().find(|(n, _)| *n == m.name) {
+                    Some((_, init)) => dy.init = *init,
+                    None => self.unknown_choice(m, "initial state", InitMode::NAMES.iter().map(|x| x.0)),
+                },
+                ProcessItemKind::Step(e) => dy.step = self.positive(e, "step"),
+                ProcessItemKind::Until(e) => {
+                    if let Some(t) = self.positive(e, "end time") {
+                        dy.until = t;
+                    }
+                }
+                ProcessItemKind::Input {
+                    target,
+                    source,
+                    args,
+                } => {
+                    let Some(v) = self.input_target(target, "input source") else { continue };
+                    let Some(src) = self.source(source, args, item.span) else { continue };
+                    let list = if dynamic { &mut dy.inputs } else { &mut st.inputs };
+                    if let Some(prev) = list.iter().find(|s| s.var == v) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                target.span,
+                                format!("`{}` is driven twice", target.dotted()),
+                            )
+                            .with_label(prev.span, "first source"),
+                        );
+                        continue;
+                    }
+                    list.push(InputSource {
+                        var: v,
+                        source: src,
+                        span: item.span,
+                    });
+                }
+            }
+        }
+        if dynamic {
+            dy.iterate = iterate;
+            self.model.dynamic_process = Some(dy);
+        } else {
+            st.iterate = iterate;
+            if let Some(s) = st.sweeps.iter().find(|s| st.inputs.iter().any(|i| i.var == s.var)) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::ProcessSetting,
+                        s.span,
+                        "a variable both swept and driven by a source",
+                    ),
+                );
+            }
+            self.model.static_process = Some(st);
+        }
+    }
+
+    fn unknown_choice<'n>(&mut self, m: &ast::Ident, what: &str, names: impl Iterator<Item = &'n str>) {
+        let names: Vec<&str> = names.collect();
+        self.diags.push(
+            Diagnostic::new(Code::ProcessSetting, m.span, format!("unknown {what} `{}`", m.name))
+                .with_note(format!("choose one of: {}", names.join(", "))),
+        );
+    }
+
+    /// A sweep or source target: a parameter or input.
+    fn input_target(&mut self, p: &ast::Path, what: &str) -> Option<VarId> {
+        let v = self.path(p)?;
+        let var = self.model.var(v);
+        if matches!(var.kind, VarKind::Param | VarKind::Input) {
+            Some(v)
+        } else {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::SweepTarget,
+                    p.span,
+                    format!("a {what} over `{}`, which is a {}", var.name, var.kind.keyword()),
+                )
+                .with_primary_label("not a parameter or input")
+                .with_label(var.span, "declared here")
+                .with_note("only parameters and inputs are known from outside; the rest is computed"),
+            );
+            None
+        }
+    }
+
+    fn number(&mut self, e: &ast::Expr) -> Option<f64> {
+        let mut lw = Lowerer { diags: self.diags };
+        lw.constant(e)
+    }
+
+    fn positive(&mut self, e: &ast::Expr, what: &str) -> Option<f64> {
+        let v = self.number(e)?;
+        if v > 0.0 && v.is_finite() {
+            Some(v)
+        } else {
+            self.diags.push(
+                Diagnostic::new(Code::ProcessSetting, e.span, format!("the {what} must be positive"))
+                    .with_primary_label(format!("this is {v}")),
+            );
+            None
+        }
+    }
+
+    fn iterate(&mut self, settings: &[ast::IterSetting], out: &mut IterSettings) {
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        for s in settings {
+            let key = s.kind.keyword();
+            if let Some(prev) = seen.insert(key, s.span) {
+                self.diags.push(
+                    Diagnostic::new(Code::ProcessSetting, s.span, format!("`{key}` given twice"))
+                        .with_label(prev, "first given here"),
+                );
+                continue;
+            }
+            match &s.kind {
+                ast::IterSettingKind::Max(n) => {
+                    if *n == 0 {
+                        self.diags.push(Diagnostic::new(
+                            Code::ProcessSetting,
+                            s.span,
+                            "at least one iteration is needed",
+                        ));
+                    }
+                    out.max_iter = *n;
+                }
+                ast::IterSettingKind::Adjust(e) => {
+                    if let Some(v) = self.number(e) {
+                        if v > 0.0 && v <= 1.0 {
+                            out.adjust = v;
+                        } else {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::ProcessSetting,
+                                    e.span,
+                                    "the adjusting factor must be in (0, 1]",
+                                )
+                                .with_primary_label(format!("this is {v}")),
+                            );
+                        }
+                    }
+                }
+                ast::IterSettingKind::Abs(e) => {
+                    if let Some(v) = self.positive(e, "absolute error") {
+                        out.abs_tol = v;
+                    }
+                }
+                ast::IterSettingKind::Rel(e) => {
+                    if let Some(v) = self.positive(e, "relative error") {
+                        out.rel_tol = v;
+                    }
+                }
+                ast::IterSettingKind::Method(m) => match m.name.as_str() {
+                    "fixed" => out.method = LoopMethod::Fixed,
+                    "newton" => out.method = LoopMethod::Newton,
+                    _ => self.unknown_choice(m, "loop method", ["fixed", "newton"].into_iter()),
+                },
+            }
+        }
+    }
+
+    fn source(&mut self, name: &ast::Ident, args: &[ast::NamedArg], span: Span) -> Option<Source> {
+        let Some((_, params)) = SOURCES.iter().find(|(n, _)| *n == name.name) else {
+            let names: Vec<String> = SOURCES.iter().map(|s| s.0.to_string()).collect();
+            let mut d = Diagnostic::new(
+                Code::UnknownSource,
+                name.span,
+                format!("unknown source `{}`", name.name),
+            )
+            .with_note(format!("sources: {}", names.join(", ")));
+            if let Some(note) = did_you_mean(&name.name, &names) {
+                d = d.with_note(note);
+            }
+            self.diags.push(d);
+            return None;
+        };
+        let mut vals: HashMap<&str, f64> = HashMap::new();
+        let mut lists: HashMap<&str, Vec<f64>> = HashMap::new();
+        let mut ok = true;
+        for a in args {
+            let Some((pname, _)) = params.iter().find(|(p, _)| *p == a.name.name) else {
+                let names: Vec<&str> = params.iter().map(|p| p.0).collect();
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::WrongArguments,
+                        a.name.span,
+                        format!("`{}` has no argument `{}`", name.name, a.name.name),
+                    )
+                    .with_note(format!("`{}` takes: {}", name.name, names.join(", "))),
+                );
+                ok = false;
+                continue;
+            };
+            if vals.contains_key(pname) || lists.contains_key(pname) {
+                self.diags.push(Diagnostic::new(
+                    Code::WrongArguments,
+                    a.span,
+                    format!("`{}` given twice", a.name.name),
+                ));
+                ok = false;
+                continue;
+            }
+            if name.name == "table" {
+                let mut lw = Lowerer { diags: self.diags };
+                if let Expr::List(l) = lw.list(&a.value) {
+                    lists.insert(pname, l);
+                }
+            } else if let Some(v) = self.number(&a.value) {
+                vals.insert(pname, v);
+            } else {
+                ok = false;
+            }
+        }
+        for (p, default) in params.iter() {
+            if default.is_none() && !vals.contains_key(p) && !lists.contains_key(p) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::WrongArguments,
+                        span,
+                        format!("`{}` needs the argument `{p}`", name.name),
+                    )
+                    .with_primary_label("missing argument"),
+                );
+                ok = false;
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let g = |p: &str| {
+            vals.get(p)
+                .copied()
+                .or_else(|| params.iter().find(|x| x.0 == p).and_then(|x| x.1))
+                .unwrap_or(f64::NAN)
+        };
+        Some(match name.name.as_str() {
+            "const" => Source::Const { value: g("value") },
+            "step" => Source::Step {
+                before: g("before"),
+                after: g("after"),
+                at: g("at"),
+                rise: g("rise"),
+            },
+            "ramp" => Source::Ramp {
+                offset: g("offset"),
+                slope: g("slope"),
+                at: g("at"),
+            },
+            "pulse" => Source::Pulse {
+                base: g("base"),
+                height: g("height"),
+                at: g("at"),
+                rise: g("rise"),
+                hold: g("hold"),
+                fall: g("fall"),
+            },
+            "sine" => Source::Sine {
+                offset: g("offset"),
+                amplitude: g("amplitude"),
+                freq: g("freq"),
+                phase: g("phase"),
+            },
+            _ => {
+                let t = lists.remove("t").unwrap_or_default();
+                let y = lists.remove("y").unwrap_or_default();
+                if t.len() != y.len() || t.is_empty() || t.windows(2).any(|w| w[1] <= w[0]) {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::ListMisuse,
+                            span,
+                            "a table needs columns `t` and `y` of one length, with `t` increasing",
+                        ),
+                    );
+                    return None;
+                }
+                Source::Table { t, y }
+            }
+        })
+    }
+}
+
+use multipole_syntax::ast::SweepRange;

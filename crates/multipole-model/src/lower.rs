@@ -1,0 +1,570 @@
+//! Lowering of syntax-tree expressions and relation blocks to flat expressions over variable ids,
+//! with the name, function and argument checks.
+
+use std::collections::HashMap;
+
+use multipole_syntax::ast::{self, ExprKind, StmtKind, UnaryOp};
+use multipole_syntax::{Code, Diagnostic, Span};
+
+use crate::builtins::{self, Builtin};
+use crate::flat::{Expr, Stmt, VarId};
+
+/// What a name in an expression may refer to.
+pub(crate) trait Names {
+    /// The variable with this name, or an error message why it may not be used here.
+    fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>>;
+    /// Names that exist, for "did you mean" notes.
+    fn candidates(&self) -> Vec<String>;
+}
+
+pub(crate) struct Lowerer<'a> {
+    pub diags: &'a mut Vec<Diagnostic>,
+}
+
+/// A close name from `candidates`, for a note.
+pub(crate) fn did_you_mean(name: &str, candidates: &[String]) -> Option<String> {
+    let mut best: Option<(usize, &String)> = None;
+    for c in candidates {
+        let d = edit_distance(name, c);
+        if d <= (name.len().max(2) / 3).max(1) && best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|(_, c)| format!("did you mean `{c}`?"))
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let cost = usize::from(ca != *cb);
+            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+impl Lowerer<'_> {
+    fn error(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    /// Lowers an expression; `locals` are the names of a relation block in scope.
+    pub fn expr(&mut self, e: &ast::Expr, names: &dyn Names, locals: &Scopes) -> Expr {
+        match &e.kind {
+            ExprKind::Number { value, .. } => Expr::Num(*value),
+            ExprKind::Bool(b) => Expr::Num(if *b { 1.0 } else { 0.0 }),
+            ExprKind::Path(p) => self.name(p, names, locals),
+            ExprKind::Unary { op, operand } => {
+                Expr::Unary(*op, Box::new(self.expr(operand, names, locals)))
+            }
+            ExprKind::Binary { op, lhs, rhs } => Expr::Binary(
+                *op,
+                Box::new(self.expr(lhs, names, locals)),
+                Box::new(self.expr(rhs, names, locals)),
+            ),
+            ExprKind::If {
+                cond,
+                then,
+                otherwise,
+            } => Expr::If(
+                Box::new(self.expr(cond, names, locals)),
+                Box::new(self.expr(then, names, locals)),
+                Box::new(self.expr(otherwise, names, locals)),
+            ),
+            ExprKind::List(_) => {
+                self.error(
+                    Diagnostic::new(Code::ListMisuse, e.span, "a list where a number is expected")
+                        .with_primary_label("lists are only table columns of `interp`"),
+                );
+                Expr::Num(f64::NAN)
+            }
+            ExprKind::Call { func, args } => self.call(e.span, func, args, names, locals),
+        }
+    }
+
+    fn name(&mut self, p: &ast::Path, names: &dyn Names, locals: &Scopes) -> Expr {
+        if p.segments.len() != 1 {
+            self.error(
+                Diagnostic::new(
+                    Code::UnknownName,
+                    p.span,
+                    format!("dotted name `{}` in a class", p.dotted()),
+                )
+                .with_primary_label("a class reaches other components only through its poles")
+                .with_note("connect a pole in the scheme instead"),
+            );
+            return Expr::Num(f64::NAN);
+        }
+        let name = &p.segments[0].name;
+        if let Some(l) = locals.get(name) {
+            return Expr::Local(l);
+        }
+        match names.var(name) {
+            Some(Ok(v)) => return Expr::Var(v),
+            Some(Err((code, why))) => {
+                self.error(
+                    Diagnostic::new(code, p.span, format!("`{name}` cannot be used here"))
+                        .with_primary_label(why),
+                );
+                return Expr::Num(f64::NAN);
+            }
+            None => {}
+        }
+        if let Some(c) = builtins::constant(name) {
+            return Expr::Num(c);
+        }
+        let mut d = Diagnostic::new(Code::UnknownName, p.span, format!("unknown name `{name}`"))
+            .with_primary_label("not a member, local or constant");
+        let mut cands = names.candidates();
+        cands.extend(locals.names());
+        if let Some(note) = did_you_mean(name, &cands) {
+            d = d.with_note(note);
+        }
+        self.error(d);
+        Expr::Num(f64::NAN)
+    }
+
+    fn call(
+        &mut self,
+        span: Span,
+        func: &ast::Ident,
+        args: &[ast::Expr],
+        names: &dyn Names,
+        locals: &Scopes,
+    ) -> Expr {
+        let Some(b) = Builtin::from_name(&func.name) else {
+            let all: Vec<String> = Builtin::ALL.iter().map(|b| b.name().to_string()).collect();
+            let mut d = Diagnostic::new(
+                Code::UnknownFunction,
+                func.span,
+                format!("unknown function `{}`", func.name),
+            )
+            .with_primary_label("not a built-in function");
+            if let Some(note) = did_you_mean(&func.name, &all) {
+                d = d.with_note(note);
+            }
+            self.error(d);
+            return Expr::Num(f64::NAN);
+        };
+        if args.len() != b.arity() {
+            self.error(
+                Diagnostic::new(
+                    Code::WrongArguments,
+                    span,
+                    format!(
+                        "`{}` takes {} argument{}, {} given",
+                        b.name(),
+                        b.arity(),
+                        if b.arity() == 1 { "" } else { "s" },
+                        args.len()
+                    ),
+                )
+                .with_note(format!("{}: {}", b.name(), b.doc())),
+            );
+            return Expr::Num(f64::NAN);
+        }
+        let mut lowered = Vec::with_capacity(args.len());
+        for (i, a) in args.iter().enumerate() {
+            if b.list_argument(i) {
+                lowered.push(self.list(a));
+            } else {
+                lowered.push(self.expr(a, names, locals));
+            }
+        }
+        if b == Builtin::Interp {
+            if let (Expr::List(xs), Expr::List(ys)) = (&lowered[1], &lowered[2]) {
+                if xs.len() != ys.len() || xs.is_empty() {
+                    self.error(
+                        Diagnostic::new(
+                            Code::ListMisuse,
+                            args[2].span,
+                            format!(
+                                "table columns of different lengths ({} and {})",
+                                xs.len(),
+                                ys.len()
+                            ),
+                        )
+                        .with_label(args[1].span, "the x column"),
+                    );
+                } else if xs.windows(2).any(|w| w[1] <= w[0]) {
+                    self.error(
+                        Diagnostic::new(
+                            Code::ListMisuse,
+                            args[1].span,
+                            "the x column of a table must increase",
+                        )
+                        .with_primary_label("not strictly increasing"),
+                    );
+                }
+            }
+        }
+        Expr::Call(b, lowered)
+    }
+
+    /// A constant list, such as a table column.
+    pub fn list(&mut self, e: &ast::Expr) -> Expr {
+        let ExprKind::List(items) = &e.kind else {
+            self.error(
+                Diagnostic::new(Code::ListMisuse, e.span, "a list `[...]` is expected here")
+                    .with_primary_label("a table column"),
+            );
+            return Expr::List(vec![]);
+        };
+        let mut values = Vec::with_capacity(items.len());
+        for item in items {
+            match self.constant(item) {
+                Some(v) => values.push(v),
+                None => values.push(f64::NAN),
+            }
+        }
+        Expr::List(values)
+    }
+
+    /// Evaluates a constant expression (numbers, constants, functions; no variables).
+    pub fn constant(&mut self, e: &ast::Expr) -> Option<f64> {
+        let lowered = self.expr(e, &NoNames, &Scopes::default());
+        let mut ok = true;
+        lowered.visit_vars(&mut |_| ok = false);
+        let v = eval(&lowered, &|_| f64::NAN, &[]);
+        ok.then_some(v)
+    }
+
+    /// Lowers a relation block. `outputs` take locals `0..outputs.len()`; the inputs are
+    /// variables.
+    pub fn rel_body(
+        &mut self,
+        body: &ast::Block,
+        names: &dyn Names,
+        outputs: &[(String, Span)],
+        inputs: &HashMap<String, VarId>,
+    ) -> (Vec<Stmt>, u32) {
+        let mut rel = RelCx {
+            outputs: outputs.iter().map(|o| o.0.clone()).collect(),
+            inputs,
+            next_local: outputs.len() as u32,
+            in_repeat: 0,
+        };
+        let mut scopes = Scopes::default();
+        scopes.push();
+        for (i, (name, _)) in outputs.iter().enumerate() {
+            scopes.define_hidden(name, i as u32);
+        }
+        let mut assigned = vec![false; outputs.len()];
+        let stmts = self.block(&body.stmts, names, &mut scopes, &mut rel, &mut assigned);
+        for (i, (name, span)) in outputs.iter().enumerate() {
+            if !assigned[i] {
+                self.error(
+                    Diagnostic::new(
+                        Code::RelOutputUnassigned,
+                        *span,
+                        format!("output `{name}` is not assigned on every path"),
+                    )
+                    .with_label(body.span, "in this block")
+                    .with_note("assign it in every branch of every `if`, and outside `repeat`"),
+                );
+            }
+        }
+        (stmts, rel.next_local)
+    }
+
+    fn block(
+        &mut self,
+        stmts: &[ast::Stmt],
+        names: &dyn Names,
+        scopes: &mut Scopes,
+        rel: &mut RelCx<'_>,
+        assigned: &mut [bool],
+    ) -> Vec<Stmt> {
+        let mut out = Vec::with_capacity(stmts.len());
+        for s in stmts {
+            match &s.kind {
+                StmtKind::Let { name, value } => {
+                    let v = self.rel_expr(value, names, scopes, rel, assigned);
+                    if rel.outputs.contains(&name.name) || rel.inputs.contains_key(&name.name) {
+                        self.error(
+                            Diagnostic::new(
+                                Code::RelScope,
+                                name.span,
+                                format!("`let {}` hides an input or output of the relation", name.name),
+                            )
+                            .with_primary_label("choose another name"),
+                        );
+                    }
+                    let local = rel.next_local;
+                    rel.next_local += 1;
+                    scopes.define(&name.name, local);
+                    out.push(Stmt::Set(local, v));
+                }
+                StmtKind::Assign { name, value } => {
+                    let v = self.rel_expr(value, names, scopes, rel, assigned);
+                    if let Some(i) = rel.outputs.iter().position(|o| *o == name.name) {
+                        assigned[i] = true;
+                        out.push(Stmt::Set(i as u32, v));
+                    } else if let Some(l) = scopes.get(&name.name) {
+                        out.push(Stmt::Set(l, v));
+                    } else {
+                        let mut d = Diagnostic::new(
+                            Code::RelScope,
+                            name.span,
+                            format!("`{}` is not an output or a `let` of this relation", name.name),
+                        )
+                        .with_primary_label("cannot assign here");
+                        if rel.inputs.contains_key(&name.name) {
+                            d = d.with_note("inputs of a relation are read-only");
+                        } else {
+                            d = d.with_note("list it among the outputs: `rel (.., name) from (..)`");
+                        }
+                        self.error(d);
+                    }
+                }
+                StmtKind::If {
+                    cond,
+                    then,
+                    otherwise,
+                } => {
+                    let c = self.rel_expr(cond, names, scopes, rel, assigned);
+                    let mut a_then = assigned.to_vec();
+                    scopes.push();
+                    let t = self.block(&then.stmts, names, scopes, rel, &mut a_then);
+                    scopes.pop();
+                    let mut a_else = assigned.to_vec();
+                    scopes.push();
+                    let e = match otherwise.as_deref() {
+                        None => vec![],
+                        Some(ast::Else::Block(b)) => {
+                            self.block(&b.stmts, names, scopes, rel, &mut a_else)
+                        }
+                        Some(ast::Else::If(s)) => {
+                            self.block(std::slice::from_ref(s), names, scopes, rel, &mut a_else)
+                        }
+                    };
+                    scopes.pop();
+                    for i in 0..assigned.len() {
+                        assigned[i] = a_then[i] && a_else[i];
+                    }
+                    out.push(Stmt::If(c, t, e));
+                }
+                StmtKind::Repeat { count, body } => {
+                    // Assignments inside a loop are not definite: `break` may leave it early.
+                    let mut inner = assigned.to_vec();
+                    scopes.push();
+                    rel.in_repeat += 1;
+                    let b = self.block(&body.stmts, names, scopes, rel, &mut inner);
+                    rel.in_repeat -= 1;
+                    scopes.pop();
+                    out.push(Stmt::Repeat(*count, b));
+                }
+                StmtKind::Break => {
+                    if rel.in_repeat == 0 {
+                        self.error(
+                            Diagnostic::new(Code::BreakOutsideRepeat, s.span, "`break` outside `repeat`")
+                                .with_primary_label("nothing to leave"),
+                        );
+                    }
+                    out.push(Stmt::Break);
+                }
+            }
+        }
+        out
+    }
+
+    fn rel_expr(
+        &mut self,
+        e: &ast::Expr,
+        names: &dyn Names,
+        scopes: &Scopes,
+        rel: &RelCx<'_>,
+        assigned: &[bool],
+    ) -> Expr {
+        let view = RelNames { rel, names };
+        let lowered = self.expr(e, &view, scopes);
+        // Outputs read before they are surely assigned.
+        let mut bad = Vec::new();
+        visit_locals(&lowered, &mut |l| {
+            let i = l as usize;
+            if i < assigned.len() && !assigned[i] {
+                bad.push(i);
+            }
+        });
+        bad.sort_unstable();
+        bad.dedup();
+        for i in bad {
+            self.error(
+                Diagnostic::new(
+                    Code::RelScope,
+                    e.span,
+                    format!("output `{}` is read before it is assigned", rel.outputs[i]),
+                )
+                .with_primary_label("in this expression"),
+            );
+        }
+        lowered
+    }
+}
+
+struct RelCx<'a> {
+    outputs: Vec<String>,
+    inputs: &'a HashMap<String, VarId>,
+    next_local: u32,
+    in_repeat: u32,
+}
+
+/// Inside a relation block only its inputs are visible as variables.
+struct RelNames<'a, 'b> {
+    rel: &'a RelCx<'b>,
+    names: &'a dyn Names,
+}
+
+impl Names for RelNames<'_, '_> {
+    fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
+        if let Some(v) = self.rel.inputs.get(name) {
+            return Some(Ok(*v));
+        }
+        match self.names.var(name) {
+            Some(_) => Some(Err((
+                Code::RelScope,
+                format!("`{name}` is a member of the class but not an input of this relation"),
+            ))),
+            None => None,
+        }
+    }
+
+    fn candidates(&self) -> Vec<String> {
+        self.rel.inputs.keys().cloned().collect()
+    }
+}
+
+/// No variables at all: constant expressions.
+pub(crate) struct NoNames;
+
+impl Names for NoNames {
+    fn var(&self, _: &str) -> Option<Result<VarId, (Code, String)>> {
+        None
+    }
+    fn candidates(&self) -> Vec<String> {
+        vec![]
+    }
+}
+
+/// Nested scopes of a relation block's locals.
+#[derive(Default)]
+pub(crate) struct Scopes {
+    frames: Vec<Vec<(String, u32, bool)>>,
+}
+
+impl Scopes {
+    fn push(&mut self) {
+        self.frames.push(Vec::new());
+    }
+    fn pop(&mut self) {
+        self.frames.pop();
+    }
+    fn define(&mut self, name: &str, local: u32) {
+        if let Some(f) = self.frames.last_mut() {
+            f.push((name.to_string(), local, true));
+        }
+    }
+    /// An output's local: reachable by name, but not listed as a `let`.
+    fn define_hidden(&mut self, name: &str, local: u32) {
+        if let Some(f) = self.frames.last_mut() {
+            f.push((name.to_string(), local, false));
+        }
+    }
+    fn get(&self, name: &str) -> Option<u32> {
+        self.frames
+            .iter()
+            .rev()
+            .flat_map(|f| f.iter().rev())
+            .find(|(n, _, _)| n == name)
+            .map(|(_, l, _)| *l)
+    }
+    fn names(&self) -> Vec<String> {
+        self.frames
+            .iter()
+            .flatten()
+            .filter(|(_, _, listed)| *listed)
+            .map(|(n, _, _)| n.clone())
+            .collect()
+    }
+}
+
+fn visit_locals(e: &Expr, f: &mut impl FnMut(u32)) {
+    match e {
+        Expr::Local(l) => f(*l),
+        Expr::Num(_) | Expr::Var(_) | Expr::List(_) => {}
+        Expr::Unary(_, a) => visit_locals(a, f),
+        Expr::Binary(_, a, b) => {
+            visit_locals(a, f);
+            visit_locals(b, f);
+        }
+        Expr::Call(_, args) => args.iter().for_each(|a| visit_locals(a, f)),
+        Expr::If(c, a, b) => {
+            visit_locals(c, f);
+            visit_locals(a, f);
+            visit_locals(b, f);
+        }
+    }
+}
+
+/// Evaluates an expression with variable values from `var` and locals from `locals`.
+/// This is the reference semantics of expressions; booleans are 1 and 0.
+pub fn eval(e: &Expr, var: &dyn Fn(VarId) -> f64, locals: &[f64]) -> f64 {
+    use multipole_syntax::ast::BinaryOp as B;
+    let b = |x: bool| if x { 1.0 } else { 0.0 };
+    match e {
+        Expr::Num(x) => *x,
+        Expr::Var(v) => var(*v),
+        Expr::Local(l) => locals.get(*l as usize).copied().unwrap_or(f64::NAN),
+        Expr::List(_) => f64::NAN,
+        Expr::Unary(op, a) => {
+            let x = eval(a, var, locals);
+            match op {
+                UnaryOp::Neg => -x,
+                UnaryOp::Not => b(x == 0.0),
+            }
+        }
+        Expr::Binary(op, l, r) => {
+            let x = eval(l, var, locals);
+            let y = eval(r, var, locals);
+            match op {
+                B::Or => b(x != 0.0 || y != 0.0),
+                B::And => b(x != 0.0 && y != 0.0),
+                B::Eq => b(x == y),
+                B::Ne => b(x != y),
+                B::Lt => b(x < y),
+                B::Le => b(x <= y),
+                B::Gt => b(x > y),
+                B::Ge => b(x >= y),
+                B::Add => x + y,
+                B::Sub => x - y,
+                B::Mul => x * y,
+                B::Div => x / y,
+                B::Pow => x.powf(y),
+            }
+        }
+        Expr::If(c, t, o) => {
+            if eval(c, var, locals) != 0.0 {
+                eval(t, var, locals)
+            } else {
+                eval(o, var, locals)
+            }
+        }
+        Expr::Call(f, args) => {
+            if *f == Builtin::Interp {
+                if let [x, Expr::List(xs), Expr::List(ys)] = args.as_slice() {
+                    return builtins::interp(eval(x, var, locals), xs, ys);
+                }
+                return f64::NAN;
+            }
+            let mut vals = [0.0; 3];
+            for (slot, a) in vals.iter_mut().zip(args) {
+                *slot = eval(a, var, locals);
+            }
+            f.eval(&vals[..args.len().min(3)])
+        }
+    }
+}
