@@ -1,1 +1,175 @@
-fn main() {}
+//! The `multipole` command: the only part of the project that reads files, renders diagnostics
+//! and prints.
+//!
+//! Exit codes: 0 success, 1 user error (including every diagnostic of severity error), 2 internal
+//! error.
+
+mod load;
+mod render;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use multipole_model::{FlatModel, Library, flat_text, flatten};
+
+#[derive(Parser)]
+#[command(name = "multipole", version, about = "A declarative model compiler for multi-pole models")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct LibArgs {
+    /// A folder of library `.spec` files (searched recursively); may be repeated.
+    #[arg(long = "lib", value_name = "DIR")]
+    lib: Vec<PathBuf>,
+    /// Do not look for `specs/lib` in the folders above the given files.
+    #[arg(long)]
+    no_default_lib: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check spec files: parse them, build the class table and flatten every scheme.
+    Check {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        #[command(flatten)]
+        lib: LibArgs,
+    },
+    /// Print the flattened model of a scheme.
+    Flat {
+        /// The file that holds the scheme.
+        file: PathBuf,
+        /// The scheme, when the file has more than one.
+        #[arg(long)]
+        scheme: Option<String>,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+        #[command(flatten)]
+        lib: LibArgs,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Format {
+    Text,
+    Ron,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(code) => code,
+        Err(_) => {
+            eprintln!("internal error: multipole failed; please report it with the input that caused it");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> ExitCode {
+    match cli.command {
+        Command::Check { files, lib } => check(&files, &lib),
+        Command::Flat {
+            file,
+            scheme,
+            format,
+            lib,
+        } => flat(&file, scheme.as_deref(), format, &lib),
+    }
+}
+
+/// Loads the files and the library, builds the class table; renders what was found.
+fn load(files: &[PathBuf], lib: &LibArgs) -> Result<(load::Sources, Library, bool), ExitCode> {
+    let mut sources = load::Sources::default();
+    let roots = load::library_roots(files, &lib.lib, lib.no_default_lib);
+    let (parsed, mut diags) = match sources.load(files, &roots) {
+        Ok(x) => x,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            return Err(ExitCode::from(1));
+        }
+    };
+    let (library, more) = Library::new(parsed);
+    diags.extend(more);
+    let errors = render::emit(&sources, &diags);
+    Ok((sources, library, errors))
+}
+
+fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
+    let (sources, library, mut errors) = match load(files, lib) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let mut schemes = 0;
+    for id in sources.given() {
+        for s in library.schemes_in(id) {
+            schemes += 1;
+            let (_, diags) = flatten(&library, &s);
+            errors |= render::emit(&sources, &diags);
+        }
+    }
+    if errors {
+        return ExitCode::from(1);
+    }
+    println!(
+        "ok: {} file(s), {} class(es) in view, {schemes} scheme(s) flattened",
+        files.len(),
+        library.classes().len()
+    );
+    ExitCode::SUCCESS
+}
+
+fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> ExitCode {
+    let (sources, library, errors) = match load(std::slice::from_ref(file), lib) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if errors {
+        return ExitCode::from(1);
+    }
+    let Some(model) = flatten_one(&sources, &library, scheme) else {
+        return ExitCode::from(1);
+    };
+    match format {
+        Format::Text => print!("{}", flat_text(&model)),
+        Format::Ron => match ron::ser::to_string_pretty(&model, ron::ser::PrettyConfig::default()) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("internal error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+    }
+    ExitCode::SUCCESS
+}
+
+/// Flattens the scheme asked for, or the only scheme of the given file.
+fn flatten_one(sources: &load::Sources, library: &Library, scheme: Option<&str>) -> Option<FlatModel> {
+    let in_file: Vec<String> = sources.given().flat_map(|id| library.schemes_in(id)).collect();
+    let name = match scheme {
+        Some(s) => s.to_string(),
+        None => match in_file.as_slice() {
+            [one] => one.clone(),
+            [] => {
+                eprintln!("error: the file declares no scheme");
+                return None;
+            }
+            many => {
+                eprintln!(
+                    "error: the file declares {} schemes; choose one with --scheme: {}",
+                    many.len(),
+                    many.join(", ")
+                );
+                return None;
+            }
+        },
+    };
+    let (model, diags) = flatten(library, &name);
+    render::emit(sources, &diags);
+    model
+}

@@ -25,7 +25,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             .collect();
         let mut d = Diagnostic::new(
             Code::UnknownScheme,
-            Span::default(),
+            Span::NONE,
             format!("no scheme `{scheme}`"),
         );
         d = d.with_note(if names.is_empty() {
@@ -230,6 +230,9 @@ impl<'a> Flattener<'a> {
                 Some(o)
             } else if tv.kind == VarKind::Mode {
                 Some(if tv.initial_mode { 1.0 } else { 0.0 })
+            } else if tv.kind == VarKind::State && tv.value.is_none() {
+                // A state starts at 0 unless its declaration or the instance says otherwise.
+                Some(0.0)
             } else {
                 tv.value
                     .as_ref()
@@ -628,10 +631,14 @@ impl<'a> Flattener<'a> {
                         SweepRange::Points { from, to, points } => {
                             let (a, b) = (self.number(from), self.number(to));
                             let (Some(a), Some(b)) = (a, b) else { continue };
-                            if *points == 0 {
+                            if *points == 0 || *points > MAX_SWEEP_POINTS {
                                 self.diags.push(
-                                    Diagnostic::new(Code::ProcessSetting, item.span, "a sweep of 0 points")
-                                        .with_note("give at least one point"),
+                                    Diagnostic::new(
+                                        Code::ProcessSetting,
+                                        item.span,
+                                        format!("a sweep of {points} points"),
+                                    )
+                                    .with_note(format!("give from 1 to {MAX_SWEEP_POINTS} points")),
                                 );
                                 continue;
                             }
@@ -1019,3 +1026,6 @@ impl<'a> Flattener<'a> {
 }
 
 use multipole_syntax::ast::SweepRange;
+
+/// The most points one sweep may have (ten million values are 80 MB).
+const MAX_SWEEP_POINTS: u32 = 10_000_000;

@@ -31,6 +31,8 @@ static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
 /// Parses one file. Returns the tree when the text follows the grammar, and the diagnostics found.
 /// Never panics, whatever the input.
 pub fn parse_file(file: FileId, src: &str) -> (Option<SourceFile>, Vec<Diagnostic>) {
+    // Error detail makes pest keep the literal tokens it tried (`;`, `=`), not only rule names.
+    pest::set_error_detail(true);
     match SpecParser::parse(Rule::file, src) {
         Ok(mut pairs) => {
             let mut cx = Cx {
@@ -61,26 +63,44 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
         start + rest.chars().next().map_or(0, char::len_utf8)
     };
     let found = describe_found(&src[start.min(src.len())..]);
-    let message = match &err.variant {
-        ErrorVariant::ParsingError {
-            positives,
-            negatives,
-        } => {
-            let mut expected: Vec<&str> = positives.iter().filter_map(|r| rule_name(*r)).collect();
-            expected.sort_unstable();
-            expected.dedup();
-            if expected.is_empty() && !negatives.is_empty() {
-                format!("unexpected {found}")
-            } else if expected.is_empty() {
-                format!("unexpected {found}")
-            } else {
-                format!("expected {}, found {found}", join_or(&expected))
+    let mut expected: Vec<String> = Vec::new();
+    if let ErrorVariant::ParsingError { positives, .. } = &err.variant {
+        expected.extend(positives.iter().filter_map(|r| rule_name(*r)).map(str::to_string));
+    }
+    if let Some(attempts) = err.parse_attempts() {
+        for t in attempts.expected_tokens() {
+            // Punctuation only: keywords are covered by the rule names, ranges are not helpful.
+            let token = t.to_string();
+            if !token.is_empty()
+                && !token.contains("..")
+                && !["/*", "//", "///", "_", ".", "%", "\"", "\\"].contains(&token.as_str())
+                && !token.chars().any(|c| c.is_alphanumeric() || c.is_whitespace())
+            {
+                expected.push(format!("`{token}`"));
             }
         }
+    }
+    expected.sort_unstable();
+    expected.dedup();
+    let message = match &err.variant {
         ErrorVariant::CustomError { message } => message.clone(),
+        ErrorVariant::ParsingError { .. } if expected.is_empty() => format!("unexpected {found}"),
+        ErrorVariant::ParsingError { .. } => {
+            let list: Vec<&str> = expected.iter().map(String::as_str).collect();
+            format!("expected {}, found {found}", join_or(&list))
+        }
     };
-    Diagnostic::new(Code::Syntax, Span::new(file, start, end), message)
-        .with_primary_label("here")
+    // When the offending token starts a new line, the mistake is usually at the end of the line
+    // before (a missing `;`): point there, and at the token too.
+    let before = &src[..start.min(src.len())];
+    let trimmed = before.trim_end();
+    if before[trimmed.len()..].contains('\n') && !trimmed.is_empty() {
+        let at = trimmed.len();
+        return Diagnostic::new(Code::Syntax, Span::new(file, at, at), message)
+            .with_primary_label("expected here")
+            .with_label(Span::new(file, start, end), format!("found {found}"));
+    }
+    Diagnostic::new(Code::Syntax, Span::new(file, start, end), message).with_primary_label("here")
 }
 
 fn describe_found(rest: &str) -> String {
@@ -193,7 +213,6 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         | Rule::mul
         | Rule::div
         | Rule::pow => "an operator",
-        Rule::unit_op => "`*` or `/`",
         Rule::neg | Rule::not | Rule::call => return None,
         Rule::doc | Rule::docs => "a doc comment",
         _ => return None,
@@ -284,7 +303,8 @@ impl Cx {
                     Diagnostic::new(Code::BadNumber, span, "integer too large")
                         .with_primary_label(format!("at most {}", u32::MAX)),
                 );
-                0
+                // 1 is harmless wherever a count is used, so no second error follows.
+                1
             }
         }
     }

@@ -19,6 +19,13 @@ pub struct Span {
 }
 
 impl Span {
+    /// The span of a diagnostic that belongs to no file (a scheme asked for on the command line).
+    pub const NONE: Span = Span {
+        file: FileId(u32::MAX),
+        start: 0,
+        end: 0,
+    };
+
     pub fn new(file: FileId, start: usize, end: usize) -> Span {
         Span {
             file,

@@ -1,0 +1,101 @@
+//! Reading spec files and finding the component library.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use multipole_model::ParsedFile;
+use multipole_syntax::{Diagnostic, FileId, parse_file};
+
+/// Every file read, by [`FileId`].
+#[derive(Default)]
+pub struct Sources {
+    pub files: Vec<(String, String)>,
+    given: usize,
+}
+
+impl Sources {
+    /// The ids of the files named on the command line.
+    pub fn given(&self) -> impl Iterator<Item = FileId> + use<> {
+        (0..self.given as u32).map(FileId)
+    }
+
+    /// Reads and parses the given files, then every `.spec` file under the library roots that is
+    /// not one of them.
+    pub fn load(
+        &mut self,
+        given: &[PathBuf],
+        roots: &[PathBuf],
+    ) -> Result<(Vec<ParsedFile>, Vec<Diagnostic>), String> {
+        let mut seen = HashSet::new();
+        let mut paths = Vec::new();
+        for p in given {
+            let canon = p
+                .canonicalize()
+                .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+            if seen.insert(canon) {
+                paths.push(p.clone());
+            }
+        }
+        self.given = paths.len();
+        for root in roots {
+            let mut found = Vec::new();
+            collect_specs(root, &mut found);
+            found.sort();
+            for p in found {
+                if let Ok(canon) = p.canonicalize() {
+                    if seen.insert(canon) {
+                        paths.push(p);
+                    }
+                }
+            }
+        }
+        let mut parsed = Vec::new();
+        let mut diags = Vec::new();
+        for p in paths {
+            let text = std::fs::read_to_string(&p)
+                .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+            let id = FileId(self.files.len() as u32);
+            let (ast, d) = parse_file(id, &text);
+            diags.extend(d);
+            self.files.push((p.display().to_string(), text));
+            if let Some(ast) = ast {
+                parsed.push(ParsedFile { file: id, ast });
+            }
+        }
+        Ok((parsed, diags))
+    }
+}
+
+fn collect_specs(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            collect_specs(&p, out);
+        } else if p.extension().is_some_and(|x| x == "spec") {
+            out.push(p);
+        }
+    }
+}
+
+/// The library folders: those given with `--lib`, those in `MULTIPOLE_LIB` (separated like
+/// `PATH`), and, unless turned off, the first `lib` or `specs/lib` folder found in the folders
+/// above the first given file.
+pub fn library_roots(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) -> Vec<PathBuf> {
+    let mut roots: Vec<PathBuf> = explicit.to_vec();
+    if let Some(paths) = std::env::var_os("MULTIPOLE_LIB") {
+        roots.extend(std::env::split_paths(&paths));
+    }
+    if !no_default {
+        if let Some(first) = files.first().and_then(|f| f.canonicalize().ok()) {
+            for dir in first.ancestors().skip(1) {
+                let candidates = [dir.join("lib"), dir.join("specs").join("lib")];
+                if let Some(found) = candidates.into_iter().find(|c| c.is_dir()) {
+                    roots.push(found);
+                    break;
+                }
+            }
+        }
+    }
+    roots
+}

@@ -1,0 +1,3 @@
+// error[E0103]: 3:7
+class A { pole x: Pa; }
+class A { pole y: Pa; }

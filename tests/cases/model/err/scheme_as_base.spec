@@ -1,0 +1,3 @@
+// error[E0118]: 3:17
+scheme S { }
+class A extends S { pole p; }

@@ -1,0 +1,5 @@
+// error[E0107]: 4:9
+class A {
+    pole p: Pa;
+    p = sqr(2);
+}

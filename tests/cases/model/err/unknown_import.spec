@@ -1,0 +1,4 @@
+// error[E0102]: 3:5
+package p;
+use nowhere.*;
+class A { pole x: Pa; }
