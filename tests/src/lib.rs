@@ -1,1 +1,145 @@
-//! placeholder
+//! Helpers of the data-driven tests: finding case files, running the front end on them, and
+//! reading the expectations written in them.
+
+use std::path::{Path, PathBuf};
+
+use multipole_model::{FlatModel, Library, ParsedFile, flatten};
+use multipole_syntax::{Diagnostic, FileId, parse_file};
+
+/// The repository's root folder.
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
+}
+
+/// Every `.spec` file under `dir`, sorted.
+pub fn spec_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    collect(dir, &mut out);
+    out.sort();
+    out
+}
+
+fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            collect(&p, out);
+        } else if p.extension().is_some_and(|x| x == "spec") {
+            out.push(p);
+        }
+    }
+}
+
+/// The component library's files, as (path, text).
+pub fn library() -> Vec<(String, String)> {
+    spec_files(&repo_root().join("specs").join("lib"))
+        .into_iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).unwrap_or_default();
+            (p.display().to_string(), text)
+        })
+        .collect()
+}
+
+/// What the front end made of some files.
+#[derive(Debug)]
+pub struct Checked {
+    pub diags: Vec<Diagnostic>,
+    pub models: Vec<FlatModel>,
+}
+
+/// Parses `sources` (file ids in order), builds the class table and flattens every scheme of
+/// the first `given` files, as `multipole check` does.
+pub fn check(sources: &[(String, String)], given: usize) -> Checked {
+    let mut parsed = Vec::new();
+    let mut diags = Vec::new();
+    for (i, (_, text)) in sources.iter().enumerate() {
+        let (ast, d) = parse_file(FileId(i as u32), text);
+        diags.extend(d);
+        if let Some(ast) = ast {
+            parsed.push(ParsedFile {
+                file: FileId(i as u32),
+                ast,
+            });
+        }
+    }
+    let (lib, d) = Library::new(parsed);
+    diags.extend(d);
+    let mut models = Vec::new();
+    for i in 0..given {
+        for s in lib.schemes_in(FileId(i as u32)) {
+            let (m, d) = flatten(&lib, &s);
+            diags.extend(d);
+            models.extend(m);
+        }
+    }
+    Checked { diags, models }
+}
+
+/// Checks one text alone (no library).
+pub fn check_text(text: &str) -> Checked {
+    check(&[("input.spec".to_string(), text.to_string())], 1)
+}
+
+/// Checks a file with the component library beside it.
+pub fn check_with_library(path: &Path) -> Checked {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut sources = vec![(path.display().to_string(), text)];
+    let canon = path.canonicalize().ok();
+    sources.extend(
+        library()
+            .into_iter()
+            .filter(|(p, _)| Path::new(p).canonicalize().ok() != canon),
+    );
+    check(&sources, 1)
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
+}
+
+/// An expectation written in an error case: `// error[E0101]: 4:8` or `// warning[W0117]: 4:13`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Expected {
+    pub code: String,
+    pub line: usize,
+    pub col: usize,
+}
+
+/// The expectations at the top of a case file.
+pub fn expectations(text: &str) -> Vec<Expected> {
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let line = line.trim();
+        let Some(rest) = line
+            .strip_prefix("// error[")
+            .or_else(|| line.strip_prefix("// warning["))
+        else {
+            continue;
+        };
+        let Some((code, pos)) = rest.split_once("]:") else {
+            continue;
+        };
+        let Some((l, c)) = pos.trim().split_once(':') else {
+            continue;
+        };
+        if let (Ok(l), Ok(c)) = (l.parse(), c.parse()) {
+            out.push(Expected {
+                code: code.to_string(),
+                line: l,
+                col: c,
+            });
+        }
+    }
+    out
+}

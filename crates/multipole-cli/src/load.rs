@@ -28,7 +28,18 @@ impl Sources {
     ) -> Result<(Vec<ParsedFile>, Vec<Diagnostic>), String> {
         let mut seen = HashSet::new();
         let mut paths = Vec::new();
+        let mut expanded = Vec::new();
         for p in given {
+            if p.is_dir() {
+                let mut found = Vec::new();
+                collect_specs(p, &mut found);
+                found.sort();
+                expanded.extend(found);
+            } else {
+                expanded.push(p.clone());
+            }
+        }
+        for p in &expanded {
             let canon = p
                 .canonicalize()
                 .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
@@ -67,7 +78,9 @@ impl Sources {
 }
 
 fn collect_specs(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     for e in entries.flatten() {
         let p = e.path();
         if p.is_dir() {

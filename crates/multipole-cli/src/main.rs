@@ -15,7 +15,11 @@ use clap::{Parser, Subcommand, ValueEnum};
 use multipole_model::{FlatModel, Library, flat_text, flatten};
 
 #[derive(Parser)]
-#[command(name = "multipole", version, about = "A declarative model compiler for multi-pole models")]
+#[command(
+    name = "multipole",
+    version,
+    about = "A declarative model compiler for multi-pole models"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -62,10 +66,23 @@ enum Format {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match std::panic::catch_unwind(|| run(cli)) {
+    // The compiler walks trees recursively; give it a stack that no bounded input can exhaust.
+    let worker = std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(move || run(cli));
+    let result = match worker {
+        Ok(handle) => handle.join(),
+        Err(e) => {
+            eprintln!("internal error: cannot start: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match result {
         Ok(code) => code,
         Err(_) => {
-            eprintln!("internal error: multipole failed; please report it with the input that caused it");
+            eprintln!(
+                "internal error: multipole failed; please report it with the input that caused it"
+            );
             ExitCode::from(2)
         }
     }
@@ -118,7 +135,7 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
     }
     println!(
         "ok: {} file(s), {} class(es) in view, {schemes} scheme(s) flattened",
-        files.len(),
+        sources.given().count(),
         library.classes().len()
     );
     ExitCode::SUCCESS
@@ -137,20 +154,29 @@ fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> 
     };
     match format {
         Format::Text => print!("{}", flat_text(&model)),
-        Format::Ron => match ron::ser::to_string_pretty(&model, ron::ser::PrettyConfig::default()) {
-            Ok(text) => println!("{text}"),
-            Err(e) => {
-                eprintln!("internal error: {e}");
-                return ExitCode::from(2);
+        Format::Ron => {
+            match ron::ser::to_string_pretty(&model, ron::ser::PrettyConfig::default()) {
+                Ok(text) => println!("{text}"),
+                Err(e) => {
+                    eprintln!("internal error: {e}");
+                    return ExitCode::from(2);
+                }
             }
-        },
+        }
     }
     ExitCode::SUCCESS
 }
 
 /// Flattens the scheme asked for, or the only scheme of the given file.
-fn flatten_one(sources: &load::Sources, library: &Library, scheme: Option<&str>) -> Option<FlatModel> {
-    let in_file: Vec<String> = sources.given().flat_map(|id| library.schemes_in(id)).collect();
+fn flatten_one(
+    sources: &load::Sources,
+    library: &Library,
+    scheme: Option<&str>,
+) -> Option<FlatModel> {
+    let in_file: Vec<String> = sources
+        .given()
+        .flat_map(|id| library.schemes_in(id))
+        .collect();
     let name = match scheme {
         Some(s) => s.to_string(),
         None => match in_file.as_slice() {

@@ -40,7 +40,8 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
         for l in &d.labels {
             if l.span.file.0 < n {
                 labels.push(
-                    Label::secondary(l.span.file.0 as usize, l.span.range()).with_message(l.message.clone()),
+                    Label::secondary(l.span.file.0 as usize, l.span.range())
+                        .with_message(l.message.clone()),
                 );
             }
         }

@@ -124,7 +124,12 @@ impl Library {
 
     fn collect(&mut self, diags: &mut Vec<Diagnostic>) {
         for (fi, f) in self.files.iter().enumerate() {
-            let package = f.ast.package.as_ref().map(|p| p.path.dotted()).unwrap_or_default();
+            let package = f
+                .ast
+                .package
+                .as_ref()
+                .map(|p| p.path.dotted())
+                .unwrap_or_default();
             for (ii, item) in f.ast.items.iter().enumerate() {
                 let (name, kind) = match item {
                     Item::Class(c) => (&c.name, EntryKind::Class),
@@ -168,7 +173,12 @@ impl Library {
     fn file_scope(&self, fi: usize, diags: &mut Vec<Diagnostic>) -> Scope {
         let f = &self.files[fi];
         let mut scope = Scope {
-            package: f.ast.package.as_ref().map(|p| p.path.dotted()).unwrap_or_default(),
+            package: f
+                .ast
+                .package
+                .as_ref()
+                .map(|p| p.path.dotted())
+                .unwrap_or_default(),
             ..Scope::default()
         };
         for item in &f.ast.items {
@@ -200,12 +210,21 @@ impl Library {
                 diags.push(d);
             }
         } else if self.by_name.contains_key(&path) {
-            let simple = u.path.segments.last().map(|s| s.name.clone()).unwrap_or_default();
+            let simple = u
+                .path
+                .segments
+                .last()
+                .map(|s| s.name.clone())
+                .unwrap_or_default();
             scope.single.push((simple, path));
         } else {
             diags.push(
-                Diagnostic::new(Code::UnknownImport, u.path.span, format!("no class `{path}`"))
-                    .with_primary_label("not declared in any file"),
+                Diagnostic::new(
+                    Code::UnknownImport,
+                    u.path.span,
+                    format!("no class `{path}`"),
+                )
+                .with_primary_label("not declared in any file"),
             );
         }
     }
@@ -251,7 +270,11 @@ impl Library {
                 if let Some(note) = did_you_mean(&dotted, &simple) {
                     d = d.with_note(note);
                 }
-                if let Some(e) = self.entries.iter().find(|e| e.qualified.ends_with(&format!(".{dotted}"))) {
+                if let Some(e) = self
+                    .entries
+                    .iter()
+                    .find(|e| e.qualified.ends_with(&format!(".{dotted}")))
+                {
                     d = d.with_note(format!(
                         "`{}` exists: import it with `use {};`",
                         e.qualified, e.qualified
@@ -260,7 +283,10 @@ impl Library {
                 Err(d)
             }
             many => {
-                let names: Vec<&str> = many.iter().map(|&e| self.entries[e].qualified.as_str()).collect();
+                let names: Vec<&str> = many
+                    .iter()
+                    .map(|&e| self.entries[e].qualified.as_str())
+                    .collect();
                 Err(Diagnostic::new(
                     Code::UnknownClass,
                     path.span,
@@ -377,7 +403,9 @@ impl Library {
         // Inherited members first, each base once, in `extends` order.
         let mut seen_base_vars: HashMap<String, Span> = HashMap::new();
         for &b in bases {
-            let Some(bt) = &self.templates[b] else { continue };
+            let Some(bt) = &self.templates[b] else {
+                continue;
+            };
             let offset = t.vars.len() as u32;
             let mut remap: Vec<u32> = Vec::with_capacity(bt.vars.len());
             let mut fresh = 0u32;
@@ -468,7 +496,14 @@ impl Library {
                         format!("`{}` is declared twice", name.name),
                     )
                     .with_primary_label("second declaration")
-                    .with_label(prev.span, if inherited { "inherited from here" } else { "first declared here" })
+                    .with_label(
+                        prev.span,
+                        if inherited {
+                            "inherited from here"
+                        } else {
+                            "first declared here"
+                        },
+                    )
                     .with_note(if inherited {
                         "only an inherited `param` may be declared again, to change its default"
                     } else {
@@ -480,8 +515,12 @@ impl Library {
             if let Some(u) = unit {
                 if let Err(bad) = units::dimension(&u.text) {
                     diags.push(
-                        Diagnostic::new(Code::UnknownUnit, u.span, format!("unknown unit `{bad}` in `{}`", u.text))
-                            .with_primary_label("kept as written; its dimension is not checked"),
+                        Diagnostic::new(
+                            Code::UnknownUnit,
+                            u.span,
+                            format!("unknown unit `{bad}` in `{}`", u.text),
+                        )
+                        .with_primary_label("kept as written; its dimension is not checked"),
                     );
                 }
             }
@@ -515,7 +554,9 @@ impl Library {
         for m in &decl.members {
             match &m.kind {
                 MemberKind::Decl(d) => {
-                    let Some(&id) = t.by_name.get(&d.name.name) else { continue };
+                    let Some(&id) = t.by_name.get(&d.name.name) else {
+                        continue;
+                    };
                     if !same_place(t.vars[id as usize].span, d.name.span) {
                         continue; // a redeclared parameter, handled above
                     }
@@ -544,7 +585,9 @@ impl Library {
                     start,
                     ..
                 } => {
-                    let Some(&id) = t.by_name.get(&name.name) else { continue };
+                    let Some(&id) = t.by_name.get(&name.name) else {
+                        continue;
+                    };
                     match t.by_name.get(&partner.name) {
                         Some(&p) if t.vars[p as usize].kind != VarKind::Split && p != id => {
                             splits.push((VarId(id), VarId(p)));
@@ -575,7 +618,9 @@ impl Library {
                     }
                 }
                 MemberKind::Mode { name, on, off, .. } => {
-                    let Some(&id) = t.by_name.get(&name.name) else { continue };
+                    let Some(&id) = t.by_name.get(&name.name) else {
+                        continue;
+                    };
                     let on = lw.expr(on, &all, &scopes);
                     let off = lw.expr(off, &all, &scopes);
                     modes.push((VarId(id), on, off));
@@ -586,7 +631,9 @@ impl Library {
                     relations.push((RelKind::Equation { lhs, rhs }, m.span));
                 }
                 MemberKind::Der { name, rhs } => {
-                    let Some(id) = state_of(&t, name, "der", lw.diags) else { continue };
+                    let Some(id) = state_of(&t, name, "der", lw.diags) else {
+                        continue;
+                    };
                     let der = lw.expr(rhs, &all, &scopes);
                     if let Some(prev) = der_spans.insert(id, m.span) {
                         lw.diags.push(
@@ -603,7 +650,9 @@ impl Library {
                     states.push((VarId(id), der, m.span, None));
                 }
                 MemberKind::Limit { name, lo, hi } => {
-                    let Some(id) = state_of(&t, name, "limit", lw.diags) else { continue };
+                    let Some(id) = state_of(&t, name, "limit", lw.diags) else {
+                        continue;
+                    };
                     let lo = lw.expr(lo, &params, &scopes);
                     let hi = lw.expr(hi, &params, &scopes);
                     if let Some((_, _, prev)) = limits.get(&id) {
@@ -719,7 +768,12 @@ fn map_rel(kind: &mut RelKind, map: &impl Fn(VarId) -> VarId) {
     }
 }
 
-fn state_of(t: &Template, name: &ast::Ident, what: &str, diags: &mut Vec<Diagnostic>) -> Option<u32> {
+fn state_of(
+    t: &Template,
+    name: &ast::Ident,
+    what: &str,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<u32> {
     match t.by_name.get(&name.name) {
         Some(&id) if t.vars[id as usize].kind == VarKind::State => Some(id),
         Some(&id) => {
@@ -728,7 +782,12 @@ fn state_of(t: &Template, name: &ast::Ident, what: &str, diags: &mut Vec<Diagnos
                 Diagnostic::new(
                     Code::NotAState,
                     name.span,
-                    format!("`{what} {}`: `{}` is a {}, not a state", name.name, name.name, v.kind.keyword()),
+                    format!(
+                        "`{what} {}`: `{}` is a {}, not a state",
+                        name.name,
+                        name.name,
+                        v.kind.keyword()
+                    ),
                 )
                 .with_label(v.span, "declared here")
                 .with_note(format!("declare it with `state {}`", name.name)),
@@ -737,8 +796,12 @@ fn state_of(t: &Template, name: &ast::Ident, what: &str, diags: &mut Vec<Diagnos
         }
         None => {
             diags.push(
-                Diagnostic::new(Code::NotAState, name.span, format!("`{what} {}`: no state `{}`", name.name, name.name))
-                    .with_primary_label("not declared in this class"),
+                Diagnostic::new(
+                    Code::NotAState,
+                    name.span,
+                    format!("`{what} {}`: no state `{}`", name.name, name.name),
+                )
+                .with_primary_label("not declared in this class"),
             );
             None
         }
@@ -807,7 +870,11 @@ fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<Rel
                     Diagnostic::new(
                         Code::RelScope,
                         o.span,
-                        format!("a relation cannot compute the {} `{}`", kind.keyword(), o.name),
+                        format!(
+                            "a relation cannot compute the {} `{}`",
+                            kind.keyword(),
+                            o.name
+                        ),
                     )
                     .with_primary_label("known before the relation runs"),
                 );
@@ -857,10 +924,13 @@ impl Names for ParamNames<'_> {
         Some(if v.kind == VarKind::Param {
             Ok(VarId(id))
         } else {
-            Err((Code::BadParameter, format!(
-                "`{name}` is a {}; values known before the run may use only parameters",
-                v.kind.keyword()
-            )))
+            Err((
+                Code::BadParameter,
+                format!(
+                    "`{name}` is a {}; values known before the run may use only parameters",
+                    v.kind.keyword()
+                ),
+            ))
         })
     }
     fn candidates(&self) -> Vec<String> {

@@ -109,14 +109,15 @@ struct Flattener<'a> {
     lib: &'a Library,
     model: FlatModel,
     diags: &'a mut Vec<Diagnostic>,
-    /// Instance name to its id, declaration span and template.
-    instances: HashMap<String, (InstanceId, Span, &'a Template)>,
+    /// Instance name to its declaration span and template; no template when its class has errors
+    /// (reported where the class is), so that paths through it are not reported again.
+    instances: HashMap<String, (Span, Option<&'a Template>)>,
     var_index: HashMap<String, VarId>,
 }
 
 impl<'a> Flattener<'a> {
     fn instance(&mut self, scope: &crate::classes::Scope, i: &ast::InstanceDecl) {
-        if let Some((_, prev, _)) = self.instances.get(&i.name.name) {
+        if let Some((prev, _)) = self.instances.get(&i.name.name) {
             self.diags.push(
                 Diagnostic::new(
                     Code::DuplicateInstance,
@@ -147,14 +148,19 @@ impl<'a> Flattener<'a> {
             return;
         }
         // A class with errors was reported where it is declared.
-        let Some(t) = &self.lib.templates[class] else { return };
+        let Some(t) = &self.lib.templates[class] else {
+            self.instances
+                .insert(i.name.name.clone(), (i.name.span, None));
+            return;
+        };
         let id = InstanceId(self.model.instances.len() as u32);
         self.model.instances.push(Instance {
             name: i.name.name.clone(),
             class: self.lib.entries[class].qualified.clone(),
             span: i.name.span,
         });
-        self.instances.insert(i.name.name.clone(), (id, i.name.span, t));
+        self.instances
+            .insert(i.name.name.clone(), (i.name.span, Some(t)));
         let base = self.model.vars.len() as u32;
         let at = |v: VarId| VarId(v.0 + base);
 
@@ -175,14 +181,20 @@ impl<'a> Flattener<'a> {
             }
             let target = t.by_name.get(&arg.name.name).copied();
             let ok_kind = target.map(|v| t.vars[v as usize].kind).filter(|k| {
-                matches!(k, VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split)
+                matches!(
+                    k,
+                    VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
+                )
             });
             let Some(target) = target.filter(|_| ok_kind.is_some()) else {
                 let settable: Vec<String> = t
                     .vars
                     .iter()
                     .filter(|v| {
-                        matches!(v.kind, VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split)
+                        matches!(
+                            v.kind,
+                            VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
+                        )
                     })
                     .map(|v| v.name.clone())
                     .collect();
@@ -196,7 +208,11 @@ impl<'a> Flattener<'a> {
                             t.vars[v as usize].kind.keyword(),
                             i.class.dotted()
                         ),
-                        None => format!("`{}` has no parameter `{}`", i.class.dotted(), arg.name.name),
+                        None => format!(
+                            "`{}` has no parameter `{}`",
+                            i.class.dotted(),
+                            arg.name.name
+                        ),
                     },
                 );
                 if let Some(note) = did_you_mean(&arg.name.name, &settable) {
@@ -351,7 +367,9 @@ impl<'a> Flattener<'a> {
             e.visit_vars(&mut |d| deps.push(d.index()));
             let mut ok = true;
             for d in deps {
-                ok &= self.param_value(t, d, overrides, values, state, inst).is_some();
+                ok &= self
+                    .param_value(t, d, overrides, values, state, inst)
+                    .is_some();
             }
             ok.then(|| eval(e, &|p| values[p.index()].unwrap_or(f64::NAN), &[]))
         } else {
@@ -359,7 +377,10 @@ impl<'a> Flattener<'a> {
                 Diagnostic::new(
                     Code::BadParameter,
                     inst.name.span,
-                    format!("parameter `{}` of `{}` has no value", t.vars[v].name, inst.name.name),
+                    format!(
+                        "parameter `{}` of `{}` has no value",
+                        t.vars[v].name, inst.name.name
+                    ),
                 )
                 .with_label(t.vars[v].span, "declared without a default")
                 .with_note(format!(
@@ -379,8 +400,10 @@ impl<'a> Flattener<'a> {
     /// Resolves `inst.member` to a variable.
     fn path(&mut self, p: &ast::Path) -> Option<VarId> {
         let segs = &p.segments;
-        let Some(first) = segs.first() else { return None };
-        let Some(&(_, _, t)) = self.instances.get(&first.name) else {
+        let Some(first) = segs.first() else {
+            return None;
+        };
+        let Some(&(_, t)) = self.instances.get(&first.name) else {
             let names: Vec<String> = self.instances.keys().cloned().collect();
             let mut d = Diagnostic::new(
                 Code::UnknownInstance,
@@ -394,6 +417,8 @@ impl<'a> Flattener<'a> {
             self.diags.push(d);
             return None;
         };
+        // An instance of a class with errors: already reported.
+        let t = t?;
         if segs.len() != 2 {
             self.diags.push(
                 Diagnostic::new(
@@ -420,7 +445,10 @@ impl<'a> Flattener<'a> {
                 let mut d = Diagnostic::new(
                     Code::UnknownMember,
                     member.span,
-                    format!("`{}` ({inst_class}) has no member `{}`", first.name, member.name),
+                    format!(
+                        "`{}` ({inst_class}) has no member `{}`",
+                        first.name, member.name
+                    ),
                 )
                 .with_primary_label("unknown member");
                 if let Some(note) = did_you_mean(&member.name, &cands) {
@@ -544,7 +572,9 @@ impl<'a> Flattener<'a> {
             }
             let mut unit_of: Option<(VarId, units::Dimension)> = None;
             for &v in g {
-                let Some(u) = &self.model.var(v).unit else { continue };
+                let Some(u) = &self.model.var(v).unit else {
+                    continue;
+                };
                 let Ok(d) = units::dimension(u) else { continue };
                 match unit_of {
                     None => unit_of = Some((v, d)),
@@ -626,7 +656,9 @@ impl<'a> Flattener<'a> {
                         );
                         continue;
                     }
-                    let Some(v) = self.input_target(target, "sweep") else { continue };
+                    let Some(v) = self.input_target(target, "sweep") else {
+                        continue;
+                    };
                     let values = match range {
                         SweepRange::Points { from, to, points } => {
                             let (a, b) = (self.number(from), self.number(to));
@@ -654,7 +686,8 @@ impl<'a> Flattener<'a> {
                                 .collect()
                         }
                         SweepRange::List(items) => {
-                            let vals: Vec<Option<f64>> = items.iter().map(|e| self.number(e)).collect();
+                            let vals: Vec<Option<f64>> =
+                                items.iter().map(|e| self.number(e)).collect();
                             if vals.is_empty() {
                                 self.diags.push(Diagnostic::new(
                                     Code::ProcessSetting,
@@ -691,10 +724,12 @@ impl<'a> Flattener<'a> {
                     let rate = match rate {
                         None => None,
                         Some(ast::RecordRate::Each(n)) => Some(RecordRate::Each((*n).max(1))),
-                        Some(ast::RecordRate::Every(e)) => match self.positive(e, "recording interval") {
-                            Some(dt) => Some(RecordRate::Every(dt)),
-                            None => continue,
-                        },
+                        Some(ast::RecordRate::Every(e)) => {
+                            match self.positive(e, "recording interval") {
+                                Some(dt) => Some(RecordRate::Every(dt)),
+                                None => continue,
+                            }
+                        }
                     };
                     if rate.is_some() && !dynamic {
                         self.diags.push(
@@ -711,7 +746,11 @@ impl<'a> Flattener<'a> {
                         rate,
                         span: item.span,
                     };
-                    if dynamic { dy.records.push(rec) } else { st.records.push(rec) }
+                    if dynamic {
+                        dy.records.push(rec)
+                    } else {
+                        st.records.push(rec)
+                    }
                 }
                 ProcessItemKind::Plot { title, ys, x } => {
                     let ys: Vec<VarId> = ys.iter().filter_map(|v| self.path(v)).collect();
@@ -740,16 +779,28 @@ impl<'a> Flattener<'a> {
                         x: axis,
                         span: item.span,
                     };
-                    if dynamic { dy.plots.push(plot) } else { st.plots.push(plot) }
+                    if dynamic {
+                        dy.plots.push(plot)
+                    } else {
+                        st.plots.push(plot)
+                    }
                 }
-                ProcessItemKind::Method(m) => match Method::NAMES.iter().find(|(n, _)| *n == m.name) {
-                    Some((_, method)) => dy.method = *method,
-                    None => self.unknown_choice(m, "method", Method::NAMES.iter().map(|x| x.0)),
-                },
-                ProcessItemKind::Init(m) => match InitMode::NAMES.iter().find(|(n, _)| *n == m.name) {
-                    Some((_, init)) => dy.init = *init,
-                    None => self.unknown_choice(m, "initial state", InitMode::NAMES.iter().map(|x| x.0)),
-                },
+                ProcessItemKind::Method(m) => {
+                    match Method::NAMES.iter().find(|(n, _)| *n == m.name) {
+                        Some((_, method)) => dy.method = *method,
+                        None => self.unknown_choice(m, "method", Method::NAMES.iter().map(|x| x.0)),
+                    }
+                }
+                ProcessItemKind::Init(m) => {
+                    match InitMode::NAMES.iter().find(|(n, _)| *n == m.name) {
+                        Some((_, init)) => dy.init = *init,
+                        None => self.unknown_choice(
+                            m,
+                            "initial state",
+                            InitMode::NAMES.iter().map(|x| x.0),
+                        ),
+                    }
+                }
                 ProcessItemKind::Step(e) => dy.step = self.positive(e, "step"),
                 ProcessItemKind::Until(e) => {
                     if let Some(t) = self.positive(e, "end time") {
@@ -761,9 +812,17 @@ impl<'a> Flattener<'a> {
                     source,
                     args,
                 } => {
-                    let Some(v) = self.input_target(target, "input source") else { continue };
-                    let Some(src) = self.source(source, args, item.span) else { continue };
-                    let list = if dynamic { &mut dy.inputs } else { &mut st.inputs };
+                    let Some(v) = self.input_target(target, "input source") else {
+                        continue;
+                    };
+                    let Some(src) = self.source(source, args, item.span) else {
+                        continue;
+                    };
+                    let list = if dynamic {
+                        &mut dy.inputs
+                    } else {
+                        &mut st.inputs
+                    };
                     if let Some(prev) = list.iter().find(|s| s.var == v) {
                         self.diags.push(
                             Diagnostic::new(
@@ -788,24 +847,35 @@ impl<'a> Flattener<'a> {
             self.model.dynamic_process = Some(dy);
         } else {
             st.iterate = iterate;
-            if let Some(s) = st.sweeps.iter().find(|s| st.inputs.iter().any(|i| i.var == s.var)) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::ProcessSetting,
-                        s.span,
-                        "a variable both swept and driven by a source",
-                    ),
-                );
+            if let Some(s) = st
+                .sweeps
+                .iter()
+                .find(|s| st.inputs.iter().any(|i| i.var == s.var))
+            {
+                self.diags.push(Diagnostic::new(
+                    Code::ProcessSetting,
+                    s.span,
+                    "a variable both swept and driven by a source",
+                ));
             }
             self.model.static_process = Some(st);
         }
     }
 
-    fn unknown_choice<'n>(&mut self, m: &ast::Ident, what: &str, names: impl Iterator<Item = &'n str>) {
+    fn unknown_choice<'n>(
+        &mut self,
+        m: &ast::Ident,
+        what: &str,
+        names: impl Iterator<Item = &'n str>,
+    ) {
         let names: Vec<&str> = names.collect();
         self.diags.push(
-            Diagnostic::new(Code::ProcessSetting, m.span, format!("unknown {what} `{}`", m.name))
-                .with_note(format!("choose one of: {}", names.join(", "))),
+            Diagnostic::new(
+                Code::ProcessSetting,
+                m.span,
+                format!("unknown {what} `{}`", m.name),
+            )
+            .with_note(format!("choose one of: {}", names.join(", "))),
         );
     }
 
@@ -820,11 +890,17 @@ impl<'a> Flattener<'a> {
                 Diagnostic::new(
                     Code::SweepTarget,
                     p.span,
-                    format!("a {what} over `{}`, which is a {}", var.name, var.kind.keyword()),
+                    format!(
+                        "a {what} over `{}`, which is a {}",
+                        var.name,
+                        var.kind.keyword()
+                    ),
                 )
                 .with_primary_label("not a parameter or input")
                 .with_label(var.span, "declared here")
-                .with_note("only parameters and inputs are known from outside; the rest is computed"),
+                .with_note(
+                    "only parameters and inputs are known from outside; the rest is computed",
+                ),
             );
             None
         }
@@ -841,8 +917,12 @@ impl<'a> Flattener<'a> {
             Some(v)
         } else {
             self.diags.push(
-                Diagnostic::new(Code::ProcessSetting, e.span, format!("the {what} must be positive"))
-                    .with_primary_label(format!("this is {v}")),
+                Diagnostic::new(
+                    Code::ProcessSetting,
+                    e.span,
+                    format!("the {what} must be positive"),
+                )
+                .with_primary_label(format!("this is {v}")),
             );
             None
         }
@@ -932,7 +1012,11 @@ impl<'a> Flattener<'a> {
                         a.name.span,
                         format!("`{}` has no argument `{}`", name.name, a.name.name),
                     )
-                    .with_note(format!("`{}` takes: {}", name.name, names.join(", "))),
+                    .with_note(format!(
+                        "`{}` takes: {}",
+                        name.name,
+                        names.join(", ")
+                    )),
                 );
                 ok = false;
                 continue;
@@ -1010,13 +1094,11 @@ impl<'a> Flattener<'a> {
                 let t = lists.remove("t").unwrap_or_default();
                 let y = lists.remove("y").unwrap_or_default();
                 if t.len() != y.len() || t.is_empty() || t.windows(2).any(|w| w[1] <= w[0]) {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::ListMisuse,
-                            span,
-                            "a table needs columns `t` and `y` of one length, with `t` increasing",
-                        ),
-                    );
+                    self.diags.push(Diagnostic::new(
+                        Code::ListMisuse,
+                        span,
+                        "a table needs columns `t` and `y` of one length, with `t` increasing",
+                    ));
                     return None;
                 }
                 Source::Table { t, y }

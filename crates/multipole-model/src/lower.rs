@@ -77,8 +77,12 @@ impl Lowerer<'_> {
             ),
             ExprKind::List(_) => {
                 self.error(
-                    Diagnostic::new(Code::ListMisuse, e.span, "a list where a number is expected")
-                        .with_primary_label("lists are only table columns of `interp`"),
+                    Diagnostic::new(
+                        Code::ListMisuse,
+                        e.span,
+                        "a list where a number is expected",
+                    )
+                    .with_primary_label("lists are only table columns of `interp`"),
                 );
                 Expr::Num(f64::NAN)
             }
@@ -289,7 +293,10 @@ impl Lowerer<'_> {
                             Diagnostic::new(
                                 Code::RelScope,
                                 name.span,
-                                format!("`let {}` hides an input or output of the relation", name.name),
+                                format!(
+                                    "`let {}` hides an input or output of the relation",
+                                    name.name
+                                ),
                             )
                             .with_primary_label("choose another name"),
                         );
@@ -310,13 +317,17 @@ impl Lowerer<'_> {
                         let mut d = Diagnostic::new(
                             Code::RelScope,
                             name.span,
-                            format!("`{}` is not an output or a `let` of this relation", name.name),
+                            format!(
+                                "`{}` is not an output or a `let` of this relation",
+                                name.name
+                            ),
                         )
                         .with_primary_label("cannot assign here");
                         if rel.inputs.contains_key(&name.name) {
                             d = d.with_note("inputs of a relation are read-only");
                         } else {
-                            d = d.with_note("list it among the outputs: `rel (.., name) from (..)`");
+                            d = d
+                                .with_note("list it among the outputs: `rel (.., name) from (..)`");
                         }
                         self.error(d);
                     }
@@ -361,8 +372,12 @@ impl Lowerer<'_> {
                 StmtKind::Break => {
                     if rel.in_repeat == 0 {
                         self.error(
-                            Diagnostic::new(Code::BreakOutsideRepeat, s.span, "`break` outside `repeat`")
-                                .with_primary_label("nothing to leave"),
+                            Diagnostic::new(
+                                Code::BreakOutsideRepeat,
+                                s.span,
+                                "`break` outside `repeat`",
+                            )
+                            .with_primary_label("nothing to leave"),
                         );
                     }
                     out.push(Stmt::Break);

@@ -103,7 +103,10 @@ fn mul(a: Dimension, b: Dimension, sign: i8) -> Dimension {
 /// The dimension of a unit text such as `Pa*s/m3` or `kg/(m^3)`, or the first unknown name in it.
 /// `*` and `/` associate to the left, as in expressions.
 pub fn dimension(text: &str) -> Result<Dimension, String> {
-    let mut p = UnitParser { s: text.as_bytes(), i: 0 };
+    let mut p = UnitParser {
+        s: text.as_bytes(),
+        i: 0,
+    };
     let d = p.product()?;
     if p.i != p.s.len() {
         return Err(text[p.i..].to_string());
@@ -138,7 +141,9 @@ impl UnitParser<'_> {
             d
         } else {
             let start = self.i;
-            while self.i < self.s.len() && (self.s[self.i].is_ascii_alphanumeric() || self.s[self.i] == b'%') {
+            while self.i < self.s.len()
+                && (self.s[self.i].is_ascii_alphanumeric() || self.s[self.i] == b'%')
+            {
                 self.i += 1;
             }
             let name = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");

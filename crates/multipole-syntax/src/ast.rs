@@ -158,14 +158,23 @@ pub struct Stmt {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum StmtKind {
-    Let { name: Ident, value: Expr },
-    Assign { name: Ident, value: Expr },
+    Let {
+        name: Ident,
+        value: Expr,
+    },
+    Assign {
+        name: Ident,
+        value: Expr,
+    },
     If {
         cond: Expr,
         then: Block,
         otherwise: Option<Box<Else>>,
     },
-    Repeat { count: u32, body: Block },
+    Repeat {
+        count: u32,
+        body: Block,
+    },
     Break,
 }
 
@@ -247,13 +256,26 @@ pub const UNARY_PRECEDENCE: u8 = 7;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ExprKind {
     /// A number, with the text it was written as (printing keeps it).
-    Number { value: f64, text: String },
+    Number {
+        value: f64,
+        text: String,
+    },
     Bool(bool),
     /// A name (`p1`) or a dotted name (`pv.Q1`).
     Path(Path),
-    Call { func: Ident, args: Vec<Expr> },
-    Unary { op: UnaryOp, operand: Box<Expr> },
-    Binary { op: BinaryOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    Call {
+        func: Ident,
+        args: Vec<Expr>,
+    },
+    Unary {
+        op: UnaryOp,
+        operand: Box<Expr>,
+    },
+    Binary {
+        op: BinaryOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
     If {
         cond: Box<Expr>,
         then: Box<Expr>,
@@ -346,7 +368,11 @@ pub enum ProcessItemKind {
         rate: Option<RecordRate>,
     },
     /// `plot "title" a.x, b.y against c.z;`
-    Plot { title: String, ys: Vec<Path>, x: Path },
+    Plot {
+        title: String,
+        ys: Vec<Path>,
+        x: Path,
+    },
     /// `method rk4;`
     Method(Ident),
     /// `step 1e-6;`

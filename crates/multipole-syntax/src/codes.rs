@@ -27,12 +27,17 @@ macro_rules! codes {
                 match self { $(Code::$variant => $name,)* }
             }
 
+            /// What the code means, from its documentation.
+            pub fn description(self) -> &'static str {
+                match self { $(Code::$variant => concat!($($doc),*),)* }
+            }
+
             pub fn severity(self) -> Severity {
                 match self { $(Code::$variant => Severity::$sev,)* }
             }
 
             /// The code with this text (`E0101`), if there is one.
-            pub fn from_str(text: &str) -> Option<Code> {
+            pub fn from_code(text: &str) -> Option<Code> {
                 match text { $($code => Some(Code::$variant),)* _ => None }
             }
         }

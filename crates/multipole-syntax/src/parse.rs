@@ -38,6 +38,8 @@ pub fn parse_file(file: FileId, src: &str) -> (Option<SourceFile>, Vec<Diagnosti
             let mut cx = Cx {
                 file,
                 diags: Vec::new(),
+                depth: 0,
+                reported_depth: false,
             };
             let Some(top) = pairs.next() else {
                 return (None, vec![]);
@@ -65,7 +67,12 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
     let found = describe_found(&src[start.min(src.len())..]);
     let mut expected: Vec<String> = Vec::new();
     if let ErrorVariant::ParsingError { positives, .. } = &err.variant {
-        expected.extend(positives.iter().filter_map(|r| rule_name(*r)).map(str::to_string));
+        expected.extend(
+            positives
+                .iter()
+                .filter_map(|r| rule_name(*r))
+                .map(str::to_string),
+        );
     }
     if let Some(attempts) = err.parse_attempts() {
         for t in attempts.expected_tokens() {
@@ -74,7 +81,9 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
             if !token.is_empty()
                 && !token.contains("..")
                 && !["/*", "//", "///", "_", ".", "%", "\"", "\\"].contains(&token.as_str())
-                && !token.chars().any(|c| c.is_alphanumeric() || c.is_whitespace())
+                && !token
+                    .chars()
+                    .any(|c| c.is_alphanumeric() || c.is_whitespace())
             {
                 expected.push(format!("`{token}`"));
             }
@@ -219,9 +228,17 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
     })
 }
 
+/// How deep expressions and blocks may nest, counting every operator on the way down (a sum of
+/// n terms is n deep). Every later phase walks trees recursively; this bound keeps them within
+/// the stack, far above what any model needs.
+pub const MAX_NESTING: usize = 1000;
+
 struct Cx {
     file: FileId,
     diags: Vec<Diagnostic>,
+    /// The nesting of the expression or block being read.
+    depth: usize,
+    reported_depth: bool,
 }
 
 impl Cx {
@@ -257,7 +274,10 @@ impl Cx {
         pair.into_inner()
             .map(|d| {
                 let text = d.into_inner().next().map_or("", |t| t.as_str());
-                text.strip_prefix(' ').unwrap_or(text).trim_end().to_string()
+                text.strip_prefix(' ')
+                    .unwrap_or(text)
+                    .trim_end()
+                    .to_string()
             })
             .collect()
     }
@@ -481,7 +501,15 @@ impl Cx {
             };
         };
         let span = self.span(&pair);
+        if self.too_deep(1, span) {
+            return Block {
+                stmts: vec![],
+                span,
+            };
+        }
+        self.depth += 1;
         let stmts = pair.into_inner().map(|p| self.stmt(p)).collect();
+        self.depth -= 1;
         Block { stmts, span }
     }
 
@@ -533,6 +561,24 @@ impl Cx {
         Stmt { kind, span }
     }
 
+    /// Reports nesting beyond [`MAX_NESTING`] once; returns whether it is too deep.
+    fn too_deep(&mut self, added: usize, span: Span) -> bool {
+        if self.depth + added <= MAX_NESTING {
+            return false;
+        }
+        if !self.reported_depth {
+            self.reported_depth = true;
+            self.diags.push(
+                Diagnostic::new(Code::Syntax, span, "expression or block nested too deeply")
+                    .with_primary_label(format!(
+                        "more than {MAX_NESTING} levels of operators or blocks"
+                    ))
+                    .with_note("split it with `var` declarations or `let`s"),
+            );
+        }
+        true
+    }
+
     fn expr(&mut self, pair: Option<Pair<'_, Rule>>) -> Expr {
         let Some(pair) = pair else {
             return Expr {
@@ -540,6 +586,24 @@ impl Cx {
                 span: Span::default(),
             };
         };
+        let span = self.span(&pair);
+        let tokens = pair.clone().into_inner().count();
+        if self.too_deep(tokens, span) {
+            return Expr {
+                kind: ExprKind::Number {
+                    value: 0.0,
+                    text: "0".to_string(),
+                },
+                span,
+            };
+        }
+        self.depth += tokens;
+        let e = self.expr_inner(pair);
+        self.depth -= tokens;
+        e
+    }
+
+    fn expr_inner(&mut self, pair: Pair<'_, Rule>) -> Expr {
         let file = self.file;
         PRATT
             .map_primary(|p| self.primary(p))
@@ -730,7 +794,9 @@ impl Cx {
                     }
                     Some(r) => {
                         let list = r.into_inner().next();
-                        SweepRange::List(list.map(|l| self.exprs(l.into_inner())).unwrap_or_default())
+                        SweepRange::List(
+                            list.map(|l| self.exprs(l.into_inner())).unwrap_or_default(),
+                        )
                     }
                     None => SweepRange::List(vec![]),
                 };
@@ -790,7 +856,11 @@ impl Cx {
                     .unwrap_or_default();
                 let mut paths: Vec<Path> = inner.map(|p| self.path(Some(p))).collect();
                 let x = paths.pop().unwrap_or_else(|| self.path(None));
-                ProcessItemKind::Plot { title, ys: paths, x }
+                ProcessItemKind::Plot {
+                    title,
+                    ys: paths,
+                    x,
+                }
             }
             Rule::method_item => ProcessItemKind::Method(self.ident(inner.next())),
             Rule::step_item => ProcessItemKind::Step(self.expr(inner.next())),

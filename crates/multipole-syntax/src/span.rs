@@ -3,7 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 /// An index into the caller's table of source files.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, Default,
+)]
 pub struct FileId(pub u32);
 
 /// A byte range `start..end` in one source file.

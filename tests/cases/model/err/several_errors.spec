@@ -1,12 +1,15 @@
-// error[E0106]: 5:10
-// error[E0107]: 6:10
-// error[E0121]: 11:15
+// error[E0106]: 7:10
+// error[E0107]: 8:10
+// error[E0121]: 14:22
+// Every error is reported, not only the first; an instance of a class with errors is not
+// reported again.
 class A {
     p1 = p9;
     p2 = foo(p1);
     pole p1; pole p2;
 }
+class B { pole p1; }
 scheme S {
-    a: A; b: A;
+    a: A; b: B;
     connect a.p1 = b.p7;
 }

@@ -1,4 +1,4 @@
-// error[E0001]: 5:1
+// error[E0001]: 4:11
 class A {
     param x = 1;
     x = 2;

@@ -1,0 +1,129 @@
+//! The `multipole` binary as a user runs it: exit codes, rendered diagnostics with file, line,
+//! column and caret, and the flat model in both forms.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn multipole(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_multipole"))
+        .args(args)
+        .current_dir(root())
+        .env_remove("MULTIPOLE_LIB")
+        .output()
+        .expect("the binary runs")
+}
+
+fn spec_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            spec_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "spec") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn check_accepts_every_file_under_specs() {
+    let out = multipole(&["check", "specs"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("ok:"));
+}
+
+#[test]
+fn check_rejects_every_error_case_with_its_code_and_position() {
+    let mut files = Vec::new();
+    spec_files(&root().join("tests/cases"), &mut files);
+    files.sort();
+    let mut n = 0;
+    for path in files
+        .iter()
+        .filter(|p| p.parent().is_some_and(|d| d.ends_with("err")))
+    {
+        let text = std::fs::read_to_string(path).unwrap();
+        let rel = path.strip_prefix(root()).unwrap().display().to_string();
+        let out = multipole(&["check", &rel]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{rel}: {stderr}");
+        for line in text.lines().take_while(|l| l.starts_with("//")) {
+            let Some(rest) = line
+                .strip_prefix("// error[")
+                .or_else(|| line.strip_prefix("// warning["))
+            else {
+                continue;
+            };
+            let (code, pos) = rest.split_once("]: ").unwrap();
+            assert!(
+                stderr.contains(&format!("[{code}]")),
+                "{rel}: no {code} in\n{stderr}"
+            );
+            assert!(
+                stderr.contains(&format!("{rel}:{pos}")),
+                "{rel}: no position {pos} in\n{stderr}"
+            );
+            // The source line and a caret are shown.
+            assert!(stderr.contains('^'), "{rel}: no caret in\n{stderr}");
+        }
+        n += 1;
+    }
+    assert!(n >= 40);
+}
+
+#[test]
+fn check_reports_every_error_not_only_the_first() {
+    let out = multipole(&["check", "tests/cases/model/err/several_errors.spec"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for code in ["E0106", "E0107", "E0121"] {
+        assert!(stderr.contains(code), "{stderr}");
+    }
+}
+
+#[test]
+fn flat_prints_text_and_ron() {
+    let text = multipole(&["flat", "specs/schemes/resistor_network.spec"]);
+    assert!(text.status.success());
+    let s = String::from_utf8_lossy(&text.stdout);
+    assert!(s.contains("r1.p1 - r1.p2 = r1.R * r1.Q;"), "{s}");
+    assert!(s.contains("src.p = r1.p1"), "{s}");
+    let ron = multipole(&[
+        "flat",
+        "specs/schemes/resistor_network.spec",
+        "--format",
+        "ron",
+    ]);
+    assert!(ron.status.success());
+    let s = String::from_utf8_lossy(&ron.stdout);
+    assert!(s.contains("name: \"r1.Q\""), "{s}");
+}
+
+#[test]
+fn flat_names_an_unknown_scheme() {
+    let out = multipole(&[
+        "flat",
+        "specs/schemes/resistor_network.spec",
+        "--scheme",
+        "Nope",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("E0133") && stderr.contains("ResistorNetwork"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_missing_file_is_a_user_error() {
+    let out = multipole(&["check", "no/such/file.spec"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read"));
+}

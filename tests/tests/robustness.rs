@@ -1,0 +1,151 @@
+//! Robustness: random bytes and random mutations of valid specs (tokens deleted, duplicated,
+//! swapped) never make the parser or the model panic, and every rejection carries a span inside
+//! the text.
+
+use std::sync::LazyLock;
+
+use proptest::prelude::*;
+
+use multipole_tests::{check_text, repo_root, spec_files};
+
+/// The valid specs that mutations start from.
+static SEEDS: LazyLock<Vec<String>> = LazyLock::new(|| {
+    let root = repo_root();
+    let mut files = spec_files(&root.join("specs"));
+    files.extend(spec_files(&root.join("tests/cases/model/ok")));
+    files
+        .into_iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect()
+});
+
+/// Splits text into tokens: words, numbers, single punctuation characters and whitespace runs.
+fn tokens(text: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    let bytes = text.as_bytes();
+    let class = |b: u8| {
+        if b.is_ascii_alphanumeric() || b == b'_' || b == b'.' {
+            0
+        } else if b.is_ascii_whitespace() {
+            1
+        } else {
+            2
+        }
+    };
+    for i in 1..=bytes.len() {
+        let boundary =
+            i == bytes.len() || class(bytes[i]) != class(bytes[i - 1]) || class(bytes[i]) == 2;
+        if boundary && text.is_char_boundary(i) {
+            out.push(&text[start..i]);
+            start = i;
+        }
+    }
+    out
+}
+
+#[derive(Clone, Debug)]
+enum Mutation {
+    Delete(usize),
+    Duplicate(usize),
+    Swap(usize, usize),
+}
+
+fn mutate(text: &str, mutations: &[Mutation]) -> String {
+    let mut toks: Vec<&str> = tokens(text);
+    for m in mutations {
+        if toks.is_empty() {
+            break;
+        }
+        let n = toks.len();
+        match *m {
+            Mutation::Delete(i) => {
+                toks.remove(i % n);
+            }
+            Mutation::Duplicate(i) => {
+                let t = toks[i % n];
+                toks.insert(i % n, t);
+            }
+            Mutation::Swap(i, j) => toks.swap(i % n, j % n),
+        }
+    }
+    toks.concat()
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        any::<usize>().prop_map(Mutation::Delete),
+        any::<usize>().prop_map(Mutation::Duplicate),
+        (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::Swap(a, b)),
+    ]
+}
+
+/// The checks every input must pass.
+fn check_input(text: &str) -> Result<(), TestCaseError> {
+    let checked = check_text(text);
+    for d in &checked.diags {
+        prop_assert!(
+            d.primary.file.0 == 0,
+            "diagnostic in an unknown file: {d:?}"
+        );
+        prop_assert!(
+            d.primary.start <= d.primary.end && (d.primary.end as usize) <= text.len(),
+            "span out of the text: {d:?}"
+        );
+        prop_assert!(
+            text.is_char_boundary(d.primary.start as usize),
+            "span inside a character: {d:?}"
+        );
+        for l in &d.labels {
+            prop_assert!(
+                (l.span.end as usize) <= text.len(),
+                "label out of the text: {d:?}"
+            );
+        }
+    }
+    // A rejection says why.
+    let (ast, parse_diags) = multipole_syntax::parse_file(multipole_syntax::FileId(0), text);
+    if ast.is_none() {
+        prop_assert!(!parse_diags.is_empty(), "rejected without a diagnostic");
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 10_000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_specs_never_panic(seed in 0usize..1000, ms in prop::collection::vec(mutation(), 1..6)) {
+        let text = &SEEDS[seed % SEEDS.len()];
+        let mutated = mutate(text, &ms);
+        check_input(&mutated)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2_000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        let text = String::from_utf8_lossy(&bytes);
+        check_input(&text)?;
+    }
+
+    #[test]
+    fn random_token_soup_never_panics(toks in prop::collection::vec(prop::sample::select(vec![
+        "class", "scheme", "A", "B", "{", "}", "(", ")", ";", "=", "pole", "param", "state", "der",
+        "x", "y", "1", "2e5", "+", "*", "/", "^", "-", "rel", "from", "if", "else", "let", "connect",
+        "a.x", ":", "Pa", "[", "]", ",", "static", "dynamic", "sweep", "record", "to", "points",
+        "split", "limit", "in", "mode", "on", "off", "extends", "use", "package", "\n", " ",
+    ]), 0..80)) {
+        let text = toks.join(" ");
+        check_input(&text)?;
+    }
+}
+
+#[test]
+fn mutations_change_the_text() {
+    let text = "class A { pole p; p = 1; }";
+    assert_ne!(mutate(text, &[Mutation::Delete(3)]), text);
+    assert_eq!(tokens(text).concat(), text);
+}
