@@ -53,10 +53,10 @@ impl Sources {
             collect_specs(root, &mut found);
             found.sort();
             for p in found {
-                if let Ok(canon) = p.canonicalize() {
-                    if seen.insert(canon) {
-                        paths.push(p);
-                    }
+                if let Ok(canon) = p.canonicalize()
+                    && seen.insert(canon)
+                {
+                    paths.push(p);
                 }
             }
         }
@@ -99,14 +99,12 @@ pub fn library_roots(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) 
     if let Some(paths) = std::env::var_os("MULTIPOLE_LIB") {
         roots.extend(std::env::split_paths(&paths));
     }
-    if !no_default {
-        if let Some(first) = files.first().and_then(|f| f.canonicalize().ok()) {
-            for dir in first.ancestors().skip(1) {
-                let candidates = [dir.join("lib"), dir.join("specs").join("lib")];
-                if let Some(found) = candidates.into_iter().find(|c| c.is_dir()) {
-                    roots.push(found);
-                    break;
-                }
+    if !no_default && let Some(first) = files.first().and_then(|f| f.canonicalize().ok()) {
+        for dir in first.ancestors().skip(1) {
+            let candidates = [dir.join("lib"), dir.join("specs").join("lib")];
+            if let Some(found) = candidates.into_iter().find(|c| c.is_dir()) {
+                roots.push(found);
+                break;
             }
         }
     }

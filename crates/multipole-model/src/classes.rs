@@ -56,13 +56,16 @@ pub(crate) struct TVar {
     pub initial_mode: bool,
 }
 
+/// A state of a template: the variable, its derivative, where `der` is written, its limits.
+pub(crate) type TState = (VarId, Expr, Span, Option<(Expr, Expr)>);
+
 /// A class compiled: its variables (inherited first), relations and rules over local ids.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Template {
     pub vars: Vec<TVar>,
     pub by_name: HashMap<String, u32>,
     pub relations: Vec<(RelKind, Span)>,
-    pub states: Vec<(VarId, Expr, Span, Option<(Expr, Expr)>)>,
+    pub states: Vec<TState>,
     pub splits: Vec<(VarId, VarId)>,
     pub modes: Vec<(VarId, Expr, Expr)>,
 }
@@ -245,10 +248,10 @@ impl Library {
                 found.extend(self.by_name.get(q));
             } else {
                 for g in &scope.globs {
-                    if let Some(&e) = self.by_name.get(&qualify(g, &dotted)) {
-                        if !found.contains(&e) {
-                            found.push(e);
-                        }
+                    if let Some(&e) = self.by_name.get(&qualify(g, &dotted))
+                        && !found.contains(&e)
+                    {
+                        found.push(e);
                     }
                 }
             }
@@ -482,10 +485,10 @@ impl Library {
                 let inherited = seen_base_vars.contains_key(&name.name);
                 if inherited && prev.kind == VarKind::Param && kind == VarKind::Param {
                     // A subclass may give an inherited parameter a new default.
-                    if let MemberKind::Decl(d) = &m.kind {
-                        if let Some(v) = &d.value {
-                            redeclared_params.push((existing, v));
-                        }
+                    if let MemberKind::Decl(d) = &m.kind
+                        && let Some(v) = &d.value
+                    {
+                        redeclared_params.push((existing, v));
                     }
                     continue;
                 }
@@ -512,17 +515,17 @@ impl Library {
                 );
                 continue;
             }
-            if let Some(u) = unit {
-                if let Err(bad) = units::dimension(&u.text) {
-                    diags.push(
-                        Diagnostic::new(
-                            Code::UnknownUnit,
-                            u.span,
-                            format!("unknown unit `{bad}` in `{}`", u.text),
-                        )
-                        .with_primary_label("kept as written; its dimension is not checked"),
-                    );
-                }
+            if let Some(u) = unit
+                && let Err(bad) = units::dimension(&u.text)
+            {
+                diags.push(
+                    Diagnostic::new(
+                        Code::UnknownUnit,
+                        u.span,
+                        format!("unknown unit `{bad}` in `{}`", u.text),
+                    )
+                    .with_primary_label("kept as written; its dimension is not checked"),
+                );
             }
             let id = t.vars.len() as u32;
             t.by_name.insert(name.name.clone(), id);
@@ -541,7 +544,7 @@ impl Library {
         let params = ParamNames(&t);
         let mut values: Vec<(u32, Expr)> = Vec::new();
         let mut relations = Vec::new();
-        let mut states: Vec<(VarId, Expr, Span, Option<(Expr, Expr)>)> = Vec::new();
+        let mut states: Vec<TState> = Vec::new();
         let mut der_spans: HashMap<u32, Span> = HashMap::new();
         let mut limits: HashMap<u32, (Expr, Expr, Span)> = HashMap::new();
         let mut splits = Vec::new();
@@ -677,22 +680,21 @@ impl Library {
         }
         // Every own state needs exactly one derivative (inherited ones were checked in the base).
         for m in &decl.members {
-            if let MemberKind::Decl(d) = &m.kind {
-                if d.kind == DeclKind::State {
-                    if let Some(&id) = t.by_name.get(&d.name.name) {
-                        let inherited = t.states.iter().any(|s| s.0 == VarId(id));
-                        if !inherited && !der_spans.contains_key(&id) {
-                            lw.diags.push(
-                                Diagnostic::new(
-                                    Code::StateDerivative,
-                                    d.name.span,
-                                    format!("state `{}` has no derivative", d.name.name),
-                                )
-                                .with_primary_label("declared here")
-                                .with_note(format!("add `der {} = ...;`", d.name.name)),
-                            );
-                        }
-                    }
+            if let MemberKind::Decl(d) = &m.kind
+                && d.kind == DeclKind::State
+                && let Some(&id) = t.by_name.get(&d.name.name)
+            {
+                let inherited = t.states.iter().any(|s| s.0 == VarId(id));
+                if !inherited && !der_spans.contains_key(&id) {
+                    lw.diags.push(
+                        Diagnostic::new(
+                            Code::StateDerivative,
+                            d.name.span,
+                            format!("state `{}` has no derivative", d.name.name),
+                        )
+                        .with_primary_label("declared here")
+                        .with_note(format!("add `der {} = ...;`", d.name.name)),
+                    );
                 }
             }
         }

@@ -400,9 +400,7 @@ impl<'a> Flattener<'a> {
     /// Resolves `inst.member` to a variable.
     fn path(&mut self, p: &ast::Path) -> Option<VarId> {
         let segs = &p.segments;
-        let Some(first) = segs.first() else {
-            return None;
-        };
+        let first = segs.first()?;
         let Some(&(_, t)) = self.instances.get(&first.name) else {
             let names: Vec<String> = self.instances.keys().cloned().collect();
             let mut d = Diagnostic::new(

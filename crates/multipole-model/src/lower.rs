@@ -179,31 +179,31 @@ impl Lowerer<'_> {
                 lowered.push(self.expr(a, names, locals));
             }
         }
-        if b == Builtin::Interp {
-            if let (Expr::List(xs), Expr::List(ys)) = (&lowered[1], &lowered[2]) {
-                if xs.len() != ys.len() || xs.is_empty() {
-                    self.error(
-                        Diagnostic::new(
-                            Code::ListMisuse,
-                            args[2].span,
-                            format!(
-                                "table columns of different lengths ({} and {})",
-                                xs.len(),
-                                ys.len()
-                            ),
-                        )
-                        .with_label(args[1].span, "the x column"),
-                    );
-                } else if xs.windows(2).any(|w| w[1] <= w[0]) {
-                    self.error(
-                        Diagnostic::new(
-                            Code::ListMisuse,
-                            args[1].span,
-                            "the x column of a table must increase",
-                        )
-                        .with_primary_label("not strictly increasing"),
-                    );
-                }
+        if b == Builtin::Interp
+            && let (Expr::List(xs), Expr::List(ys)) = (&lowered[1], &lowered[2])
+        {
+            if xs.len() != ys.len() || xs.is_empty() {
+                self.error(
+                    Diagnostic::new(
+                        Code::ListMisuse,
+                        args[2].span,
+                        format!(
+                            "table columns of different lengths ({} and {})",
+                            xs.len(),
+                            ys.len()
+                        ),
+                    )
+                    .with_label(args[1].span, "the x column"),
+                );
+            } else if xs.windows(2).any(|w| w[1] <= w[0]) {
+                self.error(
+                    Diagnostic::new(
+                        Code::ListMisuse,
+                        args[1].span,
+                        "the x column of a table must increase",
+                    )
+                    .with_primary_label("not strictly increasing"),
+                );
             }
         }
         Expr::Call(b, lowered)
@@ -439,13 +439,12 @@ impl Names for RelNames<'_, '_> {
         if let Some(v) = self.rel.inputs.get(name) {
             return Some(Ok(*v));
         }
-        match self.names.var(name) {
-            Some(_) => Some(Err((
+        self.names.var(name).map(|_| {
+            Err((
                 Code::RelScope,
                 format!("`{name}` is a member of the class but not an input of this relation"),
-            ))),
-            None => None,
-        }
+            ))
+        })
     }
 
     fn candidates(&self) -> Vec<String> {

@@ -109,8 +109,11 @@ pub enum Source {
     Table { t: Vec<f64>, y: Vec<f64> },
 }
 
-/// Names of the sources, their parameters, and the defaults of those that have one.
-pub const SOURCES: &[(&str, &[(&str, Option<f64>)])] = &[
+/// A source's parameters, with the defaults of those that have one.
+pub type SourceParams = &'static [(&'static str, Option<f64>)];
+
+/// Names of the sources and their parameters.
+pub const SOURCES: &[(&str, SourceParams)] = &[
     ("const", &[("value", None)]),
     (
         "step",
