@@ -895,7 +895,21 @@ fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<Rel
         ok = false;
     }
     let all = AllNames(t);
-    let (body, locals) = lw.rel_body(&r.body, &all, &outputs, &inputs);
+    let params = |name: &str| {
+        t.by_name
+            .get(name)
+            .filter(|&&id| t.vars[id as usize].kind == VarKind::Param)
+            .map(|&id| VarId(id))
+    };
+    let (body, locals) = lw.rel_body(&r.body, &all, &outputs, &inputs, &params);
+    // The parameters the body reads are inputs of the relation too.
+    let mut read = Vec::new();
+    body.iter().for_each(|s| s.visit_vars(&mut |v| read.push(v)));
+    for v in read {
+        if !input_ids.contains(&v) {
+            input_ids.push(v);
+        }
+    }
     ok.then_some(RelKind::Directed {
         inputs: input_ids,
         outputs: output_ids,

@@ -136,6 +136,20 @@ pub enum Stmt {
 }
 
 impl Stmt {
+    /// Calls `f` on every variable the statement reads.
+    pub fn visit_vars(&self, f: &mut impl FnMut(VarId)) {
+        match self {
+            Stmt::Set(_, e) => e.visit_vars(f),
+            Stmt::If(c, a, b) => {
+                c.visit_vars(f);
+                a.iter().for_each(|s| s.visit_vars(f));
+                b.iter().for_each(|s| s.visit_vars(f));
+            }
+            Stmt::Repeat(_, body) => body.iter().for_each(|s| s.visit_vars(f)),
+            Stmt::Break => {}
+        }
+    }
+
     pub fn map_vars(&mut self, f: &impl Fn(VarId) -> VarId) {
         match self {
             Stmt::Set(_, e) => e.map_vars(f),

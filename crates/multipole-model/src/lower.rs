@@ -245,10 +245,12 @@ impl Lowerer<'_> {
         names: &dyn Names,
         outputs: &[(String, Span)],
         inputs: &HashMap<String, VarId>,
+        params: &dyn Fn(&str) -> Option<VarId>,
     ) -> (Vec<Stmt>, u32) {
         let mut rel = RelCx {
             outputs: outputs.iter().map(|o| o.0.clone()).collect(),
             inputs,
+            params,
             next_local: outputs.len() as u32,
             in_repeat: 0,
         };
@@ -424,6 +426,7 @@ impl Lowerer<'_> {
 struct RelCx<'a> {
     outputs: Vec<String>,
     inputs: &'a HashMap<String, VarId>,
+    params: &'a dyn Fn(&str) -> Option<VarId>,
     next_local: u32,
     in_repeat: u32,
 }
@@ -438,6 +441,10 @@ impl Names for RelNames<'_, '_> {
     fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
         if let Some(v) = self.rel.inputs.get(name) {
             return Some(Ok(*v));
+        }
+        // Parameters are known before any relation runs: a block may read them unlisted.
+        if let Some(v) = (self.rel.params)(name) {
+            return Some(Ok(v));
         }
         self.names.var(name).map(|_| {
             Err((
