@@ -34,7 +34,9 @@ fn root() -> PathBuf {
 }
 
 fn files(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     for e in entries.flatten() {
         let p = e.path();
         let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
@@ -56,7 +58,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("multipole-solve", &[]),
     (
         "multipole-run",
-        &["multipole-syntax", "multipole-model", "multipole-plan", "multipole-solve"],
+        &[
+            "multipole-syntax",
+            "multipole-model",
+            "multipole-plan",
+            "multipole-solve",
+        ],
     ),
     (
         "multipole-codegen",
@@ -73,10 +80,16 @@ fn tidy(root: &Path) -> Vec<String> {
     }
     rs.sort();
     for path in &rs {
-        let rel = path.strip_prefix(root).unwrap_or(path).display().to_string();
+        let rel = path
+            .strip_prefix(root)
+            .unwrap_or(path)
+            .display()
+            .to_string();
         let text = std::fs::read_to_string(path).unwrap_or_default();
         if !text.starts_with("//!") {
-            problems.push(format!("{rel}: does not start with a `//!` comment saying what it owns"));
+            problems.push(format!(
+                "{rel}: does not start with a `//!` comment saying what it owns"
+            ));
         }
         for (i, line) in text.lines().enumerate() {
             if line.ends_with(' ') || line.ends_with('\t') {
@@ -92,7 +105,9 @@ fn tidy(root: &Path) -> Vec<String> {
     }
     for (krate, allowed) in ALLOWED {
         let manifest = root.join("crates").join(krate).join("Cargo.toml");
-        let Ok(text) = std::fs::read_to_string(&manifest) else { continue };
+        let Ok(text) = std::fs::read_to_string(&manifest) else {
+            continue;
+        };
         for line in text.lines() {
             let dep = line.split(['.', ' ', '=']).next().unwrap_or("");
             if dep.starts_with("multipole-") && !allowed.contains(&dep) && dep != *krate {

@@ -904,7 +904,8 @@ fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<Rel
     let (body, locals) = lw.rel_body(&r.body, &all, &outputs, &inputs, &params);
     // The parameters the body reads are inputs of the relation too.
     let mut read = Vec::new();
-    body.iter().for_each(|s| s.visit_vars(&mut |v| read.push(v)));
+    body.iter()
+        .for_each(|s| s.visit_vars(&mut |v| read.push(v)));
     for v in read {
         if !input_ids.contains(&v) {
             input_ids.push(v);

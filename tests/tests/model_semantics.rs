@@ -1,0 +1,118 @@
+//! The meaning the model gives to declarations, checked on small texts against values worked out
+//! by hand.
+
+use multipole_model::{FlatModel, RelKind, VarKind};
+use multipole_tests::check_text;
+
+fn model(text: &str) -> FlatModel {
+    let mut c = check_text(text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    assert_eq!(c.models.len(), 1);
+    c.models.remove(0)
+}
+
+fn value(m: &FlatModel, name: &str) -> Option<f64> {
+    m.var(m.var_by_name(name).unwrap_or_else(|| panic!("no {name}")))
+        .value
+}
+
+#[test]
+fn parameters_follow_overrides_in_dependency_order() {
+    let m = model(
+        "class A { param b = a * 2; param a = 3; param c = b + a; pole p; p = c; }
+         scheme S { x: A; y: A(a = 10); z: A(b = 1); }",
+    );
+    assert_eq!(value(&m, "x.c"), Some(9.0));
+    assert_eq!(value(&m, "y.b"), Some(20.0));
+    assert_eq!(value(&m, "y.c"), Some(30.0));
+    // An overridden parameter is a constant; the ones defined from it keep their definition.
+    assert_eq!(value(&m, "z.c"), Some(4.0));
+    let zb = m.var(m.var_by_name("z.b").unwrap());
+    assert!(zb.definition.is_none());
+    assert!(m.var(m.var_by_name("z.c").unwrap()).definition.is_some());
+}
+
+#[test]
+fn states_start_at_zero_unless_given() {
+    let m = model(
+        "class V { param k = 2; state p = k * 5; state q; der p = -p; der q = 1; }
+         scheme S { a: V; b: V(p = 1, q = 4); }",
+    );
+    assert_eq!(value(&m, "a.p"), Some(10.0));
+    assert_eq!(value(&m, "a.q"), Some(0.0));
+    assert_eq!(value(&m, "b.p"), Some(1.0));
+    assert_eq!(value(&m, "b.q"), Some(4.0));
+    assert_eq!(m.states.len(), 4);
+}
+
+#[test]
+fn diamond_inheritance_keeps_one_member() {
+    let m = model(
+        "class Base { param k = 1; pole p; }
+         class L extends Base { var l = k; }
+         class R extends Base { var r = 2 * k; }
+         class D extends L, R { p = l + r; }
+         scheme S { d: D(k = 5); }",
+    );
+    let names: Vec<&str> = m.vars.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["d.k", "d.p", "d.l", "d.r"]);
+    assert_eq!(m.relations.len(), 3);
+}
+
+#[test]
+fn instances_are_contiguous_and_relations_are_shifted() {
+    let m = model(
+        "class R { param g = 1; pole a; pole b; a = g * b; }
+         class Src { pole o; o = 3; }
+         scheme S { s: Src; r1: R; r2: R(g = 2); connect s.o = r1.b; connect r1.a = r2.b; }",
+    );
+    assert_eq!(m.vars.len(), 7);
+    assert_eq!(m.vars[4].name, "r2.g");
+    let RelKind::Equation { rhs, .. } = &m.relations[2].kind else {
+        panic!()
+    };
+    let mut seen = Vec::new();
+    rhs.visit_vars(&mut |v| seen.push(m.var(v).name.clone()));
+    assert_eq!(seen, ["r2.g", "r2.b"]);
+    assert_eq!(m.bindings.len(), 2);
+    assert_eq!(m.var(m.bindings[1].a).name, "r1.a");
+}
+
+#[test]
+fn sweeps_are_evenly_spaced_and_nested_in_order() {
+    let m = model(
+        "class A { param x = 0; input u = 1; pole y; y = x + u; }
+         scheme S { a: A; static { sweep a.x from -1 to 1 points 5; sweep a.u over [2, 3]; record a.y; } }",
+    );
+    let st = m.static_process.unwrap();
+    assert_eq!(st.sweeps[0].values, [-1.0, -0.5, 0.0, 0.5, 1.0]);
+    assert_eq!(st.sweeps[1].values, [2.0, 3.0]);
+    assert_eq!(m.vars[1].kind, VarKind::Input);
+}
+
+#[test]
+fn relation_blocks_list_the_parameters_they_read_as_inputs() {
+    let m = model(
+        "class A { param k = 2; pole x; pole y; rel y from (x) { y = k * x; } }
+         scheme S { a: A; }",
+    );
+    let RelKind::Directed { inputs, .. } = &m.relations[0].kind else {
+        panic!()
+    };
+    let names: Vec<&str> = inputs.iter().map(|v| m.var(*v).name.as_str()).collect();
+    assert_eq!(names, ["a.x", "a.k"]);
+}
+
+#[test]
+fn expressions_evaluate_as_documented() {
+    use multipole_model::eval;
+    let m = model(
+        "class A { pole y; y = -2^2 + 2^3^2 / 512 + interp(1.5, [1, 2], [10, 20]) + signv(0.5e-7, 1e-7) + (if 1 < 2 && !(3 > 4) then 100 else 0); }
+         scheme S { a: A; }",
+    );
+    let RelKind::Equation { rhs, .. } = &m.relations[0].kind else {
+        panic!()
+    };
+    // -4 + 1 + 15 + 0.5 + 100
+    assert_eq!(eval(rhs, &|_| f64::NAN, &[]), 112.5);
+}
