@@ -1,9 +1,12 @@
 //! Helpers of the data-driven tests: finding case files, running the front end on them, and
 //! reading the expectations written in them.
 
+pub mod eval;
+
 use std::path::{Path, PathBuf};
 
 use multipole_model::{FlatModel, Library, ParsedFile, flatten};
+use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize, verify};
 use multipole_syntax::{Diagnostic, FileId, parse_file};
 
 /// The repository's root folder.
@@ -52,6 +55,51 @@ pub fn library() -> Vec<(String, String)> {
 pub struct Checked {
     pub diags: Vec<Diagnostic>,
     pub models: Vec<FlatModel>,
+    /// The plans of every process of every model (compute-all for a model without a process),
+    /// each checked by `verify`.
+    pub plans: Vec<Plan>,
+}
+
+/// The processes of a model, or `None` when it has none.
+pub fn processes(model: &FlatModel) -> Vec<PlanProcess> {
+    let mut out = Vec::new();
+    if model.static_process.is_some() {
+        out.push(PlanProcess::Static);
+    }
+    if model.dynamic_process.is_some() {
+        out.push(PlanProcess::Dynamic);
+    }
+    if out.is_empty() {
+        out.push(PlanProcess::None);
+    }
+    out
+}
+
+/// Plans every process of `model`, as `multipole check` does; panics when a plan fails
+/// `verify`, which is a planner bug.
+pub fn plan_all(model: &FlatModel, diags: &mut Vec<Diagnostic>) -> Vec<Plan> {
+    let mut plans = Vec::new();
+    for process in processes(model) {
+        let goal = if process == PlanProcess::None {
+            Goal::All
+        } else {
+            Goal::Process
+        };
+        let (plan, d) = synthesize(model, &PlanOptions { process, goal });
+        diags.extend(d);
+        if let Some(plan) = plan {
+            if let Err(problems) = verify(&plan) {
+                panic!(
+                    "invalid plan for {}:\n{}\n{}",
+                    model.name,
+                    problems.join("\n"),
+                    plan.text(model)
+                );
+            }
+            plans.push(plan);
+        }
+    }
+    plans
 }
 
 /// Parses `sources` (file ids in order), builds the class table and flattens every scheme of
@@ -72,14 +120,22 @@ pub fn check(sources: &[(String, String)], given: usize) -> Checked {
     let (lib, d) = Library::new(parsed);
     diags.extend(d);
     let mut models = Vec::new();
+    let mut plans = Vec::new();
     for i in 0..given {
         for s in lib.schemes_in(FileId(i as u32)) {
             let (m, d) = flatten(&lib, &s);
             diags.extend(d);
-            models.extend(m);
+            if let Some(m) = m {
+                plans.extend(plan_all(&m, &mut diags));
+                models.push(m);
+            }
         }
     }
-    Checked { diags, models }
+    Checked {
+        diags,
+        models,
+        plans,
+    }
 }
 
 /// Checks one text alone (no library).

@@ -7,7 +7,7 @@ use multipole_tests::{check_with_library, expectations, line_col, repo_root, spe
 fn ok_cases_are_clean() {
     let root = repo_root().join("tests").join("cases");
     let mut n = 0;
-    for phase in ["syntax", "model"] {
+    for phase in ["syntax", "model", "plan"] {
         for path in spec_files(&root.join(phase).join("ok")) {
             let checked = check_with_library(&path);
             assert!(
@@ -27,7 +27,7 @@ fn err_cases_report_the_expected_code_at_the_expected_place() {
     let root = repo_root().join("tests").join("cases");
     let mut n = 0;
     let mut failures = Vec::new();
-    for phase in ["syntax", "model"] {
+    for phase in ["syntax", "model", "plan"] {
         for path in spec_files(&root.join(phase).join("err")) {
             let text = std::fs::read_to_string(&path).unwrap();
             let expected = expectations(&text);
@@ -80,7 +80,10 @@ fn every_code_has_an_error_case_and_a_documented_example() {
     let doc = std::fs::read_to_string(root.join("docs").join("diagnostics.md")).unwrap();
     for code in multipole_syntax::Code::ALL {
         let c = code.as_str();
-        if *code == multipole_syntax::Code::UnknownScheme {
+        if matches!(
+            code,
+            multipole_syntax::Code::UnknownScheme | multipole_syntax::Code::UnknownGoal
+        ) {
             // Not about a file: the command line names a scheme; tested in the CLI's tests.
             continue;
         }

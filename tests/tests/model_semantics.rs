@@ -93,7 +93,7 @@ fn sweeps_are_evenly_spaced_and_nested_in_order() {
 #[test]
 fn relation_blocks_list_the_parameters_they_read_as_inputs() {
     let m = model(
-        "class A { param k = 2; pole x; pole y; rel y from (x) { y = k * x; } }
+        "class A { param k = 2; pole x; pole y; x = 3; rel y from (x) { y = k * x; } }
          scheme S { a: A; }",
     );
     let RelKind::Directed { inputs, .. } = &m.relations[0].kind else {

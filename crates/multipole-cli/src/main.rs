@@ -13,6 +13,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use multipole_model::{FlatModel, Library, flat_text, flatten};
+use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize, verify};
+use multipole_syntax::{Code, Diagnostic, Span};
 
 #[derive(Parser)]
 #[command(
@@ -56,6 +58,34 @@ enum Command {
         #[command(flatten)]
         lib: LibArgs,
     },
+    /// Synthesise and print the computation plan of a scheme.
+    Plan {
+        /// The file that holds the scheme.
+        file: PathBuf,
+        /// The scheme, when the file has more than one.
+        #[arg(long)]
+        scheme: Option<String>,
+        /// The process to plan for (default: the scheme's static process, else its dynamic one).
+        #[arg(long, value_enum)]
+        process: Option<ProcessArg>,
+        /// Plan for these variables (dotted names, comma-separated) instead of the process's.
+        #[arg(long, value_delimiter = ',')]
+        goal: Vec<String>,
+        /// Compute everything that can be computed.
+        #[arg(long, conflicts_with = "goal")]
+        all: bool,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+        #[command(flatten)]
+        lib: LibArgs,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ProcessArg {
+    Static,
+    Dynamic,
+    None,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -97,6 +127,15 @@ fn run(cli: Cli) -> ExitCode {
             format,
             lib,
         } => flat(&file, scheme.as_deref(), format, &lib),
+        Command::Plan {
+            file,
+            scheme,
+            process,
+            goal,
+            all,
+            format,
+            lib,
+        } => plan(&file, scheme.as_deref(), process, &goal, all, format, &lib),
     }
 }
 
@@ -126,8 +165,24 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
     for id in sources.given() {
         for s in library.schemes_in(id) {
             schemes += 1;
-            let (_, diags) = flatten(&library, &s);
+            let (model, diags) = flatten(&library, &s);
             errors |= render::emit(&sources, &diags);
+            let Some(model) = model else { continue };
+            for process in processes(&model) {
+                let opts = PlanOptions {
+                    process,
+                    goal: if process == PlanProcess::None {
+                        Goal::All
+                    } else {
+                        Goal::Process
+                    },
+                };
+                let (plan, diags) = synthesize(&model, &opts);
+                errors |= render::emit(&sources, &diags);
+                if let Some(Err(problems)) = plan.as_ref().map(verify) {
+                    return internal_error(&problems.join("\n"));
+                }
+            }
         }
     }
     if errors {
@@ -163,6 +218,98 @@ fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> 
                 }
             }
         }
+    }
+    ExitCode::SUCCESS
+}
+
+/// The processes a scheme has, or none.
+fn processes(model: &FlatModel) -> Vec<PlanProcess> {
+    let mut out = Vec::new();
+    if model.static_process.is_some() {
+        out.push(PlanProcess::Static);
+    }
+    if model.dynamic_process.is_some() {
+        out.push(PlanProcess::Dynamic);
+    }
+    if out.is_empty() {
+        out.push(PlanProcess::None);
+    }
+    out
+}
+
+fn internal_error(what: &str) -> ExitCode {
+    eprintln!("internal error: the planner made an invalid plan:\n{what}");
+    ExitCode::from(2)
+}
+
+#[allow(clippy::too_many_arguments)] // reason: one per command-line option
+fn plan(
+    file: &PathBuf,
+    scheme: Option<&str>,
+    process: Option<ProcessArg>,
+    goal: &[String],
+    all: bool,
+    format: Format,
+    lib: &LibArgs,
+) -> ExitCode {
+    let (sources, library, errors) = match load(std::slice::from_ref(file), lib) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if errors {
+        return ExitCode::from(1);
+    }
+    let Some(model) = flatten_one(&sources, &library, scheme) else {
+        return ExitCode::from(1);
+    };
+    let process = match process {
+        Some(ProcessArg::Static) => PlanProcess::Static,
+        Some(ProcessArg::Dynamic) => PlanProcess::Dynamic,
+        Some(ProcessArg::None) => PlanProcess::None,
+        None => processes(&model)[0],
+    };
+    let goal = if all || (goal.is_empty() && process == PlanProcess::None) {
+        Goal::All
+    } else if goal.is_empty() {
+        Goal::Process
+    } else {
+        let mut vars = Vec::new();
+        let mut diags = Vec::new();
+        for g in goal {
+            match model.var_by_name(g) {
+                Some(v) => vars.push(v),
+                None => diags.push(
+                    Diagnostic::new(
+                        Code::UnknownGoal,
+                        Span::NONE,
+                        format!("no variable `{g}` in `{}`", model.name),
+                    )
+                    .with_note("name variables as `instance.member`; `multipole flat` lists them"),
+                ),
+            }
+        }
+        if render::emit(&sources, &diags) {
+            return ExitCode::from(1);
+        }
+        Goal::Vars(vars)
+    };
+    let (plan, diags) = synthesize(&model, &PlanOptions { process, goal });
+    render::emit(&sources, &diags);
+    let Some(plan) = plan else {
+        return ExitCode::from(1);
+    };
+    if let Err(problems) = verify(&plan) {
+        return internal_error(&problems.join("\n"));
+    }
+    match format {
+        Format::Text => print!("{}", plan.text(&model)),
+        Format::Ron => match ron::ser::to_string_pretty(&plan, ron::ser::PrettyConfig::default()) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("internal error: {e}");
+                return ExitCode::from(2);
+            }
+        },
     }
     ExitCode::SUCCESS
 }

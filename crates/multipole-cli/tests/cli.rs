@@ -127,3 +127,38 @@ fn a_missing_file_is_a_user_error() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read"));
 }
+
+#[test]
+fn plan_prints_text_and_ron_and_names_an_unknown_goal() {
+    let text = multipole(&["plan", "tests/cases/plan/ok/split_loop.spec"]);
+    assert!(
+        text.status.success(),
+        "{}",
+        String::from_utf8_lossy(&text.stderr)
+    );
+    let s = String::from_utf8_lossy(&text.stdout);
+    assert!(s.contains("tear r1.p2 (Split"), "{s}");
+    let ron = multipole(&[
+        "plan",
+        "tests/cases/plan/ok/split_loop.spec",
+        "--format",
+        "ron",
+    ]);
+    assert!(String::from_utf8_lossy(&ron.stdout).contains("origin: Split"));
+    let goal = multipole(&[
+        "plan",
+        "tests/cases/plan/ok/goal_pruning.spec",
+        "--goal",
+        "r2.p1",
+    ]);
+    let s = String::from_utf8_lossy(&goal.stdout);
+    assert!(s.contains("r2.p1 :=") && !s.contains("r.Q :="), "{s}");
+    let bad = multipole(&[
+        "plan",
+        "tests/cases/plan/ok/goal_pruning.spec",
+        "--goal",
+        "r9.x",
+    ]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("E0205"));
+}

@@ -111,4 +111,18 @@ codes! {
     ProcessSetting = "E0132", "process-setting", Error;
     /// The scheme asked for does not exist in the file.
     UnknownScheme = "E0133", "unknown-scheme", Error;
+    /// A variable the goal needs that no relation can compute: the model has fewer equations than
+    /// unknowns there (under-determined).
+    NotComputable = "E0201", "not-computable", Error;
+    /// A relation left over once every unknown has its relation: the model has more equations
+    /// than unknowns there (over-determined), or two relations compute the same variable.
+    LeftOver = "E0202", "left-over-relation", Error;
+    /// A loop that the chosen method cannot iterate: the relaxed fixed point needs every tear
+    /// variable's relation to be solvable for it.
+    Untearable = "E0203", "untearable-loop", Error;
+    /// A relation needed in a direction that cannot be inverted (the variable sits under `abs`,
+    /// `min`, `if`, ...).
+    NotInvertible = "E0204", "not-invertible", Error;
+    /// A goal given on the command line names no variable of the scheme.
+    UnknownGoal = "E0205", "unknown-goal", Error;
 }

@@ -69,6 +69,12 @@ class Source {
     p = p0;
 }
 
+class ForceSource {
+    param F0: N = 0;
+    pole F: N;
+    F = F0;
+}
+
 class Sink {
     param Q0: m3/s = 1e-4;
     pole Q: m3/s;
@@ -82,8 +88,10 @@ scheme All {
     v: Valve(dpn = 1e5, u = 0.8);
     snk: Sink;
     m: Mass(y = 0.001, m = 2,);
+    f: ForceSource(F0 = 1);
     connect src.p = v.p1;
     connect v.Q = snk.Q;
+    connect m.F = f.F;
     static {
         sweep src.p0 from 1e5 to 2e5 points 11;
         sweep v.u over [0.2, 0.5, 1];

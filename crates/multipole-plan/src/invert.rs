@@ -1,0 +1,274 @@
+//! Symbolic inversion: an equation `lhs = rhs` solved for one variable that occurs in it once.
+//!
+//! Inverted: `+ - * /`, unary minus, powers with an exponent free of the variable (and the
+//! exponent of a power whose base is free of it), `sqrt`, `exp`, `ln`, `log10`, `pow`, the
+//! trigonometric functions and their inverses, and the degree/radian conversions.
+//! Where an inverse is not unique, the branch taken is stated in [`Solved::branches`].
+//! Everything else (`abs`, `sign`, `min`, `max`, `clamp`, `signv`, `interp`, `atan2`, the
+//! hyperbolic functions, `if`, comparisons and logic) is lossy: it is not inverted.
+
+use multipole_model::builtins::Builtin;
+use multipole_model::{Expr, VarId};
+use multipole_syntax::ast::{BinaryOp, UnaryOp};
+
+/// How an equation can compute one of its variables.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Direction {
+    /// Explicitly: `var = expr`.
+    Explicit(Solved),
+    /// The variable occurs more than once: only numerically (a residual).
+    Implicit,
+    /// The variable sits under a function that loses information (`abs`, `min`, `if`, ...),
+    /// named here: not invertible at all.
+    Lossy(&'static str),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solved {
+    pub expr: Expr,
+    /// The branches chosen on the way, such as "asin: principal value in [-pi/2, pi/2]".
+    pub branches: Vec<&'static str>,
+    /// Whether the equation had to be rearranged (the variable was not alone on one side).
+    pub inverted: bool,
+}
+
+/// How many times `var` occurs in `e`.
+pub fn occurrences(e: &Expr, var: VarId) -> usize {
+    let mut n = 0;
+    e.visit_vars(&mut |v| n += usize::from(v == var));
+    n
+}
+
+/// Solves `lhs = rhs` for `var`.
+pub fn solve(lhs: &Expr, rhs: &Expr, var: VarId) -> Direction {
+    let (nl, nr) = (occurrences(lhs, var), occurrences(rhs, var));
+    if nl + nr != 1 {
+        return Direction::Implicit;
+    }
+    let (side, other) = if nl == 1 { (lhs, rhs) } else { (rhs, lhs) };
+    let mut branches = Vec::new();
+    let inverted = !matches!(side, Expr::Var(v) if *v == var);
+    match isolate(side, other.clone(), var, &mut branches) {
+        Ok(expr) => Direction::Explicit(Solved {
+            expr,
+            branches,
+            inverted,
+        }),
+        Err(f) => Direction::Lossy(f),
+    }
+}
+
+fn contains(e: &Expr, var: VarId) -> bool {
+    occurrences(e, var) > 0
+}
+
+fn bin(op: BinaryOp, a: Expr, b: Expr) -> Expr {
+    Expr::Binary(op, Box::new(a), Box::new(b))
+}
+
+fn call(f: Builtin, a: Expr) -> Expr {
+    Expr::Call(f, vec![a])
+}
+
+/// Peels `side` (which holds `var` once) down to `var`, applying the inverse operations to
+/// `target`. Returns the name of the operation that cannot be inverted, if one is in the way.
+fn isolate(
+    side: &Expr,
+    target: Expr,
+    var: VarId,
+    branches: &mut Vec<&'static str>,
+) -> Result<Expr, &'static str> {
+    use BinaryOp as B;
+    let mut side = side;
+    let mut target = target;
+    loop {
+        match side {
+            Expr::Var(v) if *v == var => return Ok(target),
+            Expr::Unary(UnaryOp::Neg, a) => {
+                target = Expr::Unary(UnaryOp::Neg, Box::new(target));
+                side = a;
+            }
+            Expr::Unary(UnaryOp::Not, _) => return Err("!"),
+            Expr::Binary(op, a, b) => {
+                let in_a = contains(a, var);
+                let (next, t) = match (op, in_a) {
+                    (B::Add, true) => (a, bin(B::Sub, target, (**b).clone())),
+                    (B::Add, false) => (b, bin(B::Sub, target, (**a).clone())),
+                    (B::Sub, true) => (a, bin(B::Add, target, (**b).clone())),
+                    (B::Sub, false) => (b, bin(B::Sub, (**a).clone(), target)),
+                    (B::Mul, true) => (a, bin(B::Div, target, (**b).clone())),
+                    (B::Mul, false) => (b, bin(B::Div, target, (**a).clone())),
+                    (B::Div, true) => (a, bin(B::Mul, target, (**b).clone())),
+                    (B::Div, false) => (b, bin(B::Div, (**a).clone(), target)),
+                    (B::Pow, true) => {
+                        branches.push("power: the principal (non-negative) root");
+                        let inv = bin(B::Div, Expr::Num(1.0), (**b).clone());
+                        (a, bin(B::Pow, target, inv))
+                    }
+                    (B::Pow, false) => {
+                        branches.push("exponent: ln(value) / ln(base), for a positive base");
+                        let t = bin(
+                            B::Div,
+                            call(Builtin::Ln, target),
+                            call(Builtin::Ln, (**a).clone()),
+                        );
+                        (b, t)
+                    }
+                    (B::Or, _) => return Err("||"),
+                    (B::And, _) => return Err("&&"),
+                    (B::Eq | B::Ne, _) => return Err("a comparison"),
+                    (B::Lt | B::Le | B::Gt | B::Ge, _) => return Err("a comparison"),
+                };
+                side = next;
+                target = t;
+            }
+            Expr::Call(f, args) => {
+                let (next, t) = match (f, args.as_slice()) {
+                    (Builtin::Sqrt, [a]) => {
+                        branches.push("sqrt: valid where the value is not negative");
+                        (a, bin(B::Pow, target, Expr::Num(2.0)))
+                    }
+                    (Builtin::Exp, [a]) => (a, call(Builtin::Ln, target)),
+                    (Builtin::Ln, [a]) => (a, call(Builtin::Exp, target)),
+                    (Builtin::Log10, [a]) => (a, bin(B::Pow, Expr::Num(10.0), target)),
+                    (Builtin::Sin, [a]) => {
+                        branches.push("asin: the principal value in [-pi/2, pi/2]");
+                        (a, call(Builtin::Asin, target))
+                    }
+                    (Builtin::Cos, [a]) => {
+                        branches.push("acos: the principal value in [0, pi]");
+                        (a, call(Builtin::Acos, target))
+                    }
+                    (Builtin::Tan, [a]) => {
+                        branches.push("atan: the principal value in (-pi/2, pi/2)");
+                        (a, call(Builtin::Atan, target))
+                    }
+                    (Builtin::Asin, [a]) => (a, call(Builtin::Sin, target)),
+                    (Builtin::Acos, [a]) => (a, call(Builtin::Cos, target)),
+                    (Builtin::Atan, [a]) => (a, call(Builtin::Tan, target)),
+                    (Builtin::Radians, [a]) => (a, call(Builtin::Degrees, target)),
+                    (Builtin::Degrees, [a]) => (a, call(Builtin::Radians, target)),
+                    (Builtin::Pow, [a, b]) => {
+                        if contains(a, var) {
+                            branches.push("power: the principal (non-negative) root");
+                            (
+                                a,
+                                bin(B::Pow, target, bin(B::Div, Expr::Num(1.0), b.clone())),
+                            )
+                        } else {
+                            branches.push("exponent: ln(value) / ln(base), for a positive base");
+                            (
+                                b,
+                                bin(
+                                    B::Div,
+                                    call(Builtin::Ln, target),
+                                    call(Builtin::Ln, a.clone()),
+                                ),
+                            )
+                        }
+                    }
+                    (f, _) => return Err(f.name()),
+                };
+                side = next;
+                target = t;
+            }
+            Expr::If(..) => return Err("if"),
+            // A variable other than `var`, a number, a local or a list cannot hold `var`.
+            _ => return Err("a constant"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use multipole_model::eval;
+
+    const X: VarId = VarId(0);
+    const Y: VarId = VarId(1);
+    const Z: VarId = VarId(2);
+
+    fn v(i: VarId) -> Expr {
+        Expr::Var(i)
+    }
+    fn n(x: f64) -> Expr {
+        Expr::Num(x)
+    }
+
+    /// Solves for `var`, evaluates the solution at `values` (with `var` unknown) and checks that
+    /// the equation holds there.
+    fn check(lhs: Expr, rhs: Expr, var: VarId, values: [f64; 3]) {
+        let Direction::Explicit(s) = solve(&lhs, &rhs, var) else {
+            panic!("not solved: {lhs:?} = {rhs:?}")
+        };
+        let mut vals = values;
+        vals[var.index()] = f64::NAN;
+        let x = eval(&s.expr, &|id| vals[id.index()], &[]);
+        vals[var.index()] = x;
+        let l = eval(&lhs, &|id| vals[id.index()], &[]);
+        let r = eval(&rhs, &|id| vals[id.index()], &[]);
+        assert!(
+            (l - r).abs() <= 1e-12 * l.abs().max(1.0),
+            "{l} != {r} at x = {x}"
+        );
+    }
+
+    #[test]
+    fn arithmetic_is_inverted_on_either_side() {
+        // y = 2 * x + z / (x0 ...) shapes
+        let lhs = bin(BinaryOp::Sub, v(X), v(Y));
+        let rhs = bin(BinaryOp::Mul, v(Z), n(3.0));
+        for var in [X, Y, Z] {
+            check(lhs.clone(), rhs.clone(), var, [1.5, -2.0, 0.7]);
+        }
+        let lhs = bin(BinaryOp::Div, n(5.0), bin(BinaryOp::Add, v(X), v(Y)));
+        check(lhs.clone(), v(Z), X, [0.0, 2.0, 4.0]);
+        check(lhs, v(Z), Y, [1.0, 0.0, 4.0]);
+    }
+
+    #[test]
+    fn powers_roots_and_transcendental_functions() {
+        let lhs = bin(BinaryOp::Pow, v(X), n(3.0));
+        check(lhs, v(Y), X, [0.0, 8.0, 0.0]);
+        let lhs = call(Builtin::Sqrt, bin(BinaryOp::Mul, n(2.0), v(X)));
+        check(lhs, v(Y), X, [0.0, 3.0, 0.0]);
+        let lhs = call(Builtin::Exp, v(X));
+        check(lhs, v(Y), X, [0.0, 3.0, 0.0]);
+        let lhs = call(Builtin::Ln, v(X));
+        check(lhs, v(Y), X, [0.0, 3.0, 0.0]);
+        let lhs = call(Builtin::Sin, v(X));
+        check(lhs, v(Y), X, [0.0, 0.5, 0.0]);
+        let lhs = call(Builtin::Atan, bin(BinaryOp::Mul, v(X), v(Z)));
+        check(lhs, v(Y), X, [0.0, 0.5, 2.0]);
+        let lhs = bin(BinaryOp::Pow, n(2.0), v(X));
+        check(lhs, v(Y), X, [0.0, 8.0, 0.0]);
+        let lhs = call(Builtin::Log10, v(X));
+        check(lhs, v(Y), X, [0.0, 2.0, 0.0]);
+    }
+
+    #[test]
+    fn branches_are_stated() {
+        let Direction::Explicit(s) = solve(&call(Builtin::Sin, v(X)), &v(Y), X) else {
+            panic!()
+        };
+        assert_eq!(s.branches, ["asin: the principal value in [-pi/2, pi/2]"]);
+        assert!(s.inverted);
+        let Direction::Explicit(s) = solve(&v(X), &v(Y), X) else {
+            panic!()
+        };
+        assert!(!s.inverted && s.branches.is_empty());
+    }
+
+    #[test]
+    fn lossy_and_implicit_directions_are_known() {
+        assert_eq!(
+            solve(&call(Builtin::Abs, v(X)), &v(Y), X),
+            Direction::Lossy("abs")
+        );
+        // x + x^3 = y: x occurs twice.
+        let lhs = bin(BinaryOp::Add, v(X), bin(BinaryOp::Pow, v(X), n(3.0)));
+        assert_eq!(solve(&lhs, &v(Y), X), Direction::Implicit);
+        // ...but y is explicit.
+        assert!(matches!(solve(&lhs, &v(Y), Y), Direction::Explicit(_)));
+    }
+}

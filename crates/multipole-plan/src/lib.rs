@@ -1,0 +1,24 @@
+//! The planner: synthesises a computation plan for a flat model, with the algebraic loops split,
+//! or explains why none exists.
+//!
+//! 1. Equations become directed assignments by symbolic inversion ([`invert`]).
+//! 2. Causal assignment: relation blocks compute their outputs; equations are propagated, then
+//!    matched (`matching.rs`).
+//! 3. The goal is traced back and everything it does not need is dropped.
+//! 4. The needed relations are ordered by the strongly connected components of their dependency
+//!    graph; a component of more than one relation is an algebraic loop.
+//! 5. Loops are torn, with the declared split variables first, else automatically, into
+//!    iteration blocks.
+//!
+//! Entry points: [`synthesize`] and [`verify`].
+
+pub mod invert;
+mod matching;
+mod plan;
+mod problem;
+mod synth;
+mod verify;
+
+pub use plan::*;
+pub use synth::{Goal, PlanOptions, synthesize};
+pub use verify::verify;

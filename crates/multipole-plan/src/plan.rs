@@ -1,0 +1,256 @@
+//! The plan: plain data in a deterministic order, serialisable (RON for snapshots and tools), with
+//! a readable text form for people.
+
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+
+use multipole_model::process::IterSettings;
+use multipole_model::{Expr, FlatModel, RelId, VarId, expr_text};
+
+/// Which process the plan serves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PlanProcess {
+    /// Steady states: states are unknowns and their derivatives vanish.
+    Static,
+    /// A transient: states are known at each instant; the plan computes their derivatives.
+    Dynamic,
+    /// No process: states are known, everything computable is computed.
+    None,
+}
+
+/// Why a variable is known before the plan runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum KnownKind {
+    Param,
+    /// A parameter or input set by a sweep.
+    Sweep,
+    /// A parameter or input driven by a source.
+    Source,
+    Input,
+    State,
+    Mode,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Known {
+    pub var: VarId,
+    pub kind: KnownKind,
+}
+
+/// Where a step's relation comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Origin {
+    /// An equation or relation block of the model.
+    Relation(RelId),
+    /// A split variable equal to its partner: `split = partner`.
+    Split(VarId),
+    /// A state's derivative set to zero (static process).
+    Steady(VarId),
+    /// A parameter defined by other parameters.
+    Definition(VarId),
+}
+
+/// `var := expr`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Assign {
+    pub var: VarId,
+    pub expr: Expr,
+    pub origin: Origin,
+    /// Whether the equation was rearranged to compute `var`.
+    pub inverted: bool,
+    /// Branches chosen where an inverse is not unique.
+    pub branches: Vec<String>,
+    /// The step as text, for people.
+    pub text: String,
+}
+
+/// A directed relation block run as written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Call {
+    pub rel: RelId,
+    pub inputs: Vec<VarId>,
+    pub outputs: Vec<VarId>,
+    pub text: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Step {
+    Assign(Assign),
+    Call(Call),
+    Block(Block),
+}
+
+/// Why a variable is a tear variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TearOrigin {
+    /// A split variable declared by the class.
+    Split,
+    /// Chosen by the planner's heuristic.
+    Auto,
+    /// Its equation cannot be solved for it explicitly: it is found numerically.
+    Implicit,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tear {
+    pub var: VarId,
+    pub start: f64,
+    pub origin: TearOrigin,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ResidualForm {
+    /// After the block's steps, the tear's slot holds its new value (the steps end with the
+    /// tear's own relation); the residual is new minus guess.
+    Update,
+    /// This expression (`lhs - rhs` of the tear's equation) must vanish.
+    Zero(Expr),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Residual {
+    pub tear: VarId,
+    pub origin: Origin,
+    pub form: ResidualForm,
+    pub text: String,
+}
+
+/// An algebraic loop: guess the tears, run the steps, compare, update, until the residuals vanish.
+///
+/// The solver sets each tear's slot to its guess, runs `steps` in order, then reads the residuals.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Block {
+    /// Numbered in the order blocks appear in the plan, from 1.
+    pub id: u32,
+    pub tears: Vec<Tear>,
+    pub steps: Vec<Step>,
+    pub residuals: Vec<Residual>,
+    pub solver: IterSettings,
+}
+
+/// A state's derivative, evaluated after the steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Derivative {
+    pub state: VarId,
+    pub expr: Expr,
+}
+
+/// A computation plan for one scheme, process and goal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub scheme: String,
+    pub process: PlanProcess,
+    /// The variables asked for.
+    pub goal: Vec<VarId>,
+    /// Every variable of the flat model by dotted name, indexed by `VarId`.
+    pub vars: Vec<String>,
+    /// What is known before the steps run.
+    pub known: Vec<Known>,
+    /// Connected variables: `(alias, representative)`; the plan computes the representative.
+    pub aliases: Vec<(VarId, VarId)>,
+    pub steps: Vec<Step>,
+    pub derivatives: Vec<Derivative>,
+}
+
+impl Plan {
+    pub fn name(&self, v: VarId) -> &str {
+        &self.vars[v.index()]
+    }
+
+    /// Every block, outer before inner, in plan order.
+    pub fn blocks(&self) -> Vec<&Block> {
+        fn walk<'a>(steps: &'a [Step], out: &mut Vec<&'a Block>) {
+            for s in steps {
+                if let Step::Block(b) = s {
+                    out.push(b);
+                    walk(&b.steps, out);
+                }
+            }
+        }
+        let mut out = Vec::new();
+        walk(&self.steps, &mut out);
+        out
+    }
+
+    /// The plan as text, for people.
+    pub fn text(&self, model: &FlatModel) -> String {
+        let mut out = String::new();
+        let goal: Vec<&str> = self.goal.iter().map(|v| self.name(*v)).collect();
+        let _ = writeln!(out, "plan {} ({:?})", self.scheme, self.process);
+        let _ = writeln!(out, "goal: {}", goal.join(", "));
+        let mut by_kind: Vec<(KnownKind, Vec<&str>)> = Vec::new();
+        for k in &self.known {
+            match by_kind.iter_mut().find(|(kind, _)| *kind == k.kind) {
+                Some((_, names)) => names.push(self.name(k.var)),
+                None => by_kind.push((k.kind, vec![self.name(k.var)])),
+            }
+        }
+        for (kind, names) in by_kind {
+            let _ = writeln!(out, "known ({kind:?}): {}", names.join(", "));
+        }
+        if !self.aliases.is_empty() {
+            let parts: Vec<String> = self
+                .aliases
+                .iter()
+                .map(|(a, r)| format!("{} = {}", self.name(*a), self.name(*r)))
+                .collect();
+            let _ = writeln!(out, "connected: {}", parts.join(", "));
+        }
+        let _ = writeln!(out, "steps:");
+        steps_text(self, &self.steps, 1, &mut out);
+        for d in &self.derivatives {
+            let _ = writeln!(
+                out,
+                "der {} = {}",
+                self.name(d.state),
+                expr_text(model, &d.expr)
+            );
+        }
+        out
+    }
+}
+
+fn steps_text(plan: &Plan, steps: &[Step], depth: usize, out: &mut String) {
+    let pad = "    ".repeat(depth);
+    for s in steps {
+        match s {
+            Step::Assign(a) => {
+                let mut line = format!("{pad}{}", a.text);
+                if a.inverted {
+                    line.push_str("    (inverted)");
+                }
+                for b in &a.branches {
+                    let _ = write!(line, "    [{b}]");
+                }
+                let _ = writeln!(out, "{line}");
+            }
+            Step::Call(c) => {
+                let _ = writeln!(out, "{pad}{}", c.text);
+            }
+            Step::Block(b) => {
+                let tears: Vec<String> = b
+                    .tears
+                    .iter()
+                    .map(|t| format!("{} ({:?}, start {:?})", plan.name(t.var), t.origin, t.start))
+                    .collect();
+                let _ = writeln!(
+                    out,
+                    "{pad}block {} [{:?}, max {}, adjust {:?}, abs {:?}, rel {:?}] tear {}:",
+                    b.id,
+                    b.solver.method,
+                    b.solver.max_iter,
+                    b.solver.adjust,
+                    b.solver.abs_tol,
+                    b.solver.rel_tol,
+                    tears.join(", ")
+                );
+                steps_text(plan, &b.steps, depth + 1, out);
+                for r in &b.residuals {
+                    let _ = writeln!(out, "{pad}    residual {}", r.text);
+                }
+                let _ = writeln!(out, "{pad}end block {}", b.id);
+            }
+        }
+    }
+}

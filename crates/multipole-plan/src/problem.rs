@@ -1,0 +1,352 @@
+//! The causal problem of a flat model for one process: classes of connected variables, what is
+//! known, and the nodes (equations, relation blocks, split and steady-state equations, parameter
+//! definitions) that may compute the rest.
+
+use multipole_model::process::PlotAxis;
+use multipole_model::{Expr, FlatModel, RelKind, VarId, VarKind};
+use multipole_syntax::Span;
+
+use crate::invert::{self, Direction};
+use crate::plan::{Known, KnownKind, Origin, PlanProcess};
+
+#[derive(Clone, Debug)]
+pub(crate) enum NodeKind {
+    /// `lhs = rhs`: may compute any one of its unknowns.
+    Equation { lhs: Expr, rhs: Expr },
+    /// `var := expr` only (a parameter definition).
+    Fixed { var: VarId, expr: Expr },
+    /// A relation block: computes all its outputs from its inputs.
+    Directed {
+        rel: multipole_model::RelId,
+        inputs: Vec<VarId>,
+        outputs: Vec<VarId>,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct Node {
+    pub kind: NodeKind,
+    pub origin: Origin,
+    pub span: Span,
+    /// The unknown classes it mentions, sorted, without repeats.
+    pub unknowns: Vec<VarId>,
+}
+
+impl Node {
+    /// The classes this node reads when it computes `outputs`.
+    pub fn reads(&self, outputs: &[VarId]) -> Vec<VarId> {
+        match &self.kind {
+            NodeKind::Directed { inputs, .. } => {
+                let mut r: Vec<VarId> = inputs.clone();
+                r.sort_unstable();
+                r.dedup();
+                r
+            }
+            _ => self
+                .unknowns
+                .iter()
+                .copied()
+                .filter(|u| !outputs.contains(u))
+                .collect(),
+        }
+    }
+
+    /// How this node can compute `var`.
+    pub fn direction(&self, var: VarId) -> Direction {
+        match &self.kind {
+            NodeKind::Equation { lhs, rhs } => invert::solve(lhs, rhs, var),
+            NodeKind::Fixed { var: v, expr } if *v == var => Direction::Explicit(invert::Solved {
+                expr: expr.clone(),
+                branches: vec![],
+                inverted: false,
+            }),
+            NodeKind::Directed { outputs, .. } if outputs.contains(&var) => {
+                Direction::Explicit(invert::Solved {
+                    expr: Expr::Num(f64::NAN),
+                    branches: vec![],
+                    inverted: false,
+                })
+            }
+            _ => Direction::Lossy("a fixed direction"),
+        }
+    }
+}
+
+pub(crate) struct Problem<'m> {
+    pub model: &'m FlatModel,
+    pub process: PlanProcess,
+    /// The representative of each variable's class: its state if it has one, else the smallest
+    /// id in it.
+    pub rep: Vec<VarId>,
+    /// Members of each class, by representative (empty for non-representatives).
+    pub members: Vec<Vec<VarId>>,
+    /// Known classes, by representative.
+    pub known: Vec<Option<KnownKind>>,
+    pub nodes: Vec<Node>,
+    /// Nodes that mention each class, by representative.
+    pub uses: Vec<Vec<usize>>,
+}
+
+impl<'m> Problem<'m> {
+    pub fn new(model: &'m FlatModel, process: PlanProcess) -> Problem<'m> {
+        let n = model.vars.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        for b in &model.bindings {
+            let (ra, rb) = (find(&mut parent, b.a.0), find(&mut parent, b.b.0));
+            // The smaller id represents the class.
+            if ra < rb {
+                parent[rb as usize] = ra;
+            } else if rb < ra {
+                parent[ra as usize] = rb;
+            }
+        }
+        let mut rep: Vec<VarId> = (0..n as u32).map(|v| VarId(find(&mut parent, v))).collect();
+        // A class with a state is represented by the state: it is what is integrated.
+        let mut state_of_class: Vec<Option<VarId>> = vec![None; n];
+        for st in &model.states {
+            state_of_class[rep[st.var.index()].index()].get_or_insert(st.var);
+        }
+        for r in rep.iter_mut() {
+            if let Some(s) = state_of_class[r.index()] {
+                *r = s;
+            }
+        }
+        let mut members = vec![Vec::new(); n];
+        for (v, r) in rep.iter().enumerate() {
+            members[r.index()].push(VarId(v as u32));
+        }
+
+        // What the process sets from outside.
+        let (sweeps, sources): (Vec<VarId>, Vec<VarId>) = match process {
+            PlanProcess::Static => model.static_process.as_ref().map_or((vec![], vec![]), |p| {
+                (
+                    p.sweeps.iter().map(|s| s.var).collect(),
+                    p.inputs.iter().map(|s| s.var).collect(),
+                )
+            }),
+            PlanProcess::Dynamic => model
+                .dynamic_process
+                .as_ref()
+                .map_or((vec![], vec![]), |p| {
+                    (vec![], p.inputs.iter().map(|s| s.var).collect())
+                }),
+            PlanProcess::None => (vec![], vec![]),
+        };
+        let mut known = vec![None; n];
+        for (i, v) in model.vars.iter().enumerate() {
+            let id = VarId(i as u32);
+            let kind = if sweeps.contains(&id) {
+                Some(KnownKind::Sweep)
+            } else if sources.contains(&id) {
+                Some(KnownKind::Source)
+            } else {
+                match v.kind {
+                    VarKind::Param if v.definition.is_none() => Some(KnownKind::Param),
+                    VarKind::Input => Some(KnownKind::Input),
+                    VarKind::State if process != PlanProcess::Static => Some(KnownKind::State),
+                    VarKind::Mode => Some(KnownKind::Mode),
+                    _ => None,
+                }
+            };
+            if let Some(k) = kind {
+                known[rep[i].index()].get_or_insert(k);
+            }
+        }
+
+        let mut p = Problem {
+            model,
+            process,
+            rep,
+            members,
+            known,
+            nodes: Vec::new(),
+            uses: vec![Vec::new(); n],
+        };
+        let r = |e: &Expr, rep: &[VarId]| {
+            let mut e = e.clone();
+            e.map_vars(&|v| rep[v.index()]);
+            e
+        };
+        for (i, rel) in model.relations.iter().enumerate() {
+            let kind = match &rel.kind {
+                RelKind::Equation { lhs, rhs } => NodeKind::Equation {
+                    lhs: r(lhs, &p.rep),
+                    rhs: r(rhs, &p.rep),
+                },
+                RelKind::Directed {
+                    inputs, outputs, ..
+                } => NodeKind::Directed {
+                    rel: multipole_model::RelId(i as u32),
+                    inputs: inputs.iter().map(|v| p.rep[v.index()]).collect(),
+                    outputs: outputs.iter().map(|o| p.rep[o.0.index()]).collect(),
+                },
+            };
+            p.push(
+                kind,
+                Origin::Relation(multipole_model::RelId(i as u32)),
+                rel.span,
+            );
+        }
+        for s in &model.splits {
+            let kind = NodeKind::Equation {
+                lhs: Expr::Var(p.rep[s.var.index()]),
+                rhs: Expr::Var(p.rep[s.partner.index()]),
+            };
+            p.push(kind, Origin::Split(s.var), model.var(s.var).span);
+        }
+        if process == PlanProcess::Static {
+            for s in &model.states {
+                let kind = NodeKind::Equation {
+                    lhs: Expr::Num(0.0),
+                    rhs: r(&s.der, &p.rep),
+                };
+                p.push(kind, Origin::Steady(s.var), s.der_span);
+            }
+        }
+        for (i, v) in model.vars.iter().enumerate() {
+            let id = VarId(i as u32);
+            if let Some(def) = &v.definition
+                && p.known[p.rep[i].index()].is_none()
+            {
+                let kind = NodeKind::Fixed {
+                    var: p.rep[i],
+                    expr: r(def, &p.rep),
+                };
+                p.push(kind, Origin::Definition(id), v.span);
+            }
+        }
+        p
+    }
+
+    fn push(&mut self, kind: NodeKind, origin: Origin, span: Span) {
+        let mut vars = Vec::new();
+        match &kind {
+            NodeKind::Equation { lhs, rhs } => {
+                lhs.visit_vars(&mut |v| vars.push(v));
+                rhs.visit_vars(&mut |v| vars.push(v));
+            }
+            NodeKind::Fixed { var, expr } => {
+                vars.push(*var);
+                expr.visit_vars(&mut |v| vars.push(v));
+            }
+            NodeKind::Directed {
+                inputs, outputs, ..
+            } => {
+                vars.extend(inputs);
+                vars.extend(outputs);
+            }
+        }
+        vars.sort_unstable();
+        vars.dedup();
+        vars.retain(|v| self.known[v.index()].is_none());
+        let id = self.nodes.len();
+        for v in &vars {
+            self.uses[v.index()].push(id);
+        }
+        self.nodes.push(Node {
+            kind,
+            origin,
+            span,
+            unknowns: vars,
+        });
+    }
+
+    /// The representatives of the unknown classes, in order.
+    pub fn unknown_classes(&self) -> Vec<VarId> {
+        (0..self.rep.len())
+            .filter(|&i| self.rep[i].index() == i && self.known[i].is_none())
+            .map(|i| VarId(i as u32))
+            .collect()
+    }
+
+    /// What is known, in variable order (representatives).
+    pub fn known_list(&self) -> Vec<Known> {
+        (0..self.rep.len())
+            .filter_map(|i| {
+                let kind = self.known[i]?;
+                (self.rep[i].index() == i).then_some(Known {
+                    var: VarId(i as u32),
+                    kind,
+                })
+            })
+            .collect()
+    }
+
+    /// The variables a process asks for.
+    pub fn process_goal(&self) -> Vec<VarId> {
+        let m = self.model;
+        let mut goal = Vec::new();
+        let records = |records: &[multipole_model::process::Record],
+                       plots: &[multipole_model::process::Plot],
+                       goal: &mut Vec<VarId>| {
+            for r in records {
+                goal.extend(&r.vars);
+            }
+            for p in plots {
+                goal.extend(&p.ys);
+                if let PlotAxis::Var(v) = p.x {
+                    goal.push(v);
+                }
+            }
+        };
+        match self.process {
+            PlanProcess::Static => {
+                if let Some(p) = &m.static_process {
+                    records(&p.records, &p.plots, &mut goal);
+                }
+            }
+            PlanProcess::Dynamic | PlanProcess::None => {
+                if let Some(p) = &m.dynamic_process {
+                    records(&p.records, &p.plots, &mut goal);
+                }
+                for s in &m.states {
+                    s.der.visit_vars(&mut |v| goal.push(v));
+                    if let Some((lo, hi)) = &s.limit {
+                        lo.visit_vars(&mut |v| goal.push(v));
+                        hi.visit_vars(&mut |v| goal.push(v));
+                    }
+                }
+                for md in &m.modes {
+                    md.on.visit_vars(&mut |v| goal.push(v));
+                    md.off.visit_vars(&mut |v| goal.push(v));
+                }
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        goal.retain(|v| seen.insert(*v));
+        goal
+    }
+
+    /// The name of a class: its representative's dotted name.
+    pub fn name(&self, v: VarId) -> &str {
+        &self.model.var(v).name
+    }
+
+    /// A start value for a class: the first member with a value (a state's initial value, a
+    /// split's start), else 0.
+    pub fn start_value(&self, rep: VarId) -> f64 {
+        self.members[rep.index()]
+            .iter()
+            .find_map(|m| {
+                let v = self.model.var(*m);
+                matches!(v.kind, VarKind::Split | VarKind::State)
+                    .then_some(v.value)
+                    .flatten()
+            })
+            .unwrap_or(0.0)
+    }
+
+    /// Whether a class holds a declared split variable.
+    pub fn is_split(&self, rep: VarId) -> bool {
+        self.members[rep.index()]
+            .iter()
+            .any(|m| self.model.var(*m).kind == VarKind::Split)
+    }
+}

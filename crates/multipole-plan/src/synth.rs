@@ -1,0 +1,647 @@
+//! Synthesis: from the causal assignment to an ordered plan with loop blocks, pruned to a goal,
+//! or the diagnostics that say why no plan exists.
+
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap};
+
+use petgraph::algo::kosaraju_scc;
+use petgraph::graph::{DiGraph, NodeIndex};
+
+use multipole_model::process::{IterSettings, LoopMethod};
+use multipole_model::{Expr, FlatModel, VarId, VarKind, expr_text};
+use multipole_syntax::ast::BinaryOp;
+use multipole_syntax::{Code, Diagnostic, Span};
+
+use crate::invert::Direction;
+use crate::matching::{Assignment, assign};
+use crate::plan::*;
+use crate::problem::{NodeKind, Problem};
+
+/// What to plan for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Goal {
+    /// What the process records and plots, and (dynamic) the state derivatives.
+    Process,
+    /// Every unknown that can be computed ("compute all").
+    All,
+    /// These variables.
+    Vars(Vec<VarId>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanOptions {
+    pub process: PlanProcess,
+    pub goal: Goal,
+}
+
+/// Plans `model` for a process and goal. Returns the plan when one exists, and the diagnostics
+/// that explain why when not.
+pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<Diagnostic>) {
+    let p = Problem::new(model, opts.process);
+    let a = assign(&p);
+    let solver = match opts.process {
+        PlanProcess::Static => model.static_process.as_ref().map(|s| s.iterate),
+        _ => model.dynamic_process.as_ref().map(|d| d.iterate),
+    }
+    .unwrap_or_default();
+    let mut s = Synth {
+        p: &p,
+        a: &a,
+        solver,
+        diags: Vec::new(),
+    };
+    s.report_left_over();
+    let goal: Vec<VarId> = match &opts.goal {
+        Goal::Process => p.process_goal(),
+        Goal::All => p.unknown_classes(),
+        Goal::Vars(v) => v.clone(),
+    };
+    let needed = s.needed(&goal);
+    let order = s.components(&needed, &Default::default());
+    let mut steps = Vec::new();
+    for comp in order {
+        let step = if comp.len() == 1 {
+            s.node_step(comp[0])
+        } else {
+            Some(s.block(&comp, &Default::default()))
+        };
+        steps.extend(step);
+    }
+    let derivatives = if opts.process != PlanProcess::Static && !matches!(opts.goal, Goal::Vars(_))
+    {
+        model
+            .states
+            .iter()
+            .map(|st| {
+                let mut expr = st.der.clone();
+                expr.map_vars(&|v| p.rep[v.index()]);
+                Derivative {
+                    state: p.rep[st.var.index()],
+                    expr,
+                }
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut plan = Plan {
+        scheme: model.name.clone(),
+        process: opts.process,
+        goal,
+        vars: model.vars.iter().map(|v| v.name.clone()).collect(),
+        known: p.known_list(),
+        aliases: (0..p.rep.len())
+            .filter(|&i| p.rep[i].index() != i)
+            .map(|i| (VarId(i as u32), p.rep[i]))
+            .collect(),
+        steps,
+        derivatives,
+    };
+    number_blocks(&mut plan.steps, &mut 0);
+    let diags = s.diags;
+    if diags.iter().any(Diagnostic::is_error) {
+        (None, diags)
+    } else {
+        (Some(plan), diags)
+    }
+}
+
+fn number_blocks(steps: &mut [Step], next: &mut u32) {
+    for s in steps {
+        if let Step::Block(b) = s {
+            *next += 1;
+            b.id = *next;
+            number_blocks(&mut b.steps, next);
+        }
+    }
+}
+
+struct Synth<'a, 'm> {
+    p: &'a Problem<'m>,
+    a: &'a Assignment,
+    solver: IterSettings,
+    diags: Vec<Diagnostic>,
+}
+
+impl Synth<'_, '_> {
+    fn model(&self) -> &FlatModel {
+        self.p.model
+    }
+
+    fn outputs(&self, n: usize) -> &[VarId] {
+        &self.a.outputs[n]
+    }
+
+    fn reads(&self, n: usize) -> Vec<VarId> {
+        self.p.nodes[n].reads(self.outputs(n))
+    }
+
+    /// A place to point at for a class: its first declared member that is not a parameter.
+    fn class_span(&self, v: VarId) -> Span {
+        let members = &self.p.members[v.index()];
+        members
+            .iter()
+            .find(|m| !matches!(self.model().var(**m).kind, VarKind::Param))
+            .or(members.first())
+            .map_or(Span::NONE, |m| self.model().var(*m).span)
+    }
+
+    fn node_label(&self, n: usize) -> String {
+        match self.outputs(n) {
+            [] => "left over".to_string(),
+            outs => {
+                let names: Vec<&str> = outs.iter().map(|o| self.p.name(*o)).collect();
+                format!("computes `{}` here", names.join("`, `"))
+            }
+        }
+    }
+
+    fn report_left_over(&mut self) {
+        for &(n, v, other) in &self.a.conflicts {
+            let d = Diagnostic::new(
+                Code::LeftOver,
+                self.p.nodes[n].span,
+                format!("`{}` is computed by two relation blocks", self.p.name(v)),
+            )
+            .with_primary_label("the second")
+            .with_label(self.p.nodes[other].span, "the first")
+            .with_note("a variable is computed by exactly one relation; remove one, or give one of them another output");
+            self.diags.push(d);
+        }
+        for &n in &self.a.left_over {
+            if self.a.conflicts.iter().any(|c| c.0 == n) {
+                continue;
+            }
+            let node = &self.p.nodes[n];
+            let mut d = Diagnostic::new(
+                Code::LeftOver,
+                node.span,
+                "this relation is left over: every variable it could compute is computed by another",
+            )
+            .with_primary_label(format!("left over{}", self.in_instance(n)));
+            if let Some(span) = self.instance_span(n) {
+                d = d.with_label(span, "this instance");
+            }
+            for u in &node.unknowns {
+                if let Some(m) = self.a.computed_by[u.index()] {
+                    d = d.with_label(
+                        self.p.nodes[m].span,
+                        format!(
+                            "`{}` is computed here{}",
+                            self.p.name(*u),
+                            self.in_instance(m)
+                        ),
+                    );
+                }
+            }
+            let known: Vec<&str> = self.known_vars_of(n);
+            if node.unknowns.is_empty() {
+                d = d.with_note(format!(
+                    "all its variables are known before the run: {}",
+                    known.join(", ")
+                ));
+            } else if !known.is_empty() {
+                d = d.with_note(format!("known before the run: {}", known.join(", ")));
+            }
+            d = d.with_note(
+                "the model has more relations than unknowns here: remove one, or connect or declare one of its variables so that it is unknown",
+            );
+            self.diags.push(d);
+        }
+    }
+
+    /// The instance a node belongs to, if it comes from a relation.
+    fn instance_of(&self, n: usize) -> Option<&multipole_model::Instance> {
+        let m = self.model();
+        match &self.p.nodes[n].origin {
+            Origin::Relation(r) => Some(&m.instances[m.relations[r.index()].instance.0 as usize]),
+            Origin::Split(v) | Origin::Steady(v) | Origin::Definition(v) => {
+                Some(&m.instances[m.var(*v).instance.0 as usize])
+            }
+        }
+    }
+
+    fn in_instance(&self, n: usize) -> String {
+        self.instance_of(n)
+            .map_or(String::new(), |i| format!(" (in `{}`)", i.name))
+    }
+
+    fn instance_span(&self, n: usize) -> Option<Span> {
+        self.instance_of(n).map(|i| i.span)
+    }
+
+    fn known_vars_of(&self, n: usize) -> Vec<&str> {
+        let mut vars = Vec::new();
+        match &self.p.nodes[n].kind {
+            NodeKind::Equation { lhs, rhs } => {
+                lhs.visit_vars(&mut |v| vars.push(v));
+                rhs.visit_vars(&mut |v| vars.push(v));
+            }
+            NodeKind::Fixed { var, expr } => {
+                vars.push(*var);
+                expr.visit_vars(&mut |v| vars.push(v));
+            }
+            NodeKind::Directed {
+                inputs, outputs, ..
+            } => {
+                vars.extend(inputs);
+                vars.extend(outputs);
+            }
+        }
+        vars.sort_unstable();
+        vars.dedup();
+        vars.into_iter()
+            .filter(|v| self.p.known[v.index()].is_some())
+            .map(|v| self.p.name(v))
+            .collect()
+    }
+
+    /// The nodes the goal needs; reports each needed class that nothing computes.
+    fn needed(&mut self, goal: &[VarId]) -> Vec<usize> {
+        let n_vars = self.p.rep.len();
+        // For each class, the class whose computation needs it (itself for a goal).
+        let mut why: Vec<Option<VarId>> = vec![None; n_vars];
+        let mut node_needed = vec![false; self.p.nodes.len()];
+        let mut stack: Vec<VarId> = Vec::new();
+        for g in goal {
+            let r = self.p.rep[g.index()];
+            if why[r.index()].is_none() {
+                why[r.index()] = Some(r);
+                stack.push(r);
+            }
+        }
+        let mut missing = Vec::new();
+        while let Some(r) = stack.pop() {
+            if self.p.known[r.index()].is_some() {
+                continue;
+            }
+            let Some(n) = self.a.computed_by[r.index()] else {
+                missing.push(r);
+                continue;
+            };
+            if node_needed[n] {
+                continue;
+            }
+            node_needed[n] = true;
+            let out = self.outputs(n).first().copied().unwrap_or(r);
+            for x in self.reads(n) {
+                if why[x.index()].is_none() {
+                    why[x.index()] = Some(out);
+                    stack.push(x);
+                }
+            }
+        }
+        missing.sort_unstable();
+        for r in missing {
+            self.report_missing(r, &why);
+        }
+        (0..self.p.nodes.len())
+            .filter(|&n| node_needed[n])
+            .collect()
+    }
+
+    fn report_missing(&mut self, r: VarId, why: &[Option<VarId>]) {
+        // The chain from the goal down to `r`.
+        let mut chain = vec![r];
+        let mut cur = r;
+        while let Some(w) = why[cur.index()] {
+            if w == cur || chain.len() > 50 {
+                break;
+            }
+            chain.push(w);
+            cur = w;
+        }
+        let name = self.p.name(r).to_string();
+        let mut d = Diagnostic::new(
+            Code::NotComputable,
+            self.class_span(r),
+            format!("`{name}` cannot be computed"),
+        )
+        .with_primary_label("no relation is left to compute it");
+        let uses = &self.p.uses[r.index()];
+        for &n in uses.iter().take(4) {
+            d = d.with_label(
+                self.p.nodes[n].span,
+                format!(
+                    "mentions `{name}` but {}{}",
+                    self.node_label(n),
+                    self.in_instance(n)
+                ),
+            );
+        }
+        if chain.len() > 1 {
+            let names: Vec<&str> = chain.iter().rev().map(|v| self.p.name(*v)).collect();
+            d = d.with_note(format!("needed for {}", names.join(" <- ")));
+        } else {
+            d = d.with_note("it is asked for by the goal");
+        }
+        let others: Vec<&str> = self.p.members[r.index()]
+            .iter()
+            .filter(|m| **m != r)
+            .map(|m| self.p.name(*m))
+            .collect();
+        if !others.is_empty() {
+            d = d.with_note(format!("connected to: {}", others.join(", ")));
+        }
+        d = d.with_note(if uses.is_empty() {
+            "no relation mentions it: connect it to a pole that is computed, give it a value, or add an equation"
+        } else {
+            "the model has fewer relations than unknowns here: connect it to a pole that is computed, give it a value, or add an equation"
+        });
+        self.diags.push(d);
+    }
+
+    /// Strongly connected components of `nodes`, in a topological order (producers first; among
+    /// independent components, the one with the smallest node first). `torn` classes do not make
+    /// edges.
+    fn components(&self, nodes: &[usize], torn: &BTreeMap<VarId, TearOrigin>) -> Vec<Vec<usize>> {
+        let mut g: DiGraph<usize, ()> = DiGraph::with_capacity(nodes.len(), nodes.len() * 2);
+        let mut index: std::collections::HashMap<usize, NodeIndex> =
+            std::collections::HashMap::with_capacity(nodes.len());
+        for &n in nodes {
+            index.insert(n, g.add_node(n));
+        }
+        for &n in nodes {
+            for r in self.reads(n) {
+                if torn.contains_key(&r) {
+                    continue;
+                }
+                if let Some(m) = self.a.computed_by[r.index()]
+                    && m != n
+                    && let Some(&mi) = index.get(&m)
+                {
+                    g.add_edge(mi, index[&n], ());
+                }
+            }
+        }
+        let sccs = kosaraju_scc(&g);
+        let mut comp_of = vec![0usize; g.node_count()];
+        let mut comps: Vec<Vec<usize>> = Vec::with_capacity(sccs.len());
+        for (c, scc) in sccs.iter().enumerate() {
+            let mut members: Vec<usize> = scc.iter().map(|i| g[*i]).collect();
+            members.sort_unstable();
+            for i in scc {
+                comp_of[i.index()] = c;
+            }
+            comps.push(members);
+        }
+        // Kahn's algorithm on the condensation, smallest first.
+        let mut indegree = vec![0usize; comps.len()];
+        let mut succ: Vec<Vec<usize>> = vec![Vec::new(); comps.len()];
+        for e in g.edge_indices() {
+            let Some((a, b)) = g.edge_endpoints(e) else {
+                continue;
+            };
+            let (ca, cb) = (comp_of[a.index()], comp_of[b.index()]);
+            if ca != cb {
+                succ[ca].push(cb);
+                indegree[cb] += 1;
+            }
+        }
+        let mut heap: BinaryHeap<Reverse<(usize, usize)>> = comps
+            .iter()
+            .enumerate()
+            .filter(|(c, _)| indegree[*c] == 0)
+            .map(|(c, m)| Reverse((m[0], c)))
+            .collect();
+        let mut order = Vec::with_capacity(comps.len());
+        while let Some(Reverse((_, c))) = heap.pop() {
+            order.push(std::mem::take(&mut comps[c]));
+            for &d in &succ[c] {
+                indegree[d] -= 1;
+                if indegree[d] == 0 {
+                    heap.push(Reverse((comps[d][0], d)));
+                }
+            }
+        }
+        order
+    }
+
+    fn rel_name(&self, n: usize) -> String {
+        let node = &self.p.nodes[n];
+        let m = self.model();
+        match &node.origin {
+            Origin::Relation(r) => {
+                let inst = &m.instances[m.relations[r.index()].instance.0 as usize].name;
+                format!("r{} ({inst})", r.0)
+            }
+            Origin::Split(v) => format!("split {}", m.var(*v).name),
+            Origin::Steady(v) => format!("steady der {} = 0", m.var(*v).name),
+            Origin::Definition(v) => format!("definition of {}", m.var(*v).name),
+        }
+    }
+
+    fn zero_expr(&self, n: usize) -> Expr {
+        match &self.p.nodes[n].kind {
+            NodeKind::Equation { lhs, rhs } => {
+                Expr::Binary(BinaryOp::Sub, Box::new(lhs.clone()), Box::new(rhs.clone()))
+            }
+            NodeKind::Fixed { var, expr } => Expr::Binary(
+                BinaryOp::Sub,
+                Box::new(Expr::Var(*var)),
+                Box::new(expr.clone()),
+            ),
+            NodeKind::Directed { .. } => Expr::Num(0.0),
+        }
+    }
+
+    /// The step of a node outside any loop.
+    fn node_step(&mut self, n: usize) -> Option<Step> {
+        let node = &self.p.nodes[n];
+        if let NodeKind::Directed { rel, .. } = &node.kind {
+            return Some(Step::Call(self.call(n, *rel)));
+        }
+        let v = *self.outputs(n).first()?;
+        match node.direction(v) {
+            Direction::Explicit(s) => Some(Step::Assign(self.assign_step(n, v, s))),
+            Direction::Implicit => {
+                // Solved numerically on its own: a block of one tear.
+                let tears = BTreeMap::from([(v, TearOrigin::Implicit)]);
+                Some(Step::Block(self.make_block(&tears, vec![])))
+            }
+            Direction::Lossy(f) => {
+                let d = Diagnostic::new(
+                    Code::NotInvertible,
+                    node.span,
+                    format!("`{}` cannot be computed from this relation: it sits under `{f}`", self.p.name(v)),
+                )
+                .with_primary_label(format!("needed to compute `{}`", self.p.name(v)))
+                .with_note("no other relation is left to compute it; write a relation block (`rel`) for this direction, or rearrange the equation");
+                self.diags.push(d);
+                None
+            }
+        }
+    }
+
+    fn call(&self, n: usize, rel: multipole_model::RelId) -> Call {
+        let outputs = self.outputs(n).to_vec();
+        let inputs = self.reads(n);
+        let outs: Vec<&str> = outputs.iter().map(|v| self.p.name(*v)).collect();
+        let ins: Vec<&str> = inputs.iter().map(|v| self.p.name(*v)).collect();
+        Call {
+            rel,
+            text: format!(
+                "({}) := {} from ({})",
+                outs.join(", "),
+                self.rel_name(n),
+                ins.join(", ")
+            ),
+            inputs,
+            outputs,
+        }
+    }
+
+    fn assign_step(&self, n: usize, v: VarId, s: crate::invert::Solved) -> Assign {
+        let text = format!(
+            "{} := {}    [{}]",
+            self.p.name(v),
+            expr_text(self.model(), &s.expr),
+            self.rel_name(n)
+        );
+        Assign {
+            var: v,
+            expr: s.expr,
+            origin: self.p.nodes[n].origin.clone(),
+            inverted: s.inverted,
+            branches: s.branches.iter().map(|b| b.to_string()).collect(),
+            text,
+        }
+    }
+
+    /// A loop: tears chosen, the rest ordered, inner loops nested.
+    fn block(&mut self, comp: &[usize], outer: &BTreeMap<VarId, TearOrigin>) -> Step {
+        let mut tears: BTreeMap<VarId, TearOrigin> = BTreeMap::new();
+        // Relations that cannot be solved explicitly for their variable make it a tear.
+        for &n in comp {
+            if matches!(self.p.nodes[n].kind, NodeKind::Directed { .. }) {
+                continue;
+            }
+            if let Some(&v) = self.outputs(n).first()
+                && !matches!(self.p.nodes[n].direction(v), Direction::Explicit(_))
+            {
+                tears.insert(v, TearOrigin::Implicit);
+            }
+        }
+        // The split variables the classes declare.
+        for &n in comp {
+            for &v in self.outputs(n) {
+                if self.p.is_split(v) && !outer.contains_key(&v) {
+                    tears.entry(v).or_insert(TearOrigin::Split);
+                }
+            }
+        }
+        let by_splits = tears.values().any(|o| *o == TearOrigin::Split);
+        let mut all_torn = outer.clone();
+        all_torn.extend(tears.iter().map(|(k, v)| (*k, *v)));
+        let mut inner = self.components(comp, &all_torn);
+        // With no declared split, tear automatically until no loop is left: each time the
+        // variable read by the most relations of its loop (the smallest id among equals).
+        while !by_splits && inner.iter().any(|c| c.len() > 1) {
+            let mut best: Option<(usize, Reverse<VarId>)> = None;
+            for c in inner.iter().filter(|c| c.len() > 1) {
+                for &n in c {
+                    for &v in self.outputs(n) {
+                        if all_torn.contains_key(&v) {
+                            continue;
+                        }
+                        let readers = c
+                            .iter()
+                            .filter(|&&m| m != n && self.reads(m).contains(&v))
+                            .count();
+                        let key = (readers, Reverse(v));
+                        if best.is_none_or(|b| key > b) {
+                            best = Some(key);
+                        }
+                    }
+                }
+            }
+            let Some((_, Reverse(v))) = best else { break };
+            tears.insert(v, TearOrigin::Auto);
+            all_torn.insert(v, TearOrigin::Auto);
+            inner = self.components(comp, &all_torn);
+        }
+        let mut steps = Vec::new();
+        let mut last = Vec::new();
+        for c in inner {
+            if c.len() > 1 {
+                steps.push(self.block(&c, &all_torn));
+                continue;
+            }
+            let n = c[0];
+            let outs = self.outputs(n).to_vec();
+            let torn = outs.iter().any(|v| tears.contains_key(v));
+            let implicit = outs
+                .first()
+                .is_some_and(|v| tears.get(v) == Some(&TearOrigin::Implicit));
+            if implicit && !matches!(self.p.nodes[n].kind, NodeKind::Directed { .. }) {
+                continue; // only a residual
+            }
+            let step = self.node_step(n);
+            if torn && outs.len() == 1 {
+                last.extend(step);
+            } else {
+                steps.extend(step);
+            }
+        }
+        steps.extend(last);
+        Step::Block(self.make_block(&tears, steps))
+    }
+
+    fn make_block(&mut self, tears: &BTreeMap<VarId, TearOrigin>, steps: Vec<Step>) -> Block {
+        let mut residuals = Vec::new();
+        for (&t, &origin) in tears {
+            let Some(n) = self.a.computed_by[t.index()] else {
+                continue;
+            };
+            let (form, text) = if origin == TearOrigin::Implicit {
+                let z = self.zero_expr(n);
+                let text = format!(
+                    "0 = {}    (for {}) [{}]",
+                    expr_text(self.model(), &z),
+                    self.p.name(t),
+                    self.rel_name(n)
+                );
+                if self.solver.method == LoopMethod::Fixed {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::Untearable,
+                            self.p.nodes[n].span,
+                            format!(
+                                "the relaxed fixed point cannot iterate this loop: this relation cannot be solved for `{}`",
+                                self.p.name(t)
+                            ),
+                        )
+                        .with_primary_label(format!("`{}` occurs more than once, or under a function that cannot be inverted", self.p.name(t)))
+                        .with_note("use `iterate method newton;`, which needs only the residual"),
+                    );
+                }
+                (ResidualForm::Zero(z), text)
+            } else {
+                (
+                    ResidualForm::Update,
+                    format!("{} <- [{}]", self.p.name(t), self.rel_name(n)),
+                )
+            };
+            residuals.push(Residual {
+                tear: t,
+                origin: self.p.nodes[n].origin.clone(),
+                form,
+                text,
+            });
+        }
+        Block {
+            id: 0,
+            tears: tears
+                .iter()
+                .map(|(&var, &origin)| Tear {
+                    var,
+                    start: self.p.start_value(var),
+                    origin,
+                })
+                .collect(),
+            steps,
+            residuals,
+            solver: self.solver,
+        }
+    }
+}

@@ -1,0 +1,162 @@
+//! `verify(plan)`: the invariants every plan keeps.
+//!
+//! 1. Every variable is computed once: no step computes a known variable, and no two steps
+//!    compute the same one.
+//! 2. Every variable is computed before it is read: a step reads only what is known, what an
+//!    earlier step computed, or a tear of a block it is in.
+//! 3. Every block is closed: each tear has exactly one residual, each residual belongs to a tear;
+//!    an `Update` residual's tear is computed by a step of the block; after the block its tears
+//!    count as computed.
+//! 4. The goal and the derivatives read only what is known or computed.
+//! 5. Only representatives of connected classes appear in steps.
+
+use std::collections::HashSet;
+
+use multipole_model::VarId;
+
+use crate::plan::*;
+
+/// Checks the plan; returns every violation found.
+pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
+    let mut v = Verifier {
+        plan,
+        known: plan.known.iter().map(|k| k.var).collect(),
+        computed: HashSet::new(),
+        errors: Vec::new(),
+        aliases: plan.aliases.iter().map(|a| a.0).collect(),
+    };
+    let mut tears = Vec::new();
+    v.steps(&plan.steps, &mut tears);
+    let rep = |x: VarId| plan.aliases.iter().find(|a| a.0 == x).map_or(x, |a| a.1);
+    for g in &plan.goal {
+        let r = rep(*g);
+        if !v.available(r, &[]) {
+            v.errors
+                .push(format!("goal `{}` is not computed", plan.name(*g)));
+        }
+    }
+    for d in &plan.derivatives {
+        let mut reads = Vec::new();
+        d.expr.visit_vars(&mut |x| reads.push(x));
+        v.reads(&reads, &[], &format!("der {}", plan.name(d.state)));
+    }
+    if v.errors.is_empty() {
+        Ok(())
+    } else {
+        Err(v.errors)
+    }
+}
+
+struct Verifier<'a> {
+    plan: &'a Plan,
+    known: HashSet<VarId>,
+    computed: HashSet<VarId>,
+    errors: Vec<String>,
+    aliases: HashSet<VarId>,
+}
+
+impl Verifier<'_> {
+    fn available(&self, x: VarId, tears: &[VarId]) -> bool {
+        self.known.contains(&x) || self.computed.contains(&x) || tears.contains(&x)
+    }
+
+    fn reads(&mut self, reads: &[VarId], tears: &[VarId], what: &str) {
+        for &x in reads {
+            if self.aliases.contains(&x) {
+                self.errors.push(format!(
+                    "{what} reads `{}`, which is not a representative",
+                    self.plan.name(x)
+                ));
+            } else if !self.available(x, tears) {
+                self.errors.push(format!(
+                    "{what} reads `{}` before it is computed",
+                    self.plan.name(x)
+                ));
+            }
+        }
+    }
+
+    fn writes(&mut self, x: VarId, what: &str) {
+        if self.known.contains(&x) {
+            self.errors.push(format!(
+                "{what} computes `{}`, which is known",
+                self.plan.name(x)
+            ));
+        } else if !self.computed.insert(x) {
+            self.errors.push(format!(
+                "{what} computes `{}` a second time",
+                self.plan.name(x)
+            ));
+        }
+    }
+
+    fn steps(&mut self, steps: &[Step], tears: &mut Vec<VarId>) {
+        for s in steps {
+            match s {
+                Step::Assign(a) => {
+                    let mut reads = Vec::new();
+                    a.expr.visit_vars(&mut |x| reads.push(x));
+                    self.reads(&reads, tears, &a.text);
+                    self.writes(a.var, &a.text);
+                }
+                Step::Call(c) => {
+                    self.reads(&c.inputs, tears, &c.text);
+                    for &o in &c.outputs {
+                        self.writes(o, &c.text);
+                    }
+                }
+                Step::Block(b) => self.block(b, tears),
+            }
+        }
+    }
+
+    fn block(&mut self, b: &Block, tears: &mut Vec<VarId>) {
+        let what = format!("block {}", b.id);
+        let depth = tears.len();
+        for t in &b.tears {
+            if self.known.contains(&t.var) || self.computed.contains(&t.var) {
+                self.errors.push(format!(
+                    "{what}: tear `{}` is already known",
+                    self.plan.name(t.var)
+                ));
+            }
+            tears.push(t.var);
+        }
+        let before: HashSet<VarId> = self.computed.clone();
+        self.steps(&b.steps, tears);
+        for t in &b.tears {
+            let n = b.residuals.iter().filter(|r| r.tear == t.var).count();
+            if n != 1 {
+                self.errors.push(format!(
+                    "{what}: tear `{}` has {n} residuals",
+                    self.plan.name(t.var)
+                ));
+            }
+        }
+        for r in &b.residuals {
+            if !b.tears.iter().any(|t| t.var == r.tear) {
+                self.errors.push(format!(
+                    "{what}: residual for `{}`, which is not a tear",
+                    self.plan.name(r.tear)
+                ));
+            }
+            match &r.form {
+                ResidualForm::Update => {
+                    if !self.computed.contains(&r.tear) || before.contains(&r.tear) {
+                        self.errors.push(format!(
+                            "{what}: no step of the block computes the new value of `{}`",
+                            self.plan.name(r.tear)
+                        ));
+                    }
+                }
+                ResidualForm::Zero(e) => {
+                    let mut reads = Vec::new();
+                    e.visit_vars(&mut |x| reads.push(x));
+                    self.reads(&reads, tears, &format!("{what}: residual"));
+                    self.writes(r.tear, &format!("{what}: residual"));
+                }
+            }
+        }
+        tears.truncate(depth);
+    }
+}
