@@ -96,7 +96,7 @@ fn relation_blocks_list_the_parameters_they_read_as_inputs() {
         "class A { param k = 2; pole x; pole y; x = 3; rel y from (x) { y = k * x; } }
          scheme S { a: A; }",
     );
-    let RelKind::Directed { inputs, .. } = &m.relations[0].kind else {
+    let RelKind::Directed { inputs, .. } = &m.relations[1].kind else {
         panic!()
     };
     let names: Vec<&str> = inputs.iter().map(|v| m.var(*v).name.as_str()).collect();
