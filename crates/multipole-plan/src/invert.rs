@@ -23,9 +23,26 @@ pub enum Direction {
     Lossy(&'static str),
 }
 
+/// How far an inversion strays from the equation as written, the worst step on the way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Inversion {
+    /// Not inverted: the variable stands alone on one side.
+    None,
+    /// Through `+ - * /`, negation and the angle conversions.
+    Linear,
+    /// Through an inverse defined everywhere: a square root squared, `ln` or `log10`
+    /// exponentiated.
+    Total,
+    /// Through an inverse with a restricted domain or a choice of branch: `ln` of an `exp`, a
+    /// root of a power, `asin` of a `sin`, `tan` of an `atan` (only inside (-pi/2, pi/2)); it may
+    /// fail or pick another solution.
+    Restricted,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solved {
     pub expr: Expr,
+    pub inversion: Inversion,
     /// The branches chosen on the way, such as "asin: principal value in [-pi/2, pi/2]".
     pub branches: Vec<&'static str>,
     /// Whether the equation had to be rearranged (the variable was not alone on one side).
@@ -48,9 +65,15 @@ pub fn solve(lhs: &Expr, rhs: &Expr, var: VarId) -> Direction {
     let (side, other) = if nl == 1 { (lhs, rhs) } else { (rhs, lhs) };
     let mut branches = Vec::new();
     let inverted = !matches!(side, Expr::Var(v) if *v == var);
-    match isolate(side, other.clone(), var, &mut branches) {
+    let mut inversion = if inverted {
+        Inversion::Linear
+    } else {
+        Inversion::None
+    };
+    match isolate(side, other.clone(), var, &mut branches, &mut inversion) {
         Ok(expr) => Direction::Explicit(Solved {
             expr,
+            inversion,
             branches,
             inverted,
         }),
@@ -77,10 +100,12 @@ fn isolate(
     target: Expr,
     var: VarId,
     branches: &mut Vec<&'static str>,
+    inversion: &mut Inversion,
 ) -> Result<Expr, &'static str> {
     use BinaryOp as B;
     let mut side = side;
     let mut target = target;
+    let mut worst = |k: Inversion| *inversion = (*inversion).max(k);
     loop {
         match side {
             Expr::Var(v) if *v == var => return Ok(target),
@@ -101,11 +126,13 @@ fn isolate(
                     (B::Div, true) => (a, bin(B::Mul, target, (**b).clone())),
                     (B::Div, false) => (b, bin(B::Div, (**a).clone(), target)),
                     (B::Pow, true) => {
+                        worst(Inversion::Restricted);
                         branches.push("power: the principal (non-negative) root");
                         let inv = bin(B::Div, Expr::Num(1.0), (**b).clone());
                         (a, bin(B::Pow, target, inv))
                     }
                     (B::Pow, false) => {
+                        worst(Inversion::Restricted);
                         branches.push("exponent: ln(value) / ln(base), for a positive base");
                         let t = bin(
                             B::Div,
@@ -125,30 +152,53 @@ fn isolate(
             Expr::Call(f, args) => {
                 let (next, t) = match (f, args.as_slice()) {
                     (Builtin::Sqrt, [a]) => {
+                        worst(Inversion::Total);
                         branches.push("sqrt: valid where the value is not negative");
                         (a, bin(B::Pow, target, Expr::Num(2.0)))
                     }
-                    (Builtin::Exp, [a]) => (a, call(Builtin::Ln, target)),
-                    (Builtin::Ln, [a]) => (a, call(Builtin::Exp, target)),
-                    (Builtin::Log10, [a]) => (a, bin(B::Pow, Expr::Num(10.0), target)),
+                    (Builtin::Exp, [a]) => {
+                        worst(Inversion::Restricted);
+                        (a, call(Builtin::Ln, target))
+                    }
+                    (Builtin::Ln, [a]) => {
+                        worst(Inversion::Total);
+                        (a, call(Builtin::Exp, target))
+                    }
+                    (Builtin::Log10, [a]) => {
+                        worst(Inversion::Total);
+                        (a, bin(B::Pow, Expr::Num(10.0), target))
+                    }
                     (Builtin::Sin, [a]) => {
+                        worst(Inversion::Restricted);
                         branches.push("asin: the principal value in [-pi/2, pi/2]");
                         (a, call(Builtin::Asin, target))
                     }
                     (Builtin::Cos, [a]) => {
+                        worst(Inversion::Restricted);
                         branches.push("acos: the principal value in [0, pi]");
                         (a, call(Builtin::Acos, target))
                     }
                     (Builtin::Tan, [a]) => {
+                        worst(Inversion::Restricted);
                         branches.push("atan: the principal value in (-pi/2, pi/2)");
                         (a, call(Builtin::Atan, target))
                     }
-                    (Builtin::Asin, [a]) => (a, call(Builtin::Sin, target)),
-                    (Builtin::Acos, [a]) => (a, call(Builtin::Cos, target)),
-                    (Builtin::Atan, [a]) => (a, call(Builtin::Tan, target)),
+                    (Builtin::Asin, [a]) => {
+                        worst(Inversion::Restricted);
+                        (a, call(Builtin::Sin, target))
+                    }
+                    (Builtin::Acos, [a]) => {
+                        worst(Inversion::Restricted);
+                        (a, call(Builtin::Cos, target))
+                    }
+                    (Builtin::Atan, [a]) => {
+                        worst(Inversion::Restricted);
+                        (a, call(Builtin::Tan, target))
+                    }
                     (Builtin::Radians, [a]) => (a, call(Builtin::Degrees, target)),
                     (Builtin::Degrees, [a]) => (a, call(Builtin::Radians, target)),
                     (Builtin::Pow, [a, b]) => {
+                        worst(Inversion::Restricted);
                         if contains(a, var) {
                             branches.push("power: the principal (non-negative) root");
                             (

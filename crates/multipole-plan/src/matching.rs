@@ -2,15 +2,15 @@
 //!
 //! Relation blocks compute their outputs (their direction is fixed), parameter definitions their
 //! parameter. Equations are then assigned in two passes: propagation (an equation with one
-//! unknown left must compute it, as CoCoViLa's forward chaining does), then a maximum matching in
-//! the bipartite equation-unknown graph of what remains (augmenting paths, found breadth-first),
-//! first over the explicit directions only, then over every direction.
+//! unknown left must compute it, as CoCoViLa's forward chaining does), then a matching of least
+//! cost in the bipartite equation-unknown graph of what remains (the loops), where explicit
+//! directions are cheap and numerical or branch-choosing ones dear (see [`cost`]).
 
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, HashMap, VecDeque};
 
 use multipole_model::VarId;
 
-use crate::invert::Direction;
+use crate::invert::{Direction, Inversion};
 use crate::problem::{NodeKind, Problem};
 
 /// The result: for each node the classes it computes, for each class the node computing it.
@@ -108,40 +108,34 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
         settle(u, &mut open, &mut queue);
     }
 
-    // Matching over what is left. Each equation lists its candidates best first: a variable
-    // alone on one side, then one the equation can be solved for, then the rest (numerically).
+    // Matching over what is left: the loops. Each direction has a cost (below); within each
+    // connected part of what is left, a matching of least total cost is found by successive
+    // shortest augmenting paths; a part too large for that is matched greedily, cheap
+    // directions first.
     let rest: Vec<usize> = (0..n_nodes).filter(|&i| is_eq(i) && !assigned[i]).collect();
-    let mut candidates: Vec<Vec<(VarId, bool)>> = vec![Vec::new(); n_nodes];
+    let mut candidates: Vec<Vec<(VarId, u32)>> = vec![Vec::new(); n_nodes];
     for &e in &rest {
-        let mut c: Vec<(u8, VarId)> = p.nodes[e]
+        let mut c: Vec<(u32, VarId)> = p.nodes[e]
             .unknowns
             .iter()
             .filter(|u| computed_by[u.index()].is_none())
-            .map(|&u| {
-                let rank = match p.nodes[e].direction(u) {
-                    Direction::Explicit(s) if !s.inverted => 0,
-                    Direction::Explicit(_) => 1,
-                    _ => 2,
-                };
-                (rank, u)
-            })
+            .map(|&u| (cost(&p.nodes[e].direction(u)), u))
             .collect();
         c.sort_unstable();
-        candidates[e] = c.into_iter().map(|(rank, u)| (u, rank < 2)).collect();
+        candidates[e] = c.into_iter().map(|(c, u)| (u, c)).collect();
     }
     let mut matched_node: Vec<Option<VarId>> = vec![None; n_nodes];
-    for pass in 0..2 {
-        for &e in &rest {
-            if matched_node[e].is_some() {
-                continue;
+    for part in parts(&rest, &candidates) {
+        if part.len() <= MAX_OPTIMAL {
+            least_cost(&part, &candidates, &mut matched_node, &mut computed_by);
+        } else {
+            for limit in [COST_INVERTED, COST_BRANCH, COST_LOSSY] {
+                for &e in &part {
+                    if matched_node[e].is_none() {
+                        augment(e, limit, &candidates, &mut matched_node, &mut computed_by);
+                    }
+                }
             }
-            augment(
-                e,
-                pass == 0,
-                &candidates,
-                &mut matched_node,
-                &mut computed_by,
-            );
         }
     }
     for &e in &rest {
@@ -159,22 +153,137 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     }
 }
 
-/// Looks for an augmenting path from the free equation `start`, breadth-first; flips it when
-/// found. Only classes not computed by a fixed direction or by propagation take part.
+/// The cost of computing a variable in a direction: alone on one side 0; by inverting
+/// arithmetic 1; through an inverse defined everywhere (a square root squared, `ln`
+/// exponentiated) 2; numerically, as a residual, because it occurs more than once 3; through an
+/// inverse with a restricted domain or a branch (`ln` of an `exp`, an even root) 10, which may fail
+/// or pick another solution; under a lossy function (only as a residual) 12.
+fn cost(d: &Direction) -> u32 {
+    match d {
+        Direction::Explicit(s) => match s.inversion {
+            Inversion::None => 0,
+            Inversion::Linear => COST_INVERTED,
+            Inversion::Total => 2,
+            Inversion::Restricted => COST_BRANCH,
+        },
+        Direction::Implicit => 3,
+        Direction::Lossy(_) => COST_LOSSY,
+    }
+}
+
+const COST_INVERTED: u32 = 1;
+const COST_BRANCH: u32 = 10;
+const COST_LOSSY: u32 = 12;
+
+/// The largest part (in equations) matched at least cost; larger ones are matched greedily.
+const MAX_OPTIMAL: usize = 400;
+
+/// The connected parts of the equations left and their candidates, each in equation order.
+fn parts(rest: &[usize], candidates: &[Vec<(VarId, u32)>]) -> Vec<Vec<usize>> {
+    let mut parent: HashMap<usize, usize> = rest.iter().map(|&e| (e, e)).collect();
+    fn find(p: &mut HashMap<usize, usize>, mut x: usize) -> usize {
+        while p[&x] != x {
+            let up = p[&p[&x]];
+            p.insert(x, up);
+            x = up;
+        }
+        x
+    }
+    let mut first_eq: HashMap<VarId, usize> = HashMap::new();
+    for &e in rest {
+        for &(v, _) in &candidates[e] {
+            let other = *first_eq.entry(v).or_insert(e);
+            let (a, b) = (find(&mut parent, e), find(&mut parent, other));
+            if a != b {
+                parent.insert(a.max(b), a.min(b));
+            }
+        }
+    }
+    let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for &e in rest {
+        let r = find(&mut parent, e);
+        groups.entry(r).or_default().push(e);
+    }
+    groups.into_values().collect()
+}
+
+/// A matching of least total cost in one part, by successive shortest augmenting paths
+/// (Bellman-Ford on the residual graph, whose matched edges cost their negative).
+fn least_cost(
+    part: &[usize],
+    candidates: &[Vec<(VarId, u32)>],
+    matched_node: &mut [Option<VarId>],
+    computed_by: &mut [Option<usize>],
+) {
+    let cost_of = |e: usize, v: VarId| {
+        candidates[e]
+            .iter()
+            .find(|c| c.0 == v)
+            .map_or(i64::MAX / 4, |c| i64::from(c.1))
+    };
+    for &start in part {
+        let mut dist_eq: HashMap<usize, i64> = HashMap::from([(start, 0)]);
+        let mut dist_var: BTreeMap<VarId, i64> = BTreeMap::new();
+        let mut reached_by: HashMap<VarId, usize> = HashMap::new();
+        let mut queue = VecDeque::from([start]);
+        while let Some(a) = queue.pop_front() {
+            let da = dist_eq[&a];
+            for &(v, c) in &candidates[a] {
+                if matched_node[a] == Some(v) {
+                    continue;
+                }
+                let dv = da + i64::from(c);
+                if dist_var.get(&v).is_none_or(|&old| dv < old) {
+                    dist_var.insert(v, dv);
+                    reached_by.insert(v, a);
+                    if let Some(b) = computed_by[v.index()].filter(|&b| matched_node[b] == Some(v))
+                    {
+                        let db = dv - cost_of(b, v);
+                        if dist_eq.get(&b).is_none_or(|&old| db < old) {
+                            dist_eq.insert(b, db);
+                            queue.push_back(b);
+                        }
+                    }
+                }
+            }
+        }
+        // The cheapest free class reached (the smallest id among equals).
+        let best = dist_var
+            .iter()
+            .filter(|(v, _)| computed_by[v.index()].is_none())
+            .min_by_key(|(v, d)| (**d, **v))
+            .map(|(v, _)| *v);
+        let Some(mut v) = best else { continue };
+        loop {
+            let a = reached_by[&v];
+            let prev = matched_node[a];
+            matched_node[a] = Some(v);
+            computed_by[v.index()] = Some(a);
+            match prev {
+                Some(pv) if a != start => v = pv,
+                _ => break,
+            }
+        }
+    }
+}
+
+/// Looks for an augmenting path from the free equation `start`, breadth-first, through
+/// directions costing at most `limit`; flips it when found. Only classes not computed by a fixed
+/// direction or by propagation take part.
 fn augment(
     start: usize,
-    explicit_only: bool,
-    candidates: &[Vec<(VarId, bool)>],
+    limit: u32,
+    candidates: &[Vec<(VarId, u32)>],
     matched_node: &mut [Option<VarId>],
     computed_by: &mut [Option<usize>],
 ) -> bool {
     // parent of a class: the equation that reached it.
-    let mut parent: std::collections::HashMap<VarId, usize> = std::collections::HashMap::new();
+    let mut parent: HashMap<VarId, usize> = HashMap::new();
     let mut queue = VecDeque::from([start]);
     let mut visited_eq = std::collections::HashSet::from([start]);
     while let Some(e) = queue.pop_front() {
-        for &(v, explicit) in &candidates[e] {
-            if parent.contains_key(&v) || (explicit_only && !explicit) {
+        for &(v, c) in &candidates[e] {
+            if parent.contains_key(&v) || c > limit {
                 continue;
             }
             match computed_by[v.index()] {

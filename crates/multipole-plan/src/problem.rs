@@ -57,12 +57,14 @@ impl Node {
             NodeKind::Equation { lhs, rhs } => invert::solve(lhs, rhs, var),
             NodeKind::Fixed { var: v, expr } if *v == var => Direction::Explicit(invert::Solved {
                 expr: expr.clone(),
+                inversion: invert::Inversion::None,
                 branches: vec![],
                 inverted: false,
             }),
             NodeKind::Directed { outputs, .. } if outputs.contains(&var) => {
                 Direction::Explicit(invert::Solved {
                     expr: Expr::Num(f64::NAN),
+                    inversion: invert::Inversion::None,
                     branches: vec![],
                     inverted: false,
                 })

@@ -1,0 +1,152 @@
+//! Plans of the planner's cases: RON and text snapshots (so a change of the planner shows in
+//! review), and the values a plan computes against closed forms worked out by hand.
+
+use multipole_plan::{Plan, Step, TearOrigin};
+use multipole_tests::eval::run_plan;
+use multipole_tests::{check_with_library, repo_root, spec_files};
+
+fn planned(case: &str) -> (multipole_model::FlatModel, Plan) {
+    let path = repo_root().join("tests/cases/plan/ok").join(case);
+    let mut c = check_with_library(&path);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    assert_eq!(c.plans.len(), 1, "one process");
+    (c.models.remove(0), c.plans.remove(0))
+}
+
+fn value(model: &multipole_model::FlatModel, x: &[f64], name: &str) -> f64 {
+    x[model
+        .var_by_name(name)
+        .unwrap_or_else(|| panic!("no {name}"))
+        .index()]
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs().max(1e-300)
+}
+
+#[test]
+fn snapshots_of_every_planner_case() {
+    for path in spec_files(&repo_root().join("tests/cases/plan/ok")) {
+        let name = path.file_stem().unwrap().to_str().unwrap().to_string();
+        let (model, plan) = planned(&format!("{name}.spec"));
+        insta::assert_snapshot!(format!("{name}_text"), plan.text(&model));
+        insta::assert_ron_snapshot!(format!("{name}_ron"), plan);
+    }
+}
+
+#[test]
+fn chain_is_explicit_and_exact() {
+    let (m, plan) = planned("chain.spec");
+    assert!(plan.blocks().is_empty());
+    let x = run_plan(&m, &plan).unwrap();
+    // R = dpn / Qn: r1 1e9, r2 3e9; Q = 2e-4.
+    assert!(close(value(&m, &x, "r1.p1"), 2e-4 * 4e9, 1e-12));
+    assert!(close(value(&m, &x, "r2.p1"), 2e-4 * 3e9, 1e-12));
+}
+
+#[test]
+fn split_loop_is_torn_at_the_declared_split_and_solves_the_series() {
+    let (m, plan) = planned("split_loop.spec");
+    let blocks = plan.blocks();
+    assert_eq!(blocks.len(), 1);
+    assert_eq!(blocks[0].tears.len(), 1);
+    assert_eq!(blocks[0].tears[0].origin, TearOrigin::Split);
+    let x = run_plan(&m, &plan).unwrap();
+    // Series resistors: Q = p0 / (R1 + R2), the middle pressure Q * R2.
+    assert!(close(value(&m, &x, "r1.Q"), 3e5 / 3e9, 1e-9));
+    assert!(close(value(&m, &x, "r1.p2"), 2e5, 1e-9));
+}
+
+#[test]
+fn the_same_loop_without_splits_is_torn_automatically_with_one_tear() {
+    let (m, plan) = planned("auto_tear.spec");
+    let blocks = plan.blocks();
+    assert_eq!(blocks.len(), 1);
+    assert_eq!(blocks[0].tears.len(), 1);
+    assert_eq!(blocks[0].tears[0].origin, TearOrigin::Auto);
+    let x = run_plan(&m, &plan).unwrap();
+    assert!(close(value(&m, &x, "r1.Q"), 1e-4, 1e-9));
+    assert!(close(value(&m, &x, "r2.p1"), 2e5, 1e-9));
+}
+
+#[test]
+fn nested_loops_nest_and_match_a_bisection() {
+    let (m, plan) = planned("nested_loops.spec");
+    let Step::Block(outer) = plan
+        .steps
+        .iter()
+        .find(|s| matches!(s, Step::Block(_)))
+        .unwrap()
+    else {
+        unreachable!()
+    };
+    assert_eq!(outer.tears[0].origin, TearOrigin::Split);
+    assert!(
+        outer.steps.iter().any(|s| matches!(s, Step::Block(_))),
+        "no inner block"
+    );
+    let x = run_plan(&m, &plan).unwrap();
+    // Independently: p1(Q) = R0 Q / (1 - R0 k Q / 2) and Q = sqrt((p0 - p1) / K); bisection on Q.
+    let (p0, k_o, r0, k) = (3e5, 1e13, 1e9, 1e-7);
+    let p1 = |q: f64| r0 * q / (1.0 - r0 * k * q / 2.0);
+    let f = |q: f64| p0 - k_o * q * q - p1(q);
+    let (mut lo, mut hi) = (0.0, 1.5e-4);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    assert!(
+        close(value(&m, &x, "r.Q"), lo, 1e-9),
+        "{} vs {lo}",
+        value(&m, &x, "r.Q")
+    );
+    assert!(close(value(&m, &x, "r.p1"), p1(lo), 1e-8));
+}
+
+#[test]
+fn loops_sharing_a_variable_need_one_tear() {
+    let (m, plan) = planned("shared_loops.spec");
+    let blocks = plan.blocks();
+    assert_eq!(blocks.len(), 1);
+    assert_eq!(blocks[0].tears.len(), 1);
+    assert_eq!(plan.name(blocks[0].tears[0].var), "s.y");
+    let x = run_plan(&m, &plan).unwrap();
+    // y = 0.25 (0.5 y + 1) + 0.25 (0.5 y + 2)  =>  y = 1, x = 1.5, z = 2.5.
+    assert!(close(value(&m, &x, "s.y"), 1.0, 1e-12));
+    assert!(close(value(&m, &x, "s.x"), 1.5, 1e-12));
+    assert!(close(value(&m, &x, "s.z"), 2.5, 1e-12));
+}
+
+#[test]
+fn goal_pruning_drops_what_the_goal_does_not_need() {
+    let (m, plan) = planned("goal_pruning.spec");
+    let full = plan.text(&m);
+    let text = full.split("steps:").nth(1).unwrap();
+    assert!(text.contains("r.Q :="), "{text}");
+    assert!(!text.contains("r2."), "{text}");
+    assert!(!text.contains("pump."), "{text}");
+}
+
+#[test]
+fn an_orifice_solved_for_its_outlet_pressure_gives_back_its_flow() {
+    let (m, plan) = planned("inverted.spec");
+    let Step::Assign(a) = plan.steps.last().unwrap() else {
+        panic!()
+    };
+    assert!(a.inverted && !a.branches.is_empty());
+    let x = run_plan(&m, &plan).unwrap();
+    let (mu, d, rho) = (0.7, 1e-3, 870.0);
+    let area = std::f64::consts::PI * d * d / 4.0;
+    let (p1, p2) = (value(&m, &x, "o.p1"), value(&m, &x, "o.p2"));
+    let q = mu * area * (2.0 * (p1 - p2) / rho).sqrt();
+    assert!(close(q, 1e-5, 1e-12), "{q}");
+}
+
+#[test]
+fn the_example_schemes_plan_and_verify() {
+    for path in spec_files(&repo_root().join("specs/schemes")) {
+        let c = check_with_library(&path);
+        assert!(c.diags.is_empty(), "{}: {:#?}", path.display(), c.diags);
+        assert!(!c.plans.is_empty());
+    }
+}
