@@ -2,6 +2,7 @@
 //! reading the expectations written in them.
 
 pub mod eval;
+pub mod generate;
 
 use std::path::{Path, PathBuf};
 

@@ -150,3 +150,16 @@ fn the_example_schemes_plan_and_verify() {
         assert!(!c.plans.is_empty());
     }
 }
+
+#[test]
+fn generated_chains_plan_with_a_block_every_fifth_joint() {
+    let text = multipole_tests::generate::resistor_volume_chain(60);
+    let c = multipole_tests::check_text(&text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let plan = &c.plans[0];
+    let blocks = plan.blocks();
+    assert!(!blocks.is_empty());
+    assert!(blocks.iter().all(|b| b.tears.len() == 1));
+    // Every state has its derivative.
+    assert_eq!(plan.derivatives.len(), c.models[0].states.len());
+}

@@ -52,7 +52,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         },
         diags: &mut diags,
         instances: HashMap::new(),
-        var_index: HashMap::new(),
+        bound: HashMap::new(),
     };
     let mut scope = lib.scopes[lib.entries[e].file].clone();
     for item in &decl.items {
@@ -109,10 +109,12 @@ struct Flattener<'a> {
     lib: &'a Library,
     model: FlatModel,
     diags: &'a mut Vec<Diagnostic>,
-    /// Instance name to its declaration span and template; no template when its class has errors
-    /// (reported where the class is), so that paths through it are not reported again.
-    instances: HashMap<String, (Span, Option<&'a Template>)>,
-    var_index: HashMap<String, VarId>,
+    /// Instance name to its declaration span, and its template with the id of its first
+    /// variable; none when its class has errors (reported where the class is), so that paths
+    /// through it are not reported again.
+    instances: HashMap<String, (Span, Option<(&'a Template, u32)>)>,
+    /// Connected pairs (smaller id first) to their binding.
+    bound: HashMap<(VarId, VarId), usize>,
 }
 
 impl<'a> Flattener<'a> {
@@ -159,9 +161,9 @@ impl<'a> Flattener<'a> {
             class: self.lib.entries[class].qualified.clone(),
             span: i.name.span,
         });
-        self.instances
-            .insert(i.name.name.clone(), (i.name.span, Some(t)));
         let base = self.model.vars.len() as u32;
+        self.instances
+            .insert(i.name.name.clone(), (i.name.span, Some((t, base))));
         let at = |v: VarId| VarId(v.0 + base);
 
         // Overrides, as constants.
@@ -267,7 +269,6 @@ impl<'a> Flattener<'a> {
                 }
                 _ => None,
             };
-            self.var_index.insert(name.clone(), VarId(base + v as u32));
             self.model.vars.push(Var {
                 name,
                 kind: tv.kind,
@@ -416,7 +417,7 @@ impl<'a> Flattener<'a> {
             return None;
         };
         // An instance of a class with errors: already reported.
-        let t = t?;
+        let (t, base) = t?;
         if segs.len() != 2 {
             self.diags.push(
                 Diagnostic::new(
@@ -429,8 +430,8 @@ impl<'a> Flattener<'a> {
             return None;
         }
         let member = &segs[1];
-        match self.var_index.get(&p.dotted()) {
-            Some(&v) => Some(v),
+        match t.by_name.get(&member.name) {
+            Some(&local) => Some(VarId(base + local)),
             None => {
                 let cands: Vec<String> = t.vars.iter().map(|v| v.name.clone()).collect();
                 let inst_class = self
@@ -490,12 +491,9 @@ impl<'a> Flattener<'a> {
         }
         for w in ends.windows(2) {
             let (a, b) = (w[0].0, w[1].0);
-            let dup = self
-                .model
-                .bindings
-                .iter()
-                .find(|x| (x.a == a && x.b == b) || (x.a == b && x.b == a));
-            if let Some(prev) = dup {
+            let key = (a.min(b), a.max(b));
+            if let Some(&prev) = self.bound.get(&key) {
+                let prev = &self.model.bindings[prev];
                 let d = Diagnostic::new(
                     Code::DuplicateConnection,
                     w[1].1,
@@ -509,6 +507,7 @@ impl<'a> Flattener<'a> {
                 self.diags.push(d);
                 continue;
             }
+            self.bound.insert(key, self.model.bindings.len());
             self.model.bindings.push(Binding {
                 a,
                 b,

@@ -44,9 +44,11 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
         _ => model.dynamic_process.as_ref().map(|d| d.iterate),
     }
     .unwrap_or_default();
+    let reads = (0..p.nodes.len()).map(|n| p.nodes[n].reads(&a.outputs[n])).collect();
     let mut s = Synth {
         p: &p,
         a: &a,
+        reads,
         solver,
         diags: Vec::new(),
     };
@@ -119,6 +121,8 @@ fn number_blocks(steps: &mut [Step], next: &mut u32) {
 struct Synth<'a, 'm> {
     p: &'a Problem<'m>,
     a: &'a Assignment,
+    /// What each node reads, given what it computes.
+    reads: Vec<Vec<VarId>>,
     solver: IterSettings,
     diags: Vec<Diagnostic>,
 }
@@ -132,8 +136,8 @@ impl Synth<'_, '_> {
         &self.a.outputs[n]
     }
 
-    fn reads(&self, n: usize) -> Vec<VarId> {
-        self.p.nodes[n].reads(self.outputs(n))
+    fn reads(&self, n: usize) -> &[VarId] {
+        &self.reads[n]
     }
 
     /// A place to point at for a class: its first declared member that is not a parameter.
@@ -284,7 +288,7 @@ impl Synth<'_, '_> {
             }
             node_needed[n] = true;
             let out = self.outputs(n).first().copied().unwrap_or(r);
-            for x in self.reads(n) {
+            for &x in self.reads(n) {
                 if why[x.index()].is_none() {
                     why[x.index()] = Some(out);
                     stack.push(x);
@@ -486,7 +490,7 @@ impl Synth<'_, '_> {
                 self.rel_name(n),
                 ins.join(", ")
             ),
-            inputs,
+            inputs: inputs.to_vec(),
             outputs,
         }
     }

@@ -31,8 +31,7 @@ static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
 /// Parses one file. Returns the tree when the text follows the grammar, and the diagnostics found.
 /// Never panics, whatever the input.
 pub fn parse_file(file: FileId, src: &str) -> (Option<SourceFile>, Vec<Diagnostic>) {
-    // Error detail makes pest keep the literal tokens it tried (`;`, `=`), not only rule names.
-    pest::set_error_detail(true);
+    pest::set_error_detail(false);
     match SpecParser::parse(Rule::file, src) {
         Ok(mut pairs) => {
             let mut cx = Cx {
@@ -47,7 +46,14 @@ pub fn parse_file(file: FileId, src: &str) -> (Option<SourceFile>, Vec<Diagnosti
             let tree = cx.file(top);
             (Some(tree), cx.diags)
         }
-        Err(err) => (None, vec![syntax_diagnostic(file, src, err)]),
+        Err(err) => {
+            // Parse again with error detail, which makes pest keep the literal tokens it tried
+            // (`;`, `=`), not only rule names; it slows parsing, so only a failed text pays.
+            pest::set_error_detail(true);
+            let detailed = SpecParser::parse(Rule::file, src).err().unwrap_or(err);
+            pest::set_error_detail(false);
+            (None, vec![syntax_diagnostic(file, src, detailed)])
+        }
     }
 }
 

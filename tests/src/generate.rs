@@ -1,0 +1,51 @@
+//! Generated schemes for benchmarks and scaling tests.
+
+/// A chain of `n` components: volumes joined by resistors, and every fifth joint a pair of
+/// resistors in series around a node (an algebraic loop of four relations between two volumes).
+/// A pressure source feeds the first volume; a tank drains the last. The dynamic process
+/// records a few pressures and needs every state derivative.
+pub fn resistor_volume_chain(n: usize) -> String {
+    let mut s = String::from(
+        "class ResH {\n    param R: Pa*s/m3 = 1e9;\n    pole p1: Pa;\n    pole p2: Pa;\n    pole Q: m3/s;\n    p1 - p2 = R * Q;\n}\n\
+         class Node {\n    pole pa: Pa;\n    pole pb: Pa;\n    pole Qa: m3/s;\n    pole Qb: m3/s;\n    pa = pb;\n    Qa = Qb;\n}\n\
+         class Volume {\n    param C: m3/Pa = 1e-12;\n    pole Qin: m3/s;\n    pole Qout: m3/s;\n    state p: Pa = 1e5;\n    der p = (Qin - Qout) / C;\n}\n\
+         class Source {\n    param p0: Pa = 2e5;\n    pole p: Pa;\n    p = p0;\n}\n\
+         class Tank {\n    pole p: Pa;\n    p = 0;\n}\n\
+         scheme Chain {\n    src: Source;\n    tank: Tank;\n",
+    );
+    let mut connects = String::new();
+    let mut count = 2;
+    let mut vol = 0;
+    s.push_str("    v0: Volume;\n    rs: ResH;\n");
+    connects.push_str("    connect src.p = rs.p1;\n    connect rs.p2 = v0.p;\n    connect rs.Q = v0.Qin;\n");
+    count += 2;
+    let mut k = 0;
+    while count < n {
+        let next = vol + 1;
+        if k % 5 == 4 {
+            // Volume - ResH - Node - ResH - Volume: a loop.
+            s.push_str(&format!("    a{k}: ResH;\n    m{k}: Node;\n    b{k}: ResH;\n    v{next}: Volume;\n"));
+            connects.push_str(&format!(
+                "    connect v{vol}.p = a{k}.p1;\n    connect v{vol}.Qout = a{k}.Q = m{k}.Qa;\n    connect a{k}.p2 = m{k}.pa;\n    connect m{k}.pb = b{k}.p1;\n    connect m{k}.Qb = b{k}.Q = v{next}.Qin;\n    connect b{k}.p2 = v{next}.p;\n"
+            ));
+            count += 4;
+        } else {
+            s.push_str(&format!("    r{k}: ResH;\n    v{next}: Volume;\n"));
+            connects.push_str(&format!(
+                "    connect v{vol}.p = r{k}.p1;\n    connect v{vol}.Qout = r{k}.Q = v{next}.Qin;\n    connect r{k}.p2 = v{next}.p;\n"
+            ));
+            count += 2;
+        }
+        vol = next;
+        k += 1;
+    }
+    s.push_str("    rt: ResH;\n");
+    connects.push_str(&format!(
+        "    connect v{vol}.p = rt.p1;\n    connect v{vol}.Qout = rt.Q;\n    connect rt.p2 = tank.p;\n"
+    ));
+    s.push_str(&connects);
+    s.push_str(&format!(
+        "    dynamic {{\n        method bdf;\n        until 1;\n        record v0.p, v{vol}.p every 1e-3;\n    }}\n}}\n"
+    ));
+    s
+}
