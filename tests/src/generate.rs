@@ -17,14 +17,18 @@ pub fn resistor_volume_chain(n: usize) -> String {
     let mut count = 2;
     let mut vol = 0;
     s.push_str("    v0: Volume;\n    rs: ResH;\n");
-    connects.push_str("    connect src.p = rs.p1;\n    connect rs.p2 = v0.p;\n    connect rs.Q = v0.Qin;\n");
+    connects.push_str(
+        "    connect src.p = rs.p1;\n    connect rs.p2 = v0.p;\n    connect rs.Q = v0.Qin;\n",
+    );
     count += 2;
     let mut k = 0;
     while count < n {
         let next = vol + 1;
         if k % 5 == 4 {
             // Volume - ResH - Node - ResH - Volume: a loop.
-            s.push_str(&format!("    a{k}: ResH;\n    m{k}: Node;\n    b{k}: ResH;\n    v{next}: Volume;\n"));
+            s.push_str(&format!(
+                "    a{k}: ResH;\n    m{k}: Node;\n    b{k}: ResH;\n    v{next}: Volume;\n"
+            ));
             connects.push_str(&format!(
                 "    connect v{vol}.p = a{k}.p1;\n    connect v{vol}.Qout = a{k}.Q = m{k}.Qa;\n    connect a{k}.p2 = m{k}.pa;\n    connect m{k}.pb = b{k}.p1;\n    connect m{k}.Qb = b{k}.Q = v{next}.Qin;\n    connect b{k}.p2 = v{next}.p;\n"
             ));

@@ -163,3 +163,21 @@ fn generated_chains_plan_with_a_block_every_fifth_joint() {
     // Every state has its derivative.
     assert_eq!(plan.derivatives.len(), c.models[0].states.len());
 }
+
+#[test]
+fn schemes_that_fail_the_same_way_get_the_same_message() {
+    let class = "class ResL { param R: Pa*s/m3 = 1e9; pole p1: Pa; pole p2: Pa; pole Q: m3/s; p1 - p2 = R * Q; }
+                 class Source { param p0: Pa = 1e5; pole p: Pa; p = p0; }";
+    let a = multipole_tests::check_text(&format!(
+        "{class} scheme A {{ s: Source; r: ResL; connect s.p = r.p1; static {{ record r.Q; }} }}"
+    ));
+    let b = multipole_tests::check_text(&format!(
+        "{class} scheme B {{ extra: Source; s: Source(p0 = 3e5); r: ResL; connect s.p = r.p1; static {{ record r.Q; }} }}"
+    ));
+    let msgs = |c: &multipole_tests::Checked| -> Vec<String> {
+        c.diags.iter().map(|d| d.message.clone()).collect()
+    };
+    assert_eq!(msgs(&a), ["`r.Q` cannot be computed"]);
+    assert_eq!(msgs(&a), msgs(&b));
+    assert_eq!(a.diags[0].notes, b.diags[0].notes);
+}

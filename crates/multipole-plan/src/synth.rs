@@ -44,7 +44,9 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
         _ => model.dynamic_process.as_ref().map(|d| d.iterate),
     }
     .unwrap_or_default();
-    let reads = (0..p.nodes.len()).map(|n| p.nodes[n].reads(&a.outputs[n])).collect();
+    let reads = (0..p.nodes.len())
+        .map(|n| p.nodes[n].reads(&a.outputs[n]))
+        .collect();
     let mut s = Synth {
         p: &p,
         a: &a,
