@@ -105,6 +105,9 @@ fn find_scheme(lib: &Library, name: &str) -> Option<usize> {
     found.next().is_none().then_some(first.0)
 }
 
+/// An instance's template and the id of its first variable.
+type Placed<'a> = (&'a Template, u32);
+
 struct Flattener<'a> {
     lib: &'a Library,
     model: FlatModel,
@@ -112,7 +115,7 @@ struct Flattener<'a> {
     /// Instance name to its declaration span, and its template with the id of its first
     /// variable; none when its class has errors (reported where the class is), so that paths
     /// through it are not reported again.
-    instances: HashMap<String, (Span, Option<(&'a Template, u32)>)>,
+    instances: HashMap<String, (Span, Option<Placed<'a>>)>,
     /// Connected pairs (smaller id first) to their binding.
     bound: HashMap<(VarId, VarId), usize>,
 }
