@@ -369,7 +369,7 @@ impl Synth<'_, '_> {
         }
         for &n in nodes {
             for r in self.reads(n) {
-                if torn.contains_key(&r) {
+                if torn.contains_key(r) {
                     continue;
                 }
                 if let Some(m) = self.a.computed_by[r.index()]
