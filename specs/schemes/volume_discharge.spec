@@ -13,9 +13,9 @@ scheme VolumeDischarge {
     connect r.p2 = tank.p;
     dynamic {
         method rk4;
-        step 1e-5;
-        until 5;
-        record vol.p, r.Q every 1e-2;
+        step 1e-6;
+        until 0.01;
+        record vol.p, r.Q every 1e-4;
         plot "volume pressure" vol.p against time;
     }
 }

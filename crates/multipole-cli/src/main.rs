@@ -58,6 +58,31 @@ enum Command {
         #[command(flatten)]
         lib: LibArgs,
     },
+    /// Run a scheme's processes and write their results (CSV) to a folder.
+    Run {
+        /// The file that holds the scheme.
+        file: PathBuf,
+        /// The scheme, when the file has more than one.
+        #[arg(long)]
+        scheme: Option<String>,
+        /// Run only this process (default: every process of the scheme).
+        #[arg(long, value_enum)]
+        process: Option<ProcessArg>,
+        /// The folder for the results (default: a folder named after the scheme).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The integration method of the dynamic process.
+        #[arg(long, value_enum)]
+        method: Option<MethodArg>,
+        /// The time step of the dynamic process [s].
+        #[arg(long)]
+        step: Option<f64>,
+        /// The end time of the dynamic process [s].
+        #[arg(long)]
+        until: Option<f64>,
+        #[command(flatten)]
+        lib: LibArgs,
+    },
     /// Synthesise and print the computation plan of a scheme.
     Plan {
         /// The file that holds the scheme.
@@ -86,6 +111,13 @@ enum ProcessArg {
     Static,
     Dynamic,
     None,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Rk4,
+    Dopri5,
+    Bdf,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -127,6 +159,27 @@ fn run(cli: Cli) -> ExitCode {
             format,
             lib,
         } => flat(&file, scheme.as_deref(), format, &lib),
+        Command::Run {
+            file,
+            scheme,
+            process,
+            out,
+            method,
+            step,
+            until,
+            lib,
+        } => {
+            let opts = multipole_run::DynamicOptions {
+                method: method.map(|m| match m {
+                    MethodArg::Rk4 => multipole_model::process::Method::Rk4,
+                    MethodArg::Dopri5 => multipole_model::process::Method::Dopri5,
+                    MethodArg::Bdf => multipole_model::process::Method::Bdf,
+                }),
+                step,
+                until,
+            };
+            run_scheme(&file, scheme.as_deref(), process, out, &opts, &lib)
+        }
         Command::Plan {
             file,
             scheme,
@@ -216,6 +269,104 @@ fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> 
                     eprintln!("internal error: {e}");
                     return ExitCode::from(2);
                 }
+            }
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn run_scheme(
+    file: &PathBuf,
+    scheme: Option<&str>,
+    process: Option<ProcessArg>,
+    out: Option<PathBuf>,
+    opts: &multipole_run::DynamicOptions,
+    lib: &LibArgs,
+) -> ExitCode {
+    let (sources, library, errors) = match load(std::slice::from_ref(file), lib) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if errors {
+        return ExitCode::from(1);
+    }
+    let Some(model) = flatten_one(&sources, &library, scheme) else {
+        return ExitCode::from(1);
+    };
+    let processes: Vec<PlanProcess> = match process {
+        Some(ProcessArg::Static) => vec![PlanProcess::Static],
+        Some(ProcessArg::Dynamic) => vec![PlanProcess::Dynamic],
+        Some(ProcessArg::None) | None => processes(&model)
+            .into_iter()
+            .filter(|p| *p != PlanProcess::None)
+            .collect(),
+    };
+    if processes.is_empty() {
+        eprintln!(
+            "error: `{}` has no process to run; add a `static` or `dynamic` block",
+            model.name
+        );
+        return ExitCode::from(1);
+    }
+    let dir =
+        out.unwrap_or_else(|| PathBuf::from(model.name.rsplit('.').next().unwrap_or(&model.name)));
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("error: cannot create `{}`: {e}", dir.display());
+        return ExitCode::from(1);
+    }
+    for process in processes {
+        let (plan, diags) = synthesize(
+            &model,
+            &PlanOptions {
+                process,
+                goal: Goal::Process,
+            },
+        );
+        render::emit(&sources, &diags);
+        let Some(plan) = plan else {
+            return ExitCode::from(1);
+        };
+        if let Err(problems) = verify(&plan) {
+            return internal_error(&problems.join("\n"));
+        }
+        let started = std::time::Instant::now();
+        let (name, result) = match process {
+            PlanProcess::Static => {
+                let path = dir.join("static.csv");
+                (
+                    path.clone(),
+                    multipole_run::run_static(&model, &plan, &path),
+                )
+            }
+            _ => {
+                let path = dir.join("dynamic.csv");
+                (
+                    path.clone(),
+                    multipole_run::run_dynamic(&model, &plan, &path, opts),
+                )
+            }
+        };
+        match result {
+            Ok(summary) => {
+                println!(
+                    "{}: {} rows in {:.3} s",
+                    name.display(),
+                    summary.rows,
+                    started.elapsed().as_secs_f64()
+                );
+                for (id, mean, most, solves) in summary.iterations {
+                    println!(
+                        "    block {id}: {solves} solves, {mean:.2} iterations on average, {most} at most"
+                    );
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                eprintln!(
+                    "note: the rows computed before the failure are in `{}`",
+                    name.display()
+                );
+                return ExitCode::from(1);
             }
         }
     }

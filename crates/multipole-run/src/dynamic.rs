@@ -1,0 +1,322 @@
+//! The dynamic Process manager: the clock, the states in a vector, their derivatives from the
+//! plan, inputs from sources, hard stops and discrete switches, integrated by RK4.
+
+use std::path::Path;
+
+use multipole_model::process::{InitMode, Method, RecordRate, Source};
+use multipole_model::{Expr, FlatModel, VarId, eval};
+use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
+use multipole_solve::{
+    LoopMethod, LoopSettings, LoopSystem, LoopWork, OdeSystem, Recorder, Rk4, Signal, Stop,
+    solve_loop,
+};
+
+use crate::error::{At, RunError};
+use crate::machine::Machine;
+use crate::program::{Program, compile};
+use crate::{RunSummary, first_not_finite, header, initial_values, loop_error, recorded};
+
+/// A model source as a signal of the numerical kernels.
+pub(crate) fn signal(s: &Source) -> Signal {
+    match s.clone() {
+        Source::Const { value } => Signal::Const { value },
+        Source::Step {
+            before,
+            after,
+            at,
+            rise,
+        } => Signal::Step {
+            before,
+            after,
+            at,
+            rise,
+        },
+        Source::Ramp { offset, slope, at } => Signal::Ramp { offset, slope, at },
+        Source::Pulse {
+            base,
+            height,
+            at,
+            rise,
+            hold,
+            fall,
+        } => Signal::Pulse {
+            base,
+            height,
+            at,
+            rise,
+            hold,
+            fall,
+        },
+        Source::Sine {
+            offset,
+            amplitude,
+            freq,
+            phase,
+        } => Signal::Sine {
+            offset,
+            amplitude,
+            freq,
+            phase,
+        },
+        Source::Table { t, y } => Signal::Table { t, y },
+    }
+}
+
+/// What the command line may change of a dynamic process.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DynamicOptions {
+    pub method: Option<Method>,
+    pub step: Option<f64>,
+    pub until: Option<f64>,
+}
+
+/// The states, derivatives, inputs, stops and switches of a transient over a machine.
+struct Transient<'p> {
+    m: Machine<'p>,
+    plan: &'p Plan,
+    states: Vec<u32>,
+    inputs: Vec<(u32, Signal)>,
+    failure: Option<RunError>,
+    t: f64,
+}
+
+impl OdeSystem for Transient<'_> {
+    fn dim(&self) -> usize {
+        self.states.len()
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        for (slot, s) in &self.inputs {
+            self.m.slots[*slot as usize] = s.value(t);
+        }
+        for (slot, v) in self.states.iter().zip(y) {
+            self.m.slots[*slot as usize] = *v;
+        }
+        if let Err(f) = self.m.run_with_derivatives() {
+            if self.failure.is_none() {
+                self.failure = Some(loop_error(self.plan, self.m.prog, f, At::Time(t)));
+            }
+            dy.fill(f64::NAN);
+            return;
+        }
+        for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
+            *d = self.m.slots[*slot as usize];
+        }
+        self.t = t;
+    }
+}
+
+/// Solves der = 0 for the states, by Newton from the given values.
+struct Equilibrium<'a, 'p>(&'a mut Transient<'p>);
+
+impl LoopSystem for Equilibrium<'_, '_> {
+    fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
+        self.0.rhs(0.0, x, r);
+    }
+}
+
+/// Runs the dynamic process of `model` with its plan, writing `csv`: time, then the recorded
+/// variables, at the recording rate (by default 1,000 rows over the run).
+pub fn run_dynamic(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    opts: &DynamicOptions,
+) -> Result<RunSummary, RunError> {
+    let Some(process) = &model.dynamic_process else {
+        return Err(RunError::Setup(format!(
+            "`{}` has no dynamic process",
+            model.name
+        )));
+    };
+    let method = opts.method.unwrap_or(process.method);
+    if method != Method::Rk4 {
+        return Err(RunError::Setup(format!(
+            "method {method:?} is not available yet; use `method rk4;` (or --method rk4)"
+        )));
+    }
+    let until = opts.until.unwrap_or(process.until);
+    let h = opts.step.or(process.step).unwrap_or(until / 10_000.0);
+    let steps = (until / h).round().max(1.0) as u64;
+    let prog = compile(model, plan);
+    let values = initial_values(model);
+    let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
+    let inputs: Vec<(u32, Signal)> = process
+        .inputs
+        .iter()
+        .map(|i| (prog.rep[i.var.index()], signal(&i.source)))
+        .collect();
+    let stops = stops(model, &prog, &states, &values);
+    let mut sys = Transient {
+        m: Machine::new(&prog, &values),
+        plan,
+        states: states.clone(),
+        inputs,
+        failure: None,
+        t: 0.0,
+    };
+    let mut y: Vec<f64> = states.iter().map(|s| values[*s as usize]).collect();
+    match process.init {
+        InitMode::Given => {}
+        InitMode::Equilibrium => {
+            let settings = LoopSettings {
+                method: LoopMethod::Newton,
+                max_iter: 200,
+                ..LoopSettings::default()
+            };
+            let mut w = LoopWork::default();
+            solve_loop(&mut Equilibrium(&mut sys), &mut y, &settings, &mut w).map_err(|e| {
+                RunError::Setup(format!("no equilibrium (der = 0) found {}: {e}", At::Init))
+            })?;
+        }
+        InitMode::Steady => y = steady_states(model, &states)?,
+    }
+    multipole_solve::apply_stops(&stops, &mut y);
+    let modes = modes(model, &prog);
+
+    let swept: Vec<VarId> = Vec::new();
+    let recs = recorded(&process.records, &swept);
+    let mut head = vec!["time [s]".to_string()];
+    head.extend(recs.iter().map(|v| header(model, *v)));
+    let io = |e| RunError::Io {
+        path: csv.display().to_string(),
+        source: e,
+    };
+    let mut rec = Recorder::create(csv, &head).map_err(io)?;
+    let every = record_every(process.records.iter().filter_map(|r| r.rate), h, steps);
+    let mut row = vec![0.0; head.len()];
+    let mut rk = Rk4::new(y.len());
+    let mut dy = vec![0.0; y.len()];
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        // Evaluate at the current state, for the record and the switches.
+        sys.rhs(t, &y, &mut dy);
+        if let Some(e) = sys.failure.take() {
+            rec.finish().map_err(io)?;
+            return Err(e);
+        }
+        let at = At::Time(t);
+        if let Some(e) = first_not_finite(plan, &prog, &sys.m.slots, &at) {
+            rec.finish().map_err(io)?;
+            return Err(e);
+        }
+        if let Some(i) = dy.iter().position(|d| !d.is_finite()) {
+            rec.finish().map_err(io)?;
+            return Err(RunError::NotFinite {
+                var: format!("der {}", plan.name(VarId(states[i]))),
+                value: dy[i],
+                at,
+            });
+        }
+        if k % every == 0 || k == steps {
+            row[0] = t;
+            for (slot, v) in row[1..].iter_mut().zip(&recs) {
+                *slot = sys.m.slots[prog.rep[v.index()] as usize];
+            }
+            rec.row(&row).map_err(io)?;
+        }
+        if k == steps {
+            break;
+        }
+        switch_modes(&modes, &mut sys.m.slots);
+        rk.step(&mut sys, &stops, t, &mut y, h);
+    }
+    rec.finish().map_err(io)?;
+    Ok(RunSummary {
+        rows: rec.rows(),
+        iterations: sys.m.iteration_counts(),
+    })
+}
+
+/// Every how many steps a row is written.
+fn record_every(mut rates: impl Iterator<Item = RecordRate>, h: f64, steps: u64) -> u64 {
+    match rates.next() {
+        Some(RecordRate::Each(n)) => u64::from(n).max(1),
+        Some(RecordRate::Every(dt)) => ((dt / h).round() as u64).max(1),
+        None => (steps / 1000).max(1),
+    }
+}
+
+/// The stops of the states with limits; their bounds use only parameters.
+fn stops(model: &FlatModel, prog: &Program, states: &[u32], values: &[f64]) -> Vec<Stop> {
+    let value = |e: &Expr| eval(e, &|v| values[v.index()], &[]);
+    model
+        .states
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| {
+            let (lo, hi) = s.limit.as_ref()?;
+            let rate = match &s.der {
+                Expr::Var(v) => states.iter().position(|st| *st == prog.rep[v.index()]),
+                _ => None,
+            };
+            Some(Stop {
+                state: i,
+                lo: value(lo),
+                hi: value(hi),
+                rate,
+            })
+        })
+        .collect()
+}
+
+/// Mode slots with their conditions over representative slots.
+fn modes(model: &FlatModel, prog: &Program) -> Vec<(u32, Expr, Expr)> {
+    let rep = |e: &Expr| {
+        let mut e = e.clone();
+        e.map_vars(&|v| VarId(prog.rep[v.index()]));
+        e
+    };
+    model
+        .modes
+        .iter()
+        .map(|m| (prog.rep[m.var.index()], rep(&m.on), rep(&m.off)))
+        .collect()
+}
+
+fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) {
+    for (slot, on, off) in modes {
+        let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
+        let now = slots[*slot as usize];
+        let next = if now == 0.0 && value(on) != 0.0 {
+            1.0
+        } else if now != 0.0 && value(off) != 0.0 {
+            0.0
+        } else {
+            now
+        };
+        slots[*slot as usize] = next;
+    }
+}
+
+/// The steady state of the same scheme (its static solution, everything computed), for
+/// `init steady`.
+fn steady_states(model: &FlatModel, states: &[u32]) -> Result<Vec<f64>, RunError> {
+    let (plan, diags) = synthesize(
+        model,
+        &PlanOptions {
+            process: PlanProcess::Static,
+            goal: Goal::All,
+        },
+    );
+    let Some(plan) = plan else {
+        let why: Vec<String> = diags.iter().map(|d| d.message.clone()).collect();
+        return Err(RunError::Setup(format!(
+            "no steady state can be planned for `init steady`: {}",
+            why.join("; ")
+        )));
+    };
+    let prog = compile(model, &plan);
+    let mut m = Machine::new(&prog, &initial_values(model));
+    if let Some(p) = &model.dynamic_process {
+        for i in &p.inputs {
+            m.slots[prog.rep[i.var.index()] as usize] = signal(&i.source).value(0.0);
+        }
+    }
+    m.run_main()
+        .map_err(|f| loop_error(&plan, &prog, f, At::Init))?;
+    Ok(states
+        .iter()
+        .map(|s| m.slots[prog.rep[*s as usize] as usize])
+        .collect())
+}

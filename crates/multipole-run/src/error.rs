@@ -1,0 +1,62 @@
+//! Runtime failures: what failed, where (sweep point) or when (time), with the last values.
+
+use multipole_solve::LoopError;
+
+/// Where in a run something happened.
+#[derive(Clone, Debug, PartialEq)]
+pub enum At {
+    /// A sweep point (from 1) of `of`, with the swept values.
+    Point {
+        index: usize,
+        of: usize,
+        values: Vec<(String, f64)>,
+    },
+    /// A time of a transient.
+    Time(f64),
+    /// Finding the initial state.
+    Init,
+}
+
+impl std::fmt::Display for At {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            At::Point { index, of, values } => {
+                write!(f, "at sweep point {index} of {of}")?;
+                if !values.is_empty() {
+                    let v: Vec<String> =
+                        values.iter().map(|(n, x)| format!("{n} = {x:e}")).collect();
+                    write!(f, " ({})", v.join(", "))?;
+                }
+                Ok(())
+            }
+            At::Time(t) => write!(f, "at t = {t} s"),
+            At::Init => write!(f, "while finding the initial state"),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A loop block did not converge.
+    #[error("block {block} (tears {tears}) did not converge {at}: {error}; last values: {last}")]
+    Loop {
+        block: u32,
+        tears: String,
+        at: At,
+        error: LoopError,
+        /// The tears' last guesses and residuals.
+        last: String,
+    },
+    /// A variable became infinite or not a number.
+    #[error("`{var}` is {value} {at}")]
+    NotFinite { var: String, value: f64, at: At },
+    #[error("cannot write `{path}`: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The plan or process cannot be run as asked.
+    #[error("{0}")]
+    Setup(String),
+}

@@ -1,0 +1,240 @@
+//! Running a program: the slot array, the loop blocks solved in place, warm-started from the
+//! last converged values.
+
+use multipole_solve::{LoopError, LoopSystem, LoopWork, solve_loop};
+use multipole_syntax::ast::{BinaryOp, UnaryOp};
+
+use crate::program::{Op, Program, ResidualProg};
+
+/// A block that did not converge, found while running.
+#[derive(Clone, Debug)]
+pub struct BlockFailure {
+    /// Index in the program's blocks.
+    pub block: usize,
+    pub error: LoopError,
+}
+
+#[derive(Clone, Debug, Default)]
+struct BlockState {
+    guess: Vec<f64>,
+    work: LoopWork,
+    /// Iterations, summed over solves, and solves.
+    pub iterations: u64,
+    pub solves: u64,
+    pub most: u32,
+}
+
+/// A program with its slots.
+#[derive(Clone, Debug)]
+pub struct Machine<'p> {
+    pub prog: &'p Program,
+    pub slots: Vec<f64>,
+    blocks: Vec<BlockState>,
+}
+
+impl<'p> Machine<'p> {
+    /// Slots from `values` (one per variable of the model; `NaN` where none).
+    pub fn new(prog: &'p Program, values: &[f64]) -> Machine<'p> {
+        let mut slots = vec![f64::NAN; prog.n_slots];
+        slots[..values.len()].copy_from_slice(values);
+        for &(s, v) in &prog.consts {
+            slots[s as usize] = v;
+        }
+        let blocks = prog
+            .blocks
+            .iter()
+            .map(|b| BlockState {
+                guess: b.start.clone(),
+                ..BlockState::default()
+            })
+            .collect();
+        Machine {
+            prog,
+            slots,
+            blocks,
+        }
+    }
+
+    /// Runs the plan's steps.
+    pub fn run_main(&mut self) -> Result<(), BlockFailure> {
+        self.run(self.prog.main.clone())
+    }
+
+    /// Runs the steps and computes the derivatives.
+    pub fn run_with_derivatives(&mut self) -> Result<(), BlockFailure> {
+        self.run(self.prog.main.clone())?;
+        self.run(self.prog.derivs.clone())
+    }
+
+    /// Mean and largest iteration counts of each block, and how many times it was solved.
+    pub fn iteration_counts(&self) -> Vec<(u32, f64, u32, u64)> {
+        self.prog
+            .blocks
+            .iter()
+            .zip(&self.blocks)
+            .map(|(p, s)| {
+                let mean = if s.solves == 0 {
+                    0.0
+                } else {
+                    s.iterations as f64 / s.solves as f64
+                };
+                (p.id, mean, s.most, s.solves)
+            })
+            .collect()
+    }
+
+    fn run(&mut self, range: std::ops::Range<usize>) -> Result<(), BlockFailure> {
+        let prog: &'p Program = self.prog;
+        let ops = &prog.ops[range];
+        let mut pc = 0usize;
+        while pc < ops.len() {
+            let op = ops[pc];
+            pc += 1;
+            if let Op::Block { index } = op {
+                self.solve_block(index as usize)?;
+                continue;
+            }
+            let s = &mut self.slots;
+            match op {
+                Op::Copy { dst, a } => s[dst as usize] = s[a as usize],
+                Op::Un { op, dst, a } => {
+                    let x = s[a as usize];
+                    s[dst as usize] = match op {
+                        UnaryOp::Neg => -x,
+                        UnaryOp::Not => f64::from(u8::from(x == 0.0)),
+                    };
+                }
+                Op::Bin { op, dst, a, b } => {
+                    let (x, y) = (s[a as usize], s[b as usize]);
+                    s[dst as usize] = binary(op, x, y);
+                }
+                Op::Call1 { f, dst, a } => s[dst as usize] = f.eval(&[s[a as usize]]),
+                Op::Call2 { f, dst, a, b } => {
+                    s[dst as usize] = f.eval(&[s[a as usize], s[b as usize]])
+                }
+                Op::Call3 { f, dst, a, b, c } => {
+                    s[dst as usize] = f.eval(&[s[a as usize], s[b as usize], s[c as usize]]);
+                }
+                Op::Interp { dst, x, table } => {
+                    let (xs, ys) = &prog.tables[table as usize];
+                    s[dst as usize] = multipole_model::builtins::interp(s[x as usize], xs, ys);
+                }
+                Op::Select { dst, c, a, b } => {
+                    s[dst as usize] = if s[c as usize] != 0.0 {
+                        s[a as usize]
+                    } else {
+                        s[b as usize]
+                    };
+                }
+                Op::Set { dst, v } => s[dst as usize] = v,
+                Op::JumpIfZero { c, to } => {
+                    if s[c as usize] == 0.0 {
+                        pc = to as usize;
+                    }
+                }
+                Op::Jump { to } => pc = to as usize,
+                Op::Count {
+                    counter,
+                    limit,
+                    exit,
+                } => {
+                    if s[counter as usize] >= limit {
+                        pc = exit as usize;
+                    } else {
+                        s[counter as usize] += 1.0;
+                    }
+                }
+                Op::Block { .. } => {}
+            }
+        }
+        Ok(())
+    }
+
+    fn solve_block(&mut self, b: usize) -> Result<(), BlockFailure> {
+        let mut state = std::mem::take(&mut self.blocks[b]);
+        let settings = self.prog.blocks[b].settings;
+        let mut eval = BlockEval {
+            m: self,
+            b,
+            failed: None,
+        };
+        let result = solve_loop(&mut eval, &mut state.guess, &settings, &mut state.work);
+        let failed = eval.failed.take();
+        // Leave the slots at the solution (or the last guess).
+        let guess = state.guess.clone();
+        let mut r = vec![0.0; guess.len()];
+        BlockEval {
+            m: self,
+            b,
+            failed: None,
+        }
+        .residuals(&guess, &mut r);
+        state.solves += 1;
+        state.iterations += u64::from(state.work.iterations);
+        state.most = state.most.max(state.work.iterations);
+        let out = match (failed, result) {
+            (Some(inner), _) => Err(inner),
+            (None, Err(error)) => Err(BlockFailure { block: b, error }),
+            (None, Ok(())) => Ok(()),
+        };
+        if out.is_err() {
+            // Start the next solve from the block's start values, not from a failed guess.
+            state.guess = self.prog.blocks[b].start.clone();
+        }
+        self.blocks[b] = state;
+        out
+    }
+}
+
+fn binary(op: BinaryOp, x: f64, y: f64) -> f64 {
+    let b = |v: bool| f64::from(u8::from(v));
+    match op {
+        BinaryOp::Add => x + y,
+        BinaryOp::Sub => x - y,
+        BinaryOp::Mul => x * y,
+        BinaryOp::Div => x / y,
+        BinaryOp::Pow => {
+            if y == 2.0 {
+                x * x
+            } else {
+                x.powf(y)
+            }
+        }
+        BinaryOp::Or => b(x != 0.0 || y != 0.0),
+        BinaryOp::And => b(x != 0.0 && y != 0.0),
+        BinaryOp::Eq => b(x == y),
+        BinaryOp::Ne => b(x != y),
+        BinaryOp::Lt => b(x < y),
+        BinaryOp::Le => b(x <= y),
+        BinaryOp::Gt => b(x > y),
+        BinaryOp::Ge => b(x >= y),
+    }
+}
+
+struct BlockEval<'a, 'p> {
+    m: &'a mut Machine<'p>,
+    b: usize,
+    /// A nested block that failed while the residuals were computed.
+    failed: Option<BlockFailure>,
+}
+
+impl LoopSystem for BlockEval<'_, '_> {
+    fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
+        let prog = self.m.prog;
+        let block = &prog.blocks[self.b];
+        for (t, v) in block.tears.iter().zip(x) {
+            self.m.slots[*t as usize] = *v;
+        }
+        if let Err(inner) = self.m.run(block.ops.clone()) {
+            self.failed.get_or_insert(inner);
+            r.fill(f64::NAN);
+            return;
+        }
+        for (i, res) in block.residuals.iter().enumerate() {
+            r[i] = match res {
+                ResidualProg::Update => self.m.slots[block.tears[i] as usize] - x[i],
+                ResidualProg::Zero(s) => self.m.slots[*s as usize],
+            };
+        }
+    }
+}

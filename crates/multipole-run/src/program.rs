@@ -1,0 +1,538 @@
+//! A plan compiled once into a flat program over an array of `f64` slots: three-address
+//! operations, with no name lookups and no allocation when it runs.
+//!
+//! Slots: every variable of the flat model (by `VarId`), then constants (set once), then the
+//! locals of relation blocks and loop counters, then temporaries shared by all expressions
+//! (an expression's temporaries are dead once its step is done).
+
+use std::ops::Range;
+
+use multipole_model::builtins::Builtin;
+use multipole_model::{Expr, FlatModel, RelKind, Stmt, VarId};
+use multipole_plan::{Plan, ResidualForm, Step};
+use multipole_solve::{LoopMethod, LoopSettings};
+use multipole_syntax::ast::{BinaryOp, UnaryOp};
+
+/// One operation. Jumps are relative to the start of the range being run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Op {
+    Copy {
+        dst: u32,
+        a: u32,
+    },
+    Un {
+        op: UnaryOp,
+        dst: u32,
+        a: u32,
+    },
+    Bin {
+        op: BinaryOp,
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Call1 {
+        f: Builtin,
+        dst: u32,
+        a: u32,
+    },
+    Call2 {
+        f: Builtin,
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Call3 {
+        f: Builtin,
+        dst: u32,
+        a: u32,
+        b: u32,
+        c: u32,
+    },
+    Interp {
+        dst: u32,
+        x: u32,
+        table: u32,
+    },
+    Select {
+        dst: u32,
+        c: u32,
+        a: u32,
+        b: u32,
+    },
+    /// Sets a slot to a value (loop counters).
+    Set {
+        dst: u32,
+        v: f64,
+    },
+    JumpIfZero {
+        c: u32,
+        to: u32,
+    },
+    Jump {
+        to: u32,
+    },
+    /// If `counter >= limit` jump to `exit`, else add one to the counter.
+    Count {
+        counter: u32,
+        limit: f64,
+        exit: u32,
+    },
+    /// Solve block `index` of the program.
+    Block {
+        index: u32,
+    },
+}
+
+/// How a residual of a block is read after its steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ResidualProg {
+    /// The tear's slot holds its new value.
+    Update,
+    /// This slot holds `lhs - rhs`.
+    Zero(u32),
+}
+
+#[derive(Clone, Debug)]
+pub struct BlockProg {
+    pub id: u32,
+    pub tears: Vec<u32>,
+    pub start: Vec<f64>,
+    pub ops: Range<usize>,
+    pub residuals: Vec<ResidualProg>,
+    pub settings: LoopSettings,
+}
+
+/// A compiled plan.
+#[derive(Clone, Debug)]
+pub struct Program {
+    pub n_slots: usize,
+    pub ops: Vec<Op>,
+    pub main: Range<usize>,
+    pub blocks: Vec<BlockProg>,
+    pub tables: Vec<(Vec<f64>, Vec<f64>)>,
+    /// Constant slots and their values.
+    pub consts: Vec<(u32, f64)>,
+    /// Each state's slot and the slot its derivative is computed into (by `derivs`).
+    pub derivatives: Vec<(u32, u32)>,
+    pub derivs: Range<usize>,
+    /// The representative slot of every variable (connected variables share one).
+    pub rep: Vec<u32>,
+    /// The variables the steps compute, in plan order (for finding the first one not finite).
+    pub computed: Vec<u32>,
+}
+
+struct Compiler<'a> {
+    model: &'a FlatModel,
+    /// The representative of every variable: relation bodies are written over the model's
+    /// variables, the plan over representatives.
+    rep: Vec<u32>,
+    ops: Vec<Op>,
+    blocks: Vec<BlockProg>,
+    tables: Vec<(Vec<f64>, Vec<f64>)>,
+    consts: Vec<(u32, f64)>,
+    /// Next free slot for constants and locals.
+    next: u32,
+    /// Temporaries in use by the expression being compiled.
+    temp_used: u32,
+    temp_max: u32,
+    /// Break targets of the enclosing `repeat`s (indices of jumps to patch).
+    breaks: Vec<Vec<usize>>,
+    computed: Vec<u32>,
+}
+
+const TEMP: u32 = 1 << 31;
+
+pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
+    let n = model.vars.len() as u32;
+    let mut rep: Vec<u32> = (0..n).collect();
+    for &(alias, r) in &plan.aliases {
+        rep[alias.index()] = r.0;
+    }
+    let mut c = Compiler {
+        model,
+        rep: rep.clone(),
+        ops: Vec::new(),
+        blocks: Vec::new(),
+        tables: Vec::new(),
+        consts: Vec::new(),
+        next: n,
+        temp_used: 0,
+        temp_max: 0,
+        breaks: Vec::new(),
+        computed: Vec::new(),
+    };
+    let mut main_ops = Vec::new();
+    c.steps(&plan.steps, &mut main_ops);
+    let mut deriv_ops = Vec::new();
+    let mut derivatives = Vec::new();
+    for d in &plan.derivatives {
+        let slot = c.next;
+        c.next += 1;
+        c.expr_into(&d.expr, slot, &mut deriv_ops);
+        derivatives.push((d.state.0, slot));
+    }
+    let main = c.append(main_ops);
+    let derivs = c.append(deriv_ops);
+    // Temporaries go above every other slot.
+    let base = c.next;
+    let shift = |s: &mut u32| {
+        if *s >= TEMP {
+            *s = *s - TEMP + base;
+        }
+    };
+    for op in &mut c.ops {
+        match op {
+            Op::Copy { dst, a } | Op::Un { dst, a, .. } | Op::Call1 { dst, a, .. } => {
+                shift(dst);
+                shift(a);
+            }
+            Op::Bin { dst, a, b, .. } | Op::Call2 { dst, a, b, .. } => {
+                shift(dst);
+                shift(a);
+                shift(b);
+            }
+            Op::Call3 {
+                dst, a, b, c: x, ..
+            }
+            | Op::Select { dst, c: x, a, b } => {
+                shift(dst);
+                shift(a);
+                shift(b);
+                shift(x);
+            }
+            Op::Interp { dst, x, .. } => {
+                shift(dst);
+                shift(x);
+            }
+            Op::Set { dst, .. } => shift(dst),
+            Op::JumpIfZero { c: x, .. } => shift(x),
+            Op::Count { counter, .. } => shift(counter),
+            Op::Jump { .. } | Op::Block { .. } => {}
+        }
+    }
+    for b in &mut c.blocks {
+        for r in &mut b.residuals {
+            if let ResidualProg::Zero(s) = r {
+                shift(s);
+            }
+        }
+    }
+    Program {
+        n_slots: (base + c.temp_max) as usize,
+        ops: c.ops,
+        main,
+        blocks: c.blocks,
+        tables: c.tables,
+        consts: c.consts,
+        derivatives,
+        derivs,
+        rep,
+        computed: c.computed,
+    }
+}
+
+impl Compiler<'_> {
+    fn append(&mut self, ops: Vec<Op>) -> Range<usize> {
+        let start = self.ops.len();
+        self.ops.extend(ops);
+        start..self.ops.len()
+    }
+
+    fn temp(&mut self) -> u32 {
+        let t = TEMP + self.temp_used;
+        self.temp_used += 1;
+        self.temp_max = self.temp_max.max(self.temp_used);
+        t
+    }
+
+    fn constant(&mut self, v: f64) -> u32 {
+        if let Some((s, _)) = self.consts.iter().find(|(_, c)| c.to_bits() == v.to_bits()) {
+            return *s;
+        }
+        let s = self.next;
+        self.next += 1;
+        self.consts.push((s, v));
+        s
+    }
+
+    fn steps(&mut self, steps: &[Step], out: &mut Vec<Op>) {
+        for s in steps {
+            match s {
+                Step::Assign(a) => {
+                    self.temp_used = 0;
+                    self.expr_into(&a.expr, a.var.0, out);
+                    self.computed.push(a.var.0);
+                }
+                Step::Call(call) => {
+                    self.temp_used = 0;
+                    self.call(call.rel.index(), &call.outputs, out);
+                    self.computed.extend(call.outputs.iter().map(|v| v.0));
+                }
+                Step::Block(b) => {
+                    let mut ops = Vec::new();
+                    self.steps(&b.steps, &mut ops);
+                    let mut residuals = Vec::new();
+                    for r in &b.residuals {
+                        residuals.push(match &r.form {
+                            ResidualForm::Update => ResidualProg::Update,
+                            ResidualForm::Zero(e) => {
+                                self.temp_used = 0;
+                                let slot = self.next;
+                                self.next += 1;
+                                self.expr_into(e, slot, &mut ops);
+                                ResidualProg::Zero(slot)
+                            }
+                        });
+                    }
+                    let range = self.append(ops);
+                    self.computed.extend(b.tears.iter().map(|t| t.var.0));
+                    let index = self.blocks.len() as u32;
+                    self.blocks.push(BlockProg {
+                        id: b.id,
+                        tears: b.tears.iter().map(|t| t.var.0).collect(),
+                        start: b.tears.iter().map(|t| t.start).collect(),
+                        ops: range,
+                        residuals,
+                        settings: LoopSettings {
+                            method: match b.solver.method {
+                                multipole_model::process::LoopMethod::Fixed => LoopMethod::Fixed,
+                                multipole_model::process::LoopMethod::Newton => LoopMethod::Newton,
+                            },
+                            max_iter: b.solver.max_iter,
+                            adjust: b.solver.adjust,
+                            abs_tol: b.solver.abs_tol,
+                            rel_tol: b.solver.rel_tol,
+                        },
+                    });
+                    out.push(Op::Block { index });
+                }
+            }
+        }
+    }
+
+    /// A relation block's statements, then its outputs copied to their slots.
+    fn call(&mut self, rel: usize, outputs: &[VarId], out: &mut Vec<Op>) {
+        let RelKind::Directed {
+            outputs: outs,
+            locals,
+            body,
+            ..
+        } = &self.model.relations[rel].kind
+        else {
+            return;
+        };
+        let base = self.next;
+        self.next += *locals;
+        let start = out.len();
+        let mut ops = Vec::new();
+        let mut body = body.clone();
+        let rep = &self.rep;
+        body.iter_mut()
+            .for_each(|s| s.map_vars(&|v| VarId(rep[v.index()])));
+        self.stmts(&body, base, &mut ops);
+        // Jumps inside the body are relative to the block being run: shift them by where the
+        // body starts.
+        for op in &mut ops {
+            match op {
+                Op::JumpIfZero { to, .. } | Op::Jump { to } => *to += start as u32,
+                Op::Count { exit, .. } => *exit += start as u32,
+                _ => {}
+            }
+        }
+        out.extend(ops);
+        for (i, (_, local)) in outs.iter().enumerate() {
+            if let Some(v) = outputs.get(i) {
+                out.push(Op::Copy {
+                    dst: v.0,
+                    a: base + local,
+                });
+            }
+        }
+    }
+
+    fn stmts(&mut self, stmts: &[Stmt], base: u32, out: &mut Vec<Op>) {
+        for s in stmts {
+            match s {
+                Stmt::Set(l, e) => {
+                    self.temp_used = 0;
+                    self.expr_local(e, base, base + l, out);
+                }
+                Stmt::If(c, a, b) => {
+                    self.temp_used = 0;
+                    let cs = self.expr_in_body(c, base, out);
+                    // The condition lives in a temporary; the branches start afresh.
+                    let cond = self.next;
+                    self.next += 1;
+                    out.push(Op::Copy { dst: cond, a: cs });
+                    let jz = out.len();
+                    out.push(Op::JumpIfZero { c: cond, to: 0 });
+                    self.stmts(a, base, out);
+                    let jend = out.len();
+                    out.push(Op::Jump { to: 0 });
+                    let else_start = out.len() as u32;
+                    self.stmts(b, base, out);
+                    let end = out.len() as u32;
+                    out[jz] = Op::JumpIfZero {
+                        c: cond,
+                        to: else_start,
+                    };
+                    out[jend] = Op::Jump { to: end };
+                }
+                Stmt::Repeat(n, body) => {
+                    let counter = self.next;
+                    self.next += 1;
+                    out.push(Op::Set {
+                        dst: counter,
+                        v: 0.0,
+                    });
+                    let top = out.len();
+                    out.push(Op::Count {
+                        counter,
+                        limit: f64::from(*n),
+                        exit: 0,
+                    });
+                    self.breaks.push(Vec::new());
+                    self.stmts(body, base, out);
+                    out.push(Op::Jump { to: top as u32 });
+                    let exit = out.len() as u32;
+                    out[top] = Op::Count {
+                        counter,
+                        limit: f64::from(*n),
+                        exit,
+                    };
+                    for j in self.breaks.pop().unwrap_or_default() {
+                        out[j] = Op::Jump { to: exit };
+                    }
+                }
+                Stmt::Break => {
+                    let j = out.len();
+                    out.push(Op::Jump { to: 0 });
+                    if let Some(b) = self.breaks.last_mut() {
+                        b.push(j);
+                    }
+                }
+            }
+        }
+    }
+
+    fn expr_local(&mut self, e: &Expr, base: u32, dst: u32, out: &mut Vec<Op>) {
+        let e = with_locals(e, base);
+        self.expr_into(&e, dst, out);
+    }
+
+    fn expr_in_body(&mut self, e: &Expr, base: u32, out: &mut Vec<Op>) -> u32 {
+        let e = with_locals(e, base);
+        self.expr(&e, out)
+    }
+
+    /// Compiles `e` so that its value ends in `dst`.
+    fn expr_into(&mut self, e: &Expr, dst: u32, out: &mut Vec<Op>) {
+        let s = self.expr_to(e, Some(dst), out);
+        if s != dst {
+            out.push(Op::Copy { dst, a: s });
+        }
+    }
+
+    /// Compiles `e`; returns the slot holding its value.
+    fn expr(&mut self, e: &Expr, out: &mut Vec<Op>) -> u32 {
+        self.expr_to(e, None, out)
+    }
+
+    fn expr_to(&mut self, e: &Expr, dst: Option<u32>, out: &mut Vec<Op>) -> u32 {
+        let dst_or_temp = |c: &mut Self| dst.unwrap_or_else(|| c.temp());
+        match e {
+            Expr::Num(v) => self.constant(*v),
+            // Locals were rewritten to variable slots by `with_locals`.
+            Expr::Var(v) => v.0,
+            Expr::Local(l) => *l,
+            Expr::List(_) => self.constant(f64::NAN),
+            Expr::Unary(op, a) => {
+                let a = self.expr(a, out);
+                let d = dst_or_temp(self);
+                out.push(Op::Un { op: *op, dst: d, a });
+                d
+            }
+            Expr::Binary(op, a, b) => {
+                let a = self.expr(a, out);
+                let b = self.expr(b, out);
+                let d = dst_or_temp(self);
+                out.push(Op::Bin {
+                    op: *op,
+                    dst: d,
+                    a,
+                    b,
+                });
+                d
+            }
+            Expr::If(c, a, b) => {
+                let c = self.expr(c, out);
+                let a = self.expr(a, out);
+                let b = self.expr(b, out);
+                let d = dst_or_temp(self);
+                out.push(Op::Select { dst: d, c, a, b });
+                d
+            }
+            Expr::Call(f, args) => {
+                if *f == Builtin::Interp {
+                    let x = self.expr(&args[0], out);
+                    let (Expr::List(xs), Expr::List(ys)) = (&args[1], &args[2]) else {
+                        return self.constant(f64::NAN);
+                    };
+                    let table = self.tables.len() as u32;
+                    self.tables.push((xs.clone(), ys.clone()));
+                    let d = dst_or_temp(self);
+                    out.push(Op::Interp { dst: d, x, table });
+                    return d;
+                }
+                let slots: Vec<u32> = args.iter().map(|a| self.expr(a, out)).collect();
+                let d = dst_or_temp(self);
+                out.push(match slots.as_slice() {
+                    [a] => Op::Call1 {
+                        f: *f,
+                        dst: d,
+                        a: *a,
+                    },
+                    [a, b] => Op::Call2 {
+                        f: *f,
+                        dst: d,
+                        a: *a,
+                        b: *b,
+                    },
+                    [a, b, c] => Op::Call3 {
+                        f: *f,
+                        dst: d,
+                        a: *a,
+                        b: *b,
+                        c: *c,
+                    },
+                    _ => Op::Set {
+                        dst: d,
+                        v: f64::NAN,
+                    },
+                });
+                d
+            }
+        }
+    }
+}
+
+/// Rewrites a relation body's locals to their slots (as `Local(slot)`).
+fn with_locals(e: &Expr, base: u32) -> Expr {
+    match e {
+        Expr::Local(l) => Expr::Local(base + l),
+        Expr::Unary(op, a) => Expr::Unary(*op, Box::new(with_locals(a, base))),
+        Expr::Binary(op, a, b) => Expr::Binary(
+            *op,
+            Box::new(with_locals(a, base)),
+            Box::new(with_locals(b, base)),
+        ),
+        Expr::If(c, a, b) => Expr::If(
+            Box::new(with_locals(c, base)),
+            Box::new(with_locals(a, base)),
+            Box::new(with_locals(b, base)),
+        ),
+        Expr::Call(f, args) => Expr::Call(*f, args.iter().map(|a| with_locals(a, base)).collect()),
+        other => other.clone(),
+    }
+}

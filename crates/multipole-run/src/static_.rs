@@ -1,0 +1,78 @@
+//! The static Process manager: for each sweep point, the plan's steady state, warm-started from
+//! the point before; nested sweeps give families of curves.
+
+use std::path::Path;
+
+use multipole_model::{FlatModel, VarId};
+use multipole_plan::Plan;
+use multipole_solve::Recorder;
+
+use crate::error::{At, RunError};
+use crate::machine::Machine;
+use crate::program::compile;
+use crate::{RunSummary, first_not_finite, header, initial_values, loop_error, recorded};
+
+/// Runs the static process of `model` with its plan, writing `csv`: the swept variables (the
+/// first, fastest, first), then the recorded ones.
+pub fn run_static(model: &FlatModel, plan: &Plan, csv: &Path) -> Result<RunSummary, RunError> {
+    let Some(process) = &model.static_process else {
+        return Err(RunError::Setup(format!(
+            "`{}` has no static process",
+            model.name
+        )));
+    };
+    let prog = compile(model, plan);
+    let mut m = Machine::new(&prog, &initial_values(model));
+    for input in &process.inputs {
+        m.slots[input.var.index()] = crate::dynamic::signal(&input.source).value(0.0);
+    }
+    let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
+    let recs = recorded(&process.records, &swept);
+    let mut cols: Vec<VarId> = swept.clone();
+    cols.extend(&recs);
+    let head: Vec<String> = cols.iter().map(|v| header(model, *v)).collect();
+    let io = |e| RunError::Io {
+        path: csv.display().to_string(),
+        source: e,
+    };
+    let mut rec = Recorder::create(csv, &head).map_err(io)?;
+    let total: usize = process.sweeps.iter().map(|s| s.values.len()).product();
+    let mut index = vec![0usize; process.sweeps.len()];
+    let mut row = vec![0.0; cols.len()];
+    for point in 0..total.max(1) {
+        // Odometer: the first sweep turns fastest.
+        let mut k = point;
+        for (i, s) in process.sweeps.iter().enumerate() {
+            index[i] = k % s.values.len();
+            k /= s.values.len();
+            m.slots[s.var.index()] = s.values[index[i]];
+        }
+        let at = || At::Point {
+            index: point + 1,
+            of: total.max(1),
+            values: process
+                .sweeps
+                .iter()
+                .zip(&index)
+                .map(|(s, &i)| (model.var(s.var).name.clone(), s.values[i]))
+                .collect(),
+        };
+        if let Err(f) = m.run_main() {
+            rec.finish().map_err(io)?;
+            return Err(loop_error(plan, &prog, f, at()));
+        }
+        if let Some(e) = first_not_finite(plan, &prog, &m.slots, &at()) {
+            rec.finish().map_err(io)?;
+            return Err(e);
+        }
+        for (slot, v) in row.iter_mut().zip(&cols) {
+            *slot = m.slots[prog.rep[v.index()] as usize];
+        }
+        rec.row(&row).map_err(io)?;
+    }
+    rec.finish().map_err(io)?;
+    Ok(RunSummary {
+        rows: rec.rows(),
+        iterations: m.iteration_counts(),
+    })
+}

@@ -1,0 +1,16 @@
+//! The numerical kernels, shared by the interpreter and by every generated solver, so the
+//! numerics exist once: loop solvers (relaxed fixed point, damped Newton), the fixed-step RK4
+//! integrator with hard stops, signal sources, and the CSV recorder.
+//!
+//! Everything here is generic over small traits ([`LoopSystem`], [`OdeSystem`]) and knows
+//! nothing of specs, models or plans.
+
+mod loops;
+mod ode;
+mod record;
+mod source;
+
+pub use loops::{LoopError, LoopMethod, LoopSettings, LoopSystem, LoopWork, solve_loop};
+pub use ode::{OdeSystem, Rk4, Stop, apply_stops, cut_rates};
+pub use record::Recorder;
+pub use source::Signal;

@@ -1,0 +1,208 @@
+//! Running plans: transients and sweeps against closed forms, loop solvers, failures that name
+//! what failed and keep the rows computed before.
+
+use std::path::PathBuf;
+
+use multipole_model::FlatModel;
+use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
+use multipole_run::{At, DynamicOptions, RunError, run_dynamic, run_static};
+use multipole_tests::{check, library, repo_root};
+
+/// The model and plan of `scheme` in a run case, with the library.
+fn load(case: &str, scheme: &str, process: PlanProcess) -> (FlatModel, Plan) {
+    let path = repo_root().join("tests/cases/run").join(case);
+    let mut sources = vec![(
+        path.display().to_string(),
+        std::fs::read_to_string(&path).unwrap(),
+    )];
+    sources.extend(library());
+    let c = check(&sources, 1);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let model = c
+        .models
+        .into_iter()
+        .find(|m| m.name.ends_with(scheme))
+        .unwrap_or_else(|| panic!("no scheme {scheme}"));
+    let (plan, diags) = synthesize(
+        &model,
+        &PlanOptions {
+            process,
+            goal: Goal::Process,
+        },
+    );
+    assert!(diags.is_empty(), "{diags:#?}");
+    (model, plan.unwrap())
+}
+
+fn out(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("multipole-run-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// The CSV as a header and rows of numbers.
+fn read(path: &PathBuf) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (head, rows)
+}
+
+#[test]
+fn a_volume_discharges_exponentially() {
+    let (model, plan) = load("discharge.spec", "Discharge", PlanProcess::Dynamic);
+    let path = out("discharge.csv");
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let (head, rows) = read(&path);
+    assert_eq!(head, ["time [s]", "vol.p [Pa]"]);
+    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
+    assert_eq!(rows.len(), 51);
+    for r in &rows {
+        let exact = 1e7 * (-r[0] / tau).exp();
+        assert!(
+            (r[1] - exact).abs() <= 1e-6 * exact,
+            "t = {}: {} vs {exact}",
+            r[0],
+            r[1]
+        );
+    }
+}
+
+#[test]
+fn a_damped_oscillator_follows_its_closed_form() {
+    let (model, plan) = load("oscillator.spec", "Released", PlanProcess::Dynamic);
+    let path = out("oscillator.csv");
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let (_, rows) = read(&path);
+    let (m, c, d, x0) = (2.0f64, 800.0f64, 8.0f64, 0.01f64);
+    let w0 = (c / m).sqrt();
+    let zeta = d / (2.0 * (c * m).sqrt());
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    for r in &rows {
+        let t = r[0];
+        let x = x0
+            * (-zeta * w0 * t).exp()
+            * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin());
+        assert!((r[1] - x).abs() <= 1e-8 * x0, "t = {t}: {} vs {x}", r[1]);
+    }
+}
+
+#[test]
+fn a_static_sweep_of_a_resistor_network_matches_the_closed_form() {
+    let path = repo_root().join("specs/schemes/resistor_network.spec");
+    let mut sources = vec![(
+        path.display().to_string(),
+        std::fs::read_to_string(&path).unwrap(),
+    )];
+    sources.extend(library());
+    let c = check(&sources, 1);
+    let (model, plan) = (&c.models[0], &c.plans[0]);
+    let csv = out("network.csv");
+    let summary = run_static(model, plan, &csv).unwrap();
+    let (head, rows) = read(&csv);
+    assert_eq!(
+        head,
+        ["src.p0 [Pa]", "r2.dpn [Pa]", "r1.Q [m3/s]", "mid.pa [Pa]"]
+    );
+    assert_eq!(rows.len(), 42);
+    assert_eq!(summary.rows, 42);
+    for r in &rows {
+        let (p0, r1, r2) = (r[0], 1e5 / 1e-3, r[1] / 1e-3);
+        let q = p0 / (r1 + r2);
+        assert!((r[2] - q).abs() <= 1e-9 * q.abs().max(1e-12), "{r:?}");
+        assert!(
+            (r[3] - q * r2).abs() <= 1e-6 * (q * r2).abs().max(1e-6),
+            "{r:?}"
+        );
+    }
+    // Warm starts: after the first point the loop converges at once.
+    let (_, mean, most, solves) = summary.iterations[0];
+    assert_eq!(solves, 42);
+    assert!(mean <= 2.0 && most <= 3, "{:?}", summary.iterations);
+}
+
+#[test]
+fn the_fixed_point_diverges_where_newton_converges_and_the_failure_names_block_and_point() {
+    let (model, plan) = load("loop_methods.spec", "Fixed", PlanProcess::Static);
+    let path = out("fixed.csv");
+    let err = run_static(&model, &plan, &path).unwrap_err();
+    let RunError::Loop {
+        block, tears, at, ..
+    } = &err
+    else {
+        panic!("{err}")
+    };
+    assert_eq!((*block, tears.as_str()), (1, "s.ye"));
+    assert!(
+        matches!(
+            at,
+            At::Point {
+                index: 1,
+                of: 2,
+                ..
+            }
+        ),
+        "{at}"
+    );
+    assert!(err.to_string().contains("s.a = 3e0"), "{err}");
+    // The header was written before the failure.
+    assert_eq!(read(&path).0, ["s.a", "s.x"]);
+
+    let (model, plan) = load("loop_methods.spec", "Newton", PlanProcess::Static);
+    let path = out("newton.csv");
+    run_static(&model, &plan, &path).unwrap();
+    let (_, rows) = read(&path);
+    for r in rows {
+        assert!((r[1] - r[0] / 3.0).abs() < 1e-8, "{r:?}");
+    }
+}
+
+#[test]
+fn a_value_that_is_not_a_number_is_named_with_its_time_and_the_rows_before_stay() {
+    let (model, plan) = load("nan.spec", "Nan", PlanProcess::Dynamic);
+    let path = out("nan.csv");
+    let err = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap_err();
+    let RunError::NotFinite {
+        var,
+        at: At::Time(t),
+        ..
+    } = &err
+    else {
+        panic!("{err}")
+    };
+    assert_eq!(var, "f.q");
+    assert!((t - 1.0).abs() <= 2e-3, "{t}");
+    let (_, rows) = read(&path);
+    // Every 10th step of 1 ms up to the failure near t = 1 s.
+    assert!(rows.len() >= 99, "{} rows", rows.len());
+    assert!(rows.iter().all(|r| r[1].is_finite()));
+}
+
+#[test]
+fn a_poppet_on_its_seat_stays_there_until_the_pressure_lifts_it() {
+    let (model, plan) = load("poppet.spec", "Lift", PlanProcess::Dynamic);
+    let path = out("poppet.csv");
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let (_, rows) = read(&path);
+    // p A exceeds the preload F0 = 100 N when p = 1e6 Pa, at t = 0.5 + 1e6 / 2e6 = 1 s.
+    for r in &rows {
+        let (t, y, v) = (r[0], r[1], r[2]);
+        assert!((0.0..=5e-3).contains(&y), "t = {t}: y = {y}");
+        if t <= 1.0 {
+            assert_eq!((y, v), (0.0, 0.0), "t = {t}");
+        }
+    }
+    let late = rows.iter().find(|r| r[0] > 1.05).unwrap();
+    assert!(late[1] > 0.0);
+    // It ends on its upper stop, at rest.
+    let last = rows.last().unwrap();
+    assert_eq!((last[1], last[2]), (5e-3, 0.0));
+}
