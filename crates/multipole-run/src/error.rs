@@ -43,7 +43,7 @@ pub enum RunError {
         block: u32,
         tears: String,
         at: At,
-        error: LoopError,
+        error: Box<LoopError>,
         /// The tears' last guesses and residuals.
         last: String,
     },

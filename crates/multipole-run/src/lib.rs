@@ -74,7 +74,7 @@ pub(crate) fn loop_error(plan: &Plan, prog: &Program, f: BlockFailure, at: At) -
         block: b.id,
         tears: names.join(", "),
         at,
-        error: f.error,
+        error: Box::new(f.error),
         last,
     }
 }

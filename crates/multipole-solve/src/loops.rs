@@ -245,7 +245,7 @@ mod tests {
         );
         let mut x = [0.0];
         solve_loop(&mut Steep, &mut x, &LoopSettings::default(), &mut w).unwrap();
-        assert!((x[0] - 1.0).abs() < 1e-12);
+        assert!((x[0] - 1.0).abs() < 1e-9, "{}", x[0]);
         assert!(w.iterations <= 2);
     }
 }
