@@ -53,3 +53,43 @@ pub fn resistor_volume_chain(n: usize) -> String {
     ));
     s
 }
+
+/// A stiff chain: a pressure step from a source through `n` small volumes joined by laminar
+/// resistors into a tank, with time constants from 2 µs (each volume with its resistor) to about
+/// a millisecond (the whole chain). `method` and `step` as in the language.
+pub fn stiff_chain(n: usize, method: &str, step: f64, until: f64) -> String {
+    let mut s = String::from(
+        "class ResL {\n    param R: Pa*s/m3 = 1e9;\n    pole p1: Pa;\n    pole p2: Pa;\n    pole Q: m3/s;\n    p1 - p2 = R * Q;\n}\n\
+         class Volume {\n    param C: m3/Pa = 2e-15;\n    pole Qin: m3/s;\n    pole Qout: m3/s;\n    state p: Pa = 0;\n    der p = (Qin - Qout) / C;\n}\n\
+         class Source {\n    param p0: Pa = 1e7;\n    pole p: Pa;\n    p = p0;\n}\n\
+         class Tank {\n    pole p: Pa;\n    p = 0;\n}\n\
+         scheme Stiff {\n    src: Source;\n    tank: Tank;\n",
+    );
+    for i in 0..n {
+        s.push_str(&format!("    r{i}: ResL;\n    v{i}: Volume;\n"));
+    }
+    s.push_str("    rt: ResL;\n    connect src.p = r0.p1;\n");
+    for i in 0..n {
+        s.push_str(&format!(
+            "    connect r{i}.p2 = v{i}.p;\n    connect r{i}.Q = v{i}.Qin;\n"
+        ));
+        let next = if i + 1 < n {
+            format!("r{}", i + 1)
+        } else {
+            "rt".to_string()
+        };
+        s.push_str(&format!(
+            "    connect v{i}.p = {next}.p1;\n    connect v{i}.Qout = {next}.Q;\n"
+        ));
+    }
+    s.push_str("    connect rt.p2 = tank.p;\n");
+    let recorded: Vec<String> = (0..n)
+        .step_by((n / 5).max(1))
+        .map(|i| format!("v{i}.p"))
+        .collect();
+    s.push_str(&format!(
+        "    dynamic {{\n        method {method};\n        step {step:?};\n        until {until:?};\n        record {} every 1e-4;\n    }}\n}}\n",
+        recorded.join(", ")
+    ));
+    s
+}

@@ -206,3 +206,57 @@ fn a_poppet_on_its_seat_stays_there_until_the_pressure_lifts_it() {
     let last = rows.last().unwrap();
     assert_eq!((last[1], last[2]), (5e-3, 0.0));
 }
+
+#[test]
+fn bdf_follows_the_exact_exponential_too() {
+    let (model, plan) = load("discharge.spec", "Discharge", PlanProcess::Dynamic);
+    let path = out("discharge-bdf.csv");
+    let opts = DynamicOptions {
+        method: Some(multipole_model::process::Method::Bdf),
+        ..DynamicOptions::default()
+    };
+    run_dynamic(&model, &plan, &path, &opts).unwrap();
+    let (_, rows) = read(&path);
+    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
+    assert_eq!(rows.len(), 51);
+    for r in &rows {
+        let exact = 1e7 * (-r[0] / tau).exp();
+        assert!(
+            (r[1] - exact).abs() <= 1e-6 * exact,
+            "t = {}: {} vs {exact}",
+            r[0],
+            r[1]
+        );
+    }
+}
+
+/// Runs a generated scheme's dynamic process; returns its rows.
+fn run_text(text: &str, name: &str) -> Vec<Vec<f64>> {
+    let mut c = multipole_tests::check_text(text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+    let path = out(name);
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    read(&path).1
+}
+
+#[test]
+fn a_stiff_chain_of_fifty_volumes_agrees_between_bdf_and_rk4() {
+    use multipole_tests::generate::stiff_chain;
+    let rk = run_text(&stiff_chain(50, "rk4", 1e-6, 2e-3), "stiff-rk4.csv");
+    let bdf = run_text(&stiff_chain(50, "bdf", 1e-7, 2e-3), "stiff-bdf.csv");
+    assert_eq!(rk.len(), bdf.len());
+    // The source pressure scale: errors relative to it (early on, far volumes are near 0).
+    for (a, b) in rk.iter().zip(&bdf) {
+        assert!((a[0] - b[0]).abs() < 1e-12);
+        for (x, y) in a[1..].iter().zip(&b[1..]) {
+            assert!(
+                (x - y).abs() <= 1e-4 * x.abs().max(1e5),
+                "t = {}: {x} vs {y}",
+                a[0]
+            );
+        }
+    }
+    // The pressure front has moved down the chain.
+    assert!(rk.last().unwrap()[1] > 1e6);
+}

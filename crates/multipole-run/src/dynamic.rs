@@ -102,6 +102,9 @@ impl OdeSystem for Transient<'_> {
         for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
             *d = self.m.slots[*slot as usize];
         }
+        if self.failure.is_none() {
+            self.failure = first_not_finite(self.plan, self.m.prog, &self.m.slots, &At::Time(t));
+        }
         self.t = t;
     }
 }
@@ -130,10 +133,10 @@ pub fn run_dynamic(
         )));
     };
     let method = opts.method.unwrap_or(process.method);
-    if method != Method::Rk4 {
-        return Err(RunError::Setup(format!(
-            "method {method:?} is not available yet; use `method rk4;` (or --method rk4)"
-        )));
+    if method == Method::Dopri5 {
+        return Err(RunError::Setup(
+            "method dopri5 is not available yet; use `method rk4;` or `method bdf;`".to_string(),
+        ));
     }
     let until = opts.until.unwrap_or(process.until);
     let h = opts.step.or(process.step).unwrap_or(until / 10_000.0);
@@ -185,41 +188,101 @@ pub fn run_dynamic(
     let mut rec = Recorder::create(csv, &head).map_err(io)?;
     let every = record_every(process.records.iter().filter_map(|r| r.rate), h, steps);
     let mut row = vec![0.0; head.len()];
-    let mut rk = Rk4::new(y.len());
-    let mut dy = vec![0.0; y.len()];
-    for k in 0..=steps {
-        let t = k as f64 * h;
-        // Evaluate at the current state, for the record and the switches.
-        sys.rhs(t, &y, &mut dy);
+    // Evaluates the plan at (t, y) and writes a row; an error ends the run.
+    let mut write = |sys: &mut Transient<'_>,
+                     t: f64,
+                     y: &[f64],
+                     dy: &mut [f64],
+                     rec: &mut Recorder<std::fs::File>| {
+        sys.rhs(t, y, dy);
         if let Some(e) = sys.failure.take() {
-            rec.finish().map_err(io)?;
             return Err(e);
         }
         let at = At::Time(t);
         if let Some(e) = first_not_finite(plan, &prog, &sys.m.slots, &at) {
-            rec.finish().map_err(io)?;
             return Err(e);
         }
         if let Some(i) = dy.iter().position(|d| !d.is_finite()) {
-            rec.finish().map_err(io)?;
             return Err(RunError::NotFinite {
                 var: format!("der {}", plan.name(VarId(states[i]))),
                 value: dy[i],
                 at,
             });
         }
+        row[0] = t;
+        for (slot, v) in row[1..].iter_mut().zip(&recs) {
+            *slot = sys.m.slots[prog.rep[v.index()] as usize];
+        }
+        rec.row(&row).map_err(io)
+    };
+    let mut dy = vec![0.0; y.len()];
+    if method == Method::Bdf {
+        let times: Vec<f64> = (0..=steps / every)
+            .map(|k| (k * every) as f64 * h)
+            .chain(((steps % every) != 0).then_some(until))
+            .collect();
+        let settings = multipole_solve::BdfSettings {
+            h0: opts.step.or(process.step).unwrap_or(1e-6).min(until),
+            ..multipole_solve::BdfSettings::default()
+        };
+        let mut failure = None;
+        let result = multipole_solve::bdf(
+            &mut sys,
+            &stops,
+            &y,
+            0.0,
+            until,
+            &times,
+            &settings,
+            |sys, t, y| match write(sys, t, y, &mut dy, &mut rec) {
+                Ok(()) => true,
+                Err(e) => {
+                    failure = Some(e);
+                    false
+                }
+            },
+        );
+        rec.finish().map_err(io)?;
+        if let Some(e) = failure.or_else(|| sys.failure.take()) {
+            return Err(e);
+        }
+        if let Err(e) = result {
+            return Err(RunError::Setup(format!("the BDF method failed: {e}")));
+        }
+        return Ok(RunSummary {
+            rows: rec.rows(),
+            iterations: sys.m.iteration_counts(),
+        });
+    }
+    let mut rk = Rk4::new(y.len());
+    for k in 0..=steps {
+        let t = k as f64 * h;
         if k % every == 0 || k == steps {
-            row[0] = t;
-            for (slot, v) in row[1..].iter_mut().zip(&recs) {
-                *slot = sys.m.slots[prog.rep[v.index()] as usize];
+            if let Err(e) = write(&mut sys, t, &y, &mut dy, &mut rec) {
+                rec.finish().map_err(io)?;
+                return Err(e);
             }
-            rec.row(&row).map_err(io)?;
+        } else if !modes.is_empty() {
+            // The switches read the algebraic values at the current state.
+            sys.rhs(t, &y, &mut dy);
+        }
+        if let Some(e) = sys.failure.take() {
+            rec.finish().map_err(io)?;
+            return Err(e);
         }
         if k == steps {
             break;
         }
         switch_modes(&modes, &mut sys.m.slots);
         rk.step(&mut sys, &stops, t, &mut y, h);
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            rec.finish().map_err(io)?;
+            return Err(RunError::NotFinite {
+                var: plan.name(VarId(states[i])).to_string(),
+                value: y[i],
+                at: At::Time(t + h),
+            });
+        }
     }
     rec.finish().map_err(io)?;
     Ok(RunSummary {

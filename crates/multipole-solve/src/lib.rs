@@ -5,11 +5,13 @@
 //! Everything here is generic over small traits ([`LoopSystem`], [`OdeSystem`]) and knows
 //! nothing of specs, models or plans.
 
+mod bdf;
 mod loops;
 mod ode;
 mod record;
 mod source;
 
+pub use bdf::{BdfSettings, BdfStats, bdf};
 pub use loops::{LoopError, LoopMethod, LoopSettings, LoopSystem, LoopWork, solve_loop};
 pub use ode::{OdeSystem, Rk4, Stop, apply_stops, cut_rates};
 pub use record::Recorder;
