@@ -219,7 +219,7 @@ pub fn run_dynamic(
     if method == Method::Bdf {
         let times: Vec<f64> = (0..=steps / every)
             .map(|k| (k * every) as f64 * h)
-            .chain(((steps % every) != 0).then_some(until))
+            .chain((!steps.is_multiple_of(every)).then_some(until))
             .collect();
         let settings = multipole_solve::BdfSettings {
             h0: opts.step.or(process.step).unwrap_or(1e-6).min(until),
