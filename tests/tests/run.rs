@@ -123,6 +123,12 @@ fn a_static_sweep_of_a_resistor_network_matches_the_closed_form() {
             "{r:?}"
         );
     }
+    // One figure per `plot`, as SVG and PNG, one curve per outer sweep value.
+    assert_eq!(summary.plots.len(), 4, "{:?}", summary.plots);
+    let svg = std::fs::read_to_string(&summary.plots[0]).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("r2.dpn = 300000") && svg.contains("src.p0 [Pa]"));
+    let png = std::fs::read(&summary.plots[1]).unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
     // Warm starts: after the first point the loop converges at once.
     let (_, mean, most, solves) = summary.iterations[0];
     assert_eq!(solves, 42);

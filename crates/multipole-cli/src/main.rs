@@ -354,6 +354,9 @@ fn run_scheme(
                     summary.rows,
                     started.elapsed().as_secs_f64()
                 );
+                for p in &summary.plots {
+                    println!("    plot {}", p.display());
+                }
                 for (id, mean, most, solves) in summary.iterations {
                     println!(
                         "    block {id}: {solves} solves, {mean:.2} iterations on average, {most} at most"

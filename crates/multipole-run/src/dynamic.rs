@@ -14,7 +14,7 @@ use multipole_solve::{
 use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::{Program, compile};
-use crate::{RunSummary, first_not_finite, header, initial_values, loop_error, recorded};
+use crate::{RunSummary, first_not_finite, header, initial_values, loop_error, plotted, recorded};
 
 /// A model source as a signal of the numerical kernels.
 pub(crate) fn signal(s: &Source) -> Signal {
@@ -178,7 +178,16 @@ pub fn run_dynamic(
     let modes = modes(model, &prog);
 
     let swept: Vec<VarId> = Vec::new();
-    let recs = recorded(&process.records, &swept);
+    let mut recs = recorded(&process.records, &swept);
+    let extra = plotted(&process.plots, &swept);
+    recs.extend(
+        extra
+            .into_iter()
+            .filter(|v| !recs.contains(v))
+            .collect::<Vec<_>>(),
+    );
+    let keep = !process.plots.is_empty();
+    let mut data: Vec<Vec<f64>> = Vec::new();
     let mut head = vec!["time [s]".to_string()];
     head.extend(recs.iter().map(|v| header(model, *v)));
     let io = |e| RunError::Io {
@@ -212,6 +221,9 @@ pub fn run_dynamic(
         row[0] = t;
         for (slot, v) in row[1..].iter_mut().zip(&recs) {
             *slot = sys.m.slots[prog.rep[v.index()] as usize];
+        }
+        if keep {
+            data.push(row.clone());
         }
         rec.row(&row).map_err(io)
     };
@@ -249,9 +261,12 @@ pub fn run_dynamic(
         if let Err(e) = result {
             return Err(RunError::Setup(format!("the BDF method failed: {e}")));
         }
+        let iterations = sys.m.iteration_counts();
+        let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
         return Ok(RunSummary {
             rows: rec.rows(),
-            iterations: sys.m.iteration_counts(),
+            iterations,
+            plots,
         });
     }
     let mut rk = Rk4::new(y.len());
@@ -285,10 +300,26 @@ pub fn run_dynamic(
         }
     }
     rec.finish().map_err(io)?;
+    let iterations = sys.m.iteration_counts();
+    let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
     Ok(RunSummary {
         rows: rec.rows(),
-        iterations: sys.m.iteration_counts(),
+        iterations,
+        plots,
     })
+}
+
+fn dynamic_plots(
+    model: &FlatModel,
+    plots: &[multipole_model::process::Plot],
+    recs: &[VarId],
+    data: &[Vec<f64>],
+    csv: &Path,
+) -> Result<Vec<std::path::PathBuf>, RunError> {
+    let mut columns: Vec<Option<VarId>> = vec![None];
+    columns.extend(recs.iter().map(|v| Some(*v)));
+    let figs = crate::figures(model, plots, &columns, &[], data);
+    crate::write_figures(csv, "dynamic", &figs)
 }
 
 /// Every how many steps a row is written.

@@ -7,6 +7,7 @@
 mod dynamic;
 mod error;
 mod machine;
+pub mod plot;
 pub mod program;
 mod static_;
 
@@ -27,6 +28,112 @@ pub struct RunSummary {
     pub rows: u64,
     /// Per block: id, mean and largest iterations, solves.
     pub iterations: Vec<(u32, f64, u32, u64)>,
+    /// The plot files written.
+    pub plots: Vec<std::path::PathBuf>,
+}
+
+/// The figures of a process's `plot` items from its rows: `columns` name the rows' values
+/// (`None` for time); `families` are the columns whose values tell curves apart (the outer
+/// sweeps).
+pub(crate) fn figures(
+    model: &FlatModel,
+    plots: &[multipole_model::process::Plot],
+    columns: &[Option<VarId>],
+    families: &[usize],
+    rows: &[Vec<f64>],
+) -> Vec<plot::Figure> {
+    use multipole_model::process::PlotAxis;
+    let col = |v: Option<VarId>| columns.iter().position(|c| *c == v);
+    let mut out = Vec::new();
+    for p in plots {
+        let x = match p.x {
+            PlotAxis::Time => None,
+            PlotAxis::Var(v) => Some(v),
+        };
+        let Some(xi) = col(x) else { continue };
+        let mut curves = Vec::new();
+        for &y in &p.ys {
+            let Some(yi) = col(Some(y)) else { continue };
+            // One curve per combination of the family columns, in order of appearance.
+            let mut keys: Vec<Vec<u64>> = Vec::new();
+            for r in rows {
+                let key: Vec<u64> = families.iter().map(|&f| r[f].to_bits()).collect();
+                if !keys.contains(&key) {
+                    keys.push(key);
+                }
+            }
+            for key in keys {
+                let points: Vec<(f64, f64)> = rows
+                    .iter()
+                    .filter(|r| {
+                        families
+                            .iter()
+                            .map(|&f| r[f].to_bits())
+                            .eq(key.iter().copied())
+                    })
+                    .map(|r| (r[xi], r[yi]))
+                    .collect();
+                let mut label = model.var(y).name.clone();
+                if !families.is_empty() {
+                    let parts: Vec<String> = families
+                        .iter()
+                        .zip(&key)
+                        .map(|(&f, bits)| {
+                            let name = columns[f]
+                                .map_or("time".to_string(), |v| model.var(v).name.clone());
+                            format!("{name} = {}", f64::from_bits(*bits))
+                        })
+                        .collect();
+                    label = format!("{label} ({})", parts.join(", "));
+                }
+                curves.push(plot::Curve { label, points });
+            }
+        }
+        let x_label = x.map_or("time [s]".to_string(), |v| header(model, v));
+        let y_label: Vec<String> = p.ys.iter().map(|v| header(model, *v)).collect();
+        out.push(plot::Figure {
+            title: p.title.clone(),
+            x_label,
+            y_label: y_label.join(", "),
+            curves,
+        });
+    }
+    out
+}
+
+/// Writes the figures beside `csv`; returns the files.
+pub(crate) fn write_figures(
+    csv: &std::path::Path,
+    prefix: &str,
+    figs: &[plot::Figure],
+) -> Result<Vec<std::path::PathBuf>, RunError> {
+    let dir = csv.parent().unwrap_or(std::path::Path::new("."));
+    let mut files = Vec::new();
+    for f in figs {
+        let stem = format!("{prefix}_{}", plot::file_stem(&f.title));
+        files.extend(plot::write(dir, &stem, f).map_err(|e| RunError::Io {
+            path: dir.join(&stem).display().to_string(),
+            source: std::io::Error::other(e),
+        })?);
+    }
+    Ok(files)
+}
+
+/// The plotted variables of some `plot` items (not time), without repeats.
+pub(crate) fn plotted(plots: &[multipole_model::process::Plot], skip: &[VarId]) -> Vec<VarId> {
+    let mut out: Vec<VarId> = Vec::new();
+    for p in plots {
+        let x = match p.x {
+            multipole_model::process::PlotAxis::Var(v) => Some(v),
+            multipole_model::process::PlotAxis::Time => None,
+        };
+        for v in p.ys.iter().copied().chain(x) {
+            if !out.contains(&v) && !skip.contains(&v) {
+                out.push(v);
+            }
+        }
+    }
+    out
 }
 
 /// The CSV header of a variable: its dotted name and unit.

@@ -10,7 +10,10 @@ use multipole_solve::Recorder;
 use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::compile;
-use crate::{RunSummary, first_not_finite, header, initial_values, loop_error, recorded};
+use crate::{
+    RunSummary, figures, first_not_finite, header, initial_values, loop_error, plotted, recorded,
+    write_figures,
+};
 
 /// Runs the static process of `model` with its plan, writing `csv`: the swept variables (the
 /// first, fastest, first), then the recorded ones.
@@ -27,9 +30,17 @@ pub fn run_static(model: &FlatModel, plan: &Plan, csv: &Path) -> Result<RunSumma
         m.slots[input.var.index()] = crate::dynamic::signal(&input.source).value(0.0);
     }
     let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
-    let recs = recorded(&process.records, &swept);
+    let mut recs = recorded(&process.records, &swept);
+    let extra = plotted(&process.plots, &swept);
+    recs.extend(
+        extra
+            .into_iter()
+            .filter(|v| !recs.contains(v))
+            .collect::<Vec<_>>(),
+    );
     let mut cols: Vec<VarId> = swept.clone();
     cols.extend(&recs);
+    let mut data: Vec<Vec<f64>> = Vec::new();
     let head: Vec<String> = cols.iter().map(|v| header(model, *v)).collect();
     let io = |e| RunError::Io {
         path: csv.display().to_string(),
@@ -69,10 +80,18 @@ pub fn run_static(model: &FlatModel, plan: &Plan, csv: &Path) -> Result<RunSumma
             *slot = m.slots[prog.rep[v.index()] as usize];
         }
         rec.row(&row).map_err(io)?;
+        if !process.plots.is_empty() {
+            data.push(row.clone());
+        }
     }
     rec.finish().map_err(io)?;
+    let columns: Vec<Option<VarId>> = cols.iter().map(|v| Some(*v)).collect();
+    let families: Vec<usize> = (1..swept.len()).collect();
+    let figs = figures(model, &process.plots, &columns, &families, &data);
+    let plots = write_figures(csv, "static", &figs)?;
     Ok(RunSummary {
         rows: rec.rows(),
         iterations: m.iteration_counts(),
+        plots,
     })
 }
