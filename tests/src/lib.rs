@@ -61,26 +61,11 @@ pub struct Checked {
     pub plans: Vec<Plan>,
 }
 
-/// The processes of a model, or `None` when it has none.
-pub fn processes(model: &FlatModel) -> Vec<PlanProcess> {
-    let mut out = Vec::new();
-    if model.static_process.is_some() {
-        out.push(PlanProcess::Static);
-    }
-    if model.dynamic_process.is_some() {
-        out.push(PlanProcess::Dynamic);
-    }
-    if out.is_empty() {
-        out.push(PlanProcess::None);
-    }
-    out
-}
-
 /// Plans every process of `model`, as `multipole check` does; panics when a plan fails
 /// `verify`, which is a planner bug.
 pub fn plan_all(model: &FlatModel, diags: &mut Vec<Diagnostic>) -> Vec<Plan> {
     let mut plans = Vec::new();
-    for process in processes(model) {
+    for process in PlanProcess::of(model) {
         let goal = if process == PlanProcess::None {
             Goal::All
         } else {

@@ -221,7 +221,7 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
             let (model, diags) = flatten(&library, &s);
             errors |= render::emit(&sources, &diags);
             let Some(model) = model else { continue };
-            for process in processes(&model) {
+            for process in PlanProcess::of(&model) {
                 let opts = PlanOptions {
                     process,
                     goal: if process == PlanProcess::None {
@@ -250,27 +250,13 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
 }
 
 fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> ExitCode {
-    let (sources, library, errors) = match load(std::slice::from_ref(file), lib) {
+    let (_, model) = match load_model(file, scheme, lib) {
         Ok(x) => x,
         Err(code) => return code,
     };
-    if errors {
-        return ExitCode::from(1);
-    }
-    let Some(model) = flatten_one(&sources, &library, scheme) else {
-        return ExitCode::from(1);
-    };
     match format {
         Format::Text => print!("{}", flat_text(&model)),
-        Format::Ron => {
-            match ron::ser::to_string_pretty(&model, ron::ser::PrettyConfig::default()) {
-                Ok(text) => println!("{text}"),
-                Err(e) => {
-                    eprintln!("internal error: {e}");
-                    return ExitCode::from(2);
-                }
-            }
-        }
+        Format::Ron => return print_ron(&model),
     }
     ExitCode::SUCCESS
 }
@@ -283,20 +269,14 @@ fn run_scheme(
     opts: &multipole_run::DynamicOptions,
     lib: &LibArgs,
 ) -> ExitCode {
-    let (sources, library, errors) = match load(std::slice::from_ref(file), lib) {
+    let (sources, model) = match load_model(file, scheme, lib) {
         Ok(x) => x,
         Err(code) => return code,
-    };
-    if errors {
-        return ExitCode::from(1);
-    }
-    let Some(model) = flatten_one(&sources, &library, scheme) else {
-        return ExitCode::from(1);
     };
     let processes: Vec<PlanProcess> = match process {
         Some(ProcessArg::Static) => vec![PlanProcess::Static],
         Some(ProcessArg::Dynamic) => vec![PlanProcess::Dynamic],
-        Some(ProcessArg::None) | None => processes(&model)
+        Some(ProcessArg::None) | None => PlanProcess::of(&model)
             .into_iter()
             .filter(|p| *p != PlanProcess::None)
             .collect(),
@@ -376,21 +356,6 @@ fn run_scheme(
     ExitCode::SUCCESS
 }
 
-/// The processes a scheme has, or none.
-fn processes(model: &FlatModel) -> Vec<PlanProcess> {
-    let mut out = Vec::new();
-    if model.static_process.is_some() {
-        out.push(PlanProcess::Static);
-    }
-    if model.dynamic_process.is_some() {
-        out.push(PlanProcess::Dynamic);
-    }
-    if out.is_empty() {
-        out.push(PlanProcess::None);
-    }
-    out
-}
-
 fn internal_error(what: &str) -> ExitCode {
     eprintln!("internal error: the planner made an invalid plan:\n{what}");
     ExitCode::from(2)
@@ -406,21 +371,15 @@ fn plan(
     format: Format,
     lib: &LibArgs,
 ) -> ExitCode {
-    let (sources, library, errors) = match load(std::slice::from_ref(file), lib) {
+    let (sources, model) = match load_model(file, scheme, lib) {
         Ok(x) => x,
         Err(code) => return code,
-    };
-    if errors {
-        return ExitCode::from(1);
-    }
-    let Some(model) = flatten_one(&sources, &library, scheme) else {
-        return ExitCode::from(1);
     };
     let process = match process {
         Some(ProcessArg::Static) => PlanProcess::Static,
         Some(ProcessArg::Dynamic) => PlanProcess::Dynamic,
         Some(ProcessArg::None) => PlanProcess::None,
-        None => processes(&model)[0],
+        None => PlanProcess::of(&model)[0],
     };
     let goal = if all || (goal.is_empty() && process == PlanProcess::None) {
         Goal::All
@@ -457,15 +416,39 @@ fn plan(
     }
     match format {
         Format::Text => print!("{}", plan.text(&model)),
-        Format::Ron => match ron::ser::to_string_pretty(&plan, ron::ser::PrettyConfig::default()) {
-            Ok(text) => println!("{text}"),
-            Err(e) => {
-                eprintln!("internal error: {e}");
-                return ExitCode::from(2);
-            }
-        },
+        Format::Ron => return print_ron(&plan),
     }
     ExitCode::SUCCESS
+}
+
+/// Loads a file and the library and flattens its scheme, rendering every diagnostic.
+fn load_model(
+    file: &PathBuf,
+    scheme: Option<&str>,
+    lib: &LibArgs,
+) -> Result<(load::Sources, FlatModel), ExitCode> {
+    let (sources, library, errors) = load(std::slice::from_ref(file), lib)?;
+    if errors {
+        return Err(ExitCode::from(1));
+    }
+    match flatten_one(&sources, &library, scheme) {
+        Some(model) => Ok((sources, model)),
+        None => Err(ExitCode::from(1)),
+    }
+}
+
+/// Prints data as RON.
+fn print_ron(value: &impl serde::Serialize) -> ExitCode {
+    match ron::ser::to_string_pretty(value, ron::ser::PrettyConfig::default()) {
+        Ok(text) => {
+            println!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("internal error: {e}");
+            ExitCode::from(2)
+        }
+    }
 }
 
 /// Flattens the scheme asked for, or the only scheme of the given file.

@@ -19,6 +19,23 @@ pub enum PlanProcess {
     None,
 }
 
+impl PlanProcess {
+    /// The processes a scheme has (static first), or `None` when it has none.
+    pub fn of(model: &FlatModel) -> Vec<PlanProcess> {
+        let mut out = Vec::new();
+        if model.static_process.is_some() {
+            out.push(PlanProcess::Static);
+        }
+        if model.dynamic_process.is_some() {
+            out.push(PlanProcess::Dynamic);
+        }
+        if out.is_empty() {
+            out.push(PlanProcess::None);
+        }
+        out
+    }
+}
+
 /// Why a variable is known before the plan runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum KnownKind {

@@ -23,6 +23,32 @@ pub(crate) enum NodeKind {
     },
 }
 
+impl NodeKind {
+    /// Every class it mentions, known or not, sorted, without repeats.
+    pub fn vars(&self) -> Vec<VarId> {
+        let mut vars = Vec::new();
+        match self {
+            NodeKind::Equation { lhs, rhs } => {
+                lhs.visit_vars(&mut |v| vars.push(v));
+                rhs.visit_vars(&mut |v| vars.push(v));
+            }
+            NodeKind::Fixed { var, expr } => {
+                vars.push(*var);
+                expr.visit_vars(&mut |v| vars.push(v));
+            }
+            NodeKind::Directed {
+                inputs, outputs, ..
+            } => {
+                vars.extend(inputs);
+                vars.extend(outputs);
+            }
+        }
+        vars.sort_unstable();
+        vars.dedup();
+        vars
+    }
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct Node {
     pub kind: NodeKind,
@@ -228,25 +254,7 @@ impl<'m> Problem<'m> {
     }
 
     fn push(&mut self, kind: NodeKind, origin: Origin, span: Span) {
-        let mut vars = Vec::new();
-        match &kind {
-            NodeKind::Equation { lhs, rhs } => {
-                lhs.visit_vars(&mut |v| vars.push(v));
-                rhs.visit_vars(&mut |v| vars.push(v));
-            }
-            NodeKind::Fixed { var, expr } => {
-                vars.push(*var);
-                expr.visit_vars(&mut |v| vars.push(v));
-            }
-            NodeKind::Directed {
-                inputs, outputs, ..
-            } => {
-                vars.extend(inputs);
-                vars.extend(outputs);
-            }
-        }
-        vars.sort_unstable();
-        vars.dedup();
+        let mut vars = kind.vars();
         vars.retain(|v| self.known[v.index()].is_none());
         let id = self.nodes.len();
         for v in &vars {

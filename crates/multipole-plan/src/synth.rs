@@ -237,26 +237,10 @@ impl Synth<'_, '_> {
     }
 
     fn known_vars_of(&self, n: usize) -> Vec<&str> {
-        let mut vars = Vec::new();
-        match &self.p.nodes[n].kind {
-            NodeKind::Equation { lhs, rhs } => {
-                lhs.visit_vars(&mut |v| vars.push(v));
-                rhs.visit_vars(&mut |v| vars.push(v));
-            }
-            NodeKind::Fixed { var, expr } => {
-                vars.push(*var);
-                expr.visit_vars(&mut |v| vars.push(v));
-            }
-            NodeKind::Directed {
-                inputs, outputs, ..
-            } => {
-                vars.extend(inputs);
-                vars.extend(outputs);
-            }
-        }
-        vars.sort_unstable();
-        vars.dedup();
-        vars.into_iter()
+        self.p.nodes[n]
+            .kind
+            .vars()
+            .into_iter()
             .filter(|v| self.p.known[v.index()].is_some())
             .map(|v| self.p.name(v))
             .collect()

@@ -14,7 +14,7 @@ use multipole_solve::{
 use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::{Program, compile};
-use crate::{RunSummary, first_not_finite, header, initial_values, loop_error, plotted, recorded};
+use crate::{RunSummary, columns, first_not_finite, header, initial_values, loop_error};
 
 /// A model source as a signal of the numerical kernels.
 pub(crate) fn signal(s: &Source) -> Signal {
@@ -178,14 +178,7 @@ pub fn run_dynamic(
     let modes = modes(model, &prog);
 
     let swept: Vec<VarId> = Vec::new();
-    let mut recs = recorded(&process.records, &swept);
-    let extra = plotted(&process.plots, &swept);
-    recs.extend(
-        extra
-            .into_iter()
-            .filter(|v| !recs.contains(v))
-            .collect::<Vec<_>>(),
-    );
+    let recs = columns(&process.records, &process.plots, &swept);
     let keep = !process.plots.is_empty();
     let mut data: Vec<Vec<f64>> = Vec::new();
     let mut head = vec!["time [s]".to_string()];

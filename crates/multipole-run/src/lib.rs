@@ -119,8 +119,24 @@ pub(crate) fn write_figures(
     Ok(files)
 }
 
+/// The columns of a process's CSV besides time and sweeps: what it records, then what it only
+/// plots.
+pub(crate) fn columns(
+    records: &[multipole_model::process::Record],
+    plots: &[multipole_model::process::Plot],
+    skip: &[VarId],
+) -> Vec<VarId> {
+    let mut out = recorded(records, skip);
+    for v in plotted(plots, skip) {
+        if !out.contains(&v) {
+            out.push(v);
+        }
+    }
+    out
+}
+
 /// The plotted variables of some `plot` items (not time), without repeats.
-pub(crate) fn plotted(plots: &[multipole_model::process::Plot], skip: &[VarId]) -> Vec<VarId> {
+fn plotted(plots: &[multipole_model::process::Plot], skip: &[VarId]) -> Vec<VarId> {
     let mut out: Vec<VarId> = Vec::new();
     for p in plots {
         let x = match p.x {
@@ -146,7 +162,7 @@ pub(crate) fn header(model: &FlatModel, v: VarId) -> String {
 }
 
 /// The recorded variables of some `record` items, without repeats.
-pub(crate) fn recorded(records: &[multipole_model::process::Record], skip: &[VarId]) -> Vec<VarId> {
+fn recorded(records: &[multipole_model::process::Record], skip: &[VarId]) -> Vec<VarId> {
     let mut out: Vec<VarId> = Vec::new();
     for r in records {
         for v in &r.vars {

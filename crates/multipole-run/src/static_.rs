@@ -11,7 +11,7 @@ use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::compile;
 use crate::{
-    RunSummary, figures, first_not_finite, header, initial_values, loop_error, plotted, recorded,
+    RunSummary, columns, figures, first_not_finite, header, initial_values, loop_error,
     write_figures,
 };
 
@@ -30,14 +30,7 @@ pub fn run_static(model: &FlatModel, plan: &Plan, csv: &Path) -> Result<RunSumma
         m.slots[input.var.index()] = crate::dynamic::signal(&input.source).value(0.0);
     }
     let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
-    let mut recs = recorded(&process.records, &swept);
-    let extra = plotted(&process.plots, &swept);
-    recs.extend(
-        extra
-            .into_iter()
-            .filter(|v| !recs.contains(v))
-            .collect::<Vec<_>>(),
-    );
+    let recs = columns(&process.records, &process.plots, &swept);
     let mut cols: Vec<VarId> = swept.clone();
     cols.extend(&recs);
     let mut data: Vec<Vec<f64>> = Vec::new();
