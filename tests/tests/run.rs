@@ -266,3 +266,44 @@ fn a_stiff_chain_of_fifty_volumes_agrees_between_bdf_and_rk4() {
     // The pressure front has moved down the chain.
     assert!(rk.last().unwrap()[1] > 1e6);
 }
+
+#[test]
+fn a_switch_with_hysteresis_runs_with_rk4_and_with_bdf_alike() {
+    let (model, plan) = load("relief.spec", "Relief", PlanProcess::Dynamic);
+    let mut runs = Vec::new();
+    for (name, method) in [
+        ("relief-rk4.csv", None),
+        (
+            "relief-bdf.csv",
+            Some(multipole_model::process::Method::Bdf),
+        ),
+    ] {
+        let path = out(name);
+        let opts = DynamicOptions {
+            method,
+            ..DynamicOptions::default()
+        };
+        run_dynamic(&model, &plan, &path, &opts).unwrap();
+        runs.push(read(&path).1);
+    }
+    // Openings: the valve turns on when p passes 2e5 and off below 1.5e5.
+    let openings = |rows: &[Vec<f64>]| {
+        rows.windows(2)
+            .filter(|w| w[0][2] == 0.0 && w[1][2] == 1.0)
+            .count()
+    };
+    let (a, b) = (openings(&runs[0]), openings(&runs[1]));
+    // Fill 5e-4 s, drain ln 2 ms: a period of about 1.19 ms, so 16 or 17 openings in 20 ms.
+    assert!((15..=18).contains(&a), "{a} openings with RK4");
+    assert!(a.abs_diff(b) <= 1, "{a} openings with RK4, {b} with BDF");
+    for rows in &runs {
+        for r in rows.iter().filter(|r| r[0] > 2.5e-3) {
+            assert!(
+                (1.45e5..=2.05e5).contains(&r[1]),
+                "t = {}: p = {}",
+                r[0],
+                r[1]
+            );
+        }
+    }
+}

@@ -231,6 +231,7 @@ pub fn run_dynamic(
             ..multipole_solve::BdfSettings::default()
         };
         let mut failure = None;
+        let mut scratch = vec![0.0; y.len()];
         let result = multipole_solve::bdf(
             &mut sys,
             &stops,
@@ -245,6 +246,13 @@ pub fn run_dynamic(
                     failure = Some(e);
                     false
                 }
+            },
+            |sys, t, y| {
+                if modes.is_empty() {
+                    return false;
+                }
+                sys.rhs(t, y, &mut scratch);
+                switch_modes(&modes, &mut sys.m.slots)
             },
         );
         rec.finish().map_err(io)?;
@@ -361,7 +369,9 @@ fn modes(model: &FlatModel, prog: &Program) -> Vec<(u32, Expr, Expr)> {
         .collect()
 }
 
-fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) {
+/// Turns the switches whose condition holds; returns whether any changed.
+fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
+    let mut changed = false;
     for (slot, on, off) in modes {
         let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
         let now = slots[*slot as usize];
@@ -372,8 +382,10 @@ fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) {
         } else {
             now
         };
+        changed |= next != now;
         slots[*slot as usize] = next;
     }
+    changed
 }
 
 /// The steady state of the same scheme (its static solution, everything computed), for

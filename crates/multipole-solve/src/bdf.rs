@@ -36,6 +36,8 @@ impl Default for BdfSettings {
 pub struct BdfStats {
     pub steps: u64,
     pub evaluations: u64,
+    /// Restarts after discrete switches.
+    pub restarts: u64,
 }
 
 struct Cell<'s, S> {
@@ -56,7 +58,8 @@ impl<S: OdeSystem> Cell<'_, S> {
 }
 
 /// Integrates from `t0` with states `y0` to `t_end`, calling `output(sys, t, y)` at each of
-/// `times` (interpolated); `output` returns false to stop early.
+/// `times` (interpolated; it returns false to stop early) and `on_step(sys, t, y)` after every
+/// step (it returns true when a discrete switch changed, which restarts the method there).
 #[allow(clippy::too_many_arguments)] // reason: the problem, its tolerances and its output, each once
 pub fn bdf<S: OdeSystem>(
     sys: &mut S,
@@ -67,6 +70,7 @@ pub fn bdf<S: OdeSystem>(
     times: &[f64],
     settings: &BdfSettings,
     mut output: impl FnMut(&mut S, f64, &[f64]) -> bool,
+    mut on_step: impl FnMut(&mut S, f64, &[f64]) -> bool,
 ) -> Result<BdfStats, String> {
     let n = y0.len();
     let cell = RefCell::new(Cell {
@@ -110,21 +114,6 @@ pub fn bdf<S: OdeSystem>(
         }
         c.fy = fy;
     };
-    let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(y0);
-    let problem = OdeBuilder::<NalgebraMat<f64>>::new()
-        .t0(t0)
-        .rtol(settings.rtol)
-        .atol(vec![settings.atol; n])
-        .h0(settings.h0)
-        .use_coloring(false)
-        .rhs_implicit(rhs, jac)
-        .init(init, n)
-        .build()
-        .map_err(|e| e.to_string())?;
-    let mut solver = problem
-        .bdf::<NalgebraLU<f64>>()
-        .map_err(|e| e.to_string())?;
-    solver.set_stop_time(t_end).map_err(|e| e.to_string())?;
     let mut stats = BdfStats::default();
     let mut next = 0;
     // Outputs at the start.
@@ -134,25 +123,59 @@ pub fn bdf<S: OdeSystem>(
         }
         next += 1;
     }
+    // Segments: a discrete switch restarts the method from where it happened, so that its
+    // history never spans the jump.
+    let mut seg_t0 = t0;
+    let mut seg_y0 = y0.to_vec();
     loop {
-        let reason = solver
-            .step()
-            .map_err(|e| format!("{e} (at t = {})", solver.state().t))?;
-        stats.steps += 1;
-        let t = solver.state().t;
-        while next < times.len() && times[next] <= t {
-            let y = solver.interpolate(times[next]).map_err(|e| e.to_string())?;
-            if !output(
-                &mut *cell.borrow_mut().sys,
-                times[next],
-                y.batch_as_slice(0),
-            ) {
-                stats.evaluations = cell.borrow().evaluations;
-                return Ok(stats);
+        let start = seg_y0.clone();
+        let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&start);
+        let problem = OdeBuilder::<NalgebraMat<f64>>::new()
+            .t0(seg_t0)
+            .rtol(settings.rtol)
+            .atol(vec![settings.atol; n])
+            .h0(settings.h0)
+            .use_coloring(false)
+            .rhs_implicit(rhs, jac)
+            .init(init, n)
+            .build()
+            .map_err(|e| e.to_string())?;
+        let mut solver = problem
+            .bdf::<NalgebraLU<f64>>()
+            .map_err(|e| e.to_string())?;
+        solver.set_stop_time(t_end).map_err(|e| e.to_string())?;
+        let mut switched = false;
+        loop {
+            let reason = solver
+                .step()
+                .map_err(|e| format!("{e} (at t = {})", solver.state().t))?;
+            stats.steps += 1;
+            let t = solver.state().t;
+            while next < times.len() && times[next] <= t {
+                let y = solver.interpolate(times[next]).map_err(|e| e.to_string())?;
+                if !output(
+                    &mut *cell.borrow_mut().sys,
+                    times[next],
+                    y.batch_as_slice(0),
+                ) {
+                    stats.evaluations = cell.borrow().evaluations;
+                    return Ok(stats);
+                }
+                next += 1;
             }
-            next += 1;
+            if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
+                break;
+            }
+            let y = solver.state().y.batch_as_slice(0).to_vec();
+            if on_step(&mut *cell.borrow_mut().sys, t, &y) {
+                stats.restarts += 1;
+                seg_t0 = t;
+                seg_y0 = y;
+                switched = true;
+                break;
+            }
         }
-        if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
+        if !switched {
             break;
         }
     }
