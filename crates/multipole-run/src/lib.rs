@@ -22,6 +22,51 @@ use multipole_plan::Plan;
 use crate::machine::BlockFailure;
 use crate::program::Program;
 
+/// The state derivatives of a compiled plan as an [`multipole_solve::OdeSystem`], with no
+/// inputs, stops or switches: the interpreter's cost per evaluation, for benchmarks and tools.
+#[derive(Debug)]
+pub struct Derivatives<'p> {
+    m: Machine<'p>,
+}
+
+impl<'p> Derivatives<'p> {
+    /// The derivatives of `prog`, with the model's given values in the other slots.
+    pub fn new(model: &FlatModel, prog: &'p Program) -> Derivatives<'p> {
+        Derivatives {
+            m: Machine::new(prog, &initial_values(model)),
+        }
+    }
+
+    /// The states' initial values.
+    pub fn initial(&self) -> Vec<f64> {
+        self.m
+            .prog
+            .derivatives
+            .iter()
+            .map(|(s, _)| self.m.slots[*s as usize])
+            .collect()
+    }
+}
+
+impl multipole_solve::OdeSystem for Derivatives<'_> {
+    fn dim(&self) -> usize {
+        self.m.prog.derivatives.len()
+    }
+
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        for ((s, _), v) in self.m.prog.derivatives.iter().zip(y) {
+            self.m.slots[*s as usize] = *v;
+        }
+        if self.m.run_with_derivatives().is_err() {
+            dy.fill(f64::NAN);
+            return;
+        }
+        for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
+            *d = self.m.slots[*slot as usize];
+        }
+    }
+}
+
 /// What a run wrote and how its loops went.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSummary {
