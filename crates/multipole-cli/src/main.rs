@@ -177,6 +177,7 @@ fn run(cli: Cli) -> ExitCode {
                 }),
                 step,
                 until,
+                progress: None,
             };
             run_scheme(&file, scheme.as_deref(), process, out, &opts, &lib)
         }
@@ -310,22 +311,23 @@ fn run_scheme(
             return internal_error(&problems.join("\n"));
         }
         let started = std::time::Instant::now();
+        let progress = multipole_run::Progress::default();
+        let bar = progress_bar(progress.clone());
         let (name, result) = match process {
             PlanProcess::Static => {
                 let path = dir.join("static.csv");
-                (
-                    path.clone(),
-                    multipole_run::run_static(&model, &plan, &path),
-                )
+                let r = multipole_run::run_static_with(&model, &plan, &path, Some(progress));
+                (path, r)
             }
             _ => {
                 let path = dir.join("dynamic.csv");
-                (
-                    path.clone(),
-                    multipole_run::run_dynamic(&model, &plan, &path, opts),
-                )
+                let mut o = opts.clone();
+                o.progress = Some(progress);
+                let r = multipole_run::run_dynamic(&model, &plan, &path, &o);
+                (path, r)
             }
         };
+        bar.finish();
         match result {
             Ok(summary) => {
                 println!(
@@ -419,6 +421,58 @@ fn plan(
         Format::Ron => return print_ron(&plan),
     }
     ExitCode::SUCCESS
+}
+
+/// A progress bar on standard error for runs longer than a second, when it is a terminal: a
+/// thread polls the run's progress.
+struct Bar {
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Bar {
+    fn finish(mut self) {
+        self.done.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn progress_bar(progress: multipole_run::Progress) -> Bar {
+    use std::sync::atomic::Ordering;
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        return Bar { done, thread: None };
+    }
+    let stop = done.clone();
+    let thread = std::thread::spawn(move || {
+        let started = std::time::Instant::now();
+        let mut bar: Option<indicatif::ProgressBar> = None;
+        while !stop.load(Ordering::Relaxed) {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            if bar.is_none() && started.elapsed().as_secs_f64() > 1.0 {
+                let b = indicatif::ProgressBar::new(1000);
+                if let Ok(style) = indicatif::ProgressStyle::with_template(
+                    "{bar:40} {percent:>3}% {elapsed} (eta {eta})",
+                ) {
+                    b.set_style(style);
+                }
+                bar = Some(b);
+            }
+            if let Some(b) = &bar {
+                let f = f64::from_bits(progress.load(Ordering::Relaxed));
+                b.set_position((f * 1000.0) as u64);
+            }
+        }
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+    });
+    Bar {
+        done,
+        thread: Some(thread),
+    }
 }
 
 /// Loads a file and the library and flattens its scheme, rendering every diagnostic.

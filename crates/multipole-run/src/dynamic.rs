@@ -63,11 +63,14 @@ pub(crate) fn signal(s: &Source) -> Signal {
 }
 
 /// What the command line may change of a dynamic process.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub struct DynamicOptions {
     pub method: Option<Method>,
     pub step: Option<f64>,
     pub until: Option<f64>,
+    /// Where the run reports how far it is, as the bits of an `f64` fraction in [0, 1], for a
+    /// progress bar drawn by the caller.
+    pub progress: Option<crate::Progress>,
 }
 
 /// The states, derivatives, inputs, stops and switches of a transient over a machine.
@@ -241,7 +244,10 @@ pub fn run_dynamic(
             &times,
             &settings,
             |sys, t, y| match write(sys, t, y, &mut dy, &mut rec) {
-                Ok(()) => true,
+                Ok(()) => {
+                    crate::report(&opts.progress, t / until);
+                    true
+                }
                 Err(e) => {
                     failure = Some(e);
                     false
@@ -274,6 +280,7 @@ pub fn run_dynamic(
     for k in 0..=steps {
         let t = k as f64 * h;
         if k % every == 0 || k == steps {
+            crate::report(&opts.progress, k as f64 / steps as f64);
             if let Err(e) = write(&mut sys, t, &y, &mut dy, &mut rec) {
                 rec.finish().map_err(io)?;
                 return Err(e);

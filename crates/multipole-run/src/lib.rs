@@ -14,13 +14,26 @@ mod static_;
 pub use dynamic::{DynamicOptions, run_dynamic};
 pub use error::{At, RunError};
 pub use machine::Machine;
-pub use static_::run_static;
+pub use static_::{run_static, run_static_with};
 
 use multipole_model::{FlatModel, VarId};
 use multipole_plan::Plan;
 
 use crate::machine::BlockFailure;
 use crate::program::Program;
+
+/// How far a run is: the bits of an `f64` in [0, 1], written by the run, read by whoever draws
+/// a progress bar.
+pub type Progress = std::sync::Arc<std::sync::atomic::AtomicU64>;
+
+pub(crate) fn report(p: &Option<Progress>, fraction: f64) {
+    if let Some(p) = p {
+        p.store(
+            fraction.clamp(0.0, 1.0).to_bits(),
+            std::sync::atomic::Ordering::Relaxed,
+        );
+    }
+}
 
 /// The state derivatives of a compiled plan as an [`multipole_solve::OdeSystem`], with no
 /// inputs, stops or switches: the interpreter's cost per evaluation, for benchmarks and tools.

@@ -18,6 +18,16 @@ use crate::{
 /// Runs the static process of `model` with its plan, writing `csv`: the swept variables (the
 /// first, fastest, first), then the recorded ones.
 pub fn run_static(model: &FlatModel, plan: &Plan, csv: &Path) -> Result<RunSummary, RunError> {
+    run_static_with(model, plan, csv, None)
+}
+
+/// [`run_static`], reporting progress (see [`crate::Progress`]).
+pub fn run_static_with(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    progress: Option<crate::Progress>,
+) -> Result<RunSummary, RunError> {
     let Some(process) = &model.static_process else {
         return Err(RunError::Setup(format!(
             "`{}` has no static process",
@@ -73,6 +83,7 @@ pub fn run_static(model: &FlatModel, plan: &Plan, csv: &Path) -> Result<RunSumma
             *slot = m.slots[prog.rep[v.index()] as usize];
         }
         rec.row(&row).map_err(io)?;
+        crate::report(&progress, (point + 1) as f64 / total.max(1) as f64);
         if !process.plots.is_empty() {
             data.push(row.clone());
         }
