@@ -307,3 +307,37 @@ fn a_switch_with_hysteresis_runs_with_rk4_and_with_bdf_alike() {
         }
     }
 }
+
+#[test]
+fn the_jacobian_pattern_of_a_chain_is_tridiagonal() {
+    let c = multipole_tests::check_text(&multipole_tests::generate::stiff_chain(
+        5, "bdf", 1e-6, 1e-3,
+    ));
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let prog = multipole_run::program::compile(&c.models[0], &c.plans[0]);
+    let pattern = prog.state_pattern();
+    let expect: Vec<Vec<usize>> = vec![
+        vec![0, 1],
+        vec![0, 1, 2],
+        vec![1, 2, 3],
+        vec![2, 3, 4],
+        vec![3, 4],
+    ];
+    assert_eq!(pattern, expect);
+    // Through a loop block, the pattern still holds every true dependency.
+    let c = multipole_tests::check_text(&multipole_tests::generate::resistor_volume_chain(14));
+    let prog = multipole_run::program::compile(&c.models[0], &c.plans[0]);
+    let pattern = prog.state_pattern();
+    for (i, row) in pattern.iter().enumerate() {
+        assert!(
+            row.contains(&i),
+            "derivative {i} does not depend on its own state: {row:?}"
+        );
+        if i > 0 {
+            assert!(
+                row.contains(&(i - 1)),
+                "derivative {i} misses its upstream state: {row:?}"
+            );
+        }
+    }
+}

@@ -234,6 +234,7 @@ pub fn run_dynamic(
             ..multipole_solve::BdfSettings::default()
         };
         let mut failure = None;
+        let pattern = prog.state_pattern();
         let mut scratch = vec![0.0; y.len()];
         let result = multipole_solve::bdf(
             &mut sys,
@@ -243,6 +244,7 @@ pub fn run_dynamic(
             until,
             &times,
             &settings,
+            Some(&pattern),
             |sys, t, y| match write(sys, t, y, &mut dy, &mut rec) {
                 Ok(()) => {
                     crate::report(&opts.progress, t / until);

@@ -120,6 +120,8 @@ pub struct Program {
     pub rep: Vec<u32>,
     /// The variables the steps compute, in plan order (for finding the first one not finite).
     pub computed: Vec<u32>,
+    /// Slots from here up are temporaries (dead after their step).
+    pub temp_base: u32,
 }
 
 struct Compiler<'a> {
@@ -229,6 +231,113 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         derivs,
         rep,
         computed: c.computed,
+        temp_base: base,
+    }
+}
+
+impl Op {
+    /// The slots it reads and the slot it writes.
+    fn slots(&self) -> (Vec<u32>, Option<u32>) {
+        match *self {
+            Op::Copy { dst, a } | Op::Un { dst, a, .. } | Op::Call1 { dst, a, .. } => {
+                (vec![a], Some(dst))
+            }
+            Op::Bin { dst, a, b, .. } | Op::Call2 { dst, a, b, .. } => (vec![a, b], Some(dst)),
+            Op::Call3 { dst, a, b, c, .. } | Op::Select { dst, c, a, b } => {
+                (vec![a, b, c], Some(dst))
+            }
+            Op::Interp { dst, x, .. } => (vec![x], Some(dst)),
+            Op::Set { dst, .. } => (vec![], Some(dst)),
+            Op::JumpIfZero { c, .. } => (vec![c], None),
+            Op::Count { counter, .. } => (vec![counter], Some(counter)),
+            Op::Jump { .. } | Op::Block { .. } => (vec![], None),
+        }
+    }
+}
+
+impl Program {
+    /// For each state's derivative, the states it depends on: the sparsity of the Jacobian,
+    /// found by following the operations. A loop block is taken whole: everything it writes
+    /// depends on everything it reads from outside. Conservative: it may list a state that does
+    /// not matter, never miss one that does.
+    pub fn state_pattern(&self) -> Vec<Vec<usize>> {
+        let n = self.derivatives.len();
+        let words = n.div_ceil(64);
+        let mut deps = vec![vec![0u64; words]; self.n_slots];
+        for (i, (s, _)) in self.derivatives.iter().enumerate() {
+            deps[*s as usize][i / 64] |= 1 << (i % 64);
+        }
+        self.flow(self.main.clone(), &mut deps);
+        self.flow(self.derivs.clone(), &mut deps);
+        self.derivatives
+            .iter()
+            .map(|(_, d)| {
+                let bits = &deps[*d as usize];
+                (0..n)
+                    .filter(|j| bits[j / 64] >> (j % 64) & 1 == 1)
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn flow(&self, range: Range<usize>, deps: &mut [Vec<u64>]) {
+        for op in &self.ops[range] {
+            if let Op::Block { index } = op {
+                let b = &self.blocks[*index as usize];
+                let (reads, writes) = self.block_slots(*index as usize);
+                let mut all = vec![0u64; deps[0].len()];
+                for r in reads.iter().filter(|r| !writes.contains(r)) {
+                    for (w, x) in all.iter_mut().zip(&deps[*r as usize]) {
+                        *w |= x;
+                    }
+                }
+                for w in writes.iter().chain(&b.tears) {
+                    deps[*w as usize].clone_from(&all);
+                }
+                continue;
+            }
+            let (reads, dst) = op.slots();
+            let Some(dst) = dst else { continue };
+            let mut acc = vec![0u64; deps[0].len()];
+            for r in reads {
+                for (w, x) in acc.iter_mut().zip(&deps[r as usize]) {
+                    *w |= x;
+                }
+            }
+            // Temporaries and variables are written once per step: overwrite. Locals of
+            // relation blocks may be written on several branches: accumulate.
+            let local = (dst as usize) >= self.rep.len() && dst < self.temp_base;
+            if local {
+                for (w, x) in deps[dst as usize].iter_mut().zip(&acc) {
+                    *w |= x;
+                }
+            } else {
+                deps[dst as usize] = acc;
+            }
+        }
+    }
+
+    /// Every slot a block (with its nested blocks) reads and writes.
+    fn block_slots(&self, index: usize) -> (Vec<u32>, Vec<u32>) {
+        let b = &self.blocks[index];
+        let mut reads = Vec::new();
+        let mut writes: Vec<u32> = b.tears.clone();
+        for op in &self.ops[b.ops.clone()] {
+            if let Op::Block { index } = op {
+                let (r, w) = self.block_slots(*index as usize);
+                reads.extend(r);
+                writes.extend(w);
+            } else {
+                let (r, w) = op.slots();
+                reads.extend(r);
+                writes.extend(w);
+            }
+        }
+        reads.sort_unstable();
+        reads.dedup();
+        writes.sort_unstable();
+        writes.dedup();
+        (reads, writes)
     }
 }
 

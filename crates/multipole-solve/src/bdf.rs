@@ -1,14 +1,22 @@
-//! The adaptive implicit method for stiff systems: BDF from the `diffsol` crate, with the
-//! Jacobian by forward differences of the system (one column per state, `f(x)` computed once per
-//! Jacobian), a dense LU (nalgebra).
+//! The adaptive implicit method for stiff systems: BDF from the `diffsol` crate.
+//!
+//! The Jacobian is found by forward differences of the system. Given the plan's pattern (which
+//! states each derivative depends on), it is sparse: diffsol's probe is answered from the
+//! pattern, diffsol groups the columns that share no row, one evaluation gives a whole group, and
+//! faer's sparse LU solves. Without a pattern it is dense (nalgebra's LU), one column per
+//! evaluation.
 //!
 //! Hard stops cut the rates that push into them, in every evaluation; the implicit method keeps
 //! its own history, so states are not clamped after a step as with RK4: a state may overshoot its
-//! stop by what one step's rate cut lets through.
+//! stop by what one step's rate cut lets through. A discrete switch restarts the method where it
+//! happened.
 
 use std::cell::RefCell;
 
-use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
+use diffsol::{
+    FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod,
+    OdeSolverStopReason, Vector,
+};
 
 use crate::ode::{OdeSystem, Stop, cut_rates};
 
@@ -46,6 +54,8 @@ struct Cell<'s, S> {
     t: f64,
     fx: Vec<f64>,
     fy: Vec<f64>,
+    xp: Vec<f64>,
+    h: Vec<f64>,
     evaluations: u64,
 }
 
@@ -55,11 +65,87 @@ impl<S: OdeSystem> Cell<'_, S> {
         cut_rates(stops, x, y);
         self.evaluations += 1;
     }
+
+    /// `J(x) v` by forward differences. With a pattern, a `NaN` in `v` (diffsol's probe for the
+    /// sparsity) is answered from the pattern, and a group of columns (a 0/1 vector) gets a step
+    /// scaled to each column's own state.
+    fn jac(
+        &mut self,
+        stops: &[Stop],
+        pattern: Option<&[Vec<usize>]>,
+        t: f64,
+        x: &[f64],
+        v: &[f64],
+        y: &mut [f64],
+    ) {
+        if let Some(p) = pattern
+            && v.iter().any(|a| a.is_nan())
+        {
+            for (yi, row) in y.iter_mut().zip(p) {
+                *yi = if row.iter().any(|&j| v[j].is_nan()) {
+                    f64::NAN
+                } else {
+                    0.0
+                };
+            }
+            return;
+        }
+        if self.t != t || self.x != x {
+            self.x.copy_from_slice(x);
+            self.t = t;
+            let mut fx = std::mem::take(&mut self.fx);
+            self.eval(stops, t, x, &mut fx);
+            self.fx = fx;
+        }
+        let unit = v.iter().all(|a| *a == 0.0 || *a == 1.0);
+        let (mut xp, mut h, mut fy) = (
+            std::mem::take(&mut self.xp),
+            std::mem::take(&mut self.h),
+            std::mem::take(&mut self.fy),
+        );
+        match pattern {
+            Some(p) if unit => {
+                for j in 0..x.len() {
+                    h[j] = 1.5e-8 * x[j].abs().max(1e-6);
+                    xp[j] = x[j] + h[j] * v[j];
+                }
+                self.eval(stops, t, &xp, &mut fy);
+                for (i, row) in p.iter().enumerate() {
+                    // The one column of the group in this row (the grouping shares no row).
+                    y[i] = match row.iter().find(|&&j| v[j] != 0.0) {
+                        Some(&j) => (fy[i] - self.fx[i]) / h[j],
+                        None => 0.0,
+                    };
+                }
+            }
+            _ => {
+                let vmax = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+                if vmax == 0.0 {
+                    y.fill(0.0);
+                } else {
+                    let xscale = (0..v.len())
+                        .filter(|&i| v[i] != 0.0)
+                        .fold(0.0f64, |m, i| m.max(x[i].abs()))
+                        .max(1e-8);
+                    let eps = 1.5e-8 * xscale / vmax;
+                    for j in 0..x.len() {
+                        xp[j] = x[j] + eps * v[j];
+                    }
+                    self.eval(stops, t, &xp, &mut fy);
+                    for i in 0..y.len() {
+                        y[i] = (fy[i] - self.fx[i]) / eps;
+                    }
+                }
+            }
+        }
+        (self.xp, self.h, self.fy) = (xp, h, fy);
+    }
 }
 
 /// Integrates from `t0` with states `y0` to `t_end`, calling `output(sys, t, y)` at each of
 /// `times` (interpolated; it returns false to stop early) and `on_step(sys, t, y)` after every
 /// step (it returns true when a discrete switch changed, which restarts the method there).
+/// `pattern[i]` lists the states derivative `i` depends on; with it the Jacobian is sparse.
 #[allow(clippy::too_many_arguments)] // reason: the problem, its tolerances and its output, each once
 pub fn bdf<S: OdeSystem>(
     sys: &mut S,
@@ -69,6 +155,7 @@ pub fn bdf<S: OdeSystem>(
     t_end: f64,
     times: &[f64],
     settings: &BdfSettings,
+    pattern: Option<&[Vec<usize>]>,
     mut output: impl FnMut(&mut S, f64, &[f64]) -> bool,
     mut on_step: impl FnMut(&mut S, f64, &[f64]) -> bool,
 ) -> Result<BdfStats, String> {
@@ -79,40 +166,15 @@ pub fn bdf<S: OdeSystem>(
         t: f64::NAN,
         fx: vec![0.0; n],
         fy: vec![0.0; n],
+        xp: vec![0.0; n],
+        h: vec![0.0; n],
         evaluations: 0,
     });
     let rhs = |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
         cell.borrow_mut().eval(stops, t, x, y);
     };
     let jac = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-        let mut c = cell.borrow_mut();
-        let c = &mut *c;
-        if c.t != t || c.x != x {
-            c.x.copy_from_slice(x);
-            c.t = t;
-            let mut fx = std::mem::take(&mut c.fx);
-            c.eval(stops, t, x, &mut fx);
-            c.fx = fx;
-        }
-        // A column of the Jacobian (v a unit vector) gets a step scaled to its own state.
-        let nonzero: Vec<usize> = (0..v.len()).filter(|&i| v[i] != 0.0).collect();
-        let vmax = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-        if vmax == 0.0 {
-            y.fill(0.0);
-            return;
-        }
-        let xscale = nonzero
-            .iter()
-            .fold(0.0f64, |m, &i| m.max(x[i].abs()))
-            .max(1e-8);
-        let eps = 1.5e-8 * xscale / vmax;
-        let xp: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + eps * b).collect();
-        let mut fy = std::mem::take(&mut c.fy);
-        c.eval(stops, t, &xp, &mut fy);
-        for i in 0..y.len() {
-            y[i] = (fy[i] - c.fx[i]) / eps;
-        }
-        c.fy = fy;
+        cell.borrow_mut().jac(stops, pattern, t, x, v, y);
     };
     let mut stats = BdfStats::default();
     let mut next = 0;
@@ -130,51 +192,58 @@ pub fn bdf<S: OdeSystem>(
     loop {
         let start = seg_y0.clone();
         let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&start);
-        let problem = OdeBuilder::<NalgebraMat<f64>>::new()
-            .t0(seg_t0)
-            .rtol(settings.rtol)
-            .atol(vec![settings.atol; n])
-            .h0(settings.h0)
-            .use_coloring(false)
-            .rhs_implicit(rhs, jac)
-            .init(init, n)
-            .build()
-            .map_err(|e| e.to_string())?;
-        let mut solver = problem
-            .bdf::<NalgebraLU<f64>>()
-            .map_err(|e| e.to_string())?;
-        solver.set_stop_time(t_end).map_err(|e| e.to_string())?;
-        let mut switched = false;
-        loop {
-            let reason = solver
-                .step()
-                .map_err(|e| format!("{e} (at t = {})", solver.state().t))?;
-            stats.steps += 1;
-            let t = solver.state().t;
-            while next < times.len() && times[next] <= t {
-                let y = solver.interpolate(times[next]).map_err(|e| e.to_string())?;
-                if !output(
-                    &mut *cell.borrow_mut().sys,
-                    times[next],
-                    y.batch_as_slice(0),
-                ) {
-                    stats.evaluations = cell.borrow().evaluations;
-                    return Ok(stats);
+        macro_rules! segment {
+            ($mat:ty, $ls:ty, $coloring:expr) => {{
+                let problem = OdeBuilder::<$mat>::new()
+                    .t0(seg_t0)
+                    .rtol(settings.rtol)
+                    .atol(vec![settings.atol; n])
+                    .h0(settings.h0)
+                    .use_coloring($coloring)
+                    .rhs_implicit(rhs, jac)
+                    .init(init, n)
+                    .build()
+                    .map_err(|e| e.to_string())?;
+                let mut solver = problem.bdf::<$ls>().map_err(|e| e.to_string())?;
+                solver.set_stop_time(t_end).map_err(|e| e.to_string())?;
+                let mut switched = false;
+                loop {
+                    let reason = solver
+                        .step()
+                        .map_err(|e| format!("{e} (at t = {})", solver.state().t))?;
+                    stats.steps += 1;
+                    let t = solver.state().t;
+                    while next < times.len() && times[next] <= t {
+                        let y = solver
+                            .interpolate(times[next])
+                            .map_err(|e| e.to_string())?
+                            .clone_as_vec();
+                        if !output(&mut *cell.borrow_mut().sys, times[next], &y) {
+                            stats.evaluations = cell.borrow().evaluations;
+                            return Ok(stats);
+                        }
+                        next += 1;
+                    }
+                    if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
+                        break;
+                    }
+                    let y = solver.state().y.clone_as_vec();
+                    if on_step(&mut *cell.borrow_mut().sys, t, &y) {
+                        stats.restarts += 1;
+                        seg_t0 = t;
+                        seg_y0 = y;
+                        switched = true;
+                        break;
+                    }
                 }
-                next += 1;
-            }
-            if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
-                break;
-            }
-            let y = solver.state().y.batch_as_slice(0).to_vec();
-            if on_step(&mut *cell.borrow_mut().sys, t, &y) {
-                stats.restarts += 1;
-                seg_t0 = t;
-                seg_y0 = y;
-                switched = true;
-                break;
-            }
+                switched
+            }};
         }
+        let switched = if pattern.is_some() {
+            segment!(FaerSparseMat<f64>, FaerSparseLU<f64>, true)
+        } else {
+            segment!(NalgebraMat<f64>, NalgebraLU<f64>, false)
+        };
         if !switched {
             break;
         }
