@@ -341,3 +341,62 @@ fn the_jacobian_pattern_of_a_chain_is_tridiagonal() {
         }
     }
 }
+
+#[test]
+fn the_poppet_keeps_to_its_stops_with_bdf_too() {
+    let (model, plan) = load("poppet.spec", "Lift", PlanProcess::Dynamic);
+    let path = out("poppet-bdf.csv");
+    let opts = DynamicOptions {
+        method: Some(multipole_model::process::Method::Bdf),
+        ..DynamicOptions::default()
+    };
+    run_dynamic(&model, &plan, &path, &opts).unwrap();
+    let (_, rows) = read(&path);
+    for r in &rows {
+        assert!((0.0..=5e-3).contains(&r[1]), "t = {}: y = {}", r[0], r[1]);
+        if r[0] <= 1.0 {
+            // At rest on the seat, to the method's tolerances.
+            assert!(r[1] <= 1e-12 && r[2].abs() < 1e-9, "t = {}: {r:?}", r[0]);
+        }
+    }
+    assert_eq!(rows.last().unwrap()[1], 5e-3);
+}
+
+#[test]
+fn initial_states_from_the_steady_state_and_from_der_zero_do_not_drift() {
+    // A volume fed at Q and drained through R settles at p = Q R.
+    let text = |init: &str| {
+        format!(
+            "use hydraulics.basic.*;
+             scheme Fed {{
+                 pump: FlowSource(Q0 = 1e-4);
+                 vol: Volume(V = 1e-3, beta = 6.1e-10, p = 0);
+                 r: ResL(dpn = 2e5, Qn = 1e-4);
+                 tank: Tank;
+                 connect pump.Q = vol.Qin;
+                 connect vol.p = r.p1;
+                 connect vol.Qout = r.Q;
+                 connect r.p2 = tank.p;
+                 dynamic {{ method rk4; step 1e-5; until 0.01; init {init}; record vol.p every 1e-3; }}
+             }}"
+        )
+    };
+    for init in ["steady", "equilibrium"] {
+        let mut sources = vec![("fed.spec".to_string(), text(init))];
+        sources.extend(library());
+        let c = check(&sources, 1);
+        assert!(c.diags.is_empty(), "{:#?}", c.diags);
+        let path = out(&format!("fed-{init}.csv"));
+        run_dynamic(&c.models[0], &c.plans[0], &path, &DynamicOptions::default()).unwrap();
+        let (_, rows) = read(&path);
+        let p = 1e-4 * (2e5 / 1e-4);
+        for r in &rows {
+            assert!(
+                (r[1] - p).abs() <= 1e-6 * p,
+                "{init}: t = {}: {} vs {p}",
+                r[0],
+                r[1]
+            );
+        }
+    }
+}

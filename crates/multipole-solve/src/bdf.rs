@@ -6,10 +6,10 @@
 //! faer's sparse LU solves. Without a pattern it is dense (nalgebra's LU), one column per
 //! evaluation.
 //!
-//! Hard stops cut the rates that push into them, in every evaluation; the implicit method keeps
-//! its own history, so states are not clamped after a step as with RK4: a state may overshoot its
-//! stop by what one step's rate cut lets through. A discrete switch restarts the method where it
-//! happened.
+//! Hard stops: every evaluation sees the stopped states put back into their stops and cuts the
+//! rates that push into them, and every output is put back too; the method's own history may
+//! overshoot a stop by what one step's rate cut lets through, but nothing the caller sees does.
+//! A discrete switch restarts the method where it happened.
 
 use std::cell::RefCell;
 
@@ -18,7 +18,7 @@ use diffsol::{
     OdeSolverStopReason, Vector,
 };
 
-use crate::ode::{OdeSystem, Stop, cut_rates};
+use crate::ode::{OdeSystem, Stop, apply_stops, cut_rates};
 
 /// Tolerances and first step of the BDF method.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,9 +60,17 @@ struct Cell<'s, S> {
 }
 
 impl<S: OdeSystem> Cell<'_, S> {
+    /// The system at `x` with every stopped state put back into its stop, and the rates that
+    /// push into a stop cut.
     fn eval(&mut self, stops: &[Stop], t: f64, x: &[f64], y: &mut [f64]) {
-        self.sys.rhs(t, x, y);
-        cut_rates(stops, x, y);
+        if stops.is_empty() {
+            self.sys.rhs(t, x, y);
+        } else {
+            let mut xc = x.to_vec();
+            apply_stops(stops, &mut xc);
+            self.sys.rhs(t, &xc, y);
+            cut_rates(stops, &xc, y);
+        }
         self.evaluations += 1;
     }
 
@@ -227,7 +235,8 @@ pub fn bdf<S: OdeSystem>(
                     if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
                         break;
                     }
-                    let y = solver.state().y.clone_as_vec();
+                    let mut y = solver.state().y.clone_as_vec();
+                    apply_stops(stops, &mut y);
                     if on_step(&mut *cell.borrow_mut().sys, t, &y) {
                         stats.restarts += 1;
                         seg_t0 = t;
