@@ -226,7 +226,7 @@ pub fn run_dynamic(
     let mut dy = vec![0.0; y.len()];
     if method == Method::Bdf {
         let times: Vec<f64> = (0..=steps / every)
-            .map(|k| (k * every) as f64 * h)
+            .map(|k| ((k * every) as f64 * h).min(until))
             .chain((!steps.is_multiple_of(every)).then_some(until))
             .collect();
         let settings = multipole_solve::BdfSettings {

@@ -52,7 +52,9 @@ struct Cell<'s, S> {
     sys: &'s mut S,
     x: Vec<f64>,
     t: f64,
+    /// The base point's derivatives without and with the stops' cuts.
     fx: Vec<f64>,
+    fx_cut: Vec<f64>,
     fy: Vec<f64>,
     xp: Vec<f64>,
     h: Vec<f64>,
@@ -61,7 +63,8 @@ struct Cell<'s, S> {
 
 impl<S: OdeSystem> Cell<'_, S> {
     /// The system at `x` with every stopped state put back into its stop, and the rates that
-    /// push into a stop cut.
+    /// push into a stop cut; `frozen` (from the base point of a Jacobian) holds those stops and
+    /// cuts as they were there, so that a difference never straddles a stop.
     fn eval(&mut self, stops: &[Stop], t: f64, x: &[f64], y: &mut [f64]) {
         if stops.is_empty() {
             self.sys.rhs(t, x, y);
@@ -70,6 +73,40 @@ impl<S: OdeSystem> Cell<'_, S> {
             apply_stops(stops, &mut xc);
             self.sys.rhs(t, &xc, y);
             cut_rates(stops, &xc, y);
+        }
+        self.evaluations += 1;
+    }
+
+    /// The perturbed evaluation of a Jacobian column: the stops active at the base point `base`
+    /// stay active (their states at the base's values, their cut rates cut).
+    fn eval_frozen(&mut self, stops: &[Stop], t: f64, base: &[f64], x: &[f64], y: &mut [f64]) {
+        if stops.is_empty() {
+            self.sys.rhs(t, x, y);
+            self.evaluations += 1;
+            return;
+        }
+        let mut bc = base.to_vec();
+        apply_stops(stops, &mut bc);
+        let mut xc = x.to_vec();
+        for s in stops {
+            if bc[s.state] != base[s.state] || base[s.state] <= s.lo || base[s.state] >= s.hi {
+                xc[s.state] = bc[s.state];
+                if let Some(v) = s.rate {
+                    if bc[v] != base[v] {
+                        xc[v] = bc[v];
+                    }
+                }
+            }
+        }
+        self.sys.rhs(t, &xc, y);
+        // The same cuts as at the base.
+        let mut cut = self.fx.clone();
+        let before = cut.clone();
+        cut_rates(stops, &bc, &mut cut);
+        for i in 0..y.len() {
+            if cut[i] != before[i] {
+                y[i] = cut[i];
+            }
         }
         self.evaluations += 1;
     }
@@ -101,9 +138,15 @@ impl<S: OdeSystem> Cell<'_, S> {
         if self.t != t || self.x != x {
             self.x.copy_from_slice(x);
             self.t = t;
+            // The base without the cuts (`eval_frozen` applies them as they fall here).
             let mut fx = std::mem::take(&mut self.fx);
-            self.eval(stops, t, x, &mut fx);
+            let mut xc = x.to_vec();
+            apply_stops(stops, &mut xc);
+            self.sys.rhs(t, &xc, &mut fx);
+            self.evaluations += 1;
             self.fx = fx;
+            self.fx_cut.clone_from(&self.fx);
+            cut_rates(stops, &xc, &mut self.fx_cut);
         }
         let unit = v.iter().all(|a| *a == 0.0 || *a == 1.0);
         let (mut xp, mut h, mut fy) = (
@@ -117,11 +160,11 @@ impl<S: OdeSystem> Cell<'_, S> {
                     h[j] = 1.5e-8 * x[j].abs().max(1e-6);
                     xp[j] = x[j] + h[j] * v[j];
                 }
-                self.eval(stops, t, &xp, &mut fy);
+                self.eval_frozen(stops, t, x, &xp, &mut fy);
                 for (i, row) in p.iter().enumerate() {
                     // The one column of the group in this row (the grouping shares no row).
                     y[i] = match row.iter().find(|&&j| v[j] != 0.0) {
-                        Some(&j) => (fy[i] - self.fx[i]) / h[j],
+                        Some(&j) => (fy[i] - self.fx_cut[i]) / h[j],
                         None => 0.0,
                     };
                 }
@@ -139,9 +182,9 @@ impl<S: OdeSystem> Cell<'_, S> {
                     for j in 0..x.len() {
                         xp[j] = x[j] + eps * v[j];
                     }
-                    self.eval(stops, t, &xp, &mut fy);
+                    self.eval_frozen(stops, t, x, &xp, &mut fy);
                     for i in 0..y.len() {
-                        y[i] = (fy[i] - self.fx[i]) / eps;
+                        y[i] = (fy[i] - self.fx_cut[i]) / eps;
                     }
                 }
             }
@@ -173,6 +216,7 @@ pub fn bdf<S: OdeSystem>(
         x: vec![f64::NAN; n],
         t: f64::NAN,
         fx: vec![0.0; n],
+        fx_cut: vec![0.0; n],
         fy: vec![0.0; n],
         xp: vec![0.0; n],
         h: vec![0.0; n],
@@ -222,10 +266,11 @@ pub fn bdf<S: OdeSystem>(
                     stats.steps += 1;
                     let t = solver.state().t;
                     while next < times.len() && times[next] <= t {
-                        let y = solver
+                        let mut y = solver
                             .interpolate(times[next])
                             .map_err(|e| e.to_string())?
                             .clone_as_vec();
+                        apply_stops(stops, &mut y);
                         if !output(&mut *cell.borrow_mut().sys, times[next], &y) {
                             stats.evaluations = cell.borrow().evaluations;
                             return Ok(stats);
