@@ -91,10 +91,10 @@ impl<S: OdeSystem> Cell<'_, S> {
         for s in stops {
             if bc[s.state] != base[s.state] || base[s.state] <= s.lo || base[s.state] >= s.hi {
                 xc[s.state] = bc[s.state];
-                if let Some(v) = s.rate {
-                    if bc[v] != base[v] {
-                        xc[v] = bc[v];
-                    }
+                if let Some(v) = s.rate
+                    && bc[v] != base[v]
+                {
+                    xc[v] = bc[v];
                 }
             }
         }
