@@ -56,23 +56,39 @@ fn read(path: &PathBuf) -> (Vec<String>, Vec<Vec<f64>>) {
     (head, rows)
 }
 
+/// Options that run a dynamic process with `method` (its own when `None`).
+fn with(method: Option<multipole_model::process::Method>) -> DynamicOptions {
+    DynamicOptions {
+        method,
+        ..DynamicOptions::default()
+    }
+}
+
 #[test]
-fn a_volume_discharges_exponentially() {
+fn a_volume_discharges_exponentially_with_rk4_and_with_bdf() {
     let (model, plan) = load("discharge.spec", "Discharge", PlanProcess::Dynamic);
-    let path = out("discharge.csv");
-    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
-    let (head, rows) = read(&path);
-    assert_eq!(head, ["time [s]", "vol.p [Pa]"]);
     let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
-    assert_eq!(rows.len(), 51);
-    for r in &rows {
-        let exact = 1e7 * (-r[0] / tau).exp();
-        assert!(
-            (r[1] - exact).abs() <= 1e-6 * exact,
-            "t = {}: {} vs {exact}",
-            r[0],
-            r[1]
-        );
+    for (name, method) in [
+        ("discharge.csv", None),
+        (
+            "discharge-bdf.csv",
+            Some(multipole_model::process::Method::Bdf),
+        ),
+    ] {
+        let path = out(name);
+        run_dynamic(&model, &plan, &path, &with(method)).unwrap();
+        let (head, rows) = read(&path);
+        assert_eq!(head, ["time [s]", "vol.p [Pa]"]);
+        assert_eq!(rows.len(), 51);
+        for r in &rows {
+            let exact = 1e7 * (-r[0] / tau).exp();
+            assert!(
+                (r[1] - exact).abs() <= 1e-6 * exact,
+                "{method:?} t = {}: {} vs {exact}",
+                r[0],
+                r[1]
+            );
+        }
     }
 }
 
@@ -213,29 +229,6 @@ fn a_poppet_on_its_seat_stays_there_until_the_pressure_lifts_it() {
     assert_eq!((last[1], last[2]), (5e-3, 0.0));
 }
 
-#[test]
-fn bdf_follows_the_exact_exponential_too() {
-    let (model, plan) = load("discharge.spec", "Discharge", PlanProcess::Dynamic);
-    let path = out("discharge-bdf.csv");
-    let opts = DynamicOptions {
-        method: Some(multipole_model::process::Method::Bdf),
-        ..DynamicOptions::default()
-    };
-    run_dynamic(&model, &plan, &path, &opts).unwrap();
-    let (_, rows) = read(&path);
-    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
-    assert_eq!(rows.len(), 51);
-    for r in &rows {
-        let exact = 1e7 * (-r[0] / tau).exp();
-        assert!(
-            (r[1] - exact).abs() <= 1e-6 * exact,
-            "t = {}: {} vs {exact}",
-            r[0],
-            r[1]
-        );
-    }
-}
-
 /// Runs a generated scheme's dynamic process; returns its rows.
 fn run_text(text: &str, name: &str) -> Vec<Vec<f64>> {
     let mut c = multipole_tests::check_text(text);
@@ -279,11 +272,7 @@ fn a_switch_with_hysteresis_runs_with_rk4_and_with_bdf_alike() {
         ),
     ] {
         let path = out(name);
-        let opts = DynamicOptions {
-            method,
-            ..DynamicOptions::default()
-        };
-        run_dynamic(&model, &plan, &path, &opts).unwrap();
+        run_dynamic(&model, &plan, &path, &with(method)).unwrap();
         runs.push(read(&path).1);
     }
     // Openings: the valve turns on when p passes 2e5 and off below 1.5e5.
@@ -346,11 +335,13 @@ fn the_jacobian_pattern_of_a_chain_is_tridiagonal() {
 fn the_poppet_keeps_to_its_stops_with_bdf_too() {
     let (model, plan) = load("poppet.spec", "Lift", PlanProcess::Dynamic);
     let path = out("poppet-bdf.csv");
-    let opts = DynamicOptions {
-        method: Some(multipole_model::process::Method::Bdf),
-        ..DynamicOptions::default()
-    };
-    run_dynamic(&model, &plan, &path, &opts).unwrap();
+    run_dynamic(
+        &model,
+        &plan,
+        &path,
+        &with(Some(multipole_model::process::Method::Bdf)),
+    )
+    .unwrap();
     let (_, rows) = read(&path);
     for r in &rows {
         assert!((0.0..=5e-3).contains(&r[1]), "t = {}: y = {}", r[0], r[1]);

@@ -80,7 +80,6 @@ struct Transient<'p> {
     states: Vec<u32>,
     inputs: Vec<(u32, Signal)>,
     failure: Option<RunError>,
-    t: f64,
 }
 
 impl OdeSystem for Transient<'_> {
@@ -108,7 +107,6 @@ impl OdeSystem for Transient<'_> {
         if self.failure.is_none() {
             self.failure = first_not_finite(self.plan, self.m.prog, &self.m.slots, &At::Time(t));
         }
-        self.t = t;
     }
 }
 
@@ -159,7 +157,6 @@ pub fn run_dynamic(
         states: states.clone(),
         inputs,
         failure: None,
-        t: 0.0,
     };
     let mut y: Vec<f64> = states.iter().map(|s| values[*s as usize]).collect();
     match process.init {
@@ -180,8 +177,7 @@ pub fn run_dynamic(
     multipole_solve::apply_stops(&stops, &mut y);
     let modes = modes(model, &prog);
 
-    let swept: Vec<VarId> = Vec::new();
-    let recs = columns(&process.records, &process.plots, &swept);
+    let recs = columns(&process.records, &process.plots, &[]);
     let keep = !process.plots.is_empty();
     let mut data: Vec<Vec<f64>> = Vec::new();
     let mut head = vec!["time [s]".to_string()];

@@ -159,16 +159,8 @@ impl<'p> Machine<'p> {
             failed: None,
         };
         let result = solve_loop(&mut eval, &mut state.guess, &settings, &mut state.work);
+        // `solve_loop` leaves the system evaluated at its last guess: the slots hold the solution.
         let failed = eval.failed.take();
-        // Leave the slots at the solution (or the last guess).
-        let guess = state.guess.clone();
-        let mut r = vec![0.0; guess.len()];
-        BlockEval {
-            m: self,
-            b,
-            failed: None,
-        }
-        .residuals(&guess, &mut r);
         state.solves += 1;
         state.iterations += u64::from(state.work.iterations);
         state.most = state.most.max(state.work.iterations);

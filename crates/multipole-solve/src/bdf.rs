@@ -58,54 +58,53 @@ struct Cell<'s, S> {
     fy: Vec<f64>,
     xp: Vec<f64>,
     h: Vec<f64>,
+    /// A state put back into its stops, for one evaluation; the base point's, for a Jacobian.
+    xc: Vec<f64>,
+    xc_base: Vec<f64>,
     evaluations: u64,
 }
 
 impl<S: OdeSystem> Cell<'_, S> {
     /// The system at `x` with every stopped state put back into its stop, and the rates that
-    /// push into a stop cut; `frozen` (from the base point of a Jacobian) holds those stops and
-    /// cuts as they were there, so that a difference never straddles a stop.
+    /// push into a stop cut.
     fn eval(&mut self, stops: &[Stop], t: f64, x: &[f64], y: &mut [f64]) {
         if stops.is_empty() {
             self.sys.rhs(t, x, y);
         } else {
-            let mut xc = x.to_vec();
-            apply_stops(stops, &mut xc);
-            self.sys.rhs(t, &xc, y);
-            cut_rates(stops, &xc, y);
+            self.xc.copy_from_slice(x);
+            apply_stops(stops, &mut self.xc);
+            self.sys.rhs(t, &self.xc, y);
+            cut_rates(stops, &self.xc, y);
         }
         self.evaluations += 1;
     }
 
-    /// The perturbed evaluation of a Jacobian column: the stops active at the base point `base`
-    /// stay active (their states at the base's values, their cut rates cut).
-    fn eval_frozen(&mut self, stops: &[Stop], t: f64, base: &[f64], x: &[f64], y: &mut [f64]) {
+    /// The perturbed evaluation of a Jacobian column at `x`: the stops active at the base point
+    /// (`self.x`, put back into its stops as `self.xc_base`) stay active, with their states at
+    /// the base's values and the same rates cut, so that a difference never straddles a stop.
+    fn eval_frozen(&mut self, stops: &[Stop], t: f64, x: &[f64], y: &mut [f64]) {
         if stops.is_empty() {
             self.sys.rhs(t, x, y);
             self.evaluations += 1;
             return;
         }
-        let mut bc = base.to_vec();
-        apply_stops(stops, &mut bc);
-        let mut xc = x.to_vec();
+        self.xc.copy_from_slice(x);
         for s in stops {
-            if bc[s.state] != base[s.state] || base[s.state] <= s.lo || base[s.state] >= s.hi {
-                xc[s.state] = bc[s.state];
+            let (base, held) = (self.x[s.state], self.xc_base[s.state]);
+            if held != base || base <= s.lo || base >= s.hi {
+                self.xc[s.state] = held;
                 if let Some(v) = s.rate
-                    && bc[v] != base[v]
+                    && self.xc_base[v] != self.x[v]
                 {
-                    xc[v] = bc[v];
+                    self.xc[v] = self.xc_base[v];
                 }
             }
         }
-        self.sys.rhs(t, &xc, y);
-        // The same cuts as at the base.
-        let mut cut = self.fx.clone();
-        let before = cut.clone();
-        cut_rates(stops, &bc, &mut cut);
-        for i in 0..y.len() {
-            if cut[i] != before[i] {
-                y[i] = cut[i];
+        self.sys.rhs(t, &self.xc, y);
+        // The rates cut at the base are cut here too.
+        for ((yi, cut), raw) in y.iter_mut().zip(&self.fx_cut).zip(&self.fx) {
+            if cut != raw {
+                *yi = *cut;
             }
         }
         self.evaluations += 1;
@@ -139,14 +138,12 @@ impl<S: OdeSystem> Cell<'_, S> {
             self.x.copy_from_slice(x);
             self.t = t;
             // The base without the cuts (`eval_frozen` applies them as they fall here).
-            let mut fx = std::mem::take(&mut self.fx);
-            let mut xc = x.to_vec();
-            apply_stops(stops, &mut xc);
-            self.sys.rhs(t, &xc, &mut fx);
+            self.xc_base.copy_from_slice(x);
+            apply_stops(stops, &mut self.xc_base);
+            self.sys.rhs(t, &self.xc_base, &mut self.fx);
             self.evaluations += 1;
-            self.fx = fx;
             self.fx_cut.clone_from(&self.fx);
-            cut_rates(stops, &xc, &mut self.fx_cut);
+            cut_rates(stops, &self.xc_base, &mut self.fx_cut);
         }
         let unit = v.iter().all(|a| *a == 0.0 || *a == 1.0);
         let (mut xp, mut h, mut fy) = (
@@ -160,7 +157,7 @@ impl<S: OdeSystem> Cell<'_, S> {
                     h[j] = 1.5e-8 * x[j].abs().max(1e-6);
                     xp[j] = x[j] + h[j] * v[j];
                 }
-                self.eval_frozen(stops, t, x, &xp, &mut fy);
+                self.eval_frozen(stops, t, &xp, &mut fy);
                 for (i, row) in p.iter().enumerate() {
                     // The one column of the group in this row (the grouping shares no row).
                     y[i] = match row.iter().find(|&&j| v[j] != 0.0) {
@@ -182,7 +179,7 @@ impl<S: OdeSystem> Cell<'_, S> {
                     for j in 0..x.len() {
                         xp[j] = x[j] + eps * v[j];
                     }
-                    self.eval_frozen(stops, t, x, &xp, &mut fy);
+                    self.eval_frozen(stops, t, &xp, &mut fy);
                     for i in 0..y.len() {
                         y[i] = (fy[i] - self.fx_cut[i]) / eps;
                     }
@@ -220,6 +217,8 @@ pub fn bdf<S: OdeSystem>(
         fy: vec![0.0; n],
         xp: vec![0.0; n],
         h: vec![0.0; n],
+        xc: vec![0.0; n],
+        xc_base: vec![0.0; n],
         evaluations: 0,
     });
     let rhs = |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {

@@ -93,7 +93,8 @@ fn norm(r: &[f64]) -> f64 {
 }
 
 /// Solves the loop from the guesses in `x` (warm start); leaves the solution in `x` and the
-/// system evaluated at it.
+/// system evaluated at it (its last call of `residuals` is at `x`), so the caller need not
+/// evaluate it again. On failure, `x` holds the last guess.
 pub fn solve_loop(
     sys: &mut impl LoopSystem,
     x: &mut [f64],
@@ -107,6 +108,7 @@ pub fn solve_loop(
     sys.residuals(x, &mut w.r);
     let mut iter = 0;
     loop {
+        w.iterations = iter;
         if w.r.iter().any(|v| !v.is_finite()) {
             return Err(LoopError::NotFinite {
                 iterations: iter,
@@ -115,7 +117,6 @@ pub fn solve_loop(
             });
         }
         if converged(x, &w.r, s) {
-            w.iterations = iter;
             return Ok(());
         }
         if iter >= s.max_iter {
