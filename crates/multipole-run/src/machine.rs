@@ -30,6 +30,8 @@ pub struct Machine<'p> {
     pub prog: &'p Program,
     pub slots: Vec<f64>,
     blocks: Vec<BlockState>,
+    /// Whether the setup steps have run since the fixed inputs last changed.
+    ready: bool,
 }
 
 impl<'p> Machine<'p> {
@@ -52,17 +54,28 @@ impl<'p> Machine<'p> {
             prog,
             slots,
             blocks,
+            ready: false,
         }
     }
 
-    /// Runs the plan's steps.
+    /// Says that a parameter or sweep value was changed: the setup steps run again before
+    /// the next evaluation.
+    pub fn invalidate(&mut self) {
+        self.ready = false;
+    }
+
+    /// Runs the plan's steps (the setup steps first, if they have not run yet).
     pub fn run_main(&mut self) -> Result<(), BlockFailure> {
+        if !self.ready {
+            self.run(self.prog.setup.clone())?;
+            self.ready = true;
+        }
         self.run(self.prog.main.clone())
     }
 
     /// Runs the steps and computes the derivatives.
     pub fn run_with_derivatives(&mut self) -> Result<(), BlockFailure> {
-        self.run(self.prog.main.clone())?;
+        self.run_main()?;
         self.run(self.prog.derivs.clone())
     }
 

@@ -9,7 +9,7 @@ use std::ops::Range;
 
 use multipole_model::builtins::Builtin;
 use multipole_model::{Expr, FlatModel, RelKind, Stmt, VarId};
-use multipole_plan::{Plan, ResidualForm, Step};
+use multipole_plan::{KnownKind, Plan, ResidualForm, Step};
 use multipole_solve::{LoopMethod, LoopSettings};
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
@@ -108,6 +108,10 @@ pub struct BlockProg {
 pub struct Program {
     pub n_slots: usize,
     pub ops: Vec<Op>,
+    /// The steps that read only parameters, sweeps and constants: run once per sweep point
+    /// (or once per transient), not at every evaluation.
+    pub setup: Range<usize>,
+    /// The steps that read states, sources or modes (or what those compute).
     pub main: Range<usize>,
     pub blocks: Vec<BlockProg>,
     pub tables: Vec<(Vec<f64>, Vec<f64>)>,
@@ -164,8 +168,40 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         breaks: Vec::new(),
         computed: Vec::new(),
     };
+    // Steps whose inputs stay fixed for a whole run go to `setup`: a variable varies when it
+    // is a state, a source or a mode, or a step that reads one computes it.
+    let mut varying = vec![false; n as usize];
+    for k in &plan.known {
+        if matches!(
+            k.kind,
+            KnownKind::State | KnownKind::Source | KnownKind::Mode
+        ) {
+            varying[rep[k.var.index()] as usize] = true;
+        }
+    }
+    let mut setup_ops = Vec::new();
     let mut main_ops = Vec::new();
-    c.steps(&plan.steps, &mut main_ops);
+    for s in &plan.steps {
+        let fixed = match s {
+            Step::Assign(a) => {
+                let mut ok = true;
+                a.expr
+                    .visit_vars(&mut |v| ok &= !varying[rep[v.index()] as usize]);
+                ok
+            }
+            Step::Call(call) => call
+                .inputs
+                .iter()
+                .all(|v| !varying[rep[v.index()] as usize]),
+            Step::Block(_) => false,
+        };
+        if fixed {
+            c.steps(std::slice::from_ref(s), &mut setup_ops);
+        } else {
+            written(s, &mut |v| varying[rep[v.index()] as usize] = true);
+            c.steps(std::slice::from_ref(s), &mut main_ops);
+        }
+    }
     let mut deriv_ops = Vec::new();
     let mut derivatives = Vec::new();
     for d in &plan.derivatives {
@@ -174,6 +210,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         c.expr_into(&d.expr, slot, &mut deriv_ops);
         derivatives.push((d.state.0, slot));
     }
+    let setup = c.append(setup_ops);
     let main = c.append(main_ops);
     let derivs = c.append(deriv_ops);
     // Temporaries go above every other slot.
@@ -223,6 +260,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
     Program {
         n_slots: (base + c.temp_max) as usize,
         ops: c.ops,
+        setup,
         main,
         blocks: c.blocks,
         tables: c.tables,
@@ -232,6 +270,18 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         rep,
         computed: c.computed,
         temp_base: base,
+    }
+}
+
+/// Every variable a step (with its nested steps) computes.
+fn written(step: &Step, f: &mut impl FnMut(VarId)) {
+    match step {
+        Step::Assign(a) => f(a.var),
+        Step::Call(c) => c.outputs.iter().copied().for_each(f),
+        Step::Block(b) => {
+            b.tears.iter().for_each(|t| f(t.var));
+            b.steps.iter().for_each(|s| written(s, f));
+        }
     }
 }
 
@@ -267,6 +317,7 @@ impl Program {
         for (i, (s, _)) in self.derivatives.iter().enumerate() {
             deps[*s as usize][i / 64] |= 1 << (i % 64);
         }
+        self.flow(self.setup.clone(), &mut deps);
         self.flow(self.main.clone(), &mut deps);
         self.flow(self.derivs.clone(), &mut deps);
         self.derivatives

@@ -61,6 +61,7 @@ pub fn run_static_with(
             k /= s.values.len();
             m.slots[s.var.index()] = s.values[index[i]];
         }
+        m.invalidate();
         let at = || At::Point {
             index: point + 1,
             of: total.max(1),
