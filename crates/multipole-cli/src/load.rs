@@ -77,13 +77,29 @@ impl Sources {
     }
 }
 
+/// Whether a folder holds a `.spec` file within `depth` levels (links not followed).
+fn holds_specs(dir: &Path, depth: u32) -> bool {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    entries.flatten().any(|e| {
+        let p = e.path();
+        match e.file_type() {
+            Ok(t) if t.is_dir() => depth > 1 && holds_specs(&p, depth - 1),
+            Ok(t) if t.is_file() => p.extension().is_some_and(|x| x == "spec"),
+            _ => false,
+        }
+    })
+}
+
 fn collect_specs(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for e in entries.flatten() {
         let p = e.path();
-        if p.is_dir() {
+        // Symbolic links to folders are not followed: no cycles, no wandering off.
+        if e.file_type().is_ok_and(|t| t.is_dir()) {
             collect_specs(&p, out);
         } else if p.extension().is_some_and(|x| x == "spec") {
             out.push(p);
@@ -92,8 +108,8 @@ fn collect_specs(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 /// The library folders: those given with `--lib`, those in `MULTIPOLE_LIB` (separated like
-/// `PATH`), and, unless turned off, the first `lib` or `specs/lib` folder found in the folders
-/// above the first given file.
+/// `PATH`), and, unless turned off, the first `lib` or `specs/lib` folder holding `.spec` files
+/// found in the folders above the first given file (so the system's `/lib` is never taken).
 pub fn library_roots(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) -> Vec<PathBuf> {
     let mut roots: Vec<PathBuf> = explicit.to_vec();
     if let Some(paths) = std::env::var_os("MULTIPOLE_LIB") {
@@ -102,7 +118,10 @@ pub fn library_roots(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) 
     if !no_default && let Some(first) = files.first().and_then(|f| f.canonicalize().ok()) {
         for dir in first.ancestors().skip(1) {
             let candidates = [dir.join("lib"), dir.join("specs").join("lib")];
-            if let Some(found) = candidates.into_iter().find(|c| c.is_dir()) {
+            if let Some(found) = candidates
+                .into_iter()
+                .find(|c| c.is_dir() && holds_specs(c, 3))
+            {
                 roots.push(found);
                 break;
             }

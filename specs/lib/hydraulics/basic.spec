@@ -50,3 +50,10 @@ class Volume {
     state p: Pa = 0;
     der p = (Qin - Qout) / (V * beta);
 }
+
+/// A volume meter: its state `V` integrates the flow `Q` through it (pole `Q`, read only).
+class VolumeMeter {
+    pole Q: m3/s;
+    state V: m3 = 0;
+    der V = Q;
+}
