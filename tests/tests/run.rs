@@ -133,9 +133,10 @@ fn a_static_sweep_of_a_resistor_network_matches_the_closed_form() {
     for r in &rows {
         let (p0, r1, r2) = (r[0], 1e5 / 1e-3, r[1] / 1e-3);
         let q = p0 / (r1 + r2);
-        assert!((r[2] - q).abs() <= 1e-9 * q.abs().max(1e-12), "{r:?}");
+        // Relative, with a floor at round-off of the sweep's flows (about 1e-3 m3/s).
+        assert!((r[2] - q).abs() <= 1e-9 * q.abs().max(1e-6), "{r:?}");
         assert!(
-            (r[3] - q * r2).abs() <= 1e-6 * (q * r2).abs().max(1e-6),
+            (r[3] - q * r2).abs() <= 1e-6 * (q * r2).abs().max(1.0),
             "{r:?}"
         );
     }

@@ -126,6 +126,35 @@ enum Format {
     Ron,
 }
 
+/// Writes to standard output; a closed pipe (`multipole plan ... | head`) ends the program
+/// quietly instead of failing.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        emit(&format!($($arg)*))
+    };
+}
+
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        emit(&format!("{}\n", format!($($arg)*)))
+    };
+}
+
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write the output: {e}");
+        std::process::exit(1);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // The compiler walks trees recursively; give it a stack that no bounded input can exhaust.
@@ -242,7 +271,7 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
     if errors {
         return ExitCode::from(1);
     }
-    println!(
+    outln!(
         "ok: {} file(s), {} class(es) in view, {schemes} scheme(s) flattened",
         sources.given().count(),
         library.classes().len()
@@ -256,7 +285,7 @@ fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> 
         Err(code) => return code,
     };
     match format {
-        Format::Text => print!("{}", flat_text(&model)),
+        Format::Text => out!("{}", flat_text(&model)),
         Format::Ron => return print_ron(&model),
     }
     ExitCode::SUCCESS
@@ -330,17 +359,17 @@ fn run_scheme(
         bar.finish();
         match result {
             Ok(summary) => {
-                println!(
+                outln!(
                     "{}: {} rows in {:.3} s",
                     name.display(),
                     summary.rows,
                     started.elapsed().as_secs_f64()
                 );
                 for p in &summary.plots {
-                    println!("    plot {}", p.display());
+                    outln!("    plot {}", p.display());
                 }
                 for (id, mean, most, solves) in summary.iterations {
-                    println!(
+                    outln!(
                         "    block {id}: {solves} solves, {mean:.2} iterations on average, {most} at most"
                     );
                 }
@@ -417,7 +446,7 @@ fn plan(
         return internal_error(&problems.join("\n"));
     }
     match format {
-        Format::Text => print!("{}", plan.text(&model)),
+        Format::Text => out!("{}", plan.text(&model)),
         Format::Ron => return print_ron(&plan),
     }
     ExitCode::SUCCESS
@@ -495,7 +524,7 @@ fn load_model(
 fn print_ron(value: &impl serde::Serialize) -> ExitCode {
     match ron::ser::to_string_pretty(value, ron::ser::PrettyConfig::default()) {
         Ok(text) => {
-            println!("{text}");
+            outln!("{text}");
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -104,7 +104,9 @@ impl OdeSystem for Transient<'_> {
         for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
             *d = self.m.slots[*slot as usize];
         }
-        if self.failure.is_none() {
+        // The computed variables are scanned (for the first one not finite, to name it) only
+        // when a derivative is not finite; record rows scan them all.
+        if self.failure.is_none() && dy.iter().any(|d| !d.is_finite()) {
             self.failure = first_not_finite(self.plan, self.m.prog, &self.m.slots, &At::Time(t));
         }
     }

@@ -110,6 +110,15 @@ impl<'p> Machine<'p> {
             let s = &mut self.slots;
             match op {
                 Op::Copy { dst, a } => s[dst as usize] = s[a as usize],
+                Op::Add { dst, a, b } => s[dst as usize] = s[a as usize] + s[b as usize],
+                Op::Sub { dst, a, b } => s[dst as usize] = s[a as usize] - s[b as usize],
+                Op::Mul { dst, a, b } => s[dst as usize] = s[a as usize] * s[b as usize],
+                Op::Div { dst, a, b } => s[dst as usize] = s[a as usize] / s[b as usize],
+                Op::Max { dst, a, b } => s[dst as usize] = s[a as usize].max(s[b as usize]),
+                Op::Min { dst, a, b } => s[dst as usize] = s[a as usize].min(s[b as usize]),
+                Op::PowI { dst, a, n } => s[dst as usize] = powi(s[a as usize], n),
+                Op::Sqrt { dst, a } => s[dst as usize] = s[a as usize].sqrt(),
+                Op::Abs { dst, a } => s[dst as usize] = s[a as usize].abs(),
                 Op::Un { op, dst, a } => {
                     let x = s[a as usize];
                     s[dst as usize] = match op {
@@ -188,6 +197,23 @@ impl<'p> Machine<'p> {
         }
         self.blocks[b] = state;
         out
+    }
+}
+
+/// `x^n` for an integer `n`: the small powers by multiplication (`powi` is a library call).
+pub fn powi(x: f64, n: i32) -> f64 {
+    match n {
+        0 => 1.0,
+        1 => x,
+        2 => x * x,
+        3 => x * x * x,
+        4 => {
+            let y = x * x;
+            y * y
+        }
+        -1 => 1.0 / x,
+        -2 => 1.0 / (x * x),
+        _ => x.powi(n),
     }
 }
 

@@ -20,6 +20,51 @@ pub enum Op {
         dst: u32,
         a: u32,
     },
+    // The commonest operations have their own codes (one dispatch instead of two).
+    Add {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Sub {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Mul {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Div {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Max {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Min {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    /// `a` to a constant integer power (by multiplications).
+    PowI {
+        dst: u32,
+        a: u32,
+        n: i32,
+    },
+    Sqrt {
+        dst: u32,
+        a: u32,
+    },
+    Abs {
+        dst: u32,
+        a: u32,
+    },
     Un {
         op: UnaryOp,
         dst: u32,
@@ -145,6 +190,12 @@ struct Compiler<'a> {
     /// Break targets of the enclosing `repeat`s (indices of jumps to patch).
     breaks: Vec<Vec<usize>>,
     computed: Vec<u32>,
+    /// Which variables vary during a run (by slot); the rest are fixed once set up.
+    varying: Vec<bool>,
+    /// Whether fixed subexpressions are moved to `hoisted` (while compiling the varying part).
+    hoist: bool,
+    /// Operations computing fixed subexpressions of varying steps: run with the setup.
+    hoisted: Vec<Op>,
 }
 
 const TEMP: u32 = 1 << 31;
@@ -167,6 +218,9 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         temp_max: 0,
         breaks: Vec::new(),
         computed: Vec::new(),
+        varying: Vec::new(),
+        hoist: false,
+        hoisted: Vec::new(),
     };
     // Steps whose inputs stay fixed for a whole run go to `setup`: a variable varies when it
     // is a state, a source or a mode, or a step that reads one computes it.
@@ -196,12 +250,17 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
             Step::Block(_) => false,
         };
         if fixed {
+            c.hoist = false;
             c.steps(std::slice::from_ref(s), &mut setup_ops);
         } else {
             written(s, &mut |v| varying[rep[v.index()] as usize] = true);
+            c.varying.clone_from(&varying);
+            c.hoist = true;
             c.steps(std::slice::from_ref(s), &mut main_ops);
         }
     }
+    c.varying = varying;
+    c.hoist = true;
     let mut deriv_ops = Vec::new();
     let mut derivatives = Vec::new();
     for d in &plan.derivatives {
@@ -210,6 +269,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         c.expr_into(&d.expr, slot, &mut deriv_ops);
         derivatives.push((d.state.0, slot));
     }
+    setup_ops.append(&mut c.hoisted);
     let setup = c.append(setup_ops);
     let main = c.append(main_ops);
     let derivs = c.append(deriv_ops);
@@ -222,11 +282,23 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
     };
     for op in &mut c.ops {
         match op {
-            Op::Copy { dst, a } | Op::Un { dst, a, .. } | Op::Call1 { dst, a, .. } => {
+            Op::Copy { dst, a }
+            | Op::Un { dst, a, .. }
+            | Op::Call1 { dst, a, .. }
+            | Op::PowI { dst, a, .. }
+            | Op::Sqrt { dst, a }
+            | Op::Abs { dst, a } => {
                 shift(dst);
                 shift(a);
             }
-            Op::Bin { dst, a, b, .. } | Op::Call2 { dst, a, b, .. } => {
+            Op::Bin { dst, a, b, .. }
+            | Op::Call2 { dst, a, b, .. }
+            | Op::Add { dst, a, b }
+            | Op::Sub { dst, a, b }
+            | Op::Mul { dst, a, b }
+            | Op::Div { dst, a, b }
+            | Op::Max { dst, a, b }
+            | Op::Min { dst, a, b } => {
                 shift(dst);
                 shift(a);
                 shift(b);
@@ -289,10 +361,20 @@ impl Op {
     /// The slots it reads and the slot it writes.
     fn slots(&self) -> (Vec<u32>, Option<u32>) {
         match *self {
-            Op::Copy { dst, a } | Op::Un { dst, a, .. } | Op::Call1 { dst, a, .. } => {
-                (vec![a], Some(dst))
-            }
-            Op::Bin { dst, a, b, .. } | Op::Call2 { dst, a, b, .. } => (vec![a, b], Some(dst)),
+            Op::Copy { dst, a }
+            | Op::Un { dst, a, .. }
+            | Op::Call1 { dst, a, .. }
+            | Op::PowI { dst, a, .. }
+            | Op::Sqrt { dst, a }
+            | Op::Abs { dst, a } => (vec![a], Some(dst)),
+            Op::Bin { dst, a, b, .. }
+            | Op::Call2 { dst, a, b, .. }
+            | Op::Add { dst, a, b }
+            | Op::Sub { dst, a, b }
+            | Op::Mul { dst, a, b }
+            | Op::Div { dst, a, b }
+            | Op::Max { dst, a, b }
+            | Op::Min { dst, a, b } => (vec![a, b], Some(dst)),
             Op::Call3 { dst, a, b, c, .. } | Op::Select { dst, c, a, b } => {
                 (vec![a, b, c], Some(dst))
             }
@@ -599,7 +681,44 @@ impl Compiler<'_> {
         self.expr_to(e, None, out)
     }
 
+    /// Whether `e` is worth computing once at setup: an operation reading only fixed variables.
+    fn fixed(&self, e: &Expr) -> bool {
+        fn reads_fixed(e: &Expr, varying: &[bool]) -> bool {
+            match e {
+                Expr::Num(_) | Expr::List(_) => true,
+                Expr::Var(v) => !varying.get(v.index()).copied().unwrap_or(true),
+                Expr::Local(_) => false,
+                Expr::Unary(_, a) => reads_fixed(a, varying),
+                Expr::Binary(_, a, b) => reads_fixed(a, varying) && reads_fixed(b, varying),
+                Expr::Call(_, args) => args.iter().all(|a| reads_fixed(a, varying)),
+                Expr::If(c, a, b) => [c, a, b].iter().all(|x| reads_fixed(x, varying)),
+            }
+        }
+        !matches!(
+            e,
+            Expr::Num(_) | Expr::Var(_) | Expr::Local(_) | Expr::List(_)
+        ) && reads_fixed(e, &self.varying)
+    }
+
+    /// Whether `e` is fixed during a run: a constant or an expression of fixed variables.
+    fn fixed_value(&self, e: &Expr) -> bool {
+        match e {
+            Expr::Var(v) => !self.varying.get(v.index()).copied().unwrap_or(true),
+            other => self.fixed(other),
+        }
+    }
+
     fn expr_to(&mut self, e: &Expr, dst: Option<u32>, out: &mut Vec<Op>) -> u32 {
+        if self.hoist && self.fixed(e) {
+            let slot = self.next;
+            self.next += 1;
+            let mut ops = std::mem::take(&mut self.hoisted);
+            self.hoist = false;
+            self.expr_into(e, slot, &mut ops);
+            self.hoist = true;
+            self.hoisted = ops;
+            return slot;
+        }
         let dst_or_temp = |c: &mut Self| dst.unwrap_or_else(|| c.temp());
         match e {
             Expr::Num(v) => self.constant(*v),
@@ -613,15 +732,50 @@ impl Compiler<'_> {
                 out.push(Op::Un { op: *op, dst: d, a });
                 d
             }
+            Expr::Binary(BinaryOp::Pow, a, b) if matches!(**b, Expr::Num(n) if n.fract() == 0.0 && n.abs() <= 16.0) =>
+            {
+                let Expr::Num(n) = **b else { unreachable!() };
+                let a = self.expr(a, out);
+                let d = dst_or_temp(self);
+                out.push(Op::PowI {
+                    dst: d,
+                    a,
+                    n: n as i32,
+                });
+                d
+            }
+            // Dividing by a power of two is multiplying by its inverse, exactly; dividing by
+            // a fixed value is multiplying by its inverse computed at setup.
+            Expr::Binary(BinaryOp::Div, a, b)
+                if matches!(**b, Expr::Num(n) if n != 0.0 && (1.0 / n) * n == 1.0
+                    && (1.0 / n).abs().log2().fract() == 0.0)
+                    || (self.hoist && self.fixed_value(b)) =>
+            {
+                let inverse = Expr::Binary(BinaryOp::Div, Box::new(Expr::Num(1.0)), b.clone());
+                let b = match **b {
+                    Expr::Num(n) => self.constant(1.0 / n),
+                    _ => self.expr(&inverse, out),
+                };
+                let a = self.expr(a, out);
+                let d = dst_or_temp(self);
+                out.push(Op::Mul { dst: d, a, b });
+                d
+            }
             Expr::Binary(op, a, b) => {
                 let a = self.expr(a, out);
                 let b = self.expr(b, out);
                 let d = dst_or_temp(self);
-                out.push(Op::Bin {
-                    op: *op,
-                    dst: d,
-                    a,
-                    b,
+                out.push(match op {
+                    BinaryOp::Add => Op::Add { dst: d, a, b },
+                    BinaryOp::Sub => Op::Sub { dst: d, a, b },
+                    BinaryOp::Mul => Op::Mul { dst: d, a, b },
+                    BinaryOp::Div => Op::Div { dst: d, a, b },
+                    _ => Op::Bin {
+                        op: *op,
+                        dst: d,
+                        a,
+                        b,
+                    },
                 });
                 d
             }
@@ -647,19 +801,31 @@ impl Compiler<'_> {
                 }
                 let slots: Vec<u32> = args.iter().map(|a| self.expr(a, out)).collect();
                 let d = dst_or_temp(self);
-                out.push(match slots.as_slice() {
-                    [a] => Op::Call1 {
+                out.push(match (f, slots.as_slice()) {
+                    (Builtin::Sqrt, [a]) => Op::Sqrt { dst: d, a: *a },
+                    (Builtin::Abs, [a]) => Op::Abs { dst: d, a: *a },
+                    (Builtin::Max, [a, b]) => Op::Max {
+                        dst: d,
+                        a: *a,
+                        b: *b,
+                    },
+                    (Builtin::Min, [a, b]) => Op::Min {
+                        dst: d,
+                        a: *a,
+                        b: *b,
+                    },
+                    (_, [a]) => Op::Call1 {
                         f: *f,
                         dst: d,
                         a: *a,
                     },
-                    [a, b] => Op::Call2 {
+                    (_, [a, b]) => Op::Call2 {
                         f: *f,
                         dst: d,
                         a: *a,
                         b: *b,
                     },
-                    [a, b, c] => Op::Call3 {
+                    (_, [a, b, c]) => Op::Call3 {
                         f: *f,
                         dst: d,
                         a: *a,
