@@ -104,6 +104,42 @@ fn nested_loops_nest_and_match_a_bisection() {
 }
 
 #[test]
+fn with_newton_a_split_and_an_auto_tear_share_one_block_and_match_a_bisection() {
+    let (m, plan) = planned("split_and_auto_newton.spec");
+    let Step::Block(outer) = plan
+        .steps
+        .iter()
+        .find(|s| matches!(s, Step::Block(_)))
+        .unwrap()
+    else {
+        unreachable!()
+    };
+    let origins: Vec<TearOrigin> = outer.tears.iter().map(|t| t.origin).collect();
+    assert!(origins.contains(&TearOrigin::Split), "{origins:?}");
+    assert!(origins.contains(&TearOrigin::Auto), "{origins:?}");
+    assert!(
+        !outer.steps.iter().any(|s| matches!(s, Step::Block(_))),
+        "an inner block"
+    );
+    let x = run_plan(&m, &plan).unwrap();
+    // Independently: p1(Q) = R0 Q / (1 - R0 k Q / 2) and Q = sqrt((p0 - p1) / K); bisection on Q.
+    let (p0, k_o, r0, k) = (3e5, 1e13, 1e9, 1e-7);
+    let p1 = |q: f64| r0 * q / (1.0 - r0 * k * q / 2.0);
+    let f = |q: f64| p0 - k_o * q * q - p1(q);
+    let (mut lo, mut hi) = (0.0, 1.5e-4);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    assert!(
+        close(value(&m, &x, "r.Q"), lo, 1e-9),
+        "{} vs {lo}",
+        value(&m, &x, "r.Q")
+    );
+    assert!(close(value(&m, &x, "r.p1"), p1(lo), 1e-8));
+}
+
+#[test]
 fn loops_sharing_a_variable_need_one_tear() {
     let (m, plan) = planned("shared_loops.spec");
     let blocks = plan.blocks();

@@ -167,6 +167,39 @@ impl<'m> Problem<'m> {
                 }),
             PlanProcess::None => (vec![], vec![]),
         };
+        // In a steady state, a state that nothing reads (a meter: `der V = Q`) keeps its given
+        // value: its derivative set to zero would only constrain what it integrates.
+        let mut read = vec![false; n];
+        if process == PlanProcess::Static {
+            let mut mark = |v: VarId| read[rep[v.index()].index()] = true;
+            for rel in &model.relations {
+                match &rel.kind {
+                    RelKind::Equation { lhs, rhs } => {
+                        lhs.visit_vars(&mut mark);
+                        rhs.visit_vars(&mut mark);
+                    }
+                    RelKind::Directed { inputs, .. } => inputs.iter().copied().for_each(&mut mark),
+                }
+            }
+            for st in &model.states {
+                st.der.visit_vars(&mut mark);
+            }
+            for sp in &model.splits {
+                mark(sp.partner);
+            }
+            for v in &model.vars {
+                if let Some(d) = &v.definition {
+                    d.visit_vars(&mut mark);
+                }
+            }
+        }
+        let unread: Vec<bool> = (0..n)
+            .map(|i| {
+                process == PlanProcess::Static
+                    && model.vars[i].kind == VarKind::State
+                    && !read[rep[i].index()]
+            })
+            .collect();
         let mut known = vec![None; n];
         for (i, v) in model.vars.iter().enumerate() {
             let id = VarId(i as u32);
@@ -178,7 +211,9 @@ impl<'m> Problem<'m> {
                 match v.kind {
                     VarKind::Param if v.definition.is_none() => Some(KnownKind::Param),
                     VarKind::Input => Some(KnownKind::Input),
-                    VarKind::State if process != PlanProcess::Static => Some(KnownKind::State),
+                    VarKind::State if process != PlanProcess::Static || unread[i] => {
+                        Some(KnownKind::State)
+                    }
                     VarKind::Mode => Some(KnownKind::Mode),
                     _ => None,
                 }
@@ -230,7 +265,7 @@ impl<'m> Problem<'m> {
             p.push(kind, Origin::Split(s.var), model.var(s.var).span);
         }
         if process == PlanProcess::Static {
-            for s in &model.states {
+            for s in model.states.iter().filter(|s| !unread[s.var.index()]) {
                 let kind = NodeKind::Equation {
                     lhs: Expr::Num(0.0),
                     rhs: r(&s.der, &p.rep),

@@ -524,9 +524,14 @@ impl Synth<'_, '_> {
         let mut all_torn = outer.clone();
         all_torn.extend(tears.iter().map(|(k, v)| (*k, *v)));
         let mut inner = self.components(comp, &all_torn);
-        // With no declared split, tear automatically until no loop is left: each time the
-        // variable read by the most relations of its loop (the smallest id among equals).
-        while !by_splits && inner.iter().any(|c| c.len() > 1) {
+        // Tear automatically until no loop is left: each time the variable read by the most
+        // relations of its loop (the smallest id among equals). Where the declared splits
+        // leave loops, Newton takes the extra tears into the same block (one Jacobian over
+        // all of them: an inner loop solved to a tolerance would make the outer differences
+        // noisy); the relaxed fixed point nests them as inner blocks, as the authors' process
+        // managers do.
+        let flat = self.solver.method == LoopMethod::Newton;
+        while (!by_splits || flat) && inner.iter().any(|c| c.len() > 1) {
             let mut best: Option<(usize, Reverse<VarId>)> = None;
             for c in inner.iter().filter(|c| c.len() > 1) {
                 for &n in c {

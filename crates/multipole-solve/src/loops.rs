@@ -141,8 +141,9 @@ pub fn solve_loop(
 }
 
 /// One damped Newton step: the Jacobian by forward differences (step `1.5e-8` times the larger
-/// of the guess and its new value), LU, then halving the step until the residual norm falls (at
-/// most 30 halvings).
+/// of the guess and its new value, widened where a column comes out zero), LU (a
+/// Levenberg-Marquardt step where the Jacobian is singular), then halving the step until the
+/// residual norm falls (at most 30 halvings).
 fn newton_step(
     sys: &mut impl LoopSystem,
     x: &mut [f64],
@@ -154,22 +155,56 @@ fn newton_step(
     for j in 0..n {
         // The step scales with the tear, or with its new value when the guess is zero.
         let scale = x[j].abs().max((x[j] + w.r[j]).abs()).max(1e-10);
-        let h = 1.5e-8 * scale;
-        w.trial.copy_from_slice(x);
-        w.trial[j] += h;
-        let h = w.trial[j] - x[j];
-        sys.residuals(&w.trial, &mut w.rt);
-        for i in 0..n {
-            w.jac[j * n + i] = (w.rt[i] - w.r[i]) / h;
+        let mut h = 1.5e-8 * scale;
+        // A column that comes out all zero (a square law at zero flow, a flat stretch) is
+        // measured again with a wider step, up to 1e24 times wider.
+        for _ in 0..9 {
+            w.trial.copy_from_slice(x);
+            w.trial[j] += h;
+            let step = w.trial[j] - x[j];
+            sys.residuals(&w.trial, &mut w.rt);
+            let mut zero = true;
+            for i in 0..n {
+                let d = (w.rt[i] - w.r[i]) / step;
+                zero &= d == 0.0;
+                w.jac[j * n + i] = d;
+            }
+            if !zero {
+                break;
+            }
+            h *= 1e3;
         }
     }
     let jac = DMatrix::from_column_slice(n, n, &w.jac);
     let rhs = DVector::from_iterator(n, w.r.iter().map(|v| -v));
-    let Some(dx) = jac.lu().solve(&rhs) else {
-        return Err(LoopError::Singular {
-            iterations: iter,
-            x: x.to_vec(),
-        });
+    let dx = match jac.clone().lu().solve(&rhs) {
+        Some(dx) if dx.iter().all(|v| v.is_finite()) => dx,
+        // Singular: a Levenberg-Marquardt step, (J'J + mu D) dx = -J'r with D the diagonal
+        // of J'J (floored), which is defined for any J and turns towards the gradient.
+        _ => {
+            let jtj = jac.transpose() * &jac;
+            let g = jac.transpose() * &rhs;
+            let top = (0..n).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
+            if top == 0.0 || !top.is_finite() {
+                return Err(LoopError::Singular {
+                    iterations: iter,
+                    x: x.to_vec(),
+                });
+            }
+            let mut m = jtj.clone();
+            for i in 0..n {
+                m[(i, i)] += 1e-3 * jtj[(i, i)].max(1e-12 * top);
+            }
+            match m.lu().solve(&g) {
+                Some(dx) if dx.iter().all(|v| v.is_finite()) => dx,
+                _ => {
+                    return Err(LoopError::Singular {
+                        iterations: iter,
+                        x: x.to_vec(),
+                    });
+                }
+            }
+        }
     };
     let r0 = norm(&w.r);
     let mut lambda = 1.0;

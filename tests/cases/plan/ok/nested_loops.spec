@@ -1,5 +1,7 @@
 // Two nested loops: the outer one broken by a declared split, the inner one (inside the
-// resistor, where the resistance depends on the mean pressure) torn automatically.
+// resistor, where the resistance depends on the mean pressure) torn automatically. The
+// relaxed fixed point nests the inner loop inside the outer one, as the authors' process
+// managers do.
 class ResHp {
     param R0: Pa*s/m3 = 1e9;
     param k: 1/Pa = 1e-7;
@@ -49,6 +51,7 @@ scheme Nested {
     connect o.Q = r.Q;
     connect r.p2 = tank.p;
     static {
+        iterate method fixed max 1000;
         record r.Q, r.p1, r.pm;
     }
 }
