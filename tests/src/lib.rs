@@ -185,3 +185,52 @@ pub fn expectations(text: &str) -> Vec<Expected> {
     }
     out
 }
+
+/// The model and plan of `scheme` (its name or the end of it) in the file at `path`, with the
+/// library; panics on any diagnostic.
+pub fn load_scheme(path: &Path, scheme: &str, process: PlanProcess) -> (FlatModel, Plan) {
+    let mut sources = vec![(
+        path.display().to_string(),
+        std::fs::read_to_string(path).unwrap(),
+    )];
+    sources.extend(library());
+    let c = check(&sources, 1);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let model = c
+        .models
+        .into_iter()
+        .find(|m| m.name.ends_with(scheme))
+        .unwrap_or_else(|| panic!("no scheme {scheme}"));
+    let (plan, diags) = synthesize(
+        &model,
+        &PlanOptions {
+            process,
+            goal: Goal::Process,
+        },
+    );
+    assert!(diags.is_empty(), "{diags:#?}");
+    (model, plan.unwrap())
+}
+
+/// A path for an output file in this test run's temporary folder.
+pub fn out_path(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("multipole-run-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// A CSV as a header and rows of numbers.
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (head, rows)
+}

@@ -4,56 +4,25 @@
 use std::path::PathBuf;
 
 use multipole_model::FlatModel;
-use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
+use multipole_plan::{Plan, PlanProcess};
 use multipole_run::{At, DynamicOptions, RunError, run_dynamic, run_static};
-use multipole_tests::{check, library, repo_root};
+use multipole_tests::{check, library, load_scheme, out_path, read_csv, repo_root};
 
 /// The model and plan of `scheme` in a run case, with the library.
 fn load(case: &str, scheme: &str, process: PlanProcess) -> (FlatModel, Plan) {
-    let path = repo_root().join("tests/cases/run").join(case);
-    let mut sources = vec![(
-        path.display().to_string(),
-        std::fs::read_to_string(&path).unwrap(),
-    )];
-    sources.extend(library());
-    let c = check(&sources, 1);
-    assert!(c.diags.is_empty(), "{:#?}", c.diags);
-    let model = c
-        .models
-        .into_iter()
-        .find(|m| m.name.ends_with(scheme))
-        .unwrap_or_else(|| panic!("no scheme {scheme}"));
-    let (plan, diags) = synthesize(
-        &model,
-        &PlanOptions {
-            process,
-            goal: Goal::Process,
-        },
-    );
-    assert!(diags.is_empty(), "{diags:#?}");
-    (model, plan.unwrap())
+    load_scheme(
+        &repo_root().join("tests/cases/run").join(case),
+        scheme,
+        process,
+    )
 }
 
 fn out(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("multipole-run-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    out_path(name)
 }
 
-/// The CSV as a header and rows of numbers.
 fn read(path: &PathBuf) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let head = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (head, rows)
+    read_csv(path)
 }
 
 /// Options that run a dynamic process with `method` (its own when `None`).

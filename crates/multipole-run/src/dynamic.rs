@@ -227,8 +227,24 @@ pub fn run_dynamic(
             .map(|k| ((k * every) as f64 * h).min(until))
             .chain((!steps.is_multiple_of(every)).then_some(until))
             .collect();
+        let mut checkpoints: Vec<f64> = sys
+            .inputs
+            .iter()
+            .flat_map(|(_, s)| s.breakpoints())
+            .filter(|&c| c > 0.0 && c < until)
+            .collect();
+        checkpoints.sort_by(f64::total_cmp);
         let settings = multipole_solve::BdfSettings {
             h0: opts.step.or(process.step).unwrap_or(1e-6).min(until),
+            checkpoints,
+            // Never across more than one recorded row (a switch of a mode is seen at the end
+            // of a step: a long step over a straight stretch would overshoot it), nor a
+            // twentieth of a sine input's period.
+            max_step: sys
+                .inputs
+                .iter()
+                .map(|(_, s)| s.max_step())
+                .fold(every as f64 * h, f64::min),
             ..multipole_solve::BdfSettings::default()
         };
         let mut failure = None;

@@ -21,20 +21,26 @@ use diffsol::{
 use crate::ode::{OdeSystem, Stop, apply_stops, cut_rates};
 
 /// Tolerances and first step of the BDF method.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BdfSettings {
     pub rtol: f64,
     /// Absolute tolerance of every state.
     pub atol: f64,
     pub h0: f64,
+    /// Times the method lands on (the corners of the inputs), sorted.
+    pub checkpoints: Vec<f64>,
+    /// The longest step.
+    pub max_step: f64,
 }
 
 impl Default for BdfSettings {
     fn default() -> BdfSettings {
         BdfSettings {
-            rtol: 1e-8,
-            atol: 1e-10,
+            rtol: 1e-9,
+            atol: 1e-12,
             h0: 1e-6,
+            checkpoints: Vec::new(),
+            max_step: f64::INFINITY,
         }
     }
 }
@@ -190,6 +196,17 @@ impl<S: OdeSystem> Cell<'_, S> {
     }
 }
 
+/// The next time the method must land on after `t`: a checkpoint, `t + max_step`, or the end.
+fn next_stop(settings: &BdfSettings, t: f64, t_end: f64) -> f64 {
+    let after = settings
+        .checkpoints
+        .iter()
+        .copied()
+        .find(|&c| c > t * (1.0 + 1e-12) + 1e-15)
+        .unwrap_or(f64::INFINITY);
+    after.min(t + settings.max_step).min(t_end)
+}
+
 /// Integrates from `t0` with states `y0` to `t_end`, calling `output(sys, t, y)` at each of
 /// `times` (interpolated; it returns false to stop early) and `on_step(sys, t, y)` after every
 /// step (it returns true when a discrete switch changed, which restarts the method there).
@@ -256,7 +273,11 @@ pub fn bdf<S: OdeSystem>(
                     .build()
                     .map_err(|e| e.to_string())?;
                 let mut solver = problem.bdf::<$ls>().map_err(|e| e.to_string())?;
-                solver.set_stop_time(t_end).map_err(|e| e.to_string())?;
+                // No cap on the number of steps: the run ends at `t_end`.
+                solver.config_mut().maximum_number_timesteps = usize::MAX;
+                solver
+                    .set_stop_time(next_stop(settings, seg_t0, t_end))
+                    .map_err(|e| e.to_string())?;
                 let mut switched = false;
                 loop {
                     let reason = solver
@@ -276,8 +297,13 @@ pub fn bdf<S: OdeSystem>(
                         }
                         next += 1;
                     }
-                    if matches!(reason, OdeSolverStopReason::TstopReached) || t >= t_end {
+                    if t >= t_end {
                         break;
+                    }
+                    if matches!(reason, OdeSolverStopReason::TstopReached) {
+                        solver
+                            .set_stop_time(next_stop(settings, t, t_end))
+                            .map_err(|e| e.to_string())?;
                     }
                     let mut y = solver.state().y.clone_as_vec();
                     apply_stops(stops, &mut y);

@@ -47,6 +47,34 @@ fn ramp(x: f64, span: f64) -> f64 {
 }
 
 impl Signal {
+    /// The times where the signal has a corner (its slope jumps): an adaptive method should
+    /// land on them rather than step across.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        match self {
+            Signal::Const { .. } | Signal::Sine { .. } => vec![],
+            Signal::Step { at, rise, .. } => vec![*at, at + rise],
+            Signal::Ramp { at, .. } => vec![*at],
+            Signal::Pulse {
+                at,
+                rise,
+                hold,
+                fall,
+                ..
+            } => vec![*at, at + rise, at + rise + hold, at + rise + hold + fall],
+            Signal::Table { t, .. } => t.clone(),
+        }
+    }
+
+    /// The longest step that still follows the signal (a twentieth of a sine's period): an
+    /// adaptive method that starts from a steady state sees no error and could otherwise step
+    /// over whole periods.
+    pub fn max_step(&self) -> f64 {
+        match self {
+            Signal::Sine { freq, .. } if *freq > 0.0 => 1.0 / (20.0 * freq),
+            _ => f64::INFINITY,
+        }
+    }
+
     pub fn value(&self, t: f64) -> f64 {
         match self {
             Signal::Const { value } => *value,
