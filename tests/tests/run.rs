@@ -21,7 +21,7 @@ fn out(name: &str) -> PathBuf {
     out_path(name)
 }
 
-fn read(path: &PathBuf) -> (Vec<String>, Vec<Vec<f64>>) {
+fn read(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     read_csv(path)
 }
 
