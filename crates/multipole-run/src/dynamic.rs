@@ -119,6 +119,11 @@ impl LoopSystem for Equilibrium<'_, '_> {
     fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
         self.0.rhs(0.0, x, r);
     }
+
+    /// The residuals are derivatives, not the states' units.
+    fn is_update(&self, _i: usize) -> bool {
+        false
+    }
 }
 
 /// Runs the dynamic process of `model` with its plan, writing `csv`: time, then the recorded

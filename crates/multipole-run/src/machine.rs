@@ -268,4 +268,8 @@ impl LoopSystem for BlockEval<'_, '_> {
             };
         }
     }
+
+    fn is_update(&self, i: usize) -> bool {
+        self.m.prog.blocks[self.b].residuals[i] == ResidualProg::Update
+    }
 }

@@ -43,6 +43,13 @@ impl Default for LoopSettings {
 pub trait LoopSystem {
     /// Writes `r(x)` into `r`.
     fn residuals(&mut self, x: &[f64], r: &mut [f64]);
+
+    /// Whether residual `i` is a new value minus the guess (in the tear's units), so that its
+    /// size says how far the guess is off. Otherwise (an equation that must vanish, in its own
+    /// units) Newton judges convergence by the size of its step instead.
+    fn is_update(&self, _i: usize) -> bool {
+        true
+    }
 }
 
 /// Why a loop was not solved; the caller adds which block, and where and when.
@@ -74,14 +81,23 @@ pub struct LoopWork {
     trial: Vec<f64>,
     rt: Vec<f64>,
     jac: Vec<f64>,
+    /// The last full (undamped) Newton step.
+    step: Vec<f64>,
     /// Iterations of the last solve.
     pub iterations: u32,
 }
 
-fn converged(x: &[f64], r: &[f64], s: &LoopSettings) -> bool {
-    x.iter()
-        .zip(r)
-        .all(|(x, r)| r.abs() <= s.abs_tol + s.rel_tol * x.abs())
+/// Converged: every update residual within `abs + rel |x|`, and every other residual zero or
+/// its last Newton step within the same bound.
+fn converged(sys: &impl LoopSystem, x: &[f64], r: &[f64], step: &[f64], s: &LoopSettings) -> bool {
+    (0..x.len()).all(|i| {
+        let tol = s.abs_tol + s.rel_tol * x[i].abs();
+        if sys.is_update(i) {
+            r[i].abs() <= tol
+        } else {
+            r[i] == 0.0 || step[i].abs() <= tol
+        }
+    })
 }
 
 fn largest(r: &[f64]) -> f64 {
@@ -105,6 +121,8 @@ pub fn solve_loop(
     w.r.resize(n, 0.0);
     w.trial.resize(n, 0.0);
     w.rt.resize(n, 0.0);
+    w.step.clear();
+    w.step.resize(n, f64::INFINITY);
     sys.residuals(x, &mut w.r);
     let mut iter = 0;
     loop {
@@ -116,7 +134,7 @@ pub fn solve_loop(
                 r: w.r.clone(),
             });
         }
-        if converged(x, &w.r, s) {
+        if converged(sys, x, &w.r, &w.step, s) {
             return Ok(());
         }
         if iter >= s.max_iter {
@@ -206,6 +224,8 @@ fn newton_step(
             }
         }
     };
+    w.step.clear();
+    w.step.extend(dx.iter());
     let r0 = norm(&w.r);
     let mut lambda = 1.0;
     for _ in 0..30 {
