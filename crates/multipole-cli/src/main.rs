@@ -46,6 +46,13 @@ enum Command {
         #[command(flatten)]
         lib: LibArgs,
     },
+    /// Print the reference of library files as Markdown: their classes, doc comments, members
+    /// and relations (how `docs/components.md` is made).
+    Doc {
+        /// The library files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
     /// Print the flattened model of a scheme.
     Flat {
         /// The file that holds the scheme.
@@ -182,6 +189,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, lib } => check(&files, &lib),
+        Command::Doc { files } => doc(&files),
         Command::Flat {
             file,
             scheme,
@@ -237,6 +245,26 @@ fn load(files: &[PathBuf], lib: &LibArgs) -> Result<(load::Sources, Library, boo
     diags.extend(more);
     let errors = render::emit(&sources, &diags);
     Ok((sources, library, errors))
+}
+
+fn doc(files: &[PathBuf]) -> ExitCode {
+    let mut sources = load::Sources::default();
+    let (parsed, diags) = match sources.load(files, &[]) {
+        Ok(x) => x,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            return ExitCode::from(1);
+        }
+    };
+    if render::emit(&sources, &diags) {
+        return ExitCode::from(1);
+    }
+    let documented: Vec<(String, multipole_syntax::ast::SourceFile)> = parsed
+        .into_iter()
+        .map(|p| (sources.files[p.file.0 as usize].0.clone(), p.ast))
+        .collect();
+    out!("{}", multipole_syntax::library_markdown(&documented));
+    ExitCode::SUCCESS
 }
 
 fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {

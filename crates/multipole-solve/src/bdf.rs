@@ -198,13 +198,15 @@ impl<S: OdeSystem> Cell<'_, S> {
 
 /// The next time the method must land on after `t`: a checkpoint, `t + max_step`, or the end.
 fn next_stop(settings: &BdfSettings, t: f64, t_end: f64) -> f64 {
+    // Candidates closer than round-off count as reached.
+    let near = 1e-12 * t.abs().max(1.0);
     let after = settings
         .checkpoints
         .iter()
         .copied()
-        .find(|&c| c > t * (1.0 + 1e-12) + 1e-15)
+        .find(|&c| c > t + near)
         .unwrap_or(f64::INFINITY);
-    after.min(t + settings.max_step).min(t_end)
+    after.min(t + settings.max_step.max(near)).min(t_end)
 }
 
 /// Integrates from `t0` with states `y0` to `t_end`, calling `output(sys, t, y)` at each of
@@ -275,9 +277,8 @@ pub fn bdf<S: OdeSystem>(
                 let mut solver = problem.bdf::<$ls>().map_err(|e| e.to_string())?;
                 // No cap on the number of steps: the run ends at `t_end`.
                 solver.config_mut().maximum_number_timesteps = usize::MAX;
-                solver
-                    .set_stop_time(next_stop(settings, seg_t0, t_end))
-                    .map_err(|e| e.to_string())?;
+                let mut stop = next_stop(settings, seg_t0, t_end);
+                solver.set_stop_time(stop).map_err(|e| e.to_string())?;
                 let mut switched = false;
                 loop {
                     let reason = solver
@@ -297,13 +298,24 @@ pub fn bdf<S: OdeSystem>(
                         }
                         next += 1;
                     }
-                    if t >= t_end {
+                    // The end, to the solver's round-off (it may land a hair short): the
+                    // outputs left are at the end, from the last state.
+                    if t >= t_end - 1e-12 * t_end.abs().max(1.0) {
+                        let mut y = solver.state().y.clone_as_vec();
+                        apply_stops(stops, &mut y);
+                        while next < times.len() {
+                            if !output(&mut *cell.borrow_mut().sys, times[next], &y) {
+                                break;
+                            }
+                            next += 1;
+                        }
                         break;
                     }
-                    if matches!(reason, OdeSolverStopReason::TstopReached) {
-                        solver
-                            .set_stop_time(next_stop(settings, t, t_end))
-                            .map_err(|e| e.to_string())?;
+                    // Reached the stop (by stopping there, or by a step that ends on it):
+                    // the next one.
+                    if matches!(reason, OdeSolverStopReason::TstopReached) || t >= stop {
+                        stop = next_stop(settings, t, t_end);
+                        solver.set_stop_time(stop).map_err(|e| e.to_string())?;
                     }
                     let mut y = solver.state().y.clone_as_vec();
                     apply_stops(stops, &mut y);

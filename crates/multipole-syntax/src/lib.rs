@@ -8,12 +8,14 @@
 pub mod ast;
 mod codes;
 mod diag;
+mod doc;
 mod parse;
 mod print;
 mod span;
 
 pub use codes::Code;
 pub use diag::{Diagnostic, Label, Severity};
+pub use doc::library_markdown;
 pub use parse::parse_file;
 pub use print::{print_expr, print_file};
 pub use span::{FileId, Span};

@@ -1,0 +1,60 @@
+//! The long line (`specs/schemes/long_line.spec`: 20 TubeG segments, 40 states, the fluid at
+//! each segment's mean pressure) over 0.3 s: RK4 at 1e-5 s (30,000 steps) and BDF, each the
+//! best of three runs, in one run: `cargo bench -p multipole-tests --bench lines`.
+//! Prints the wall times (integration and recording; no plots), their ratio, and how far each
+//! is from RK4 at 2.5e-6 s, the reference, on every recorded column (relative to the column's
+//! largest magnitude).
+
+use std::time::Instant;
+
+use multipole_model::process::Method;
+use multipole_plan::PlanProcess;
+use multipole_run::{DynamicOptions, run_dynamic};
+use multipole_tests::{load_scheme, read_csv, repo_root};
+
+fn main() {
+    let path = repo_root().join("specs/schemes/long_line.spec");
+    let (mut model, plan) = load_scheme(&path, "LongLine", PlanProcess::Dynamic);
+    // Time the integration, not the figures.
+    if let Some(p) = model.dynamic_process.as_mut() {
+        p.plots.clear();
+    }
+    let run = |method: Option<Method>, step: Option<f64>, name: &str, times: usize| {
+        let csv = std::env::temp_dir().join(name);
+        let opts = DynamicOptions {
+            method,
+            step,
+            ..DynamicOptions::default()
+        };
+        let mut best = f64::INFINITY;
+        for _ in 0..times {
+            let started = Instant::now();
+            run_dynamic(&model, &plan, &csv, &opts).unwrap();
+            best = best.min(started.elapsed().as_secs_f64());
+        }
+        (best, read_csv(&csv).1)
+    };
+    let (_, reference) = run(None, Some(2.5e-6), "multipole-line-ref.csv", 1);
+    let (t_rk4, rk4) = run(None, None, "multipole-line-rk4.csv", 3);
+    let (t_bdf, bdf) = run(Some(Method::Bdf), None, "multipole-line-bdf.csv", 3);
+    let error = |rows: &[Vec<f64>]| {
+        let mut worst = 0.0f64;
+        for j in 1..reference[0].len() {
+            let scale = reference.iter().map(|r| r[j].abs()).fold(0.0, f64::max);
+            for (a, b) in reference.iter().zip(rows) {
+                worst = worst.max((a[j] - b[j]).abs() / scale);
+            }
+        }
+        worst
+    };
+    println!("long line, 20 TubeG segments, 0.3 s");
+    println!(
+        "rk4 at 1e-5 s (30,000 steps): {t_rk4:.3} s, error {:.1e}",
+        error(&rk4)
+    );
+    println!(
+        "bdf:                          {t_bdf:.3} s, error {:.1e}",
+        error(&bdf)
+    );
+    println!("ratio rk4 / bdf:              {:.1}", t_rk4 / t_bdf);
+}
