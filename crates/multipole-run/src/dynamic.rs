@@ -319,6 +319,11 @@ pub fn run_dynamic(
         }
         switch_modes(&modes, &mut sys.m.slots);
         rk.step(&mut sys, &stops, t, &mut y, h);
+        // A failure inside the step (a loop that did not converge) is the cause of any NaN.
+        if let Some(e) = sys.failure.take() {
+            rec.finish().map_err(io)?;
+            return Err(e);
+        }
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
             rec.finish().map_err(io)?;
             return Err(RunError::NotFinite {

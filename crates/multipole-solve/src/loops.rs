@@ -83,6 +83,8 @@ pub struct LoopWork {
     jac: Vec<f64>,
     /// The last full (undamped) Newton step.
     step: Vec<f64>,
+    /// Weights of the residuals in the merit function.
+    weights: Vec<f64>,
     /// Iterations of the last solve.
     pub iterations: u32,
 }
@@ -159,9 +161,9 @@ pub fn solve_loop(
 }
 
 /// One damped Newton step: the Jacobian by forward differences (step `1.5e-8` times the larger
-/// of the guess and its new value, widened where a column comes out zero), LU (a
-/// Levenberg-Marquardt step where the Jacobian is singular), then halving the step until the
-/// residual norm falls (at most 30 halvings).
+/// of the guess, its new value and 1, widened where a column comes out zero), LU, then halving
+/// the step until the weighted residual norm falls (at most 20 halvings); where the Jacobian
+/// is singular or the Newton direction does not descend, Levenberg-Marquardt steps.
 fn newton_step(
     sys: &mut impl LoopSystem,
     x: &mut [f64],
@@ -171,8 +173,10 @@ fn newton_step(
     let n = x.len();
     w.jac.resize(n * n, 0.0);
     for j in 0..n {
-        // The step scales with the tear, or with its new value when the guess is zero.
-        let scale = x[j].abs().max((x[j] + w.r[j]).abs()).max(1e-10);
+        // The step scales with the tear (or its new value), but not below 1.5e-8: a tear near
+        // zero (a pressure drop at rest) often enters as `p = dp + p0`, where a smaller step
+        // would vanish in the rounding of `p0`.
+        let scale = x[j].abs().max((x[j] + w.r[j]).abs()).max(1.0);
         let mut h = 1.5e-8 * scale;
         // A column that comes out all zero (a square law at zero flow, a flat stretch) is
         // measured again with a wider step, up to 1e24 times wider.
@@ -195,50 +199,114 @@ fn newton_step(
     }
     let jac = DMatrix::from_column_slice(n, n, &w.jac);
     let rhs = DVector::from_iterator(n, w.r.iter().map(|v| -v));
-    let dx = match jac.clone().lu().solve(&rhs) {
-        Some(dx) if dx.iter().all(|v| v.is_finite()) => dx,
-        // Singular: a Levenberg-Marquardt step, (J'J + mu D) dx = -J'r with D the diagonal
-        // of J'J (floored), which is defined for any J and turns towards the gradient.
-        _ => {
-            let jtj = jac.transpose() * &jac;
-            let g = jac.transpose() * &rhs;
-            let top = (0..n).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
-            if top == 0.0 || !top.is_finite() {
-                return Err(LoopError::Singular {
-                    iterations: iter,
-                    x: x.to_vec(),
-                });
-            }
-            let mut m = jtj.clone();
+    // The merit of a guess: each residual divided by how much it changes when the unknowns
+    // change by their own size (the row of the Jacobian times max(|x|, 1)), so that residuals
+    // in different units (a flow, a torque) count alike.
+    w.weights.clear();
+    w.weights.extend((0..n).map(|i| {
+        let row: f64 = (0..n)
+            .map(|j| (w.jac[j * n + i] * x[j].abs().max(1.0)).abs())
+            .sum();
+        if row > 0.0 && row.is_finite() {
+            1.0 / row
+        } else {
+            1.0
+        }
+    }));
+    let weights = &w.weights;
+    let merit = |r: &[f64]| {
+        r.iter()
+            .zip(weights)
+            .map(|(v, s)| (v * s).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let r0 = merit(&w.r);
+    let newton = match jac.clone().lu().solve(&rhs) {
+        Some(dx) if dx.iter().all(|v| v.is_finite()) => Some(dx),
+        _ => None,
+    };
+    if let Some(dx) = &newton {
+        w.step.clear();
+        w.step.extend(dx.iter());
+        // Backtracking: halve the step until the merit falls by at least a tenth of what the
+        // linear model promises (a step that only flips the sign of a square-root residual,
+        // as Newton does far out on `sqrt`, falls by almost nothing and is halved).
+        let mut lambda = 1.0;
+        for _ in 0..20 {
             for i in 0..n {
-                m[(i, i)] += 1e-3 * jtj[(i, i)].max(1e-12 * top);
+                w.trial[i] = x[i] + lambda * dx[i];
             }
-            match m.lu().solve(&g) {
-                Some(dx) if dx.iter().all(|v| v.is_finite()) => dx,
-                _ => {
-                    return Err(LoopError::Singular {
-                        iterations: iter,
-                        x: x.to_vec(),
-                    });
-                }
+            sys.residuals(&w.trial, &mut w.rt);
+            let rn = merit(&w.rt);
+            if rn.is_finite() && rn <= (1.0 - 0.1 * lambda) * r0 {
+                x.copy_from_slice(&w.trial);
+                std::mem::swap(&mut w.r, &mut w.rt);
+                return Ok(());
             }
+            lambda *= 0.5;
+        }
+    }
+    // Singular, or no descent along the Newton direction (a kink, a flat stretch):
+    // Levenberg-Marquardt steps on the weighted residuals, (J'J + mu D) dx = -J'r with D the
+    // diagonal of J'J (floored), the damping raised until the merit falls. A large damping
+    // turns the step towards the (scaled) steepest descent, which always descends.
+    let sw = DMatrix::from_diagonal(&DVector::from_column_slice(weights));
+    let jw = &sw * &jac;
+    let rw = &sw * &rhs;
+    let jtj = jw.transpose() * &jw;
+    let g = jw.transpose() * &rw;
+    let top = (0..n).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
+    if top == 0.0 || !top.is_finite() {
+        return Err(LoopError::Singular {
+            iterations: iter,
+            x: x.to_vec(),
+        });
+    }
+    let mut mu = 1e-6;
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for _ in 0..16 {
+        let mut m = jtj.clone();
+        for i in 0..n {
+            m[(i, i)] += mu * jtj[(i, i)].max(1e-12 * top);
+        }
+        if let Some(dx) = m.lu().solve(&g).filter(|d| d.iter().all(|v| v.is_finite())) {
+            for i in 0..n {
+                w.trial[i] = x[i] + dx[i];
+            }
+            sys.residuals(&w.trial, &mut w.rt);
+            let rn = merit(&w.rt);
+            if rn.is_finite() && rn < r0 {
+                w.step.clear();
+                w.step.extend(dx.iter());
+                x.copy_from_slice(&w.trial);
+                std::mem::swap(&mut w.r, &mut w.rt);
+                return Ok(());
+            }
+            if rn.is_finite() && best.as_ref().is_none_or(|(b, _)| rn < *b) {
+                best = Some((rn, dx.iter().copied().collect()));
+            }
+        }
+        mu *= 10.0;
+    }
+    // Nothing descends (the guess is as good as rounding allows, or the residual jumps):
+    // take the Newton step if there is one, so that the iteration goes on, else the best.
+    let dx: Vec<f64> = match (newton, best) {
+        (Some(dx), _) => dx.iter().copied().collect(),
+        (None, Some((_, dx))) => dx,
+        (None, None) => {
+            return Err(LoopError::Singular {
+                iterations: iter,
+                x: x.to_vec(),
+            });
         }
     };
     w.step.clear();
-    w.step.extend(dx.iter());
-    let r0 = norm(&w.r);
-    let mut lambda = 1.0;
-    for _ in 0..30 {
-        for i in 0..n {
-            w.trial[i] = x[i] + lambda * dx[i];
-        }
-        sys.residuals(&w.trial, &mut w.rt);
-        let rn = norm(&w.rt);
-        if rn.is_finite() && rn < r0 {
-            break;
-        }
-        lambda *= 0.5;
+    w.step.extend(&dx);
+    for i in 0..n {
+        w.trial[i] = x[i] + dx[i];
     }
+    sys.residuals(&w.trial, &mut w.rt);
     x.copy_from_slice(&w.trial);
     std::mem::swap(&mut w.r, &mut w.rt);
     Ok(())
