@@ -5,7 +5,7 @@
 /// at every instant the pressures of A, B and P solve a nonlinear algebraic system: the
 /// planner tears it and Newton solves it at every evaluation. Three scenarios, as in the
 /// paper: without inertia, with inertia, with inertia at a higher frequency. Run one with
-/// `multipole run specs/schemes/generator.spec --scheme NAME` (all three without `--scheme`).
+/// `multipole run specs/schemes/generator.spec --scheme NAME`.
 use hydraulics.basic.*;
 use hydraulics.junctions.*;
 use hydraulics.rectifier.*;

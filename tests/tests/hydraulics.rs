@@ -342,23 +342,28 @@ fn rk4_and_bdf_agree_on_the_silencers_and_the_network() {
 fn every_hydraulic_element_is_used_by_some_scheme() {
     let root = repo_root();
     let mut classes = BTreeSet::new();
+    // A class another class extends is a base (the fluid, the laws, the forms): it is used
+    // through its subclasses.
+    let mut bases = BTreeSet::new();
+    let word = |s: &str| -> String {
+        s.trim()
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect()
+    };
     for f in spec_files(&root.join("specs/lib/hydraulics")) {
         for line in std::fs::read_to_string(&f).unwrap().lines() {
             if let Some(rest) = line.strip_prefix("class ") {
-                let name: String = rest
-                    .chars()
-                    .take_while(|c| c.is_alphanumeric() || *c == '_')
-                    .collect();
-                classes.insert(name);
+                classes.insert(word(rest));
+                if let Some((_, ext)) = rest.split_once(" extends ") {
+                    for b in ext.split(',') {
+                        bases.insert(word(b));
+                    }
+                }
             }
         }
     }
-    // What is only ever inherited: the fluid, the laws, the forms, the tube base.
-    let abstract_ = |c: &str| {
-        ["Fluid", "MeanPressure", "Resistance", "Tube"].contains(&c)
-            || c.starts_with("RR")
-            || c.ends_with("Form")
-    };
+    let abstract_ = |c: &str| bases.contains(c);
     let mut used = BTreeSet::new();
     let mut schemes = spec_files(&root.join("specs/schemes"));
     schemes.extend(spec_files(&root.join("tests/cases/run")));
