@@ -1,5 +1,7 @@
 //! Project chores: `cargo xtask tidy` checks the conventions of the source tree (also run as a
-//! test by `cargo test --workspace`).
+//! test by `cargo test --workspace`); `cargo xtask gen SCHEME.spec` writes, builds and can run a
+//! generated solver crate; `cargo xtask codegen [--check]` writes (or checks) the generated
+//! crate kept in the repository.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -19,11 +21,242 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         }
+        Some("gen") => generate(&args[1..]),
+        Some("codegen") => codegen(args.iter().any(|a| a == "--check")),
         _ => {
-            eprintln!("usage: cargo xtask tidy");
+            eprintln!(
+                "usage: cargo xtask tidy\n       cargo xtask gen SCHEME.spec [--scheme NAME] [--out DIR] [--run]\n       cargo xtask codegen [--check]"
+            );
             ExitCode::FAILURE
         }
     }
+}
+
+/// The generated crate kept in the repository (so that a change of the generator shows in
+/// review), and the scheme it is made from.
+const KEPT: (&str, &str) = (
+    "examples/volume-discharge-solver",
+    "specs/schemes/volume_discharge.spec",
+);
+
+/// The files of a solver crate for the schemes of `spec` (a path under the root), with the
+/// library under `specs/lib`.
+fn crate_files(
+    root: &Path,
+    spec: &Path,
+    only: Option<&str>,
+    crates_dir: &str,
+) -> Result<Vec<(String, String)>, String> {
+    let rel = spec
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.strip_prefix(root).ok().map(Path::to_path_buf))
+        .unwrap_or_else(|| spec.to_path_buf());
+    let text = std::fs::read_to_string(spec).map_err(|e| format!("{}: {e}", spec.display()))?;
+    let mut specs = vec![(rel.display().to_string(), text.clone())];
+    let mut lib = Vec::new();
+    files(&root.join("specs/lib"), ".spec", &mut lib);
+    lib.sort();
+    let lib: Vec<(String, String)> = lib
+        .iter()
+        .map(|p| {
+            let r = p.strip_prefix(root).unwrap_or(p).display().to_string();
+            (r, std::fs::read_to_string(p).unwrap_or_default())
+        })
+        .collect();
+    // Only the library files the scheme imports, directly or through the files it imports.
+    let package = |t: &str| {
+        t.lines()
+            .find_map(|l| l.trim().strip_prefix("package "))
+            .map(|p| p.trim_end_matches(';').trim().to_string())
+    };
+    let imports = |t: &str| -> Vec<String> {
+        t.lines()
+            .filter_map(|l| l.trim().strip_prefix("use "))
+            .map(|u| {
+                let u = u.trim_end_matches(';').trim_end_matches(".*");
+                u.to_string()
+            })
+            .collect()
+    };
+    let mut wanted: Vec<String> = imports(&text);
+    let mut taken = vec![false; lib.len()];
+    while let Some(i) = (0..lib.len()).find(|&i| {
+        !taken[i]
+            && package(&lib[i].1).is_some_and(|p| {
+                wanted
+                    .iter()
+                    .any(|w| *w == p || w.starts_with(&format!("{p}.")))
+            })
+    }) {
+        taken[i] = true;
+        wanted.extend(imports(&lib[i].1));
+        specs.push(lib[i].clone());
+    }
+    let paths: Vec<String> = specs.iter().map(|(p, _)| p.clone()).collect();
+    let schemes: Vec<(String, Vec<String>)> = match only {
+        Some(s) => vec![s.to_string()],
+        None => text
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("scheme "))
+            .map(|l| l.split([' ', '{']).next().unwrap_or("").to_string())
+            .collect(),
+    }
+    .into_iter()
+    .map(|s| (s, paths.clone()))
+    .collect();
+    let stem = spec
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("scheme")
+        .replace('_', "-");
+    multipole_codegen::solver_crate(&multipole_codegen::CrateInput {
+        name: format!("{stem}-solver"),
+        crates_dir: crates_dir.to_string(),
+        files: specs,
+        schemes,
+    })
+}
+
+fn generate(args: &[String]) -> ExitCode {
+    let root = root();
+    let Some(spec) = args
+        .iter()
+        .find(|a| !a.starts_with("--") && a.ends_with(".spec"))
+    else {
+        eprintln!("usage: cargo xtask gen SCHEME.spec [--scheme NAME] [--out DIR] [--run]");
+        return ExitCode::FAILURE;
+    };
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let spec = PathBuf::from(spec);
+    let stem = spec
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("scheme")
+        .to_string();
+    let out = value("--out")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target/gen").join(&stem));
+    let crates = root.join("crates").display().to_string();
+    let files = match crate_files(&root, &spec, value("--scheme").as_deref(), &crates) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    if let Err(e) = multipole_codegen::write_crate(&out, &files) {
+        eprintln!("error: {}: {e}", out.display());
+        return ExitCode::FAILURE;
+    }
+    println!("wrote {}", out.display());
+    let manifest = out.join("Cargo.toml");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let status = std::process::Command::new(&cargo)
+        .args(["build", "--release", "--manifest-path"])
+        .arg(&manifest)
+        .env("CARGO_TARGET_DIR", root.join("target/gen-build"))
+        .status();
+    if !status.is_ok_and(|s| s.success()) {
+        eprintln!("error: the generated crate did not build");
+        return ExitCode::FAILURE;
+    }
+    if args.iter().any(|a| a == "--run") {
+        let name = format!("{}-solver", stem.replace('_', "-"));
+        let exe = root.join("target/gen-build/release").join(name);
+        let status = std::process::Command::new(exe)
+            .arg(out.join("out"))
+            .status();
+        if !status.is_ok_and(|s| s.success()) {
+            return ExitCode::FAILURE;
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// Every generated file kept in the repository, by its path under the root, and its text.
+fn kept_files(root: &Path) -> Result<Vec<(PathBuf, String)>, String> {
+    let (dir, spec) = KEPT;
+    let mut out: Vec<(PathBuf, String)> =
+        crate_files(root, &root.join(spec), None, "../../crates")?
+            .into_iter()
+            .map(|(p, t)| (Path::new(dir).join(p), t))
+            .collect();
+    // The oscillator's plan, for the benchmark that compares generated, interpreted and
+    // hand-written code.
+    let osc = "tests/cases/run/oscillator.spec";
+    let text = std::fs::read_to_string(root.join(osc)).map_err(|e| format!("{osc}: {e}"))?;
+    let (model, _, dynamic) = multipole_codegen::load(&[(osc, text.as_str())], "Released")?;
+    let plan = dynamic.ok_or("the oscillator has no dynamic process")?;
+    let prog = multipole_run::program::compile(&model, &plan);
+    out.push((
+        PathBuf::from("tests/benches/generated/oscillator.rs"),
+        multipole_codegen::plan_file(
+            &prog,
+            "The dynamic plan of `tests/cases/run/oscillator.spec`.",
+        ),
+    ));
+    Ok(out)
+}
+
+fn codegen(check: bool) -> ExitCode {
+    let root = root();
+    let files = match kept_files(&root) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let formatted: Vec<(PathBuf, String)> = files
+        .into_iter()
+        .map(|(p, t)| {
+            let t = if p.extension().is_some_and(|e| e == "rs") {
+                multipole_codegen::rustfmt(&t)
+            } else {
+                t
+            };
+            (p, t)
+        })
+        .collect();
+    if check {
+        let stale: Vec<String> = formatted
+            .iter()
+            .filter(|(p, t)| {
+                std::fs::read_to_string(root.join(p)).ok().as_deref() != Some(t.as_str())
+            })
+            .map(|(p, _)| p.display().to_string())
+            .collect();
+        if stale.is_empty() {
+            println!("codegen: {} generated files up to date", formatted.len());
+            return ExitCode::SUCCESS;
+        }
+        eprintln!(
+            "codegen: stale: {} (run `cargo xtask codegen`)",
+            stale.join(", ")
+        );
+        return ExitCode::FAILURE;
+    }
+    for (p, t) in &formatted {
+        let full = root.join(p);
+        if let Some(parent) = full.parent()
+            && let Err(e) = std::fs::create_dir_all(parent)
+        {
+            eprintln!("error: {}: {e}", parent.display());
+            return ExitCode::FAILURE;
+        }
+        if let Err(e) = std::fs::write(&full, t) {
+            eprintln!("error: {}: {e}", full.display());
+            return ExitCode::FAILURE;
+        }
+    }
+    println!("codegen: wrote {} files", formatted.len());
+    ExitCode::SUCCESS
 }
 
 fn root() -> PathBuf {
@@ -50,7 +283,7 @@ fn files(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The crates each crate may depend on: syntax <- model <- plan <- {run, codegen} <- cli.
+/// The crates each crate may depend on: syntax <- model <- plan <- run <- codegen <- cli (solve is a leaf under run).
 const ALLOWED: &[(&str, &[&str])] = &[
     ("multipole-syntax", &[]),
     ("multipole-model", &["multipole-syntax"]),
@@ -67,7 +300,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
     (
         "multipole-codegen",
-        &["multipole-syntax", "multipole-model", "multipole-plan"],
+        &[
+            "multipole-syntax",
+            "multipole-model",
+            "multipole-plan",
+            "multipole-run",
+        ],
     ),
 ];
 
@@ -112,7 +350,7 @@ fn tidy(root: &Path) -> Vec<String> {
             let dep = line.split(['.', ' ', '=']).next().unwrap_or("");
             if dep.starts_with("multipole-") && !allowed.contains(&dep) && dep != *krate {
                 problems.push(format!(
-                    "crates/{krate}/Cargo.toml: depends on {dep}, against the direction syntax <- model <- plan <- {{run, codegen}} <- cli"
+                    "crates/{krate}/Cargo.toml: depends on {dep}, against the direction syntax <- model <- plan <- run <- codegen <- cli"
                 ));
             }
         }

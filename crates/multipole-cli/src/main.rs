@@ -53,6 +53,16 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// Print the Rust source generated for a scheme's plans (what `cargo xtask gen` builds).
+    Gen {
+        /// The file that holds the scheme.
+        file: PathBuf,
+        /// The scheme, when the file has more than one.
+        #[arg(long)]
+        scheme: Option<String>,
+        #[command(flatten)]
+        lib: LibArgs,
+    },
     /// Print the flattened model of a scheme.
     Flat {
         /// The file that holds the scheme.
@@ -190,6 +200,7 @@ fn run(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, lib } => check(&files, &lib),
         Command::Doc { files } => doc(&files),
+        Command::Gen { file, scheme, lib } => gen_source(&file, scheme.as_deref(), &lib),
         Command::Flat {
             file,
             scheme,
@@ -215,6 +226,7 @@ fn run(cli: Cli) -> ExitCode {
                 step,
                 until,
                 progress: None,
+                native: None,
             };
             run_scheme(&file, scheme.as_deref(), process, out, &opts, &lib)
         }
@@ -245,6 +257,23 @@ fn load(files: &[PathBuf], lib: &LibArgs) -> Result<(load::Sources, Library, boo
     diags.extend(more);
     let errors = render::emit(&sources, &diags);
     Ok((sources, library, errors))
+}
+
+fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
+    let (sources, model) = match load_model(file, scheme, lib) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    match multipole_codegen::scheme_module(&sources.files, &model.name) {
+        Ok(text) => {
+            out!("{}", multipole_codegen::rustfmt(&text));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
 }
 
 fn doc(files: &[PathBuf]) -> ExitCode {

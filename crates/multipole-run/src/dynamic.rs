@@ -71,6 +71,8 @@ pub struct DynamicOptions {
     /// Where the run reports how far it is, as the bits of an `f64` fraction in [0, 1], for a
     /// progress bar drawn by the caller.
     pub progress: Option<crate::Progress>,
+    /// Generated code for the plan's steps (see [`crate::Native`]).
+    pub native: Option<crate::Native>,
 }
 
 /// The states, derivatives, inputs, stops and switches of a transient over a machine.
@@ -158,8 +160,13 @@ pub fn run_dynamic(
         .map(|i| (prog.rep[i.var.index()], signal(&i.source)))
         .collect();
     let stops = stops(model, &prog, &states, &values);
+    if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
+        return Err(RunError::Setup(
+            "the generated code was made from another plan: generate it again".to_string(),
+        ));
+    }
     let mut sys = Transient {
-        m: Machine::new(&prog, &values),
+        m: Machine::new(&prog, &values).with_native(opts.native),
         plan,
         states: states.clone(),
         inputs,

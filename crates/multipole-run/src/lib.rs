@@ -13,13 +13,12 @@ mod static_;
 
 pub use dynamic::{DynamicOptions, run_dynamic};
 pub use error::{At, RunError};
-pub use machine::Machine;
-pub use static_::{run_static, run_static_with};
+pub use machine::{BlockFailure, Machine, Native, binary, powi};
+pub use static_::{run_static, run_static_native, run_static_with};
 
 use multipole_model::{FlatModel, VarId};
 use multipole_plan::Plan;
 
-use crate::machine::BlockFailure;
 use crate::program::Program;
 
 /// How far a run is: the bits of an `f64` in [0, 1], written by the run, read by whoever draws
@@ -48,6 +47,19 @@ impl<'p> Derivatives<'p> {
         Derivatives {
             m: Machine::new(prog, &initial_values(model)),
         }
+    }
+
+    /// The same, with generated code for the program (see [`Native`]); interpreted when the
+    /// code was made from another program.
+    pub fn with_native(self, native: Native) -> Derivatives<'p> {
+        Derivatives {
+            m: self.m.with_native(Some(native)),
+        }
+    }
+
+    /// Whether generated code computes the derivatives.
+    pub fn is_native(&self) -> bool {
+        self.m.is_native()
     }
 
     /// The states' initial values.

@@ -24,12 +24,27 @@ struct BlockState {
     pub most: u32,
 }
 
+/// Compiled code for a program's ranges (what `multipole-codegen` generates): given a range of
+/// operations, it runs them on the machine's slots and returns `Some`, or `None` for a range it
+/// does not know (the machine then interprets it). `fingerprint` is the
+/// [`Program::fingerprint`] of the program it was generated from.
+#[derive(Clone, Copy, Debug)]
+pub struct Native {
+    pub fingerprint: u64,
+    pub run: NativeFn,
+}
+
+/// Runs a range of a program natively: `None` for a range the code does not know.
+pub type NativeFn =
+    fn(std::ops::Range<usize>, &mut Machine<'_>) -> Option<Result<(), BlockFailure>>;
+
 /// A program with its slots.
 #[derive(Clone, Debug)]
 pub struct Machine<'p> {
     pub prog: &'p Program,
     pub slots: Vec<f64>,
     blocks: Vec<BlockState>,
+    native: Option<Native>,
     /// Whether the setup steps have run since the fixed inputs last changed.
     ready: bool,
 }
@@ -54,8 +69,21 @@ impl<'p> Machine<'p> {
             prog,
             slots,
             blocks,
+            native: None,
             ready: false,
         }
+    }
+
+    /// Runs the program's ranges with generated code instead of interpreting them. The code
+    /// must come from this very program: `None` (interpret) when the fingerprints differ.
+    pub fn with_native(mut self, native: Option<Native>) -> Machine<'p> {
+        self.native = native.filter(|n| n.fingerprint == self.prog.fingerprint());
+        self
+    }
+
+    /// Whether generated code runs the ranges.
+    pub fn is_native(&self) -> bool {
+        self.native.is_some()
     }
 
     /// Says that a parameter or sweep value was changed: the setup steps run again before
@@ -97,6 +125,11 @@ impl<'p> Machine<'p> {
     }
 
     fn run(&mut self, range: std::ops::Range<usize>) -> Result<(), BlockFailure> {
+        if let Some(native) = self.native
+            && let Some(done) = (native.run)(range.clone(), self)
+        {
+            return done;
+        }
         let prog: &'p Program = self.prog;
         let ops = &prog.ops[range];
         let mut pc = 0usize;
@@ -172,7 +205,8 @@ impl<'p> Machine<'p> {
         Ok(())
     }
 
-    fn solve_block(&mut self, b: usize) -> Result<(), BlockFailure> {
+    /// Solves block `b` in place (its steps run natively or interpreted).
+    pub fn solve_block(&mut self, b: usize) -> Result<(), BlockFailure> {
         let mut state = std::mem::take(&mut self.blocks[b]);
         let settings = self.prog.blocks[b].settings;
         let mut eval = BlockEval {
@@ -217,7 +251,8 @@ pub fn powi(x: f64, n: i32) -> f64 {
     }
 }
 
-fn binary(op: BinaryOp, x: f64, y: f64) -> f64 {
+/// The binary operators as the interpreter computes them.
+pub fn binary(op: BinaryOp, x: f64, y: f64) -> f64 {
     let b = |v: bool| f64::from(u8::from(v));
     match op {
         BinaryOp::Add => x + y,

@@ -388,6 +388,26 @@ impl Op {
 }
 
 impl Program {
+    /// A hash of the operations, the ranges and the constants: generated code carries the
+    /// fingerprint of the program it was made from, and is used only on that program.
+    pub fn fingerprint(&self) -> u64 {
+        // FNV-1a over a text that names every part (deterministic across runs and machines).
+        let text = format!(
+            "{:?}|{:?}|{:?}|{:?}|{:?}|{}|{}",
+            self.ops, self.setup, self.main, self.derivs, self.consts, self.n_slots, self.temp_base
+        );
+        let blocks: String = self
+            .blocks
+            .iter()
+            .map(|b| format!("{:?}{:?}{:?}", b.tears, b.ops, b.residuals))
+            .collect();
+        text.bytes()
+            .chain(blocks.bytes())
+            .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+            })
+    }
+
     /// For each state's derivative, the states it depends on: the sparsity of the Jacobian,
     /// found by following the operations. A loop block is taken whole: everything it writes
     /// depends on everything it reads from outside. Conservative: it may list a state that does

@@ -28,6 +28,17 @@ pub fn run_static_with(
     csv: &Path,
     progress: Option<crate::Progress>,
 ) -> Result<RunSummary, RunError> {
+    run_static_native(model, plan, csv, progress, None)
+}
+
+/// [`run_static_with`], with generated code for the plan's steps (see [`crate::Native`]).
+pub fn run_static_native(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    progress: Option<crate::Progress>,
+    native: Option<crate::Native>,
+) -> Result<RunSummary, RunError> {
     let Some(process) = &model.static_process else {
         return Err(RunError::Setup(format!(
             "`{}` has no static process",
@@ -35,7 +46,12 @@ pub fn run_static_with(
         )));
     };
     let prog = compile(model, plan);
-    let mut m = Machine::new(&prog, &initial_values(model));
+    let mut m = Machine::new(&prog, &initial_values(model)).with_native(native);
+    if native.is_some() && !m.is_native() {
+        return Err(RunError::Setup(
+            "the generated code was made from another plan: generate it again".to_string(),
+        ));
+    }
     for input in &process.inputs {
         m.slots[input.var.index()] = crate::dynamic::signal(&input.source).value(0.0);
     }

@@ -106,7 +106,6 @@ fn largest(r: &[f64]) -> f64 {
     r.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
-
 /// Solves the loop from the guesses in `x` (warm start); leaves the solution in `x` and the
 /// system evaluated at it (its last call of `residuals` is at `x`), so the caller need not
 /// evaluate it again. On failure, `x` holds the last guess.

@@ -1,0 +1,279 @@
+//! A compiled program ([`multipole_run::program::Program`]) as Rust: one function per range of
+//! operations (the setup, the steps, the derivatives, each loop block), the same operations in
+//! the same order as the interpreter runs them, so the results are the same to the last bit.
+//!
+//! A range without jumps becomes straight-line code over a fixed-size view of the slots, with
+//! the temporaries as local variables and the constants inlined; a range with jumps (a
+//! relation's `if` or `repeat`) becomes a small state machine over the slots.
+
+use std::fmt::Write;
+use std::ops::Range;
+
+use multipole_run::program::{Op, Program};
+use multipole_syntax::ast::{BinaryOp, UnaryOp};
+
+/// The module text: `pub const NATIVE: Native` and the functions it dispatches to.
+pub fn native_module(prog: &Program) -> String {
+    let mut ranges: Vec<(Range<usize>, String)> = vec![
+        (prog.setup.clone(), "setup".to_string()),
+        (prog.main.clone(), "steps".to_string()),
+        (prog.derivs.clone(), "derivatives".to_string()),
+    ];
+    for (i, b) in prog.blocks.iter().enumerate() {
+        ranges.push((b.ops.clone(), format!("block_{i}")));
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "use multipole_run::{{BlockFailure, Machine, Native}};\n\n\
+         /// The generated code of the plan, for a machine running this very program.\n\
+         pub const NATIVE: Native = Native {{\n    fingerprint: {:#018x},\n    run,\n}};\n",
+        prog.fingerprint()
+    );
+    out.push_str(
+        "fn run(range: std::ops::Range<usize>, m: &mut Machine<'_>) -> Option<Result<(), BlockFailure>> {\n    Some(match (range.start, range.end) {\n",
+    );
+    let mut seen: Vec<(usize, usize)> = Vec::new();
+    for (r, name) in &ranges {
+        if seen.contains(&(r.start, r.end)) {
+            continue;
+        }
+        seen.push((r.start, r.end));
+        let _ = writeln!(out, "        ({}, {}) => {name}(m),", r.start, r.end);
+    }
+    out.push_str("        _ => return None,\n    })\n}\n");
+    let mut seen: Vec<(usize, usize)> = Vec::new();
+    for (r, name) in &ranges {
+        if seen.contains(&(r.start, r.end)) {
+            continue;
+        }
+        seen.push((r.start, r.end));
+        out.push('\n');
+        function(&mut out, prog, r.clone(), name);
+    }
+    out
+}
+
+fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
+    let ops = &prog.ops[range];
+    let _ = writeln!(
+        out,
+        "fn {name}(m: &mut Machine<'_>) -> Result<(), BlockFailure> {{"
+    );
+    let jumps = ops.iter().any(|op| {
+        matches!(
+            op,
+            Op::Jump { .. } | Op::JumpIfZero { .. } | Op::Count { .. }
+        )
+    });
+    let mut w = Writer {
+        prog,
+        temps: !jumps,
+        declared: vec![false; prog.n_slots],
+    };
+    if uses_tables(ops) {
+        out.push_str("    let prog = m.prog;\n");
+    }
+    if jumps {
+        out.push_str("    let mut pc = 0usize;\n    loop {\n        match pc {\n");
+        for (i, op) in ops.iter().enumerate() {
+            let next = i + 1;
+            let body = match *op {
+                Op::Jump { to } => format!("pc = {to};"),
+                Op::JumpIfZero { c, to } => {
+                    format!("pc = if {} == 0.0 {{ {to} }} else {{ {next} }};", w.read(c))
+                }
+                Op::Count {
+                    counter,
+                    limit,
+                    exit,
+                } => format!(
+                    "if {c} >= {} {{ pc = {exit}; }} else {{ {c} += 1.0; pc = {next}; }}",
+                    lit(limit),
+                    c = w.slot(counter)
+                ),
+                Op::Block { index } => format!("m.solve_block({index})?; pc = {next};"),
+                ref op => format!("{} pc = {next};", w.statement(op)),
+            };
+            let _ = writeln!(out, "            {i} => {{ {body} }}");
+        }
+        out.push_str("            _ => break,\n        }\n    }\n    Ok(())\n}\n");
+        return;
+    }
+    let mut open = false;
+    for op in ops {
+        if let Op::Block { index } = op {
+            if open {
+                out.push_str("    }\n");
+                open = false;
+            }
+            let _ = writeln!(out, "    m.solve_block({index})?;");
+            continue;
+        }
+        if !open {
+            let _ = writeln!(
+                out,
+                "    {{\n        let s: &mut [f64; {}] = m.slots.as_mut_slice().try_into().expect(\"the program's slots\");",
+                prog.n_slots
+            );
+            open = true;
+            w.declared.fill(false);
+        }
+        let _ = writeln!(out, "        {}", w.statement(op));
+    }
+    if open {
+        out.push_str("    }\n");
+    }
+    out.push_str("    Ok(())\n}\n");
+}
+
+fn uses_tables(ops: &[Op]) -> bool {
+    ops.iter().any(|op| matches!(op, Op::Interp { .. }))
+}
+
+/// A float literal that reads back to the same bits.
+fn lit(v: f64) -> String {
+    if v.is_finite() {
+        let text = format!("{v:?}");
+        if text
+            .parse::<f64>()
+            .is_ok_and(|x| x.to_bits() == v.to_bits())
+        {
+            return format!("{text}_f64");
+        }
+    }
+    format!("f64::from_bits({:#018x})", v.to_bits())
+}
+
+struct Writer<'p> {
+    prog: &'p Program,
+    /// Whether temporaries are local variables (straight-line code) or slots.
+    temps: bool,
+    /// Temporaries declared so far in the current segment.
+    declared: Vec<bool>,
+}
+
+impl Writer<'_> {
+    fn is_temp(&self, slot: u32) -> bool {
+        self.temps && slot >= self.prog.temp_base
+    }
+
+    fn slot(&self, slot: u32) -> String {
+        if self.temps {
+            format!("s[{slot}]")
+        } else {
+            format!("m.slots[{slot}]")
+        }
+    }
+
+    fn read(&self, slot: u32) -> String {
+        if let Some((_, v)) = self.prog.consts.iter().find(|(s, _)| *s == slot) {
+            return lit(*v);
+        }
+        if self.is_temp(slot) && self.declared[slot as usize] {
+            return format!("t{}", slot - self.prog.temp_base);
+        }
+        self.slot(slot)
+    }
+
+    fn assign(&mut self, dst: u32, value: String) -> String {
+        if self.is_temp(dst) {
+            self.declared[dst as usize] = true;
+            format!("let t{} = {value};", dst - self.prog.temp_base)
+        } else {
+            format!("{} = {value};", self.slot(dst))
+        }
+    }
+
+    fn statement(&mut self, op: &Op) -> String {
+        let r = |w: &Self, s: u32| w.read(s);
+        let (dst, value) = match *op {
+            Op::Copy { dst, a } => (dst, r(self, a)),
+            Op::Add { dst, a, b } => (dst, format!("{} + {}", r(self, a), r(self, b))),
+            Op::Sub { dst, a, b } => (dst, format!("{} - {}", r(self, a), r(self, b))),
+            Op::Mul { dst, a, b } => (dst, format!("{} * {}", r(self, a), r(self, b))),
+            Op::Div { dst, a, b } => (dst, format!("{} / {}", r(self, a), r(self, b))),
+            Op::Max { dst, a, b } => (dst, format!("{}.max({})", r(self, a), r(self, b))),
+            Op::Min { dst, a, b } => (dst, format!("{}.min({})", r(self, a), r(self, b))),
+            Op::PowI { dst, a, n } => (dst, format!("multipole_run::powi({}, {n})", r(self, a))),
+            Op::Sqrt { dst, a } => (dst, format!("{}.sqrt()", r(self, a))),
+            Op::Abs { dst, a } => (dst, format!("{}.abs()", r(self, a))),
+            Op::Un { op, dst, a } => match op {
+                UnaryOp::Neg => (dst, format!("-{}", r(self, a))),
+                UnaryOp::Not => (dst, format!("f64::from(u8::from({} == 0.0))", r(self, a))),
+            },
+            Op::Bin { op, dst, a, b } => (
+                dst,
+                format!(
+                    "multipole_run::binary(multipole_syntax::ast::BinaryOp::{}, {}, {})",
+                    binary_name(op),
+                    r(self, a),
+                    r(self, b)
+                ),
+            ),
+            Op::Call1 { f, dst, a } => (
+                dst,
+                format!(
+                    "multipole_model::builtins::Builtin::{f:?}.eval(&[{}])",
+                    r(self, a)
+                ),
+            ),
+            Op::Call2 { f, dst, a, b } => (
+                dst,
+                format!(
+                    "multipole_model::builtins::Builtin::{f:?}.eval(&[{}, {}])",
+                    r(self, a),
+                    r(self, b)
+                ),
+            ),
+            Op::Call3 { f, dst, a, b, c } => (
+                dst,
+                format!(
+                    "multipole_model::builtins::Builtin::{f:?}.eval(&[{}, {}, {}])",
+                    r(self, a),
+                    r(self, b),
+                    r(self, c)
+                ),
+            ),
+            Op::Interp { dst, x, table } => (
+                dst,
+                format!(
+                    "multipole_model::builtins::interp({}, &prog.tables[{table}].0, &prog.tables[{table}].1)",
+                    r(self, x)
+                ),
+            ),
+            Op::Select { dst, c, a, b } => (
+                dst,
+                format!(
+                    "if {} != 0.0 {{ {} }} else {{ {} }}",
+                    r(self, c),
+                    r(self, a),
+                    r(self, b)
+                ),
+            ),
+            Op::Set { dst, v } => (dst, lit(v)),
+            Op::Jump { .. } | Op::JumpIfZero { .. } | Op::Count { .. } | Op::Block { .. } => {
+                return String::new();
+            }
+        };
+        self.assign(dst, value)
+    }
+}
+
+fn binary_name(op: BinaryOp) -> &'static str {
+    match op {
+        BinaryOp::Add => "Add",
+        BinaryOp::Sub => "Sub",
+        BinaryOp::Mul => "Mul",
+        BinaryOp::Div => "Div",
+        BinaryOp::Pow => "Pow",
+        BinaryOp::Or => "Or",
+        BinaryOp::And => "And",
+        BinaryOp::Eq => "Eq",
+        BinaryOp::Ne => "Ne",
+        BinaryOp::Lt => "Lt",
+        BinaryOp::Le => "Le",
+        BinaryOp::Gt => "Gt",
+        BinaryOp::Ge => "Ge",
+    }
+}

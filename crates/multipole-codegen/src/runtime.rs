@@ -1,0 +1,161 @@
+//! What a generated solver runs on: the scheme's plans made again from the `.spec` files it
+//! embeds (the same front end as `multipole run`, so the same program), and the interpreter's
+//! Process managers with the generated code in place of the interpreter.
+
+use std::path::Path;
+
+use multipole_model::{FlatModel, Library, ParsedFile, flatten};
+use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
+use multipole_run::{DynamicOptions, Native, RunError, RunSummary, run_dynamic, run_static_native};
+use multipole_syntax::{FileId, parse_file};
+
+/// The flat model of `scheme` (its name, or the end of its qualified name) from `files`, and
+/// the plans of its static and dynamic processes.
+pub fn load<S: AsRef<str>>(
+    files: &[(S, S)],
+    scheme: &str,
+) -> Result<(FlatModel, Option<Plan>, Option<Plan>), String> {
+    let mut parsed = Vec::new();
+    for (i, (path, text)) in files.iter().enumerate() {
+        let (ast, diags) = parse_file(FileId(i as u32), text.as_ref());
+        if let Some(d) = diags.first() {
+            return Err(format!("{}: {}", path.as_ref(), d.message));
+        }
+        if let Some(ast) = ast {
+            parsed.push(ParsedFile {
+                file: FileId(i as u32),
+                ast,
+            });
+        }
+    }
+    let (library, diags) = Library::new(parsed);
+    if let Some(d) = diags.first() {
+        return Err(d.message.clone());
+    }
+    let qualified = (0..files.len())
+        .flat_map(|i| library.schemes_in(FileId(i as u32)))
+        .find(|q| q == scheme || q.ends_with(&format!(".{scheme}")))
+        .ok_or_else(|| format!("no scheme `{scheme}`"))?;
+    let (model, diags) = flatten(&library, &qualified);
+    let model = match (model, diags.first()) {
+        (Some(m), None) => m,
+        (_, Some(d)) => return Err(d.message.clone()),
+        (None, None) => return Err(format!("`{scheme}` cannot be flattened")),
+    };
+    let plan = |process: PlanProcess| -> Result<Plan, String> {
+        let (plan, diags) = synthesize(
+            &model,
+            &PlanOptions {
+                process,
+                goal: Goal::Process,
+            },
+        );
+        match (plan, diags.first()) {
+            (Some(p), None) => Ok(p),
+            (_, Some(d)) => Err(d.message.clone()),
+            (None, None) => Err(format!("no plan for `{scheme}`")),
+        }
+    };
+    let statics = model
+        .static_process
+        .is_some()
+        .then(|| plan(PlanProcess::Static))
+        .transpose()?;
+    let dynamic = model
+        .dynamic_process
+        .is_some()
+        .then(|| plan(PlanProcess::Dynamic))
+        .transpose()?;
+    Ok((model, statics, dynamic))
+}
+
+/// A scheme ready to run with its generated code: set parameters, run its processes.
+#[derive(Debug)]
+pub struct Solver {
+    pub model: FlatModel,
+    statics: Option<Plan>,
+    dynamic: Option<Plan>,
+    static_native: Option<Native>,
+    dynamic_native: Option<Native>,
+}
+
+impl Solver {
+    /// The solver of `scheme` in `files`, with the generated code of its plans.
+    pub fn new(
+        files: &[(&str, &str)],
+        scheme: &str,
+        static_native: Option<Native>,
+        dynamic_native: Option<Native>,
+    ) -> Result<Solver, String> {
+        let (model, statics, dynamic) = load(files, scheme)?;
+        Ok(Solver {
+            model,
+            statics,
+            dynamic,
+            static_native,
+            dynamic_native,
+        })
+    }
+
+    /// The value of a parameter (or an input's default, a state's initial value) by its
+    /// dotted name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let v = self.model.var_by_name(name)?;
+        self.model.vars[v.index()].value
+    }
+
+    /// Sets a parameter (or an input's default, a state's initial value) by its dotted name.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let v = self
+            .model
+            .var_by_name(name)
+            .ok_or_else(|| format!("no variable `{name}`"))?;
+        let var = &mut self.model.vars[v.index()];
+        if var.value.is_none() {
+            return Err(format!(
+                "`{name}` is computed; only given values can be set"
+            ));
+        }
+        var.value = Some(value);
+        Ok(())
+    }
+
+    /// Runs the static process, writing `csv` (and its plots beside it).
+    pub fn run_static(&self, csv: &Path) -> Result<RunSummary, RunError> {
+        let plan = self.statics.as_ref().ok_or_else(|| {
+            RunError::Setup(format!("`{}` has no static process", self.model.name))
+        })?;
+        run_static_native(&self.model, plan, csv, None, self.static_native)
+    }
+
+    /// Runs the dynamic process, writing `csv` (and its plots beside it).
+    pub fn run_dynamic(&self, csv: &Path, opts: DynamicOptions) -> Result<RunSummary, RunError> {
+        let plan = self.dynamic.as_ref().ok_or_else(|| {
+            RunError::Setup(format!("`{}` has no dynamic process", self.model.name))
+        })?;
+        let opts = DynamicOptions {
+            native: self.dynamic_native,
+            ..opts
+        };
+        run_dynamic(&self.model, plan, csv, &opts)
+    }
+
+    /// Runs every process into `dir` (`static.csv`, `dynamic.csv`); the files and their rows.
+    pub fn run_all(&self, dir: &Path) -> Result<Vec<(String, u64)>, String> {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let mut done = Vec::new();
+        if self.statics.is_some() {
+            let csv = dir.join("static.csv");
+            let s = self.run_static(&csv).map_err(|e| e.to_string())?;
+            done.push((csv.display().to_string(), s.rows));
+        }
+        if self.dynamic.is_some() {
+            let csv = dir.join("dynamic.csv");
+            let s = self
+                .run_dynamic(&csv, DynamicOptions::default())
+                .map_err(|e| e.to_string())?;
+            done.push((csv.display().to_string(), s.rows));
+        }
+        Ok(done)
+    }
+}
