@@ -64,35 +64,7 @@ fn crate_files(
             (r, std::fs::read_to_string(p).unwrap_or_default())
         })
         .collect();
-    // Only the library files the scheme imports, directly or through the files it imports.
-    let package = |t: &str| {
-        t.lines()
-            .find_map(|l| l.trim().strip_prefix("package "))
-            .map(|p| p.trim_end_matches(';').trim().to_string())
-    };
-    let imports = |t: &str| -> Vec<String> {
-        t.lines()
-            .filter_map(|l| l.trim().strip_prefix("use "))
-            .map(|u| {
-                let u = u.trim_end_matches(';').trim_end_matches(".*");
-                u.to_string()
-            })
-            .collect()
-    };
-    let mut wanted: Vec<String> = imports(&text);
-    let mut taken = vec![false; lib.len()];
-    while let Some(i) = (0..lib.len()).find(|&i| {
-        !taken[i]
-            && package(&lib[i].1).is_some_and(|p| {
-                wanted
-                    .iter()
-                    .any(|w| *w == p || w.starts_with(&format!("{p}.")))
-            })
-    }) {
-        taken[i] = true;
-        wanted.extend(imports(&lib[i].1));
-        specs.push(lib[i].clone());
-    }
+    specs.extend(multipole_codegen::imported(&text, &lib));
     let paths: Vec<String> = specs.iter().map(|(p, _)| p.clone()).collect();
     let schemes: Vec<(String, Vec<String>)> = match only {
         Some(s) => vec![s.to_string()],
@@ -364,5 +336,11 @@ mod tests {
     fn tree_is_tidy() {
         let problems = super::tidy(&super::root());
         assert!(problems.is_empty(), "{}", problems.join("\n"));
+    }
+
+    /// `cargo xtask codegen --check`: the generated files kept in the repository are fresh.
+    #[test]
+    fn kept_generated_files_are_fresh() {
+        assert_eq!(super::codegen(true), std::process::ExitCode::SUCCESS);
     }
 }

@@ -34,6 +34,38 @@ pub struct CrateInput {
     pub schemes: Vec<(String, Vec<String>)>,
 }
 
+/// The files of `lib` (path, text) that `text` imports with `use`, directly or through the
+/// files it imports: what a solver must embed to load the scheme.
+pub fn imported(text: &str, lib: &[(String, String)]) -> Vec<(String, String)> {
+    let package = |t: &str| {
+        t.lines()
+            .find_map(|l| l.trim().strip_prefix("package "))
+            .map(|p| p.trim_end_matches(';').trim().to_string())
+    };
+    let imports = |t: &str| -> Vec<String> {
+        t.lines()
+            .filter_map(|l| l.trim().strip_prefix("use "))
+            .map(|u| u.trim_end_matches(';').trim_end_matches(".*").to_string())
+            .collect()
+    };
+    let mut wanted = imports(text);
+    let mut taken = vec![false; lib.len()];
+    let mut out = Vec::new();
+    while let Some(i) = (0..lib.len()).find(|&i| {
+        !taken[i]
+            && package(&lib[i].1).is_some_and(|p| {
+                wanted
+                    .iter()
+                    .any(|w| *w == p || w.starts_with(&format!("{p}.")))
+            })
+    }) {
+        taken[i] = true;
+        wanted.extend(imports(&lib[i].1));
+        out.push(lib[i].clone());
+    }
+    out
+}
+
 /// A module name for a scheme (`VolumeDischarge` -> `volume_discharge`).
 pub fn snake(name: &str) -> String {
     let mut out = String::new();
@@ -66,7 +98,7 @@ fn scheme_module_with(
 ) -> Result<String, String> {
     let (model, statics, dynamic) = load(files, scheme)?;
     let mut out = format!(
-        "{HEADER}\n//!\n//! Scheme `{}`: its plans as Rust.\n\n",
+        "{HEADER}\n//!\n//! Scheme `{}`: its plans as Rust.\n\n// The numbers are the model's, as written: one close to a named constant is not a slip.\n#![allow(clippy::approx_constant)]\n\n",
         model.name
     );
     for (name, plan) in [("static_plan", &statics), ("dynamic_plan", &dynamic)] {
@@ -137,7 +169,7 @@ pub fn solver_crate(input: &CrateInput) -> Result<Vec<(String, String)>, String>
     for m in &modules {
         lib.push_str(&format!("pub mod {m};\n"));
     }
-    lib.push_str("\n/// Every scheme of the crate and its solver's constructor.\npub fn schemes() -> Vec<(&'static str, fn() -> Result<multipole_codegen::Solver, String>)> {\n    vec![\n");
+    lib.push_str("\n/// Makes a scheme's solver.\npub type MakeSolver = fn() -> Result<multipole_codegen::Solver, String>;\n\n/// Every scheme of the crate and its solver's constructor.\npub fn schemes() -> Vec<(&'static str, MakeSolver)> {\n    vec![\n");
     for ((s, _), m) in input.schemes.iter().zip(&modules) {
         lib.push_str(&format!("        ({s:?}, {m}::solver),\n"));
     }
@@ -183,7 +215,10 @@ pub fn solver_crate(input: &CrateInput) -> Result<Vec<(String, String)>, String>
 /// The generated code of one plan as a module file of its own (for including with
 /// `#[path = ...] mod name;`): the header, then [`native_module`].
 pub fn plan_file(prog: &multipole_run::program::Program, what: &str) -> String {
-    format!("{HEADER}\n//!\n//! {what}\n\n{}", native_module(prog))
+    format!(
+        "{HEADER}\n//!\n//! {what}\n\n// The numbers are the model's, as written: one close to a named constant is not a slip.\n#![allow(clippy::approx_constant)]\n\n{}",
+        native_module(prog)
+    )
 }
 
 /// The solver's `main.rs`.

@@ -56,6 +56,13 @@ pub fn native_module(prog: &Program) -> String {
 
 fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
     let ops = &prog.ops[range];
+    if ops.is_empty() {
+        let _ = writeln!(
+            out,
+            "fn {name}(_m: &mut Machine<'_>) -> Result<(), BlockFailure> {{\n    Ok(())\n}}"
+        );
+        return;
+    }
     let _ = writeln!(
         out,
         "fn {name}(m: &mut Machine<'_>) -> Result<(), BlockFailure> {{"
@@ -131,8 +138,28 @@ fn uses_tables(ops: &[Op]) -> bool {
     ops.iter().any(|op| matches!(op, Op::Interp { .. }))
 }
 
-/// A float literal that reads back to the same bits.
+/// A float literal that reads back to the same bits (a named constant where it is one).
 fn lit(v: f64) -> String {
+    use std::f64::consts as c;
+    let named = [
+        (c::PI, "PI"),
+        (c::TAU, "TAU"),
+        (c::E, "E"),
+        (c::FRAC_PI_2, "FRAC_PI_2"),
+        (c::FRAC_PI_3, "FRAC_PI_3"),
+        (c::FRAC_PI_4, "FRAC_PI_4"),
+        (c::FRAC_PI_6, "FRAC_PI_6"),
+        (c::FRAC_PI_8, "FRAC_PI_8"),
+        (c::FRAC_1_PI, "FRAC_1_PI"),
+        (c::FRAC_2_PI, "FRAC_2_PI"),
+        (c::LN_2, "LN_2"),
+        (c::LN_10, "LN_10"),
+        (c::SQRT_2, "SQRT_2"),
+        (c::FRAC_1_SQRT_2, "FRAC_1_SQRT_2"),
+    ];
+    if let Some((_, name)) = named.iter().find(|(x, _)| x.to_bits() == v.to_bits()) {
+        return format!("std::f64::consts::{name}");
+    }
     if v.is_finite() {
         let text = format!("{v:?}");
         if text

@@ -5,10 +5,10 @@
 
 pub mod volume_discharge;
 
+/// Makes a scheme's solver.
+pub type MakeSolver = fn() -> Result<multipole_codegen::Solver, String>;
+
 /// Every scheme of the crate and its solver's constructor.
-pub fn schemes() -> Vec<(
-    &'static str,
-    fn() -> Result<multipole_codegen::Solver, String>,
-)> {
+pub fn schemes() -> Vec<(&'static str, MakeSolver)> {
     vec![("VolumeDischarge", volume_discharge::solver)]
 }

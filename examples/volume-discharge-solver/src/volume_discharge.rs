@@ -2,6 +2,9 @@
 //!
 //! Scheme `VolumeDischarge`: its plans as Rust.
 
+// The numbers are the model's, as written: one close to a named constant is not a slip.
+#![allow(clippy::approx_constant)]
+
 /// The plan of the dynamic process.
 pub mod dynamic_plan {
     use multipole_run::{BlockFailure, Machine, Native};

@@ -2,6 +2,9 @@
 //!
 //! The dynamic plan of `tests/cases/run/oscillator.spec`.
 
+// The numbers are the model's, as written: one close to a named constant is not a slip.
+#![allow(clippy::approx_constant)]
+
 use multipole_run::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
@@ -31,7 +34,7 @@ fn setup(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
     Ok(())
 }
 
-fn steps(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
+fn steps(_m: &mut Machine<'_>) -> Result<(), BlockFailure> {
     Ok(())
 }
 
