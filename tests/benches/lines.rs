@@ -3,9 +3,13 @@
 //! best of three runs, in one run: `cargo bench -p multipole-tests --bench lines`.
 //! Prints the wall times (integration and recording; no plots), their ratio, and how far each
 //! is from RK4 at 2.5e-6 s, the reference, on every recorded column (relative to the column's
-//! largest magnitude).
+//! largest magnitude). The same runs with the generated code (`generated/long_line.rs`, kept
+//! fresh by `cargo xtask codegen`).
 
 use std::time::Instant;
+
+#[path = "generated/long_line.rs"]
+mod long_line;
 
 use multipole_model::process::Method;
 use multipole_plan::PlanProcess;
@@ -24,6 +28,8 @@ fn main() {
         let opts = DynamicOptions {
             method,
             step,
+            // The generated code for the runs named so.
+            native: name.contains("gen").then_some(long_line::NATIVE),
             ..DynamicOptions::default()
         };
         let mut best = f64::INFINITY;
@@ -37,6 +43,12 @@ fn main() {
     let (_, reference) = run(None, Some(2.5e-6), "multipole-line-ref.csv", 1);
     let (t_rk4, rk4) = run(None, None, "multipole-line-rk4.csv", 3);
     let (t_bdf, bdf) = run(Some(Method::Bdf), None, "multipole-line-bdf.csv", 3);
+    let (t_gen, gen_rk4) = run(None, None, "multipole-line-gen-rk4.csv", 3);
+    let (t_gen_bdf, _) = run(Some(Method::Bdf), None, "multipole-line-gen-bdf.csv", 3);
+    assert_eq!(
+        gen_rk4, rk4,
+        "the generated code computes what the interpreter does"
+    );
     let error = |rows: &[Vec<f64>]| {
         let mut worst = 0.0f64;
         for j in 1..reference[0].len() {
@@ -57,4 +69,9 @@ fn main() {
         error(&bdf)
     );
     println!("ratio rk4 / bdf:              {:.1}", t_rk4 / t_bdf);
+    println!(
+        "generated rk4:                {t_gen:.3} s ({:.1} times faster than interpreted)",
+        t_rk4 / t_gen
+    );
+    println!("generated bdf:                {t_gen_bdf:.3} s");
 }

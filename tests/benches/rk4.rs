@@ -1,10 +1,14 @@
-//! The interpreter's RK4 step against hand-written Rust of the same model, in one run:
-//! `cargo bench -p multipole-tests --bench rk4`.
+//! The interpreter's RK4 step against generated and hand-written Rust of the same model, in
+//! one run: `cargo bench -p multipole-tests --bench rk4`. The generated code is
+//! `generated/oscillator.rs`, kept fresh by `cargo xtask codegen`.
 //!
 //! The model is the damped oscillator of `tests/cases/run/oscillator.spec` (two states); each
 //! measurement is 1,000 RK4 steps of 1e-4 s.
 
 use std::hint::black_box;
+
+#[path = "generated/oscillator.rs"]
+mod oscillator;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -60,11 +64,29 @@ fn bench(c: &mut Criterion) {
         c: 800.0,
         d: 8.0,
     };
-    // Both compute the same motion.
+    let mut generated = Derivatives::new(model, &prog).with_native(oscillator::NATIVE);
+    assert!(generated.is_native(), "generated/oscillator.rs is stale");
+    // All three compute the same motion.
     assert!((steps(&mut interp, &y0) - steps(&mut hand, &y0)).abs() < 1e-12);
+    assert_eq!(steps(&mut interp, &y0), steps(&mut generated, &y0));
     let mut group = c.benchmark_group("rk4 1000 steps");
     group.bench_function("hand-written", |b| {
         b.iter(|| steps(&mut hand, black_box(&y0)))
+    });
+    // The generated code as an ODE system of its own, and through the interpreter's machine
+    // (what the generated solver's Process managers run).
+    let values: Vec<f64> = model
+        .vars
+        .iter()
+        .map(|v| v.value.unwrap_or(f64::NAN))
+        .collect();
+    let mut direct = oscillator::System::new(&values);
+    assert_eq!(steps(&mut interp, &y0), steps(&mut direct, &y0));
+    group.bench_function("generated", |b| {
+        b.iter(|| steps(&mut direct, black_box(&y0)))
+    });
+    group.bench_function("generated through the machine", |b| {
+        b.iter(|| steps(&mut generated, black_box(&y0)))
     });
     group.bench_function("interpreter", |b| {
         b.iter(|| steps(&mut interp, black_box(&y0)))

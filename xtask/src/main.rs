@@ -173,6 +173,27 @@ fn kept_files(root: &Path) -> Result<Vec<(PathBuf, String)>, String> {
             "The dynamic plan of `tests/cases/run/oscillator.spec`.",
         ),
     ));
+    // The long line's plan, for the benchmark of the line library.
+    let line = "specs/schemes/long_line.spec";
+    let text = std::fs::read_to_string(root.join(line)).map_err(|e| format!("{line}: {e}"))?;
+    let mut lib = Vec::new();
+    files(&root.join("specs/lib"), ".spec", &mut lib);
+    let lib: Vec<(String, String)> = lib
+        .iter()
+        .map(|p| {
+            let r = p.strip_prefix(root).unwrap_or(p).display().to_string();
+            (r, std::fs::read_to_string(p).unwrap_or_default())
+        })
+        .collect();
+    let mut own = vec![(line.to_string(), text.clone())];
+    own.extend(multipole_codegen::imported(&text, &lib));
+    let (model, _, dynamic) = multipole_codegen::load(&own, "LongLine")?;
+    let plan = dynamic.ok_or("the long line has no dynamic process")?;
+    let prog = multipole_run::program::compile(&model, &plan);
+    out.push((
+        PathBuf::from("tests/benches/generated/long_line.rs"),
+        multipole_codegen::plan_file(&prog, "The dynamic plan of `specs/schemes/long_line.spec`."),
+    ));
     Ok(out)
 }
 

@@ -51,7 +51,67 @@ pub fn native_module(prog: &Program) -> String {
         out.push('\n');
         function(&mut out, prog, r.clone(), name);
     }
+    system(&mut out, prog);
     out
+}
+
+/// For a program without loops, jumps or tables: the derivatives as a
+/// [`multipole_solve::OdeSystem`] of their own, with no machine in between (inputs keep their
+/// given values).
+fn system(out: &mut String, prog: &Program) {
+    let ops = &prog.ops[prog.setup.start..prog.derivs.end];
+    let plain = prog.blocks.is_empty()
+        && !prog.derivatives.is_empty()
+        && ops.iter().all(|op| {
+            !matches!(
+                op,
+                Op::Jump { .. }
+                    | Op::JumpIfZero { .. }
+                    | Op::Count { .. }
+                    | Op::Block { .. }
+                    | Op::Interp { .. }
+            )
+        });
+    if !plain {
+        return;
+    }
+    let n = prog.n_slots;
+    let mut w = Writer {
+        prog,
+        temps: true,
+        declared: vec![false; n],
+    };
+    let _ = writeln!(
+        out,
+        "\n/// The derivatives as an ODE system of their own, with no machine in between: states in,\n/// derivatives out (inputs keep their given values).\n#[derive(Clone, Debug)]\npub struct System {{\n    s: Box<[f64; {n}]>,\n}}\n\nimpl System {{\n    /// The system with the model's given values (`values`: one per variable, NaN where none).\n    pub fn new(values: &[f64]) -> System {{\n        let mut s = Box::new([f64::NAN; {n}]);\n        let k = values.len().min({n});\n        s[..k].copy_from_slice(&values[..k]);"
+    );
+    for (slot, v) in &prog.consts {
+        let _ = writeln!(out, "        s[{slot}] = {};", lit(*v));
+    }
+    for op in &prog.ops[prog.setup.clone()] {
+        let _ = writeln!(out, "        {}", w.statement(op));
+    }
+    let _ = writeln!(
+        out,
+        "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        vec![{}]\n    }}\n}}\n\nimpl multipole_solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
+        prog.derivatives
+            .iter()
+            .map(|(st, _)| format!("self.s[{st}]"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        prog.derivatives.len()
+    );
+    for (i, (st, _)) in prog.derivatives.iter().enumerate() {
+        let _ = writeln!(out, "        s[{st}] = y[{i}];");
+    }
+    w.declared.fill(false);
+    for op in &prog.ops[prog.main.start..prog.derivs.end] {
+        let _ = writeln!(out, "        {}", w.statement(op));
+    }
+    for (i, (_, d)) in prog.derivatives.iter().enumerate() {
+        let _ = writeln!(out, "        dy[{i}] = s[{d}];");
+    }
+    out.push_str("    }\n}\n");
 }
 
 fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {

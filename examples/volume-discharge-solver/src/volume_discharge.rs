@@ -66,6 +66,52 @@ pub mod dynamic_plan {
         }
         Ok(())
     }
+
+    /// The derivatives as an ODE system of their own, with no machine in between: states in,
+    /// derivatives out (inputs keep their given values).
+    #[derive(Clone, Debug)]
+    pub struct System {
+        s: Box<[f64; 21]>,
+    }
+
+    impl System {
+        /// The system with the model's given values (`values`: one per variable, NaN where none).
+        pub fn new(values: &[f64]) -> System {
+            let mut s = Box::new([f64::NAN; 21]);
+            let k = values.len().min(21);
+            s[..k].copy_from_slice(&values[..k]);
+            s[14] = 0.0_f64;
+            s[16] = 1.0_f64;
+            s[10] = s[5] / s[6];
+            s[8] = 0.0_f64;
+            s[2] = s[12];
+            s[15] = 1.0_f64 / s[10];
+            let t0 = s[0] * s[1];
+            s[18] = 1.0_f64 / t0;
+            System { s }
+        }
+
+        /// The states' values in their slots.
+        pub fn initial(&self) -> Vec<f64> {
+            vec![self.s[4]]
+        }
+    }
+
+    impl multipole_solve::OdeSystem for System {
+        fn dim(&self) -> usize {
+            1
+        }
+
+        fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            let s = &mut *self.s;
+            s[4] = y[0];
+            let t0 = s[4] - s[8];
+            s[3] = t0 * s[15];
+            let t1 = s[2] - s[3];
+            s[17] = t1 * s[18];
+            dy[0] = s[17];
+        }
+    }
 }
 
 /// The `.spec` files the scheme is loaded from.

@@ -54,3 +54,47 @@ fn derivatives(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
     }
     Ok(())
 }
+
+/// The derivatives as an ODE system of their own, with no machine in between: states in,
+/// derivatives out (inputs keep their given values).
+#[derive(Clone, Debug)]
+pub struct System {
+    s: Box<[f64; 13]>,
+}
+
+impl System {
+    /// The system with the model's given values (`values`: one per variable, NaN where none).
+    pub fn new(values: &[f64]) -> System {
+        let mut s = Box::new([f64::NAN; 13]);
+        let k = values.len().min(13);
+        s[..k].copy_from_slice(&values[..k]);
+        s[8] = 1.0_f64;
+        s[7] = 1.0_f64 / s[0];
+        System { s }
+    }
+
+    /// The states' values in their slots.
+    pub fn initial(&self) -> Vec<f64> {
+        vec![self.s[3], self.s[4]]
+    }
+}
+
+impl multipole_solve::OdeSystem for System {
+    fn dim(&self) -> usize {
+        2
+    }
+
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        let s = &mut *self.s;
+        s[3] = y[0];
+        s[4] = y[1];
+        s[5] = s[4];
+        let t0 = s[1] * s[3];
+        let t1 = s[2] * s[4];
+        let t2 = t0 + t1;
+        let t3 = -t2;
+        s[6] = t3 * s[7];
+        dy[0] = s[5];
+        dy[1] = s[6];
+    }
+}
