@@ -8,6 +8,8 @@
 
 use std::time::Instant;
 
+// The module has more than this benchmark uses.
+#[allow(dead_code)]
 #[path = "generated/long_line.rs"]
 mod long_line;
 

@@ -7,6 +7,8 @@
 
 use std::hint::black_box;
 
+// The module has more than this benchmark uses.
+#[allow(dead_code)]
 #[path = "generated/oscillator.rs"]
 mod oscillator;
 
