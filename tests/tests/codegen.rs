@@ -81,6 +81,8 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
     let dir = root.join("target/codegen-test/all-schemes-solver");
     let _ = std::fs::remove_dir_all(&dir);
     write_crate(&dir, &krate).unwrap();
+    // The workspace's versions of every dependency.
+    std::fs::copy(root.join("Cargo.lock"), dir.join("Cargo.lock")).unwrap();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
     let build = Command::new(&cargo)
         .args(["build", "--release", "--quiet", "--manifest-path"])

@@ -69,6 +69,26 @@ fn the_same_loop_without_splits_is_torn_automatically_with_one_tear() {
     assert!(close(value(&m, &x, "r2.p1"), 2e5, 1e-9));
 }
 
+/// The orifice and mean-pressure resistor of the two-loop cases, against a bisection.
+fn matches_the_bisection(m: &multipole_model::FlatModel, plan: &Plan) {
+    let x = run_plan(m, plan).unwrap();
+    // Independently: p1(Q) = R0 Q / (1 - R0 k Q / 2) and Q = sqrt((p0 - p1) / K); bisection on Q.
+    let (p0, k_o, r0, k) = (3e5, 1e13, 1e9, 1e-7);
+    let p1 = |q: f64| r0 * q / (1.0 - r0 * k * q / 2.0);
+    let f = |q: f64| p0 - k_o * q * q - p1(q);
+    let (mut lo, mut hi) = (0.0, 1.5e-4);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    assert!(
+        close(value(m, &x, "r.Q"), lo, 1e-9),
+        "{} vs {lo}",
+        value(m, &x, "r.Q")
+    );
+    assert!(close(value(m, &x, "r.p1"), p1(lo), 1e-8));
+}
+
 #[test]
 fn nested_loops_nest_and_match_a_bisection() {
     let (m, plan) = planned("nested_loops.spec");
@@ -85,22 +105,7 @@ fn nested_loops_nest_and_match_a_bisection() {
         outer.steps.iter().any(|s| matches!(s, Step::Block(_))),
         "no inner block"
     );
-    let x = run_plan(&m, &plan).unwrap();
-    // Independently: p1(Q) = R0 Q / (1 - R0 k Q / 2) and Q = sqrt((p0 - p1) / K); bisection on Q.
-    let (p0, k_o, r0, k) = (3e5, 1e13, 1e9, 1e-7);
-    let p1 = |q: f64| r0 * q / (1.0 - r0 * k * q / 2.0);
-    let f = |q: f64| p0 - k_o * q * q - p1(q);
-    let (mut lo, mut hi) = (0.0, 1.5e-4);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid) > 0.0 { lo = mid } else { hi = mid }
-    }
-    assert!(
-        close(value(&m, &x, "r.Q"), lo, 1e-9),
-        "{} vs {lo}",
-        value(&m, &x, "r.Q")
-    );
-    assert!(close(value(&m, &x, "r.p1"), p1(lo), 1e-8));
+    matches_the_bisection(&m, &plan);
 }
 
 #[test]
@@ -121,22 +126,7 @@ fn with_newton_a_split_and_an_auto_tear_share_one_block_and_match_a_bisection() 
         !outer.steps.iter().any(|s| matches!(s, Step::Block(_))),
         "an inner block"
     );
-    let x = run_plan(&m, &plan).unwrap();
-    // Independently: p1(Q) = R0 Q / (1 - R0 k Q / 2) and Q = sqrt((p0 - p1) / K); bisection on Q.
-    let (p0, k_o, r0, k) = (3e5, 1e13, 1e9, 1e-7);
-    let p1 = |q: f64| r0 * q / (1.0 - r0 * k * q / 2.0);
-    let f = |q: f64| p0 - k_o * q * q - p1(q);
-    let (mut lo, mut hi) = (0.0, 1.5e-4);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid) > 0.0 { lo = mid } else { hi = mid }
-    }
-    assert!(
-        close(value(&m, &x, "r.Q"), lo, 1e-9),
-        "{} vs {lo}",
-        value(&m, &x, "r.Q")
-    );
-    assert!(close(value(&m, &x, "r.p1"), p1(lo), 1e-8));
+    matches_the_bisection(&m, &plan);
 }
 
 #[test]

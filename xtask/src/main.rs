@@ -39,6 +39,19 @@ const KEPT: (&str, &str) = (
     "specs/schemes/volume_discharge.spec",
 );
 
+/// The library's `.spec` files, by their path under the root, and their text.
+fn library(root: &Path) -> Vec<(String, String)> {
+    let mut lib = Vec::new();
+    files(&root.join("specs/lib"), ".spec", &mut lib);
+    lib.sort();
+    lib.iter()
+        .map(|p| {
+            let r = p.strip_prefix(root).unwrap_or(p).display().to_string();
+            (r, std::fs::read_to_string(p).unwrap_or_default())
+        })
+        .collect()
+}
+
 /// The files of a solver crate for the schemes of `spec` (a path under the root), with the
 /// library under `specs/lib`.
 fn crate_files(
@@ -54,17 +67,7 @@ fn crate_files(
         .unwrap_or_else(|| spec.to_path_buf());
     let text = std::fs::read_to_string(spec).map_err(|e| format!("{}: {e}", spec.display()))?;
     let mut specs = vec![(rel.display().to_string(), text.clone())];
-    let mut lib = Vec::new();
-    files(&root.join("specs/lib"), ".spec", &mut lib);
-    lib.sort();
-    let lib: Vec<(String, String)> = lib
-        .iter()
-        .map(|p| {
-            let r = p.strip_prefix(root).unwrap_or(p).display().to_string();
-            (r, std::fs::read_to_string(p).unwrap_or_default())
-        })
-        .collect();
-    specs.extend(multipole_codegen::imported(&text, &lib));
+    specs.extend(multipole_codegen::imported(&text, &library(root)));
     let paths: Vec<String> = specs.iter().map(|(p, _)| p.clone()).collect();
     let schemes: Vec<(String, Vec<String>)> = match only {
         Some(s) => vec![s.to_string()],
@@ -126,6 +129,8 @@ fn generate(args: &[String]) -> ExitCode {
         eprintln!("error: {}: {e}", out.display());
         return ExitCode::FAILURE;
     }
+    // The workspace's versions of every dependency.
+    let _ = std::fs::copy(root.join("Cargo.lock"), out.join("Cargo.lock"));
     println!("wrote {}", out.display());
     let manifest = out.join("Cargo.toml");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
@@ -176,17 +181,8 @@ fn kept_files(root: &Path) -> Result<Vec<(PathBuf, String)>, String> {
     // The long line's plan, for the benchmark of the line library.
     let line = "specs/schemes/long_line.spec";
     let text = std::fs::read_to_string(root.join(line)).map_err(|e| format!("{line}: {e}"))?;
-    let mut lib = Vec::new();
-    files(&root.join("specs/lib"), ".spec", &mut lib);
-    let lib: Vec<(String, String)> = lib
-        .iter()
-        .map(|p| {
-            let r = p.strip_prefix(root).unwrap_or(p).display().to_string();
-            (r, std::fs::read_to_string(p).unwrap_or_default())
-        })
-        .collect();
     let mut own = vec![(line.to_string(), text.clone())];
-    own.extend(multipole_codegen::imported(&text, &lib));
+    own.extend(multipole_codegen::imported(&text, &library(root)));
     let (model, _, dynamic) = multipole_codegen::load(&own, "LongLine")?;
     let plan = dynamic.ok_or("the long line has no dynamic process")?;
     let prog = multipole_run::program::compile(&model, &plan);
