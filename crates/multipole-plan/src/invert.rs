@@ -4,6 +4,9 @@
 //! exponent of a power whose base is free of it), `sqrt`, `exp`, `ln`, `log10`, `pow`, the
 //! trigonometric functions and their inverses, and the degree/radian conversions.
 //! Where an inverse is not unique, the branch taken is stated in [`Solved::branches`].
+//! One form with the variable twice is inverted too: the resistance law `(A + B |x|) x`
+//! (`A`, `B` free of `x`), whose root `2 y / (A + sqrt(A^2 + 4 B |y|))` is the only one when
+//! `A` and `B` are not negative.
 //! Everything else (`abs`, `sign`, `min`, `max`, `clamp`, `signv`, `interp`, `atan2`, the
 //! hyperbolic functions, `if`, comparisons and logic) is lossy: it is not inverted.
 
@@ -59,7 +62,9 @@ pub fn occurrences(e: &Expr, var: VarId) -> usize {
 /// Solves `lhs = rhs` for `var`.
 pub fn solve(lhs: &Expr, rhs: &Expr, var: VarId) -> Direction {
     let (nl, nr) = (occurrences(lhs, var), occurrences(rhs, var));
-    if nl + nr != 1 {
+    // Twice on one side: only through the resistance law, else numerically.
+    let law_only = nl + nr == 2 && (nl == 0 || nr == 0);
+    if nl + nr != 1 && !law_only {
         return Direction::Implicit;
     }
     let (side, other) = if nl == 1 { (lhs, rhs) } else { (rhs, lhs) };
@@ -77,8 +82,72 @@ pub fn solve(lhs: &Expr, rhs: &Expr, var: VarId) -> Direction {
             branches,
             inverted,
         }),
+        Err(_) if law_only => Direction::Implicit,
         Err(f) => Direction::Lossy(f),
     }
+}
+
+/// `(A, B)` when `e` is the resistance law `(A + B |x|) x` in `var` (either factor order,
+/// `B |x|` or `|x| B`, `A + ...` or `... + A`).
+fn resistance_law(e: &Expr, var: VarId) -> Option<(Expr, Expr)> {
+    let Expr::Binary(BinaryOp::Mul, p, q) = e else {
+        return None;
+    };
+    let is_x = |e: &Expr| matches!(e, Expr::Var(v) if *v == var);
+    let (sum, x) = if is_x(q) { (p, q) } else { (q, p) };
+    if !is_x(x) {
+        return None;
+    }
+    let Expr::Binary(BinaryOp::Add, a, b) = &**sum else {
+        return None;
+    };
+    let abs_x =
+        |e: &Expr| matches!(e, Expr::Call(Builtin::Abs, args) if args.len() == 1 && is_x(&args[0]));
+    let term = |t: &Expr| -> Option<Expr> {
+        let Expr::Binary(BinaryOp::Mul, u, w) = t else {
+            return None;
+        };
+        if abs_x(w) && !contains(u, var) {
+            Some((**u).clone())
+        } else if abs_x(u) && !contains(w, var) {
+            Some((**w).clone())
+        } else {
+            None
+        }
+    };
+    if let Some(k) = term(b).filter(|_| !contains(a, var)) {
+        return Some(((**a).clone(), k));
+    }
+    term(a)
+        .filter(|_| !contains(b, var))
+        .map(|k| ((**b).clone(), k))
+}
+
+/// The root of `(a + b |x|) x = y`: `2 y / (a + sqrt(a^2 + 4 b |y|))`, and 0 at `y = 0`.
+fn law_root(a: Expr, b: Expr, y: Expr) -> Expr {
+    use BinaryOp as B;
+    let root = call(
+        Builtin::Sqrt,
+        bin(
+            B::Add,
+            bin(B::Pow, a.clone(), Expr::Num(2.0)),
+            bin(
+                B::Mul,
+                bin(B::Mul, Expr::Num(4.0), b),
+                call(Builtin::Abs, y.clone()),
+            ),
+        ),
+    );
+    let formula = bin(
+        B::Div,
+        bin(B::Mul, Expr::Num(2.0), y.clone()),
+        bin(B::Add, a, root),
+    );
+    Expr::If(
+        Box::new(bin(B::Eq, y, Expr::Num(0.0))),
+        Box::new(Expr::Num(0.0)),
+        Box::new(formula),
+    )
 }
 
 fn contains(e: &Expr, var: VarId) -> bool {
@@ -107,6 +176,14 @@ fn isolate(
     let mut target = target;
     let mut worst = |k: Inversion| *inversion = (*inversion).max(k);
     loop {
+        if occurrences(side, var) == 2 {
+            let Some((a, b)) = resistance_law(side, var) else {
+                return Err("two occurrences");
+            };
+            worst(Inversion::Total);
+            branches.push("resistance law (A + B |x|) x: the root for A, B >= 0");
+            return Ok(law_root(a, b, target));
+        }
         match side {
             Expr::Var(v) if *v == var => return Ok(target),
             Expr::Unary(UnaryOp::Neg, a) => {
@@ -307,6 +384,46 @@ mod tests {
             panic!()
         };
         assert!(!s.inverted && s.branches.is_empty());
+    }
+
+    #[test]
+    fn the_resistance_law_is_inverted_for_its_flow() {
+        // (2 + 3 |x|) x = y, in two spellings; y from x, then x back from y.
+        let law1 = bin(
+            BinaryOp::Mul,
+            bin(
+                BinaryOp::Add,
+                n(2.0),
+                bin(BinaryOp::Mul, n(3.0), call(Builtin::Abs, v(X))),
+            ),
+            v(X),
+        );
+        let law2 = bin(
+            BinaryOp::Mul,
+            v(X),
+            bin(
+                BinaryOp::Add,
+                bin(BinaryOp::Mul, call(Builtin::Abs, v(X)), n(3.0)),
+                n(2.0),
+            ),
+        );
+        for law in [law1, law2] {
+            let Direction::Explicit(s) = solve(&v(Y), &law, X) else {
+                panic!("not inverted");
+            };
+            assert_eq!(s.inversion, Inversion::Total);
+            for x in [-2.5, -0.1, 0.0, 0.3, 7.0] {
+                let y = (2.0 + 3.0 * f64::abs(x)) * x;
+                let back = eval(&s.expr, &|id| if id == Y { y } else { f64::NAN }, &[]);
+                assert!(
+                    (back - x).abs() <= 1e-12 * x.abs().max(1.0),
+                    "{x} -> {back}"
+                );
+            }
+        }
+        // Not the law: x twice in another shape stays implicit.
+        let other = bin(BinaryOp::Mul, v(X), bin(BinaryOp::Add, n(2.0), v(X)));
+        assert_eq!(solve(&v(Y), &other, X), Direction::Implicit);
     }
 
     #[test]
