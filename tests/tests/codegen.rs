@@ -174,3 +174,44 @@ fn the_source_generated_for_a_small_scheme() {
     let source = multipole_codegen::rustfmt(&scheme_module(&files, "VolumeDischarge").unwrap());
     insta::assert_snapshot!(source);
 }
+
+#[test]
+fn a_solver_sets_parameters_and_runs_as_a_library() {
+    let root = repo_root();
+    let path = "specs/schemes/volume_discharge.spec";
+    let text = std::fs::read_to_string(root.join(path)).unwrap();
+    let mut files = vec![(path.to_string(), text.clone())];
+    files.extend(imported(&text, &library_files(&root)));
+    let files: Vec<(&str, &str)> = files
+        .iter()
+        .map(|(p, t)| (p.as_str(), t.as_str()))
+        .collect();
+    // Without generated code the solver interprets; the API is the same.
+    let mut solver = multipole_codegen::Solver::new(&files, "VolumeDischarge", None, None).unwrap();
+    assert_eq!(solver.get("vol.p"), Some(1e7));
+    solver.set("vol.p", 5e6).unwrap();
+    assert!(
+        solver.set("r.R", 1.0).is_err(),
+        "a computed variable cannot be set"
+    );
+    assert!(solver.set("nothing.here", 1.0).is_err());
+    let csv = out_path("solver-api.csv");
+    let summary = solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
+    let (_, rows) = read_csv(&csv);
+    assert_eq!(rows.len() as u64, summary.rows);
+    // p(t) = p0 exp(-t / (R C)), R = 2e5 / 1e-4, C = 1e-3 * 6.1e-10, from the new p0.
+    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
+    for r in &rows {
+        let expected = 5e6 * (-r[0] / tau).exp();
+        assert!(
+            (r[1] - expected).abs() <= 1e-6 * 5e6,
+            "t = {}: {} vs {expected}",
+            r[0],
+            r[1]
+        );
+    }
+    assert!(
+        solver.run_static(&out_path("solver-none.csv")).is_err(),
+        "no static process"
+    );
+}
