@@ -34,7 +34,7 @@ fn with(method: Option<multipole_model::process::Method>) -> DynamicOptions {
 }
 
 #[test]
-fn a_volume_discharges_exponentially_with_rk4_and_with_bdf() {
+fn a_volume_discharges_exponentially_with_rk4_bdf_and_dopri5() {
     let (model, plan) = load("discharge.spec", "Discharge", PlanProcess::Dynamic);
     let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
     for (name, method) in [
@@ -42,6 +42,10 @@ fn a_volume_discharges_exponentially_with_rk4_and_with_bdf() {
         (
             "discharge-bdf.csv",
             Some(multipole_model::process::Method::Bdf),
+        ),
+        (
+            "discharge-dopri5.csv",
+            Some(multipole_model::process::Method::Dopri5),
         ),
     ] {
         let path = out(name);

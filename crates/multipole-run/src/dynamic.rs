@@ -143,11 +143,6 @@ pub fn run_dynamic(
         )));
     };
     let method = opts.method.unwrap_or(process.method);
-    if method == Method::Dopri5 {
-        return Err(RunError::Setup(
-            "method dopri5 is not available yet; use `method rk4;` or `method bdf;`".to_string(),
-        ));
-    }
     let until = opts.until.unwrap_or(process.until);
     let h = opts.step.or(process.step).unwrap_or(until / 10_000.0);
     let steps = (until / h).round().max(1.0) as u64;
@@ -234,7 +229,7 @@ pub fn run_dynamic(
         rec.row(&row).map_err(io)
     };
     let mut dy = vec![0.0; y.len()];
-    if method == Method::Bdf {
+    if method == Method::Bdf || method == Method::Dopri5 {
         let times: Vec<f64> = (0..=steps / every)
             .map(|k| ((k * every) as f64 * h).min(until))
             .chain((!steps.is_multiple_of(every)).then_some(until))
@@ -257,6 +252,7 @@ pub fn run_dynamic(
                 .iter()
                 .map(|(_, s)| s.max_step())
                 .fold(every as f64 * h, f64::min),
+            explicit: method == Method::Dopri5,
             ..multipole_solve::BdfSettings::default()
         };
         let mut failure = None;
@@ -294,7 +290,12 @@ pub fn run_dynamic(
             return Err(e);
         }
         if let Err(e) = result {
-            return Err(RunError::Setup(format!("the BDF method failed: {e}")));
+            let name = if method == Method::Bdf {
+                "the BDF method"
+            } else {
+                "the adaptive explicit method (dopri5)"
+            };
+            return Err(RunError::Setup(format!("{name} failed: {e}")));
         }
         let iterations = sys.m.iteration_counts();
         let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;

@@ -31,6 +31,9 @@ pub struct BdfSettings {
     pub checkpoints: Vec<f64>,
     /// The longest step.
     pub max_step: f64,
+    /// Use the adaptive explicit Runge-Kutta pair of Tsitouras, 5(4), instead of BDF (for
+    /// systems that are not stiff: no Jacobian, no linear solves).
+    pub explicit: bool,
 }
 
 impl Default for BdfSettings {
@@ -41,6 +44,7 @@ impl Default for BdfSettings {
             h0: 1e-6,
             checkpoints: Vec::new(),
             max_step: f64::INFINITY,
+            explicit: false,
         }
     }
 }
@@ -263,7 +267,7 @@ pub fn bdf<S: OdeSystem>(
         let start = seg_y0.clone();
         let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&start);
         macro_rules! segment {
-            ($mat:ty, $ls:ty, $coloring:expr) => {{
+            ($mat:ty, $coloring:expr, $($make:tt)+) => {{
                 let problem = OdeBuilder::<$mat>::new()
                     .t0(seg_t0)
                     .rtol(settings.rtol)
@@ -274,7 +278,7 @@ pub fn bdf<S: OdeSystem>(
                     .init(init, n)
                     .build()
                     .map_err(|e| e.to_string())?;
-                let mut solver = problem.bdf::<$ls>().map_err(|e| e.to_string())?;
+                let mut solver = problem.$($make)+().map_err(|e| e.to_string())?;
                 // No cap on the number of steps: the run ends at `t_end`.
                 solver.config_mut().maximum_number_timesteps = usize::MAX;
                 let mut stop = next_stop(settings, seg_t0, t_end);
@@ -330,10 +334,12 @@ pub fn bdf<S: OdeSystem>(
                 switched
             }};
         }
-        let switched = if pattern.is_some() {
-            segment!(FaerSparseMat<f64>, FaerSparseLU<f64>, true)
+        let switched = if settings.explicit {
+            segment!(NalgebraMat<f64>, false, tsit45)
+        } else if pattern.is_some() {
+            segment!(FaerSparseMat<f64>, true, bdf::<FaerSparseLU<f64>>)
         } else {
-            segment!(NalgebraMat<f64>, NalgebraLU<f64>, false)
+            segment!(NalgebraMat<f64>, false, bdf::<NalgebraLU<f64>>)
         };
         if !switched {
             break;
