@@ -3,8 +3,8 @@
 //! best of three runs, in one run: `cargo bench -p multipole-tests --bench lines`.
 //! Prints the wall times (integration and recording; no plots), their ratio, and how far each
 //! is from RK4 at 2.5e-6 s, the reference, on every recorded column (relative to the column's
-//! largest magnitude). The same runs with the generated code (`generated/long_line.rs`, kept
-//! fresh by `cargo xtask codegen`).
+//! largest magnitude); BDF also at tolerances that bring it near RK4's accuracy. The same runs
+//! with the generated code (`generated/long_line.rs`, kept fresh by `cargo xtask codegen`).
 
 use std::time::Instant;
 
@@ -27,9 +27,13 @@ fn main() {
     }
     let run = |method: Option<Method>, step: Option<f64>, name: &str, times: usize| {
         let csv = std::env::temp_dir().join(name);
+        let tight = name.contains("tight");
         let opts = DynamicOptions {
             method,
             step,
+            // BDF at tolerances that bring it near RK4's accuracy.
+            rtol: tight.then_some(1e-10),
+            atol: tight.then_some(1e-14),
             // The generated code for the runs named so.
             native: name.contains("gen").then_some(long_line::NATIVE),
             ..DynamicOptions::default()
@@ -45,6 +49,7 @@ fn main() {
     let (_, reference) = run(None, Some(2.5e-6), "multipole-line-ref.csv", 1);
     let (t_rk4, rk4) = run(None, None, "multipole-line-rk4.csv", 3);
     let (t_bdf, bdf) = run(Some(Method::Bdf), None, "multipole-line-bdf.csv", 3);
+    let (t_tight, tight) = run(Some(Method::Bdf), None, "multipole-line-bdf-tight.csv", 3);
     let (t_gen, gen_rk4) = run(None, None, "multipole-line-gen-rk4.csv", 3);
     let (t_gen_bdf, _) = run(Some(Method::Bdf), None, "multipole-line-gen-bdf.csv", 3);
     assert_eq!(
@@ -71,6 +76,10 @@ fn main() {
         error(&bdf)
     );
     println!("ratio rk4 / bdf:              {:.1}", t_rk4 / t_bdf);
+    println!(
+        "bdf, rtol 1e-10, atol 1e-14:  {t_tight:.3} s, error {:.1e}",
+        error(&tight)
+    );
     println!(
         "generated rk4:                {t_gen:.3} s ({:.1} times faster than interpreted)",
         t_rk4 / t_gen

@@ -97,6 +97,12 @@ enum Command {
         /// The end time of the dynamic process [s].
         #[arg(long)]
         until: Option<f64>,
+        /// The relative tolerance of the adaptive methods (bdf, dopri5; default 1e-9).
+        #[arg(long)]
+        rtol: Option<f64>,
+        /// The absolute tolerance of the adaptive methods (default 1e-12).
+        #[arg(long)]
+        atol: Option<f64>,
         #[command(flatten)]
         lib: LibArgs,
     },
@@ -215,6 +221,8 @@ fn run(cli: Cli) -> ExitCode {
             method,
             step,
             until,
+            rtol,
+            atol,
             lib,
         } => {
             let opts = multipole_run::DynamicOptions {
@@ -227,6 +235,8 @@ fn run(cli: Cli) -> ExitCode {
                 until,
                 progress: None,
                 native: None,
+                rtol,
+                atol,
             };
             run_scheme(&file, scheme.as_deref(), process, out, &opts, &lib)
         }
@@ -433,10 +443,12 @@ fn run_scheme(
             }
             Err(e) => {
                 eprintln!("error: {e}");
-                eprintln!(
-                    "note: the rows computed before the failure are in `{}`",
-                    name.display()
-                );
+                if name.exists() {
+                    eprintln!(
+                        "note: the rows computed before the failure are in `{}`",
+                        name.display()
+                    );
+                }
                 return ExitCode::from(1);
             }
         }

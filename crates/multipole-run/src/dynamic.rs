@@ -73,6 +73,10 @@ pub struct DynamicOptions {
     pub progress: Option<crate::Progress>,
     /// Generated code for the plan's steps (see [`crate::Native`]).
     pub native: Option<crate::Native>,
+    /// Relative and absolute tolerances of the adaptive methods (`bdf`, `dopri5`), instead of
+    /// 1e-9 and 1e-12.
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
 }
 
 /// The states, derivatives, inputs, stops and switches of a transient over a machine.
@@ -143,6 +147,15 @@ pub fn run_dynamic(
         )));
     };
     let method = opts.method.unwrap_or(process.method);
+    for (name, tol) in [("rtol", opts.rtol), ("atol", opts.atol)] {
+        if let Some(t) = tol
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(RunError::Setup(format!(
+                "{name} must be a positive number, not {t}"
+            )));
+        }
+    }
     let until = opts.until.unwrap_or(process.until);
     let h = opts.step.or(process.step).unwrap_or(until / 10_000.0);
     let steps = (until / h).round().max(1.0) as u64;
@@ -241,6 +254,7 @@ pub fn run_dynamic(
             .filter(|&c| c > 0.0 && c < until)
             .collect();
         checkpoints.sort_by(f64::total_cmp);
+        let defaults = multipole_solve::BdfSettings::default();
         let settings = multipole_solve::BdfSettings {
             h0: opts.step.or(process.step).unwrap_or(1e-6).min(until),
             checkpoints,
@@ -253,7 +267,9 @@ pub fn run_dynamic(
                 .map(|(_, s)| s.max_step())
                 .fold(every as f64 * h, f64::min),
             explicit: method == Method::Dopri5,
-            ..multipole_solve::BdfSettings::default()
+            rtol: opts.rtol.unwrap_or(defaults.rtol),
+            atol: opts.atol.unwrap_or(defaults.atol),
+            ..defaults
         };
         let mut failure = None;
         let pattern = prog.state_pattern();
