@@ -269,7 +269,6 @@ pub fn run_dynamic(
             explicit: method == Method::Dopri5,
             rtol: opts.rtol.unwrap_or(defaults.rtol),
             atol: opts.atol.unwrap_or(defaults.atol),
-            ..defaults
         };
         let mut failure = None;
         let pattern = prog.state_pattern();
