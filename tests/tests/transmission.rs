@@ -50,3 +50,84 @@ fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
         assert!(r[4] < max, "{r:?}");
     }
 }
+
+/// The drive chain without its feeding and flushing circuit (low side held at 1.16 MPa), with
+/// the reference's calibration: what it already meets of the paper's numbers (R-numbers of
+/// `transmission-models.md` §5, the tolerances). Not yet met, for the calibration of
+/// the full scheme: R2 (2.95 rad/s against 3.75 at 1200 N m), R12 (the pump reaches its 5 deg
+/// stop; 6 reported), R10 (35.2 MPa against 38), R8 (engine moment peaks at 400 N m; 460).
+#[test]
+fn the_drive_chain_meets_the_reported_speeds_angles_and_control_starts() {
+    let path = repo_root().join("tests/cases/run/drive_chain.spec");
+    let (model, plan) = load_scheme(&path, "DriveChain", PlanProcess::Static);
+    let csv = out_path("drive_chain.csv");
+    run_static(&model, &plan, &csv).unwrap();
+    let (head, rows) = read_csv(&csv);
+    let col = |n: &str| {
+        head.iter()
+            .position(|h| h.split(' ').next() == Some(n))
+            .unwrap()
+    };
+    let (m, om, pa, ma, md, ehs, eg) = (
+        col("acr.M2"),
+        col("acr.om2"),
+        col("pv.alpha"),
+        col("mh.alpha"),
+        col("md.Md"),
+        col("ec.eHS"),
+        col("ec.eG"),
+    );
+    assert_eq!(rows.len(), 121);
+    let first = &rows[0];
+    let last = rows.last().unwrap();
+    // R1: 105 rad/s at zero load (5 %).
+    assert!(
+        (first[om] - 105.0).abs() < 0.05 * 105.0,
+        "R1: {}",
+        first[om]
+    );
+    // R12, R14 at zero load: pump at 35 deg, motor at its 12 deg stop.
+    assert!((first[pa] - 35.0).abs() < 1e-9 && (first[ma] - 12.0).abs() < 1e-9);
+    // R14 at 1200 N m: 34.5 deg (5 %).
+    assert!((last[ma] - 34.5).abs() < 0.05 * 34.5, "R14: {}", last[ma]);
+    // R5, R6: the pump's control starts near 17 N m, the motor's near 75 N m (10 N m).
+    let start = |j: usize, rest: f64| {
+        rows.iter()
+            .find(|r| (r[j] - rest).abs() > 1e-9)
+            .map(|r| r[m])
+            .unwrap()
+    };
+    assert!(
+        (start(pa, 35.0) - 17.0).abs() <= 10.0,
+        "R5: {}",
+        start(pa, 35.0)
+    );
+    assert!(
+        (start(ma, 12.0) - 75.0).abs() <= 10.0,
+        "R6: {}",
+        start(ma, 12.0)
+    );
+    // R22: the hydraulic efficiency peaks near 120 N m (20 %); every efficiency in (0, 1).
+    let peak = rows
+        .iter()
+        .max_by(|a, b| a[ehs].total_cmp(&b[ehs]))
+        .unwrap();
+    assert!((peak[m] - 120.0).abs() <= 0.2 * 120.0, "R22: {}", peak[m]);
+    for r in rows.iter().skip(1) {
+        assert!(
+            r[ehs] > 0.0 && r[ehs] < 1.0 && r[eg] > 0.0 && r[eg] < r[ehs],
+            "{r:?}"
+        );
+    }
+    // The pump's angle falls and the motor's rises with the load; the engine moment rises,
+    // then falls (R8's shape).
+    for w in rows.windows(2) {
+        assert!(w[1][pa] <= w[0][pa] + 1e-12 && w[1][ma] >= w[0][ma] - 1e-12);
+    }
+    let top = rows.iter().max_by(|a, b| a[md].total_cmp(&b[md])).unwrap();
+    assert!(
+        top[m] > 100.0 && top[m] < 1100.0,
+        "R8: the peak at {}",
+        top[m]
+    );
+}
