@@ -52,12 +52,11 @@ fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
 }
 
 /// The drive chain without its feeding and flushing circuit (low side held at 1.16 MPa), with
-/// the reference's calibration: what it already meets of the paper's numbers (R-numbers of
-/// `transmission-models.md` §5, the tolerances). Not yet met, for the calibration of
-/// the full scheme: R2 (2.95 rad/s against 3.75 at 1200 N m), R12 (the pump reaches its 5 deg
-/// stop; 6 reported), R10 (35.2 MPa against 38), R8 (engine moment peaks at 400 N m; 460).
+/// the reference's calibration (§4.3; the pump preload 1.3 mm): the paper's numbers it meets
+/// (R-numbers of `transmission-models.md` §5, with the tolerances). Not met yet: R10 at
+/// zero load (1.32 MPa against 1.6: the low side's pressure comes from the feed circuit).
 #[test]
-fn the_drive_chain_meets_the_reported_speeds_angles_and_control_starts() {
+fn the_drive_chain_meets_the_reported_speeds_angles_strokes_and_control_starts() {
     let path = repo_root().join("tests/cases/run/drive_chain.spec");
     let (model, plan) = load_scheme(&path, "DriveChain", PlanProcess::Static);
     let csv = out_path("drive_chain.csv");
@@ -68,28 +67,36 @@ fn the_drive_chain_meets_the_reported_speeds_angles_and_control_starts() {
             .position(|h| h.split(' ').next() == Some(n))
             .unwrap()
     };
-    let (m, om, pa, ma, md, ehs, eg) = (
+    let (m, om, p1, pa, ma, py, my, md, ehs, eg) = (
         col("acr.M2"),
         col("acr.om2"),
+        col("pv.p1"),
         col("pv.alpha"),
         col("mh.alpha"),
+        col("spp.y"),
+        col("spm.y"),
         col("md.Md"),
         col("ec.eHS"),
         col("ec.eG"),
     );
     assert_eq!(rows.len(), 121);
-    let first = &rows[0];
-    let last = rows.last().unwrap();
-    // R1: 105 rad/s at zero load (5 %).
-    assert!(
-        (first[om] - 105.0).abs() < 0.05 * 105.0,
-        "R1: {}",
-        first[om]
-    );
-    // R12, R14 at zero load: pump at 35 deg, motor at its 12 deg stop.
-    assert!((first[pa] - 35.0).abs() < 1e-9 && (first[ma] - 12.0).abs() < 1e-9);
-    // R14 at 1200 N m: 34.5 deg (5 %).
-    assert!((last[ma] - 34.5).abs() < 0.05 * 34.5, "R14: {}", last[ma]);
+    let (first, last) = (&rows[0], rows.last().unwrap());
+    let within = |what: &str, got: f64, paper: f64, tol: f64| {
+        assert!(
+            (got - paper).abs() <= tol * paper.abs(),
+            "{what}: {got}, the paper {paper}"
+        );
+    };
+    within("R1 actuator speed at 0", first[om], 105.0, 0.05);
+    within("R2 actuator speed at 1200", last[om], 3.75, 0.05);
+    within("R10 pump pressure at 1200", last[p1], 38e6, 0.05);
+    within("R11 pump stroke at 1200", last[py], 0.038, 0.05);
+    within("R12 pump angle at 0", first[pa], 35.0, 0.05);
+    within("R12 pump angle at 1200", last[pa], 6.0, 0.05);
+    within("R13 motor stroke at 0", first[my], 0.0145, 0.05);
+    within("R13 motor stroke at 1200", last[my], 0.047, 0.05);
+    within("R14 motor angle at 0", first[ma], 12.0, 0.05);
+    within("R14 motor angle at 1200", last[ma], 34.5, 0.05);
     // R5, R6: the pump's control starts near 17 N m, the motor's near 75 N m (10 N m).
     let start = |j: usize, rest: f64| {
         rows.iter()
@@ -107,27 +114,23 @@ fn the_drive_chain_meets_the_reported_speeds_angles_and_control_starts() {
         "R6: {}",
         start(ma, 12.0)
     );
+    // R8: the engine moment peaks near 460 N m of load (10 %).
+    let top = rows.iter().max_by(|a, b| a[md].total_cmp(&b[md])).unwrap();
+    within("R8 load of the engine moment's peak", top[m], 460.0, 0.1);
     // R22: the hydraulic efficiency peaks near 120 N m (20 %); every efficiency in (0, 1).
     let peak = rows
         .iter()
         .max_by(|a, b| a[ehs].total_cmp(&b[ehs]))
         .unwrap();
-    assert!((peak[m] - 120.0).abs() <= 0.2 * 120.0, "R22: {}", peak[m]);
+    within("R22 load of the best efficiency", peak[m], 120.0, 0.2);
     for r in rows.iter().skip(1) {
         assert!(
             r[ehs] > 0.0 && r[ehs] < 1.0 && r[eg] > 0.0 && r[eg] < r[ehs],
             "{r:?}"
         );
     }
-    // The pump's angle falls and the motor's rises with the load; the engine moment rises,
-    // then falls (R8's shape).
+    // The pump's angle falls and the motor's rises with the load.
     for w in rows.windows(2) {
         assert!(w[1][pa] <= w[0][pa] + 1e-12 && w[1][ma] >= w[0][ma] - 1e-12);
     }
-    let top = rows.iter().max_by(|a, b| a[md].total_cmp(&b[md])).unwrap();
-    assert!(
-        top[m] > 100.0 && top[m] < 1100.0,
-        "R8: the peak at {}",
-        top[m]
-    );
 }

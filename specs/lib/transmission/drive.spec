@@ -128,11 +128,12 @@ class MotorControl extends ControlCylinder {
 }
 
 /// Swash-plate friction reduced to the control piston (eq. 17): `Fsp = i ksp n_eff (pi d^2 / 4)
-/// p1`, with the pistons under high pressure `n_eff`.
+/// p1`, with `n_eff` pistons pressing on the plate: all 9, as in the reference's control-start
+/// check (§4.3); with half of them the pump piston reaches its 5 deg stop before 1200 N m.
 class SwashFriction {
     param i = 0.85;
     param ksp = 0.03;
-    param n_eff = 4.5;
+    param n_eff = 9;
     param d: m = 0.0206;
     pole p1: Pa;
     pole Fsp: N;

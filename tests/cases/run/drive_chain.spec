@@ -1,6 +1,7 @@
 // The transmission's drive chain without its feeding and flushing circuit (the reference's
 // plausibility sketch, §4.3): the low-pressure side held at 1.16 MPa, ideal lines, the load
-// swept from 0 to 1200 N m at 1500 rpm.
+// swept from 0 to 1200 N m at 1500 rpm. The pump cylinder's preload is 1.3 mm (the
+// reference's 1.57 mm was for a smaller swash friction), the motor's -7.3 mm (§4.3).
 use hydraulics.basic.*;
 use transmission.drive.*;
 
@@ -14,7 +15,7 @@ scheme DriveChain {
     md: Engine(n = 1500);
     pv: Pump(V1 = 56e-6);
     mh: Motor(V1 = 54.8e-6);
-    spp: PumpControl(y0 = 1.57e-3);
+    spp: PumpControl(y0 = 1.3e-3);
     spm: MotorControl(y0 = -7.3e-3);
     fp: SwashFriction;
     fm: SwashFriction;
