@@ -53,7 +53,8 @@ fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
 
 /// The drive chain without its feeding and flushing circuit (low side held at 1.16 MPa), with
 /// the reference's calibration (§4.3; the pump preload 1.3 mm): the paper's numbers it meets
-/// (R-numbers of `transmission-models.md` §5, with the tolerances). Not met yet: R10 at
+/// (R-numbers of `transmission-models.md` §5, with the tolerances), at 1500 rpm and,
+/// for the control range, at the three engine speeds. Not met yet: R10 at
 /// zero load (1.32 MPa against 1.6: the low side's pressure comes from the feed circuit).
 #[test]
 fn the_drive_chain_meets_the_reported_speeds_angles_strokes_and_control_starts() {
@@ -61,12 +62,23 @@ fn the_drive_chain_meets_the_reported_speeds_angles_strokes_and_control_starts()
     let (model, plan) = load_scheme(&path, "DriveChain", PlanProcess::Static);
     let csv = out_path("drive_chain.csv");
     run_static(&model, &plan, &csv).unwrap();
-    let (head, rows) = read_csv(&csv);
+    let (head, all) = read_csv(&csv);
     let col = |n: &str| {
         head.iter()
             .position(|h| h.split(' ').next() == Some(n))
             .unwrap()
     };
+    // The load turns fastest: 121 rows per engine speed (1000, 1500, 2000 rpm).
+    assert_eq!(all.len(), 3 * 121);
+    let speeds: Vec<&[Vec<f64>]> = all.chunks(121).collect();
+    // R3: the control range, the actuator speed at 0 over that at 1200 N m: 35, 28, 25.5 (10 %).
+    let om2 = col("acr.om2");
+    for (rows, paper) in speeds.iter().zip([35.0, 28.0, 25.5]) {
+        let d = rows[0][om2] / rows[120][om2];
+        assert!((d - paper).abs() <= 0.1 * paper, "R3: {d} against {paper}");
+    }
+    let rows = speeds[1];
+    assert_eq!(rows[0][col("md.n")], 1500.0);
     let (m, om, p1, pa, ma, py, my, md, ehs, eg) = (
         col("acr.M2"),
         col("acr.om2"),
@@ -79,7 +91,6 @@ fn the_drive_chain_meets_the_reported_speeds_angles_strokes_and_control_starts()
         col("ec.eHS"),
         col("ec.eG"),
     );
-    assert_eq!(rows.len(), 121);
     let (first, last) = (&rows[0], rows.last().unwrap());
     let within = |what: &str, got: f64, paper: f64, tol: f64| {
         assert!(

@@ -1,6 +1,6 @@
 // The transmission's drive chain without its feeding and flushing circuit (the reference's
 // plausibility sketch, §4.3): the low-pressure side held at 1.16 MPa, ideal lines, the load
-// swept from 0 to 1200 N m at 1500 rpm. The pump cylinder's preload is 1.3 mm (the
+// swept from 0 to 1200 N m at 1000, 1500 and 2000 rpm. The pump cylinder's preload is 1.3 mm (the
 // reference's 1.57 mm was for a smaller swash friction), the motor's -7.3 mm (§4.3).
 use hydraulics.basic.*;
 use transmission.drive.*;
@@ -43,6 +43,7 @@ scheme DriveChain {
     connect md.Pmd = ec.Pmd;
     static {
         sweep acr.M2 from 0 to 1200 points 121;
+        sweep md.n over [1000, 1500, 2000];
         record acr.om2, pv.p1, pv.alpha, mh.alpha, spp.y, spm.y, md.Md, md.om, pv.Q1, ec.eHS, ec.eG;
     }
 }
