@@ -69,6 +69,17 @@ fn the_same_loop_without_splits_is_torn_automatically_with_one_tear() {
     assert!(close(value(&m, &x, "r2.p1"), 2e5, 1e-9));
 }
 
+/// The plan's first top-level loop block.
+fn first_block(plan: &Plan) -> &multipole_plan::Block {
+    plan.steps
+        .iter()
+        .find_map(|s| match s {
+            Step::Block(b) => Some(b),
+            _ => None,
+        })
+        .expect("a loop block")
+}
+
 /// The orifice and mean-pressure resistor of the two-loop cases, against a bisection.
 fn matches_the_bisection(m: &multipole_model::FlatModel, plan: &Plan) {
     let x = run_plan(m, plan).unwrap();
@@ -92,14 +103,7 @@ fn matches_the_bisection(m: &multipole_model::FlatModel, plan: &Plan) {
 #[test]
 fn nested_loops_nest_and_match_a_bisection() {
     let (m, plan) = planned("nested_loops.spec");
-    let Step::Block(outer) = plan
-        .steps
-        .iter()
-        .find(|s| matches!(s, Step::Block(_)))
-        .unwrap()
-    else {
-        unreachable!()
-    };
+    let outer = first_block(&plan);
     assert_eq!(outer.tears[0].origin, TearOrigin::Split);
     assert!(
         outer.steps.iter().any(|s| matches!(s, Step::Block(_))),
@@ -111,14 +115,7 @@ fn nested_loops_nest_and_match_a_bisection() {
 #[test]
 fn with_newton_a_split_and_an_auto_tear_share_one_block_and_match_a_bisection() {
     let (m, plan) = planned("split_and_auto_newton.spec");
-    let Step::Block(outer) = plan
-        .steps
-        .iter()
-        .find(|s| matches!(s, Step::Block(_)))
-        .unwrap()
-    else {
-        unreachable!()
-    };
+    let outer = first_block(&plan);
     let origins: Vec<TearOrigin> = outer.tears.iter().map(|t| t.origin).collect();
     assert!(origins.contains(&TearOrigin::Split), "{origins:?}");
     assert!(origins.contains(&TearOrigin::Auto), "{origins:?}");

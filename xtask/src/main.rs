@@ -164,33 +164,33 @@ fn kept_files(root: &Path) -> Result<Vec<(PathBuf, String)>, String> {
             .into_iter()
             .map(|(p, t)| (Path::new(dir).join(p), t))
             .collect();
-    // The oscillator's plan, for the benchmark that compares generated, interpreted and
-    // hand-written code.
-    let osc = "tests/cases/run/oscillator.spec";
-    let text = std::fs::read_to_string(root.join(osc)).map_err(|e| format!("{osc}: {e}"))?;
-    let (model, _, dynamic) = multipole_codegen::load(&[(osc, text.as_str())], "Released")?;
-    let plan = dynamic.ok_or("the oscillator has no dynamic process")?;
-    let prog = multipole_run::program::compile(&model, &plan);
-    out.push((
-        PathBuf::from("tests/benches/generated/oscillator.rs"),
-        multipole_codegen::plan_file(
-            &prog,
-            "The dynamic plan of `tests/cases/run/oscillator.spec`.",
-        ),
-    ));
-    // The long line's plan, for the benchmark of the line library.
-    let line = "specs/schemes/long_line.spec";
-    let text = std::fs::read_to_string(root.join(line)).map_err(|e| format!("{line}: {e}"))?;
-    let mut own = vec![(line.to_string(), text.clone())];
-    own.extend(multipole_codegen::imported(&text, &library(root)));
-    let (model, _, dynamic) = multipole_codegen::load(&own, "LongLine")?;
-    let plan = dynamic.ok_or("the long line has no dynamic process")?;
-    let prog = multipole_run::program::compile(&model, &plan);
-    out.push((
-        PathBuf::from("tests/benches/generated/long_line.rs"),
-        multipole_codegen::plan_file(&prog, "The dynamic plan of `specs/schemes/long_line.spec`."),
-    ));
+    // The plans the benchmarks run as generated code: the oscillator (generated, interpreted
+    // and hand-written compared) and the long line (the line library's benchmark).
+    for (spec, scheme, module) in [
+        ("tests/cases/run/oscillator.spec", "Released", "oscillator"),
+        ("specs/schemes/long_line.spec", "LongLine", "long_line"),
+    ] {
+        out.push((
+            PathBuf::from(format!("tests/benches/generated/{module}.rs")),
+            plan_module(root, spec, scheme)?,
+        ));
+    }
     Ok(out)
+}
+
+/// The generated module of the dynamic plan of `scheme` in `spec` (a path under the root),
+/// loaded with the library files it imports.
+fn plan_module(root: &Path, spec: &str, scheme: &str) -> Result<String, String> {
+    let text = std::fs::read_to_string(root.join(spec)).map_err(|e| format!("{spec}: {e}"))?;
+    let mut own = vec![(spec.to_string(), text.clone())];
+    own.extend(multipole_codegen::imported(&text, &library(root)));
+    let (model, _, dynamic) = multipole_codegen::load(&own, scheme)?;
+    let plan = dynamic.ok_or_else(|| format!("{spec}: `{scheme}` has no dynamic process"))?;
+    let prog = multipole_run::program::compile(&model, &plan);
+    Ok(multipole_codegen::plan_file(
+        &prog,
+        &format!("The dynamic plan of `{spec}`."),
+    ))
 }
 
 fn codegen(check: bool) -> ExitCode {

@@ -771,10 +771,13 @@ impl Compiler<'_> {
                     && (1.0 / n).abs().log2().fract() == 0.0)
                     || (self.hoist && self.fixed_value(b)) =>
             {
-                let inverse = Expr::Binary(BinaryOp::Div, Box::new(Expr::Num(1.0)), b.clone());
                 let b = match **b {
                     Expr::Num(n) => self.constant(1.0 / n),
-                    _ => self.expr(&inverse, out),
+                    _ => {
+                        let inverse =
+                            Expr::Binary(BinaryOp::Div, Box::new(Expr::Num(1.0)), b.clone());
+                        self.expr(&inverse, out)
+                    }
                 };
                 let a = self.expr(a, out);
                 let d = dst_or_temp(self);

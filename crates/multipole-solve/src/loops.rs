@@ -218,7 +218,9 @@ fn newton_step(
             .sqrt()
     };
     let r0 = merit(&w.r);
-    let newton = match jac.clone().lu().solve(&rhs) {
+    // The LU consumes its matrix; the Levenberg-Marquardt fallback below (rare) rebuilds the
+    // Jacobian from the work buffer instead of cloning it at every iteration.
+    let newton = match jac.lu().solve(&rhs) {
         Some(dx) if dx.iter().all(|v| v.is_finite()) => Some(dx),
         _ => None,
     };
@@ -247,6 +249,7 @@ fn newton_step(
     // Levenberg-Marquardt steps on the weighted residuals, (J'J + mu D) dx = -J'r with D the
     // diagonal of J'J (floored), the damping raised until the merit falls. A large damping
     // turns the step towards the (scaled) steepest descent, which always descends.
+    let jac = DMatrix::from_column_slice(n, n, &w.jac);
     let sw = DMatrix::from_diagonal(&DVector::from_column_slice(weights));
     let jw = &sw * &jac;
     let rw = &sw * &rhs;
