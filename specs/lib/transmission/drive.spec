@@ -27,31 +27,52 @@ class Engine {
     om = om0 - kd * Md;
 }
 
-/// What the pump and the motor share (eq. 7, 12, 15): the displacement per radian at a swash
-/// angle `alpha`, `V = V1 / (2 pi) tan(alpha) / tan(alpha_max)`, the leakage through a
-/// lumped laminar resistance, `dQ = dp / RL`, and the hydro-mechanical efficiency
-/// `eta_hm = 1 - kp dp - kom om`.
-class Displacer {
-    /// displacement per revolution at the largest angle
+/// What the pumps and the motor share (eq. 8-12, 15): the leakage through a lumped laminar
+/// resistance, `dQ = dp / RL`, and the hydro-mechanical efficiency `eta_hm = 1 - kp dp - kom
+/// om`, for a displacement `V` per radian that the subclass gives. `p1` is the high-pressure
+/// port, `p2` the low-pressure one.
+class Displacement {
+    /// displacement per revolution (at the largest angle, for a variable machine)
     param V1: m3 = 56e-6;
-    param alpha_max: deg = 35;
     /// lumped laminar resistance of the leakage (the reference's calibration)
     param RL: Pa*s/m3 = 1.8e12;
     param kp: 1/Pa = 3e-9;
     param kom: s/rad = 1e-4;
     /// idle moment
     param M0: N*m = 0.1;
-    /// swash angle
-    pole alpha: deg;
     /// high-pressure port
     pole p1: Pa;
     /// low-pressure port
     pole p2: Pa;
     pole om: rad/s;
-    var V: m3/rad = V1 / (2 * pi) * tan(radians(alpha)) / tan(radians(alpha_max));
+    /// displacement per radian
+    var V: m3/rad;
     var dp: Pa = p1 - p2;
     var dQ: m3/s = dp / RL;
     var eta_hm = 1 - kp * dp - kom * om;
+}
+
+/// What the variable pump and the variable motor add (eq. 7, 17): the displacement at a swash
+/// angle `alpha`, `V = V1 / (2 pi) tan(alpha) / tan(alpha_max)`, and the swash plate's friction
+/// reduced to the control piston, `Fsp = i ksp n_eff (pi d^2 / 4) p1`, with `n_eff` pistons
+/// pressing on the plate: all 9, as in the reference's control-start check (§4.3; with half of
+/// them the pump piston reaches its 5 deg stop before 1200 N m).
+class Displacer extends Displacement {
+    param alpha_max: deg = 35;
+    /// force ratio from the swash plate to the control piston
+    param i = 0.85;
+    /// friction coefficient of the swash plate
+    param ksp = 0.03;
+    /// pistons pressing on the swash plate
+    param n_eff = 9;
+    /// effective piston diameter
+    param d: m = 0.0206;
+    /// swash angle
+    pole alpha: deg;
+    /// the swash plate's friction force on the control piston
+    pole Fsp: N;
+    V = V1 / (2 * pi) * tan(radians(alpha)) / tan(radians(alpha_max));
+    Fsp = i * ksp * n_eff * (pi * d^2 / 4) * p1;
 }
 
 /// Variable pump PV2_Q (eq. 13, 14, 16): outlet flow `Q1 = V om - dQ`, inlet flow `Q2 = V om`,
@@ -125,19 +146,6 @@ class MotorControl extends ControlCylinder {
     param alpha_min: deg = 12;
     y = clamp((F - c * y0) / c, i * r * tan(radians(alpha_min)), i * r * tan(radians(alpha_max)));
     alpha = degrees(atan(y / (i * r)));
-}
-
-/// Swash-plate friction reduced to the control piston (eq. 17): `Fsp = i ksp n_eff (pi d^2 / 4)
-/// p1`, with `n_eff` pistons pressing on the plate: all 9, as in the reference's control-start
-/// check (§4.3); with half of them the pump piston reaches its 5 deg stop before 1200 N m.
-class SwashFriction {
-    param i = 0.85;
-    param ksp = 0.03;
-    param n_eff = 9;
-    param d: m = 0.0206;
-    pole p1: Pa;
-    pole Fsp: N;
-    Fsp = i * ksp * n_eff * (pi * d^2 / 4) * p1;
 }
 
 /// Speed reducer TrrH (eq. 65, 66): `om2 = i om1`, `M1 = i M2 / eta + M10`.

@@ -1,0 +1,130 @@
+/// The transmission's feeding and flushing circuit and its lines
+/// (`shared/reference/transmission-models.md` §1.3, §1.4, §2.3, §2.11 to §2.13): the feed
+/// pump, the filter, heater, cooler and directional valve as resistors, the check valve, the
+/// hoses, and the two interface elements the paper names.
+package transmission.feed;
+
+use hydraulics.fluid.*;
+use hydraulics.resistors.*;
+use hydraulics.tubes.*;
+use hydraulics.junctions.*;
+use transmission.drive.*;
+
+/// Constant displacement feed pump PC (§2.3: the main pump's formulas 8 to 15 with a constant
+/// displacement): it draws from the tank at `p2` and delivers `Q = V om - dQ` at `p1`;
+/// `V = V1 / (2 pi)` with `V1 = 10e-6` m3, the moment it takes from the engine
+/// `M = V dp / eta_hm + M0`.
+class FeedPump extends Displacement {
+    param V1: m3 = 10e-6;
+    param M0: N*m = 0.02;
+    /// delivered flow
+    pole Q: m3/s;
+    /// moment on the shaft (the main pump's `M2`)
+    pole M: N*m;
+    V = V1 / (2 * pi);
+    Q = V * om - dQ;
+    M = V * dp / eta_hm + M0;
+}
+
+/// Filter ResH_FIL_Q (eq. 74-76): a linear resistor through its nominal point,
+/// `p1 = p2 + RL Q1`, `RL = dpN / QN` (2e5 Pa at 1e-3 m3/s).
+class Filter extends ResHForm, RRg {
+    param dpN: Pa = 2e5;
+    param QN: m3/s = 1e-3;
+}
+
+/// Heater ResH_HE_Q (eq. 74-76): linear, 2e5 Pa at 1e-3 m3/s, as the filter.
+class Heater extends Filter {}
+
+/// Cooler ResH_CO_Q (eq. 74-76): linear, 2e5 Pa at 1e-3 m3/s, as the filter. The directional
+/// valve sends the feed flow through the heater or the cooler; the steady state has one of
+/// them in the line.
+class Cooler extends Filter {}
+
+/// Directional valve ResH_DV_Q (eq. 77-79): a square-law resistor through its nominal point,
+/// `p1 = p2 + RT Q1 |Q1|`, `RT = dpN / QN^2` (1e5 Pa at 1e-3 m3/s; the text prints `pn/Qn`).
+class DirectionalValve extends ResHForm, RRh {
+    param dpN: Pa = 1e5;
+    param QN: m3/s = 1e-3;
+}
+
+/// Check valve (eq. 80, 81) in steady state, open from `p1` to `p2`: its spring holds a fixed
+/// drop, `p2 = p1 - dp` while the flow `Q1 = Q2` is forward. A valve held shut by a reverse
+/// pressure passes nothing; the steady state here is the open valve's.
+class CheckValveSt {
+    /// pressure drop of the open valve (its spring)
+    param dp: Pa = 1e5;
+    pole p1: Pa;
+    pole p2: Pa;
+    pole Q1: m3/s;
+    pole Q2: m3/s;
+    Q1 = Q2;
+    p2 = p1 - dp;
+}
+
+/// What the two hose forms share: a tube (`hydraulics.tubes.Tube`: law RRa, inertance, and the
+/// capacitance `A l (beta + beta_t)`) of a flexible hose. The wall model of the authors' hose
+/// paper (2018) was not recovered; the wall compliance `beta_t` here is that of a wire-braided
+/// hose, whose effective bulk modulus lies near 5e8 Pa (about 2e-9 1/Pa, three to four times
+/// the oil's own compressibility). Each hose end has a fitting (`zeta` 2 per hose).
+class Hose extends Tube {
+    param d: m = 0.02;
+    param l: m = 2;
+    param zeta = 2;
+    /// compressibility of the hose wall (the hose's expansion under pressure)
+    param beta_t: 1/Pa = 2e-9;
+}
+
+/// Hose HoseH_p (C-R-L, the tube form TubeH): the inlet flow `Q1` and the outlet pressure `p2`
+/// come from the neighbours, it gives the inlet pressure `p1` (its state, the one the authors'
+/// model iterates) and the outlet flow `Q2`. In steady state it is the resistor
+/// `p1 - p2 = kr (RL + RT |Q|) Q`.
+class HoseH_p extends Hose {
+    pole Q1: m3/s;
+    pole p2: Pa;
+    state p1: Pa = 0;
+    state Q2: m3/s = 0;
+    pm = (p1 + p2) / 2;
+    der Q2 = (p1 - p2 - kr * (RL + RT * abs(Q2)) * Q2) / (k1 * L);
+    der p1 = (Q1 - Q2) / (k1 * C);
+}
+
+/// Hose HoseH_Q (L-R-C, the tube form TubeG): the inlet pressure `p1` and the outlet flow `Q2`
+/// come from the neighbours, it gives the inlet flow `Q1` (its state, the one the authors'
+/// model iterates) and the outlet pressure `p2`. In steady state it is the resistor
+/// `p1 - p2 = kr (RL + RT |Q|) Q`.
+class HoseH_Q extends Hose {
+    pole p1: Pa;
+    pole Q2: m3/s;
+    state Q1: m3/s = 0;
+    state p2: Pa = 0;
+    pm = (p1 + p2) / 2;
+    der Q1 = (p1 - p2 - kr * (RL + RT * abs(Q1)) * Q1) / (k1 * L);
+    der p2 = (Q1 - Q2) / (k1 * C);
+}
+
+/// The feed node IEH6_1-2_2 (Figure 7): the feed pump's flow `Q1` comes in, the feeding flow
+/// `Q2` and the relief valve's flow `Q3 = Q1 - Q2` go out; one pressure.
+class FeedNode extends IEH3_12 {}
+
+/// The low-pressure loop node IEH6_3-1_1 (Figure 9): the flushing flow `Q1` and the pump's
+/// inlet flow `Q3` go out, the motor's outlet flow `Q2` and the feeding flow `Q4` come in,
+/// `Q4 = Q3 - Q2 + Q1`; one pressure.
+class LowPressureNode {
+    pole p1: Pa;
+    pole p2: Pa;
+    pole p3: Pa;
+    pole p4: Pa;
+    /// flushing flow (out)
+    pole Q1: m3/s;
+    /// the motor's outlet flow (in)
+    pole Q2: m3/s;
+    /// the pump's inlet flow (out)
+    pole Q3: m3/s;
+    /// feeding flow (in)
+    pole Q4: m3/s;
+    p2 = p1;
+    p3 = p1;
+    p4 = p1;
+    Q4 = Q3 - Q2 + Q1;
+}
