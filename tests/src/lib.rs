@@ -234,3 +234,24 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (head, rows)
 }
+
+/// Writes `section` between the `<!-- table -->` and `<!-- end table -->` markers of the
+/// document `doc` (relative to the repository) when `UPDATE_DOCS` is set, and otherwise
+/// checks that the document already holds it; `test` names the test that refreshes it.
+pub fn refresh_doc_section(doc: &str, section: &str, test: &str) {
+    let path = repo_root().join(doc);
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    let (start, end) = ("<!-- table -->\n", "<!-- end table -->");
+    let (Some(a), Some(b)) = (text.find(start), text.find(end)) else {
+        panic!("{doc} has no table markers");
+    };
+    let fresh = format!("{}{start}{section}{}", &text[..a], &text[b..]);
+    if std::env::var_os("UPDATE_DOCS").is_some() {
+        std::fs::write(&path, fresh).unwrap();
+    } else {
+        assert!(
+            text == fresh,
+            "{doc} is stale: run `UPDATE_DOCS=1 cargo test -p multipole-tests --test {test}`\n{section}"
+        );
+    }
+}

@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 use multipole_model::FlatModel;
 use multipole_plan::{Plan, PlanProcess};
 use multipole_run::{DynamicOptions, RunSummary, run_dynamic};
-use multipole_tests::{load_scheme, out_path, read_csv, repo_root};
+use multipole_tests::{load_scheme, out_path, read_csv, refresh_doc_section, repo_root};
 
 const ACAP: f64 = PI * 0.04 * 0.04 / 4.0;
 const AROD: f64 = PI * (0.04 * 0.04 - 0.02 * 0.02) / 4.0;
@@ -299,19 +299,5 @@ fn with_inertia_the_speed_keeps_a_floor_and_ripples_less_at_3_hz() {
         "\nThe load coefficient at which the chamber-to-tank drop would first reach the relief setting (at 1 Hz, no inertia): {critical:.5} N m s/rad, {:.1} times the given 2e-3.\n",
         critical / 2e-3
     ));
-    let path = repo_root().join("docs/generator.md");
-    let doc = std::fs::read_to_string(&path).unwrap_or_default();
-    let (start, end) = ("<!-- table -->\n", "<!-- end table -->");
-    let (Some(a), Some(b)) = (doc.find(start), doc.find(end)) else {
-        panic!("docs/generator.md has no table markers");
-    };
-    let fresh = format!("{}{start}{table}{}", &doc[..a], &doc[b..]);
-    if std::env::var_os("UPDATE_DOCS").is_some() {
-        std::fs::write(&path, fresh).unwrap();
-    } else {
-        assert!(
-            doc == fresh,
-            "docs/generator.md is stale: run `UPDATE_DOCS=1 cargo test -p multipole-tests --test generator`\n{table}"
-        );
-    }
+    refresh_doc_section("docs/generator.md", &table, "generator");
 }

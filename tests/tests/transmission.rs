@@ -1,10 +1,16 @@
-//! Groundwork for the transmission (issue 6): its components checked alone against the
-//! reference's numbers (`shared/reference/transmission-models.md`).
+//! The transmission in steady state (issue 6): the relief valve alone against the reference's
+//! balance, then `specs/schemes/transmission_steady.spec` against the paper's numbers (R1 to
+//! R22 of `shared/reference/transmission-models.md` §5, with the issue's tolerances), its
+//! nodes' and the whole circuit's flow balance, its powers and efficiencies, and its plan.
+//! `docs/transmission.md`'s comparison table is written by this test (`UPDATE_DOCS=1`) and
+//! checked against a run otherwise.
 
-use multipole_plan::PlanProcess;
+use std::sync::OnceLock;
+
+use multipole_model::FlatModel;
+use multipole_plan::{Plan, PlanProcess};
 use multipole_run::run_static;
-use multipole_tests::{load_scheme, out_path, read_csv, repo_root};
-
+use multipole_tests::{load_scheme, out_path, read_csv, refresh_doc_section, repo_root};
 #[test]
 fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
     let path = repo_root().join("tests/cases/run/prv.spec");
@@ -51,97 +57,551 @@ fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
     }
 }
 
-/// The drive chain without its feeding and flushing circuit (low side held at 1.16 MPa), with
-/// the reference's calibration (§4.3; the pump preload 1.3 mm): the paper's numbers it meets
-/// (R-numbers of `transmission-models.md` §5, with the issue's tolerances), at 1500 rpm and,
-/// for the control range, at the three engine speeds. Not met yet: R10 at
-/// zero load (1.32 MPa against 1.6: the low side's pressure comes from the feed circuit).
-#[test]
-fn the_drive_chain_meets_the_reported_speeds_angles_strokes_and_control_starts() {
-    let path = repo_root().join("tests/cases/run/drive_chain.spec");
-    let (model, plan) = load_scheme(&path, "DriveChain", PlanProcess::Static);
-    let csv = out_path("drive_chain.csv");
-    run_static(&model, &plan, &csv).unwrap();
-    let (head, all) = read_csv(&csv);
-    let col = |n: &str| {
-        head.iter()
-            .position(|h| h.split(' ').next() == Some(n))
-            .unwrap()
-    };
-    // The load turns fastest: 121 rows per engine speed (1000, 1500, 2000 rpm).
-    assert_eq!(all.len(), 3 * 121);
-    let speeds: Vec<&[Vec<f64>]> = all.chunks(121).collect();
-    // R3: the control range, the actuator speed at 0 over that at 1200 N m: 35, 28, 25.5 (10 %).
-    let om2 = col("acr.om2");
-    for (rows, paper) in speeds.iter().zip([35.0, 28.0, 25.5]) {
-        let d = rows[0][om2] / rows[120][om2];
-        assert!((d - paper).abs() <= 0.1 * paper, "R3: {d} against {paper}");
+/// One run of the steady-state scheme, shared by the tests below.
+struct Steady {
+    model: FlatModel,
+    plan: Plan,
+    head: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Steady {
+    fn col(&self, name: &str) -> usize {
+        self.head
+            .iter()
+            .position(|h| h.split(' ').next() == Some(name))
+            .unwrap_or_else(|| panic!("no column {name}"))
     }
-    let rows = speeds[1];
-    assert_eq!(rows[0][col("md.n")], 1500.0);
-    let (m, om, p1, pa, ma, py, my, md, ehs, eg) = (
-        col("acr.M2"),
-        col("acr.om2"),
-        col("pv.p1"),
-        col("pv.alpha"),
-        col("mh.alpha"),
-        col("spp.y"),
-        col("spm.y"),
-        col("md.Md"),
-        col("ec.eHS"),
-        col("ec.eG"),
-    );
-    let (first, last) = (&rows[0], rows.last().unwrap());
-    let within = |what: &str, got: f64, paper: f64, tol: f64| {
-        assert!(
-            (got - paper).abs() <= tol * paper.abs(),
-            "{what}: {got}, the paper {paper}"
-        );
-    };
-    within("R1 actuator speed at 0", first[om], 105.0, 0.05);
-    within("R2 actuator speed at 1200", last[om], 3.75, 0.05);
-    within("R10 pump pressure at 1200", last[p1], 38e6, 0.05);
-    within("R11 pump stroke at 1200", last[py], 0.038, 0.05);
-    within("R12 pump angle at 0", first[pa], 35.0, 0.05);
-    within("R12 pump angle at 1200", last[pa], 6.0, 0.05);
-    within("R13 motor stroke at 0", first[my], 0.0145, 0.05);
-    within("R13 motor stroke at 1200", last[my], 0.047, 0.05);
-    within("R14 motor angle at 0", first[ma], 12.0, 0.05);
-    within("R14 motor angle at 1200", last[ma], 34.5, 0.05);
-    // R5, R6: the pump's control starts near 17 N m, the motor's near 75 N m (10 N m).
-    let start = |j: usize, rest: f64| {
-        rows.iter()
-            .find(|r| (r[j] - rest).abs() > 1e-9)
-            .map(|r| r[m])
-            .unwrap()
-    };
-    assert!(
-        (start(pa, 35.0) - 17.0).abs() <= 10.0,
-        "R5: {}",
-        start(pa, 35.0)
-    );
-    assert!(
-        (start(ma, 12.0) - 75.0).abs() <= 10.0,
-        "R6: {}",
-        start(ma, 12.0)
-    );
-    // R8: the engine moment peaks near 460 N m of load (10 %).
-    let top = rows.iter().max_by(|a, b| a[md].total_cmp(&b[md])).unwrap();
-    within("R8 load of the engine moment's peak", top[m], 460.0, 0.1);
-    // R22: the hydraulic efficiency peaks near 120 N m (20 %); every efficiency in (0, 1).
-    let peak = rows
+
+    /// The 121 load points at one engine speed (0: 1000, 1: 1500, 2: 2000 rpm).
+    fn speed(&self, k: usize) -> &[Vec<f64>] {
+        &self.rows[121 * k..121 * (k + 1)]
+    }
+
+    fn at(&self, k: usize, i: usize, name: &str) -> f64 {
+        self.speed(k)[i][self.col(name)]
+    }
+}
+
+fn steady() -> &'static Steady {
+    static RUN: OnceLock<Steady> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let path = repo_root().join("specs/schemes/transmission_steady.spec");
+        let (model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
+        let csv = out_path("transmission_steady.csv");
+        run_static(&model, &plan, &csv).unwrap();
+        let (head, rows) = read_csv(&csv);
+        Steady {
+            model,
+            plan,
+            head,
+            rows,
+        }
+    })
+}
+
+/// How close a number must come to the paper's.
+#[derive(Clone, Copy)]
+enum Target {
+    /// within this fraction of the paper's value
+    Rel(f64),
+    /// within this absolute difference
+    Abs(f64),
+    /// reported for comparison only (the paper's number contradicts its others, or the issue
+    /// sets no target)
+    None,
+}
+
+struct Row {
+    id: &'static str,
+    what: &'static str,
+    when: &'static str,
+    paper: f64,
+    ours: f64,
+    target: Target,
+}
+
+impl Row {
+    fn met(&self) -> Option<bool> {
+        let d = (self.ours - self.paper).abs();
+        match self.target {
+            Target::Rel(f) => Some(d <= f * self.paper.abs()),
+            Target::Abs(a) => Some(d <= a),
+            Target::None => None,
+        }
+    }
+}
+
+/// The targets the issue sets that this calibration does not meet, each explained in
+/// `docs/transmission.md` and its explanation checked by
+/// `docs/transmission.md` (R10 at zero load) and
+/// `without_the_feed_pumps_moment_the_best_efficiency_is_near_the_papers_load` (R22).
+const MISSES: [&str; 2] = ["R10 at 0", "R22"];
+
+/// The first load at which `name` leaves its value at zero load.
+fn start_of(s: &Steady, k: usize, name: &str) -> f64 {
+    let rest = s.at(k, 0, name);
+    let j = s.col(name);
+    let m = s.col("acr.M2");
+    s.speed(k)
         .iter()
-        .max_by(|a, b| a[ehs].total_cmp(&b[ehs]))
-        .unwrap();
-    within("R22 load of the best efficiency", peak[m], 120.0, 0.2);
-    for r in rows.iter().skip(1) {
+        .find(|r| (r[j] - rest).abs() > 1e-9)
+        .map(|r| r[m])
+        .unwrap()
+}
+
+/// The load at which `f` of a row is largest, at speed `k`.
+fn argmax(s: &Steady, k: usize, f: impl Fn(&[f64]) -> f64) -> f64 {
+    let m = s.col("acr.M2");
+    s.speed(k)
+        .iter()
+        .max_by(|a, b| f(a).total_cmp(&f(b)))
+        .map(|r| r[m])
+        .unwrap()
+}
+
+fn comparison(s: &Steady) -> Vec<Row> {
+    let (k, last) = (1, 120);
+    let at = |i: usize, n: &str| s.at(k, i, n);
+    let range = |k: usize| s.at(k, 0, "acr.om2") / s.at(k, last, "acr.om2");
+    let ehs = s.col("ec.eHS");
+    let md = s.col("md.Md");
+    let spread = |n: &str| {
+        let j = s.col(n);
+        (0..121)
+            .map(|i| {
+                let v: Vec<f64> = (0..3).map(|k| s.speed(k)[i][j]).collect();
+                v.iter().cloned().fold(f64::MIN, f64::max)
+                    - v.iter().cloned().fold(f64::MAX, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    let om_min = s
+        .speed(k)
+        .iter()
+        .map(|r| r[s.col("md.om")])
+        .fold(f64::MAX, f64::min);
+    use Target::*;
+    let r = |id, what, when, paper, ours, target| Row {
+        id,
+        what,
+        when,
+        paper,
+        ours,
+        target,
+    };
+    vec![
+        r(
+            "R1",
+            "actuator speed, rad/s",
+            "1500 rpm, 0 N m",
+            105.0,
+            at(0, "acr.om2"),
+            Rel(0.05),
+        ),
+        r(
+            "R2",
+            "actuator speed, rad/s",
+            "1500 rpm, 1200 N m",
+            3.75,
+            at(last, "acr.om2"),
+            Rel(0.05),
+        ),
+        r("R3", "control range", "1000 rpm", 35.0, range(0), Rel(0.1)),
+        r("R3", "control range", "1500 rpm", 28.0, range(1), Rel(0.1)),
+        r("R3", "control range", "2000 rpm", 25.5, range(2), Rel(0.1)),
+        r(
+            "R4, R5",
+            "load where the pump's control starts, N m",
+            "1500 rpm",
+            17.0,
+            start_of(s, k, "pv.alpha"),
+            Abs(10.0),
+        ),
+        r(
+            "R6",
+            "load where the motor's control starts, N m",
+            "1500 rpm",
+            75.0,
+            start_of(s, k, "mh.alpha"),
+            Abs(10.0),
+        ),
+        r(
+            "R7",
+            "lowest engine speed, rad/s (the paper: independent of the load)",
+            "1500 rpm",
+            1500.0 * std::f64::consts::PI / 30.0,
+            om_min,
+            None,
+        ),
+        r(
+            "R8",
+            "load of the engine moment's peak, N m",
+            "1500 rpm",
+            460.0,
+            argmax(s, k, |r| r[md]),
+            Rel(0.1),
+        ),
+        r(
+            "R9",
+            "pump flow, m3/s",
+            "1500 rpm, 0 N m",
+            12e-4,
+            at(0, "pv.Q1"),
+            None,
+        ),
+        r(
+            "R9",
+            "pump flow, m3/s",
+            "1500 rpm, 1200 N m",
+            1.6e-4,
+            at(last, "pv.Q1"),
+            None,
+        ),
+        r(
+            "R10 at 0",
+            "pump outlet pressure, Pa",
+            "1500 rpm, 0 N m",
+            1.6e6,
+            at(0, "pv.p1"),
+            Rel(0.05),
+        ),
+        r(
+            "R10",
+            "pump outlet pressure, Pa",
+            "1500 rpm, 1200 N m",
+            38e6,
+            at(last, "pv.p1"),
+            Rel(0.05),
+        ),
+        r(
+            "R11",
+            "pump piston stroke, m",
+            "1500 rpm, 0 N m",
+            0.0,
+            at(0, "spp.y"),
+            Abs(1e-9),
+        ),
+        r(
+            "R11",
+            "pump piston stroke, m",
+            "1500 rpm, 1200 N m",
+            0.038,
+            at(last, "spp.y"),
+            Rel(0.05),
+        ),
+        r(
+            "R12",
+            "pump swash angle, deg",
+            "1500 rpm, 0 N m",
+            35.0,
+            at(0, "pv.alpha"),
+            Rel(0.05),
+        ),
+        r(
+            "R12",
+            "pump swash angle, deg",
+            "1500 rpm, 1200 N m",
+            6.0,
+            at(last, "pv.alpha"),
+            Rel(0.05),
+        ),
+        r(
+            "R13",
+            "motor piston stroke, m",
+            "1500 rpm, 0 N m",
+            0.0145,
+            at(0, "spm.y"),
+            Rel(0.05),
+        ),
+        r(
+            "R13",
+            "motor piston stroke, m",
+            "1500 rpm, 1200 N m",
+            0.047,
+            at(last, "spm.y"),
+            Rel(0.05),
+        ),
+        r(
+            "R14",
+            "motor swash angle, deg",
+            "1500 rpm, 0 N m",
+            12.0,
+            at(0, "mh.alpha"),
+            Rel(0.05),
+        ),
+        r(
+            "R14",
+            "motor swash angle, deg",
+            "1500 rpm, 1200 N m",
+            34.5,
+            at(last, "mh.alpha"),
+            Rel(0.05),
+        ),
+        r(
+            "R15",
+            "largest spread over the engine speeds of the pump angle, deg",
+            "0-1200 N m",
+            0.0,
+            spread("pv.alpha"),
+            None,
+        ),
+        r(
+            "R15",
+            "largest spread over the engine speeds of the motor angle, deg",
+            "0-1200 N m",
+            0.0,
+            spread("mh.alpha"),
+            None,
+        ),
+        r(
+            "R16",
+            "feeding flow Q2 of the feed node, m3/s",
+            "1500 rpm, 70 N m",
+            f64::NAN,
+            at(7, "ieh_feed.Q2"),
+            None,
+        ),
+        r(
+            "R17",
+            "feeding pressure, Pa",
+            "1500 rpm, 1200 N m",
+            11.6e5,
+            at(last, "prv1.p1"),
+            Rel(0.05),
+        ),
+        r(
+            "R18",
+            "flushing pressure, Pa",
+            "1500 rpm, 1200 N m",
+            5.67e5,
+            at(last, "prv2.p1"),
+            Rel(0.05),
+        ),
+        r(
+            "R19",
+            "pump inlet flow Q3, m3/s",
+            "1500 rpm, 0 N m",
+            12e-4,
+            at(0, "ieh_low.Q3"),
+            None,
+        ),
+        r(
+            "R19",
+            "pump inlet flow Q3, m3/s",
+            "1500 rpm, 1200 N m",
+            1.8e-4,
+            at(last, "ieh_low.Q3"),
+            None,
+        ),
+        r(
+            "R20",
+            "flushing flow Q1, m3/s",
+            "1500 rpm, 0 N m",
+            53e-6,
+            at(0, "ieh_low.Q1"),
+            Rel(0.05),
+        ),
+        r(
+            "R20",
+            "flushing flow Q1, m3/s",
+            "1500 rpm, 1200 N m",
+            53e-6,
+            at(last, "ieh_low.Q1"),
+            Rel(0.05),
+        ),
+        r(
+            "R21",
+            "feeding flow Q4, m3/s",
+            "1500 rpm, 0 N m",
+            55e-6,
+            at(0, "ieh_low.Q4"),
+            Rel(0.05),
+        ),
+        r(
+            "R21",
+            "feeding flow Q4, m3/s",
+            "1500 rpm, 1200 N m",
+            93e-6,
+            at(last, "ieh_low.Q4"),
+            Rel(0.05),
+        ),
+        r(
+            "R22",
+            "load of the best efficiency eHS, N m",
+            "1500 rpm",
+            120.0,
+            argmax(s, k, |r| r[ehs]),
+            Rel(0.2),
+        ),
+    ]
+}
+
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        "—".into()
+    } else if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 1e4 || v.abs() < 1e-2 {
+        format!("{v:.4e}")
+    } else {
+        format!("{:.4}", v)
+    }
+}
+
+fn table(s: &Steady, rows: &[Row]) -> String {
+    let mut t = String::from(
+        "| R | quantity | condition | paper | ours | difference | target | met |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let diff = match r.target {
+            Target::Abs(_) => num(r.ours - r.paper),
+            _ if r.paper.is_nan() || r.paper == 0.0 => "—".into(),
+            _ => format!("{:+.1} %", 100.0 * (r.ours - r.paper) / r.paper),
+        };
+        let target = match r.target {
+            Target::Rel(f) => format!("{:.0} %", 100.0 * f),
+            Target::Abs(a) => format!("± {}", num(a)),
+            Target::None => "—".into(),
+        };
+        let met = match r.met() {
+            Some(true) => "yes",
+            Some(false) => "**no**",
+            None => "—",
+        };
+        t.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {diff} | {target} | {met} |\n",
+            r.id,
+            r.what,
+            r.when,
+            num(r.paper),
+            num(r.ours)
+        ));
+    }
+    let at = |i: usize, n: &str| s.at(1, i, n);
+    t.push_str(&format!(
+        "\nR10 at 0 N m in parts (1500 rpm): the feeding pressure {} Pa, the low-pressure hose {} Pa, the motor {} Pa, the high-pressure hose {} Pa.\nR22 without the feed pump's moment in the pumps' power: the best efficiency at {} N m.\n",
+        num(at(0, "prv1.p1")),
+        num(at(0, "mh.p2") - at(0, "pv.p2")),
+        num(at(0, "mh.p1") - at(0, "mh.p2")),
+        num(at(0, "pv.p1") - at(0, "mh.p1")),
+        best_without_feed_pump(s),
+    ));
+    let met = rows.iter().filter(|r| r.met() == Some(true)).count();
+    let set = rows.iter().filter(|r| r.met().is_some()).count();
+    t.push_str(&format!(
+        "\n{met} of the {set} numbers with a target are met.\n"
+    ));
+    t
+}
+
+#[test]
+fn the_steady_state_meets_the_papers_numbers() {
+    let s = steady();
+    assert_eq!(s.rows.len(), 3 * 121);
+    for (k, n) in [1000.0, 1500.0, 2000.0].into_iter().enumerate() {
+        assert_eq!(s.at(k, 0, "md.n"), n);
+        assert_eq!(s.at(k, 120, "acr.M2"), 1200.0);
+    }
+    let rows = comparison(s);
+    for r in &rows {
+        match (r.met(), MISSES.contains(&r.id)) {
+            (Some(false), false) => panic!(
+                "{} {} ({}): {} against {}",
+                r.id, r.what, r.when, r.ours, r.paper
+            ),
+            (Some(true), true) => panic!(
+                "{} is met now ({} against {}): take it off MISSES and the doc",
+                r.id, r.ours, r.paper
+            ),
+            _ => {}
+        }
+    }
+    refresh_doc_section("docs/transmission.md", &table(s, &rows), "transmission");
+}
+
+/// The load of the best efficiency without the feed pump's moment in the pumps' power (the
+/// paper's eq. 14 adds it): the reason given for R22's miss.
+fn best_without_feed_pump(s: &Steady) -> f64 {
+    let (pac, ppv, m2, om) = (
+        s.col("acr.Pac"),
+        s.col("pv.Ppv"),
+        s.col("pc.M"),
+        s.col("md.om"),
+    );
+    argmax(s, 1, |r| r[pac] / (r[ppv] - r[m2] * r[om]))
+}
+
+/// R22's miss follows from the feed pump: its moment (about 2 N m), which the paper's eq. 14
+/// adds to the main pump's, moves the flat maximum of the efficiency to higher loads; without
+/// it the maximum is within the issue's 20 % of 120 N m.
+#[test]
+fn without_the_feed_pumps_moment_the_best_efficiency_is_near_the_papers_load() {
+    let best = best_without_feed_pump(steady());
+    assert!((best - 120.0).abs() <= 0.2 * 120.0, "{best}");
+}
+
+#[test]
+fn every_node_balances_and_the_circuit_loses_only_what_it_relieves_and_leaks() {
+    let s = steady();
+    let c = |n: &str| s.col(n);
+    for r in &s.rows {
+        let q = |n: &str| r[c(n)];
+        let feed = q("ieh_feed.Q1");
+        // The feed node: Q1 = Q2 + Q3; the low-pressure node: Q4 = Q3 - Q2 + Q1.
+        let e1 = feed - q("ieh_feed.Q2") - q("ieh_feed.Q3");
+        let e2 = q("ieh_low.Q4") - (q("ieh_low.Q3") - q("ieh_low.Q2") + q("ieh_low.Q1"));
         assert!(
-            r[ehs] > 0.0 && r[ehs] < 1.0 && r[eg] > 0.0 && r[eg] < r[ehs],
+            e1.abs() <= 1e-9 * feed && e2.abs() <= 1e-9 * q("ieh_low.Q4"),
+            "{e1} {e2}"
+        );
+        // The whole circuit: what the feed pump delivers leaves through the two relief valves
+        // and as the main pump's and the motor's leakage.
+        let pump_leak = q("ieh_low.Q3") - q("pv.Q1");
+        let motor_leak = q("mh.Q1") - q("mh.Q2");
+        let out = q("ieh_feed.Q3") + q("ieh_low.Q1") + pump_leak + motor_leak;
+        assert!(
+            (q("pc.Q") - out).abs() <= 1e-9 * feed,
+            "{} vs {out}",
+            q("pc.Q")
+        );
+        // The motor's outlet flow passes the low-pressure hose unchanged.
+        assert!((q("mh.Q2") - q("ieh_low.Q2")).abs() <= 1e-9 * q("mh.Q2"));
+    }
+}
+
+#[test]
+fn powers_are_positive_and_efficiencies_between_zero_and_one() {
+    let s = steady();
+    let c = |n: &str| s.col(n);
+    for r in &s.rows {
+        let loaded = r[c("acr.M2")] > 0.0;
+        assert!(
+            r[c("md.Pmd")] > r[c("pv.Ppv")] && r[c("pv.Ppv")] > 0.0,
             "{r:?}"
         );
+        if loaded {
+            let (ehs, eg) = (r[c("ec.eHS")], r[c("ec.eG")]);
+            assert!(r[c("acr.Pac")] > 0.0 && r[c("acr.Pac")] < r[c("pv.Ppv")]);
+            assert!(ehs > 0.0 && ehs < 1.0 && eg > 0.0 && eg < ehs, "{ehs} {eg}");
+        } else {
+            assert_eq!(r[c("acr.Pac")], 0.0);
+        }
     }
-    // The pump's angle falls and the motor's rises with the load.
-    for w in rows.windows(2) {
-        assert!(w[1][pa] <= w[0][pa] + 1e-12 && w[1][ma] >= w[0][ma] - 1e-12);
+    // The pump's angle falls and the motor's rises with the load, at every speed.
+    for k in 0..3 {
+        for w in s.speed(k).windows(2) {
+            assert!(w[1][c("pv.alpha")] <= w[0][c("pv.alpha")] + 1e-12);
+            assert!(w[1][c("mh.alpha")] >= w[0][c("mh.alpha")] - 1e-12);
+        }
     }
+}
+
+/// The synthesised plan of the scheme, so that a change of the library or the planner that
+/// changes it shows in review.
+#[test]
+fn the_plan_of_the_steady_state() {
+    let s = steady();
+    insta::assert_snapshot!("transmission_steady_text", s.plan.text(&s.model));
+    insta::assert_ron_snapshot!("transmission_steady_ron", s.plan);
 }
