@@ -351,7 +351,9 @@ fn every_hydraulic_element_is_used_by_some_scheme() {
             .take_while(|c| c.is_alphanumeric() || *c == '_')
             .collect()
     };
-    for f in spec_files(&root.join("specs/lib/hydraulics")) {
+    let mut libs = spec_files(&root.join("specs/lib/hydraulics"));
+    libs.extend(spec_files(&root.join("specs/lib/transmission")));
+    for f in libs {
         for line in std::fs::read_to_string(&f).unwrap().lines() {
             if let Some(rest) = line.strip_prefix("class ") {
                 classes.insert(word(rest));

@@ -57,6 +57,50 @@ fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
     }
 }
 
+/// The feed circuit's parts alone against their formulas: the check valve's fixed drop, the
+/// cooler's nominal line (2e5 Pa at 1e-3 m3/s), the hose's round-channel law at its fluid
+/// (eq. of §1.3 with kr = 1: `RL = 2 AL l nu rho / (pi d^4)`, AL = 75, and `RT = 8 rho (zeta_a
+/// + lam l / d) / (pi^2 d^4)`, zeta_a = 3, lam = 0.04), one flow through all three; and the
+/// feed pump, `Q = V om - p / RL`, `M = V p / (1 - kp p - kom om) + M0` with `V = 10e-6 / (2
+/// pi)` (§2.3).
+#[test]
+fn the_feed_circuits_parts_follow_their_formulas() {
+    let path = repo_root().join("tests/cases/run/feed_parts.spec");
+    let (model, plan) = load_scheme(&path, "FeedParts", PlanProcess::Static);
+    let csv = out_path("feed_parts.csv");
+    run_static(&model, &plan, &csv).unwrap();
+    let (head, rows) = read_csv(&csv);
+    let c = |n: &str| {
+        head.iter()
+            .position(|h| h.split(' ').next() == Some(n))
+            .unwrap()
+    };
+    let (pi, d, l) = (std::f64::consts::PI, 0.02f64, 2.0);
+    assert_eq!(rows.len(), 16);
+    for r in &rows {
+        let g = |n: &str| r[c(n)];
+        let q = g("hq.Q1");
+        assert!(q > 0.0, "{r:?}");
+        assert!((g("co.Q2") - q).abs() <= 1e-9 * q);
+        assert!((g("cv.p1") - g("cv.p2") - 1e5).abs() <= 1e-6);
+        assert!((g("co.p1") - g("co.p2") - 2e8 * q).abs() <= 1e-9 * g("co.p1"));
+        let rl = 2.0 * 75.0 * l * g("hq.nu") * g("hq.rho") / (pi * d.powi(4));
+        let rt = 8.0 * g("hq.rho") * (3.0 + 0.04 * l / d) / (pi * pi * d.powi(4));
+        assert!((g("hq.RL") - rl).abs() <= 1e-12 * rl && (g("hq.RT") - rt).abs() <= 1e-12 * rt);
+        let drop = (rl + rt * q) * q;
+        assert!(
+            (g("hq.p1") - g("hq.p2") - drop).abs() <= 1e-9 * g("hq.p1"),
+            "{r:?}"
+        );
+        let (om, p) = (g("shaft.om"), g("delivery.p0"));
+        let v = 10e-6 / (2.0 * pi);
+        let flow = v * om - p / 1.8e12;
+        let moment = v * p / (1.0 - 3e-9 * p - 1e-4 * om) + 0.02;
+        assert!((g("pc.Q") - flow).abs() <= 1e-12 * flow);
+        assert!((g("pc.M") - moment).abs() <= 1e-12 * moment);
+    }
+}
+
 /// One run of the steady-state scheme, shared by the tests below.
 struct Steady {
     model: FlatModel,
