@@ -59,10 +59,10 @@ fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
 
 /// The feed circuit's parts alone against their formulas: the check valve's fixed drop, the
 /// cooler's nominal line (2e5 Pa at 1e-3 m3/s), the hose's round-channel law at its fluid
-/// (eq. of §1.3 with kr = 1: `RL = 2 AL l nu rho / (pi d^4)`, AL = 75, and `RT = 8 rho (zeta_a
-/// + lam l / d) / (pi^2 d^4)`, zeta_a = 3, lam = 0.04), one flow through all three; and the
-/// feed pump, `Q = V om - p / RL`, `M = V p / (1 - kp p - kom om) + M0` with `V = 10e-6 / (2
-/// pi)` (§2.3).
+/// (§1.3 with kr = 1: `RL = 2 AL l nu rho / (pi d^4)` with AL = 75, and
+/// `RT = 8 rho (zeta_a + lam l / d) / (pi^2 d^4)` with zeta_a = 3, lam = 0.04), one flow
+/// through all three; and the feed pump, `Q = V om - p / RL`,
+/// `M = V p / (1 - kp p - kom om) + M0` with `V = 10e-6 / (2 pi)` (§2.3).
 #[test]
 fn the_feed_circuits_parts_follow_their_formulas() {
     let path = repo_root().join("tests/cases/run/feed_parts.spec");
