@@ -59,6 +59,28 @@ fn diamond_inheritance_keeps_one_member() {
     assert_eq!(m.relations.len(), 3);
 }
 
+/// A base reached through two bases gives its equations, states and splits once (the pump
+/// `PumpDyn extends PumpBase, LossFlow`, both on `Displacement`, had its equations twice).
+#[test]
+fn diamond_inheritance_keeps_one_copy_of_the_bases_relations() {
+    let m = model(
+        "class Base { pole p; pole q; var d; state s = 1; split pe = p start 2; d = p - q; der s = -s; }
+         class L extends Base { var l = d; }
+         class R extends Base { var r = 2 * d; }
+         class D extends L, R { p = l + r + 1; q = 1; }
+         scheme S { d: D; }",
+    );
+    let equations = m
+        .relations
+        .iter()
+        .filter(|r| matches!(r.kind, RelKind::Equation { .. }))
+        .count();
+    // `d = p - q`, `p = l + r + 1`, `q = 1`, and the definitions of `l` and `r`.
+    assert_eq!(equations, 5, "{:#?}", m.relations);
+    assert_eq!(m.states.len(), 1);
+    assert_eq!(m.splits.len(), 1);
+}
+
 #[test]
 fn instances_are_contiguous_and_relations_are_shifted() {
     let m = model(

@@ -445,12 +445,19 @@ impl Library {
                     t.vars.push(v);
                 }
             }
+            // Diamond: a relation, state or split reached through two bases is declared once.
             for (kind, span) in &bt.relations {
+                if t.relations.iter().any(|(_, s)| same_place(*s, *span)) {
+                    continue;
+                }
                 let mut kind = kind.clone();
                 map_rel(&mut kind, &map);
                 t.relations.push((kind, *span));
             }
             for (v, der, span, limit) in &bt.states {
+                if t.states.iter().any(|(_, _, s, _)| same_place(*s, *span)) {
+                    continue;
+                }
                 let mut der = der.clone();
                 der.map_vars(&map);
                 let limit = limit.clone().map(|(mut lo, mut hi)| {
@@ -461,9 +468,15 @@ impl Library {
                 t.states.push((map(*v), der, *span, limit));
             }
             for (s, p) in &bt.splits {
-                t.splits.push((map(*s), map(*p)));
+                let split = (map(*s), map(*p));
+                if !t.splits.contains(&split) {
+                    t.splits.push(split);
+                }
             }
             for (m, on, off) in &bt.modes {
+                if t.modes.iter().any(|(mm, _, _)| *mm == map(*m)) {
+                    continue;
+                }
                 let (mut on, mut off) = (on.clone(), off.clone());
                 on.map_vars(&map);
                 off.map_vars(&map);

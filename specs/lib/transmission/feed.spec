@@ -10,11 +10,11 @@ use hydraulics.tubes.*;
 use hydraulics.junctions.*;
 use transmission.drive.*;
 
-/// Constant displacement feed pump PC (§2.3: the main pump's formulas 8 to 15 with a constant
-/// displacement): it draws from the tank at `p2` and delivers `Q = V om - dQ` at `p1`;
-/// `V = V1 / (2 pi)` with `V1 = 10e-6` m3, the moment it takes from the engine
-/// `M = V dp / eta_hm + M0`.
-class FeedPump extends Displacement {
+/// Constant displacement feed pump PC (§2.3: the main pump's formulas 8 to 15, and 18 to 21 in
+/// dynamics, with a constant displacement): it draws from the tank at `p2` and delivers
+/// `Q = V om - dQ` at `p1`; `V = V1 / (2 pi)` with `V1 = 10e-6` m3, the moment it takes from the
+/// engine `M = V dp / eta_hm + M0`.
+class FeedPumpBase extends Displacement {
     param V1: m3 = 10e-6;
     param M0: N*m = 0.02;
     /// delivered flow
@@ -25,6 +25,12 @@ class FeedPump extends Displacement {
     Q = V * om - dQ;
     M = V * dp / eta_hm + M0;
 }
+
+/// The feed pump PC in steady state: leakage `dQ = dp / RL`.
+class FeedPump extends FeedPumpBase, Leakage {}
+
+/// The feed pump PC in dynamics: the loss flow with its inertia (`LossFlow`).
+class FeedPumpDyn extends FeedPumpBase, LossFlow {}
 
 /// Filter ResH_FIL_Q (eq. 74-76): a linear resistor through its nominal point,
 /// `p1 = p2 + RL Q1`, `RL = dpN / QN` (2e5 Pa at 1e-3 m3/s).
