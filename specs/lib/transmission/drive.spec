@@ -222,7 +222,8 @@ class MotorControl extends ControlCylinder {
 /// `m = mv + ms / 3`) move under `m dv/dt = Fh - Fsp - c (y0 + y) - Ffr - h v`, with Coulomb
 /// friction in a linear zone, `Ffr = (Ffr0 + kfr |p1 - p2|) signv(v, eps)`,
 /// `signv(v, eps) = clamp(v / eps, -1, 1)`. `p1` and `p2` are the chambers' pressures (behind
-/// their damping resistors); both chambers displace `Q = A2 v`. The swash plate's force `Fsp`
+/// their damping resistors); the high-pressure chamber takes `Qh = A2 v`, the low-pressure one
+/// `Ql = -A2 v`. The swash plate's force `Fsp`
 /// acts as a load of fixed direction, as in steady state (the reference's eq. 34 counts it as
 /// friction; `docs/transmission.md` says why not here).
 class ControlCylinderDyn extends SwashControl {
@@ -232,15 +233,18 @@ class ControlCylinderDyn extends SwashControl {
     /// half-width of friction's linear zone
     param eps: m/s = 1e-7;
     param m: kg = mv + ms / 3;
-    /// the flow each chamber displaces
-    pole Q: m3/s;
+    /// the flow into the high-pressure chamber, `A2 v`
+    pole Qh: m3/s;
+    /// the flow into the low-pressure chamber, `-A2 v`
+    pole Ql: m3/s;
     state y: m = 0;
     state v: m/s = 0;
     var Fh: N = (p1 - p2) * A2;
     var Ffr: N = (Ffr0 + kfr * abs(p1 - p2)) * clamp(v / eps, -1, 1);
     der y = v;
     der v = (Fh - Fsp - c * (y0 + y) - Ffr - h * v) / m;
-    Q = A2 * v;
+    Qh = A2 * v;
+    Ql = -A2 * v;
 }
 
 /// The pump's control cylinder SPP_PIS in dynamics, between its stops `0` and

@@ -134,3 +134,73 @@ class LowPressureNode {
     p4 = p1;
     Q4 = Q3 - Q2 + Q1;
 }
+
+/// ResG_CV, the feeding line's check valve in dynamics: a round orifice (law RRc) that passes
+/// the flow from `p1` to `p2`, `Q = 2 dp / (RL + sqrt(RL^2 + 4 RT |dp|))`, and none back; with
+/// `check = 0` it passes both ways (the line without its check valve, for comparison).
+class ResG_CV extends RRc {
+    param d: m = 6e-3;
+    /// 1: reverse flow blocked; 0: no check valve
+    param check = 1;
+    pole p1: Pa;
+    pole p2: Pa;
+    pole Q1: m3/s;
+    pole Q2: m3/s;
+    var dp: Pa = p1 - p2;
+    var Qf: m3/s = if dp == 0 then 0 else 2 * dp / (RL + sqrt(RL^2 + 4 * RT * abs(dp)));
+    pm = (p1 + p2) / 2;
+    Q1 = if dp > 0 then Qf else (1 - check) * Qf;
+    Q2 = Q1;
+}
+
+/// A damping resistor ResG (a round channel, law RRa: `d` 0.9 mm, `l` 1 mm in front of the
+/// control cylinders) between a line at `p1` and a chamber at `p2`, through which the chamber
+/// takes the flow `Q`: `p2 = p1 - (RL + RT |Q|) Q`. Its fluid is the line's (the drop is small
+/// against the line's pressure), so the chamber's pressure follows directly from the flow.
+class DampingResistor extends RRa {
+    param d: m = 0.9e-3;
+    param l: m = 1e-3;
+    pole p1: Pa;
+    pole p2: Pa;
+    pole Q: m3/s;
+    pm = p1;
+    p2 = p1 - (RL + RT * abs(Q)) * Q;
+}
+
+/// The feed node IEH6_1-2_2 with the volume `V` of the feed line around it (filter housing,
+/// heater, fittings): the pressure `p` is its state, `dp/dt = (Q1 - Q2 - Q3) / (V beta)`, with
+/// the oil's and its air's compressibility `beta` at `p`. In steady state `Q1 = Q2 + Q3`, as in
+/// `FeedNode`.
+class FeedNodeDyn extends Fluid {
+    param V: m3 = 0.5e-3;
+    /// the feed pump's flow (in)
+    pole Q1: m3/s;
+    /// the feeding flow (out)
+    pole Q2: m3/s;
+    /// the relief valve's flow (out)
+    pole Q3: m3/s;
+    state p: Pa = 1.1e6;
+    pm = p;
+    der p = (Q1 - Q2 - Q3) / (V * beta);
+}
+
+/// The low-pressure loop node IEH6_3-1_1 with the volume `V` of the pump's inlet and the lines
+/// there: the pressure `p` is its state, `dp/dt = (Q2 + Q4 - Q1 - Q3 - Qc) / (V beta)`, where
+/// `Qc` is what the pump's control cylinder takes into its low-pressure chamber. In steady
+/// state `Q4 = Q3 - Q2 + Q1`, as in `LowPressureNode`.
+class LowPressureNodeDyn extends Fluid {
+    param V: m3 = 0.5e-3;
+    /// flushing flow (out)
+    pole Q1: m3/s;
+    /// the motor's outlet flow (in)
+    pole Q2: m3/s;
+    /// the pump's inlet flow (out)
+    pole Q3: m3/s;
+    /// feeding flow (in)
+    pole Q4: m3/s;
+    /// into the pump's control cylinder (out)
+    pole Qc: m3/s;
+    state p: Pa = 1.1e6;
+    pm = p;
+    der p = (Q2 + Q4 - Q1 - Q3 - Qc) / (V * beta);
+}
