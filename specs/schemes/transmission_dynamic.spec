@@ -117,7 +117,8 @@ scheme TransmissionDynamic {
         until 3;
         init equilibrium;
         input acr.M2 = pulse(base = 100, height = 200, at = 0, rise = 0.01, hold = 1, fall = 0.01);
-        record acr.M2, pv.p2, mh.p1, mh.p2, pv.Q2, prv1.Q, prv2.Q, prv1.lift, prv2.lift every 1e-3;
+        record acr.M2, pv.p2, mh.p1, mh.p2, pv.Q2, pc.Q, prv1.Q, prv2.Q, prv1.lift, prv2.lift, spp.Fh, spp.Fsp,
+            spm.Fh, spm.Fsp every 1e-3;
         plot "load and actuator speed" acr.M2, acr.om2 against time;
         plot "piston displacements" spp.y, spm.y against time;
         plot "swash angles" pv.alpha, mh.alpha against time;

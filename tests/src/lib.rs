@@ -239,11 +239,16 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 /// document `doc` (relative to the repository) when `UPDATE_DOCS` is set, and otherwise
 /// checks that the document already holds it; `test` names the test that refreshes it.
 pub fn refresh_doc_section(doc: &str, section: &str, test: &str) {
+    refresh_doc_part(doc, "table", section, test);
+}
+
+/// [`refresh_doc_section`] between the markers `<!-- {tag} -->` and `<!-- end {tag} -->`.
+pub fn refresh_doc_part(doc: &str, tag: &str, section: &str, test: &str) {
     let path = repo_root().join(doc);
     let text = std::fs::read_to_string(&path).unwrap_or_default();
-    let (start, end) = ("<!-- table -->\n", "<!-- end table -->");
-    let (Some(a), Some(b)) = (text.find(start), text.find(end)) else {
-        panic!("{doc} has no table markers");
+    let (start, end) = (format!("<!-- {tag} -->\n"), format!("<!-- end {tag} -->"));
+    let (Some(a), Some(b)) = (text.find(&start), text.find(&end)) else {
+        panic!("{doc} has no `{tag}` markers");
     };
     let fresh = format!("{}{start}{section}{}", &text[..a], &text[b..]);
     if std::env::var_os("UPDATE_DOCS").is_some() {

@@ -56,12 +56,6 @@ fn run(model: &FlatModel, plan: &Plan, tag: &str) -> Run {
     }
 }
 
-/// Sets a parameter of the flat model (before it is run).
-fn set(model: &mut FlatModel, name: &str, value: f64) {
-    let v = model.var_by_name(name).unwrap();
-    model.vars[v.index()].value = Some(value);
-}
-
 /// The smooth orifice law of the valves, `Q(dp)` for an area `a`.
 fn orifice(a: f64, dp: f64) -> f64 {
     0.7 * a * (2.0 / 870.0f64).sqrt() * dp / (dp * dp + 1e6).sqrt().sqrt()
@@ -180,7 +174,7 @@ fn the_relief_valves_open_under_twice_the_critical_load_and_not_below_it() {
     let critical = bisect(1e-4, 1.0, |c| peak_chamber_drop(c, q) - 1e7);
     for (factor, opens) in [(2.0, true), (0.9, false)] {
         let (mut m, plan) = model("GeneratorNoInertia");
-        set(&mut m, "load.c", factor * critical);
+        m.set("load.c", factor * critical).unwrap();
         let r = run(&m, &plan, &format!("load-{factor}"));
         let peak = r
             .series("rA.dp")

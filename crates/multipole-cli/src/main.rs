@@ -103,6 +103,10 @@ enum Command {
         /// The absolute tolerance of the adaptive methods (default 1e-12).
         #[arg(long)]
         atol: Option<f64>,
+        /// Give a parameter (or an input's default, a state's initial value) another value, as an
+        /// instance argument would: `--set cv.check=0`; may be repeated.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
         #[command(flatten)]
         lib: LibArgs,
     },
@@ -223,6 +227,7 @@ fn run(cli: Cli) -> ExitCode {
             until,
             rtol,
             atol,
+            set,
             lib,
         } => {
             let opts = multipole_run::DynamicOptions {
@@ -238,7 +243,7 @@ fn run(cli: Cli) -> ExitCode {
                 rtol,
                 atol,
             };
-            run_scheme(&file, scheme.as_deref(), process, out, &opts, &lib)
+            run_scheme(&file, scheme.as_deref(), process, out, &opts, &set, &lib)
         }
         Command::Plan {
             file,
@@ -358,18 +363,35 @@ fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> 
     ExitCode::SUCCESS
 }
 
+#[allow(clippy::too_many_arguments)] // reason: one per command-line option
 fn run_scheme(
     file: &PathBuf,
     scheme: Option<&str>,
     process: Option<ProcessArg>,
     out: Option<PathBuf>,
     opts: &multipole_run::DynamicOptions,
+    set: &[String],
     lib: &LibArgs,
 ) -> ExitCode {
-    let (sources, model) = match load_model(file, scheme, lib) {
+    let (sources, mut model) = match load_model(file, scheme, lib) {
         Ok(x) => x,
         Err(code) => return code,
     };
+    for item in set {
+        let parsed = item
+            .split_once('=')
+            .map(|(n, v)| (n.trim(), v.trim().parse::<f64>()));
+        let result = match parsed {
+            Some((name, Ok(value))) => model.set(name, value),
+            Some((_, Err(_))) | None => Err(format!(
+                "`--set {item}` is not `name=number` (for example `--set cv.check=0`)"
+            )),
+        };
+        if let Err(msg) = result {
+            eprintln!("error: {msg}");
+            return ExitCode::from(1);
+        }
+    }
     let processes: Vec<PlanProcess> = match process {
         Some(ProcessArg::Static) => vec![PlanProcess::Static],
         Some(ProcessArg::Dynamic) => vec![PlanProcess::Dynamic],

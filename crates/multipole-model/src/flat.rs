@@ -294,4 +294,50 @@ impl FlatModel {
             .position(|v| v.name == name)
             .map(|i| VarId(i as u32))
     }
+
+    /// Gives a parameter a value (the parameters defined from it follow it), an input its
+    /// default, a state its initial value or a split its start value, as an instance argument
+    /// would (the command line's `--set name=value`). Any other variable, or a name the model
+    /// does not have, is an error that says what went wrong.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let Some(id) = self.var_by_name(name) else {
+            let instance = name.split('.').next().unwrap_or(name);
+            let known: Vec<&str> = self
+                .vars
+                .iter()
+                .filter(|v| v.name.split('.').next() == Some(instance))
+                .filter(|v| {
+                    matches!(
+                        v.kind,
+                        VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
+                    )
+                })
+                .map(|v| v.name.as_str())
+                .collect();
+            return Err(if known.is_empty() {
+                format!("`{}` has no variable `{name}`", self.name)
+            } else {
+                format!(
+                    "`{}` has no variable `{name}`; `{instance}` can be given: {}",
+                    self.name,
+                    known.join(", ")
+                )
+            });
+        };
+        if !value.is_finite() {
+            return Err(format!("`{name}` cannot be set to {value}"));
+        }
+        let var = &mut self.vars[id.index()];
+        match var.kind {
+            VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split => {
+                var.value = Some(value);
+                var.definition = None;
+                Ok(())
+            }
+            kind => Err(format!(
+                "`{name}` is a {} and is computed; only a param, an input, a state or a split can be set",
+                kind.keyword()
+            )),
+        }
+    }
 }

@@ -41,7 +41,7 @@ class Engine extends EngineBase {
 /// `J dom/dt = Md - M / eta - M0`. Its steady state is `Engine`'s.
 class EngineDyn extends EngineBase {
     /// inertia of the engine and the pumps (calibrated, `docs/transmission.md`)
-    param J: kg*m^2 = 0.05;
+    param J: kg*m^2 = 0.027;
     /// time constant of the developed moment (calibrated, `docs/transmission.md`)
     param T: s = 0.03;
     state om: rad/s = 150;
