@@ -29,9 +29,13 @@ fn scheme_names(text: &str) -> Vec<String> {
         .collect()
 }
 
-/// Every scheme to check: its file (under the root) and name.
+/// Every scheme to check: its file (under the root) and name. The transmission's transient is
+/// left out: its default run is RK4 at 1e-6 s over 3 s (40 s released, minutes in a test
+/// build); `cargo bench -p multipole-tests --bench transmission_dynamic` runs it, generated and
+/// interpreted.
 fn schemes(root: &Path) -> Vec<(PathBuf, String)> {
     let mut files = spec_files(&root.join("specs/schemes"));
+    files.retain(|f| !f.ends_with("transmission_dynamic.spec"));
     for case in ["loop_methods.spec", "poppet.spec", "relief.spec"] {
         files.push(root.join("tests/cases/run").join(case));
     }

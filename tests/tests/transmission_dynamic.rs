@@ -7,7 +7,7 @@
 use std::sync::OnceLock;
 
 use multipole_model::FlatModel;
-use multipole_model::process::{Method, Source};
+use multipole_model::process::{InitMode, Method, Source};
 use multipole_plan::{Plan, PlanProcess};
 use multipole_run::{DynamicOptions, run_dynamic, run_static};
 use multipole_tests::{load_scheme, out_path, read_csv, refresh_doc_part, repo_root};
@@ -172,6 +172,41 @@ fn without_a_disturbance_the_equilibrium_holds() {
             .map(|row| (row[j] - x0).abs())
             .fold(0.0, f64::max);
         assert!(drift <= 1e-6 * scale, "{name}: drift {drift} of {scale}");
+    }
+}
+
+/// The paper's way to the initial state, a run without a disturbance from approximate values
+/// (here the steady scheme's, as written in the scheme), against the equilibrium solved for:
+/// they agree within 1 % (the pressures within 1e-4); the pistons stay within friction's band
+/// of where they started, and so the run ends there rather than at the frictionless balance.
+#[test]
+fn a_quiet_run_from_the_steady_values_agrees_with_the_equilibrium() {
+    let (mut model, plan) = scheme();
+    let process = model.dynamic_process.as_mut().unwrap();
+    process.inputs[0].source = Source::Const { value: 100.0 };
+    process.init = InitMode::Given;
+    let quiet = run(&model, &plan, Method::Bdf, 3.0, "quiet-given");
+    let t = transient();
+    for (name, tol) in [
+        ("acr.om2", 0.01),
+        ("pv.p1", 0.01),
+        ("pv.alpha", 0.01),
+        ("mh.alpha", 0.01),
+        ("ieh_feed.p", 1e-4),
+        ("vf.p1", 1e-4),
+    ] {
+        let (a, b) = (quiet.last(name), t.at(0.0, name));
+        assert!((a - b).abs() <= tol * b.abs(), "{name}: {a} against {b}");
+    }
+    for (y, fh, fsp, y0) in [
+        ("spp.y", "spp.Fh", "spp.Fsp", Y0_PUMP),
+        ("spm.y", "spm.Fh", "spm.Fsp", Y0_MOTOR),
+    ] {
+        let net = quiet.last(fh) - quiet.last(fsp) - SPRING * (y0 + quiet.last(y));
+        assert!(
+            net.abs() <= 1.01 * friction(quiet.last(fh) / A2),
+            "{y}: {net}"
+        );
     }
 }
 

@@ -165,10 +165,16 @@ fn kept_files(root: &Path) -> Result<Vec<(PathBuf, String)>, String> {
             .map(|(p, t)| (Path::new(dir).join(p), t))
             .collect();
     // The plans the benchmarks run as generated code: the oscillator (generated, interpreted
-    // and hand-written compared) and the long line (the line library's benchmark).
+    // and hand-written compared), the long line (the line library's benchmark) and the
+    // transmission's transient.
     for (spec, scheme, module) in [
         ("tests/cases/run/oscillator.spec", "Released", "oscillator"),
         ("specs/schemes/long_line.spec", "LongLine", "long_line"),
+        (
+            "specs/schemes/transmission_dynamic.spec",
+            "TransmissionDynamic",
+            "transmission_dynamic",
+        ),
     ] {
         out.push((
             PathBuf::from(format!("tests/benches/generated/{module}.rs")),
