@@ -429,3 +429,29 @@ fn the_dynamic_comparison_table_is_up_to_date() {
         "transmission_dynamic",
     );
 }
+
+/// The paper's two dynamic flow openings are one law in two causalities: RPPC's flow, fed to
+/// RPC_rel_dyn at the same lift, gives back the inlet pressure; the flow is
+/// `mu_o A sqrt(2 dp / rho)` with the conical poppet's area.
+#[test]
+fn the_two_dynamic_openings_are_inverses() {
+    let path = repo_root().join("tests/cases/run/openings.spec");
+    let (model, plan) = load_scheme(&path, "Openings", PlanProcess::Static);
+    let csv = out_path("openings.csv");
+    run_static(&model, &plan, &csv).unwrap();
+    let (head, rows) = read_csv(&csv);
+    let c = |n: &str| {
+        head.iter()
+            .position(|h| h.split(' ').next() == Some(n))
+            .unwrap()
+    };
+    let (sb, cb) = (15f64.to_radians().sin(), 15f64.to_radians().cos());
+    assert_eq!(rows.len(), 16);
+    for r in &rows {
+        let (p1, y) = (r[c("hi.p0")], r[c("lift.y")]);
+        assert!((r[c("b.p1")] - p1).abs() <= 1e-9 * p1, "{r:?}");
+        let area = std::f64::consts::PI * 0.004 * y * sb * (1.0 - y * sb * cb / 0.004) + 1e-10;
+        let q = 0.8 * area * (2.0 * (p1 - 1e5) / r[c("a.rho")]).sqrt();
+        assert!((r[c("a.Q")] - q).abs() <= 1e-12 * q, "{r:?}");
+    }
+}

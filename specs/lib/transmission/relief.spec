@@ -4,6 +4,7 @@
 /// retainer (a radial slot) behind it.
 package transmission.relief;
 
+use hydraulics.fluid.*;
 use hydraulics.resistors.*;
 
 /// What the relief valve has in steady state and in dynamics: its geometry, spring, friction and
@@ -136,4 +137,38 @@ class ReliefValveDyn extends ReliefValveBase {
     der lift = v;
     der v = ((pc - p3) * As + (p2 - p3) * Ar + 2 * mu_o * Aopen * dp * cos(radians(jet))
         - c * (fV0 + lift) - (Ffr0 + kfr * dp) * clamp(v / eps, -1, 1) - h * v) / m;
+}
+
+/// What the poppet's flow opening is in dynamics (eq. 56, 60): the area at a lift `y`,
+/// `A = pi d1 y sin(cone) (1 - y sin(cone) cos(cone) / d1)`, with a leakage area `Aleak` that
+/// keeps the closed opening's resistance finite; the flow `Q` passes from `p1` to `p2`.
+class PoppetOpening extends Fluid {
+    param d1: m = 0.004;
+    param mu_o = 0.8;
+    param cone: deg = 15;
+    param Aleak: m2 = 1e-10;
+    param sb = sin(radians(cone));
+    param cb = cos(radians(cone));
+    /// the poppet's lift
+    pole y: m;
+    pole p1: Pa;
+    pole p2: Pa;
+    pole Q: m3/s;
+    var A: m2 = pi * d1 * y * sb * (1 - y * sb * cb / d1) + Aleak;
+    var dp: Pa = p1 - p2;
+    pm = (p1 + p2) / 2;
+}
+
+/// RPC_rel_dyn, the feeding valve's opening in the paper's dynamics (eq. 56-59): the inlet
+/// pressure from the flow and the lift, `p1 = p2 + rho Q |Q| / (2 (mu_o A)^2)`.
+/// (`ReliefValveDyn` has the opening in the other causality; this class is for a circuit whose
+/// node before the valve has no volume.)
+class RPC_rel_dyn extends PoppetOpening {
+    p1 = p2 + rho * Q * abs(Q) / (2 * (mu_o * A)^2);
+}
+
+/// RPPC, the flushing valve's opening in the paper's dynamics (eq. 60-63): the flow from the
+/// pressures and the lift, `Q = mu_o A sqrt(2 |dp| / rho) sign(dp)`.
+class RPPC extends PoppetOpening {
+    Q = if dp == 0 then 0 else mu_o * A * sqrt(2 * abs(dp) / rho) * dp / abs(dp);
 }
