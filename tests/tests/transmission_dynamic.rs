@@ -71,13 +71,28 @@ fn transient() -> &'static Run {
     })
 }
 
-/// The steady-state scheme's point at 1500 rpm and 100 N m.
-fn steady_at_100() -> &'static Run {
+/// The transient continued until it has settled (8 s; at 3 s the actuator is still speeding up).
+fn settled() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     RUN.get_or_init(|| {
+        let (model, plan) = scheme();
+        run(&model, &plan, Method::Bdf, 8.0, "bdf-settled")
+    })
+}
+
+/// The steady-state scheme's point at 1500 rpm and 100 N m, with the control pistons' friction
+/// against their last motion: out (`dir` 1, a rising load, the scheme as written) or back
+/// (`dir` -1, a falling load, as at the end of the impulse).
+fn steady_at_100(dir: f64) -> &'static Run {
+    static RISING: OnceLock<Run> = OnceLock::new();
+    static FALLING: OnceLock<Run> = OnceLock::new();
+    let cell = if dir > 0.0 { &RISING } else { &FALLING };
+    cell.get_or_init(|| {
         let path = repo_root().join("specs/schemes/transmission_steady.spec");
-        let (model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
-        let csv = out_path("transmission-steady-for-dynamic.csv");
+        let (mut model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
+        model.set("spp.dir", dir).unwrap();
+        model.set("spm.dir", dir).unwrap();
+        let csv = out_path(&format!("transmission-steady-for-dynamic-{dir}.csv"));
         run_static(&model, &plan, &csv).unwrap();
         let (head, rows) = read_csv(&csv);
         let (m, n) = (
@@ -91,6 +106,17 @@ fn steady_at_100() -> &'static Run {
         Run { head, rows }
     })
 }
+
+/// The quantities compared between the steady scheme and the transient: name, the steady
+/// scheme's column, the dynamic scheme's.
+const COMPARED: [(&str, &str, &str); 6] = [
+    ("actuator speed, rad/s", "acr.om2", "acr.om2"),
+    ("pump pressure, Pa", "pv.p1", "pv.p1"),
+    ("pump angle, deg", "pv.alpha", "pv.alpha"),
+    ("motor angle, deg", "mh.alpha", "mh.alpha"),
+    ("feeding pressure, Pa", "prv1.p1", "ieh_feed.p"),
+    ("flushing pressure, Pa", "prv2.p1", "vf.p1"),
+];
 
 /// The spring and preloads of the control cylinders, as in the library and the scheme.
 const SPRING: f64 = 8e11 * 0.0034 * 0.0034 * 0.0034 * 0.0034 / (8.0 * 0.024 * 0.024 * 0.024 * 5.0);
@@ -210,28 +236,35 @@ fn a_quiet_run_from_the_steady_values_agrees_with_the_equilibrium() {
     }
 }
 
-/// The end of the transient against the steady-state scheme at 100 N m. The pressures and the
-/// pump's angle agree within 1 %; the actuator's speed and the motor's angle do not, because
-/// friction holds the control pistons where the falling pressure left them: the steady scheme
-/// has them where the rising pressure pushed them (friction against the pressure, the paper's
-/// eq. 26), the end of the transient where the falling pressure let them go, and the
-/// frictionless equilibrium (the transient's start) lies between. Both are within the friction
-/// band.
+/// The end of the transient against the steady-state scheme at 100 N m. The load has fallen, so
+/// the control pistons came back and friction holds them out: the settled transient is the
+/// steady scheme with `dir` -1 (within 0.2 %, the issue asks 1 %); at 3 s, the paper's end,
+/// all but the actuator's speed are within 1 % and the speed is still rising towards it. The
+/// steady states of a rising and a falling load lie on either side of the frictionless
+/// equilibrium (the transient's start), each within friction's band of it.
 #[test]
-fn the_end_of_the_transient_is_the_steady_state_within_frictions_band() {
-    let (t, s) = (transient(), steady_at_100());
-    let pairs = [
-        ("pv.p1", "pv.p1"),
-        ("pv.alpha", "pv.alpha"),
-        ("ieh_feed.p", "prv1.p1"),
-        ("vf.p1", "prv2.p1"),
-    ];
-    for (dynamic, steady) in pairs {
-        let (a, b) = (t.last(dynamic), s.last(steady));
+fn the_settled_transient_is_the_steady_state_of_a_falling_load() {
+    let (t, end, falling, rising) = (
+        transient(),
+        settled(),
+        steady_at_100(-1.0),
+        steady_at_100(1.0),
+    );
+    for (_, steady, dynamic) in COMPARED {
+        let (a, b) = (end.last(dynamic), falling.last(steady));
         assert!(
-            (a - b).abs() <= 0.01 * b.abs(),
-            "{dynamic}: {a} against {b}"
+            (a - b).abs() <= 2e-3 * b.abs(),
+            "{dynamic} settled: {a} against {b}"
         );
+        let at3 = t.last(dynamic);
+        if dynamic == "acr.om2" {
+            assert!(at3 < a && t.at(2.5, dynamic) < at3 && a - at3 <= 0.015 * b);
+        } else {
+            assert!(
+                (at3 - b).abs() <= 0.01 * b.abs(),
+                "{dynamic} at 3 s: {at3} against {b}"
+            );
+        }
     }
     for (y, fh, fsp, y0) in [
         ("spp.y", "spp.Fh", "spp.Fsp", Y0_PUMP),
@@ -241,24 +274,29 @@ fn the_end_of_the_transient_is_the_steady_state_within_frictions_band() {
             let pick = |n: &str| if at_end { r.last(n) } else { r.at(0.0, n) };
             pick(fh) - pick(fsp) - SPRING * (y0 + pick(y))
         };
-        let dp = t.last(fh) / A2;
-        // At the end the piston is held by friction (within its band); at the start it is at
-        // the frictionless balance.
+        let dp = end.last(fh) / A2;
+        // Settled, the piston is held back by friction (the spring pulls it in harder than the
+        // pressure pushes it out, by less than the friction); at the start it is at the
+        // frictionless balance.
         assert!(
-            net(t, true).abs() <= 1.01 * friction(dp),
+            net(end, true) < 0.0 && -net(end, true) <= 1.01 * friction(dp),
             "{y}: {}",
-            net(t, true)
+            net(end, true)
         );
         assert!(
             net(t, false).abs() <= 1e-6 * t.last(fh),
             "{y}: {}",
             net(t, false)
         );
-        // The steady scheme's stroke, the equilibrium and the end, in this order.
-        let (st, eq, end) = (s.last(y), t.at(0.0, y), t.last(y));
-        let ordered = (st - eq) * (eq - end) > 0.0;
-        assert!(ordered, "{y}: steady {st}, equilibrium {eq}, end {end}");
-        assert!((st - eq).abs() <= 1.01 * friction(dp) / SPRING);
+        let (up, eq, down) = (rising.last(y), t.at(0.0, y), falling.last(y));
+        assert!(
+            up < eq && eq < down,
+            "{y}: rising {up}, equilibrium {eq}, falling {down}"
+        );
+        assert!(
+            down - up <= 2.02 * friction(dp) / SPRING,
+            "{y}: {up} to {down}"
+        );
     }
 }
 
@@ -389,7 +427,6 @@ fn the_dynamic_comparison_table_is_up_to_date() {
     let q4 = nc.series("ieh_low.Q4");
     let first = q4.iter().find(|p| p.1 < 0.0).unwrap();
     let most = q4.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
-    let s = steady_at_100();
     let rows: Vec<(&str, &str, String, String)> = vec![
         ("R23", "set-up", "Δt 1e-6 s RK4, 3 s, 1500 rpm, load 100 N m + 200 N m impulse (rise and drop 0.01 s, 1 s)".into(), "the same (`method rk4; step 1e-6;`), BDF as the fast alternative".into()),
         ("R24", "actuator speed", "exponential, drop ≈ 2 × longer than rise".into(), format!("no overshoot; 63 % of the change {rise:.3} s after the rise, {drop:.3} s after the drop ({:.1} ×)", drop / rise)),
@@ -404,22 +441,18 @@ fn the_dynamic_comparison_table_is_up_to_date() {
     for (id, what, paper, ours) in rows {
         table.push_str(&format!("| {id} | {what} | {paper} | {ours} |\n"));
     }
-    table.push_str("\nThe end of the transient (3 s) against the steady-state scheme at 100 N m (1500 rpm):\n\n| quantity | steady scheme | start (equilibrium) | end of transient | end − steady |\n|---|---|---|---|---|\n");
-    for (name, steady, dynamic) in [
-        ("actuator speed, rad/s", "acr.om2", "acr.om2"),
-        ("pump pressure, Pa", "pv.p1", "pv.p1"),
-        ("pump angle, deg", "pv.alpha", "pv.alpha"),
-        ("motor angle, deg", "mh.alpha", "mh.alpha"),
-        ("feeding pressure, Pa", "prv1.p1", "ieh_feed.p"),
-        ("flushing pressure, Pa", "prv2.p1", "vf.p1"),
-    ] {
-        let (a, b, c) = (s.last(steady), t.at(0.0, dynamic), t.last(dynamic));
+    let (end, falling, rising) = (settled(), steady_at_100(-1.0), steady_at_100(1.0));
+    table.push_str("\nThe end of the transient against the steady-state scheme at 100 N m (1500 rpm), with the control pistons' friction against a rising load (`dir` 1, the scheme as written) and a falling one (`dir` -1, as after the impulse):\n\n| quantity | steady, rising load | steady, falling load | start (equilibrium) | 3 s | settled (8 s) | settled − steady (falling) |\n|---|---|---|---|---|---|---|\n");
+    for (name, steady, dynamic) in COMPARED {
+        let (a, b) = (falling.last(steady), end.last(dynamic));
         table.push_str(&format!(
-            "| {name} | {} | {} | {} | {:+.2} % |\n",
+            "| {name} | {} | {} | {} | {} | {} | {:+.3} % |\n",
+            num(rising.last(steady)),
             num(a),
+            num(t.at(0.0, dynamic)),
+            num(t.last(dynamic)),
             num(b),
-            num(c),
-            100.0 * (c / a - 1.0)
+            100.0 * (b / a - 1.0)
         ));
     }
     refresh_doc_part(

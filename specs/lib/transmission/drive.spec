@@ -190,16 +190,20 @@ class SwashControl {
     pole alpha: deg;
 }
 
-/// Swash-plate control cylinder in steady state (eq. 29, 30): friction opposes the piston
-/// pushed by the pressure, `y = clamp((Fh - Ffr - Fsp - c y0) / c, ymin, ymax)`. The loop
-/// through the machine it controls (its angle sets the machine's pressure) is broken at the
-/// pressure difference, `dpe`.
+/// Swash-plate control cylinder in steady state (eq. 29, 30): friction opposes the piston's
+/// last motion, `y = clamp((Fh - dir Ffr - Fsp - c y0) / c, ymin, ymax)`. With `dir` 1 (the
+/// paper's eq. 29, a load swept upwards) the pressure pushed the piston out against friction;
+/// with `dir` -1 the falling pressure let it come back, and friction holds it out (the state a
+/// falling load ends in). The loop through the machine it controls (its angle sets the
+/// machine's pressure) is broken at the pressure difference, `dpe`.
 class ControlCylinder extends SwashControl {
+    /// the direction of the piston's last motion: 1 out, -1 back
+    param dir = 1;
     var y: m;
     var dp: Pa = p1 - p2;
     /// `dp` where the loop through the controlled machine is broken
     split dpe: Pa = dp start 1e6;
-    var F: N = dpe * A2 - (Ffr0 + kfr * dpe) - Fsp;
+    var F: N = dpe * A2 - dir * (Ffr0 + kfr * dpe) - Fsp;
 }
 
 /// The pump's control cylinder SPP_PIS: the angle falls from `alpha_max` as the piston moves,
