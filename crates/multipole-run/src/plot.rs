@@ -78,6 +78,85 @@ fn bounds(curves: &[Curve]) -> ((f64, f64), (f64, f64)) {
     (widen(x), widen(y))
 }
 
+/// A tick label a reader takes in at a glance: plain digits from 1e-3 to 1e5 (`140`, `0.25`,
+/// `1.025`), otherwise a mantissa and exponent (`1.6e6`, `2.5e-5`); at most four significant
+/// digits, trailing zeros dropped.
+pub fn tick_label(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v == 0.0 { "0".into() } else { v.to_string() };
+    }
+    let a = v.abs();
+    // Ticks come from a range whose steps are round, so four significant digits show them.
+    let trim = |s: String| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    if (1e-3..1e5).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        trim(format!("{v:.decimals$}"))
+    } else {
+        let e = a.log10().floor() as i32;
+        let m = v / 10f64.powi(e);
+        // A mantissa rounded up to 10 moves to the next exponent.
+        let (m, e) = if trim(format!("{:.3}", m.abs())) == "10" {
+            (m / 10.0, e + 1)
+        } else {
+            (m, e)
+        };
+        format!("{}e{e}", trim(format!("{m:.3}")))
+    }
+}
+
+/// Where the legend goes: the corner (or side) of the plot whose box of the legend's size
+/// holds the fewest points of the curves; the upper right when several hold none.
+/// `size` is the legend's width and height as shares of the plot's.
+fn legend_place(
+    curves: &[Curve],
+    bounds: ((f64, f64), (f64, f64)),
+    size: (f64, f64),
+) -> SeriesLabelPosition {
+    let ((x0, x1), (y0, y1)) = bounds;
+    let (w, h) = (size.0.min(1.0), size.1.min(1.0));
+    // Each place as the share of the plot its box starts at (left, bottom), in order of
+    // preference.
+    let places = [
+        (SeriesLabelPosition::UpperRight, 1.0 - w, 1.0 - h),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0 - h),
+        (SeriesLabelPosition::LowerRight, 1.0 - w, 0.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+        (SeriesLabelPosition::MiddleRight, 1.0 - w, 0.5 - h / 2.0),
+        (SeriesLabelPosition::MiddleLeft, 0.0, 0.5 - h / 2.0),
+        (SeriesLabelPosition::UpperMiddle, 0.5 - w / 2.0, 1.0 - h),
+        (SeriesLabelPosition::LowerMiddle, 0.5 - w / 2.0, 0.0),
+    ];
+    let share = |v: f64, lo: f64, hi: f64| (v - lo) / (hi - lo);
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (place, left, bottom) in places {
+        // Points along each segment, so that a steep line through the box counts.
+        let mut n = 0;
+        for c in curves {
+            for pair in c.points.windows(2) {
+                let (a, b) = (pair[0], pair[1]);
+                for k in 0..4 {
+                    let t = f64::from(k) / 4.0;
+                    let (x, y) = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+                    let (sx, sy) = (share(x, x0, x1), share(y, y0, y1));
+                    if sx >= left && sx <= left + w && sy >= bottom && sy <= bottom + h {
+                        n += 1;
+                    }
+                }
+            }
+        }
+        if n < best.0 {
+            best = (n, place);
+        }
+    }
+    best.1
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     fig: &Figure,
@@ -87,6 +166,7 @@ where
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let ((x0, x1), (y0, y1)) = bounds(&fig.curves);
+    let (width, height) = root.dim_in_pixel();
     let mut chart = ChartBuilder::on(&root)
         .caption(&fig.title, ("sans-serif", 22))
         .margin(12)
@@ -98,8 +178,8 @@ where
         .configure_mesh()
         .x_desc(&fig.x_label)
         .y_desc(&fig.y_label)
-        .x_label_formatter(&|v| format!("{v:.3e}"))
-        .y_label_formatter(&|v| format!("{v:.3e}"))
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .draw()
         .map_err(|e| e.to_string())?;
     for (i, c) in fig.curves.iter().enumerate() {
@@ -118,8 +198,22 @@ where
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
     }
+    // The legend's size in pixels (labels of about 7 px a character, 20 px a line, the margins)
+    // as shares of the plot area (the figure less the label areas, margins and caption).
+    let chars = fig
+        .curves
+        .iter()
+        .map(|c| c.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let legend = (
+        (7.0 * chars as f64 + 60.0) / (f64::from(width) - 104.0).max(1.0),
+        (20.0 * fig.curves.len() as f64 + 30.0) / (f64::from(height) - 110.0).max(1.0),
+    );
+    let place = legend_place(&fig.curves, ((x0, x1), (y0, y1)), legend);
     chart
         .configure_series_labels()
+        .position(place)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
@@ -144,4 +238,67 @@ pub fn write(dir: &Path, stem: &str, fig: &Figure) -> Result<Vec<PathBuf>, Strin
         fig,
     )?;
     Ok(vec![svg, png])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_are_short_and_plain_where_they_can_be() {
+        for (v, want) in [
+            (0.0, "0"),
+            (140.0, "140"),
+            (0.25, "0.25"),
+            (1.025, "1.025"),
+            (-3.5, "-3.5"),
+            (1200.0, "1200"),
+            (0.001, "0.001"),
+            (99999.0, "99999"),
+            (1.6e6, "1.6e6"),
+            (3.8e7, "3.8e7"),
+            (2.5e-5, "2.5e-5"),
+            (-1.2e-4, "-1.2e-4"),
+            (9.9996e5, "1e6"),
+            (1e5, "1e5"),
+        ] {
+            assert_eq!(tick_label(v), want, "{v}");
+        }
+    }
+
+    fn line(from: (f64, f64), to: (f64, f64)) -> Curve {
+        Curve {
+            label: "c".into(),
+            points: (0..=50)
+                .map(|k| {
+                    let t = f64::from(k) / 50.0;
+                    (from.0 + t * (to.0 - from.0), from.1 + t * (to.1 - from.1))
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_curves_are_not() {
+        let b = ((0.0, 1.0), (0.0, 1.0));
+        let size = (0.3, 0.2);
+        // A falling curve crosses the upper left and the lower right: upper right is free.
+        let falling = [line((0.0, 1.0), (1.0, 0.0))];
+        assert_eq!(
+            legend_place(&falling, b, size),
+            SeriesLabelPosition::UpperRight
+        );
+        // A rising one fills the upper right and the lower left: the upper left is next.
+        let rising = [line((0.0, 0.0), (1.0, 1.0))];
+        assert_eq!(
+            legend_place(&rising, b, size),
+            SeriesLabelPosition::UpperLeft
+        );
+        // Flat lines at the top and across the middle leave the bottom.
+        let flat = [line((0.0, 0.95), (1.0, 0.95)), line((0.0, 0.5), (1.0, 0.5))];
+        assert_eq!(
+            legend_place(&flat, b, size),
+            SeriesLabelPosition::LowerRight
+        );
+    }
 }
