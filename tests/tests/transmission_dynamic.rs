@@ -488,3 +488,23 @@ fn the_two_dynamic_openings_are_inverses() {
         assert!((r[c("a.Q")] - q).abs() <= 1e-12 * q, "{r:?}");
     }
 }
+
+/// Two ways to the initial state agree: `init steady` (the steady plan of the same model, its
+/// tears started from the transient's plan at the written values) and `init equilibrium`
+/// (Newton on der = 0 for the states) start the transient at the same state, within 1e-6 of
+/// each recorded variable (the speeds and displacement flows that are zero, within 1e-12).
+#[test]
+fn init_steady_and_init_equilibrium_start_at_the_same_state() {
+    let (mut model, plan) = scheme();
+    model.dynamic_process.as_mut().unwrap().init = InitMode::Steady;
+    let s = run(&model, &plan, Method::Bdf, 0.002, "init-steady");
+    let e = transient();
+    assert_eq!(s.head, e.head);
+    for (j, name) in s.head.iter().enumerate().skip(1) {
+        let (a, b) = (s.rows[0][j], e.rows[0][j]);
+        assert!(
+            (a - b).abs() <= 1e-6 * b.abs() + 1e-12,
+            "{name}: {a} against {b}"
+        );
+    }
+}

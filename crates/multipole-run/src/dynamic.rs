@@ -194,7 +194,17 @@ pub fn run_dynamic(
                 RunError::Setup(format!("no equilibrium (der = 0) found {}: {e}", At::Init))
             })?;
         }
-        InitMode::Steady => y = steady_states(model, &states)?,
+        InitMode::Steady => {
+            // The transient's plan at the written initial state gives every variable a value
+            // near the steady state: the steady plan's tears start from those.
+            let mut dy0 = vec![0.0; y.len()];
+            sys.rhs(0.0, &y, &mut dy0);
+            sys.failure = None;
+            let seed: Vec<f64> = (0..model.vars.len())
+                .map(|v| sys.m.slots[prog.rep[v] as usize])
+                .collect();
+            y = steady_states(model, &states, &seed)?;
+        }
     }
     multipole_solve::apply_stops(&stops, &mut y);
     let modes = modes(model, &prog);
@@ -446,7 +456,7 @@ fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
 
 /// The steady state of the same scheme (its static solution, everything computed), for
 /// `init steady`.
-fn steady_states(model: &FlatModel, states: &[u32]) -> Result<Vec<f64>, RunError> {
+fn steady_states(model: &FlatModel, states: &[u32], seed: &[f64]) -> Result<Vec<f64>, RunError> {
     let (plan, diags) = synthesize(
         model,
         &PlanOptions {
@@ -463,6 +473,7 @@ fn steady_states(model: &FlatModel, states: &[u32]) -> Result<Vec<f64>, RunError
     };
     let prog = compile(model, &plan);
     let mut m = Machine::new(&prog, &initial_values(model));
+    m.seed_guesses(seed);
     if let Some(p) = &model.dynamic_process {
         for i in &p.inputs {
             m.slots[prog.rep[i.var.index()] as usize] = signal(&i.source).value(0.0);

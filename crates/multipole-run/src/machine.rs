@@ -205,6 +205,18 @@ impl<'p> Machine<'p> {
         Ok(())
     }
 
+    /// Starts each block's tears from `values` (one per variable) where those are finite:
+    /// the values a nearby solution gives, in place of the planner's start values.
+    pub fn seed_guesses(&mut self, values: &[f64]) {
+        for (state, b) in self.blocks.iter_mut().zip(&self.prog.blocks) {
+            for (guess, &tear) in state.guess.iter_mut().zip(&b.tears) {
+                if let Some(v) = values.get(tear as usize).filter(|v| v.is_finite()) {
+                    *guess = *v;
+                }
+            }
+        }
+    }
+
     /// Solves block `b` in place (its steps run natively or interpreted).
     pub fn solve_block(&mut self, b: usize) -> Result<(), BlockFailure> {
         let mut state = std::mem::take(&mut self.blocks[b]);
