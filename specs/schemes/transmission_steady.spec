@@ -11,15 +11,20 @@ use transmission.relief.*;
 use transmission.feed.*;
 
 scheme TransmissionSteady {
+    /// The oil of every element that has fluid properties: HLP46 at 40 °C with 8 % entrained
+    /// air (the paper's, R31); `--set temp=60` runs the circuit warm.
+    param grade = 46;
+    param temp: degC = 40;
+    param air = 0.08;
     // The drive: diesel engine, main pump with its control cylinder, hoses, motor with its
     // control cylinder, speed reducer, rotary actuator, efficiency calculator.
     md: Engine(n = 1500);
     pv: Pump(V1 = 56e-6);
     spp: PumpControl(y0 = 1.3e-3);
-    h1: HoseH_p(air = 0.08);
+    h1: HoseH_p(grade = grade, temp = temp, air = air);
     mh: Motor(V1 = 54.8e-6);
     spm: MotorControl(y0 = -7.3e-3);
-    h2: HoseH_p(air = 0.08);
+    h2: HoseH_p(grade = grade, temp = temp, air = air);
     trr: Reducer;
     acr: Actuator;
     ec: Efficiency;
@@ -31,10 +36,10 @@ scheme TransmissionSteady {
     dv: DirectionalValve;
     he: Heater;
     ieh_feed: FeedNode;
-    prv1: ReliefValveSt(fV0 = 0.005, y0 = 3e-3, air = 0.08);
+    prv1: ReliefValveSt(fV0 = 0.005, y0 = 3e-3, grade = grade, temp = temp, air = air);
     ieh_low: LowPressureNode;
-    resy: ResY_c(d = 1.65e-3, mu = 0.7, air = 0.08);
-    prv2: ReliefValveSt(fV0 = 0.0022, y0 = 0.75e-3, air = 0.08);
+    resy: ResY_c(d = 1.65e-3, mu = 0.7, grade = grade, temp = temp, air = air);
+    prv2: ReliefValveSt(fV0 = 0.0022, y0 = 0.75e-3, grade = grade, temp = temp, air = air);
     tank: Tank;
 
     connect md.om = pv.om = pc.om;

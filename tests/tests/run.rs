@@ -365,3 +365,27 @@ fn initial_states_from_the_steady_state_and_from_der_zero_do_not_drift() {
         }
     }
 }
+
+/// Scheme parameters reach the instances that read them: a sweep of `scale` moves `R2` (a
+/// scheme parameter defined by it), `r2.R` (given `R2`), `r2.k` (given `scale / 2`) and `r2.Rk`
+/// (the class's product), so the flow is `ps / (1e9 + 1e9 scale * scale / 2)`; setting `ps`
+/// on the model (as `--set ps=...` does) moves the source.
+#[test]
+fn scheme_parameters_reach_the_arguments_that_read_them() {
+    let (mut model, plan) = load("scheme_params.spec", "S", PlanProcess::Static);
+    for ps in [3e5, 6e5] {
+        model.set("ps", ps).unwrap();
+        let csv = out(&format!("scheme-params-{ps}.csv"));
+        run_static(&model, &plan, &csv).unwrap();
+        let (head, rows) = read(&csv);
+        assert_eq!(head, ["scale", "r1.Q [m3/s]", "r2.Rk", "ps [Pa]"]);
+        assert_eq!(rows.len(), 3);
+        for r in &rows {
+            let scale = r[0];
+            let q = ps / (1e9 + 1e9 * scale * scale / 2.0);
+            assert!((r[1] - q).abs() <= 1e-9 * q, "{r:?}");
+            assert_eq!(r[2], 1e9 * scale * scale / 2.0);
+            assert_eq!(r[3], ps);
+        }
+    }
+}

@@ -104,7 +104,8 @@ enum Command {
         #[arg(long)]
         atol: Option<f64>,
         /// Give a parameter (or an input's default, a state's initial value) another value, as an
-        /// instance argument would: `--set cv.check=0`; may be repeated.
+        /// instance argument would: `--set cv.check=0`, or a scheme parameter, which moves every
+        /// argument that reads it: `--set temp=60`; may be repeated.
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
         #[command(flatten)]

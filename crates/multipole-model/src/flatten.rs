@@ -8,7 +8,7 @@ use multipole_syntax::{Code, Diagnostic, Span};
 
 use crate::classes::{EntryKind, Library, Template};
 use crate::flat::*;
-use crate::lower::{Lowerer, did_you_mean, eval};
+use crate::lower::{Lowerer, Names, Scopes, did_you_mean, eval};
 use crate::process::*;
 use crate::units;
 
@@ -53,11 +53,17 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         diags: &mut diags,
         instances: HashMap::new(),
         bound: HashMap::new(),
+        scheme_params: HashMap::new(),
     };
     let mut scope = lib.scopes[lib.entries[e].file].clone();
     for item in &decl.items {
         if let SchemeItem::Use(u) = item {
             lib.add_use(&mut scope, u, cx.diags);
+        }
+    }
+    for item in &decl.items {
+        if let SchemeItem::Param(m) = item {
+            cx.scheme_param(&decl.name, m);
         }
     }
     for item in &decl.items {
@@ -118,9 +124,145 @@ struct Flattener<'a> {
     instances: HashMap<String, (Span, Option<Placed<'a>>)>,
     /// Connected pairs (smaller id first) to their binding.
     bound: HashMap<(VarId, VarId), usize>,
+    /// The scheme's own parameters, by name.
+    scheme_params: HashMap<String, VarId>,
+}
+
+/// Names in a scheme's expressions (its parameters' values, instance arguments): the scheme's
+/// parameters.
+struct SchemeNames<'a>(&'a HashMap<String, VarId>);
+
+impl Names for SchemeNames<'_> {
+    fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
+        self.0.get(name).map(|v| Ok(*v))
+    }
+    fn candidates(&self) -> Vec<String> {
+        self.0.keys().cloned().collect()
+    }
+}
+
+/// The first dotted name in an expression, if any.
+fn dotted_name(e: &ast::Expr) -> Option<&ast::Path> {
+    use ast::ExprKind as K;
+    match &e.kind {
+        K::Path(p) => (p.segments.len() > 1).then_some(p),
+        K::Number { .. } | K::Bool(_) => None,
+        K::Call { args, .. } | K::List(args) => args.iter().find_map(dotted_name),
+        K::Unary { operand, .. } => dotted_name(operand),
+        K::Binary { lhs, rhs, .. } => dotted_name(lhs).or_else(|| dotted_name(rhs)),
+        K::If {
+            cond,
+            then,
+            otherwise,
+        } => dotted_name(cond)
+            .or_else(|| dotted_name(then))
+            .or_else(|| dotted_name(otherwise)),
+    }
 }
 
 impl<'a> Flattener<'a> {
+    /// A scheme expression lowered: a constant, or one that reads the scheme's parameters.
+    /// Reading another instance's member is an error (E0110).
+    fn scheme_expr(&mut self, e: &ast::Expr) -> Option<Expr> {
+        if let Some(p) = dotted_name(e) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::UnknownName,
+                    p.span,
+                    format!("`{}` cannot be read here", p.dotted()),
+                )
+                .with_primary_label("a member of an instance")
+                .with_note(
+                    "an argument or a scheme parameter may read the scheme's parameters only; \
+                     connect poles to pass values between instances",
+                ),
+            );
+            return None;
+        }
+        let before = self.diags.len();
+        let mut lw = Lowerer { diags: self.diags };
+        let lowered = lw.expr(e, &SchemeNames(&self.scheme_params), &Scopes::default());
+        (self.diags.len() == before).then_some(lowered)
+    }
+
+    /// The value of a scheme expression from the scheme's parameters.
+    fn scheme_value(&self, e: &Expr) -> f64 {
+        eval(
+            e,
+            &|v| self.model.vars[v.index()].value.unwrap_or(f64::NAN),
+            &[],
+        )
+    }
+
+    /// `param temp: degC = 40;` in a scheme: a variable `temp` of the model, of a pseudo
+    /// instance named after the scheme; a value that reads earlier scheme parameters keeps its
+    /// definition, so that setting or sweeping those moves it.
+    fn scheme_param(&mut self, scheme: &ast::Ident, m: &ast::Member) {
+        let ast::MemberKind::Decl(d) = &m.kind else {
+            return;
+        };
+        if let Some(&prev) = self.scheme_params.get(&d.name.name) {
+            let prev = self.model.vars[prev.index()].span;
+            self.diags.push(
+                Diagnostic::new(
+                    Code::DuplicateMember,
+                    d.name.span,
+                    format!("a second scheme parameter named `{}`", d.name.name),
+                )
+                .with_label(prev, "the first one"),
+            );
+            return;
+        }
+        if let Some(u) = &d.unit
+            && let Err(bad) = units::dimension(&u.text)
+        {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::UnknownUnit,
+                    u.span,
+                    format!("unknown unit `{bad}` in `{}`", u.text),
+                )
+                .with_primary_label("kept as written; its dimension is not checked"),
+            );
+        }
+        let Some(value) = &d.value else {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::BadParameter,
+                    d.name.span,
+                    format!("scheme parameter `{}` has no value", d.name.name),
+                )
+                .with_primary_label("declared without a value")
+                .with_note(format!("give it one: `param {} = ...;`", d.name.name)),
+            );
+            return;
+        };
+        let Some(e) = self.scheme_expr(value) else {
+            return;
+        };
+        let v = self.scheme_value(&e);
+        let mut reads = false;
+        e.visit_vars(&mut |_| reads = true);
+        if self.scheme_params.is_empty() {
+            self.model.instances.push(Instance {
+                name: scheme.name.clone(),
+                class: self.model.name.clone(),
+                span: scheme.span,
+            });
+        }
+        let id = VarId(self.model.vars.len() as u32);
+        self.model.vars.push(Var {
+            name: d.name.name.clone(),
+            kind: VarKind::Param,
+            unit: d.unit.as_ref().map(|u| u.text.clone()),
+            instance: InstanceId(self.model.instances.len() as u32 - 1),
+            span: d.name.span,
+            value: Some(v),
+            definition: reads.then_some(e),
+        });
+        self.scheme_params.insert(d.name.name.clone(), id);
+    }
+
     fn instance(&mut self, scope: &crate::classes::Scope, i: &ast::InstanceDecl) {
         if let Some((prev, _)) = self.instances.get(&i.name.name) {
             self.diags.push(
@@ -169,8 +311,10 @@ impl<'a> Flattener<'a> {
             .insert(i.name.name.clone(), (i.name.span, Some((t, base))));
         let at = |v: VarId| VarId(v.0 + base);
 
-        // Overrides, as constants.
+        // Overrides, as constants; a parameter given by the scheme's parameters keeps that
+        // definition too.
         let mut overrides: HashMap<u32, f64> = HashMap::new();
+        let mut defined: HashMap<u32, Expr> = HashMap::new();
         let mut given: HashMap<&str, Span> = HashMap::new();
         for arg in &i.args {
             if let Some(prev) = given.insert(&arg.name.name, arg.span) {
@@ -228,9 +372,13 @@ impl<'a> Flattener<'a> {
                 self.diags.push(d);
                 continue;
             };
-            let mut lw = Lowerer { diags: self.diags };
-            if let Some(v) = lw.constant(&arg.value) {
-                overrides.insert(target, v);
+            if let Some(e) = self.scheme_expr(&arg.value) {
+                let mut reads = false;
+                e.visit_vars(&mut |_| reads = true);
+                overrides.insert(target, self.scheme_value(&e));
+                if reads && t.vars[target as usize].kind == VarKind::Param {
+                    defined.insert(target, e);
+                }
             }
         }
 
@@ -263,6 +411,7 @@ impl<'a> Flattener<'a> {
         for (v, tv) in t.vars.iter().enumerate() {
             let name = format!("{}.{}", i.name.name, tv.name);
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
+                _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)),
                 (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {
                     let mut e = e.clone();
                     e.map_vars(&at);
@@ -405,6 +554,11 @@ impl<'a> Flattener<'a> {
     fn path(&mut self, p: &ast::Path) -> Option<VarId> {
         let segs = &p.segments;
         let first = segs.first()?;
+        if segs.len() == 1
+            && let Some(&v) = self.scheme_params.get(&first.name)
+        {
+            return Some(v);
+        }
         let Some(&(_, t)) = self.instances.get(&first.name) else {
             let names: Vec<String> = self.instances.keys().cloned().collect();
             let mut d = Diagnostic::new(

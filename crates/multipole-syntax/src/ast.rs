@@ -296,6 +296,8 @@ pub struct SchemeDecl {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum SchemeItem {
     Use(UseDecl),
+    /// `param temp: degC = 40;`: a parameter of the scheme, which instance arguments may read.
+    Param(Member),
     Instance(InstanceDecl),
     Connect(ConnectDecl),
     Process(ProcessBlock),

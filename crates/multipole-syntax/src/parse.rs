@@ -726,6 +726,7 @@ impl Cx {
         let span = self.span(&pair);
         match pair.as_rule() {
             Rule::use_decl => SchemeItem::Use(self.use_decl(pair)),
+            Rule::param_decl => SchemeItem::Param(self.member(pair)),
             Rule::instance_decl => {
                 let mut inner = pair.into_inner();
                 let docs = self.docs(inner.next());

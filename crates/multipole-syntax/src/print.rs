@@ -218,6 +218,7 @@ impl Printer {
         for item in &s.items {
             match item {
                 SchemeItem::Use(u) => self.use_decl(u),
+                SchemeItem::Param(m) => self.member(m),
                 SchemeItem::Instance(i) => {
                     self.docs(&i.docs);
                     let mut line = format!("{}: {}", i.name.name, i.class.dotted());
