@@ -260,3 +260,25 @@ pub fn refresh_doc_part(doc: &str, tag: &str, section: &str, test: &str) {
         );
     }
 }
+
+/// A plan as RON for a snapshot, every variable id written as its name (`VarId("pv.p1")`), so
+/// that a change that only renumbers the variables (a parameter added to a class) does not
+/// show, and one that changes what is computed from what reads by name.
+pub fn plan_ron(plan: &Plan) -> String {
+    let config = ron::ser::PrettyConfig::new().struct_names(true);
+    let text = ron::ser::to_string_pretty(plan, config).expect("a plan serializes");
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text.as_str();
+    while let Some(i) = rest.find("VarId(") {
+        out.push_str(&rest[..i + 6]);
+        rest = &rest[i + 6..];
+        let end = rest.find(')').unwrap_or(rest.len());
+        match rest[..end].parse::<u32>() {
+            Ok(n) => out.push_str(&format!("{:?}", plan.name(multipole_model::VarId(n)))),
+            Err(_) => out.push_str(&rest[..end]),
+        }
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}

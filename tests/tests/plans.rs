@@ -3,7 +3,7 @@
 
 use multipole_plan::{Plan, Step, TearOrigin};
 use multipole_tests::eval::run_plan;
-use multipole_tests::{check_with_library, repo_root, spec_files};
+use multipole_tests::{check_with_library, plan_ron, repo_root, spec_files};
 
 fn planned(case: &str) -> (multipole_model::FlatModel, Plan) {
     let path = repo_root().join("tests/cases/plan/ok").join(case);
@@ -30,7 +30,7 @@ fn snapshots_of_every_planner_case() {
         let name = path.file_stem().unwrap().to_str().unwrap().to_string();
         let (model, plan) = planned(&format!("{name}.spec"));
         insta::assert_snapshot!(format!("{name}_text"), plan.text(&model));
-        insta::assert_ron_snapshot!(format!("{name}_ron"), plan);
+        insta::assert_snapshot!(format!("{name}_ron"), plan_ron(&plan));
     }
 }
 

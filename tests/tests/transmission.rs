@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 use multipole_model::FlatModel;
 use multipole_plan::{Plan, PlanProcess};
 use multipole_run::run_static;
-use multipole_tests::{load_scheme, out_path, read_csv, refresh_doc_section, repo_root};
+use multipole_tests::{load_scheme, out_path, plan_ron, read_csv, refresh_doc_section, repo_root};
 #[test]
 fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
     let path = repo_root().join("tests/cases/run/prv.spec");
@@ -647,5 +647,5 @@ fn powers_are_positive_and_efficiencies_between_zero_and_one() {
 fn the_plan_of_the_steady_state() {
     let s = steady();
     insta::assert_snapshot!("transmission_steady_text", s.plan.text(&s.model));
-    insta::assert_ron_snapshot!("transmission_steady_ron", s.plan);
+    insta::assert_snapshot!("transmission_steady_ron", plan_ron(&s.plan));
 }
