@@ -235,6 +235,53 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (head, rows)
 }
 
+/// The column of the variable `name` in a CSV header (`pv.p1` for `pv.p1 [Pa]`).
+pub fn column(head: &[String], name: &str) -> usize {
+    head.iter()
+        .position(|h| h.split(' ').next() == Some(name))
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+/// A CSV read back, its columns found by the variable's name (the header less its unit).
+#[derive(Clone, Debug)]
+pub struct Table {
+    pub head: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    pub fn read(path: &Path) -> Table {
+        let (head, rows) = read_csv(path);
+        Table { head, rows }
+    }
+
+    /// The column of `name` (`pv.p1` for the header `pv.p1 [Pa]`).
+    pub fn col(&self, name: &str) -> usize {
+        column(&self.head, name)
+    }
+
+    /// `name` in the last row.
+    pub fn last(&self, name: &str) -> f64 {
+        self.rows.last().expect("a row")[self.col(name)]
+    }
+
+    /// `name` against the first column (the time of a transient).
+    pub fn series(&self, name: &str) -> Vec<(f64, f64)> {
+        let j = self.col(name);
+        self.rows.iter().map(|r| (r[0], r[j])).collect()
+    }
+
+    /// `name` in the row whose first column is `t` (within 1e-9).
+    pub fn at(&self, t: f64, name: &str) -> f64 {
+        let j = self.col(name);
+        self.rows
+            .iter()
+            .find(|r| (r[0] - t).abs() < 1e-9)
+            .map(|r| r[j])
+            .unwrap_or_else(|| panic!("no row at {t}"))
+    }
+}
+
 /// Writes `section` between the `<!-- table -->` and `<!-- end table -->` markers of the
 /// document `doc` (relative to the repository) when `UPDATE_DOCS` is set, and otherwise
 /// checks that the document already holds it; `test` names the test that refreshes it.

@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 use multipole_model::FlatModel;
 use multipole_plan::{Plan, PlanProcess};
 use multipole_run::{DynamicOptions, RunSummary, run_dynamic};
-use multipole_tests::{load_scheme, out_path, read_csv, refresh_doc_section, repo_root};
+use multipole_tests::{column, load_scheme, out_path, read_csv, refresh_doc_section, repo_root};
 
 const ACAP: f64 = PI * 0.04 * 0.04 / 4.0;
 const AROD: f64 = PI * (0.04 * 0.04 - 0.02 * 0.02) / 4.0;
@@ -24,10 +24,7 @@ struct Run {
 
 impl Run {
     fn col(&self, name: &str) -> usize {
-        self.head
-            .iter()
-            .position(|h| h.split(' ').next() == Some(name))
-            .unwrap_or_else(|| panic!("no column {name}"))
+        column(&self.head, name)
     }
 
     fn series(&self, name: &str) -> Vec<f64> {

@@ -8,7 +8,7 @@ use std::collections::BTreeSet;
 use multipole_model::process::Method;
 use multipole_plan::PlanProcess;
 use multipole_run::{DynamicOptions, run_dynamic, run_static};
-use multipole_tests::{load_scheme, out_path, read_csv, repo_root, spec_files};
+use multipole_tests::{column, load_scheme, out_path, read_csv, repo_root, spec_files};
 
 /// HLP46 at 40 °C with its entrained air, from the formulas of `shared/reference/cocovila.md`
 /// §1d (the smooth viscosity cap as documented in `docs/components.md`).
@@ -93,12 +93,6 @@ impl Law {
             }
         }
     }
-}
-
-fn column(head: &[String], name: &str) -> usize {
-    head.iter()
-        .position(|h| h.split(' ').next() == Some(name))
-        .unwrap_or_else(|| panic!("no column {name}"))
 }
 
 #[test]

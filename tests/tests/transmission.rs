@@ -10,7 +10,9 @@ use std::sync::OnceLock;
 use multipole_model::FlatModel;
 use multipole_plan::{Plan, PlanProcess};
 use multipole_run::run_static;
-use multipole_tests::{load_scheme, out_path, plan_ron, read_csv, refresh_doc_section, repo_root};
+use multipole_tests::{
+    Table, load_scheme, out_path, plan_ron, read_csv, refresh_doc_section, repo_root,
+};
 #[test]
 fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
     let path = repo_root().join("tests/cases/run/prv.spec");
@@ -69,15 +71,11 @@ fn the_feed_circuits_parts_follow_their_formulas() {
     let (model, plan) = load_scheme(&path, "FeedParts", PlanProcess::Static);
     let csv = out_path("feed_parts.csv");
     run_static(&model, &plan, &csv).unwrap();
-    let (head, rows) = read_csv(&csv);
-    let c = |n: &str| {
-        head.iter()
-            .position(|h| h.split(' ').next() == Some(n))
-            .unwrap()
-    };
+    let t = Table::read(&csv);
+    let (rows, c) = (&t.rows, |n: &str| t.col(n));
     let (pi, d, l) = (std::f64::consts::PI, 0.02f64, 2.0);
     assert_eq!(rows.len(), 16);
-    for r in &rows {
+    for r in rows {
         let g = |n: &str| r[c(n)];
         let q = g("hq.Q1");
         assert!(q > 0.0, "{r:?}");
@@ -105,21 +103,17 @@ fn the_feed_circuits_parts_follow_their_formulas() {
 struct Steady {
     model: FlatModel,
     plan: Plan,
-    head: Vec<String>,
-    rows: Vec<Vec<f64>>,
+    csv: Table,
 }
 
 impl Steady {
     fn col(&self, name: &str) -> usize {
-        self.head
-            .iter()
-            .position(|h| h.split(' ').next() == Some(name))
-            .unwrap_or_else(|| panic!("no column {name}"))
+        self.csv.col(name)
     }
 
     /// The 121 load points at one engine speed (0: 1000, 1: 1500, 2: 2000 rpm).
     fn speed(&self, k: usize) -> &[Vec<f64>] {
-        &self.rows[121 * k..121 * (k + 1)]
+        &self.csv.rows[121 * k..121 * (k + 1)]
     }
 
     fn at(&self, k: usize, i: usize, name: &str) -> f64 {
@@ -134,12 +128,10 @@ fn steady() -> &'static Steady {
         let (model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
         let csv = out_path("transmission_steady.csv");
         run_static(&model, &plan, &csv).unwrap();
-        let (head, rows) = read_csv(&csv);
         Steady {
             model,
             plan,
-            head,
-            rows,
+            csv: Table::read(&csv),
         }
     })
 }
@@ -542,7 +534,7 @@ fn table(s: &Steady, rows: &[Row]) -> String {
 #[test]
 fn the_steady_state_meets_the_papers_numbers() {
     let s = steady();
-    assert_eq!(s.rows.len(), 3 * 121);
+    assert_eq!(s.csv.rows.len(), 3 * 121);
     for (k, n) in [1000.0, 1500.0, 2000.0].into_iter().enumerate() {
         assert_eq!(s.at(k, 0, "md.n"), n);
         assert_eq!(s.at(k, 120, "acr.M2"), 1200.0);
@@ -589,7 +581,7 @@ fn without_the_feed_pumps_moment_the_best_efficiency_is_near_the_papers_load() {
 fn every_node_balances_and_the_circuit_loses_only_what_it_relieves_and_leaks() {
     let s = steady();
     let c = |n: &str| s.col(n);
-    for r in &s.rows {
+    for r in &s.csv.rows {
         let q = |n: &str| r[c(n)];
         let feed = q("ieh_feed.Q1");
         // The feed node: Q1 = Q2 + Q3; the low-pressure node: Q4 = Q3 - Q2 + Q1.
@@ -618,7 +610,7 @@ fn every_node_balances_and_the_circuit_loses_only_what_it_relieves_and_leaks() {
 fn powers_are_positive_and_efficiencies_between_zero_and_one() {
     let s = steady();
     let c = |n: &str| s.col(n);
-    for r in &s.rows {
+    for r in &s.csv.rows {
         let loaded = r[c("acr.M2")] > 0.0;
         assert!(
             r[c("md.Pmd")] > r[c("pv.Ppv")] && r[c("pv.Ppv")] > 0.0,

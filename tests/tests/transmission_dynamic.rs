@@ -10,40 +10,10 @@ use multipole_model::FlatModel;
 use multipole_model::process::{InitMode, Method, Source};
 use multipole_plan::{Plan, PlanProcess};
 use multipole_run::{DynamicOptions, run_dynamic, run_static};
-use multipole_tests::{load_scheme, out_path, read_csv, refresh_doc_part, repo_root};
+use multipole_tests::{Table, load_scheme, out_path, refresh_doc_part, repo_root};
 
-struct Run {
-    head: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Run {
-    fn col(&self, name: &str) -> usize {
-        self.head
-            .iter()
-            .position(|h| h.split(' ').next() == Some(name))
-            .unwrap_or_else(|| panic!("no column {name}"))
-    }
-
-    fn series(&self, name: &str) -> Vec<(f64, f64)> {
-        let j = self.col(name);
-        self.rows.iter().map(|r| (r[0], r[j])).collect()
-    }
-
-    /// The value of `name` in the row recorded at time `t`.
-    fn at(&self, t: f64, name: &str) -> f64 {
-        let j = self.col(name);
-        self.rows
-            .iter()
-            .find(|r| (r[0] - t).abs() < 1e-9)
-            .map(|r| r[j])
-            .unwrap_or_else(|| panic!("no row at {t}"))
-    }
-
-    fn last(&self, name: &str) -> f64 {
-        self.rows.last().unwrap()[self.col(name)]
-    }
-}
+/// A run read back.
+type Run = Table;
 
 fn scheme() -> (FlatModel, Plan) {
     let path = repo_root().join("specs/schemes/transmission_dynamic.spec");
@@ -58,8 +28,7 @@ fn run(model: &FlatModel, plan: &Plan, method: Method, until: f64, tag: &str) ->
         ..DynamicOptions::default()
     };
     run_dynamic(model, plan, &csv, &opts).unwrap_or_else(|e| panic!("{tag}: {e}"));
-    let (head, rows) = read_csv(&csv);
-    Run { head, rows }
+    Table::read(&csv)
 }
 
 /// The whole 3 s transient with BDF, shared by the tests below.
@@ -94,16 +63,10 @@ fn steady_at_100(dir: f64) -> &'static Run {
         model.set("spm.dir", dir).unwrap();
         let csv = out_path(&format!("transmission-steady-for-dynamic-{dir}.csv"));
         run_static(&model, &plan, &csv).unwrap();
-        let (head, rows) = read_csv(&csv);
-        let (m, n) = (
-            head.iter().position(|h| h.starts_with("acr.M2 ")).unwrap(),
-            head.iter().position(|h| h.starts_with("md.n ")).unwrap(),
-        );
-        let rows = rows
-            .into_iter()
-            .filter(|r| r[m] == 100.0 && r[n] == 1500.0)
-            .collect();
-        Run { head, rows }
+        let mut t = Table::read(&csv);
+        let (m, n) = (t.col("acr.M2"), t.col("md.n"));
+        t.rows.retain(|r| r[m] == 100.0 && r[n] == 1500.0);
+        t
     })
 }
 
@@ -472,15 +435,11 @@ fn the_two_dynamic_openings_are_inverses() {
     let (model, plan) = load_scheme(&path, "Openings", PlanProcess::Static);
     let csv = out_path("openings.csv");
     run_static(&model, &plan, &csv).unwrap();
-    let (head, rows) = read_csv(&csv);
-    let c = |n: &str| {
-        head.iter()
-            .position(|h| h.split(' ').next() == Some(n))
-            .unwrap()
-    };
+    let t = Table::read(&csv);
+    let (rows, c) = (&t.rows, |n: &str| t.col(n));
     let (sb, cb) = (15f64.to_radians().sin(), 15f64.to_radians().cos());
     assert_eq!(rows.len(), 16);
-    for r in &rows {
+    for r in rows {
         let (p1, y) = (r[c("hi.p0")], r[c("lift.y")]);
         assert!((r[c("b.p1")] - p1).abs() <= 1e-9 * p1, "{r:?}");
         let area = std::f64::consts::PI * 0.004 * y * sb * (1.0 - y * sb * cb / 0.004) + 1e-10;
