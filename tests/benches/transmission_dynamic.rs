@@ -1,10 +1,13 @@
 //! The transmission's 3 s transient (`specs/schemes/transmission_dynamic.spec`) with RK4 at the
 //! paper's 1e-6 s (3 million steps) and with BDF, interpreted and with the generated code
-//! (`generated/transmission_dynamic.rs`, kept fresh by `cargo xtask codegen`), in one run, each
-//! timed once (integration and recording, no figures):
+//! (`generated/transmission_dynamic.rs`, kept fresh by `cargo xtask codegen`), in one run
+//! (integration and recording, no figures): each RK4 run timed once, each BDF run five times
+//! (its median; a run of a tenth of a second is at the mercy of the machine's noise). BDF runs at
+//! rtol 1e-6, atol 1e-9 (it agrees with RK4 as closely as at its default 1e-9, 1e-12: the
+//! difference left is RK4's own) and at the default, for comparison.
 //! `cargo bench -p multipole-tests --bench transmission_dynamic` (`-- --until=0.5` for a
 //! shorter run). Prints the wall times, their ratios, and the largest difference between RK4
-//! and BDF on every recorded variable, relative to that variable's range.
+//! and BDF on every recorded variable, relative to that variable's largest magnitude.
 
 // The module has more than this benchmark uses.
 #[allow(dead_code)]
@@ -28,59 +31,83 @@ fn main() {
     if let Some(p) = model.dynamic_process.as_mut() {
         p.plots.clear();
     }
-    let timed = |method: Method, name: &str| {
+    // The median wall time of `repeats` runs, and the last run's rows.
+    let timed = |method: Method, name: &str, tol: Option<(f64, f64)>, repeats: usize| {
         let csv = out_path(name);
         let opts = DynamicOptions {
             method: Some(method),
             until: Some(until),
             native: name.contains("gen").then_some(transmission_dynamic::NATIVE),
+            rtol: tol.map(|t| t.0),
+            atol: tol.map(|t| t.1),
             ..DynamicOptions::default()
         };
-        let started = Instant::now();
-        let summary = run_dynamic(&model, &plan, &csv, &opts).unwrap();
-        let secs = started.elapsed().as_secs_f64();
+        let mut times: Vec<f64> = (0..repeats)
+            .map(|_| {
+                let started = Instant::now();
+                run_dynamic(&model, &plan, &csv, &opts).unwrap();
+                started.elapsed().as_secs_f64()
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
         let (head, rows) = read_csv(&csv);
-        (secs, head, rows, summary)
+        (times[repeats / 2], head, rows)
     };
-    let (t_bdf, head, bdf, _) = timed(Method::Bdf, "transmission-bench-bdf.csv");
-    let (t_rk4, _, rk4, _) = timed(Method::Rk4, "transmission-bench-rk4.csv");
-    let (t_gen_bdf, _, gen_bdf, _) = timed(Method::Bdf, "transmission-bench-gen-bdf.csv");
-    let (t_gen_rk4, _, gen_rk4, _) = timed(Method::Rk4, "transmission-bench-gen-rk4.csv");
+    let loose = Some((1e-6, 1e-9));
+    let (t_bdf, head, bdf) = timed(Method::Bdf, "transmission-bench-bdf.csv", loose, 5);
+    let (t_tight, _, tight) = timed(Method::Bdf, "transmission-bench-bdf-tight.csv", None, 5);
+    let (t_rk4, _, rk4) = timed(Method::Rk4, "transmission-bench-rk4.csv", None, 1);
+    let (t_gen_bdf, _, gen_bdf) = timed(Method::Bdf, "transmission-bench-gen-bdf.csv", loose, 5);
+    let (t_gen_rk4, _, gen_rk4) = timed(Method::Rk4, "transmission-bench-gen-rk4.csv", None, 1);
     assert!(
         gen_bdf == bdf && gen_rk4 == rk4,
         "the generated code computes what the interpreter does"
     );
-    let mut worst = (0.0f64, String::new(), 0.0);
-    for j in 1..head.len() {
-        let range = bdf
-            .iter()
-            .map(|r| r[j].abs())
-            .fold(0.0, f64::max)
-            .max(1e-300);
-        for (a, b) in rk4.iter().zip(&bdf) {
-            let d = (a[j] - b[j]).abs() / range;
-            if d > worst.0 {
-                worst = (d, head[j].clone(), a[0]);
+    // The largest difference from RK4 of any recorded variable, relative to its magnitude.
+    let worst = |other: &[Vec<f64>]| {
+        let mut worst = (0.0f64, String::new(), 0.0);
+        for j in 1..head.len() {
+            let range = other
+                .iter()
+                .map(|r| r[j].abs())
+                .fold(0.0, f64::max)
+                .max(1e-300);
+            for (a, b) in rk4.iter().zip(other) {
+                let d = (a[j] - b[j]).abs() / range;
+                if d > worst.0 {
+                    worst = (d, head[j].clone(), a[0]);
+                }
             }
         }
-    }
+        worst
+    };
+    let (w, w_tight) = (worst(&bdf), worst(&tight));
     println!(
         "transmission transient, {until} s, {} recorded rows",
         bdf.len()
     );
-    println!("rk4 at 1e-6 s: {t_rk4:.2} s");
-    println!("bdf:           {t_bdf:.3} s");
-    println!("ratio:         {:.0}", t_rk4 / t_bdf);
+    println!("rk4 at 1e-6 s:             {t_rk4:.2} s");
+    println!(
+        "bdf, rtol 1e-6, atol 1e-9: {t_bdf:.3} s, ratio {:.0}; largest difference {:.2e}, {} at {} s",
+        t_rk4 / t_bdf,
+        w.0,
+        w.1,
+        w.2
+    );
+    println!(
+        "bdf, rtol 1e-9, atol 1e-12: {t_tight:.3} s, ratio {:.0}; largest difference {:.2e}, {} at {} s",
+        t_rk4 / t_tight,
+        w_tight.0,
+        w_tight.1,
+        w_tight.2
+    );
     println!(
         "generated rk4: {t_gen_rk4:.2} s ({:.2} times faster than interpreted)",
         t_rk4 / t_gen_rk4
     );
     println!(
-        "generated bdf: {t_gen_bdf:.3} s ({:.2} times faster than interpreted)",
-        t_bdf / t_gen_bdf
-    );
-    println!(
-        "largest difference: {:.2e} of the range, {} at {} s",
-        worst.0, worst.1, worst.2
+        "generated bdf (rtol 1e-6): {t_gen_bdf:.3} s ({:.2} times faster than interpreted; ratio to generated rk4 {:.0})",
+        t_bdf / t_gen_bdf,
+        t_gen_rk4 / t_gen_bdf
     );
 }

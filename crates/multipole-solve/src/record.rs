@@ -8,7 +8,6 @@ use std::io::Write;
 pub struct Recorder<W: Write> {
     out: csv::Writer<W>,
     rows: u64,
-    buf: Vec<String>,
 }
 
 impl Recorder<std::fs::File> {
@@ -26,20 +25,20 @@ impl<W: Write> Recorder<W> {
         let mut out = csv::WriterBuilder::new().from_writer(out);
         out.write_record(header).map_err(std::io::Error::other)?;
         out.flush()?;
-        Ok(Recorder {
-            out,
-            rows: 0,
-            buf: Vec::new(),
-        })
+        Ok(Recorder { out, rows: 0 })
     }
 
     /// Writes one row; flushes every 64 rows (and at [`Recorder::finish`] or drop).
     pub fn row(&mut self, values: &[f64]) -> std::io::Result<()> {
-        self.buf.clear();
-        // `{:?}` prints the shortest text that reads back as the same number.
-        self.buf.extend(values.iter().map(|v| format!("{v:?}")));
+        // The shortest text that reads back as the same number (`NaN`, `inf` as they are).
+        let mut text = ryu::Buffer::new();
+        for v in values {
+            self.out
+                .write_field(text.format(*v))
+                .map_err(std::io::Error::other)?;
+        }
         self.out
-            .write_record(&self.buf)
+            .write_record(None::<&[u8]>)
             .map_err(std::io::Error::other)?;
         self.rows += 1;
         if self.rows.is_multiple_of(64) {
@@ -81,5 +80,32 @@ mod tests {
             .map(|v| v.parse().unwrap())
             .collect();
         assert_eq!(row, [0.1, 1.0 / 3.0]);
+    }
+
+    #[test]
+    fn numbers_are_written_short_and_read_back_as_they_were() {
+        let values = [
+            0.0,
+            100.0,
+            -2.5e-7,
+            1.2345e16,
+            f64::NAN,
+            f64::INFINITY,
+            1e-300,
+        ];
+        let mut buf = Vec::new();
+        {
+            let head: Vec<String> = (0..values.len()).map(|k| format!("v{k}")).collect();
+            let mut r = Recorder::new(&mut buf, &head).unwrap();
+            r.row(&values).unwrap();
+            r.finish().unwrap();
+        }
+        let text = String::from_utf8(buf).unwrap();
+        let row = text.lines().nth(1).unwrap();
+        assert_eq!(row, "0.0,100.0,-2.5e-7,1.2345e16,NaN,inf,1e-300");
+        for (v, t) in values.iter().zip(row.split(',')) {
+            let back: f64 = t.parse().unwrap();
+            assert!(back == *v || (back.is_nan() && v.is_nan()), "{t}");
+        }
     }
 }
