@@ -528,17 +528,8 @@ impl Library {
                 );
                 continue;
             }
-            if let Some(u) = unit
-                && let Err(bad) = units::dimension(&u.text)
-            {
-                diags.push(
-                    Diagnostic::new(
-                        Code::UnknownUnit,
-                        u.span,
-                        format!("unknown unit `{bad}` in `{}`", u.text),
-                    )
-                    .with_primary_label("kept as written; its dimension is not checked"),
-                );
+            if let Some(d) = unit.and_then(units::check_declared) {
+                diags.push(d);
             }
             let id = t.vars.len() as u32;
             t.by_name.insert(name.name.clone(), id);

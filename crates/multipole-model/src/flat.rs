@@ -64,6 +64,15 @@ impl VarKind {
         }
     }
 
+    /// Whether an instance argument (or `--set`) may give it a value: a parameter, an input's
+    /// default, a state's initial value, a split's start.
+    pub fn settable(self) -> bool {
+        matches!(
+            self,
+            VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
+        )
+    }
+
     /// Whether a connection may bind it.
     pub fn connectable(self) -> bool {
         matches!(self, VarKind::Pole | VarKind::State | VarKind::Split)
@@ -306,12 +315,7 @@ impl FlatModel {
                 .vars
                 .iter()
                 .filter(|v| v.name.split('.').next() == Some(instance))
-                .filter(|v| {
-                    matches!(
-                        v.kind,
-                        VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
-                    )
-                })
+                .filter(|v| v.kind.settable())
                 .map(|v| v.name.as_str())
                 .collect();
             return Err(if known.is_empty() {
@@ -329,7 +333,7 @@ impl FlatModel {
         }
         let var = &mut self.vars[id.index()];
         match var.kind {
-            VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split => {
+            kind if kind.settable() => {
                 var.value = Some(value);
                 var.definition = None;
                 Ok(())

@@ -213,17 +213,8 @@ impl<'a> Flattener<'a> {
             );
             return;
         }
-        if let Some(u) = &d.unit
-            && let Err(bad) = units::dimension(&u.text)
-        {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::UnknownUnit,
-                    u.span,
-                    format!("unknown unit `{bad}` in `{}`", u.text),
-                )
-                .with_primary_label("kept as written; its dimension is not checked"),
-            );
+        if let Some(bad) = d.unit.as_ref().and_then(units::check_declared) {
+            self.diags.push(bad);
         }
         let Some(value) = &d.value else {
             self.diags.push(
@@ -329,22 +320,14 @@ impl<'a> Flattener<'a> {
                 continue;
             }
             let target = t.by_name.get(&arg.name.name).copied();
-            let ok_kind = target.map(|v| t.vars[v as usize].kind).filter(|k| {
-                matches!(
-                    k,
-                    VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
-                )
-            });
+            let ok_kind = target
+                .map(|v| t.vars[v as usize].kind)
+                .filter(|k| k.settable());
             let Some(target) = target.filter(|_| ok_kind.is_some()) else {
                 let settable: Vec<String> = t
                     .vars
                     .iter()
-                    .filter(|v| {
-                        matches!(
-                            v.kind,
-                            VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
-                        )
-                    })
+                    .filter(|v| v.kind.settable())
                     .map(|v| v.name.clone())
                     .collect();
                 let mut d = Diagnostic::new(

@@ -100,6 +100,22 @@ fn mul(a: Dimension, b: Dimension, sign: i8) -> Dimension {
     }
 }
 
+/// A declared unit whose dimension cannot be found: a warning-level error that keeps the unit
+/// as written.
+pub(crate) fn check_declared(
+    u: &multipole_syntax::ast::Unit,
+) -> Option<multipole_syntax::Diagnostic> {
+    let bad = dimension(&u.text).err()?;
+    Some(
+        multipole_syntax::Diagnostic::new(
+            multipole_syntax::Code::UnknownUnit,
+            u.span,
+            format!("unknown unit `{bad}` in `{}`", u.text),
+        )
+        .with_primary_label("kept as written; its dimension is not checked"),
+    )
+}
+
 /// The dimension of a unit text such as `Pa*s/m3` or `kg/(m^3)`, or the first unknown name in it.
 /// `*` and `/` associate to the left, as in expressions.
 pub fn dimension(text: &str) -> Result<Dimension, String> {
