@@ -157,10 +157,11 @@ fn without_inertia_the_motor_takes_the_rectified_flow_and_never_reverses() {
         net.abs() <= 1e-6 * ACAP * 2.0 * 0.05,
         "net volume over 5 cycles {net}"
     );
-    // Newton converged at every evaluation (the run would have stopped otherwise).
+    // Newton converged at every solve (the run would have stopped otherwise): here at each
+    // recorded row only, as no state depends on the network (the cylinder's motion is imposed).
     let (_, mean, most, solves) = r.summary.iterations[0];
     assert!(
-        solves > 100_000 && mean < 5.0 && most <= 30,
+        solves == r.rows.len() as u64 && mean < 5.0 && most <= 30,
         "{mean} {most} {solves}"
     );
 }

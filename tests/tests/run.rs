@@ -389,3 +389,64 @@ fn scheme_parameters_reach_the_arguments_that_read_them() {
         }
     }
 }
+
+/// What only the records read is computed at the recorded rows, not at every evaluation: the
+/// power lost in the resistor, `P = (p1 - p2) Q`, and the energy fraction left, are recorded
+/// but read by no derivative, so the compiled program keeps them out of the steps the
+/// integrator calls, and the rows still hold them (against the closed form of the discharge).
+#[test]
+fn values_only_the_records_read_are_computed_at_the_rows() {
+    let text = r#"
+class Vol {
+    param C = 1e-9;
+    state p = 1e7;
+    pole Q;
+    der p = -Q / C;
+}
+class Res {
+    param R = 1e6;
+    pole p1;
+    pole Q;
+    var P;
+    var left;
+    Q = p1 / R;
+    P = p1 * Q;
+    left = (p1 / 1e7)^2;
+}
+scheme S {
+    v: Vol;
+    r: Res;
+    connect v.p = r.p1;
+    connect v.Q = r.Q;
+    dynamic {
+        method rk4;
+        step 1e-6;
+        until 2e-3;
+        record v.p, r.P, r.left every 1e-4;
+    }
+}
+"#;
+    let mut c = multipole_tests::check_text(text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+    let prog = multipole_run::program::compile(&model, &plan);
+    assert!(
+        prog.extra.len() >= 2,
+        "the power and the fraction are extras"
+    );
+    assert!(
+        !prog.main.is_empty(),
+        "the flow is a step the derivative needs"
+    );
+    let path = out("extras.csv");
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let rows = read(&path).1;
+    assert_eq!(rows.len(), 21);
+    for r in &rows {
+        // RC = 1e-3 s.
+        let p = 1e7 * (-r[0] / 1e-3).exp();
+        assert!((r[1] - p).abs() <= 1e-9 * 1e7, "{r:?}");
+        assert!((r[2] - r[1] * r[1] / 1e6).abs() <= 1e-12 * r[2], "{r:?}");
+        assert!((r[3] - (r[1] / 1e7).powi(2)).abs() <= 1e-12, "{r:?}");
+    }
+}

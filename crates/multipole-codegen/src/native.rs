@@ -18,6 +18,7 @@ pub fn native_module(prog: &Program) -> String {
         (prog.setup.clone(), "setup".to_string()),
         (prog.main.clone(), "steps".to_string()),
         (prog.derivs.clone(), "derivatives".to_string()),
+        (prog.extra.clone(), "extras".to_string()),
     ];
     for (i, b) in prog.blocks.iter().enumerate() {
         ranges.push((b.ops.clone(), format!("block_{i}")));

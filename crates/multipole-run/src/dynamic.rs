@@ -113,6 +113,8 @@ impl OdeSystem for Transient<'_> {
         // The computed variables are scanned (for the first one not finite, to name it) only
         // when a derivative is not finite; record rows scan them all.
         if self.failure.is_none() && dy.iter().any(|d| !d.is_finite()) {
+            // What only the records read is computed too, so that the scan sees this state.
+            let _ = self.m.run_extra();
             self.failure = first_not_finite(self.plan, self.m.prog, &self.m.slots, &At::Time(t));
         }
     }
@@ -199,6 +201,7 @@ pub fn run_dynamic(
             // near the steady state: the steady plan's tears start from those.
             let mut dy0 = vec![0.0; y.len()];
             sys.rhs(0.0, &y, &mut dy0);
+            let _ = sys.m.run_extra();
             sys.failure = None;
             let seed: Vec<f64> = (0..model.vars.len())
                 .map(|v| sys.m.slots[prog.rep[v] as usize])
@@ -232,6 +235,9 @@ pub fn run_dynamic(
             return Err(e);
         }
         let at = At::Time(t);
+        sys.m
+            .run_extra()
+            .map_err(|f| loop_error(sys.plan, sys.m.prog, f, at.clone()))?;
         if let Some(e) = first_not_finite(plan, &prog, &sys.m.slots, &at) {
             return Err(e);
         }

@@ -107,6 +107,12 @@ impl<'p> Machine<'p> {
         self.run(self.prog.derivs.clone())
     }
 
+    /// Runs the steps only the records need (after [`Machine::run_with_derivatives`] at the
+    /// same state).
+    pub fn run_extra(&mut self) -> Result<(), BlockFailure> {
+        self.run(self.prog.extra.clone())
+    }
+
     /// Mean and largest iteration counts of each block, and how many times it was solved.
     pub fn iteration_counts(&self) -> Vec<(u32, f64, u32, u64)> {
         self.prog

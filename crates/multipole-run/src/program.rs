@@ -165,6 +165,9 @@ pub struct Program {
     /// Each state's slot and the slot its derivative is computed into (by `derivs`).
     pub derivatives: Vec<(u32, u32)>,
     pub derivs: Range<usize>,
+    /// The steps of a transient that no derivative needs (what only the records read): run at
+    /// a recorded row, not at every evaluation. Empty for a static plan.
+    pub extra: Range<usize>,
     /// The representative slot of every variable (connected variables share one).
     pub rep: Vec<u32>,
     /// The variables the steps compute, in plan order (for finding the first one not finite).
@@ -233,9 +236,13 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
             varying[rep[k.var.index()] as usize] = true;
         }
     }
+    // In a transient, the varying steps that no derivative needs, directly or through other
+    // steps, go to `extra`: found backwards from what the derivatives read.
+    let needed = derivative_slice(model, plan, &rep, &varying_after(plan, &rep, &varying));
     let mut setup_ops = Vec::new();
     let mut main_ops = Vec::new();
-    for s in &plan.steps {
+    let mut extra_ops = Vec::new();
+    for (k, s) in plan.steps.iter().enumerate() {
         let fixed = match s {
             Step::Assign(a) => {
                 let mut ok = true;
@@ -256,7 +263,12 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
             written(s, &mut |v| varying[rep[v.index()] as usize] = true);
             c.varying.clone_from(&varying);
             c.hoist = true;
-            c.steps(std::slice::from_ref(s), &mut main_ops);
+            let out = if needed[k] {
+                &mut main_ops
+            } else {
+                &mut extra_ops
+            };
+            c.steps(std::slice::from_ref(s), out);
         }
     }
     c.varying = varying;
@@ -273,6 +285,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
     let setup = c.append(setup_ops);
     let main = c.append(main_ops);
     let derivs = c.append(deriv_ops);
+    let extra = c.append(extra_ops);
     // Temporaries go above every other slot.
     let base = c.next;
     let shift = |s: &mut u32| {
@@ -339,6 +352,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         consts: c.consts,
         derivatives,
         derivs,
+        extra,
         rep,
         computed: c.computed,
         temp_base: base,
@@ -346,6 +360,73 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
 }
 
 /// Every variable a step (with its nested steps) computes.
+/// What varies once every step has run: the states, sources and modes, and what a step that
+/// reads one of them writes.
+fn varying_after(plan: &Plan, rep: &[u32], given: &[bool]) -> Vec<bool> {
+    let mut varying = given.to_vec();
+    for s in &plan.steps {
+        let mut reads_varying = matches!(s, Step::Block(_));
+        read(s, &mut |v| {
+            reads_varying |= varying[rep[v.index()] as usize]
+        });
+        if reads_varying {
+            written(s, &mut |v| varying[rep[v.index()] as usize] = true);
+        }
+    }
+    varying
+}
+
+/// Which of the plan's steps the derivatives need (all of them when there are none: a static
+/// plan computes everything at every point). A step is needed when it writes a variable that
+/// a derivative, a mode's switching condition (read after every step), or a needed step after
+/// it reads; a block counts as one step.
+fn derivative_slice(model: &FlatModel, plan: &Plan, rep: &[u32], varying: &[bool]) -> Vec<bool> {
+    if plan.derivatives.is_empty() {
+        return vec![true; plan.steps.len()];
+    }
+    let mut wanted = vec![false; rep.len()];
+    for d in &plan.derivatives {
+        d.expr
+            .visit_vars(&mut |v| wanted[rep[v.index()] as usize] = true);
+    }
+    for m in &model.modes {
+        m.on.visit_vars(&mut |v| wanted[rep[v.index()] as usize] = true);
+        m.off
+            .visit_vars(&mut |v| wanted[rep[v.index()] as usize] = true);
+    }
+    let mut needed = vec![false; plan.steps.len()];
+    for (k, s) in plan.steps.iter().enumerate().rev() {
+        let mut writes = false;
+        written(s, &mut |v| writes |= wanted[rep[v.index()] as usize]);
+        // A step that reads nothing varying runs once in the setup: whether it is needed does
+        // not matter.
+        let mut fixed = true;
+        read(s, &mut |v| fixed &= !varying[rep[v.index()] as usize]);
+        if writes || fixed {
+            needed[k] = true;
+            read(s, &mut |v| wanted[rep[v.index()] as usize] = true);
+        }
+    }
+    needed
+}
+
+/// The variables a step reads.
+fn read(step: &Step, f: &mut impl FnMut(VarId)) {
+    match step {
+        Step::Assign(a) => a.expr.visit_vars(f),
+        Step::Call(c) => c.inputs.iter().copied().for_each(f),
+        Step::Block(b) => {
+            b.tears.iter().for_each(|t| f(t.var));
+            b.steps.iter().for_each(|s| read(s, f));
+            for r in &b.residuals {
+                if let ResidualForm::Zero(e) = &r.form {
+                    e.visit_vars(f);
+                }
+            }
+        }
+    }
+}
+
 fn written(step: &Step, f: &mut impl FnMut(VarId)) {
     match step {
         Step::Assign(a) => f(a.var),
@@ -393,8 +474,15 @@ impl Program {
     pub fn fingerprint(&self) -> u64 {
         // FNV-1a over a text that names every part (deterministic across runs and machines).
         let text = format!(
-            "{:?}|{:?}|{:?}|{:?}|{:?}|{}|{}",
-            self.ops, self.setup, self.main, self.derivs, self.consts, self.n_slots, self.temp_base
+            "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}|{}",
+            self.ops,
+            self.setup,
+            self.main,
+            self.derivs,
+            self.extra,
+            self.consts,
+            self.n_slots,
+            self.temp_base
         );
         let blocks: String = self
             .blocks

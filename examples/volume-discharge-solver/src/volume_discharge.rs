@@ -11,7 +11,7 @@ pub mod dynamic_plan {
 
     /// The generated code of the plan, for a machine running this very program.
     pub const NATIVE: Native = Native {
-        fingerprint: 0x42d6a12d7efb0efb,
+        fingerprint: 0xd9fd666b8d0fbde5,
         run,
     };
 
@@ -20,6 +20,7 @@ pub mod dynamic_plan {
             (0, 6) => setup(m),
             (6, 8) => steps(m),
             (8, 10) => derivatives(m),
+            (10, 10) => extras(m),
             _ => return None,
         })
     }
@@ -64,6 +65,10 @@ pub mod dynamic_plan {
             let t1 = s[2] - s[3];
             s[17] = t1 * s[18];
         }
+        Ok(())
+    }
+
+    fn extras(_m: &mut Machine<'_>) -> Result<(), BlockFailure> {
         Ok(())
     }
 

@@ -9,7 +9,7 @@ use multipole_run::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
-    fingerprint: 0xa45278cdc3eee35f,
+    fingerprint: 0x6614eca5e9cb8665,
     run,
 };
 
@@ -18,6 +18,7 @@ fn run(range: std::ops::Range<usize>, m: &mut Machine<'_>) -> Option<Result<(), 
         (0, 2061) => setup(m),
         (2061, 2762) => steps(m),
         (2762, 3002) => derivatives(m),
+        (3002, 3002) => extras(m),
         _ => return None,
     })
 }
@@ -3095,5 +3096,9 @@ fn derivatives(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
         let t200 = s[913] * s[919];
         s[1119] = t199 / t200;
     }
+    Ok(())
+}
+
+fn extras(_m: &mut Machine<'_>) -> Result<(), BlockFailure> {
     Ok(())
 }

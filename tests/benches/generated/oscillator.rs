@@ -9,7 +9,7 @@ use multipole_run::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
-    fingerprint: 0xeb22782d2e68f015,
+    fingerprint: 0x365ae6a6b952594f,
     run,
 };
 
@@ -18,6 +18,7 @@ fn run(range: std::ops::Range<usize>, m: &mut Machine<'_>) -> Option<Result<(), 
         (0, 1) => setup(m),
         (1, 1) => steps(m),
         (1, 7) => derivatives(m),
+        (7, 7) => extras(m),
         _ => return None,
     })
 }
@@ -52,6 +53,10 @@ fn derivatives(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
         let t3 = -t2;
         s[6] = t3 * s[7];
     }
+    Ok(())
+}
+
+fn extras(_m: &mut Machine<'_>) -> Result<(), BlockFailure> {
     Ok(())
 }
 

@@ -9,7 +9,7 @@ use multipole_run::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
-    fingerprint: 0x9bce321151bf3ffb,
+    fingerprint: 0x6cdcf1bcf42c6b71,
     run,
 };
 
@@ -18,6 +18,7 @@ fn run(range: std::ops::Range<usize>, m: &mut Machine<'_>) -> Option<Result<(), 
         (20, 1028) => setup(m),
         (1028, 1611) => steps(m),
         (1611, 1740) => derivatives(m),
+        (1740, 1740) => extras(m),
         (0, 20) => block_0(m),
         _ => return None,
     })
@@ -1781,6 +1782,10 @@ fn derivatives(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
         let t111 = t109 - t110;
         s[895] = t111 * s[896];
     }
+    Ok(())
+}
+
+fn extras(_m: &mut Machine<'_>) -> Result<(), BlockFailure> {
     Ok(())
 }
 
