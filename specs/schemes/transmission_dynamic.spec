@@ -119,6 +119,9 @@ scheme TransmissionDynamic {
     dynamic {
         method rk4;
         step 1e-6;
+        /// For `--method bdf`: as close to RK4 at 1e-6 s as the default 1e-9 and 1e-12, in
+        /// half the time (`docs/performance.md`).
+        tolerance rel 1e-6 abs 1e-9;
         until 3;
         init equilibrium;
         input acr.M2 = pulse(base = 100, height = 200, at = 0, rise = 0.01, hold = 1, fall = 0.01);

@@ -3,8 +3,9 @@
 //! (`generated/transmission_dynamic.rs`, kept fresh by `cargo xtask codegen`), in one run
 //! (integration and recording, no figures): each RK4 run timed once, each BDF run five times
 //! (its median; a run of a tenth of a second is at the mercy of the machine's noise). BDF runs at
-//! rtol 1e-6, atol 1e-9 (it agrees with RK4 as closely as at its default 1e-9, 1e-12: the
-//! difference left is RK4's own) and at the default, for comparison.
+//! rtol 1e-6, atol 1e-9 (the scheme's `tolerance`: it agrees with RK4 as closely as at the
+//! default 1e-9, 1e-12, the difference left being RK4's own) and at the default, for
+//! comparison.
 //! `cargo bench -p multipole-tests --bench transmission_dynamic` (`-- --until=0.5` for a
 //! shorter run). Prints the wall times, their ratios, and the largest difference between RK4
 //! and BDF on every recorded variable, relative to that variable's largest magnitude.
@@ -55,7 +56,8 @@ fn main() {
     };
     let loose = Some((1e-6, 1e-9));
     let (t_bdf, head, bdf) = timed(Method::Bdf, "transmission-bench-bdf.csv", loose, 5);
-    let (t_tight, _, tight) = timed(Method::Bdf, "transmission-bench-bdf-tight.csv", None, 5);
+    let tight = Some((1e-9, 1e-12));
+    let (t_tight, _, tight) = timed(Method::Bdf, "transmission-bench-bdf-tight.csv", tight, 5);
     let (t_rk4, _, rk4) = timed(Method::Rk4, "transmission-bench-rk4.csv", None, 1);
     let (t_gen_bdf, _, gen_bdf) = timed(Method::Bdf, "transmission-bench-gen-bdf.csv", loose, 5);
     let (t_gen_rk4, _, gen_rk4) = timed(Method::Rk4, "transmission-bench-gen-rk4.csv", None, 1);

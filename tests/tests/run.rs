@@ -450,3 +450,52 @@ scheme S {
         assert!((r[3] - (r[1] / 1e7).powi(2)).abs() <= 1e-12, "{r:?}");
     }
 }
+
+/// A dynamic process's `tolerance` reaches the adaptive method: the discharge `p0 exp(-t/RC)`
+/// with BDF at rtol 1e-3 is off by more than at 1e-9 (by at least a hundred times), and both
+/// are within their tolerance's reach of the closed form.
+#[test]
+fn the_process_tolerance_sets_the_adaptive_methods_accuracy() {
+    let text = |tol: &str| {
+        format!(
+            r#"
+class Vol {{
+    param C = 1e-9;
+    state p = 1e7;
+    pole Q;
+    der p = -Q / C;
+}}
+class Res {{
+    param R = 1e6;
+    pole p1;
+    pole Q;
+    Q = p1 / R;
+}}
+scheme S {{
+    v: Vol;
+    r: Res;
+    connect v.p = r.p1;
+    connect v.Q = r.Q;
+    dynamic {{
+        method bdf;
+        {tol}
+        until 5e-3;
+        record v.p every 1e-4;
+    }}
+}}
+"#
+        )
+    };
+    let error = |rows: &[Vec<f64>]| {
+        rows.iter()
+            .map(|r| (r[1] - 1e7 * (-r[0] / 1e-3).exp()).abs() / 1e7)
+            .fold(0.0, f64::max)
+    };
+    let loose = error(&run_text(
+        &text("tolerance rel 1e-3 abs 1e-6;"),
+        "tol-loose.csv",
+    ));
+    let tight = error(&run_text(&text(""), "tol-default.csv"));
+    assert!(loose > 100.0 * tight, "{loose} against {tight}");
+    assert!(loose < 1e-2 && tight < 1e-6, "{loose} {tight}");
+}

@@ -237,6 +237,15 @@ pub fn flat_text(model: &FlatModel) -> String {
             p.until,
             p.init
         );
+        if p.rtol.is_some() || p.atol.is_some() {
+            let tol = |t: Option<f64>| t.map_or("default".to_string(), |v| format!("{v:?}"));
+            let _ = writeln!(
+                out,
+                "    tolerance rel {}, abs {}",
+                tol(p.rtol),
+                tol(p.atol)
+            );
+        }
         iterate_text(&p.iterate, &mut out);
         inputs_text(model, &p.inputs, &mut out);
         records_text(model, &p.records, &p.plots, &mut out);

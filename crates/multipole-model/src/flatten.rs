@@ -753,6 +753,7 @@ impl<'a> Flattener<'a> {
                 ProcessItemKind::Step(_) => Some("step"),
                 ProcessItemKind::Until(_) => Some("until"),
                 ProcessItemKind::Init(_) => Some("init"),
+                ProcessItemKind::Tolerance(_) => Some("tolerance"),
                 ProcessItemKind::Iterate(_) => Some("iterate"),
                 _ => None,
             };
@@ -939,6 +940,32 @@ impl<'a> Flattener<'a> {
                     }
                 }
                 ProcessItemKind::Step(e) => dy.step = self.positive(e, "step"),
+                ProcessItemKind::Tolerance(settings) => {
+                    let mut given: HashMap<&str, Span> = HashMap::new();
+                    for s in settings {
+                        let key = s.kind.keyword();
+                        if let Some(prev) = given.insert(key, s.span) {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::ProcessSetting,
+                                    s.span,
+                                    format!("`{key}` given twice"),
+                                )
+                                .with_label(prev, "first given here"),
+                            );
+                            continue;
+                        }
+                        match &s.kind {
+                            ast::IterSettingKind::Rel(e) => {
+                                dy.rtol = self.positive(e, "relative tolerance");
+                            }
+                            ast::IterSettingKind::Abs(e) => {
+                                dy.atol = self.positive(e, "absolute tolerance");
+                            }
+                            _ => {}
+                        }
+                    }
+                }
                 ProcessItemKind::Until(e) => {
                     if let Some(t) = self.positive(e, "end time") {
                         dy.until = t;

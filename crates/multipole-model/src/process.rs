@@ -214,6 +214,10 @@ pub struct DynamicProcess {
     pub step: Option<f64>,
     pub until: f64,
     pub init: InitMode,
+    /// The adaptive methods' relative and absolute tolerances (`tolerance rel .. abs ..;`);
+    /// `None` for the method's default.
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
     pub iterate: IterSettings,
     pub inputs: Vec<InputSource>,
     pub records: Vec<Record>,
@@ -227,6 +231,8 @@ impl Default for DynamicProcess {
             step: None,
             until: 1.0,
             init: InitMode::Given,
+            rtol: None,
+            atol: None,
             iterate: IterSettings::default(),
             inputs: Vec::new(),
             records: Vec::new(),

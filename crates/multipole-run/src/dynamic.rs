@@ -283,8 +283,8 @@ pub fn run_dynamic(
                 .map(|(_, s)| s.max_step())
                 .fold(every as f64 * h, f64::min),
             explicit: method == Method::Dopri5,
-            rtol: opts.rtol.unwrap_or(defaults.rtol),
-            atol: opts.atol.unwrap_or(defaults.atol),
+            rtol: opts.rtol.or(process.rtol).unwrap_or(defaults.rtol),
+            atol: opts.atol.or(process.atol).unwrap_or(defaults.atol),
         };
         let mut failure = None;
         let pattern = prog.state_pattern();

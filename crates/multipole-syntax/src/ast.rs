@@ -383,6 +383,9 @@ pub enum ProcessItemKind {
     Until(Expr),
     /// `init steady;`
     Init(Ident),
+    /// `tolerance rel 1e-6 abs 1e-9;`: the adaptive methods' tolerances (the settings are
+    /// `Rel` and `Abs`).
+    Tolerance(Vec<IterSetting>),
     /// `input acr.M2 = pulse(base = 100, height = 200, ...);`
     Input {
         target: Path,

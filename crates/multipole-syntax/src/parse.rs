@@ -193,6 +193,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::sweep_range => "`from`",
         Rule::sweep_list => "`over`",
         Rule::iterate_item => "`iterate`",
+        Rule::tolerance_item => "`tolerance`",
         Rule::iterate_setting
         | Rule::iter_max
         | Rule::iter_adjust
@@ -809,7 +810,8 @@ impl Cx {
                 };
                 ProcessItemKind::Sweep { target, range }
             }
-            Rule::iterate_item => {
+            Rule::iterate_item | Rule::tolerance_item => {
+                let tolerance = rule == Rule::tolerance_item;
                 let settings = inner
                     .map(|s| {
                         let span = self.span(&s);
@@ -834,7 +836,11 @@ impl Cx {
                         IterSetting { kind, span }
                     })
                     .collect();
-                ProcessItemKind::Iterate(settings)
+                if tolerance {
+                    ProcessItemKind::Tolerance(settings)
+                } else {
+                    ProcessItemKind::Iterate(settings)
+                }
             }
             Rule::record_item => {
                 let mut vars = Vec::new();

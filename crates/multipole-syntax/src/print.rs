@@ -258,7 +258,7 @@ impl Printer {
                         format!("sweep {} over [{}];", target.dotted(), exprs(values))
                     }
                 },
-                ProcessItemKind::Iterate(settings) => {
+                ProcessItemKind::Iterate(settings) | ProcessItemKind::Tolerance(settings) => {
                     let parts: Vec<String> = settings
                         .iter()
                         .map(|s| {
@@ -272,7 +272,12 @@ impl Printer {
                             format!("{} {value}", s.kind.keyword())
                         })
                         .collect();
-                    format!("iterate {};", parts.join(" "))
+                    let word = if matches!(item.kind, ProcessItemKind::Tolerance(_)) {
+                        "tolerance"
+                    } else {
+                        "iterate"
+                    };
+                    format!("{word} {};", parts.join(" "))
                 }
                 ProcessItemKind::Record { vars, rate } => {
                     let names: Vec<String> = vars.iter().map(Path::dotted).collect();

@@ -104,6 +104,7 @@ scheme All {
         step 1e-6;
         until 3;
         init steady;
+        tolerance rel 1e-6 abs 1e-9;
         input v.u = pulse(base = 0.1, height = 0.5, at = 1, rise = 0.01, hold = 1, fall = 0.01);
         record m.y, m.v every 1e-3;
         record v.Q each 10;
