@@ -499,3 +499,38 @@ scheme S {{
     assert!(loose > 100.0 * tight, "{loose} against {tight}");
     assert!(loose < 1e-2 && tight < 1e-6, "{loose} {tight}");
 }
+
+/// An equilibrium that cannot be sought names what is not a number: here a derivative divided
+/// by a zero mass.
+#[test]
+fn a_failed_equilibrium_names_the_derivative_that_is_not_a_number() {
+    let text = r#"
+class A {
+    param m = 0;
+    state x = 1;
+    der x = -x / m;
+}
+scheme S {
+    a: A;
+    dynamic {
+        init equilibrium;
+        until 1;
+    }
+}
+"#;
+    let mut c = multipole_tests::check_text(text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+    let e = run_dynamic(
+        &model,
+        &plan,
+        &out("no-equilibrium.csv"),
+        &DynamicOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("while finding the initial state") && e.contains("`der a.x` is -inf"),
+        "{e}"
+    );
+}

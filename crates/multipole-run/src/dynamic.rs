@@ -192,9 +192,28 @@ pub fn run_dynamic(
                 ..LoopSettings::default()
             };
             let mut w = LoopWork::default();
-            solve_loop(&mut Equilibrium(&mut sys), &mut y, &settings, &mut w).map_err(|e| {
-                RunError::Setup(format!("no equilibrium (der = 0) found {}: {e}", At::Init))
-            })?;
+            let solved = solve_loop(&mut Equilibrium(&mut sys), &mut y, &settings, &mut w);
+            if let Err(e) = solved {
+                // What was not a number: the first computed variable, or else the derivative.
+                let why = match (sys.failure.take(), &e) {
+                    (Some(RunError::NotFinite { var, value, .. }), _) => {
+                        format!("; `{var}` is {value} there")
+                    }
+                    (Some(other), _) => format!("; {other}"),
+                    (None, multipole_solve::LoopError::NotFinite { r, .. }) => r
+                        .iter()
+                        .position(|v| !v.is_finite())
+                        .map(|i| {
+                            format!("; `der {}` is {} there", plan.name(VarId(states[i])), r[i])
+                        })
+                        .unwrap_or_default(),
+                    (None, _) => String::new(),
+                };
+                return Err(RunError::Setup(format!(
+                    "no equilibrium (der = 0) found {}: {e}{why}",
+                    At::Init
+                )));
+            }
         }
         InitMode::Steady => {
             // The transient's plan at the written initial state gives every variable a value
