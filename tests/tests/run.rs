@@ -534,3 +534,24 @@ scheme S {
         "{e}"
     );
 }
+
+/// A loop that fails on a value that is not a number names the first such value computed up to
+/// it: here the transmission's high-pressure hose with a zero bore, whose laminar resistance
+/// factor is infinite, at the first sweep point; the rows before stay (none: the header).
+#[test]
+fn a_loop_that_fails_on_a_value_not_a_number_names_where_it_came_from() {
+    let path = repo_root().join("specs/schemes/transmission_steady.spec");
+    let (mut model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
+    model.set("h1.d", 0.0).unwrap();
+    let csv = out("zero-bore.csv");
+    let err = run_static(&model, &plan, &csv).unwrap_err();
+    let RunError::Loop { last, at, .. } = &err else {
+        panic!("{err}")
+    };
+    assert!(
+        last.starts_with("; `h1.kRL` is inf; last values: md.om = "),
+        "{err}"
+    );
+    assert!(matches!(at, At::Point { index: 1, .. }), "{at}");
+    assert!(read(&csv).1.is_empty());
+}

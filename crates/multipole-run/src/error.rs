@@ -38,13 +38,14 @@ impl std::fmt::Display for At {
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// A loop block did not converge.
-    #[error("block {block} (tears {tears}) did not converge {at}: {error}; last values: {last}")]
+    #[error("block {block} (tears {tears}) did not converge {at}: {error}{last}")]
     Loop {
         block: u32,
         tears: String,
         at: At,
         error: Box<LoopError>,
-        /// The tears' last guesses and residuals.
+        /// The first value computed up to the block that is not a number (`; \`x\` is inf`),
+        /// if one is, then the tears' last guesses and residuals (`; last values: ...`).
         last: String,
     },
     /// A variable became infinite or not a number.

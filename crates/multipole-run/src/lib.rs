@@ -263,12 +263,16 @@ pub(crate) fn loop_error(plan: &Plan, prog: &Program, f: BlockFailure, at: At) -
             .collect::<Vec<_>>()
             .join(", "),
     };
+    let cause = f
+        .not_finite
+        .map(|(v, x)| format!("; `{}` is {x}", plan.name(VarId(v))))
+        .unwrap_or_default();
     RunError::Loop {
         block: b.id,
         tears: names.join(", "),
         at,
         error: Box::new(f.error),
-        last,
+        last: format!("{cause}; last values: {last}"),
     }
 }
 

@@ -12,6 +12,9 @@ pub struct BlockFailure {
     /// Index in the program's blocks.
     pub block: usize,
     pub error: LoopError,
+    /// The first variable computed up to and in the block (in plan order, leaving out what
+    /// only the records read) that is not a number when it failed, with its value.
+    pub not_finite: Option<(u32, f64)>,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -240,7 +243,21 @@ impl<'p> Machine<'p> {
         state.most = state.most.max(state.work.iterations);
         let out = match (failed, result) {
             (Some(inner), _) => Err(inner),
-            (None, Err(error)) => Err(BlockFailure { block: b, error }),
+            (None, Err(error)) => {
+                let prog = self.prog;
+                let end = prog.blocks[b].computed_end as usize;
+                let not_finite = prog.computed[..end]
+                    .iter()
+                    .zip(&prog.computed_extra)
+                    .filter(|(_, extra)| !**extra)
+                    .map(|(&v, _)| (v, self.slots[prog.rep[v as usize] as usize]))
+                    .find(|(_, x)| !x.is_finite());
+                Err(BlockFailure {
+                    block: b,
+                    error,
+                    not_finite,
+                })
+            }
             (None, Ok(())) => Ok(()),
         };
         if out.is_err() {

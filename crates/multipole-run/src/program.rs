@@ -146,6 +146,9 @@ pub struct BlockProg {
     pub ops: Range<usize>,
     pub residuals: Vec<ResidualProg>,
     pub settings: LoopSettings,
+    /// How many of [`Program::computed`] are computed when this block has been solved: where
+    /// to look for the first value that is not a number when it fails.
+    pub computed_end: u32,
 }
 
 /// A compiled plan.
@@ -172,6 +175,8 @@ pub struct Program {
     pub rep: Vec<u32>,
     /// The variables the steps compute, in plan order (for finding the first one not finite).
     pub computed: Vec<u32>,
+    /// Which of `computed` the extras compute (not up to date between recorded rows).
+    pub computed_extra: Vec<bool>,
     /// Slots from here up are temporaries (dead after their step).
     pub temp_base: u32,
 }
@@ -242,6 +247,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
     let mut setup_ops = Vec::new();
     let mut main_ops = Vec::new();
     let mut extra_ops = Vec::new();
+    let mut extra_at = Vec::new();
     for (k, s) in plan.steps.iter().enumerate() {
         let fixed = match s {
             Step::Assign(a) => {
@@ -268,7 +274,11 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
             } else {
                 &mut extra_ops
             };
+            let before = c.computed.len();
             c.steps(std::slice::from_ref(s), out);
+            if !needed[k] {
+                extra_at.extend(before..c.computed.len());
+            }
         }
     }
     c.varying = varying;
@@ -354,6 +364,11 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         derivs,
         extra,
         rep,
+        computed_extra: {
+            let mut extra = vec![false; c.computed.len()];
+            extra_at.into_iter().for_each(|i| extra[i] = true);
+            extra
+        },
         computed: c.computed,
         temp_base: base,
     }
@@ -639,6 +654,7 @@ impl Compiler<'_> {
                     self.computed.extend(b.tears.iter().map(|t| t.var.0));
                     let index = self.blocks.len() as u32;
                     self.blocks.push(BlockProg {
+                        computed_end: self.computed.len() as u32,
                         id: b.id,
                         tears: b.tears.iter().map(|t| t.var.0).collect(),
                         start: b.tears.iter().map(|t| t.start).collect(),
