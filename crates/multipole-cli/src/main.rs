@@ -392,6 +392,11 @@ fn run_scheme(
             eprintln!("error: {msg}");
             return ExitCode::from(1);
         }
+        if let Some((name, _)) = item.split_once('=') {
+            for by in model.overridden(name.trim()) {
+                eprintln!("warning: `--set {item}` does not reach where {by}");
+            }
+        }
     }
     let processes: Vec<PlanProcess> = match process {
         Some(ProcessArg::Static) => vec![PlanProcess::Static],

@@ -162,3 +162,56 @@ fn plan_prints_text_and_ron_and_names_an_unknown_goal() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("E0205"));
 }
+
+#[test]
+fn set_gives_values_and_says_where_a_process_overrides_them() {
+    let out = std::env::temp_dir().join(format!("multipole-cli-set-{}", std::process::id()));
+    let out_s = out.to_str().unwrap();
+    let run = |set: &str| {
+        multipole(&[
+            "run",
+            "specs/schemes/transmission_steady.spec",
+            "--out",
+            out_s,
+            "--set",
+            set,
+        ])
+    };
+    // A swept parameter: the run goes on, and the user is told the sweep wins.
+    let swept = run("md.n=1200");
+    assert!(swept.status.success());
+    let err = String::from_utf8_lossy(&swept.stderr);
+    assert!(
+        err.contains(
+            "warning: `--set md.n=1200` does not reach where the static process sweeps it"
+        ),
+        "{err}"
+    );
+    // A scheme parameter reaches the instances: a warmer oil, a lower zero-load pressure.
+    let csv = out.join("static.csv");
+    let zero_load_pressure = || {
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |n: &str| head.iter().position(|h| h.starts_with(n)).unwrap();
+        let (m, n, p) = (col("acr.M2 "), col("md.n "), col("pv.p1 "));
+        lines
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .find(|r| r[m] == 0.0 && r[n] == 1500.0)
+            .unwrap()[p]
+    };
+    assert!(run("temp=40").status.success());
+    let at_40 = zero_load_pressure();
+    let warm = run("temp=60");
+    assert!(warm.status.success());
+    assert!(!String::from_utf8_lossy(&warm.stderr).contains("warning"));
+    assert!(zero_load_pressure() < at_40 - 1e4, "{at_40}");
+    // A name the model does not have is an error.
+    let bad = run("nosuch=1");
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("has no variable `nosuch`"));
+}

@@ -308,6 +308,29 @@ impl FlatModel {
     /// default, a state its initial value or a split its start value, as an instance argument
     /// would (the command line's `--set name=value`). Any other variable, or a name the model
     /// does not have, is an error that says what went wrong.
+    /// Where a process gives `name` its own values, so that a value set on the model does not
+    /// reach that process: a static sweep, an input's source.
+    pub fn overridden(&self, name: &str) -> Vec<String> {
+        let Some(id) = self.var_by_name(name) else {
+            return Vec::new();
+        };
+        let mut by = Vec::new();
+        if let Some(p) = &self.static_process {
+            if p.sweeps.iter().any(|s| s.var == id) {
+                by.push("the static process sweeps it".to_string());
+            }
+            if p.inputs.iter().any(|i| i.var == id) {
+                by.push("the static process drives it from a source".to_string());
+            }
+        }
+        if let Some(p) = &self.dynamic_process
+            && p.inputs.iter().any(|i| i.var == id)
+        {
+            by.push("the dynamic process drives it from a source".to_string());
+        }
+        by
+    }
+
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
         let Some(id) = self.var_by_name(name) else {
             let instance = name.split('.').next().unwrap_or(name);
