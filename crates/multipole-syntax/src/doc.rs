@@ -39,6 +39,20 @@ fn push_docs(out: &mut String, docs: &[String]) {
 }
 
 /// Table cells cannot hold a bare `|`.
+/// An expression as code for a table cell; one longer than a cell takes (a viscosity table)
+/// as its start and a pointer to the source.
+fn shortened(text: &str) -> String {
+    const MOST: usize = 400;
+    if text.chars().count() <= MOST {
+        return format!("`{}`", cell(text));
+    }
+    let start: String = text.chars().take(80).collect();
+    format!(
+        "`{} …` (shortened; the whole expression is in the class's source)",
+        cell(&start)
+    )
+}
+
 fn cell(text: &str) -> String {
     text.replace('|', "\\|")
 }
@@ -70,8 +84,8 @@ fn class(out: &mut String, c: &ClassDecl) {
                 let value = d.value.as_ref().map(print_expr).unwrap_or_default();
                 let value = match (d.kind, value.is_empty()) {
                     (_, true) => String::new(),
-                    (DeclKind::Var, false) => format!("= `{}`", cell(&value)),
-                    _ => format!("`{}`", cell(&value)),
+                    (DeclKind::Var, false) => format!("= {}", shortened(&value)),
+                    _ => shortened(&value),
                 };
                 rows.push((d.name.name.clone(), kind, unit(&d.unit), value, doc));
             }
