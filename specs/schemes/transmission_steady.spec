@@ -16,14 +16,17 @@ scheme TransmissionSteady {
     param grade = 46;
     param temp: degC = 40;
     param air = 0.08;
+    /// The control pistons' friction against their last motion: 1 for a load swept upwards
+    /// (the paper's eq. 29), -1 for the state a falling load ends in (`--set dir=-1`).
+    param dir = 1;
     // The drive: diesel engine, main pump with its control cylinder, hoses, motor with its
     // control cylinder, speed reducer, rotary actuator, efficiency calculator.
     md: Engine(n = 1500);
     pv: Pump(V1 = 56e-6);
-    spp: PumpControl(y0 = 1.3e-3);
+    spp: PumpControl(y0 = 1.3e-3, dir = dir);
     h1: HoseH_p(grade = grade, temp = temp, air = air);
     mh: Motor(V1 = 54.8e-6);
-    spm: MotorControl(y0 = -7.3e-3);
+    spm: MotorControl(y0 = -7.3e-3, dir = dir);
     h2: HoseH_p(grade = grade, temp = temp, air = air);
     trr: Reducer;
     acr: Actuator;

@@ -59,8 +59,7 @@ fn steady_at_100(dir: f64) -> &'static Run {
     cell.get_or_init(|| {
         let path = repo_root().join("specs/schemes/transmission_steady.spec");
         let (mut model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
-        model.set("spp.dir", dir).unwrap();
-        model.set("spm.dir", dir).unwrap();
+        model.set("dir", dir).unwrap();
         let csv = out_path(&format!("transmission-steady-for-dynamic-{dir}.csv"));
         run_static(&model, &plan, &csv).unwrap();
         let mut t = Table::read(&csv);
