@@ -162,7 +162,7 @@ fn dotted_name(e: &ast::Expr) -> Option<&ast::Path> {
 
 impl<'a> Flattener<'a> {
     /// A scheme expression lowered: a constant, or one that reads the scheme's parameters.
-    /// Reading another instance's member is an error (E0110).
+    /// Reading another instance's member is an error (E0106).
     fn scheme_expr(&mut self, e: &ast::Expr) -> Option<Expr> {
         if let Some(p) = dotted_name(e) {
             self.diags.push(
