@@ -769,15 +769,7 @@ impl<'a> Flattener<'a> {
                     );
                     continue;
                 }
-                if let Some(prev) = seen.insert(key, item.span) {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::ProcessSetting,
-                            item.span,
-                            format!("`{key}` given twice"),
-                        )
-                        .with_label(prev, "first given here"),
-                    );
+                if !self.first_time(&mut seen, key, item.span) {
                     continue;
                 }
             }
@@ -943,16 +935,7 @@ impl<'a> Flattener<'a> {
                 ProcessItemKind::Tolerance(settings) => {
                     let mut given: HashMap<&str, Span> = HashMap::new();
                     for s in settings {
-                        let key = s.kind.keyword();
-                        if let Some(prev) = given.insert(key, s.span) {
-                            self.diags.push(
-                                Diagnostic::new(
-                                    Code::ProcessSetting,
-                                    s.span,
-                                    format!("`{key}` given twice"),
-                                )
-                                .with_label(prev, "first given here"),
-                            );
+                        if !self.first_time(&mut given, s.kind.keyword(), s.span) {
                             continue;
                         }
                         match &s.kind {
@@ -1092,15 +1075,28 @@ impl<'a> Flattener<'a> {
         }
     }
 
+    /// Whether a process setting `key` is given here for the first time; a second time is
+    /// E0132, with a label on the first.
+    fn first_time<'k>(
+        &mut self,
+        seen: &mut HashMap<&'k str, Span>,
+        key: &'k str,
+        at: Span,
+    ) -> bool {
+        let Some(prev) = seen.insert(key, at) else {
+            return true;
+        };
+        self.diags.push(
+            Diagnostic::new(Code::ProcessSetting, at, format!("`{key}` given twice"))
+                .with_label(prev, "first given here"),
+        );
+        false
+    }
+
     fn iterate(&mut self, settings: &[ast::IterSetting], out: &mut IterSettings) {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for s in settings {
-            let key = s.kind.keyword();
-            if let Some(prev) = seen.insert(key, s.span) {
-                self.diags.push(
-                    Diagnostic::new(Code::ProcessSetting, s.span, format!("`{key}` given twice"))
-                        .with_label(prev, "first given here"),
-                );
+            if !self.first_time(&mut seen, s.kind.keyword(), s.span) {
                 continue;
             }
             match &s.kind {
