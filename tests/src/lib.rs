@@ -255,6 +255,16 @@ impl Table {
         Table { head, rows }
     }
 
+    /// The static process of `scheme` in the run case `tests/cases/run/<case>`, run and read
+    /// back.
+    pub fn of_static_case(case: &str, scheme: &str) -> Table {
+        let path = repo_root().join("tests/cases/run").join(case);
+        let (model, plan) = load_scheme(&path, scheme, PlanProcess::Static);
+        let csv = out_path(&format!("{case}.csv"));
+        multipole_run::run_static(&model, &plan, &csv).unwrap_or_else(|e| panic!("{case}: {e}"));
+        Table::read(&csv)
+    }
+
     /// The column of `name` (`pv.p1` for the header `pv.p1 [Pa]`).
     pub fn col(&self, name: &str) -> usize {
         column(&self.head, name)

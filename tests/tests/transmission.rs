@@ -67,11 +67,7 @@ fn the_relief_valves_crack_and_relieve_at_the_reference_pressures() {
 /// `M = V p / (1 - kp p - kom om) + M0` with `V = 10e-6 / (2 pi)` (§2.3).
 #[test]
 fn the_feed_circuits_parts_follow_their_formulas() {
-    let path = repo_root().join("tests/cases/run/feed_parts.spec");
-    let (model, plan) = load_scheme(&path, "FeedParts", PlanProcess::Static);
-    let csv = out_path("feed_parts.csv");
-    run_static(&model, &plan, &csv).unwrap();
-    let t = Table::read(&csv);
+    let t = Table::of_static_case("feed_parts.spec", "FeedParts");
     let (rows, c) = (&t.rows, |n: &str| t.col(n));
     let (pi, d, l) = (std::f64::consts::PI, 0.02f64, 2.0);
     assert_eq!(rows.len(), 16);

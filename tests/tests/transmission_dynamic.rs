@@ -12,15 +12,12 @@ use multipole_plan::{Plan, PlanProcess};
 use multipole_run::{DynamicOptions, run_dynamic, run_static};
 use multipole_tests::{Table, load_scheme, out_path, refresh_doc_part, repo_root};
 
-/// A run read back.
-type Run = Table;
-
 fn scheme() -> (FlatModel, Plan) {
     let path = repo_root().join("specs/schemes/transmission_dynamic.spec");
     load_scheme(&path, "TransmissionDynamic", PlanProcess::Dynamic)
 }
 
-fn run(model: &FlatModel, plan: &Plan, method: Method, until: f64, tag: &str) -> Run {
+fn run(model: &FlatModel, plan: &Plan, method: Method, until: f64, tag: &str) -> Table {
     let csv = out_path(&format!("transmission-{tag}.csv"));
     let opts = DynamicOptions {
         method: Some(method),
@@ -32,8 +29,8 @@ fn run(model: &FlatModel, plan: &Plan, method: Method, until: f64, tag: &str) ->
 }
 
 /// The whole 3 s transient with BDF, shared by the tests below.
-fn transient() -> &'static Run {
-    static RUN: OnceLock<Run> = OnceLock::new();
+fn transient() -> &'static Table {
+    static RUN: OnceLock<Table> = OnceLock::new();
     RUN.get_or_init(|| {
         let (model, plan) = scheme();
         run(&model, &plan, Method::Bdf, 3.0, "bdf")
@@ -41,8 +38,8 @@ fn transient() -> &'static Run {
 }
 
 /// The transient continued until it has settled (8 s; at 3 s the actuator is still speeding up).
-fn settled() -> &'static Run {
-    static RUN: OnceLock<Run> = OnceLock::new();
+fn settled() -> &'static Table {
+    static RUN: OnceLock<Table> = OnceLock::new();
     RUN.get_or_init(|| {
         let (model, plan) = scheme();
         run(&model, &plan, Method::Bdf, 8.0, "bdf-settled")
@@ -52,9 +49,9 @@ fn settled() -> &'static Run {
 /// The steady-state scheme's point at 1500 rpm and 100 N m, with the control pistons' friction
 /// against their last motion: out (`dir` 1, a rising load, the scheme as written) or back
 /// (`dir` -1, a falling load, as at the end of the impulse).
-fn steady_at_100(dir: f64) -> &'static Run {
-    static RISING: OnceLock<Run> = OnceLock::new();
-    static FALLING: OnceLock<Run> = OnceLock::new();
+fn steady_at_100(dir: f64) -> &'static Table {
+    static RISING: OnceLock<Table> = OnceLock::new();
+    static FALLING: OnceLock<Table> = OnceLock::new();
     let cell = if dir > 0.0 { &RISING } else { &FALLING };
     cell.get_or_init(|| {
         let path = repo_root().join("specs/schemes/transmission_steady.spec");
@@ -127,7 +124,7 @@ fn ringing(s: &[(f64, f64)], from: f64, span: f64) -> (f64, f64, f64) {
 
 /// The time after `from` at which `name` has gone `share` of the way from its value at `from`
 /// to its value at `to`.
-fn time_to(r: &Run, name: &str, from: f64, to: f64, share: f64) -> f64 {
+fn time_to(r: &Table, name: &str, from: f64, to: f64, share: f64) -> f64 {
     let (a, b) = (r.at(from, name), r.at(to, name));
     let goal = a + share * (b - a);
     r.series(name)
@@ -232,7 +229,7 @@ fn the_settled_transient_is_the_steady_state_of_a_falling_load() {
         ("spp.y", "spp.Fh", "spp.Fsp", Y0_PUMP),
         ("spm.y", "spm.Fh", "spm.Fsp", Y0_MOTOR),
     ] {
-        let net = |r: &Run, at_end: bool| {
+        let net = |r: &Table, at_end: bool| {
             let pick = |n: &str| if at_end { r.last(n) } else { r.at(0.0, n) };
             pick(fh) - pick(fsp) - SPRING * (y0 + pick(y))
         };
@@ -360,7 +357,6 @@ fn bdf_and_rk4_at_a_microsecond_agree() {
                 r[j]
             );
         }
-        let _ = k;
     }
 }
 
@@ -430,11 +426,7 @@ fn the_dynamic_comparison_table_is_up_to_date() {
 /// `mu_o A sqrt(2 dp / rho)` with the conical poppet's area.
 #[test]
 fn the_two_dynamic_openings_are_inverses() {
-    let path = repo_root().join("tests/cases/run/openings.spec");
-    let (model, plan) = load_scheme(&path, "Openings", PlanProcess::Static);
-    let csv = out_path("openings.csv");
-    run_static(&model, &plan, &csv).unwrap();
-    let t = Table::read(&csv);
+    let t = Table::of_static_case("openings.spec", "Openings");
     let (rows, c) = (&t.rows, |n: &str| t.col(n));
     let (sb, cb) = (15f64.to_radians().sin(), 15f64.to_radians().cos());
     assert_eq!(rows.len(), 16);

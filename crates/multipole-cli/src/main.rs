@@ -382,8 +382,8 @@ fn run_scheme(
         let parsed = item
             .split_once('=')
             .map(|(n, v)| (n.trim(), v.trim().parse::<f64>()));
-        let result = match parsed {
-            Some((name, Ok(value))) => model.set(name, value),
+        let result = match &parsed {
+            Some((name, Ok(value))) => model.set(name, *value),
             Some((_, Err(_))) | None => Err(format!(
                 "`--set {item}` is not `name=number` (for example `--set cv.check=0`)"
             )),
@@ -392,8 +392,8 @@ fn run_scheme(
             eprintln!("error: {msg}");
             return ExitCode::from(1);
         }
-        if let Some((name, _)) = item.split_once('=') {
-            for by in model.overridden(name.trim()) {
+        if let Some((name, _)) = parsed {
+            for by in model.overridden(name) {
                 eprintln!("warning: `--set {item}` does not reach where {by}");
             }
         }

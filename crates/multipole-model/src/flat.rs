@@ -304,10 +304,6 @@ impl FlatModel {
             .map(|i| VarId(i as u32))
     }
 
-    /// Gives a parameter a value (the parameters defined from it follow it), an input its
-    /// default, a state its initial value or a split its start value, as an instance argument
-    /// would (the command line's `--set name=value`). Any other variable, or a name the model
-    /// does not have, is an error that says what went wrong.
     /// Where a process gives `name` its own values, so that a value set on the model does not
     /// reach that process: a static sweep, an input's source.
     pub fn overridden(&self, name: &str) -> Vec<String> {
@@ -331,6 +327,10 @@ impl FlatModel {
         by
     }
 
+    /// Gives a parameter a value (the parameters defined from it follow it), an input its
+    /// default, a state its initial value or a split its start value, as an instance argument
+    /// would (the command line's `--set name=value`). Any other variable, or a name the model
+    /// does not have, is an error that says what went wrong.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
         let Some(id) = self.var_by_name(name) else {
             let instance = name.split('.').next().unwrap_or(name);

@@ -132,24 +132,25 @@ fn legend_place(
         (SeriesLabelPosition::UpperMiddle, 0.5 - w / 2.0, 1.0 - h),
         (SeriesLabelPosition::LowerMiddle, 0.5 - w / 2.0, 0.0),
     ];
-    let share = |v: f64, lo: f64, hi: f64| (v - lo) / (hi - lo);
-    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
-    for (place, left, bottom) in places {
-        // Points along each segment, so that a steep line through the box counts.
-        let mut n = 0;
-        for c in curves {
-            for pair in c.points.windows(2) {
-                let (a, b) = (pair[0], pair[1]);
-                for k in 0..4 {
-                    let t = f64::from(k) / 4.0;
-                    let (x, y) = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-                    let (sx, sy) = (share(x, x0, x1), share(y, y0, y1));
-                    if sx >= left && sx <= left + w && sy >= bottom && sy <= bottom + h {
-                        n += 1;
-                    }
-                }
+    // Points along each segment (so that a steep line through a box counts), as shares of the
+    // plot.
+    let mut samples = Vec::new();
+    for c in curves {
+        for pair in c.points.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            for k in 0..4 {
+                let t = f64::from(k) / 4.0;
+                let (x, y) = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+                samples.push(((x - x0) / (x1 - x0), (y - y0) / (y1 - y0)));
             }
         }
+    }
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (place, left, bottom) in places {
+        let n = samples
+            .iter()
+            .filter(|(sx, sy)| (left..=left + w).contains(sx) && (bottom..=bottom + h).contains(sy))
+            .count();
         if n < best.0 {
             best = (n, place);
         }

@@ -241,33 +241,22 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
             varying[rep[k.var.index()] as usize] = true;
         }
     }
+    let (fixed, varying) = fixed_steps(plan, &rep, varying);
     // In a transient, the varying steps that no derivative needs, directly or through other
     // steps, go to `extra`: found backwards from what the derivatives read.
-    let needed = derivative_slice(model, plan, &rep, &varying_after(plan, &rep, &varying));
+    let needed = derivative_slice(model, plan, &rep, &fixed);
+    // A step reads only what steps before it compute, so what varies by the end is what
+    // varies where it runs.
+    c.varying = varying;
     let mut setup_ops = Vec::new();
     let mut main_ops = Vec::new();
     let mut extra_ops = Vec::new();
     let mut extra_at = Vec::new();
     for (k, s) in plan.steps.iter().enumerate() {
-        let fixed = match s {
-            Step::Assign(a) => {
-                let mut ok = true;
-                a.expr
-                    .visit_vars(&mut |v| ok &= !varying[rep[v.index()] as usize]);
-                ok
-            }
-            Step::Call(call) => call
-                .inputs
-                .iter()
-                .all(|v| !varying[rep[v.index()] as usize]),
-            Step::Block(_) => false,
-        };
-        if fixed {
+        if fixed[k] {
             c.hoist = false;
             c.steps(std::slice::from_ref(s), &mut setup_ops);
         } else {
-            written(s, &mut |v| varying[rep[v.index()] as usize] = true);
-            c.varying.clone_from(&varying);
             c.hoist = true;
             let out = if needed[k] {
                 &mut main_ops
@@ -281,7 +270,6 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
             }
         }
     }
-    c.varying = varying;
     c.hoist = true;
     let mut deriv_ops = Vec::new();
     let mut derivatives = Vec::new();
@@ -374,11 +362,11 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
     }
 }
 
-/// Every variable a step (with its nested steps) computes.
-/// What varies once every step has run: the states, sources and modes, and what a step that
-/// reads one of them writes.
-fn varying_after(plan: &Plan, rep: &[u32], given: &[bool]) -> Vec<bool> {
-    let mut varying = given.to_vec();
+/// Which steps read nothing that varies during a run (they go to the setup), and what varies
+/// once every step has run: `varying` (the states, sources and modes) and what a step that
+/// reads one of them writes. A block always varies.
+fn fixed_steps(plan: &Plan, rep: &[u32], mut varying: Vec<bool>) -> (Vec<bool>, Vec<bool>) {
+    let mut fixed = Vec::with_capacity(plan.steps.len());
     for s in &plan.steps {
         let mut reads_varying = matches!(s, Step::Block(_));
         read(s, &mut |v| {
@@ -387,15 +375,16 @@ fn varying_after(plan: &Plan, rep: &[u32], given: &[bool]) -> Vec<bool> {
         if reads_varying {
             written(s, &mut |v| varying[rep[v.index()] as usize] = true);
         }
+        fixed.push(!reads_varying);
     }
-    varying
+    (fixed, varying)
 }
 
 /// Which of the plan's steps the derivatives need (all of them when there are none: a static
 /// plan computes everything at every point). A step is needed when it writes a variable that
 /// a derivative, a mode's switching condition (read after every step), or a needed step after
 /// it reads; a block counts as one step.
-fn derivative_slice(model: &FlatModel, plan: &Plan, rep: &[u32], varying: &[bool]) -> Vec<bool> {
+fn derivative_slice(model: &FlatModel, plan: &Plan, rep: &[u32], fixed: &[bool]) -> Vec<bool> {
     if plan.derivatives.is_empty() {
         return vec![true; plan.steps.len()];
     }
@@ -415,9 +404,7 @@ fn derivative_slice(model: &FlatModel, plan: &Plan, rep: &[u32], varying: &[bool
         written(s, &mut |v| writes |= wanted[rep[v.index()] as usize]);
         // A step that reads nothing varying runs once in the setup: whether it is needed does
         // not matter.
-        let mut fixed = true;
-        read(s, &mut |v| fixed &= !varying[rep[v.index()] as usize]);
-        if writes || fixed {
+        if writes || fixed[k] {
             needed[k] = true;
             read(s, &mut |v| wanted[rep[v.index()] as usize] = true);
         }
@@ -442,6 +429,7 @@ fn read(step: &Step, f: &mut impl FnMut(VarId)) {
     }
 }
 
+/// Every variable a step (with its nested steps) computes.
 fn written(step: &Step, f: &mut impl FnMut(VarId)) {
     match step {
         Step::Assign(a) => f(a.var),

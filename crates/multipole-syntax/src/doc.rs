@@ -38,7 +38,6 @@ fn push_docs(out: &mut String, docs: &[String]) {
     out.push('\n');
 }
 
-/// Table cells cannot hold a bare `|`.
 /// An expression as code for a table cell; one longer than a cell takes (a viscosity table)
 /// as its start and a pointer to the source.
 fn shortened(text: &str) -> String {
@@ -53,6 +52,7 @@ fn shortened(text: &str) -> String {
     )
 }
 
+/// Table cells cannot hold a bare `|`.
 fn cell(text: &str) -> String {
     text.replace('|', "\\|")
 }
