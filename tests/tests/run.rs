@@ -555,3 +555,97 @@ fn a_loop_that_fails_on_a_value_not_a_number_names_where_it_came_from() {
     assert!(matches!(at, At::Point { index: 1, .. }), "{at}");
     assert!(read(&csv).1.is_empty());
 }
+
+/// `init equilibrium` from p = 100 on `der p = 1 - sqrt(p)`: Newton's first full step lands
+/// where the square root is not a number, a trial the line search rejects; the equilibrium is
+/// p = 1, q = 1, and the run from it stays there.
+#[test]
+fn a_trial_point_that_is_not_a_number_does_not_end_the_equilibrium() {
+    let (model, plan) = load("trials.spec", "AtRest", PlanProcess::Dynamic);
+    let path = out("trials-at-rest.csv");
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let (head, rows) = read(&path);
+    assert_eq!(head, ["time [s]", "t.p", "t.q"]);
+    for r in &rows {
+        assert!(
+            (r[1] - 1.0).abs() < 1e-9 && (r[2] - 1.0).abs() < 1e-9,
+            "{r:?}"
+        );
+    }
+}
+
+/// The same tank draining from p = 100 with BDF at a loose tolerance, whose Newton iterates try
+/// negative pressures: the run finishes and follows the closed form. With u = sqrt(p),
+/// `2 u du/dt = 1 - u` gives `t = 2 (u0 - u) + 2 ln((u0 - 1) / (u - 1))`.
+#[test]
+fn bdf_trials_that_are_not_numbers_are_rejected_steps() {
+    let (model, plan) = load("trials.spec", "Draining", PlanProcess::Dynamic);
+    let path = out("trials-draining.csv");
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let (_, rows) = read(&path);
+    assert_eq!(rows.len(), 201);
+    let u0: f64 = 10.0;
+    for r in rows.iter().filter(|r| r[0] > 0.0) {
+        let u = r[1].sqrt();
+        let t = 2.0 * (u0 - u) + 2.0 * ((u0 - 1.0) / (u - 1.0)).ln();
+        // rtol 1e-3 on p: the time at which p has that value within a few per mille of t.
+        assert!(
+            (t - r[0]).abs() <= 5e-3 * r[0].max(1.0),
+            "{r:?}: closed form t = {t}"
+        );
+    }
+}
+
+/// A stop's bound defined by a parameter follows `--set` (here `FlatModel::set`, as the command
+/// line does before planning): with L = 4 the state rises to 2, not to the 0.5 of L = 1.
+#[test]
+fn stops_are_evaluated_after_the_parameters_are_set() {
+    let root = repo_root().join("tests/cases/run/trials.spec");
+    for (l, stop) in [(None, 0.5), (Some(4.0), 2.0)] {
+        let mut sources = vec![(
+            root.display().to_string(),
+            std::fs::read_to_string(&root).unwrap(),
+        )];
+        sources.extend(library());
+        let c = check(&sources, 1);
+        let mut model = c
+            .models
+            .into_iter()
+            .find(|m| m.name.ends_with("Stop"))
+            .unwrap();
+        if let Some(l) = l {
+            model.set("c.L", l).unwrap();
+        }
+        let (plan, _) = multipole_plan::synthesize(
+            &model,
+            &multipole_plan::PlanOptions {
+                process: PlanProcess::Dynamic,
+                goal: multipole_plan::Goal::Process,
+            },
+        );
+        let path = out(&format!("trials-stop-{stop}.csv"));
+        run_dynamic(&model, &plan.unwrap(), &path, &DynamicOptions::default()).unwrap();
+        let (_, rows) = read(&path);
+        let last = rows.last().unwrap();
+        assert_eq!((last[1], last[2]), (stop, stop), "{last:?}");
+        // Before it reaches the stop, the state rises at its rate.
+        let r = &rows[40];
+        assert!((r[1] - r[0]).abs() < 1e-12, "{r:?}");
+    }
+}
+
+/// RK4 ends exactly at `until` when the step does not divide it: 0.01 s in steps of 0.003 s is
+/// three steps and a last one of 0.001 s.
+#[test]
+fn rk4_ends_at_until_with_a_shorter_last_step() {
+    let (model, plan) = load("trials.spec", "Short", PlanProcess::Dynamic);
+    let path = out("trials-short.csv");
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let (_, rows) = read(&path);
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(times.len(), 5, "{times:?}");
+    assert_eq!(*times.last().unwrap(), 0.01);
+    for r in &rows {
+        assert!((r[1] - r[0]).abs() < 1e-15, "{r:?}");
+    }
+}

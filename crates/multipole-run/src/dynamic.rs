@@ -85,7 +85,18 @@ struct Transient<'p> {
     plan: &'p Plan,
     states: Vec<u32>,
     inputs: Vec<(u32, Signal)>,
+    /// The first failure since the last accepted point ([`Transient::accept`]): an
+    /// integrator's trial (a BDF Newton iterate, a difference probe, a line-search step) may
+    /// fail and be rejected, so a failure counts only at a point the method accepts, or when
+    /// the method cannot go on.
     failure: Option<RunError>,
+}
+
+impl Transient<'_> {
+    /// Forgets the failures of the trials before an accepted point.
+    fn accept(&mut self) {
+        self.failure = None;
+    }
 }
 
 impl OdeSystem for Transient<'_> {
@@ -116,6 +127,15 @@ impl OdeSystem for Transient<'_> {
             // What only the records read is computed too, so that the scan sees this state.
             let _ = self.m.run_extra();
             self.failure = first_not_finite(self.plan, self.m.prog, &self.m.slots, &At::Time(t));
+            if self.failure.is_none()
+                && let Some(i) = dy.iter().position(|d| !d.is_finite())
+            {
+                self.failure = Some(RunError::NotFinite {
+                    var: format!("der {}", self.plan.name(VarId(self.states[i]))),
+                    value: dy[i],
+                    at: At::Time(t),
+                });
+            }
         }
     }
 }
@@ -134,6 +154,111 @@ impl LoopSystem for Equilibrium<'_, '_> {
     }
 }
 
+/// The largest number of fixed steps a run may take (beyond it, a step is surely mistyped).
+const MAX_STEPS: f64 = 1e10;
+
+/// The time grid of a fixed-step run: `steps` steps of `h`, the last one shortened so that the
+/// run ends exactly at `until`.
+#[derive(Clone, Copy, Debug)]
+struct Grid {
+    h: f64,
+    until: f64,
+    steps: u64,
+}
+
+impl Grid {
+    fn new(h: f64, until: f64) -> Grid {
+        // A last step shorter than a millionth of `h` is round-off of `until / h`.
+        let steps = ((until / h) * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        Grid { h, until, steps }
+    }
+
+    /// The time after `k` steps.
+    fn time(&self, k: u64) -> f64 {
+        if k >= self.steps {
+            self.until
+        } else {
+            k as f64 * self.h
+        }
+    }
+}
+
+/// Checks the time settings of a run (as the process's own are checked, E0132).
+fn check_times(until: f64, h: f64, opts: &DynamicOptions) -> Result<(), RunError> {
+    for (name, value) in [
+        ("rtol", opts.rtol),
+        ("atol", opts.atol),
+        ("until", Some(until)),
+        ("step", Some(h)),
+    ] {
+        if let Some(v) = value
+            && !(v.is_finite() && v > 0.0)
+        {
+            return Err(RunError::Setup(format!(
+                "{name} must be a positive number, not {v}"
+            )));
+        }
+    }
+    if until / h > MAX_STEPS {
+        return Err(RunError::Setup(format!(
+            "a step of {h} s until {until} s is {:.1e} steps, more than {MAX_STEPS:e}: give a longer step",
+            until / h
+        )));
+    }
+    Ok(())
+}
+
+/// Writes the rows of a transient: evaluates the plan at an accepted point and writes it.
+struct Rows<'a> {
+    recs: Vec<VarId>,
+    row: Vec<f64>,
+    dy: Vec<f64>,
+    rec: Recorder<std::fs::File>,
+    /// The rows, kept for the plots.
+    data: Option<Vec<Vec<f64>>>,
+    csv: &'a Path,
+}
+
+impl Rows<'_> {
+    fn io(&self, e: std::io::Error) -> RunError {
+        RunError::Io {
+            path: self.csv.display().to_string(),
+            source: e,
+        }
+    }
+
+    /// Evaluates the plan at `(t, y)` (an accepted point: the failures of earlier trials are
+    /// forgotten) and writes a row; a failure there ends the run.
+    fn write(&mut self, sys: &mut Transient<'_>, t: f64, y: &[f64]) -> Result<(), RunError> {
+        sys.accept();
+        sys.rhs(t, y, &mut self.dy);
+        if let Some(e) = sys.failure.take() {
+            return Err(e);
+        }
+        let (plan, prog) = (sys.plan, sys.m.prog);
+        let at = At::Time(t);
+        sys.m
+            .run_extra()
+            .map_err(|f| loop_error(plan, prog, f, at.clone()))?;
+        if let Some(e) = first_not_finite(plan, prog, &sys.m.slots, &at) {
+            return Err(e);
+        }
+        self.row[0] = t;
+        for (slot, v) in self.row[1..].iter_mut().zip(&self.recs) {
+            *slot = sys.m.slots[prog.rep[v.index()] as usize];
+        }
+        if let Some(data) = &mut self.data {
+            data.push(self.row.clone());
+        }
+        self.rec.row(&self.row).map_err(|e| self.io(e))
+    }
+
+    /// Flushes the rows written (also after a failure, so that they stay on disk).
+    fn finish(&mut self) -> Result<(), RunError> {
+        self.rec.finish().map_err(|e| self.io(e))
+    }
+}
+
 /// Runs the dynamic process of `model` with its plan, writing `csv`: time, then the recorded
 /// variables, at the recording rate (by default 1,000 rows over the run).
 pub fn run_dynamic(
@@ -148,19 +273,18 @@ pub fn run_dynamic(
             model.name
         )));
     };
+    // The command line's settings over the process's own.
+    let opts = &DynamicOptions {
+        step: opts.step.or(process.step),
+        rtol: opts.rtol.or(process.rtol),
+        atol: opts.atol.or(process.atol),
+        ..opts.clone()
+    };
     let method = opts.method.unwrap_or(process.method);
-    for (name, tol) in [("rtol", opts.rtol), ("atol", opts.atol)] {
-        if let Some(t) = tol
-            && !(t.is_finite() && t > 0.0)
-        {
-            return Err(RunError::Setup(format!(
-                "{name} must be a positive number, not {t}"
-            )));
-        }
-    }
     let until = opts.until.unwrap_or(process.until);
-    let h = opts.step.or(process.step).unwrap_or(until / 10_000.0);
-    let steps = (until / h).round().max(1.0) as u64;
+    let h = opts.step.unwrap_or(until / 10_000.0);
+    check_times(until, h, opts)?;
+    let grid = Grid::new(h, until);
     let prog = compile(model, plan);
     let values = initial_values(model);
     let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
@@ -169,7 +293,6 @@ pub fn run_dynamic(
         .iter()
         .map(|i| (prog.rep[i.var.index()], signal(&i.source)))
         .collect();
-    let stops = stops(model, &prog, &states, &values);
     if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
@@ -182,8 +305,63 @@ pub fn run_dynamic(
         inputs,
         failure: None,
     };
+    // The setup gives every parameter its value after `--set` and the definitions: the stops'
+    // bounds read them.
+    sys.m
+        .run_setup()
+        .map_err(|f| loop_error(plan, &prog, f, At::Init))?;
+    let stops = stops(model, &prog, &states, &sys.m.slots);
+    let mut y = initial_state(model, &mut sys, process.init, &values)?;
+    multipole_solve::apply_stops(&stops, &mut y);
+    let modes = modes(model, &prog);
+
+    let recs = columns(&process.records, &process.plots, &[]);
+    let mut head = vec!["time [s]".to_string()];
+    head.extend(recs.iter().map(|v| header(model, *v)));
+    let rec = Recorder::create(csv, &head).map_err(|e| RunError::Io {
+        path: csv.display().to_string(),
+        source: e,
+    })?;
+    let mut rows = Rows {
+        row: vec![0.0; head.len()],
+        dy: vec![0.0; y.len()],
+        recs: recs.clone(),
+        rec,
+        data: (!process.plots.is_empty()).then(Vec::new),
+        csv,
+    };
+    let every = record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps);
+    let run = if method == Method::Bdf || method == Method::Dopri5 {
+        run_adaptive(
+            &mut sys, &mut rows, &stops, &modes, y, grid, every, method, opts,
+        )
+    } else {
+        run_rk4(&mut sys, &mut rows, &stops, &modes, y, grid, every, opts)
+    };
+    rows.finish()?;
+    run?;
+    let iterations = sys.m.iteration_counts();
+    let data = rows.data.take().unwrap_or_default();
+    let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
+    Ok(RunSummary {
+        rows: rows.rec.rows(),
+        iterations,
+        plots,
+    })
+}
+
+/// The initial state: as given, at equilibrium (der = 0 by Newton from the given values), or
+/// the steady state of the same scheme.
+fn initial_state(
+    model: &FlatModel,
+    sys: &mut Transient<'_>,
+    init: InitMode,
+    values: &[f64],
+) -> Result<Vec<f64>, RunError> {
+    let prog = sys.m.prog;
+    let states = sys.states.clone();
     let mut y: Vec<f64> = states.iter().map(|s| values[*s as usize]).collect();
-    match process.init {
+    match init {
         InitMode::Given => {}
         InitMode::Equilibrium => {
             let settings = LoopSettings {
@@ -192,22 +370,20 @@ pub fn run_dynamic(
                 ..LoopSettings::default()
             };
             let mut w = LoopWork::default();
-            let solved = solve_loop(&mut Equilibrium(&mut sys), &mut y, &settings, &mut w);
+            let solved = solve_loop(&mut Equilibrium(sys), &mut y, &settings, &mut w);
+            // The trials' failures are rejected trials; what counts is the last iterate.
+            sys.accept();
             if let Err(e) = solved {
-                // What was not a number: the first computed variable, or else the derivative.
-                let why = match (sys.failure.take(), &e) {
-                    (Some(RunError::NotFinite { var, value, .. }), _) => {
+                // What was not a number there: the first computed variable, or else the
+                // derivative.
+                let mut dy = vec![0.0; y.len()];
+                sys.rhs(0.0, &y, &mut dy);
+                let why = match sys.failure.take() {
+                    Some(RunError::NotFinite { var, value, .. }) => {
                         format!("; `{var}` is {value} there")
                     }
-                    (Some(other), _) => format!("; {other}"),
-                    (None, multipole_solve::LoopError::NotFinite { r, .. }) => r
-                        .iter()
-                        .position(|v| !v.is_finite())
-                        .map(|i| {
-                            format!("; `der {}` is {} there", plan.name(VarId(states[i])), r[i])
-                        })
-                        .unwrap_or_default(),
-                    (None, _) => String::new(),
+                    Some(other) => format!("; {other}"),
+                    None => String::new(),
                 };
                 return Err(RunError::Setup(format!(
                     "no equilibrium (der = 0) found {}: {e}{why}",
@@ -221,184 +397,162 @@ pub fn run_dynamic(
             let mut dy0 = vec![0.0; y.len()];
             sys.rhs(0.0, &y, &mut dy0);
             let _ = sys.m.run_extra();
-            sys.failure = None;
+            sys.accept();
             let seed: Vec<f64> = (0..model.vars.len())
                 .map(|v| sys.m.slots[prog.rep[v] as usize])
                 .collect();
             y = steady_states(model, &states, &seed)?;
         }
     }
-    multipole_solve::apply_stops(&stops, &mut y);
-    let modes = modes(model, &prog);
+    Ok(y)
+}
 
-    let recs = columns(&process.records, &process.plots, &[]);
-    let keep = !process.plots.is_empty();
-    let mut data: Vec<Vec<f64>> = Vec::new();
-    let mut head = vec!["time [s]".to_string()];
-    head.extend(recs.iter().map(|v| header(model, *v)));
-    let io = |e| RunError::Io {
-        path: csv.display().to_string(),
-        source: e,
-    };
-    let mut rec = Recorder::create(csv, &head).map_err(io)?;
-    let every = record_every(process.records.iter().filter_map(|r| r.rate), h, steps);
-    let mut row = vec![0.0; head.len()];
-    // Evaluates the plan at (t, y) and writes a row; an error ends the run.
-    let mut write = |sys: &mut Transient<'_>,
-                     t: f64,
-                     y: &[f64],
-                     dy: &mut [f64],
-                     rec: &mut Recorder<std::fs::File>| {
-        sys.rhs(t, y, dy);
-        if let Some(e) = sys.failure.take() {
-            return Err(e);
-        }
-        let at = At::Time(t);
-        sys.m
-            .run_extra()
-            .map_err(|f| loop_error(sys.plan, sys.m.prog, f, at.clone()))?;
-        if let Some(e) = first_not_finite(plan, &prog, &sys.m.slots, &at) {
-            return Err(e);
-        }
-        if let Some(i) = dy.iter().position(|d| !d.is_finite()) {
-            return Err(RunError::NotFinite {
-                var: format!("der {}", plan.name(VarId(states[i]))),
-                value: dy[i],
-                at,
-            });
-        }
-        row[0] = t;
-        for (slot, v) in row[1..].iter_mut().zip(&recs) {
-            *slot = sys.m.slots[prog.rep[v.index()] as usize];
-        }
-        if keep {
-            data.push(row.clone());
-        }
-        rec.row(&row).map_err(io)
-    };
-    let mut dy = vec![0.0; y.len()];
-    if method == Method::Bdf || method == Method::Dopri5 {
-        let times: Vec<f64> = (0..=steps / every)
-            .map(|k| ((k * every) as f64 * h).min(until))
-            .chain((!steps.is_multiple_of(every)).then_some(until))
-            .collect();
-        let mut checkpoints: Vec<f64> = sys
-            .inputs
-            .iter()
-            .flat_map(|(_, s)| s.breakpoints())
-            .filter(|&c| c > 0.0 && c < until)
-            .collect();
-        checkpoints.sort_by(f64::total_cmp);
-        let defaults = multipole_solve::BdfSettings::default();
-        let settings = multipole_solve::BdfSettings {
-            h0: opts.step.or(process.step).unwrap_or(1e-6).min(until),
-            checkpoints,
-            // Never across more than one recorded row (a switch of a mode is seen at the end
-            // of a step: a long step over a straight stretch would overshoot it), nor a
-            // twentieth of a sine input's period.
-            max_step: sys
-                .inputs
-                .iter()
-                .map(|(_, s)| s.max_step())
-                .fold(every as f64 * h, f64::min),
-            explicit: method == Method::Dopri5,
-            rtol: opts.rtol.or(process.rtol).unwrap_or(defaults.rtol),
-            atol: opts.atol.or(process.atol).unwrap_or(defaults.atol),
-        };
-        let mut failure = None;
-        let pattern = prog.state_pattern();
-        let mut scratch = vec![0.0; y.len()];
-        let result = multipole_solve::bdf(
-            &mut sys,
-            &stops,
-            &y,
-            0.0,
-            until,
-            &times,
-            &settings,
-            Some(&pattern),
-            |sys, t, y| match write(sys, t, y, &mut dy, &mut rec) {
-                Ok(()) => {
-                    crate::report(&opts.progress, t / until);
-                    true
-                }
-                Err(e) => {
-                    failure = Some(e);
-                    false
-                }
-            },
-            |sys, t, y| {
-                if modes.is_empty() {
-                    return false;
-                }
-                sys.rhs(t, y, &mut scratch);
-                switch_modes(&modes, &mut sys.m.slots)
-            },
-        );
-        rec.finish().map_err(io)?;
-        if let Some(e) = failure.or_else(|| sys.failure.take()) {
-            return Err(e);
-        }
-        if let Err(e) = result {
-            let name = if method == Method::Bdf {
-                "the BDF method"
-            } else {
-                "the adaptive explicit method (dopri5)"
-            };
-            return Err(RunError::Setup(format!("{name} failed: {e}")));
-        }
-        let iterations = sys.m.iteration_counts();
-        let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
-        return Ok(RunSummary {
-            rows: rec.rows(),
-            iterations,
-            plots,
-        });
-    }
+/// The classical RK4 with a fixed step, the last one shortened to end at `until`; modes switch
+/// between steps.
+#[allow(clippy::too_many_arguments)] // reason: the run's parts, each once
+fn run_rk4(
+    sys: &mut Transient<'_>,
+    rows: &mut Rows<'_>,
+    stops: &[Stop],
+    modes: &[(u32, Expr, Expr)],
+    mut y: Vec<f64>,
+    grid: Grid,
+    every: u64,
+    opts: &DynamicOptions,
+) -> Result<(), RunError> {
     let mut rk = Rk4::new(y.len());
-    for k in 0..=steps {
-        let t = k as f64 * h;
-        if k % every == 0 || k == steps {
-            crate::report(&opts.progress, k as f64 / steps as f64);
-            if let Err(e) = write(&mut sys, t, &y, &mut dy, &mut rec) {
-                rec.finish().map_err(io)?;
-                return Err(e);
-            }
+    let mut dy = vec![0.0; y.len()];
+    for k in 0..=grid.steps {
+        let t = grid.time(k);
+        if k % every == 0 || k == grid.steps {
+            crate::report(&opts.progress, k as f64 / grid.steps as f64);
+            rows.write(sys, t, &y)?;
         } else if !modes.is_empty() {
             // The switches read the algebraic values at the current state.
+            sys.accept();
             sys.rhs(t, &y, &mut dy);
+            if let Some(e) = sys.failure.take() {
+                return Err(e);
+            }
         }
-        if let Some(e) = sys.failure.take() {
-            rec.finish().map_err(io)?;
-            return Err(e);
-        }
-        if k == steps {
+        if k == grid.steps {
             break;
         }
-        switch_modes(&modes, &mut sys.m.slots);
-        rk.step(&mut sys, &stops, t, &mut y, h);
+        switch_modes(modes, &mut sys.m.slots);
+        // RK4 has no trials: a failure in any stage ends the run.
+        sys.accept();
+        // Every step is `h` (so that the times stay `k h`) but the last, which ends at `until`.
+        let h = if k + 1 == grid.steps {
+            grid.until - t
+        } else {
+            grid.h
+        };
+        rk.step(sys, stops, t, &mut y, h);
         // A failure inside the step (a loop that did not converge) is the cause of any NaN.
         if let Some(e) = sys.failure.take() {
-            rec.finish().map_err(io)?;
             return Err(e);
         }
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-            rec.finish().map_err(io)?;
             return Err(RunError::NotFinite {
-                var: plan.name(VarId(states[i])).to_string(),
+                var: sys.plan.name(VarId(sys.states[i])).to_string(),
                 value: y[i],
-                at: At::Time(t + h),
+                at: At::Time(grid.time(k + 1)),
             });
         }
     }
-    rec.finish().map_err(io)?;
-    let iterations = sys.m.iteration_counts();
-    let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
-    Ok(RunSummary {
-        rows: rec.rows(),
-        iterations,
-        plots,
-    })
+    Ok(())
+}
+
+/// BDF, or the adaptive explicit pair (`dopri5`), with rows interpolated at the recording
+/// times, landing on the inputs' corners, restarted where a mode switches.
+#[allow(clippy::too_many_arguments)] // reason: the run's parts, each once
+fn run_adaptive(
+    sys: &mut Transient<'_>,
+    rows: &mut Rows<'_>,
+    stops: &[Stop],
+    modes: &[(u32, Expr, Expr)],
+    y: Vec<f64>,
+    grid: Grid,
+    every: u64,
+    method: Method,
+    opts: &DynamicOptions,
+) -> Result<(), RunError> {
+    let Grid { h, until, steps } = grid;
+    let times: Vec<f64> = (0..=steps / every)
+        .map(|k| ((k * every) as f64 * h).min(until))
+        .chain((!steps.is_multiple_of(every)).then_some(until))
+        .collect();
+    let mut checkpoints: Vec<f64> = sys
+        .inputs
+        .iter()
+        .flat_map(|(_, s)| s.breakpoints())
+        .filter(|&c| c > 0.0 && c < until)
+        .collect();
+    checkpoints.sort_by(f64::total_cmp);
+    let defaults = multipole_solve::BdfSettings::default();
+    let settings = multipole_solve::BdfSettings {
+        h0: opts.step.unwrap_or(1e-6).min(until),
+        checkpoints,
+        // Never across more than one recorded row (a switch of a mode is seen at the end
+        // of a step: a long step over a straight stretch would overshoot it), nor a
+        // twentieth of a sine input's period.
+        max_step: sys
+            .inputs
+            .iter()
+            .map(|(_, s)| s.max_step())
+            .fold(every as f64 * h, f64::min),
+        explicit: method == Method::Dopri5,
+        rtol: opts.rtol.unwrap_or(defaults.rtol),
+        atol: opts.atol.unwrap_or(defaults.atol),
+    };
+    let mut failure = None;
+    let pattern = sys.m.prog.state_pattern();
+    let mut scratch = vec![0.0; y.len()];
+    let result = multipole_solve::bdf(
+        sys,
+        stops,
+        &y,
+        0.0,
+        until,
+        &times,
+        &settings,
+        Some(&pattern),
+        |sys, t, y| match rows.write(sys, t, y) {
+            Ok(()) => {
+                crate::report(&opts.progress, t / until);
+                true
+            }
+            Err(e) => {
+                failure = Some(e);
+                false
+            }
+        },
+        |sys, t, y| {
+            // A step the method accepted: the failures of its trials do not count.
+            sys.accept();
+            if modes.is_empty() {
+                return false;
+            }
+            sys.rhs(t, y, &mut scratch);
+            switch_modes(modes, &mut sys.m.slots)
+        },
+    );
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    if let Err(e) = result {
+        return Err(RunError::Integrator {
+            method: if method == Method::Bdf {
+                "the BDF method"
+            } else {
+                "the adaptive explicit method (dopri5)"
+            },
+            at: At::Time(e.t),
+            message: e.message,
+            cause: sys.failure.take().map(Box::new),
+        });
+    }
+    Ok(())
 }
 
 fn dynamic_plots(
@@ -423,9 +577,10 @@ fn record_every(mut rates: impl Iterator<Item = RecordRate>, h: f64, steps: u64)
     }
 }
 
-/// The stops of the states with limits; their bounds use only parameters.
-fn stops(model: &FlatModel, prog: &Program, states: &[u32], values: &[f64]) -> Vec<Stop> {
-    let value = |e: &Expr| eval(e, &|v| values[v.index()], &[]);
+/// The stops of the states with limits; their bounds read only parameters, from the slots
+/// after the setup (so that `--set` and the definitions move them).
+fn stops(model: &FlatModel, prog: &Program, states: &[u32], slots: &[f64]) -> Vec<Stop> {
+    let value = |e: &Expr| eval(e, &|v| slots[prog.rep[v.index()] as usize], &[]);
     model
         .states
         .iter()

@@ -57,6 +57,15 @@ pub enum RunError {
         #[source]
         source: std::io::Error,
     },
+    /// An integration method could not go on (its step fell below what it can take); `cause`
+    /// is what failed at the last point it tried, where something did.
+    #[error("{method} failed {at}: {message}{}", cause.as_ref().map(|c| format!("; at its last trial {c}")).unwrap_or_default())]
+    Integrator {
+        method: &'static str,
+        at: At,
+        message: String,
+        cause: Option<Box<RunError>>,
+    },
     /// The plan or process cannot be run as asked.
     #[error("{0}")]
     Setup(String),

@@ -95,12 +95,19 @@ impl<'p> Machine<'p> {
         self.ready = false;
     }
 
-    /// Runs the plan's steps (the setup steps first, if they have not run yet).
-    pub fn run_main(&mut self) -> Result<(), BlockFailure> {
+    /// Runs the setup steps (what parameters and sweep values give), if they have not run
+    /// since the fixed inputs last changed.
+    pub fn run_setup(&mut self) -> Result<(), BlockFailure> {
         if !self.ready {
             self.run(self.prog.setup.clone())?;
             self.ready = true;
         }
+        Ok(())
+    }
+
+    /// Runs the plan's steps (the setup steps first, if they have not run yet).
+    pub fn run_main(&mut self) -> Result<(), BlockFailure> {
+        self.run_setup()?;
         self.run(self.prog.main.clone())
     }
 
@@ -242,7 +249,7 @@ impl<'p> Machine<'p> {
         state.iterations += u64::from(state.work.iterations);
         state.most = state.most.max(state.work.iterations);
         let out = match (failed, result) {
-            (Some(inner), _) => Err(inner),
+            (Some(inner), Err(_)) => Err(inner),
             (None, Err(error)) => {
                 let prog = self.prog;
                 let end = prog.blocks[b].computed_end as usize;
@@ -258,7 +265,7 @@ impl<'p> Machine<'p> {
                     not_finite,
                 })
             }
-            (None, Ok(())) => Ok(()),
+            (_, Ok(())) => Ok(()),
         };
         if out.is_err() {
             // Start the next solve from the block's start values, not from a failed guess.
@@ -315,7 +322,7 @@ pub fn binary(op: BinaryOp, x: f64, y: f64) -> f64 {
 struct BlockEval<'a, 'p> {
     m: &'a mut Machine<'p>,
     b: usize,
-    /// A nested block that failed while the residuals were computed.
+    /// A nested block that failed in the last evaluation of the residuals.
     failed: Option<BlockFailure>,
 }
 
@@ -326,11 +333,14 @@ impl LoopSystem for BlockEval<'_, '_> {
         for (t, v) in block.tears.iter().zip(x) {
             self.m.slots[*t as usize] = *v;
         }
+        // A nested block that fails here makes this a point with no residuals (a trial that
+        // the solver rejects); its failure is kept only while it is the last evaluation's.
         if let Err(inner) = self.m.run(block.ops.clone()) {
-            self.failed.get_or_insert(inner);
+            self.failed = Some(inner);
             r.fill(f64::NAN);
             return;
         }
+        self.failed = None;
         for (i, res) in block.residuals.iter().enumerate() {
             r[i] = match res {
                 ResidualProg::Update => self.m.slots[block.tears[i] as usize] - x[i],

@@ -200,6 +200,14 @@ impl<S: OdeSystem> Cell<'_, S> {
     }
 }
 
+/// Why the method stopped before the end: what diffsol said, and the time it had reached.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct BdfError {
+    pub t: f64,
+    pub message: String,
+}
+
 /// The next time the method must land on after `t`: a checkpoint, `t + max_step`, or the end.
 fn next_stop(settings: &BdfSettings, t: f64, t_end: f64) -> f64 {
     // Candidates closer than round-off count as reached.
@@ -229,7 +237,7 @@ pub fn bdf<S: OdeSystem>(
     pattern: Option<&[Vec<usize>]>,
     mut output: impl FnMut(&mut S, f64, &[f64]) -> bool,
     mut on_step: impl FnMut(&mut S, f64, &[f64]) -> bool,
-) -> Result<BdfStats, String> {
+) -> Result<BdfStats, BdfError> {
     let n = y0.len();
     let cell = RefCell::new(Cell {
         sys,
@@ -249,6 +257,10 @@ pub fn bdf<S: OdeSystem>(
     };
     let jac = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
         cell.borrow_mut().jac(stops, pattern, t, x, v, y);
+    };
+    let fail = |t: f64, e: diffsol::error::DiffsolError| BdfError {
+        t,
+        message: e.to_string(),
     };
     let mut stats = BdfStats::default();
     let mut next = 0;
@@ -277,23 +289,21 @@ pub fn bdf<S: OdeSystem>(
                     .rhs_implicit(rhs, jac)
                     .init(init, n)
                     .build()
-                    .map_err(|e| e.to_string())?;
-                let mut solver = problem.$($make)+().map_err(|e| e.to_string())?;
+                    .map_err(|e| fail(seg_t0, e))?;
+                let mut solver = problem.$($make)+().map_err(|e| fail(seg_t0, e))?;
                 // No cap on the number of steps: the run ends at `t_end`.
                 solver.config_mut().maximum_number_timesteps = usize::MAX;
                 let mut stop = next_stop(settings, seg_t0, t_end);
-                solver.set_stop_time(stop).map_err(|e| e.to_string())?;
+                solver.set_stop_time(stop).map_err(|e| fail(seg_t0, e))?;
                 let mut switched = false;
                 loop {
-                    let reason = solver
-                        .step()
-                        .map_err(|e| format!("{e} (at t = {})", solver.state().t))?;
+                    let reason = solver.step().map_err(|e| fail(solver.state().t, e))?;
                     stats.steps += 1;
                     let t = solver.state().t;
                     while next < times.len() && times[next] <= t {
                         let mut y = solver
                             .interpolate(times[next])
-                            .map_err(|e| e.to_string())?
+                            .map_err(|e| fail(t, e))?
                             .clone_as_vec();
                         apply_stops(stops, &mut y);
                         if !output(&mut *cell.borrow_mut().sys, times[next], &y) {
@@ -319,7 +329,7 @@ pub fn bdf<S: OdeSystem>(
                     // the next one.
                     if matches!(reason, OdeSolverStopReason::TstopReached) || t >= stop {
                         stop = next_stop(settings, t, t_end);
-                        solver.set_stop_time(stop).map_err(|e| e.to_string())?;
+                        solver.set_stop_time(stop).map_err(|e| fail(t, e))?;
                     }
                     let mut y = solver.state().y.clone_as_vec();
                     apply_stops(stops, &mut y);

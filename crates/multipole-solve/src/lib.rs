@@ -11,7 +11,7 @@ mod ode;
 mod record;
 mod source;
 
-pub use bdf::{BdfSettings, BdfStats, bdf};
+pub use bdf::{BdfError, BdfSettings, BdfStats, bdf};
 pub use loops::{LoopError, LoopMethod, LoopSettings, LoopSystem, LoopWork, solve_loop};
 pub use ode::{OdeSystem, Rk4, Stop, apply_stops, cut_rates};
 pub use record::Recorder;
