@@ -163,7 +163,26 @@ fn the_fixed_point_diverges_where_newton_converges_and_the_failure_names_block_a
 
 #[test]
 fn a_value_that_is_not_a_number_is_named_with_its_time_and_the_rows_before_stay() {
-    let (model, plan) = load("nan.spec", "Nan", PlanProcess::Dynamic);
+    for scheme in ["Nan", "NanClamped"] {
+        not_a_number_named(scheme);
+    }
+}
+
+/// A parameter that is not a number reaches `interp` (at check time and in the run): no panic,
+/// and the run names the first value not a number.
+#[test]
+fn interp_of_a_value_that_is_not_a_number_is_not_a_number() {
+    let (model, plan) = load("nan.spec", "NanTable", PlanProcess::Dynamic);
+    let err = run_dynamic(&model, &plan, &out("nan-table.csv"), &DynamicOptions::default())
+        .unwrap_err();
+    assert!(
+        matches!(&err, RunError::NotFinite { var, .. } if var == "l.y" || var == "der l.x"),
+        "{err}"
+    );
+}
+
+fn not_a_number_named(scheme: &str) {
+    let (model, plan) = load("nan.spec", scheme, PlanProcess::Dynamic);
     let path = out("nan.csv");
     let err = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap_err();
     let RunError::NotFinite {

@@ -281,7 +281,7 @@ fn files(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
 /// The crates each crate may depend on: syntax <- model <- plan <- run <- codegen <- cli (solve is a leaf under run).
 const ALLOWED: &[(&str, &[&str])] = &[
     ("multipole-syntax", &[]),
-    ("multipole-model", &["multipole-syntax"]),
+    ("multipole-model", &["multipole-syntax", "multipole-solve"]),
     ("multipole-plan", &["multipole-syntax", "multipole-model"]),
     ("multipole-solve", &[]),
     (

@@ -281,8 +281,14 @@ impl Writer<'_> {
             Op::Sub { dst, a, b } => (dst, format!("{} - {}", r(self, a), r(self, b))),
             Op::Mul { dst, a, b } => (dst, format!("{} * {}", r(self, a), r(self, b))),
             Op::Div { dst, a, b } => (dst, format!("{} / {}", r(self, a), r(self, b))),
-            Op::Max { dst, a, b } => (dst, format!("{}.max({})", r(self, a), r(self, b))),
-            Op::Min { dst, a, b } => (dst, format!("{}.min({})", r(self, a), r(self, b))),
+            Op::Max { dst, a, b } => (
+                dst,
+                format!("multipole_model::builtins::max({}, {})", r(self, a), r(self, b)),
+            ),
+            Op::Min { dst, a, b } => (
+                dst,
+                format!("multipole_model::builtins::min({}, {})", r(self, a), r(self, b)),
+            ),
             Op::PowI { dst, a, n } => (dst, format!("multipole_run::powi({}, {n})", r(self, a))),
             Op::Sqrt { dst, a } => (dst, format!("{}.sqrt()", r(self, a))),
             Op::Abs { dst, a } => (dst, format!("{}.abs()", r(self, a))),

@@ -106,9 +106,9 @@ impl Builtin {
                     x * 0.0
                 }
             }
-            Builtin::Min => a(0).min(a(1)),
-            Builtin::Max => a(0).max(a(1)),
-            Builtin::Clamp => a(0).max(a(1)).min(a(2)),
+            Builtin::Min => min(a(0), a(1)),
+            Builtin::Max => max(a(0), a(1)),
+            Builtin::Clamp => clamp(a(0), a(1), a(2)),
             Builtin::Pow => a(0).powf(a(1)),
             Builtin::Radians => a(0).to_radians(),
             Builtin::Degrees => a(0).to_degrees(),
@@ -123,20 +123,4 @@ pub fn signv(v: f64, eps: f64) -> f64 {
     if v.abs() < eps { v / eps } else { v.signum() }
 }
 
-/// Piecewise-linear interpolation in a table with increasing `xs`; constant beyond both ends.
-pub fn interp(x: f64, xs: &[f64], ys: &[f64]) -> f64 {
-    let n = xs.len().min(ys.len());
-    if n == 0 {
-        return f64::NAN;
-    }
-    if x <= xs[0] {
-        return ys[0];
-    }
-    if x >= xs[n - 1] {
-        return ys[n - 1];
-    }
-    // First index with xs[i] > x; 1 <= i <= n-1 here.
-    let i = xs[..n].partition_point(|&xi| xi <= x);
-    let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
-    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-}
+pub use multipole_solve::math::{clamp, interp, max, min};

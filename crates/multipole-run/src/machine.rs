@@ -1,6 +1,7 @@
 //! Running a program: the slot array, the loop blocks solved in place, warm-started from the
 //! last converged values.
 
+use multipole_model::builtins;
 use multipole_solve::{LoopError, LoopSystem, LoopWork, solve_loop};
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
@@ -163,8 +164,8 @@ impl<'p> Machine<'p> {
                 Op::Sub { dst, a, b } => s[dst as usize] = s[a as usize] - s[b as usize],
                 Op::Mul { dst, a, b } => s[dst as usize] = s[a as usize] * s[b as usize],
                 Op::Div { dst, a, b } => s[dst as usize] = s[a as usize] / s[b as usize],
-                Op::Max { dst, a, b } => s[dst as usize] = s[a as usize].max(s[b as usize]),
-                Op::Min { dst, a, b } => s[dst as usize] = s[a as usize].min(s[b as usize]),
+                Op::Max { dst, a, b } => s[dst as usize] = builtins::max(s[a as usize], s[b as usize]),
+                Op::Min { dst, a, b } => s[dst as usize] = builtins::min(s[a as usize], s[b as usize]),
                 Op::PowI { dst, a, n } => s[dst as usize] = powi(s[a as usize], n),
                 Op::Sqrt { dst, a } => s[dst as usize] = s[a as usize].sqrt(),
                 Op::Abs { dst, a } => s[dst as usize] = s[a as usize].abs(),
@@ -188,7 +189,7 @@ impl<'p> Machine<'p> {
                 }
                 Op::Interp { dst, x, table } => {
                     let (xs, ys) = &prog.tables[table as usize];
-                    s[dst as usize] = multipole_model::builtins::interp(s[x as usize], xs, ys);
+                    s[dst as usize] = builtins::interp(s[x as usize], xs, ys);
                 }
                 Op::Select { dst, c, a, b } => {
                     s[dst as usize] = if s[c as usize] != 0.0 {

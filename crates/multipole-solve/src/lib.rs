@@ -1,12 +1,14 @@
 //! The numerical kernels, shared by the interpreter and by every generated solver, so the
 //! numerics exist once: loop solvers (relaxed fixed point, damped Newton), the fixed-step RK4
-//! integrator with hard stops, signal sources, and the CSV recorder.
+//! integrator with hard stops, signal sources, the CSV recorder, and the piecewise functions of
+//! the language (`math`).
 //!
 //! Everything here is generic over small traits ([`LoopSystem`], [`OdeSystem`]) and knows
 //! nothing of specs, models or plans.
 
 mod bdf;
 mod loops;
+pub mod math;
 mod ode;
 mod record;
 mod source;

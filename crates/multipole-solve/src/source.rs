@@ -106,24 +106,9 @@ impl Signal {
                 offset
                     + amplitude * (2.0 * std::f64::consts::PI * freq * t + phase.to_radians()).sin()
             }
-            Signal::Table { t: ts, y } => table(t, ts, y),
+            Signal::Table { t: ts, y } => crate::math::interp(t, ts, y),
         }
     }
-}
-
-fn table(x: f64, xs: &[f64], ys: &[f64]) -> f64 {
-    let n = xs.len().min(ys.len());
-    if n == 0 {
-        return f64::NAN;
-    }
-    if x <= xs[0] {
-        return ys[0];
-    }
-    if x >= xs[n - 1] {
-        return ys[n - 1];
-    }
-    let i = xs[..n].partition_point(|&xi| xi <= x);
-    ys[i - 1] + (ys[i] - ys[i - 1]) * (x - xs[i - 1]) / (xs[i] - xs[i - 1])
 }
 
 #[cfg(test)]
