@@ -173,8 +173,13 @@ fn a_value_that_is_not_a_number_is_named_with_its_time_and_the_rows_before_stay(
 #[test]
 fn interp_of_a_value_that_is_not_a_number_is_not_a_number() {
     let (model, plan) = load("nan.spec", "NanTable", PlanProcess::Dynamic);
-    let err = run_dynamic(&model, &plan, &out("nan-table.csv"), &DynamicOptions::default())
-        .unwrap_err();
+    let err = run_dynamic(
+        &model,
+        &plan,
+        &out("nan-table.csv"),
+        &DynamicOptions::default(),
+    )
+    .unwrap_err();
     assert!(
         matches!(&err, RunError::NotFinite { var, .. } if var == "l.y" || var == "der l.x"),
         "{err}"

@@ -283,11 +283,19 @@ impl Writer<'_> {
             Op::Div { dst, a, b } => (dst, format!("{} / {}", r(self, a), r(self, b))),
             Op::Max { dst, a, b } => (
                 dst,
-                format!("multipole_model::builtins::max({}, {})", r(self, a), r(self, b)),
+                format!(
+                    "multipole_model::builtins::max({}, {})",
+                    r(self, a),
+                    r(self, b)
+                ),
             ),
             Op::Min { dst, a, b } => (
                 dst,
-                format!("multipole_model::builtins::min({}, {})", r(self, a), r(self, b)),
+                format!(
+                    "multipole_model::builtins::min({}, {})",
+                    r(self, a),
+                    r(self, b)
+                ),
             ),
             Op::PowI { dst, a, n } => (dst, format!("multipole_run::powi({}, {n})", r(self, a))),
             Op::Sqrt { dst, a } => (dst, format!("{}.sqrt()", r(self, a))),

@@ -164,8 +164,12 @@ impl<'p> Machine<'p> {
                 Op::Sub { dst, a, b } => s[dst as usize] = s[a as usize] - s[b as usize],
                 Op::Mul { dst, a, b } => s[dst as usize] = s[a as usize] * s[b as usize],
                 Op::Div { dst, a, b } => s[dst as usize] = s[a as usize] / s[b as usize],
-                Op::Max { dst, a, b } => s[dst as usize] = builtins::max(s[a as usize], s[b as usize]),
-                Op::Min { dst, a, b } => s[dst as usize] = builtins::min(s[a as usize], s[b as usize]),
+                Op::Max { dst, a, b } => {
+                    s[dst as usize] = builtins::max(s[a as usize], s[b as usize])
+                }
+                Op::Min { dst, a, b } => {
+                    s[dst as usize] = builtins::min(s[a as usize], s[b as usize])
+                }
                 Op::PowI { dst, a, n } => s[dst as usize] = powi(s[a as usize], n),
                 Op::Sqrt { dst, a } => s[dst as usize] = s[a as usize].sqrt(),
                 Op::Abs { dst, a } => s[dst as usize] = s[a as usize].abs(),

@@ -500,9 +500,10 @@ impl Program {
     }
 
     /// For each state's derivative, the states it depends on: the sparsity of the Jacobian,
-    /// found by following the operations. A loop block is taken whole: everything it writes
-    /// depends on everything it reads from outside. Conservative: it may list a state that does
-    /// not matter, never miss one that does.
+    /// found by following the operations, round every `repeat` until nothing more is found. A
+    /// loop block is taken whole: everything it writes depends on everything it reads from
+    /// outside. Conservative: it may list a state that does not matter, never miss one that
+    /// does.
     pub fn state_pattern(&self) -> Vec<Vec<usize>> {
         let n = self.derivatives.len();
         let words = n.div_ceil(64);
@@ -525,10 +526,50 @@ impl Program {
     }
 
     fn flow(&self, range: Range<usize>, deps: &mut [Vec<u64>]) {
-        for op in &self.ops[range] {
+        self.flow_ops(range.start, range.clone(), deps, &mut Vec::new());
+    }
+
+    /// Where the branches of the `if` whose `JumpIfZero` is at `k` (jumps relative to
+    /// `origin`) stop deciding what is written: the end of its `else`, or, where a branch
+    /// leaves a `repeat` (`break`), the end of that `repeat`.
+    fn branch_end(&self, origin: usize, k: usize, else_start: usize) -> usize {
+        // The then-branch ends with the jump over the else-branch.
+        let mut end = match self.ops.get(else_start.wrapping_sub(1)) {
+            Some(Op::Jump { to }) if else_start > k + 1 => origin + *to as usize,
+            _ => else_start,
+        };
+        let mut j = k + 1;
+        while j < end {
+            if let Op::Jump { to } = self.ops[j] {
+                end = end.max(origin + to as usize);
+            }
+            j += 1;
+        }
+        end
+    }
+
+    /// Follows the dependencies through `ops[span]`, jumps relative to `origin`; returns
+    /// whether any slot's set grew. What a branch writes depends on its condition too (`ctl`:
+    /// the conditions in force, each with where it stops). A jump back (a `repeat`) carries
+    /// what the end of its body computes round to its start: the body is followed again until
+    /// nothing grows (the sets only grow, so this ends).
+    fn flow_ops(
+        &self,
+        origin: usize,
+        span: Range<usize>,
+        deps: &mut [Vec<u64>],
+        ctl: &mut Vec<(usize, Vec<u64>)>,
+    ) -> bool {
+        let mut changed = false;
+        let outer = ctl.len();
+        for k in span {
+            while ctl.len() > outer && ctl.last().is_some_and(|(end, _)| *end <= k) {
+                ctl.pop();
+            }
+            let op = self.ops[k];
             if let Op::Block { index } = op {
-                let b = &self.blocks[*index as usize];
-                let (reads, writes) = self.block_slots(*index as usize);
+                let b = &self.blocks[index as usize];
+                let (reads, writes) = self.block_slots(index as usize);
                 let mut all = vec![0u64; deps[0].len()];
                 for r in reads.iter().filter(|r| !writes.contains(r)) {
                     for (w, x) in all.iter_mut().zip(&deps[*r as usize]) {
@@ -536,9 +577,24 @@ impl Program {
                     }
                 }
                 for w in writes.iter().chain(&b.tears) {
+                    changed |= deps[*w as usize] != all;
                     deps[*w as usize].clone_from(&all);
                 }
                 continue;
+            }
+            match op {
+                Op::Jump { to } if origin + to as usize <= k => {
+                    while self.flow_ops(origin, origin + to as usize..k, deps, ctl) {
+                        changed = true;
+                    }
+                    continue;
+                }
+                Op::JumpIfZero { c, to } => {
+                    let end = self.branch_end(origin, k, origin + to as usize);
+                    ctl.push((end, deps[c as usize].clone()));
+                    continue;
+                }
+                _ => {}
             }
             let (reads, dst) = op.slots();
             let Some(dst) = dst else { continue };
@@ -548,17 +604,29 @@ impl Program {
                     *w |= x;
                 }
             }
+            for (_, cond) in ctl.iter() {
+                for (w, x) in acc.iter_mut().zip(cond) {
+                    *w |= x;
+                }
+            }
             // Temporaries and variables are written once per step: overwrite. Locals of
             // relation blocks may be written on several branches: accumulate.
             let local = (dst as usize) >= self.rep.len() && dst < self.temp_base;
+            let d = &mut deps[dst as usize];
             if local {
-                for (w, x) in deps[dst as usize].iter_mut().zip(&acc) {
+                for (w, x) in d.iter_mut().zip(&acc) {
+                    changed |= *w | x != *w;
                     *w |= x;
                 }
             } else {
-                deps[dst as usize] = acc;
+                // A temporary is dead after its step (and reused by the next one): only what
+                // outlives a step counts as grown.
+                changed |= dst < self.temp_base && *d != acc;
+                *d = acc;
             }
         }
+        ctl.truncate(outer);
+        changed
     }
 
     /// Every slot a block (with its nested blocks) reads and writes.
