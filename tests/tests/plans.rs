@@ -204,3 +204,32 @@ fn schemes_that_fail_the_same_way_get_the_same_message() {
     assert_eq!(msgs(&a), msgs(&b));
     assert_eq!(a.diags[0].notes, b.diags[0].notes);
 }
+
+/// The machine pairs a block's residuals with its tears by position: `verify` refuses a block
+/// whose residuals are in another order, or one short.
+#[test]
+fn verify_checks_that_residuals_pair_with_tears_by_position() {
+    let (_, plan) = planned("split_and_auto_newton.spec");
+    assert!(multipole_plan::verify(&plan).is_ok());
+    let index = plan
+        .steps
+        .iter()
+        .position(|s| matches!(s, Step::Block(b) if b.tears.len() >= 2))
+        .expect("a block of two tears");
+    let mut swapped = plan.clone();
+    if let Step::Block(b) = &mut swapped.steps[index] {
+        b.residuals.swap(0, 1);
+    }
+    let problems = multipole_plan::verify(&swapped).unwrap_err();
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.contains("not in the order of the tears")),
+        "{problems:?}"
+    );
+    let mut short = plan.clone();
+    if let Step::Block(b) = &mut short.steps[index] {
+        b.residuals.pop();
+    }
+    assert!(multipole_plan::verify(&short).is_err());
+}

@@ -5,9 +5,23 @@
 use std::path::Path;
 
 use multipole_model::{FlatModel, Library, ParsedFile, flatten};
-use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
+use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize, verify};
 use multipole_run::{DynamicOptions, Native, RunError, RunSummary, run_dynamic, run_static_native};
-use multipole_syntax::{FileId, parse_file};
+use multipole_syntax::{Diagnostic, FileId, Severity, parse_file};
+
+/// The errors among `diags` (warnings never stop a solver that `multipole run` runs), every
+/// one, as text; `None` when there are none.
+fn errors(diags: &[Diagnostic], path: Option<&str>) -> Option<String> {
+    let text: Vec<String> = diags
+        .iter()
+        .filter(|d| d.severity == Severity::Error)
+        .map(|d| match path {
+            Some(p) => format!("{p}: {}", d.message),
+            None => d.message.clone(),
+        })
+        .collect();
+    (!text.is_empty()).then(|| text.join("\n"))
+}
 
 /// The flat model of `scheme` (its name, or the end of its qualified name) from `files`, and
 /// the plans of its static and dynamic processes.
@@ -18,8 +32,8 @@ pub fn load<S: AsRef<str>>(
     let mut parsed = Vec::new();
     for (i, (path, text)) in files.iter().enumerate() {
         let (ast, diags) = parse_file(FileId(i as u32), text.as_ref());
-        if let Some(d) = diags.first() {
-            return Err(format!("{}: {}", path.as_ref(), d.message));
+        if let Some(e) = errors(&diags, Some(path.as_ref())) {
+            return Err(e);
         }
         if let Some(ast) = ast {
             parsed.push(ParsedFile {
@@ -29,17 +43,17 @@ pub fn load<S: AsRef<str>>(
         }
     }
     let (library, diags) = Library::new(parsed);
-    if let Some(d) = diags.first() {
-        return Err(d.message.clone());
+    if let Some(e) = errors(&diags, None) {
+        return Err(e);
     }
     let qualified = (0..files.len())
         .flat_map(|i| library.schemes_in(FileId(i as u32)))
         .find(|q| q == scheme || q.ends_with(&format!(".{scheme}")))
         .ok_or_else(|| format!("no scheme `{scheme}`"))?;
     let (model, diags) = flatten(&library, &qualified);
-    let model = match (model, diags.first()) {
+    let model = match (model, errors(&diags, None)) {
         (Some(m), None) => m,
-        (_, Some(d)) => return Err(d.message.clone()),
+        (_, Some(e)) => return Err(e),
         (None, None) => return Err(format!("`{scheme}` cannot be flattened")),
     };
     let plan = |process: PlanProcess| -> Result<Plan, String> {
@@ -50,9 +64,15 @@ pub fn load<S: AsRef<str>>(
                 goal: Goal::Process,
             },
         );
-        match (plan, diags.first()) {
-            (Some(p), None) => Ok(p),
-            (_, Some(d)) => Err(d.message.clone()),
+        match (plan, errors(&diags, None)) {
+            (Some(p), None) => match verify(&p) {
+                Ok(()) => Ok(p),
+                Err(problems) => Err(format!(
+                    "internal error: the planner made an invalid plan: {}",
+                    problems.join("; ")
+                )),
+            },
+            (_, Some(e)) => Err(e),
             (None, None) => Err(format!("no plan for `{scheme}`")),
         }
     };

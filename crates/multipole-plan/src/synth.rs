@@ -585,6 +585,9 @@ impl Synth<'_, '_> {
     fn make_block(&mut self, tears: &BTreeMap<VarId, TearOrigin>, steps: Vec<Step>) -> Block {
         let mut residuals = Vec::new();
         for (&t, &origin) in tears {
+            // Every tear is computed by a node of its loop; one that is not would leave its
+            // tear without a residual, which `verify` reports (the residuals no longer pair
+            // with the tears), so the plan is refused rather than solved wrongly.
             let Some(n) = self.a.computed_by[t.index()] else {
                 continue;
             };

@@ -4,7 +4,8 @@
 //!    compute the same one.
 //! 2. Every variable is computed before it is read: a step reads only what is known, what an
 //!    earlier step computed, or a tear of a block it is in.
-//! 3. Every block is closed: each tear has exactly one residual, each residual belongs to a tear;
+//! 3. Every block is closed: each tear has exactly one residual, in the tears' order (the
+//!    machine pairs them by position), each residual belongs to a tear;
 //!    an `Update` residual's tear is computed by a step of the block; after the block its tears
 //!    count as computed.
 //! 4. The goal and the derivatives read only what is known or computed.
@@ -132,6 +133,24 @@ impl Verifier<'_> {
                     self.plan.name(t.var)
                 ));
             }
+        }
+        // The machine pairs the residuals with the tears by position.
+        if b.residuals.len() != b.tears.len()
+            || b.residuals
+                .iter()
+                .zip(&b.tears)
+                .any(|(r, t)| r.tear != t.var)
+        {
+            let order = |v: &mut dyn Iterator<Item = VarId>| {
+                v.map(|x| self.plan.name(x).to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            self.errors.push(format!(
+                "{what}: residuals ({}) not in the order of the tears ({})",
+                order(&mut b.residuals.iter().map(|r| r.tear)),
+                order(&mut b.tears.iter().map(|t| t.var))
+            ));
         }
         for r in &b.residuals {
             if !b.tears.iter().any(|t| t.var == r.tear) {
