@@ -84,7 +84,7 @@ enum Command {
         scheme: Option<String>,
         /// Run only this process (default: every process of the scheme).
         #[arg(long, value_enum)]
-        process: Option<ProcessArg>,
+        process: Option<RunProcessArg>,
         /// The folder for the results (default: a folder named after the scheme).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -139,6 +139,14 @@ enum ProcessArg {
     Static,
     Dynamic,
     None,
+}
+
+/// The processes `run` can run (a plan for no process computes everything once, with no
+/// process to run it).
+#[derive(Clone, Copy, ValueEnum)]
+enum RunProcessArg {
+    Static,
+    Dynamic,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -368,7 +376,7 @@ fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> 
 fn run_scheme(
     file: &PathBuf,
     scheme: Option<&str>,
-    process: Option<ProcessArg>,
+    process: Option<RunProcessArg>,
     out: Option<PathBuf>,
     opts: &multipole_run::DynamicOptions,
     set: &[String],
@@ -399,9 +407,9 @@ fn run_scheme(
         }
     }
     let processes: Vec<PlanProcess> = match process {
-        Some(ProcessArg::Static) => vec![PlanProcess::Static],
-        Some(ProcessArg::Dynamic) => vec![PlanProcess::Dynamic],
-        Some(ProcessArg::None) | None => PlanProcess::of(&model)
+        Some(RunProcessArg::Static) => vec![PlanProcess::Static],
+        Some(RunProcessArg::Dynamic) => vec![PlanProcess::Dynamic],
+        None => PlanProcess::of(&model)
             .into_iter()
             .filter(|p| *p != PlanProcess::None)
             .collect(),

@@ -215,3 +215,61 @@ fn set_gives_values_and_says_where_a_process_overrides_them() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("has no variable `nosuch`"));
 }
+
+/// Output never depends on hash-map order (which differs from one process to the next): two
+/// runs of `check` over every error case give the same bytes.
+#[test]
+fn check_gives_the_same_bytes_every_run() {
+    let mut files = Vec::new();
+    for phase in ["syntax", "model", "plan"] {
+        spec_files(
+            &root().join("tests/cases").join(phase).join("err"),
+            &mut files,
+        );
+    }
+    files.sort();
+    assert!(files.len() > 20, "{files:?}");
+    let args: Vec<String> = std::iter::once("check".to_string())
+        .chain(files.iter().map(|f| f.display().to_string()))
+        .collect();
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let first = multipole(&args);
+    for _ in 0..3 {
+        let again = multipole(&args);
+        assert_eq!(first.status.code(), again.status.code());
+        assert!(
+            first.stderr == again.stderr && first.stdout == again.stdout,
+            "two runs differ"
+        );
+    }
+}
+
+/// Time settings on the command line are checked as the same settings in a process are: a
+/// step or an end time that is not a positive number, or a run of absurdly many steps, is an
+/// error at once (not a run without end, nor two rows); `run` offers no `--process none`.
+#[test]
+fn command_line_time_settings_are_checked_and_none_is_no_process_to_run() {
+    let scheme = "specs/schemes/volume_discharge.spec";
+    let out_dir = std::env::temp_dir().join(format!("multipole-cli-times-{}", std::process::id()));
+    let out_dir = out_dir.display().to_string();
+    for (flag, value, says) in [
+        ("--step", "0", "step must be a positive number"),
+        ("--step=-1", "", "step must be a positive number"),
+        ("--until", "inf", "until must be a positive number"),
+        ("--until=-1", "", "until must be a positive number"),
+        ("--until", "NaN", "until must be a positive number"),
+        ("--step", "1e-300", "steps, more than 1e10"),
+    ] {
+        let mut args = vec!["run", scheme, "--out", &out_dir, flag];
+        if !value.is_empty() {
+            args.push(value);
+        }
+        let out = multipole(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{flag} {value}: {err}");
+        assert!(err.contains(says), "{flag} {value}: {err}");
+    }
+    let out = multipole(&["run", scheme, "--out", &out_dir, "--process", "none"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("invalid value 'none'"));
+}

@@ -21,30 +21,33 @@ pub(crate) struct Lowerer<'a> {
     pub diags: &'a mut Vec<Diagnostic>,
 }
 
-/// A close name from `candidates`, for a note.
+/// A close name from `candidates`, for a note: the fewest edits (Damerau-Levenshtein, so a
+/// swap of two letters is one), within a third of the name's length; among equals the one
+/// closest in length, then sharing the longest start, then the first in alphabetical order, so
+/// the hint never depends on the order the candidates come in.
 pub(crate) fn did_you_mean(name: &str, candidates: &[String]) -> Option<String> {
-    let mut best: Option<(usize, &String)> = None;
-    for c in candidates {
-        let d = edit_distance(name, c);
-        if d <= (name.len().max(2) / 3).max(1) && best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, c));
-        }
-    }
-    best.map(|(_, c)| format!("did you mean `{c}`?"))
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let cost = usize::from(ca != *cb);
-            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
+    let limit = (name.chars().count().max(2) / 3).max(1);
+    let prefix = |c: &str| {
+        name.chars()
+            .zip(c.chars())
+            .take_while(|(a, b)| a == b)
+            .count()
+    };
+    candidates
+        .iter()
+        .map(|c| (strsim::damerau_levenshtein(name, c), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by(|(da, a), (db, b)| {
+            da.cmp(db)
+                .then_with(|| {
+                    name.len()
+                        .abs_diff(a.len())
+                        .cmp(&name.len().abs_diff(b.len()))
+                })
+                .then_with(|| prefix(b).cmp(&prefix(a)))
+                .then_with(|| a.cmp(b))
+        })
+        .map(|(_, c)| format!("did you mean `{c}`?"))
 }
 
 impl Lowerer<'_> {
