@@ -25,6 +25,14 @@ fn read(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     read_csv(path)
 }
 
+/// The rows of a dynamic run case with its own settings, written to `csv`.
+fn ran(case: &str, scheme: &str, csv: &str) -> Vec<Vec<f64>> {
+    let (model, plan) = load(case, scheme, PlanProcess::Dynamic);
+    let path = out(csv);
+    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    read(&path).1
+}
+
 /// Options that run a dynamic process with `method` (its own when `None`).
 fn with(method: Option<multipole_model::process::Method>) -> DynamicOptions {
     DynamicOptions {
@@ -585,11 +593,8 @@ fn a_loop_that_fails_on_a_value_not_a_number_names_where_it_came_from() {
 /// p = 1, q = 1, and the run from it stays there.
 #[test]
 fn a_trial_point_that_is_not_a_number_does_not_end_the_equilibrium() {
-    let (model, plan) = load("trials.spec", "AtRest", PlanProcess::Dynamic);
-    let path = out("trials-at-rest.csv");
-    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
-    let (head, rows) = read(&path);
-    assert_eq!(head, ["time [s]", "t.p", "t.q"]);
+    let rows = ran("trials.spec", "AtRest", "trials-at-rest.csv");
+    assert_eq!(rows.len(), 101);
     for r in &rows {
         assert!(
             (r[1] - 1.0).abs() < 1e-9 && (r[2] - 1.0).abs() < 1e-9,
@@ -598,57 +603,43 @@ fn a_trial_point_that_is_not_a_number_does_not_end_the_equilibrium() {
     }
 }
 
-/// The same tank draining from p = 100 with BDF at a loose tolerance, whose Newton iterates try
-/// negative pressures: the run finishes and follows the closed form. With u = sqrt(p),
-/// `2 u du/dt = 1 - u` gives `t = 2 (u0 - u) + 2 ln((u0 - 1) / (u - 1))`.
+/// The same tank draining from p = 100 with a hundred times the outflow (`der p = 1 - k
+/// sqrt(p)`, k = 100), with BDF at a loose tolerance, whose Newton iterates try negative
+/// pressures near the end of the fall: the run finishes and follows the closed form. With
+/// u = sqrt(p) and w = 1 - k u, `2 u du/dt = 1 - k u` gives
+/// `t = (2 / k^2) (ln(|w0| / |w|) + w - w0)`, and the level is p = 1 / k^2.
 #[test]
 fn bdf_trials_that_are_not_numbers_are_rejected_steps() {
-    let (model, plan) = load("trials.spec", "Draining", PlanProcess::Dynamic);
-    let path = out("trials-draining.csv");
-    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
-    let (_, rows) = read(&path);
-    assert_eq!(rows.len(), 201);
-    let u0: f64 = 10.0;
-    for r in rows.iter().filter(|r| r[0] > 0.0) {
-        let u = r[1].sqrt();
-        let t = 2.0 * (u0 - u) + 2.0 * ((u0 - 1.0) / (u - 1.0)).ln();
-        // rtol 1e-3 on p: the time at which p has that value within a few per mille of t.
-        assert!(
-            (t - r[0]).abs() <= 5e-3 * r[0].max(1.0),
-            "{r:?}: closed form t = {t}"
-        );
+    let rows = ran("trials.spec", "Draining", "trials-draining.csv");
+    assert_eq!(rows.len(), 101);
+    let (k, u0) = (100.0f64, 10.0f64);
+    let w0 = 1.0 - k * u0;
+    for r in &rows[1..] {
+        let (t, p) = (r[0], r[1]);
+        let w = 1.0 - k * p.sqrt();
+        if w < -0.05 {
+            // Falling: the time at which the closed form has this pressure.
+            let exact = 2.0 / (k * k) * ((w0.abs() / w.abs()).ln() + w - w0);
+            assert!((exact - t).abs() <= 1e-4, "{r:?}: closed form t = {exact}");
+        } else if t >= 0.5 {
+            // At the level, to the method's tolerances.
+            let level = 1.0 / (k * k);
+            assert!((p - level).abs() <= 1e-3 * level + 1e-9, "{r:?}");
+        }
     }
 }
 
 /// A stop's bound defined by a parameter follows `--set` (here `FlatModel::set`, as the command
-/// line does before planning): with L = 4 the state rises to 2, not to the 0.5 of L = 1.
+/// line does): with L = 4 the state rises to 2, not to the 0.5 of L = 1.
 #[test]
 fn stops_are_evaluated_after_the_parameters_are_set() {
-    let root = repo_root().join("tests/cases/run/trials.spec");
     for (l, stop) in [(None, 0.5), (Some(4.0), 2.0)] {
-        let mut sources = vec![(
-            root.display().to_string(),
-            std::fs::read_to_string(&root).unwrap(),
-        )];
-        sources.extend(library());
-        let c = check(&sources, 1);
-        let mut model = c
-            .models
-            .into_iter()
-            .find(|m| m.name.ends_with("Stop"))
-            .unwrap();
+        let (mut model, plan) = load("trials.spec", "Stop", PlanProcess::Dynamic);
         if let Some(l) = l {
             model.set("c.L", l).unwrap();
         }
-        let (plan, _) = multipole_plan::synthesize(
-            &model,
-            &multipole_plan::PlanOptions {
-                process: PlanProcess::Dynamic,
-                goal: multipole_plan::Goal::Process,
-            },
-        );
         let path = out(&format!("trials-stop-{stop}.csv"));
-        run_dynamic(&model, &plan.unwrap(), &path, &DynamicOptions::default()).unwrap();
+        run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
         let (_, rows) = read(&path);
         let last = rows.last().unwrap();
         assert_eq!((last[1], last[2]), (stop, stop), "{last:?}");
@@ -662,10 +653,7 @@ fn stops_are_evaluated_after_the_parameters_are_set() {
 /// three steps and a last one of 0.001 s.
 #[test]
 fn rk4_ends_at_until_with_a_shorter_last_step() {
-    let (model, plan) = load("trials.spec", "Short", PlanProcess::Dynamic);
-    let path = out("trials-short.csv");
-    run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
-    let (_, rows) = read(&path);
+    let rows = ran("trials.spec", "Short", "trials-short.csv");
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     assert_eq!(times.len(), 5, "{times:?}");
     assert_eq!(*times.last().unwrap(), 0.01);

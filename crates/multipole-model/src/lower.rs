@@ -26,7 +26,8 @@ pub(crate) struct Lowerer<'a> {
 /// closest in length, then sharing the longest start, then the first in alphabetical order, so
 /// the hint never depends on the order the candidates come in.
 pub(crate) fn did_you_mean(name: &str, candidates: &[String]) -> Option<String> {
-    let limit = (name.chars().count().max(2) / 3).max(1);
+    let len = |c: &str| c.chars().count();
+    let limit = (len(name).max(2) / 3).max(1);
     let prefix = |c: &str| {
         name.chars()
             .zip(c.chars())
@@ -39,11 +40,7 @@ pub(crate) fn did_you_mean(name: &str, candidates: &[String]) -> Option<String> 
         .filter(|(d, _)| *d <= limit)
         .min_by(|(da, a), (db, b)| {
             da.cmp(db)
-                .then_with(|| {
-                    name.len()
-                        .abs_diff(a.len())
-                        .cmp(&name.len().abs_diff(b.len()))
-                })
+                .then_with(|| len(name).abs_diff(len(a)).cmp(&len(name).abs_diff(len(b))))
                 .then_with(|| prefix(b).cmp(&prefix(a)))
                 .then_with(|| a.cmp(b))
         })

@@ -169,11 +169,11 @@ struct Grid {
 impl Grid {
     fn new(h: f64, until: f64) -> Grid {
         // A last step shorter than a millionth of `h` is round-off of `until / h`.
-        let steps = ((until / h) * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let steps = (until / h - 1e-6).ceil().max(1.0) as u64;
         Grid { h, until, steps }
     }
 
-    /// The time after `k` steps.
+    /// The time after `k` steps: `k h` (so that the times stay on the grid), `until` at the end.
     fn time(&self, k: u64) -> f64 {
         if k >= self.steps {
             self.until
@@ -181,6 +181,24 @@ impl Grid {
             k as f64 * self.h
         }
     }
+
+    /// The step from the time after `k` steps: `h`, but the last one, which ends at `until`.
+    fn step(&self, k: u64) -> f64 {
+        if k + 1 >= self.steps {
+            self.until - self.time(k)
+        } else {
+            self.h
+        }
+    }
+}
+
+/// What a transient's driver follows besides the system and its rows: the stops, the modes'
+/// switches, the time grid and every how many steps a row is written.
+struct Course<'a> {
+    stops: &'a [Stop],
+    modes: &'a [(u32, Expr, Expr)],
+    grid: Grid,
+    every: u64,
 }
 
 /// Checks the time settings of a run (as the process's own are checked, E0132).
@@ -330,13 +348,16 @@ pub fn run_dynamic(
         data: (!process.plots.is_empty()).then(Vec::new),
         csv,
     };
-    let every = record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps);
+    let course = Course {
+        stops: &stops,
+        modes: &modes,
+        grid,
+        every: record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps),
+    };
     let run = if method == Method::Bdf || method == Method::Dopri5 {
-        run_adaptive(
-            &mut sys, &mut rows, &stops, &modes, y, grid, every, method, opts,
-        )
+        run_adaptive(&mut sys, &mut rows, &course, y, method, opts)
     } else {
-        run_rk4(&mut sys, &mut rows, &stops, &modes, y, grid, every, opts)
+        run_rk4(&mut sys, &mut rows, &course, y, opts)
     };
     rows.finish()?;
     run?;
@@ -409,25 +430,22 @@ fn initial_state(
 
 /// The classical RK4 with a fixed step, the last one shortened to end at `until`; modes switch
 /// between steps.
-#[allow(clippy::too_many_arguments)] // reason: the run's parts, each once
 fn run_rk4(
     sys: &mut Transient<'_>,
     rows: &mut Rows<'_>,
-    stops: &[Stop],
-    modes: &[(u32, Expr, Expr)],
+    course: &Course<'_>,
     mut y: Vec<f64>,
-    grid: Grid,
-    every: u64,
     opts: &DynamicOptions,
 ) -> Result<(), RunError> {
+    let grid = course.grid;
     let mut rk = Rk4::new(y.len());
     let mut dy = vec![0.0; y.len()];
     for k in 0..=grid.steps {
         let t = grid.time(k);
-        if k % every == 0 || k == grid.steps {
+        if k % course.every == 0 || k == grid.steps {
             crate::report(&opts.progress, k as f64 / grid.steps as f64);
             rows.write(sys, t, &y)?;
-        } else if !modes.is_empty() {
+        } else if !course.modes.is_empty() {
             // The switches read the algebraic values at the current state.
             sys.accept();
             sys.rhs(t, &y, &mut dy);
@@ -438,16 +456,10 @@ fn run_rk4(
         if k == grid.steps {
             break;
         }
-        switch_modes(modes, &mut sys.m.slots);
+        switch_modes(course.modes, &mut sys.m.slots);
         // RK4 has no trials: a failure in any stage ends the run.
         sys.accept();
-        // Every step is `h` (so that the times stay `k h`) but the last, which ends at `until`.
-        let h = if k + 1 == grid.steps {
-            grid.until - t
-        } else {
-            grid.h
-        };
-        rk.step(sys, stops, t, &mut y, h);
+        rk.step(sys, course.stops, t, &mut y, grid.step(k));
         // A failure inside the step (a loop that did not converge) is the cause of any NaN.
         if let Some(e) = sys.failure.take() {
             return Err(e);
@@ -465,22 +477,20 @@ fn run_rk4(
 
 /// BDF, or the adaptive explicit pair (`dopri5`), with rows interpolated at the recording
 /// times, landing on the inputs' corners, restarted where a mode switches.
-#[allow(clippy::too_many_arguments)] // reason: the run's parts, each once
 fn run_adaptive(
     sys: &mut Transient<'_>,
     rows: &mut Rows<'_>,
-    stops: &[Stop],
-    modes: &[(u32, Expr, Expr)],
+    course: &Course<'_>,
     y: Vec<f64>,
-    grid: Grid,
-    every: u64,
     method: Method,
     opts: &DynamicOptions,
 ) -> Result<(), RunError> {
+    let grid = course.grid;
     let Grid { h, until, steps } = grid;
-    let times: Vec<f64> = (0..=steps / every)
-        .map(|k| ((k * every) as f64 * h).min(until))
-        .chain((!steps.is_multiple_of(every)).then_some(until))
+    // The rows at the fixed-step grid's recorded times, and at the end.
+    let times: Vec<f64> = (0..=steps / course.every)
+        .map(|k| grid.time(k * course.every))
+        .chain((!steps.is_multiple_of(course.every)).then_some(until))
         .collect();
     let mut checkpoints: Vec<f64> = sys
         .inputs
@@ -500,7 +510,7 @@ fn run_adaptive(
             .inputs
             .iter()
             .map(|(_, s)| s.max_step())
-            .fold(every as f64 * h, f64::min),
+            .fold(course.every as f64 * h, f64::min),
         explicit: method == Method::Dopri5,
         rtol: opts.rtol.unwrap_or(defaults.rtol),
         atol: opts.atol.unwrap_or(defaults.atol),
@@ -510,7 +520,7 @@ fn run_adaptive(
     let mut scratch = vec![0.0; y.len()];
     let result = multipole_solve::bdf(
         sys,
-        stops,
+        course.stops,
         &y,
         0.0,
         until,
@@ -530,11 +540,11 @@ fn run_adaptive(
         |sys, t, y| {
             // A step the method accepted: the failures of its trials do not count.
             sys.accept();
-            if modes.is_empty() {
+            if course.modes.is_empty() {
                 return false;
             }
             sys.rhs(t, y, &mut scratch);
-            switch_modes(modes, &mut sys.m.slots)
+            switch_modes(course.modes, &mut sys.m.slots)
         },
     );
     if let Some(e) = failure {

@@ -29,6 +29,13 @@ pub struct LoopSettings {
     pub rel_tol: f64,
 }
 
+impl LoopSettings {
+    /// The tolerance of a tear at `x`: `abs_tol + rel_tol * |x|`.
+    fn tol(&self, x: f64) -> f64 {
+        self.abs_tol + self.rel_tol * x.abs()
+    }
+}
+
 impl Default for LoopSettings {
     fn default() -> LoopSettings {
         LoopSettings {
@@ -86,12 +93,9 @@ pub struct LoopWork {
     /// earlier solve's stays as the scale of the residuals until a new one is measured.
     jac: Vec<f64>,
     jac_ok: bool,
-    /// The last step taken, and whether it was a full Newton step (not halved, not a
-    /// Levenberg-Marquardt step).
+    /// The last step taken, and what kind of step it was.
     step: Vec<f64>,
-    full_newton: bool,
-    /// Whether the last step was not a full Newton step (Newton stalls).
-    stalled: bool,
+    last: LastStep,
     /// Weights of the residuals in the merit function.
     weights: Vec<f64>,
     /// The Newton direction, a Levenberg-Marquardt one, the best of those.
@@ -134,9 +138,20 @@ impl LoopWork {
         self.perm_inv.resize(n, 0);
         self.step.clear();
         self.step.resize(n, f64::INFINITY);
-        self.full_newton = false;
-        self.stalled = false;
+        self.last = LastStep::None;
     }
+}
+
+/// What the last step of a solve was.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum LastStep {
+    /// None yet.
+    #[default]
+    None,
+    /// A full Newton step that lowered the merit.
+    FullNewton,
+    /// A halved, Levenberg-Marquardt or merely small step: Newton stalls.
+    Stalled,
 }
 
 /// Solves `a x = b` by LU with partial pivoting (faer's, in place): `a` is overwritten by its
@@ -200,7 +215,7 @@ fn converged(
     s: &LoopSettings,
 ) -> Verdict {
     let n = x.len();
-    let tol = |j: usize| s.abs_tol + s.rel_tol * x[j].abs();
+    let tol = |j: usize| s.tol(x[j]);
     let mut verdict = Verdict::Yes;
     for i in 0..n {
         if sys.is_update(i) {
@@ -209,7 +224,7 @@ fn converged(
             }
             continue;
         }
-        if r[i] == 0.0 || (w.full_newton && w.step[i].abs() <= tol(i)) {
+        if r[i] == 0.0 || (w.last == LastStep::FullNewton && w.step[i].abs() <= tol(i)) {
             continue;
         }
         if !w.jac_ok {
@@ -219,7 +234,7 @@ fn converged(
         if r[i].abs() <= 1e-3 * scale {
             continue;
         }
-        if w.stalled && r[i].abs() <= scale {
+        if w.last == LastStep::Stalled && r[i].abs() <= scale {
             verdict = Verdict::IfScaleHolds;
         } else {
             return Verdict::No;
@@ -252,7 +267,7 @@ fn confirm(sys: &mut impl LoopSystem, x: &[f64], w: &mut LoopWork, s: &LoopSetti
             };
         }
     }
-    let tol = |j: usize| s.abs_tol + s.rel_tol * x[j].abs();
+    let tol = |j: usize| s.tol(x[j]);
     let holds = (0..n).all(|i| {
         sys.is_update(i)
             || w.r[i] == 0.0
@@ -417,7 +432,7 @@ fn newton_step(
     if newton {
         // A full step within the tolerance is taken even where rounding keeps the merit from
         // falling, unless the residuals grow more than twice.
-        let within = (0..n).all(|i| w.dx[i].abs() <= s.abs_tol + s.rel_tol * x[i].abs());
+        let within = (0..n).all(|i| w.dx[i].abs() <= s.tol(x[i]));
         // Backtracking: halve the step until the merit falls by at least a tenth of what the
         // linear model promises (a step that only flips the sign of a square-root residual,
         // as Newton does far out on `sqrt`, falls by almost nothing and is halved). A trial
@@ -435,8 +450,11 @@ fn newton_step(
                 w.step.copy_from_slice(&w.dx);
                 // A step taken only for being small proves nothing (next to a jump it is small
                 // because the probe crossed the jump): the residuals then judge, confirmed.
-                w.full_newton = lambda == 1.0 && descends;
-                w.stalled = !w.full_newton;
+                w.last = if lambda == 1.0 && descends {
+                    LastStep::FullNewton
+                } else {
+                    LastStep::Stalled
+                };
                 x.copy_from_slice(&w.trial);
                 std::mem::swap(&mut w.r, &mut w.rt);
                 return Ok(());
@@ -488,8 +506,7 @@ fn newton_step(
             let rn = merit(&w.rt, &w.weights);
             if rn.is_finite() && rn < r0 {
                 w.step.copy_from_slice(&w.dlm);
-                w.full_newton = false;
-                w.stalled = true;
+                w.last = LastStep::Stalled;
                 x.copy_from_slice(&w.trial);
                 std::mem::swap(&mut w.r, &mut w.rt);
                 return Ok(());
@@ -513,8 +530,7 @@ fn newton_step(
             x: x.to_vec(),
         });
     }
-    w.full_newton = false;
-    w.stalled = true;
+    w.last = LastStep::Stalled;
     for i in 0..n {
         w.trial[i] = x[i] + w.step[i];
     }
@@ -595,6 +611,11 @@ mod tests {
         }
     }
 
+    /// Solves with the default settings.
+    fn solve(sys: &mut impl LoopSystem, x: &mut [f64], w: &mut LoopWork) -> Result<(), LoopError> {
+        solve_loop(sys, x, &LoopSettings::default(), w)
+    }
+
     fn sign(x: f64) -> f64 {
         if x > 0.0 {
             1.0
@@ -614,7 +635,7 @@ mod tests {
             for start in [0.0, 1.0, -2.0] {
                 let mut x = [start];
                 let mut w = LoopWork::default();
-                let out = solve_loop(&mut sys, &mut x, &LoopSettings::default(), &mut w);
+                let out = solve(&mut sys, &mut x, &mut w);
                 let mut r = [0.0];
                 sys.residuals(&x, &mut r);
                 assert!(
@@ -633,12 +654,7 @@ mod tests {
             r[1] = 2.0 * x[0] + 2.0 * x[1] - 3.0;
         });
         let mut x = [0.0, 0.0];
-        let err = solve_loop(
-            &mut bad,
-            &mut x,
-            &LoopSettings::default(),
-            &mut LoopWork::default(),
-        );
+        let err = solve(&mut bad, &mut x, &mut LoopWork::default());
         assert!(err.is_err(), "solved at {x:?}");
         // x + y = 1 and x - y = 0.5.
         let mut good = Equation(|x: &[f64], r: &mut [f64]| {
@@ -646,13 +662,7 @@ mod tests {
             r[1] = x[0] - x[1] - 0.5;
         });
         let mut x = [0.0, 0.0];
-        solve_loop(
-            &mut good,
-            &mut x,
-            &LoopSettings::default(),
-            &mut LoopWork::default(),
-        )
-        .unwrap();
+        solve(&mut good, &mut x, &mut LoopWork::default()).unwrap();
         assert!(
             (x[0] - 0.75).abs() < 1e-12 && (x[1] - 0.25).abs() < 1e-12,
             "{x:?}"
@@ -665,13 +675,7 @@ mod tests {
         // enormous; the damped steps find the root.
         let mut sys = Equation(|x: &[f64], r: &mut [f64]| r[0] = x[0] * x[0] - 4.0);
         let mut x = [0.0];
-        solve_loop(
-            &mut sys,
-            &mut x,
-            &LoopSettings::default(),
-            &mut LoopWork::default(),
-        )
-        .unwrap();
+        solve(&mut sys, &mut x, &mut LoopWork::default()).unwrap();
         assert!((x[0].abs() - 2.0).abs() < 1e-9, "{x:?}");
     }
 
@@ -681,39 +685,32 @@ mod tests {
         // is not a number; the line search halves it.
         let mut sys = Equation(|x: &[f64], r: &mut [f64]| r[0] = 1.0 - x[0].sqrt());
         let mut x = [100.0];
-        solve_loop(
-            &mut sys,
-            &mut x,
-            &LoopSettings::default(),
-            &mut LoopWork::default(),
-        )
-        .unwrap();
+        solve(&mut sys, &mut x, &mut LoopWork::default()).unwrap();
         assert!((x[0] - 1.0).abs() < 1e-9, "{x:?}");
         // At x = 0 the forward probe is fine but a root at the domain's edge needs the
         // backward one: sqrt(1 - x) = 0.5 from x = 1.
         let mut edge = Equation(|x: &[f64], r: &mut [f64]| r[0] = (1.0 - x[0]).sqrt() - 0.5);
         let mut x = [1.0];
-        solve_loop(
-            &mut edge,
-            &mut x,
-            &LoopSettings::default(),
-            &mut LoopWork::default(),
-        )
-        .unwrap();
+        solve(&mut edge, &mut x, &mut LoopWork::default()).unwrap();
         assert!((x[0] - 0.75).abs() < 1e-9, "{x:?}");
     }
 
     #[test]
     fn a_residual_at_round_off_of_its_scale_has_converged() {
-        // 1e8 (x - pi) computed as 1e8 x - 1e8 pi: round-off of about 1e-8 in the residual,
-        // which no step can remove.
+        // x + y = 2 written twice, the second time with a noise of 5e-10 that changes sign at
+        // every evaluation, as rounding may: no step can remove it, the Jacobian is all but
+        // singular and Newton stalls; the residuals, at their scale, say the loop has converged.
+        let mut k = 0u32;
         let mut sys = Equation(|x: &[f64], r: &mut [f64]| {
-            r[0] = 1e8 * x[0] - 1e8 * std::f64::consts::PI + 1e-8 * (1e9 * x[0]).sin();
+            k += 1;
+            let noise = if k.is_multiple_of(2) { 5e-10 } else { -5e-10 };
+            r[0] = x[0] + x[1] - 2.0;
+            r[1] = 2.0 * (x[0] + x[1]) - 4.0 + noise;
         });
-        let mut x = [3.0];
+        let mut x = [0.3, 0.1];
         let mut w = LoopWork::default();
-        solve_loop(&mut sys, &mut x, &LoopSettings::default(), &mut w).unwrap();
-        assert!((x[0] - std::f64::consts::PI).abs() < 1e-9, "{x:?}");
-        assert!(w.iterations <= 5, "{}", w.iterations);
+        solve(&mut sys, &mut x, &mut w).unwrap();
+        assert!((x[0] + x[1] - 2.0).abs() < 1e-9, "{x:?}");
+        assert!(w.iterations <= 10, "{}", w.iterations);
     }
 }

@@ -22,13 +22,15 @@ scheme AtRest {
     }
 }
 
+/// The same tank with a hundred times the outflow: p falls from 100 to its level 1e-4 in
+/// about 0.2 s, and BDF's Newton iterates near the end of the fall try negative pressures.
 scheme Draining {
-    t: Drain;
+    t: Drain(R = 0.01);
     dynamic {
         method bdf;
-        tolerance rel 1e-3 abs 1e-6;
-        until 20;
-        record t.p every 0.1;
+        tolerance rel 1e-3 abs 1e-9;
+        until 1;
+        record t.p every 0.01;
     }
 }
 
