@@ -22,19 +22,16 @@ pub struct Figure {
     pub curves: Vec<Curve>,
 }
 
-/// Where the PNG backend finds its font: the DejaVu Sans of Debian's fonts-dejavu-core, or the
-/// file in `MULTIPOLE_FONT`.
+/// DejaVu Sans, embedded (its licence, Bitstream Vera's with the DejaVu changes in the public
+/// domain, allows redistribution; the text is in `fonts/DejaVuSans-LICENSE.txt` beside this
+/// crate), so plots need no font on the machine and look the same on every one.
+static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+
+/// Registers the embedded font with plotters once.
 fn font_registered() -> bool {
     static DONE: OnceLock<bool> = OnceLock::new();
     *DONE.get_or_init(|| {
-        let path = std::env::var_os("MULTIPOLE_FONT")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| PathBuf::from("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"));
-        let Ok(bytes) = std::fs::read(path) else {
-            return false;
-        };
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
     })
 }
 
@@ -222,14 +219,10 @@ where
     root.present().map_err(|e| e.to_string())
 }
 
-/// Writes `dir/<stem>.svg` and `dir/<stem>.png`; returns the files. Text needs a font: without
-/// one, nothing is drawn and the error says which font file was looked for.
+/// Writes `dir/<stem>.svg` and `dir/<stem>.png`; returns the files.
 pub fn write(dir: &Path, stem: &str, fig: &Figure) -> Result<Vec<PathBuf>, String> {
     if !font_registered() {
-        return Err(
-            "no font for the plots: install fonts-dejavu-core or set MULTIPOLE_FONT to a .ttf file"
-                .to_string(),
-        );
+        return Err("the embedded plot font could not be loaded".to_string());
     }
     let svg = dir.join(format!("{stem}.svg"));
     draw(SVGBackend::new(&svg, (960, 600)).into_drawing_area(), fig)?;
