@@ -175,8 +175,33 @@ fn the_source_generated_for_a_small_scheme() {
     let text = std::fs::read_to_string(root.join(path)).unwrap();
     let mut files = vec![(path.to_string(), text.clone())];
     files.extend(imported(&text, &library_files(&root)));
-    let source = multipole_codegen::rustfmt(&scheme_module(&files, "VolumeDischarge").unwrap());
+    let source =
+        multipole_codegen::rustfmt(&scheme_module(&files, "VolumeDischarge").unwrap()).unwrap();
     insta::assert_snapshot!(source);
+}
+
+/// A generated solver's `set` is `multipole run --set`'s: a derived parameter set keeps the
+/// value given (its definition is dropped, so setup does not overwrite it), and values that are
+/// not numbers are refused. `Rise`'s stop is `half = L / 2`: set to 1.5 it stops the state at
+/// 1.5, not at the 0.5 that L = 1 would give.
+#[test]
+fn a_solver_sets_a_derived_parameter_as_the_command_line_does() {
+    let root = repo_root();
+    let path = "tests/cases/run/trials.spec";
+    let text = std::fs::read_to_string(root.join(path)).unwrap();
+    let files = [(path, text.as_str())];
+    let mut solver = multipole_codegen::Solver::new(&files, "Stop", None, None).unwrap();
+    assert!(solver.set("c.half", f64::NAN).is_err(), "NaN is refused");
+    assert!(
+        solver.set("c.x", f64::INFINITY).is_err(),
+        "infinity is refused"
+    );
+    solver.set("c.half", 1.5).unwrap();
+    let csv = out_path("solver-derived.csv");
+    solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
+    let (_, rows) = read_csv(&csv);
+    let last = rows.last().unwrap();
+    assert_eq!((last[1], last[2]), (1.5, 1.5), "{last:?}");
 }
 
 #[test]
@@ -217,5 +242,21 @@ fn a_solver_sets_parameters_and_runs_as_a_library() {
     assert!(
         solver.run_static(&out_path("solver-none.csv")).is_err(),
         "no static process"
+    );
+}
+
+/// A formatting failure is not swallowed: text that is not Rust comes back as rustfmt's
+/// refusal, with its message, instead of as the text unformatted.
+#[test]
+fn rustfmt_refusing_the_code_is_an_error() {
+    match multipole_codegen::rustfmt("fn broken( {") {
+        Err(multipole_codegen::FormatError::Rejected(msg)) => {
+            assert!(msg.contains("error"), "{msg}")
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    assert_eq!(
+        multipole_codegen::rustfmt("fn  f(){}").unwrap(),
+        "fn f() {}\n"
     );
 }

@@ -208,17 +208,25 @@ fn codegen(check: bool) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let formatted: Vec<(PathBuf, String)> = files
+    let formatted: Result<Vec<(PathBuf, String)>, _> = files
         .into_iter()
         .map(|(p, t)| {
             let t = if p.extension().is_some_and(|e| e == "rs") {
-                multipole_codegen::rustfmt(&t)
+                multipole_codegen::rustfmt(&t)?
             } else {
                 t
             };
-            (p, t)
+            Ok::<_, multipole_codegen::FormatError>((p, t))
         })
         .collect();
+    // The checked-in files are formatted: without rustfmt they cannot be compared.
+    let formatted = match formatted {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
     if check {
         let stale: Vec<String> = formatted
             .iter()

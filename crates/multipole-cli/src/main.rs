@@ -289,10 +289,16 @@ fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
         Err(code) => return code,
     };
     match multipole_codegen::scheme_module(&sources.files, &model.name) {
-        Ok(text) => {
-            out!("{}", multipole_codegen::rustfmt(&text));
-            ExitCode::SUCCESS
-        }
+        Ok(text) => match multipole_codegen::rustfmt_or_plain(&text) {
+            Ok(text) => {
+                out!("{text}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(1)

@@ -249,27 +249,53 @@ fn main() -> ExitCode {
 }
 "#;
 
-/// Formats Rust source with `rustfmt` when it is installed (the text unchanged otherwise).
-pub fn rustfmt(text: &str) -> String {
+/// Why [`rustfmt`] gave no formatted text.
+#[derive(Debug, thiserror::Error)]
+pub enum FormatError {
+    /// rustfmt is not installed (or cannot be started): the text is still valid Rust.
+    #[error("rustfmt could not be started ({0}); the code is written unformatted")]
+    NotFound(String),
+    /// rustfmt refused the text: the generator wrote something that is not valid Rust.
+    #[error("internal error: rustfmt refused the generated code: {0}")]
+    Rejected(String),
+}
+
+/// Formats Rust source with `rustfmt`. A refusal is the generator's bug and is returned with
+/// rustfmt's message; callers may write the text unformatted when rustfmt is missing.
+pub fn rustfmt(text: &str) -> Result<String, FormatError> {
     use std::io::Write;
     use std::process::{Command, Stdio};
-    let child = Command::new("rustfmt")
+    let mut child = Command::new("rustfmt")
         .args(["--edition", "2024", "--emit", "stdout", "--quiet"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn();
-    let Ok(mut child) = child else {
-        return text.to_string();
-    };
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| FormatError::NotFound(e.to_string()))?;
+    // rustfmt reads all its input before it writes: write, close, then read.
     if let Some(mut stdin) = child.stdin.take() {
-        let _ = stdin.write_all(text.as_bytes());
+        stdin
+            .write_all(text.as_bytes())
+            .map_err(|e| FormatError::NotFound(e.to_string()))?;
     }
-    match child.wait_with_output() {
-        Ok(out) if out.status.success() && !out.stdout.is_empty() => {
-            String::from_utf8(out.stdout).unwrap_or_else(|_| text.to_string())
+    let out = child
+        .wait_with_output()
+        .map_err(|e| FormatError::NotFound(e.to_string()))?;
+    let stderr = String::from_utf8_lossy(&out.stderr).trim().to_string();
+    if !out.status.success() {
+        return Err(FormatError::Rejected(stderr));
+    }
+    String::from_utf8(out.stdout).map_err(|e| FormatError::Rejected(e.to_string()))
+}
+
+/// [`rustfmt`], with the text unformatted (and a note on stderr) when rustfmt is missing.
+pub fn rustfmt_or_plain(text: &str) -> Result<String, FormatError> {
+    match rustfmt(text) {
+        Err(e @ FormatError::NotFound(_)) => {
+            eprintln!("warning: {e}");
+            Ok(text.to_string())
         }
-        _ => text.to_string(),
+        other => other,
     }
 }
 
@@ -282,7 +308,7 @@ pub fn write_crate(dir: &Path, files: &[(String, String)]) -> std::io::Result<Ve
             std::fs::create_dir_all(parent)?;
         }
         let text = if path.ends_with(".rs") {
-            rustfmt(text)
+            rustfmt_or_plain(text).map_err(std::io::Error::other)?
         } else {
             text.clone()
         };

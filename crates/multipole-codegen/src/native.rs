@@ -157,7 +157,7 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
                     exit,
                 } => format!(
                     "if {c} >= {} {{ pc = {exit}; }} else {{ {c} += 1.0; pc = {next}; }}",
-                    lit(limit),
+                    lit(f64::from(limit)),
                     c = w.slot(counter)
                 ),
                 Op::Block { index } => format!("m.solve_block({index})?; pc = {next};"),
@@ -353,7 +353,7 @@ impl Writer<'_> {
                     r(self, b)
                 ),
             ),
-            Op::Set { dst, v } => (dst, lit(v)),
+            Op::Set { dst, v } => (dst, lit(v.0)),
             Op::Jump { .. } | Op::JumpIfZero { .. } | Op::Count { .. } | Op::Block { .. } => {
                 return String::new();
             }

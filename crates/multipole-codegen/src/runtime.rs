@@ -56,9 +56,15 @@ pub fn load<S: AsRef<str>>(
         (_, Some(e)) => return Err(e),
         (None, None) => return Err(format!("`{scheme}` cannot be flattened")),
     };
+    let (statics, dynamic) = plans(&model, scheme)?;
+    Ok((model, statics, dynamic))
+}
+
+/// The plans of `model`'s static and dynamic processes, each verified.
+fn plans(model: &FlatModel, scheme: &str) -> Result<(Option<Plan>, Option<Plan>), String> {
     let plan = |process: PlanProcess| -> Result<Plan, String> {
         let (plan, diags) = synthesize(
-            &model,
+            model,
             &PlanOptions {
                 process,
                 goal: Goal::Process,
@@ -86,7 +92,7 @@ pub fn load<S: AsRef<str>>(
         .is_some()
         .then(|| plan(PlanProcess::Dynamic))
         .transpose()?;
-    Ok((model, statics, dynamic))
+    Ok((statics, dynamic))
 }
 
 /// A scheme ready to run with its generated code: set parameters, run its processes.
@@ -124,19 +130,23 @@ impl Solver {
         self.model.vars[v.index()].value
     }
 
-    /// Sets a parameter (or an input's default, a state's initial value) by its dotted name.
+    /// Sets a parameter (or an input's default, a state's initial value) by its dotted name,
+    /// as `multipole run --set` does: the same checks (finite values, settable kinds only) and
+    /// the same effect (a derived parameter set keeps the value given, not its definition).
+    /// Setting a derived parameter changes the plans (the value is given, no longer computed):
+    /// they are made again, and run interpreted, since the generated code is that of the old
+    /// plans.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
-        let v = self
+        let defined = self
             .model
             .var_by_name(name)
-            .ok_or_else(|| format!("no variable `{name}`"))?;
-        let var = &mut self.model.vars[v.index()];
-        if var.value.is_none() {
-            return Err(format!(
-                "`{name}` is computed; only given values can be set"
-            ));
+            .is_some_and(|v| self.model.vars[v.index()].definition.is_some());
+        self.model.set(name, value)?;
+        if defined {
+            (self.statics, self.dynamic) = plans(&self.model, &self.model.name)?;
+            self.static_native = None;
+            self.dynamic_native = None;
         }
-        var.value = Some(value);
         Ok(())
     }
 

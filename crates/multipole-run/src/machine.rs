@@ -202,7 +202,7 @@ impl<'p> Machine<'p> {
                         s[b as usize]
                     };
                 }
-                Op::Set { dst, v } => s[dst as usize] = v,
+                Op::Set { dst, v } => s[dst as usize] = v.0,
                 Op::JumpIfZero { c, to } => {
                     if s[c as usize] == 0.0 {
                         pc = to as usize;
@@ -214,7 +214,7 @@ impl<'p> Machine<'p> {
                     limit,
                     exit,
                 } => {
-                    if s[counter as usize] >= limit {
+                    if s[counter as usize] >= f64::from(limit) {
                         pc = exit as usize;
                     } else {
                         s[counter as usize] += 1.0;

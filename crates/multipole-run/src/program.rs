@@ -5,6 +5,7 @@
 //! locals of relation blocks and loop counters, then temporaries shared by all expressions
 //! (an expression's temporaries are dead once its step is done).
 
+use std::hash::{Hash, Hasher};
 use std::ops::Range;
 
 use multipole_model::builtins::Builtin;
@@ -13,8 +14,18 @@ use multipole_plan::{KnownKind, Plan, ResidualForm, Step};
 use multipole_solve::{LoopMethod, LoopSettings};
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
-/// One operation. Jumps are relative to the start of the range being run.
+/// An `f64` held by an operation, hashed by its bits (so that operations can derive `Hash`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bits(pub f64);
+
+impl Hash for Bits {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.0.to_bits().hash(state);
+    }
+}
+
+/// One operation. Jumps are relative to the start of the range being run.
+#[derive(Clone, Copy, Debug, PartialEq, Hash)]
 pub enum Op {
     Copy {
         dst: u32,
@@ -108,7 +119,7 @@ pub enum Op {
     /// Sets a slot to a value (loop counters).
     Set {
         dst: u32,
-        v: f64,
+        v: Bits,
     },
     JumpIfZero {
         c: u32,
@@ -120,7 +131,7 @@ pub enum Op {
     /// If `counter >= limit` jump to `exit`, else add one to the counter.
     Count {
         counter: u32,
-        limit: f64,
+        limit: u32,
         exit: u32,
     },
     /// Solve block `index` of the program.
@@ -130,7 +141,7 @@ pub enum Op {
 }
 
 /// How a residual of a block is read after its steps.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Hash)]
 pub enum ResidualProg {
     /// The tear's slot holds its new value.
     Update,
@@ -472,31 +483,27 @@ impl Op {
 }
 
 impl Program {
-    /// A hash of the operations, the ranges and the constants: generated code carries the
-    /// fingerprint of the program it was made from, and is used only on that program.
+    /// A hash of the operations, the ranges, the constants, the tables and the blocks: generated code
+    /// carries the fingerprint of the program it was made from, and is used only on that
+    /// program. Derived `Hash` fed to FNV-1a, whose algorithm is fixed (unlike the standard
+    /// library's hasher): the same on every run and every machine of the same word size.
     pub fn fingerprint(&self) -> u64 {
-        // FNV-1a over a text that names every part (deterministic across runs and machines).
-        let text = format!(
-            "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}|{}",
-            self.ops,
-            self.setup,
-            self.main,
-            self.derivs,
-            self.extra,
-            self.consts,
-            self.n_slots,
-            self.temp_base
-        );
-        let blocks: String = self
-            .blocks
-            .iter()
-            .map(|b| format!("{:?}{:?}{:?}", b.tears, b.ops, b.residuals))
-            .collect();
-        text.bytes()
-            .chain(blocks.bytes())
-            .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-            })
+        let mut h = fnv::FnvHasher::default();
+        self.ops.hash(&mut h);
+        for r in [&self.setup, &self.main, &self.derivs, &self.extra] {
+            r.hash(&mut h);
+        }
+        for (slot, v) in &self.consts {
+            (slot, Bits(*v)).hash(&mut h);
+        }
+        for (xs, ys) in &self.tables {
+            xs.iter().chain(ys).for_each(|v| Bits(*v).hash(&mut h));
+        }
+        (self.n_slots, self.temp_base).hash(&mut h);
+        for b in &self.blocks {
+            (&b.tears, &b.ops, &b.residuals).hash(&mut h);
+        }
+        h.finish()
     }
 
     /// For each state's derivative, the states it depends on: the sparsity of the Jacobian,
@@ -806,12 +813,12 @@ impl Compiler<'_> {
                     self.next += 1;
                     out.push(Op::Set {
                         dst: counter,
-                        v: 0.0,
+                        v: Bits(0.0),
                     });
                     let top = out.len();
                     out.push(Op::Count {
                         counter,
-                        limit: f64::from(*n),
+                        limit: *n,
                         exit: 0,
                     });
                     self.breaks.push(Vec::new());
@@ -820,7 +827,7 @@ impl Compiler<'_> {
                     let exit = out.len() as u32;
                     out[top] = Op::Count {
                         counter,
-                        limit: f64::from(*n),
+                        limit: *n,
                         exit,
                     };
                     for j in self.breaks.pop().unwrap_or_default() {
@@ -1017,7 +1024,7 @@ impl Compiler<'_> {
                     },
                     _ => Op::Set {
                         dst: d,
-                        v: f64::NAN,
+                        v: Bits(f64::NAN),
                     },
                 });
                 d

@@ -11,7 +11,7 @@ pub mod dynamic_plan {
 
     /// The generated code of the plan, for a machine running this very program.
     pub const NATIVE: Native = Native {
-        fingerprint: 0xd9fd666b8d0fbde5,
+        fingerprint: 0xb4c9c2d3ad94eb12,
         run,
     };
 

@@ -9,7 +9,7 @@ use multipole_run::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
-    fingerprint: 0x6614eca5e9cb8665,
+    fingerprint: 0x73300d52324003f7,
     run,
 };
 

@@ -9,7 +9,7 @@ use multipole_run::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
-    fingerprint: 0x365ae6a6b952594f,
+    fingerprint: 0x96f0a0fc48931da7,
     run,
 };
 

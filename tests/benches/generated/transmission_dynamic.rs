@@ -9,7 +9,7 @@ use multipole_run::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
-    fingerprint: 0x6cdcf1bcf42c6b71,
+    fingerprint: 0xf80fe16f211616f8,
     run,
 };
 
