@@ -1,11 +1,13 @@
 //! Random sparse systems of linear and mildly nonlinear equations with a known solution, written
-//! as `.spec` text, planned and evaluated: the plan must give back the solution, and every plan
-//! passes `verify` (checked inside `check_text`).
+//! as `.spec` text, planned and evaluated twice: by the test crate's own evaluator of plans, and
+//! by the interpreter that `multipole run` uses (the compiled program, the machine and its loop
+//! solvers). Both must give back the solution, and every plan passes `verify` (checked inside
+//! `check_text`).
 
 use proptest::prelude::*;
 
-use multipole_tests::check_text;
 use multipole_tests::eval::run_plan;
+use multipole_tests::{check_text, run_machine};
 
 /// A term `c * f(x_j)`.
 #[derive(Clone, Debug)]
@@ -165,11 +167,104 @@ proptest! {
         prop_assert!(c.diags.is_empty(), "{:#?}\n{text}", c.diags);
         let model = c.models.remove(0);
         let plan = c.plans.remove(0);
-        let x = run_plan(&model, &plan).map_err(|e| TestCaseError::fail(format!("{e}\n{text}\n{}", plan.text(&model))))?;
+        let fail = |e: String| TestCaseError::fail(format!("{e}\n{text}\n{}", plan.text(&model)));
+        let by_plan = run_plan(&model, &plan).map_err(fail)?;
+        let by_machine = run_machine(&model, &plan).map_err(fail)?;
         let prefix = if sys.split_at == 0 { "s" } else { "a" };
         for (i, want) in sys.solution.iter().enumerate() {
-            let got = x[model.var_by_name(&format!("{prefix}.x{i}")).unwrap().index()];
-            prop_assert!((got - want).abs() <= 1e-7 * want.abs().max(1.0), "x{i}: {got} != {want}\n{text}\n{}", plan.text(&model));
+            let v = model.var_by_name(&format!("{prefix}.x{i}")).unwrap().index();
+            for (how, x) in [("plan", &by_plan), ("machine", &by_machine)] {
+                let got = x[v];
+                prop_assert!((got - want).abs() <= 1e-7 * want.abs().max(1.0), "{how}: x{i}: {got} != {want}\n{text}\n{}", plan.text(&model));
+            }
+        }
+    }
+}
+
+/// A ring of directed relations `b = c * f(a) + d`, each instance's `b` connected to the next
+/// one's `a` and the last's to the first's: a ring of one is a relation whose output is
+/// connected to its own input. Every ring is a fixed point `x = g(x)` with |g'| < 0.6, so it
+/// has one solution, found here by iterating g (the independent oracle).
+#[derive(Clone, Debug)]
+struct Rings {
+    rings: Vec<Vec<(u8, f64, f64)>>,
+}
+
+fn rings() -> impl Strategy<Value = Rings> {
+    prop::collection::vec(
+        prop::collection::vec(
+            (
+                0u8..4,
+                prop_oneof![0.05f64..0.6, -0.6f64..-0.05],
+                -2.0f64..2.0,
+            ),
+            1..4,
+        ),
+        1..4,
+    )
+    .prop_map(|rings| Rings { rings })
+}
+
+impl Rings {
+    /// The value of each ring's first `a`, by iterating the ring's composition.
+    fn fixed_points(&self) -> Vec<f64> {
+        self.rings
+            .iter()
+            .map(|ring| {
+                let mut x = 0.0;
+                for _ in 0..500 {
+                    x = ring.iter().fold(x, |a, &(func, c, d)| c * f(func, a) + d);
+                }
+                x
+            })
+            .collect()
+    }
+
+    fn spec(&self) -> String {
+        let mut out = String::new();
+        for func in 0..4u8 {
+            out.push_str(&format!(
+                "class R{func} {{ pole a; pole b; param c = 0; param d = 0; rel b from (a) {{ b = c * {} + d; }} }}\n",
+                f_text(func, "a")
+            ));
+        }
+        out.push_str("scheme S {\n");
+        let mut record = Vec::new();
+        for (k, ring) in self.rings.iter().enumerate() {
+            for (i, (func, c, d)) in ring.iter().enumerate() {
+                out.push_str(&format!("    r{k}_{i}: R{func}(c = {c:?}, d = {d:?});\n"));
+            }
+            for i in 0..ring.len() {
+                let next = (i + 1) % ring.len();
+                out.push_str(&format!("    connect r{k}_{i}.b = r{k}_{next}.a;\n"));
+            }
+            record.push(format!("r{k}_0.a"));
+        }
+        out.push_str(&format!(
+            "    static {{ record {}; }}\n}}\n",
+            record.join(", ")
+        ));
+        out
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Rings of directed relations, self-connected ones among them, are torn and solved: the
+    /// plan is valid and the interpreter finds each ring's fixed point.
+    #[test]
+    fn rings_of_relations_self_connected_or_not_are_solved(r in rings()) {
+        let text = r.spec();
+        let mut c = check_text(&text);
+        prop_assert!(c.diags.is_empty(), "{:#?}\n{text}", c.diags);
+        let model = c.models.remove(0);
+        let plan = c.plans.remove(0);
+        let fail = |e: String| TestCaseError::fail(format!("{e}\n{text}\n{}", plan.text(&model)));
+        let x = run_machine(&model, &plan).map_err(fail)?;
+        for (k, want) in r.fixed_points().iter().enumerate() {
+            let got = x[model.var_by_name(&format!("r{k}_0.a")).unwrap().index()];
+            prop_assert!((got - want).abs() <= 1e-7 * want.abs().max(1.0), "ring {k}: {got} != {want}\n{text}\n{}", plan.text(&model));
         }
     }
 }

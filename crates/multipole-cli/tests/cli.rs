@@ -273,3 +273,31 @@ fn command_line_time_settings_are_checked_and_none_is_no_process_to_run() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("invalid value 'none'"));
 }
+
+/// A relation connected to its own input is a fixed point: `check`, `plan` and `run` accept it
+/// (they used to exit 2 with an invalid plan), and the run finds `a = sin(a) + 1`.
+#[test]
+fn a_relation_connected_to_its_own_input_is_solved() {
+    let case = "tests/cases/run/self_loop.spec";
+    for cmd in ["check", "plan"] {
+        let out = multipole(&[cmd, case]);
+        assert!(
+            out.status.success(),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let dir = std::env::temp_dir().join("multipole-cli-self-loop");
+    let out = multipole(&["run", case, "--out", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("static.csv")).unwrap();
+    let a: f64 = text.lines().nth(1).unwrap().trim().parse().unwrap();
+    // The fixed point by iteration (a contraction: |cos a| < 1 near the root).
+    let want = (0..200).fold(0.0f64, |a, _| a.sin() + 1.0);
+    assert!((a - want).abs() < 1e-8, "{a} vs {want}");
+    assert!((a - (a.sin() + 1.0)).abs() < 1e-8);
+}

@@ -9,6 +9,7 @@
 use std::collections::{BTreeMap, HashMap, VecDeque};
 
 use multipole_model::VarId;
+use petgraph::unionfind::UnionFind;
 
 use crate::invert::{Direction, Inversion};
 use crate::problem::{NodeKind, Problem};
@@ -180,29 +181,21 @@ const MAX_OPTIMAL: usize = 400;
 
 /// The connected parts of the equations left and their candidates, each in equation order.
 fn parts(rest: &[usize], candidates: &[Vec<(VarId, u32)>]) -> Vec<Vec<usize>> {
-    let mut parent: HashMap<usize, usize> = rest.iter().map(|&e| (e, e)).collect();
-    fn find(p: &mut HashMap<usize, usize>, mut x: usize) -> usize {
-        while p[&x] != x {
-            let up = p[&p[&x]];
-            p.insert(x, up);
-            x = up;
-        }
-        x
-    }
+    // Equations joined through the candidates they share (indices into `rest`).
+    let mut sets = UnionFind::<usize>::new(rest.len());
     let mut first_eq: HashMap<VarId, usize> = HashMap::new();
-    for &e in rest {
+    for (i, &e) in rest.iter().enumerate() {
         for &(v, _) in &candidates[e] {
-            let other = *first_eq.entry(v).or_insert(e);
-            let (a, b) = (find(&mut parent, e), find(&mut parent, other));
-            if a != b {
-                parent.insert(a.max(b), a.min(b));
-            }
+            let other = *first_eq.entry(v).or_insert(i);
+            sets.union(i, other);
         }
     }
+    // Keyed by each part's first equation, so parts come in equation order.
+    let mut first: HashMap<usize, usize> = HashMap::new();
     let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-    for &e in rest {
-        let r = find(&mut parent, e);
-        groups.entry(r).or_default().push(e);
+    for (i, &e) in rest.iter().enumerate() {
+        let key = *first.entry(sets.find_mut(i)).or_insert(e);
+        groups.entry(key).or_default().push(e);
     }
     groups.into_values().collect()
 }

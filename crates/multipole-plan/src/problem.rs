@@ -5,6 +5,7 @@
 use multipole_model::process::PlotAxis;
 use multipole_model::{Expr, FlatModel, RelKind, VarId, VarKind};
 use multipole_syntax::Span;
+use petgraph::unionfind::UnionFind;
 
 use crate::invert::{self, Direction};
 use crate::plan::{Known, KnownKind, Origin, PlanProcess};
@@ -118,24 +119,15 @@ pub(crate) struct Problem<'m> {
 impl<'m> Problem<'m> {
     pub fn new(model: &'m FlatModel, process: PlanProcess) -> Problem<'m> {
         let n = model.vars.len();
-        let mut parent: Vec<u32> = (0..n as u32).collect();
-        fn find(p: &mut [u32], mut x: u32) -> u32 {
-            while p[x as usize] != x {
-                p[x as usize] = p[p[x as usize] as usize];
-                x = p[x as usize];
-            }
-            x
-        }
+        let mut sets = UnionFind::<u32>::new(n);
         for b in &model.bindings {
-            let (ra, rb) = (find(&mut parent, b.a.0), find(&mut parent, b.b.0));
-            // The smaller id represents the class.
-            if ra < rb {
-                parent[rb as usize] = ra;
-            } else if rb < ra {
-                parent[ra as usize] = rb;
-            }
+            sets.union(b.a.0, b.b.0);
         }
-        let mut rep: Vec<VarId> = (0..n as u32).map(|v| VarId(find(&mut parent, v))).collect();
+        // The smallest id represents its class (ids ascend, so the first seen is the least).
+        let mut least: Vec<Option<u32>> = vec![None; n];
+        let mut rep: Vec<VarId> = (0..n as u32)
+            .map(|v| VarId(*least[sets.find_mut(v) as usize].get_or_insert(v)))
+            .collect();
         // A class with a state is represented by the state: it is what is integrated.
         let mut state_of_class: Vec<Option<VarId>> = vec![None; n];
         for st in &model.states {

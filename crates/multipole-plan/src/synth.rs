@@ -64,7 +64,7 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
     let order = s.components(&needed, &Default::default());
     let mut steps = Vec::new();
     for comp in order {
-        let step = if comp.len() == 1 {
+        let step = if !s.is_loop(&comp, &Default::default()) {
             s.node_step(comp[0])
         } else {
             Some(s.block(&comp, &Default::default()))
@@ -407,6 +407,21 @@ impl Synth<'_, '_> {
         order
     }
 
+    /// Whether a component is a loop: more than one node, or one node that reads what it
+    /// computes (a relation whose output is connected to its own input: a fixed point), both
+    /// through classes that are not `torn`.
+    fn is_loop(&self, comp: &[usize], torn: &BTreeMap<VarId, TearOrigin>) -> bool {
+        match comp {
+            [n] => {
+                let outs = self.outputs(*n);
+                self.reads(*n)
+                    .iter()
+                    .any(|r| outs.contains(r) && !torn.contains_key(r))
+            }
+            _ => true,
+        }
+    }
+
     fn rel_name(&self, n: usize) -> String {
         let node = &self.p.nodes[n];
         let m = self.model();
@@ -531,9 +546,9 @@ impl Synth<'_, '_> {
         // noisy); the relaxed fixed point nests them as inner blocks, as the authors' process
         // managers do.
         let flat = self.solver.method == LoopMethod::Newton;
-        while (!by_splits || flat) && inner.iter().any(|c| c.len() > 1) {
+        while (!by_splits || flat) && inner.iter().any(|c| self.is_loop(c, &all_torn)) {
             let mut best: Option<(usize, Reverse<VarId>)> = None;
-            for c in inner.iter().filter(|c| c.len() > 1) {
+            for c in inner.iter().filter(|c| self.is_loop(c, &all_torn)) {
                 for &n in c {
                     for &v in self.outputs(n) {
                         if all_torn.contains_key(&v) {
@@ -558,7 +573,7 @@ impl Synth<'_, '_> {
         let mut steps = Vec::new();
         let mut last = Vec::new();
         for c in inner {
-            if c.len() > 1 {
+            if self.is_loop(&c, &all_torn) {
                 steps.push(self.block(&c, &all_torn));
                 continue;
             }

@@ -13,9 +13,12 @@
 
 use std::cell::RefCell;
 
+use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::{
-    FaerSparseLU, FaerSparseMat, NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod,
-    OdeSolverStopReason, Vector,
+    ConstantOp, FaerSparseLU, FaerSparseMat, JacobianColoring, Matrix, NalgebraLU, NalgebraMat,
+    NonLinearOp, NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverConfig,
+    OdeSolverMethod, OdeSolverProblem, OdeSolverStopReason, Op, ParameterisedOp, UnitCallable,
+    Vector,
 };
 
 use crate::ode::{OdeSystem, Stop, apply_stops, cut_rates};
@@ -120,9 +123,8 @@ impl<S: OdeSystem> Cell<'_, S> {
         self.evaluations += 1;
     }
 
-    /// `J(x) v` by forward differences. With a pattern, a `NaN` in `v` (diffsol's probe for the
-    /// sparsity) is answered from the pattern, and a group of columns (a 0/1 vector) gets a step
-    /// scaled to each column's own state.
+    /// `J(x) v` by forward differences. With a pattern, a group of columns (a 0/1 vector, one
+    /// colour of diffsol's colouring) gets a step scaled to each column's own state.
     fn jac(
         &mut self,
         stops: &[Stop],
@@ -132,18 +134,6 @@ impl<S: OdeSystem> Cell<'_, S> {
         v: &[f64],
         y: &mut [f64],
     ) {
-        if let Some(p) = pattern
-            && v.iter().any(|a| a.is_nan())
-        {
-            for (yi, row) in y.iter_mut().zip(p) {
-                *yi = if row.iter().any(|&j| v[j].is_nan()) {
-                    f64::NAN
-                } else {
-                    0.0
-                };
-            }
-            return;
-        }
         if self.t != t || self.x != x {
             self.x.copy_from_slice(x);
             self.t = t;
@@ -252,109 +242,347 @@ pub fn bdf<S: OdeSystem>(
         xc_base: vec![0.0; n],
         evaluations: 0,
     });
-    let rhs = |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
+    let rhs = |x: &[f64], t: f64, y: &mut [f64]| {
         cell.borrow_mut().eval(stops, t, x, y);
     };
-    let jac = |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
+    let jac = |x: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
         cell.borrow_mut().jac(stops, pattern, t, x, v, y);
     };
-    let fail = |t: f64, e: diffsol::error::DiffsolError| BdfError {
-        t,
-        message: e.to_string(),
+    let mut run = Run {
+        cell: &cell,
+        stops,
+        times,
+        next: 0,
+        t_end,
+        settings,
+        stats: BdfStats::default(),
+        output: &mut output,
+        on_step: &mut on_step,
     };
-    let mut stats = BdfStats::default();
-    let mut next = 0;
     // Outputs at the start.
-    while next < times.len() && times[next] <= t0 {
-        if !output(&mut *cell.borrow_mut().sys, times[next], y0) {
-            return Ok(stats);
+    while run.next < times.len() && times[run.next] <= t0 {
+        if !(run.output)(&mut *cell.borrow_mut().sys, times[run.next], y0) {
+            return Ok(run.stats);
         }
-        next += 1;
+        run.next += 1;
     }
     // Segments: a discrete switch restarts the method from where it happened, so that its
     // history never spans the jump.
-    let mut seg_t0 = t0;
-    let mut seg_y0 = y0.to_vec();
+    let mut start = (t0, y0.to_vec());
     loop {
-        let start = seg_y0.clone();
-        let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&start);
-        macro_rules! segment {
-            ($mat:ty, $coloring:expr, $($make:tt)+) => {{
-                let problem = OdeBuilder::<$mat>::new()
-                    .t0(seg_t0)
-                    .rtol(settings.rtol)
-                    .atol(vec![settings.atol; n])
-                    .h0(settings.h0)
-                    .use_coloring($coloring)
-                    .rhs_implicit(rhs, jac)
-                    .init(init, n)
-                    .build()
-                    .map_err(|e| fail(seg_t0, e))?;
-                let mut solver = problem.$($make)+().map_err(|e| fail(seg_t0, e))?;
-                // No cap on the number of steps: the run ends at `t_end`.
-                solver.config_mut().maximum_number_timesteps = usize::MAX;
-                let mut stop = next_stop(settings, seg_t0, t_end);
-                solver.set_stop_time(stop).map_err(|e| fail(seg_t0, e))?;
-                let mut switched = false;
-                loop {
-                    let reason = solver.step().map_err(|e| fail(solver.state().t, e))?;
-                    stats.steps += 1;
-                    let t = solver.state().t;
-                    while next < times.len() && times[next] <= t {
-                        let mut y = solver
-                            .interpolate(times[next])
-                            .map_err(|e| fail(t, e))?
-                            .clone_as_vec();
-                        apply_stops(stops, &mut y);
-                        if !output(&mut *cell.borrow_mut().sys, times[next], &y) {
-                            stats.evaluations = cell.borrow().evaluations;
-                            return Ok(stats);
-                        }
-                        next += 1;
-                    }
-                    // The end, to the solver's round-off (it may land a hair short): the
-                    // outputs left are at the end, from the last state.
-                    if t >= t_end - 1e-12 * t_end.abs().max(1.0) {
-                        let mut y = solver.state().y.clone_as_vec();
-                        apply_stops(stops, &mut y);
-                        while next < times.len() {
-                            if !output(&mut *cell.borrow_mut().sys, times[next], &y) {
-                                break;
-                            }
-                            next += 1;
-                        }
-                        break;
-                    }
-                    // Reached the stop (by stopping there, or by a step that ends on it):
-                    // the next one.
-                    if matches!(reason, OdeSolverStopReason::TstopReached) || t >= stop {
-                        stop = next_stop(settings, t, t_end);
-                        solver.set_stop_time(stop).map_err(|e| fail(t, e))?;
-                    }
-                    let mut y = solver.state().y.clone_as_vec();
-                    apply_stops(stops, &mut y);
-                    if on_step(&mut *cell.borrow_mut().sys, t, &y) {
-                        stats.restarts += 1;
-                        seg_t0 = t;
-                        seg_y0 = y;
-                        switched = true;
-                        break;
-                    }
-                }
-                switched
-            }};
-        }
-        let switched = if settings.explicit {
-            segment!(NalgebraMat<f64>, false, tsit45)
+        let (seg_t0, seg_y0) = &start;
+        let end = if settings.explicit {
+            let problem =
+                problem::<NalgebraMat<f64>, _, _>(rhs, jac, None, *seg_t0, seg_y0, settings)?;
+            run.segment(problem.tsit45().map_err(|e| fail(*seg_t0, e))?)?
         } else if pattern.is_some() {
-            segment!(FaerSparseMat<f64>, true, bdf::<FaerSparseLU<f64>>)
+            let problem =
+                problem::<FaerSparseMat<f64>, _, _>(rhs, jac, pattern, *seg_t0, seg_y0, settings)?;
+            run.segment(
+                problem
+                    .bdf::<FaerSparseLU<f64>>()
+                    .map_err(|e| fail(*seg_t0, e))?,
+            )?
         } else {
-            segment!(NalgebraMat<f64>, false, bdf::<NalgebraLU<f64>>)
+            let problem =
+                problem::<NalgebraMat<f64>, _, _>(rhs, jac, None, *seg_t0, seg_y0, settings)?;
+            run.segment(
+                problem
+                    .bdf::<NalgebraLU<f64>>()
+                    .map_err(|e| fail(*seg_t0, e))?,
+            )?
         };
-        if !switched {
-            break;
+        match end {
+            Some(switch) => {
+                run.stats.restarts += 1;
+                start = switch;
+            }
+            None => break,
         }
     }
-    stats.evaluations = cell.borrow().evaluations;
-    Ok(stats)
+    run.stats.evaluations = cell.borrow().evaluations;
+    Ok(run.stats)
+}
+
+fn fail(t: f64, e: diffsol::error::DiffsolError) -> BdfError {
+    BdfError {
+        t,
+        message: e.to_string(),
+    }
+}
+
+/// One segment's equations, as diffsol's interface for equations of one's own
+/// (`OdeEquations`, built with `OdeBuilder::build_from_eqn`): the evaluation `f(x, t, y)` and
+/// the Jacobian's action `jv(x, t, v, y)` are the caller's; the Jacobian's sparsity, when a
+/// pattern is given, is the pattern's (`jacobian_sparsity`: nothing is probed, and memory and
+/// time go with the non-zeros), and diffsol's colouring groups the columns that share no row.
+struct System<M: Matrix, F, G> {
+    f: F,
+    jv: G,
+    n: usize,
+    ctx: M::C,
+    y0: M::V,
+    sparsity: Option<M::Sparsity>,
+    coloring: Option<JacobianColoring<M>>,
+}
+
+impl<M: Matrix<T = f64>, F, G> System<M, F, G> {
+    fn new(f: F, jv: G, y0: &[f64], pattern: Option<&[Vec<usize>]>) -> Result<Self, BdfError> {
+        let n = y0.len();
+        let ctx = M::C::default();
+        let (sparsity, coloring) = match pattern {
+            Some(p) => {
+                // Column by column, each entry once: the order the sparse matrix stores.
+                let mut entries: Vec<(usize, usize)> = p
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(i, row)| row.iter().map(move |&j| (i, j)))
+                    .collect();
+                entries.sort_unstable_by_key(|&(i, j)| (j, i));
+                entries.dedup();
+                let sparsity =
+                    M::Sparsity::try_from_indices(n, n, entries.clone()).map_err(|e| BdfError {
+                        t: f64::NAN,
+                        message: format!("the Jacobian's pattern: {e}"),
+                    })?;
+                let coloring = JacobianColoring::new(&sparsity, &entries, ctx.clone());
+                (Some(sparsity), Some(coloring))
+            }
+            None => (None, None),
+        };
+        Ok(System {
+            f,
+            jv,
+            n,
+            y0: M::V::from_slice(y0, ctx.clone()),
+            ctx,
+            sparsity,
+            coloring,
+        })
+    }
+}
+
+/// The right-hand side and the initial state of a [`System`].
+struct SystemRhs<'a, M: Matrix, F, G>(&'a System<M, F, G>);
+struct SystemInit<'a, M: Matrix, F, G>(&'a System<M, F, G>);
+
+/// The system an operator belongs to.
+trait OfSystem<M: Matrix, F, G> {
+    fn sys(&self) -> &System<M, F, G>;
+}
+
+impl<M: Matrix, F, G> OfSystem<M, F, G> for System<M, F, G> {
+    fn sys(&self) -> &System<M, F, G> {
+        self
+    }
+}
+
+impl<M: Matrix, F, G> OfSystem<M, F, G> for SystemRhs<'_, M, F, G> {
+    fn sys(&self) -> &System<M, F, G> {
+        self.0
+    }
+}
+
+impl<M: Matrix, F, G> OfSystem<M, F, G> for SystemInit<'_, M, F, G> {
+    fn sys(&self) -> &System<M, F, G> {
+        self.0
+    }
+}
+
+macro_rules! system_op {
+    ($($ty:ty),*) => {$(
+        impl<M: Matrix<T = f64>, F, G> Op for $ty {
+            type V = M::V;
+            type T = f64;
+            type M = M;
+            type C = M::C;
+            fn context(&self) -> &M::C {
+                &self.sys().ctx
+            }
+            fn nstates(&self) -> usize {
+                self.sys().n
+            }
+            fn nout(&self) -> usize {
+                self.sys().n
+            }
+            fn nparams(&self) -> usize {
+                0
+            }
+        }
+    )*};
+}
+
+system_op!(System<M, F, G>, SystemRhs<'_, M, F, G>, SystemInit<'_, M, F, G>);
+
+impl<M, F, G> NonLinearOp for SystemRhs<'_, M, F, G>
+where
+    M: Matrix<T = f64>,
+    F: Fn(&[f64], f64, &mut [f64]),
+{
+    fn call_inplace(&self, x: &M::V, t: f64, y: &mut M::V) {
+        y.for_each_batch_host([x], |y, [x], _| (self.0.f)(x, t, y));
+    }
+}
+
+impl<M, F, G> NonLinearOpJacobian for SystemRhs<'_, M, F, G>
+where
+    M: Matrix<T = f64>,
+    F: Fn(&[f64], f64, &mut [f64]),
+    G: Fn(&[f64], f64, &[f64], &mut [f64]),
+{
+    fn jac_mul_inplace(&self, x: &M::V, t: f64, v: &M::V, y: &mut M::V) {
+        y.for_each_batch_host([x, v], |y, [x, v], _| (self.0.jv)(x, t, v, y));
+    }
+    fn jacobian_inplace(&self, x: &M::V, t: f64, y: &mut M) {
+        match &self.0.coloring {
+            Some(c) => c.jacobian_inplace(self, x, t, y),
+            None => self._default_jacobian_inplace(x, t, y),
+        }
+    }
+    fn jacobian_sparsity(&self) -> Option<M::Sparsity> {
+        self.0.sparsity.clone()
+    }
+}
+
+impl<M: Matrix<T = f64>, F, G> ConstantOp for SystemInit<'_, M, F, G> {
+    fn call_inplace(&self, _t: f64, y: &mut M::V) {
+        y.copy_from(&self.0.y0);
+    }
+}
+
+impl<'a, M, F, G> OdeEquationsRef<'a> for System<M, F, G>
+where
+    M: Matrix<T = f64>,
+    F: Fn(&[f64], f64, &mut [f64]),
+    G: Fn(&[f64], f64, &[f64], &mut [f64]),
+{
+    type Rhs = SystemRhs<'a, M, F, G>;
+    type Init = SystemInit<'a, M, F, G>;
+    type Mass = ParameterisedOp<'a, UnitCallable<M>>;
+    type Root = ParameterisedOp<'a, UnitCallable<M>>;
+    type Out = ParameterisedOp<'a, UnitCallable<M>>;
+    type Reset = ParameterisedOp<'a, UnitCallable<M>>;
+}
+
+impl<M, F, G> OdeEquations for System<M, F, G>
+where
+    M: Matrix<T = f64>,
+    F: Fn(&[f64], f64, &mut [f64]),
+    G: Fn(&[f64], f64, &[f64], &mut [f64]),
+{
+    fn rhs(&self) -> SystemRhs<'_, M, F, G> {
+        SystemRhs(self)
+    }
+    fn mass(&self) -> Option<ParameterisedOp<'_, UnitCallable<M>>> {
+        None
+    }
+    fn init(&self) -> SystemInit<'_, M, F, G> {
+        SystemInit(self)
+    }
+    /// No parameters: the system reads its own.
+    fn set_params(&mut self, _p: &M::V) {}
+    fn get_params(&self, _p: &mut M::V) {}
+}
+
+/// The problem of one segment: the system from `y0` at `t0`.
+fn problem<M, F, G>(
+    f: F,
+    jv: G,
+    pattern: Option<&[Vec<usize>]>,
+    t0: f64,
+    y0: &[f64],
+    settings: &BdfSettings,
+) -> Result<OdeSolverProblem<System<M, F, G>>, BdfError>
+where
+    M: Matrix<T = f64>,
+    F: Fn(&[f64], f64, &mut [f64]),
+    G: Fn(&[f64], f64, &[f64], &mut [f64]),
+{
+    OdeBuilder::<M>::new()
+        .t0(t0)
+        .rtol(settings.rtol)
+        .atol(vec![settings.atol; y0.len()])
+        .h0(settings.h0)
+        .build_from_eqn(System::new(f, jv, y0, pattern)?)
+        .map_err(|e| fail(t0, e))
+}
+
+/// What the integration loop shares across segments.
+struct Run<'r, 's, S, O, P> {
+    cell: &'r RefCell<Cell<'s, S>>,
+    stops: &'r [Stop],
+    times: &'r [f64],
+    /// The next of `times` to output.
+    next: usize,
+    t_end: f64,
+    settings: &'r BdfSettings,
+    stats: BdfStats,
+    output: &'r mut O,
+    on_step: &'r mut P,
+}
+
+impl<S, O, P> Run<'_, '_, S, O, P>
+where
+    S: OdeSystem,
+    O: FnMut(&mut S, f64, &[f64]) -> bool,
+    P: FnMut(&mut S, f64, &[f64]) -> bool,
+{
+    /// Steps `solver` to the end, writing the outputs on the way; `Some((t, y))` where a
+    /// discrete switch ends the segment (the method restarts there), `None` at the end (or
+    /// where an output asked to stop).
+    fn segment<'a, Eqn, Sol>(
+        &mut self,
+        mut solver: Sol,
+    ) -> Result<Option<(f64, Vec<f64>)>, BdfError>
+    where
+        Eqn: OdeEquations<T = f64> + 'a,
+        Sol: OdeSolverMethod<'a, Eqn>,
+    {
+        let (stops, times, t_end) = (self.stops, self.times, self.t_end);
+        let t0 = solver.state().t;
+        // No cap on the number of steps: the run ends at `t_end`.
+        *solver.config_mut().as_base_mut().maximum_number_timesteps = usize::MAX;
+        let mut stop = next_stop(self.settings, t0, t_end);
+        solver.set_stop_time(stop).map_err(|e| fail(t0, e))?;
+        loop {
+            let reason = solver.step().map_err(|e| fail(solver.state().t, e))?;
+            self.stats.steps += 1;
+            let t = solver.state().t;
+            while self.next < times.len() && times[self.next] <= t {
+                let mut y = solver
+                    .interpolate(times[self.next])
+                    .map_err(|e| fail(t, e))?
+                    .clone_as_vec();
+                apply_stops(stops, &mut y);
+                if !(self.output)(&mut *self.cell.borrow_mut().sys, times[self.next], &y) {
+                    self.next = times.len();
+                    return Ok(None);
+                }
+                self.next += 1;
+            }
+            // The end, to the solver's round-off (it may land a hair short): the outputs left
+            // are at the end, from the last state.
+            if t >= t_end - 1e-12 * t_end.abs().max(1.0) {
+                let mut y = solver.state().y.clone_as_vec();
+                apply_stops(stops, &mut y);
+                while self.next < times.len() {
+                    if !(self.output)(&mut *self.cell.borrow_mut().sys, times[self.next], &y) {
+                        break;
+                    }
+                    self.next += 1;
+                }
+                return Ok(None);
+            }
+            // Reached the stop (by stopping there, or by a step that ends on it): the next one.
+            if matches!(reason, OdeSolverStopReason::TstopReached) || t >= stop {
+                stop = next_stop(self.settings, t, t_end);
+                solver.set_stop_time(stop).map_err(|e| fail(t, e))?;
+            }
+            let mut y = solver.state().y.clone_as_vec();
+            apply_stops(stops, &mut y);
+            if (self.on_step)(&mut *self.cell.borrow_mut().sys, t, &y) {
+                return Ok(Some((t, y)));
+            }
+        }
+    }
 }

@@ -1,0 +1,543 @@
+//! The processes of a scheme, checked and resolved while it is flattened: settings, sweeps,
+//! sources, records, plots and stops, each against the variables of the flat model.
+
+use std::collections::HashMap;
+
+use multipole_syntax::ast::{self, ProcessItemKind, SweepRange};
+use multipole_syntax::{Code, Diagnostic, Span};
+
+use super::Flattener;
+use crate::flat::*;
+use crate::lower::{Lowerer, did_you_mean};
+use crate::process::*;
+
+impl Flattener<'_> {
+    /// Checks a `static` or `dynamic` block and resolves it into the model's process.
+    pub(super) fn process(&mut self, p: &ast::ProcessBlock) {
+        let mut seen: HashMap<&'static str, Span> = HashMap::new();
+        let mut st = StaticProcess::default();
+        let mut dy = DynamicProcess::default();
+        let mut iterate = IterSettings::default();
+        let dynamic = p.kind == ast::ProcessKind::Dynamic;
+        for item in &p.items {
+            let key = match &item.kind {
+                ProcessItemKind::Method(_) => Some("method"),
+                ProcessItemKind::Step(_) => Some("step"),
+                ProcessItemKind::Until(_) => Some("until"),
+                ProcessItemKind::Init(_) => Some("init"),
+                ProcessItemKind::Tolerance(_) => Some("tolerance"),
+                ProcessItemKind::Iterate(_) => Some("iterate"),
+                _ => None,
+            };
+            if let Some(key) = key {
+                if !dynamic && key != "iterate" {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::ProcessSetting,
+                            item.span,
+                            format!("`{key}` belongs in a `dynamic` process"),
+                        )
+                        .with_note("a static process computes steady states; it has no clock"),
+                    );
+                    continue;
+                }
+                if !self.first_time(&mut seen, key, item.span) {
+                    continue;
+                }
+            }
+            match &item.kind {
+                ProcessItemKind::Sweep { target, range } => {
+                    if dynamic {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                item.span,
+                                "`sweep` belongs in a `static` process",
+                            )
+                            .with_note("drive an input over time with `input x = source(...)`"),
+                        );
+                        continue;
+                    }
+                    let Some(v) = self.input_target(target, "sweep") else {
+                        continue;
+                    };
+                    let values = match range {
+                        SweepRange::Points { from, to, points } => {
+                            let (a, b) = (self.number(from), self.number(to));
+                            let (Some(a), Some(b)) = (a, b) else { continue };
+                            if *points == 0 || *points > MAX_SWEEP_POINTS {
+                                self.diags.push(
+                                    Diagnostic::new(
+                                        Code::ProcessSetting,
+                                        item.span,
+                                        format!("a sweep of {points} points"),
+                                    )
+                                    .with_note(format!("give from 1 to {MAX_SWEEP_POINTS} points")),
+                                );
+                                continue;
+                            }
+                            let n = *points as usize;
+                            (0..n)
+                                .map(|k| {
+                                    if n == 1 {
+                                        a
+                                    } else {
+                                        a + (b - a) * k as f64 / (n - 1) as f64
+                                    }
+                                })
+                                .collect()
+                        }
+                        SweepRange::List(items) => {
+                            let vals: Vec<Option<f64>> =
+                                items.iter().map(|e| self.number(e)).collect();
+                            if vals.is_empty() {
+                                self.diags.push(Diagnostic::new(
+                                    Code::ProcessSetting,
+                                    item.span,
+                                    "a sweep over an empty list",
+                                ));
+                                continue;
+                            }
+                            vals.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect()
+                        }
+                    };
+                    if let Some(prev) = st.sweeps.iter().find(|s| s.var == v) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                target.span,
+                                format!("`{}` is swept twice", target.dotted()),
+                            )
+                            .with_label(prev.span, "first sweep"),
+                        );
+                        continue;
+                    }
+                    st.sweeps.push(Sweep {
+                        var: v,
+                        values,
+                        span: item.span,
+                    });
+                }
+                ProcessItemKind::Iterate(settings) => {
+                    self.iterate(settings, &mut iterate);
+                }
+                ProcessItemKind::Record { vars, rate } => {
+                    let ids: Vec<VarId> = vars.iter().filter_map(|v| self.path(v)).collect();
+                    let rate = match rate {
+                        None => None,
+                        Some(ast::RecordRate::Each(n)) => Some(RecordRate::Each((*n).max(1))),
+                        Some(ast::RecordRate::Every(e)) => {
+                            match self.positive(e, "recording interval") {
+                                Some(dt) => Some(RecordRate::Every(dt)),
+                                None => continue,
+                            }
+                        }
+                    };
+                    if rate.is_some() && !dynamic {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                item.span,
+                                "a recording rate in a `static` process",
+                            )
+                            .with_note("a static process records every sweep point"),
+                        );
+                    }
+                    let rec = Record {
+                        vars: ids,
+                        rate,
+                        span: item.span,
+                    };
+                    if dynamic {
+                        dy.records.push(rec)
+                    } else {
+                        st.records.push(rec)
+                    }
+                }
+                ProcessItemKind::Plot { title, ys, x } => {
+                    let ys: Vec<VarId> = ys.iter().filter_map(|v| self.path(v)).collect();
+                    let axis = if x.dotted() == "time" {
+                        if !dynamic {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::ProcessSetting,
+                                    x.span,
+                                    "a plot against `time` in a `static` process",
+                                )
+                                .with_note("plot against a swept variable"),
+                            );
+                            continue;
+                        }
+                        PlotAxis::Time
+                    } else {
+                        match self.path(x) {
+                            Some(v) => PlotAxis::Var(v),
+                            None => continue,
+                        }
+                    };
+                    let plot = Plot {
+                        title: title.clone(),
+                        ys,
+                        x: axis,
+                        span: item.span,
+                    };
+                    if dynamic {
+                        dy.plots.push(plot)
+                    } else {
+                        st.plots.push(plot)
+                    }
+                }
+                ProcessItemKind::Method(m) => {
+                    match Method::NAMES.iter().find(|(n, _)| *n == m.name) {
+                        Some((_, method)) => dy.method = *method,
+                        None => self.unknown_choice(m, "method", Method::NAMES.iter().map(|x| x.0)),
+                    }
+                }
+                ProcessItemKind::Init(m) => {
+                    match InitMode::NAMES.iter().find(|(n, _)| *n == m.name) {
+                        Some((_, init)) => dy.init = *init,
+                        None => self.unknown_choice(
+                            m,
+                            "initial state",
+                            InitMode::NAMES.iter().map(|x| x.0),
+                        ),
+                    }
+                }
+                ProcessItemKind::Step(e) => dy.step = self.positive(e, "step"),
+                ProcessItemKind::Tolerance(settings) => {
+                    let mut given: HashMap<&str, Span> = HashMap::new();
+                    for s in settings {
+                        if !self.first_time(&mut given, s.kind.keyword(), s.span) {
+                            continue;
+                        }
+                        match &s.kind {
+                            ast::IterSettingKind::Rel(e) => {
+                                dy.rtol = self.positive(e, "relative tolerance");
+                            }
+                            ast::IterSettingKind::Abs(e) => {
+                                dy.atol = self.positive(e, "absolute tolerance");
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                ProcessItemKind::Until(e) => {
+                    if let Some(t) = self.positive(e, "end time") {
+                        dy.until = t;
+                    }
+                }
+                ProcessItemKind::Input {
+                    target,
+                    source,
+                    args,
+                } => {
+                    let Some(v) = self.input_target(target, "input source") else {
+                        continue;
+                    };
+                    let Some(src) = self.source(source, args, item.span) else {
+                        continue;
+                    };
+                    let list = if dynamic {
+                        &mut dy.inputs
+                    } else {
+                        &mut st.inputs
+                    };
+                    if let Some(prev) = list.iter().find(|s| s.var == v) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                target.span,
+                                format!("`{}` is driven twice", target.dotted()),
+                            )
+                            .with_label(prev.span, "first source"),
+                        );
+                        continue;
+                    }
+                    list.push(InputSource {
+                        var: v,
+                        source: src,
+                        span: item.span,
+                    });
+                }
+            }
+        }
+        if dynamic {
+            dy.iterate = iterate;
+            self.model.dynamic_process = Some(dy);
+        } else {
+            st.iterate = iterate;
+            if let Some(s) = st
+                .sweeps
+                .iter()
+                .find(|s| st.inputs.iter().any(|i| i.var == s.var))
+            {
+                self.diags.push(Diagnostic::new(
+                    Code::ProcessSetting,
+                    s.span,
+                    "a variable both swept and driven by a source",
+                ));
+            }
+            self.model.static_process = Some(st);
+        }
+    }
+
+    fn unknown_choice<'n>(
+        &mut self,
+        m: &ast::Ident,
+        what: &str,
+        names: impl Iterator<Item = &'n str>,
+    ) {
+        let names: Vec<&str> = names.collect();
+        self.diags.push(
+            Diagnostic::new(
+                Code::ProcessSetting,
+                m.span,
+                format!("unknown {what} `{}`", m.name),
+            )
+            .with_note(format!("choose one of: {}", names.join(", "))),
+        );
+    }
+
+    /// A sweep or source target: a parameter or input.
+    fn input_target(&mut self, p: &ast::Path, what: &str) -> Option<VarId> {
+        let v = self.path(p)?;
+        let var = self.model.var(v);
+        if matches!(var.kind, VarKind::Param | VarKind::Input) {
+            Some(v)
+        } else {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::SweepTarget,
+                    p.span,
+                    format!(
+                        "a {what} over `{}`, which is a {}",
+                        var.name,
+                        var.kind.keyword()
+                    ),
+                )
+                .with_primary_label("not a parameter or input")
+                .with_label(var.span, "declared here")
+                .with_note(
+                    "only parameters and inputs are known from outside; the rest is computed",
+                ),
+            );
+            None
+        }
+    }
+
+    fn number(&mut self, e: &ast::Expr) -> Option<f64> {
+        let mut lw = Lowerer { diags: self.diags };
+        lw.constant(e)
+    }
+
+    fn positive(&mut self, e: &ast::Expr, what: &str) -> Option<f64> {
+        let v = self.number(e)?;
+        if v > 0.0 && v.is_finite() {
+            Some(v)
+        } else {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::ProcessSetting,
+                    e.span,
+                    format!("the {what} must be positive"),
+                )
+                .with_primary_label(format!("this is {v}")),
+            );
+            None
+        }
+    }
+
+    /// Whether a process setting `key` is given here for the first time; a second time is
+    /// E0132, with a label on the first.
+    fn first_time<'k>(
+        &mut self,
+        seen: &mut HashMap<&'k str, Span>,
+        key: &'k str,
+        at: Span,
+    ) -> bool {
+        let Some(prev) = seen.insert(key, at) else {
+            return true;
+        };
+        self.diags.push(
+            Diagnostic::new(Code::ProcessSetting, at, format!("`{key}` given twice"))
+                .with_label(prev, "first given here"),
+        );
+        false
+    }
+
+    fn iterate(&mut self, settings: &[ast::IterSetting], out: &mut IterSettings) {
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        for s in settings {
+            if !self.first_time(&mut seen, s.kind.keyword(), s.span) {
+                continue;
+            }
+            match &s.kind {
+                ast::IterSettingKind::Max(n) => {
+                    if *n == 0 {
+                        self.diags.push(Diagnostic::new(
+                            Code::ProcessSetting,
+                            s.span,
+                            "at least one iteration is needed",
+                        ));
+                    }
+                    out.max_iter = *n;
+                }
+                ast::IterSettingKind::Adjust(e) => {
+                    if let Some(v) = self.number(e) {
+                        if v > 0.0 && v <= 1.0 {
+                            out.adjust = v;
+                        } else {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::ProcessSetting,
+                                    e.span,
+                                    "the adjusting factor must be in (0, 1]",
+                                )
+                                .with_primary_label(format!("this is {v}")),
+                            );
+                        }
+                    }
+                }
+                ast::IterSettingKind::Abs(e) => {
+                    if let Some(v) = self.positive(e, "absolute error") {
+                        out.abs_tol = v;
+                    }
+                }
+                ast::IterSettingKind::Rel(e) => {
+                    if let Some(v) = self.positive(e, "relative error") {
+                        out.rel_tol = v;
+                    }
+                }
+                ast::IterSettingKind::Method(m) => match m.name.as_str() {
+                    "fixed" => out.method = LoopMethod::Fixed,
+                    "newton" => out.method = LoopMethod::Newton,
+                    _ => self.unknown_choice(m, "loop method", ["fixed", "newton"].into_iter()),
+                },
+            }
+        }
+    }
+
+    fn source(&mut self, name: &ast::Ident, args: &[ast::NamedArg], span: Span) -> Option<Source> {
+        let Some((_, params)) = SOURCES.iter().find(|(n, _)| *n == name.name) else {
+            let names: Vec<String> = SOURCES.iter().map(|s| s.0.to_string()).collect();
+            let mut d = Diagnostic::new(
+                Code::UnknownSource,
+                name.span,
+                format!("unknown source `{}`", name.name),
+            )
+            .with_note(format!("sources: {}", names.join(", ")));
+            if let Some(note) = did_you_mean(&name.name, &names) {
+                d = d.with_note(note);
+            }
+            self.diags.push(d);
+            return None;
+        };
+        let mut vals: HashMap<&str, f64> = HashMap::new();
+        let mut lists: HashMap<&str, Vec<f64>> = HashMap::new();
+        let mut ok = true;
+        for a in args {
+            let Some((pname, _)) = params.iter().find(|(p, _)| *p == a.name.name) else {
+                let names: Vec<&str> = params.iter().map(|p| p.0).collect();
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::WrongArguments,
+                        a.name.span,
+                        format!("`{}` has no argument `{}`", name.name, a.name.name),
+                    )
+                    .with_note(format!(
+                        "`{}` takes: {}",
+                        name.name,
+                        names.join(", ")
+                    )),
+                );
+                ok = false;
+                continue;
+            };
+            if vals.contains_key(pname) || lists.contains_key(pname) {
+                self.diags.push(Diagnostic::new(
+                    Code::WrongArguments,
+                    a.span,
+                    format!("`{}` given twice", a.name.name),
+                ));
+                ok = false;
+                continue;
+            }
+            if name.name == "table" {
+                let mut lw = Lowerer { diags: self.diags };
+                if let Expr::List(l) = lw.list(&a.value) {
+                    lists.insert(pname, l);
+                }
+            } else if let Some(v) = self.number(&a.value) {
+                vals.insert(pname, v);
+            } else {
+                ok = false;
+            }
+        }
+        for (p, default) in params.iter() {
+            if default.is_none() && !vals.contains_key(p) && !lists.contains_key(p) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::WrongArguments,
+                        span,
+                        format!("`{}` needs the argument `{p}`", name.name),
+                    )
+                    .with_primary_label("missing argument"),
+                );
+                ok = false;
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let g = |p: &str| {
+            vals.get(p)
+                .copied()
+                .or_else(|| params.iter().find(|x| x.0 == p).and_then(|x| x.1))
+                .unwrap_or(f64::NAN)
+        };
+        Some(match name.name.as_str() {
+            "const" => Source::Const { value: g("value") },
+            "step" => Source::Step {
+                before: g("before"),
+                after: g("after"),
+                at: g("at"),
+                rise: g("rise"),
+            },
+            "ramp" => Source::Ramp {
+                offset: g("offset"),
+                slope: g("slope"),
+                at: g("at"),
+            },
+            "pulse" => Source::Pulse {
+                base: g("base"),
+                height: g("height"),
+                at: g("at"),
+                rise: g("rise"),
+                hold: g("hold"),
+                fall: g("fall"),
+            },
+            "sine" => Source::Sine {
+                offset: g("offset"),
+                amplitude: g("amplitude"),
+                freq: g("freq"),
+                phase: g("phase"),
+            },
+            _ => {
+                let t = lists.remove("t").unwrap_or_default();
+                let y = lists.remove("y").unwrap_or_default();
+                if t.len() != y.len() || t.is_empty() || t.windows(2).any(|w| w[1] <= w[0]) {
+                    self.diags.push(Diagnostic::new(
+                        Code::ListMisuse,
+                        span,
+                        "a table needs columns `t` and `y` of one length, with `t` increasing",
+                    ));
+                    return None;
+                }
+                Source::Table { t, y }
+            }
+        })
+    }
+}
+
+/// The most points one sweep may have (ten million values are 80 MB).
+const MAX_SWEEP_POINTS: u32 = 10_000_000;
