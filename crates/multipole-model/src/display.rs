@@ -253,7 +253,7 @@ pub fn flat_text(model: &FlatModel) -> String {
     out
 }
 
-fn iterate_text(it: &IterSettings, out: &mut String) {
+fn iterate_text(it: &LoopSettings, out: &mut String) {
     let _ = writeln!(
         out,
         "    iterate {:?} max {} adjust {:?} abs {:?} rel {:?}",

@@ -7,36 +7,9 @@ use multipole_syntax::Span;
 
 use crate::flat::VarId;
 
-/// How an algebraic loop is solved.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum LoopMethod {
-    /// Relaxed fixed-point iteration (the paper's method).
-    Fixed,
-    /// Newton on the tear variables.
-    Newton,
-}
-
-/// The settings of `iterate`, with the defaults of the authors' process managers where they fit.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct IterSettings {
-    pub max_iter: u32,
-    pub adjust: f64,
-    pub abs_tol: f64,
-    pub rel_tol: f64,
-    pub method: LoopMethod,
-}
-
-impl Default for IterSettings {
-    fn default() -> IterSettings {
-        IterSettings {
-            max_iter: 100,
-            adjust: 0.8,
-            abs_tol: 1e-9,
-            rel_tol: 1e-9,
-            method: LoopMethod::Newton,
-        }
-    }
-}
+/// How an algebraic loop is solved, and `iterate`'s settings with the defaults of the authors'
+/// process managers where they fit: the loop solvers' own types, one for the model and the run.
+pub use multipole_solve::{LoopMethod, LoopSettings};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sweep {
@@ -74,40 +47,9 @@ pub struct Plot {
     pub span: Span,
 }
 
-/// A signal source driving an input or parameter over time.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Source {
-    /// `value` at all times.
-    Const { value: f64 },
-    /// From `before` to `after`, starting at `at`, ramped over `rise` (0: a jump).
-    Step {
-        before: f64,
-        after: f64,
-        at: f64,
-        rise: f64,
-    },
-    /// `offset` until `at`, then rising with `slope`.
-    Ramp { offset: f64, slope: f64, at: f64 },
-    /// A trapezoid: `base`, rising by `height` from `at` over `rise`, held for `hold`, falling over
-    /// `fall`.
-    Pulse {
-        base: f64,
-        height: f64,
-        at: f64,
-        rise: f64,
-        hold: f64,
-        fall: f64,
-    },
-    /// `offset + amplitude * sin(2 pi freq t + phase)`, phase in degrees.
-    Sine {
-        offset: f64,
-        amplitude: f64,
-        freq: f64,
-        phase: f64,
-    },
-    /// Piecewise-linear through the points `(t[i], y[i])`, constant beyond the ends.
-    Table { t: Vec<f64>, y: Vec<f64> },
-}
+/// A signal source driving an input or parameter over time (one type for the model and the
+/// run: its values and what they mean are `multipole_solve::Source`'s).
+pub use multipole_solve::Source;
 
 /// A source's parameters, with the defaults of those that have one.
 pub type SourceParams = &'static [(&'static str, Option<f64>)];
@@ -163,7 +105,7 @@ pub struct InputSource {
 pub struct StaticProcess {
     /// Innermost first: the first sweep written varies fastest and is the x axis of the curves.
     pub sweeps: Vec<Sweep>,
-    pub iterate: IterSettings,
+    pub iterate: LoopSettings,
     pub inputs: Vec<InputSource>,
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
@@ -218,7 +160,7 @@ pub struct DynamicProcess {
     /// `None` for the method's default.
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
-    pub iterate: IterSettings,
+    pub iterate: LoopSettings,
     pub inputs: Vec<InputSource>,
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
@@ -233,7 +175,7 @@ impl Default for DynamicProcess {
             init: InitMode::Given,
             rtol: None,
             atol: None,
-            iterate: IterSettings::default(),
+            iterate: LoopSettings::default(),
             inputs: Vec::new(),
             records: Vec::new(),
             plots: Vec::new(),

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
-use multipole_model::process::IterSettings;
+use multipole_model::process::LoopSettings;
 use multipole_model::{Expr, FlatModel, RelId, VarId, expr_text};
 
 /// Which process the plan serves.
@@ -143,7 +143,7 @@ pub struct Block {
     pub tears: Vec<Tear>,
     pub steps: Vec<Step>,
     pub residuals: Vec<Residual>,
-    pub solver: IterSettings,
+    pub solver: LoopSettings,
 }
 
 /// A state's derivative, evaluated after the steps.

@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, BinaryHeap};
 use petgraph::algo::kosaraju_scc;
 use petgraph::graph::{DiGraph, NodeIndex};
 
-use multipole_model::process::{IterSettings, LoopMethod};
+use multipole_model::process::{LoopMethod, LoopSettings};
 use multipole_model::{Expr, FlatModel, VarId, VarKind, expr_text};
 use multipole_syntax::ast::BinaryOp;
 use multipole_syntax::{Code, Diagnostic, Span};
@@ -125,7 +125,7 @@ struct Synth<'a, 'm> {
     a: &'a Assignment,
     /// What each node reads, given what it computes.
     reads: Vec<Vec<VarId>>,
-    solver: IterSettings,
+    solver: LoopSettings,
     diags: Vec<Diagnostic>,
 }
 

@@ -7,60 +7,13 @@ use multipole_model::process::{InitMode, Method, RecordRate, Source};
 use multipole_model::{Expr, FlatModel, VarId, eval};
 use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
 use multipole_solve::{
-    LoopMethod, LoopSettings, LoopSystem, LoopWork, OdeSystem, Recorder, Rk4, Signal, Stop,
-    solve_loop,
+    LoopMethod, LoopSettings, LoopSystem, LoopWork, OdeSystem, Recorder, Rk4, Stop, solve_loop,
 };
 
 use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::{Program, compile};
 use crate::{RunSummary, columns, first_not_finite, header, initial_values, loop_error};
-
-/// A model source as a signal of the numerical kernels.
-pub(crate) fn signal(s: &Source) -> Signal {
-    match s.clone() {
-        Source::Const { value } => Signal::Const { value },
-        Source::Step {
-            before,
-            after,
-            at,
-            rise,
-        } => Signal::Step {
-            before,
-            after,
-            at,
-            rise,
-        },
-        Source::Ramp { offset, slope, at } => Signal::Ramp { offset, slope, at },
-        Source::Pulse {
-            base,
-            height,
-            at,
-            rise,
-            hold,
-            fall,
-        } => Signal::Pulse {
-            base,
-            height,
-            at,
-            rise,
-            hold,
-            fall,
-        },
-        Source::Sine {
-            offset,
-            amplitude,
-            freq,
-            phase,
-        } => Signal::Sine {
-            offset,
-            amplitude,
-            freq,
-            phase,
-        },
-        Source::Table { t, y } => Signal::Table { t, y },
-    }
-}
 
 /// What the command line may change of a dynamic process.
 #[derive(Clone, Debug, Default)]
@@ -84,7 +37,7 @@ struct Transient<'p> {
     m: Machine<'p>,
     plan: &'p Plan,
     states: Vec<u32>,
-    inputs: Vec<(u32, Signal)>,
+    inputs: Vec<(u32, Source)>,
     /// The first failure since the last accepted point ([`Transient::accept`]): an
     /// integrator's trial (a BDF Newton iterate, a difference probe, a line-search step) may
     /// fail and be rejected, so a failure counts only at a point the method accepts, or when
@@ -306,10 +259,10 @@ pub fn run_dynamic(
     let prog = compile(model, plan);
     let values = initial_values(model);
     let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
-    let inputs: Vec<(u32, Signal)> = process
+    let inputs: Vec<(u32, Source)> = process
         .inputs
         .iter()
-        .map(|i| (prog.rep[i.var.index()], signal(&i.source)))
+        .map(|i| (prog.rep[i.var.index()], i.source.clone()))
         .collect();
     if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
         return Err(RunError::Setup(
@@ -666,7 +619,7 @@ fn steady_states(model: &FlatModel, states: &[u32], seed: &[f64]) -> Result<Vec<
     m.seed_guesses(seed);
     if let Some(p) = &model.dynamic_process {
         for i in &p.inputs {
-            m.slots[prog.rep[i.var.index()] as usize] = signal(&i.source).value(0.0);
+            m.slots[prog.rep[i.var.index()] as usize] = i.source.clone().value(0.0);
         }
     }
     m.run_main()

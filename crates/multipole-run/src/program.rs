@@ -11,7 +11,7 @@ use std::ops::Range;
 use multipole_model::builtins::Builtin;
 use multipole_model::{Expr, FlatModel, RelKind, Stmt, VarId};
 use multipole_plan::{KnownKind, Plan, ResidualForm, Step};
-use multipole_solve::{LoopMethod, LoopSettings};
+use multipole_solve::LoopSettings;
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
 /// An `f64` held by an operation, hashed by its bits (so that operations can derive `Hash`).
@@ -303,46 +303,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         }
     };
     for op in &mut c.ops {
-        match op {
-            Op::Copy { dst, a }
-            | Op::Un { dst, a, .. }
-            | Op::Call1 { dst, a, .. }
-            | Op::PowI { dst, a, .. }
-            | Op::Sqrt { dst, a }
-            | Op::Abs { dst, a } => {
-                shift(dst);
-                shift(a);
-            }
-            Op::Bin { dst, a, b, .. }
-            | Op::Call2 { dst, a, b, .. }
-            | Op::Add { dst, a, b }
-            | Op::Sub { dst, a, b }
-            | Op::Mul { dst, a, b }
-            | Op::Div { dst, a, b }
-            | Op::Max { dst, a, b }
-            | Op::Min { dst, a, b } => {
-                shift(dst);
-                shift(a);
-                shift(b);
-            }
-            Op::Call3 {
-                dst, a, b, c: x, ..
-            }
-            | Op::Select { dst, c: x, a, b } => {
-                shift(dst);
-                shift(a);
-                shift(b);
-                shift(x);
-            }
-            Op::Interp { dst, x, .. } => {
-                shift(dst);
-                shift(x);
-            }
-            Op::Set { dst, .. } => shift(dst),
-            Op::JumpIfZero { c: x, .. } => shift(x),
-            Op::Count { counter, .. } => shift(counter),
-            Op::Jump { .. } | Op::Block { .. } => {}
-        }
+        op.visit_slots(|s, _| shift(s));
     }
     for b in &mut c.blocks {
         for r in &mut b.residuals {
@@ -452,16 +413,32 @@ fn written(step: &Step, f: &mut impl FnMut(VarId)) {
     }
 }
 
+/// How an operation uses a slot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    Read,
+    Write,
+    /// Read and written (a loop counter).
+    ReadWrite,
+}
+
 impl Op {
-    /// The slots it reads and the slot it writes.
-    fn slots(&self) -> (Vec<u32>, Option<u32>) {
-        match *self {
+    /// Calls `f` on every slot the operation names, with how it uses it: the operands first
+    /// (in the order `a`, `b`, `c`), then the result. The one place that knows each
+    /// operation's slots: compiling (moving temporaries), dependencies and the pattern use it.
+    pub fn visit_slots(&mut self, mut f: impl FnMut(&mut u32, Access)) {
+        use Access::{Read, ReadWrite, Write};
+        match self {
             Op::Copy { dst, a }
             | Op::Un { dst, a, .. }
             | Op::Call1 { dst, a, .. }
             | Op::PowI { dst, a, .. }
             | Op::Sqrt { dst, a }
-            | Op::Abs { dst, a } => (vec![a], Some(dst)),
+            | Op::Abs { dst, a }
+            | Op::Interp { dst, x: a, .. } => {
+                f(a, Read);
+                f(dst, Write);
+            }
             Op::Bin { dst, a, b, .. }
             | Op::Call2 { dst, a, b, .. }
             | Op::Add { dst, a, b }
@@ -469,16 +446,37 @@ impl Op {
             | Op::Mul { dst, a, b }
             | Op::Div { dst, a, b }
             | Op::Max { dst, a, b }
-            | Op::Min { dst, a, b } => (vec![a, b], Some(dst)),
-            Op::Call3 { dst, a, b, c, .. } | Op::Select { dst, c, a, b } => {
-                (vec![a, b, c], Some(dst))
+            | Op::Min { dst, a, b } => {
+                f(a, Read);
+                f(b, Read);
+                f(dst, Write);
             }
-            Op::Interp { dst, x, .. } => (vec![x], Some(dst)),
-            Op::Set { dst, .. } => (vec![], Some(dst)),
-            Op::JumpIfZero { c, .. } => (vec![c], None),
-            Op::Count { counter, .. } => (vec![counter], Some(counter)),
-            Op::Jump { .. } | Op::Block { .. } => (vec![], None),
+            Op::Call3 { dst, a, b, c, .. } | Op::Select { dst, c, a, b } => {
+                f(a, Read);
+                f(b, Read);
+                f(c, Read);
+                f(dst, Write);
+            }
+            Op::Set { dst, .. } => f(dst, Write),
+            Op::JumpIfZero { c, .. } => f(c, Read),
+            Op::Count { counter, .. } => f(counter, ReadWrite),
+            Op::Jump { .. } | Op::Block { .. } => {}
         }
+    }
+
+    /// The slots it reads and the slot it writes.
+    fn slots(&self) -> (Vec<u32>, Option<u32>) {
+        let (mut reads, mut write) = (Vec::with_capacity(3), None);
+        let mut op = *self;
+        op.visit_slots(|s, access| {
+            if access != Access::Write {
+                reads.push(*s);
+            }
+            if access != Access::Read {
+                write = Some(*s);
+            }
+        });
+        (reads, write)
     }
 }
 
@@ -723,16 +721,7 @@ impl Compiler<'_> {
                         start: b.tears.iter().map(|t| t.start).collect(),
                         ops: range,
                         residuals,
-                        settings: LoopSettings {
-                            method: match b.solver.method {
-                                multipole_model::process::LoopMethod::Fixed => LoopMethod::Fixed,
-                                multipole_model::process::LoopMethod::Newton => LoopMethod::Newton,
-                            },
-                            max_iter: b.solver.max_iter,
-                            adjust: b.solver.adjust,
-                            abs_tol: b.solver.abs_tol,
-                            rel_tol: b.solver.rel_tol,
-                        },
+                        settings: b.solver,
                     });
                     out.push(Op::Block { index });
                 }

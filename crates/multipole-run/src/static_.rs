@@ -53,7 +53,7 @@ pub fn run_static_native(
         ));
     }
     for input in &process.inputs {
-        m.slots[input.var.index()] = crate::dynamic::signal(&input.source).value(0.0);
+        m.slots[input.var.index()] = input.source.value(0.0);
     }
     let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
     let recs = columns(&process.records, &process.plots, &swept);

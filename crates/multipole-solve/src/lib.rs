@@ -17,4 +17,4 @@ pub use bdf::{BdfError, BdfSettings, BdfStats, bdf};
 pub use loops::{LoopError, LoopMethod, LoopSettings, LoopSystem, LoopWork, solve_loop};
 pub use ode::{OdeSystem, Rk4, Stop, apply_stops, cut_rates};
 pub use record::Recorder;
-pub use source::Signal;
+pub use source::Source;

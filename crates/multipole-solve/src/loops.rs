@@ -10,7 +10,7 @@
 #![allow(clippy::needless_range_loop)]
 
 /// How a loop is solved.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum LoopMethod {
     /// `x <- x + adjust * r(x)`: the relaxed fixed point of the authors' process managers.
     Fixed,
@@ -18,8 +18,8 @@ pub enum LoopMethod {
     Newton,
 }
 
-/// Settings of a loop solver.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Settings of a loop solver (a process's `iterate`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LoopSettings {
     pub method: LoopMethod,
     pub max_iter: u32,

@@ -1,22 +1,22 @@
 //! Signal sources: the value of an input over time.
 
-/// A signal, as the language's sources describe it (`docs/language.md`, Sources).
-#[derive(Clone, Debug, PartialEq)]
-pub enum Signal {
-    Const {
-        value: f64,
-    },
+/// A signal source driving an input or parameter over time, as the language's sources
+/// describe it (`docs/language.md`, Sources).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Source {
+    /// `value` at all times.
+    Const { value: f64 },
+    /// From `before` to `after`, starting at `at`, ramped over `rise` (0: a jump).
     Step {
         before: f64,
         after: f64,
         at: f64,
         rise: f64,
     },
-    Ramp {
-        offset: f64,
-        slope: f64,
-        at: f64,
-    },
+    /// `offset` until `at`, then rising with `slope`.
+    Ramp { offset: f64, slope: f64, at: f64 },
+    /// A trapezoid: `base`, rising by `height` from `at` over `rise`, held for `hold`, falling over
+    /// `fall`.
     Pulse {
         base: f64,
         height: f64,
@@ -25,16 +25,15 @@ pub enum Signal {
         hold: f64,
         fall: f64,
     },
+    /// `offset + amplitude * sin(2 pi freq t + phase)`, phase in degrees.
     Sine {
         offset: f64,
         amplitude: f64,
         freq: f64,
         phase: f64,
     },
-    Table {
-        t: Vec<f64>,
-        y: Vec<f64>,
-    },
+    /// Piecewise-linear through the points `(t[i], y[i])`, constant beyond the ends.
+    Table { t: Vec<f64>, y: Vec<f64> },
 }
 
 /// `from` at 0, `to` at 1, linear between (a jump when `span` is 0).
@@ -46,22 +45,22 @@ fn ramp(x: f64, span: f64) -> f64 {
     }
 }
 
-impl Signal {
+impl Source {
     /// The times where the signal has a corner (its slope jumps): an adaptive method should
     /// land on them rather than step across.
     pub fn breakpoints(&self) -> Vec<f64> {
         match self {
-            Signal::Const { .. } | Signal::Sine { .. } => vec![],
-            Signal::Step { at, rise, .. } => vec![*at, at + rise],
-            Signal::Ramp { at, .. } => vec![*at],
-            Signal::Pulse {
+            Source::Const { .. } | Source::Sine { .. } => vec![],
+            Source::Step { at, rise, .. } => vec![*at, at + rise],
+            Source::Ramp { at, .. } => vec![*at],
+            Source::Pulse {
                 at,
                 rise,
                 hold,
                 fall,
                 ..
             } => vec![*at, at + rise, at + rise + hold, at + rise + hold + fall],
-            Signal::Table { t, .. } => t.clone(),
+            Source::Table { t, .. } => t.clone(),
         }
     }
 
@@ -70,22 +69,22 @@ impl Signal {
     /// over whole periods.
     pub fn max_step(&self) -> f64 {
         match self {
-            Signal::Sine { freq, .. } if *freq > 0.0 => 1.0 / (20.0 * freq),
+            Source::Sine { freq, .. } if *freq > 0.0 => 1.0 / (20.0 * freq),
             _ => f64::INFINITY,
         }
     }
 
     pub fn value(&self, t: f64) -> f64 {
         match self {
-            Signal::Const { value } => *value,
-            Signal::Step {
+            Source::Const { value } => *value,
+            Source::Step {
                 before,
                 after,
                 at,
                 rise,
             } => before + (after - before) * ramp(t - at, *rise),
-            Signal::Ramp { offset, slope, at } => offset + slope * (t - at).max(0.0),
-            Signal::Pulse {
+            Source::Ramp { offset, slope, at } => offset + slope * (t - at).max(0.0),
+            Source::Pulse {
                 base,
                 height,
                 at,
@@ -97,7 +96,7 @@ impl Signal {
                 let down = ramp(t - at - rise - hold, *fall);
                 base + height * (up - down)
             }
-            Signal::Sine {
+            Source::Sine {
                 offset,
                 amplitude,
                 freq,
@@ -106,7 +105,7 @@ impl Signal {
                 offset
                     + amplitude * (2.0 * std::f64::consts::PI * freq * t + phase.to_radians()).sin()
             }
-            Signal::Table { t: ts, y } => crate::math::interp(t, ts, y),
+            Source::Table { t: ts, y } => crate::math::interp(t, ts, y),
         }
     }
 }
@@ -118,7 +117,7 @@ mod tests {
     #[test]
     fn the_papers_load_impulse() {
         // Mean 100, height 200, rise and drop 0.01 s, held 1 s from t = 1.
-        let p = Signal::Pulse {
+        let p = Source::Pulse {
             base: 100.0,
             height: 200.0,
             at: 1.0,
@@ -135,27 +134,27 @@ mod tests {
 
     #[test]
     fn steps_ramps_sines_and_tables() {
-        let s = Signal::Step {
+        let s = Source::Step {
             before: 1.0,
             after: 3.0,
             at: 2.0,
             rise: 0.0,
         };
         assert_eq!((s.value(1.9), s.value(2.0)), (1.0, 3.0));
-        let r = Signal::Ramp {
+        let r = Source::Ramp {
             offset: 1.0,
             slope: 2.0,
             at: 1.0,
         };
         assert_eq!((r.value(0.5), r.value(2.0)), (1.0, 3.0));
-        let w = Signal::Sine {
+        let w = Source::Sine {
             offset: 0.0,
             amplitude: 2.0,
             freq: 0.25,
             phase: 0.0,
         };
         assert!((w.value(1.0) - 2.0).abs() < 1e-12);
-        let t = Signal::Table {
+        let t = Source::Table {
             t: vec![0.0, 1.0],
             y: vec![0.0, 10.0],
         };

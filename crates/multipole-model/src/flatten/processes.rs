@@ -17,7 +17,7 @@ impl Flattener<'_> {
         let mut seen: HashMap<&'static str, Span> = HashMap::new();
         let mut st = StaticProcess::default();
         let mut dy = DynamicProcess::default();
-        let mut iterate = IterSettings::default();
+        let mut iterate = LoopSettings::default();
         let dynamic = p.kind == ast::ProcessKind::Dynamic;
         for item in &p.items {
             let key = match &item.kind {
@@ -365,7 +365,7 @@ impl Flattener<'_> {
         false
     }
 
-    fn iterate(&mut self, settings: &[ast::IterSetting], out: &mut IterSettings) {
+    fn iterate(&mut self, settings: &[ast::IterSetting], out: &mut LoopSettings) {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for s in settings {
             if !self.first_time(&mut seen, s.kind.keyword(), s.span) {
