@@ -6,11 +6,48 @@ use std::path::{Path, PathBuf};
 use multipole_model::ParsedFile;
 use multipole_syntax::{Diagnostic, FileId, parse_file};
 
-/// Every file read, by [`FileId`].
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/embedded_lib.rs"));
+}
+
+/// Where library classes come from.
+#[derive(Clone, Debug, Default)]
+pub struct Roots {
+    /// Library folders, in the order searched.
+    pub dirs: Vec<PathBuf>,
+    /// The standard library built into the binary: used when no folder is given or found.
+    pub embedded: bool,
+}
+
+impl Roots {
+    /// Where classes were looked for, for a note on a class not found.
+    pub fn describe(&self) -> String {
+        let mut places: Vec<String> = vec!["the files given".to_string()];
+        places.extend(self.dirs.iter().map(|d| format!("`{}`", d.display())));
+        if self.embedded {
+            places.push("the standard library built into multipole".to_string());
+        }
+        format!(
+            "classes are looked up in {}; give a library folder with `--lib DIR` or `MULTIPOLE_LIB`",
+            places.join(", ")
+        )
+    }
+}
+
+/// The name under which an embedded library file is shown in diagnostics.
+pub const EMBEDDED_PREFIX: &str = "<multipole>/lib/";
+
+/// Every file read, by [`FileId`], and what rendering their diagnostics needs to remember.
 #[derive(Default)]
 pub struct Sources {
     pub files: Vec<(String, String)>,
     given: usize,
+    /// Where library classes were looked for.
+    pub roots: Roots,
+    /// Diagnostics shown so far (they are capped).
+    pub shown: std::cell::Cell<usize>,
+    /// Whether a class not found has been told where classes are looked for.
+    pub told_where: std::cell::Cell<bool>,
 }
 
 impl Sources {
@@ -24,7 +61,7 @@ impl Sources {
     pub fn load(
         &mut self,
         given: &[PathBuf],
-        roots: &[PathBuf],
+        roots: &Roots,
     ) -> Result<(Vec<ParsedFile>, Vec<Diagnostic>), String> {
         let mut seen = HashSet::new();
         let mut paths = Vec::new();
@@ -48,7 +85,8 @@ impl Sources {
             }
         }
         self.given = paths.len();
-        for root in roots {
+        self.roots = roots.clone();
+        for root in &roots.dirs {
             let mut found = Vec::new();
             collect_specs(root, &mut found);
             found.sort();
@@ -71,6 +109,18 @@ impl Sources {
             self.files.push((p.display().to_string(), text));
             if let Some(ast) = ast {
                 parsed.push(ParsedFile { file: id, ast });
+            }
+        }
+        if roots.embedded {
+            for (path, text) in embedded::EMBEDDED {
+                let id = FileId(self.files.len() as u32);
+                let (ast, d) = parse_file(id, text);
+                diags.extend(d);
+                self.files
+                    .push((format!("{EMBEDDED_PREFIX}{path}"), (*text).to_string()));
+                if let Some(ast) = ast {
+                    parsed.push(ParsedFile { file: id, ast });
+                }
             }
         }
         Ok((parsed, diags))
@@ -110,7 +160,17 @@ fn collect_specs(dir: &Path, out: &mut Vec<PathBuf>) {
 /// The library folders: those given with `--lib`, those in `MULTIPOLE_LIB` (separated like
 /// `PATH`), and, unless turned off, the first `lib` or `specs/lib` folder holding `.spec` files
 /// found in the folders above the first given file (so the system's `/lib` is never taken).
-pub fn library_roots(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) -> Vec<PathBuf> {
+/// When none is given or found (and the default is not turned off), the standard library built
+/// into the binary.
+pub fn library_roots(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) -> Roots {
+    let dirs = library_dirs(files, explicit, no_default);
+    Roots {
+        embedded: !no_default && dirs.is_empty(),
+        dirs,
+    }
+}
+
+fn library_dirs(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) -> Vec<PathBuf> {
     let mut roots: Vec<PathBuf> = explicit.to_vec();
     if let Some(paths) = std::env::var_os("MULTIPOLE_LIB") {
         roots.extend(std::env::split_paths(&paths));

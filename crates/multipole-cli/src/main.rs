@@ -32,7 +32,8 @@ struct LibArgs {
     /// A folder of library `.spec` files (searched recursively); may be repeated.
     #[arg(long = "lib", value_name = "DIR")]
     lib: Vec<PathBuf>,
-    /// Do not look for `specs/lib` in the folders above the given files.
+    /// Do not look for `specs/lib` in the folders above the given files, nor use the standard
+    /// library built into the binary.
     #[arg(long)]
     no_default_lib: bool,
 }
@@ -308,7 +309,7 @@ fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
 
 fn doc(files: &[PathBuf]) -> ExitCode {
     let mut sources = load::Sources::default();
-    let (parsed, diags) = match sources.load(files, &[]) {
+    let (parsed, diags) = match sources.load(files, &load::Roots::default()) {
         Ok(x) => x,
         Err(msg) => {
             eprintln!("error: {msg}");

@@ -301,3 +301,100 @@ fn a_relation_connected_to_its_own_input_is_solved() {
     assert!((a - want).abs() < 1e-8, "{a} vs {want}");
     assert!((a - (a.sin() + 1.0)).abs() < 1e-8);
 }
+
+/// A fresh folder outside the repository (so no `specs/lib` is found above it).
+fn outside(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("multipole-cli-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A scheme in a folder of its own finds the standard library built into the binary; with
+/// `--no-default-lib` it does not, and the error says where classes were looked for.
+#[test]
+fn a_scheme_outside_the_repository_uses_the_embedded_library() {
+    let dir = outside("embedded");
+    let spec = dir.join("my.spec");
+    std::fs::copy(root().join("specs/schemes/volume_discharge.spec"), &spec).unwrap();
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_multipole"))
+            .args(["run", "my.spec", "--out", "out"])
+            .args(extra)
+            .current_dir(&dir)
+            .env_remove("MULTIPOLE_LIB")
+            .output()
+            .unwrap()
+    };
+    let out = run(&[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("out/dynamic.csv")).unwrap();
+    // p(t) = p0 exp(-t / (R C)) as in the repository's run of the same scheme.
+    let last: Vec<f64> = text
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
+    let want = 1e7 * (-last[0] / tau).exp();
+    assert!((last[1] - want).abs() <= 1e-6 * 1e7, "{last:?} vs {want}");
+    let out = run(&["--no-default-lib"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("classes are looked up in the files given"),
+        "{err}"
+    );
+    assert_eq!(
+        err.matches("classes are looked up").count(),
+        1,
+        "said once: {err}"
+    );
+}
+
+/// One misspelt class used by many instances is one error with the count of its uses, and the
+/// connections to those instances give no follow-on errors.
+#[test]
+fn an_unknown_class_is_reported_once_with_its_uses() {
+    let dir = outside("unknown-class");
+    let mut text = String::from(
+        "class Res { pole p1; pole p2; pole Q; param R = 1; p1 - p2 = R * Q; }\nscheme Many {\n",
+    );
+    for i in 0..1000 {
+        text.push_str(&format!("    r{i}: Rez;\n"));
+    }
+    for i in 0..999 {
+        text.push_str(&format!("    connect r{i}.p2 = r{}.p1;\n", i + 1));
+    }
+    text.push_str("}\n");
+    std::fs::write(dir.join("many.spec"), text).unwrap();
+    let out = multipole(&["check", dir.join("many.spec").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("error[").count(), 1, "{err}");
+    assert!(err.contains("1000 instances use this class"), "{err}");
+    assert!(err.contains("did you mean `Res`?"), "{err}");
+}
+
+/// Diagnostics past the first hundred are counted, not printed.
+#[test]
+fn diagnostics_are_capped_with_a_count_of_the_rest() {
+    let dir = outside("capped");
+    let mut text = String::from("class A { pole x; }\nscheme S {\n    a: A;\n");
+    for i in 0..150 {
+        text.push_str(&format!("    connect a.x = a.y{i};\n"));
+    }
+    text.push_str("}\n");
+    std::fs::write(dir.join("capped.spec"), text).unwrap();
+    let out = multipole(&["check", dir.join("capped.spec").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("error[").count(), 100, "{err}");
+    assert!(err.contains("and 50 more errors"), "{err}");
+}

@@ -168,11 +168,6 @@ impl Library {
         self.entries.iter().map(|e| package_of(&e.qualified))
     }
 
-    fn package_exists(&self, pkg: &str) -> bool {
-        self.packages()
-            .any(|p| p == pkg || p.starts_with(&format!("{pkg}.")))
-    }
-
     fn file_scope(&self, fi: usize, diags: &mut Vec<Diagnostic>) -> Scope {
         let f = &self.files[fi];
         let mut scope = Scope {
@@ -207,8 +202,6 @@ impl Library {
                 let pkgs: Vec<String> = self.packages().map(str::to_string).collect();
                 if let Some(note) = did_you_mean(&path, &pkgs) {
                     d = d.with_note(note);
-                } else if !self.package_exists(&path) {
-                    d = d.with_note("library files are found with `--lib DIR`");
                 }
                 diags.push(d);
             }

@@ -56,6 +56,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         instances: HashMap::new(),
         bound: HashMap::new(),
         scheme_params: HashMap::new(),
+        unresolved: HashMap::new(),
     };
     let mut scope = lib.scopes[lib.entries[e].file].clone();
     for item in &decl.items {
@@ -71,6 +72,17 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     for item in &decl.items {
         if let SchemeItem::Instance(i) = item {
             cx.instance(&scope, i);
+        }
+    }
+    // A class not found is reported once, at its first use, with the count of the others.
+    let mut unresolved: Vec<(usize, u32)> = cx.unresolved.values().copied().collect();
+    unresolved.sort_unstable();
+    for (d, uses) in unresolved {
+        if uses > 1 {
+            cx.diags[d].notes.push(format!(
+                "{} instances use this class; only the first is reported",
+                uses
+            ));
         }
     }
     for item in &decl.items {
@@ -128,6 +140,8 @@ struct Flattener<'a> {
     bound: HashMap<(VarId, VarId), usize>,
     /// The scheme's own parameters, by name.
     scheme_params: HashMap<String, VarId>,
+    /// Class names not found: the diagnostic of the first use and the number of uses.
+    unresolved: HashMap<String, (usize, u32)>,
 }
 
 /// Names in a scheme's expressions (its parameters' values, instance arguments): the scheme's
@@ -271,7 +285,15 @@ impl<'a> Flattener<'a> {
         let class = match self.lib.resolve(scope, &i.class) {
             Ok(c) => c,
             Err(d) => {
-                self.diags.push(d);
+                // Paths through this instance are not reported again: the class explains them.
+                self.instances
+                    .insert(i.name.name.clone(), (i.name.span, None));
+                let n = self.diags.len();
+                let seen = self.unresolved.entry(i.class.dotted()).or_insert((n, 0));
+                seen.1 += 1;
+                if seen.0 == n {
+                    self.diags.push(d);
+                }
                 return;
             }
         };
@@ -285,6 +307,8 @@ impl<'a> Flattener<'a> {
                 .with_label(self.lib.entries[class].name_span, "declared here")
                 .with_note("schemes cannot be nested; use its components instead"),
             );
+            self.instances
+                .insert(i.name.name.clone(), (i.name.span, None));
             return;
         }
         // A class with errors was reported where it is declared.
