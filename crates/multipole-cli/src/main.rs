@@ -1,8 +1,9 @@
 //! The `multipole` command: the only part of the project that reads files, renders diagnostics
 //! and prints.
 //!
-//! Exit codes: 0 success, 1 user error (including every diagnostic of severity error), 2 internal
-//! error.
+//! Exit codes: 0 success; 1 an error in the input or a run that failed (every diagnostic of
+//! severity error, a numerical failure); 2 a command-line usage error (clap's); 70 an internal
+//! error (a bug of multipole: please report it), as sysexits' EX_SOFTWARE.
 
 mod load;
 mod render;
@@ -16,11 +17,24 @@ use multipole_model::{FlatModel, Library, flat_text, flatten};
 use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize, verify};
 use multipole_syntax::{Code, Diagnostic, Span};
 
+/// What every help screen ends with: where classes come from, and the exit codes.
+const AFTER_HELP: &str = "\
+Library: classes are found in the files given, in `--lib DIR` folders, in the folders listed in
+MULTIPOLE_LIB (separated like PATH), in the first `lib` or `specs/lib` folder above the first file,
+or else in the standard library built into multipole (`--no-default-lib` turns off the last two).
+
+Exit codes: 0 success; 1 an error in the input or a run that failed; 2 a command-line usage
+error; 70 an internal error (a bug: please report it with the input).";
+
+/// The exit code of an internal error.
+const INTERNAL: u8 = 70;
+
 #[derive(Parser)]
 #[command(
     name = "multipole",
     version,
-    about = "A declarative model compiler for multi-pole models"
+    about = "A declarative model compiler for multi-pole models",
+    after_help = AFTER_HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -40,7 +54,9 @@ struct LibArgs {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Check spec files: parse them, build the class table and flatten every scheme.
+    /// Check spec files: parse them, build the class table, flatten every scheme and plan each
+    /// of its processes (every error is shown; nothing is run).
+    #[command(after_help = AFTER_HELP)]
     Check {
         #[arg(required = true)]
         files: Vec<PathBuf>,
@@ -49,12 +65,14 @@ enum Command {
     },
     /// Print the reference of library files as Markdown: their classes, doc comments, members
     /// and relations (how `docs/components.md` is made).
+    #[command(after_help = AFTER_HELP)]
     Doc {
         /// The library files.
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
     /// Print the Rust source generated for a scheme's plans (what `cargo xtask gen` builds).
+    #[command(after_help = AFTER_HELP)]
     Gen {
         /// The file that holds the scheme.
         file: PathBuf,
@@ -65,6 +83,7 @@ enum Command {
         lib: LibArgs,
     },
     /// Print the flattened model of a scheme.
+    #[command(after_help = AFTER_HELP)]
     Flat {
         /// The file that holds the scheme.
         file: PathBuf,
@@ -77,6 +96,7 @@ enum Command {
         lib: LibArgs,
     },
     /// Run a scheme's processes and write their results (CSV) to a folder.
+    #[command(after_help = AFTER_HELP)]
     Run {
         /// The file that holds the scheme.
         file: PathBuf,
@@ -113,6 +133,7 @@ enum Command {
         lib: LibArgs,
     },
     /// Synthesise and print the computation plan of a scheme.
+    #[command(after_help = AFTER_HELP)]
     Plan {
         /// The file that holds the scheme.
         file: PathBuf,
@@ -202,7 +223,7 @@ fn main() -> ExitCode {
         Ok(handle) => handle.join(),
         Err(e) => {
             eprintln!("internal error: cannot start: {e}");
-            return ExitCode::from(2);
+            return ExitCode::from(INTERNAL);
         }
     };
     match result {
@@ -211,7 +232,7 @@ fn main() -> ExitCode {
             eprintln!(
                 "internal error: multipole failed; please report it with the input that caused it"
             );
-            ExitCode::from(2)
+            ExitCode::from(INTERNAL)
         }
     }
 }
@@ -297,7 +318,7 @@ fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
             }
             Err(e) => {
                 eprintln!("error: {e}");
-                ExitCode::from(2)
+                ExitCode::from(INTERNAL)
             }
         },
         Err(e) => {
@@ -501,7 +522,7 @@ fn run_scheme(
 
 fn internal_error(what: &str) -> ExitCode {
     eprintln!("internal error: the planner made an invalid plan:\n{what}");
-    ExitCode::from(2)
+    ExitCode::from(INTERNAL)
 }
 
 #[allow(clippy::too_many_arguments)] // reason: one per command-line option
@@ -641,7 +662,7 @@ fn print_ron(value: &impl serde::Serialize) -> ExitCode {
         }
         Err(e) => {
             eprintln!("internal error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(INTERNAL)
         }
     }
 }

@@ -398,3 +398,24 @@ fn diagnostics_are_capped_with_a_count_of_the_rest() {
     assert_eq!(err.matches("error[").count(), 100, "{err}");
     assert!(err.contains("and 50 more errors"), "{err}");
 }
+
+/// A usage error exits 2 (clap's), apart from an internal error (70); every help screen lists
+/// the exit codes and where classes are found, and `check`'s says that it plans.
+#[test]
+fn help_lists_exit_codes_and_usage_errors_are_not_internal_errors() {
+    let out = multipole(&["run", "--no-such-flag", "x.spec"]);
+    assert_eq!(out.status.code(), Some(2));
+    for cmd in ["check", "run", "plan", "flat", "gen", "doc"] {
+        let out = multipole(&[cmd, "--help"]);
+        assert!(out.status.success());
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            help.contains("Exit codes: 0 success; 1 an error in the input"),
+            "{cmd}: {help}"
+        );
+        assert!(help.contains("70 an internal error"), "{cmd}: {help}");
+        assert!(help.contains("MULTIPOLE_LIB"), "{cmd}: {help}");
+    }
+    let help = String::from_utf8_lossy(&multipole(&["check", "--help"]).stdout).to_string();
+    assert!(help.contains("plan each"), "{help}");
+}

@@ -106,6 +106,8 @@ pub struct StaticProcess {
     /// Innermost first: the first sweep written varies fastest and is the x axis of the curves.
     pub sweeps: Vec<Sweep>,
     pub iterate: LoopSettings,
+    /// Where `iterate` is written, if it is.
+    pub iterate_span: Option<Span>,
     pub inputs: Vec<InputSource>,
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
@@ -161,6 +163,8 @@ pub struct DynamicProcess {
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
     pub iterate: LoopSettings,
+    /// Where `iterate` is written, if it is.
+    pub iterate_span: Option<Span>,
     pub inputs: Vec<InputSource>,
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
@@ -176,6 +180,7 @@ impl Default for DynamicProcess {
             rtol: None,
             atol: None,
             iterate: LoopSettings::default(),
+            iterate_span: None,
             inputs: Vec::new(),
             records: Vec::new(),
             plots: Vec::new(),

@@ -102,7 +102,26 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
         derivatives,
     };
     number_blocks(&mut plan.steps, &mut 0);
-    let diags = s.diags;
+    let mut diags = s.diags;
+    // `iterate` where there is nothing to iterate changes nothing: say so.
+    let iterate_span = match opts.process {
+        PlanProcess::Static => model.static_process.as_ref().and_then(|s| s.iterate_span),
+        _ => model.dynamic_process.as_ref().and_then(|d| d.iterate_span),
+    };
+    if let Some(span) = iterate_span
+        && opts.goal == Goal::Process
+        && !plan.steps.iter().any(|st| matches!(st, Step::Block(_)))
+    {
+        diags.push(
+            Diagnostic::new(
+                Code::IterateWithoutLoop,
+                span,
+                "`iterate` has nothing to iterate: the plan has no algebraic loop",
+            )
+            .with_primary_label("these settings change nothing")
+            .with_note("every variable is computed directly from the ones before it; remove `iterate`, or check that the loop you meant to iterate is in the model"),
+        );
+    }
     if diags.iter().any(Diagnostic::is_error) {
         (None, diags)
     } else {

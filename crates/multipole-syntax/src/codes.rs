@@ -125,4 +125,6 @@ codes! {
     NotInvertible = "E0204", "not-invertible", Error;
     /// A goal given on the command line names no variable of the scheme.
     UnknownGoal = "E0205", "unknown-goal", Error;
+    /// `iterate` settings in a process whose plan has no algebraic loop: they change nothing.
+    IterateWithoutLoop = "W0206", "iterate-without-loop", Warning;
 }

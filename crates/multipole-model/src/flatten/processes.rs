@@ -18,6 +18,7 @@ impl Flattener<'_> {
         let mut st = StaticProcess::default();
         let mut dy = DynamicProcess::default();
         let mut iterate = LoopSettings::default();
+        let mut iterate_span = None;
         let dynamic = p.kind == ast::ProcessKind::Dynamic;
         for item in &p.items {
             let key = match &item.kind {
@@ -120,6 +121,7 @@ impl Flattener<'_> {
                 }
                 ProcessItemKind::Iterate(settings) => {
                     self.iterate(settings, &mut iterate);
+                    iterate_span = Some(item.span);
                 }
                 ProcessItemKind::Record { vars, rate } => {
                     let ids: Vec<VarId> = vars.iter().filter_map(|v| self.path(v)).collect();
@@ -263,9 +265,11 @@ impl Flattener<'_> {
         }
         if dynamic {
             dy.iterate = iterate;
+            dy.iterate_span = iterate_span;
             self.model.dynamic_process = Some(dy);
         } else {
             st.iterate = iterate;
+            st.iterate_span = iterate_span;
             if let Some(s) = st
                 .sweeps
                 .iter()

@@ -95,7 +95,6 @@ scheme All {
     static {
         sweep src.p0 from 1e5 to 2e5 points 11;
         sweep v.u over [0.2, 0.5, 1];
-        iterate max 100 adjust 0.8 abs 1e-9 rel 1e-9 method newton;
         record v.Q, v.p2;
         plot "flow" v.Q against src.p0;
     }
