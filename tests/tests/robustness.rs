@@ -149,3 +149,77 @@ fn mutations_change_the_text() {
     assert_ne!(mutate(text, &[Mutation::Delete(3)]), text);
     assert_eq!(tokens(text).concat(), text);
 }
+
+/// A misspelt keyword at the start of a declaration or a process item is named, with the
+/// keyword meant and the caret on the word (not a list of operators on the line before); a name
+/// that is not near any keyword gets the ordinary message.
+#[test]
+fn a_misspelt_keyword_is_named_with_the_keyword_meant() {
+    let cases = [
+        ("class C {\n    parm m: kg;\n}\n", "parm", "param"),
+        (
+            "class C {\n    pole p;\n    stat x = 0;\n}\n",
+            "stat",
+            "state",
+        ),
+        (
+            "scheme S {\n    static {\n        recrod x.y;\n    }\n}\n",
+            "recrod",
+            "record",
+        ),
+        (
+            "scheme S {\n    a: A;\n    conect a.x = a.y;\n}\n",
+            "conect",
+            "connect",
+        ),
+    ];
+    for (text, typo, meant) in cases {
+        let (_, diags) = multipole_syntax::parse_file(multipole_syntax::FileId(0), text);
+        assert_eq!(diags.len(), 1, "{text}: {diags:?}");
+        let d = &diags[0];
+        assert_eq!(
+            d.message,
+            format!("unknown keyword `{typo}`; did you mean `{meant}`?"),
+            "{text}"
+        );
+        assert_eq!(&text[d.primary.range()], typo, "{text}");
+    }
+    let (_, diags) =
+        multipole_syntax::parse_file(multipole_syntax::FileId(0), "class C {\n    zzzzzz m;\n}\n");
+    assert!(
+        !diags[0].message.contains("unknown keyword"),
+        "{:?}",
+        diags[0]
+    );
+}
+
+/// Hints rank what the user can have meant: among names as near, the one of the same shape (a
+/// capital for a capital) and a given parameter before a derived one, so `K` on a tube hints
+/// the wall's modulus `E`, not the diameter `d` or the derived area `A`; a class name near
+/// several names several of them, nearest first.
+#[test]
+fn hints_rank_names_of_the_same_shape_and_kind_first() {
+    let text = "use hydraulics.tubes.*;\nuse hydraulics.junctions.*;\nscheme H {\n    t: TubeG(K = 2e9);\n    j: IEH4_12_3;\n}\n";
+    let mut sources = vec![("input.spec".to_string(), text.to_string())];
+    sources.extend(multipole_tests::library());
+    let c = multipole_tests::check(&sources, 1);
+    let notes = |code: &str| -> Vec<String> {
+        c.diags
+            .iter()
+            .filter(|d| d.code.as_str() == code && d.primary.file.0 == 0)
+            .flat_map(|d| d.notes.clone())
+            .collect()
+    };
+    assert!(
+        notes("E0122").contains(&"did you mean `E`?".to_string()),
+        "{:?}",
+        c.diags
+    );
+    let class = notes("E0101");
+    assert!(
+        class
+            .iter()
+            .any(|n| n.starts_with("did you mean `IEH4_13`, ")),
+        "{class:?}"
+    );
+}

@@ -8,7 +8,7 @@ use multipole_syntax::{Code, Diagnostic, Span};
 
 use crate::classes::{EntryKind, Library, Template};
 use crate::flat::*;
-use crate::lower::{Lowerer, Names, Scopes, did_you_mean, eval};
+use crate::lower::{Lowerer, Names, Scopes, did_you_mean, did_you_mean_ranked, eval};
 use crate::units;
 use petgraph::unionfind::UnionFind;
 
@@ -373,7 +373,20 @@ impl<'a> Flattener<'a> {
                         ),
                     },
                 );
-                if let Some(note) = did_you_mean(&arg.name.name, &settable) {
+                // A given parameter before one derived from others: likelier to be meant.
+                let ranked: Vec<(String, u8)> = t
+                    .vars
+                    .iter()
+                    .filter(|v| v.kind.settable())
+                    .map(|v| {
+                        let mut derived = false;
+                        if let Some(e) = &v.value {
+                            e.visit_vars(&mut |_| derived = true);
+                        }
+                        (v.name.clone(), u8::from(derived))
+                    })
+                    .collect();
+                if let Some(note) = did_you_mean_ranked(&arg.name.name, &ranked) {
                     d = d.with_note(note);
                 } else if !settable.is_empty() {
                     d = d.with_note(format!("it takes: {}", settable.join(", ")));

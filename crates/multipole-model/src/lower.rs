@@ -21,11 +21,34 @@ pub(crate) struct Lowerer<'a> {
     pub diags: &'a mut Vec<Diagnostic>,
 }
 
-/// A close name from `candidates`, for a note: the fewest edits (Damerau-Levenshtein, so a
-/// swap of two letters is one), within a third of the name's length; among equals the one
-/// closest in length, then sharing the longest start, then the first in alphabetical order, so
-/// the hint never depends on the order the candidates come in.
+/// The character classes of a name, for comparing shapes: `K` and `E` are alike (capitals),
+/// `K` and `d` are not.
+fn shape(c: char) -> u8 {
+    if c.is_uppercase() {
+        0
+    } else if c.is_lowercase() {
+        1
+    } else if c.is_ascii_digit() {
+        2
+    } else {
+        3
+    }
+}
+
+/// A "did you mean" note for a misspelt `name`: the candidates within an edit distance of a
+/// third of its length (Damerau-Levenshtein, by strsim), nearest first; among equals, the one of
+/// the same shape (capitals, small letters, digits where `name` has them), then the closest in
+/// length, the longest shared start, and the alphabet, so the hint never depends on the order
+/// of `candidates`. Up to three are named (one for a name of one or two letters): the nearest,
+/// and those at most one edit further.
 pub(crate) fn did_you_mean(name: &str, candidates: &[String]) -> Option<String> {
+    let ranked: Vec<(String, u8)> = candidates.iter().map(|c| (c.clone(), 0)).collect();
+    did_you_mean_ranked(name, &ranked)
+}
+
+/// [`did_you_mean`] with a rank of each candidate's kind (lower first), after the distance and
+/// the shape: what the user is likelier to have meant (a given parameter before a derived one).
+pub(crate) fn did_you_mean_ranked(name: &str, candidates: &[(String, u8)]) -> Option<String> {
     let len = |c: &str| c.chars().count();
     let limit = (len(name).max(2) / 3).max(1);
     let prefix = |c: &str| {
@@ -34,17 +57,41 @@ pub(crate) fn did_you_mean(name: &str, candidates: &[String]) -> Option<String> 
             .take_while(|(a, b)| a == b)
             .count()
     };
-    candidates
+    let unlike = |c: &str| {
+        name.chars()
+            .zip(c.chars())
+            .filter(|(a, b)| shape(*a) != shape(*b))
+            .count()
+    };
+    let mut near: Vec<(usize, &String, u8)> = candidates
         .iter()
-        .map(|c| (strsim::damerau_levenshtein(name, c), c))
-        .filter(|(d, _)| *d <= limit)
-        .min_by(|(da, a), (db, b)| {
-            da.cmp(db)
-                .then_with(|| len(name).abs_diff(len(a)).cmp(&len(name).abs_diff(len(b))))
-                .then_with(|| prefix(b).cmp(&prefix(a)))
-                .then_with(|| a.cmp(b))
-        })
-        .map(|(_, c)| format!("did you mean `{c}`?"))
+        .filter(|(c, _)| c.as_str() != name)
+        .map(|(c, rank)| (strsim::damerau_levenshtein(name, c), c, *rank))
+        .filter(|(d, _, _)| *d <= limit)
+        .collect();
+    near.sort_by(|(da, a, ra), (db, b, rb)| {
+        da.cmp(db)
+            .then_with(|| unlike(a).cmp(&unlike(b)))
+            .then_with(|| ra.cmp(rb))
+            .then_with(|| len(name).abs_diff(len(a)).cmp(&len(name).abs_diff(len(b))))
+            .then_with(|| prefix(b).cmp(&prefix(a)))
+            .then_with(|| a.cmp(b))
+    });
+    near.dedup_by(|x, y| x.1 == y.1);
+    let best = near.first()?.0;
+    // A name of one or two letters is near too many: only the nearest is named.
+    let most = if len(name) <= 2 { 1 } else { 3 };
+    let named: Vec<String> = near
+        .iter()
+        .filter(|(d, _, _)| *d <= best + 1)
+        .take(most)
+        .map(|(_, c, _)| format!("`{c}`"))
+        .collect();
+    Some(match named.as_slice() {
+        [one] => format!("did you mean {one}?"),
+        [rest @ .., last] => format!("did you mean {} or {last}?", rest.join(", ")),
+        [] => return None,
+    })
 }
 
 impl Lowerer<'_> {

@@ -70,6 +70,9 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
         let rest = &src[start.min(src.len())..];
         start + rest.chars().next().map_or(0, char::len_utf8)
     };
+    if let Some(d) = keyword_typo(file, src, start) {
+        return d;
+    }
     let found = describe_found(&src[start.min(src.len())..]);
     let mut expected: Vec<String> = Vec::new();
     if let ErrorVariant::ParsingError { positives, .. } = &err.variant {
@@ -116,6 +119,87 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
             .with_label(Span::new(file, start, end), format!("found {found}"));
     }
     Diagnostic::new(Code::Syntax, Span::new(file, start, end), message).with_primary_label("here")
+}
+
+/// The words that begin a declaration, a statement or a process item.
+const STATEMENT_WORDS: &[&str] = &[
+    "package",
+    "use",
+    "class",
+    "scheme",
+    "extends",
+    "param",
+    "pole",
+    "var",
+    "input",
+    "state",
+    "der",
+    "limit",
+    "split",
+    "mode",
+    "rel",
+    "let",
+    "repeat",
+    "break",
+    "connect",
+    "static",
+    "dynamic",
+    "sweep",
+    "record",
+    "plot",
+    "iterate",
+    "method",
+    "step",
+    "until",
+    "init",
+    "tolerance",
+    "on",
+    "off",
+];
+
+/// A misspelt keyword at the start of the statement where parsing failed (`parm m: kg;`): a
+/// name that is no keyword, followed by another name, and near one of [`STATEMENT_WORDS`].
+fn keyword_typo(file: FileId, src: &str, at: usize) -> Option<Diagnostic> {
+    let at = at.min(src.len());
+    let start = src[..at].rfind([';', '{', '}']).map_or(0, |i| i + 1);
+    // Past blanks and line comments to the statement's first word.
+    let mut word_at = start;
+    loop {
+        let rest = &src[word_at..at];
+        let trimmed = rest.trim_start();
+        word_at += rest.len() - trimmed.len();
+        if trimmed.starts_with("//") {
+            word_at += trimmed.find('\n').unwrap_or(trimmed.len());
+        } else {
+            break;
+        }
+    }
+    let rest = &src[word_at..];
+    let len = rest
+        .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .unwrap_or(rest.len());
+    let word = &rest[..len];
+    if word.is_empty() || word_at > at || STATEMENT_WORDS.contains(&word) {
+        return None;
+    }
+    let after = rest[len..].trim_start_matches([' ', '\t']);
+    if !after.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_') {
+        return None;
+    }
+    let limit = (word.len() / 3).max(1);
+    let (_, meant) = STATEMENT_WORDS
+        .iter()
+        .map(|k| (strsim::damerau_levenshtein(word, k), *k))
+        .filter(|(d, _)| *d <= limit)
+        .min()?;
+    Some(
+        Diagnostic::new(
+            Code::Syntax,
+            Span::new(file, word_at, word_at + len),
+            format!("unknown keyword `{word}`; did you mean `{meant}`?"),
+        )
+        .with_primary_label("not a keyword"),
+    )
 }
 
 fn describe_found(rest: &str) -> String {
