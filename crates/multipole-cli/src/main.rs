@@ -472,7 +472,29 @@ fn run_scheme(
         }
         let started = std::time::Instant::now();
         let progress = multipole_run::Progress::default();
-        let bar = progress_bar(progress.clone());
+        // What the fraction done means: simulated time, or sweep points.
+        let what: Box<dyn Fn(f64) -> String + Send> = match process {
+            PlanProcess::Static => {
+                let points: usize = model
+                    .static_process
+                    .as_ref()
+                    .map_or(1, |s| s.sweeps.iter().map(|w| w.values.len()).product());
+                Box::new(move |f| {
+                    format!(
+                        "point {} of {points}",
+                        ((f * points as f64) as usize).min(points)
+                    )
+                })
+            }
+            _ => {
+                let until = opts
+                    .until
+                    .or(model.dynamic_process.as_ref().map(|d| d.until))
+                    .unwrap_or(1.0);
+                Box::new(move |f| format!("t = {:.4} s of {until} s simulated", f * until))
+            }
+        };
+        let bar = progress_bar(progress.clone(), what);
         let (name, result) = match process {
             PlanProcess::Static => {
                 let path = dir.join("static.csv");
@@ -601,7 +623,10 @@ impl Bar {
     }
 }
 
-fn progress_bar(progress: multipole_run::Progress) -> Bar {
+/// A progress bar on standard error (a terminal only, after the first second): the fraction
+/// done, the wall time, what the fraction means (`what`), and an estimate of the time left
+/// only once it means something (5 % done and two seconds run).
+fn progress_bar(progress: multipole_run::Progress, what: Box<dyn Fn(f64) -> String + Send>) -> Bar {
     use std::sync::atomic::Ordering;
     let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -613,18 +638,25 @@ fn progress_bar(progress: multipole_run::Progress) -> Bar {
         let mut bar: Option<indicatif::ProgressBar> = None;
         while !stop.load(Ordering::Relaxed) {
             std::thread::sleep(std::time::Duration::from_millis(100));
-            if bar.is_none() && started.elapsed().as_secs_f64() > 1.0 {
+            let elapsed = started.elapsed().as_secs_f64();
+            if bar.is_none() && elapsed > 1.0 {
                 let b = indicatif::ProgressBar::new(1000);
                 if let Ok(style) = indicatif::ProgressStyle::with_template(
-                    "{bar:40} {percent:>3}% {elapsed} (eta {eta})",
+                    "{bar:30} {percent:>3}%  {elapsed}  {msg}",
                 ) {
                     b.set_style(style);
                 }
                 bar = Some(b);
             }
             if let Some(b) = &bar {
-                let f = f64::from_bits(progress.load(Ordering::Relaxed));
+                let f = f64::from_bits(progress.load(Ordering::Relaxed)).clamp(0.0, 1.0);
                 b.set_position((f * 1000.0) as u64);
+                let mut msg = what(f);
+                if f >= 0.05 && elapsed >= 2.0 {
+                    let left = elapsed * (1.0 - f) / f;
+                    msg.push_str(&format!(", about {} left", human_seconds(left)));
+                }
+                b.set_message(msg);
             }
         }
         if let Some(b) = bar {
@@ -634,6 +666,16 @@ fn progress_bar(progress: multipole_run::Progress) -> Bar {
     Bar {
         done,
         thread: Some(thread),
+    }
+}
+
+/// `42 s`, `3 min 5 s`, `2 h 10 min`.
+fn human_seconds(s: f64) -> String {
+    let s = s.round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {} s", s / 60, s % 60),
+        _ => format!("{} h {} min", s / 3600, (s % 3600) / 60),
     }
 }
 
