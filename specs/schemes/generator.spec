@@ -58,7 +58,7 @@ scheme GeneratorNoInertia {
         step 0.0001;
         until 5;
         iterate max 100 method newton;
-        input cyl.v = sine(amplitude = 0.3141592653589793, freq = 1);
+        input cyl.v = sine(amplitude = 2 * pi * 1 * cyl.X, freq = 1);
         record cyl.v, cyl.x, motor.om, motor.Q, motor.Qideal, motor.dp, a.p1, b.p1, p.p3,
             cAP.Q, cBP.Q, cTA.Q, cTB.Q, rA.Q, rB.Q, rA.dp, rB.dp every 1e-3;
         plot "cylinder velocity" cyl.v against time;
@@ -115,7 +115,7 @@ scheme GeneratorInertia {
         step 0.0001;
         until 5;
         iterate max 100 method newton;
-        input cyl.v = sine(amplitude = 0.3141592653589793, freq = 1);
+        input cyl.v = sine(amplitude = 2 * pi * 1 * cyl.X, freq = 1);
         record cyl.v, cyl.x, motor.om, motor.Q, motor.Qideal, motor.dp, a.p1, b.p1, p.p3,
             cAP.Q, cBP.Q, cTA.Q, cTB.Q, rA.Q, rB.Q, rA.dp, rB.dp every 1e-3;
         plot "cylinder velocity" cyl.v against time;
@@ -172,7 +172,7 @@ scheme GeneratorHighFrequency {
         step 0.0001;
         until 3;
         iterate max 100 method newton;
-        input cyl.v = sine(amplitude = 0.9424777960769379, freq = 3);
+        input cyl.v = sine(amplitude = 2 * pi * 3 * cyl.X, freq = 3);
         record cyl.v, cyl.x, motor.om, motor.Q, motor.Qideal, motor.dp, a.p1, b.p1, p.p3,
             cAP.Q, cBP.Q, cTA.Q, cTB.Q, rA.Q, rB.Q, rA.dp, rB.dp every 1e-3;
         plot "cylinder velocity" cyl.v against time;

@@ -243,10 +243,27 @@ fn freewheeling(r: &Run, period: f64) -> f64 {
     n as f64 / rows.len() as f64
 }
 
+/// Where a relief valve is open (its drop above the 100 bar setting): the share of the rows of
+/// the last cycle.
+fn relief_open(r: &Run, period: f64) -> f64 {
+    let t_end = r.rows.last().unwrap()[0];
+    let (a, b) = (r.col("rA.dp"), r.col("rB.dp"));
+    let rows: Vec<&Vec<f64>> = r
+        .rows
+        .iter()
+        .filter(|row| row[0] > t_end - period + 1e-9)
+        .collect();
+    let n = rows
+        .iter()
+        .filter(|row| row[a] > 1e7 || row[b] > 1e7)
+        .count();
+    n as f64 / rows.len() as f64
+}
+
 #[test]
 fn with_inertia_the_speed_keeps_a_floor_and_ripples_less_at_3_hz() {
     let mut table = String::from(
-        "| scenario | last cycle: floor [rad/s] | mean [rad/s] | ripple (max - min) / mean | freewheeling (share of the time after two cycles) | Newton iterations: mean, most |\n|---|---|---|---|---|---|\n",
+        "| scenario | last cycle: floor [rad/s] | mean [rad/s] | ripple (max - min) / mean | freewheeling (share of the time after two cycles) | relief valve open (share of the last cycle) | Newton iterations: mean, most |\n|---|---|---|---|---|---|---|\n",
     );
     let mut ripples = Vec::new();
     for (scheme, period) in [
@@ -275,8 +292,9 @@ fn with_inertia_the_speed_keeps_a_floor_and_ripples_less_at_3_hz() {
         // (A floor of a few 1e-12 rad/s below zero shows as 0.0, not -0.0.)
         let floor = if floor.abs() < 0.05 { 0.0 } else { floor };
         table.push_str(&format!(
-            "| {scheme} | {floor:.1} | {mean:.1} | {ripple:.3} | {:.2} | {it_mean:.2}, {it_most} |\n",
-            freewheeling(&r, period)
+            "| {scheme} | {floor:.1} | {mean:.1} | {ripple:.3} | {:.2} | {:.2} | {it_mean:.2}, {it_most} |\n",
+            freewheeling(&r, period),
+            relief_open(&r, period)
         ));
     }
     assert!(

@@ -661,3 +661,30 @@ fn rk4_ends_at_until_with_a_shorter_last_step() {
         assert!((r[1] - r[0]).abs() < 1e-15, "{r:?}");
     }
 }
+
+/// A source's arguments read parameters after they are set: `u = 2 A + B` with `B = A / 2`,
+/// so x(1) = 2.5 A; with `--set d.A=4` (`FlatModel::set`) it is 10, and a static sweep of `A`
+/// gives `y = 2.5 A` at each point.
+#[test]
+fn sources_read_parameters_after_they_are_set() {
+    for (a, want) in [(None, 2.5), (Some(4.0), 10.0)] {
+        let (mut model, plan) = load("trials.spec", "Drive", PlanProcess::Dynamic);
+        if let Some(a) = a {
+            model.set("d.A", a).unwrap();
+        }
+        let path = out(&format!("trials-drive-{want}.csv"));
+        run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+        let (_, rows) = read(&path);
+        let last = rows.last().unwrap();
+        assert_eq!(last[0], 1.0);
+        assert!((last[1] - want).abs() < 1e-12, "{last:?} vs {want}");
+    }
+    let (model, plan) = load("trials.spec", "DriveSweep", PlanProcess::Static);
+    let path = out("trials-drive-sweep.csv");
+    run_static(&model, &plan, &path).unwrap();
+    let (_, rows) = read(&path);
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert!((r[1] - 2.5 * r[0]).abs() < 1e-12, "{r:?}");
+    }
+}

@@ -6,8 +6,8 @@
 
 use std::sync::OnceLock;
 
-use multipole_model::FlatModel;
 use multipole_model::process::{InitMode, Method, Source};
+use multipole_model::{Expr, FlatModel};
 use multipole_plan::{Plan, PlanProcess};
 use multipole_run::{DynamicOptions, run_dynamic, run_static};
 use multipole_tests::{Table, load_scheme, out_path, refresh_doc_part, repo_root};
@@ -138,7 +138,9 @@ fn time_to(r: &Table, name: &str, from: f64, to: f64, share: f64) -> f64 {
 fn without_a_disturbance_the_equilibrium_holds() {
     let (mut model, plan) = scheme();
     let process = model.dynamic_process.as_mut().unwrap();
-    process.inputs[0].source = Source::Const { value: 100.0 };
+    process.inputs[0].source = Source::Const {
+        value: Expr::Num(100.0),
+    };
     let r = run(&model, &plan, Method::Bdf, 0.5, "quiet");
     for (j, name) in r.head.iter().enumerate().skip(1) {
         let x0 = r.rows[0][j];
@@ -168,7 +170,9 @@ fn without_a_disturbance_the_equilibrium_holds() {
 fn a_quiet_run_from_the_steady_values_agrees_with_the_equilibrium() {
     let (mut model, plan) = scheme();
     let process = model.dynamic_process.as_mut().unwrap();
-    process.inputs[0].source = Source::Const { value: 100.0 };
+    process.inputs[0].source = Source::Const {
+        value: Expr::Num(100.0),
+    };
     process.init = InitMode::Given;
     let quiet = run(&model, &plan, Method::Bdf, 3.0, "quiet-given");
     let t = transient();

@@ -15,6 +15,11 @@ pub(crate) trait Names {
     fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>>;
     /// Names that exist, for "did you mean" notes.
     fn candidates(&self) -> Vec<String>;
+    /// A dotted name (`inst.member`), where the context allows one (a process's source
+    /// arguments); `None` where it does not (in a class, a class reaches others through poles).
+    fn dotted(&self, _path: &str) -> Option<Result<VarId, (Code, String)>> {
+        None
+    }
 }
 
 pub(crate) struct Lowerer<'a> {
@@ -138,6 +143,24 @@ impl Lowerer<'_> {
     }
 
     fn name(&mut self, p: &ast::Path, names: &dyn Names, locals: &Scopes) -> Expr {
+        if p.segments.len() != 1
+            && let Some(found) = names.dotted(&p.dotted())
+        {
+            return match found {
+                Ok(v) => Expr::Var(v),
+                Err((code, why)) => {
+                    self.error(
+                        Diagnostic::new(
+                            code,
+                            p.span,
+                            format!("`{}` cannot be used here", p.dotted()),
+                        )
+                        .with_primary_label(why),
+                    );
+                    Expr::Num(f64::NAN)
+                }
+            };
+        }
         if p.segments.len() != 1 {
             self.error(
                 Diagnostic::new(

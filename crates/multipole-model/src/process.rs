@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use multipole_syntax::Span;
 
-use crate::flat::VarId;
+use crate::flat::{Expr, VarId};
 
 /// How an algebraic loop is solved, and `iterate`'s settings with the defaults of the authors'
 /// process managers where they fit: the loop solvers' own types, one for the model and the run.
@@ -96,8 +96,17 @@ pub const SOURCES: &[(&str, SourceParams)] = &[
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InputSource {
     pub var: VarId,
-    pub source: Source,
+    /// Its arguments as expressions over the scheme's and the instances' parameters, evaluated
+    /// once the parameters are set (per sweep point, after `--set`): [`InputSource::at`].
+    pub source: Source<Expr>,
     pub span: Span,
+}
+
+impl InputSource {
+    /// The source with its arguments' values, `param(v)` giving each parameter's.
+    pub fn at(&self, param: &dyn Fn(VarId) -> f64) -> Source {
+        self.source.map(|e| crate::eval(e, param, &[]))
+    }
 }
 
 /// `static { ... }`: steady states over sweeps.

@@ -259,11 +259,6 @@ pub fn run_dynamic(
     let prog = compile(model, plan);
     let values = initial_values(model);
     let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
-    let inputs: Vec<(u32, Source)> = process
-        .inputs
-        .iter()
-        .map(|i| (prog.rep[i.var.index()], i.source.clone()))
-        .collect();
     if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
@@ -273,7 +268,7 @@ pub fn run_dynamic(
         m: Machine::new(&prog, &values).with_native(opts.native),
         plan,
         states: states.clone(),
-        inputs,
+        inputs: Vec::new(),
         failure: None,
     };
     // The setup gives every parameter its value after `--set` and the definitions: the stops'
@@ -282,6 +277,15 @@ pub fn run_dynamic(
         .run_setup()
         .map_err(|f| loop_error(plan, &prog, f, At::Init))?;
     let stops = stops(model, &prog, &states, &sys.m.slots);
+    // The sources' arguments read parameters: their values are known now.
+    sys.inputs = process
+        .inputs
+        .iter()
+        .map(|i| {
+            let source = crate::source_at(model, &prog, &sys.m.slots, &[], i);
+            (prog.rep[i.var.index()], source)
+        })
+        .collect();
     let mut y = initial_state(model, &mut sys, process.init, &values)?;
     multipole_solve::apply_stops(&stops, &mut y);
     let modes = modes(model, &prog);
@@ -617,9 +621,12 @@ fn steady_states(model: &FlatModel, states: &[u32], seed: &[f64]) -> Result<Vec<
     let prog = compile(model, &plan);
     let mut m = Machine::new(&prog, &initial_values(model));
     m.seed_guesses(seed);
+    m.run_setup()
+        .map_err(|f| loop_error(&plan, &prog, f, At::Init))?;
     if let Some(p) = &model.dynamic_process {
         for i in &p.inputs {
-            m.slots[prog.rep[i.var.index()] as usize] = i.source.clone().value(0.0);
+            let source = crate::source_at(model, &prog, &m.slots, &[], i);
+            m.slots[prog.rep[i.var.index()] as usize] = source.value(0.0);
         }
     }
     m.run_main()

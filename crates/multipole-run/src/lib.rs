@@ -301,3 +301,26 @@ pub(crate) fn initial_values(model: &FlatModel) -> Vec<f64> {
         .map(|v| v.value.unwrap_or(f64::NAN))
         .collect()
 }
+
+/// An input's source with its arguments' values, once the setup has run: each parameter an
+/// argument reads from its slot where the program computes it or a sweep (`swept`) gives it,
+/// else from its definition (a parameter derived from others that nothing else needs), else
+/// from its slot (a given value, after `--set`).
+pub(crate) fn source_at(
+    model: &FlatModel,
+    prog: &Program,
+    slots: &[f64],
+    swept: &[VarId],
+    input: &multipole_model::process::InputSource,
+) -> multipole_solve::Source {
+    fn param(model: &FlatModel, prog: &Program, slots: &[f64], swept: &[VarId], v: VarId) -> f64 {
+        let slot = prog.rep[v.index()];
+        match &model.vars[v.index()].definition {
+            Some(d) if !swept.contains(&v) && !prog.computed.contains(&slot) => {
+                multipole_model::eval(d, &|w| param(model, prog, slots, swept, w), &[])
+            }
+            _ => slots[slot as usize],
+        }
+    }
+    input.at(&|v| param(model, prog, slots, swept, v))
+}

@@ -52,9 +52,6 @@ pub fn run_static_native(
             "the generated code was made from another plan: generate it again".to_string(),
         ));
     }
-    for input in &process.inputs {
-        m.slots[input.var.index()] = input.source.value(0.0);
-    }
     let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
     let recs = columns(&process.records, &process.plots, &swept);
     let mut cols: Vec<VarId> = swept.clone();
@@ -88,6 +85,15 @@ pub fn run_static_native(
                 .map(|(s, &i)| (model.var(s.var).name.clone(), s.values[i]))
                 .collect(),
         };
+        // The setup first: the inputs' sources read this point's parameters.
+        if let Err(f) = m.run_setup() {
+            rec.finish().map_err(io)?;
+            return Err(loop_error(plan, &prog, f, at()));
+        }
+        for input in &process.inputs {
+            let source = crate::source_at(model, &prog, &m.slots, &swept, input);
+            m.slots[prog.rep[input.var.index()] as usize] = source.value(0.0);
+        }
         if let Err(f) = m.run_main() {
             rec.finish().map_err(io)?;
             return Err(loop_error(plan, &prog, f, at()));

@@ -3,34 +3,29 @@
 /// A signal source driving an input or parameter over time, as the language's sources
 /// describe it (`docs/language.md`, Sources).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub enum Source {
+pub enum Source<V = f64> {
     /// `value` at all times.
-    Const { value: f64 },
+    Const { value: V },
     /// From `before` to `after`, starting at `at`, ramped over `rise` (0: a jump).
-    Step {
-        before: f64,
-        after: f64,
-        at: f64,
-        rise: f64,
-    },
+    Step { before: V, after: V, at: V, rise: V },
     /// `offset` until `at`, then rising with `slope`.
-    Ramp { offset: f64, slope: f64, at: f64 },
+    Ramp { offset: V, slope: V, at: V },
     /// A trapezoid: `base`, rising by `height` from `at` over `rise`, held for `hold`, falling over
     /// `fall`.
     Pulse {
-        base: f64,
-        height: f64,
-        at: f64,
-        rise: f64,
-        hold: f64,
-        fall: f64,
+        base: V,
+        height: V,
+        at: V,
+        rise: V,
+        hold: V,
+        fall: V,
     },
     /// `offset + amplitude * sin(2 pi freq t + phase)`, phase in degrees.
     Sine {
-        offset: f64,
-        amplitude: f64,
-        freq: f64,
-        phase: f64,
+        offset: V,
+        amplitude: V,
+        freq: V,
+        phase: V,
     },
     /// Piecewise-linear through the points `(t[i], y[i])`, constant beyond the ends.
     Table { t: Vec<f64>, y: Vec<f64> },
@@ -42,6 +37,62 @@ fn ramp(x: f64, span: f64) -> f64 {
         if x >= 0.0 { 1.0 } else { 0.0 }
     } else {
         (x / span).clamp(0.0, 1.0)
+    }
+}
+
+impl<V> Source<V> {
+    /// The same source with every scalar argument mapped by `f` (an argument's expression to
+    /// its value, once the parameters it reads are known).
+    pub fn map<W>(&self, mut f: impl FnMut(&V) -> W) -> Source<W> {
+        match self {
+            Source::Const { value } => Source::Const { value: f(value) },
+            Source::Step {
+                before,
+                after,
+                at,
+                rise,
+            } => Source::Step {
+                before: f(before),
+                after: f(after),
+                at: f(at),
+                rise: f(rise),
+            },
+            Source::Ramp { offset, slope, at } => Source::Ramp {
+                offset: f(offset),
+                slope: f(slope),
+                at: f(at),
+            },
+            Source::Pulse {
+                base,
+                height,
+                at,
+                rise,
+                hold,
+                fall,
+            } => Source::Pulse {
+                base: f(base),
+                height: f(height),
+                at: f(at),
+                rise: f(rise),
+                hold: f(hold),
+                fall: f(fall),
+            },
+            Source::Sine {
+                offset,
+                amplitude,
+                freq,
+                phase,
+            } => Source::Sine {
+                offset: f(offset),
+                amplitude: f(amplitude),
+                freq: f(freq),
+                phase: f(phase),
+            },
+            Source::Table { t, y } => Source::Table {
+                t: t.clone(),
+                y: y.clone(),
+            },
+        }
     }
 }
 

@@ -67,3 +67,34 @@ scheme Short {
         record g.x each 1;
     }
 }
+
+/// A source whose arguments read parameters: the rate is `2 * A` (a given parameter) plus
+/// `B` (derived from `A`, and read by nothing else), evaluated after `--set` and per sweep point.
+class Driven {
+    param A = 1;
+    param B = A / 2;
+    input u = 0;
+    state x = 0;
+    der x = u;
+    var y;
+    y = u;
+}
+
+scheme Drive {
+    d: Driven;
+    dynamic {
+        until 1;
+        step 0.01;
+        input d.u = const(value = 2 * d.A + d.B);
+        record d.x;
+    }
+}
+
+scheme DriveSweep {
+    d: Driven;
+    static {
+        sweep d.A over [1, 2, 4];
+        input d.u = const(value = 2 * d.A + d.B);
+        record d.y;
+    }
+}

@@ -8,8 +8,37 @@ use multipole_syntax::{Code, Diagnostic, Span};
 
 use super::Flattener;
 use crate::flat::*;
-use crate::lower::{Lowerer, did_you_mean};
+use crate::lower::{Lowerer, Names, Scopes, did_you_mean};
 use crate::process::*;
+
+/// Names in a source's arguments: the scheme's parameters, and `inst.param`.
+struct ProcessNames<'a, 'b> {
+    instances: &'b HashMap<String, (Span, Option<super::Placed<'a>>)>,
+    scheme_params: &'b HashMap<String, VarId>,
+}
+
+impl Names for ProcessNames<'_, '_> {
+    fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
+        self.scheme_params.get(name).map(|v| Ok(*v))
+    }
+    fn candidates(&self) -> Vec<String> {
+        self.scheme_params.keys().cloned().collect()
+    }
+    fn dotted(&self, path: &str) -> Option<Result<VarId, (Code, String)>> {
+        let (inst, member) = path.split_once('.')?;
+        let (_, placed) = self.instances.get(inst)?;
+        let (t, base) = (*placed)?;
+        let local = *t.by_name.get(member)?;
+        Some(if t.vars[local as usize].kind == VarKind::Param {
+            Ok(VarId(base + local))
+        } else {
+            Err((
+                Code::ProcessSetting,
+                "a source's arguments read parameters only".to_string(),
+            ))
+        })
+    }
+}
 
 impl Flattener<'_> {
     /// Checks a `static` or `dynamic` block and resolves it into the model's process.
@@ -329,6 +358,19 @@ impl Flattener<'_> {
         }
     }
 
+    /// A source's argument: an expression over the scheme's parameters and the instances'
+    /// parameters (`2 * pi * cyl.X`), evaluated when the run has set them.
+    fn source_arg(&mut self, e: &ast::Expr) -> Option<Expr> {
+        let before = self.diags.len();
+        let names = ProcessNames {
+            instances: &self.instances,
+            scheme_params: &self.scheme_params,
+        };
+        let mut lw = Lowerer { diags: self.diags };
+        let lowered = lw.expr(e, &names, &Scopes::default());
+        (self.diags.len() == before).then_some(lowered)
+    }
+
     fn number(&mut self, e: &ast::Expr) -> Option<f64> {
         let mut lw = Lowerer { diags: self.diags };
         lw.constant(e)
@@ -421,7 +463,12 @@ impl Flattener<'_> {
         }
     }
 
-    fn source(&mut self, name: &ast::Ident, args: &[ast::NamedArg], span: Span) -> Option<Source> {
+    fn source(
+        &mut self,
+        name: &ast::Ident,
+        args: &[ast::NamedArg],
+        span: Span,
+    ) -> Option<Source<Expr>> {
         let Some((_, params)) = SOURCES.iter().find(|(n, _)| *n == name.name) else {
             let names: Vec<String> = SOURCES.iter().map(|s| s.0.to_string()).collect();
             let mut d = Diagnostic::new(
@@ -436,7 +483,7 @@ impl Flattener<'_> {
             self.diags.push(d);
             return None;
         };
-        let mut vals: HashMap<&str, f64> = HashMap::new();
+        let mut vals: HashMap<&str, Expr> = HashMap::new();
         let mut lists: HashMap<&str, Vec<f64>> = HashMap::new();
         let mut ok = true;
         for a in args {
@@ -471,7 +518,7 @@ impl Flattener<'_> {
                 if let Expr::List(l) = lw.list(&a.value) {
                     lists.insert(pname, l);
                 }
-            } else if let Some(v) = self.number(&a.value) {
+            } else if let Some(v) = self.source_arg(&a.value) {
                 vals.insert(pname, v);
             } else {
                 ok = false;
@@ -494,10 +541,15 @@ impl Flattener<'_> {
             return None;
         }
         let g = |p: &str| {
-            vals.get(p)
-                .copied()
-                .or_else(|| params.iter().find(|x| x.0 == p).and_then(|x| x.1))
-                .unwrap_or(f64::NAN)
+            vals.get(p).cloned().unwrap_or_else(|| {
+                Expr::Num(
+                    params
+                        .iter()
+                        .find(|x| x.0 == p)
+                        .and_then(|x| x.1)
+                        .unwrap_or(f64::NAN),
+                )
+            })
         };
         Some(match name.name.as_str() {
             "const" => Source::Const { value: g("value") },
