@@ -259,6 +259,15 @@ pub fn run_dynamic(
     let prog = compile(model, plan);
     let values = initial_values(model);
     let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
+    // The sources' arguments read parameters (given, set or derived).
+    let inputs: Vec<(u32, Source)> = process
+        .inputs
+        .iter()
+        .map(|i| {
+            let source = crate::source_at(model, &prog, &values, &[], i);
+            (prog.rep[i.var.index()], source)
+        })
+        .collect();
     if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
@@ -268,7 +277,7 @@ pub fn run_dynamic(
         m: Machine::new(&prog, &values).with_native(opts.native),
         plan,
         states: states.clone(),
-        inputs: Vec::new(),
+        inputs,
         failure: None,
     };
     // The setup gives every parameter its value after `--set` and the definitions: the stops'
@@ -277,15 +286,6 @@ pub fn run_dynamic(
         .run_setup()
         .map_err(|f| loop_error(plan, &prog, f, At::Init))?;
     let stops = stops(model, &prog, &states, &sys.m.slots);
-    // The sources' arguments read parameters: their values are known now.
-    sys.inputs = process
-        .inputs
-        .iter()
-        .map(|i| {
-            let source = crate::source_at(model, &prog, &sys.m.slots, &[], i);
-            (prog.rep[i.var.index()], source)
-        })
-        .collect();
     let mut y = initial_state(model, &mut sys, process.init, &values)?;
     multipole_solve::apply_stops(&stops, &mut y);
     let modes = modes(model, &prog);
@@ -621,8 +621,6 @@ fn steady_states(model: &FlatModel, states: &[u32], seed: &[f64]) -> Result<Vec<
     let prog = compile(model, &plan);
     let mut m = Machine::new(&prog, &initial_values(model));
     m.seed_guesses(seed);
-    m.run_setup()
-        .map_err(|f| loop_error(&plan, &prog, f, At::Init))?;
     if let Some(p) = &model.dynamic_process {
         for i in &p.inputs {
             let source = crate::source_at(model, &prog, &m.slots, &[], i);

@@ -302,10 +302,10 @@ pub(crate) fn initial_values(model: &FlatModel) -> Vec<f64> {
         .collect()
 }
 
-/// An input's source with its arguments' values, once the setup has run: each parameter an
-/// argument reads from its slot where the program computes it or a sweep (`swept`) gives it,
-/// else from its definition (a parameter derived from others that nothing else needs), else
-/// from its slot (a given value, after `--set`).
+/// An input's source with its arguments' values: a parameter an argument reads is taken from
+/// its definition where it has one (a parameter derived from others) and no sweep (`swept`)
+/// gives it, else from its slot (a given value, after `--set`, or a sweep value). Needs no
+/// setup run: the setup of a steady plan may itself read the inputs.
 pub(crate) fn source_at(
     model: &FlatModel,
     prog: &Program,
@@ -314,12 +314,11 @@ pub(crate) fn source_at(
     input: &multipole_model::process::InputSource,
 ) -> multipole_solve::Source {
     fn param(model: &FlatModel, prog: &Program, slots: &[f64], swept: &[VarId], v: VarId) -> f64 {
-        let slot = prog.rep[v.index()];
         match &model.vars[v.index()].definition {
-            Some(d) if !swept.contains(&v) && !prog.computed.contains(&slot) => {
+            Some(d) if !swept.contains(&v) => {
                 multipole_model::eval(d, &|w| param(model, prog, slots, swept, w), &[])
             }
-            _ => slots[slot as usize],
+            _ => slots[prog.rep[v.index()] as usize],
         }
     }
     input.at(&|v| param(model, prog, slots, swept, v))

@@ -85,11 +85,7 @@ pub fn run_static_native(
                 .map(|(s, &i)| (model.var(s.var).name.clone(), s.values[i]))
                 .collect(),
         };
-        // The setup first: the inputs' sources read this point's parameters.
-        if let Err(f) = m.run_setup() {
-            rec.finish().map_err(io)?;
-            return Err(loop_error(plan, &prog, f, at()));
-        }
+        // The inputs' sources at time 0, their arguments from this point's parameters.
         for input in &process.inputs {
             let source = crate::source_at(model, &prog, &m.slots, &swept, input);
             m.slots[prog.rep[input.var.index()] as usize] = source.value(0.0);
