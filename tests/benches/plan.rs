@@ -1,14 +1,19 @@
 //! Planning time of generated schemes (parse + flatten + plan) for N = 100, 1,000 and 10,000
-//! components: `cargo bench -p multipole-tests --bench plan`.
+//! components, and of inheritance chains of 1,000 and 10,000 classes: `cargo bench -p
+//! multipole-tests --bench plan`.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
 use multipole_model::{Library, ParsedFile, flatten};
 use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize};
 use multipole_syntax::{FileId, parse_file};
-use multipole_tests::generate::resistor_volume_chain;
+use multipole_tests::generate::{inheritance_chain, resistor_volume_chain};
 
 fn front_end(text: &str) -> usize {
+    front_end_of(text, PlanProcess::Dynamic)
+}
+
+fn front_end_of(text: &str, process: PlanProcess) -> usize {
     let (ast, _) = parse_file(FileId(0), text);
     let (lib, _) = Library::new(vec![ParsedFile {
         file: FileId(0),
@@ -19,7 +24,7 @@ fn front_end(text: &str) -> usize {
     let (plan, diags) = synthesize(
         &model,
         &PlanOptions {
-            process: PlanProcess::Dynamic,
+            process,
             goal: Goal::Process,
         },
     );
@@ -34,6 +39,15 @@ fn bench(c: &mut Criterion) {
         let text = resistor_volume_chain(n);
         group.bench_with_input(BenchmarkId::from_parameter(n), &text, |b, text| {
             b.iter(|| front_end(text))
+        });
+    }
+    group.finish();
+    let mut group = c.benchmark_group("inheritance chain: parse+classes+flatten+plan");
+    group.sample_size(10);
+    for n in [1_000usize, 10_000] {
+        let text = inheritance_chain(n);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &text, |b, text| {
+            b.iter(|| front_end_of(text, PlanProcess::Static))
         });
     }
     group.finish();

@@ -93,3 +93,23 @@ pub fn stiff_chain(n: usize, method: &str, step: f64, until: f64) -> String {
     ));
     s
 }
+
+/// A chain of `n` classes, each extending the one before and adding one parameter, and a
+/// scheme with one instance of the last (its value the sum of all: `x = p0 + ... `, by
+/// parameters defined from the one before).
+pub fn inheritance_chain(n: usize) -> String {
+    let mut s = String::from("class C0 {\n    param p0 = 1;\n    pole x;\n    x = p0;\n}\n");
+    for i in 1..n {
+        s.push_str(&format!(
+            "class C{i} extends C{} {{\n    param p{i} = p{} + 1;\n}}\n",
+            i - 1,
+            i - 1
+        ));
+    }
+    s.push_str(&format!(
+        "scheme Chain {{\n    c: C{};\n    static {{ record c.x, c.p{}; }}\n}}\n",
+        n - 1,
+        n - 1
+    ));
+    s
+}

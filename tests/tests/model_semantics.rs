@@ -138,3 +138,21 @@ fn expressions_evaluate_as_documented() {
     // -4 + 1 + 15 + 0.5 + 100
     assert_eq!(eval(rhs, &|_| f64::NAN, &[]), 112.5);
 }
+
+/// A deep inheritance chain keeps every member, in order, with its value: the last class of
+/// 2,000 has p0 .. p1999 and x, and p1999 = 2000 (each defined as the one before plus one).
+#[test]
+fn a_deep_inheritance_chain_keeps_every_member() {
+    let text = multipole_tests::generate::inheritance_chain(2000);
+    let mut c = multipole_tests::check_text(&text);
+    assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+    let model = c.models.remove(0);
+    // The scheme's pseudo instance has no variables here: c.* are all.
+    let names: Vec<&str> = model.vars.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names.len(), 2001);
+    assert_eq!(names[0], "c.p0");
+    assert_eq!(names[1], "c.x");
+    assert_eq!(names[2000], "c.p1999");
+    let last = model.var_by_name("c.p1999").unwrap();
+    assert_eq!(model.vars[last.index()].value, Some(2000.0));
+}

@@ -60,14 +60,16 @@ pub(crate) struct TVar {
 pub(crate) type TState = (VarId, Expr, Span, Option<(Expr, Expr)>);
 
 /// A class compiled: its variables (inherited first), relations and rules over local ids.
+/// Persistent collections: a class starts as a copy of its first base that shares the base's
+/// members (a clone is O(1)), so a chain of N classes costs O(N log N), not O(N^2).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Template {
-    pub vars: Vec<TVar>,
-    pub by_name: HashMap<String, u32>,
-    pub relations: Vec<(RelKind, Span)>,
-    pub states: Vec<TState>,
-    pub splits: Vec<(VarId, VarId)>,
-    pub modes: Vec<(VarId, Expr, Expr)>,
+    pub vars: imbl::Vector<TVar>,
+    pub by_name: imbl::HashMap<String, u32>,
+    pub relations: imbl::Vector<(RelKind, Span)>,
+    pub states: imbl::Vector<TState>,
+    pub splits: imbl::Vector<(VarId, VarId)>,
+    pub modes: imbl::Vector<(VarId, Expr, Expr)>,
 }
 
 /// All classes and schemes of the files given, by qualified name.
@@ -396,9 +398,16 @@ impl Library {
         diags: &mut Vec<Diagnostic>,
     ) -> Template {
         let mut t = Template::default();
-        // Inherited members first, each base once, in `extends` order.
-        let mut seen_base_vars: HashMap<String, Span> = HashMap::new();
-        for &b in bases {
+        // Inherited members first, each base once, in `extends` order. The first base is
+        // taken whole (shared, not copied); the others are merged member by member.
+        let mut rest = bases;
+        if let Some((&first, others)) = bases.split_first()
+            && let Some(bt) = &self.templates[first]
+        {
+            t = bt.clone();
+            rest = others;
+        }
+        for &b in rest {
             let Some(bt) = &self.templates[b] else {
                 continue;
             };
@@ -433,9 +442,8 @@ impl Library {
                     if let Some(val) = &mut v.value {
                         val.map_vars(&map);
                     }
-                    seen_base_vars.insert(v.name.clone(), v.span);
                     t.by_name.insert(v.name.clone(), remap[i]);
-                    t.vars.push(v);
+                    t.vars.push_back(v);
                 }
             }
             // Diamond: a relation, state or split reached through two bases is declared once.
@@ -445,7 +453,7 @@ impl Library {
                 }
                 let mut kind = kind.clone();
                 map_rel(&mut kind, &map);
-                t.relations.push((kind, *span));
+                t.relations.push_back((kind, *span));
             }
             for (v, der, span, limit) in &bt.states {
                 if t.states.iter().any(|(_, _, s, _)| same_place(*s, *span)) {
@@ -458,12 +466,12 @@ impl Library {
                     hi.map_vars(&map);
                     (lo, hi)
                 });
-                t.states.push((map(*v), der, *span, limit));
+                t.states.push_back((map(*v), der, *span, limit));
             }
             for (s, p) in &bt.splits {
                 let split = (map(*s), map(*p));
                 if !t.splits.contains(&split) {
-                    t.splits.push(split);
+                    t.splits.push_back(split);
                 }
             }
             for (m, on, off) in &bt.modes {
@@ -473,10 +481,12 @@ impl Library {
                 let (mut on, mut off) = (on.clone(), off.clone());
                 on.map_vars(&map);
                 off.map_vars(&map);
-                t.modes.push((map(*m), on, off));
+                t.modes.push_back((map(*m), on, off));
             }
         }
 
+        // Everything so far is inherited.
+        let n_inherited = t.vars.len() as u32;
         // Own declarations: the names, so that every expression can see every member.
         let mut redeclared_params: Vec<(u32, &ast::Expr)> = Vec::new();
         for m in &decl.members {
@@ -488,7 +498,7 @@ impl Library {
             };
             if let Some(&existing) = t.by_name.get(&name.name) {
                 let prev = &t.vars[existing as usize];
-                let inherited = seen_base_vars.contains_key(&name.name);
+                let inherited = existing < n_inherited;
                 if inherited && prev.kind == VarKind::Param && kind == VarKind::Param {
                     // A subclass may give an inherited parameter a new default.
                     if let MemberKind::Decl(d) = &m.kind
@@ -526,7 +536,7 @@ impl Library {
             }
             let id = t.vars.len() as u32;
             t.by_name.insert(name.name.clone(), id);
-            t.vars.push(TVar {
+            t.vars.push_back(TVar {
                 name: name.name.clone(),
                 kind,
                 unit: unit.map(|u| u.text.clone()),
