@@ -419,3 +419,31 @@ fn help_lists_exit_codes_and_usage_errors_are_not_internal_errors() {
     let help = String::from_utf8_lossy(&multipole(&["check", "--help"]).stdout).to_string();
     assert!(help.contains("plan each"), "{help}");
 }
+
+/// A (p, Q) pair with the Q line forgotten: the error points first at the user's scheme (the
+/// instance whose pole is connected to nothing), the library line second, and names the
+/// connection that was likely meant.
+#[test]
+fn an_unconnected_pole_points_at_the_scheme_and_names_the_likely_connection() {
+    let dir = outside("forgot");
+    let text = std::fs::read_to_string(root().join("specs/schemes/volume_discharge.spec"))
+        .unwrap()
+        .replace("    connect vol.Qout = r.Q;\n", "");
+    std::fs::write(dir.join("forgot.spec"), text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_multipole"))
+        .args(["check", "forgot.spec"])
+        .current_dir(&dir)
+        .env_remove("MULTIPOLE_LIB")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let first_place = err.lines().find(|l| l.contains("┌─")).unwrap_or_default();
+    assert!(first_place.contains("forgot.spec:"), "{err}");
+    assert!(err.contains("`vol.Qout` is connected to nothing"), "{err}");
+    assert!(err.contains("declared here, in its class"), "{err}");
+    assert!(
+        err.contains("did you forget `connect vol.Qout = r.Q;`?"),
+        "{err}"
+    );
+}

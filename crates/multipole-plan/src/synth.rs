@@ -198,15 +198,23 @@ impl Synth<'_, '_> {
                 continue;
             }
             let node = &self.p.nodes[n];
-            let mut d = Diagnostic::new(
-                Code::LeftOver,
-                node.span,
-                "this relation is left over: every variable it could compute is computed by another",
-            )
-            .with_primary_label(format!("left over{}", self.in_instance(n)));
-            if let Some(span) = self.instance_span(n) {
-                d = d.with_label(span, "this instance");
-            }
+            // Point first at the user's scheme (the instance), then at the relation in its
+            // class.
+            let mut d = match self.instance_span(n).filter(|s| !s.is_none()) {
+                Some(span) => Diagnostic::new(
+                    Code::LeftOver,
+                    span,
+                    "a relation of this instance is left over: every variable it could compute is computed by another",
+                )
+                .with_primary_label(format!("its relation is left over{}", self.in_instance(n)))
+                .with_label(node.span, "the relation left over"),
+                None => Diagnostic::new(
+                    Code::LeftOver,
+                    node.span,
+                    "this relation is left over: every variable it could compute is computed by another",
+                )
+                .with_primary_label("left over"),
+            };
             for u in &node.unknowns {
                 if let Some(m) = self.a.computed_by[u.index()] {
                     d = d.with_label(
@@ -321,12 +329,72 @@ impl Synth<'_, '_> {
             cur = w;
         }
         let name = self.p.name(r).to_string();
+        // Point first at the user's scheme: the connection of its group, or the instance whose
+        // pole is connected to nothing; the declaration in its class comes second.
+        let model = self.model();
+        let members = &self.p.members[r.index()];
+        let pole = model.var(r).kind == VarKind::Pole;
+        let binding = model
+            .bindings
+            .iter()
+            .find(|b| members.contains(&b.a) || members.contains(&b.b))
+            .map(|b| b.span);
+        let instance = model.instances[model.var(r).instance.0 as usize].span;
+        let (primary, label) = match binding {
+            Some(span) if !span.is_none() => (
+                span,
+                format!("connected here, and no relation computes `{name}`"),
+            ),
+            _ if pole && !instance.is_none() => {
+                (instance, format!("`{name}` is connected to nothing"))
+            }
+            _ => (
+                self.class_span(r),
+                "no relation is left to compute it".to_string(),
+            ),
+        };
         let mut d = Diagnostic::new(
             Code::NotComputable,
-            self.class_span(r),
+            primary,
             format!("`{name}` cannot be computed"),
         )
-        .with_primary_label("no relation is left to compute it");
+        .with_primary_label(label);
+        if !primary.same_place(self.class_span(r)) {
+            d = d.with_label(self.class_span(r), "declared here, in its class");
+        }
+        // A pole connected to nothing: the poles of the same unit that are connected to nothing
+        // either, in other instances, are what it was likely meant to meet.
+        if pole && members.len() == 1 {
+            let unit = &model.var(r).unit;
+            let same: Vec<&str> = model
+                .vars
+                .iter()
+                .enumerate()
+                .filter(|(i, v)| {
+                    v.kind == VarKind::Pole
+                        && v.instance != model.var(r).instance
+                        && &v.unit == unit
+                        && self.p.members[self.p.rep[*i].index()].len() == 1
+                })
+                .map(|(_, v)| v.name.as_str())
+                .take(4)
+                .collect();
+            match same.as_slice() {
+                [] => {}
+                [one] => d = d.with_note(format!(
+                    "`{one}` is connected to nothing too: did you forget `connect {name} = {one};`?"
+                )),
+                many => {
+                    d = d.with_note(format!(
+                        "poles of the same unit connected to nothing: {}",
+                        many.iter()
+                            .map(|m| format!("`{m}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ))
+                }
+            }
+        }
         let uses = &self.p.uses[r.index()];
         for &n in uses.iter().take(4) {
             d = d.with_label(

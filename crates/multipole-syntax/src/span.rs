@@ -28,6 +28,17 @@ impl Span {
         end: 0,
     };
 
+    /// Whether this is [`Span::NONE`] (spans compare equal regardless of place, so `==` cannot
+    /// tell).
+    pub fn is_none(self) -> bool {
+        self.file == Span::NONE.file
+    }
+
+    /// Whether two spans are the same place (`==` ignores places).
+    pub fn same_place(self, other: Span) -> bool {
+        (self.file, self.start, self.end) == (other.file, other.start, other.end)
+    }
+
     pub fn new(file: FileId, start: usize, end: usize) -> Span {
         Span {
             file,

@@ -1,4 +1,4 @@
-// error[E0202]: 3:48
+// error[E0202]: 7:5
 // Two pressure sources hold the same node.
 class Source { param p0: Pa = 1e5; pole p: Pa; p = p0; }
 class Gauge { pole p: Pa; var reading: Pa = p; }

@@ -1,4 +1,4 @@
-// error[E0201]: 7:10
+// error[E0201]: 13:5
 // The resistor's outlet is not connected: its pressure cannot be computed.
 class ResL {
     param R: Pa*s/m3 = 1e9;
