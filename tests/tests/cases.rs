@@ -82,9 +82,13 @@ fn every_code_has_an_error_case_and_a_documented_example() {
         let c = code.as_str();
         if matches!(
             code,
-            multipole_syntax::Code::UnknownScheme | multipole_syntax::Code::UnknownGoal
+            multipole_syntax::Code::UnknownScheme
+                | multipole_syntax::Code::UnknownGoal
+                | multipole_syntax::Code::RunSetup
+                | multipole_syntax::Code::CannotWrite
         ) {
-            // Not about a file: the command line names a scheme; tested in the CLI's tests.
+            // Not about a file: the command line names a scheme, a goal, a setting or an
+            // output folder; tested in the CLI's tests.
             continue;
         }
         assert!(

@@ -528,7 +528,7 @@ fn run_scheme(
                 }
             }
             Err(e) => {
-                eprintln!("error: {e}");
+                render::emit(&sources, &[render::run_failure(&model, &plan, &e)]);
                 if name.exists() {
                     eprintln!(
                         "note: the rows computed before the failure are in `{}`",

@@ -83,3 +83,46 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
 
 /// The most diagnostics shown in one run; the rest are counted, as rustc does with its own.
 pub const MAX_SHOWN: usize = 100;
+
+/// A run's failure as a diagnostic: its code, its message (what, when, the last values), and
+/// the equations that computed what failed (the first as the primary place, each with its
+/// instance in the scheme).
+pub fn run_failure(
+    model: &multipole_model::FlatModel,
+    plan: &multipole_plan::Plan,
+    e: &multipole_run::RunError,
+) -> Diagnostic {
+    use multipole_plan::Origin;
+    let mut d = Diagnostic::new(e.code(), multipole_syntax::Span::NONE, e.to_string());
+    for name in e.vars().into_iter().take(4) {
+        let Some(v) = model.var_by_name(name) else {
+            continue;
+        };
+        // What computes it: its step's relation, or, for a state, its `der`.
+        let (span, inst, what) = match plan.origin_of(v) {
+            Some(Origin::Relation(r)) => {
+                let rel = &model.relations[r.index()];
+                (rel.span, rel.instance, "is computed here")
+            }
+            Some(Origin::Split(x) | Origin::Steady(x) | Origin::Definition(x)) => {
+                (model.var(x).span, model.var(x).instance, "is computed here")
+            }
+            None => match model.states.iter().find(|s| s.var == v) {
+                Some(s) => (s.der_span, model.var(v).instance, "changes by this `der`"),
+                None => continue,
+            },
+        };
+        let inst = &model.instances[inst.0 as usize];
+        let label = format!("`{name}` {what} (in `{}`)", inst.name);
+        if d.primary.is_none() {
+            d.primary = span;
+            d.primary_label = label;
+        } else {
+            d = d.with_label(span, label);
+        }
+        if !inst.span.is_none() {
+            d = d.with_label(inst.span, format!("the instance `{}`", inst.name));
+        }
+    }
+    d
+}

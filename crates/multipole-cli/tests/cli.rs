@@ -447,3 +447,51 @@ fn an_unconnected_pole_points_at_the_scheme_and_names_the_likely_connection() {
         "{err}"
     );
 }
+
+/// Run-time failures have stable codes and the place of the equation that failed, rendered
+/// like compile-time diagnostics: every case under `tests/cases/run/err` fails with the code
+/// at the line and column its first line states, exits 1, and keeps the rows computed so far.
+#[test]
+fn run_failures_have_codes_and_the_place_of_the_equation() {
+    let dir = root().join("tests/cases/run/err");
+    let mut cases = Vec::new();
+    spec_files(&dir, &mut cases);
+    cases.sort();
+    assert!(cases.len() >= 3, "{cases:?}");
+    for case in cases {
+        let text = std::fs::read_to_string(&case).unwrap();
+        let first = text.lines().next().unwrap();
+        let (code, place) = first
+            .strip_prefix("// error[")
+            .and_then(|r| r.split_once("]: "))
+            .unwrap_or_else(|| panic!("{}: no expectation", case.display()));
+        let out_dir = std::env::temp_dir().join(format!(
+            "multipole-cli-run-err-{}",
+            case.file_stem().unwrap().to_string_lossy()
+        ));
+        let _ = std::fs::remove_dir_all(&out_dir);
+        let out = multipole(&[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(1), "{}", case.display());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!("error[{code}]")),
+            "{}: {err}",
+            case.display()
+        );
+        let name = case.file_name().unwrap().to_string_lossy();
+        assert!(
+            err.contains(&format!("{name}:{place}")),
+            "{}: {err}",
+            case.display()
+        );
+        assert!(
+            err.contains("the rows computed before the failure are in"),
+            "{err}"
+        );
+    }
+}

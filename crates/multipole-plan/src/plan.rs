@@ -56,7 +56,7 @@ pub struct Known {
 }
 
 /// Where a step's relation comes from.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Origin {
     /// An equation or relation block of the model.
     Relation(RelId),
@@ -173,6 +173,30 @@ pub struct Plan {
 impl Plan {
     pub fn name(&self, v: VarId) -> &str {
         &self.vars[v.index()]
+    }
+
+    /// What computes `v` (or its representative): the relation of its step, or, for a tear,
+    /// the relation of its residual; `None` for what is known before the run.
+    pub fn origin_of(&self, v: VarId) -> Option<Origin> {
+        let v = self
+            .aliases
+            .iter()
+            .find(|(a, _)| *a == v)
+            .map_or(v, |(_, r)| *r);
+        fn walk(steps: &[Step], v: VarId) -> Option<Origin> {
+            steps.iter().find_map(|s| match s {
+                Step::Assign(a) if a.var == v => Some(a.origin),
+                Step::Call(c) if c.outputs.contains(&v) => Some(Origin::Relation(c.rel)),
+                Step::Block(b) => b
+                    .residuals
+                    .iter()
+                    .find(|r| r.tear == v)
+                    .map(|r| r.origin)
+                    .or_else(|| walk(&b.steps, v)),
+                _ => None,
+            })
+        }
+        walk(&self.steps, v)
     }
 
     /// Every block, outer before inner, in plan order.

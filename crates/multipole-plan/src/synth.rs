@@ -593,7 +593,7 @@ impl Synth<'_, '_> {
         Assign {
             var: v,
             expr: s.expr,
-            origin: self.p.nodes[n].origin.clone(),
+            origin: self.p.nodes[n].origin,
             inverted: s.inverted,
             branches: s.branches.iter().map(|b| b.to_string()).collect(),
             text,
@@ -724,7 +724,7 @@ impl Synth<'_, '_> {
             };
             residuals.push(Residual {
                 tear: t,
-                origin: self.p.nodes[n].origin.clone(),
+                origin: self.p.nodes[n].origin,
                 form,
                 text,
             });

@@ -475,6 +475,8 @@ fn run_adaptive(
     let mut failure = None;
     let pattern = sys.m.prog.state_pattern();
     let mut scratch = vec![0.0; y.len()];
+    // The last accepted state: where the method stood when it could not go on.
+    let mut last = (0.0, y.clone());
     let result = multipole_solve::bdf(
         sys,
         course.stops,
@@ -497,6 +499,8 @@ fn run_adaptive(
         |sys, t, y| {
             // A step the method accepted: the failures of its trials do not count.
             sys.accept();
+            last.0 = t;
+            last.1.copy_from_slice(y);
             if course.modes.is_empty() {
                 return false;
             }
@@ -508,7 +512,30 @@ fn run_adaptive(
         return Err(e);
     }
     if let Err(e) = result {
+        let cause = sys.failure.take().map(Box::new);
+        // Without a failure to blame, the state that changes fastest (relative to its size) at
+        // the last accepted step: where the method's step had to shrink.
+        let fastest = if cause.is_none() {
+            let (t, y) = &last;
+            sys.rhs(*t, y, &mut scratch);
+            sys.accept();
+            y.iter()
+                .zip(&scratch)
+                .enumerate()
+                .filter(|(_, (_, d))| d.is_finite())
+                .max_by(|(_, (ya, da)), (_, (yb, db))| {
+                    let rel = |y: f64, d: f64| d.abs() / y.abs().max(1e-12);
+                    rel(**ya, **da).total_cmp(&rel(**yb, **db))
+                })
+                .map(|(i, (y, d))| {
+                    let var = sys.plan.name(VarId(sys.states[i])).to_string();
+                    Box::new((var, *y, *d))
+                })
+        } else {
+            None
+        };
         return Err(RunError::Integrator {
+            fastest,
             method: if method == Method::Bdf {
                 "the BDF method"
             } else {
@@ -516,7 +543,7 @@ fn run_adaptive(
             },
             at: At::Time(e.t),
             message: e.message,
-            cause: sys.failure.take().map(Box::new),
+            cause,
         });
     }
     Ok(())

@@ -1,6 +1,7 @@
 //! Runtime failures: what failed, where (sweep point) or when (time), with the last values.
 
 use multipole_solve::LoopError;
+use multipole_syntax::Code;
 
 /// Where in a run something happened.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,14 +60,44 @@ pub enum RunError {
     },
     /// An integration method could not go on (its step fell below what it can take); `cause`
     /// is what failed at the last point it tried, where something did.
-    #[error("{method} failed {at}: {message}{}", cause.as_ref().map(|c| format!("; at its last trial {c}")).unwrap_or_default())]
+    #[error("{method} failed {at}: {message}{}{}", cause.as_ref().map(|c| format!("; at its last trial {c}")).unwrap_or_default(), fastest.as_ref().map(|f| format!("; the fastest state at the last step: `{}` = {:e}, changing by {:e} per second", f.0, f.1, f.2)).unwrap_or_default())]
     Integrator {
         method: &'static str,
         at: At,
         message: String,
         cause: Option<Box<RunError>>,
+        /// Without a cause: the state that changed fastest, relative to its value, at the last
+        /// accepted step (its name, value and rate).
+        fastest: Option<Box<(String, f64, f64)>>,
     },
     /// The plan or process cannot be run as asked.
     #[error("{0}")]
     Setup(String),
+}
+
+impl RunError {
+    /// The stable code of the failure (`docs/diagnostics.md`).
+    pub fn code(&self) -> Code {
+        match self {
+            RunError::Loop { .. } => Code::LoopNotConverged,
+            RunError::NotFinite { .. } => Code::NotFiniteValue,
+            RunError::Io { .. } => Code::CannotWrite,
+            RunError::Integrator { .. } => Code::IntegratorFailed,
+            RunError::Setup(_) => Code::RunSetup,
+        }
+    }
+
+    /// The variables the failure is about, by name: the one not finite, or a loop's tears
+    /// (an integrator's failure: its cause's).
+    pub fn vars(&self) -> Vec<&str> {
+        match self {
+            RunError::NotFinite { var, .. } => vec![var.as_str()],
+            RunError::Loop { tears, .. } => tears.split(", ").collect(),
+            RunError::Integrator { cause: Some(c), .. } => c.vars(),
+            RunError::Integrator {
+                fastest: Some(f), ..
+            } => vec![f.0.as_str()],
+            _ => Vec::new(),
+        }
+    }
 }

@@ -127,4 +127,16 @@ codes! {
     UnknownGoal = "E0205", "unknown-goal", Error;
     /// `iterate` settings in a process whose plan has no algebraic loop: they change nothing.
     IterateWithoutLoop = "W0206", "iterate-without-loop", Warning;
+    /// A value computed during a run is infinite or not a number: the equation that computed
+    /// it is shown, with the time or sweep point.
+    NotFiniteValue = "E0301", "value-not-finite", Error;
+    /// An algebraic loop did not converge during a run: its equations are shown, with the
+    /// tears' last values and residuals.
+    LoopNotConverged = "E0302", "loop-not-converged", Error;
+    /// The integration method could not go on (its step fell below what it can take).
+    IntegratorFailed = "E0303", "integrator-failed", Error;
+    /// A run cannot start as asked: a process missing, a setting out of range.
+    RunSetup = "E0304", "run-setup", Error;
+    /// A result file cannot be written.
+    CannotWrite = "E0305", "cannot-write", Error;
 }
