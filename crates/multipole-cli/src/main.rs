@@ -651,12 +651,7 @@ fn progress_bar(progress: multipole_run::Progress, what: Box<dyn Fn(f64) -> Stri
             if let Some(b) = &bar {
                 let f = f64::from_bits(progress.load(Ordering::Relaxed)).clamp(0.0, 1.0);
                 b.set_position((f * 1000.0) as u64);
-                let mut msg = what(f);
-                if f >= 0.05 && elapsed >= 2.0 {
-                    let left = elapsed * (1.0 - f) / f;
-                    msg.push_str(&format!(", about {} left", human_seconds(left)));
-                }
-                b.set_message(msg);
+                b.set_message(bar_message(&what(f), f, elapsed));
             }
         }
         if let Some(b) = bar {
@@ -666,6 +661,17 @@ fn progress_bar(progress: multipole_run::Progress, what: Box<dyn Fn(f64) -> Stri
     Bar {
         done,
         thread: Some(thread),
+    }
+}
+
+/// The bar's text: what the fraction `f` done means, and the time left once the estimate
+/// means something (5 % done and two seconds run; before that it would be noise).
+fn bar_message(what: &str, f: f64, elapsed: f64) -> String {
+    if f >= 0.05 && elapsed >= 2.0 {
+        let left = elapsed * (1.0 - f) / f;
+        format!("{what}, about {} left", human_seconds(left))
+    } else {
+        what.to_string()
     }
 }
 
@@ -740,4 +746,24 @@ fn flatten_one(
     let (model, diags) = flatten(library, &name);
     render::emit(sources, &diags);
     model
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{bar_message, human_seconds};
+
+    #[test]
+    fn the_progress_estimate_shows_only_once_it_means_something() {
+        let what = "t = 0.1000 s of 3 s simulated";
+        // Too early: under 5 % done, or under two seconds run.
+        assert_eq!(bar_message(what, 0.01, 10.0), what);
+        assert_eq!(bar_message(what, 0.5, 1.0), what);
+        // A quarter done in 10 s: 30 s left.
+        assert_eq!(
+            bar_message(what, 0.25, 10.0),
+            format!("{what}, about 30 s left")
+        );
+        assert_eq!(human_seconds(185.0), "3 min 5 s");
+        assert_eq!(human_seconds(7800.0), "2 h 10 min");
+    }
 }

@@ -45,10 +45,11 @@ fn check_rejects_every_error_case_with_its_code_and_position() {
     spec_files(&root().join("tests/cases"), &mut files);
     files.sort();
     let mut n = 0;
-    for path in files
-        .iter()
-        .filter(|p| p.parent().is_some_and(|d| d.ends_with("err")))
-    {
+    // The run's failures (`tests/cases/run/err`) pass `check`: they fail when run (below).
+    for path in files.iter().filter(|p| {
+        p.parent()
+            .is_some_and(|d| d.ends_with("err") && !d.ends_with("run/err"))
+    }) {
         let text = std::fs::read_to_string(path).unwrap();
         let rel = path.strip_prefix(root()).unwrap().display().to_string();
         let out = multipole(&["check", &rel]);
