@@ -11,7 +11,7 @@
 //! 4. The goal and the derivatives read only what is known or computed.
 //! 5. Only representatives of connected classes appear in steps.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use multipole_model::VarId;
 
@@ -22,13 +22,15 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
     let mut v = Verifier {
         plan,
         known: plan.known.iter().map(|k| k.var).collect(),
-        computed: HashSet::new(),
+        computed: HashMap::new(),
+        open_tears: HashSet::new(),
         errors: Vec::new(),
         aliases: plan.aliases.iter().map(|a| a.0).collect(),
     };
     let mut tears = Vec::new();
     v.steps(&plan.steps, &mut tears);
-    let rep = |x: VarId| plan.aliases.iter().find(|a| a.0 == x).map_or(x, |a| a.1);
+    let reps: HashMap<VarId, VarId> = plan.aliases.iter().copied().collect();
+    let rep = |x: VarId| reps.get(&x).copied().unwrap_or(x);
     for g in &plan.goal {
         let r = rep(*g);
         if !v.available(r, &[]) {
@@ -51,14 +53,17 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
 struct Verifier<'a> {
     plan: &'a Plan,
     known: HashSet<VarId>,
-    computed: HashSet<VarId>,
+    /// What is computed so far, with its place in the order of computation.
+    computed: HashMap<VarId, usize>,
+    /// The tears of the blocks being checked (the stack `tears`, as a set).
+    open_tears: HashSet<VarId>,
     errors: Vec<String>,
     aliases: HashSet<VarId>,
 }
 
 impl Verifier<'_> {
-    fn available(&self, x: VarId, tears: &[VarId]) -> bool {
-        self.known.contains(&x) || self.computed.contains(&x) || tears.contains(&x)
+    fn available(&self, x: VarId, _tears: &[VarId]) -> bool {
+        self.known.contains(&x) || self.computed.contains_key(&x) || self.open_tears.contains(&x)
     }
 
     fn reads(&mut self, reads: &[VarId], tears: &[VarId], what: &str) {
@@ -83,7 +88,7 @@ impl Verifier<'_> {
                 "{what} computes `{}`, which is known",
                 self.plan.name(x)
             ));
-        } else if !self.computed.insert(x) {
+        } else if self.computed.insert(x, self.computed.len()).is_some() {
             self.errors.push(format!(
                 "{what} computes `{}` a second time",
                 self.plan.name(x)
@@ -115,15 +120,17 @@ impl Verifier<'_> {
         let what = format!("block {}", b.id);
         let depth = tears.len();
         for t in &b.tears {
-            if self.known.contains(&t.var) || self.computed.contains(&t.var) {
+            if self.known.contains(&t.var) || self.computed.contains_key(&t.var) {
                 self.errors.push(format!(
                     "{what}: tear `{}` is already known",
                     self.plan.name(t.var)
                 ));
             }
             tears.push(t.var);
+            self.open_tears.insert(t.var);
         }
-        let before: HashSet<VarId> = self.computed.clone();
+        // What the block's steps compute comes after this place in the order.
+        let start = self.computed.len();
         self.steps(&b.steps, tears);
         for t in &b.tears {
             let n = b.residuals.iter().filter(|r| r.tear == t.var).count();
@@ -161,7 +168,7 @@ impl Verifier<'_> {
             }
             match &r.form {
                 ResidualForm::Update => {
-                    if !self.computed.contains(&r.tear) || before.contains(&r.tear) {
+                    if self.computed.get(&r.tear).is_none_or(|&at| at < start) {
                         self.errors.push(format!(
                             "{what}: no step of the block computes the new value of `{}`",
                             self.plan.name(r.tear)
@@ -176,6 +183,8 @@ impl Verifier<'_> {
                 }
             }
         }
-        tears.truncate(depth);
+        for t in tears.drain(depth..) {
+            self.open_tears.remove(&t);
+        }
     }
 }
