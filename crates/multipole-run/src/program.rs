@@ -401,6 +401,39 @@ fn read(step: &Step, f: &mut impl FnMut(VarId)) {
     }
 }
 
+/// `acc` united with `other`, both sorted without repeats.
+fn union_into(acc: &mut Vec<u32>, other: &[u32]) {
+    if other.is_empty() {
+        return;
+    }
+    if acc.is_empty() {
+        acc.extend_from_slice(other);
+        return;
+    }
+    let mut out = Vec::with_capacity(acc.len() + other.len());
+    let (mut i, mut j) = (0, 0);
+    while i < acc.len() && j < other.len() {
+        match acc[i].cmp(&other[j]) {
+            std::cmp::Ordering::Less => {
+                out.push(acc[i]);
+                i += 1;
+            }
+            std::cmp::Ordering::Greater => {
+                out.push(other[j]);
+                j += 1;
+            }
+            std::cmp::Ordering::Equal => {
+                out.push(acc[i]);
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    out.extend_from_slice(&acc[i..]);
+    out.extend_from_slice(&other[j..]);
+    *acc = out;
+}
+
 /// Every variable a step (with its nested steps) computes.
 fn written(step: &Step, f: &mut impl FnMut(VarId)) {
     match step {
@@ -510,27 +543,22 @@ impl Program {
     /// outside. Conservative: it may list a state that does not matter, never miss one that
     /// does.
     pub fn state_pattern(&self) -> Vec<Vec<usize>> {
-        let n = self.derivatives.len();
-        let words = n.div_ceil(64);
-        let mut deps = vec![vec![0u64; words]; self.n_slots];
+        // Each slot's set of states, sorted without repeats: memory with what depends on
+        // what (a chain's slots hold two or three states), not slots times states.
+        let mut deps: Vec<Vec<u32>> = vec![Vec::new(); self.n_slots];
         for (i, (s, _)) in self.derivatives.iter().enumerate() {
-            deps[*s as usize][i / 64] |= 1 << (i % 64);
+            deps[*s as usize] = vec![i as u32];
         }
         self.flow(self.setup.clone(), &mut deps);
         self.flow(self.main.clone(), &mut deps);
         self.flow(self.derivs.clone(), &mut deps);
         self.derivatives
             .iter()
-            .map(|(_, d)| {
-                let bits = &deps[*d as usize];
-                (0..n)
-                    .filter(|j| bits[j / 64] >> (j % 64) & 1 == 1)
-                    .collect()
-            })
+            .map(|(_, d)| deps[*d as usize].iter().map(|&j| j as usize).collect())
             .collect()
     }
 
-    fn flow(&self, range: Range<usize>, deps: &mut [Vec<u64>]) {
+    fn flow(&self, range: Range<usize>, deps: &mut [Vec<u32>]) {
         self.flow_ops(range.start, range.clone(), deps, &mut Vec::new());
     }
 
@@ -562,8 +590,8 @@ impl Program {
         &self,
         origin: usize,
         span: Range<usize>,
-        deps: &mut [Vec<u64>],
-        ctl: &mut Vec<(usize, Vec<u64>)>,
+        deps: &mut [Vec<u32>],
+        ctl: &mut Vec<(usize, Vec<u32>)>,
     ) -> bool {
         let mut changed = false;
         let outer = ctl.len();
@@ -575,11 +603,9 @@ impl Program {
             if let Op::Block { index } = op {
                 let b = &self.blocks[index as usize];
                 let (reads, writes) = self.block_slots(index as usize);
-                let mut all = vec![0u64; deps[0].len()];
-                for r in reads.iter().filter(|r| !writes.contains(r)) {
-                    for (w, x) in all.iter_mut().zip(&deps[*r as usize]) {
-                        *w |= x;
-                    }
+                let mut all = Vec::new();
+                for r in reads.iter().filter(|r| writes.binary_search(r).is_err()) {
+                    union_into(&mut all, &deps[*r as usize]);
                 }
                 for w in writes.iter().chain(&b.tears) {
                     changed |= deps[*w as usize] != all;
@@ -603,26 +629,21 @@ impl Program {
             }
             let (reads, dst) = op.slots();
             let Some(dst) = dst else { continue };
-            let mut acc = vec![0u64; deps[0].len()];
+            let mut acc = Vec::new();
             for r in reads {
-                for (w, x) in acc.iter_mut().zip(&deps[r as usize]) {
-                    *w |= x;
-                }
+                union_into(&mut acc, &deps[r as usize]);
             }
             for (_, cond) in ctl.iter() {
-                for (w, x) in acc.iter_mut().zip(cond) {
-                    *w |= x;
-                }
+                union_into(&mut acc, cond);
             }
             // Temporaries and variables are written once per step: overwrite. Locals of
             // relation blocks may be written on several branches: accumulate.
             let local = (dst as usize) >= self.rep.len() && dst < self.temp_base;
             let d = &mut deps[dst as usize];
             if local {
-                for (w, x) in d.iter_mut().zip(&acc) {
-                    changed |= *w | x != *w;
-                    *w |= x;
-                }
+                let before = d.len();
+                union_into(d, &acc);
+                changed |= d.len() != before;
             } else {
                 // A temporary is dead after its step (and reused by the next one): only what
                 // outlives a step counts as grown.
