@@ -233,3 +233,45 @@ fn verify_checks_that_residuals_pair_with_tears_by_position() {
     }
     assert!(multipole_plan::verify(&short).is_err());
 }
+
+/// The plan of a chain of 10,000 volumes (20,001 components) is made and verified through the
+/// path `multipole check` takes (`check_text` runs `verify` on every plan), and the Jacobian's
+/// pattern of its program is the chain's: each volume's rate reads itself and its neighbours.
+#[test]
+fn the_plan_of_a_ten_thousand_volume_chain_is_verified_and_its_pattern_banded() {
+    let n = 10_000;
+    let text = multipole_tests::generate::stiff_chain(n, "bdf", 1e-7, 1e-3);
+    let mut c = multipole_tests::check_text(&text);
+    assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+    let prog = multipole_run::program::compile(&model, &plan);
+    let pattern = prog.state_pattern();
+    assert_eq!(pattern.len(), n);
+    let state_index: std::collections::HashMap<u32, usize> = prog
+        .derivatives
+        .iter()
+        .enumerate()
+        .map(|(i, (s, _))| (*s, i))
+        .collect();
+    let by_name: std::collections::HashMap<&str, usize> = model
+        .vars
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.name.as_str(), i))
+        .collect();
+    for (i, row) in pattern.iter().enumerate() {
+        let name = plan.name(multipole_model::VarId(prog.derivatives[i].0));
+        let k: usize = name
+            .trim_start_matches('v')
+            .trim_end_matches(".p")
+            .parse()
+            .unwrap();
+        let mut want: Vec<usize> = [k.checked_sub(1), Some(k), (k + 1 < n).then_some(k + 1)]
+            .into_iter()
+            .flatten()
+            .map(|j| state_index[&prog.rep[by_name[format!("v{j}.p").as_str()]]])
+            .collect();
+        want.sort_unstable();
+        assert_eq!(row, &want, "{name}");
+    }
+}
