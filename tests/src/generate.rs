@@ -113,3 +113,89 @@ pub fn inheritance_chain(n: usize) -> String {
     ));
     s
 }
+
+/// A `k` by `k` mesh of volumes, each joined to its four neighbours by laminar resistors (a
+/// pattern that is not banded): a pressure source feeds the corner (0, 0) through a resistor,
+/// a tank drains the opposite corner; ports without a neighbour are closed. `method` as in
+/// the language; `until` simulated.
+pub fn mesh(k: usize, method: &str, until: f64) -> String {
+    let mut s = String::from(
+        "class Node {\n    param C: m3/Pa = 1e-12;\n    pole Q1: m3/s;\n    pole Q2: m3/s;\n    pole Q3: m3/s;\n    pole Q4: m3/s;\n    state p: Pa = 0;\n    der p = (Q1 + Q2 + Q3 + Q4) / C;\n}\n\
+         class Link {\n    param R: Pa*s/m3 = 1e9;\n    pole p1: Pa;\n    pole p2: Pa;\n    pole Q1: m3/s;\n    pole Q2: m3/s;\n    Q1 = (p2 - p1) / R;\n    Q2 = (p1 - p2) / R;\n}\n\
+         class Plug {\n    pole Q: m3/s;\n    Q = 0;\n}\n\
+         class Source {\n    param p0: Pa = 1e7;\n    pole p: Pa;\n    p = p0;\n}\n\
+         class Tank {\n    pole p: Pa;\n    p = 0;\n}\n\
+         scheme Mesh {\n    src: Source;\n    tank: Tank;\n    lin: Link;\n    lout: Link;\n",
+    );
+    // The node's pressure is its state, connected like a pole.
+    let mut connects = String::new();
+    let node = |i: usize, j: usize| format!("n{i}_{j}");
+    for i in 0..k {
+        for j in 0..k {
+            s.push_str(&format!("    {}: Node;\n", node(i, j)));
+        }
+    }
+    // Port 1: to the right, 2: down, 3: to the left, 4: up.
+    for i in 0..k {
+        for j in 0..k {
+            if j + 1 < k {
+                s.push_str(&format!("    h{i}_{j}: Link;\n"));
+                connects.push_str(&format!(
+                    "    connect h{i}_{j}.p1 = {}.p;\n    connect h{i}_{j}.p2 = {}.p;\n    connect h{i}_{j}.Q1 = {}.Q1;\n    connect h{i}_{j}.Q2 = {}.Q3;\n",
+                    node(i, j),
+                    node(i, j + 1),
+                    node(i, j),
+                    node(i, j + 1)
+                ));
+            }
+            if i + 1 < k {
+                s.push_str(&format!("    v{i}_{j}: Link;\n"));
+                connects.push_str(&format!(
+                    "    connect v{i}_{j}.p1 = {}.p;\n    connect v{i}_{j}.p2 = {}.p;\n    connect v{i}_{j}.Q1 = {}.Q2;\n    connect v{i}_{j}.Q2 = {}.Q4;\n",
+                    node(i, j),
+                    node(i + 1, j),
+                    node(i, j),
+                    node(i + 1, j)
+                ));
+            }
+        }
+    }
+    // The corners: the source into (0, 0)'s left port, the tank from (k-1, k-1)'s right port.
+    connects.push_str(&format!(
+        "    connect src.p = lin.p1;\n    connect lin.p2 = {0}.p;\n    connect lin.Q2 = {0}.Q3;\n",
+        node(0, 0)
+    ));
+    connects.push_str(&format!(
+        "    connect lout.p1 = {0}.p;\n    connect lout.p2 = tank.p;\n    connect lout.Q1 = {0}.Q1;\n",
+        node(k - 1, k - 1)
+    ));
+    // Every other port without a neighbour is plugged.
+    for i in 0..k {
+        for j in 0..k {
+            let open = [
+                (1, j + 1 == k && i + 1 != k),
+                (2, i + 1 == k),
+                (3, j == 0 && i != 0),
+                (4, i == 0),
+            ];
+            for (port, plug) in open {
+                if plug {
+                    s.push_str(&format!("    plug{i}_{j}_{port}: Plug;\n"));
+                    connects.push_str(&format!(
+                        "    connect plug{i}_{j}_{port}.Q = {}.Q{port};\n",
+                        node(i, j)
+                    ));
+                }
+            }
+        }
+    }
+    s.push_str(&connects);
+    s.push_str(&format!(
+        "    dynamic {{\n        method {method};\n        until {until:?};\n        record {}.p, {}.p, {}.p every {:?};\n    }}\n}}\n",
+        node(0, 0),
+        node(k / 2, k / 2),
+        node(k - 1, k - 1),
+        until / 100.0
+    ));
+    s
+}

@@ -688,3 +688,74 @@ fn sources_read_parameters_after_they_are_set() {
         assert!((r[1] - 2.5 * r[0]).abs() < 1e-12, "{r:?}");
     }
 }
+
+/// On a small mesh (a pattern that is not banded), BDF's sparse and dense Jacobians give the
+/// same transient within the method's tolerance, and the pattern handed to the integrator is
+/// exactly the finite-difference Jacobian's non-zeros (the model is linear: no entry is zero
+/// by accident).
+#[test]
+fn a_mesh_runs_the_same_with_a_sparse_and_a_dense_jacobian_and_its_pattern_is_exact() {
+    use multipole_run::Jacobian;
+    let text = multipole_tests::generate::mesh(4, "bdf", 2e-3);
+    let mut c = multipole_tests::check_text(&text);
+    assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+    let mut results = Vec::new();
+    for j in [Jacobian::Dense, Jacobian::Sparse] {
+        let path = out(&format!("mesh-{j:?}.csv"));
+        let opts = DynamicOptions {
+            jacobian: Some(j),
+            rtol: Some(1e-8),
+            atol: Some(1e-6),
+            ..DynamicOptions::default()
+        };
+        run_dynamic(&model, &plan, &path, &opts).unwrap();
+        results.push(read(&path).1);
+    }
+    assert_eq!(results[0].len(), results[1].len());
+    for (a, b) in results[0].iter().zip(&results[1]) {
+        for (x, y) in a.iter().zip(b).skip(1) {
+            assert!((x - y).abs() <= 1e-5 * 1e7, "{a:?} vs {b:?}");
+        }
+    }
+    // The last row has the pressure falling from the source's corner to the tank's.
+    let last = results[1].last().unwrap();
+    assert!(
+        last[1] > last[2] && last[2] > last[3] && last[3] > 0.0,
+        "{last:?}"
+    );
+    // The pattern against finite differences of the derivatives.
+    let prog = multipole_run::program::compile(&model, &plan);
+    let pattern = prog.state_pattern();
+    let values: Vec<f64> = model
+        .vars
+        .iter()
+        .map(|v| v.value.unwrap_or(f64::NAN))
+        .collect();
+    let mut m = multipole_run::Machine::new(&prog, &values);
+    let n = prog.derivatives.len();
+    let base: Vec<f64> = (0..n).map(|i| 1e5 * (i as f64 + 1.0)).collect();
+    let eval = |m: &mut multipole_run::Machine<'_>, x: &[f64]| -> Vec<f64> {
+        for ((s, _), v) in prog.derivatives.iter().zip(x) {
+            m.slots[*s as usize] = *v;
+        }
+        m.run_with_derivatives().unwrap();
+        prog.derivatives
+            .iter()
+            .map(|(_, d)| m.slots[*d as usize])
+            .collect()
+    };
+    let f0 = eval(&mut m, &base);
+    let mut fd: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for j in 0..n {
+        let mut x = base.clone();
+        x[j] += 1e3;
+        let f = eval(&mut m, &x);
+        for i in 0..n {
+            if f[i] != f0[i] {
+                fd[i].push(j);
+            }
+        }
+    }
+    assert_eq!(pattern, fd);
+}

@@ -124,6 +124,10 @@ enum Command {
         /// The absolute tolerance of the adaptive methods (default 1e-12).
         #[arg(long)]
         atol: Option<f64>,
+        /// How BDF holds its Jacobian: sparse (faer's sparse LU over the plan's pattern) or
+        /// dense (nalgebra's LU); by default sparse, but dense for small, dense systems.
+        #[arg(long, value_enum)]
+        jacobian: Option<JacobianArg>,
         /// Give a parameter (or an input's default, a state's initial value) another value, as an
         /// instance argument would: `--set cv.check=0`, or a scheme parameter, which moves every
         /// argument that reads it: `--set temp=60`; may be repeated.
@@ -176,6 +180,12 @@ enum MethodArg {
     Rk4,
     Dopri5,
     Bdf,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum JacobianArg {
+    Dense,
+    Sparse,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -258,6 +268,7 @@ fn run(cli: Cli) -> ExitCode {
             until,
             rtol,
             atol,
+            jacobian,
             set,
             lib,
         } => {
@@ -273,6 +284,10 @@ fn run(cli: Cli) -> ExitCode {
                 native: None,
                 rtol,
                 atol,
+                jacobian: jacobian.map(|j| match j {
+                    JacobianArg::Dense => multipole_run::Jacobian::Dense,
+                    JacobianArg::Sparse => multipole_run::Jacobian::Sparse,
+                }),
             };
             run_scheme(&file, scheme.as_deref(), process, out, &opts, &set, &lib)
         }

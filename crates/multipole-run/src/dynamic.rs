@@ -30,6 +30,17 @@ pub struct DynamicOptions {
     /// 1e-9 and 1e-12.
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
+    /// How BDF's Jacobian is held: `None` chooses (sparse but for small dense systems).
+    pub jacobian: Option<Jacobian>,
+}
+
+/// How BDF's Jacobian is held and factored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Jacobian {
+    /// nalgebra's dense LU, one column of differences per evaluation.
+    Dense,
+    /// faer's sparse LU over the plan's pattern, the columns that share no row grouped.
+    Sparse,
 }
 
 /// The states, derivatives, inputs, stops and switches of a transient over a machine.
@@ -474,6 +485,11 @@ fn run_adaptive(
     };
     let mut failure = None;
     let pattern = sys.m.prog.state_pattern();
+    let sparse = match opts.jacobian {
+        Some(Jacobian::Dense) => false,
+        Some(Jacobian::Sparse) => true,
+        None => use_sparse(&pattern),
+    };
     let mut scratch = vec![0.0; y.len()];
     // The last accepted state: where the method stood when it could not go on.
     let mut last = (0.0, y.clone());
@@ -485,7 +501,7 @@ fn run_adaptive(
         until,
         &times,
         &settings,
-        Some(&pattern),
+        sparse.then_some(pattern.as_slice()),
         |sys, t, y| match rows.write(sys, t, y) {
             Ok(()) => {
                 crate::report(&opts.progress, t / until);
@@ -548,6 +564,20 @@ fn run_adaptive(
     }
     Ok(())
 }
+
+/// Whether the Jacobian is better sparse (faer's sparse LU over the plan's pattern, columns
+/// grouped by colouring) than dense (nalgebra's LU, one column per evaluation): for all but
+/// small systems, and for those too when the pattern leaves most entries out. (The
+/// transmission's transient, a small system with a sparse pattern: sparse 0.194 s, dense
+/// 0.284 s.)
+fn use_sparse(pattern: &[Vec<usize>]) -> bool {
+    let n = pattern.len();
+    let nnz: usize = pattern.iter().map(Vec::len).sum();
+    n > SMALL_SYSTEM || 4 * nnz < n * n
+}
+
+/// The number of states up to which a dense Jacobian is considered (see [`use_sparse`]).
+const SMALL_SYSTEM: usize = 16;
 
 fn dynamic_plots(
     model: &FlatModel,

@@ -11,7 +11,7 @@ pub mod plot;
 pub mod program;
 mod static_;
 
-pub use dynamic::{DynamicOptions, run_dynamic};
+pub use dynamic::{DynamicOptions, Jacobian, run_dynamic};
 pub use error::{At, RunError};
 pub use machine::{BlockFailure, Machine, Native, binary, powi};
 pub use static_::{run_static, run_static_native, run_static_with};
