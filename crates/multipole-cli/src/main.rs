@@ -7,6 +7,7 @@
 
 mod load;
 mod render;
+mod timings;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,6 +40,10 @@ const INTERNAL: u8 = 70;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Print the wall time of each phase (reading and parsing, classes, flattening, planning
+    /// and verifying, running) and the peak memory to standard error.
+    #[arg(long, global = true)]
+    timings: bool,
 }
 
 #[derive(clap::Args, Clone)]
@@ -248,6 +253,15 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> ExitCode {
+    if cli.timings {
+        timings::enable();
+    }
+    let code = run_command(cli);
+    timings::report();
+    code
+}
+
+fn run_command(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, lib } => check(&files, &lib),
         Command::Doc { files } => doc(&files),
@@ -307,14 +321,15 @@ fn run(cli: Cli) -> ExitCode {
 fn load(files: &[PathBuf], lib: &LibArgs) -> Result<(load::Sources, Library, bool), ExitCode> {
     let mut sources = load::Sources::default();
     let roots = load::library_roots(files, &lib.lib, lib.no_default_lib);
-    let (parsed, mut diags) = match sources.load(files, &roots) {
+    let (parsed, mut diags) = match timings::phase("read and parse", || sources.load(files, &roots))
+    {
         Ok(x) => x,
         Err(msg) => {
             eprintln!("error: {msg}");
             return Err(ExitCode::from(1));
         }
     };
-    let (library, more) = Library::new(parsed);
+    let (library, more) = timings::phase("classes", || Library::new(parsed));
     diags.extend(more);
     let errors = render::emit(&sources, &diags);
     Ok((sources, library, errors))
@@ -372,7 +387,7 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
     for id in sources.given() {
         for s in library.schemes_in(id) {
             schemes += 1;
-            let (model, diags) = flatten(&library, &s);
+            let (model, diags) = timings::phase("flatten", || flatten(&library, &s));
             errors |= render::emit(&sources, &diags);
             let Some(model) = model else { continue };
             for process in PlanProcess::of(&model) {
@@ -384,9 +399,10 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
                         Goal::Process
                     },
                 };
-                let (plan, diags) = synthesize(&model, &opts);
+                let (plan, diags) = timings::phase("plan", || synthesize(&model, &opts));
                 errors |= render::emit(&sources, &diags);
-                if let Some(Err(problems)) = plan.as_ref().map(verify) {
+                if let Some(Err(problems)) = timings::phase("verify", || plan.as_ref().map(verify))
+                {
                     return internal_error(&problems.join("\n"));
                 }
             }
@@ -471,18 +487,20 @@ fn run_scheme(
         return ExitCode::from(1);
     }
     for process in processes {
-        let (plan, diags) = synthesize(
-            &model,
-            &PlanOptions {
-                process,
-                goal: Goal::Process,
-            },
-        );
+        let (plan, diags) = timings::phase("plan", || {
+            synthesize(
+                &model,
+                &PlanOptions {
+                    process,
+                    goal: Goal::Process,
+                },
+            )
+        });
         render::emit(&sources, &diags);
         let Some(plan) = plan else {
             return ExitCode::from(1);
         };
-        if let Err(problems) = verify(&plan) {
+        if let Err(problems) = timings::phase("verify", || verify(&plan)) {
             return internal_error(&problems.join("\n"));
         }
         let started = std::time::Instant::now();
@@ -510,7 +528,7 @@ fn run_scheme(
             }
         };
         let bar = progress_bar(progress.clone(), what);
-        let (name, result) = match process {
+        let (name, result) = timings::phase("run", || match process {
             PlanProcess::Static => {
                 let path = dir.join("static.csv");
                 let r = multipole_run::run_static_with(&model, &plan, &path, Some(progress));
@@ -523,7 +541,7 @@ fn run_scheme(
                 let r = multipole_run::run_dynamic(&model, &plan, &path, &o);
                 (path, r)
             }
-        };
+        });
         bar.finish();
         match result {
             Ok(summary) => {
@@ -758,7 +776,7 @@ fn flatten_one(
             }
         },
     };
-    let (model, diags) = flatten(library, &name);
+    let (model, diags) = timings::phase("flatten", || flatten(library, &name));
     render::emit(sources, &diags);
     model
 }

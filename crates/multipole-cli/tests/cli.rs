@@ -496,3 +496,22 @@ fn run_failures_have_codes_and_the_place_of_the_equation() {
         );
     }
 }
+
+/// `--timings` reports every phase of the command and the peak memory on standard error,
+/// after the command's own output.
+#[test]
+fn timings_report_every_phase() {
+    let out = multipole(&["check", "specs/schemes/volume_discharge.spec", "--timings"]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("timings: "))
+        .unwrap_or_default();
+    for phase in ["read and parse", "classes", "flatten", "plan", "verify"] {
+        assert!(line.contains(&format!("{phase} ")), "{phase}: {err}");
+    }
+    if cfg!(target_os = "linux") {
+        assert!(line.contains("peak memory"), "{err}");
+    }
+}
