@@ -77,11 +77,7 @@ fn bench(c: &mut Criterion) {
     });
     // The generated code as an ODE system of its own, and through the interpreter's machine
     // (what the generated solver's Process managers run).
-    let values: Vec<f64> = model
-        .vars
-        .iter()
-        .map(|v| v.value.unwrap_or(f64::NAN))
-        .collect();
+    let values = multipole_run::initial_values(model);
     let mut direct = oscillator::System::new(&values);
     assert_eq!(steps(&mut interp, &y0), steps(&mut direct, &y0));
     group.bench_function("generated", |b| {

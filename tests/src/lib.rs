@@ -344,12 +344,7 @@ pub fn plan_ron(plan: &Plan) -> String {
 /// loop solvers): every variable's value, by `VarId`.
 pub fn run_machine(model: &FlatModel, plan: &Plan) -> Result<Vec<f64>, String> {
     let prog = multipole_run::program::compile(model, plan);
-    let values: Vec<f64> = model
-        .vars
-        .iter()
-        .map(|v| v.value.unwrap_or(f64::NAN))
-        .collect();
-    let mut m = multipole_run::Machine::new(&prog, &values);
+    let mut m = multipole_run::Machine::new(&prog, &multipole_run::initial_values(model));
     m.run_setup().map_err(|e| format!("{e:?}"))?;
     m.run_main().map_err(|e| format!("{e:?}"))?;
     Ok(prog.rep.iter().map(|&s| m.slots[s as usize]).collect())

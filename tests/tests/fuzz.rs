@@ -292,10 +292,12 @@ fn run_case(text: &str, with_lib: Option<&[(String, String)]>) -> Option<String>
     })
 }
 
-fn fnv(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+/// A name for a crash case from its text.
+fn digest(text: &str) -> u64 {
+    use std::hash::{DefaultHasher, Hash, Hasher};
+    let mut h = DefaultHasher::new();
+    text.hash(&mut h);
+    h.finish()
 }
 
 #[test]
@@ -345,7 +347,7 @@ fn the_check_path_survives_mutated_and_pathological_input() {
         cases += 1;
         if let Some(msg) = crash {
             std::fs::create_dir_all(&kept).unwrap();
-            let path = kept.join(format!("crash-{:016x}.spec", fnv(&text)));
+            let path = kept.join(format!("crash-{:016x}.spec", digest(&text)));
             std::fs::write(&path, &text).unwrap();
             crashes.push(format!("{}: {msg}", path.display()));
         }

@@ -27,7 +27,15 @@ fn read(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
 
 /// The rows of a dynamic run case with its own settings, written to `csv`.
 fn ran(case: &str, scheme: &str, csv: &str) -> Vec<Vec<f64>> {
-    let (model, plan) = load(case, scheme, PlanProcess::Dynamic);
+    ran_with(case, scheme, &[], csv)
+}
+
+/// [`ran`] with parameters set first (`FlatModel::set`, as `--set` does).
+fn ran_with(case: &str, scheme: &str, set: &[(&str, f64)], csv: &str) -> Vec<Vec<f64>> {
+    let (mut model, plan) = load(case, scheme, PlanProcess::Dynamic);
+    for (name, value) in set {
+        model.set(name, *value).unwrap();
+    }
     let path = out(csv);
     run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
     read(&path).1
@@ -633,14 +641,13 @@ fn bdf_trials_that_are_not_numbers_are_rejected_steps() {
 /// line does): with L = 4 the state rises to 2, not to the 0.5 of L = 1.
 #[test]
 fn stops_are_evaluated_after_the_parameters_are_set() {
-    for (l, stop) in [(None, 0.5), (Some(4.0), 2.0)] {
-        let (mut model, plan) = load("trials.spec", "Stop", PlanProcess::Dynamic);
-        if let Some(l) = l {
-            model.set("c.L", l).unwrap();
-        }
-        let path = out(&format!("trials-stop-{stop}.csv"));
-        run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
-        let (_, rows) = read(&path);
+    for (set, stop) in [(&[][..], 0.5), (&[("c.L", 4.0)][..], 2.0)] {
+        let rows = ran_with(
+            "trials.spec",
+            "Stop",
+            set,
+            &format!("trials-stop-{stop}.csv"),
+        );
         let last = rows.last().unwrap();
         assert_eq!((last[1], last[2]), (stop, stop), "{last:?}");
         // Before it reaches the stop, the state rises at its rate.
@@ -667,14 +674,13 @@ fn rk4_ends_at_until_with_a_shorter_last_step() {
 /// gives `y = 2.5 A` at each point.
 #[test]
 fn sources_read_parameters_after_they_are_set() {
-    for (a, want) in [(None, 2.5), (Some(4.0), 10.0)] {
-        let (mut model, plan) = load("trials.spec", "Drive", PlanProcess::Dynamic);
-        if let Some(a) = a {
-            model.set("d.A", a).unwrap();
-        }
-        let path = out(&format!("trials-drive-{want}.csv"));
-        run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
-        let (_, rows) = read(&path);
+    for (set, want) in [(&[][..], 2.5), (&[("d.A", 4.0)][..], 10.0)] {
+        let rows = ran_with(
+            "trials.spec",
+            "Drive",
+            set,
+            &format!("trials-drive-{want}.csv"),
+        );
         let last = rows.last().unwrap();
         assert_eq!(last[0], 1.0);
         assert!((last[1] - want).abs() < 1e-12, "{last:?} vs {want}");
@@ -727,12 +733,7 @@ fn a_mesh_runs_the_same_with_a_sparse_and_a_dense_jacobian_and_its_pattern_is_ex
     // The pattern against finite differences of the derivatives.
     let prog = multipole_run::program::compile(&model, &plan);
     let pattern = prog.state_pattern();
-    let values: Vec<f64> = model
-        .vars
-        .iter()
-        .map(|v| v.value.unwrap_or(f64::NAN))
-        .collect();
-    let mut m = multipole_run::Machine::new(&prog, &values);
+    let mut m = multipole_run::Machine::new(&prog, &multipole_run::initial_values(&model));
     let n = prog.derivatives.len();
     let base: Vec<f64> = (0..n).map(|i| 1e5 * (i as f64 + 1.0)).collect();
     let eval = |m: &mut multipole_run::Machine<'_>, x: &[f64]| -> Vec<f64> {

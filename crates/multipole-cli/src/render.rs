@@ -95,7 +95,8 @@ pub fn run_failure(
     use multipole_plan::Origin;
     let mut d = Diagnostic::new(e.code(), multipole_syntax::Span::NONE, e.to_string());
     for name in e.vars().into_iter().take(4) {
-        let Some(v) = model.var_by_name(name) else {
+        // A derivative that is not a number is named `der x`: its place is x's `der`.
+        let Some(v) = model.var_by_name(name.strip_prefix("der ").unwrap_or(name)) else {
             continue;
         };
         // What computes it: its step's relation, or, for a state, its `der`.

@@ -418,7 +418,7 @@ impl Library {
                 if let Some(&existing) = t.by_name.get(&v.name) {
                     // Diamond: the same member reached through two bases is one member; two
                     // different members of the same name are a conflict.
-                    if !same_place(t.vars[existing as usize].span, v.span) {
+                    if !t.vars[existing as usize].span.same_place(v.span) {
                         diags.push(
                             Diagnostic::new(
                                 Code::DuplicateMember,
@@ -448,7 +448,7 @@ impl Library {
             }
             // Diamond: a relation, state or split reached through two bases is declared once.
             for (kind, span) in &bt.relations {
-                if t.relations.iter().any(|(_, s)| same_place(*s, *span)) {
+                if t.relations.iter().any(|(_, s)| s.same_place(*span)) {
                     continue;
                 }
                 let mut kind = kind.clone();
@@ -456,7 +456,7 @@ impl Library {
                 t.relations.push_back((kind, *span));
             }
             for (v, der, span, limit) in &bt.states {
-                if t.states.iter().any(|(_, _, s, _)| same_place(*s, *span)) {
+                if t.states.iter().any(|(_, _, s, _)| s.same_place(*span)) {
                     continue;
                 }
                 let mut der = der.clone();
@@ -567,7 +567,7 @@ impl Library {
                     let Some(&id) = t.by_name.get(&d.name.name) else {
                         continue;
                     };
-                    if !same_place(t.vars[id as usize].span, d.name.span) {
+                    if !t.vars[id as usize].span.same_place(d.name.span) {
                         continue; // a redeclared parameter, handled above
                     }
                     let Some(value) = &d.value else { continue };
@@ -738,10 +738,6 @@ pub(crate) fn qualify(package: &str, name: &str) -> String {
 
 fn package_of(qualified: &str) -> &str {
     qualified.rsplit_once('.').map_or("", |(p, _)| p)
-}
-
-fn same_place(a: Span, b: Span) -> bool {
-    a.file == b.file && a.range() == b.range()
 }
 
 fn decl_kind(k: DeclKind) -> VarKind {

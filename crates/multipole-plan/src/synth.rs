@@ -2,7 +2,7 @@
 //! or the diagnostics that say why no plan exists.
 
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap};
+use std::collections::{BTreeMap, BinaryHeap, HashMap};
 
 use petgraph::algo::kosaraju_scc;
 use petgraph::graph::{DiGraph, NodeIndex};
@@ -135,6 +135,35 @@ fn number_blocks(steps: &mut [Step], next: &mut u32) {
             *next += 1;
             b.id = *next;
             number_blocks(&mut b.steps, next);
+        }
+    }
+}
+
+/// What the reports of variables that nothing computes look up, made once for all of them (a
+/// model with many such variables must not scan the whole model for each).
+struct Unconnected<'m> {
+    /// The first connection of each connected class, by representative.
+    first_binding: HashMap<VarId, Span>,
+    /// The poles connected to nothing, by unit, in model order.
+    poles: HashMap<&'m Option<String>, Vec<VarId>>,
+}
+
+impl<'m> Unconnected<'m> {
+    fn new(p: &Problem<'m>) -> Unconnected<'m> {
+        let model: &'m FlatModel = p.model;
+        let mut first_binding = HashMap::new();
+        for b in &model.bindings {
+            first_binding.entry(p.rep[b.a.index()]).or_insert(b.span);
+        }
+        let mut poles: HashMap<&'m Option<String>, Vec<VarId>> = HashMap::new();
+        for (i, v) in model.vars.iter().enumerate() {
+            if v.kind == VarKind::Pole && p.members[p.rep[i].index()].len() == 1 {
+                poles.entry(&v.unit).or_default().push(VarId(i as u32));
+            }
+        }
+        Unconnected {
+            first_binding,
+            poles,
         }
     }
 }
@@ -309,15 +338,18 @@ impl Synth<'_, '_> {
             }
         }
         missing.sort_unstable();
-        for r in missing {
-            self.report_missing(r, &why);
+        if !missing.is_empty() {
+            let unconnected = Unconnected::new(self.p);
+            for r in missing {
+                self.report_missing(r, &why, &unconnected);
+            }
         }
         (0..self.p.nodes.len())
             .filter(|&n| node_needed[n])
             .collect()
     }
 
-    fn report_missing(&mut self, r: VarId, why: &[Option<VarId>]) {
+    fn report_missing(&mut self, r: VarId, why: &[Option<VarId>], unconnected: &Unconnected<'_>) {
         // The chain from the goal down to `r`.
         let mut chain = vec![r];
         let mut cur = r;
@@ -334,11 +366,7 @@ impl Synth<'_, '_> {
         let model = self.model();
         let members = &self.p.members[r.index()];
         let pole = model.var(r).kind == VarKind::Pole;
-        let binding = model
-            .bindings
-            .iter()
-            .find(|b| members.contains(&b.a) || members.contains(&b.b))
-            .map(|b| b.span);
+        let binding = unconnected.first_binding.get(&r).copied();
         let instance = model.instances[model.var(r).instance.0 as usize].span;
         let (primary, label) = match binding {
             Some(span) if !span.is_none() => (
@@ -365,18 +393,14 @@ impl Synth<'_, '_> {
         // A pole connected to nothing: the poles of the same unit that are connected to nothing
         // either, in other instances, are what it was likely meant to meet.
         if pole && members.len() == 1 {
-            let unit = &model.var(r).unit;
-            let same: Vec<&str> = model
-                .vars
-                .iter()
-                .enumerate()
-                .filter(|(i, v)| {
-                    v.kind == VarKind::Pole
-                        && v.instance != model.var(r).instance
-                        && &v.unit == unit
-                        && self.p.members[self.p.rep[*i].index()].len() == 1
-                })
-                .map(|(_, v)| v.name.as_str())
+            let same: Vec<&str> = unconnected
+                .poles
+                .get(&model.var(r).unit)
+                .into_iter()
+                .flatten()
+                .map(|v| model.var(*v))
+                .filter(|v| v.instance != model.var(r).instance)
+                .map(|v| v.name.as_str())
                 .take(4)
                 .collect();
             match same.as_slice() {

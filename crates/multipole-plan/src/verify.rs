@@ -23,17 +23,16 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
         plan,
         known: plan.known.iter().map(|k| k.var).collect(),
         computed: HashMap::new(),
-        open_tears: HashSet::new(),
+        open_tears: HashMap::new(),
         errors: Vec::new(),
         aliases: plan.aliases.iter().map(|a| a.0).collect(),
     };
-    let mut tears = Vec::new();
-    v.steps(&plan.steps, &mut tears);
+    v.steps(&plan.steps);
     let reps: HashMap<VarId, VarId> = plan.aliases.iter().copied().collect();
     let rep = |x: VarId| reps.get(&x).copied().unwrap_or(x);
     for g in &plan.goal {
         let r = rep(*g);
-        if !v.available(r, &[]) {
+        if !v.available(r) {
             v.errors
                 .push(format!("goal `{}` is not computed", plan.name(*g)));
         }
@@ -41,7 +40,7 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
     for d in &plan.derivatives {
         let mut reads = Vec::new();
         d.expr.visit_vars(&mut |x| reads.push(x));
-        v.reads(&reads, &[], &format!("der {}", plan.name(d.state)));
+        v.reads(&reads, &format!("der {}", plan.name(d.state)));
     }
     if v.errors.is_empty() {
         Ok(())
@@ -55,25 +54,27 @@ struct Verifier<'a> {
     known: HashSet<VarId>,
     /// What is computed so far, with its place in the order of computation.
     computed: HashMap<VarId, usize>,
-    /// The tears of the blocks being checked (the stack `tears`, as a set).
-    open_tears: HashSet<VarId>,
+    /// The tears of the blocks being checked, each with how many of them hold it open.
+    open_tears: HashMap<VarId, usize>,
     errors: Vec<String>,
     aliases: HashSet<VarId>,
 }
 
 impl Verifier<'_> {
-    fn available(&self, x: VarId, _tears: &[VarId]) -> bool {
-        self.known.contains(&x) || self.computed.contains_key(&x) || self.open_tears.contains(&x)
+    fn available(&self, x: VarId) -> bool {
+        self.known.contains(&x)
+            || self.computed.contains_key(&x)
+            || self.open_tears.contains_key(&x)
     }
 
-    fn reads(&mut self, reads: &[VarId], tears: &[VarId], what: &str) {
+    fn reads(&mut self, reads: &[VarId], what: &str) {
         for &x in reads {
             if self.aliases.contains(&x) {
                 self.errors.push(format!(
                     "{what} reads `{}`, which is not a representative",
                     self.plan.name(x)
                 ));
-            } else if !self.available(x, tears) {
+            } else if !self.available(x) {
                 self.errors.push(format!(
                     "{what} reads `{}` before it is computed",
                     self.plan.name(x)
@@ -96,29 +97,28 @@ impl Verifier<'_> {
         }
     }
 
-    fn steps(&mut self, steps: &[Step], tears: &mut Vec<VarId>) {
+    fn steps(&mut self, steps: &[Step]) {
         for s in steps {
             match s {
                 Step::Assign(a) => {
                     let mut reads = Vec::new();
                     a.expr.visit_vars(&mut |x| reads.push(x));
-                    self.reads(&reads, tears, &a.text);
+                    self.reads(&reads, &a.text);
                     self.writes(a.var, &a.text);
                 }
                 Step::Call(c) => {
-                    self.reads(&c.inputs, tears, &c.text);
+                    self.reads(&c.inputs, &c.text);
                     for &o in &c.outputs {
                         self.writes(o, &c.text);
                     }
                 }
-                Step::Block(b) => self.block(b, tears),
+                Step::Block(b) => self.block(b),
             }
         }
     }
 
-    fn block(&mut self, b: &Block, tears: &mut Vec<VarId>) {
+    fn block(&mut self, b: &Block) {
         let what = format!("block {}", b.id);
-        let depth = tears.len();
         for t in &b.tears {
             if self.known.contains(&t.var) || self.computed.contains_key(&t.var) {
                 self.errors.push(format!(
@@ -126,12 +126,11 @@ impl Verifier<'_> {
                     self.plan.name(t.var)
                 ));
             }
-            tears.push(t.var);
-            self.open_tears.insert(t.var);
+            *self.open_tears.entry(t.var).or_insert(0) += 1;
         }
         // What the block's steps compute comes after this place in the order.
         let start = self.computed.len();
-        self.steps(&b.steps, tears);
+        self.steps(&b.steps);
         for t in &b.tears {
             let n = b.residuals.iter().filter(|r| r.tear == t.var).count();
             if n != 1 {
@@ -178,13 +177,18 @@ impl Verifier<'_> {
                 ResidualForm::Zero(e) => {
                     let mut reads = Vec::new();
                     e.visit_vars(&mut |x| reads.push(x));
-                    self.reads(&reads, tears, &format!("{what}: residual"));
+                    self.reads(&reads, &format!("{what}: residual"));
                     self.writes(r.tear, &format!("{what}: residual"));
                 }
             }
         }
-        for t in tears.drain(depth..) {
-            self.open_tears.remove(&t);
+        for t in &b.tears {
+            if let Some(n) = self.open_tears.get_mut(&t.var) {
+                *n -= 1;
+                if *n == 0 {
+                    self.open_tears.remove(&t.var);
+                }
+            }
         }
     }
 }

@@ -491,8 +491,6 @@ fn run_adaptive(
         None => use_sparse(&pattern),
     };
     let mut scratch = vec![0.0; y.len()];
-    // The last accepted state: where the method stood when it could not go on.
-    let mut last = (0.0, y.clone());
     let result = multipole_solve::bdf(
         sys,
         course.stops,
@@ -515,8 +513,6 @@ fn run_adaptive(
         |sys, t, y| {
             // A step the method accepted: the failures of its trials do not count.
             sys.accept();
-            last.0 = t;
-            last.1.copy_from_slice(y);
             if course.modes.is_empty() {
                 return false;
             }
@@ -531,9 +527,9 @@ fn run_adaptive(
         let cause = sys.failure.take().map(Box::new);
         // Without a failure to blame, the state that changes fastest (relative to its size) at
         // the last accepted step: where the method's step had to shrink.
-        let fastest = if cause.is_none() {
-            let (t, y) = &last;
-            sys.rhs(*t, y, &mut scratch);
+        let fastest = if cause.is_none() && e.y.len() == scratch.len() {
+            let y = &e.y;
+            sys.rhs(e.t, y, &mut scratch);
             sys.accept();
             y.iter()
                 .zip(&scratch)

@@ -293,8 +293,9 @@ pub(crate) fn first_not_finite(
     })
 }
 
-/// The given values of every variable of the model (`NaN` where none).
-pub(crate) fn initial_values(model: &FlatModel) -> Vec<f64> {
+/// The given values of every variable of the model (`NaN` where none): what a `Machine`'s
+/// slots start from.
+pub fn initial_values(model: &FlatModel) -> Vec<f64> {
     model
         .vars
         .iter()

@@ -190,12 +190,14 @@ impl<S: OdeSystem> Cell<'_, S> {
     }
 }
 
-/// Why the method stopped before the end: what diffsol said, and the time it had reached.
+/// Why the method stopped before the end: what diffsol said, the time it had reached, and,
+/// where a step failed, the states it stood at (its last accepted point; empty otherwise).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{message}")]
 pub struct BdfError {
     pub t: f64,
     pub message: String,
+    pub y: Vec<f64>,
 }
 
 /// The next time the method must land on after `t`: a checkpoint, `t + max_step`, or the end.
@@ -308,6 +310,7 @@ fn fail(t: f64, e: diffsol::error::DiffsolError) -> BdfError {
     BdfError {
         t,
         message: e.to_string(),
+        y: Vec::new(),
     }
 }
 
@@ -344,6 +347,7 @@ impl<M: Matrix<T = f64>, F, G> System<M, F, G> {
                     M::Sparsity::try_from_indices(n, n, entries.clone()).map_err(|e| BdfError {
                         t: f64::NAN,
                         message: format!("the Jacobian's pattern: {e}"),
+                        y: Vec::new(),
                     })?;
                 let coloring = JacobianColoring::new(&sparsity, &entries, ctx.clone());
                 (Some(sparsity), Some(coloring))
@@ -545,7 +549,10 @@ where
         let mut stop = next_stop(self.settings, t0, t_end);
         solver.set_stop_time(stop).map_err(|e| fail(t0, e))?;
         loop {
-            let reason = solver.step().map_err(|e| fail(solver.state().t, e))?;
+            let reason = solver.step().map_err(|e| BdfError {
+                y: solver.state().y.clone_as_vec(),
+                ..fail(solver.state().t, e)
+            })?;
             self.stats.steps += 1;
             let t = solver.state().t;
             while self.next < times.len() && times[self.next] <= t {
