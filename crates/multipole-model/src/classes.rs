@@ -2,6 +2,7 @@
 //! [`Template`] that instantiation copies.
 
 use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 use multipole_syntax::ast::{self, DeclKind, Item, MemberKind};
 use multipole_syntax::{Code, Diagnostic, FileId, Span};
@@ -59,7 +60,17 @@ pub(crate) struct TVar {
 /// A state of a template: the variable, its derivative, where `der` is written, its limits.
 pub(crate) type TState = (VarId, Expr, Span, Option<(Expr, Expr)>);
 
-/// A class compiled: its variables (inherited first), relations and rules over local ids.
+/// An instance inside a composite class, with its class resolved.
+#[derive(Clone, Debug)]
+pub(crate) struct TChild {
+    pub decl: Arc<ast::InstanceDecl>,
+    pub class: usize,
+}
+
+/// A class compiled: its variables (inherited first), relations and rules over local ids; for
+/// a composite class also its instances, its connections (with `for` loops and modifications,
+/// kept as written: they are expanded per instance, where the parameters are known) and its
+/// ports.
 /// Persistent collections: a class starts as a copy of its first base that shares the base's
 /// members (a clone is O(1)), so a chain of N classes costs O(N log N), not O(N^2).
 #[derive(Clone, Debug, Default)]
@@ -70,6 +81,11 @@ pub(crate) struct Template {
     pub states: imbl::Vector<TState>,
     pub splits: imbl::Vector<(VarId, VarId)>,
     pub modes: imbl::Vector<(VarId, Expr, Expr)>,
+    pub children: imbl::Vector<TChild>,
+    pub wiring: imbl::Vector<Arc<ast::ForItem>>,
+    pub ports: imbl::HashMap<String, Arc<ast::PortDecl>>,
+    /// The own parameters declared `shared`.
+    pub shared: imbl::Vector<u32>,
 }
 
 /// All classes and schemes of the files given, by qualified name.
@@ -377,9 +393,78 @@ impl Library {
                 }
             }
         }
+        // The classes of the instances inside: compiled first; a class that contains itself,
+        // directly or through others, is an error naming the cycle.
+        let mut children = Vec::new();
+        for m in &decl.members {
+            let MemberKind::Instance(i) = &m.kind else {
+                continue;
+            };
+            match self.resolve(&self.scopes[fi], &i.class) {
+                Ok(c) if self.entries[c].kind == EntryKind::Scheme => {
+                    diags.push(
+                        Diagnostic::new(
+                            Code::NotAClass,
+                            i.class.span,
+                            format!("`{}` is a scheme, not a class", i.class.dotted()),
+                        )
+                        .with_label(self.entries[c].name_span, "declared here")
+                        .with_note("schemes cannot be nested; make the circuit a class"),
+                    );
+                    ok = false;
+                }
+                Ok(c) if state[c] == Visit::Active => {
+                    let mut d = Diagnostic::new(
+                        Code::CyclicComposition,
+                        i.class.span,
+                        format!("`{}` contains itself", self.entries[c].qualified),
+                    )
+                    .with_primary_label(format!(
+                        "`{}` contains an instance of `{}`",
+                        decl.name.name, self.entries[c].qualified
+                    ));
+                    // The classes being compiled from `c` down to this one: the cycle.
+                    let mut cycle = Vec::new();
+                    for (outer, span) in stack.iter().rev().take_while(|_| c != e) {
+                        d = d.with_label(*span, format!("in `{}`", self.entries[*outer].qualified));
+                        cycle.push(self.entries[*outer].qualified.clone());
+                        if *outer == c {
+                            break;
+                        }
+                    }
+                    cycle.reverse();
+                    if cycle.first() != Some(&self.entries[c].qualified) {
+                        cycle.insert(0, self.entries[c].qualified.clone());
+                    }
+                    cycle.push(self.entries[e].qualified.clone());
+                    cycle.push(self.entries[c].qualified.clone());
+                    cycle.dedup();
+                    diags.push(d.with_note(format!("the cycle: {}", cycle.join(" -> "))));
+                    ok = false;
+                }
+                Ok(c) => {
+                    stack.push((e, i.class.span));
+                    let compiled = self.compile(c, state, stack, diags);
+                    stack.pop();
+                    if compiled {
+                        children.push(TChild {
+                            decl: Arc::new(i.clone()),
+                            class: c,
+                        });
+                    } else {
+                        ok = false;
+                    }
+                }
+                Err(d) => {
+                    diags.push(d);
+                    ok = false;
+                }
+            }
+        }
         let template = if ok {
             let mut own = Vec::new();
-            let t = self.build_template(&decl, &bases, &mut own);
+            let mut t = self.build_template(&decl, &bases, &mut own);
+            t.children.extend(children);
             let failed = own.iter().any(Diagnostic::is_error);
             diags.extend(own);
             (!failed).then_some(t)
@@ -474,6 +559,24 @@ impl Library {
                     t.splits.push_back(split);
                 }
             }
+            for c in &bt.children {
+                if !t.children.iter().any(|x| x.decl.span.same_place(c.decl.span)) {
+                    t.children.push_back(c.clone());
+                }
+            }
+            for w in &bt.wiring {
+                if !t.wiring.iter().any(|x| for_item_span(x).same_place(for_item_span(w))) {
+                    t.wiring.push_back(w.clone());
+                }
+            }
+            for (name, p) in &bt.ports {
+                t.ports.entry(name.clone()).or_insert_with(|| p.clone());
+            }
+            for &sh in &bt.shared {
+                if !t.shared.contains(&remap[sh as usize]) {
+                    t.shared.push_back(remap[sh as usize]);
+                }
+            }
             for (m, on, off) in &bt.modes {
                 if t.modes.iter().any(|(mm, _, _)| *mm == map(*m)) {
                     continue;
@@ -544,6 +647,62 @@ impl Library {
                 value: None,
                 initial_mode: matches!(&m.kind, MemberKind::Mode { initial: true, .. }),
             });
+        }
+
+        // Instances and ports: names of their own, distinct from the variables and each other.
+        let mut structural: HashMap<String, Span> = HashMap::new();
+        for c in &t.children {
+            structural.insert(c.decl.name.name.clone(), c.decl.name.span);
+        }
+        for (name, p) in &t.ports {
+            structural.insert(name.clone(), p.name.span);
+        }
+        for m in &decl.members {
+            let (name, what) = match &m.kind {
+                MemberKind::Instance(i) => (&i.name, "an instance"),
+                MemberKind::Port(p) => (&p.name, "a port"),
+                MemberKind::Decl(d) if d.shared => {
+                    if let Some(&id) = t.by_name.get(&d.name.name)
+                        && t.vars[id as usize].span.same_place(d.name.span)
+                    {
+                        t.shared.push_back(id);
+                    }
+                    continue;
+                }
+                _ => continue,
+            };
+            let prev = t
+                .by_name
+                .get(&name.name)
+                .map(|&v| t.vars[v as usize].span)
+                .or_else(|| structural.get(&name.name).copied());
+            if let Some(prev) = prev {
+                diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateMember,
+                        name.span,
+                        format!("`{}` is declared twice", name.name),
+                    )
+                    .with_primary_label(format!("second declaration, as {what}"))
+                    .with_label(prev, "first declared here")
+                    .with_note("each member, instance and port needs its own name"),
+                );
+                continue;
+            }
+            structural.insert(name.name.clone(), name.span);
+            if let MemberKind::Port(p) = &m.kind {
+                check_port(&t, &decl.members, p, diags);
+                t.ports.insert(name.name.clone(), Arc::new(p.clone()));
+            }
+        }
+        for m in &decl.members {
+            let item = match &m.kind {
+                MemberKind::Connect(c) => ast::ForItem::Connect(c.clone()),
+                MemberKind::For(f) => ast::ForItem::For(f.clone()),
+                MemberKind::Modify(x) => ast::ForItem::Modify(x.clone()),
+                _ => continue,
+            };
+            t.wiring.push_back(Arc::new(item));
         }
 
         let mut lw = Lowerer { diags };
@@ -683,6 +842,12 @@ impl Library {
                         relations.push((rel, m.span));
                     }
                 }
+                // Composition: expanded where the class is instantiated.
+                MemberKind::Port(_)
+                | MemberKind::Instance(_)
+                | MemberKind::Connect(_)
+                | MemberKind::For(_)
+                | MemberKind::Modify(_) => {}
             }
         }
         // Every own state needs exactly one derivative (inherited ones were checked in the base).
@@ -718,6 +883,95 @@ impl Library {
         t.splits.extend(splits);
         t.modes.extend(modes);
         t
+    }
+}
+
+/// Where a connection, loop or modification is written.
+pub(crate) fn for_item_span(item: &ast::ForItem) -> Span {
+    match item {
+        ast::ForItem::Connect(c) => c.span,
+        ast::ForItem::Modify(m) => m.span,
+        ast::ForItem::For(f) => f.span,
+    }
+}
+
+/// Checks what a port can check in its class: a single-name member is a pole, a state, a split
+/// or another port of the class, and only a pole (or state, split) may be a flow. Members inside
+/// instances are checked where the class is instantiated.
+fn check_port(t: &Template, members: &[ast::Member], p: &ast::PortDecl, diags: &mut Vec<Diagnostic>) {
+    let is_port = |name: &str| {
+        t.ports.contains_key(name)
+            || members
+                .iter()
+                .any(|m| matches!(&m.kind, MemberKind::Port(q) if q.name.name == name))
+    };
+    let is_child = |name: &str| {
+        t.children.iter().any(|c| c.decl.name.name == name)
+            || members
+                .iter()
+                .any(|m| matches!(&m.kind, MemberKind::Instance(i) if i.name.name == name))
+    };
+    for m in &p.members {
+        let [seg] = m.path.segments.as_slice() else {
+            let first = &m.path.segments[0];
+            if !is_child(&first.name) {
+                diags.push(
+                    Diagnostic::new(
+                        Code::UnknownInstance,
+                        first.span,
+                        format!("port `{}`: no instance `{}` in this class", p.name.name, first.name),
+                    )
+                    .with_primary_label("unknown instance"),
+                );
+            }
+            continue;
+        };
+        if m.path.has_indices() {
+            continue;
+        }
+        match t.by_name.get(&seg.name) {
+            Some(&v) if t.vars[v as usize].kind.connectable() => {}
+            Some(&v) => diags.push(
+                Diagnostic::new(
+                    Code::NotAPole,
+                    seg.span,
+                    format!(
+                        "port `{}`: `{}` is a {}, not a pole",
+                        p.name.name,
+                        seg.name,
+                        t.vars[v as usize].kind.keyword()
+                    ),
+                )
+                .with_label(t.vars[v as usize].span, "declared here")
+                .with_note("a port is made of poles, states, splits and other ports"),
+            ),
+            None if is_port(&seg.name) => {
+                if m.flow.is_some() {
+                    diags.push(
+                        Diagnostic::new(
+                            Code::PortMismatch,
+                            m.span,
+                            format!("`flow` on the port `{}`", seg.name),
+                        )
+                        .with_primary_label("only a pole can be a flow")
+                        .with_note("the port's own members say which of them are flows"),
+                    );
+                }
+            }
+            None => {
+                let mut d = Diagnostic::new(
+                    Code::UnknownMember,
+                    seg.span,
+                    format!("port `{}`: no member `{}`", p.name.name, seg.name),
+                )
+                .with_primary_label("not a pole or port of the class");
+                let cands: Vec<String> = t.by_name.keys().cloned().collect();
+                if let Some(note) = did_you_mean(&seg.name, &cands) {
+                    d = d.with_note(note);
+                }
+                diags.push(d);
+            }
+        }
     }
 }
 

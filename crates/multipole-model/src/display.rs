@@ -10,13 +10,13 @@ use crate::flat::*;
 use crate::process::*;
 
 fn ident(name: String) -> ast::Path {
-    ast::Path {
-        segments: vec![ast::Ident {
+    ast::Path::plain(
+        vec![ast::Ident {
             name,
             span: Span::default(),
         }],
-        span: Span::default(),
-    }
+        Span::default(),
+    )
 }
 
 fn num(v: f64) -> ast::Expr {

@@ -1,9 +1,11 @@
 //! Instantiation of a scheme: instances from templates, parameter overrides, connections and
 //! processes, into a [`FlatModel`].
 
-use std::collections::HashMap;
+use std::borrow::Cow;
+use std::collections::{HashMap, HashSet};
+use std::rc::Rc;
 
-use multipole_syntax::ast::{self, SchemeItem};
+use multipole_syntax::ast::{self, FlowSign, SchemeItem};
 use multipole_syntax::{Code, Diagnostic, Span};
 
 use crate::classes::{EntryKind, Library, Template};
@@ -12,7 +14,10 @@ use crate::lower::{Lowerer, Names, Scopes, did_you_mean, did_you_mean_ranked, ev
 use crate::units;
 use petgraph::unionfind::UnionFind;
 
+mod compose;
 mod processes;
+
+use compose::{Arg, ChildSpec, Modification, Ns, Own};
 
 /// Flattens the scheme named `scheme` (qualified, or simple when that is unique).
 /// Returns the model when there were no errors, and every diagnostic found.
@@ -37,7 +42,9 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         });
         return (None, vec![d]);
     };
-    let decl = lib.scheme_decl(e);
+    let Some(items) = scheme_items(lib, e, &mut Vec::new(), &mut diags) else {
+        return (None, diags);
+    };
     let mut cx = Flattener {
         lib,
         model: FlatModel {
@@ -54,26 +61,60 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         },
         diags: &mut diags,
         instances: HashMap::new(),
+        arrays: HashMap::new(),
+        mods: HashMap::new(),
+        mod_count: 0,
+        flow_links: Vec::new(),
+        scheme_shared: Vec::new(),
+        shared_used: HashSet::new(),
         bound: HashMap::new(),
         scheme_params: HashMap::new(),
         unresolved: HashMap::new(),
     };
-    let mut scope = lib.scopes[lib.entries[e].file].clone();
-    for item in &decl.items {
-        if let SchemeItem::Use(u) = item {
-            lib.add_use(&mut scope, u, cx.diags);
+    let decl = lib.scheme_decl(e);
+    // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
+    // another file, with other imports).
+    let mut scopes: HashMap<usize, crate::classes::Scope> = HashMap::new();
+    for (item, owner) in &items {
+        let scope = scopes
+            .entry(*owner)
+            .or_insert_with(|| lib.scopes[lib.entries[*owner].file].clone());
+        if let SchemeItem::Use(u) = item.as_ref() {
+            lib.add_use(scope, u, cx.diags);
         }
     }
-    for item in &decl.items {
-        if let SchemeItem::Param(m) = item {
+    for (item, _) in &items {
+        if let SchemeItem::Param(m) = item.as_ref() {
             cx.scheme_param(&decl.name, m);
         }
     }
-    for item in &decl.items {
-        if let SchemeItem::Instance(i) = item {
-            cx.instance(&scope, i);
+    let mut children = Vec::new();
+    let mut wiring: Vec<ast::ForItem> = Vec::new();
+    for (item, owner) in &items {
+        match item.as_ref() {
+            SchemeItem::Instance(i) => {
+                let class = cx.scheme_class(&scopes[owner], i);
+                children.push(ChildSpec { decl: i, class });
+            }
+            SchemeItem::Connect(c) => wiring.push(ast::ForItem::Connect(c.clone())),
+            SchemeItem::For(f) => wiring.push(ast::ForItem::For(f.clone())),
+            SchemeItem::Modify(m) => wiring.push(ast::ForItem::Modify(m.clone())),
+            _ => {}
         }
     }
+    let shared: HashMap<String, VarId> = cx
+        .scheme_shared
+        .iter()
+        .map(|&v| (cx.model.var(v).name.clone(), v))
+        .collect();
+    let ns = Ns {
+        prefix: String::new(),
+        own: Own::Scheme,
+        shared: Rc::new(shared),
+        depth: 0,
+        instance: None,
+    };
+    cx.body(&ns, children, wiring.iter().collect());
     // A class not found is reported once, at its first use, with the count of the others.
     let mut unresolved: Vec<(usize, u32)> = cx.unresolved.values().copied().collect();
     unresolved.sort_unstable();
@@ -85,15 +126,12 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             ));
         }
     }
-    for item in &decl.items {
-        if let SchemeItem::Connect(c) = item {
-            cx.connect(c);
-        }
-    }
+    cx.unused_modifications();
+    cx.flow_nodes();
     cx.check_bindings();
     let mut seen: HashMap<ast::ProcessKind, Span> = HashMap::new();
-    for item in &decl.items {
-        if let SchemeItem::Process(p) = item {
+    for (item, _) in &items {
+        if let SchemeItem::Process(p) = item.as_ref() {
             if let Some(prev) = seen.insert(p.kind, p.span) {
                 cx.diags.push(
                     Diagnostic::new(
@@ -110,8 +148,153 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         }
     }
     let model = cx.model;
+    dedup(&mut diags);
     let failed = diags.iter().any(Diagnostic::is_error);
     ((!failed).then_some(model), diags)
+}
+
+/// The same diagnostic once: a mistake in a composite class is found in each of its instances.
+fn dedup(diags: &mut Vec<Diagnostic>) {
+    let mut seen: HashSet<(Code, u32, u32, u32, String)> = HashSet::new();
+    diags.retain(|d| {
+        seen.insert((
+            d.code,
+            d.primary.file.0,
+            d.primary.start,
+            d.primary.end,
+            d.message.clone(),
+        ))
+    });
+}
+
+/// A scheme's items with its base schemes' first (`scheme B extends A`), each with the scheme
+/// that declares it. A derived scheme's instance or parameter replaces the base's of the same
+/// name (in the base's place), a process replaces the base's of its kind (or amends it, written
+/// `static extends { ... }`); connections, loops and modifications add to the base's.
+fn scheme_items<'l>(
+    lib: &'l Library,
+    e: usize,
+    stack: &mut Vec<usize>,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Vec<(Cow<'l, SchemeItem>, usize)>> {
+    let decl = lib.scheme_decl(e);
+    let mut items: Vec<(Cow<'l, SchemeItem>, usize)> = Vec::new();
+    if let Some(base) = &decl.base {
+        let scope = &lib.scopes[lib.entries[e].file];
+        let b = match lib.resolve(scope, base) {
+            Ok(b) if lib.entries[b].kind == EntryKind::Scheme => b,
+            Ok(b) => {
+                diags.push(
+                    Diagnostic::new(
+                        Code::NotAClass,
+                        base.span,
+                        format!("`{}` is a class, not a scheme", base.dotted()),
+                    )
+                    .with_label(lib.entries[b].name_span, "declared here")
+                    .with_note("a scheme extends a scheme; a class extends classes"),
+                );
+                return None;
+            }
+            Err(_) => {
+                let names: Vec<String> = lib
+                    .entries
+                    .iter()
+                    .filter(|x| x.kind == EntryKind::Scheme)
+                    .map(|x| x.qualified.rsplit('.').next().unwrap_or("").to_string())
+                    .collect();
+                let mut d = Diagnostic::new(
+                    Code::UnknownScheme,
+                    base.span,
+                    format!("no scheme `{}` to extend", base.dotted()),
+                )
+                .with_primary_label("unknown base scheme");
+                if let Some(note) = did_you_mean(&base.dotted(), &names) {
+                    d = d.with_note(note);
+                }
+                diags.push(d);
+                return None;
+            }
+        };
+        if b == e || stack.contains(&b) {
+            diags.push(
+                Diagnostic::new(
+                    Code::CyclicInheritance,
+                    base.span,
+                    format!("scheme `{}` extends itself", lib.entries[e].qualified),
+                )
+                .with_primary_label("through this base"),
+            );
+            return None;
+        }
+        stack.push(e);
+        items = scheme_items(lib, b, stack, diags)?;
+        stack.pop();
+    }
+    let key = |item: &SchemeItem| -> Option<(u8, String)> {
+        match item {
+            SchemeItem::Instance(i) => Some((0, i.name.name.clone())),
+            SchemeItem::Param(m) => match &m.kind {
+                ast::MemberKind::Decl(d) => Some((1, d.name.name.clone())),
+                _ => None,
+            },
+            SchemeItem::Process(p) => Some((2, p.kind.keyword().to_string())),
+            _ => None,
+        }
+    };
+    let inherited = items.len();
+    for item in &decl.items {
+        let k = key(item);
+        let replaced = k.as_ref().and_then(|k| {
+            items[..inherited]
+                .iter()
+                .position(|(x, _)| key(x).as_ref() == Some(k))
+        });
+        match (replaced, item) {
+            (Some(at), SchemeItem::Process(p)) if p.amend => {
+                let SchemeItem::Process(base) = items[at].0.as_ref() else {
+                    unreachable!("the key of a process");
+                };
+                let merged = amend(base, p);
+                items[at] = (Cow::Owned(SchemeItem::Process(merged)), e);
+            }
+            (Some(at), _) => items[at] = (Cow::Borrowed(item), e),
+            (None, _) => items.push((Cow::Borrowed(item), e)),
+        }
+    }
+    Some(items)
+}
+
+/// A base scheme's process amended by a derived one's: a setting, a sweep or a source given
+/// again replaces the base's; records and plots add to them.
+fn amend(base: &ast::ProcessBlock, by: &ast::ProcessBlock) -> ast::ProcessBlock {
+    use ast::ProcessItemKind as K;
+    let key = |k: &K| -> Option<String> {
+        Some(match k {
+            K::Sweep { target, .. } => format!("sweep {}", target.dotted()),
+            K::Input { target, .. } => format!("input {}", target.dotted()),
+            K::Iterate(_) => "iterate".into(),
+            K::Tolerance(_) => "tolerance".into(),
+            K::Method(_) => "method".into(),
+            K::Step(_) => "step".into(),
+            K::Until(_) => "until".into(),
+            K::Init(_) => "init".into(),
+            K::Record { .. } | K::Plot { .. } => return None,
+        })
+    };
+    let mut items = base.items.clone();
+    for item in &by.items {
+        match key(&item.kind).and_then(|k| items.iter().position(|x| key(&x.kind) == Some(k.clone()))) {
+            Some(at) => items[at] = item.clone(),
+            None => items.push(item.clone()),
+        }
+    }
+    ast::ProcessBlock {
+        docs: by.docs.clone(),
+        kind: by.kind,
+        amend: false,
+        items,
+        span: by.span,
+    }
 }
 
 fn find_scheme(lib: &Library, name: &str) -> Option<usize> {
@@ -132,10 +315,23 @@ struct Flattener<'a> {
     lib: &'a Library,
     model: FlatModel,
     diags: &'a mut Vec<Diagnostic>,
-    /// Instance name to its declaration span, and its template with the id of its first
-    /// variable; none when its class has errors (reported where the class is), so that paths
-    /// through it are not reported again.
+    /// Instance full name (`line.t[3]`) to its declaration span, and its template with the id
+    /// of its first variable; none when its class has errors (reported where the class is), so
+    /// that paths through it are not reported again.
     instances: HashMap<String, (Span, Option<Placed<'a>>)>,
+    /// Arrays of instances by full name: their sizes and where they are declared.
+    arrays: HashMap<String, (u32, Span)>,
+    /// Modifications by the full name of the instance they change.
+    mods: HashMap<String, Vec<Modification>>,
+    /// How many modifications were recorded: their order.
+    mod_count: usize,
+    /// Flows joined by port connections (each pair with its signs), closed into nodes at the
+    /// end.
+    flow_links: Vec<(VarId, FlowSign, VarId, FlowSign, Span)>,
+    /// The scheme's parameters declared `shared`.
+    scheme_shared: Vec<VarId>,
+    /// Shared parameters that some instance has a parameter of the name of.
+    shared_used: HashSet<VarId>,
     /// Connected pairs (smaller id first) to their binding.
     bound: HashMap<(VarId, VarId), usize>,
     /// The scheme's own parameters, by name.
@@ -268,33 +464,24 @@ impl<'a> Flattener<'a> {
             definition: reads.then_some(e),
         });
         self.scheme_params.insert(d.name.name.clone(), id);
+        if d.shared {
+            self.scheme_shared.push(id);
+        }
     }
 
-    fn instance(&mut self, scope: &crate::classes::Scope, i: &ast::InstanceDecl) {
-        if let Some((prev, _)) = self.instances.get(&i.name.name) {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::DuplicateInstance,
-                    i.name.span,
-                    format!("a second instance named `{}`", i.name.name),
-                )
-                .with_label(*prev, "the first one"),
-            );
-            return;
-        }
+    /// The class of a scheme's instance; none when it cannot be used (reported once per
+    /// class name).
+    fn scheme_class(&mut self, scope: &crate::classes::Scope, i: &ast::InstanceDecl) -> Option<usize> {
         let class = match self.lib.resolve(scope, &i.class) {
             Ok(c) => c,
             Err(d) => {
-                // Paths through this instance are not reported again: the class explains them.
-                self.instances
-                    .insert(i.name.name.clone(), (i.name.span, None));
                 let n = self.diags.len();
                 let seen = self.unresolved.entry(i.class.dotted()).or_insert((n, 0));
                 seen.1 += 1;
                 if seen.0 == n {
                     self.diags.push(d);
                 }
-                return;
+                return None;
             }
         };
         if self.lib.entries[class].kind == EntryKind::Scheme {
@@ -305,27 +492,39 @@ impl<'a> Flattener<'a> {
                     format!("`{}` is a scheme, not a class", i.class.dotted()),
                 )
                 .with_label(self.lib.entries[class].name_span, "declared here")
-                .with_note("schemes cannot be nested; use its components instead"),
+                .with_note(
+                    "schemes cannot be nested; make the circuit a class, or extend the scheme",
+                ),
             );
-            self.instances
-                .insert(i.name.name.clone(), (i.name.span, None));
-            return;
+            return None;
         }
+        Some(class)
+    }
+
+    /// Places instance `name` of class `class` in namespace `ns`, with its arguments: its
+    /// variables, relations and rules, and for a composite class everything inside it.
+    fn place(
+        &mut self,
+        ns: &Ns<'a>,
+        name: String,
+        i: &ast::InstanceDecl,
+        class: usize,
+        args: Vec<Arg>,
+    ) {
         // A class with errors was reported where it is declared.
         let Some(t) = &self.lib.templates[class] else {
-            self.instances
-                .insert(i.name.name.clone(), (i.name.span, None));
+            self.instances.insert(name, (i.name.span, None));
             return;
         };
         let id = InstanceId(self.model.instances.len() as u32);
         self.model.instances.push(Instance {
-            name: i.name.name.clone(),
+            name: name.clone(),
             class: self.lib.entries[class].qualified.clone(),
             span: i.name.span,
         });
         let base = self.model.vars.len() as u32;
         self.instances
-            .insert(i.name.name.clone(), (i.name.span, Some((t, base))));
+            .insert(name.clone(), (i.name.span, Some((t, base))));
         let at = |v: VarId| VarId(v.0 + base);
 
         // Overrides, as constants; a parameter given by the scheme's parameters keeps that
@@ -333,7 +532,7 @@ impl<'a> Flattener<'a> {
         let mut overrides: HashMap<u32, f64> = HashMap::new();
         let mut defined: HashMap<u32, Expr> = HashMap::new();
         let mut given: HashMap<&str, Span> = HashMap::new();
-        for arg in &i.args {
+        for arg in &args {
             if let Some(prev) = given.insert(&arg.name.name, arg.span) {
                 self.diags.push(
                     Diagnostic::new(
@@ -394,14 +593,52 @@ impl<'a> Flattener<'a> {
                 self.diags.push(d);
                 continue;
             };
-            if let Some(e) = self.scheme_expr(&arg.value) {
+            if let Some(e) = &arg.value {
                 let mut reads = false;
                 e.visit_vars(&mut |_| reads = true);
-                overrides.insert(target, self.scheme_value(&e));
+                overrides.insert(target, self.value_of(e));
                 if reads && t.vars[target as usize].kind == VarKind::Param {
-                    defined.insert(target, e);
+                    defined.insert(target, e.clone());
                 }
             }
+        }
+        // A shared parameter reaches every parameter of its name that is not given.
+        for (v, tv) in t.vars.iter().enumerate() {
+            if tv.kind != VarKind::Param {
+                continue;
+            }
+            let Some(&sh) = ns.shared.get(&tv.name) else {
+                continue;
+            };
+            self.shared_used.insert(sh);
+            if overrides.contains_key(&(v as u32)) {
+                continue;
+            }
+            let shared = self.model.var(sh);
+            if let (Some(Ok(a)), Some(Ok(b))) = (
+                shared.unit.as_deref().map(units::dimension),
+                tv.unit.as_deref().map(units::dimension),
+            ) && !units::same(a, b)
+            {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::ConflictingConnection,
+                        shared.span,
+                        format!(
+                            "shared `{}` [{}] cannot set `{name}.{}` [{}]",
+                            tv.name,
+                            shared.unit.as_deref().unwrap_or(""),
+                            tv.name,
+                            tv.unit.as_deref().unwrap_or("")
+                        ),
+                    )
+                    .with_primary_label("different units")
+                    .with_label(tv.span, "the parameter it would set"),
+                );
+                continue;
+            }
+            overrides.insert(v as u32, shared.value.unwrap_or(f64::NAN));
+            defined.insert(v as u32, Expr::Var(sh));
         }
 
         // Values: parameters in dependency order, then the rest from them.
@@ -431,7 +668,7 @@ impl<'a> Flattener<'a> {
             };
         }
         for (v, tv) in t.vars.iter().enumerate() {
-            let name = format!("{}.{}", i.name.name, tv.name);
+            let var_name = format!("{name}.{}", tv.name);
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
                 _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)),
                 (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {
@@ -444,7 +681,7 @@ impl<'a> Flattener<'a> {
                 _ => None,
             };
             self.model.vars.push(Var {
-                name,
+                name: var_name,
                 kind: tv.kind,
                 unit: tv.unit.clone(),
                 instance: id,
@@ -508,6 +745,35 @@ impl<'a> Flattener<'a> {
                 off,
             });
         }
+        if t.children.is_empty() && t.wiring.is_empty() {
+            return;
+        }
+        // A composite class: its own shared parameters join the ones from outside.
+        let mut shared = ns.shared.clone();
+        if !t.shared.is_empty() {
+            let mut more = (*shared).clone();
+            for &l in &t.shared {
+                more.insert(t.vars[l as usize].name.clone(), at(VarId(l)));
+            }
+            shared = Rc::new(more);
+        }
+        let inner = Ns {
+            prefix: format!("{name}."),
+            own: Own::Class(t, base),
+            shared,
+            depth: ns.depth + 1,
+            instance: Some(id),
+        };
+        let children = t
+            .children
+            .iter()
+            .map(|c| ChildSpec {
+                decl: &c.decl,
+                class: Some(c.class),
+            })
+            .collect();
+        let wiring = t.wiring.iter().map(|w| w.as_ref()).collect();
+        self.body(&inner, children, wiring);
     }
 
     fn param_value(
@@ -572,82 +838,69 @@ impl<'a> Flattener<'a> {
         value
     }
 
-    /// Resolves `inst.member` to a variable.
+    /// Resolves a scheme's path (a record, a plot, a sweep or a source) to one variable.
     fn path(&mut self, p: &ast::Path) -> Option<VarId> {
-        let segs = &p.segments;
-        let first = segs.first()?;
-        if segs.len() == 1
-            && let Some(&v) = self.scheme_params.get(&first.name)
-        {
-            return Some(v);
-        }
-        let Some(&(_, t)) = self.instances.get(&first.name) else {
-            let names: Vec<String> = self.instances.keys().cloned().collect();
-            let mut d = Diagnostic::new(
-                Code::UnknownInstance,
-                first.span,
-                format!("no instance `{}` in this scheme", first.name),
-            )
-            .with_primary_label("unknown instance");
-            if let Some(note) = did_you_mean(&first.name, &names) {
-                d = d.with_note(note);
-            }
-            self.diags.push(d);
-            return None;
-        };
-        // An instance of a class with errors: already reported.
-        let (t, base) = t?;
-        if segs.len() != 2 {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::UnknownMember,
-                    p.span,
-                    format!("`{}` is not of the form `instance.member`", p.dotted()),
-                )
-                .with_primary_label("write an instance and one of its members"),
-            );
-            return None;
-        }
-        let member = &segs[1];
-        match t.by_name.get(&member.name) {
-            Some(&local) => Some(VarId(base + local)),
-            None => {
-                let cands: Vec<String> = t.vars.iter().map(|v| v.name.clone()).collect();
-                let inst_class = self
-                    .model
-                    .instances
-                    .iter()
-                    .find(|i| i.name == first.name)
-                    .map(|i| i.class.clone())
-                    .unwrap_or_default();
-                let mut d = Diagnostic::new(
-                    Code::UnknownMember,
-                    member.span,
-                    format!(
-                        "`{}` ({inst_class}) has no member `{}`",
-                        first.name, member.name
-                    ),
-                )
-                .with_primary_label("unknown member");
-                if let Some(note) = did_you_mean(&member.name, &cands) {
-                    d = d.with_note(note);
-                }
-                self.diags.push(d);
+        let vars = self.paths(p)?;
+        match vars.as_slice() {
+            [v] => Some(*v),
+            _ => {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::BadIndex,
+                        p.span,
+                        format!("`{}` names {} variables", p.dotted(), vars.len()),
+                    )
+                    .with_primary_label("one variable is needed here"),
+                );
                 None
             }
         }
     }
 
-    fn connect(&mut self, c: &ast::ConnectDecl) {
+    /// Resolves a scheme's path to its variables: one, or several where it has `[*]` or a range.
+    fn paths(&mut self, p: &ast::Path) -> Option<Vec<VarId>> {
+        let ns = Ns {
+            prefix: String::new(),
+            own: Own::Scheme,
+            shared: Rc::default(),
+            depth: 0,
+            instance: None,
+        };
+        let mut out = Vec::new();
+        for cp in self.expand(&ns, p, &Vec::new())? {
+            match self.resolve("", Own::Scheme, &cp, 0)? {
+                compose::End::Var(v) => out.push(v),
+                compose::End::Port(members) => {
+                    let names: Vec<String> = members
+                        .iter()
+                        .map(|(v, _)| format!("`{}`", self.model.var(*v).name))
+                        .collect();
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::NotAPole,
+                            p.span,
+                            format!("`{}` is a port", p.dotted()),
+                        )
+                        .with_primary_label("a port, where a variable is needed")
+                        .with_note(format!("its members are {}", names.join(", "))),
+                    );
+                    return None;
+                }
+            }
+        }
+        Some(out)
+    }
+
+    /// Binds the variables of one connection together (each to the next).
+    fn bind_all(&mut self, given: Vec<(VarId, Span)>) {
         let mut ends: Vec<(VarId, Span)> = Vec::new();
-        for p in &c.ends {
-            let Some(v) = self.path(p) else { continue };
+        for (v, span) in given {
             let var = self.model.var(v);
             if !var.kind.connectable() {
                 self.diags.push(
                     Diagnostic::new(
                         Code::NotAPole,
-                        p.span,
+                        span,
                         format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
                     )
                     .with_label(var.span, "declared here")
@@ -659,14 +912,14 @@ impl<'a> Flattener<'a> {
                 self.diags.push(
                     Diagnostic::new(
                         Code::SelfConnection,
-                        p.span,
+                        span,
                         format!("`{}` is connected to itself", var.name),
                     )
                     .with_label(*prev, "the same pole"),
                 );
                 continue;
             }
-            ends.push((v, p.span));
+            ends.push((v, span));
         }
         for w in ends.windows(2) {
             let (a, b) = (w[0].0, w[1].0);

@@ -32,18 +32,74 @@ pub struct Ident {
     pub span: Span,
 }
 
-/// A dotted name: `hydraulics.ResH`, `pv.Q1`.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// A dotted name: `hydraulics.ResH`, `pv.Q1`; where it names an instance's member, its
+/// segments may carry indices into arrays of instances: `t[i + 1].p1`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Path {
     pub segments: Vec<Ident>,
+    /// Empty when no segment has an index; otherwise one entry per segment.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub indices: Vec<Option<Index>>,
     pub span: Span,
 }
 
+/// An index into an array of instances.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Index {
+    /// `t[3]`, `t[i + 1]`
+    One(Expr),
+    /// `t[*]`: every element
+    All,
+    /// `t[2..5]`: the elements from 2 to 5, both included
+    Range(Expr, Expr),
+}
+
 impl Path {
-    /// The path as written, segments joined by dots.
+    /// A path of plain names, without indices.
+    pub fn plain(segments: Vec<Ident>, span: Span) -> Path {
+        Path {
+            segments,
+            indices: Vec::new(),
+            span,
+        }
+    }
+
+    /// The index written on segment `i`, if any.
+    pub fn index(&self, i: usize) -> Option<&Index> {
+        self.indices.get(i).and_then(Option::as_ref)
+    }
+
+    /// Whether some segment has an index.
+    pub fn has_indices(&self) -> bool {
+        self.indices.iter().any(Option::is_some)
+    }
+
+    /// The path as written, segments joined by dots, indices included.
     pub fn dotted(&self) -> String {
-        let names: Vec<&str> = self.segments.iter().map(|s| s.name.as_str()).collect();
-        names.join(".")
+        let mut out = String::new();
+        for (i, s) in self.segments.iter().enumerate() {
+            if i > 0 {
+                out.push('.');
+            }
+            out.push_str(&s.name);
+            match self.index(i) {
+                None => {}
+                Some(Index::All) => out.push_str("[*]"),
+                Some(Index::One(e)) => {
+                    out.push('[');
+                    out.push_str(&crate::print::print_expr(e));
+                    out.push(']');
+                }
+                Some(Index::Range(a, b)) => {
+                    out.push('[');
+                    out.push_str(&crate::print::print_expr(a));
+                    out.push_str("..");
+                    out.push_str(&crate::print::print_expr(b));
+                    out.push(']');
+                }
+            }
+        }
+        out
     }
 }
 
@@ -120,10 +176,79 @@ pub enum MemberKind {
     Rel(RelDecl),
     /// `lhs = rhs;`
     Equation { lhs: Expr, rhs: Expr },
+    /// `port a = (p1, flow Q1);`
+    Port(PortDecl),
+    /// `t1: TubeG(l = len / 2);`: an instance inside a composite class.
+    Instance(InstanceDecl),
+    /// `connect pin = t1.p1;`
+    Connect(ConnectDecl),
+    /// `for i in 1..19 { ... }`
+    For(ForDecl),
+    /// `t[5](l = 0.7);`
+    Modify(ModifyDecl),
+}
+
+/// `port a = (p1, flow Q1);` or `port a = t1.a;`: a named group of poles, connected in one
+/// line, member by member.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PortDecl {
+    pub name: Ident,
+    pub members: Vec<PortMember>,
+    /// Written as a parenthesised list (otherwise one member, which names another port).
+    pub list: bool,
+}
+
+/// One member of a port: a pole, or a port whose members are taken in order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PortMember {
+    pub path: Path,
+    /// `flow Q1` (positive into the component) or `flow -Q2` (positive out of it).
+    pub flow: Option<FlowSign>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum FlowSign {
+    /// `flow Q`: positive into the component.
+    In,
+    /// `flow -Q`: positive out of the component.
+    Out,
+}
+
+/// `for i in 1..19 { connect t[i].b = t[i+1].a; }`
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ForDecl {
+    pub docs: Vec<String>,
+    pub var: Ident,
+    pub from: Expr,
+    pub to: Expr,
+    pub body: Vec<ForItem>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ForItem {
+    Connect(ConnectDecl),
+    Modify(ModifyDecl),
+    For(ForDecl),
+}
+
+/// `t[5](l = 0.7);`: arguments for an instance declared elsewhere (an element of an array, an
+/// instance of a base scheme, an instance inside a subsystem).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModifyDecl {
+    pub docs: Vec<String>,
+    pub target: Path,
+    pub args: Vec<NamedArg>,
+    pub span: Span,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Decl {
+    /// `shared param rho = 870;`: every instance inside that has a parameter of this name and
+    /// does not set it reads this one.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub shared: bool,
     pub kind: DeclKind,
     pub name: Ident,
     pub unit: Option<Unit>,
@@ -289,6 +414,9 @@ pub enum ExprKind {
 pub struct SchemeDecl {
     pub docs: Vec<String>,
     pub name: Ident,
+    /// `scheme B extends A { ... }`
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<Path>,
     pub items: Vec<SchemeItem>,
     pub span: Span,
 }
@@ -301,6 +429,8 @@ pub enum SchemeItem {
     Instance(InstanceDecl),
     Connect(ConnectDecl),
     Process(ProcessBlock),
+    For(ForDecl),
+    Modify(ModifyDecl),
 }
 
 /// `md: MD(n = 1500);`
@@ -309,6 +439,9 @@ pub struct InstanceDecl {
     pub docs: Vec<String>,
     pub name: Ident,
     pub class: Path,
+    /// `t: TubeG[20];`: an array of instances `t[1]` ... `t[20]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<Expr>,
     pub args: Vec<NamedArg>,
     pub span: Span,
 }
@@ -347,6 +480,10 @@ impl ProcessKind {
 pub struct ProcessBlock {
     pub docs: Vec<String>,
     pub kind: ProcessKind,
+    /// `dynamic extends { ... }` in a derived scheme: amends the base scheme's process instead
+    /// of replacing it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub amend: bool,
     pub items: Vec<ProcessItem>,
     pub span: Span,
 }

@@ -87,6 +87,8 @@ codes! {
     UnknownUnit = "W0117", "unknown-unit", Warning;
     /// A name used as a class where it is a scheme, or the other way round.
     NotAClass = "E0118", "not-a-class", Error;
+    /// A class contains an instance of itself, directly or through the classes it contains.
+    CyclicComposition = "E0119", "cyclic-composition", Error;
     /// A scheme instance or connection names an instance that does not exist.
     UnknownInstance = "E0120", "unknown-instance", Error;
     /// A path names a member that the instance's class does not have.
@@ -103,6 +105,14 @@ codes! {
     ConflictingConnection = "E0126", "conflicting-connection", Error;
     /// The same two poles connected twice.
     DuplicateConnection = "W0127", "duplicate-connection", Warning;
+    /// Ports that cannot be connected member by member: different numbers of members, a flow
+    /// against a member that is not a flow, a port against a single pole, a flow twice at one
+    /// node.
+    PortMismatch = "E0128", "port-mismatch", Error;
+    /// An array size or index that is not a whole number in range: a negative or fractional
+    /// size, an index past the end, a size or index that reads something not known before the
+    /// run, an array used without an index.
+    BadIndex = "E0129", "bad-index", Error;
     /// A sweep or input source over something that is not a parameter or input.
     SweepTarget = "E0130", "sweep-target", Error;
     /// A source that does not exist.
@@ -111,6 +121,11 @@ codes! {
     ProcessSetting = "E0132", "process-setting", Error;
     /// The scheme asked for does not exist in the file.
     UnknownScheme = "E0133", "unknown-scheme", Error;
+    /// A `for` loop whose range is empty (its end before its start): it makes nothing.
+    EmptyLoop = "W0134", "empty-loop", Warning;
+    /// A `shared` parameter that no instance inside reads: no instance has a parameter of its
+    /// name (a misspelt medium parameter, say).
+    UnusedShared = "E0135", "unused-shared", Error;
     /// A variable the goal needs that no relation can compute: the model has fewer equations than
     /// unknowns there (under-determined).
     NotComputable = "E0201", "not-computable", Error;

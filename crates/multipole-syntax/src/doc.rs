@@ -2,7 +2,7 @@
 //! each with its doc comment, bases, members (kind, unit, default, meaning) and relations.
 //! `docs/components.md` is this text, so the reference cannot drift from the library.
 
-use crate::ast::{ClassDecl, DeclKind, Item, MemberKind, SourceFile};
+use crate::ast::{FlowSign, ClassDecl, DeclKind, Item, MemberKind, SourceFile};
 use crate::print::print_expr;
 
 /// One Markdown section per file (in the order given): the package, then each class.
@@ -128,6 +128,23 @@ fn class(out: &mut String, c: &ClassDecl) {
             MemberKind::Equation { lhs, rhs } => {
                 relations.push(format!("{} = {}", print_expr(lhs), print_expr(rhs)));
             }
+            MemberKind::Port(p) => {
+                let members: Vec<String> = p
+                    .members
+                    .iter()
+                    .map(|m| match m.flow {
+                        None => format!("`{}`", m.path.dotted()),
+                        Some(FlowSign::In) => format!("`{}` (flow in)", m.path.dotted()),
+                        Some(FlowSign::Out) => format!("`{}` (flow out)", m.path.dotted()),
+                    })
+                    .collect();
+                rows.push((p.name.name.clone(), "port", String::new(), members.join(", "), doc));
+            }
+            MemberKind::Instance(i) => {
+                let size = i.size.as_ref().map(|n| format!("[{}]", print_expr(n))).unwrap_or_default();
+                rows.push((i.name.name.clone(), "instance", String::new(), format!("`{}{size}`", i.class.dotted()), doc));
+            }
+            MemberKind::Connect(_) | MemberKind::For(_) | MemberKind::Modify(_) => {}
             MemberKind::Rel(r) => {
                 let names = |v: &[crate::ast::Ident]| {
                     v.iter()

@@ -386,22 +386,48 @@ impl Cx {
         }
     }
 
+    /// A `path` or a `ref_path` (whose segments may carry indices).
     fn path(&mut self, pair: Option<Pair<'_, Rule>>) -> Path {
         let Some(pair) = pair else {
-            return Path {
-                segments: vec![],
-                span: Span::default(),
-            };
+            return Path::plain(vec![], Span::default());
         };
         let span = self.span(&pair);
-        let segments = pair
-            .into_inner()
-            .map(|p| Ident {
-                name: p.as_str().to_string(),
-                span: self.span(&p),
-            })
-            .collect();
-        Path { segments, span }
+        let mut segments = Vec::new();
+        let mut indices: Vec<Option<Index>> = Vec::new();
+        for p in pair.into_inner() {
+            if p.as_rule() == Rule::index {
+                let Some(i) = p.into_inner().next() else {
+                    continue;
+                };
+                let index = match i.as_rule() {
+                    Rule::index_all => Index::All,
+                    Rule::index_range => {
+                        let mut r = i.into_inner();
+                        let a = self.expr(r.next());
+                        let b = self.expr(r.next());
+                        Index::Range(a, b)
+                    }
+                    _ => Index::One(self.expr(Some(i))),
+                };
+                indices.resize(segments.len(), None);
+                if let Some(last) = indices.last_mut() {
+                    *last = Some(index);
+                }
+            } else {
+                segments.push(Ident {
+                    name: p.as_str().to_string(),
+                    span: self.span(&p),
+                });
+            }
+        }
+        if !indices.is_empty() {
+            indices.resize(segments.len(), None);
+        }
+        Path {
+            segments,
+            indices,
+            span,
+        }
     }
 
     fn integer(&mut self, pair: Option<Pair<'_, Rule>>) -> u32 {
@@ -477,7 +503,11 @@ impl Cx {
             _ => None,
         };
         let kind = if let Some(kind) = decl_kind {
-            inner.next(); // keyword
+            let mut shared = false;
+            if inner.next().is_some_and(|k| k.as_rule() == Rule::kw_shared) {
+                shared = true;
+                inner.next(); // kw_param
+            }
             let name = self.ident(inner.next());
             let mut unit = None;
             let mut value = None;
@@ -489,6 +519,7 @@ impl Cx {
                 }
             }
             MemberKind::Decl(Decl {
+                shared,
                 kind,
                 name,
                 unit,
@@ -559,6 +590,27 @@ impl Cx {
                         body,
                     })
                 }
+                Rule::port_decl => {
+                    inner.next(); // kw_port
+                    let name = self.ident(inner.next());
+                    let (members, list) = match inner.next() {
+                        Some(l) if l.as_rule() == Rule::port_list => (
+                            l.into_inner().map(|m| self.port_member(m)).collect(),
+                            true,
+                        ),
+                        Some(m) => (vec![self.port_member(m)], false),
+                        None => (vec![], false),
+                    };
+                    MemberKind::Port(PortDecl {
+                        name,
+                        members,
+                        list,
+                    })
+                }
+                Rule::instance_decl => MemberKind::Instance(self.instance_decl(span, docs.clone(), inner)),
+                Rule::connect_decl => MemberKind::Connect(self.connect_decl(span, docs.clone(), inner)),
+                Rule::for_decl => MemberKind::For(self.for_decl(span, docs.clone(), inner)),
+                Rule::modify_decl => MemberKind::Modify(self.modify_decl(span, docs.clone(), inner)),
                 _ => {
                     // equation
                     let lhs = self.expr(inner.next());
@@ -568,6 +620,105 @@ impl Cx {
             }
         };
         Member { docs, kind, span }
+    }
+
+    fn port_member(&mut self, pair: Pair<'_, Rule>) -> PortMember {
+        let span = self.span(&pair);
+        let mut flow = None;
+        let mut path = None;
+        for p in pair.into_inner() {
+            if p.as_rule() == Rule::flow_mark {
+                let out = p.into_inner().any(|q| q.as_rule() == Rule::flow_out);
+                flow = Some(if out { FlowSign::Out } else { FlowSign::In });
+            } else {
+                path = Some(self.path(Some(p)));
+            }
+        }
+        let path = path.unwrap_or_else(|| self.path(None));
+        PortMember { path, flow, span }
+    }
+
+    /// The rest of an `instance_decl` after its docs.
+    fn instance_decl(&mut self, span: Span, docs: Vec<String>, inner: Pairs<'_, Rule>) -> InstanceDecl {
+        let mut inner = inner.peekable();
+        let name = self.ident(inner.next());
+        let class = self.path(inner.next());
+        let mut size = None;
+        let mut args = Vec::new();
+        for p in inner {
+            match p.as_rule() {
+                Rule::array_size => size = Some(self.expr(p.into_inner().next())),
+                _ => args = self.args(Some(p)),
+            }
+        }
+        InstanceDecl {
+            docs,
+            name,
+            class,
+            size,
+            args,
+            span,
+        }
+    }
+
+    /// The rest of a `connect_decl` after its docs.
+    fn connect_decl(&mut self, span: Span, docs: Vec<String>, mut inner: Pairs<'_, Rule>) -> ConnectDecl {
+        inner.next(); // kw_connect
+        let ends = inner.map(|p| self.path(Some(p))).collect();
+        ConnectDecl { docs, ends, span }
+    }
+
+    /// The rest of a `modify_decl` after its docs.
+    fn modify_decl(&mut self, span: Span, docs: Vec<String>, mut inner: Pairs<'_, Rule>) -> ModifyDecl {
+        let target = self.path(inner.next());
+        let args = self.args(inner.next());
+        ModifyDecl {
+            docs,
+            target,
+            args,
+            span,
+        }
+    }
+
+    /// The rest of a `for_decl` after its docs.
+    fn for_decl(&mut self, span: Span, docs: Vec<String>, mut inner: Pairs<'_, Rule>) -> ForDecl {
+        inner.next(); // kw_for
+        let var = self.ident(inner.next());
+        inner.next(); // kw_in
+        let from = self.expr(inner.next());
+        let to = self.expr(inner.next());
+        let mut body = Vec::new();
+        if self.too_deep(1, span) {
+            return ForDecl {
+                docs,
+                var,
+                from,
+                to,
+                body,
+                span,
+            };
+        }
+        self.depth += 1;
+        for p in inner {
+            let item_span = self.span(&p);
+            let rule = p.as_rule();
+            let mut q = p.into_inner();
+            let item_docs = self.docs(q.next());
+            body.push(match rule {
+                Rule::connect_decl => ForItem::Connect(self.connect_decl(item_span, item_docs, q)),
+                Rule::modify_decl => ForItem::Modify(self.modify_decl(item_span, item_docs, q)),
+                _ => ForItem::For(self.for_decl(item_span, item_docs, q)),
+            });
+        }
+        self.depth -= 1;
+        ForDecl {
+            docs,
+            var,
+            from,
+            to,
+            body,
+            span,
+        }
     }
 
     fn unit_ann(&mut self, pair: Pair<'_, Rule>) -> Unit {
@@ -798,10 +949,19 @@ impl Cx {
         let docs = self.docs(inner.next());
         inner.next(); // kw_scheme
         let name = self.ident(inner.next());
-        let items = inner.map(|p| self.scheme_item(p)).collect();
+        let mut base = None;
+        let mut items = Vec::new();
+        for p in inner {
+            if p.as_rule() == Rule::scheme_base {
+                base = Some(self.path(p.into_inner().nth(1)));
+            } else {
+                items.push(self.scheme_item(p));
+            }
+        }
         SchemeDecl {
             docs,
             name,
+            base,
             items,
             span,
         }
@@ -815,23 +975,22 @@ impl Cx {
             Rule::instance_decl => {
                 let mut inner = pair.into_inner();
                 let docs = self.docs(inner.next());
-                let name = self.ident(inner.next());
-                let class = self.path(inner.next());
-                let args = self.args(inner.next());
-                SchemeItem::Instance(InstanceDecl {
-                    docs,
-                    name,
-                    class,
-                    args,
-                    span,
-                })
+                SchemeItem::Instance(self.instance_decl(span, docs, inner))
             }
             Rule::connect_decl => {
                 let mut inner = pair.into_inner();
                 let docs = self.docs(inner.next());
-                inner.next(); // kw_connect
-                let ends = inner.map(|p| self.path(Some(p))).collect();
-                SchemeItem::Connect(ConnectDecl { docs, ends, span })
+                SchemeItem::Connect(self.connect_decl(span, docs, inner))
+            }
+            Rule::for_decl => {
+                let mut inner = pair.into_inner();
+                let docs = self.docs(inner.next());
+                SchemeItem::For(self.for_decl(span, docs, inner))
+            }
+            Rule::modify_decl => {
+                let mut inner = pair.into_inner();
+                let docs = self.docs(inner.next());
+                SchemeItem::Modify(self.modify_decl(span, docs, inner))
             }
             rule => {
                 let kind = if rule == Rule::static_block {
@@ -839,13 +998,15 @@ impl Cx {
                 } else {
                     ProcessKind::Dynamic
                 };
-                let mut inner = pair.into_inner();
+                let mut inner = pair.into_inner().peekable();
                 let docs = self.docs(inner.next());
                 inner.next(); // keyword
+                let amend = inner.next_if(|p| p.as_rule() == Rule::amend).is_some();
                 let items = inner.map(|p| self.process_item(p)).collect();
                 SchemeItem::Process(ProcessBlock {
                     docs,
                     kind,
+                    amend,
                     items,
                     span,
                 })
@@ -931,7 +1092,7 @@ impl Cx {
                 let mut rate = None;
                 for p in inner {
                     match p.as_rule() {
-                        Rule::path => vars.push(self.path(Some(p))),
+                        Rule::ref_path => vars.push(self.path(Some(p))),
                         _ => {
                             if let Some(r) = p.into_inner().next() {
                                 rate = Some(if r.as_rule() == Rule::record_every {

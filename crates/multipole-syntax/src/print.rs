@@ -88,7 +88,8 @@ impl Printer {
         self.docs(&m.docs);
         match &m.kind {
             MemberKind::Decl(d) => {
-                let mut s = format!("{} {}", d.kind.keyword(), d.name.name);
+                let shared = if d.shared { "shared " } else { "" };
+                let mut s = format!("{shared}{} {}", d.kind.keyword(), d.name.name);
                 if let Some(u) = &d.unit {
                     let _ = write!(s, ": {}", u.text);
                 }
@@ -151,7 +152,71 @@ impl Printer {
             MemberKind::Equation { lhs, rhs } => {
                 self.line(&format!("{} = {};", print_expr(lhs), print_expr(rhs)));
             }
+            MemberKind::Port(p) => {
+                let members: Vec<String> = p
+                    .members
+                    .iter()
+                    .map(|m| match m.flow {
+                        None => m.path.dotted(),
+                        Some(FlowSign::In) => format!("flow {}", m.path.dotted()),
+                        Some(FlowSign::Out) => format!("flow -{}", m.path.dotted()),
+                    })
+                    .collect();
+                if p.list {
+                    self.line(&format!("port {} = ({});", p.name.name, members.join(", ")));
+                } else {
+                    self.line(&format!("port {} = {};", p.name.name, members.join(", ")));
+                }
+            }
+            MemberKind::Instance(i) => self.instance(i),
+            MemberKind::Connect(c) => self.connect(c),
+            MemberKind::For(f) => self.for_decl(f),
+            MemberKind::Modify(m) => self.modify(m),
         }
+    }
+
+    fn instance(&mut self, i: &InstanceDecl) {
+        self.docs(&i.docs);
+        let mut line = format!("{}: {}", i.name.name, i.class.dotted());
+        if let Some(n) = &i.size {
+            let _ = write!(line, "[{}]", print_expr(n));
+        }
+        if !i.args.is_empty() {
+            let _ = write!(line, "({})", args(&i.args));
+        }
+        line.push(';');
+        self.line(&line);
+    }
+
+    fn connect(&mut self, c: &ConnectDecl) {
+        self.docs(&c.docs);
+        let ends: Vec<String> = c.ends.iter().map(Path::dotted).collect();
+        self.line(&format!("connect {};", ends.join(" = ")));
+    }
+
+    fn modify(&mut self, m: &ModifyDecl) {
+        self.docs(&m.docs);
+        self.line(&format!("{}({});", m.target.dotted(), args(&m.args)));
+    }
+
+    fn for_decl(&mut self, f: &ForDecl) {
+        self.docs(&f.docs);
+        self.line(&format!(
+            "for {} in {}..{} {{",
+            f.var.name,
+            print_expr(&f.from),
+            print_expr(&f.to)
+        ));
+        self.indent += 1;
+        for item in &f.body {
+            match item {
+                ForItem::Connect(c) => self.connect(c),
+                ForItem::Modify(m) => self.modify(m),
+                ForItem::For(f) => self.for_decl(f),
+            }
+        }
+        self.indent -= 1;
+        self.line("}");
     }
 
     fn block_body(&mut self, b: &Block) {
@@ -213,27 +278,20 @@ impl Printer {
 
     fn scheme(&mut self, s: &SchemeDecl) {
         self.docs(&s.docs);
-        self.line(&format!("scheme {} {{", s.name.name));
+        match &s.base {
+            Some(b) => self.line(&format!("scheme {} extends {} {{", s.name.name, b.dotted())),
+            None => self.line(&format!("scheme {} {{", s.name.name)),
+        }
         self.indent += 1;
         for item in &s.items {
             match item {
                 SchemeItem::Use(u) => self.use_decl(u),
                 SchemeItem::Param(m) => self.member(m),
-                SchemeItem::Instance(i) => {
-                    self.docs(&i.docs);
-                    let mut line = format!("{}: {}", i.name.name, i.class.dotted());
-                    if !i.args.is_empty() {
-                        let _ = write!(line, "({})", args(&i.args));
-                    }
-                    line.push(';');
-                    self.line(&line);
-                }
-                SchemeItem::Connect(c) => {
-                    self.docs(&c.docs);
-                    let ends: Vec<String> = c.ends.iter().map(Path::dotted).collect();
-                    self.line(&format!("connect {};", ends.join(" = ")));
-                }
+                SchemeItem::Instance(i) => self.instance(i),
+                SchemeItem::Connect(c) => self.connect(c),
                 SchemeItem::Process(p) => self.process(p),
+                SchemeItem::For(f) => self.for_decl(f),
+                SchemeItem::Modify(m) => self.modify(m),
             }
         }
         self.indent -= 1;
@@ -242,7 +300,8 @@ impl Printer {
 
     fn process(&mut self, p: &ProcessBlock) {
         self.docs(&p.docs);
-        self.line(&format!("{} {{", p.kind.keyword()));
+        let amend = if p.amend { " extends" } else { "" };
+        self.line(&format!("{}{amend} {{", p.kind.keyword()));
         self.indent += 1;
         for item in &p.items {
             self.docs(&item.docs);

@@ -25,7 +25,7 @@ impl Names for ProcessNames<'_, '_> {
         self.scheme_params.keys().cloned().collect()
     }
     fn dotted(&self, path: &str) -> Option<Result<VarId, (Code, String)>> {
-        let (inst, member) = path.split_once('.')?;
+        let (inst, member) = path.rsplit_once('.')?;
         let (_, placed) = self.instances.get(inst)?;
         let (t, base) = (*placed)?;
         let local = *t.by_name.get(member)?;

@@ -1,0 +1,1068 @@
+//! Composition while a scheme is flattened: namespaces (the scheme, and each instance of a
+//! composite class), arrays of instances, `for` loops, modifications, paths through the
+//! hierarchy, ports and flow nodes.
+//!
+//! A namespace's body is expanded in four steps: its instances are named (array sizes are
+//! evaluated from the parameters, which are known by then); its loops are unrolled into
+//! concrete connections and modifications; its instances are placed, each with its arguments
+//! and the modifications that name it (an outer namespace's after an inner one's, so the outer
+//! wins), and each composite instance's body is expanded in turn; then its connections are
+//! resolved, because they may name members of any instance placed inside it.
+
+use std::collections::HashMap;
+use std::rc::Rc;
+
+use multipole_syntax::ast::{self, FlowSign, Index};
+use multipole_syntax::{Code, Diagnostic, Span};
+use petgraph::unionfind::UnionFind;
+
+use super::Flattener;
+use crate::classes::Template;
+use crate::flat::*;
+use crate::lower::{Lowerer, Names, Scopes, did_you_mean, eval};
+use crate::units;
+
+/// The largest array, and the most iterations of one `for` loop: a typo such as `Tube[1e9]`
+/// must not exhaust the memory.
+pub(super) const MAX_ELEMENTS: f64 = 1e7;
+
+/// What a namespace's own names are: the scheme's parameters, or an instance's members.
+#[derive(Clone, Copy)]
+pub(super) enum Own<'a> {
+    Scheme,
+    Class(&'a Template, u32),
+}
+
+/// A namespace: where its names live and what it shares with the instances inside.
+#[derive(Clone)]
+pub(super) struct Ns<'a> {
+    /// `""` for the scheme, `"line."` inside instance `line`.
+    pub prefix: String,
+    pub own: Own<'a>,
+    /// `shared` parameters visible here, by name (the innermost declaration of a name).
+    pub shared: Rc<HashMap<String, VarId>>,
+    /// 0 for the scheme, one more per level of composition.
+    pub depth: u32,
+    /// The instance that flow equations made here belong to.
+    pub instance: Option<InstanceId>,
+}
+
+impl Ns<'_> {
+    /// How messages name the namespace: "this scheme", "`line` (Line)".
+    fn what(&self, fl: &Flattener<'_>) -> String {
+        match self.own {
+            Own::Scheme => "this scheme".to_string(),
+            Own::Class(..) => {
+                let name = self.prefix.trim_end_matches('.');
+                let class = self
+                    .instance
+                    .map(|i| fl.model.instances[i.0 as usize].class.clone())
+                    .unwrap_or_default();
+                format!("`{name}` ({class})")
+            }
+        }
+    }
+}
+
+/// An instance to place in a namespace, with its class resolved (none when it could not be:
+/// already reported).
+pub(super) struct ChildSpec<'d> {
+    pub decl: &'d ast::InstanceDecl,
+    pub class: Option<usize>,
+}
+
+/// An instance argument lowered to the model's variables.
+#[derive(Clone)]
+pub(super) struct Arg {
+    pub name: ast::Ident,
+    pub value: Option<Expr>,
+    pub span: Span,
+}
+
+/// A modification waiting for its instance.
+pub(super) struct Modification {
+    pub depth: u32,
+    pub order: usize,
+    pub args: Vec<Arg>,
+    pub span: Span,
+    pub used: bool,
+}
+
+/// A path with its indices evaluated: `t[3].p1` is the names `t[3]`, `p1`.
+#[derive(Clone, Debug)]
+pub(super) struct CPath {
+    pub names: Vec<String>,
+    pub spans: Vec<Span>,
+    pub span: Span,
+}
+
+impl CPath {
+    fn dotted(&self) -> String {
+        self.names.join(".")
+    }
+}
+
+/// What a path names.
+pub(super) enum End {
+    Var(VarId),
+    /// A port's members in order, with their flow signs.
+    Port(Vec<(VarId, Option<FlowSign>)>),
+}
+
+/// A loop variable and its value.
+type Loops = Vec<(String, f64)>;
+
+/// The names an expression in a namespace may read: its parameters (the scheme's, or the
+/// instance's own).
+struct NsNames<'n, 'a> {
+    own: Own<'a>,
+    scheme_params: &'n HashMap<String, VarId>,
+}
+
+impl Names for NsNames<'_, '_> {
+    fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
+        match self.own {
+            Own::Scheme => self.scheme_params.get(name).map(|v| Ok(*v)),
+            Own::Class(t, base) => {
+                let &local = t.by_name.get(name)?;
+                let v = &t.vars[local as usize];
+                Some(if v.kind == VarKind::Param {
+                    Ok(VarId(base + local))
+                } else {
+                    Err((
+                        Code::BadParameter,
+                        format!(
+                            "`{name}` is a {}; instance arguments, sizes and indices read only parameters",
+                            v.kind.keyword()
+                        ),
+                    ))
+                })
+            }
+        }
+    }
+    fn candidates(&self) -> Vec<String> {
+        match self.own {
+            Own::Scheme => self.scheme_params.keys().cloned().collect(),
+            Own::Class(t, _) => t
+                .vars
+                .iter()
+                .filter(|v| v.kind == VarKind::Param)
+                .map(|v| v.name.clone())
+                .collect(),
+        }
+    }
+}
+
+/// `e` with every loop variable replaced by its value.
+fn substitute(e: &ast::Expr, loops: &Loops) -> ast::Expr {
+    use ast::ExprKind as K;
+    let mut e = e.clone();
+    if loops.is_empty() {
+        return e;
+    }
+    fn walk(e: &mut ast::Expr, loops: &Loops) {
+        match &mut e.kind {
+            K::Path(p) if p.segments.len() == 1 => {
+                if let Some((_, v)) = loops.iter().rev().find(|(n, _)| *n == p.segments[0].name) {
+                    e.kind = K::Number {
+                        value: *v,
+                        text: v.to_string(),
+                    };
+                }
+            }
+            K::Path(_) | K::Number { .. } | K::Bool(_) => {}
+            K::Call { args, .. } | K::List(args) => args.iter_mut().for_each(|a| walk(a, loops)),
+            K::Unary { operand, .. } => walk(operand, loops),
+            K::Binary { lhs, rhs, .. } => {
+                walk(lhs, loops);
+                walk(rhs, loops);
+            }
+            K::If {
+                cond,
+                then,
+                otherwise,
+            } => {
+                walk(cond, loops);
+                walk(then, loops);
+                walk(otherwise, loops);
+            }
+        }
+    }
+    walk(&mut e, loops);
+    e
+}
+
+impl<'a> Flattener<'a> {
+    /// An expression of a namespace lowered to the model's variables (loop variables replaced
+    /// by their values); none when it has errors (reported).
+    pub(super) fn ns_expr(&mut self, own: Own<'a>, e: &ast::Expr, loops: &Loops) -> Option<Expr> {
+        if matches!(own, Own::Scheme) {
+            return self.scheme_expr(&substitute(e, loops));
+        }
+        let e = substitute(e, loops);
+        let before = self.diags.len();
+        let names = NsNames {
+            own,
+            scheme_params: &self.scheme_params,
+        };
+        let mut lw = Lowerer { diags: self.diags };
+        let lowered = lw.expr(&e, &names, &Scopes::default());
+        (self.diags.len() == before).then_some(lowered)
+    }
+
+    /// The value of a lowered expression from the values known so far.
+    pub(super) fn value_of(&self, e: &Expr) -> f64 {
+        eval(
+            e,
+            &|v| self.model.vars[v.index()].value.unwrap_or(f64::NAN),
+            &[],
+        )
+    }
+
+    /// A whole number from a namespace's expression: an array size, an index, a loop bound.
+    fn whole(&mut self, own: Own<'a>, e: &ast::Expr, loops: &Loops, what: &str) -> Option<i64> {
+        let lowered = self.ns_expr(own, e, loops)?;
+        let x = self.value_of(&lowered);
+        if x.is_finite() && x.fract() == 0.0 && x.abs() <= MAX_ELEMENTS {
+            return Some(x as i64);
+        }
+        let why = if !x.is_finite() {
+            format!("it is {x}")
+        } else if x.fract() != 0.0 {
+            format!("it is {x}, not a whole number")
+        } else {
+            format!("it is {x}; at most {MAX_ELEMENTS:e} are allowed")
+        };
+        self.diags.push(
+            Diagnostic::new(Code::BadIndex, e.span, format!("{what} must be a whole number"))
+                .with_primary_label(why),
+        );
+        None
+    }
+
+    /// Expands a namespace's body: names its instances, unrolls its loops, places its instances
+    /// and resolves its connections.
+    pub(super) fn body<'d>(
+        &mut self,
+        ns: &Ns<'a>,
+        children: Vec<ChildSpec<'d>>,
+        wiring: Vec<&'d ast::ForItem>,
+    ) {
+        // 1. Names and array sizes.
+        let mut placed: Vec<(ChildSpec<'d>, Option<u32>)> = Vec::with_capacity(children.len());
+        for c in children {
+            let full = format!("{}{}", ns.prefix, c.decl.name.name);
+            if let Some(prev) = self
+                .instances
+                .get(&full)
+                .map(|x| x.0)
+                .or_else(|| self.arrays.get(&full).map(|x| x.1))
+            {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateInstance,
+                        c.decl.name.span,
+                        format!("a second instance named `{}`", c.decl.name.name),
+                    )
+                    .with_label(prev, "the first one"),
+                );
+                continue;
+            }
+            let size = match &c.decl.size {
+                None => None,
+                Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
+                    Some(n) if n >= 0 => Some(n as u32),
+                    Some(n) => {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::BadIndex,
+                                e.span,
+                                "an array's size must not be negative",
+                            )
+                            .with_primary_label(format!("it is {n}")),
+                        );
+                        None
+                    }
+                    None => None,
+                },
+            };
+            if c.decl.size.is_some() && size.is_none() {
+                // Reported; paths through it are not reported again.
+                self.instances.insert(full, (c.decl.name.span, None));
+                continue;
+            }
+            if let Some(n) = size {
+                self.arrays.insert(full, (n, c.decl.name.span));
+            } else {
+                // Reserved, so that a second instance of the name is caught.
+                self.instances.insert(full, (c.decl.name.span, None));
+            }
+            placed.push((c, size));
+        }
+
+        // 2. Loops unrolled: concrete connections, and modifications recorded by target.
+        let mut connects: Vec<(&'d ast::ConnectDecl, Vec<Vec<CPath>>)> = Vec::new();
+        let mut loops: Loops = Vec::new();
+        for w in wiring {
+            self.unroll(ns, w, &mut loops, &mut connects);
+        }
+
+        // 3. The instances, each with its arguments and modifications.
+        for (c, size) in placed {
+            let full = format!("{}{}", ns.prefix, c.decl.name.name);
+            let Some(class) = c.class else {
+                // Paths through its elements are not reported again.
+                for k in 1..=size.unwrap_or(0) {
+                    self.instances
+                        .insert(format!("{full}[{k}]"), (c.decl.name.span, None));
+                }
+                continue;
+            };
+            let mut args = Vec::with_capacity(c.decl.args.len());
+            for a in &c.decl.args {
+                args.push(Arg {
+                    name: a.name.clone(),
+                    value: self.ns_expr(ns.own, &a.value, &Vec::new()),
+                    span: a.span,
+                });
+            }
+            match size {
+                None => {
+                    self.instances.remove(&full);
+                    let args = self.modified(&full, args);
+                    self.place(ns, full, c.decl, class, args);
+                }
+                Some(n) => {
+                    for k in 1..=n {
+                        let name = format!("{full}[{k}]");
+                        let args = self.modified(&name, args.clone());
+                        self.place(ns, name, c.decl, class, args);
+                    }
+                }
+            }
+        }
+
+        // 4. The connections, now that every instance inside is placed.
+        for (decl, ends) in connects {
+            self.connect_ends(ns, decl, ends);
+        }
+
+        // A shared parameter of this namespace that nobody inside reads.
+        let own_shared: Vec<VarId> = match ns.own {
+            Own::Scheme => self.scheme_shared.clone(),
+            Own::Class(t, base) => t.shared.iter().map(|&l| VarId(base + l)).collect(),
+        };
+        for v in own_shared {
+            if !self.shared_used.contains(&v) {
+                let var = self.model.var(v);
+                let short = var.name.rsplit('.').next().unwrap_or(&var.name).to_string();
+                let mut names: Vec<String> = self.param_names_inside(&ns.prefix);
+                names.sort();
+                names.dedup();
+                let mut d = Diagnostic::new(
+                    Code::UnusedShared,
+                    var.span,
+                    format!("no instance in {} has a parameter `{short}`", ns.what(self)),
+                )
+                .with_primary_label("shared, but read by nobody");
+                if let Some(note) = did_you_mean(&short, &names) {
+                    d = d.with_note(note);
+                }
+                self.diags.push(d);
+            }
+        }
+    }
+
+    /// The parameter names of the instances placed under `prefix`, for hints.
+    fn param_names_inside(&self, prefix: &str) -> Vec<String> {
+        let mut names = Vec::new();
+        for (name, (_, placed)) in &self.instances {
+            if let (true, Some((t, _))) = (name.starts_with(prefix), placed) {
+                names.extend(
+                    t.vars
+                        .iter()
+                        .filter(|v| v.kind == VarKind::Param)
+                        .map(|v| v.name.clone()),
+                );
+            }
+        }
+        names
+    }
+
+    /// The arguments of instance `full`: `args`, then the modifications that name it, inner
+    /// namespaces' first, so that an outer namespace's word is the last.
+    fn modified(&mut self, full: &str, mut args: Vec<Arg>) -> Vec<Arg> {
+        let Some(mods) = self.mods.get_mut(full) else {
+            return args;
+        };
+        mods.sort_by_key(|m| (std::cmp::Reverse(m.depth), m.order));
+        for m in mods.iter_mut() {
+            m.used = true;
+            for a in &m.args {
+                args.retain(|x| x.name.name != a.name.name);
+                args.push(a.clone());
+            }
+        }
+        args
+    }
+
+    /// Reports the modifications that named no instance.
+    pub(super) fn unused_modifications(&mut self) {
+        let mut unused: Vec<(Span, String)> = self
+            .mods
+            .iter()
+            .flat_map(|(name, ms)| {
+                ms.iter()
+                    .filter(|m| !m.used)
+                    .map(move |m| (m.span, name.clone()))
+            })
+            .collect();
+        unused.sort_by_key(|(s, _)| (s.file.0, s.start));
+        for (span, name) in unused {
+            let mut d = Diagnostic::new(
+                Code::UnknownInstance,
+                span,
+                format!("no instance `{name}` to modify"),
+            )
+            .with_primary_label("unknown instance");
+            let names: Vec<String> = self.instances.keys().cloned().collect();
+            if let Some(note) = did_you_mean(&name, &names) {
+                d = d.with_note(note);
+            }
+            self.diags.push(d);
+        }
+    }
+
+    /// One item of a body, with the loop variables in scope.
+    fn unroll<'d>(
+        &mut self,
+        ns: &Ns<'a>,
+        item: &'d ast::ForItem,
+        loops: &mut Loops,
+        connects: &mut Vec<(&'d ast::ConnectDecl, Vec<Vec<CPath>>)>,
+    ) {
+        match item {
+            ast::ForItem::Connect(c) => {
+                let mut ends = Vec::with_capacity(c.ends.len());
+                for p in &c.ends {
+                    match self.expand(ns, p, loops) {
+                        Some(e) => ends.push(e),
+                        None => return,
+                    }
+                }
+                connects.push((c, ends));
+            }
+            ast::ForItem::Modify(m) => {
+                let Some(targets) = self.expand(ns, &m.target, loops) else {
+                    return;
+                };
+                let mut args = Vec::with_capacity(m.args.len());
+                let mut given: HashMap<&str, Span> = HashMap::new();
+                for a in &m.args {
+                    if let Some(prev) = given.insert(&a.name.name, a.span) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::DuplicateInstance,
+                                a.span,
+                                format!("`{}` given twice", a.name.name),
+                            )
+                            .with_label(prev, "first given here"),
+                        );
+                        continue;
+                    }
+                    args.push(Arg {
+                        name: a.name.clone(),
+                        value: self.ns_expr(ns.own, &a.value, loops),
+                        span: a.span,
+                    });
+                }
+                for t in targets {
+                    let order = self.mod_count;
+                    self.mod_count += 1;
+                    self.mods
+                        .entry(format!("{}{}", ns.prefix, t.dotted()))
+                        .or_default()
+                        .push(Modification {
+                            depth: ns.depth,
+                            order,
+                            args: args.clone(),
+                            span: m.span,
+                            used: false,
+                        });
+                }
+            }
+            ast::ForItem::For(f) => {
+                let (Some(from), Some(to)) = (
+                    self.whole(ns.own, &f.from, loops, "a loop's start"),
+                    self.whole(ns.own, &f.to, loops, "a loop's end"),
+                ) else {
+                    return;
+                };
+                if to < from {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::EmptyLoop,
+                            f.from.span.to(f.to.span),
+                            format!("the range {from}..{to} is empty"),
+                        )
+                        .with_primary_label("the end comes before the start")
+                        .with_note("a range counts up and includes both ends; the loop makes nothing"),
+                    );
+                    return;
+                }
+                if (to - from) as f64 >= MAX_ELEMENTS {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::BadIndex,
+                            f.from.span.to(f.to.span),
+                            format!("a loop of {} iterations", to - from + 1),
+                        )
+                        .with_primary_label(format!("at most {MAX_ELEMENTS:e} are allowed")),
+                    );
+                    return;
+                }
+                for i in from..=to {
+                    loops.push((f.var.name.clone(), i as f64));
+                    for item in &f.body {
+                        self.unroll(ns, item, loops, connects);
+                    }
+                    loops.pop();
+                }
+            }
+        }
+    }
+
+    /// A path with its indices evaluated: one path, or several for `[*]` and ranges.
+    pub(super) fn expand(&mut self, ns: &Ns<'a>, p: &ast::Path, loops: &Loops) -> Option<Vec<CPath>> {
+        let mut out = vec![CPath {
+            names: Vec::with_capacity(p.segments.len()),
+            spans: Vec::with_capacity(p.segments.len()),
+            span: p.span,
+        }];
+        for (i, seg) in p.segments.iter().enumerate() {
+            let Some(index) = p.index(i) else {
+                for c in &mut out {
+                    c.names.push(seg.name.clone());
+                    c.spans.push(seg.span);
+                }
+                continue;
+            };
+            let mut next = Vec::new();
+            for c in &out {
+                let array = format!("{}{}{}", ns.prefix, prefix_of(&c.names), seg.name);
+                let size = self.arrays.get(&array).map(|x| x.0);
+                if size.is_none() && self.instances.contains_key(&array) {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::BadIndex,
+                            seg.span,
+                            format!("`{}` is not an array", seg.name),
+                        )
+                        .with_primary_label("an index on a single instance"),
+                    );
+                    return None;
+                }
+                let ks: Vec<i64> = match index {
+                    Index::One(e) => vec![self.whole(ns.own, e, loops, "an index")?],
+                    Index::All => match size {
+                        Some(n) => (1..=i64::from(n)).collect(),
+                        None => return self.unknown_array(seg, "[*]"),
+                    },
+                    Index::Range(a, b) => {
+                        let a = self.whole(ns.own, a, loops, "an index")?;
+                        let b = self.whole(ns.own, b, loops, "an index")?;
+                        if size.is_none() {
+                            return self.unknown_array(seg, "a range");
+                        }
+                        (a..=b).collect()
+                    }
+                };
+                for k in ks {
+                    if let Some(n) = size
+                        && (k < 1 || k > i64::from(n))
+                    {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::BadIndex,
+                                p.span,
+                                format!("index {k} is out of range"),
+                            )
+                            .with_primary_label(format!(
+                                "`{}` has {n} elements, numbered from 1 to {n}",
+                                seg.name
+                            ))
+                            .with_label(self.arrays[&array].1, "declared here"),
+                        );
+                        return None;
+                    }
+                    let mut d = c.clone();
+                    d.names.push(format!("{}[{k}]", seg.name));
+                    d.spans.push(seg.span);
+                    next.push(d);
+                }
+            }
+            out = next;
+        }
+        Some(out)
+    }
+
+    fn unknown_array<T>(&mut self, seg: &ast::Ident, what: &str) -> Option<T> {
+        self.diags.push(
+            Diagnostic::new(
+                Code::BadIndex,
+                seg.span,
+                format!("`{}` is not an array of this namespace", seg.name),
+            )
+            .with_primary_label(format!("{what} needs an array whose size is known here")),
+        );
+        None
+    }
+
+    /// What a concrete path names in a namespace: a variable or a port.
+    pub(super) fn resolve(&mut self, ns_prefix: &str, own: Own<'a>, cp: &CPath, depth: u32) -> Option<End> {
+        let last = cp.names.len().checked_sub(1)?;
+        let (t, base, inst) = if last == 0 {
+            match own {
+                Own::Scheme => {
+                    if let Some(&v) = self.scheme_params.get(&cp.names[0]) {
+                        return Some(End::Var(v));
+                    }
+                    if self.instances.contains_key(&cp.names[0]) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::UnknownMember,
+                                cp.span,
+                                format!("`{}` is not of the form `instance.member`", cp.dotted()),
+                            )
+                            .with_primary_label("write an instance and one of its members"),
+                        );
+                        return None;
+                    }
+                    return self.unknown_instance(ns_prefix, cp, 0);
+                }
+                Own::Class(t, base) => (t, base, ns_prefix.trim_end_matches('.').to_string()),
+            }
+        } else {
+            let inst = format!("{ns_prefix}{}", cp.names[..last].join("."));
+            match self.instances.get(&inst) {
+                Some((_, Some((t, base)))) => (*t, *base, inst),
+                // An instance whose class has errors: already reported.
+                Some((_, None)) => return None,
+                None => {
+                    // Name the first segment that is not an instance.
+                    for k in 0..last {
+                        let name = format!("{ns_prefix}{}", cp.names[..=k].join("."));
+                        if !self.instances.contains_key(&name) {
+                            return self.unknown_instance(ns_prefix, cp, k);
+                        }
+                    }
+                    return None;
+                }
+            }
+        };
+        let member = &cp.names[last];
+        if let Some(&local) = t.by_name.get(member) {
+            return Some(End::Var(VarId(base + local)));
+        }
+        if let Some(port) = t.ports.get(member) {
+            let port = port.clone();
+            return self.port_ends(&inst, t, base, &port, cp.spans[last], depth);
+        }
+        let mut cands: Vec<String> = t.vars.iter().map(|v| v.name.clone()).collect();
+        cands.extend(t.ports.keys().cloned());
+        let class = self
+            .model
+            .instances
+            .iter()
+            .rev()
+            .find(|i| i.name == inst)
+            .map(|i| i.class.clone())
+            .unwrap_or_default();
+        let mut d = Diagnostic::new(
+            Code::UnknownMember,
+            cp.spans[last],
+            format!("`{inst}` ({class}) has no member `{member}`"),
+        )
+        .with_primary_label("unknown member");
+        if let Some(note) = did_you_mean(member, &cands) {
+            d = d.with_note(note);
+        }
+        self.diags.push(d);
+        None
+    }
+
+    fn unknown_instance(&mut self, ns_prefix: &str, cp: &CPath, k: usize) -> Option<End> {
+        let name = &cp.names[k];
+        let within = format!("{ns_prefix}{}", prefix_of(&cp.names[..k]));
+        if self.arrays.contains_key(&format!("{within}{name}")) {
+            let n = self.arrays[&format!("{within}{name}")].0;
+            self.diags.push(
+                Diagnostic::new(
+                    Code::BadIndex,
+                    cp.spans[k],
+                    format!("`{name}` is an array of {n} instances"),
+                )
+                .with_primary_label("an array used without an index")
+                .with_note(format!("name one element, `{name}[1]`, or all of them, `{name}[*]`")),
+            );
+            return None;
+        }
+        let mut names: Vec<String> = self
+            .instances
+            .keys()
+            .chain(self.arrays.keys())
+            .filter_map(|n| n.strip_prefix(&within))
+            .filter(|n| !n.contains('.'))
+            .map(str::to_string)
+            .collect();
+        let where_ = if within.is_empty() {
+            "this scheme".to_string()
+        } else {
+            format!("`{}`", within.trim_end_matches('.'))
+        };
+        let mut d = Diagnostic::new(
+            Code::UnknownInstance,
+            cp.spans[k],
+            format!("no instance `{name}` in {where_}"),
+        )
+        .with_primary_label("unknown instance");
+        if k == 0 && cp.names.len() == 1 {
+            names.extend(self.scheme_params.keys().cloned());
+        }
+        names.sort();
+        if let Some(note) = did_you_mean(name, &names) {
+            d = d.with_note(note);
+        }
+        self.diags.push(d);
+        None
+    }
+
+    /// A port's members, in order, with their flow signs; ports inside ports are spliced in.
+    fn port_ends(
+        &mut self,
+        inst: &str,
+        t: &'a Template,
+        base: u32,
+        port: &ast::PortDecl,
+        at: Span,
+        depth: u32,
+    ) -> Option<End> {
+        if depth > 32 {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::PortMismatch,
+                    at,
+                    format!("port `{}` is made of itself", port.name.name),
+                )
+                .with_label(port.name.span, "declared here")
+                .with_note("a port's members must end in poles"),
+            );
+            return None;
+        }
+        let ns = Ns {
+            prefix: format!("{inst}."),
+            own: Own::Class(t, base),
+            shared: Rc::default(),
+            depth: 0,
+            instance: None,
+        };
+        let mut out = Vec::new();
+        for m in &port.members {
+            for cp in self.expand(&ns, &m.path, &Vec::new())? {
+                match self.resolve(&ns.prefix, ns.own, &cp, depth + 1)? {
+                    End::Var(v) => {
+                        if !self.model.var(v).kind.connectable() {
+                            let var = self.model.var(v);
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::NotAPole,
+                                    m.span,
+                                    format!(
+                                        "port `{}`: `{}` is a {}, not a pole",
+                                        port.name.name,
+                                        var.name,
+                                        var.kind.keyword()
+                                    ),
+                                )
+                                .with_label(var.span, "declared here"),
+                            );
+                            return None;
+                        }
+                        out.push((v, m.flow));
+                    }
+                    End::Port(inner) => {
+                        if m.flow.is_some() {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::PortMismatch,
+                                    m.span,
+                                    format!("`flow` on the port `{}`", m.path.dotted()),
+                                )
+                                .with_primary_label("only a pole can be a flow"),
+                            );
+                            return None;
+                        }
+                        out.extend(inner);
+                    }
+                }
+            }
+        }
+        Some(End::Port(out))
+    }
+
+    /// A connection: single poles bound together, or ports bound member by member (flows
+    /// joined into nodes that are closed at the end, see [`Flattener::flow_nodes`]).
+    fn connect_ends(&mut self, ns: &Ns<'a>, decl: &ast::ConnectDecl, ends: Vec<Vec<CPath>>) {
+        let mut resolved: Vec<(End, Span, String)> = Vec::new();
+        for group in ends {
+            for cp in group {
+                if let Some(e) = self.resolve(&ns.prefix, ns.own, &cp, 0) {
+                    resolved.push((e, cp.span, cp.dotted()));
+                }
+            }
+        }
+        let ports = resolved.iter().filter(|e| matches!(e.0, End::Port(_))).count();
+        if ports == 0 {
+            let vars: Vec<(VarId, Span)> = resolved
+                .into_iter()
+                .map(|(e, s, _)| match e {
+                    End::Var(v) => (v, s),
+                    End::Port(_) => unreachable!("counted no ports"),
+                })
+                .collect();
+            self.bind_all(vars);
+            return;
+        }
+        if ports != resolved.len() {
+            let port = resolved.iter().find(|e| matches!(e.0, End::Port(_)));
+            let pole = resolved.iter().find(|e| matches!(e.0, End::Var(_)));
+            if let (Some(port), Some(pole)) = (port, pole) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::PortMismatch,
+                        pole.1,
+                        format!("`{}` is a single pole, `{}` a port", pole.2, port.2),
+                    )
+                    .with_label(port.1, "a port")
+                    .with_note("connect ports to ports and poles to poles; name a port's member to connect it alone"),
+                );
+            }
+            return;
+        }
+        let lists: Vec<(Vec<(VarId, Option<FlowSign>)>, Span, String)> = resolved
+            .into_iter()
+            .map(|(e, s, n)| match e {
+                End::Port(list) => (list, s, n),
+                End::Var(_) => unreachable!("all are ports"),
+            })
+            .collect();
+        for w in lists.windows(2) {
+            if w[0].0 == w[1].0 {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::SelfConnection,
+                        w[1].1,
+                        format!("port `{}` is connected to itself", w[1].2),
+                    )
+                    .with_label(w[0].1, "the same port"),
+                );
+                return;
+            }
+            if w[0].0.len() != w[1].0.len() {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::PortMismatch,
+                        w[1].1,
+                        format!(
+                            "port `{}` has {} members, `{}` has {}",
+                            w[0].2,
+                            w[0].0.len(),
+                            w[1].2,
+                            w[1].0.len()
+                        ),
+                    )
+                    .with_label(w[0].1, format!("{} members", w[0].0.len()))
+                    .with_note("ports are connected member by member, so they need the same shape"),
+                );
+                return;
+            }
+            for (j, (a, b)) in w[0].0.iter().zip(&w[1].0).enumerate() {
+                let (va, vb) = (self.model.var(a.0), self.model.var(b.0));
+                let mismatch = if a.1.is_some() != b.1.is_some() {
+                    Some(format!(
+                        "member {} of `{}` (`{}`) is {}a flow, of `{}` (`{}`) {}",
+                        j + 1,
+                        w[0].2,
+                        va.name,
+                        if a.1.is_some() { "" } else { "not " },
+                        w[1].2,
+                        vb.name,
+                        if b.1.is_some() { "is" } else { "is not" }
+                    ))
+                } else {
+                    match (
+                        va.unit.as_deref().map(units::dimension),
+                        vb.unit.as_deref().map(units::dimension),
+                    ) {
+                        (Some(Ok(da)), Some(Ok(db))) if !units::same(da, db) => Some(format!(
+                            "member {} of `{}` is `{}` [{}], of `{}` `{}` [{}]",
+                            j + 1,
+                            w[0].2,
+                            va.name,
+                            va.unit.as_deref().unwrap_or(""),
+                            w[1].2,
+                            vb.name,
+                            vb.unit.as_deref().unwrap_or("")
+                        )),
+                        _ => None,
+                    }
+                };
+                if let Some(m) = mismatch {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::PortMismatch,
+                            w[1].1,
+                            format!("ports `{}` and `{}` do not match", w[0].2, w[1].2),
+                        )
+                        .with_primary_label("the first mismatch is here")
+                        .with_label(w[0].1, "connected to this")
+                        .with_note(m),
+                    );
+                    return;
+                }
+            }
+        }
+        let width = lists[0].0.len();
+        let span = decl.span;
+        for j in 0..width {
+            if lists[0].0[j].1.is_some() {
+                for w in lists.windows(2) {
+                    let (a, b) = (w[0].0[j], w[1].0[j]);
+                    self.flow_links.push((a.0, a.1.unwrap_or(FlowSign::In), b.0, b.1.unwrap_or(FlowSign::In), span));
+                }
+            } else {
+                let vars: Vec<(VarId, Span)> = lists.iter().map(|l| (l.0[j].0, l.1)).collect();
+                self.bind_all(vars);
+            }
+        }
+        let _ = ns;
+    }
+
+    /// Closes the flow nodes: the flows joined at one node sum to zero. Two flows of opposite
+    /// signs are one variable (a binding, as a pair of poles); otherwise the node gets the
+    /// equation `sum of signed flows = 0`.
+    pub(super) fn flow_nodes(&mut self) {
+        if self.flow_links.is_empty() {
+            return;
+        }
+        let mut index: HashMap<VarId, usize> = HashMap::new();
+        let mut members: Vec<(VarId, FlowSign)> = Vec::new();
+        let mut ix = |v: VarId, s: FlowSign, members: &mut Vec<(VarId, FlowSign)>| {
+            *index.entry(v).or_insert_with(|| {
+                members.push((v, s));
+                members.len() - 1
+            })
+        };
+        let links = std::mem::take(&mut self.flow_links);
+        let mut pairs = Vec::with_capacity(links.len());
+        for &(a, sa, b, sb, span) in &links {
+            let i = ix(a, sa, &mut members);
+            let j = ix(b, sb, &mut members);
+            pairs.push((i, j, span));
+        }
+        let mut sets = UnionFind::<usize>::new(members.len());
+        for &(i, j, _) in &pairs {
+            sets.union(i, j);
+        }
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut group_of: HashMap<usize, usize> = HashMap::new();
+        let mut first_span: Vec<Span> = Vec::new();
+        for &(i, j, span) in &pairs {
+            let root = sets.find_mut(i);
+            let g = *group_of.entry(root).or_insert_with(|| {
+                groups.push(Vec::new());
+                first_span.push(span);
+                groups.len() - 1
+            });
+            for k in [i, j] {
+                if !groups[g].contains(&k) {
+                    groups[g].push(k);
+                }
+            }
+        }
+        for (g, node) in groups.iter().enumerate() {
+            let span = first_span[g];
+            let flows: Vec<(VarId, FlowSign)> = node.iter().map(|&k| members[k]).collect();
+            // One unit at a node.
+            let mut unit: Option<(VarId, units::Dimension)> = None;
+            let mut bad = false;
+            for &(v, _) in &flows {
+                let var = self.model.var(v);
+                let Some(Ok(d)) = var.unit.as_deref().map(units::dimension) else {
+                    continue;
+                };
+                match unit {
+                    None => unit = Some((v, d)),
+                    Some((w, dw)) if !units::same(dw, d) => {
+                        let (a, b) = (self.model.var(w), self.model.var(v));
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ConflictingConnection,
+                                span,
+                                format!(
+                                    "flows of different units meet: `{}` [{}] and `{}` [{}]",
+                                    a.name,
+                                    a.unit.as_deref().unwrap_or(""),
+                                    b.name,
+                                    b.unit.as_deref().unwrap_or("")
+                                ),
+                            )
+                            .with_primary_label("at this node")
+                            .with_label(a.span, format!("`{}` declared here", a.name))
+                            .with_label(b.span, format!("`{}` declared here", b.name)),
+                        );
+                        bad = true;
+                        break;
+                    }
+                    Some(_) => {}
+                }
+            }
+            if bad {
+                continue;
+            }
+            if let [(a, sa), (b, sb)] = flows.as_slice()
+                && sa != sb
+            {
+                self.bind_all(vec![(*a, span), (*b, span)]);
+                continue;
+            }
+            let term = |(v, s): (VarId, FlowSign)| match s {
+                FlowSign::In => Expr::Var(v),
+                FlowSign::Out => Expr::Unary(ast::UnaryOp::Neg, Box::new(Expr::Var(v))),
+            };
+            let mut sum = term(flows[0]);
+            for &f in &flows[1..] {
+                sum = Expr::Binary(ast::BinaryOp::Add, Box::new(sum), Box::new(term(f)));
+            }
+            let instance = self.model.var(flows[0].0).instance;
+            self.model.relations.push(Relation {
+                kind: RelKind::Equation {
+                    lhs: sum,
+                    rhs: Expr::Num(0.0),
+                },
+                instance,
+                span,
+            });
+        }
+    }
+}
+
+/// `a.b[2].` for the names `a`, `b[2]`: the start of a full name.
+fn prefix_of(names: &[String]) -> String {
+    let mut s = String::new();
+    for n in names {
+        s.push_str(n);
+        s.push('.');
+    }
+    s
+}
