@@ -16,27 +16,28 @@ use transmission.feed.*;
 
 scheme TransmissionDynamic {
     /// The oil of every element that has fluid properties: HLP46 at 40 °C with 8 % entrained
-    /// air (the paper's, R31); `--set temp=60` runs the circuit warm.
-    param grade = 46;
-    param temp: degC = 40;
-    param air = 0.08;
+    /// air (the paper's, R31); shared, so every element with a `grade`, `temp` or `air`
+    /// reads these; `--set temp=60` runs the circuit warm.
+    shared param grade = 46;
+    shared param temp: degC = 40;
+    shared param air = 0.08;
     // The drive: engine, pump with its control cylinder and its damping resistors, the
     // high-pressure hose, the motor with its control cylinder, the low-pressure hose, reducer,
     // actuator. The junctions jp, jm, jo join the cylinders' lines to the main lines.
     md: EngineDyn(n = 1500, om = 146.3, Md = 71.6);
     pv: PumpDyn(V1 = 56e-6, ql = 4.64e-6);
     spp: PumpControlDyn(y0 = 1.3e-3, y = 7.5e-3);
-    rp1: DampingResistor(grade = grade, temp = temp, air = air);
-    rp2: DampingResistor(grade = grade, temp = temp, air = air);
+    rp1: DampingResistor;
+    rp2: DampingResistor;
     jp: IEH3_12;
-    h1: HoseH_p(grade = grade, temp = temp, air = air, p1 = 9.448e6, Q2 = 1.0155e-3);
+    h1: HoseH_p(p1 = 9.448e6, Q2 = 1.0155e-3);
     jm: IEH3_12;
     mh: Motor(V1 = 54.8e-6);
     spm: MotorControlDyn(y0 = -7.3e-3, y = 0.01593);
-    rm1: DampingResistor(grade = grade, temp = temp, air = air);
-    rm2: DampingResistor(grade = grade, temp = temp, air = air);
+    rm1: DampingResistor;
+    rm2: DampingResistor;
     jo: IEH3_21;
-    h2: HoseH_p(grade = grade, temp = temp, air = air, p1 = 1.161e6, Q2 = 1.0109e-3);
+    h2: HoseH_p(p1 = 1.161e6, Q2 = 1.0109e-3);
     trr: ReducerDyn(om2 = 69.27, Ms = 106.3);
     acr: ActuatorDyn(om2 = 69.27, M1 = 106.3);
     // The feeding and flushing circuit: feed pump, filter, directional valve, heater, the feed
@@ -47,13 +48,13 @@ scheme TransmissionDynamic {
     fil: Filter;
     dv: DirectionalValve;
     he: Heater;
-    ieh_feed: FeedNodeDyn(grade = grade, temp = temp, air = air, p = 1.102e6);
-    prv1: ReliefValveDyn(fV0 = 0.005, y0 = 3e-3, grade = grade, temp = temp, air = air, lift = 1.5e-3);
-    cv: ResG_CV(grade = grade, temp = temp, air = air);
-    ieh_low: LowPressureNodeDyn(grade = grade, temp = temp, air = air, p = 1.098e6);
-    resy: ResY_c(d = 1.65e-3, mu = 0.7, grade = grade, temp = temp, air = air);
-    vf: VeZ(V = 20e-6, grade = grade, temp = temp, air = air, p1 = 5.416e5);
-    prv2: ReliefValveDyn(fV0 = 0.0022, y0 = 0.75e-3, grade = grade, temp = temp, air = air, lift = 0.5e-3);
+    ieh_feed: FeedNodeDyn(p = 1.102e6);
+    prv1: ReliefValveDyn(fV0 = 0.005, y0 = 3e-3, lift = 1.5e-3);
+    cv: ResG_CV;
+    ieh_low: LowPressureNodeDyn(p = 1.098e6);
+    resy: ResY_c(d = 1.65e-3, mu = 0.7);
+    vf: VeZ(V = 20e-6, p1 = 5.416e5);
+    prv2: ReliefValveDyn(fV0 = 0.0022, y0 = 0.75e-3, lift = 0.5e-3);
     tank: Tank;
 
     connect md.om = pv.om = pc.om;

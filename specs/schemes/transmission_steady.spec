@@ -12,10 +12,11 @@ use transmission.feed.*;
 
 scheme TransmissionSteady {
     /// The oil of every element that has fluid properties: HLP46 at 40 °C with 8 % entrained
-    /// air (the paper's, R31); `--set temp=60` runs the circuit warm.
-    param grade = 46;
-    param temp: degC = 40;
-    param air = 0.08;
+    /// air (the paper's, R31); shared, so every element with a `grade`, `temp` or `air`
+    /// reads these; `--set temp=60` runs the circuit warm.
+    shared param grade = 46;
+    shared param temp: degC = 40;
+    shared param air = 0.08;
     /// The control pistons' friction against their last motion: 1 for a load swept upwards
     /// (the paper's eq. 29), -1 for the state a falling load ends in (`--set dir=-1`).
     param dir = 1;
@@ -24,10 +25,10 @@ scheme TransmissionSteady {
     md: Engine(n = 1500);
     pv: Pump(V1 = 56e-6);
     spp: PumpControl(y0 = 1.3e-3, dir = dir);
-    h1: HoseH_p(grade = grade, temp = temp, air = air);
+    h1: HoseH_p;
     mh: Motor(V1 = 54.8e-6);
     spm: MotorControl(y0 = -7.3e-3, dir = dir);
-    h2: HoseH_p(grade = grade, temp = temp, air = air);
+    h2: HoseH_p;
     trr: Reducer;
     acr: Actuator;
     ec: Efficiency;
@@ -39,10 +40,10 @@ scheme TransmissionSteady {
     dv: DirectionalValve;
     he: Heater;
     ieh_feed: FeedNode;
-    prv1: ReliefValveSt(fV0 = 0.005, y0 = 3e-3, grade = grade, temp = temp, air = air);
+    prv1: ReliefValveSt(fV0 = 0.005, y0 = 3e-3);
     ieh_low: LowPressureNode;
-    resy: ResY_c(d = 1.65e-3, mu = 0.7, grade = grade, temp = temp, air = air);
-    prv2: ReliefValveSt(fV0 = 0.0022, y0 = 0.75e-3, grade = grade, temp = temp, air = air);
+    resy: ResY_c(d = 1.65e-3, mu = 0.7);
+    prv2: ReliefValveSt(fV0 = 0.0022, y0 = 0.75e-3);
     tank: Tank;
 
     connect md.om = pv.om = pc.om;

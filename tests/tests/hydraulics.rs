@@ -267,7 +267,7 @@ fn agree(a: &[Vec<f64>], b: &[Vec<f64>], head: &[String], tol: f64) {
 #[test]
 fn a_pressure_step_crosses_the_long_line_at_the_speed_of_sound() {
     let (head, rows) = run("long_line.spec", "LongLine", None);
-    let (inlet, outlet) = (column(&head, "t1.p1"), column(&head, "t20.p2"));
+    let (inlet, outlet) = (column(&head, "t[1].p1"), column(&head, "t[20].p2"));
     // The inlet steps from 100 to 120 bar; at the flow-fixed outlet the wave doubles on
     // reflection: the middle of each rise is where the front passes.
     let t_in = rising(&rows, inlet, 1.1e7);

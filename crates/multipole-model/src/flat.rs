@@ -289,6 +289,11 @@ pub struct FlatModel {
     pub bindings: Vec<Binding>,
     pub static_process: Option<crate::process::StaticProcess>,
     pub dynamic_process: Option<crate::process::DynamicProcess>,
+    /// The parameters that array sizes, loop ranges and indices read (with those they are
+    /// defined from): the structure is made from them when the scheme is flattened, so they
+    /// cannot be set or swept afterwards. Sorted.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub structural: Vec<VarId>,
 }
 
 impl FlatModel {
@@ -353,6 +358,12 @@ impl FlatModel {
         };
         if !value.is_finite() {
             return Err(format!("`{name}` cannot be set to {value}"));
+        }
+        if self.structural.binary_search(&id).is_ok() {
+            return Err(format!(
+                "`{name}` fixes an array's size or a loop's range, which are made when the \
+                 scheme is flattened; change it in the file"
+            ));
         }
         let var = &mut self.vars[id.index()];
         match var.kind {

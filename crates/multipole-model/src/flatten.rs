@@ -58,6 +58,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             bindings: Vec::new(),
             static_process: None,
             dynamic_process: None,
+            structural: Vec::new(),
         },
         diags: &mut diags,
         instances: HashMap::new(),
@@ -127,6 +128,8 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         }
     }
     cx.unused_modifications();
+    cx.model.structural.sort_unstable();
+    cx.model.structural.dedup();
     cx.flow_nodes();
     cx.check_bindings();
     let mut seen: HashMap<ast::ProcessKind, Span> = HashMap::new();

@@ -13,6 +13,10 @@ class IEH3_12 {
     pole Q1: m3/s;
     pole Q2: m3/s;
     pole Q3: m3/s;
+    /// port `a1` brings flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow -Q2);
+    port a3 = (p3, flow -Q3);
     p2 = p1;
     p3 = p1;
     Q1 = Q2 + Q3;
@@ -26,6 +30,10 @@ class IEH3_21 {
     pole Q1: m3/s;
     pole Q2: m3/s;
     pole Q3: m3/s;
+    /// ports `a1` to `a2` bring flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow Q2);
+    port a3 = (p3, flow -Q3);
     p2 = p1;
     p3 = p1;
     Q1 + Q2 = Q3;
@@ -41,6 +49,11 @@ class IEH4_13 {
     pole Q2: m3/s;
     pole Q3: m3/s;
     pole Q4: m3/s;
+    /// port `a1` brings flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow -Q2);
+    port a3 = (p3, flow -Q3);
+    port a4 = (p4, flow -Q4);
     p2 = p1;
     p3 = p1;
     p4 = p1;
@@ -57,6 +70,11 @@ class IEH4_22 {
     pole Q2: m3/s;
     pole Q3: m3/s;
     pole Q4: m3/s;
+    /// ports `a1` to `a2` bring flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow Q2);
+    port a3 = (p3, flow -Q3);
+    port a4 = (p4, flow -Q4);
     p2 = p1;
     p3 = p1;
     p4 = p1;
@@ -73,6 +91,11 @@ class IEH4_31 {
     pole Q2: m3/s;
     pole Q3: m3/s;
     pole Q4: m3/s;
+    /// ports `a1` to `a3` bring flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow Q2);
+    port a3 = (p3, flow Q3);
+    port a4 = (p4, flow -Q4);
     p2 = p1;
     p3 = p1;
     p4 = p1;
@@ -91,6 +114,12 @@ class IEH5_14 {
     pole Q3: m3/s;
     pole Q4: m3/s;
     pole Q5: m3/s;
+    /// port `a1` brings flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow -Q2);
+    port a3 = (p3, flow -Q3);
+    port a4 = (p4, flow -Q4);
+    port a5 = (p5, flow -Q5);
     p2 = p1;
     p3 = p1;
     p4 = p1;
@@ -110,6 +139,12 @@ class IEH5_23 {
     pole Q3: m3/s;
     pole Q4: m3/s;
     pole Q5: m3/s;
+    /// ports `a1` to `a2` bring flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow Q2);
+    port a3 = (p3, flow -Q3);
+    port a4 = (p4, flow -Q4);
+    port a5 = (p5, flow -Q5);
     p2 = p1;
     p3 = p1;
     p4 = p1;
@@ -129,6 +164,12 @@ class IEH5_32 {
     pole Q3: m3/s;
     pole Q4: m3/s;
     pole Q5: m3/s;
+    /// ports `a1` to `a3` bring flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow Q2);
+    port a3 = (p3, flow Q3);
+    port a4 = (p4, flow -Q4);
+    port a5 = (p5, flow -Q5);
     p2 = p1;
     p3 = p1;
     p4 = p1;
@@ -148,6 +189,12 @@ class IEH5_41 {
     pole Q3: m3/s;
     pole Q4: m3/s;
     pole Q5: m3/s;
+    /// ports `a1` to `a4` bring flow in, the others take it out
+    port a1 = (p1, flow Q1);
+    port a2 = (p2, flow Q2);
+    port a3 = (p3, flow Q3);
+    port a4 = (p4, flow Q4);
+    port a5 = (p5, flow -Q5);
     p2 = p1;
     p3 = p1;
     p4 = p1;

@@ -19,6 +19,10 @@ class SmoothOrifice {
     pole p2: Pa;
     /// flow from `p1` to `p2`
     pole Q: m3/s;
+    /// inlet: flow `Q` into the element at `p1`
+    port a = (p1, flow Q);
+    /// outlet: flow `Q` out of the element at `p2`
+    port b = (p2, flow -Q);
     /// opening area
     var A: m2;
     var dp: Pa = p1 - p2;
@@ -73,6 +77,13 @@ class Cylinder {
     state x: m = -X;
     pole QA: m3/s;
     pole QB: m3/s;
+    /// the pressures at the ports (the motion is imposed, so they do not act on it)
+    pole pA: Pa;
+    pole pB: Pa;
+    /// cap-side port: the cylinder delivers `QA` into it
+    port A = (pA, flow -QA);
+    /// rod-side port: the cylinder delivers `QB` into it
+    port B = (pB, flow -QB);
     der x = v;
     QA = -Acap * v;
     QB = Arod * v;
@@ -95,6 +106,10 @@ class MotorBase {
     pole p2: Pa;
     /// flow through the motor, from `p1` to `p2`
     pole Q: m3/s;
+    /// inlet: flow `Q` into the motor at `p1`
+    port a = (p1, flow Q);
+    /// outlet: flow `Q` out of the motor at `p2`
+    port b = (p2, flow -Q);
     /// load torque
     pole Mload: N*m;
     var dp: Pa = p1 - p2;

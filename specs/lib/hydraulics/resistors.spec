@@ -144,6 +144,10 @@ class ResGForm extends Resistance, MeanPressure {
     pole Q2: m3/s;
     /// `p2`, iterated where a loop runs through it
     split p2e: Pa = p2;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     pm = (p1 + p2) / 2;
     Q1 = Q2;
     p1 - p2 = (RL + RT * abs(Q1)) * Q1;
@@ -158,6 +162,10 @@ class ResHForm extends Resistance, MeanPressure {
     pole Q2: m3/s;
     /// `p1`, iterated where a loop runs through it
     split p1e: Pa = p1;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     pm = (p1 + p2) / 2;
     Q2 = Q1;
     p1 - p2 = (RL + RT * abs(Q1)) * Q1;
@@ -170,6 +178,10 @@ class ResYForm extends Resistance, MeanPressure {
     pole p2: Pa;
     pole Q1: m3/s;
     pole Q2: m3/s;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     var dp: Pa = p1 - p2;
     pm = (p1 + p2) / 2;
     Q1 = if dp == 0 then 0 else 2 * dp / (RL + sqrt(RL^2 + 4 * RT * abs(dp)));

@@ -59,6 +59,10 @@ class TubeG extends Tube {
     pole Q2: m3/s;
     state Q1: m3/s = 0;
     state p2: Pa = 0;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     pm = (p1 + p2) / 2;
     der Q1 = (p1 - p2 - kr * (RL + RT * abs(Q1)) * Q1) / (k1 * L);
     der p2 = (Q1 - Q2) / (k1 * C);
@@ -72,6 +76,10 @@ class TubeH extends Tube {
     pole p2: Pa;
     state p1: Pa = 0;
     state Q2: m3/s = 0;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     pm = (p1 + p2) / 2;
     der Q2 = (p1 - p2 - kr * (RL + RT * abs(Q2)) * Q2) / (k1 * L);
     der p1 = (Q1 - Q2) / (k1 * C);
@@ -85,6 +93,10 @@ class TubeY extends Tube {
     state Q1: m3/s = 0;
     state p3: Pa = 0;
     state Q2: m3/s = 0;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     pm = (p1 + p2) / 2;
     der Q1 = (p1 - p3 - kr * (RL + RT * abs(Q1)) * Q1 / 2) / (k2 * L / 2);
     der p3 = (Q1 - Q2) / (k1 * C);
@@ -99,6 +111,10 @@ class TubeZ extends Tube {
     state p1: Pa = 0;
     state Q3: m3/s = 0;
     state p2: Pa = 0;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     pm = (p1 + p2) / 2;
     der p1 = (Q1 - Q3) / (k2 * C / 2);
     der Q3 = (p1 - p2 - kr * (RL + RT * abs(Q3)) * Q3) / (k1 * L);
@@ -112,6 +128,8 @@ class Tug extends Tube {
     pole p1: Pa;
     state Q1: m3/s = 0;
     state p2: Pa = 0;
+    /// the open end: flow `Q1` into the tube at `p1`
+    port a = (p1, flow Q1);
     pm = (p1 + p2) / 2;
     der Q1 = (p1 - p2 - kr * (RL + RT * abs(Q1)) * Q1) / L;
     der p2 = Q1 / C;
@@ -124,6 +142,8 @@ class Tuh extends Tube {
     pole p2: Pa;
     state p1: Pa = 0;
     state Q2: m3/s = 0;
+    /// the open end: flow `Q2` out of the tube at `p2`
+    port b = (p2, flow -Q2);
     pm = (p1 + p2) / 2;
     der Q2 = (p1 - p2 - kr * (RL + RT * abs(Q2)) * Q2) / L;
     der p1 = -Q2 / C;
@@ -142,6 +162,10 @@ class VeZ extends Fluid {
     pole Q2: m3/s;
     pole p2: Pa;
     state p1: Pa = 0;
+    /// inlet: flow `Q1` into the element at `p1`
+    port a = (p1, flow Q1);
+    /// outlet: flow `Q2` out of the element at `p2`
+    port b = (p2, flow -Q2);
     /// capacitance
     var C: m3/Pa = V * beta;
     pm = p1;

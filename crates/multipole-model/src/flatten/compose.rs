@@ -222,6 +222,17 @@ impl<'a> Flattener<'a> {
     /// A whole number from a namespace's expression: an array size, an index, a loop bound.
     fn whole(&mut self, own: Own<'a>, e: &ast::Expr, loops: &Loops, what: &str) -> Option<i64> {
         let lowered = self.ns_expr(own, e, loops)?;
+        // What it reads (and what those are defined from) makes the structure.
+        let mut stack = Vec::new();
+        lowered.visit_vars(&mut |v| stack.push(v));
+        while let Some(v) = stack.pop() {
+            if !self.model.structural.contains(&v) {
+                self.model.structural.push(v);
+                if let Some(d) = &self.model.vars[v.index()].definition {
+                    d.visit_vars(&mut |w| stack.push(w));
+                }
+            }
+        }
         let x = self.value_of(&lowered);
         if x.is_finite() && x.fract() == 0.0 && x.abs() <= MAX_ELEMENTS {
             return Some(x as i64);
@@ -955,10 +966,12 @@ impl<'a> Flattener<'a> {
         if self.flow_links.is_empty() {
             return;
         }
-        let mut index: HashMap<VarId, usize> = HashMap::new();
+        // A flow is one end of a node by its variable and its sign: a resistor's `Q` is the
+        // inflow of its port `a` and the outflow of its port `b`, at two different nodes.
+        let mut index: HashMap<(VarId, FlowSign), usize> = HashMap::new();
         let mut members: Vec<(VarId, FlowSign)> = Vec::new();
         let mut ix = |v: VarId, s: FlowSign, members: &mut Vec<(VarId, FlowSign)>| {
-            *index.entry(v).or_insert_with(|| {
+            *index.entry((v, s)).or_insert_with(|| {
                 members.push((v, s));
                 members.len() - 1
             })

@@ -335,7 +335,18 @@ impl Flattener<'_> {
     fn input_target(&mut self, p: &ast::Path, what: &str) -> Option<VarId> {
         let v = self.path(p)?;
         let var = self.model.var(v);
-        if matches!(var.kind, VarKind::Param | VarKind::Input) {
+        if self.model.structural.contains(&v) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::SweepTarget,
+                    p.span,
+                    format!("a {what} over `{}`, which fixes the structure", var.name),
+                )
+                .with_primary_label("an array's size or a loop's range reads it")
+                .with_note("the instances are made once, when the scheme is flattened"),
+            );
+            None
+        } else if matches!(var.kind, VarKind::Param | VarKind::Input) {
             Some(v)
         } else {
             self.diags.push(

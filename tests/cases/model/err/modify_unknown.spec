@@ -1,0 +1,7 @@
+// error[E0120]: 6:5
+class T { param k = 1; pole p: Pa; p = k; }
+scheme S {
+    t: T[2];
+    t[2](k = 3);
+    u(k = 2);
+}

@@ -1,0 +1,6 @@
+// error[E0124]: 5:20
+class R { pole p1: Pa; pole p2: Pa; pole Q: m3/s; port a = (p1, flow Q); port b = (p2, flow -Q); p1 - p2 = Q; }
+scheme S {
+    r1: R;
+    connect r1.a = r1.a;
+}
