@@ -560,12 +560,20 @@ impl Library {
                 }
             }
             for c in &bt.children {
-                if !t.children.iter().any(|x| x.decl.span.same_place(c.decl.span)) {
+                if !t
+                    .children
+                    .iter()
+                    .any(|x| x.decl.span.same_place(c.decl.span))
+                {
                     t.children.push_back(c.clone());
                 }
             }
             for w in &bt.wiring {
-                if !t.wiring.iter().any(|x| for_item_span(x).same_place(for_item_span(w))) {
+                if !t
+                    .wiring
+                    .iter()
+                    .any(|x| for_item_span(x).same_place(for_item_span(w)))
+                {
                     t.wiring.push_back(w.clone());
                 }
             }
@@ -898,7 +906,12 @@ pub(crate) fn for_item_span(item: &ast::ForItem) -> Span {
 /// Checks what a port can check in its class: a single-name member is a pole, a state, a split
 /// or another port of the class, and only a pole (or state, split) may be a flow. Members inside
 /// instances are checked where the class is instantiated.
-fn check_port(t: &Template, members: &[ast::Member], p: &ast::PortDecl, diags: &mut Vec<Diagnostic>) {
+fn check_port(
+    t: &Template,
+    members: &[ast::Member],
+    p: &ast::PortDecl,
+    diags: &mut Vec<Diagnostic>,
+) {
     let is_port = |name: &str| {
         t.ports.contains_key(name)
             || members
@@ -919,7 +932,10 @@ fn check_port(t: &Template, members: &[ast::Member], p: &ast::PortDecl, diags: &
                     Diagnostic::new(
                         Code::UnknownInstance,
                         first.span,
-                        format!("port `{}`: no instance `{}` in this class", p.name.name, first.name),
+                        format!(
+                            "port `{}`: no instance `{}` in this class",
+                            p.name.name, first.name
+                        ),
                     )
                     .with_primary_label("unknown instance"),
                 );

@@ -286,7 +286,9 @@ fn amend(base: &ast::ProcessBlock, by: &ast::ProcessBlock) -> ast::ProcessBlock 
     };
     let mut items = base.items.clone();
     for item in &by.items {
-        match key(&item.kind).and_then(|k| items.iter().position(|x| key(&x.kind) == Some(k.clone()))) {
+        match key(&item.kind)
+            .and_then(|k| items.iter().position(|x| key(&x.kind) == Some(k.clone())))
+        {
             Some(at) => items[at] = item.clone(),
             None => items.push(item.clone()),
         }
@@ -474,7 +476,11 @@ impl<'a> Flattener<'a> {
 
     /// The class of a scheme's instance; none when it cannot be used (reported once per
     /// class name).
-    fn scheme_class(&mut self, scope: &crate::classes::Scope, i: &ast::InstanceDecl) -> Option<usize> {
+    fn scheme_class(
+        &mut self,
+        scope: &crate::classes::Scope,
+        i: &ast::InstanceDecl,
+    ) -> Option<usize> {
         let class = match self.lib.resolve(scope, &i.class) {
             Ok(c) => c,
             Err(d) => {

@@ -2,7 +2,7 @@
 //! each with its doc comment, bases, members (kind, unit, default, meaning) and relations.
 //! `docs/components.md` is this text, so the reference cannot drift from the library.
 
-use crate::ast::{FlowSign, ClassDecl, DeclKind, Item, MemberKind, SourceFile};
+use crate::ast::{ClassDecl, DeclKind, FlowSign, Item, MemberKind, SourceFile};
 use crate::print::print_expr;
 
 /// One Markdown section per file (in the order given): the package, then each class.
@@ -138,11 +138,27 @@ fn class(out: &mut String, c: &ClassDecl) {
                         Some(FlowSign::Out) => format!("`{}` (flow out)", m.path.dotted()),
                     })
                     .collect();
-                rows.push((p.name.name.clone(), "port", String::new(), members.join(", "), doc));
+                rows.push((
+                    p.name.name.clone(),
+                    "port",
+                    String::new(),
+                    members.join(", "),
+                    doc,
+                ));
             }
             MemberKind::Instance(i) => {
-                let size = i.size.as_ref().map(|n| format!("[{}]", print_expr(n))).unwrap_or_default();
-                rows.push((i.name.name.clone(), "instance", String::new(), format!("`{}{size}`", i.class.dotted()), doc));
+                let size = i
+                    .size
+                    .as_ref()
+                    .map(|n| format!("[{}]", print_expr(n)))
+                    .unwrap_or_default();
+                rows.push((
+                    i.name.name.clone(),
+                    "instance",
+                    String::new(),
+                    format!("`{}{size}`", i.class.dotted()),
+                    doc,
+                ));
             }
             MemberKind::Connect(_) | MemberKind::For(_) | MemberKind::Modify(_) => {}
             MemberKind::Rel(r) => {

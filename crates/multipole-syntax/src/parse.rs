@@ -594,10 +594,9 @@ impl Cx {
                     inner.next(); // kw_port
                     let name = self.ident(inner.next());
                     let (members, list) = match inner.next() {
-                        Some(l) if l.as_rule() == Rule::port_list => (
-                            l.into_inner().map(|m| self.port_member(m)).collect(),
-                            true,
-                        ),
+                        Some(l) if l.as_rule() == Rule::port_list => {
+                            (l.into_inner().map(|m| self.port_member(m)).collect(), true)
+                        }
                         Some(m) => (vec![self.port_member(m)], false),
                         None => (vec![], false),
                     };
@@ -607,10 +606,16 @@ impl Cx {
                         list,
                     })
                 }
-                Rule::instance_decl => MemberKind::Instance(self.instance_decl(span, docs.clone(), inner)),
-                Rule::connect_decl => MemberKind::Connect(self.connect_decl(span, docs.clone(), inner)),
+                Rule::instance_decl => {
+                    MemberKind::Instance(self.instance_decl(span, docs.clone(), inner))
+                }
+                Rule::connect_decl => {
+                    MemberKind::Connect(self.connect_decl(span, docs.clone(), inner))
+                }
                 Rule::for_decl => MemberKind::For(self.for_decl(span, docs.clone(), inner)),
-                Rule::modify_decl => MemberKind::Modify(self.modify_decl(span, docs.clone(), inner)),
+                Rule::modify_decl => {
+                    MemberKind::Modify(self.modify_decl(span, docs.clone(), inner))
+                }
                 _ => {
                     // equation
                     let lhs = self.expr(inner.next());
@@ -639,7 +644,12 @@ impl Cx {
     }
 
     /// The rest of an `instance_decl` after its docs.
-    fn instance_decl(&mut self, span: Span, docs: Vec<String>, inner: Pairs<'_, Rule>) -> InstanceDecl {
+    fn instance_decl(
+        &mut self,
+        span: Span,
+        docs: Vec<String>,
+        inner: Pairs<'_, Rule>,
+    ) -> InstanceDecl {
         let mut inner = inner.peekable();
         let name = self.ident(inner.next());
         let class = self.path(inner.next());
@@ -662,14 +672,24 @@ impl Cx {
     }
 
     /// The rest of a `connect_decl` after its docs.
-    fn connect_decl(&mut self, span: Span, docs: Vec<String>, mut inner: Pairs<'_, Rule>) -> ConnectDecl {
+    fn connect_decl(
+        &mut self,
+        span: Span,
+        docs: Vec<String>,
+        mut inner: Pairs<'_, Rule>,
+    ) -> ConnectDecl {
         inner.next(); // kw_connect
         let ends = inner.map(|p| self.path(Some(p))).collect();
         ConnectDecl { docs, ends, span }
     }
 
     /// The rest of a `modify_decl` after its docs.
-    fn modify_decl(&mut self, span: Span, docs: Vec<String>, mut inner: Pairs<'_, Rule>) -> ModifyDecl {
+    fn modify_decl(
+        &mut self,
+        span: Span,
+        docs: Vec<String>,
+        mut inner: Pairs<'_, Rule>,
+    ) -> ModifyDecl {
         let target = self.path(inner.next());
         let args = self.args(inner.next());
         ModifyDecl {

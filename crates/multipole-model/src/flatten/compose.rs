@@ -245,8 +245,12 @@ impl<'a> Flattener<'a> {
             format!("it is {x}; at most {MAX_ELEMENTS:e} are allowed")
         };
         self.diags.push(
-            Diagnostic::new(Code::BadIndex, e.span, format!("{what} must be a whole number"))
-                .with_primary_label(why),
+            Diagnostic::new(
+                Code::BadIndex,
+                e.span,
+                format!("{what} must be a whole number"),
+            )
+            .with_primary_label(why),
         );
         None
     }
@@ -517,7 +521,9 @@ impl<'a> Flattener<'a> {
                             format!("the range {from}..{to} is empty"),
                         )
                         .with_primary_label("the end comes before the start")
-                        .with_note("a range counts up and includes both ends; the loop makes nothing"),
+                        .with_note(
+                            "a range counts up and includes both ends; the loop makes nothing",
+                        ),
                     );
                     return;
                 }
@@ -544,7 +550,12 @@ impl<'a> Flattener<'a> {
     }
 
     /// A path with its indices evaluated: one path, or several for `[*]` and ranges.
-    pub(super) fn expand(&mut self, ns: &Ns<'a>, p: &ast::Path, loops: &Loops) -> Option<Vec<CPath>> {
+    pub(super) fn expand(
+        &mut self,
+        ns: &Ns<'a>,
+        p: &ast::Path,
+        loops: &Loops,
+    ) -> Option<Vec<CPath>> {
         let mut out = vec![CPath {
             names: Vec::with_capacity(p.segments.len()),
             spans: Vec::with_capacity(p.segments.len()),
@@ -630,7 +641,13 @@ impl<'a> Flattener<'a> {
     }
 
     /// What a concrete path names in a namespace: a variable or a port.
-    pub(super) fn resolve(&mut self, ns_prefix: &str, own: Own<'a>, cp: &CPath, depth: u32) -> Option<End> {
+    pub(super) fn resolve(
+        &mut self,
+        ns_prefix: &str,
+        own: Own<'a>,
+        cp: &CPath,
+        depth: u32,
+    ) -> Option<End> {
         let last = cp.names.len().checked_sub(1)?;
         let (t, base, inst) = if last == 0 {
             match own {
@@ -663,8 +680,11 @@ impl<'a> Flattener<'a> {
                     // Name the first segment that is not an instance.
                     for k in 0..last {
                         let name = format!("{ns_prefix}{}", cp.names[..=k].join("."));
-                        if !self.instances.contains_key(&name) {
-                            return self.unknown_instance(ns_prefix, cp, k);
+                        match self.instances.get(&name) {
+                            None => return self.unknown_instance(ns_prefix, cp, k),
+                            // Inside an instance whose class has errors: already reported.
+                            Some((_, None)) => return None,
+                            Some(_) => {}
                         }
                     }
                     return None;
@@ -714,7 +734,9 @@ impl<'a> Flattener<'a> {
                     format!("`{name}` is an array of {n} instances"),
                 )
                 .with_primary_label("an array used without an index")
-                .with_note(format!("name one element, `{name}[1]`, or all of them, `{name}[*]`")),
+                .with_note(format!(
+                    "name one element, `{name}[1]`, or all of them, `{name}[*]`"
+                )),
             );
             return None;
         }
@@ -832,7 +854,10 @@ impl<'a> Flattener<'a> {
                 }
             }
         }
-        let ports = resolved.iter().filter(|e| matches!(e.0, End::Port(_))).count();
+        let ports = resolved
+            .iter()
+            .filter(|e| matches!(e.0, End::Port(_)))
+            .count();
         if ports == 0 {
             let vars: Vec<(VarId, Span)> = resolved
                 .into_iter()
@@ -949,7 +974,13 @@ impl<'a> Flattener<'a> {
             if lists[0].0[j].1.is_some() {
                 for w in lists.windows(2) {
                     let (a, b) = (w[0].0[j], w[1].0[j]);
-                    self.flow_links.push((a.0, a.1.unwrap_or(FlowSign::In), b.0, b.1.unwrap_or(FlowSign::In), span));
+                    self.flow_links.push((
+                        a.0,
+                        a.1.unwrap_or(FlowSign::In),
+                        b.0,
+                        b.1.unwrap_or(FlowSign::In),
+                        span,
+                    ));
                 }
             } else {
                 let vars: Vec<(VarId, Span)> = lists.iter().map(|l| (l.0[j].0, l.1)).collect();

@@ -153,7 +153,11 @@ impl Flattener<'_> {
                     iterate_span = Some(item.span);
                 }
                 ProcessItemKind::Record { vars, rate } => {
-                    let ids: Vec<VarId> = vars.iter().filter_map(|v| self.path(v)).collect();
+                    let ids: Vec<VarId> = vars
+                        .iter()
+                        .filter_map(|v| self.paths(v))
+                        .flatten()
+                        .collect();
                     let rate = match rate {
                         None => None,
                         Some(ast::RecordRate::Each(n)) => Some(RecordRate::Each((*n).max(1))),
@@ -186,7 +190,8 @@ impl Flattener<'_> {
                     }
                 }
                 ProcessItemKind::Plot { title, ys, x } => {
-                    let ys: Vec<VarId> = ys.iter().filter_map(|v| self.path(v)).collect();
+                    let ys: Vec<VarId> =
+                        ys.iter().filter_map(|v| self.paths(v)).flatten().collect();
                     let axis = if x.dotted() == "time" {
                         if !dynamic {
                             self.diags.push(
