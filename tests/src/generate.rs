@@ -199,3 +199,46 @@ pub fn mesh(k: usize, method: &str, until: f64) -> String {
     ));
     s
 }
+
+/// The cells of [`cell_chain`]: a laminar resistor into a volume, with ports.
+const CELL: &str = "class Cell {\n    param R: Pa*s/m3 = 1e9;\n    param C: m3/Pa = 1e-12;\n    pole pin: Pa;\n    pole Qin: m3/s;\n    pole Qout: m3/s;\n    state p: Pa = 1e5;\n    port a = (pin, flow Qin);\n    port b = (p, flow -Qout);\n    pin - p = R * Qin;\n    der p = (Qin - Qout) / C;\n}\n\
+class Source {\n    param p0: Pa = 2e5;\n    pole p: Pa;\n    p = p0;\n}\n\
+class ResH {\n    param R: Pa*s/m3 = 1e9;\n    pole p1: Pa;\n    pole p2: Pa;\n    pole Q: m3/s;\n    p1 - p2 = R * Q;\n}\n\
+class Tank {\n    pole p: Pa;\n    p = 0;\n}\n";
+
+/// A chain of `n` cells (a resistor into a volume each) from a pressure source to a tank,
+/// written flat when `nested` is false (`n` instances and their connections, one by one), or
+/// as an array of `n` cells inside a subsystem inside a subsystem, joined by a loop over their
+/// ports. Both flatten to the same model; scheme `Cells`.
+pub fn cell_chain(n: usize, nested: bool) -> String {
+    let mut s = String::from(CELL);
+    if nested {
+        s.push_str(&format!(
+            "class Inner {{\n    param n = {n};\n    c: Cell[n];\n    for i in 1..n - 1 {{\n        connect c[i].b = c[i + 1].a;\n    }}\n}}\n\
+             class Outer {{\n    inner: Inner;\n}}\n\
+             scheme Cells {{\n    src: Source;\n    rt: ResH;\n    tank: Tank;\n    o: Outer;\n    connect src.p = o.inner.c[1].pin;\n    connect o.inner.c[{n}].p = rt.p1;\n    connect o.inner.c[{n}].Qout = rt.Q;\n    connect rt.p2 = tank.p;\n"
+        ));
+        s.push_str(&format!(
+            "    dynamic {{\n        method bdf;\n        until 1;\n        record o.inner.c[1].p, o.inner.c[{n}].p every 1e-3;\n    }}\n}}\n"
+        ));
+    } else {
+        s.push_str("scheme Cells {\n    src: Source;\n    rt: ResH;\n    tank: Tank;\n");
+        for i in 1..=n {
+            s.push_str(&format!("    c{i}: Cell;\n"));
+        }
+        s.push_str("    connect src.p = c1.pin;\n");
+        for i in 1..n {
+            let j = i + 1;
+            s.push_str(&format!(
+                "    connect c{i}.p = c{j}.pin;\n    connect c{i}.Qout = c{j}.Qin;\n"
+            ));
+        }
+        s.push_str(&format!(
+            "    connect c{n}.p = rt.p1;\n    connect c{n}.Qout = rt.Q;\n    connect rt.p2 = tank.p;\n"
+        ));
+        s.push_str(&format!(
+            "    dynamic {{\n        method bdf;\n        until 1;\n        record c1.p, c{n}.p every 1e-3;\n    }}\n}}\n"
+        ));
+    }
+    s
+}

@@ -253,3 +253,26 @@ fn an_outer_modification_wins_over_an_inner_one() {
     assert_eq!(value("two.a.k"), 2.0);
     assert_eq!(value("two.b.k"), 4.0);
 }
+
+#[test]
+fn an_array_inside_two_subsystems_is_the_flat_chain() {
+    let nested = multipole_tests::check_text(&multipole_tests::generate::cell_chain(50, true));
+    let flat = multipole_tests::check_text(&multipole_tests::generate::cell_chain(50, false));
+    assert!(nested.diags.is_empty(), "{:#?}", nested.diags);
+    assert!(flat.diags.is_empty(), "{:#?}", flat.diags);
+    let (n, f) = (&nested.models[0], &flat.models[0]);
+    // The subsystems add two instances (`o`, `o.inner`) and `o.inner.n`; the rest is the same.
+    assert_eq!(n.instances.len(), f.instances.len() + 2);
+    assert_eq!(n.vars.len(), f.vars.len() + 1);
+    let text = flat_text(n).replace("o.inner.c[", "c[");
+    let diff: Vec<String> = unmatched(&text, &indexed(&flat_text(f), "c"))
+        .into_iter()
+        .filter(|l| {
+            !l.contains(": Outer") && !l.contains(": Inner") && !l.contains("o.inner.n param")
+        })
+        .collect();
+    assert!(diff.is_empty(), "{diff:#?}");
+    let (_, a) = run(n, 0.01, "cells-nested");
+    let (_, b) = run(f, 0.01, "cells-flat");
+    assert_eq!(a, b);
+}

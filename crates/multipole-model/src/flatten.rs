@@ -5,6 +5,8 @@ use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};
 use std::rc::Rc;
 
+use fnv::FnvHashMap;
+
 use multipole_syntax::ast::{self, FlowSign, SchemeItem};
 use multipole_syntax::{Code, Diagnostic, Span};
 
@@ -61,15 +63,15 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             structural: Vec::new(),
         },
         diags: &mut diags,
-        instances: HashMap::new(),
-        arrays: HashMap::new(),
-        mods: HashMap::new(),
+        instances: FnvHashMap::default(),
+        arrays: FnvHashMap::default(),
+        mods: FnvHashMap::default(),
         mod_count: 0,
         flow_links: Vec::new(),
         scheme_shared: Vec::new(),
         shared_used: HashSet::new(),
-        bound: HashMap::new(),
-        scheme_params: HashMap::new(),
+        bound: FnvHashMap::default(),
+        scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
     };
     let decl = lib.scheme_decl(e);
@@ -323,11 +325,11 @@ struct Flattener<'a> {
     /// Instance full name (`line.t[3]`) to its declaration span, and its template with the id
     /// of its first variable; none when its class has errors (reported where the class is), so
     /// that paths through it are not reported again.
-    instances: HashMap<String, (Span, Option<Placed<'a>>)>,
+    instances: FnvHashMap<String, (Span, Option<Placed<'a>>)>,
     /// Arrays of instances by full name: their sizes and where they are declared.
-    arrays: HashMap<String, (u32, Span)>,
+    arrays: FnvHashMap<String, (u32, Span)>,
     /// Modifications by the full name of the instance they change.
-    mods: HashMap<String, Vec<Modification>>,
+    mods: FnvHashMap<String, Vec<Modification>>,
     /// How many modifications were recorded: their order.
     mod_count: usize,
     /// Flows joined by port connections (each pair with its signs), closed into nodes at the
@@ -338,16 +340,16 @@ struct Flattener<'a> {
     /// Shared parameters that some instance has a parameter of the name of.
     shared_used: HashSet<VarId>,
     /// Connected pairs (smaller id first) to their binding.
-    bound: HashMap<(VarId, VarId), usize>,
+    bound: FnvHashMap<(VarId, VarId), usize>,
     /// The scheme's own parameters, by name.
-    scheme_params: HashMap<String, VarId>,
+    scheme_params: FnvHashMap<String, VarId>,
     /// Class names not found: the diagnostic of the first use and the number of uses.
     unresolved: HashMap<String, (usize, u32)>,
 }
 
 /// Names in a scheme's expressions (its parameters' values, instance arguments): the scheme's
 /// parameters.
-struct SchemeNames<'a>(&'a HashMap<String, VarId>);
+struct SchemeNames<'a>(&'a FnvHashMap<String, VarId>);
 
 impl Names for SchemeNames<'_> {
     fn var(&self, name: &str) -> Option<Result<VarId, (Code, String)>> {
@@ -538,9 +540,9 @@ impl<'a> Flattener<'a> {
 
         // Overrides, as constants; a parameter given by the scheme's parameters keeps that
         // definition too.
-        let mut overrides: HashMap<u32, f64> = HashMap::new();
-        let mut defined: HashMap<u32, Expr> = HashMap::new();
-        let mut given: HashMap<&str, Span> = HashMap::new();
+        let mut overrides: FnvHashMap<u32, f64> = FnvHashMap::default();
+        let mut defined: FnvHashMap<u32, Expr> = FnvHashMap::default();
+        let mut given: FnvHashMap<&str, Span> = FnvHashMap::default();
         for arg in &args {
             if let Some(prev) = given.insert(&arg.name.name, arg.span) {
                 self.diags.push(
@@ -789,7 +791,7 @@ impl<'a> Flattener<'a> {
         &mut self,
         t: &Template,
         v: usize,
-        overrides: &HashMap<u32, f64>,
+        overrides: &FnvHashMap<u32, f64>,
         values: &mut [Option<f64>],
         state: &mut [u8],
         inst: &ast::InstanceDecl,

@@ -117,8 +117,24 @@ pub(crate) fn check_declared(
 }
 
 /// The dimension of a unit text such as `Pa*s/m3` or `kg/(m^3)`, or the first unknown name in it.
-/// `*` and `/` associate to the left, as in expressions.
+/// `*` and `/` associate to the left, as in expressions. A model has few distinct units and
+/// many variables, so each text is parsed once per thread.
 pub fn dimension(text: &str) -> Result<Dimension, String> {
+    thread_local! {
+        static SEEN: std::cell::RefCell<std::collections::HashMap<String, Result<Dimension, String>>> =
+            std::cell::RefCell::new(std::collections::HashMap::new());
+    }
+    SEEN.with(|seen| {
+        if let Some(d) = seen.borrow().get(text) {
+            return d.clone();
+        }
+        let d = parse_dimension(text);
+        seen.borrow_mut().insert(text.to_string(), d.clone());
+        d
+    })
+}
+
+fn parse_dimension(text: &str) -> Result<Dimension, String> {
     let mut p = UnitParser {
         s: text.as_bytes(),
         i: 0,

@@ -106,8 +106,11 @@ impl CPath {
 pub(super) enum End {
     Var(VarId),
     /// A port's members in order, with their flow signs.
-    Port(Vec<(VarId, Option<FlowSign>)>),
+    Port(Members),
 }
+
+/// A port's members with their flow signs.
+type Members = Vec<(VarId, Option<FlowSign>)>;
 
 /// A loop variable and its value.
 type Loops = Vec<(String, f64)>;
@@ -116,7 +119,7 @@ type Loops = Vec<(String, f64)>;
 /// instance's own).
 struct NsNames<'n, 'a> {
     own: Own<'a>,
-    scheme_params: &'n HashMap<String, VarId>,
+    scheme_params: &'n fnv::FnvHashMap<String, VarId>,
 }
 
 impl Names for NsNames<'_, '_> {
@@ -221,6 +224,13 @@ impl<'a> Flattener<'a> {
 
     /// A whole number from a namespace's expression: an array size, an index, a loop bound.
     fn whole(&mut self, own: Own<'a>, e: &ast::Expr, loops: &Loops, what: &str) -> Option<i64> {
+        // The common indices (`3`, `i`, `i + 1`) need no lowering.
+        if let Some(x) = literal(e, loops)
+            && x.fract() == 0.0
+            && x.abs() <= MAX_ELEMENTS
+        {
+            return Some(x as i64);
+        }
         let lowered = self.ns_expr(own, e, loops)?;
         // What it reads (and what those are defined from) makes the structure.
         let mut stack = Vec::new();
@@ -556,22 +566,35 @@ impl<'a> Flattener<'a> {
         p: &ast::Path,
         loops: &Loops,
     ) -> Option<Vec<CPath>> {
-        let mut out = vec![CPath {
+        let first = CPath {
             names: Vec::with_capacity(p.segments.len()),
             spans: Vec::with_capacity(p.segments.len()),
             span: p.span,
-        }];
+        };
+        if !p.has_indices() {
+            let mut c = first;
+            for seg in &p.segments {
+                c.names.push(seg.name.clone());
+                c.spans.push(seg.span);
+            }
+            return Some(vec![c]);
+        }
+        // Each path so far with its full name (`prefix` and the names, each ended by a dot).
+        let mut out = vec![(first, ns.prefix.clone())];
         for (i, seg) in p.segments.iter().enumerate() {
             let Some(index) = p.index(i) else {
-                for c in &mut out {
+                for (c, full) in &mut out {
                     c.names.push(seg.name.clone());
                     c.spans.push(seg.span);
+                    full.push_str(&seg.name);
+                    full.push('.');
                 }
                 continue;
             };
-            let mut next = Vec::new();
-            for c in &out {
-                let array = format!("{}{}{}", ns.prefix, prefix_of(&c.names), seg.name);
+            let mut next = Vec::with_capacity(out.len());
+            for (c, full) in out {
+                let mut array = full.clone();
+                array.push_str(&seg.name);
                 let size = self.arrays.get(&array).map(|x| x.0);
                 if size.is_none() && self.instances.contains_key(&array) {
                     self.diags.push(
@@ -599,7 +622,7 @@ impl<'a> Flattener<'a> {
                         (a..=b).collect()
                     }
                 };
-                for k in ks {
+                for &k in &ks {
                     if let Some(n) = size
                         && (k < 1 || k > i64::from(n))
                     {
@@ -617,15 +640,27 @@ impl<'a> Flattener<'a> {
                         );
                         return None;
                     }
-                    let mut d = c.clone();
-                    d.names.push(format!("{}[{k}]", seg.name));
+                }
+                let last = ks.len().saturating_sub(1);
+                let mut c = Some(c);
+                for (j, k) in ks.into_iter().enumerate() {
+                    let mut d = if j == last {
+                        c.take().expect("the last element takes the path")
+                    } else {
+                        c.clone().expect("the path is kept until the last element")
+                    };
+                    let name = format!("{}[{k}]", seg.name);
+                    let mut f = full.clone();
+                    f.push_str(&name);
+                    f.push('.');
+                    d.names.push(name);
                     d.spans.push(seg.span);
-                    next.push(d);
+                    next.push((d, f));
                 }
             }
             out = next;
         }
-        Some(out)
+        Some(out.into_iter().map(|(c, _)| c).collect())
     }
 
     fn unknown_array<T>(&mut self, seg: &ast::Ident, what: &str) -> Option<T> {
@@ -885,7 +920,7 @@ impl<'a> Flattener<'a> {
             }
             return;
         }
-        let lists: Vec<(Vec<(VarId, Option<FlowSign>)>, Span, String)> = resolved
+        let lists: Vec<(Members, Span, String)> = resolved
             .into_iter()
             .map(|(e, s, n)| match e {
                 End::Port(list) => (list, s, n),
@@ -1098,6 +1133,35 @@ impl<'a> Flattener<'a> {
                 span,
             });
         }
+    }
+}
+
+/// The value of an expression of numbers and loop variables joined by `+ - * /` and unary
+/// minus; none for anything else (a parameter, a call), which is lowered instead.
+fn literal(e: &ast::Expr, loops: &Loops) -> Option<f64> {
+    use ast::ExprKind as K;
+    match &e.kind {
+        K::Number { value, .. } => Some(*value),
+        K::Path(p) if p.segments.len() == 1 && !p.has_indices() => loops
+            .iter()
+            .rev()
+            .find(|(n, _)| *n == p.segments[0].name)
+            .map(|(_, v)| *v),
+        K::Unary {
+            op: ast::UnaryOp::Neg,
+            operand,
+        } => literal(operand, loops).map(|x| -x),
+        K::Binary { op, lhs, rhs } => {
+            let (a, b) = (literal(lhs, loops)?, literal(rhs, loops)?);
+            match op {
+                ast::BinaryOp::Add => Some(a + b),
+                ast::BinaryOp::Sub => Some(a - b),
+                ast::BinaryOp::Mul => Some(a * b),
+                ast::BinaryOp::Div => Some(a / b),
+                _ => None,
+            }
+        }
+        _ => None,
     }
 }
 

@@ -13,8 +13,8 @@ use crate::process::*;
 
 /// Names in a source's arguments: the scheme's parameters, and `inst.param`.
 struct ProcessNames<'a, 'b> {
-    instances: &'b HashMap<String, (Span, Option<super::Placed<'a>>)>,
-    scheme_params: &'b HashMap<String, VarId>,
+    instances: &'b fnv::FnvHashMap<String, (Span, Option<super::Placed<'a>>)>,
+    scheme_params: &'b fnv::FnvHashMap<String, VarId>,
 }
 
 impl Names for ProcessNames<'_, '_> {
