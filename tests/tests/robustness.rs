@@ -137,6 +137,7 @@ proptest! {
         "x", "y", "1", "2e5", "+", "*", "/", "^", "-", "rel", "from", "if", "else", "let", "connect",
         "a.x", ":", "Pa", "[", "]", ",", "static", "dynamic", "sweep", "record", "to", "points",
         "split", "limit", "in", "mode", "on", "off", "extends", "use", "package", "\n", " ",
+        "port", "flow", "for", "..", "shared", "t[1]", "t[*].p", "t[i+1].a", "T[3]",
     ]), 0..80)) {
         let text = toks.join(" ");
         check_input(&text)?;
@@ -196,7 +197,9 @@ fn a_misspelt_keyword_is_named_with_the_keyword_meant() {
 /// Hints rank what the user can have meant: among names as near, the one of the same shape (a
 /// capital for a capital) and a given parameter before a derived one, so `K` on a tube hints
 /// the wall's modulus `E`, not the diameter `d` or the derived area `A`; a class name near
-/// several names several of them, nearest first.
+/// several names several of them, the one that shares most of its parts first (`IEH4_12_3`,
+/// three ports with one in and two out, hints the junction `IEH3_12` before the nearer
+/// `IEH4_13`).
 #[test]
 fn hints_rank_names_of_the_same_shape_and_kind_first() {
     let text = "use hydraulics.tubes.*;\nuse hydraulics.junctions.*;\nscheme H {\n    t: TubeG(K = 2e9);\n    j: IEH4_12_3;\n}\n";
@@ -219,7 +222,7 @@ fn hints_rank_names_of_the_same_shape_and_kind_first() {
     assert!(
         class
             .iter()
-            .any(|n| n.starts_with("did you mean `IEH4_13`, ")),
+            .any(|n| n.starts_with("did you mean `IEH3_12`, ")),
         "{class:?}"
     );
 }

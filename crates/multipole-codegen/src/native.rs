@@ -115,6 +115,9 @@ fn system(out: &mut String, prog: &Program) {
     out.push_str("    }\n}\n");
 }
 
+/// The most operations in a function that rustfmt is given to format.
+const LONGEST_FORMATTED: usize = 10_000;
+
 fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
     let ops = &prog.ops[range];
     if ops.is_empty() {
@@ -123,6 +126,11 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
             "fn {name}(_m: &mut Machine<'_>) -> Result<(), BlockFailure> {{\n    Ok(())\n}}"
         );
         return;
+    }
+    if ops.len() > LONGEST_FORMATTED {
+        // rustfmt overflows its stack on a function of tens of thousands of statements (the
+        // setup of a 200-segment line); the generator writes this one indented already.
+        out.push_str("#[rustfmt::skip]\n");
     }
     let _ = writeln!(
         out,

@@ -74,8 +74,15 @@ pub(crate) fn did_you_mean_ranked(name: &str, candidates: &[(String, u8)]) -> Op
         .map(|(c, rank)| (strsim::damerau_levenshtein(name, c), c, *rank))
         .filter(|(d, _, _)| *d <= limit)
         .collect();
+    // The parts a name is made of (its runs of letters and of digits) say more of what was
+    // meant than the edit distance: `IEH4_12_3` shares `IEH`, `12` and `3` with `IEH3_12`, a
+    // junction of that shape, and only `IEH` and `4` with `IEH4_13`, which is nearer by edits.
+    let mine = parts(name);
+    let shared = |c: &str| parts(c).iter().filter(|p| mine.contains(p)).count();
     near.sort_by(|(da, a, ra), (db, b, rb)| {
-        da.cmp(db)
+        shared(b)
+            .cmp(&shared(a))
+            .then_with(|| da.cmp(db))
             .then_with(|| unlike(a).cmp(&unlike(b)))
             .then_with(|| ra.cmp(rb))
             .then_with(|| len(name).abs_diff(len(a)).cmp(&len(name).abs_diff(len(b))))
@@ -83,7 +90,7 @@ pub(crate) fn did_you_mean_ranked(name: &str, candidates: &[(String, u8)]) -> Op
             .then_with(|| a.cmp(b))
     });
     near.dedup_by(|x, y| x.1 == y.1);
-    let best = near.first()?.0;
+    let best = near.iter().map(|x| x.0).min()?;
     // A name of one or two letters is near too many: only the nearest is named.
     let most = if len(name) <= 2 { 1 } else { 3 };
     let named: Vec<String> = near
@@ -97,6 +104,35 @@ pub(crate) fn did_you_mean_ranked(name: &str, candidates: &[(String, u8)]) -> Op
         [rest @ .., last] => format!("did you mean {} or {last}?", rest.join(", ")),
         [] => return None,
     })
+}
+
+/// The runs of letters and of digits of a name, in lower case: `IEH4_12_3` is `ieh`, `4`,
+/// `12`, `3`.
+fn parts(name: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut last: Option<bool> = None;
+    for c in name.chars() {
+        let kind = if c.is_ascii_digit() {
+            Some(true)
+        } else if c.is_alphabetic() {
+            Some(false)
+        } else {
+            None
+        };
+        match kind {
+            None => last = None,
+            Some(k) if last == Some(k) => {
+                if let Some(p) = out.last_mut() {
+                    p.extend(c.to_lowercase());
+                }
+            }
+            Some(k) => {
+                out.push(c.to_lowercase().collect());
+                last = Some(k);
+            }
+        }
+    }
+    out
 }
 
 impl Lowerer<'_> {

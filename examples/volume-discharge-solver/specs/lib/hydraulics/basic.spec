@@ -34,6 +34,10 @@ class ResL {
     pole p1: Pa;
     pole p2: Pa;
     pole Q: m3/s;
+    /// inlet: flow `Q` into the element at `p1`
+    port a = (p1, flow Q);
+    /// outlet: flow `Q` out of the element at `p2`
+    port b = (p2, flow -Q);
     var R: Pa*s/m3 = dpn / Qn;
     p1 - p2 = R * Q;
 }
@@ -48,6 +52,10 @@ class Volume {
     pole Qin: m3/s;
     pole Qout: m3/s;
     state p: Pa = 0;
+    /// inlet: flow `Qin` into the volume at `p`
+    port a = (p, flow Qin);
+    /// outlet: flow `Qout` out of the volume at `p`
+    port b = (p, flow -Qout);
     der p = (Qin - Qout) / (V * beta);
 }
 
