@@ -276,3 +276,23 @@ fn an_array_inside_two_subsystems_is_the_flat_chain() {
     let (_, b) = run(f, 0.01, "cells-flat");
     assert_eq!(a, b);
 }
+
+#[test]
+fn a_scenario_replaces_modifies_adds_and_amends() {
+    let base = model("tests/cases/model/ok/scheme_extends.spec", "Base");
+    let m = model("tests/cases/model/ok/scheme_extends.spec", "Scenario");
+    let value = |m: &FlatModel, name: &str| m.var(m.var_by_name(name).unwrap()).value.unwrap();
+    // The scheme parameter given again replaces the base's; the instance reading it follows.
+    assert_eq!(value(&m, "high.p0"), 2e5);
+    assert_eq!(value(&base, "high.p0"), 3e5);
+    assert_eq!(value(&m, "low.p0"), 1e4);
+    // `r` is another class in the scenario, connected as in the base.
+    assert!(m.var_by_name("r.K").is_some() && m.var_by_name("r.R").is_none());
+    assert_eq!(m.bindings.len(), base.bindings.len() + 2);
+    // The amended process: the sweep replaced, the records added to.
+    let st = m.static_process.as_ref().unwrap();
+    assert_eq!(st.sweeps.len(), 1);
+    assert_eq!(st.sweeps[0].values.len(), 3);
+    assert_eq!(st.records.len(), 2);
+    insta::assert_snapshot!(flat_text(&m));
+}

@@ -52,6 +52,6 @@ scheme Composed {
     connect s.b = pairs[1].a = side.a;
     connect pairs[3].b = side.b = tank.a;
     static {
-        record pairs[*].r1.Q, side.Q, s.Q, pairs[2].r2.k;
+        record pairs[*].r1.Q, side.Q, s.Q, pairs[2..3].r2.k;
     }
 }
