@@ -67,6 +67,8 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         arrays: FnvHashMap::default(),
         mods: FnvHashMap::default(),
         mod_count: 0,
+        unrolled: 0,
+        reported_size: false,
         flow_links: Vec::new(),
         scheme_shared: Vec::new(),
         shared_used: HashSet::new(),
@@ -332,6 +334,10 @@ struct Flattener<'a> {
     mods: FnvHashMap<String, Vec<Modification>>,
     /// How many modifications were recorded: their order.
     mod_count: usize,
+    /// How many items the loops have unrolled, for [`compose::MAX_TOTAL`].
+    unrolled: usize,
+    /// Whether a scheme too big to make was reported.
+    reported_size: bool,
     /// Flows joined by port connections (each pair with its signs), closed into nodes at the
     /// end.
     flow_links: Vec<(VarId, FlowSign, VarId, FlowSign, Span)>,
@@ -527,6 +533,11 @@ impl<'a> Flattener<'a> {
             self.instances.insert(name, (i.name.span, None));
             return;
         };
+        if self.model.instances.len() >= compose::MAX_TOTAL {
+            self.too_big(i.span, "makes", "instances");
+            self.instances.insert(name, (i.name.span, None));
+            return;
+        }
         let id = InstanceId(self.model.instances.len() as u32);
         self.model.instances.push(Instance {
             name: name.clone(),

@@ -24,7 +24,11 @@ use crate::units;
 
 /// The largest array, and the most iterations of one `for` loop: a typo such as `Tube[1e9]`
 /// must not exhaust the memory.
-pub(super) const MAX_ELEMENTS: f64 = 1e7;
+pub(super) const MAX_ELEMENTS: f64 = 2e6;
+
+/// The most instances a scheme may make, and the most items its loops may unroll, however
+/// they nest (arrays of subsystems holding arrays, loops in loops).
+pub(super) const MAX_TOTAL: usize = 2_500_000;
 
 /// What a namespace's own names are: the scheme's parameters, or an instance's members.
 #[derive(Clone, Copy)]
@@ -549,6 +553,11 @@ impl<'a> Flattener<'a> {
                     return;
                 }
                 for i in from..=to {
+                    self.unrolled += f.body.len();
+                    if self.unrolled > MAX_TOTAL {
+                        self.too_big(f.span, "unrolls", "loop items");
+                        return;
+                    }
                     loops.push((f.var.name.clone(), i as f64));
                     for item in &f.body {
                         self.unroll(ns, item, loops, connects);
@@ -661,6 +670,21 @@ impl<'a> Flattener<'a> {
             out = next;
         }
         Some(out.into_iter().map(|(c, _)| c).collect())
+    }
+
+    /// Reports, once, a scheme that makes more than [`MAX_TOTAL`] of something.
+    pub(super) fn too_big(&mut self, at: Span, verb: &str, what: &str) {
+        if !std::mem::replace(&mut self.reported_size, true) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::BadIndex,
+                    at,
+                    format!("the scheme {verb} more than {MAX_TOTAL} {what}"),
+                )
+                .with_primary_label("here, the scheme grows past what it may make")
+                .with_note("arrays and loops multiply when they nest; check their sizes"),
+            );
+        }
     }
 
     fn unknown_array<T>(&mut self, seg: &ast::Ident, what: &str) -> Option<T> {
