@@ -160,6 +160,19 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     ((!failed).then_some(model), diags)
 }
 
+/// A variable with its unit, for messages: `` `a.p` [Pa] ``.
+fn named(v: &Var) -> String {
+    format!("`{}` [{}]", v.name, v.unit.as_deref().unwrap_or(""))
+}
+
+/// Two variables whose units cannot meet, each labelled where it is declared.
+fn units_differ(at: Span, message: String, label: &str, a: &Var, b: &Var) -> Diagnostic {
+    Diagnostic::new(Code::ConflictingConnection, at, message)
+        .with_primary_label(label)
+        .with_label(a.span, format!("`{}` declared here", a.name))
+        .with_label(b.span, format!("`{}` declared here", b.name))
+}
+
 /// The same diagnostic once: a mistake in a composite class is found in each of its instances.
 fn dedup(diags: &mut Vec<Diagnostic>) {
     let mut seen: HashSet<(Code, u32, u32, u32, String)> = HashSet::new();
@@ -647,9 +660,8 @@ impl<'a> Flattener<'a> {
                         Code::ConflictingConnection,
                         shared.span,
                         format!(
-                            "shared `{}` [{}] cannot set `{name}.{}` [{}]",
-                            tv.name,
-                            shared.unit.as_deref().unwrap_or(""),
+                            "shared {} cannot set `{name}.{}` [{}]",
+                            named(shared),
                             tv.name,
                             tv.unit.as_deref().unwrap_or("")
                         ),
@@ -1025,22 +1037,14 @@ impl<'a> Flattener<'a> {
                     None => unit_of = Some((v, d)),
                     Some((w, dw)) if !units::same(dw, d) => {
                         let (a, b) = (self.model.var(w), self.model.var(v));
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::ConflictingConnection,
-                                first_span[&v.0],
-                                format!(
-                                    "`{}` [{}] is connected to `{}` [{}]",
-                                    b.name,
-                                    b.unit.as_deref().unwrap_or(""),
-                                    a.name,
-                                    a.unit.as_deref().unwrap_or("")
-                                ),
-                            )
-                            .with_primary_label("different units")
-                            .with_label(a.span, format!("`{}` declared here", a.name))
-                            .with_label(b.span, format!("`{}` declared here", b.name)),
+                        let d = units_differ(
+                            first_span[&v.0],
+                            format!("{} is connected to {}", named(b), named(a)),
+                            "different units",
+                            a,
+                            b,
                         );
+                        self.diags.push(d);
                         break;
                     }
                     Some(_) => {}

@@ -708,18 +708,9 @@ impl Cx {
         let from = self.expr(inner.next());
         let to = self.expr(inner.next());
         let mut body = Vec::new();
-        if self.too_deep(1, span) {
-            return ForDecl {
-                docs,
-                var,
-                from,
-                to,
-                body,
-                span,
-            };
-        }
+        let deep = self.too_deep(1, span);
         self.depth += 1;
-        for p in inner {
+        for p in inner.filter(|_| !deep) {
             let item_span = self.span(&p);
             let rule = p.as_rule();
             let mut q = p.into_inner();
@@ -992,25 +983,20 @@ impl Cx {
         match pair.as_rule() {
             Rule::use_decl => SchemeItem::Use(self.use_decl(pair)),
             Rule::param_decl => SchemeItem::Param(self.member(pair)),
-            Rule::instance_decl => {
+            rule @ (Rule::instance_decl
+            | Rule::connect_decl
+            | Rule::for_decl
+            | Rule::modify_decl) => {
                 let mut inner = pair.into_inner();
                 let docs = self.docs(inner.next());
-                SchemeItem::Instance(self.instance_decl(span, docs, inner))
-            }
-            Rule::connect_decl => {
-                let mut inner = pair.into_inner();
-                let docs = self.docs(inner.next());
-                SchemeItem::Connect(self.connect_decl(span, docs, inner))
-            }
-            Rule::for_decl => {
-                let mut inner = pair.into_inner();
-                let docs = self.docs(inner.next());
-                SchemeItem::For(self.for_decl(span, docs, inner))
-            }
-            Rule::modify_decl => {
-                let mut inner = pair.into_inner();
-                let docs = self.docs(inner.next());
-                SchemeItem::Modify(self.modify_decl(span, docs, inner))
+                match rule {
+                    Rule::instance_decl => {
+                        SchemeItem::Instance(self.instance_decl(span, docs, inner))
+                    }
+                    Rule::connect_decl => SchemeItem::Connect(self.connect_decl(span, docs, inner)),
+                    Rule::for_decl => SchemeItem::For(self.for_decl(span, docs, inner)),
+                    _ => SchemeItem::Modify(self.modify_decl(span, docs, inner)),
+                }
             }
             rule => {
                 let kind = if rule == Rule::static_block {

@@ -1108,22 +1108,18 @@ impl<'a> Flattener<'a> {
                     None => unit = Some((v, d)),
                     Some((w, dw)) if !units::same(dw, d) => {
                         let (a, b) = (self.model.var(w), self.model.var(v));
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::ConflictingConnection,
-                                span,
-                                format!(
-                                    "flows of different units meet: `{}` [{}] and `{}` [{}]",
-                                    a.name,
-                                    a.unit.as_deref().unwrap_or(""),
-                                    b.name,
-                                    b.unit.as_deref().unwrap_or("")
-                                ),
-                            )
-                            .with_primary_label("at this node")
-                            .with_label(a.span, format!("`{}` declared here", a.name))
-                            .with_label(b.span, format!("`{}` declared here", b.name)),
+                        let d = super::units_differ(
+                            span,
+                            format!(
+                                "flows of different units meet: {} and {}",
+                                super::named(a),
+                                super::named(b)
+                            ),
+                            "at this node",
+                            a,
+                            b,
                         );
+                        self.diags.push(d);
                         bad = true;
                         break;
                     }
