@@ -19,7 +19,7 @@ use petgraph::unionfind::UnionFind;
 mod compose;
 mod processes;
 
-use compose::{Arg, ChildSpec, Modification, Ns, Own};
+use compose::{Arg, ChildSpec, Modification, Ns, Own, Wire};
 
 /// Flattens the scheme named `scheme` (qualified, or simple when that is unique).
 /// Returns the model when there were no errors, and every diagnostic found.
@@ -94,16 +94,16 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         }
     }
     let mut children = Vec::new();
-    let mut wiring: Vec<ast::ForItem> = Vec::new();
+    let mut wiring: Vec<Wire<'_>> = Vec::new();
     for (item, owner) in &items {
         match item.as_ref() {
             SchemeItem::Instance(i) => {
                 let class = cx.scheme_class(&scopes[owner], i);
                 children.push(ChildSpec { decl: i, class });
             }
-            SchemeItem::Connect(c) => wiring.push(ast::ForItem::Connect(c.clone())),
-            SchemeItem::For(f) => wiring.push(ast::ForItem::For(f.clone())),
-            SchemeItem::Modify(m) => wiring.push(ast::ForItem::Modify(m.clone())),
+            SchemeItem::Connect(c) => wiring.push(Wire::Connect(c)),
+            SchemeItem::For(f) => wiring.push(Wire::For(f)),
+            SchemeItem::Modify(m) => wiring.push(Wire::Modify(m)),
             _ => {}
         }
     }
@@ -119,7 +119,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         depth: 0,
         instance: None,
     };
-    cx.body(&ns, children, wiring.iter().collect());
+    cx.body(&ns, children, wiring);
     // A class not found is reported once, at its first use, with the count of the others.
     let mut unresolved: Vec<(usize, u32)> = cx.unresolved.values().copied().collect();
     unresolved.sort_unstable();
@@ -198,7 +198,7 @@ fn scheme_items<'l>(
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Vec<(Cow<'l, SchemeItem>, usize)>> {
     let decl = lib.scheme_decl(e);
-    let mut items: Vec<(Cow<'l, SchemeItem>, usize)> = Vec::new();
+    let mut items: Vec<(Cow<'l, SchemeItem>, usize)> = Vec::with_capacity(decl.items.len());
     if let Some(base) = &decl.base {
         let scope = &lib.scopes[lib.entries[e].file];
         let b = match lib.resolve(scope, base) {
@@ -263,7 +263,7 @@ fn scheme_items<'l>(
     };
     let inherited = items.len();
     for item in &decl.items {
-        let k = key(item);
+        let k = if inherited > 0 { key(item) } else { None };
         let replaced = k.as_ref().and_then(|k| {
             items[..inherited]
                 .iter()
@@ -638,7 +638,7 @@ impl<'a> Flattener<'a> {
             }
         }
         // A shared parameter reaches every parameter of its name that is not given.
-        for (v, tv) in t.vars.iter().enumerate() {
+        for (v, tv) in t.vars.iter().enumerate().filter(|_| !ns.shared.is_empty()) {
             if tv.kind != VarKind::Param {
                 continue;
             }
@@ -806,7 +806,7 @@ impl<'a> Flattener<'a> {
                 class: Some(c.class),
             })
             .collect();
-        let wiring = t.wiring.iter().map(|w| w.as_ref()).collect();
+        let wiring = t.wiring.iter().map(|w| Wire::from(w.as_ref())).collect();
         self.body(&inner, children, wiring);
     }
 

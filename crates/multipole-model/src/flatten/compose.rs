@@ -9,8 +9,12 @@
 //! wins), and each composite instance's body is expanded in turn; then its connections are
 //! resolved, because they may name members of any instance placed inside it.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::rc::Rc;
+
+use fnv::FnvHashMap;
+use smallvec::SmallVec;
 
 use multipole_syntax::ast::{self, FlowSign, Index};
 use multipole_syntax::{Code, Diagnostic, Span};
@@ -68,6 +72,29 @@ impl Ns<'_> {
     }
 }
 
+/// A connection, loop or modification of a namespace, borrowed from where it is written (the
+/// scheme, or a class's template).
+#[derive(Clone, Copy)]
+pub(super) enum Wire<'d> {
+    Connect(&'d ast::ConnectDecl),
+    Modify(&'d ast::ModifyDecl),
+    For(&'d ast::ForDecl),
+}
+
+impl<'d> From<&'d ast::ForItem> for Wire<'d> {
+    fn from(item: &'d ast::ForItem) -> Wire<'d> {
+        match item {
+            ast::ForItem::Connect(c) => Wire::Connect(c),
+            ast::ForItem::Modify(m) => Wire::Modify(m),
+            ast::ForItem::For(f) => Wire::For(f),
+        }
+    }
+}
+
+/// A connection waiting for the instances it names, with the loop variables it was written
+/// under (none outside loops: nothing is allocated for it).
+type Pending<'d> = (&'d ast::ConnectDecl, Loops);
+
 /// An instance to place in a namespace, with its class resolved (none when it could not be:
 /// already reported).
 pub(super) struct ChildSpec<'d> {
@@ -94,17 +121,20 @@ pub(super) struct Modification {
 
 /// A path with its indices evaluated: `t[3].p1` is the names `t[3]`, `p1`.
 #[derive(Clone, Debug)]
-pub(super) struct CPath {
-    pub names: Vec<String>,
-    pub spans: Vec<Span>,
+pub(super) struct CPath<'p> {
+    pub names: SmallVec<[Cow<'p, str>; 4]>,
+    pub spans: SmallVec<[Span; 4]>,
     pub span: Span,
 }
 
-impl CPath {
+impl CPath<'_> {
     fn dotted(&self) -> String {
         self.names.join(".")
     }
 }
+
+/// The paths one written path stands for: one, or several for `[*]` and ranges.
+pub(super) type Paths<'p> = SmallVec<[CPath<'p>; 1]>;
 
 /// What a path names.
 pub(super) enum End {
@@ -275,18 +305,14 @@ impl<'a> Flattener<'a> {
         &mut self,
         ns: &Ns<'a>,
         children: Vec<ChildSpec<'d>>,
-        wiring: Vec<&'d ast::ForItem>,
+        wiring: Vec<Wire<'d>>,
     ) {
         // 1. Names and array sizes.
         let mut placed: Vec<(ChildSpec<'d>, Option<u32>)> = Vec::with_capacity(children.len());
+        let mut names: FnvHashMap<&'d str, Span> = FnvHashMap::default();
+        names.reserve(children.len());
         for c in children {
-            let full = format!("{}{}", ns.prefix, c.decl.name.name);
-            if let Some(prev) = self
-                .instances
-                .get(&full)
-                .map(|x| x.0)
-                .or_else(|| self.arrays.get(&full).map(|x| x.1))
-            {
+            if let Some(&prev) = names.get(c.decl.name.name.as_str()) {
                 self.diags.push(
                     Diagnostic::new(
                         Code::DuplicateInstance,
@@ -297,6 +323,7 @@ impl<'a> Flattener<'a> {
                 );
                 continue;
             }
+            names.insert(&c.decl.name.name, c.decl.name.span);
             let size = match &c.decl.size {
                 None => None,
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
@@ -317,20 +344,19 @@ impl<'a> Flattener<'a> {
             };
             if c.decl.size.is_some() && size.is_none() {
                 // Reported; paths through it are not reported again.
+                let full = format!("{}{}", ns.prefix, c.decl.name.name);
                 self.instances.insert(full, (c.decl.name.span, None));
                 continue;
             }
             if let Some(n) = size {
+                let full = format!("{}{}", ns.prefix, c.decl.name.name);
                 self.arrays.insert(full, (n, c.decl.name.span));
-            } else {
-                // Reserved, so that a second instance of the name is caught.
-                self.instances.insert(full, (c.decl.name.span, None));
             }
             placed.push((c, size));
         }
 
-        // 2. Loops unrolled: concrete connections, and modifications recorded by target.
-        let mut connects: Vec<(&'d ast::ConnectDecl, Vec<Vec<CPath>>)> = Vec::new();
+        // 2. Loops unrolled: modifications recorded by target, connections kept for step 4.
+        let mut connects: Vec<Pending<'d>> = Vec::new();
         let mut loops: Loops = Vec::new();
         for w in wiring {
             self.unroll(ns, w, &mut loops, &mut connects);
@@ -340,10 +366,17 @@ impl<'a> Flattener<'a> {
         for (c, size) in placed {
             let full = format!("{}{}", ns.prefix, c.decl.name.name);
             let Some(class) = c.class else {
-                // Paths through its elements are not reported again.
-                for k in 1..=size.unwrap_or(0) {
-                    self.instances
-                        .insert(format!("{full}[{k}]"), (c.decl.name.span, None));
+                // Paths through it, or its elements, are not reported again.
+                match size {
+                    None => {
+                        self.instances.insert(full, (c.decl.name.span, None));
+                    }
+                    Some(n) => {
+                        for k in 1..=n {
+                            self.instances
+                                .insert(format!("{full}[{k}]"), (c.decl.name.span, None));
+                        }
+                    }
                 }
                 continue;
             };
@@ -357,7 +390,6 @@ impl<'a> Flattener<'a> {
             }
             match size {
                 None => {
-                    self.instances.remove(&full);
                     let args = self.modified(&full, args);
                     self.place(ns, full, c.decl, class, args);
                 }
@@ -372,8 +404,8 @@ impl<'a> Flattener<'a> {
         }
 
         // 4. The connections, now that every instance inside is placed.
-        for (decl, ends) in connects {
-            self.connect_ends(ns, decl, ends);
+        for (decl, loops) in connects {
+            self.connect_ends(ns, decl, &loops);
         }
 
         // A shared parameter of this namespace that nobody inside reads.
@@ -466,22 +498,13 @@ impl<'a> Flattener<'a> {
     fn unroll<'d>(
         &mut self,
         ns: &Ns<'a>,
-        item: &'d ast::ForItem,
+        item: Wire<'d>,
         loops: &mut Loops,
-        connects: &mut Vec<(&'d ast::ConnectDecl, Vec<Vec<CPath>>)>,
+        connects: &mut Vec<Pending<'d>>,
     ) {
         match item {
-            ast::ForItem::Connect(c) => {
-                let mut ends = Vec::with_capacity(c.ends.len());
-                for p in &c.ends {
-                    match self.expand(ns, p, loops) {
-                        Some(e) => ends.push(e),
-                        None => return,
-                    }
-                }
-                connects.push((c, ends));
-            }
-            ast::ForItem::Modify(m) => {
+            Wire::Connect(c) => connects.push((c, loops.clone())),
+            Wire::Modify(m) => {
                 let Some(targets) = self.expand(ns, &m.target, loops) else {
                     return;
                 };
@@ -520,7 +543,7 @@ impl<'a> Flattener<'a> {
                         });
                 }
             }
-            ast::ForItem::For(f) => {
+            Wire::For(f) => {
                 let (Some(from), Some(to)) = (
                     self.whole(ns.own, &f.from, loops, "a loop's start"),
                     self.whole(ns.own, &f.to, loops, "a loop's end"),
@@ -560,7 +583,7 @@ impl<'a> Flattener<'a> {
                     }
                     loops.push((f.var.name.clone(), i as f64));
                     for item in &f.body {
-                        self.unroll(ns, item, loops, connects);
+                        self.unroll(ns, item.into(), loops, connects);
                     }
                     loops.pop();
                 }
@@ -569,31 +592,31 @@ impl<'a> Flattener<'a> {
     }
 
     /// A path with its indices evaluated: one path, or several for `[*]` and ranges.
-    pub(super) fn expand(
+    pub(super) fn expand<'p>(
         &mut self,
         ns: &Ns<'a>,
-        p: &ast::Path,
+        p: &'p ast::Path,
         loops: &Loops,
-    ) -> Option<Vec<CPath>> {
+    ) -> Option<Paths<'p>> {
         let first = CPath {
-            names: Vec::with_capacity(p.segments.len()),
-            spans: Vec::with_capacity(p.segments.len()),
+            names: SmallVec::new(),
+            spans: SmallVec::new(),
             span: p.span,
         };
         if !p.has_indices() {
             let mut c = first;
             for seg in &p.segments {
-                c.names.push(seg.name.clone());
+                c.names.push(Cow::Borrowed(&seg.name));
                 c.spans.push(seg.span);
             }
-            return Some(vec![c]);
+            return Some(smallvec::smallvec![c]);
         }
         // Each path so far with its full name (`prefix` and the names, each ended by a dot).
         let mut out = vec![(first, ns.prefix.clone())];
         for (i, seg) in p.segments.iter().enumerate() {
             let Some(index) = p.index(i) else {
                 for (c, full) in &mut out {
-                    c.names.push(seg.name.clone());
+                    c.names.push(Cow::Borrowed(&seg.name));
                     c.spans.push(seg.span);
                     full.push_str(&seg.name);
                     full.push('.');
@@ -662,7 +685,7 @@ impl<'a> Flattener<'a> {
                     let mut f = full.clone();
                     f.push_str(&name);
                     f.push('.');
-                    d.names.push(name);
+                    d.names.push(Cow::Owned(name));
                     d.spans.push(seg.span);
                     next.push((d, f));
                 }
@@ -704,17 +727,17 @@ impl<'a> Flattener<'a> {
         &mut self,
         ns_prefix: &str,
         own: Own<'a>,
-        cp: &CPath,
+        cp: &CPath<'_>,
         depth: u32,
     ) -> Option<End> {
         let last = cp.names.len().checked_sub(1)?;
         let (t, base, inst) = if last == 0 {
             match own {
                 Own::Scheme => {
-                    if let Some(&v) = self.scheme_params.get(&cp.names[0]) {
+                    if let Some(&v) = self.scheme_params.get(cp.names[0].as_ref()) {
                         return Some(End::Var(v));
                     }
-                    if self.instances.contains_key(&cp.names[0]) {
+                    if self.instances.contains_key(cp.names[0].as_ref()) {
                         self.diags.push(
                             Diagnostic::new(
                                 Code::UnknownMember,
@@ -730,9 +753,14 @@ impl<'a> Flattener<'a> {
                 Own::Class(t, base) => (t, base, ns_prefix.trim_end_matches('.').to_string()),
             }
         } else {
-            let inst = format!("{ns_prefix}{}", cp.names[..last].join("."));
-            match self.instances.get(&inst) {
-                Some((_, Some((t, base)))) => (*t, *base, inst),
+            // `inst.member` in the scheme, the common case, needs no new string.
+            let inst: Cow<'_, str> = if ns_prefix.is_empty() && last == 1 {
+                Cow::Borrowed(cp.names[0].as_ref())
+            } else {
+                Cow::Owned(format!("{ns_prefix}{}", cp.names[..last].join(".")))
+            };
+            match self.instances.get(inst.as_ref()) {
+                Some((_, Some((t, base)))) => (*t, *base, inst.into_owned()),
                 // An instance whose class has errors: already reported.
                 Some((_, None)) => return None,
                 None => {
@@ -750,7 +778,7 @@ impl<'a> Flattener<'a> {
                 }
             }
         };
-        let member = &cp.names[last];
+        let member: &str = &cp.names[last];
         if let Some(&local) = t.by_name.get(member) {
             return Some(End::Var(VarId(base + local)));
         }
@@ -781,7 +809,7 @@ impl<'a> Flattener<'a> {
         None
     }
 
-    fn unknown_instance(&mut self, ns_prefix: &str, cp: &CPath, k: usize) -> Option<End> {
+    fn unknown_instance(&mut self, ns_prefix: &str, cp: &CPath<'_>, k: usize) -> Option<End> {
         let name = &cp.names[k];
         let within = format!("{ns_prefix}{}", prefix_of(&cp.names[..k]));
         if self.arrays.contains_key(&format!("{within}{name}")) {
@@ -904,12 +932,16 @@ impl<'a> Flattener<'a> {
 
     /// A connection: single poles bound together, or ports bound member by member (flows
     /// joined into nodes that are closed at the end, see [`Flattener::flow_nodes`]).
-    fn connect_ends(&mut self, ns: &Ns<'a>, decl: &ast::ConnectDecl, ends: Vec<Vec<CPath>>) {
-        let mut resolved: Vec<(End, Span, String)> = Vec::new();
-        for group in ends {
-            for cp in group {
-                if let Some(e) = self.resolve(&ns.prefix, ns.own, &cp, 0) {
-                    resolved.push((e, cp.span, cp.dotted()));
+    fn connect_ends(&mut self, ns: &Ns<'a>, decl: &ast::ConnectDecl, loops: &Loops) {
+        let mut resolved: SmallVec<[(End, Span, &ast::Path); 4]> = SmallVec::new();
+        for p in &decl.ends {
+            let Some(paths) = self.expand(ns, p, loops) else {
+                return;
+            };
+            for cp in paths {
+                match self.resolve(&ns.prefix, ns.own, &cp, 0) {
+                    Some(e) => resolved.push((e, cp.span, p)),
+                    None => return,
                 }
             }
         }
@@ -936,7 +968,7 @@ impl<'a> Flattener<'a> {
                     Diagnostic::new(
                         Code::PortMismatch,
                         pole.1,
-                        format!("`{}` is a single pole, `{}` a port", pole.2, port.2),
+                        format!("`{}` is a single pole, `{}` a port", pole.2.dotted(), port.2.dotted()),
                     )
                     .with_label(port.1, "a port")
                     .with_note("connect ports to ports and poles to poles; name a port's member to connect it alone"),
@@ -944,7 +976,7 @@ impl<'a> Flattener<'a> {
             }
             return;
         }
-        let lists: Vec<(Members, Span, String)> = resolved
+        let lists: Vec<(Members, Span, &ast::Path)> = resolved
             .into_iter()
             .map(|(e, s, n)| match e {
                 End::Port(list) => (list, s, n),
@@ -957,7 +989,7 @@ impl<'a> Flattener<'a> {
                     Diagnostic::new(
                         Code::SelfConnection,
                         w[1].1,
-                        format!("port `{}` is connected to itself", w[1].2),
+                        format!("port `{}` is connected to itself", w[1].2.dotted()),
                     )
                     .with_label(w[0].1, "the same port"),
                 );
@@ -970,9 +1002,9 @@ impl<'a> Flattener<'a> {
                         w[1].1,
                         format!(
                             "port `{}` has {} members, `{}` has {}",
-                            w[0].2,
+                            w[0].2.dotted(),
                             w[0].0.len(),
-                            w[1].2,
+                            w[1].2.dotted(),
                             w[1].0.len()
                         ),
                     )
@@ -987,10 +1019,10 @@ impl<'a> Flattener<'a> {
                     Some(format!(
                         "member {} of `{}` (`{}`) is {}a flow, of `{}` (`{}`) {}",
                         j + 1,
-                        w[0].2,
+                        w[0].2.dotted(),
                         va.name,
                         if a.1.is_some() { "" } else { "not " },
-                        w[1].2,
+                        w[1].2.dotted(),
                         vb.name,
                         if b.1.is_some() { "is" } else { "is not" }
                     ))
@@ -1002,10 +1034,10 @@ impl<'a> Flattener<'a> {
                         (Some(Ok(da)), Some(Ok(db))) if !units::same(da, db) => Some(format!(
                             "member {} of `{}` is `{}` [{}], of `{}` `{}` [{}]",
                             j + 1,
-                            w[0].2,
+                            w[0].2.dotted(),
                             va.name,
                             va.unit.as_deref().unwrap_or(""),
-                            w[1].2,
+                            w[1].2.dotted(),
                             vb.name,
                             vb.unit.as_deref().unwrap_or("")
                         )),
@@ -1017,7 +1049,7 @@ impl<'a> Flattener<'a> {
                         Diagnostic::new(
                             Code::PortMismatch,
                             w[1].1,
-                            format!("ports `{}` and `{}` do not match", w[0].2, w[1].2),
+                            format!("ports `{}` and `{}` do not match", w[0].2.dotted(), w[1].2.dotted()),
                         )
                         .with_primary_label("the first mismatch is here")
                         .with_label(w[0].1, "connected to this")
@@ -1186,7 +1218,7 @@ fn literal(e: &ast::Expr, loops: &Loops) -> Option<f64> {
 }
 
 /// `a.b[2].` for the names `a`, `b[2]`: the start of a full name.
-fn prefix_of(names: &[String]) -> String {
+fn prefix_of(names: &[Cow<'_, str>]) -> String {
     let mut s = String::new();
     for n in names {
         s.push_str(n);
