@@ -11,9 +11,12 @@ fn print_parse_round_trip_over_every_spec() {
     let mut n = 0;
     for path in files {
         let text = std::fs::read_to_string(&path).unwrap();
-        let (Some(ast), _) = parse_file(FileId(0), &text) else {
+        let (Some(ast), first) = parse_file(FileId(0), &text) else {
             continue; // syntax error cases do not parse
         };
+        if !first.is_empty() {
+            continue; // parsed, with an error in it (a reserved word as a name)
+        }
         let printed = print_file(&ast);
         let (again, diags) = parse_file(FileId(0), &printed);
         assert!(diags.is_empty(), "{}: {diags:?}\n{printed}", path.display());

@@ -121,6 +121,13 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
     Diagnostic::new(Code::Syntax, Span::new(file, start, end), message).with_primary_label("here")
 }
 
+/// The reserved words (the grammar's `keyword`): never a name.
+const RESERVED: &[&str] = &[
+    "package", "use", "class", "scheme", "extends", "param", "pole", "var", "input", "state",
+    "der", "limit", "split", "mode", "rel", "let", "if", "then", "else", "repeat", "break",
+    "connect", "static", "dynamic", "true", "false",
+];
+
 /// The words that begin a declaration, a statement or a process item.
 const STATEMENT_WORDS: &[&str] = &[
     "package",
@@ -373,12 +380,28 @@ impl Cx {
             .collect()
     }
 
+    /// A name; a reserved word where a name stands is an error. The grammar takes any word as
+    /// a name (checking every name against every keyword made a fifth of the parse), and every
+    /// place that a keyword starts is tried before a name, so only a misplaced keyword gets here.
+    fn name(&mut self, pair: &Pair<'_, Rule>) -> Ident {
+        let name = pair.as_str();
+        let span = self.span(pair);
+        if RESERVED.contains(&name) {
+            self.diags.push(
+                Diagnostic::new(Code::Syntax, span, format!("`{name}` is a reserved word"))
+                    .with_primary_label("a reserved word cannot be a name")
+                    .with_note(format!("rename it, say `{name}_`")),
+            );
+        }
+        Ident {
+            name: name.to_string(),
+            span,
+        }
+    }
+
     fn ident(&mut self, pair: Option<Pair<'_, Rule>>) -> Ident {
         match pair {
-            Some(p) => Ident {
-                name: p.as_str().to_string(),
-                span: self.span(&p),
-            },
+            Some(p) => self.name(&p),
             None => Ident {
                 name: String::new(),
                 span: Span::default(),
@@ -414,10 +437,7 @@ impl Cx {
                     *last = Some(index);
                 }
             } else {
-                segments.push(Ident {
-                    name: p.as_str().to_string(),
-                    span: self.span(&p),
-                });
+                segments.push(self.name(&p));
             }
         }
         if !indices.is_empty() {

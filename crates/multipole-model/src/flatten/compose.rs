@@ -935,13 +935,13 @@ impl<'a> Flattener<'a> {
     fn connect_ends(&mut self, ns: &Ns<'a>, decl: &ast::ConnectDecl, loops: &Loops) {
         let mut resolved: SmallVec<[(End, Span, &ast::Path); 4]> = SmallVec::new();
         for p in &decl.ends {
+            // An end that does not resolve is reported, and the others are still checked.
             let Some(paths) = self.expand(ns, p, loops) else {
-                return;
+                continue;
             };
             for cp in paths {
-                match self.resolve(&ns.prefix, ns.own, &cp, 0) {
-                    Some(e) => resolved.push((e, cp.span, p)),
-                    None => return,
+                if let Some(e) = self.resolve(&ns.prefix, ns.own, &cp, 0) {
+                    resolved.push((e, cp.span, p));
                 }
             }
         }
@@ -1049,7 +1049,11 @@ impl<'a> Flattener<'a> {
                         Diagnostic::new(
                             Code::PortMismatch,
                             w[1].1,
-                            format!("ports `{}` and `{}` do not match", w[0].2.dotted(), w[1].2.dotted()),
+                            format!(
+                                "ports `{}` and `{}` do not match",
+                                w[0].2.dotted(),
+                                w[1].2.dotted()
+                            ),
                         )
                         .with_primary_label("the first mismatch is here")
                         .with_label(w[0].1, "connected to this")
