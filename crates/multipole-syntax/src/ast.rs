@@ -37,9 +37,10 @@ pub struct Ident {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Path {
     pub segments: Vec<Ident>,
-    /// Empty when no segment has an index; otherwise one entry per segment.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub indices: Vec<Option<Index>>,
+    /// None when no segment has an index; otherwise one entry per segment (boxed: most paths
+    /// have none, and a large scheme has a million paths).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indices: Option<Box<[Option<Index>]>>,
     pub span: Span,
 }
 
@@ -59,19 +60,19 @@ impl Path {
     pub fn plain(segments: Vec<Ident>, span: Span) -> Path {
         Path {
             segments,
-            indices: Vec::new(),
+            indices: None,
             span,
         }
     }
 
     /// The index written on segment `i`, if any.
     pub fn index(&self, i: usize) -> Option<&Index> {
-        self.indices.get(i).and_then(Option::as_ref)
+        self.indices.as_ref()?.get(i).and_then(Option::as_ref)
     }
 
     /// Whether some segment has an index.
     pub fn has_indices(&self) -> bool {
-        self.indices.iter().any(Option::is_some)
+        self.indices.is_some()
     }
 
     /// The path as written, segments joined by dots, indices included.
@@ -441,7 +442,7 @@ pub struct InstanceDecl {
     pub class: Path,
     /// `t: TubeG[20];`: an array of instances `t[1]` ... `t[20]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub size: Option<Expr>,
+    pub size: Option<Box<Expr>>,
     pub args: Vec<NamedArg>,
     pub span: Span,
 }

@@ -440,9 +440,10 @@ impl Cx {
                 segments.push(self.name(&p));
             }
         }
-        if !indices.is_empty() {
+        let indices = (!indices.is_empty()).then(|| {
             indices.resize(segments.len(), None);
-        }
+            indices.into_boxed_slice()
+        });
         Path {
             segments,
             indices,
@@ -677,7 +678,7 @@ impl Cx {
         let mut args = Vec::new();
         for p in inner {
             match p.as_rule() {
-                Rule::array_size => size = Some(self.expr(p.into_inner().next())),
+                Rule::array_size => size = Some(Box::new(self.expr(p.into_inner().next()))),
                 _ => args = self.args(Some(p)),
             }
         }
