@@ -760,3 +760,34 @@ fn a_mesh_runs_the_same_with_a_sparse_and_a_dense_jacobian_and_its_pattern_is_ex
     }
     assert_eq!(pattern, fd);
 }
+
+/// The memory check counts the dense matrices: a loop block's two of its tears, a dense BDF's
+/// three of its states, and refuses what does not fit, naming the larger.
+#[test]
+fn the_memory_check_counts_the_dense_matrices() {
+    use multipole_run::memory::{check, dense_bytes};
+    let c = multipole_tests::check_text(&multipole_tests::generate::stiff_chain(
+        20, "bdf", 1e-6, 1e-3,
+    ));
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let model = &c.models[0];
+    let (plan, diags) = multipole_plan::synthesize(
+        model,
+        &multipole_plan::PlanOptions {
+            process: multipole_plan::PlanProcess::Dynamic,
+            goal: multipole_plan::Goal::Process,
+        },
+    );
+    assert!(diags.is_empty(), "{diags:#?}");
+    let prog = multipole_run::program::compile(model, &plan.unwrap());
+    assert!(prog.blocks.is_empty());
+    assert_eq!(dense_bytes(&prog, None), 0);
+    assert_eq!(dense_bytes(&prog, Some(20)), 3 * 20 * 20 * 8);
+    assert!(check(&prog, Some(20), Some(9600)).is_ok());
+    assert!(check(&prog, Some(20), None).is_ok());
+    let err = check(&prog, Some(20), Some(9599)).unwrap_err().to_string();
+    assert!(
+        err.contains("9600 bytes of memory for the dense Jacobian of 20 states"),
+        "{err}"
+    );
+}

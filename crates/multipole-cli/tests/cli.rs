@@ -515,3 +515,34 @@ fn timings_report_every_phase() {
         assert!(line.contains("peak memory"), "{err}");
     }
 }
+
+/// A run whose dense matrices cannot fit is refused before it allocates them, with the size it
+/// needs (issue 20): 100,000 states with `--jacobian dense` would need 240 GB.
+#[test]
+fn a_run_that_cannot_get_its_memory_says_how_much_it_needs() {
+    let dir = std::env::temp_dir().join(format!("multipole-cli-memory-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("chain.spec");
+    std::fs::write(
+        &spec,
+        multipole_tests::generate::stiff_chain(100_000, "bdf", 1e-6, 1e-3),
+    )
+    .unwrap();
+    let out = multipole(&[
+        "run",
+        spec.to_str().unwrap(),
+        "--no-default-lib",
+        "--jacobian",
+        "dense",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("error[E0304]"), "{err}");
+    assert!(
+        err.contains("240.0 GB of memory for the dense Jacobian of 100000 states"),
+        "{err}"
+    );
+    assert!(err.contains("--jacobian sparse"), "{err}");
+}

@@ -268,6 +268,8 @@ pub fn run_dynamic(
     check_times(until, h, opts)?;
     let grid = Grid::new(h, until);
     let prog = compile(model, plan);
+    let available = crate::memory::available_bytes();
+    crate::memory::check(&prog, None, available)?;
     let values = initial_values(model);
     let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
     // The sources' arguments read parameters (given, set or derived).
@@ -490,6 +492,9 @@ fn run_adaptive(
         Some(Jacobian::Sparse) => true,
         None => use_sparse(&pattern),
     };
+    if !sparse && method == Method::Bdf {
+        crate::memory::check(sys.m.prog, Some(y.len()), crate::memory::available_bytes())?;
+    }
     let mut scratch = vec![0.0; y.len()];
     let result = multipole_solve::bdf(
         sys,

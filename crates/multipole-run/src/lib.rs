@@ -7,6 +7,7 @@
 mod dynamic;
 mod error;
 mod machine;
+pub mod memory;
 pub mod plot;
 pub mod program;
 mod static_;

@@ -46,6 +46,7 @@ pub fn run_static_native(
         )));
     };
     let prog = compile(model, plan);
+    crate::memory::check(&prog, None, crate::memory::available_bytes())?;
     let mut m = Machine::new(&prog, &initial_values(model)).with_native(native);
     if native.is_some() && !m.is_native() {
         return Err(RunError::Setup(
