@@ -296,3 +296,21 @@ fn a_scenario_replaces_modifies_adds_and_amends() {
     assert_eq!(st.records.len(), 2);
     insta::assert_snapshot!(flat_text(&m));
 }
+
+#[test]
+fn a_cycle_of_composition_is_named_class_by_class() {
+    let c = multipole_tests::check_text(
+        "class A { pole p; b: B; }\nclass B { pole p; c: C; }\nclass C { pole p; a: A; }\nclass D { pole p; d: D; }\nscheme S { x: B; }\n",
+    );
+    let notes: Vec<&String> = c
+        .diags
+        .iter()
+        .filter(|d| d.code.as_str() == "E0119")
+        .flat_map(|d| &d.notes)
+        .collect();
+    assert!(
+        notes.iter().any(|n| *n == "the cycle: A -> B -> C -> A"),
+        "{notes:?}"
+    );
+    assert!(notes.iter().any(|n| *n == "the cycle: D -> D"), "{notes:?}");
+}

@@ -424,21 +424,21 @@ impl Library {
                         decl.name.name, self.entries[c].qualified
                     ));
                     // The classes being compiled from `c` down to this one: the cycle.
-                    let mut cycle = Vec::new();
-                    for (outer, span) in stack.iter().rev().take_while(|_| c != e) {
-                        d = d.with_label(*span, format!("in `{}`", self.entries[*outer].qualified));
-                        cycle.push(self.entries[*outer].qualified.clone());
-                        if *outer == c {
-                            break;
+                    let mut cycle = vec![self.entries[e].qualified.clone()];
+                    if c != e {
+                        for (outer, span) in stack.iter().rev() {
+                            d = d.with_label(
+                                *span,
+                                format!("in `{}`", self.entries[*outer].qualified),
+                            );
+                            cycle.push(self.entries[*outer].qualified.clone());
+                            if *outer == c {
+                                break;
+                            }
                         }
                     }
                     cycle.reverse();
-                    if cycle.first() != Some(&self.entries[c].qualified) {
-                        cycle.insert(0, self.entries[c].qualified.clone());
-                    }
-                    cycle.push(self.entries[e].qualified.clone());
                     cycle.push(self.entries[c].qualified.clone());
-                    cycle.dedup();
                     diags.push(d.with_note(format!("the cycle: {}", cycle.join(" -> "))));
                     ok = false;
                 }

@@ -121,7 +121,7 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
     Diagnostic::new(Code::Syntax, Span::new(file, start, end), message).with_primary_label("here")
 }
 
-/// The reserved words (the grammar's `keyword`): never a name.
+/// The reserved words: never a name (`docs/language.md`'s list).
 const RESERVED: &[&str] = &[
     "package", "use", "class", "scheme", "extends", "param", "pole", "var", "input", "state",
     "der", "limit", "split", "mode", "rel", "let", "if", "then", "else", "repeat", "break",

@@ -51,23 +51,17 @@ pub(super) struct Ns<'a> {
     pub shared: Rc<HashMap<String, VarId>>,
     /// 0 for the scheme, one more per level of composition.
     pub depth: u32,
-    /// The instance that flow equations made here belong to.
+    /// The composite instance this namespace is (none for the scheme), for messages.
     pub instance: Option<InstanceId>,
 }
 
 impl Ns<'_> {
-    /// How messages name the namespace: "this scheme", "`line` (Line)".
+    /// How messages name the namespace: "this scheme", "class `Line`" (one message for every
+    /// instance of the class).
     fn what(&self, fl: &Flattener<'_>) -> String {
-        match self.own {
-            Own::Scheme => "this scheme".to_string(),
-            Own::Class(..) => {
-                let name = self.prefix.trim_end_matches('.');
-                let class = self
-                    .instance
-                    .map(|i| fl.model.instances[i.0 as usize].class.clone())
-                    .unwrap_or_default();
-                format!("`{name}` ({class})")
-            }
+        match self.instance {
+            None => "this scheme".to_string(),
+            Some(i) => format!("class `{}`", fl.model.instances[i.0 as usize].class),
         }
     }
 }
@@ -190,13 +184,13 @@ impl Names for NsNames<'_, '_> {
     }
 }
 
-/// `e` with every loop variable replaced by its value.
-fn substitute(e: &ast::Expr, loops: &Loops) -> ast::Expr {
+/// `e` with every loop variable replaced by its value (borrowed outside loops).
+fn substitute<'e>(e: &'e ast::Expr, loops: &Loops) -> Cow<'e, ast::Expr> {
     use ast::ExprKind as K;
-    let mut e = e.clone();
     if loops.is_empty() {
-        return e;
+        return Cow::Borrowed(e);
     }
+    let mut e = e.clone();
     fn walk(e: &mut ast::Expr, loops: &Loops) {
         match &mut e.kind {
             K::Path(p) if p.segments.len() == 1 => {
@@ -226,17 +220,17 @@ fn substitute(e: &ast::Expr, loops: &Loops) -> ast::Expr {
         }
     }
     walk(&mut e, loops);
-    e
+    Cow::Owned(e)
 }
 
 impl<'a> Flattener<'a> {
     /// An expression of a namespace lowered to the model's variables (loop variables replaced
     /// by their values); none when it has errors (reported).
     pub(super) fn ns_expr(&mut self, own: Own<'a>, e: &ast::Expr, loops: &Loops) -> Option<Expr> {
-        if matches!(own, Own::Scheme) {
-            return self.scheme_expr(&substitute(e, loops));
-        }
         let e = substitute(e, loops);
+        if matches!(own, Own::Scheme) {
+            return self.scheme_expr(&e);
+        }
         let before = self.diags.len();
         let names = NsNames {
             own,
@@ -505,7 +499,7 @@ impl<'a> Flattener<'a> {
         match item {
             Wire::Connect(c) => connects.push((c, loops.clone())),
             Wire::Modify(m) => {
-                let Some(targets) = self.expand(ns, &m.target, loops) else {
+                let Some(targets) = self.expand(&ns.prefix, ns.own, &m.target, loops) else {
                     return;
                 };
                 let mut args = Vec::with_capacity(m.args.len());
@@ -594,7 +588,8 @@ impl<'a> Flattener<'a> {
     /// A path with its indices evaluated: one path, or several for `[*]` and ranges.
     pub(super) fn expand<'p>(
         &mut self,
-        ns: &Ns<'a>,
+        prefix: &str,
+        own: Own<'a>,
         p: &'p ast::Path,
         loops: &Loops,
     ) -> Option<Paths<'p>> {
@@ -612,7 +607,7 @@ impl<'a> Flattener<'a> {
             return Some(smallvec::smallvec![c]);
         }
         // Each path so far with its full name (`prefix` and the names, each ended by a dot).
-        let mut out = vec![(first, ns.prefix.clone())];
+        let mut out = vec![(first, prefix.to_string())];
         for (i, seg) in p.segments.iter().enumerate() {
             let Some(index) = p.index(i) else {
                 for (c, full) in &mut out {
@@ -640,14 +635,14 @@ impl<'a> Flattener<'a> {
                     return None;
                 }
                 let ks: Vec<i64> = match index {
-                    Index::One(e) => vec![self.whole(ns.own, e, loops, "an index")?],
+                    Index::One(e) => vec![self.whole(own, e, loops, "an index")?],
                     Index::All => match size {
                         Some(n) => (1..=i64::from(n)).collect(),
                         None => return self.unknown_array(seg, "[*]"),
                     },
                     Index::Range(a, b) => {
-                        let a = self.whole(ns.own, a, loops, "an index")?;
-                        let b = self.whole(ns.own, b, loops, "an index")?;
+                        let a = self.whole(own, a, loops, "an index")?;
+                        let b = self.whole(own, b, loops, "an index")?;
                         if size.is_none() {
                             return self.unknown_array(seg, "a range");
                         }
@@ -879,17 +874,12 @@ impl<'a> Flattener<'a> {
             );
             return None;
         }
-        let ns = Ns {
-            prefix: format!("{inst}."),
-            own: Own::Class(t, base),
-            shared: Rc::default(),
-            depth: 0,
-            instance: None,
-        };
+        let prefix = format!("{inst}.");
+        let own = Own::Class(t, base);
         let mut out = Vec::new();
         for m in &port.members {
-            for cp in self.expand(&ns, &m.path, &Vec::new())? {
-                match self.resolve(&ns.prefix, ns.own, &cp, depth + 1)? {
+            for cp in self.expand(&prefix, own, &m.path, &Vec::new())? {
+                match self.resolve(&prefix, own, &cp, depth + 1)? {
                     End::Var(v) => {
                         if !self.model.var(v).kind.connectable() {
                             let var = self.model.var(v);
@@ -936,7 +926,7 @@ impl<'a> Flattener<'a> {
         let mut resolved: SmallVec<[(End, Span, &ast::Path); 4]> = SmallVec::new();
         for p in &decl.ends {
             // An end that does not resolve is reported, and the others are still checked.
-            let Some(paths) = self.expand(ns, p, loops) else {
+            let Some(paths) = self.expand(&ns.prefix, ns.own, p, loops) else {
                 continue;
             };
             for cp in paths {
@@ -1082,7 +1072,6 @@ impl<'a> Flattener<'a> {
                 self.bind_all(vars);
             }
         }
-        let _ = ns;
     }
 
     /// Closes the flow nodes: the flows joined at one node sum to zero. Two flows of opposite
@@ -1116,6 +1105,7 @@ impl<'a> Flattener<'a> {
         let mut groups: Vec<Vec<usize>> = Vec::new();
         let mut group_of: HashMap<usize, usize> = HashMap::new();
         let mut first_span: Vec<Span> = Vec::new();
+        let mut grouped = vec![false; members.len()];
         for &(i, j, span) in &pairs {
             let root = sets.find_mut(i);
             let g = *group_of.entry(root).or_insert_with(|| {
@@ -1124,7 +1114,7 @@ impl<'a> Flattener<'a> {
                 groups.len() - 1
             });
             for k in [i, j] {
-                if !groups[g].contains(&k) {
+                if !std::mem::replace(&mut grouped[k], true) {
                     groups[g].push(k);
                 }
             }
