@@ -423,15 +423,18 @@ pub struct SchemeDecl {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// The rarer and larger items are boxed, so that a scheme of a million connections keeps each
+/// in 72 bytes.
 pub enum SchemeItem {
-    Use(UseDecl),
+    Use(Box<UseDecl>),
     /// `param temp: degC = 40;`: a parameter of the scheme, which instance arguments may read.
-    Param(Member),
-    Instance(InstanceDecl),
+    Param(Box<Member>),
+    Instance(Box<InstanceDecl>),
     Connect(ConnectDecl),
     Process(ProcessBlock),
-    For(ForDecl),
-    Modify(ModifyDecl),
+    For(Box<ForDecl>),
+    Modify(Box<ModifyDecl>),
 }
 
 /// `md: MD(n = 1500);`
@@ -570,3 +573,8 @@ pub enum RecordRate {
     Every(Expr),
     Each(u32),
 }
+
+// A large scheme is mostly connections and instances: keep their items small (as rustc's AST
+// does with `static_assert_size!`).
+#[cfg(target_pointer_width = "64")]
+const _: () = assert!(std::mem::size_of::<SchemeItem>() <= 72);

@@ -9,6 +9,7 @@ pub mod ast;
 mod codes;
 mod diag;
 mod doc;
+mod fast;
 mod parse;
 mod print;
 mod span;

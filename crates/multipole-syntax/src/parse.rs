@@ -31,11 +31,21 @@ static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
 /// Parses one file. Returns the tree when the text follows the grammar, and the diagnostics found.
 /// Never panics, whatever the input.
 pub fn parse_file(file: FileId, src: &str) -> (Option<SourceFile>, Vec<Diagnostic>) {
+    if let Some(tree) = crate::fast::parse(file, src) {
+        return (Some(tree), Vec::new());
+    }
+    parse_with_pest(file, src)
+}
+
+/// [`parse_file`] by pest alone: the reference that the fast parser is tested against, and the
+/// parser of every text the fast one leaves (with its diagnostics).
+pub(crate) fn parse_with_pest(file: FileId, src: &str) -> (Option<SourceFile>, Vec<Diagnostic>) {
     pest::set_error_detail(false);
     match SpecParser::parse(Rule::file, src) {
         Ok(mut pairs) => {
             let mut cx = Cx {
                 file,
+                src,
                 diags: Vec::new(),
                 depth: 0,
                 reported_depth: false,
@@ -122,7 +132,7 @@ fn syntax_diagnostic(file: FileId, src: &str, err: pest::error::Error<Rule>) -> 
 }
 
 /// The reserved words: never a name (`docs/language.md`'s list).
-const RESERVED: &[&str] = &[
+pub(crate) const RESERVED: &[&str] = &[
     "package", "use", "class", "scheme", "extends", "param", "pole", "var", "input", "state",
     "der", "limit", "split", "mode", "rel", "let", "if", "then", "else", "repeat", "break",
     "connect", "static", "dynamic", "true", "false",
@@ -331,18 +341,31 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
 /// the stack, far above what any model needs.
 pub const MAX_NESTING: usize = 1000;
 
-struct Cx {
+struct Cx<'s> {
     file: FileId,
+    src: &'s str,
     diags: Vec<Diagnostic>,
     /// The nesting of the expression or block being read.
     depth: usize,
     reported_depth: bool,
 }
 
-impl Cx {
+impl Cx<'_> {
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
         let s = pair.as_span();
         Span::new(self.file, s.start(), s.end())
+    }
+
+    /// The span of a rule that ends in an optional or repeated part, without the blanks and
+    /// comments that pest's implicit whitespace leaves at its end when that part is absent
+    /// (`if c { }` followed by a comment, a unit followed by `// in Pa`).
+    fn tight(&self, pair: &Pair<'_, Rule>) -> Span {
+        let s = pair.as_span();
+        Span::new(
+            self.file,
+            s.start(),
+            content_end(self.src, s.start(), s.end()),
+        )
     }
 
     fn file(&mut self, pair: Pair<'_, Rule>) -> SourceFile {
@@ -755,10 +778,11 @@ impl Cx {
 
     fn unit_ann(&mut self, pair: Pair<'_, Rule>) -> Unit {
         let unit = pair.into_inner().next();
-        let span = unit.as_ref().map_or_else(Span::default, |u| self.span(u));
-        let text: String = unit
-            .map(|u| u.as_str().chars().filter(|c| !c.is_whitespace()).collect())
-            .unwrap_or_default();
+        let span = unit.as_ref().map_or_else(Span::default, |u| self.tight(u));
+        let mut text = String::new();
+        if let Some(u) = unit {
+            unit_text(u, &mut text);
+        }
         Unit { text, span }
     }
 
@@ -788,7 +812,7 @@ impl Cx {
     }
 
     fn stmt(&mut self, pair: Pair<'_, Rule>) -> Stmt {
-        let span = self.span(&pair);
+        let span = self.tight(&pair);
         let rule = pair.as_rule();
         let mut inner = pair.into_inner();
         let kind = match rule {
@@ -934,7 +958,7 @@ impl Cx {
     }
 
     fn primary(&mut self, pair: Pair<'_, Rule>) -> Expr {
-        let span = self.span(&pair);
+        let span = self.tight(&pair);
         let kind = match pair.as_rule() {
             Rule::number => {
                 let text = pair.as_str().to_string();
@@ -1002,8 +1026,8 @@ impl Cx {
     fn scheme_item(&mut self, pair: Pair<'_, Rule>) -> SchemeItem {
         let span = self.span(&pair);
         match pair.as_rule() {
-            Rule::use_decl => SchemeItem::Use(self.use_decl(pair)),
-            Rule::param_decl => SchemeItem::Param(self.member(pair)),
+            Rule::use_decl => SchemeItem::Use(Box::new(self.use_decl(pair))),
+            Rule::param_decl => SchemeItem::Param(Box::new(self.member(pair))),
             rule @ (Rule::instance_decl
             | Rule::connect_decl
             | Rule::for_decl
@@ -1012,11 +1036,11 @@ impl Cx {
                 let docs = self.docs(inner.next());
                 match rule {
                     Rule::instance_decl => {
-                        SchemeItem::Instance(self.instance_decl(span, docs, inner))
+                        SchemeItem::Instance(Box::new(self.instance_decl(span, docs, inner)))
                     }
                     Rule::connect_decl => SchemeItem::Connect(self.connect_decl(span, docs, inner)),
-                    Rule::for_decl => SchemeItem::For(self.for_decl(span, docs, inner)),
-                    _ => SchemeItem::Modify(self.modify_decl(span, docs, inner)),
+                    Rule::for_decl => SchemeItem::For(Box::new(self.for_decl(span, docs, inner))),
+                    _ => SchemeItem::Modify(Box::new(self.modify_decl(span, docs, inner))),
                 }
             }
             rule => {
@@ -1045,7 +1069,7 @@ impl Cx {
         let Some(pair) = pair else { return vec![] };
         pair.into_inner()
             .map(|a| {
-                let span = self.span(&a);
+                let span = self.tight(&a);
                 let mut inner = a.into_inner();
                 let name = self.ident(inner.next());
                 let value = self.expr(inner.next());
@@ -1086,7 +1110,7 @@ impl Cx {
                 let tolerance = rule == Rule::tolerance_item;
                 let settings = inner
                     .map(|s| {
-                        let span = self.span(&s);
+                        let span = self.tight(&s);
                         let Some(setting) = s.into_inner().next() else {
                             return IterSetting {
                                 kind: IterSettingKind::Max(0),
@@ -1167,7 +1191,66 @@ impl Cx {
     }
 }
 
-fn unescape(s: &str) -> String {
+/// The end of the text of `src[start..end]` without the blanks and comments at its end.
+fn content_end(src: &str, start: usize, end: usize) -> usize {
+    let b = src.as_bytes();
+    let (mut i, mut last) = (start, start);
+    while i < end {
+        match b[i] {
+            b' ' | b'\t' | b'\r' | b'\n' => i += 1,
+            b'/' if b.get(i + 1) == Some(&b'*') => match src[i + 2..end].find("*/") {
+                Some(k) => i += 2 + k + 2,
+                None => return end,
+            },
+            b'/' if b.get(i + 1) == Some(&b'/')
+                && (b.get(i + 2) != Some(&b'/') || src[i..end].starts_with("////")) =>
+            {
+                i += src[i..end].find('\n').unwrap_or(end - i);
+            }
+            b'"' => {
+                // A string, to its closing quote.
+                i += 1;
+                while i < end && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+                i = (i + 1).min(end);
+                last = i;
+            }
+            _ => {
+                i += 1;
+                last = i;
+            }
+        }
+    }
+    last
+}
+
+/// A unit's text as written without blanks or comments: `Pa * s / m3` is `Pa*s/m3`.
+fn unit_text(unit: Pair<'_, Rule>, out: &mut String) {
+    for p in unit.into_inner() {
+        match p.as_rule() {
+            Rule::unit_op => out.push_str(p.as_str()),
+            _ => {
+                for q in p.into_inner() {
+                    if q.as_rule() == Rule::unit_exp {
+                        out.push('^');
+                        out.push_str(q.as_str());
+                    } else if let Some(base) = q.into_inner().next() {
+                        if base.as_rule() == Rule::unit {
+                            out.push('(');
+                            unit_text(base, out);
+                            out.push(')');
+                        } else {
+                            out.push_str(base.as_str());
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+pub(crate) fn unescape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     let mut chars = s.chars();
     while let Some(c) = chars.next() {
