@@ -18,6 +18,11 @@ use multipole_model::{FlatModel, Library, flat_text, flatten};
 use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize, verify};
 use multipole_syntax::{Code, Diagnostic, Span};
 
+/// mimalloc instead of the system's allocator: a large scheme is millions of small allocations
+/// (names, expressions, paths), where it is markedly faster (`docs/performance.md`).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// What every help screen ends with: where classes come from, and the exit codes.
 const AFTER_HELP: &str = "\
 Library: classes are found in the files given, in `--lib DIR` folders, in the folders listed in
