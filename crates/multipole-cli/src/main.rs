@@ -388,28 +388,35 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
         Ok(x) => x,
         Err(code) => return code,
     };
-    let mut schemes = 0;
-    for id in sources.given() {
-        for s in library.schemes_in(id) {
-            schemes += 1;
-            let (model, diags) = timings::phase("flatten", || flatten(&library, &s));
+    let names: Vec<String> = sources
+        .given()
+        .flat_map(|id| library.schemes_in(id))
+        .collect();
+    let classes = library.classes().len();
+    let mut library = Some(library);
+    for (i, s) in names.iter().enumerate() {
+        let Some(lib) = library.as_ref() else { break };
+        let (model, diags) = timings::phase("flatten", || flatten(lib, s));
+        if i + 1 == names.len() {
+            // Planning the last scheme needs neither the syntax trees nor the templates, which
+            // are a third of the memory of a large scheme's check.
+            library = None;
+        }
+        errors |= render::emit(&sources, &diags);
+        let Some(model) = model else { continue };
+        for process in PlanProcess::of(&model) {
+            let opts = PlanOptions {
+                process,
+                goal: if process == PlanProcess::None {
+                    Goal::All
+                } else {
+                    Goal::Process
+                },
+            };
+            let (plan, diags) = timings::phase("plan", || synthesize(&model, &opts));
             errors |= render::emit(&sources, &diags);
-            let Some(model) = model else { continue };
-            for process in PlanProcess::of(&model) {
-                let opts = PlanOptions {
-                    process,
-                    goal: if process == PlanProcess::None {
-                        Goal::All
-                    } else {
-                        Goal::Process
-                    },
-                };
-                let (plan, diags) = timings::phase("plan", || synthesize(&model, &opts));
-                errors |= render::emit(&sources, &diags);
-                if let Some(Err(problems)) = timings::phase("verify", || plan.as_ref().map(verify))
-                {
-                    return internal_error(&problems.join("\n"));
-                }
+            if let Some(Err(problems)) = timings::phase("verify", || plan.as_ref().map(verify)) {
+                return internal_error(&problems.join("\n"));
             }
         }
     }
@@ -417,9 +424,9 @@ fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
         return ExitCode::from(1);
     }
     outln!(
-        "ok: {} file(s), {} class(es) in view, {schemes} scheme(s) flattened",
+        "ok: {} file(s), {classes} class(es) in view, {} scheme(s) flattened",
         sources.given().count(),
-        library.classes().len()
+        names.len()
     );
     ExitCode::SUCCESS
 }

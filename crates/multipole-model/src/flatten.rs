@@ -154,7 +154,14 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             cx.process(p);
         }
     }
-    let model = cx.model;
+    let mut model = cx.model;
+    // The vectors grew by doubling; what follows (planning, the run) keeps the model, and at a
+    // million components the spare capacity is hundreds of MB.
+    model.instances.shrink_to_fit();
+    model.vars.shrink_to_fit();
+    model.relations.shrink_to_fit();
+    model.states.shrink_to_fit();
+    model.bindings.shrink_to_fit();
     dedup(&mut diags);
     let failed = diags.iter().any(Diagnostic::is_error);
     ((!failed).then_some(model), diags)
