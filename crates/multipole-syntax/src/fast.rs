@@ -21,6 +21,8 @@
 //! word, in the grammar's order; the one place where the grammar backtracks over a whole
 //! alternative (a modification or an equation in a class) backtracks here too.
 
+use smallvec::{SmallVec, smallvec};
+
 use crate::ast::*;
 use crate::parse::{MAX_NESTING, RESERVED};
 use crate::{FileId, Span};
@@ -63,6 +65,17 @@ struct P<'s> {
     level: usize,
     /// The recursion of expressions, units and statements being read.
     guard: usize,
+}
+
+/// The parts of a path or a connection, gathered on the stack: a `Vec` grown by pushing holds
+/// room for four, and a scheme of a million connections holds millions of them.
+type Few<T> = SmallVec<[T; 4]>;
+
+/// A vector of exactly the gathered length.
+fn exact<T>(items: Few<T>) -> Vec<T> {
+    let mut out = Vec::with_capacity(items.len());
+    out.extend(items);
+    out
 }
 
 fn ident_start(c: u8) -> bool {
@@ -214,19 +227,19 @@ impl<'s> P<'s> {
     fn path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
-        let mut segments = vec![self.name_here()?];
+        let mut segments: Few<Ident> = smallvec![self.name_here()?];
         while self.peek() == Some(b'.') && self.peek_at(1).is_some_and(ident_start) {
             self.pos += 1;
             segments.push(self.name_here()?);
         }
-        Ok(Path::plain(segments, self.span(start)))
+        Ok(Path::plain(exact(segments), self.span(start)))
     }
 
     /// `ref_path = ${ ident ~ index? ~ ("." ~ ident ~ index?)* }` (skipping first).
     fn ref_path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
-        let mut segments = Vec::new();
+        let mut segments: Few<Ident> = SmallVec::new();
         let mut indices: Vec<Option<Index>> = Vec::new();
         loop {
             segments.push(self.name_here()?);
@@ -248,7 +261,7 @@ impl<'s> P<'s> {
             indices.into_boxed_slice()
         });
         Ok(Path {
-            segments,
+            segments: exact(segments),
             indices,
             span: self.span(start),
         })
@@ -899,7 +912,7 @@ impl<'s> P<'s> {
     /// `connect_decl = { docs ~ kw_connect ~ ref_path ~ ("=" ~ ref_path)+ ~ ";" }` after its docs.
     fn connect_decl(&mut self, start: usize, docs: Vec<String>) -> R<ConnectDecl> {
         self.keyword("connect")?;
-        let mut ends = vec![self.ref_path().map_err(|_| Stop::Bail)?];
+        let mut ends: Few<Path> = smallvec![self.ref_path().map_err(|_| Stop::Bail)?];
         loop {
             self.skip();
             match self.peek() {
@@ -916,7 +929,7 @@ impl<'s> P<'s> {
         }
         Ok(ConnectDecl {
             docs,
-            ends,
+            ends: exact(ends),
             span: self.span(start),
         })
     }
@@ -1090,6 +1103,7 @@ impl<'s> P<'s> {
             }
             items.push(self.scheme_item()?);
         }
+        items.shrink_to_fit();
         Ok(SchemeDecl {
             docs,
             name,
