@@ -107,6 +107,20 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             _ => {}
         }
     }
+    // Room for the scheme's own instances and their members at once: a large scheme is mostly
+    // these, and growing by doubling moves every one of them several times.
+    let (mut vars, mut rels) = (0, 0);
+    for t in children
+        .iter()
+        .filter_map(|c| lib.templates.get(c.class?)?.as_ref())
+    {
+        vars += t.vars.len();
+        rels += t.relations.len();
+    }
+    cx.instances.reserve(children.len());
+    cx.model.instances.reserve(children.len());
+    cx.model.vars.reserve(vars);
+    cx.model.relations.reserve(rels);
     let shared: HashMap<String, VarId> = cx
         .scheme_shared
         .iter()

@@ -201,6 +201,20 @@ impl<'s> P<'s> {
         Ok(())
     }
 
+    /// Items, each read by `item` from its first character, up to and including the `}` that
+    /// closes them.
+    fn until_close<T>(&mut self, mut item: impl FnMut(&mut Self) -> R<T>) -> R<Vec<T>> {
+        let mut items = Vec::new();
+        loop {
+            self.skip();
+            if self.peek() == Some(b'}') {
+                self.pos += 1;
+                return Ok(items);
+            }
+            items.push(item(self)?);
+        }
+    }
+
     // ------------------------------------------------------------------------ lexical
 
     /// A name (skipping first); a reserved word is left to pest, which reports it.
@@ -465,15 +479,7 @@ impl<'s> P<'s> {
             }
         }
         self.expect(b"{")?;
-        let mut members = Vec::new();
-        loop {
-            self.skip();
-            if self.peek() == Some(b'}') {
-                self.pos += 1;
-                break;
-            }
-            members.push(self.member()?);
-        }
+        let members = self.until_close(Self::member)?;
         Ok(ClassDecl {
             docs,
             name,
@@ -961,21 +967,15 @@ impl<'s> P<'s> {
             return Err(Stop::Bail);
         }
         self.level += 1;
-        let mut body = Vec::new();
-        loop {
-            self.skip();
-            if self.peek() == Some(b'}') {
-                self.pos += 1;
-                break;
-            }
-            let item_start = self.pos;
-            let item_docs = self.docs();
-            body.push(match self.word() {
-                "connect" => ForItem::Connect(self.connect_decl(item_start, item_docs)?),
-                "for" => ForItem::For(self.for_decl(item_start, item_docs)?),
-                _ => ForItem::Modify(self.modify_decl(item_start, item_docs).map_err(bail)?),
-            });
-        }
+        let body = self.until_close(|p| {
+            let item_start = p.pos;
+            let item_docs = p.docs();
+            Ok(match p.word() {
+                "connect" => ForItem::Connect(p.connect_decl(item_start, item_docs)?),
+                "for" => ForItem::For(p.for_decl(item_start, item_docs)?),
+                _ => ForItem::Modify(p.modify_decl(item_start, item_docs).map_err(bail)?),
+            })
+        })?;
         self.level -= 1;
         Ok(ForDecl {
             docs,
@@ -1001,15 +1001,7 @@ impl<'s> P<'s> {
         }
         self.pos += 1;
         self.level += 1;
-        let mut stmts = Vec::new();
-        loop {
-            self.skip();
-            if self.peek() == Some(b'}') {
-                self.pos += 1;
-                break;
-            }
-            stmts.push(self.stmt()?);
-        }
+        let stmts = self.until_close(Self::stmt)?;
         self.level -= 1;
         Ok(Block {
             stmts,
@@ -1094,15 +1086,7 @@ impl<'s> P<'s> {
             None
         };
         self.expect(b"{")?;
-        let mut items = Vec::new();
-        loop {
-            self.skip();
-            if self.peek() == Some(b'}') {
-                self.pos += 1;
-                break;
-            }
-            items.push(self.scheme_item()?);
-        }
+        let mut items = self.until_close(Self::scheme_item)?;
         items.shrink_to_fit();
         Ok(SchemeDecl {
             docs,
@@ -1155,15 +1139,7 @@ impl<'s> P<'s> {
             self.keyword("extends")?;
         }
         self.expect(b"{").map_err(bail)?;
-        let mut items = Vec::new();
-        loop {
-            self.skip();
-            if self.peek() == Some(b'}') {
-                self.pos += 1;
-                break;
-            }
-            items.push(self.process_item().map_err(bail)?);
-        }
+        let items = self.until_close(|p| p.process_item().map_err(bail))?;
         Ok(ProcessBlock {
             docs,
             kind,
