@@ -1,6 +1,7 @@
 //! Plans of the planner's cases: RON and text snapshots (so a change of the planner shows in
 //! review), and the values a plan computes against closed forms worked out by hand.
 
+use multipole_model::VarId;
 use multipole_plan::{Plan, Step, TearOrigin};
 use multipole_tests::eval::run_plan;
 use multipole_tests::{check_with_library, plan_ron, repo_root, spec_files};
@@ -232,6 +233,55 @@ fn verify_checks_that_residuals_pair_with_tears_by_position() {
         b.residuals.pop();
     }
     assert!(multipole_plan::verify(&short).is_err());
+}
+
+/// `verify` finds each kind of violation: a step that reads what a later step computes, a
+/// variable computed twice, a step that reads an alias instead of its representative, and a
+/// goal that nothing computes.
+#[test]
+fn verify_finds_reads_before_writes_double_writes_aliases_and_missing_goals() {
+    let (_, plan) = planned("chain.spec");
+    assert!(multipole_plan::verify(&plan).is_ok());
+    let fails = |p: &Plan, what: &str| {
+        let problems = multipole_plan::verify(p).unwrap_err();
+        assert!(
+            problems.iter().any(|m| m.contains(what)),
+            "{what}: {problems:?}"
+        );
+    };
+    // A step that reads a variable computed by an earlier step, moved to the front.
+    let reader = plan
+        .steps
+        .iter()
+        .position(|s| match s {
+            Step::Assign(a) => {
+                let mut reads = Vec::new();
+                a.expr.visit_vars(&mut |x| reads.push(x));
+                reads.iter().any(|x| !plan.known.iter().any(|k| k.var == *x))
+            }
+            _ => false,
+        })
+        .expect("a step that reads a computed variable");
+    let mut early = plan.clone();
+    let step = early.steps.remove(reader);
+    early.steps.insert(0, step);
+    fails(&early, "before it is computed");
+    // The same step twice.
+    let mut twice = plan.clone();
+    twice.steps.push(plan.steps[reader].clone());
+    fails(&twice, "a second time");
+    // A goal that nothing computes: the first step removed, its variable asked for.
+    let Step::Assign(first) = &plan.steps[0] else {
+        panic!("the first step is an assignment")
+    };
+    let mut missing = plan.clone();
+    missing.steps.remove(0);
+    missing.goal = vec![first.var];
+    fails(&missing, "is not computed");
+    // A read of an alias: the first step's variable declared an alias of another.
+    let mut alias = plan.clone();
+    alias.aliases.push((first.var, VarId(0)));
+    fails(&alias, "not a representative");
 }
 
 /// The plan of a chain of 10,000 volumes (20,001 components) is made and verified through the

@@ -11,27 +11,38 @@
 //! 4. The goal and the derivatives read only what is known or computed.
 //! 5. Only representatives of connected classes appear in steps.
 
-use std::collections::{HashMap, HashSet};
-
 use multipole_model::VarId;
 
 use crate::plan::*;
 
 /// Checks the plan; returns every violation found.
 pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
+    let n = plan.vars.len();
     let mut v = Verifier {
         plan,
-        known: plan.known.iter().map(|k| k.var).collect(),
-        computed: HashMap::new(),
-        open_tears: HashMap::new(),
+        known: vec![false; n],
+        computed: vec![NOT; n],
+        count: 0,
+        open_tears: vec![0; n],
         errors: Vec::new(),
-        aliases: plan.aliases.iter().map(|a| a.0).collect(),
+        rep: vec![NOT; n],
     };
+    for k in &plan.known {
+        if let Some(slot) = v.known.get_mut(k.var.index()) {
+            *slot = true;
+        }
+    }
+    for &(a, r) in &plan.aliases {
+        if let Some(slot) = v.rep.get_mut(a.index()) {
+            *slot = r.0;
+        }
+    }
     v.steps(&plan.steps);
-    let reps: HashMap<VarId, VarId> = plan.aliases.iter().copied().collect();
-    let rep = |x: VarId| reps.get(&x).copied().unwrap_or(x);
     for g in &plan.goal {
-        let r = rep(*g);
+        let r = match v.rep.get(g.index()) {
+            Some(&r) if r != NOT => VarId(r),
+            _ => *g,
+        };
         if !v.available(r) {
             v.errors
                 .push(format!("goal `{}` is not computed", plan.name(*g)));
@@ -49,27 +60,56 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
     }
 }
 
+/// No place: a variable not computed, or one that is its own representative.
+const NOT: u32 = u32::MAX;
+
+/// The verifier's state, in vectors indexed by variable (a plan of a million components has
+/// millions of variables, and a hash set of them was most of the check's time).
 struct Verifier<'a> {
     plan: &'a Plan,
-    known: HashSet<VarId>,
-    /// What is computed so far, with its place in the order of computation.
-    computed: HashMap<VarId, usize>,
-    /// The tears of the blocks being checked, each with how many of them hold it open.
-    open_tears: HashMap<VarId, usize>,
+    known: Vec<bool>,
+    /// What is computed so far: its place in the order of computation, or [`NOT`].
+    computed: Vec<u32>,
+    /// How many variables are computed so far.
+    count: u32,
+    /// The tears of the blocks being checked: how many of them hold each open.
+    open_tears: Vec<u32>,
     errors: Vec<String>,
-    aliases: HashSet<VarId>,
+    /// An alias's representative, or [`NOT`] for a variable that is no alias.
+    rep: Vec<u32>,
 }
 
 impl Verifier<'_> {
+    fn is_known(&self, x: VarId) -> bool {
+        self.known.get(x.index()).copied().unwrap_or(false)
+    }
+
+    /// Where `x` was computed in the order, if it was.
+    fn computed_at(&self, x: VarId) -> Option<u32> {
+        self.computed
+            .get(x.index())
+            .copied()
+            .filter(|&at| at != NOT)
+    }
+
+    fn is_alias(&self, x: VarId) -> bool {
+        self.rep.get(x.index()).is_some_and(|&r| r != NOT)
+    }
+
     fn available(&self, x: VarId) -> bool {
-        self.known.contains(&x)
-            || self.computed.contains_key(&x)
-            || self.open_tears.contains_key(&x)
+        self.is_known(x)
+            || self.computed_at(x).is_some()
+            || self.open_tears.get(x.index()).is_some_and(|&n| n > 0)
     }
 
     fn reads(&mut self, reads: &[VarId], what: &str) {
         for &x in reads {
-            if self.aliases.contains(&x) {
+            if x.index() >= self.known.len() {
+                self.errors.push(format!(
+                    "{what} reads variable {}, which does not exist",
+                    x.0
+                ));
+            } else if self.is_alias(x) {
                 self.errors.push(format!(
                     "{what} reads `{}`, which is not a representative",
                     self.plan.name(x)
@@ -84,16 +124,24 @@ impl Verifier<'_> {
     }
 
     fn writes(&mut self, x: VarId, what: &str) {
-        if self.known.contains(&x) {
+        if x.index() >= self.known.len() {
+            self.errors.push(format!(
+                "{what} computes variable {}, which does not exist",
+                x.0
+            ));
+        } else if self.is_known(x) {
             self.errors.push(format!(
                 "{what} computes `{}`, which is known",
                 self.plan.name(x)
             ));
-        } else if self.computed.insert(x, self.computed.len()).is_some() {
+        } else if self.computed_at(x).is_some() {
             self.errors.push(format!(
                 "{what} computes `{}` a second time",
                 self.plan.name(x)
             ));
+        } else {
+            self.computed[x.index()] = self.count;
+            self.count += 1;
         }
     }
 
@@ -120,16 +168,21 @@ impl Verifier<'_> {
     fn block(&mut self, b: &Block) {
         let what = format!("block {}", b.id);
         for t in &b.tears {
-            if self.known.contains(&t.var) || self.computed.contains_key(&t.var) {
+            let Some(open) = self.open_tears.get(t.var.index()).copied() else {
+                self.errors
+                    .push(format!("{what}: tear {} does not exist", t.var.0));
+                continue;
+            };
+            if self.is_known(t.var) || self.computed_at(t.var).is_some() {
                 self.errors.push(format!(
                     "{what}: tear `{}` is already known",
                     self.plan.name(t.var)
                 ));
             }
-            *self.open_tears.entry(t.var).or_insert(0) += 1;
+            self.open_tears[t.var.index()] = open + 1;
         }
         // What the block's steps compute comes after this place in the order.
-        let start = self.computed.len();
+        let start = self.count;
         self.steps(&b.steps);
         for t in &b.tears {
             let n = b.residuals.iter().filter(|r| r.tear == t.var).count();
@@ -167,7 +220,7 @@ impl Verifier<'_> {
             }
             match &r.form {
                 ResidualForm::Update => {
-                    if self.computed.get(&r.tear).is_none_or(|&at| at < start) {
+                    if self.computed_at(r.tear).is_none_or(|at| at < start) {
                         self.errors.push(format!(
                             "{what}: no step of the block computes the new value of `{}`",
                             self.plan.name(r.tear)
@@ -183,11 +236,8 @@ impl Verifier<'_> {
             }
         }
         for t in &b.tears {
-            if let Some(n) = self.open_tears.get_mut(&t.var) {
-                *n -= 1;
-                if *n == 0 {
-                    self.open_tears.remove(&t.var);
-                }
+            if let Some(n) = self.open_tears.get_mut(t.var.index()) {
+                *n = n.saturating_sub(1);
             }
         }
     }
