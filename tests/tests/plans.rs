@@ -257,7 +257,9 @@ fn verify_finds_reads_before_writes_double_writes_aliases_and_missing_goals() {
             Step::Assign(a) => {
                 let mut reads = Vec::new();
                 a.expr.visit_vars(&mut |x| reads.push(x));
-                reads.iter().any(|x| !plan.known.iter().any(|k| k.var == *x))
+                reads
+                    .iter()
+                    .any(|x| !plan.known.iter().any(|k| k.var == *x))
             }
             _ => false,
         })

@@ -13,6 +13,10 @@ use crate::load::Sources;
 /// Renders the diagnostics to standard error, errors first within each file's order.
 /// Returns whether any was an error.
 pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
+    if diags.is_empty() {
+        // Nothing to show: the files' line tables (a scan of every text) are not needed.
+        return false;
+    }
     let mut files = SimpleFiles::new();
     for (name, text) in &sources.files {
         files.add(name.as_str(), text.as_str());

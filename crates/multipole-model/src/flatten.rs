@@ -723,7 +723,10 @@ impl<'a> Flattener<'a> {
             };
         }
         for (v, tv) in t.vars.iter().enumerate() {
-            let var_name = format!("{name}.{}", tv.name);
+            let mut var_name = String::with_capacity(name.len() + 1 + tv.name.len());
+            var_name.push_str(&name);
+            var_name.push('.');
+            var_name.push_str(&tv.name);
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
                 _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)),
                 (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {

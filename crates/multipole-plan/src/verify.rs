@@ -48,10 +48,13 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
                 .push(format!("goal `{}` is not computed", plan.name(*g)));
         }
     }
+    let mut reads = Vec::new();
     for d in &plan.derivatives {
-        let mut reads = Vec::new();
+        reads.clear();
         d.expr.visit_vars(&mut |x| reads.push(x));
-        v.reads(&reads, &format!("der {}", plan.name(d.state)));
+        if reads.iter().any(|&x| !v.available(x) || v.is_alias(x)) {
+            v.reads(&reads, &format!("der {}", plan.name(d.state)));
+        }
     }
     if v.errors.is_empty() {
         Ok(())

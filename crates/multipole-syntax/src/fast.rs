@@ -21,8 +21,6 @@
 //! word, in the grammar's order; the one place where the grammar backtracks over a whole
 //! alternative (a modification or an equation in a class) backtracks here too.
 
-use smallvec::{SmallVec, smallvec};
-
 use crate::ast::*;
 use crate::parse::{MAX_NESTING, RESERVED};
 use crate::{FileId, Span};
@@ -65,17 +63,6 @@ struct P<'s> {
     level: usize,
     /// The recursion of expressions, units and statements being read.
     guard: usize,
-}
-
-/// The parts of a path or a connection, gathered on the stack: a `Vec` grown by pushing holds
-/// room for four, and a scheme of a million connections holds millions of them.
-type Few<T> = SmallVec<[T; 4]>;
-
-/// A vector of exactly the gathered length.
-fn exact<T>(items: Few<T>) -> Vec<T> {
-    let mut out = Vec::with_capacity(items.len());
-    out.extend(items);
-    out
 }
 
 fn ident_start(c: u8) -> bool {
@@ -241,19 +228,37 @@ impl<'s> P<'s> {
     fn path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
-        let mut segments: Few<Ident> = smallvec![self.name_here()?];
+        // Counted first, so that the vector is allocated at its length.
+        let mut count = 1;
+        let mut at = self.pos;
+        loop {
+            while self.src.get(at).copied().is_some_and(ident_char) {
+                at += 1;
+            }
+            if self.src.get(at) == Some(&b'.')
+                && self.src.get(at + 1).copied().is_some_and(ident_start)
+            {
+                count += 1;
+                at += 1;
+            } else {
+                break;
+            }
+        }
+        let mut segments = Vec::with_capacity(count);
+        segments.push(self.name_here()?);
         while self.peek() == Some(b'.') && self.peek_at(1).is_some_and(ident_start) {
             self.pos += 1;
             segments.push(self.name_here()?);
         }
-        Ok(Path::plain(exact(segments), self.span(start)))
+        Ok(Path::plain(segments, self.span(start)))
     }
 
     /// `ref_path = ${ ident ~ index? ~ ("." ~ ident ~ index?)* }` (skipping first).
     fn ref_path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
-        let mut segments: Few<Ident> = SmallVec::new();
+        // Most references are `instance.member`.
+        let mut segments = Vec::with_capacity(2);
         let mut indices: Vec<Option<Index>> = Vec::new();
         loop {
             segments.push(self.name_here()?);
@@ -275,7 +280,7 @@ impl<'s> P<'s> {
             indices.into_boxed_slice()
         });
         Ok(Path {
-            segments: exact(segments),
+            segments,
             indices,
             span: self.span(start),
         })
@@ -918,7 +923,9 @@ impl<'s> P<'s> {
     /// `connect_decl = { docs ~ kw_connect ~ ref_path ~ ("=" ~ ref_path)+ ~ ";" }` after its docs.
     fn connect_decl(&mut self, start: usize, docs: Vec<String>) -> R<ConnectDecl> {
         self.keyword("connect")?;
-        let mut ends: Few<Path> = smallvec![self.ref_path().map_err(|_| Stop::Bail)?];
+        // Most connections join two ends.
+        let mut ends = Vec::with_capacity(2);
+        ends.push(self.ref_path().map_err(|_| Stop::Bail)?);
         loop {
             self.skip();
             match self.peek() {
@@ -935,7 +942,7 @@ impl<'s> P<'s> {
         }
         Ok(ConnectDecl {
             docs,
-            ends: exact(ends),
+            ends,
             span: self.span(start),
         })
     }
