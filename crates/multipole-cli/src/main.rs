@@ -566,6 +566,9 @@ fn run_scheme(
                 for p in &summary.plots {
                     outln!("    plot {}", p.display());
                 }
+                if let Some((steps, evaluations)) = summary.integrator {
+                    outln!("    {steps} steps, {evaluations} evaluations of the derivatives");
+                }
                 for (id, mean, most, solves) in summary.iterations {
                     outln!(
                         "    block {id}: {solves} solves, {mean:.2} iterations on average, {most} at most"

@@ -330,7 +330,7 @@ pub fn run_dynamic(
         run_rk4(&mut sys, &mut rows, &course, y, opts)
     };
     rows.finish()?;
-    run?;
+    let integrator = run?;
     let iterations = sys.m.iteration_counts();
     let data = rows.data.take().unwrap_or_default();
     let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
@@ -338,6 +338,7 @@ pub fn run_dynamic(
         rows: rows.rec.rows(),
         iterations,
         plots,
+        integrator: Some(integrator),
     })
 }
 
@@ -406,7 +407,7 @@ fn run_rk4(
     course: &Course<'_>,
     mut y: Vec<f64>,
     opts: &DynamicOptions,
-) -> Result<(), RunError> {
+) -> Result<(u64, u64), RunError> {
     let grid = course.grid;
     let mut rk = Rk4::new(y.len());
     let mut dy = vec![0.0; y.len()];
@@ -442,7 +443,8 @@ fn run_rk4(
             });
         }
     }
-    Ok(())
+    // Four evaluations a step.
+    Ok((grid.steps, 4 * grid.steps))
 }
 
 /// BDF, or the adaptive explicit pair (`dopri5`), with rows interpolated at the recording
@@ -454,7 +456,7 @@ fn run_adaptive(
     y: Vec<f64>,
     method: Method,
     opts: &DynamicOptions,
-) -> Result<(), RunError> {
+) -> Result<(u64, u64), RunError> {
     let grid = course.grid;
     let Grid { h, until, steps } = grid;
     // The rows at the fixed-step grid's recorded times, and at the end.
@@ -563,7 +565,9 @@ fn run_adaptive(
             cause,
         });
     }
-    Ok(())
+    Ok(result
+        .map(|stats| (stats.steps, stats.evaluations))
+        .unwrap_or_default())
 }
 
 /// Whether the Jacobian is better sparse (faer's sparse LU over the plan's pattern, columns

@@ -101,6 +101,9 @@ pub struct RunSummary {
     pub iterations: Vec<(u32, f64, u32, u64)>,
     /// The plot files written.
     pub plots: Vec<std::path::PathBuf>,
+    /// A transient's integrator: its steps and its evaluations of the derivatives (those of
+    /// the Jacobian's finite differences included); `None` for a static process.
+    pub integrator: Option<(u64, u64)>,
 }
 
 /// The figures of a process's `plot` items from its rows: `columns` name the rows' values

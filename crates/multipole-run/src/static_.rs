@@ -117,5 +117,6 @@ pub fn run_static_native(
         rows: rec.rows(),
         iterations: m.iteration_counts(),
         plots,
+        integrator: None,
     })
 }
