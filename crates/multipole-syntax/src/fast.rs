@@ -6,9 +6,10 @@
 //! used as a name, a number out of range, nesting near the limit, one of the grammar's odd
 //! corners such as a literal keyword glued to the next word, `record` followed by `v0.p`
 //! without a space), it gives up and pest parses the text again, with its diagnostics.
-//! So the tree and every diagnostic are pest's; what this parser adds is speed and memory (pest
-//! builds a queue of every token of the file before the tree is made: 17 MB of scheme made a
-//! queue of several hundred MB).
+//! So the tree and every diagnostic are pest's; what this parser adds is speed: pest builds a
+//! queue of every token of the file before the tree is made, and its implicit whitespace rule
+//! alone was a fifth of a large scheme's check (callgrind); the 10⁵ chain of
+//! `docs/performance.md` parses in 0.23 s here against 1.7 s with pest.
 //!
 //! Invariant: when [`parse`] returns a tree, pest's parser accepts the same text without a
 //! diagnostic and builds a tree equal to it, spans included. Tested on every spec file of the
