@@ -49,7 +49,7 @@ pub(crate) struct Entry {
 pub(crate) struct TVar {
     pub name: String,
     pub kind: VarKind,
-    pub unit: Option<String>,
+    pub unit: Option<std::sync::Arc<str>>,
     pub span: Span,
     /// Parameter definition, input default, state initial value, split start: over parameters.
     pub value: Option<Expr>,
@@ -650,7 +650,7 @@ impl Library {
             t.vars.push_back(TVar {
                 name: name.name.clone(),
                 kind,
-                unit: unit.map(|u| u.text.clone()),
+                unit: unit.map(|u| std::sync::Arc::from(u.text.as_str())),
                 span: name.span,
                 value: None,
                 initial_mode: matches!(&m.kind, MemberKind::Mode { initial: true, .. }),

@@ -179,7 +179,7 @@ pub struct Var {
     pub name: String,
     pub kind: VarKind,
     /// The unit as written, if any.
-    pub unit: Option<String>,
+    pub unit: Option<std::sync::Arc<str>>,
     pub instance: InstanceId,
     /// The declaration in its class.
     pub span: Span,

@@ -504,7 +504,10 @@ impl<'a> Flattener<'a> {
         self.model.vars.push(Var {
             name: d.name.name.clone(),
             kind: VarKind::Param,
-            unit: d.unit.as_ref().map(|u| u.text.clone()),
+            unit: d
+                .unit
+                .as_ref()
+                .map(|u| std::sync::Arc::from(u.text.as_str())),
             instance: InstanceId(self.model.instances.len() as u32 - 1),
             span: d.name.span,
             value: Some(v),

@@ -145,7 +145,7 @@ struct Unconnected<'m> {
     /// The first connection of each connected class, by representative.
     first_binding: HashMap<VarId, Span>,
     /// The poles connected to nothing, by unit, in model order.
-    poles: HashMap<&'m Option<String>, Vec<VarId>>,
+    poles: HashMap<&'m Option<std::sync::Arc<str>>, Vec<VarId>>,
 }
 
 impl<'m> Unconnected<'m> {
@@ -155,7 +155,7 @@ impl<'m> Unconnected<'m> {
         for b in &model.bindings {
             first_binding.entry(p.rep[b.a.index()]).or_insert(b.span);
         }
-        let mut poles: HashMap<&'m Option<String>, Vec<VarId>> = HashMap::new();
+        let mut poles: HashMap<&'m Option<std::sync::Arc<str>>, Vec<VarId>> = HashMap::new();
         for (i, v) in model.vars.iter().enumerate() {
             if v.kind == VarKind::Pole && p.members[p.rep[i].index()].len() == 1 {
                 poles.entry(&v.unit).or_default().push(VarId(i as u32));
