@@ -66,6 +66,14 @@ struct P<'s> {
     guard: usize,
 }
 
+/// Whether `name` is one of [`RESERVED`]; most names of a large scheme (`r12`, `p1`, `Q`) are
+/// told apart by their length or a character no keyword has, before any comparison.
+fn is_reserved(name: &str) -> bool {
+    (2..=7).contains(&name.len())
+        && name.bytes().all(|c| c.is_ascii_lowercase())
+        && RESERVED.contains(&name)
+}
+
 fn ident_start(c: u8) -> bool {
     c.is_ascii_alphabetic() || c == b'_'
 }
@@ -214,7 +222,7 @@ impl<'s> P<'s> {
     fn name_here(&mut self) -> R<Ident> {
         let end = self.word_end().ok_or(Stop::Fail)?;
         let name = &self.text[self.pos..end];
-        if RESERVED.contains(&name) {
+        if is_reserved(name) {
             return Err(Stop::Bail);
         }
         let start = self.pos;
@@ -1756,6 +1764,18 @@ mod tests {
         assert!(!check(&long));
         let fine = format!("class C {{ pole x; x = 1{}; }}", " + 1".repeat(100));
         assert!(check(&fine));
+    }
+
+    #[test]
+    fn the_quick_reserved_test_is_the_list() {
+        for word in crate::parse::RESERVED {
+            assert!(super::is_reserved(word), "{word}");
+        }
+        for word in [
+            "x", "p1", "Param", "classes", "r12", "connects", "flow", "port", "in",
+        ] {
+            assert!(!super::is_reserved(word), "{word}");
+        }
     }
 
     #[test]
