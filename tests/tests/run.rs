@@ -49,6 +49,33 @@ fn with(method: Option<multipole_model::process::Method>) -> DynamicOptions {
     }
 }
 
+/// The integrator's figures in a run's summary: RK4 takes `until / step` steps and evaluates
+/// the derivatives four times a step and once for every recorded row (RK4's definition and
+/// the recording rate, not the code's own count); BDF reports its own steps, each with at
+/// least one evaluation.
+#[test]
+fn a_transients_summary_counts_its_steps_and_evaluations() {
+    let (model, plan) = load("oscillator.spec", "Released", PlanProcess::Dynamic);
+    let path = out("oscillator-counts.csv");
+    let rk4 = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    // `step 1e-4; until 1; record ... every 1e-3;`
+    let rows = read(&path).1.len() as u64;
+    assert_eq!(rows, 1001);
+    assert_eq!(rk4.integrator, Some((10_000, 4 * 10_000 + rows)));
+    let bdf = run_dynamic(
+        &model,
+        &plan,
+        &path,
+        &with(Some(multipole_model::process::Method::Bdf)),
+    )
+    .unwrap();
+    let (steps, evaluations) = bdf.integrator.expect("a transient's figures");
+    assert!(
+        steps > 0 && evaluations >= steps,
+        "{steps} steps, {evaluations} evaluations"
+    );
+}
+
 #[test]
 fn a_volume_discharges_exponentially_with_rk4_bdf_and_dopri5() {
     let (model, plan) = load("discharge.spec", "Discharge", PlanProcess::Dynamic);

@@ -557,6 +557,28 @@ impl<'a> Flattener<'a> {
 
     /// Places instance `name` of class `class` in namespace `ns`, with its arguments: its
     /// variables, relations and rules, and for a composite class everything inside it.
+    /// Whether the argument `name` is the first of its name among `given` (an instance's, or a
+    /// modification's); a second one is reported and is to be skipped.
+    pub(super) fn first_given<'n>(
+        &mut self,
+        given: &mut FnvHashMap<&'n str, Span>,
+        name: &'n str,
+        span: Span,
+    ) -> bool {
+        let Some(prev) = given.insert(name, span) else {
+            return true;
+        };
+        self.diags.push(
+            Diagnostic::new(
+                Code::DuplicateInstance,
+                span,
+                format!("`{name}` given twice"),
+            )
+            .with_label(prev, "first given here"),
+        );
+        false
+    }
+
     fn place(
         &mut self,
         ns: &Ns<'a>,
@@ -592,15 +614,7 @@ impl<'a> Flattener<'a> {
         let mut defined: FnvHashMap<u32, Expr> = FnvHashMap::default();
         let mut given: FnvHashMap<&str, Span> = FnvHashMap::default();
         for arg in &args {
-            if let Some(prev) = given.insert(&arg.name.name, arg.span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::DuplicateInstance,
-                        arg.span,
-                        format!("`{}` given twice", arg.name.name),
-                    )
-                    .with_label(prev, "first given here"),
-                );
+            if !self.first_given(&mut given, &arg.name.name, arg.span) {
                 continue;
             }
             let target = t.by_name.get(&arg.name.name).copied();

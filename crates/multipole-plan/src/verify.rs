@@ -39,11 +39,7 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
     }
     v.steps(&plan.steps);
     for g in &plan.goal {
-        let r = match v.rep.get(g.index()) {
-            Some(&r) if r != NOT => VarId(r),
-            _ => *g,
-        };
-        if !v.available(r) {
+        if !v.available(v.rep_of(*g)) {
             v.errors
                 .push(format!("goal `{}` is not computed", plan.name(*g)));
         }
@@ -52,9 +48,7 @@ pub fn verify(plan: &Plan) -> Result<(), Vec<String>> {
     for d in &plan.derivatives {
         reads.clear();
         d.expr.visit_vars(&mut |x| reads.push(x));
-        if reads.iter().any(|&x| !v.available(x) || v.is_alias(x)) {
-            v.reads(&reads, &format!("der {}", plan.name(d.state)));
-        }
+        v.reads(&reads, || format!("der {}", plan.name(d.state)));
     }
     if v.errors.is_empty() {
         Ok(())
@@ -99,27 +93,39 @@ impl Verifier<'_> {
         self.rep.get(x.index()).is_some_and(|&r| r != NOT)
     }
 
+    /// The representative of `x`'s connected class (`x` itself where it is no alias).
+    fn rep_of(&self, x: VarId) -> VarId {
+        match self.rep.get(x.index()) {
+            Some(&r) if r != NOT => VarId(r),
+            _ => x,
+        }
+    }
+
     fn available(&self, x: VarId) -> bool {
         self.is_known(x)
             || self.computed_at(x).is_some()
             || self.open_tears.get(x.index()).is_some_and(|&n| n > 0)
     }
 
-    fn reads(&mut self, reads: &[VarId], what: &str) {
+    /// Checks what a step reads; `what` describes the step, made only for a message.
+    fn reads<S: std::fmt::Display>(&mut self, reads: &[VarId], what: impl Fn() -> S) {
         for &x in reads {
             if x.index() >= self.known.len() {
                 self.errors.push(format!(
-                    "{what} reads variable {}, which does not exist",
+                    "{} reads variable {}, which does not exist",
+                    what(),
                     x.0
                 ));
             } else if self.is_alias(x) {
                 self.errors.push(format!(
-                    "{what} reads `{}`, which is not a representative",
+                    "{} reads `{}`, which is not a representative",
+                    what(),
                     self.plan.name(x)
                 ));
             } else if !self.available(x) {
                 self.errors.push(format!(
-                    "{what} reads `{}` before it is computed",
+                    "{} reads `{}` before it is computed",
+                    what(),
                     self.plan.name(x)
                 ));
             }
@@ -154,11 +160,11 @@ impl Verifier<'_> {
                 Step::Assign(a) => {
                     let mut reads = Vec::new();
                     a.expr.visit_vars(&mut |x| reads.push(x));
-                    self.reads(&reads, &a.text);
+                    self.reads(&reads, || &a.text);
                     self.writes(a.var, &a.text);
                 }
                 Step::Call(c) => {
-                    self.reads(&c.inputs, &c.text);
+                    self.reads(&c.inputs, || &c.text);
                     for &o in &c.outputs {
                         self.writes(o, &c.text);
                     }
@@ -233,7 +239,7 @@ impl Verifier<'_> {
                 ResidualForm::Zero(e) => {
                     let mut reads = Vec::new();
                     e.visit_vars(&mut |x| reads.push(x));
-                    self.reads(&reads, &format!("{what}: residual"));
+                    self.reads(&reads, || format!("{what}: residual"));
                     self.writes(r.tear, &format!("{what}: residual"));
                 }
             }

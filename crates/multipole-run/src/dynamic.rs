@@ -54,6 +54,8 @@ struct Transient<'p> {
     /// fail and be rejected, so a failure counts only at a point the method accepts, or when
     /// the method cannot go on.
     failure: Option<RunError>,
+    /// Evaluations of the derivatives since the integration started.
+    evaluations: u64,
 }
 
 impl Transient<'_> {
@@ -69,6 +71,7 @@ impl OdeSystem for Transient<'_> {
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.evaluations += 1;
         for (slot, s) in &self.inputs {
             self.m.slots[*slot as usize] = s.value(t);
         }
@@ -292,6 +295,7 @@ pub fn run_dynamic(
         states: states.clone(),
         inputs,
         failure: None,
+        evaluations: 0,
     };
     // The setup gives every parameter its value after `--set` and the definitions: the stops'
     // bounds read them.
@@ -324,13 +328,15 @@ pub fn run_dynamic(
         grid,
         every: record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps),
     };
+    // The evaluations of the integration, not of finding the initial state.
+    sys.evaluations = 0;
     let run = if method == Method::Bdf || method == Method::Dopri5 {
         run_adaptive(&mut sys, &mut rows, &course, y, method, opts)
     } else {
         run_rk4(&mut sys, &mut rows, &course, y, opts)
     };
     rows.finish()?;
-    let integrator = run?;
+    let steps = run?;
     let iterations = sys.m.iteration_counts();
     let data = rows.data.take().unwrap_or_default();
     let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
@@ -338,7 +344,7 @@ pub fn run_dynamic(
         rows: rows.rec.rows(),
         iterations,
         plots,
-        integrator: Some(integrator),
+        integrator: Some((steps, sys.evaluations)),
     })
 }
 
@@ -407,7 +413,7 @@ fn run_rk4(
     course: &Course<'_>,
     mut y: Vec<f64>,
     opts: &DynamicOptions,
-) -> Result<(u64, u64), RunError> {
+) -> Result<u64, RunError> {
     let grid = course.grid;
     let mut rk = Rk4::new(y.len());
     let mut dy = vec![0.0; y.len()];
@@ -443,8 +449,7 @@ fn run_rk4(
             });
         }
     }
-    // Four evaluations a step.
-    Ok((grid.steps, 4 * grid.steps))
+    Ok(grid.steps)
 }
 
 /// BDF, or the adaptive explicit pair (`dopri5`), with rows interpolated at the recording
@@ -456,7 +461,7 @@ fn run_adaptive(
     y: Vec<f64>,
     method: Method,
     opts: &DynamicOptions,
-) -> Result<(u64, u64), RunError> {
+) -> Result<u64, RunError> {
     let grid = course.grid;
     let Grid { h, until, steps } = grid;
     // The rows at the fixed-step grid's recorded times, and at the end.
@@ -530,44 +535,43 @@ fn run_adaptive(
     if let Some(e) = failure {
         return Err(e);
     }
-    if let Err(e) = result {
-        let cause = sys.failure.take().map(Box::new);
-        // Without a failure to blame, the state that changes fastest (relative to its size) at
-        // the last accepted step: where the method's step had to shrink.
-        let fastest = if cause.is_none() && e.y.len() == scratch.len() {
-            let y = &e.y;
-            sys.rhs(e.t, y, &mut scratch);
-            sys.accept();
-            y.iter()
-                .zip(&scratch)
-                .enumerate()
-                .filter(|(_, (_, d))| d.is_finite())
-                .max_by(|(_, (ya, da)), (_, (yb, db))| {
-                    let rel = |y: f64, d: f64| d.abs() / y.abs().max(1e-12);
-                    rel(**ya, **da).total_cmp(&rel(**yb, **db))
-                })
-                .map(|(i, (y, d))| {
-                    let var = sys.plan.name(VarId(sys.states[i])).to_string();
-                    Box::new((var, *y, *d))
-                })
+    let e = match result {
+        Ok(stats) => return Ok(stats.steps),
+        Err(e) => e,
+    };
+    let cause = sys.failure.take().map(Box::new);
+    // Without a failure to blame, the state that changes fastest (relative to its size) at
+    // the last accepted step: where the method's step had to shrink.
+    let fastest = if cause.is_none() && e.y.len() == scratch.len() {
+        let y = &e.y;
+        sys.rhs(e.t, y, &mut scratch);
+        sys.accept();
+        y.iter()
+            .zip(&scratch)
+            .enumerate()
+            .filter(|(_, (_, d))| d.is_finite())
+            .max_by(|(_, (ya, da)), (_, (yb, db))| {
+                let rel = |y: f64, d: f64| d.abs() / y.abs().max(1e-12);
+                rel(**ya, **da).total_cmp(&rel(**yb, **db))
+            })
+            .map(|(i, (y, d))| {
+                let var = sys.plan.name(VarId(sys.states[i])).to_string();
+                Box::new((var, *y, *d))
+            })
+    } else {
+        None
+    };
+    Err(RunError::Integrator {
+        fastest,
+        method: if method == Method::Bdf {
+            "the BDF method"
         } else {
-            None
-        };
-        return Err(RunError::Integrator {
-            fastest,
-            method: if method == Method::Bdf {
-                "the BDF method"
-            } else {
-                "the adaptive explicit method (dopri5)"
-            },
-            at: At::Time(e.t),
-            message: e.message,
-            cause,
-        });
-    }
-    Ok(result
-        .map(|stats| (stats.steps, stats.evaluations))
-        .unwrap_or_default())
+            "the adaptive explicit method (dopri5)"
+        },
+        at: At::Time(e.t),
+        message: e.message,
+        cause,
+    })
 }
 
 /// Whether the Jacobian is better sparse (faer's sparse LU over the plan's pattern, columns

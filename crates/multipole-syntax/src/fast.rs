@@ -23,7 +23,7 @@
 //! alternative (a modification or an equation in a class) backtracks here too.
 
 use crate::ast::*;
-use crate::parse::{MAX_NESTING, RESERVED};
+use crate::parse::{MAX_NESTING, is_reserved, skip_blank};
 use crate::{FileId, Span};
 
 /// Parses one file, or returns `None` for pest to parse it (see the module's documentation).
@@ -66,14 +66,6 @@ struct P<'s> {
     guard: usize,
 }
 
-/// Whether `name` is one of [`RESERVED`]; most names of a large scheme (`r12`, `p1`, `Q`) are
-/// told apart by their length or a character no keyword has, before any comparison.
-fn is_reserved(name: &str) -> bool {
-    (2..=7).contains(&name.len())
-        && name.bytes().all(|c| c.is_ascii_lowercase())
-        && RESERVED.contains(&name)
-}
-
 fn ident_start(c: u8) -> bool {
     c.is_ascii_alphabetic() || c == b'_'
 }
@@ -99,25 +91,9 @@ impl<'s> P<'s> {
         self.src[self.pos..].starts_with(lit)
     }
 
-    /// Pest's implicit `WHITESPACE* ~ (COMMENT ~ WHITESPACE*)*`.
+    /// Pest's implicit whitespace between tokens.
     fn skip(&mut self) {
-        loop {
-            while let Some(b' ' | b'\t' | b'\r' | b'\n') = self.peek() {
-                self.pos += 1;
-            }
-            if self.at(b"/*") {
-                let Some(end) = self.text[self.pos + 2..].find("*/") else {
-                    return;
-                };
-                self.pos += 2 + end + 2;
-            } else if self.at(b"//") && (self.peek_at(2) != Some(b'/') || self.at(b"////")) {
-                self.pos += self.text[self.pos..]
-                    .find('\n')
-                    .unwrap_or(self.src.len() - self.pos);
-            } else {
-                return;
-            }
-        }
+        self.pos = skip_blank(self.text, self.pos);
     }
 
     /// Skips, then expects the punctuation `lit`.
@@ -208,6 +184,48 @@ impl<'s> P<'s> {
                 return Ok(items);
             }
             items.push(item(self)?);
+        }
+    }
+
+    /// `item ("," item)*`, or nothing, up to and including `close`, after the opening bracket.
+    /// With `trailing`, a comma may stand before `close`, and alone (`(,)`), as in arguments
+    /// and lists. Fails where pest's rule would.
+    fn separated<T>(
+        &mut self,
+        close: u8,
+        trailing: bool,
+        mut item: impl FnMut(&mut Self) -> R<T>,
+    ) -> R<Vec<T>> {
+        let mut items = Vec::new();
+        self.skip();
+        if self.peek() == Some(close) {
+            self.pos += 1;
+            return Ok(items);
+        }
+        if trailing && self.peek() == Some(b',') {
+            self.pos += 1;
+            self.expect(&[close])?;
+            return Ok(items);
+        }
+        loop {
+            self.skip();
+            items.push(item(self)?);
+            self.skip();
+            match self.peek() {
+                Some(b',') => {
+                    self.pos += 1;
+                    self.skip();
+                    if trailing && self.peek() == Some(close) {
+                        self.pos += 1;
+                        return Ok(items);
+                    }
+                }
+                Some(c) if c == close => {
+                    self.pos += 1;
+                    return Ok(items);
+                }
+                _ => return Err(Stop::Fail),
+            }
         }
     }
 
@@ -762,24 +780,7 @@ impl<'s> P<'s> {
             return Ok(vec![self.name()?]);
         }
         self.pos += 1;
-        let mut names = Vec::new();
-        self.skip();
-        if self.peek() == Some(b')') {
-            self.pos += 1;
-            return Ok(names);
-        }
-        loop {
-            names.push(self.name()?);
-            self.skip();
-            match self.peek() {
-                Some(b',') => self.pos += 1,
-                Some(b')') => {
-                    self.pos += 1;
-                    return Ok(names);
-                }
-                _ => return Err(Stop::Fail),
-            }
-        }
+        self.separated(b')', false, Self::name)
     }
 
     /// `port_decl` after its docs.
@@ -792,20 +793,11 @@ impl<'s> P<'s> {
         self.skip();
         let (members, list) = if self.peek() == Some(b'(') {
             self.pos += 1;
-            let mut members = vec![self.port_member()?];
-            loop {
-                self.skip();
-                match self.peek() {
-                    Some(b',') => {
-                        self.pos += 1;
-                        members.push(self.port_member()?);
-                    }
-                    Some(b')') => {
-                        self.pos += 1;
-                        break;
-                    }
-                    _ => return Err(Stop::Bail),
-                }
+            let members = self
+                .separated(b')', false, Self::port_member)
+                .map_err(bail)?;
+            if members.is_empty() {
+                return Err(Stop::Bail);
             }
             (members, true)
         } else {
@@ -888,45 +880,17 @@ impl<'s> P<'s> {
             return Err(Stop::Fail);
         }
         self.pos += 1;
-        let mut args = Vec::new();
-        self.skip();
-        if self.peek() == Some(b',') {
-            self.pos += 1;
-            self.expect(b")")?;
-            return Ok(args);
-        }
-        if self.peek() == Some(b')') {
-            self.pos += 1;
-            return Ok(args);
-        }
-        loop {
-            self.skip();
-            let start = self.pos;
-            let name = self.name()?;
-            self.expect(b"=")?;
-            let value = self.expr()?;
-            args.push(NamedArg {
+        self.separated(b')', true, |p| {
+            let start = p.pos;
+            let name = p.name()?;
+            p.expect(b"=")?;
+            let value = p.expr()?;
+            Ok(NamedArg {
                 name,
                 value,
-                span: self.span(start),
-            });
-            self.skip();
-            match self.peek() {
-                Some(b',') => {
-                    self.pos += 1;
-                    self.skip();
-                    if self.peek() == Some(b')') {
-                        self.pos += 1;
-                        return Ok(args);
-                    }
-                }
-                Some(b')') => {
-                    self.pos += 1;
-                    return Ok(args);
-                }
-                _ => return Err(Stop::Fail),
-            }
-        }
+                span: p.span(start),
+            })
+        })
     }
 
     /// `connect_decl = { docs ~ kw_connect ~ ref_path ~ ("=" ~ ref_path)+ ~ ";" }` after its docs.
@@ -1189,14 +1153,7 @@ impl<'s> P<'s> {
                     "over" => {
                         self.keyword("over")?;
                         self.skip();
-                        let Expr {
-                            kind: ExprKind::List(items),
-                            ..
-                        } = self.list()?
-                        else {
-                            return Err(Stop::Bail);
-                        };
-                        SweepRange::List(items)
+                        SweepRange::List(self.list()?)
                     }
                     _ => return Err(Stop::Fail),
                 };
@@ -1209,28 +1166,18 @@ impl<'s> P<'s> {
                     self.skip();
                     let at = self.pos;
                     let w = self.word();
-                    let kind = match w {
-                        "max" if !tolerance => {
-                            self.pos += w.len();
-                            IterSettingKind::Max(self.integer()?)
-                        }
-                        "adjust" if !tolerance => {
-                            self.pos += w.len();
-                            IterSettingKind::Adjust(self.expr()?)
-                        }
-                        "abs" => {
-                            self.pos += w.len();
-                            IterSettingKind::Abs(self.expr()?)
-                        }
-                        "rel" => {
-                            self.pos += w.len();
-                            IterSettingKind::Rel(self.expr()?)
-                        }
-                        "method" if !tolerance => {
-                            self.pos += w.len();
-                            IterSettingKind::Method(self.name()?)
-                        }
+                    match w {
+                        "abs" | "rel" => {}
+                        "max" | "adjust" | "method" if !tolerance => {}
                         _ => break,
+                    }
+                    self.pos += w.len();
+                    let kind = match w {
+                        "max" => IterSettingKind::Max(self.integer()?),
+                        "adjust" => IterSettingKind::Adjust(self.expr()?),
+                        "abs" => IterSettingKind::Abs(self.expr()?),
+                        "rel" => IterSettingKind::Rel(self.expr()?),
+                        _ => IterSettingKind::Method(self.name()?),
                     };
                     settings.push(IterSetting {
                         kind,
@@ -1480,28 +1427,14 @@ impl<'s> P<'s> {
                     // A call; one that does not parse is pest's to report.
                     let func = self.name_here()?;
                     self.expect(b"(")?;
-                    let mut args = Vec::new();
                     let mut need = 0;
-                    self.skip();
-                    if self.peek() == Some(b')') {
-                        self.pos += 1;
-                    } else {
-                        loop {
-                            self.skip();
-                            let (a, n) = self.expr_need().map_err(|_| Stop::Bail)?;
+                    let args = self
+                        .separated(b')', false, |p| {
+                            let (a, n) = p.expr_need()?;
                             need = need.max(n);
-                            args.push(a);
-                            self.skip();
-                            match self.peek() {
-                                Some(b',') => self.pos += 1,
-                                Some(b')') => {
-                                    self.pos += 1;
-                                    break;
-                                }
-                                _ => return Err(Stop::Bail),
-                            }
-                        }
-                    }
+                            Ok(a)
+                        })
+                        .map_err(|_| Stop::Bail)?;
                     let e = Expr {
                         kind: ExprKind::Call { func, args },
                         span: self.span(start),
@@ -1531,7 +1464,11 @@ impl<'s> P<'s> {
                 Ok((self.number()?, 0))
             }
             Some(b'[') => {
-                let (e, need) = self.list_need()?;
+                let (items, need) = self.list_items()?;
+                let e = Expr {
+                    kind: ExprKind::List(items),
+                    span: self.span(start),
+                };
                 Ok((e, need))
             }
             Some(b'(') => {
@@ -1545,63 +1482,32 @@ impl<'s> P<'s> {
         }
     }
 
-    /// A list where a sweep's values stand (`over [...]`), counted as a top-level expression's
-    /// parts are.
-    fn list(&mut self) -> R<Expr> {
+    /// The values of a sweep's list (`over [...]`), each counted as a top-level expression is
+    /// (pest's builder reads them as expressions of their own).
+    fn list(&mut self) -> R<Vec<Expr>> {
         if self.peek() != Some(b'[') {
             return Err(Stop::Fail);
         }
-        let (e, need) = self.list_need()?;
-        // pest's builder reads a sweep's list items as expressions of their own.
+        let (items, need) = self.list_items()?;
         if self.level + need > MAX_NESTING {
             return Err(Stop::Bail);
         }
-        Ok(e)
+        Ok(items)
     }
 
-    /// `list = { "[" ~ (expr ~ ("," ~ expr)*)? ~ ","? ~ "]" }` at its `[`.
-    fn list_need(&mut self) -> R<(Expr, usize)> {
-        let start = self.pos;
+    /// `list = { "[" ~ (expr ~ ("," ~ expr)*)? ~ ","? ~ "]" }` at its `[`: the items, and the
+    /// deepest nesting among them.
+    fn list_items(&mut self) -> R<(Vec<Expr>, usize)> {
         self.pos += 1;
-        let mut items = Vec::new();
         let mut need = 0;
-        self.skip();
-        if self.peek() == Some(b',') {
-            self.pos += 1;
-            self.expect(b"]").map_err(|_| Stop::Bail)?;
-        } else if self.peek() == Some(b']') {
-            self.pos += 1;
-        } else {
-            loop {
-                self.skip();
-                let (e, n) = self.expr_need().map_err(|_| Stop::Bail)?;
+        let items = self
+            .separated(b']', true, |p| {
+                let (e, n) = p.expr_need()?;
                 need = need.max(n);
-                items.push(e);
-                self.skip();
-                match self.peek() {
-                    Some(b',') => {
-                        self.pos += 1;
-                        self.skip();
-                        if self.peek() == Some(b']') {
-                            self.pos += 1;
-                            break;
-                        }
-                    }
-                    Some(b']') => {
-                        self.pos += 1;
-                        break;
-                    }
-                    _ => return Err(Stop::Bail),
-                }
-            }
-        }
-        Ok((
-            Expr {
-                kind: ExprKind::List(items),
-                span: self.span(start),
-            },
-            need,
-        ))
+                Ok(e)
+            })
+            .map_err(|_| Stop::Bail)?;
+        Ok((items, need))
     }
 }
 
@@ -1769,12 +1675,12 @@ mod tests {
     #[test]
     fn the_quick_reserved_test_is_the_list() {
         for word in crate::parse::RESERVED {
-            assert!(super::is_reserved(word), "{word}");
+            assert!(crate::parse::is_reserved(word), "{word}");
         }
         for word in [
             "x", "p1", "Param", "classes", "r12", "connects", "flow", "port", "in",
         ] {
-            assert!(!super::is_reserved(word), "{word}");
+            assert!(!crate::parse::is_reserved(word), "{word}");
         }
     }
 

@@ -138,6 +138,14 @@ pub(crate) const RESERVED: &[&str] = &[
     "connect", "static", "dynamic", "true", "false",
 ];
 
+/// Whether `name` is one of [`RESERVED`]; most names of a large scheme (`r12`, `p1`, `Q`) are
+/// told apart by their length or a character no keyword has, before any comparison.
+pub(crate) fn is_reserved(name: &str) -> bool {
+    (2..=7).contains(&name.len())
+        && name.bytes().all(|c| c.is_ascii_lowercase())
+        && RESERVED.contains(&name)
+}
+
 /// The words that begin a declaration, a statement or a process item.
 const STATEMENT_WORDS: &[&str] = &[
     "package",
@@ -409,7 +417,7 @@ impl Cx<'_> {
     fn name(&mut self, pair: &Pair<'_, Rule>) -> Ident {
         let name = pair.as_str();
         let span = self.span(pair);
-        if RESERVED.contains(&name) {
+        if is_reserved(name) {
             self.diags.push(
                 Diagnostic::new(Code::Syntax, span, format!("`{name}` is a reserved word"))
                     .with_primary_label("a reserved word cannot be a name")
@@ -1191,35 +1199,43 @@ impl Cx<'_> {
     }
 }
 
-/// The end of the text of `src[start..end]` without the blanks and comments at its end.
-fn content_end(src: &str, start: usize, end: usize) -> usize {
+/// Where pest's implicit whitespace (`WHITESPACE* ~ (COMMENT ~ WHITESPACE*)*`) that starts at
+/// `pos` ends: blanks, `/* */` comments and `//` comments, but not `///` doc comments (`////` is
+/// a comment again); an unclosed `/*` is not skipped. Both parsers skip with this.
+pub(crate) fn skip_blank(src: &str, mut pos: usize) -> usize {
     let b = src.as_bytes();
+    loop {
+        while let Some(b' ' | b'\t' | b'\r' | b'\n') = b.get(pos) {
+            pos += 1;
+        }
+        let rest = &b[pos..];
+        if rest.starts_with(b"/*") {
+            match src[pos + 2..].find("*/") {
+                Some(k) => pos += 2 + k + 2,
+                None => return pos,
+            }
+        } else if rest.starts_with(b"//")
+            && (rest.get(2) != Some(&b'/') || rest.starts_with(b"////"))
+        {
+            pos += src[pos..].find('\n').unwrap_or(src.len() - pos);
+        } else {
+            return pos;
+        }
+    }
+}
+
+/// The end of the text of `src[start..end]` without the blanks and comments at its end. The
+/// rules trimmed with it (units, arguments, `if`s, statements, iteration settings) hold no
+/// strings, so every `//` in them starts a comment.
+fn content_end(src: &str, start: usize, end: usize) -> usize {
     let (mut i, mut last) = (start, start);
     while i < end {
-        match b[i] {
-            b' ' | b'\t' | b'\r' | b'\n' => i += 1,
-            b'/' if b.get(i + 1) == Some(&b'*') => match src[i + 2..end].find("*/") {
-                Some(k) => i += 2 + k + 2,
-                None => return end,
-            },
-            b'/' if b.get(i + 1) == Some(&b'/')
-                && (b.get(i + 2) != Some(&b'/') || src[i..end].starts_with("////")) =>
-            {
-                i += src[i..end].find('\n').unwrap_or(end - i);
-            }
-            b'"' => {
-                // A string, to its closing quote.
-                i += 1;
-                while i < end && b[i] != b'"' {
-                    i += if b[i] == b'\\' { 2 } else { 1 };
-                }
-                i = (i + 1).min(end);
-                last = i;
-            }
-            _ => {
-                i += 1;
-                last = i;
-            }
+        let next = skip_blank(src, i);
+        if next > i {
+            i = next;
+        } else {
+            i += 1;
+            last = i;
         }
     }
     last

@@ -503,17 +503,9 @@ impl<'a> Flattener<'a> {
                     return;
                 };
                 let mut args = Vec::with_capacity(m.args.len());
-                let mut given: HashMap<&str, Span> = HashMap::new();
+                let mut given: FnvHashMap<&str, Span> = FnvHashMap::default();
                 for a in &m.args {
-                    if let Some(prev) = given.insert(&a.name.name, a.span) {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::DuplicateInstance,
-                                a.span,
-                                format!("`{}` given twice", a.name.name),
-                            )
-                            .with_label(prev, "first given here"),
-                        );
+                    if !self.first_given(&mut given, &a.name.name, a.span) {
                         continue;
                     }
                     args.push(Arg {
