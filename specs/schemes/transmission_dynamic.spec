@@ -129,14 +129,16 @@ scheme TransmissionDynamic {
         record acr.M2, pv.p2, mh.p1, mh.p2, pv.Q2, pc.Q, prv1.Q, prv2.Q, prv1.lift, prv2.lift, spp.Fh, spp.Fsp,
             spm.Fh, spm.Fsp every 1e-3;
         plot "load and actuator speed" acr.M2, acr.om2 against time;
-        plot "piston displacements" spp.y, spm.y against time;
+        plot "piston displacements" spp.y in mm, spm.y in mm against time;
         plot "swash angles" pv.alpha, mh.alpha against time;
-        plot "engine speed" md.om against time;
+        plot "engine speed" md.om in rpm against time;
         plot "engine moment" md.Md against time;
-        plot "pump flow" pv.Q1 against time;
-        plot "pump pressure" pv.p1 against time;
-        plot "low-pressure node flows" ieh_low.Q1, ieh_low.Q2, ieh_low.Q3, ieh_low.Q4 against time;
-        plot "feeding and flushing pressures" ieh_feed.p, vf.p1 against time;
-        plot "feed node flows" ieh_feed.Q1, ieh_feed.Q3, ieh_feed.Q2 against time;
+        plot "pump flow" pv.Q1 in l/min against time;
+        plot "pump pressure" pv.p1 in MPa against time;
+        plot "low-pressure node flows" ieh_low.Q1 in l/min, ieh_low.Q2 in l/min, ieh_low.Q3 in l/min,
+            ieh_low.Q4 in l/min against time;
+        plot "feeding and flushing pressures" ieh_feed.p in bar, vf.p1 in bar against time;
+        plot "feed node flows" ieh_feed.Q1 in l/min, ieh_feed.Q3 in l/min, ieh_feed.Q2 in l/min
+            against time;
     }
 }

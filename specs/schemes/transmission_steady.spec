@@ -89,22 +89,24 @@ scheme TransmissionSteady {
     connect resy.p2 = prv2.p1;
     connect resy.Q2 = prv2.Q;
 
+    // The figures in the paper's units: MPa and bar, l/min, rpm, mm, kW.
     static {
         sweep acr.M2 from 0 to 1200 points 121;
         sweep md.n over [1000, 1500, 2000];
         record pv.Q1, pv.p2, mh.p1, mh.p2, mh.Q1, mh.Q2, pc.Q, pc.p1, pc.M, ec.eG;
-        plot "actuator speed" acr.om2 against acr.M2;
-        plot "engine speed" md.om against acr.M2;
+        plot "actuator speed" acr.om2 in rpm against acr.M2;
+        plot "engine speed" md.om in rpm against acr.M2;
         plot "engine moment" md.Md against acr.M2;
-        plot "pump flow" pv.Q1 against acr.M2;
-        plot "pump outlet pressure" pv.p1 against acr.M2;
-        plot "piston displacements" spp.y, spm.y against acr.M2;
+        plot "pump flow" pv.Q1 in l/min against acr.M2;
+        plot "pump outlet pressure" pv.p1 in MPa against acr.M2;
+        plot "piston displacements" spp.y in mm, spm.y in mm against acr.M2;
         plot "swash angles" pv.alpha, mh.alpha against acr.M2;
-        plot "feed node flows" ieh_feed.Q1, ieh_feed.Q2, ieh_feed.Q3 against acr.M2;
-        plot "feeding and flushing pressures" prv1.p1, prv2.p1 against acr.M2;
-        plot "low-pressure node flows" ieh_low.Q1, ieh_low.Q2, ieh_low.Q3, ieh_low.Q4
+        plot "feed node flows" ieh_feed.Q1 in l/min, ieh_feed.Q2 in l/min, ieh_feed.Q3 in l/min
             against acr.M2;
-        plot "powers" md.Pmd, pv.Ppv, acr.Pac against acr.M2;
+        plot "feeding and flushing pressures" prv1.p1 in bar, prv2.p1 in bar against acr.M2;
+        plot "low-pressure node flows" ieh_low.Q1 in l/min, ieh_low.Q2 in l/min, ieh_low.Q3 in l/min,
+            ieh_low.Q4 in l/min against acr.M2;
+        plot "powers" md.Pmd in kW, pv.Ppv in kW, acr.Pac in kW against acr.M2;
         plot "efficiency" ec.eHS, ec.eG against acr.M2;
     }
 }

@@ -818,3 +818,59 @@ fn the_memory_check_counts_the_dense_matrices() {
         "{err}"
     );
 }
+
+/// A variable recorded in another unit of its dimension: the CSV's column is the declared
+/// one converted (MPa is Pa / 1e6, bar is Pa / 1e5, l/min is m3/s * 6e4, degC is K - 273.15),
+/// and its header names the unit shown; the figure of a `plot` in another unit does not change
+/// the CSV.
+#[test]
+fn a_variable_recorded_in_another_unit_is_converted_on_output_only() {
+    let scheme = |record: &str| {
+        format!(
+            "class V {{
+                param T0: K = 300;
+                state p: Pa = 1e7;
+                state T: K = 300;
+                var Q: m3/s = p * 1e-12 [m3/(s*Pa)];
+                der p = -p * 1000 [1/s];
+                der T = (T0 + 10 - T) * 50 [1/s];
+            }}
+            scheme S {{
+                v: V;
+                dynamic {{
+                    method rk4; step 1e-5; until 0.002;
+                    record {record} every 1e-4;
+                    plot \"pressure\" v.p in bar against time;
+                }}
+            }}"
+        )
+    };
+    let plain = run_text(&scheme("v.p, v.Q, v.T"), "display-si.csv");
+    let shown = run_text(
+        &scheme("v.p in MPa, v.Q in l/min, v.T in degC"),
+        "display-shown.csv",
+    );
+    assert_eq!(plain.len(), shown.len());
+    for (a, b) in plain.iter().zip(&shown) {
+        assert_eq!(a[0], b[0], "the same times");
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * x.abs().max(1e-300);
+        assert!(close(b[1], a[1] / 1e6), "{} MPa against {} Pa", b[1], a[1]);
+        assert!(
+            close(b[2], a[2] * 6e4),
+            "{} l/min against {} m3/s",
+            b[2],
+            a[2]
+        );
+        assert!(
+            (b[3] - (a[3] - 273.15)).abs() <= 1e-9,
+            "{} degC against {} K",
+            b[3],
+            a[3]
+        );
+    }
+    let (head, _) = read(&out("display-shown.csv"));
+    assert_eq!(head, ["time [s]", "v.p [MPa]", "v.Q [l/min]", "v.T [degC]"]);
+    // The plot in bar does not change the CSV: `v.p` is recorded, in Pa.
+    let (head, _) = read(&out("display-si.csv"));
+    assert_eq!(head[1], "v.p [Pa]");
+}

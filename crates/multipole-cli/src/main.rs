@@ -49,6 +49,10 @@ struct Cli {
     /// and verifying, running) and the peak memory to standard error.
     #[arg(long, global = true)]
     timings: bool,
+    /// Treat every warning as an error (a unit mismatch W0136, an unknown unit W0117, ...): the
+    /// command fails where it would have warned.
+    #[arg(long, global = true)]
+    deny_warnings: bool,
 }
 
 #[derive(clap::Args, Clone)]
@@ -70,6 +74,10 @@ enum Command {
     Check {
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// List the statements whose units could not be fully checked (they read a member
+        /// without a unit), and the share of statements checked.
+        #[arg(long)]
+        units: bool,
         #[command(flatten)]
         lib: LibArgs,
     },
@@ -261,6 +269,7 @@ fn run(cli: Cli) -> ExitCode {
     if cli.timings {
         timings::enable();
     }
+    render::DENY_WARNINGS.store(cli.deny_warnings, std::sync::atomic::Ordering::Relaxed);
     let code = run_command(cli);
     timings::report();
     code
@@ -268,7 +277,7 @@ fn run(cli: Cli) -> ExitCode {
 
 fn run_command(cli: Cli) -> ExitCode {
     match cli.command {
-        Command::Check { files, lib } => check(&files, &lib),
+        Command::Check { files, units, lib } => check(&files, units, &lib),
         Command::Doc { files } => doc(&files),
         Command::Gen { file, scheme, lib } => gen_source(&file, scheme.as_deref(), &lib),
         Command::Flat {
@@ -383,11 +392,14 @@ fn doc(files: &[PathBuf]) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn check(files: &[PathBuf], lib: &LibArgs) -> ExitCode {
+fn check(files: &[PathBuf], units: bool, lib: &LibArgs) -> ExitCode {
     let (sources, library, mut errors) = match load(files, lib) {
         Ok(x) => x,
         Err(code) => return code,
     };
+    if units {
+        out!("{}", render::unit_coverage(&sources, &library.coverage));
+    }
     let names: Vec<String> = sources
         .given()
         .flat_map(|id| library.schemes_in(id))

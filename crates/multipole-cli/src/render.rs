@@ -10,12 +10,32 @@ use multipole_syntax::{Code, Diagnostic, Severity};
 
 use crate::load::Sources;
 
+/// `--deny-warnings`: every warning is shown and counted as an error.
+pub static DENY_WARNINGS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// Renders the diagnostics to standard error, errors first within each file's order.
-/// Returns whether any was an error.
+/// Returns whether any was an error (or, with `--deny-warnings`, a warning).
 pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
     if diags.is_empty() {
         // Nothing to show: the files' line tables (a scan of every text) are not needed.
         return false;
+    }
+    if DENY_WARNINGS.load(std::sync::atomic::Ordering::Relaxed)
+        && diags.iter().any(|d| d.severity == Severity::Warning)
+    {
+        let denied: Vec<Diagnostic> = diags
+            .iter()
+            .cloned()
+            .map(|mut d| {
+                if d.severity == Severity::Warning {
+                    d.severity = Severity::Error;
+                    d.notes
+                        .push("an error because of `--deny-warnings`".to_string());
+                }
+                d
+            })
+            .collect();
+        return emit(sources, &denied);
     }
     let mut files = SimpleFiles::new();
     for (name, text) in &sources.files {
@@ -83,6 +103,56 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
     }
     let _ = writer.flush();
     diags.iter().any(Diagnostic::is_error)
+}
+
+/// `multipole check --units`: each statement whose units were not fully checked, at its
+/// place, with the members it reads that have no unit; then the share checked.
+pub fn unit_coverage(
+    sources: &Sources,
+    coverage: &multipole_model::units::check::Coverage,
+) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let mut gaps: Vec<_> = coverage.gaps.iter().collect();
+    gaps.sort_by_key(|g| (g.span.file, g.span.start));
+    let mut names: Vec<&str> = Vec::new();
+    for g in gaps {
+        let Some((file, text)) = sources.files.get(g.span.file.0 as usize) else {
+            continue;
+        };
+        let (line, col) = line_col(text, g.span.start as usize);
+        let list: Vec<String> = g.names.iter().map(|n| format!("`{n}`")).collect();
+        let _ = writeln!(
+            out,
+            "{file}:{line}:{col}: not fully checked: {} {} no unit",
+            list.join(", "),
+            if g.names.len() == 1 { "has" } else { "have" }
+        );
+        names.extend(g.names.iter().map(String::as_str));
+    }
+    names.sort_unstable();
+    names.dedup();
+    let share = if coverage.total == 0 {
+        100.0
+    } else {
+        100.0 * coverage.checked as f64 / coverage.total as f64
+    };
+    let _ = writeln!(
+        out,
+        "units: {} of {} statements fully checked ({share:.1} %); {} name(s) would need a unit to check the rest",
+        coverage.checked,
+        coverage.total,
+        names.len()
+    );
+    out
+}
+
+/// The 1-based line and column (in characters) of a byte offset.
+fn line_col(text: &str, at: usize) -> (usize, usize) {
+    let before = &text[..at.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[start..].chars().count() + 1)
 }
 
 /// The most diagnostics shown in one run; the rest are counted, as rustc does with its own.

@@ -50,6 +50,9 @@ pub(crate) struct TVar {
     pub name: String,
     pub kind: VarKind,
     pub unit: Option<std::sync::Arc<str>>,
+    /// The unit's dimension, where its names are known; for a `var x = e;` or `param k = e;`
+    /// without a unit, `e`'s where that is known (`units::check`).
+    pub dim: Option<units::check::Dim>,
     pub span: Span,
     /// Parameter definition, input default, state initial value, split start: over parameters.
     pub value: Option<Expr>,
@@ -96,6 +99,8 @@ pub struct Library {
     pub(crate) entries: Vec<Entry>,
     pub(crate) by_name: BTreeMap<String, usize>,
     pub(crate) templates: Vec<Option<Template>>,
+    /// How much of the classes' equations the dimensional analysis checked.
+    pub coverage: units::check::Coverage,
 }
 
 impl Library {
@@ -109,6 +114,7 @@ impl Library {
             entries: Vec::new(),
             by_name: BTreeMap::new(),
             templates: Vec::new(),
+            coverage: Default::default(),
         };
         lib.collect(&mut diags);
         for fi in 0..lib.files.len() {
@@ -465,6 +471,11 @@ impl Library {
             let mut own = Vec::new();
             let mut t = self.build_template(&decl, &bases, &mut own);
             t.children.extend(children);
+            if !own.iter().any(Diagnostic::is_error) {
+                let (unit_diags, coverage) = units::check::class(&mut t, &decl);
+                own.extend(unit_diags);
+                self.coverage.merge(coverage);
+            }
             let failed = own.iter().any(Diagnostic::is_error);
             diags.extend(own);
             (!failed).then_some(t)
@@ -651,6 +662,9 @@ impl Library {
                 name: name.name.clone(),
                 kind,
                 unit: unit.map(|u| std::sync::Arc::from(u.text.as_str())),
+                dim: unit
+                    .and_then(|u| units::dimension(&u.text).ok())
+                    .map(Into::into),
                 span: name.span,
                 value: None,
                 initial_mode: matches!(&m.kind, MemberKind::Mode { initial: true, .. }),

@@ -33,6 +33,7 @@ fn num(v: f64) -> ast::Expr {
         e(ExprKind::Number {
             value: v,
             text: format!("{v:?}"),
+            unit: None,
         })
     }
 }

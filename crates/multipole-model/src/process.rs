@@ -33,6 +33,23 @@ pub struct Record {
     pub span: Span,
 }
 
+/// A variable that a process's CSV (`record pv.p1 in MPa;`) or a figure (`plot "p" pv.p1 in
+/// bar against ...;`) shows in another unit of its dimension: `shown = value * factor +
+/// offset`, on output only.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Display {
+    pub var: VarId,
+    pub unit: String,
+    pub factor: f64,
+    pub offset: f64,
+    pub span: Span,
+}
+
+/// The display of `v` among `displays`, if it has one.
+pub fn display_of(displays: &[Display], v: VarId) -> Option<&Display> {
+    displays.iter().find(|d| d.var == v)
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum PlotAxis {
     Time,
@@ -45,6 +62,9 @@ pub struct Plot {
     pub ys: Vec<VarId>,
     pub x: PlotAxis,
     pub span: Span,
+    /// The variables this figure shows in units of their own choosing.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub display: Vec<Display>,
 }
 
 /// A signal source driving an input or parameter over time (one type for the model and the
@@ -120,6 +140,9 @@ pub struct StaticProcess {
     pub inputs: Vec<InputSource>,
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
+    /// The variables the CSV shows in units of their own choosing (`record x in MPa`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub display: Vec<Display>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -177,6 +200,9 @@ pub struct DynamicProcess {
     pub inputs: Vec<InputSource>,
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
+    /// The variables the CSV shows in units of their own choosing (`record x in MPa`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub display: Vec<Display>,
 }
 
 impl Default for DynamicProcess {
@@ -193,6 +219,7 @@ impl Default for DynamicProcess {
             inputs: Vec::new(),
             records: Vec::new(),
             plots: Vec::new(),
+            display: Vec::new(),
         }
     }
 }

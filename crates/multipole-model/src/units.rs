@@ -3,16 +3,63 @@
 //! A unit is kept as its text (for CSV headers and plot axes). Where every name in it is known,
 //! it also has a scale to SI and a dimension vector, so that connections of poles of different
 //! units can be found; `rpm` and `rad/s` have the same dimension but not the same scale.
+//! [`check`] checks the dimensions of every equation of a class.
+
+pub mod check;
 
 /// Exponents of metre, kilogram, second, kelvin, ampere.
 pub type Dims = [i8; 5];
 
-/// A unit reduced to SI: `value_in_si = scale * value`.
+/// A unit reduced to SI: `value_in_si = scale * value + offset` (the offset is 273.15 for
+/// `degC` alone, zero for every other unit: a product or power of `degC` is a temperature
+/// difference).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dimension {
     pub scale: f64,
     pub dims: Dims,
+    pub offset: f64,
 }
+
+impl Dimension {
+    /// The plain number.
+    pub const ONE: Dimension = Dimension {
+        scale: 1.0,
+        dims: ONE,
+        offset: 0.0,
+    };
+
+    /// `self * other` (`sign` 1) or `self / other` (`sign` -1).
+    pub fn times(self, other: Dimension, sign: i8) -> Dimension {
+        mul(self, other, sign)
+    }
+
+    /// `self ^ r` where that leaves whole powers of every base unit (`m^6 ^ (1/2)` is `m^3`;
+    /// `m ^ 0.5` is none).
+    pub fn power(self, r: f64) -> Option<Dimension> {
+        if !r.is_finite() {
+            return None;
+        }
+        let mut dims = ONE;
+        for (out, &x) in dims.iter_mut().zip(&self.dims) {
+            let p = f64::from(x) * r;
+            if (p - p.round()).abs() > 1e-9 || p.abs() > 100.0 {
+                return None;
+            }
+            *out = p.round() as i8;
+        }
+        Some(Dimension {
+            scale: self.scale.powf(r),
+            dims,
+            offset: 0.0,
+        })
+    }
+}
+
+const SECOND_DIM: Dimension = Dimension {
+    scale: 1.0,
+    dims: S,
+    offset: 0.0,
+};
 
 const M: Dims = [1, 0, 0, 0, 0];
 const KG: Dims = [0, 1, 0, 0, 0];
@@ -68,7 +115,12 @@ pub const KNOWN: &[(&str, f64, Dims)] = &[
 
 fn lookup(name: &str) -> Option<Dimension> {
     if let Some(&(_, scale, dims)) = KNOWN.iter().find(|(n, _, _)| *n == name) {
-        return Some(Dimension { scale, dims });
+        let offset = if name == "degC" { 273.15 } else { 0.0 };
+        return Some(Dimension {
+            scale,
+            dims,
+            offset,
+        });
     }
     // A trailing power written without `^`: `m3`, `s2`, `mm2`.
     let split = name.find(|c: char| c.is_ascii_digit())?;
@@ -82,6 +134,7 @@ fn pow(d: Dimension, p: i8) -> Dimension {
     Dimension {
         scale: d.scale.powi(p as i32),
         dims: d.dims.map(|x| x * p),
+        offset: if p == 1 { d.offset } else { 0.0 },
     }
 }
 
@@ -97,6 +150,7 @@ fn mul(a: Dimension, b: Dimension, sign: i8) -> Dimension {
             a.scale / b.scale
         },
         dims,
+        offset: 0.0,
     }
 }
 
@@ -180,10 +234,7 @@ impl UnitParser<'_> {
             }
             let name = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
             if name == "1" {
-                Dimension {
-                    scale: 1.0,
-                    dims: ONE,
-                }
+                Dimension::ONE
             } else {
                 lookup(name).ok_or_else(|| name.to_string())?
             }
@@ -205,9 +256,12 @@ impl UnitParser<'_> {
     }
 }
 
-/// Whether two dimensions are the same quantity at the same scale.
+/// Whether two dimensions are the same quantity at the same scale and offset (`degC` is not
+/// `K`).
 pub fn same(a: Dimension, b: Dimension) -> bool {
-    a.dims == b.dims && ((a.scale - b.scale).abs() <= 1e-12 * a.scale.abs().max(b.scale.abs()))
+    a.dims == b.dims
+        && ((a.scale - b.scale).abs() <= 1e-12 * a.scale.abs().max(b.scale.abs()))
+        && a.offset == b.offset
 }
 
 #[cfg(test)]
@@ -229,6 +283,8 @@ mod tests {
         check("1/s", "Hz", true);
         check("W", "N*m/s", true);
         check("kg/(m*s)", "Pa*s", true);
+        check("degC", "K", false);
+        check("degC/s", "K/s", true);
         assert_eq!(dimension("furlong/s").unwrap_err(), "furlong");
     }
 }

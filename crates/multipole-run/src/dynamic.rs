@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use multipole_model::process::{InitMode, Method, RecordRate, Source};
+use multipole_model::process::{DynamicProcess, InitMode, Method, RecordRate, Source};
 use multipole_model::{Expr, FlatModel, VarId, eval};
 use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
 use multipole_solve::{
@@ -196,6 +196,8 @@ fn check_times(until: f64, h: f64, opts: &DynamicOptions) -> Result<(), RunError
 /// Writes the rows of a transient: evaluates the plan at an accepted point and writes it.
 struct Rows<'a> {
     recs: Vec<VarId>,
+    /// How each recorded variable is shown.
+    conv: Vec<Option<(f64, f64)>>,
     row: Vec<f64>,
     dy: Vec<f64>,
     rec: Recorder<std::fs::File>,
@@ -232,8 +234,14 @@ impl Rows<'_> {
         for (slot, v) in self.row[1..].iter_mut().zip(&self.recs) {
             *slot = sys.m.slots[prog.rep[v.index()] as usize];
         }
+        // The figures convert the values as computed; the CSV shows them in its units.
         if let Some(data) = &mut self.data {
             data.push(self.row.clone());
+        }
+        if self.conv.iter().any(Option::is_some) {
+            for (slot, c) in self.row[1..].iter_mut().zip(&self.conv) {
+                *slot = crate::shown(*slot, *c);
+            }
         }
         self.rec.row(&self.row).map_err(|e| self.io(e))
     }
@@ -309,7 +317,7 @@ pub fn run_dynamic(
 
     let recs = columns(&process.records, &process.plots, &[]);
     let mut head = vec!["time [s]".to_string()];
-    head.extend(recs.iter().map(|v| header(model, *v)));
+    head.extend(recs.iter().map(|v| header(model, &process.display, *v)));
     let rec = Recorder::create(csv, &head).map_err(|e| RunError::Io {
         path: csv.display().to_string(),
         source: e,
@@ -318,6 +326,7 @@ pub fn run_dynamic(
         row: vec![0.0; head.len()],
         dy: vec![0.0; y.len()],
         recs: recs.clone(),
+        conv: crate::conversions(&process.display, &recs),
         rec,
         data: (!process.plots.is_empty()).then(Vec::new),
         csv,
@@ -339,7 +348,7 @@ pub fn run_dynamic(
     let steps = run?;
     let iterations = sys.m.iteration_counts();
     let data = rows.data.take().unwrap_or_default();
-    let plots = dynamic_plots(model, &process.plots, &recs, &data, csv)?;
+    let plots = dynamic_plots(model, process, &recs, &data, csv)?;
     Ok(RunSummary {
         rows: rows.rec.rows(),
         iterations,
@@ -590,14 +599,14 @@ const SMALL_SYSTEM: usize = 16;
 
 fn dynamic_plots(
     model: &FlatModel,
-    plots: &[multipole_model::process::Plot],
+    process: &DynamicProcess,
     recs: &[VarId],
     data: &[Vec<f64>],
     csv: &Path,
 ) -> Result<Vec<std::path::PathBuf>, RunError> {
     let mut columns: Vec<Option<VarId>> = vec![None];
     columns.extend(recs.iter().map(|v| Some(*v)));
-    let figs = crate::figures(model, plots, &columns, &[], data);
+    let figs = crate::figures(model, &process.plots, &columns, &[], data);
     crate::write_figures(csv, "dynamic", &figs)
 }
 

@@ -17,6 +17,7 @@ pub use error::{At, RunError};
 pub use machine::{BlockFailure, Machine, Native, binary, powi};
 pub use static_::{run_static, run_static_native, run_static_with};
 
+use multipole_model::process::{Display, display_of};
 use multipole_model::{FlatModel, VarId};
 use multipole_plan::Plan;
 
@@ -106,7 +107,8 @@ pub struct RunSummary {
     pub integrator: Option<(u64, u64)>,
 }
 
-/// The figures of a process's `plot` items from its rows: `columns` name the rows' values
+/// The figures of a process's `plot` items from its rows (as computed: each figure converts to
+/// the units it shows): `columns` name the rows' values
 /// (`None` for time); `families` are the columns whose values tell curves apart (the outer
 /// sweeps).
 pub(crate) fn figures(
@@ -125,9 +127,11 @@ pub(crate) fn figures(
             PlotAxis::Var(v) => Some(v),
         };
         let Some(xi) = col(x) else { continue };
+        let shown_x = x.and_then(|v| display_of(&p.display, v).map(|d| (d.factor, d.offset)));
         let mut curves = Vec::new();
         for &y in &p.ys {
             let Some(yi) = col(Some(y)) else { continue };
+            let shown_y = display_of(&p.display, y).map(|d| (d.factor, d.offset));
             // One curve per combination of the family columns, in order of appearance.
             let mut keys: Vec<Vec<u64>> = Vec::new();
             for r in rows {
@@ -145,7 +149,7 @@ pub(crate) fn figures(
                             .map(|&f| r[f].to_bits())
                             .eq(key.iter().copied())
                     })
-                    .map(|r| (r[xi], r[yi]))
+                    .map(|r| (shown(r[xi], shown_x), shown(r[yi], shown_y)))
                     .collect();
                 let mut label = model.var(y).name.clone();
                 if !families.is_empty() {
@@ -163,8 +167,8 @@ pub(crate) fn figures(
                 curves.push(plot::Curve { label, points });
             }
         }
-        let x_label = x.map_or("time [s]".to_string(), |v| header(model, v));
-        let y_label: Vec<String> = p.ys.iter().map(|v| header(model, *v)).collect();
+        let x_label = x.map_or("time [s]".to_string(), |v| header(model, &p.display, v));
+        let y_label: Vec<String> = p.ys.iter().map(|v| header(model, &p.display, *v)).collect();
         out.push(plot::Figure {
             title: p.title.clone(),
             x_label,
@@ -226,12 +230,30 @@ fn plotted(plots: &[multipole_model::process::Plot], skip: &[VarId]) -> Vec<VarI
     out
 }
 
-/// The CSV header of a variable: its dotted name and unit.
-pub(crate) fn header(model: &FlatModel, v: VarId) -> String {
+/// The CSV header of a variable: its dotted name and the unit it is shown in.
+pub(crate) fn header(model: &FlatModel, display: &[Display], v: VarId) -> String {
     let var = model.var(v);
+    if let Some(d) = display_of(display, v) {
+        return format!("{} [{}]", var.name, d.unit);
+    }
     match &var.unit {
         Some(u) => format!("{} [{u}]", var.name),
         None => var.name.clone(),
+    }
+}
+
+/// How each column is shown: `None` as computed (bit for bit), or `value * factor + offset`.
+pub(crate) fn conversions(display: &[Display], cols: &[VarId]) -> Vec<Option<(f64, f64)>> {
+    cols.iter()
+        .map(|v| display_of(display, *v).map(|d| (d.factor, d.offset)))
+        .collect()
+}
+
+/// A value as its column shows it.
+pub(crate) fn shown(value: f64, conversion: Option<(f64, f64)>) -> f64 {
+    match conversion {
+        None => value,
+        Some((factor, offset)) => value * factor + offset,
     }
 }
 

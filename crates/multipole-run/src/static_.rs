@@ -58,7 +58,11 @@ pub fn run_static_native(
     let mut cols: Vec<VarId> = swept.clone();
     cols.extend(&recs);
     let mut data: Vec<Vec<f64>> = Vec::new();
-    let head: Vec<String> = cols.iter().map(|v| header(model, *v)).collect();
+    let head: Vec<String> = cols
+        .iter()
+        .map(|v| header(model, &process.display, *v))
+        .collect();
+    let conv = crate::conversions(&process.display, &cols);
     let io = |e| RunError::Io {
         path: csv.display().to_string(),
         source: e,
@@ -67,6 +71,8 @@ pub fn run_static_native(
     let total: usize = process.sweeps.iter().map(|s| s.values.len()).product();
     let mut index = vec![0usize; process.sweeps.len()];
     let mut row = vec![0.0; cols.len()];
+    // The values as computed (for the figures), and as the CSV shows them (`row`).
+    let mut raw = vec![0.0; cols.len()];
     for point in 0..total.max(1) {
         // Odometer: the first sweep turns fastest.
         let mut k = point;
@@ -99,13 +105,16 @@ pub fn run_static_native(
             rec.finish().map_err(io)?;
             return Err(e);
         }
-        for (slot, v) in row.iter_mut().zip(&cols) {
+        for (slot, v) in raw.iter_mut().zip(&cols) {
             *slot = m.slots[prog.rep[v.index()] as usize];
+        }
+        for ((slot, x), c) in row.iter_mut().zip(&raw).zip(&conv) {
+            *slot = crate::shown(*x, *c);
         }
         rec.row(&row).map_err(io)?;
         crate::report(&progress, (point + 1) as f64 / total.max(1) as f64);
         if !process.plots.is_empty() {
-            data.push(row.clone());
+            data.push(raw.clone());
         }
     }
     rec.finish().map_err(io)?;

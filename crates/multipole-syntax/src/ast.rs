@@ -256,6 +256,15 @@ pub struct Decl {
     pub value: Option<Expr>,
 }
 
+/// A variable as a `record` or `plot` shows it: `pv.p1 in MPa`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Shown {
+    pub path: Path,
+    /// The unit it is shown in, when not its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<Unit>,
+}
+
 /// A unit as written, kept as canonical text without spaces (`Pa*s/m3`).
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Unit {
@@ -381,10 +390,13 @@ pub const UNARY_PRECEDENCE: u8 = 7;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ExprKind {
-    /// A number, with the text it was written as (printing keeps it).
+    /// A number, with the text it was written as (printing keeps it), and the unit written
+    /// after it in brackets (`1.5e-9 [m3/(s*Pa)]`), if any.
     Number {
         value: f64,
         text: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        unit: Option<Box<Unit>>,
     },
     Bool(bool),
     /// A name (`p1`) or a dotted name (`pv.Q1`).
@@ -507,14 +519,14 @@ pub enum ProcessItemKind {
     Iterate(Vec<IterSetting>),
     /// `record a.x, b.y every 1e-3;`
     Record {
-        vars: Vec<Path>,
+        vars: Vec<Shown>,
         rate: Option<RecordRate>,
     },
     /// `plot "title" a.x, b.y against c.z;`
     Plot {
         title: String,
-        ys: Vec<Path>,
-        x: Path,
+        ys: Vec<Shown>,
+        x: Shown,
     },
     /// `method rk4;`
     Method(Ident),

@@ -126,6 +126,20 @@ codes! {
     /// A `shared` parameter that no instance inside reads: no instance has a parameter of its
     /// name (a misspelt medium parameter, say).
     UnusedShared = "E0135", "unused-shared", Error;
+    /// Two units of different dimensions where they must agree: the sides of an equation, the
+    /// terms of a sum, a comparison, the arguments of `min`, `max` or `clamp`, the branches of
+    /// `if`; or a dimensioned argument to `exp`, `ln`, `sin`, ..., a fractional power of a
+    /// unit. A warning, since an empirical formula may be right in the units it was fitted in:
+    /// give its constants their units (`0.02 [1/K]`) and it checks.
+    UnitMismatch = "W0136", "unit-mismatch", Warning;
+    /// Two units of the same dimension at different scales or offsets where they must agree
+    /// (`bar` and `Pa`, `rpm` and `rad/s`, `degC` and `K`, an angle in `deg` given to `sin`):
+    /// values are kept in their declared units, so the equation would be wrong by the factor.
+    UnitScale = "E0137", "unit-scale", Error;
+    /// A `record` or `plot` that shows a variable in a unit it cannot be converted to: of
+    /// another dimension, with unknown names, for a variable without a unit, or a second unit
+    /// for a variable already shown in one.
+    DisplayUnit = "E0138", "display-unit", Error;
     /// A variable the goal needs that no relation can compute: the model has fewer equations than
     /// unknowns there (under-determined).
     NotComputable = "E0201", "not-computable", Error;

@@ -389,11 +389,25 @@ impl<'s> P<'s> {
         if !value.is_finite() {
             return Err(Stop::Bail);
         }
+        let text = text.to_string();
+        // `quantity = { number ~ "[" ~ unit ~ "]" }`: a unit in brackets after the number.
+        let save = self.pos;
+        self.skip();
+        let unit = if self.peek() == Some(b'[') {
+            self.pos += 1;
+            self.skip();
+            let from = self.pos;
+            let mut unit = String::new();
+            self.unit(&mut unit).map_err(|_| Stop::Bail)?;
+            let span = self.span(from);
+            self.expect(b"]").map_err(|_| Stop::Bail)?;
+            Some(Box::new(Unit { text: unit, span }))
+        } else {
+            self.pos = save;
+            None
+        };
         Ok(Expr {
-            kind: ExprKind::Number {
-                value,
-                text: text.to_string(),
-            },
+            kind: ExprKind::Number { value, text, unit },
             span: self.span(start),
         })
     }
@@ -676,6 +690,27 @@ impl<'s> P<'s> {
             name,
             unit,
             value,
+        })
+    }
+
+    /// `shown = _{ ref_path ~ display_unit? }`, `display_unit = { kw_in ~ unit }`.
+    fn shown(&mut self) -> R<Shown> {
+        let path = self.ref_path()?;
+        let save = self.pos;
+        self.skip();
+        if self.word() != "in" {
+            self.pos = save;
+            return Ok(Shown { path, unit: None });
+        }
+        self.pos += 2;
+        self.skip();
+        let start = self.pos;
+        let mut text = String::new();
+        self.unit(&mut text).map_err(|_| Stop::Bail)?;
+        let span = self.span(start);
+        Ok(Shown {
+            path,
+            unit: Some(Unit { text, span }),
         })
     }
 
@@ -1194,13 +1229,13 @@ impl<'s> P<'s> {
                 }
             }
             "record" => {
-                let mut vars = vec![self.ref_path()?];
+                let mut vars = vec![self.shown()?];
                 let rate = loop {
                     self.skip();
                     match self.peek() {
                         Some(b',') => {
                             self.pos += 1;
-                            vars.push(self.ref_path()?);
+                            vars.push(self.shown()?);
                         }
                         _ => match self.word() {
                             "every" => {
@@ -1219,17 +1254,17 @@ impl<'s> P<'s> {
             }
             "plot" => {
                 let title = self.string()?;
-                let mut ys = vec![self.ref_path()?];
+                let mut ys = vec![self.shown()?];
                 loop {
                     self.skip();
                     if self.peek() != Some(b',') {
                         break;
                     }
                     self.pos += 1;
-                    ys.push(self.ref_path()?);
+                    ys.push(self.shown()?);
                 }
                 self.keyword("against")?;
-                let x = self.ref_path()?;
+                let x = self.shown()?;
                 ProcessItemKind::Plot { title, ys, x }
             }
             "method" => ProcessItemKind::Method(self.name()?),
@@ -1621,6 +1656,19 @@ mod tests {
             "//// a comment, not a doc\nclass C { }",
             "/// doc\n//// comment\n/// more\nclass C { }",
             "/// doc at the end",
+            // Display units, well and badly formed.
+            "scheme S { x: C; dynamic { record x.p in MPa, x.q in l/min every 0.1; } }",
+            "scheme S { x: C; dynamic { plot \"a\" x.p in bar, x.q against x.r in rpm; } }",
+            "scheme S { x: C; dynamic { record x.p in; } }",
+            "scheme S { x: C; dynamic { record x.p inMPa; } }",
+            "scheme S { x: C; dynamic { record x.p in MPa in bar; } }",
+            // Numbers with units, well and badly formed.
+            "class C { pole a; a = 1.5e-9 [m3/(s*Pa)] * 2 [ kg ^ -2 ]; }",
+            "class C { pole a; a = 1 [m] [s]; }",
+            "class C { pole a; a = 1 []; }",
+            "class C { pole a; a = 1 [m; }",
+            "class C { pole a; a = 2^3 [1/s] + .5 [%] /* c */ [m]; }",
+            "class C { pole a; a = interp(a, [1 [m], 2], [3, 4 [s]]); }",
             // Names that are contextual words.
             "scheme S { port: C; flow: C; shared: C; for: C; connect port.a = flow.b; }",
             "class C { pole port; port = 3; }",

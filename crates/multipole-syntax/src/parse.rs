@@ -258,7 +258,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::EOI => "end of file",
         Rule::ident => "a name",
         Rule::path => "a name",
-        Rule::number => "a number",
+        Rule::number | Rule::quantity => "a number",
         Rule::integer => "an integer",
         Rule::string => "a string",
         Rule::boolean => "`true` or `false`",
@@ -784,8 +784,9 @@ impl Cx<'_> {
         }
     }
 
+    /// The unit of `unit_ann` (`: Pa`) or `display_unit` (`in MPa`).
     fn unit_ann(&mut self, pair: Pair<'_, Rule>) -> Unit {
-        let unit = pair.into_inner().next();
+        let unit = pair.into_inner().find(|p| p.as_rule() == Rule::unit);
         let span = unit.as_ref().map_or_else(Span::default, |u| self.tight(u));
         let mut text = String::new();
         if let Some(u) = unit {
@@ -899,6 +900,7 @@ impl Cx<'_> {
                 kind: ExprKind::Number {
                     value: 0.0,
                     text: "0".to_string(),
+                    unit: None,
                 },
                 span,
             };
@@ -977,7 +979,27 @@ impl Cx<'_> {
                             .with_primary_label("this is not a finite number"),
                     );
                 }
-                ExprKind::Number { value, text }
+                ExprKind::Number {
+                    value,
+                    text,
+                    unit: None,
+                }
+            }
+            Rule::quantity => {
+                let mut inner = pair.into_inner();
+                let number = inner.next().map(|n| self.primary(n));
+                let unit = inner.next().map(|u| {
+                    let span = self.tight(&u);
+                    let mut text = String::new();
+                    unit_text(u, &mut text);
+                    Box::new(Unit { text, span })
+                });
+                match number.map(|n| n.kind) {
+                    Some(ExprKind::Number { value, text, .. }) => {
+                        ExprKind::Number { value, text, unit }
+                    }
+                    _ => ExprKind::Bool(false),
+                }
             }
             Rule::boolean => ExprKind::Bool(pair.as_str() == "true"),
             Rule::path => ExprKind::Path(self.path(Some(pair))),
@@ -1151,7 +1173,15 @@ impl Cx<'_> {
                 let mut rate = None;
                 for p in inner {
                     match p.as_rule() {
-                        Rule::ref_path => vars.push(self.path(Some(p))),
+                        Rule::ref_path => vars.push(Shown {
+                            path: self.path(Some(p)),
+                            unit: None,
+                        }),
+                        Rule::display_unit => {
+                            if let Some(last) = vars.last_mut() {
+                                last.unit = Some(self.unit_ann(p));
+                            }
+                        }
                         _ => {
                             if let Some(r) = p.into_inner().next() {
                                 rate = Some(if r.as_rule() == Rule::record_every {
@@ -1171,8 +1201,23 @@ impl Cx<'_> {
                     .and_then(|s| s.into_inner().next())
                     .map(|s| unescape(s.as_str()))
                     .unwrap_or_default();
-                let mut paths: Vec<Path> = inner.map(|p| self.path(Some(p))).collect();
-                let x = paths.pop().unwrap_or_else(|| self.path(None));
+                let mut paths: Vec<Shown> = Vec::new();
+                for p in inner {
+                    if p.as_rule() == Rule::display_unit {
+                        if let Some(last) = paths.last_mut() {
+                            last.unit = Some(self.unit_ann(p));
+                        }
+                    } else {
+                        paths.push(Shown {
+                            path: self.path(Some(p)),
+                            unit: None,
+                        });
+                    }
+                }
+                let x = paths.pop().unwrap_or_else(|| Shown {
+                    path: self.path(None),
+                    unit: None,
+                });
                 ProcessItemKind::Plot {
                     title,
                     ys: paths,

@@ -339,7 +339,7 @@ impl Printer {
                     format!("{word} {};", parts.join(" "))
                 }
                 ProcessItemKind::Record { vars, rate } => {
-                    let names: Vec<String> = vars.iter().map(Path::dotted).collect();
+                    let names: Vec<String> = vars.iter().map(shown).collect();
                     let rate = match rate {
                         None => String::new(),
                         Some(RecordRate::Every(e)) => format!(" every {}", print_expr(e)),
@@ -348,12 +348,12 @@ impl Printer {
                     format!("record {}{rate};", names.join(", "))
                 }
                 ProcessItemKind::Plot { title, ys, x } => {
-                    let names: Vec<String> = ys.iter().map(Path::dotted).collect();
+                    let names: Vec<String> = ys.iter().map(shown).collect();
                     format!(
                         "plot {} {} against {};",
                         quote(title),
                         names.join(", "),
-                        x.dotted()
+                        shown(x)
                     )
                 }
                 ProcessItemKind::Method(m) => format!("method {};", m.name),
@@ -417,7 +417,12 @@ fn write_expr(out: &mut String, e: &Expr, min: u8) {
         out.push('(');
     }
     match &e.kind {
-        ExprKind::Number { text, .. } => out.push_str(text),
+        ExprKind::Number { text, unit, .. } => {
+            out.push_str(text);
+            if let Some(u) = unit {
+                let _ = write!(out, " [{}]", u.text);
+            }
+        }
         ExprKind::Bool(b) => {
             let _ = write!(out, "{b}");
         }
@@ -460,5 +465,13 @@ fn write_expr(out: &mut String, e: &Expr, min: u8) {
     }
     if parens {
         out.push(')');
+    }
+}
+
+/// `pv.p1` or `pv.p1 in MPa`.
+fn shown(s: &Shown) -> String {
+    match &s.unit {
+        Some(u) => format!("{} in {}", s.path.dotted(), u.text),
+        None => s.path.dotted(),
     }
 }

@@ -23,13 +23,13 @@ class MeanPressure {
 /// oil and air), `beta_f` (of the oil), `beta_a` (of the air).
 class Fluid extends MeanPressure {
     /// oil grade (ISO viscosity grade)
-    param grade = 46;
+    param grade: 1 = 46;
     /// oil temperature
     param temp: degC = 40;
     /// entrained air, volume fraction
-    param air = 0.02;
+    param air: 1 = 0.02;
     /// polytropic exponent of the entrained air
-    param ka = 1;
+    param ka: 1 = 1;
     /// kinematic viscosity at atmospheric pressure
     param nu0: m2/s = exp(
         if grade == 10 then interp(temp, [-10, 0, 10, 20, 30, 40, 50, 60],
@@ -55,23 +55,23 @@ class Fluid extends MeanPressure {
     param rho15: kg/m3 = if grade == 10 then 863 else if grade == 15 then 865 else if grade == 22 then 864 else if grade == 32 then 870
         else if grade == 68 then 877 else if grade == 100 then 881 else 875;
     /// thermal expansion coefficient
-    param alpha: 1/K = (4 + 0.1 * temp) * 1e-4;
+    param alpha: 1/K = (4 [1/K] + 0.1 [1/K2] * temp) * 1e-4;
     /// density at the temperature, atmospheric pressure
     param rho0: kg/m3 = rho15 / (1 + alpha * (temp - 15));
     /// bulk modulus of the oil: `B_f + A_f * p`
-    param Af = if grade <= 15 then 12.5 - 0.05 * (temp - 20) else 14 - 0.1 * (temp - 20);
-    param Bf: Pa = if grade <= 15 then (16.5 - 0.08 * (temp - 20)) * 1e8 else (18.4 - 0.1 * (temp - 20)) * 1e8;
+    param Af: 1 = if grade <= 15 then 12.5 - 0.05 [1/K] * (temp - 20) else 14 - 0.1 [1/K] * (temp - 20);
+    param Bf: Pa = if grade <= 15 then (16.5 [Pa] - 0.08 [Pa/K] * (temp - 20)) * 1e8 else (18.4 [Pa] - 0.1 [Pa/K] * (temp - 20)) * 1e8;
     /// viscosity at atmospheric pressure with the air
     param nua: m2/s = nu0 * (1 + 1.5 * air);
     /// the largest relative viscosity rise (the library caps the viscosity at 2.5 * nu0)
-    param gmax = 1.5;
+    param gmax: 1 = 1.5;
 
     /// the pressure the properties are evaluated at (iterated to `pm` in a loop)
     split pf: Pa = pm;
     /// positive part of the pressure
     var pp: Pa = max(pf, 0);
     var beta_f: 1/Pa = 1 / (Af * pp + Bf);
-    var beta_a: 1/Pa = air * 1e5 / (ka * (max(pf, -0.9e5) + 1e5)^2);
+    var beta_a: 1/Pa = air * 1e5 [Pa] / (ka * (max(pf, -0.9e5) + 1e5)^2);
     var beta: 1/Pa = beta_f + beta_a;
     var rho: kg/m3 = rho0 * (1 + beta * pp);
     /// relative viscosity rise with pressure, before the cap

@@ -12,7 +12,7 @@ class SmoothOrifice {
     /// density
     param rho: kg/m3 = 870;
     /// discharge coefficient
-    param Cd = 0.7;
+    param Cd: 1 = 0.7;
     /// pressure drop of the laminar transition
     param dptr: Pa = 1e3;
     pole p1: Pa;

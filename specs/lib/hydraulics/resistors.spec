@@ -28,12 +28,12 @@ class RRa extends Resistance, Fluid {
     /// length
     param l: m = 0.1;
     /// laminar friction factor (64 for ideal Hagen-Poiseuille flow)
-    param AL = 75;
+    param AL: 1 = 75;
     /// turbulent friction factor
-    param lam = 0.04;
+    param lam: 1 = 0.04;
     /// local loss coefficient of the ends
-    param zeta = 2;
-    param zeta_a = if zeta != 0 then 1 + zeta else 0;
+    param zeta: 1 = 2;
+    param zeta_a: 1 = if zeta != 0 then 1 + zeta else 0;
     param kRL: 1/m3 = 2 * AL * l / (pi * d^4);
     param kRT: 1/m4 = 8 * (zeta_a + lam * l / d) / (pi^2 * d^4);
     RL = kRL * nu * rho;
@@ -50,9 +50,9 @@ class RRb extends Resistance, Fluid {
     /// height of the slot
     param dlt: m = 1e-5;
     /// eccentricity factor, 1 + 1.5 e^2 (1 to 2.5)
-    param kE = 1;
+    param kE: 1 = 1;
     /// discharge coefficient
-    param mu = 0.7;
+    param mu: 1 = 0.7;
     RL = 12 * nu * rho * l / (pi * dlt^3 * d * kE);
     RT = rho / (2 * (mu * pi * d * dlt * kE)^2);
 }
@@ -62,7 +62,7 @@ class RRc extends Resistance, Fluid {
     /// diameter
     param d: m = 1e-3;
     /// discharge coefficient
-    param mu = 0.7;
+    param mu: 1 = 0.7;
     RL = 0;
     RT = 8 * rho / (mu^2 * pi^2 * d^4);
 }
@@ -72,7 +72,7 @@ class RRd extends Resistance, Fluid {
     /// opening area
     param A: m2 = 1e-6;
     /// discharge coefficient
-    param mu = 0.7;
+    param mu: 1 = 0.7;
     RL = 0;
     RT = rho / (2 * mu^2 * A^2);
 }
@@ -83,7 +83,7 @@ class RRe extends Resistance, Fluid {
     /// diameter of the channel
     param d: m = 0.01;
     /// local loss coefficient
-    param zeta = 2;
+    param zeta: 1 = 2;
     RL = 0;
     RT = 8 * zeta * rho / (pi^2 * d^4);
 }
@@ -122,9 +122,9 @@ class RRrad extends Resistance, Fluid {
     /// slot height at y = 0
     param y0: m = 1e-3;
     /// eccentricity factor
-    param kE = 2;
+    param kE: 1 = 2;
     /// discharge coefficient
-    param mu = 0.7;
+    param mu: 1 = 0.7;
     param lr: m = (dr - d1) / 2;
     param dm: m = (dr + d1) / 2;
     /// displacement that widens the slot

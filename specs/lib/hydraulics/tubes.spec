@@ -29,18 +29,18 @@ class Tube extends RRa {
     /// length
     param l: m = 1;
     /// local loss coefficient of the ends (a straight tube has none)
-    param zeta = 0;
+    param zeta: 1 = 0;
     /// wall thickness
     param s: m = 2e-3;
     /// modulus of elasticity of the wall (steel)
     param E: Pa = 2.1e11;
     /// correction of the steady resistance in dynamics
-    param kr = 1;
+    param kr: 1 = 1;
     /// number of similar segments (for the correction factors kC, kL)
-    param nc = 1;
+    param nc: 1 = 1;
     /// the library's correction factors: (pi/2) (2/pi)^(1/nc) and pi (2/pi)^(2/nc)
-    param k1 = pi / 2 * (2 / pi)^(1 / nc);
-    param k2 = pi * (2 / pi)^(2 / nc);
+    param k1: 1 = pi / 2 * (2 / pi)^(1 / nc);
+    param k2: 1 = pi * (2 / pi)^(2 / nc);
     param A: m2 = pi * d^2 / 4;
     param r: m = d / 2;
     /// compressibility of the wall

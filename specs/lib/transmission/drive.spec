@@ -16,12 +16,12 @@ class EngineBase {
     input n: rpm = 1500;
     /// droop (the reference's calibration; the paper's value is lost)
     param kd: rad/(s*N*m) = 0.15;
-    param eta = 0.9;
+    param eta: 1 = 0.9;
     param M0: N*m = 2;
     /// the pumps' moment
     pole M: N*m;
     pole Pmd: W;
-    var om0: rad/s = pi * n / 30;
+    var om0: rad/s = pi * n / 30 [rpm*s/rad];
 }
 
 /// Diesel engine MD in steady state (eq. 1-4): speed `om = om0 - kd Md` (a linear droop; the
@@ -105,11 +105,11 @@ class LossFlow extends Displacement {
 class Displacer extends Displacement {
     param alpha_max: deg = 35;
     /// force ratio from the swash plate to the control piston
-    param i = 0.85;
+    param i: 1 = 0.85;
     /// friction coefficient of the swash plate
-    param ksp = 0.03;
+    param ksp: 1 = 0.03;
     /// pistons pressing on the swash plate
-    param n_eff = 9;
+    param n_eff: 1 = 9;
     /// effective piston diameter
     param d: m = 0.0206;
     /// swash angle
@@ -171,7 +171,7 @@ class SwashControl {
     param dcy: m = 0.04;
     param d2: m = 0.035;
     param r: m = 0.08;
-    param i = 0.85;
+    param i: 1 = 0.85;
     param Ffr0: N = 30;
     param kfr: m2 = 5e-7;
     /// spring preload deflection (calibrated per cylinder, §4.3)
@@ -179,7 +179,7 @@ class SwashControl {
     param G: Pa = 8e11;
     param ds: m = 0.0034;
     param Ds: m = 0.024;
-    param ns = 5;
+    param ns: 1 = 5;
     param alpha_max: deg = 35;
     param c: N/m = G * ds^4 / (8 * Ds^3 * ns);
     param A2: m2 = pi * (dcy^2 - d2^2) / 4;
@@ -198,7 +198,7 @@ class SwashControl {
 /// machine's pressure) is broken at the pressure difference, `dpe`.
 class ControlCylinder extends SwashControl {
     /// the direction of the piston's last motion: 1 out, -1 back
-    param dir = 1;
+    param dir: 1 = 1;
     var y: m;
     var dp: Pa = p1 - p2;
     /// `dp` where the loop through the controlled machine is broken
@@ -273,8 +273,8 @@ class MotorControlDyn extends ControlCylinderDyn {
 /// What the speed reducer TrrH has in steady state and in dynamics: the ratio `i`, efficiency,
 /// idle moment; input shaft `om1`, `M1`, output moment `M2`.
 class ReducerBase {
-    param i = 0.2;
-    param eta = 0.95;
+    param i: 1 = 0.2;
+    param eta: 1 = 0.95;
     param M10: N*m = 0.1;
     pole om1: rad/s;
     pole M1: N*m;
@@ -310,7 +310,7 @@ class ReducerDyn extends ReducerBase {
 /// What the rotary actuator AcrH has in steady state and in dynamics: efficiency, idle moment,
 /// the external load `M2` (the disturbance), its power `Pac = M2 om2`.
 class ActuatorBase {
-    param eta = 0.95;
+    param eta: 1 = 0.95;
     param M10: N*m = 1;
     /// the external load
     input M2: N*m = 0;

@@ -76,7 +76,7 @@ class CheckValveSt {
 class Hose extends Tube {
     param d: m = 0.02;
     param l: m = 2;
-    param zeta = 2;
+    param zeta: 1 = 2;
     /// compressibility of the hose wall (the hose's expansion under pressure)
     param beta_t: 1/Pa = 2e-9;
 }
@@ -141,7 +141,7 @@ class LowPressureNode {
 class ResG_CV extends RRc {
     param d: m = 6e-3;
     /// 1: reverse flow blocked; 0: no check valve
-    param check = 1;
+    param check: 1 = 1;
     pole p1: Pa;
     pole p2: Pa;
     pole Q1: m3/s;

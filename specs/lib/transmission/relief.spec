@@ -17,7 +17,7 @@ class ReliefValveBase extends RRrad {
     /// poppet (large) diameter
     param d2: m = 0.005;
     /// discharge coefficient of the opening
-    param mu_o = 0.8;
+    param mu_o: 1 = 0.8;
     /// poppet half-cone angle (the paper's beta)
     param cone: deg = 15;
     /// jet angle to the axis (the paper's theta)
@@ -27,7 +27,7 @@ class ReliefValveBase extends RRrad {
     /// spring coil diameter
     param Ds: m = 0.014;
     /// active coils
-    param ns = 8;
+    param ns: 1 = 8;
     /// shear modulus of the spring (the paper's value: ten times steel's)
     param G: Pa = 8e11;
     /// spring preload deflection (0.005 m feeding, 0.0022 m flushing)
@@ -41,8 +41,8 @@ class ReliefValveBase extends RRrad {
     param c: N/m = G * ds^4 / (8 * Ds^3 * ns);
     param As: m2 = pi * d1^2 / 4;
     param Ar: m2 = pi * (dr^2 - d2^2) / 4;
-    param sb = sin(radians(cone));
-    param cb = cos(radians(cone));
+    param sb: 1 = sin(radians(cone));
+    param cb: 1 = cos(radians(cone));
     pole p1: Pa;
     pole p3: Pa;
     pole Q: m3/s;
@@ -144,11 +144,11 @@ class ReliefValveDyn extends ReliefValveBase {
 /// keeps the closed opening's resistance finite; the flow `Q` passes from `p1` to `p2`.
 class PoppetOpening extends Fluid {
     param d1: m = 0.004;
-    param mu_o = 0.8;
+    param mu_o: 1 = 0.8;
     param cone: deg = 15;
     param Aleak: m2 = 1e-10;
-    param sb = sin(radians(cone));
-    param cb = cos(radians(cone));
+    param sb: 1 = sin(radians(cone));
+    param cb: 1 = cos(radians(cone));
     /// the poppet's lift
     pole y: m;
     pole p1: Pa;

@@ -198,6 +198,7 @@ fn substitute<'e>(e: &'e ast::Expr, loops: &Loops) -> Cow<'e, ast::Expr> {
                     e.kind = K::Number {
                         value: *v,
                         text: v.to_string(),
+                        unit: None,
                     };
                 }
             }

@@ -153,11 +153,19 @@ impl Flattener<'_> {
                     iterate_span = Some(item.span);
                 }
                 ProcessItemKind::Record { vars, rate } => {
-                    let ids: Vec<VarId> = vars
-                        .iter()
-                        .filter_map(|v| self.paths(v))
-                        .flatten()
-                        .collect();
+                    let mut ids: Vec<VarId> = Vec::new();
+                    for v in vars {
+                        let Some(found) = self.paths(&v.path) else {
+                            continue;
+                        };
+                        let shown = if dynamic {
+                            &mut dy.display
+                        } else {
+                            &mut st.display
+                        };
+                        self.display(v, &found, shown);
+                        ids.extend(found);
+                    }
                     let rate = match rate {
                         None => None,
                         Some(ast::RecordRate::Each(n)) => Some(RecordRate::Each((*n).max(1))),
@@ -190,14 +198,32 @@ impl Flattener<'_> {
                     }
                 }
                 ProcessItemKind::Plot { title, ys, x } => {
-                    let ys: Vec<VarId> =
-                        ys.iter().filter_map(|v| self.paths(v)).flatten().collect();
-                    let axis = if x.dotted() == "time" {
+                    let mut ids: Vec<VarId> = Vec::new();
+                    let mut display = Vec::new();
+                    for v in ys {
+                        let Some(found) = self.paths(&v.path) else {
+                            continue;
+                        };
+                        self.display(v, &found, &mut display);
+                        ids.extend(found);
+                    }
+                    let ys = ids;
+                    let axis = if x.path.dotted() == "time" {
+                        if let Some(u) = &x.unit {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::DisplayUnit,
+                                    u.span,
+                                    "time is shown in seconds",
+                                )
+                                .with_primary_label("a unit for `time`"),
+                            );
+                        }
                         if !dynamic {
                             self.diags.push(
                                 Diagnostic::new(
                                     Code::ProcessSetting,
-                                    x.span,
+                                    x.path.span,
                                     "a plot against `time` in a `static` process",
                                 )
                                 .with_note("plot against a swept variable"),
@@ -206,8 +232,11 @@ impl Flattener<'_> {
                         }
                         PlotAxis::Time
                     } else {
-                        match self.path(x) {
-                            Some(v) => PlotAxis::Var(v),
+                        match self.path(&x.path) {
+                            Some(v) => {
+                                self.display(x, &[v], &mut display);
+                                PlotAxis::Var(v)
+                            }
                             None => continue,
                         }
                     };
@@ -216,6 +245,7 @@ impl Flattener<'_> {
                         ys,
                         x: axis,
                         span: item.span,
+                        display,
                     };
                     if dynamic {
                         dy.plots.push(plot)
@@ -316,6 +346,92 @@ impl Flattener<'_> {
                 ));
             }
             self.model.static_process = Some(st);
+        }
+    }
+
+    /// `x in MPa`: the display of the variables `found` for `x`, checked against their own
+    /// units; one process shows a variable in one unit.
+    fn display(&mut self, x: &ast::Shown, found: &[VarId], shown: &mut Vec<Display>) {
+        let Some(u) = &x.unit else { return };
+        let to = match crate::units::dimension(&u.text) {
+            Ok(d) => d,
+            Err(bad) => {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DisplayUnit,
+                        u.span,
+                        format!("unknown unit `{bad}` in `{}`", u.text),
+                    )
+                    .with_primary_label("a variable is shown in a unit whose names are known"),
+                );
+                return;
+            }
+        };
+        for &v in found {
+            let var = &self.model.vars[v.index()];
+            let own = var.unit.as_deref().map(crate::units::dimension);
+            let Some(Ok(from)) = own else {
+                let why = match &var.unit {
+                    None => format!("`{}` has no unit to convert from", var.name),
+                    Some(t) => format!("the unit of `{}`, `{t}`, is not known", var.name),
+                };
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DisplayUnit,
+                        u.span,
+                        format!("`{}` cannot be shown in `{}`", var.name, u.text),
+                    )
+                    .with_primary_label(why),
+                );
+                return;
+            };
+            if from.dims != to.dims {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DisplayUnit,
+                        u.span,
+                        format!(
+                            "`{}` is in `{}`, which cannot be shown in `{}`",
+                            var.name,
+                            var.unit.as_deref().unwrap_or(""),
+                            u.text
+                        ),
+                    )
+                    .with_primary_label("a unit of another dimension"),
+                );
+                return;
+            }
+            // value_si = from.scale * v + from.offset = to.scale * shown + to.offset
+            let factor = from.scale / to.scale;
+            let offset = (from.offset - to.offset) / to.scale;
+            if let Some(prev) = display_of(shown, v) {
+                if prev.unit != u.text {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::DisplayUnit,
+                            u.span,
+                            format!(
+                                "`{}` is shown in `{}` and in `{}`",
+                                var.name, prev.unit, u.text
+                            ),
+                        )
+                        .with_primary_label("a second unit")
+                        .with_label(prev.span, "the first")
+                        .with_note(
+                            "a process's CSV has one column per variable, and a figure one axis \
+                             per unit",
+                        ),
+                    );
+                }
+                continue;
+            }
+            shown.push(Display {
+                var: v,
+                unit: u.text.clone(),
+                factor,
+                offset,
+                span: u.span,
+            });
         }
     }
 

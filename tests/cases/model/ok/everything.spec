@@ -23,7 +23,7 @@ class Valve extends Base {
     var g;
     dp = p1 - p2;
     p1 - p2 = R * Q * u;
-    g = if dp > 0 && u >= 0.1 || !(u < 0) then sqrt(abs(dp)) else -dp ^ 2;
+    g = if dp > 0 && u >= 0.1 || !(u < 0) then sqrt(abs(dp)) else -dp ^ 2 / dpn ^ 1.5;
     rel (y, z) from (dp, u) {
         let a = dp * 2;
         let n = 0;
