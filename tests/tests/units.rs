@@ -205,3 +205,23 @@ proptest! {
         }
     }
 }
+
+/// Every statement of the component library reads only members with units, so the dimensional
+/// analysis checks all of it (`multipole check --units`), and finds nothing to warn of.
+#[test]
+fn the_library_is_fully_checked_and_clean() {
+    let mut parsed = Vec::new();
+    for (i, (path, text)) in multipole_tests::library().iter().enumerate() {
+        let (ast, diags) = multipole_syntax::parse_file(multipole_syntax::FileId(i as u32), text);
+        assert!(diags.is_empty(), "{path}: {diags:#?}");
+        parsed.push(multipole_model::ParsedFile {
+            file: multipole_syntax::FileId(i as u32),
+            ast: ast.unwrap(),
+        });
+    }
+    let (lib, diags) = multipole_model::Library::new(parsed);
+    assert!(diags.is_empty(), "{diags:#?}");
+    let c = &lib.coverage;
+    assert!(c.total > 250, "{} statements", c.total);
+    assert_eq!(c.checked, c.total, "not fully checked: {:#?}", c.gaps);
+}

@@ -546,3 +546,40 @@ fn a_run_that_cannot_get_its_memory_says_how_much_it_needs() {
     );
     assert!(err.contains("--jacobian sparse"), "{err}");
 }
+
+/// A unit mismatch is a warning: `check` passes and shows it; `--deny-warnings` makes it an
+/// error and the check fails. `--units` lists what could not be checked and the share checked.
+#[test]
+fn unit_warnings_can_be_denied_and_the_unchecked_listed() {
+    let dir = outside("units");
+    let spec = dir.join("r.spec");
+    std::fs::write(
+        &spec,
+        "class R {\n    pole p1: Pa; pole p2: Pa; pole Q: m3/s;\n    param R: Pa*s/m3 = 1e9; param m: kg = 2; param k = 3;\n    p1 - p2 = R * Q * m;\n    p1 = k * p2;\n}\n",
+    )
+    .unwrap();
+    let path = spec.to_str().unwrap();
+    let out = multipole(&["check", "--no-default-lib", path]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("warning[W0136]"), "{err}");
+    assert!(err.contains("`Pa` against `Pa*kg`"), "{err}");
+    assert!(err.contains("r.spec:4:15"), "{err}");
+
+    let out = multipole(&["check", "--deny-warnings", "--no-default-lib", path]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("error[W0136]"), "{err}");
+    assert!(err.contains("--deny-warnings"), "{err}");
+
+    let out = multipole(&["check", "--units", "--no-default-lib", path]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("r.spec:5:5: not fully checked: `k` has no unit"),
+        "{text}"
+    );
+    assert!(
+        text.contains("units: 1 of 2 statements fully checked (50.0 %)"),
+        "{text}"
+    );
+}

@@ -75,6 +75,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         bound: FnvHashMap::default(),
         scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
+        units_checked: HashSet::new(),
     };
     let decl = lib.scheme_decl(e);
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
@@ -385,6 +386,9 @@ struct Flattener<'a> {
     scheme_params: FnvHashMap<String, VarId>,
     /// Class names not found: the diagnostic of the first use and the number of uses.
     unresolved: HashMap<String, (usize, u32)>,
+    /// The instance declarations inside classes whose arguments' units have been checked
+    /// (once per declaration, not per instance of the class), by where they start.
+    units_checked: HashSet<(u32, u32)>,
 }
 
 /// Names in a scheme's expressions (its parameters' values, instance arguments): the scheme's
@@ -490,6 +494,30 @@ impl<'a> Flattener<'a> {
         let Some(e) = self.scheme_expr(value) else {
             return;
         };
+        if !matches!(value.kind, ast::ExprKind::Number { unit: None, .. }) {
+            let target = match d.unit.as_ref().map(|u| units::dimension(&u.text)) {
+                Some(Ok(dim)) => units::check::U::Known(
+                    dim.into(),
+                    d.unit
+                        .as_ref()
+                        .map(|u| std::sync::Arc::from(u.text.as_str())),
+                ),
+                _ => units::check::U::Unknown,
+            };
+            let members = compose::ArgUnits {
+                own: compose::Own::Scheme,
+                scheme_params: &self.scheme_params,
+                vars: &self.model.vars,
+            };
+            let mut c = units::check::Checker::new(&members);
+            c.equation(
+                "the parameter and its value",
+                (target, d.name.span),
+                value,
+                m.span,
+            );
+            self.diags.extend(c.diags);
+        }
         let v = self.scheme_value(&e);
         let mut reads = false;
         e.visit_vars(&mut |_| reads = true);

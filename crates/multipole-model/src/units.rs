@@ -127,23 +127,29 @@ fn lookup(name: &str) -> Option<Dimension> {
     let (base, power) = name.split_at(split);
     let power: i8 = power.parse().ok()?;
     let d = lookup(base)?;
-    Some(pow(d, power))
+    pow(d, power)
 }
 
-fn pow(d: Dimension, p: i8) -> Dimension {
-    Dimension {
-        scale: d.scale.powi(p as i32),
-        dims: d.dims.map(|x| x * p),
-        offset: if p == 1 { d.offset } else { 0.0 },
+/// `d ^ p`; `None` where a power leaves the range of the exponents.
+fn pow(d: Dimension, p: i8) -> Option<Dimension> {
+    let mut dims = ONE;
+    for (out, x) in dims.iter_mut().zip(d.dims) {
+        *out = x.checked_mul(p)?;
     }
+    Some(Dimension {
+        scale: d.scale.powi(p as i32),
+        dims,
+        offset: if p == 1 { d.offset } else { 0.0 },
+    })
 }
 
-fn mul(a: Dimension, b: Dimension, sign: i8) -> Dimension {
+/// `a * b` (`sign` 1) or `a / b` (`sign` -1); `None` where a power leaves the range.
+fn checked_mul(a: Dimension, b: Dimension, sign: i8) -> Option<Dimension> {
     let mut dims = a.dims;
     for (x, y) in dims.iter_mut().zip(b.dims) {
-        *x += sign * y;
+        *x = x.checked_add(y.checked_mul(sign)?)?;
     }
-    Dimension {
+    Some(Dimension {
         scale: if sign > 0 {
             a.scale * b.scale
         } else {
@@ -151,8 +157,26 @@ fn mul(a: Dimension, b: Dimension, sign: i8) -> Dimension {
         },
         dims,
         offset: 0.0,
+    })
+}
+
+fn mul(a: Dimension, b: Dimension, sign: i8) -> Dimension {
+    checked_mul(a, b, sign).unwrap_or(Dimension {
+        scale: f64::NAN,
+        ..Dimension::ONE
+    })
+}
+
+/// The message for a unit text whose dimension cannot be found (`bad` from [`dimension`]).
+pub fn unknown(bad: &str, text: &str) -> String {
+    if bad == OUT_OF_RANGE {
+        format!("a power out of range in `{text}`")
+    } else {
+        format!("unknown unit `{bad}` in `{text}`")
     }
 }
+
+const OUT_OF_RANGE: &str = "a power out of range";
 
 /// A declared unit whose dimension cannot be found: a warning-level error that keeps the unit
 /// as written.
@@ -164,7 +188,7 @@ pub(crate) fn check_declared(
         multipole_syntax::Diagnostic::new(
             multipole_syntax::Code::UnknownUnit,
             u.span,
-            format!("unknown unit `{bad}` in `{}`", u.text),
+            crate::units::unknown(&bad, &u.text),
         )
         .with_primary_label("kept as written; its dimension is not checked"),
     )
@@ -212,7 +236,7 @@ impl UnitParser<'_> {
             let sign = if self.s[self.i] == b'*' { 1 } else { -1 };
             self.i += 1;
             let f = self.factor()?;
-            acc = mul(acc, f, sign);
+            acc = checked_mul(acc, f, sign).ok_or_else(|| OUT_OF_RANGE.to_string())?;
         }
         Ok(acc)
     }
@@ -250,7 +274,7 @@ impl UnitParser<'_> {
             }
             let text = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
             let p: i8 = text.parse().map_err(|_| text.to_string())?;
-            return Ok(pow(base, p));
+            return pow(base, p).ok_or_else(|| OUT_OF_RANGE.to_string());
         }
         Ok(base)
     }

@@ -25,6 +25,7 @@ use crate::classes::Template;
 use crate::flat::*;
 use crate::lower::{Lowerer, Names, Scopes, did_you_mean, eval};
 use crate::units;
+use crate::units::check::{Checker, KnownUnits, U};
 
 /// The largest array, and the most iterations of one `for` loop: a typo such as `Tube[1e9]`
 /// must not exhaust the memory.
@@ -94,6 +95,81 @@ type Pending<'d> = (&'d ast::ConnectDecl, Loops);
 pub(super) struct ChildSpec<'d> {
     pub decl: &'d ast::InstanceDecl,
     pub class: Option<usize>,
+}
+
+/// The units of the names an instance argument reads: the scheme's parameters, or the
+/// parameters of the composite class it is written in.
+pub(super) struct ArgUnits<'a, 'b> {
+    pub own: Own<'a>,
+    pub scheme_params: &'b FnvHashMap<String, VarId>,
+    pub vars: &'b [Var],
+}
+
+impl KnownUnits for ArgUnits<'_, '_> {
+    fn unit(&self, name: &str) -> Option<U> {
+        match self.own {
+            Own::Scheme => {
+                let v = &self.vars[self.scheme_params.get(name)?.index()];
+                Some(match v.unit.as_deref().map(crate::units::dimension) {
+                    Some(Ok(d)) => U::Known(d.into(), v.unit.clone()),
+                    _ => U::Unknown,
+                })
+            }
+            Own::Class(t, _) => {
+                let v = &t.vars[*t.by_name.get(name)? as usize];
+                Some(match v.dim {
+                    Some(d) => U::Known(d, v.unit.clone()),
+                    None => U::Unknown,
+                })
+            }
+        }
+    }
+}
+
+impl<'a> Flattener<'a> {
+    /// The units of an instance's arguments against its class's parameters: once for a
+    /// declaration in the scheme, once per declaration inside a class (not per instance).
+    fn check_arg_units(&mut self, ns: &Ns<'a>, decl: &ast::InstanceDecl, class: usize) {
+        if decl.args.is_empty() {
+            return;
+        }
+        if ns.instance.is_some()
+            && !self
+                .units_checked
+                .insert((decl.span.file.0, decl.span.start))
+        {
+            return;
+        }
+        let Some(t) = &self.lib.templates[class] else {
+            return;
+        };
+        let members = ArgUnits {
+            own: ns.own,
+            scheme_params: &self.scheme_params,
+            vars: &self.model.vars,
+        };
+        let mut c = Checker::new(&members);
+        for a in &decl.args {
+            if matches!(a.value.kind, ast::ExprKind::Number { unit: None, .. }) {
+                continue;
+            }
+            let Some(&id) = t.by_name.get(&a.name.name) else {
+                continue;
+            };
+            let v = &t.vars[id as usize];
+            let target = match v.dim {
+                Some(d) => U::Known(d, v.unit.clone()),
+                None => U::Unknown,
+            };
+            c.equation(
+                "the parameter and its argument",
+                (target, a.name.span),
+                &a.value,
+                a.span,
+            );
+        }
+        self.diags.extend(c.diags);
+    }
 }
 
 /// An instance argument lowered to the model's variables.
@@ -375,6 +451,7 @@ impl<'a> Flattener<'a> {
                 }
                 continue;
             };
+            self.check_arg_units(ns, c.decl, class);
             let mut args = Vec::with_capacity(c.decl.args.len());
             for a in &c.decl.args {
                 args.push(Arg {

@@ -360,7 +360,7 @@ impl Flattener<'_> {
                     Diagnostic::new(
                         Code::DisplayUnit,
                         u.span,
-                        format!("unknown unit `{bad}` in `{}`", u.text),
+                        crate::units::unknown(&bad, &u.text),
                     )
                     .with_primary_label("a variable is shown in a unit whose names are known"),
                 );

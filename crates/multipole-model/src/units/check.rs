@@ -174,14 +174,14 @@ impl Coverage {
 
 /// The members a checker can see: their units by name (`None` for a name that is not a
 /// member).
-pub trait Members {
+pub trait KnownUnits {
     fn unit(&self, name: &str) -> Option<U>;
 }
 
 /// Checks expressions against the units of a class's members.
 #[allow(missing_debug_implementations)]
 pub struct Checker<'a> {
-    members: &'a dyn Members,
+    members: &'a dyn KnownUnits,
     locals: Vec<(String, U)>,
     pub diags: Vec<Diagnostic>,
     pub coverage: Coverage,
@@ -190,7 +190,7 @@ pub struct Checker<'a> {
 }
 
 impl<'a> Checker<'a> {
-    pub fn new(members: &'a dyn Members) -> Checker<'a> {
+    pub fn new(members: &'a dyn KnownUnits) -> Checker<'a> {
         Checker {
             members,
             locals: Vec::new(),
@@ -211,7 +211,7 @@ impl<'a> Checker<'a> {
                         Diagnostic::new(
                             Code::UnknownUnit,
                             u.span,
-                            format!("unknown unit `{bad}` in `{}`", u.text),
+                            crate::units::unknown(&bad, &u.text),
                         )
                         .with_primary_label("the number is not checked"),
                     );
@@ -719,7 +719,7 @@ impl<'a> Checker<'a> {
 /// A class's members by name, as a template knows them.
 pub(crate) struct TemplateMembers<'t>(pub &'t crate::classes::Template);
 
-impl Members for TemplateMembers<'_> {
+impl KnownUnits for TemplateMembers<'_> {
     fn unit(&self, name: &str) -> Option<U> {
         let &id = self.0.by_name.get(name)?;
         let v = &self.0.vars[id as usize];
