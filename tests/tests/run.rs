@@ -874,3 +874,196 @@ fn a_variable_recorded_in_another_unit_is_converted_on_output_only() {
     let (head, _) = read(&out("display-si.csv"));
     assert_eq!(head[1], "v.p [Pa]");
 }
+
+/// A dynamic sweep runs one whole transient per point, each from its own initial state: the
+/// volume discharge over three resistances and two initial pressures follows
+/// p0 exp(-t / (R C)) at every point; the long CSV leads with the sweep values (the first
+/// sweep fastest); one thread or two write the same bytes.
+#[test]
+fn a_sweep_of_transients_follows_the_exponential_at_every_point_on_any_number_of_threads() {
+    let (model, plan) = load(
+        "discharge_sweep.spec",
+        "DischargeSweep",
+        PlanProcess::Dynamic,
+    );
+    let mut bytes = Vec::new();
+    for jobs in [1, 2, 3] {
+        let path = out(&format!("discharge-sweep-{jobs}.csv"));
+        let opts = DynamicOptions {
+            jobs: Some(jobs),
+            ..DynamicOptions::default()
+        };
+        let summary = run_dynamic(&model, &plan, &path, &opts).unwrap();
+        assert!(summary.failed.is_empty());
+        assert_eq!(summary.rows, 6 * 51);
+        bytes.push(std::fs::read(&path).unwrap());
+    }
+    assert_eq!(bytes[0], bytes[1], "two threads write what one writes");
+    assert_eq!(bytes[0], bytes[2], "three threads write what one writes");
+    let (head, rows) = read(&out("discharge-sweep-1.csv"));
+    // `r.Q` is recorded for its summary.
+    assert_eq!(
+        head,
+        [
+            "r.Qn [m3/s]",
+            "vol.p(0) [MPa]",
+            "time [s]",
+            "vol.p [MPa]",
+            "r.Q [m3/s]"
+        ]
+    );
+    let c = 1e-3 * 6.1e-10;
+    let mut points = Vec::new();
+    for r in &rows {
+        let (qn, p0, t, p) = (r[0], r[1] * 1e6, r[2], r[3] * 1e6);
+        let exact = p0 * (-t / (2e5 / qn * c)).exp();
+        assert!(
+            (p - exact).abs() <= 1e-6 * p0,
+            "Qn = {qn}, p0 = {p0}, t = {t}: {p} against {exact}"
+        );
+        if !points.contains(&(qn, p0)) {
+            points.push((qn, p0));
+        }
+    }
+    assert_eq!(
+        points,
+        [
+            (1e-4, 5e6),
+            (2e-4, 5e6),
+            (4e-4, 5e6),
+            (1e-4, 1e7),
+            (2e-4, 1e7),
+            (4e-4, 1e7)
+        ],
+        "the first sweep turns fastest"
+    );
+}
+
+/// A point whose transient fails is named with its sweep values; the others run to the end,
+/// and the failed one keeps its rows, closed by a row of NaN at the time it failed.
+#[test]
+fn a_failing_point_of_a_sweep_is_named_and_the_others_complete() {
+    let text = "class V {
+            param k: 1/s = 1;
+            state x: 1 = 1;
+            der x = k * x;
+            var y: 1 = ln(2 - x);
+        }
+        scheme S {
+            v: V;
+            dynamic {
+                sweep v.k over [0.1, 2, 0.2];
+                method rk4; step 1e-3; until 1;
+                record v.x, v.y every 0.1;
+            }
+        }";
+    let mut c = multipole_tests::check_text(text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+    let path = out("sweep-failure.csv");
+    let summary = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    // x = exp(k t) passes 2 (ln of a negative number) only for k = 2, after t = ln 2 / 2.
+    assert_eq!(summary.failed.len(), 1);
+    let f = &summary.failed[0];
+    let at = f.at.to_string();
+    assert!(at.contains("sweep point 2 of 3"), "{at}");
+    assert!(at.contains("v.k = 2e0"), "{at}");
+    assert!(f.error.to_string().contains("v.y"), "{}", f.error);
+    let (_, rows) = read(&path);
+    let of = |k: f64| rows.iter().filter(|r| r[0] == k).collect::<Vec<_>>();
+    assert_eq!(of(0.1).len(), 11, "the first point ran to the end");
+    assert_eq!(of(0.2).len(), 11, "the last point ran to the end");
+    let failed = of(2.0);
+    let last = failed.last().unwrap();
+    assert!(last[2].is_nan() && last[3].is_nan(), "{last:?}");
+    // `y` is computed where rows are recorded: the first after ln 2 / 2 = 0.347 s is 0.4 s.
+    assert!((last[1] - 0.4).abs() < 1e-12, "failed at t = {}", last[1]);
+    assert_eq!(
+        failed.len(),
+        5,
+        "rows at 0, 0.1, 0.2, 0.3, then the failure's"
+    );
+}
+
+/// The summaries of a sweep of transients, one row per point in `summary.csv`, equal the same
+/// statistics computed here from the long CSV's rows of each point (max and min of the values,
+/// the last value, the trapezoidal time average and root mean square, the time of the
+/// minimum), in the units they are shown in.
+#[test]
+fn summaries_agree_with_the_statistics_of_each_points_rows() {
+    let (model, plan) = load(
+        "discharge_sweep.spec",
+        "DischargeSweep",
+        PlanProcess::Dynamic,
+    );
+    let path = out("summary-sweep/dynamic.csv");
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    let summary = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let summary_csv = summary.summary.clone().unwrap();
+    assert!(
+        summary
+            .plots
+            .iter()
+            .any(|p| p.ends_with("summary_end_pressure.svg"))
+    );
+    let (head, rows) = read(&path);
+    let (shead, srows) = read(&summary_csv);
+    assert_eq!(
+        shead,
+        [
+            "r.Qn [m3/s]",
+            "vol.p(0) [MPa]",
+            "max(vol.p) [MPa]",
+            "min(vol.p) [Pa]",
+            "final(vol.p) [Pa]",
+            "mean(vol.p) [Pa]",
+            "rms(vol.p) [Pa]",
+            "time_of_min(vol.p) [s]",
+            "final(r.Q) [l/min]",
+            "failed"
+        ],
+        "the plot's statistics are the summary's own, not repeated"
+    );
+    assert_eq!(srows.len(), 6);
+    let q = multipole_tests::column(&head, "r.Q");
+    let p = multipole_tests::column(&head, "vol.p");
+    for s in &srows {
+        let point: Vec<&Vec<f64>> = rows
+            .iter()
+            .filter(|r| r[0] == s[0] && r[1] == s[1])
+            .collect();
+        let t: Vec<f64> = point.iter().map(|r| r[2]).collect();
+        let pa: Vec<f64> = point.iter().map(|r| r[p] * 1e6).collect();
+        let n = t.len();
+        let max = pa.iter().cloned().fold(f64::MIN, f64::max);
+        let min = pa.iter().cloned().fold(f64::MAX, f64::min);
+        let (mut mean, mut sq) = (0.0, 0.0);
+        for i in 1..n {
+            let dt = t[i] - t[i - 1];
+            mean += 0.5 * (pa[i] + pa[i - 1]) * dt;
+            sq += 0.5 * (pa[i] * pa[i] + pa[i - 1] * pa[i - 1]) * dt;
+        }
+        let span = t[n - 1] - t[0];
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-12);
+        assert!(close(s[2] * 1e6, max), "max {} against {max}", s[2]);
+        assert!(close(s[3], min), "min {} against {min}", s[3]);
+        assert!(close(s[4], pa[n - 1]));
+        assert!(
+            close(s[5], mean / span),
+            "mean {} against {}",
+            s[5],
+            mean / span
+        );
+        assert!(close(s[6], (sq / span).sqrt()));
+        let t_min = t[pa.iter().position(|x| *x == min).unwrap()];
+        assert_eq!(s[7], t_min);
+        // The flow is recorded for its summary though no `record` names it: the CSV is in m3/s.
+        let last_q = point[n - 1][q];
+        assert!(
+            close(s[8], last_q * 6e4),
+            "{} l/min against {last_q} m3/s",
+            s[8]
+        );
+        assert_eq!(s[9], 0.0, "not failed");
+    }
+}

@@ -146,6 +146,10 @@ enum Command {
         /// dense (nalgebra's LU); by default sparse, but dense for small, dense systems.
         #[arg(long, value_enum)]
         jacobian: Option<JacobianArg>,
+        /// How many sweep points of a dynamic process run at once (default: every core). The
+        /// output is the same whatever the number.
+        #[arg(long)]
+        jobs: Option<usize>,
         /// Give a parameter (or an input's default, a state's initial value) another value, as an
         /// instance argument would: `--set cv.check=0`, or a scheme parameter, which moves every
         /// argument that reads it: `--set temp=60`; may be repeated.
@@ -297,6 +301,7 @@ fn run_command(cli: Cli) -> ExitCode {
             rtol,
             atol,
             jacobian,
+            jobs,
             set,
             lib,
         } => {
@@ -316,6 +321,13 @@ fn run_command(cli: Cli) -> ExitCode {
                     JacobianArg::Dense => multipole_run::Jacobian::Dense,
                     JacobianArg::Sparse => multipole_run::Jacobian::Sparse,
                 }),
+                jobs: match jobs {
+                    Some(0) => {
+                        eprintln!("error: `--jobs 0`: give at least 1");
+                        return ExitCode::from(1);
+                    }
+                    j => j,
+                },
             };
             run_scheme(&file, scheme.as_deref(), process, out, &opts, &set, &lib)
         }
@@ -548,7 +560,20 @@ fn run_scheme(
                     .until
                     .or(model.dynamic_process.as_ref().map(|d| d.until))
                     .unwrap_or(1.0);
-                Box::new(move |f| format!("t = {:.4} s of {until} s simulated", f * until))
+                let points: usize = model
+                    .dynamic_process
+                    .as_ref()
+                    .map_or(1, |d| d.sweeps.iter().map(|w| w.values.len()).product());
+                if points > 1 {
+                    Box::new(move |f| {
+                        format!(
+                            "transient {} of {points}",
+                            ((f * points as f64) as usize).min(points)
+                        )
+                    })
+                } else {
+                    Box::new(move |f| format!("t = {:.4} s of {until} s simulated", f * until))
+                }
             }
         };
         let bar = progress_bar(progress.clone(), what);
@@ -575,16 +600,32 @@ fn run_scheme(
                     summary.rows,
                     started.elapsed().as_secs_f64()
                 );
+                if let Some(s) = &summary.summary {
+                    outln!("    summary {}", s.display());
+                }
                 for p in &summary.plots {
                     outln!("    plot {}", p.display());
                 }
                 if let Some((steps, evaluations)) = summary.integrator {
                     outln!("    {steps} steps, {evaluations} evaluations of the derivatives");
                 }
-                for (id, mean, most, solves) in summary.iterations {
+                for (id, mean, most, solves) in &summary.iterations {
                     outln!(
                         "    block {id}: {solves} solves, {mean:.2} iterations on average, {most} at most"
                     );
+                }
+                if !summary.failed.is_empty() {
+                    for f in &summary.failed {
+                        let d = render::run_failure(&model, &plan, &f.error)
+                            .with_note(format!("{}; the other points ran", f.at));
+                        render::emit(&sources, &[d]);
+                    }
+                    eprintln!(
+                        "error: {} of the sweep's points failed; each is marked in `{}` by a row of NaN",
+                        summary.failed.len(),
+                        name.display()
+                    );
+                    return ExitCode::from(1);
                 }
             }
             Err(e) => {

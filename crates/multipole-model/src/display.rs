@@ -214,22 +214,14 @@ pub fn flat_text(model: &FlatModel) -> String {
     }
     if let Some(p) = &model.static_process {
         let _ = writeln!(out, "\nstatic:");
-        for s in &p.sweeps {
-            let _ = writeln!(
-                out,
-                "    sweep {} over {} values from {:?} to {:?}",
-                model.var(s.var).name,
-                s.values.len(),
-                s.values.first().copied().unwrap_or(f64::NAN),
-                s.values.last().copied().unwrap_or(f64::NAN)
-            );
-        }
+        sweeps_text(model, &p.sweeps, &mut out);
         iterate_text(&p.iterate, &mut out);
         inputs_text(model, &p.inputs, &mut out);
         records_text(model, &p.records, &p.plots, &mut out);
     }
     if let Some(p) = &model.dynamic_process {
         let _ = writeln!(out, "\ndynamic:");
+        sweeps_text(model, &p.sweeps, &mut out);
         let _ = writeln!(
             out,
             "    method {:?}, step {}, until {:?}, init {:?}",
@@ -252,6 +244,19 @@ pub fn flat_text(model: &FlatModel) -> String {
         records_text(model, &p.records, &p.plots, &mut out);
     }
     out
+}
+
+fn sweeps_text(model: &FlatModel, sweeps: &[Sweep], out: &mut String) {
+    for s in sweeps {
+        let _ = writeln!(
+            out,
+            "    sweep {} over {} values from {:?} to {:?}",
+            model.var(s.var).name,
+            s.values.len(),
+            s.values.first().copied().unwrap_or(f64::NAN),
+            s.values.last().copied().unwrap_or(f64::NAN)
+        );
+    }
 }
 
 fn iterate_text(it: &LoopSettings, out: &mut String) {

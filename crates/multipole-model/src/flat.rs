@@ -325,6 +325,11 @@ impl FlatModel {
             }
         }
         if let Some(p) = &self.dynamic_process
+            && p.sweeps.iter().any(|s| s.var == id)
+        {
+            by.push("the dynamic process sweeps it".to_string());
+        }
+        if let Some(p) = &self.dynamic_process
             && p.inputs.iter().any(|i| i.var == id)
         {
             by.push("the dynamic process drives it from a source".to_string());

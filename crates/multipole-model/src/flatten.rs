@@ -307,7 +307,7 @@ fn scheme_items<'l>(
 }
 
 /// A base scheme's process amended by a derived one's: a setting, a sweep or a source given
-/// again replaces the base's; records and plots add to them.
+/// again replaces the base's; records, plots and summaries add to them.
 fn amend(base: &ast::ProcessBlock, by: &ast::ProcessBlock) -> ast::ProcessBlock {
     use ast::ProcessItemKind as K;
     let key = |k: &K| -> Option<String> {
@@ -320,7 +320,7 @@ fn amend(base: &ast::ProcessBlock, by: &ast::ProcessBlock) -> ast::ProcessBlock 
             K::Step(_) => "step".into(),
             K::Until(_) => "until".into(),
             K::Init(_) => "init".into(),
-            K::Record { .. } | K::Plot { .. } => return None,
+            K::Record { .. } | K::Plot { .. } | K::Summary(_) => return None,
         })
     };
     let mut items = base.items.clone();

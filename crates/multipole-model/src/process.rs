@@ -45,6 +45,19 @@ pub struct Display {
     pub span: Span,
 }
 
+/// `summary max pv.p1 in MPa;`: a statistic of a variable over each transient, one row per
+/// sweep point in `summary.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub stat: Stat,
+    pub var: VarId,
+    /// The unit the value is shown in, when not the variable's own (`time_of_*` are in s).
+    pub display: Option<Display>,
+    pub span: Span,
+}
+
+pub use multipole_syntax::ast::Stat;
+
 /// The display of `v` among `displays`, if it has one.
 pub fn display_of(displays: &[Display], v: VarId) -> Option<&Display> {
     displays.iter().find(|d| d.var == v)
@@ -65,6 +78,10 @@ pub struct Plot {
     /// The variables this figure shows in units of their own choosing.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub display: Vec<Display>,
+    /// A figure of summaries against a sweep (`plot "peak" max p against h;`): the statistic
+    /// of each of `ys`; empty for a figure of the variables themselves.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stats: Vec<Stat>,
 }
 
 /// A signal source driving an input or parameter over time (one type for the model and the
@@ -182,9 +199,16 @@ impl InitMode {
     ];
 }
 
-/// `dynamic { ... }`: a transient.
+/// `dynamic { ... }`: a transient, or one transient per point of its sweeps.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DynamicProcess {
+    /// One whole transient per point, each from its own initial state; the first sweep written
+    /// varies fastest. Empty: one transient.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sweeps: Vec<Sweep>,
+    /// `summary ...;`: the statistics of each transient, in `summary.csv`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub summaries: Vec<Summary>,
     pub method: Method,
     /// Fixed step (RK4) or initial step (adaptive methods); `None` for the method's default.
     pub step: Option<f64>,
@@ -208,6 +232,8 @@ pub struct DynamicProcess {
 impl Default for DynamicProcess {
     fn default() -> DynamicProcess {
         DynamicProcess {
+            sweeps: Vec::new(),
+            summaries: Vec::new(),
             method: Method::Rk4,
             step: None,
             until: 1.0,

@@ -32,6 +32,8 @@ pub struct DynamicOptions {
     pub atol: Option<f64>,
     /// How BDF's Jacobian is held: `None` chooses (sparse but for small dense systems).
     pub jacobian: Option<Jacobian>,
+    /// How many sweep points run at once (`--jobs`); `None` for every core.
+    pub jobs: Option<usize>,
 }
 
 /// How BDF's Jacobian is held and factored.
@@ -194,16 +196,18 @@ fn check_times(until: f64, h: f64, opts: &DynamicOptions) -> Result<(), RunError
 }
 
 /// Writes the rows of a transient: evaluates the plan at an accepted point and writes it.
-struct Rows<'a> {
-    recs: Vec<VarId>,
+pub(crate) struct Rows<'a> {
+    pub(crate) recs: Vec<VarId>,
     /// How each recorded variable is shown.
-    conv: Vec<Option<(f64, f64)>>,
-    row: Vec<f64>,
-    dy: Vec<f64>,
-    rec: Recorder<std::fs::File>,
-    /// The rows, kept for the plots.
-    data: Option<Vec<Vec<f64>>>,
-    csv: &'a Path,
+    pub(crate) conv: Vec<Option<(f64, f64)>>,
+    pub(crate) row: Vec<f64>,
+    pub(crate) dy: Vec<f64>,
+    /// Where the rows are written as they come; `None` for a sweep's point, whose rows are
+    /// kept in `data` and written in point order.
+    pub(crate) rec: Option<Recorder<std::fs::File>>,
+    /// The rows as computed, kept for the plots (and a sweep's CSV).
+    pub(crate) data: Option<Vec<Vec<f64>>>,
+    pub(crate) csv: &'a Path,
 }
 
 impl Rows<'_> {
@@ -238,22 +242,33 @@ impl Rows<'_> {
         if let Some(data) = &mut self.data {
             data.push(self.row.clone());
         }
+        let Some(rec) = &mut self.rec else {
+            return Ok(());
+        };
         if self.conv.iter().any(Option::is_some) {
             for (slot, c) in self.row[1..].iter_mut().zip(&self.conv) {
                 *slot = crate::shown(*slot, *c);
             }
         }
-        self.rec.row(&self.row).map_err(|e| self.io(e))
+        let written = rec.row(&self.row);
+        written.map_err(|e| self.io(e))
     }
 
     /// Flushes the rows written (also after a failure, so that they stay on disk).
     fn finish(&mut self) -> Result<(), RunError> {
-        self.rec.finish().map_err(|e| self.io(e))
+        match &mut self.rec {
+            Some(rec) => {
+                let done = rec.finish();
+                done.map_err(|e| self.io(e))
+            }
+            None => Ok(()),
+        }
     }
 }
 
 /// Runs the dynamic process of `model` with its plan, writing `csv`: time, then the recorded
-/// variables, at the recording rate (by default 1,000 rows over the run).
+/// variables, at the recording rate (by default 1,000 rows over the run). With sweeps, one
+/// whole transient per point (see [`run_sweep`]).
 pub fn run_dynamic(
     model: &FlatModel,
     plan: &Plan,
@@ -281,41 +296,39 @@ pub fn run_dynamic(
     let prog = compile(model, plan);
     let available = crate::memory::available_bytes();
     crate::memory::check(&prog, None, available)?;
-    let values = initial_values(model);
-    let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
-    // The sources' arguments read parameters (given, set or derived).
-    let inputs: Vec<(u32, Source)> = process
-        .inputs
-        .iter()
-        .map(|i| {
-            let source = crate::source_at(model, &prog, &values, &[], i);
-            (prog.rep[i.var.index()], source)
-        })
-        .collect();
     if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
         ));
     }
-    let mut sys = Transient {
-        m: Machine::new(&prog, &values).with_native(opts.native),
+    // A swept parameter is a leading column of a sweep's CSV, constant over its transient; a
+    // swept state's leading column is its initial value, and it is recorded as it changes.
+    let skip: Vec<VarId> = process
+        .sweeps
+        .iter()
+        .filter(|s| model.var(s.var).kind != multipole_model::VarKind::State)
+        .map(|s| s.var)
+        .collect();
+    let mut recs = columns(&process.records, &process.plots, &skip);
+    // What is summarised is recorded: the summaries are taken over the CSV's rows.
+    for s in &process.summaries {
+        if !recs.contains(&s.var) {
+            recs.push(s.var);
+        }
+    }
+    let run = Point {
+        model,
         plan,
-        states: states.clone(),
-        inputs,
-        failure: None,
-        evaluations: 0,
+        process,
+        prog: &prog,
+        opts,
+        method,
+        grid,
+        every: record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps),
     };
-    // The setup gives every parameter its value after `--set` and the definitions: the stops'
-    // bounds read them.
-    sys.m
-        .run_setup()
-        .map_err(|f| loop_error(plan, &prog, f, At::Init))?;
-    let stops = stops(model, &prog, &states, &sys.m.slots);
-    let mut y = initial_state(model, &mut sys, process.init, &values)?;
-    multipole_solve::apply_stops(&stops, &mut y);
-    let modes = modes(model, &prog);
-
-    let recs = columns(&process.records, &process.plots, &[]);
+    if !process.sweeps.is_empty() {
+        return crate::sweep::run_sweep(&run, &recs, csv);
+    }
     let mut head = vec!["time [s]".to_string()];
     head.extend(recs.iter().map(|v| header(model, &process.display, *v)));
     let rec = Recorder::create(csv, &head).map_err(|e| RunError::Io {
@@ -324,37 +337,110 @@ pub fn run_dynamic(
     })?;
     let mut rows = Rows {
         row: vec![0.0; head.len()],
-        dy: vec![0.0; y.len()],
+        dy: Vec::new(),
         recs: recs.clone(),
         conv: crate::conversions(&process.display, &recs),
-        rec,
-        data: (!process.plots.is_empty()).then(Vec::new),
+        rec: Some(rec),
+        data: (!process.plots.is_empty() || !process.summaries.is_empty()).then(Vec::new),
         csv,
     };
-    let course = Course {
-        stops: &stops,
-        modes: &modes,
-        grid,
-        every: record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps),
-    };
-    // The evaluations of the integration, not of finding the initial state.
-    sys.evaluations = 0;
-    let run = if method == Method::Bdf || method == Method::Dopri5 {
-        run_adaptive(&mut sys, &mut rows, &course, y, method, opts)
-    } else {
-        run_rk4(&mut sys, &mut rows, &course, y, opts)
-    };
+    let values = initial_values(model);
+    let ran = run.run(&values, &mut rows);
     rows.finish()?;
-    let steps = run?;
-    let iterations = sys.m.iteration_counts();
+    let (steps, evaluations, iterations) = ran?;
     let data = rows.data.take().unwrap_or_default();
-    let plots = dynamic_plots(model, process, &recs, &data, csv)?;
+    let mut plots = dynamic_plots(model, process, &recs, &data, csv)?;
+    let stats = crate::summary::of_rows(process, &recs, &data);
+    let summary = crate::summary::write(model, process, csv, &[(Vec::new(), stats, false)])?;
+    let summary = summary.map(|(path, figs)| {
+        plots.extend(figs);
+        path
+    });
     Ok(RunSummary {
-        rows: rows.rec.rows(),
+        rows: rows.rec.as_ref().map_or(0, Recorder::rows),
         iterations,
         plots,
-        integrator: Some((steps, sys.evaluations)),
+        integrator: Some((steps, evaluations)),
+        failed: Vec::new(),
+        summary,
     })
+}
+
+/// What every transient of a process shares: the program, the settings resolved against the
+/// command line's, the time grid and the recording rate.
+pub(crate) struct Point<'a> {
+    pub model: &'a FlatModel,
+    pub plan: &'a Plan,
+    pub process: &'a DynamicProcess,
+    pub prog: &'a Program,
+    pub opts: &'a DynamicOptions,
+    method: Method,
+    grid: Grid,
+    every: u64,
+}
+
+/// A transient's steps, evaluations of the derivatives and loop iterations per block.
+pub(crate) type Ran = (u64, u64, Vec<(u32, f64, u32, u64)>);
+
+impl Point<'_> {
+    /// The same transients under other options (a sweep's points report no progress of their
+    /// own).
+    pub(crate) fn with_opts<'b>(&'b self, opts: &'b DynamicOptions) -> Point<'b> {
+        Point {
+            opts,
+            grid: self.grid,
+            ..*self
+        }
+    }
+
+    /// One transient from the variables' `values` (given, set, or a sweep point's), its rows
+    /// to `rows`.
+    pub(crate) fn run(&self, values: &[f64], rows: &mut Rows<'_>) -> Result<Ran, RunError> {
+        let (model, plan, prog, process, opts) =
+            (self.model, self.plan, self.prog, self.process, self.opts);
+        let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
+        // The sources' arguments read parameters (given, set, derived or swept).
+        let inputs: Vec<(u32, Source)> = process
+            .inputs
+            .iter()
+            .map(|i| {
+                let source = crate::source_at(model, prog, values, &[], i);
+                (prog.rep[i.var.index()], source)
+            })
+            .collect();
+        let mut sys = Transient {
+            m: Machine::new(prog, values).with_native(opts.native),
+            plan,
+            states: states.clone(),
+            inputs,
+            failure: None,
+            evaluations: 0,
+        };
+        // The setup gives every parameter its value after `--set` and the definitions: the
+        // stops' bounds read them.
+        sys.m
+            .run_setup()
+            .map_err(|f| loop_error(plan, prog, f, At::Init))?;
+        let stops = stops(model, prog, &states, &sys.m.slots);
+        let mut y = initial_state(model, &mut sys, process.init, values)?;
+        multipole_solve::apply_stops(&stops, &mut y);
+        let modes = modes(model, prog);
+        rows.dy = vec![0.0; y.len()];
+        let course = Course {
+            stops: &stops,
+            modes: &modes,
+            grid: self.grid,
+            every: self.every,
+        };
+        // The evaluations of the integration, not of finding the initial state.
+        sys.evaluations = 0;
+        let steps = if self.method == Method::Bdf || self.method == Method::Dopri5 {
+            run_adaptive(&mut sys, rows, &course, y, self.method, opts)?
+        } else {
+            run_rk4(&mut sys, rows, &course, y, opts)?
+        };
+        Ok((steps, sys.evaluations, sys.m.iteration_counts()))
+    }
 }
 
 /// The initial state: as given, at equilibrium (der = 0 by Newton from the given values), or

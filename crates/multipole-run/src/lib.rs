@@ -11,6 +11,8 @@ pub mod memory;
 pub mod plot;
 pub mod program;
 mod static_;
+pub mod summary;
+mod sweep;
 
 pub use dynamic::{DynamicOptions, Jacobian, run_dynamic};
 pub use error::{At, RunError};
@@ -94,8 +96,16 @@ impl multipole_solve::OdeSystem for Derivatives<'_> {
     }
 }
 
+/// A sweep point whose transient failed: where (its index and values), and why. The other
+/// points ran on.
+#[derive(Clone, Debug)]
+pub struct PointFailure {
+    pub at: At,
+    pub error: std::sync::Arc<RunError>,
+}
+
 /// What a run wrote and how its loops went.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct RunSummary {
     pub rows: u64,
     /// Per block: id, mean and largest iterations, solves.
@@ -105,6 +115,10 @@ pub struct RunSummary {
     /// A transient's integrator: its steps and its evaluations of the derivatives (those of
     /// the Jacobian's finite differences included); `None` for a static process.
     pub integrator: Option<(u64, u64)>,
+    /// The sweep points that failed, in point order (a sweep of transients runs every point).
+    pub failed: Vec<PointFailure>,
+    /// A dynamic process's `summary.csv`, when it has summaries.
+    pub summary: Option<std::path::PathBuf>,
 }
 
 /// The figures of a process's `plot` items from its rows (as computed: each figure converts to
@@ -119,9 +133,12 @@ pub(crate) fn figures(
     rows: &[Vec<f64>],
 ) -> Vec<plot::Figure> {
     use multipole_model::process::PlotAxis;
-    let col = |v: Option<VarId>| columns.iter().position(|c| *c == v);
+    // The last column of a variable: a swept state's leading column is its initial value, the
+    // one recorded after it changes with time.
+    let col = |v: Option<VarId>| columns.iter().rposition(|c| *c == v);
     let mut out = Vec::new();
-    for p in plots {
+    // Figures of summaries against a sweep are drawn from the summaries (`summary.rs`).
+    for p in plots.iter().filter(|p| p.stats.is_empty()) {
         let x = match p.x {
             PlotAxis::Time => None,
             PlotAxis::Var(v) => Some(v),
@@ -157,8 +174,8 @@ pub(crate) fn figures(
                         .iter()
                         .zip(&key)
                         .map(|(&f, bits)| {
-                            let name = columns[f]
-                                .map_or("time".to_string(), |v| model.var(v).name.clone());
+                            let name =
+                                columns[f].map_or("time".to_string(), |v| sweep_name(model, v));
                             format!("{name} = {}", f64::from_bits(*bits))
                         })
                         .collect();
@@ -240,6 +257,22 @@ pub(crate) fn header(model: &FlatModel, display: &[Display], v: VarId) -> String
         Some(u) => format!("{} [{u}]", var.name),
         None => var.name.clone(),
     }
+}
+
+/// The name of a swept variable: a swept state's is its initial value's, `vol.p(0)`.
+pub(crate) fn sweep_name(model: &FlatModel, v: VarId) -> String {
+    let var = model.var(v);
+    if var.kind == multipole_model::VarKind::State {
+        format!("{}(0)", var.name)
+    } else {
+        var.name.clone()
+    }
+}
+
+/// The CSV header of a swept variable: `vol.p(0) [Pa]` for a swept state.
+pub(crate) fn sweep_header(model: &FlatModel, display: &[Display], v: VarId) -> String {
+    let h = header(model, display, v);
+    h.replacen(model.var(v).name.as_str(), &sweep_name(model, v), 1)
 }
 
 /// How each column is shown: `None` as computed (bit for bit), or `value * factor + offset`.

@@ -123,6 +123,8 @@ pub fn run_static_native(
     let figs = figures(model, &process.plots, &columns, &families, &data);
     let plots = write_figures(csv, "static", &figs)?;
     Ok(RunSummary {
+        failed: Vec::new(),
+        summary: None,
         rows: rec.rows(),
         iterations: m.iteration_counts(),
         plots,

@@ -256,13 +256,63 @@ pub struct Decl {
     pub value: Option<Expr>,
 }
 
-/// A variable as a `record` or `plot` shows it: `pv.p1 in MPa`.
+/// A variable as a `record`, `plot` or `summary` shows it: `pv.p1 in MPa`, `max pv.p1`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Shown {
     pub path: Path,
     /// The unit it is shown in, when not its own.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<Unit>,
+    /// A summary of its transient (`max`, `final`, ...): in `summary`, and in a plot of the
+    /// summaries against a sweep.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stat: Option<Stat>,
+}
+
+/// A summary of a variable over a transient.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Stat {
+    Max,
+    Min,
+    /// The value at the end.
+    Final,
+    /// The time average (trapezoidal over the recorded rows).
+    Mean,
+    /// The root mean square over time.
+    Rms,
+    /// When the largest value is first reached.
+    TimeOfMax,
+    /// When the smallest value is first reached.
+    TimeOfMin,
+}
+
+impl Stat {
+    pub const ALL: [Stat; 7] = [
+        Stat::TimeOfMax,
+        Stat::TimeOfMin,
+        Stat::Max,
+        Stat::Min,
+        Stat::Final,
+        Stat::Mean,
+        Stat::Rms,
+    ];
+
+    /// The word as written.
+    pub fn word(self) -> &'static str {
+        match self {
+            Stat::Max => "max",
+            Stat::Min => "min",
+            Stat::Final => "final",
+            Stat::Mean => "mean",
+            Stat::Rms => "rms",
+            Stat::TimeOfMax => "time_of_max",
+            Stat::TimeOfMin => "time_of_min",
+        }
+    }
+
+    pub fn from_word(w: &str) -> Option<Stat> {
+        Stat::ALL.into_iter().find(|s| s.word() == w)
+    }
 }
 
 /// A unit as written, kept as canonical text without spaces (`Pa*s/m3`).
@@ -522,6 +572,8 @@ pub enum ProcessItemKind {
         vars: Vec<Shown>,
         rate: Option<RecordRate>,
     },
+    /// `summary max a.p, final b.Q in l/min;`
+    Summary(Vec<Shown>),
     /// `plot "title" a.x, b.y against c.z;`
     Plot {
         title: String,

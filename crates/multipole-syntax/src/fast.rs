@@ -700,7 +700,11 @@ impl<'s> P<'s> {
         self.skip();
         if self.word() != "in" {
             self.pos = save;
-            return Ok(Shown { path, unit: None });
+            return Ok(Shown {
+                path,
+                unit: None,
+                stat: None,
+            });
         }
         self.pos += 2;
         self.skip();
@@ -711,7 +715,35 @@ impl<'s> P<'s> {
         Ok(Shown {
             path,
             unit: Some(Unit { text, span }),
+            stat: None,
         })
+    }
+
+    /// The statistic word at `pos`, if it is one (`stat = @{ ... ~ !(ident_char | ".") }`).
+    fn stat_word(&self) -> Option<Stat> {
+        let w = self.word();
+        let stat = Stat::from_word(w)?;
+        (self.peek_at(w.len()) != Some(b'.')).then_some(stat)
+    }
+
+    /// `plot_y = _{ (stat ~ !(kw_against | kw_in | "," | ";"))? ~ shown }`.
+    fn plot_y(&mut self) -> R<Shown> {
+        self.skip();
+        let save = self.pos;
+        if let Some(stat) = self.stat_word() {
+            self.pos += stat.word().len();
+            self.skip();
+            let next = self.word();
+            let blocked =
+                next == "against" || next == "in" || matches!(self.peek(), Some(b',' | b';'));
+            if !blocked {
+                let mut shown = self.shown()?;
+                shown.stat = Some(stat);
+                return Ok(shown);
+            }
+            self.pos = save;
+        }
+        self.shown()
     }
 
     /// `unit_ann?`: `: unit`.
@@ -1254,18 +1286,35 @@ impl<'s> P<'s> {
             }
             "plot" => {
                 let title = self.string()?;
-                let mut ys = vec![self.shown()?];
+                let mut ys = vec![self.plot_y()?];
                 loop {
                     self.skip();
                     if self.peek() != Some(b',') {
                         break;
                     }
                     self.pos += 1;
-                    ys.push(self.shown()?);
+                    ys.push(self.plot_y()?);
                 }
                 self.keyword("against")?;
                 let x = self.shown()?;
                 ProcessItemKind::Plot { title, ys, x }
+            }
+            "summary" => {
+                let mut stats = Vec::new();
+                loop {
+                    self.skip();
+                    let stat = self.stat_word().ok_or(Stop::Fail)?;
+                    self.pos += stat.word().len();
+                    let mut shown = self.shown()?;
+                    shown.stat = Some(stat);
+                    stats.push(shown);
+                    self.skip();
+                    if self.peek() != Some(b',') {
+                        break;
+                    }
+                    self.pos += 1;
+                }
+                ProcessItemKind::Summary(stats)
             }
             "method" => ProcessItemKind::Method(self.name()?),
             "step" => ProcessItemKind::Step(self.expr()?),
@@ -1656,6 +1705,16 @@ mod tests {
             "//// a comment, not a doc\nclass C { }",
             "/// doc\n//// comment\n/// more\nclass C { }",
             "/// doc at the end",
+            // Summaries, and words that look like statistics.
+            "scheme S { x: C; dynamic { summary max x.p, time_of_min x.q in ms, final x.r in MPa; } }",
+            "scheme S { x: C; dynamic { plot \"a\" max x.p, min x.q in bar, x.r against x.s; } }",
+            "scheme S { max: C; dynamic { plot \"a\" max.p, max against time; } }",
+            "scheme S { x: C; dynamic { plot \"a\" max in bar, mean /* c */ x.p against time; } }",
+            "scheme S { x: C; dynamic { plot \"a\" max; } }",
+            "scheme S { x: C; dynamic { summary maxx.p; } }",
+            "scheme S { x: C; dynamic { summary max x.p,; } }",
+            "scheme S { x: C; dynamic { summary x.p; } }",
+            "scheme S { x: C; dynamic { summarymax x.p; } }",
             // Display units, well and badly formed.
             "scheme S { x: C; dynamic { record x.p in MPa, x.q in l/min every 0.1; } }",
             "scheme S { x: C; dynamic { plot \"a\" x.p in bar, x.q against x.r in rpm; } }",

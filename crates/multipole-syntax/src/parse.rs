@@ -312,6 +312,10 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::record_item => "`record`",
         Rule::record_rate | Rule::record_every | Rule::record_each => "`every` or `each`",
         Rule::plot_item => "`plot`",
+        Rule::summary_item => "`summary`",
+        Rule::stat => {
+            "a statistic (`max`, `min`, `final`, `mean`, `rms`, `time_of_max`, `time_of_min`)"
+        }
         Rule::method_item => "`method`",
         Rule::step_item => "`step`",
         Rule::until_item => "`until`",
@@ -784,6 +788,30 @@ impl Cx<'_> {
         }
     }
 
+    /// Variables as shown: each `ref_path` with the `display_unit` after it and the `stat`
+    /// before it.
+    fn shown(&mut self, pairs: Pairs<'_, Rule>) -> Vec<Shown> {
+        let mut out: Vec<Shown> = Vec::new();
+        let mut stat = None;
+        for p in pairs {
+            match p.as_rule() {
+                Rule::stat => stat = Stat::from_word(p.as_str()),
+                Rule::display_unit => {
+                    if let Some(last) = out.last_mut() {
+                        last.unit = Some(self.unit_ann(p));
+                    }
+                }
+                Rule::ref_path => out.push(Shown {
+                    path: self.path(Some(p)),
+                    unit: None,
+                    stat: stat.take(),
+                }),
+                _ => {}
+            }
+        }
+        out
+    }
+
     /// The unit of `unit_ann` (`: Pa`) or `display_unit` (`in MPa`).
     fn unit_ann(&mut self, pair: Pair<'_, Rule>) -> Unit {
         let unit = pair.into_inner().find(|p| p.as_rule() == Rule::unit);
@@ -1176,6 +1204,7 @@ impl Cx<'_> {
                         Rule::ref_path => vars.push(Shown {
                             path: self.path(Some(p)),
                             unit: None,
+                            stat: None,
                         }),
                         Rule::display_unit => {
                             if let Some(last) = vars.last_mut() {
@@ -1201,28 +1230,24 @@ impl Cx<'_> {
                     .and_then(|s| s.into_inner().next())
                     .map(|s| unescape(s.as_str()))
                     .unwrap_or_default();
-                let mut paths: Vec<Shown> = Vec::new();
-                for p in inner {
-                    if p.as_rule() == Rule::display_unit {
-                        if let Some(last) = paths.last_mut() {
-                            last.unit = Some(self.unit_ann(p));
-                        }
-                    } else {
-                        paths.push(Shown {
-                            path: self.path(Some(p)),
-                            unit: None,
-                        });
-                    }
-                }
+                let mut paths = self.shown(inner);
                 let x = paths.pop().unwrap_or_else(|| Shown {
                     path: self.path(None),
                     unit: None,
+                    stat: None,
                 });
                 ProcessItemKind::Plot {
                     title,
                     ys: paths,
                     x,
                 }
+            }
+            Rule::summary_item => {
+                let stats: Vec<Shown> = inner
+                    .filter(|p| p.as_rule() == Rule::summary_stat)
+                    .flat_map(|p| self.shown(p.into_inner()))
+                    .collect();
+                ProcessItemKind::Summary(stats)
             }
             Rule::method_item => ProcessItemKind::Method(self.ident(inner.next())),
             Rule::step_item => ProcessItemKind::Step(self.expr(inner.next())),

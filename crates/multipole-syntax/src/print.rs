@@ -347,6 +347,10 @@ impl Printer {
                     };
                     format!("record {}{rate};", names.join(", "))
                 }
+                ProcessItemKind::Summary(stats) => {
+                    let items: Vec<String> = stats.iter().map(shown).collect();
+                    format!("summary {};", items.join(", "))
+                }
                 ProcessItemKind::Plot { title, ys, x } => {
                     let names: Vec<String> = ys.iter().map(shown).collect();
                     format!(
@@ -468,10 +472,14 @@ fn write_expr(out: &mut String, e: &Expr, min: u8) {
     }
 }
 
-/// `pv.p1` or `pv.p1 in MPa`.
+/// `pv.p1`, `pv.p1 in MPa`, `max pv.p1 in MPa`.
 fn shown(s: &Shown) -> String {
-    match &s.unit {
-        Some(u) => format!("{} in {}", s.path.dotted(), u.text),
+    let mut text = match s.stat {
+        Some(stat) => format!("{} {}", stat.word(), s.path.dotted()),
         None => s.path.dotted(),
+    };
+    if let Some(u) = &s.unit {
+        text = format!("{text} in {}", u.text);
     }
+    text
 }

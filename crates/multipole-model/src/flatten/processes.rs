@@ -77,18 +77,7 @@ impl Flattener<'_> {
             }
             match &item.kind {
                 ProcessItemKind::Sweep { target, range } => {
-                    if dynamic {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::ProcessSetting,
-                                item.span,
-                                "`sweep` belongs in a `static` process",
-                            )
-                            .with_note("drive an input over time with `input x = source(...)`"),
-                        );
-                        continue;
-                    }
-                    let Some(v) = self.input_target(target, "sweep") else {
+                    let Some(v) = self.target(target, "sweep", dynamic) else {
                         continue;
                     };
                     let values = match range {
@@ -131,7 +120,12 @@ impl Flattener<'_> {
                             vals.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect()
                         }
                     };
-                    if let Some(prev) = st.sweeps.iter().find(|s| s.var == v) {
+                    let sweeps = if dynamic {
+                        &mut dy.sweeps
+                    } else {
+                        &mut st.sweeps
+                    };
+                    if let Some(prev) = sweeps.iter().find(|s| s.var == v) {
                         self.diags.push(
                             Diagnostic::new(
                                 Code::ProcessSetting,
@@ -142,7 +136,7 @@ impl Flattener<'_> {
                         );
                         continue;
                     }
-                    st.sweeps.push(Sweep {
+                    sweeps.push(Sweep {
                         var: v,
                         values,
                         span: item.span,
@@ -197,16 +191,65 @@ impl Flattener<'_> {
                         st.records.push(rec)
                     }
                 }
+                ProcessItemKind::Summary(stats) => {
+                    if !dynamic {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                item.span,
+                                "`summary` belongs in a `dynamic` process",
+                            )
+                            .with_note("a static process's CSV is already one row per point"),
+                        );
+                        continue;
+                    }
+                    for v in stats {
+                        let Some(found) = self.paths(&v.path) else {
+                            continue;
+                        };
+                        for var in found {
+                            let mut one = Vec::new();
+                            self.display(v, &[var], &mut one);
+                            dy.summaries.push(Summary {
+                                stat: v.stat.unwrap_or(Stat::Final),
+                                var,
+                                display: one.pop(),
+                                span: v.path.span,
+                            });
+                        }
+                    }
+                }
                 ProcessItemKind::Plot { title, ys, x } => {
                     let mut ids: Vec<VarId> = Vec::new();
                     let mut display = Vec::new();
+                    let mut stats = Vec::new();
+                    let summarised = ys.iter().any(|y| y.stat.is_some());
                     for v in ys {
                         let Some(found) = self.paths(&v.path) else {
                             continue;
                         };
+                        match v.stat {
+                            Some(stat) => stats.extend(found.iter().map(|_| stat)),
+                            None if summarised => {
+                                self.diags.push(
+                                    Diagnostic::new(
+                                        Code::ProcessSetting,
+                                        v.path.span,
+                                        "a variable among summaries in one plot",
+                                    )
+                                    .with_primary_label("no statistic")
+                                    .with_note(
+                                        "a figure shows either variables over time or \
+                                         summaries (`max p`) against a sweep",
+                                    ),
+                                );
+                            }
+                            None => {}
+                        }
                         self.display(v, &found, &mut display);
                         ids.extend(found);
                     }
+
                     let ys = ids;
                     let axis = if x.path.dotted() == "time" {
                         if let Some(u) = &x.unit {
@@ -246,6 +289,7 @@ impl Flattener<'_> {
                         x: axis,
                         span: item.span,
                         display,
+                        stats,
                     };
                     if dynamic {
                         dy.plots.push(plot)
@@ -327,9 +371,62 @@ impl Flattener<'_> {
                 }
             }
         }
+        // A figure of summaries is drawn against a swept variable of a dynamic process, from
+        // the summaries (a statistic plotted and not asked for is summarised too).
+        for p in &dy.plots {
+            for (&var, &stat) in p.ys.iter().zip(&p.stats) {
+                if !dy.summaries.iter().any(|s| s.var == var && s.stat == stat) {
+                    dy.summaries.push(Summary {
+                        stat,
+                        var,
+                        display: None,
+                        span: p.span,
+                    });
+                }
+            }
+        }
+        let plots = if dynamic { &dy.plots } else { &st.plots };
+        for p in plots.iter().filter(|p| !p.stats.is_empty()) {
+            let swept = match p.x {
+                PlotAxis::Var(v) => dy.sweeps.iter().any(|s| s.var == v),
+                PlotAxis::Time => false,
+            };
+            if !dynamic || !swept {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::ProcessSetting,
+                        p.span,
+                        "summaries are plotted against a swept variable",
+                    )
+                    .with_note("sweep it in this dynamic process: `sweep x over [...];`"),
+                );
+            }
+        }
         if dynamic {
             dy.iterate = iterate;
             dy.iterate_span = iterate_span;
+            if let Some(s) = dy
+                .sweeps
+                .iter()
+                .find(|s| dy.inputs.iter().any(|i| i.var == s.var))
+            {
+                self.diags.push(Diagnostic::new(
+                    Code::ProcessSetting,
+                    s.span,
+                    "a variable both swept and driven by a source",
+                ));
+            }
+            let points: usize = dy.sweeps.iter().map(|s| s.values.len()).product();
+            if points > MAX_SWEEP_POINTS as usize {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::ProcessSetting,
+                        dy.sweeps[0].span,
+                        format!("the sweeps make {points} transients"),
+                    )
+                    .with_note(format!("at most {MAX_SWEEP_POINTS} points in all")),
+                );
+            }
             self.model.dynamic_process = Some(dy);
         } else {
             st.iterate = iterate;
@@ -454,6 +551,12 @@ impl Flattener<'_> {
 
     /// A sweep or source target: a parameter or input.
     fn input_target(&mut self, p: &ast::Path, what: &str) -> Option<VarId> {
+        self.target(p, what, false)
+    }
+
+    /// What a sweep or source sets: a parameter or an input; a dynamic sweep may also set a
+    /// state's initial value (`states`).
+    fn target(&mut self, p: &ast::Path, what: &str, states: bool) -> Option<VarId> {
         let v = self.path(p)?;
         let var = self.model.var(v);
         if self.model.structural.contains(&v) {
@@ -467,7 +570,9 @@ impl Flattener<'_> {
                 .with_note("the instances are made once, when the scheme is flattened"),
             );
             None
-        } else if matches!(var.kind, VarKind::Param | VarKind::Input) {
+        } else if matches!(var.kind, VarKind::Param | VarKind::Input)
+            || (states && var.kind == VarKind::State)
+        {
             Some(v)
         } else {
             self.diags.push(
@@ -480,11 +585,17 @@ impl Flattener<'_> {
                         var.kind.keyword()
                     ),
                 )
-                .with_primary_label("not a parameter or input")
+                .with_primary_label(if states {
+                    "not a parameter, input or state"
+                } else {
+                    "not a parameter or input"
+                })
                 .with_label(var.span, "declared here")
-                .with_note(
-                    "only parameters and inputs are known from outside; the rest is computed",
-                ),
+                .with_note(if states {
+                    "only parameters, inputs and states' initial values are known from outside"
+                } else {
+                    "only parameters and inputs are known from outside; the rest is computed"
+                }),
             );
             None
         }

@@ -1,0 +1,238 @@
+//! Sweeps of transients: one whole transient per point of a dynamic process's sweeps, each from
+//! its own initial state, run on as many threads as `--jobs` gives and written in point order
+//! as the points finish, so the output is the same whatever the number of threads.
+//!
+//! The CSV is one long table: the sweep values as leading columns (as a static sweep's), then
+//! time and the recorded variables, the points one after the other. A point that fails keeps
+//! the rows it computed, is marked by a row of its sweep values, the time of the failure (where
+//! there is one) and NaN for every variable, and does not stop the others.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use multipole_model::VarId;
+use multipole_solve::Recorder;
+
+use crate::dynamic::{Point, Ran, Rows};
+use crate::error::{At, RunError};
+use crate::{PointFailure, RunSummary, conversions, header, initial_values, shown};
+
+/// What a point's transient gave: its rows as computed, and how it ended.
+struct Outcome {
+    rows: Vec<Vec<f64>>,
+    result: Result<Ran, RunError>,
+}
+
+/// Runs every point of `run`'s sweeps (the first sweep varies fastest) and writes `csv`.
+pub(crate) fn run_sweep(
+    run: &Point<'_>,
+    recs: &[VarId],
+    csv: &Path,
+) -> Result<RunSummary, RunError> {
+    let (model, process) = (run.model, run.process);
+    let sweeps = &process.sweeps;
+    let total: usize = sweeps.iter().map(|s| s.values.len()).product();
+    let swept: Vec<VarId> = sweeps.iter().map(|s| s.var).collect();
+    let io = |e| RunError::Io {
+        path: csv.display().to_string(),
+        source: e,
+    };
+    let mut head: Vec<String> = swept
+        .iter()
+        .map(|v| crate::sweep_header(model, &process.display, *v))
+        .collect();
+    head.push("time [s]".to_string());
+    head.extend(recs.iter().map(|v| header(model, &process.display, *v)));
+    let mut rec = Recorder::create(csv, &head).map_err(io)?;
+    let shown_sweep = conversions(&process.display, &swept);
+    let shown_recs = conversions(&process.display, recs);
+    let base = initial_values(model);
+    // The sweep values of point k: an odometer whose first wheel turns fastest.
+    let point = |k: usize| -> Vec<f64> {
+        let mut k = k;
+        sweeps
+            .iter()
+            .map(|s| {
+                let x = s.values[k % s.values.len()];
+                k /= s.values.len();
+                x
+            })
+            .collect()
+    };
+    let quiet = crate::DynamicOptions {
+        progress: None,
+        ..run.opts.clone()
+    };
+    let worker = run.with_opts(&quiet);
+    let jobs = run
+        .opts
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, total.max(1));
+
+    let keep_data = !process.plots.is_empty();
+    // Each point's sweep values, summaries and whether it failed.
+    let mut summaries: Vec<(Vec<f64>, Vec<f64>, bool)> = Vec::new();
+    let mut data: Vec<Vec<f64>> = Vec::new();
+    let mut failed: Vec<PointFailure> = Vec::new();
+    let (mut steps, mut evaluations) = (0u64, 0u64);
+    let mut iterations: BTreeMap<u32, (f64, u32, u64)> = BTreeMap::new();
+    let mut written = 0u64;
+    let mut out = Vec::new();
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, Outcome)>();
+    let mut write_error = None;
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            let tx = tx.clone();
+            let (worker, point, base, next) = (&worker, &point, &base, &next);
+            scope.spawn(move || {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    if k >= total {
+                        break;
+                    }
+                    let mut values = base.clone();
+                    for (s, x) in worker.process.sweeps.iter().zip(point(k)) {
+                        values[s.var.index()] = x;
+                    }
+                    let mut rows = Rows {
+                        row: vec![0.0; 1 + recs.len()],
+                        dy: Vec::new(),
+                        recs: recs.to_vec(),
+                        conv: vec![None; recs.len()],
+                        rec: None,
+                        data: Some(Vec::new()),
+                        csv,
+                    };
+                    let result = worker.run(&values, &mut rows);
+                    let rows = rows.data.take().unwrap_or_default();
+                    if tx.send((k, Outcome { rows, result })).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        // The points in order, each written once those before it are.
+        let mut pending: BTreeMap<usize, Outcome> = BTreeMap::new();
+        let mut done = 0usize;
+        for (k, outcome) in rx {
+            pending.insert(k, outcome);
+            while let Some(o) = pending.remove(&done) {
+                let x = point(done);
+                let mut lead: Vec<f64> = x
+                    .iter()
+                    .zip(&shown_sweep)
+                    .map(|(v, c)| shown(*v, *c))
+                    .collect();
+                let n = lead.len();
+                for r in &o.rows {
+                    out.clear();
+                    out.extend_from_slice(&lead);
+                    out.push(r[0]);
+                    out.extend(r[1..].iter().zip(&shown_recs).map(|(v, c)| shown(*v, *c)));
+                    if write_error.is_none()
+                        && let Err(e) = rec.row(&out)
+                    {
+                        write_error = Some(e);
+                    }
+                    written += 1;
+                    if keep_data {
+                        let mut raw = x.clone();
+                        raw.extend_from_slice(r);
+                        data.push(raw);
+                    }
+                }
+                let stats = if o.result.is_ok() {
+                    crate::summary::of_rows(process, recs, &o.rows)
+                } else {
+                    vec![f64::NAN; process.summaries.len()]
+                };
+                summaries.push((x.clone(), stats, o.result.is_err()));
+                match o.result {
+                    Ok((s, e, its)) => {
+                        steps += s;
+                        evaluations += e;
+                        for (id, mean, max, solves) in its {
+                            let acc = iterations.entry(id).or_insert((0.0, 0, 0));
+                            acc.0 += mean * solves as f64;
+                            acc.1 = acc.1.max(max);
+                            acc.2 += solves;
+                        }
+                    }
+                    Err(e) => {
+                        // The failure's row: the point's values, when it failed, no values.
+                        lead.push(match &e {
+                            RunError::NotFinite {
+                                at: At::Time(t), ..
+                            }
+                            | RunError::Loop {
+                                at: At::Time(t), ..
+                            }
+                            | RunError::Integrator {
+                                at: At::Time(t), ..
+                            } => *t,
+                            _ => f64::NAN,
+                        });
+                        lead.resize(n + 1 + recs.len(), f64::NAN);
+                        if write_error.is_none()
+                            && let Err(e) = rec.row(&lead)
+                        {
+                            write_error = Some(e);
+                        }
+                        written += 1;
+                        failed.push(PointFailure {
+                            at: At::Point {
+                                index: done + 1,
+                                of: total,
+                                values: swept
+                                    .iter()
+                                    .zip(&x)
+                                    .map(|(v, x)| (model.var(*v).name.clone(), *x))
+                                    .collect(),
+                            },
+                            error: std::sync::Arc::new(e),
+                        });
+                    }
+                }
+                done += 1;
+                crate::report(&run.opts.progress, done as f64 / total as f64);
+            }
+        }
+    });
+    rec.finish().map_err(io)?;
+    if let Some(e) = write_error {
+        return Err(io(e));
+    }
+    let mut columns: Vec<Option<VarId>> = swept.iter().map(|v| Some(*v)).collect();
+    columns.push(None);
+    columns.extend(recs.iter().map(|v| Some(*v)));
+    let families: Vec<usize> = (0..swept.len()).collect();
+    let figs = crate::figures(model, &process.plots, &columns, &families, &data);
+    let mut plots = crate::write_figures(csv, "dynamic", &figs)?;
+    let summary = crate::summary::write(model, process, csv, &summaries)?;
+    let summary = summary.map(|(path, figs)| {
+        plots.extend(figs);
+        path
+    });
+    Ok(RunSummary {
+        rows: written,
+        iterations: iterations
+            .into_iter()
+            .map(|(id, (sum, max, solves))| {
+                let mean = if solves == 0 {
+                    0.0
+                } else {
+                    sum / solves as f64
+                };
+                (id, mean, max, solves)
+            })
+            .collect(),
+        plots,
+        integrator: Some((steps, evaluations)),
+        failed,
+        summary,
+    })
+}
