@@ -1006,6 +1006,13 @@ fn summaries_agree_with_the_statistics_of_each_points_rows() {
             .iter()
             .any(|p| p.ends_with("summary_end_pressure.svg"))
     );
+    // The surface: a cell for each of the three flows (the other sweep at its first value)
+    // and each of the 51 recorded times, a colour bar of 100 levels, the background; its axes
+    // in the units asked for.
+    let svg = path.with_file_name("surface_pressure_over_time_and_flow.svg");
+    let svg = std::fs::read_to_string(svg).unwrap();
+    assert_eq!(svg.matches("<rect").count(), 3 * 51 + 100 + 1);
+    assert!(svg.contains("r.Qn [l/min]") && svg.contains("vol.p [bar]"));
     let (head, rows) = read(&path);
     let (shead, srows) = read(&summary_csv);
     assert_eq!(

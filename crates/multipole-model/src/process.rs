@@ -58,6 +58,19 @@ pub struct Summary {
 
 pub use multipole_syntax::ast::Stat;
 
+/// `surface "title" z against time, x;`: a heat map of `z` over time and the sweep of `x` (the
+/// other sweeps at their first value), with a colour bar.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Surface {
+    pub title: String,
+    pub z: VarId,
+    pub x: VarId,
+    /// The units `z` and `x` are shown in, when not their own.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub display: Vec<Display>,
+    pub span: Span,
+}
+
 /// The display of `v` among `displays`, if it has one.
 pub fn display_of(displays: &[Display], v: VarId) -> Option<&Display> {
     displays.iter().find(|d| d.var == v)
@@ -209,6 +222,9 @@ pub struct DynamicProcess {
     /// `summary ...;`: the statistics of each transient, in `summary.csv`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub summaries: Vec<Summary>,
+    /// `surface ...;`: heat maps over time and a sweep.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub surfaces: Vec<Surface>,
     pub method: Method,
     /// Fixed step (RK4) or initial step (adaptive methods); `None` for the method's default.
     pub step: Option<f64>,
@@ -234,6 +250,7 @@ impl Default for DynamicProcess {
         DynamicProcess {
             sweeps: Vec::new(),
             summaries: Vec::new(),
+            surfaces: Vec::new(),
             method: Method::Rk4,
             step: None,
             until: 1.0,

@@ -310,10 +310,16 @@ pub fn run_dynamic(
         .map(|s| s.var)
         .collect();
     let mut recs = columns(&process.records, &process.plots, &skip);
-    // What is summarised is recorded: the summaries are taken over the CSV's rows.
-    for s in &process.summaries {
-        if !recs.contains(&s.var) {
-            recs.push(s.var);
+    // What is summarised or drawn as a surface is recorded: both are taken from the CSV's
+    // rows.
+    for v in process
+        .summaries
+        .iter()
+        .map(|s| s.var)
+        .chain(process.surfaces.iter().map(|f| f.z))
+    {
+        if !recs.contains(&v) {
+            recs.push(v);
         }
     }
     let run = Point {

@@ -19,6 +19,8 @@ pub use error::{At, RunError};
 pub use machine::{BlockFailure, Machine, Native, binary, powi};
 pub use static_::{run_static, run_static_native, run_static_with};
 
+use std::collections::HashMap;
+
 use multipole_model::process::{Display, display_of};
 use multipole_model::{FlatModel, VarId};
 use multipole_plan::Plan;
@@ -149,25 +151,26 @@ pub(crate) fn figures(
         for &y in &p.ys {
             let Some(yi) = col(Some(y)) else { continue };
             let shown_y = display_of(&p.display, y).map(|d| (d.factor, d.offset));
-            // One curve per combination of the family columns, in order of appearance.
+            // One curve per combination of the family columns, in order of appearance: the
+            // rows are grouped in one pass (a sweep of transients has many families of many
+            // rows each).
             let mut keys: Vec<Vec<u64>> = Vec::new();
+            let mut points: Vec<Vec<(f64, f64)>> = Vec::new();
+            let mut index: HashMap<Vec<u64>, usize> = HashMap::new();
             for r in rows {
                 let key: Vec<u64> = families.iter().map(|&f| r[f].to_bits()).collect();
-                if !keys.contains(&key) {
-                    keys.push(key);
-                }
+                let k = match index.get(&key) {
+                    Some(&k) => k,
+                    None => {
+                        index.insert(key.clone(), keys.len());
+                        keys.push(key);
+                        points.push(Vec::new());
+                        keys.len() - 1
+                    }
+                };
+                points[k].push((shown(r[xi], shown_x), shown(r[yi], shown_y)));
             }
-            for key in keys {
-                let points: Vec<(f64, f64)> = rows
-                    .iter()
-                    .filter(|r| {
-                        families
-                            .iter()
-                            .map(|&f| r[f].to_bits())
-                            .eq(key.iter().copied())
-                    })
-                    .map(|r| (shown(r[xi], shown_x), shown(r[yi], shown_y)))
-                    .collect();
+            for (key, points) in keys.into_iter().zip(points) {
                 let mut label = model.var(y).name.clone();
                 if !families.is_empty() {
                     let parts: Vec<String> = families
@@ -203,13 +206,58 @@ pub(crate) fn write_figures(
     figs: &[plot::Figure],
 ) -> Result<Vec<std::path::PathBuf>, RunError> {
     let dir = csv.parent().unwrap_or(std::path::Path::new("."));
+    // Every file of every figure is one task, drawn on as many threads as there are cores; the
+    // files are listed in figure order whatever order they are drawn in.
+    let tasks: Vec<(usize, plot::Format)> = (0..figs.len())
+        .flat_map(|i| [(i, plot::Format::Svg), (i, plot::Format::Png)])
+        .collect();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(tasks.len());
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut done: Vec<Option<Result<std::path::PathBuf, RunError>>> =
+        (0..tasks.len()).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut out = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(&(i, format)) = tasks.get(k) else {
+                            break;
+                        };
+                        let stem = format!("{prefix}_{}", plot::file_stem(&figs[i].title));
+                        let r = plot::write_one(dir, &stem, &figs[i], format).map_err(|e| {
+                            RunError::Io {
+                                path: dir.join(&stem).display().to_string(),
+                                source: std::io::Error::other(e),
+                            }
+                        });
+                        out.push((k, r));
+                    }
+                    out
+                })
+            })
+            .collect();
+        for w in workers {
+            if let Ok(results) = w.join() {
+                for (k, r) in results {
+                    done[k] = Some(r);
+                }
+            }
+        }
+    });
     let mut files = Vec::new();
-    for f in figs {
-        let stem = format!("{prefix}_{}", plot::file_stem(&f.title));
-        files.extend(plot::write(dir, &stem, f).map_err(|e| RunError::Io {
-            path: dir.join(&stem).display().to_string(),
-            source: std::io::Error::other(e),
-        })?);
+    for r in done {
+        match r {
+            Some(r) => files.push(r?),
+            None => {
+                return Err(RunError::Setup(
+                    "a figure could not be drawn (its thread stopped)".to_string(),
+                ));
+            }
+        }
     }
     Ok(files)
 }

@@ -219,19 +219,191 @@ where
     root.present().map_err(|e| e.to_string())
 }
 
-/// Writes `dir/<stem>.svg` and `dir/<stem>.png`; returns the files.
-pub fn write(dir: &Path, stem: &str, fig: &Figure) -> Result<Vec<PathBuf>, String> {
+/// A heat map: `z[j][i]` at time `times[i]` and sweep value `ys[j]`, with a colour bar.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Heat {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub z_label: String,
+    pub times: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub z: Vec<Vec<f64>>,
+}
+
+/// The colour of `f` in [0, 1] on the viridis map (its anchor colours, which are in the public
+/// domain, interpolated linearly), dark blue to yellow; grey for a value that is not a number.
+pub fn viridis(f: f64) -> RGBColor {
+    const ANCHORS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    if !f.is_finite() {
+        return RGBColor(160, 160, 160);
+    }
+    let x = f.clamp(0.0, 1.0) * (ANCHORS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(ANCHORS.len() - 2);
+    let t = x - i as f64;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    let mix = |p: f64, q: f64| (p + t * (q - p)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// The edges of cells centred on sorted `centres`: midway between neighbours, and as far
+/// outside the ends as the nearest neighbour (half a unit for a single value).
+fn edges(centres: &[f64]) -> Vec<f64> {
+    let n = centres.len();
+    if n == 1 {
+        let h = if centres[0] == 0.0 {
+            0.5
+        } else {
+            0.05 * centres[0].abs()
+        };
+        return vec![centres[0] - h, centres[0] + h];
+    }
+    let mut e = Vec::with_capacity(n + 1);
+    e.push(centres[0] - 0.5 * (centres[1] - centres[0]));
+    for w in centres.windows(2) {
+        e.push(0.5 * (w[0] + w[1]));
+    }
+    e.push(centres[n - 1] + 0.5 * (centres[n - 1] - centres[n - 2]));
+    e
+}
+
+fn draw_heat<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    fig: &Heat,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (width, _) = root.dim_in_pixel();
+    let (left, bar) = root.split_horizontally(width.saturating_sub(140));
+    let (te, ye) = (edges(&fig.times), edges(&fig.ys));
+    let finite = fig.z.iter().flatten().copied().filter(|v| v.is_finite());
+    let (mut z0, mut z1) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if z0 > z1 {
+        (z0, z1) = (0.0, 1.0);
+    }
+    if z0 == z1 {
+        (z0, z1) = (z0 - 0.5, z1 + 0.5);
+    }
+    let mut chart = ChartBuilder::on(&left)
+        .caption(&fig.title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(te[0]..te[te.len() - 1], ye[0]..ye[ye.len() - 1])
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&fig.x_label)
+        .y_desc(&fig.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let cells = fig.z.iter().enumerate().flat_map(|(j, row)| {
+        let (te, ye) = (&te, &ye);
+        row.iter().enumerate().map(move |(i, v)| {
+            Rectangle::new(
+                [(te[i], ye[j]), (te[i + 1], ye[j + 1])],
+                viridis((v - z0) / (z1 - z0)).filled(),
+            )
+        })
+    });
+    chart.draw_series(cells).map_err(|e| e.to_string())?;
+    // The colour bar: the map from z0 to z1, labelled with `z`'s name and unit.
+    let mut scale = ChartBuilder::on(&bar)
+        .margin_top(46)
+        .margin_bottom(57)
+        .margin_right(12)
+        .y_label_area_size(90)
+        .build_cartesian_2d(0.0..1.0, z0..z1)
+        .map_err(|e| e.to_string())?;
+    scale
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(&fig.z_label)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .y_label_formatter(&|v| tick_label(*v))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let levels = 100;
+    scale
+        .draw_series((0..levels).map(|k| {
+            let (a, b) = (k as f64 / levels as f64, (k + 1) as f64 / levels as f64);
+            Rectangle::new(
+                [(0.0, z0 + a * (z1 - z0)), (1.0, z0 + b * (z1 - z0))],
+                viridis(0.5 * (a + b)).filled(),
+            )
+        }))
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes the heat map as `dir/<stem>.svg` and `.png`; returns the files.
+pub fn write_heat(dir: &Path, stem: &str, fig: &Heat) -> Result<Vec<PathBuf>, String> {
     if !font_registered() {
         return Err("the embedded plot font could not be loaded".to_string());
     }
+    if fig.times.is_empty() || fig.ys.is_empty() {
+        return Ok(Vec::new());
+    }
     let svg = dir.join(format!("{stem}.svg"));
-    draw(SVGBackend::new(&svg, (960, 600)).into_drawing_area(), fig)?;
+    draw_heat(SVGBackend::new(&svg, (960, 600)).into_drawing_area(), fig)?;
     let png = dir.join(format!("{stem}.png"));
-    draw(
+    draw_heat(
         BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
         fig,
     )?;
     Ok(vec![svg, png])
+}
+
+/// Writes `dir/<stem>.svg` and `dir/<stem>.png`; returns the files.
+pub fn write(dir: &Path, stem: &str, fig: &Figure) -> Result<Vec<PathBuf>, String> {
+    let svg = write_one(dir, stem, fig, Format::Svg)?;
+    let png = write_one(dir, stem, fig, Format::Png)?;
+    Ok(vec![svg, png])
+}
+
+/// The two files of a figure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Svg,
+    Png,
+}
+
+/// Writes the figure as `dir/<stem>.svg` or `.png`; returns the file. Each file is drawn on its
+/// own, so that the files of several figures can be drawn at once.
+pub fn write_one(dir: &Path, stem: &str, fig: &Figure, format: Format) -> Result<PathBuf, String> {
+    if !font_registered() {
+        return Err("the embedded plot font could not be loaded".to_string());
+    }
+    Ok(match format {
+        Format::Svg => {
+            let svg = dir.join(format!("{stem}.svg"));
+            draw(SVGBackend::new(&svg, (960, 600)).into_drawing_area(), fig)?;
+            svg
+        }
+        Format::Png => {
+            let png = dir.join(format!("{stem}.png"));
+            draw(
+                BitMapBackend::new(&png, (960, 600)).into_drawing_area(),
+                fig,
+            )?;
+            png
+        }
+    })
 }
 
 #[cfg(test)]

@@ -71,7 +71,7 @@ pub(crate) fn run_sweep(
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, total.max(1));
 
-    let keep_data = !process.plots.is_empty();
+    let keep_data = !process.plots.is_empty() || !process.surfaces.is_empty();
     // Each point's sweep values, summaries and whether it failed.
     let mut summaries: Vec<(Vec<f64>, Vec<f64>, bool)> = Vec::new();
     let mut data: Vec<Vec<f64>> = Vec::new();
@@ -212,6 +212,7 @@ pub(crate) fn run_sweep(
     let families: Vec<usize> = (0..swept.len()).collect();
     let figs = crate::figures(model, &process.plots, &columns, &families, &data);
     let mut plots = crate::write_figures(csv, "dynamic", &figs)?;
+    plots.extend(surfaces(run, recs, &data, csv)?);
     let summary = crate::summary::write(model, process, csv, &summaries)?;
     let summary = summary.map(|(path, figs)| {
         plots.extend(figs);
@@ -235,4 +236,77 @@ pub(crate) fn run_sweep(
         failed,
         summary,
     })
+}
+
+/// The heat maps of `surface` items from the sweep's rows (sweep values, time, `recs`): `z`
+/// over time and the values of the swept `x`, the other sweeps at their first value.
+fn surfaces(
+    run: &Point<'_>,
+    recs: &[VarId],
+    data: &[Vec<f64>],
+    csv: &Path,
+) -> Result<Vec<std::path::PathBuf>, RunError> {
+    let (model, process) = (run.model, run.process);
+    let n = process.sweeps.len();
+    let dir = csv.parent().unwrap_or(Path::new("."));
+    let mut files = Vec::new();
+    for f in &process.surfaces {
+        let (Some(xi), Some(zi)) = (
+            process.sweeps.iter().position(|s| s.var == f.x),
+            recs.iter().rposition(|v| *v == f.z),
+        ) else {
+            continue;
+        };
+        let conv = |v: VarId| {
+            multipole_model::process::display_of(&f.display, v).map(|d| (d.factor, d.offset))
+        };
+        let first: Vec<u64> = process
+            .sweeps
+            .iter()
+            .map(|s| s.values[0].to_bits())
+            .collect();
+        let rows: Vec<&Vec<f64>> = data
+            .iter()
+            .filter(|r| (0..n).all(|i| i == xi || r[i].to_bits() == first[i]))
+            .filter(|r| r[n].is_finite())
+            .collect();
+        let mut ys: Vec<f64> = process.sweeps[xi].values.clone();
+        ys.sort_by(f64::total_cmp);
+        ys.dedup();
+        let mut times: Vec<f64> = Vec::new();
+        for r in &rows {
+            if !times.contains(&r[n]) {
+                times.push(r[n]);
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        let mut z = vec![vec![f64::NAN; times.len()]; ys.len()];
+        for r in &rows {
+            let (Ok(j), Ok(i)) = (
+                ys.binary_search_by(|y| y.total_cmp(&r[xi])),
+                times.binary_search_by(|t| t.total_cmp(&r[n])),
+            ) else {
+                continue;
+            };
+            z[j][i] = shown(r[n + 1 + zi], conv(f.z));
+        }
+        let ys: Vec<f64> = ys.iter().map(|y| shown(*y, conv(f.x))).collect();
+        let heat = crate::plot::Heat {
+            title: f.title.clone(),
+            x_label: "time [s]".to_string(),
+            y_label: crate::sweep_header(model, &f.display, f.x),
+            z_label: header(model, &f.display, f.z),
+            times,
+            ys,
+            z,
+        };
+        let stem = format!("surface_{}", crate::plot::file_stem(&f.title));
+        files.extend(
+            crate::plot::write_heat(dir, &stem, &heat).map_err(|e| RunError::Io {
+                path: dir.join(&stem).display().to_string(),
+                source: std::io::Error::other(e),
+            })?,
+        );
+    }
+    Ok(files)
 }

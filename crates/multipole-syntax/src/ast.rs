@@ -574,6 +574,13 @@ pub enum ProcessItemKind {
     },
     /// `summary max a.p, final b.Q in l/min;`
     Summary(Vec<Shown>),
+    /// `surface "title" z against time, x;`: `z` over time and the sweep of `x`.
+    Surface {
+        title: String,
+        z: Shown,
+        time: Shown,
+        x: Shown,
+    },
     /// `plot "title" a.x, b.y against c.z;`
     Plot {
         title: String,

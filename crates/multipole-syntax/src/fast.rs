@@ -1299,6 +1299,15 @@ impl<'s> P<'s> {
                 let x = self.shown()?;
                 ProcessItemKind::Plot { title, ys, x }
             }
+            "surface" => {
+                let title = self.string()?;
+                let z = self.shown()?;
+                self.keyword("against")?;
+                let time = self.shown()?;
+                self.expect(b",")?;
+                let x = self.shown()?;
+                ProcessItemKind::Surface { title, z, time, x }
+            }
             "summary" => {
                 let mut stats = Vec::new();
                 loop {
@@ -1705,6 +1714,10 @@ mod tests {
             "//// a comment, not a doc\nclass C { }",
             "/// doc\n//// comment\n/// more\nclass C { }",
             "/// doc at the end",
+            // Surfaces.
+            "scheme S { x: C; dynamic { surface \"p\" x.p in MPa against time, x.h in mm; } }",
+            "scheme S { x: C; dynamic { surface \"p\" x.p against time x.h; } }",
+            "scheme S { x: C; dynamic { surface p x.p against time, x.h; } }",
             // Summaries, and words that look like statistics.
             "scheme S { x: C; dynamic { summary max x.p, time_of_min x.q in ms, final x.r in MPa; } }",
             "scheme S { x: C; dynamic { plot \"a\" max x.p, min x.q in bar, x.r against x.s; } }",

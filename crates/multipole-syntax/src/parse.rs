@@ -313,6 +313,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::record_rate | Rule::record_every | Rule::record_each => "`every` or `each`",
         Rule::plot_item => "`plot`",
         Rule::summary_item => "`summary`",
+        Rule::surface_item => "`surface`",
         Rule::stat => {
             "a statistic (`max`, `min`, `final`, `mean`, `rms`, `time_of_max`, `time_of_min`)"
         }
@@ -1241,6 +1242,23 @@ impl Cx<'_> {
                     ys: paths,
                     x,
                 }
+            }
+            Rule::surface_item => {
+                let title = inner
+                    .next()
+                    .and_then(|s| s.into_inner().next())
+                    .map(|s| unescape(s.as_str()))
+                    .unwrap_or_default();
+                let mut axes = self.shown(inner).into_iter();
+                let mut next = |p: &mut Self| {
+                    axes.next().unwrap_or_else(|| Shown {
+                        path: p.path(None),
+                        unit: None,
+                        stat: None,
+                    })
+                };
+                let (z, time, x) = (next(self), next(self), next(self));
+                ProcessItemKind::Surface { title, z, time, x }
             }
             Rule::summary_item => {
                 let stats: Vec<Shown> = inner

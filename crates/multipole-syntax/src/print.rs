@@ -347,6 +347,13 @@ impl Printer {
                     };
                     format!("record {}{rate};", names.join(", "))
                 }
+                ProcessItemKind::Surface { title, z, time, x } => format!(
+                    "surface {} {} against {}, {};",
+                    quote(title),
+                    shown(z),
+                    shown(time),
+                    shown(x)
+                ),
                 ProcessItemKind::Summary(stats) => {
                     let items: Vec<String> = stats.iter().map(shown).collect();
                     format!("summary {};", items.join(", "))

@@ -22,5 +22,6 @@ scheme DischargeSweep {
         summary max vol.p in MPa, min vol.p, final vol.p, mean vol.p, rms vol.p, time_of_min vol.p,
             final r.Q in l/min;
         plot "end pressure" final vol.p in bar, mean vol.p in bar against r.Qn;
+        surface "pressure over time and flow" vol.p in bar against time, r.Qn in l/min;
     }
 }

@@ -191,6 +191,40 @@ impl Flattener<'_> {
                         st.records.push(rec)
                     }
                 }
+                ProcessItemKind::Surface { title, z, time, x } => {
+                    if !dynamic {
+                        self.diags.push(Diagnostic::new(
+                            Code::ProcessSetting,
+                            item.span,
+                            "`surface` belongs in a `dynamic` process",
+                        ));
+                        continue;
+                    }
+                    if time.path.dotted() != "time" || time.unit.is_some() {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::ProcessSetting,
+                                time.path.span,
+                                "a surface's first axis is `time`",
+                            )
+                            .with_note("write `surface \"title\" z against time, x;`"),
+                        );
+                        continue;
+                    }
+                    let (Some(zv), Some(xv)) = (self.path(&z.path), self.path(&x.path)) else {
+                        continue;
+                    };
+                    let mut display = Vec::new();
+                    self.display(z, &[zv], &mut display);
+                    self.display(x, &[xv], &mut display);
+                    dy.surfaces.push(Surface {
+                        title: title.clone(),
+                        z: zv,
+                        x: xv,
+                        display,
+                        span: item.span,
+                    });
+                }
                 ProcessItemKind::Summary(stats) => {
                     if !dynamic {
                         self.diags.push(
@@ -383,6 +417,18 @@ impl Flattener<'_> {
                         span: p.span,
                     });
                 }
+            }
+        }
+        for f in &dy.surfaces {
+            if !dy.sweeps.iter().any(|s| s.var == f.x) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::ProcessSetting,
+                        f.span,
+                        "a surface's second axis is a swept variable",
+                    )
+                    .with_note("sweep it in this dynamic process: `sweep x over [...];`"),
+                );
             }
         }
         let plots = if dynamic { &dy.plots } else { &st.plots };
