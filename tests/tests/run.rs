@@ -1074,3 +1074,93 @@ fn summaries_agree_with_the_statistics_of_each_points_rows() {
         assert_eq!(s[9], 0.0, "not failed");
     }
 }
+
+/// A Monte Carlo sweep draws the same sample for its seed on every run; its statistics
+/// (`sample.csv`) are those of the CSV's column; the sample has its distributions' moments
+/// (within four standard errors); and every point solves p = R Q. A Latin hypercube puts one
+/// point in each stratum of each range.
+#[test]
+fn a_random_sample_is_reproducible_and_has_its_distributions_moments() {
+    let (model, plan) = load("monte_carlo.spec", "MonteCarlo", PlanProcess::Static);
+    let mut bytes = Vec::new();
+    for run in 0..2 {
+        let path = out(&format!("monte-carlo-{run}/static.csv"));
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        let summary = run_static(&model, &plan, &path).unwrap();
+        assert!(summary.summary.unwrap().ends_with("sample.csv"));
+        bytes.push(std::fs::read(&path).unwrap());
+    }
+    assert_eq!(bytes[0], bytes[1], "the same seed, the same sample");
+    let path = out("monte-carlo-0/static.csv");
+    let (head, rows) = read(&path);
+    assert_eq!(
+        head,
+        ["r.dpn [Pa]", "src.Q0 [m3/s]", "r.p1 [bar]", "r.R [Pa*s/m3]"]
+    );
+    assert_eq!(rows.len(), 2000);
+    let n = rows.len() as f64;
+    let mean_sd = |c: usize| {
+        let m = rows.iter().map(|r| r[c]).sum::<f64>() / n;
+        let v = rows.iter().map(|r| (r[c] - m).powi(2)).sum::<f64>() / (n - 1.0);
+        (m, v.sqrt())
+    };
+    let (m, s) = mean_sd(0);
+    assert!((m - 2e5).abs() < 4.0 * 1e4 / n.sqrt(), "mean of dpn {m}");
+    assert!((s - 1e4).abs() < 0.05 * 1e4, "sd of dpn {s}");
+    let (m, s) = mean_sd(1);
+    assert!(
+        (m - 1.5e-4).abs() < 4.0 * (1e-4 / 12f64.sqrt()) / n.sqrt(),
+        "mean of Q {m}"
+    );
+    assert!(
+        (s - 1e-4 / 12f64.sqrt()).abs() < 0.05 * 1e-4 / 12f64.sqrt(),
+        "sd of Q {s}"
+    );
+    assert!(rows.iter().all(|r| (1e-4..=2e-4).contains(&r[1])));
+    for r in &rows {
+        let p = r[0] / 1e-4 * r[1];
+        assert!((r[2] * 1e5 - p).abs() <= 1e-9 * p, "p = R Q at {r:?}");
+    }
+    // The statistics file against the column, the quantiles as R's and NumPy's default.
+    let text = std::fs::read_to_string(path.with_file_name("sample.csv")).unwrap();
+    let line = text.lines().find(|l| l.starts_with("r.p1 [bar],")).unwrap();
+    let f: Vec<f64> = line
+        .split(',')
+        .skip(1)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let mut p: Vec<f64> = rows.iter().map(|r| r[2]).collect();
+    p.sort_by(f64::total_cmp);
+    let (m, s) = mean_sd(2);
+    let q = |x: f64| {
+        let h = (p.len() - 1) as f64 * x;
+        let i = h.floor() as usize;
+        p[i] + (h - h.floor()) * (p[(i + 1).min(p.len() - 1)] - p[i])
+    };
+    assert_eq!(f[0], 2000.0);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    assert!(close(f[1], m) && close(f[2], s), "{line}");
+    assert!(close(f[3], p[0]) && close(f[9], p[1999]));
+    for (k, x) in [0.05, 0.25, 0.5, 0.75, 0.95].into_iter().enumerate() {
+        assert!(
+            close(f[4 + k], q(x)),
+            "quantile {x}: {} against {}",
+            f[4 + k],
+            q(x)
+        );
+    }
+
+    let (model, plan) = load("monte_carlo.spec", "Hypercube", PlanProcess::Static);
+    let path = out("hypercube/static.csv");
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    run_static(&model, &plan, &path).unwrap();
+    let (_, rows) = read(&path);
+    for (c, lo, hi) in [(0, 1.8e5, 2.2e5), (1, 1e-4, 2e-4)] {
+        let mut strata: Vec<usize> = rows
+            .iter()
+            .map(|r| ((r[c] - lo) / (hi - lo) * 100.0).floor() as usize)
+            .collect();
+        strata.sort_unstable();
+        assert_eq!(strata, (0..100).collect::<Vec<_>>(), "column {c}");
+    }
+}

@@ -547,7 +547,7 @@ fn run_scheme(
                 let points: usize = model
                     .static_process
                     .as_ref()
-                    .map_or(1, |s| s.sweeps.iter().map(|w| w.values.len()).product());
+                    .map_or(1, |s| multipole_model::process::sweep_points(&s.sweeps));
                 Box::new(move |f| {
                     format!(
                         "point {} of {points}",
@@ -563,7 +563,7 @@ fn run_scheme(
                 let points: usize = model
                     .dynamic_process
                     .as_ref()
-                    .map_or(1, |d| d.sweeps.iter().map(|w| w.values.len()).product());
+                    .map_or(1, |d| multipole_model::process::sweep_points(&d.sweeps));
                 if points > 1 {
                     Box::new(move |f| {
                         format!(

@@ -320,6 +320,7 @@ fn amend(base: &ast::ProcessBlock, by: &ast::ProcessBlock) -> ast::ProcessBlock 
             K::Step(_) => "step".into(),
             K::Until(_) => "until".into(),
             K::Init(_) => "init".into(),
+            K::Sample { .. } => "sample".into(),
             K::Record { .. } | K::Plot { .. } | K::Summary(_) | K::Surface { .. } => return None,
         })
     };

@@ -11,6 +11,7 @@ mod flat;
 mod flatten;
 mod lower;
 pub mod process;
+pub mod sample;
 pub mod units;
 
 pub use classes::{Library, ParsedFile};

@@ -16,6 +16,53 @@ pub struct Sweep {
     pub var: VarId,
     pub values: Vec<f64>,
     pub span: Span,
+    /// Sweeps of the same group vary together (one sample of several variables: the random
+    /// sweeps of a process, a `sample` block); `None` nests as a grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint: Option<u32>,
+}
+
+/// The number of points of some sweeps: the product of their wheels' lengths (a joint group
+/// is one wheel).
+pub fn sweep_points(sweeps: &[Sweep]) -> usize {
+    wheels(sweeps)
+        .iter()
+        .map(|w| sweeps[w[0]].values.len())
+        .product()
+}
+
+/// The wheels of an odometer over the sweeps, in the order of their first sweep: each the
+/// indices of the sweeps that turn together.
+pub fn wheels(sweeps: &[Sweep]) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    let mut groups: Vec<(u32, usize)> = Vec::new();
+    for (i, s) in sweeps.iter().enumerate() {
+        match s.joint {
+            Some(g) => match groups.iter().find(|(h, _)| *h == g) {
+                Some(&(_, w)) => out[w].push(i),
+                None => {
+                    groups.push((g, out.len()));
+                    out.push(vec![i]);
+                }
+            },
+            None => out.push(vec![i]),
+        }
+    }
+    out
+}
+
+/// The index into each sweep's values at point `k`: the first wheel turns fastest.
+pub fn sweep_point(sweeps: &[Sweep], k: usize) -> Vec<usize> {
+    let mut index = vec![0; sweeps.len()];
+    let mut k = k;
+    for w in wheels(sweeps) {
+        let n = sweeps[w[0]].values.len().max(1);
+        for &i in &w {
+            index[i] = k % n;
+        }
+        k /= n;
+    }
+    index
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use multipole_model::process::{sweep_point, sweep_points, wheels};
 use multipole_model::{FlatModel, VarId};
 use multipole_plan::Plan;
 use multipole_solve::Recorder;
@@ -68,18 +69,18 @@ pub fn run_static_native(
         source: e,
     };
     let mut rec = Recorder::create(csv, &head).map_err(io)?;
-    let total: usize = process.sweeps.iter().map(|s| s.values.len()).product();
-    let mut index = vec![0usize; process.sweeps.len()];
+    let total = sweep_points(&process.sweeps);
+    // A sample's statistics (`sample.csv`) are taken from the rows as the CSV shows them.
+    let sampled = process.sweeps.iter().any(|s| s.joint.is_some());
+    let mut shown_rows: Vec<Vec<f64>> = Vec::new();
     let mut row = vec![0.0; cols.len()];
     // The values as computed (for the figures), and as the CSV shows them (`row`).
     let mut raw = vec![0.0; cols.len()];
     for point in 0..total.max(1) {
-        // Odometer: the first sweep turns fastest.
-        let mut k = point;
-        for (i, s) in process.sweeps.iter().enumerate() {
-            index[i] = k % s.values.len();
-            k /= s.values.len();
-            m.slots[s.var.index()] = s.values[index[i]];
+        // Odometer: the first sweep turns fastest; a sample's sweeps turn together.
+        let index = sweep_point(&process.sweeps, point);
+        for (s, &i) in process.sweeps.iter().zip(&index) {
+            m.slots[s.var.index()] = s.values[i];
         }
         m.invalidate();
         let at = || At::Point {
@@ -116,15 +117,33 @@ pub fn run_static_native(
         if !process.plots.is_empty() {
             data.push(raw.clone());
         }
+        if sampled {
+            shown_rows.push(row.clone());
+        }
     }
     rec.finish().map_err(io)?;
     let columns: Vec<Option<VarId>> = cols.iter().map(|v| Some(*v)).collect();
-    let families: Vec<usize> = (1..swept.len()).collect();
+    // The curves' families: the sweeps outside the first wheel (the x axis's).
+    let first = wheels(&process.sweeps)
+        .into_iter()
+        .next()
+        .unwrap_or_default();
+    let families: Vec<usize> = (0..swept.len()).filter(|i| !first.contains(i)).collect();
     let figs = figures(model, &process.plots, &columns, &families, &data);
     let plots = write_figures(csv, "static", &figs)?;
+    let summary = if sampled {
+        let n = swept.len();
+        let names: Vec<String> = head[n..].to_vec();
+        let values: Vec<Vec<f64>> = (n..head.len())
+            .map(|c| shown_rows.iter().map(|r| r[c]).collect())
+            .collect();
+        Some(crate::summary::write_sample(csv, &names, &values)?)
+    } else {
+        None
+    };
     Ok(RunSummary {
         failed: Vec::new(),
-        summary: None,
+        summary,
         rows: rec.rows(),
         iterations: m.iteration_counts(),
         plots,

@@ -88,6 +88,24 @@ pub(crate) fn of_rows(process: &DynamicProcess, recs: &[VarId], rows: &[Vec<f64>
         .collect()
 }
 
+/// The headers of the summaries' columns.
+pub(crate) fn columns(model: &FlatModel, process: &DynamicProcess) -> Vec<String> {
+    (0..process.summaries.len())
+        .map(|i| column(model, process, i))
+        .collect()
+}
+
+/// Summary `i`'s value as `summary.csv` shows it.
+pub(crate) fn shown_stat(process: &DynamicProcess, i: usize, value: f64) -> f64 {
+    let s = &process.summaries[i];
+    let c = s
+        .display
+        .as_ref()
+        .filter(|_| !is_time(s.stat))
+        .map(|d| (d.factor, d.offset));
+    shown(value, c)
+}
+
 /// Whether a statistic is a time (not converted to a display unit).
 fn is_time(stat: Stat) -> bool {
     matches!(stat, Stat::TimeOfMax | Stat::TimeOfMin)
@@ -116,7 +134,7 @@ pub(crate) fn write(
         .iter()
         .map(|v| crate::sweep_header(model, &process.display, *v))
         .collect();
-    head.extend((0..process.summaries.len()).map(|i| column(model, process, i)));
+    head.extend(columns(model, process));
     if !swept.is_empty() {
         head.push("failed".to_string());
     }
@@ -126,13 +144,8 @@ pub(crate) fn write(
     for (x, stats, failed) in points {
         row.clear();
         row.extend(x.iter().zip(&sweep_conv).map(|(v, c)| shown(*v, *c)));
-        for (s, v) in process.summaries.iter().zip(stats) {
-            let c = s
-                .display
-                .as_ref()
-                .filter(|_| !is_time(s.stat))
-                .map(|d| (d.factor, d.offset));
-            row.push(shown(*v, c));
+        for (i, v) in stats.iter().enumerate() {
+            row.push(shown_stat(process, i, *v));
         }
         if !swept.is_empty() {
             row.push(if *failed { 1.0 } else { 0.0 });
@@ -228,6 +241,48 @@ fn figures(
         });
     }
     crate::write_figures(csv, "summary", &figs)
+}
+
+/// Writes `sample.csv` beside `csv` for a process that samples (a random sweep, a `sample`
+/// block): one row per quantity (a summary of a sweep of transients, a recorded variable of a
+/// static sweep), as the CSV shows it, with the number of points that did not fail, the mean,
+/// the standard deviation (of the sample, n - 1), the extremes and the 5, 25, 50, 75 and 95 %
+/// quantiles ([`multipole_model::sample::quantile`]). A point that failed (NaN) is left out.
+pub(crate) fn write_sample(
+    csv: &Path,
+    names: &[String],
+    columns: &[Vec<f64>],
+) -> Result<std::path::PathBuf, RunError> {
+    use std::fmt::Write as _;
+    let path = csv.with_file_name("sample.csv");
+    let mut text = String::from("quantity,n,mean,sd,min,p5,p25,p50,p75,p95,max\n");
+    for (name, values) in names.iter().zip(columns) {
+        let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let sd = if n > 1 {
+            (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        let q = |p: f64| multipole_model::sample::quantile(&v, p);
+        let quoted = if name.contains([',', '"']) {
+            format!("\"{}\"", name.replace('"', "\"\""))
+        } else {
+            name.clone()
+        };
+        let _ = write!(text, "{quoted},{n},{mean},{sd}");
+        for x in [q(0.0), q(0.05), q(0.25), q(0.5), q(0.75), q(0.95), q(1.0)] {
+            let _ = write!(text, ",{x}");
+        }
+        text.push('\n');
+    }
+    std::fs::write(&path, text).map_err(|e| RunError::Io {
+        path: path.display().to_string(),
+        source: e,
+    })?;
+    Ok(path)
 }
 
 #[cfg(test)]

@@ -32,7 +32,7 @@ pub(crate) fn run_sweep(
 ) -> Result<RunSummary, RunError> {
     let (model, process) = (run.model, run.process);
     let sweeps = &process.sweeps;
-    let total: usize = sweeps.iter().map(|s| s.values.len()).product();
+    let total = multipole_model::process::sweep_points(sweeps);
     let swept: Vec<VarId> = sweeps.iter().map(|s| s.var).collect();
     let io = |e| RunError::Io {
         path: csv.display().to_string(),
@@ -48,17 +48,11 @@ pub(crate) fn run_sweep(
     let shown_sweep = conversions(&process.display, &swept);
     let shown_recs = conversions(&process.display, recs);
     let base = initial_values(model);
-    // The sweep values of point k: an odometer whose first wheel turns fastest.
+    // The sweep values of point k: an odometer whose first wheel turns fastest (a sample's
+    // sweeps turn together).
     let point = |k: usize| -> Vec<f64> {
-        let mut k = k;
-        sweeps
-            .iter()
-            .map(|s| {
-                let x = s.values[k % s.values.len()];
-                k /= s.values.len();
-                x
-            })
-            .collect()
+        let index = multipole_model::process::sweep_point(sweeps, k);
+        sweeps.iter().zip(index).map(|(s, i)| s.values[i]).collect()
     };
     let quiet = crate::DynamicOptions {
         progress: None,
@@ -214,6 +208,19 @@ pub(crate) fn run_sweep(
     let mut plots = crate::write_figures(csv, "dynamic", &figs)?;
     plots.extend(surfaces(run, recs, &data, csv)?);
     let summary = crate::summary::write(model, process, csv, &summaries)?;
+    // A sample's statistics of each summary over the points, as `summary.csv` shows them.
+    if process.sweeps.iter().any(|s| s.joint.is_some()) && !process.summaries.is_empty() {
+        let names = crate::summary::columns(model, process);
+        let values: Vec<Vec<f64>> = (0..process.summaries.len())
+            .map(|i| {
+                summaries
+                    .iter()
+                    .map(|(_, stats, _)| crate::summary::shown_stat(process, i, stats[i]))
+                    .collect()
+            })
+            .collect();
+        crate::summary::write_sample(csv, &names, &values)?;
+    }
     let summary = summary.map(|(path, figs)| {
         plots.extend(figs);
         path

@@ -574,6 +574,13 @@ pub enum ProcessItemKind {
     },
     /// `summary max a.p, final b.Q in l/min;`
     Summary(Vec<Shown>),
+    /// `sample lhs points 100 seed 1 { a.x in [1, 2]; }`
+    Sample {
+        method: Ident,
+        points: u32,
+        seed: u32,
+        vars: Vec<SampleVar>,
+    },
     /// `surface "title" z against time, x;`: `z` over time and the sweep of `x`.
     Surface {
         title: String,
@@ -608,8 +615,29 @@ pub enum ProcessItemKind {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum SweepRange {
-    Points { from: Expr, to: Expr, points: u32 },
+    Points {
+        from: Expr,
+        to: Expr,
+        points: u32,
+    },
     List(Vec<Expr>),
+    /// `random normal(mean, sd) points 1000 seed 7`.
+    Random {
+        dist: Ident,
+        a: Expr,
+        b: Expr,
+        points: u32,
+        seed: u32,
+    },
+}
+
+/// `a.x in [1, 2];` in a `sample` block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SampleVar {
+    pub target: Path,
+    pub lo: Expr,
+    pub hi: Expr,
+    pub span: Span,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

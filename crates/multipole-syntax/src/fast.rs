@@ -1222,9 +1222,66 @@ impl<'s> P<'s> {
                         self.skip();
                         SweepRange::List(self.list()?)
                     }
+                    "random" => {
+                        self.keyword("random")?;
+                        let dist = self.name()?;
+                        self.expect(b"(")?;
+                        let a = self.expr()?;
+                        self.expect(b",")?;
+                        let b = self.expr()?;
+                        self.expect(b")")?;
+                        self.keyword("points")?;
+                        let points = self.integer()?;
+                        self.keyword("seed")?;
+                        let seed = self.integer()?;
+                        SweepRange::Random {
+                            dist,
+                            a,
+                            b,
+                            points,
+                            seed,
+                        }
+                    }
                     _ => return Err(Stop::Fail),
                 };
                 ProcessItemKind::Sweep { target, range }
+            }
+            "sample" => {
+                let method = self.name()?;
+                self.keyword("points")?;
+                let points = self.integer()?;
+                self.keyword("seed")?;
+                let seed = self.integer()?;
+                self.expect(b"{")?;
+                let mut vars = Vec::new();
+                loop {
+                    self.skip();
+                    if self.peek() == Some(b'}') {
+                        self.pos += 1;
+                        break;
+                    }
+                    let start = self.pos;
+                    let target = self.ref_path()?;
+                    self.keyword("in")?;
+                    self.expect(b"[")?;
+                    let lo = self.expr()?;
+                    self.expect(b",")?;
+                    let hi = self.expr()?;
+                    self.expect(b"]")?;
+                    self.expect(b";")?;
+                    vars.push(SampleVar {
+                        target,
+                        lo,
+                        hi,
+                        span: self.span(start),
+                    });
+                }
+                ProcessItemKind::Sample {
+                    method,
+                    points,
+                    seed,
+                    vars,
+                }
             }
             "iterate" | "tolerance" => {
                 let tolerance = word == "tolerance";
@@ -1342,7 +1399,10 @@ impl<'s> P<'s> {
             }
             _ => return Err(Stop::Bail),
         };
-        self.expect(b";")?;
+        // Every item ends with `;` but a `sample` block, which ends with its `}`.
+        if !matches!(kind, ProcessItemKind::Sample { .. }) {
+            self.expect(b";")?;
+        }
         Ok(ProcessItem {
             docs,
             kind,
@@ -1714,6 +1774,14 @@ mod tests {
             "//// a comment, not a doc\nclass C { }",
             "/// doc\n//// comment\n/// more\nclass C { }",
             "/// doc at the end",
+            // Random sweeps and samples.
+            "scheme S { x: C; static { sweep x.a random normal(1, 0.1) points 100 seed 7; } }",
+            "scheme S { x: C; static { sweep x.a random uniform(-1, 2 * 3) points 5 seed 0; } }",
+            "scheme S { x: C; static { sample lhs points 10 seed 3 { x.a in [1, 2]; x.b in [0, 1e3]; } } }",
+            "scheme S { x: C; static { sample lhs points 10 seed 3 { } } }",
+            "scheme S { x: C; static { sample lhs points 10 seed 3 { x.a in [1, 2] } } }",
+            "scheme S { x: C; static { sweep x.a random normal(1) points 100 seed 7; } }",
+            "scheme S { x: C; static { sweep x.a random normal(1, 2) points 100 seed 99999999999; } }",
             // Surfaces.
             "scheme S { x: C; dynamic { surface \"p\" x.p in MPa against time, x.h in mm; } }",
             "scheme S { x: C; dynamic { surface \"p\" x.p against time x.h; } }",

@@ -314,6 +314,8 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::plot_item => "`plot`",
         Rule::summary_item => "`summary`",
         Rule::surface_item => "`surface`",
+        Rule::sample_item => "`sample`",
+        Rule::sweep_random => "`random`",
         Rule::stat => {
             "a statistic (`max`, `min`, `final`, `mean`, `rms`, `time_of_max`, `time_of_min`)"
         }
@@ -1155,6 +1157,21 @@ impl Cx<'_> {
                         let points = self.integer(r.next());
                         SweepRange::Points { from, to, points }
                     }
+                    Some(r) if r.as_rule() == Rule::sweep_random => {
+                        let mut r = r.into_inner();
+                        let dist = self.ident(r.next());
+                        let a = self.expr(r.next());
+                        let b = self.expr(r.next());
+                        let points = self.integer(r.next());
+                        let seed = self.integer(r.next());
+                        SweepRange::Random {
+                            dist,
+                            a,
+                            b,
+                            points,
+                            seed,
+                        }
+                    }
                     Some(r) => {
                         let list = r.into_inner().next();
                         SweepRange::List(
@@ -1241,6 +1258,34 @@ impl Cx<'_> {
                     title,
                     ys: paths,
                     x,
+                }
+            }
+            Rule::sample_item => {
+                let method = self.ident(inner.next());
+                let points = self.integer(inner.next());
+                let seed = self.integer(inner.next());
+                let vars = inner
+                    .filter(|p| p.as_rule() == Rule::sample_var)
+                    .map(|p| {
+                        let span = self.tight(&p);
+                        let mut v = p.into_inner();
+                        let target = self.path(v.next());
+                        v.next(); // kw_in
+                        let lo = self.expr(v.next());
+                        let hi = self.expr(v.next());
+                        SampleVar {
+                            target,
+                            lo,
+                            hi,
+                            span,
+                        }
+                    })
+                    .collect();
+                ProcessItemKind::Sample {
+                    method,
+                    points,
+                    seed,
+                    vars,
                 }
             }
             Rule::surface_item => {

@@ -316,7 +316,43 @@ impl Printer {
                     SweepRange::List(values) => {
                         format!("sweep {} over [{}];", target.dotted(), exprs(values))
                     }
+                    SweepRange::Random {
+                        dist,
+                        a,
+                        b,
+                        points,
+                        seed,
+                    } => format!(
+                        "sweep {} random {}({}, {}) points {points} seed {seed};",
+                        target.dotted(),
+                        dist.name,
+                        print_expr(a),
+                        print_expr(b)
+                    ),
                 },
+                ProcessItemKind::Sample {
+                    method,
+                    points,
+                    seed,
+                    vars,
+                } => {
+                    let items: Vec<String> = vars
+                        .iter()
+                        .map(|v| {
+                            format!(
+                                "{} in [{}, {}];",
+                                v.target.dotted(),
+                                print_expr(&v.lo),
+                                print_expr(&v.hi)
+                            )
+                        })
+                        .collect();
+                    format!(
+                        "sample {} points {points} seed {seed} {{ {} }}",
+                        method.name,
+                        items.join(" ")
+                    )
+                }
                 ProcessItemKind::Iterate(settings) | ProcessItemKind::Tolerance(settings) => {
                     let parts: Vec<String> = settings
                         .iter()

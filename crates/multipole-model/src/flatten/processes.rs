@@ -119,6 +119,65 @@ impl Flattener<'_> {
                             }
                             vals.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect()
                         }
+                        SweepRange::Random {
+                            dist,
+                            a,
+                            b,
+                            points,
+                            seed,
+                        } => {
+                            let (Some(a), Some(b)) = (self.number(a), self.number(b)) else {
+                                continue;
+                            };
+                            let Some(d) = crate::sample::Distribution::new(&dist.name, a, b) else {
+                                self.unknown_choice(
+                                    dist,
+                                    "distribution",
+                                    crate::sample::Distribution::NAMES.into_iter(),
+                                );
+                                continue;
+                            };
+                            if !self.sample_size(*points, item.span) {
+                                continue;
+                            }
+                            let sweeps = if dynamic { &dy.sweeps } else { &st.sweeps };
+                            // One stream per random sweep of the process: their draws are
+                            // independent, and the same whatever else the process sweeps.
+                            let stream = sweeps.iter().filter(|s| s.joint == Some(0)).count();
+                            if let Some(first) = sweeps.iter().find(|s| s.joint == Some(0))
+                                && first.values.len() != *points as usize
+                            {
+                                self.diags.push(
+                                    Diagnostic::new(
+                                        Code::ProcessSetting,
+                                        item.span,
+                                        format!(
+                                            "a random sweep of {points} points beside one of {}",
+                                            first.values.len()
+                                        ),
+                                    )
+                                    .with_label(first.span, "the first random sweep")
+                                    .with_note(
+                                        "the random sweeps of a process are one sample: give \
+                                         them the same number of points",
+                                    ),
+                                );
+                                continue;
+                            }
+                            let values =
+                                crate::sample::draws(d, *points as usize, *seed, stream as u64);
+                            self.push_sweep(
+                                dynamic,
+                                &mut st,
+                                &mut dy,
+                                v,
+                                target,
+                                values,
+                                item.span,
+                                Some(0),
+                            );
+                            continue;
+                        }
                     };
                     let sweeps = if dynamic {
                         &mut dy.sweeps
@@ -140,7 +199,50 @@ impl Flattener<'_> {
                         var: v,
                         values,
                         span: item.span,
+                        joint: None,
                     });
+                }
+                ProcessItemKind::Sample {
+                    method,
+                    points,
+                    seed,
+                    vars,
+                } => {
+                    if method.name != "lhs" {
+                        self.unknown_choice(method, "sampling method", ["lhs"].into_iter());
+                        continue;
+                    }
+                    if !self.sample_size(*points, item.span) {
+                        continue;
+                    }
+                    let mut targets = Vec::new();
+                    for sv in vars {
+                        let (Some(t), Some(lo), Some(hi)) = (
+                            self.target(&sv.target, "sample", dynamic),
+                            self.number(&sv.lo),
+                            self.number(&sv.hi),
+                        ) else {
+                            continue;
+                        };
+                        targets.push((t, &sv.target, lo, hi, sv.span));
+                    }
+                    let ranges: Vec<(f64, f64)> = targets.iter().map(|t| (t.2, t.3)).collect();
+                    let cube = crate::sample::latin_hypercube(&ranges, *points as usize, *seed);
+                    // A group of its own, after the random sweeps' (0).
+                    let sweeps = if dynamic { &dy.sweeps } else { &st.sweeps };
+                    let group = 1 + sweeps.iter().filter_map(|s| s.joint).max().unwrap_or(0);
+                    for ((t, path, _, _, span), values) in targets.into_iter().zip(cube) {
+                        self.push_sweep(
+                            dynamic,
+                            &mut st,
+                            &mut dy,
+                            t,
+                            path,
+                            values,
+                            span,
+                            Some(group),
+                        );
+                    }
                 }
                 ProcessItemKind::Iterate(settings) => {
                     self.iterate(settings, &mut iterate);
@@ -462,7 +564,7 @@ impl Flattener<'_> {
                     "a variable both swept and driven by a source",
                 ));
             }
-            let points: usize = dy.sweeps.iter().map(|s| s.values.len()).product();
+            let points = sweep_points(&dy.sweeps);
             if points > MAX_SWEEP_POINTS as usize {
                 self.diags.push(
                     Diagnostic::new(
@@ -576,6 +678,59 @@ impl Flattener<'_> {
                 span: u.span,
             });
         }
+    }
+
+    /// Whether a sample of `points` points can be drawn (1 to the most points of a sweep).
+    fn sample_size(&mut self, points: u32, span: Span) -> bool {
+        if points == 0 || points > MAX_SWEEP_POINTS {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::ProcessSetting,
+                    span,
+                    format!("a sample of {points} points"),
+                )
+                .with_note(format!("give from 1 to {MAX_SWEEP_POINTS} points")),
+            );
+            return false;
+        }
+        true
+    }
+
+    /// A sweep of `v` over `values`, unless `v` is swept already.
+    #[allow(clippy::too_many_arguments)] // reason: the process being built, and the sweep
+    fn push_sweep(
+        &mut self,
+        dynamic: bool,
+        st: &mut StaticProcess,
+        dy: &mut DynamicProcess,
+        v: VarId,
+        target: &ast::Path,
+        values: Vec<f64>,
+        span: Span,
+        joint: Option<u32>,
+    ) {
+        let sweeps = if dynamic {
+            &mut dy.sweeps
+        } else {
+            &mut st.sweeps
+        };
+        if let Some(prev) = sweeps.iter().find(|s| s.var == v) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::ProcessSetting,
+                    target.span,
+                    format!("`{}` is swept twice", target.dotted()),
+                )
+                .with_label(prev.span, "first sweep"),
+            );
+            return;
+        }
+        sweeps.push(Sweep {
+            var: v,
+            values,
+            span,
+            joint,
+        });
     }
 
     fn unknown_choice<'n>(
