@@ -27,32 +27,6 @@ impl Dimension {
         dims: ONE,
         offset: 0.0,
     };
-
-    /// `self * other` (`sign` 1) or `self / other` (`sign` -1).
-    pub fn times(self, other: Dimension, sign: i8) -> Dimension {
-        mul(self, other, sign)
-    }
-
-    /// `self ^ r` where that leaves whole powers of every base unit (`m^6 ^ (1/2)` is `m^3`;
-    /// `m ^ 0.5` is none).
-    pub fn power(self, r: f64) -> Option<Dimension> {
-        if !r.is_finite() {
-            return None;
-        }
-        let mut dims = ONE;
-        for (out, &x) in dims.iter_mut().zip(&self.dims) {
-            let p = f64::from(x) * r;
-            if (p - p.round()).abs() > 1e-9 || p.abs() > 100.0 {
-                return None;
-            }
-            *out = p.round() as i8;
-        }
-        Some(Dimension {
-            scale: self.scale.powf(r),
-            dims,
-            offset: 0.0,
-        })
-    }
 }
 
 const SECOND_DIM: Dimension = Dimension {
@@ -157,13 +131,6 @@ fn checked_mul(a: Dimension, b: Dimension, sign: i8) -> Option<Dimension> {
         },
         dims,
         offset: 0.0,
-    })
-}
-
-fn mul(a: Dimension, b: Dimension, sign: i8) -> Dimension {
-    checked_mul(a, b, sign).unwrap_or(Dimension {
-        scale: f64::NAN,
-        ..Dimension::ONE
     })
 }
 

@@ -559,13 +559,7 @@ impl<'s> P<'s> {
                 "limit" => {
                     self.keyword("limit")?;
                     let name = self.name()?;
-                    self.keyword("in")?;
-                    self.expect(b"[")?;
-                    let lo = self.expr()?;
-                    self.expect(b",")?;
-                    let hi = self.expr()?;
-                    self.expect(b"]")?;
-                    self.expect(b";")?;
+                    let (lo, hi) = self.bounds()?;
                     MemberKind::Limit { name, lo, hi }
                 }
                 "split" => {
@@ -691,6 +685,18 @@ impl<'s> P<'s> {
             unit,
             value,
         })
+    }
+
+    /// `kw_in ~ "[" ~ expr ~ "," ~ expr ~ "]" ~ ";"`: a limit's or a sample's range.
+    fn bounds(&mut self) -> R<(Expr, Expr)> {
+        self.keyword("in")?;
+        self.expect(b"[")?;
+        let lo = self.expr()?;
+        self.expect(b",")?;
+        let hi = self.expr()?;
+        self.expect(b"]")?;
+        self.expect(b";")?;
+        Ok((lo, hi))
     }
 
     /// `shown = _{ ref_path ~ display_unit? }`, `display_unit = { kw_in ~ unit }`.
@@ -1262,13 +1268,7 @@ impl<'s> P<'s> {
                     }
                     let start = self.pos;
                     let target = self.ref_path()?;
-                    self.keyword("in")?;
-                    self.expect(b"[")?;
-                    let lo = self.expr()?;
-                    self.expect(b",")?;
-                    let hi = self.expr()?;
-                    self.expect(b"]")?;
-                    self.expect(b";")?;
+                    let (lo, hi) = self.bounds()?;
                     vars.push(SampleVar {
                         target,
                         lo,

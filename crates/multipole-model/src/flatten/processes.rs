@@ -179,28 +179,9 @@ impl Flattener<'_> {
                             continue;
                         }
                     };
-                    let sweeps = if dynamic {
-                        &mut dy.sweeps
-                    } else {
-                        &mut st.sweeps
-                    };
-                    if let Some(prev) = sweeps.iter().find(|s| s.var == v) {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::ProcessSetting,
-                                target.span,
-                                format!("`{}` is swept twice", target.dotted()),
-                            )
-                            .with_label(prev.span, "first sweep"),
-                        );
-                        continue;
-                    }
-                    sweeps.push(Sweep {
-                        var: v,
-                        values,
-                        span: item.span,
-                        joint: None,
-                    });
+                    self.push_sweep(
+                        dynamic, &mut st, &mut dy, v, target, values, item.span, None,
+                    );
                 }
                 ProcessItemKind::Sample {
                     method,
