@@ -152,7 +152,9 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
             for (a, b) in rows_i.iter().zip(&rows_g) {
                 for (j, (x, y)) in a.iter().zip(b).enumerate() {
                     assert!(
-                        (x - y).abs() <= 1e-12 * x.abs().max(y.abs()) || x == y,
+                        (x - y).abs() <= 1e-12 * x.abs().max(y.abs())
+                            || x == y
+                            || (x.is_nan() && y.is_nan()),
                         "{name} {file} {}: interpreted {x}, generated {y}",
                         head_i[j]
                     );

@@ -172,10 +172,13 @@ fn a_static_sweep_of_a_resistor_network_matches_the_closed_form() {
 fn the_fixed_point_diverges_where_newton_converges_and_the_failure_names_block_and_point() {
     let (model, plan) = load("loop_methods.spec", "Fixed", PlanProcess::Static);
     let path = out("fixed.csv");
-    let err = run_static(&model, &plan, &path).unwrap_err();
+    // Every point diverges; each is reported with its values, and its row is NaN.
+    let summary = run_static(&model, &plan, &path).unwrap();
+    assert_eq!(summary.failed.len(), 2);
+    let err = &*summary.failed[0].error;
     let RunError::Loop {
         block, tears, at, ..
-    } = &err
+    } = err
     else {
         panic!("{err}")
     };
@@ -192,8 +195,10 @@ fn the_fixed_point_diverges_where_newton_converges_and_the_failure_names_block_a
         "{at}"
     );
     assert!(err.to_string().contains("s.a = 3e0"), "{err}");
-    // The header was written before the failure.
-    assert_eq!(read(&path).0, ["s.a", "s.x"]);
+    let (head, rows) = read(&path);
+    assert_eq!(head, ["s.a", "s.x"]);
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r[1].is_nan()), "{rows:?}");
 
     let (model, plan) = load("loop_methods.spec", "Newton", PlanProcess::Static);
     let path = out("newton.csv");
@@ -604,15 +609,18 @@ scheme S {
 
 /// A loop that fails on a value that is not a number names the first such value computed up to
 /// it: here the transmission's high-pressure hose with a zero bore, whose laminar resistance
-/// factor is infinite, at the first sweep point; the rows before stay (none: the header).
+/// factor is infinite, at every sweep point; each point's failure is named, and its row is its
+/// sweep values and NaN.
 #[test]
 fn a_loop_that_fails_on_a_value_not_a_number_names_where_it_came_from() {
     let path = repo_root().join("specs/schemes/transmission_steady.spec");
     let (mut model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
     model.set("h1.d", 0.0).unwrap();
     let csv = out("zero-bore.csv");
-    let err = run_static(&model, &plan, &csv).unwrap_err();
-    let RunError::Loop { last, at, .. } = &err else {
+    let summary = run_static(&model, &plan, &csv).unwrap();
+    assert_eq!(summary.failed.len(), 363, "every point fails");
+    let err = &*summary.failed[0].error;
+    let RunError::Loop { last, at, .. } = err else {
         panic!("{err}")
     };
     assert!(
@@ -620,7 +628,9 @@ fn a_loop_that_fails_on_a_value_not_a_number_names_where_it_came_from() {
         "{err}"
     );
     assert!(matches!(at, At::Point { index: 1, .. }), "{at}");
-    assert!(read(&csv).1.is_empty());
+    let (_, rows) = read(&csv);
+    assert_eq!(rows.len(), 363);
+    assert!(rows.iter().all(|r| r[0].is_finite() && r[2].is_nan()));
 }
 
 /// `init equilibrium` from p = 100 on `der p = 1 - sqrt(p)`: Newton's first full step lands
@@ -1163,4 +1173,24 @@ fn a_random_sample_is_reproducible_and_has_its_distributions_moments() {
         strata.sort_unstable();
         assert_eq!(strata, (0..100).collect::<Vec<_>>(), "column {c}");
     }
+}
+
+/// A static sweep runs its lines (one turn of the first sweep each, warm-started point to
+/// point from a cold start) on any number of threads with the same bytes: the transmission's
+/// three speeds on one thread and on three.
+#[test]
+fn a_static_sweep_writes_the_same_bytes_on_any_number_of_threads() {
+    let path = repo_root().join("specs/schemes/transmission_steady.spec");
+    let (model, plan) = load_scheme(&path, "TransmissionSteady", PlanProcess::Static);
+    let mut bytes = Vec::new();
+    for jobs in [1, 3] {
+        let csv = out(&format!("static-jobs-{jobs}/static.csv"));
+        std::fs::create_dir_all(csv.parent().unwrap()).unwrap();
+        let summary =
+            multipole_run::run_static_jobs(&model, &plan, &csv, None, None, Some(jobs)).unwrap();
+        assert!(summary.failed.is_empty());
+        assert_eq!(summary.rows, 363);
+        bytes.push(std::fs::read(&csv).unwrap());
+    }
+    assert_eq!(bytes[0], bytes[1]);
 }

@@ -146,8 +146,9 @@ enum Command {
         /// dense (nalgebra's LU); by default sparse, but dense for small, dense systems.
         #[arg(long, value_enum)]
         jacobian: Option<JacobianArg>,
-        /// How many sweep points of a dynamic process run at once (default: every core). The
-        /// output is the same whatever the number.
+        /// How many threads run a sweep (default: every core): the transients of a dynamic
+        /// sweep, the lines of a static one (one turn of its first sweep each). The output is
+        /// the same whatever the number.
         #[arg(long)]
         jobs: Option<usize>,
         /// Give a parameter (or an input's default, a state's initial value) another value, as an
@@ -580,7 +581,14 @@ fn run_scheme(
         let (name, result) = timings::phase("run", || match process {
             PlanProcess::Static => {
                 let path = dir.join("static.csv");
-                let r = multipole_run::run_static_with(&model, &plan, &path, Some(progress));
+                let r = multipole_run::run_static_jobs(
+                    &model,
+                    &plan,
+                    &path,
+                    Some(progress),
+                    None,
+                    opts.jobs,
+                );
                 (path, r)
             }
             _ => {

@@ -490,8 +490,10 @@ fn run_failures_have_codes_and_the_place_of_the_equation() {
             "{}: {err}",
             case.display()
         );
+        // A transient keeps its rows before the failure; a sweep marks each failed point.
         assert!(
-            err.contains("the rows computed before the failure are in"),
+            err.contains("the rows computed before the failure are in")
+                || err.contains("marked in") && err.contains("by a row of NaN"),
             "{err}"
         );
     }

@@ -17,7 +17,7 @@ mod sweep;
 pub use dynamic::{DynamicOptions, Jacobian, run_dynamic};
 pub use error::{At, RunError};
 pub use machine::{BlockFailure, Machine, Native, binary, powi};
-pub use static_::{run_static, run_static_native, run_static_with};
+pub use static_::{run_static, run_static_jobs, run_static_native, run_static_with};
 
 use std::collections::HashMap;
 

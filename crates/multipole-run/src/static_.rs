@@ -12,8 +12,8 @@ use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::compile;
 use crate::{
-    RunSummary, columns, figures, first_not_finite, header, initial_values, loop_error,
-    write_figures,
+    PointFailure, RunSummary, columns, figures, first_not_finite, header, initial_values,
+    loop_error, write_figures,
 };
 
 /// Runs the static process of `model` with its plan, writing `csv`: the swept variables (the
@@ -40,6 +40,20 @@ pub fn run_static_native(
     progress: Option<crate::Progress>,
     native: Option<crate::Native>,
 ) -> Result<RunSummary, RunError> {
+    run_static_jobs(model, plan, csv, progress, native, None)
+}
+
+/// [`run_static_native`] on `jobs` threads (`None`: every core); the output is the same for
+/// any number. A point that fails is reported in the summary's `failed`, its row NaN after
+/// its sweep values, and the points after it run on.
+pub fn run_static_jobs(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    progress: Option<crate::Progress>,
+    native: Option<crate::Native>,
+    jobs: Option<usize>,
+) -> Result<RunSummary, RunError> {
     let Some(process) = &model.static_process else {
         return Err(RunError::Setup(format!(
             "`{}` has no static process",
@@ -48,7 +62,7 @@ pub fn run_static_native(
     };
     let prog = compile(model, plan);
     crate::memory::check(&prog, None, crate::memory::available_bytes())?;
-    let mut m = Machine::new(&prog, &initial_values(model)).with_native(native);
+    let m = Machine::new(&prog, &initial_values(model)).with_native(native);
     if native.is_some() && !m.is_native() {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
@@ -73,53 +87,134 @@ pub fn run_static_native(
     // A sample's statistics (`sample.csv`) are taken from the rows as the CSV shows them.
     let sampled = process.sweeps.iter().any(|s| s.joint.is_some());
     let mut shown_rows: Vec<Vec<f64>> = Vec::new();
+    // The points in lines, one turn of the first (fastest) wheel each: a line starts from the
+    // initial values and warm-starts each point from the one before, so a line is computed
+    // the same on any thread, and the lines run on `jobs` threads, written in order.
+    let line_len = wheels(&process.sweeps)
+        .first()
+        .map_or(1, |w| process.sweeps[w[0]].values.len().max(1));
+    let lines = total.max(1).div_ceil(line_len);
+    let values = initial_values(model);
+    let line = |l: usize| -> Line {
+        let mut out = Vec::with_capacity(line_len);
+        let mut m = Machine::new(&prog, &values).with_native(native);
+        let mut counts = Vec::new();
+        for point in l * line_len..((l + 1) * line_len).min(total.max(1)) {
+            // Odometer: the first sweep turns fastest; a sample's sweeps turn together.
+            let index = sweep_point(&process.sweeps, point);
+            for (s, &i) in process.sweeps.iter().zip(&index) {
+                m.slots[s.var.index()] = s.values[i];
+            }
+            m.invalidate();
+            let at = || At::Point {
+                index: point + 1,
+                of: total.max(1),
+                values: process
+                    .sweeps
+                    .iter()
+                    .zip(&index)
+                    .map(|(s, &i)| (model.var(s.var).name.clone(), s.values[i]))
+                    .collect(),
+            };
+            // The inputs' sources at time 0, their arguments from this point's parameters.
+            for input in &process.inputs {
+                let source = crate::source_at(model, &prog, &m.slots, &swept, input);
+                m.slots[prog.rep[input.var.index()] as usize] = source.value(0.0);
+            }
+            let failed = match m.run_main() {
+                Err(f) => Some(loop_error(plan, &prog, f, at())),
+                Ok(()) => first_not_finite(plan, &prog, &m.slots, &at()),
+            };
+            match failed {
+                Some(e) => {
+                    out.push(Err(PointFailure {
+                        at: at(),
+                        error: std::sync::Arc::new(e),
+                    }));
+                    // The next point starts afresh, not from a failed one.
+                    merge_counts(&mut counts, m.iteration_counts());
+                    m = Machine::new(&prog, &values).with_native(native);
+                }
+                None => out.push(Ok(cols
+                    .iter()
+                    .map(|v| m.slots[prog.rep[v.index()] as usize])
+                    .collect())),
+            }
+        }
+        merge_counts(&mut counts, m.iteration_counts());
+        (out, counts)
+    };
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, lines);
+    let mut failed: Vec<PointFailure> = Vec::new();
+    let mut counts: Counts = Vec::new();
+    let mut write_error = None;
     let mut row = vec![0.0; cols.len()];
-    // The values as computed (for the figures), and as the CSV shows them (`row`).
-    let mut raw = vec![0.0; cols.len()];
-    for point in 0..total.max(1) {
-        // Odometer: the first sweep turns fastest; a sample's sweeps turn together.
-        let index = sweep_point(&process.sweeps, point);
-        for (s, &i) in process.sweeps.iter().zip(&index) {
-            m.slots[s.var.index()] = s.values[i];
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            let (tx, line, next) = (tx.clone(), &line, &next);
+            scope.spawn(move || {
+                loop {
+                    let l = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if l >= lines || tx.send((l, line(l))).is_err() {
+                        break;
+                    }
+                }
+            });
         }
-        m.invalidate();
-        let at = || At::Point {
-            index: point + 1,
-            of: total.max(1),
-            values: process
-                .sweeps
-                .iter()
-                .zip(&index)
-                .map(|(s, &i)| (model.var(s.var).name.clone(), s.values[i]))
-                .collect(),
-        };
-        // The inputs' sources at time 0, their arguments from this point's parameters.
-        for input in &process.inputs {
-            let source = crate::source_at(model, &prog, &m.slots, &swept, input);
-            m.slots[prog.rep[input.var.index()] as usize] = source.value(0.0);
+        drop(tx);
+        let mut pending = std::collections::BTreeMap::new();
+        let mut done = 0usize;
+        for (l, result) in rx {
+            pending.insert(l, result);
+            while let Some((points, c)) = pending.remove(&done) {
+                merge_counts(&mut counts, c);
+                for (k, p) in points.into_iter().enumerate() {
+                    let point = done * line_len + k;
+                    let raw = match p {
+                        Ok(raw) => raw,
+                        Err(f) => {
+                            // The failed point's row: its sweep values, then NaN.
+                            let index = sweep_point(&process.sweeps, point);
+                            let mut raw: Vec<f64> = process
+                                .sweeps
+                                .iter()
+                                .zip(&index)
+                                .map(|(s, &i)| s.values[i])
+                                .collect();
+                            raw.resize(cols.len(), f64::NAN);
+                            failed.push(f);
+                            raw
+                        }
+                    };
+                    for ((slot, x), c) in row.iter_mut().zip(&raw).zip(&conv) {
+                        *slot = crate::shown(*x, *c);
+                    }
+                    if write_error.is_none()
+                        && let Err(e) = rec.row(&row)
+                    {
+                        write_error = Some(e);
+                    }
+                    if !process.plots.is_empty() {
+                        data.push(raw);
+                    }
+                    if sampled {
+                        shown_rows.push(row.clone());
+                    }
+                }
+                done += 1;
+                crate::report(
+                    &progress,
+                    (done * line_len).min(total.max(1)) as f64 / total.max(1) as f64,
+                );
+            }
         }
-        if let Err(f) = m.run_main() {
-            rec.finish().map_err(io)?;
-            return Err(loop_error(plan, &prog, f, at()));
-        }
-        if let Some(e) = first_not_finite(plan, &prog, &m.slots, &at()) {
-            rec.finish().map_err(io)?;
-            return Err(e);
-        }
-        for (slot, v) in raw.iter_mut().zip(&cols) {
-            *slot = m.slots[prog.rep[v.index()] as usize];
-        }
-        for ((slot, x), c) in row.iter_mut().zip(&raw).zip(&conv) {
-            *slot = crate::shown(*x, *c);
-        }
-        rec.row(&row).map_err(io)?;
-        crate::report(&progress, (point + 1) as f64 / total.max(1) as f64);
-        if !process.plots.is_empty() {
-            data.push(raw.clone());
-        }
-        if sampled {
-            shown_rows.push(row.clone());
-        }
+    });
+    if let Some(e) = write_error {
+        return Err(io(e));
     }
     rec.finish().map_err(io)?;
     let columns: Vec<Option<VarId>> = cols.iter().map(|v| Some(*v)).collect();
@@ -142,11 +237,34 @@ pub fn run_static_native(
         None
     };
     Ok(RunSummary {
-        failed: Vec::new(),
+        failed,
         summary,
         rows: rec.rows(),
-        iterations: m.iteration_counts(),
+        iterations: counts,
         plots,
         integrator: None,
     })
+}
+
+/// Per block: id, mean and largest iterations, solves.
+type Counts = Vec<(u32, f64, u32, u64)>;
+
+/// A line's points (each its row as computed, or its failure) and its loop counts.
+type Line = (Vec<Result<Vec<f64>, PointFailure>>, Counts);
+
+/// Adds a machine's loop counts (per block: id, mean and largest iterations, solves) to `acc`.
+pub(crate) fn merge_counts(acc: &mut Counts, more: Counts) {
+    for (id, mean, max, solves) in more {
+        match acc.iter_mut().find(|a| a.0 == id) {
+            Some(a) => {
+                let total = a.3 + solves;
+                if total > 0 {
+                    a.1 = (a.1 * a.3 as f64 + mean * solves as f64) / total as f64;
+                }
+                a.2 = a.2.max(max);
+                a.3 = total;
+            }
+            None => acc.push((id, mean, max, solves)),
+        }
+    }
 }

@@ -71,7 +71,7 @@ pub(crate) fn run_sweep(
     let mut data: Vec<Vec<f64>> = Vec::new();
     let mut failed: Vec<PointFailure> = Vec::new();
     let (mut steps, mut evaluations) = (0u64, 0u64);
-    let mut iterations: BTreeMap<u32, (f64, u32, u64)> = BTreeMap::new();
+    let mut iterations = Vec::new();
     let mut written = 0u64;
     let mut out = Vec::new();
     let next = AtomicUsize::new(0);
@@ -149,12 +149,7 @@ pub(crate) fn run_sweep(
                     Ok((s, e, its)) => {
                         steps += s;
                         evaluations += e;
-                        for (id, mean, max, solves) in its {
-                            let acc = iterations.entry(id).or_insert((0.0, 0, 0));
-                            acc.0 += mean * solves as f64;
-                            acc.1 = acc.1.max(max);
-                            acc.2 += solves;
-                        }
+                        crate::static_::merge_counts(&mut iterations, its);
                     }
                     Err(e) => {
                         // The failure's row: the point's values, when it failed, no values.
@@ -227,17 +222,7 @@ pub(crate) fn run_sweep(
     });
     Ok(RunSummary {
         rows: written,
-        iterations: iterations
-            .into_iter()
-            .map(|(id, (sum, max, solves))| {
-                let mean = if solves == 0 {
-                    0.0
-                } else {
-                    sum / solves as f64
-                };
-                (id, mean, max, solves)
-            })
-            .collect(),
+        iterations,
         plots,
         integrator: Some((steps, evaluations)),
         failed,
