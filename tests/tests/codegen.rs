@@ -131,11 +131,17 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
         for (plan, file) in [(statics, "static.csv"), (dynamic, "dynamic.csv")] {
             let Some(plan) = plan else { continue };
             let mine = out_path(&format!("codegen-{name}-{file}"));
+            // A failure: the run's, or a sweep point's (the CSV holds every point then).
             let result = if file == "static.csv" {
-                run_static(&model, &plan, &mine).map(|_| ())
+                run_static(&model, &plan, &mine)
             } else {
-                run_dynamic(&model, &plan, &mine, &DynamicOptions::default()).map(|_| ())
-            };
+                run_dynamic(&model, &plan, &mine, &DynamicOptions::default())
+            }
+            .map_err(|e| e.to_string())
+            .and_then(|s| match s.failed.first() {
+                Some(f) => Err(f.error.to_string()),
+                None => Ok(()),
+            });
             let failed_here = stderr.contains(&format!("error: {name}: "));
             assert_eq!(
                 result.is_err(),

@@ -171,12 +171,15 @@ impl Solver {
     }
 
     /// Runs every process into `dir` (`static.csv`, `dynamic.csv`); the files and their rows.
+    /// A sweep whose points failed is an error naming the first (its CSV is written, every
+    /// point in it), as `multipole run` stops there too.
     pub fn run_all(&self, dir: &Path) -> Result<Vec<(String, u64)>, String> {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let mut done = Vec::new();
         if self.statics.is_some() {
             let csv = dir.join("static.csv");
             let s = self.run_static(&csv).map_err(|e| e.to_string())?;
+            failed_points(&s)?;
             done.push((csv.display().to_string(), s.rows));
         }
         if self.dynamic.is_some() {
@@ -184,8 +187,22 @@ impl Solver {
             let s = self
                 .run_dynamic(&csv, DynamicOptions::default())
                 .map_err(|e| e.to_string())?;
+            failed_points(&s)?;
             done.push((csv.display().to_string(), s.rows));
         }
         Ok(done)
+    }
+}
+
+/// A run whose sweep points failed, as an error: how many, and the first with its point.
+fn failed_points(s: &RunSummary) -> Result<(), String> {
+    match s.failed.first() {
+        None => Ok(()),
+        Some(f) => Err(format!(
+            "{} of the sweep's points failed; the first {}: {}",
+            s.failed.len(),
+            f.at,
+            f.error
+        )),
     }
 }
