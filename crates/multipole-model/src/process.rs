@@ -25,44 +25,66 @@ pub struct Sweep {
 /// The number of points of some sweeps: the product of their wheels' lengths (a joint group
 /// is one wheel).
 pub fn sweep_points(sweeps: &[Sweep]) -> usize {
-    wheels(sweeps)
-        .iter()
-        .map(|w| sweeps[w[0]].values.len())
-        .product()
+    Odometer::new(sweeps).points()
 }
 
-/// The wheels of an odometer over the sweeps, in the order of their first sweep: each the
-/// indices of the sweeps that turn together.
-pub fn wheels(sweeps: &[Sweep]) -> Vec<Vec<usize>> {
-    let mut out: Vec<Vec<usize>> = Vec::new();
-    let mut groups: Vec<(u32, usize)> = Vec::new();
-    for (i, s) in sweeps.iter().enumerate() {
-        match s.joint {
-            Some(g) => match groups.iter().find(|(h, _)| *h == g) {
-                Some(&(_, w)) => out[w].push(i),
+/// The points of some sweeps, as an odometer: its wheels in the order of their first sweep,
+/// each the sweeps that turn together (a joint group, or one sweep) and its length; the first
+/// wheel turns fastest.
+#[derive(Clone, Debug)]
+pub struct Odometer {
+    wheels: Vec<(Vec<usize>, usize)>,
+    sweeps: usize,
+}
+
+impl Odometer {
+    pub fn new(sweeps: &[Sweep]) -> Odometer {
+        let mut wheels: Vec<(Vec<usize>, usize)> = Vec::new();
+        let mut groups: Vec<(u32, usize)> = Vec::new();
+        for (i, s) in sweeps.iter().enumerate() {
+            let grouped = s
+                .joint
+                .and_then(|g| groups.iter().find(|(h, _)| *h == g).map(|&(_, w)| w));
+            match grouped {
+                Some(w) => wheels[w].0.push(i),
                 None => {
-                    groups.push((g, out.len()));
-                    out.push(vec![i]);
+                    if let Some(g) = s.joint {
+                        groups.push((g, wheels.len()));
+                    }
+                    wheels.push((vec![i], s.values.len().max(1)));
                 }
-            },
-            None => out.push(vec![i]),
+            }
+        }
+        Odometer {
+            wheels,
+            sweeps: sweeps.len(),
         }
     }
-    out
-}
 
-/// The index into each sweep's values at point `k`: the first wheel turns fastest.
-pub fn sweep_point(sweeps: &[Sweep], k: usize) -> Vec<usize> {
-    let mut index = vec![0; sweeps.len()];
-    let mut k = k;
-    for w in wheels(sweeps) {
-        let n = sweeps[w[0]].values.len().max(1);
-        for &i in &w {
-            index[i] = k % n;
-        }
-        k /= n;
+    /// How many points: the product of the wheels' lengths (1 without sweeps).
+    pub fn points(&self) -> usize {
+        self.wheels.iter().map(|w| w.1).product()
     }
-    index
+
+    /// The sweeps of the first (fastest) wheel, and its length (none, 1 without sweeps).
+    pub fn first(&self) -> (&[usize], usize) {
+        self.wheels
+            .first()
+            .map_or((&[][..], 1), |(w, n)| (w.as_slice(), *n))
+    }
+
+    /// The index into each sweep's values at point `k`.
+    pub fn index(&self, k: usize) -> Vec<usize> {
+        let mut index = vec![0; self.sweeps];
+        let mut k = k;
+        for (w, n) in &self.wheels {
+            for &i in w {
+                index[i] = k % n;
+            }
+            k /= n;
+        }
+        index
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -250,9 +250,7 @@ impl UnitParser<'_> {
 /// Whether two dimensions are the same quantity at the same scale and offset (`degC` is not
 /// `K`).
 pub fn same(a: Dimension, b: Dimension) -> bool {
-    a.dims == b.dims
-        && ((a.scale - b.scale).abs() <= 1e-12 * a.scale.abs().max(b.scale.abs()))
-        && a.offset == b.offset
+    check::Dim::from(a).same(b.into())
 }
 
 #[cfg(test)]

@@ -87,6 +87,19 @@ impl RunError {
         }
     }
 
+    /// When in a transient the failure happened, where it says.
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            RunError::Loop { at, .. }
+            | RunError::NotFinite { at, .. }
+            | RunError::Integrator { at, .. } => match at {
+                At::Time(t) => Some(*t),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
     /// The variables the failure is about, by name: the one not finite, or a loop's tears
     /// (an integrator's failure: its cause's).
     pub fn vars(&self) -> Vec<&str> {

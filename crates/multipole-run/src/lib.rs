@@ -199,67 +199,110 @@ pub(crate) fn figures(
     out
 }
 
-/// Writes the figures beside `csv`; returns the files.
+/// Writes the figures beside `csv`; returns the files. Every file of every figure is one task,
+/// drawn on every core; the files are listed in figure order.
 pub(crate) fn write_figures(
     csv: &std::path::Path,
     prefix: &str,
     figs: &[plot::Figure],
 ) -> Result<Vec<std::path::PathBuf>, RunError> {
     let dir = csv.parent().unwrap_or(std::path::Path::new("."));
-    // Every file of every figure is one task, drawn on as many threads as there are cores; the
-    // files are listed in figure order whatever order they are drawn in.
     let tasks: Vec<(usize, plot::Format)> = (0..figs.len())
         .flat_map(|i| [(i, plot::Format::Svg), (i, plot::Format::Png)])
         .collect();
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(tasks.len());
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut done: Vec<Option<Result<std::path::PathBuf, RunError>>> =
-        (0..tasks.len()).map(|_| None).collect();
-    std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut out = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(&(i, format)) = tasks.get(k) else {
-                            break;
-                        };
-                        let stem = format!("{prefix}_{}", plot::file_stem(&figs[i].title));
-                        let r = plot::write_one(dir, &stem, &figs[i], format).map_err(|e| {
-                            RunError::Io {
-                                path: dir.join(&stem).display().to_string(),
-                                source: std::io::Error::other(e),
-                            }
-                        });
-                        out.push((k, r));
-                    }
-                    out
-                })
+    let mut files = Vec::with_capacity(tasks.len());
+    in_order(
+        tasks.len(),
+        None,
+        |k| {
+            let (i, format) = tasks[k];
+            let stem = format!("{prefix}_{}", plot::file_stem(&figs[i].title));
+            plot::write_one(dir, &stem, &figs[i], format).map_err(|e| RunError::Io {
+                path: dir.join(&stem).display().to_string(),
+                source: std::io::Error::other(e),
             })
-            .collect();
-        for w in workers {
-            if let Ok(results) = w.join() {
-                for (k, r) in results {
-                    done[k] = Some(r);
+        },
+        |_, file| files.push(file),
+    );
+    files.into_iter().collect()
+}
+
+/// Runs `work` for every task `0..tasks` on `jobs` threads (`None`: every core) and gives each
+/// result to `each` on the calling thread in task order, as soon as the tasks before it are
+/// in: what `each` writes does not depend on the number of threads.
+pub(crate) fn in_order<T: Send>(
+    tasks: usize,
+    jobs: Option<usize>,
+    work: impl Fn(usize) -> T + Sync,
+    mut each: impl FnMut(usize, T),
+) {
+    let threads = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, tasks.max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, T)>();
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            let (tx, work, next) = (tx.clone(), &work, &next);
+            scope.spawn(move || {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if k >= tasks || tx.send((k, work(k))).is_err() {
+                        break;
+                    }
                 }
+            });
+        }
+        drop(tx);
+        let mut pending = std::collections::BTreeMap::new();
+        let mut done = 0;
+        for (k, result) in rx {
+            pending.insert(k, result);
+            while let Some(result) = pending.remove(&done) {
+                each(done, result);
+                done += 1;
             }
         }
     });
-    let mut files = Vec::new();
-    for r in done {
-        match r {
-            Some(r) => files.push(r?),
-            None => {
-                return Err(RunError::Setup(
-                    "a figure could not be drawn (its thread stopped)".to_string(),
-                ));
+}
+
+/// Loop counts per block: id, mean and largest iterations, solves.
+pub(crate) type Counts = Vec<(u32, f64, u32, u64)>;
+
+/// Adds one machine's loop counts to `acc` (the blocks in the order first seen).
+pub(crate) fn merge_counts(acc: &mut Counts, more: Counts) {
+    for (id, mean, max, solves) in more {
+        match acc.iter_mut().find(|a| a.0 == id) {
+            Some(a) => {
+                let total = a.3 + solves;
+                if total > 0 {
+                    a.1 = (a.1 * a.3 as f64 + mean * solves as f64) / total as f64;
+                }
+                a.2 = a.2.max(max);
+                a.3 = total;
             }
+            None => acc.push((id, mean, max, solves)),
         }
     }
-    Ok(files)
+}
+
+/// Where point `k` (from 0) of `total` is: its index from 1, and its sweep values by name.
+pub(crate) fn point_at(
+    model: &FlatModel,
+    sweeps: &[multipole_model::process::Sweep],
+    index: &[usize],
+    k: usize,
+    total: usize,
+) -> At {
+    At::Point {
+        index: k + 1,
+        of: total,
+        values: sweeps
+            .iter()
+            .zip(index)
+            .map(|(s, &i)| (model.var(s.var).name.clone(), s.values[i]))
+            .collect(),
+    }
 }
 
 /// The columns of a process's CSV besides time and sweeps: what it records, then what it only

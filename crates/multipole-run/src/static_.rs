@@ -1,19 +1,21 @@
-//! The static Process manager: for each sweep point, the plan's steady state, warm-started from
-//! the point before; nested sweeps give families of curves.
+//! The static Process manager: the plan's steady state at every sweep point. The points run in
+//! lines, one turn of the first (fastest) sweep each: a line starts from the given values and
+//! warm-starts each point from the one before; the lines run on every core and are written in
+//! order; nested sweeps give families of curves.
 
 use std::path::Path;
 
-use multipole_model::process::{sweep_point, sweep_points, wheels};
+use multipole_model::process::Odometer;
 use multipole_model::{FlatModel, VarId};
 use multipole_plan::Plan;
 use multipole_solve::Recorder;
 
-use crate::error::{At, RunError};
+use crate::error::RunError;
 use crate::machine::Machine;
 use crate::program::compile;
 use crate::{
-    PointFailure, RunSummary, columns, figures, first_not_finite, header, initial_values,
-    loop_error, write_figures,
+    Counts, PointFailure, RunSummary, columns, figures, first_not_finite, header, in_order,
+    initial_values, loop_error, merge_counts, point_at, write_figures,
 };
 
 /// Runs the static process of `model` with its plan, writing `csv`: the swept variables (the
@@ -62,8 +64,7 @@ pub fn run_static_jobs(
     };
     let prog = compile(model, plan);
     crate::memory::check(&prog, None, crate::memory::available_bytes())?;
-    let m = Machine::new(&prog, &initial_values(model)).with_native(native);
-    if native.is_some() && !m.is_native() {
+    if native.is_some_and(|n| n.fingerprint != prog.fingerprint()) {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
         ));
@@ -83,39 +84,26 @@ pub fn run_static_jobs(
         source: e,
     };
     let mut rec = Recorder::create(csv, &head).map_err(io)?;
-    let total = sweep_points(&process.sweeps);
+    let odometer = Odometer::new(&process.sweeps);
+    let total = odometer.points();
     // A sample's statistics (`sample.csv`) are taken from the rows as the CSV shows them.
     let sampled = process.sweeps.iter().any(|s| s.joint.is_some());
     let mut shown_rows: Vec<Vec<f64>> = Vec::new();
-    // The points in lines, one turn of the first (fastest) wheel each: a line starts from the
-    // initial values and warm-starts each point from the one before, so a line is computed
-    // the same on any thread, and the lines run on `jobs` threads, written in order.
-    let line_len = wheels(&process.sweeps)
-        .first()
-        .map_or(1, |w| process.sweeps[w[0]].values.len().max(1));
-    let lines = total.max(1).div_ceil(line_len);
+    // A line is computed the same on any thread: from the given values, point after point.
+    let line_len = odometer.first().1;
+    let lines = total.div_ceil(line_len);
     let values = initial_values(model);
-    let line = |l: usize| -> Line {
+    let line = |l: usize| -> (Vec<Result<Vec<f64>, PointFailure>>, Counts) {
         let mut out = Vec::with_capacity(line_len);
         let mut m = Machine::new(&prog, &values).with_native(native);
         let mut counts = Vec::new();
-        for point in l * line_len..((l + 1) * line_len).min(total.max(1)) {
-            // Odometer: the first sweep turns fastest; a sample's sweeps turn together.
-            let index = sweep_point(&process.sweeps, point);
+        for point in l * line_len..((l + 1) * line_len).min(total) {
+            let index = odometer.index(point);
             for (s, &i) in process.sweeps.iter().zip(&index) {
                 m.slots[s.var.index()] = s.values[i];
             }
             m.invalidate();
-            let at = || At::Point {
-                index: point + 1,
-                of: total.max(1),
-                values: process
-                    .sweeps
-                    .iter()
-                    .zip(&index)
-                    .map(|(s, &i)| (model.var(s.var).name.clone(), s.values[i]))
-                    .collect(),
-            };
+            let at = || point_at(model, &process.sweeps, &index, point, total);
             // The inputs' sources at time 0, their arguments from this point's parameters.
             for input in &process.inputs {
                 let source = crate::source_at(model, &prog, &m.slots, &swept, input);
@@ -144,74 +132,46 @@ pub fn run_static_jobs(
         merge_counts(&mut counts, m.iteration_counts());
         (out, counts)
     };
-    let jobs = jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, lines);
     let mut failed: Vec<PointFailure> = Vec::new();
     let mut counts: Counts = Vec::new();
     let mut write_error = None;
     let mut row = vec![0.0; cols.len()];
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            let (tx, line, next) = (tx.clone(), &line, &next);
-            scope.spawn(move || {
-                loop {
-                    let l = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    if l >= lines || tx.send((l, line(l))).is_err() {
-                        break;
-                    }
+    in_order(lines, jobs, line, |l, (points, c)| {
+        merge_counts(&mut counts, c);
+        for (k, p) in points.into_iter().enumerate() {
+            let raw = match p {
+                Ok(raw) => raw,
+                Err(f) => {
+                    // The failed point's row: its sweep values, then NaN.
+                    let index = odometer.index(l * line_len + k);
+                    let mut raw: Vec<f64> = process
+                        .sweeps
+                        .iter()
+                        .zip(&index)
+                        .map(|(s, &i)| s.values[i])
+                        .collect();
+                    raw.resize(cols.len(), f64::NAN);
+                    failed.push(f);
+                    raw
                 }
-            });
-        }
-        drop(tx);
-        let mut pending = std::collections::BTreeMap::new();
-        let mut done = 0usize;
-        for (l, result) in rx {
-            pending.insert(l, result);
-            while let Some((points, c)) = pending.remove(&done) {
-                merge_counts(&mut counts, c);
-                for (k, p) in points.into_iter().enumerate() {
-                    let point = done * line_len + k;
-                    let raw = match p {
-                        Ok(raw) => raw,
-                        Err(f) => {
-                            // The failed point's row: its sweep values, then NaN.
-                            let index = sweep_point(&process.sweeps, point);
-                            let mut raw: Vec<f64> = process
-                                .sweeps
-                                .iter()
-                                .zip(&index)
-                                .map(|(s, &i)| s.values[i])
-                                .collect();
-                            raw.resize(cols.len(), f64::NAN);
-                            failed.push(f);
-                            raw
-                        }
-                    };
-                    for ((slot, x), c) in row.iter_mut().zip(&raw).zip(&conv) {
-                        *slot = crate::shown(*x, *c);
-                    }
-                    if write_error.is_none()
-                        && let Err(e) = rec.row(&row)
-                    {
-                        write_error = Some(e);
-                    }
-                    if !process.plots.is_empty() {
-                        data.push(raw);
-                    }
-                    if sampled {
-                        shown_rows.push(row.clone());
-                    }
-                }
-                done += 1;
-                crate::report(
-                    &progress,
-                    (done * line_len).min(total.max(1)) as f64 / total.max(1) as f64,
-                );
+            };
+            for ((slot, x), c) in row.iter_mut().zip(&raw).zip(&conv) {
+                *slot = crate::shown(*x, *c);
+            }
+            if write_error.is_none()
+                && let Err(e) = rec.row(&row)
+            {
+                write_error = Some(e);
+            }
+            if !process.plots.is_empty() {
+                data.push(raw);
+            }
+            if sampled {
+                shown_rows.push(row.clone());
             }
         }
+        let done = ((l + 1) * line_len).min(total);
+        crate::report(&progress, done as f64 / total as f64);
     });
     if let Some(e) = write_error {
         return Err(io(e));
@@ -219,10 +179,7 @@ pub fn run_static_jobs(
     rec.finish().map_err(io)?;
     let columns: Vec<Option<VarId>> = cols.iter().map(|v| Some(*v)).collect();
     // The curves' families: the sweeps outside the first wheel (the x axis's).
-    let first = wheels(&process.sweeps)
-        .into_iter()
-        .next()
-        .unwrap_or_default();
+    let first = odometer.first().0;
     let families: Vec<usize> = (0..swept.len()).filter(|i| !first.contains(i)).collect();
     let figs = figures(model, &process.plots, &columns, &families, &data);
     let plots = write_figures(csv, "static", &figs)?;
@@ -244,27 +201,4 @@ pub fn run_static_jobs(
         plots,
         integrator: None,
     })
-}
-
-/// Per block: id, mean and largest iterations, solves.
-type Counts = Vec<(u32, f64, u32, u64)>;
-
-/// A line's points (each its row as computed, or its failure) and its loop counts.
-type Line = (Vec<Result<Vec<f64>, PointFailure>>, Counts);
-
-/// Adds a machine's loop counts (per block: id, mean and largest iterations, solves) to `acc`.
-pub(crate) fn merge_counts(acc: &mut Counts, more: Counts) {
-    for (id, mean, max, solves) in more {
-        match acc.iter_mut().find(|a| a.0 == id) {
-            Some(a) => {
-                let total = a.3 + solves;
-                if total > 0 {
-                    a.1 = (a.1 * a.3 as f64 + mean * solves as f64) / total as f64;
-                }
-                a.2 = a.2.max(max);
-                a.3 = total;
-            }
-            None => acc.push((id, mean, max, solves)),
-        }
-    }
 }

@@ -7,22 +7,18 @@
 //! the rows it computed, is marked by a row of its sweep values, the time of the failure (where
 //! there is one) and NaN for every variable, and does not stop the others.
 
-use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use multipole_model::VarId;
+use multipole_model::process::Odometer;
 use multipole_solve::Recorder;
 
 use crate::dynamic::{Point, Ran, Rows};
-use crate::error::{At, RunError};
-use crate::{PointFailure, RunSummary, conversions, header, initial_values, shown};
-
-/// What a point's transient gave: its rows as computed, and how it ended.
-struct Outcome {
-    rows: Vec<Vec<f64>>,
-    result: Result<Ran, RunError>,
-}
+use crate::error::RunError;
+use crate::{
+    PointFailure, RunSummary, conversions, header, in_order, initial_values, merge_counts,
+    point_at, shown,
+};
 
 /// Runs every point of `run`'s sweeps (the first sweep varies fastest) and writes `csv`.
 pub(crate) fn run_sweep(
@@ -32,7 +28,8 @@ pub(crate) fn run_sweep(
 ) -> Result<RunSummary, RunError> {
     let (model, process) = (run.model, run.process);
     let sweeps = &process.sweeps;
-    let total = multipole_model::process::sweep_points(sweeps);
+    let odometer = Odometer::new(sweeps);
+    let total = odometer.points();
     let swept: Vec<VarId> = sweeps.iter().map(|s| s.var).collect();
     let io = |e| RunError::Io {
         path: csv.display().to_string(),
@@ -48,10 +45,9 @@ pub(crate) fn run_sweep(
     let shown_sweep = conversions(&process.display, &swept);
     let shown_recs = conversions(&process.display, recs);
     let base = initial_values(model);
-    // The sweep values of point k: an odometer whose first wheel turns fastest (a sample's
-    // sweeps turn together).
+    // The sweep values of point k.
     let point = |k: usize| -> Vec<f64> {
-        let index = multipole_model::process::sweep_point(sweeps, k);
+        let index = odometer.index(k);
         sweeps.iter().zip(index).map(|(s, i)| s.values[i]).collect()
     };
     let quiet = crate::DynamicOptions {
@@ -59,11 +55,24 @@ pub(crate) fn run_sweep(
         ..run.opts.clone()
     };
     let worker = run.with_opts(&quiet);
-    let jobs = run
-        .opts
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, total.max(1));
+    // A point's transient: its rows as computed, and how it ended.
+    let transient = |k: usize| -> (Vec<Vec<f64>>, Result<Ran, RunError>) {
+        let mut values = base.clone();
+        for (s, x) in sweeps.iter().zip(point(k)) {
+            values[s.var.index()] = x;
+        }
+        let mut rows = Rows {
+            row: vec![0.0; 1 + recs.len()],
+            dy: Vec::new(),
+            recs: recs.to_vec(),
+            conv: vec![None; recs.len()],
+            rec: None,
+            data: Some(Vec::new()),
+            csv,
+        };
+        let result = worker.run(&values, &mut rows);
+        (rows.data.take().unwrap_or_default(), result)
+    };
 
     let keep_data = !process.plots.is_empty() || !process.surfaces.is_empty();
     // Each point's sweep values, summaries and whether it failed.
@@ -74,122 +83,60 @@ pub(crate) fn run_sweep(
     let mut iterations = Vec::new();
     let mut written = 0u64;
     let mut out = Vec::new();
-    let next = AtomicUsize::new(0);
-    let (tx, rx) = std::sync::mpsc::channel::<(usize, Outcome)>();
     let mut write_error = None;
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            let tx = tx.clone();
-            let (worker, point, base, next) = (&worker, &point, &base, &next);
-            scope.spawn(move || {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    if k >= total {
-                        break;
-                    }
-                    let mut values = base.clone();
-                    for (s, x) in worker.process.sweeps.iter().zip(point(k)) {
-                        values[s.var.index()] = x;
-                    }
-                    let mut rows = Rows {
-                        row: vec![0.0; 1 + recs.len()],
-                        dy: Vec::new(),
-                        recs: recs.to_vec(),
-                        conv: vec![None; recs.len()],
-                        rec: None,
-                        data: Some(Vec::new()),
-                        csv,
-                    };
-                    let result = worker.run(&values, &mut rows);
-                    let rows = rows.data.take().unwrap_or_default();
-                    if tx.send((k, Outcome { rows, result })).is_err() {
-                        break;
-                    }
-                }
-            });
-        }
-        drop(tx);
-        // The points in order, each written once those before it are.
-        let mut pending: BTreeMap<usize, Outcome> = BTreeMap::new();
-        let mut done = 0usize;
-        for (k, outcome) in rx {
-            pending.insert(k, outcome);
-            while let Some(o) = pending.remove(&done) {
-                let x = point(done);
-                let mut lead: Vec<f64> = x
-                    .iter()
-                    .zip(&shown_sweep)
-                    .map(|(v, c)| shown(*v, *c))
-                    .collect();
-                let n = lead.len();
-                for r in &o.rows {
-                    out.clear();
-                    out.extend_from_slice(&lead);
-                    out.push(r[0]);
-                    out.extend(r[1..].iter().zip(&shown_recs).map(|(v, c)| shown(*v, *c)));
-                    if write_error.is_none()
-                        && let Err(e) = rec.row(&out)
-                    {
-                        write_error = Some(e);
-                    }
-                    written += 1;
-                    if keep_data {
-                        let mut raw = x.clone();
-                        raw.extend_from_slice(r);
-                        data.push(raw);
-                    }
-                }
-                let stats = if o.result.is_ok() {
-                    crate::summary::of_rows(process, recs, &o.rows)
-                } else {
-                    vec![f64::NAN; process.summaries.len()]
-                };
-                summaries.push((x.clone(), stats, o.result.is_err()));
-                match o.result {
-                    Ok((s, e, its)) => {
-                        steps += s;
-                        evaluations += e;
-                        crate::static_::merge_counts(&mut iterations, its);
-                    }
-                    Err(e) => {
-                        // The failure's row: the point's values, when it failed, no values.
-                        lead.push(match &e {
-                            RunError::NotFinite {
-                                at: At::Time(t), ..
-                            }
-                            | RunError::Loop {
-                                at: At::Time(t), ..
-                            }
-                            | RunError::Integrator {
-                                at: At::Time(t), ..
-                            } => *t,
-                            _ => f64::NAN,
-                        });
-                        lead.resize(n + 1 + recs.len(), f64::NAN);
-                        if write_error.is_none()
-                            && let Err(e) = rec.row(&lead)
-                        {
-                            write_error = Some(e);
-                        }
-                        written += 1;
-                        failed.push(PointFailure {
-                            at: At::Point {
-                                index: done + 1,
-                                of: total,
-                                values: swept
-                                    .iter()
-                                    .zip(&x)
-                                    .map(|(v, x)| (model.var(*v).name.clone(), *x))
-                                    .collect(),
-                            },
-                            error: std::sync::Arc::new(e),
-                        });
-                    }
-                }
-                done += 1;
-                crate::report(&run.opts.progress, done as f64 / total as f64);
+    in_order(total, run.opts.jobs, transient, |k, (rows, result)| {
+        let x = point(k);
+        let mut lead: Vec<f64> = x
+            .iter()
+            .zip(&shown_sweep)
+            .map(|(v, c)| shown(*v, *c))
+            .collect();
+        for r in &rows {
+            out.clear();
+            out.extend_from_slice(&lead);
+            out.push(r[0]);
+            out.extend(r[1..].iter().zip(&shown_recs).map(|(v, c)| shown(*v, *c)));
+            if write_error.is_none()
+                && let Err(e) = rec.row(&out)
+            {
+                write_error = Some(e);
+            }
+            written += 1;
+            if keep_data {
+                let mut raw = x.clone();
+                raw.extend_from_slice(r);
+                data.push(raw);
             }
         }
+        let stats = if result.is_ok() {
+            crate::summary::of_rows(process, recs, &rows)
+        } else {
+            vec![f64::NAN; process.summaries.len()]
+        };
+        summaries.push((x, stats, result.is_err()));
+        match result {
+            Ok((s, e, its)) => {
+                steps += s;
+                evaluations += e;
+                merge_counts(&mut iterations, its);
+            }
+            Err(e) => {
+                // The failure's row: the point's values, when it failed, no values.
+                lead.push(e.time().unwrap_or(f64::NAN));
+                lead.resize(head.len(), f64::NAN);
+                if write_error.is_none()
+                    && let Err(e) = rec.row(&lead)
+                {
+                    write_error = Some(e);
+                }
+                written += 1;
+                failed.push(PointFailure {
+                    at: point_at(model, sweeps, &odometer.index(k), k, total),
+                    error: std::sync::Arc::new(e),
+                });
+            }
+        }
+        crate::report(&run.opts.progress, (k + 1) as f64 / total as f64);
     });
     rec.finish().map_err(io)?;
     if let Some(e) = write_error {
@@ -265,13 +212,9 @@ fn surfaces(
         let mut ys: Vec<f64> = process.sweeps[xi].values.clone();
         ys.sort_by(f64::total_cmp);
         ys.dedup();
-        let mut times: Vec<f64> = Vec::new();
-        for r in &rows {
-            if !times.contains(&r[n]) {
-                times.push(r[n]);
-            }
-        }
+        let mut times: Vec<f64> = rows.iter().map(|r| r[n]).collect();
         times.sort_by(f64::total_cmp);
+        times.dedup();
         let mut z = vec![vec![f64::NAN; times.len()]; ys.len()];
         for r in &rows {
             let (Ok(j), Ok(i)) = (

@@ -167,9 +167,11 @@ impl Flattener<'_> {
                             let values =
                                 crate::sample::draws(d, *points as usize, *seed, stream as u64);
                             self.push_sweep(
-                                dynamic,
-                                &mut st,
-                                &mut dy,
+                                if dynamic {
+                                    &mut dy.sweeps
+                                } else {
+                                    &mut st.sweeps
+                                },
                                 v,
                                 target,
                                 values,
@@ -180,7 +182,16 @@ impl Flattener<'_> {
                         }
                     };
                     self.push_sweep(
-                        dynamic, &mut st, &mut dy, v, target, values, item.span, None,
+                        if dynamic {
+                            &mut dy.sweeps
+                        } else {
+                            &mut st.sweeps
+                        },
+                        v,
+                        target,
+                        values,
+                        item.span,
+                        None,
                     );
                 }
                 ProcessItemKind::Sample {
@@ -214,9 +225,11 @@ impl Flattener<'_> {
                     let group = 1 + sweeps.iter().filter_map(|s| s.joint).max().unwrap_or(0);
                     for ((t, path, _, _, span), values) in targets.into_iter().zip(cube) {
                         self.push_sweep(
-                            dynamic,
-                            &mut st,
-                            &mut dy,
+                            if dynamic {
+                                &mut dy.sweeps
+                            } else {
+                                &mut st.sweeps
+                            },
                             t,
                             path,
                             values,
@@ -677,24 +690,16 @@ impl Flattener<'_> {
         true
     }
 
-    /// A sweep of `v` over `values`, unless `v` is swept already.
-    #[allow(clippy::too_many_arguments)] // reason: the process being built, and the sweep
+    /// A sweep of `v` over `values` added to `sweeps`, unless `v` is swept already.
     fn push_sweep(
         &mut self,
-        dynamic: bool,
-        st: &mut StaticProcess,
-        dy: &mut DynamicProcess,
+        sweeps: &mut Vec<Sweep>,
         v: VarId,
         target: &ast::Path,
         values: Vec<f64>,
         span: Span,
         joint: Option<u32>,
     ) {
-        let sweeps = if dynamic {
-            &mut dy.sweeps
-        } else {
-            &mut st.sweeps
-        };
         if let Some(prev) = sweeps.iter().find(|s| s.var == v) {
             self.diags.push(
                 Diagnostic::new(

@@ -5,8 +5,9 @@
 //! unit from the units of the members it reads, and the places where two units must agree are
 //! checked: both sides of `=`, the terms of `+` and `-`, comparisons, the arguments of `min`,
 //! `max`, `clamp`, `atan2` and `signv`, the branches of `if`, a table's column against the value
-//! it is read at. `*` and `/` combine units; `^`, `pow` and `sqrt` of a dimensioned value need a
-//! constant exponent that leaves whole powers; `exp`, `ln`, `log10` and the trigonometric and
+//! it is read at. `*` and `/` combine units; `^` and `pow` of a dimensioned value need a
+//! constant exponent, and powers are kept in sixtieths, so a square root may stand on the way
+//! (`sqrt(2 / rho) * dp`) as long as the two sides agree; `exp`, `ln`, `log10` and the trigonometric and
 //! hyperbolic functions need a dimensionless argument, and the trigonometric ones an angle in
 //! radians (`sin(alpha)` with `alpha` in `deg` is E0137: write `sin(radians(alpha))`).
 //!
@@ -94,7 +95,7 @@ impl Dim {
     }
 
     /// The same quantity, scale and offset.
-    fn same(self, other: Dim) -> bool {
+    pub(super) fn same(self, other: Dim) -> bool {
         self.dims == other.dims
             && (self.scale - other.scale).abs() <= 1e-12 * self.scale.abs().max(other.scale.abs())
             && self.offset == other.offset
@@ -243,7 +244,7 @@ impl<'a> Checker<'a> {
                 }
                 U::Unknown
             }
-            ExprKind::Call { func, args } => self.call(e.span, func, args),
+            ExprKind::Call { func, args } => self.call(func, args),
         }
     }
 
@@ -274,12 +275,9 @@ impl<'a> Checker<'a> {
 
     fn binary(&mut self, op: BinaryOp, lhs: &ast::Expr, rhs: &ast::Expr) -> U {
         let a = self.expr(lhs);
-        if op == BinaryOp::Pow {
-            let b = self.expr(rhs);
-            return self.power(a, lhs.span, b, rhs);
-        }
         let b = self.expr(rhs);
         match op {
+            BinaryOp::Pow => self.power(a, lhs.span, b, rhs),
             BinaryOp::Add | BinaryOp::Sub => {
                 let what = if op == BinaryOp::Add {
                     "the terms of `+`"
@@ -313,12 +311,10 @@ impl<'a> Checker<'a> {
                     (U::Known(x, _), U::Known(y, _)) => U::known(x.times(y, sign)),
                 }
             }
-            BinaryOp::Pow => unreachable!("handled above"),
         }
     }
 
-    /// `base ^ exponent`: a dimensioned base needs a constant exponent that leaves whole
-    /// powers of every base unit.
+    /// `base ^ exponent`: a dimensioned base needs a constant exponent.
     fn power(&mut self, base: U, base_span: Span, exponent: U, exp: &ast::Expr) -> U {
         self.dimensionless_argument("the exponent of `^`", &exponent, exp.span, false);
         let U::Known(d, _) = base else {
@@ -342,16 +338,22 @@ impl<'a> Checker<'a> {
             }
             return U::dimensionless();
         };
+        self.raise(d, r, exp.span, base_span)
+    }
+
+    /// `d ^ r` for a constant `r` written at `at`; a power that is not a whole number of
+    /// sixtieths (`m ^ (1/7)`) is reported.
+    fn raise(&mut self, d: Dim, r: f64, at: Span, base_span: Span) -> U {
         match d.power(r) {
             Some(p) => U::known(p),
             None => {
                 self.diags.push(
                     Diagnostic::new(
                         Code::UnitMismatch,
-                        exp.span,
+                        at,
                         format!("`{}` to the power {r} is not a unit", show(d)),
                     )
-                    .with_primary_label("this exponent leaves a fractional power")
+                    .with_primary_label("powers of units are kept in sixtieths")
                     .with_label(base_span, format!("this is `{}`", show(d))),
                 );
                 U::Unknown
@@ -359,7 +361,7 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn call(&mut self, span: Span, func: &ast::Ident, args: &[ast::Expr]) -> U {
+    fn call(&mut self, func: &ast::Ident, args: &[ast::Expr]) -> U {
         let Some(b) = Builtin::from_name(&func.name) else {
             for a in args {
                 self.expr(a);
@@ -371,12 +373,10 @@ impl<'a> Checker<'a> {
         }
         let name = format!("`{}`", b.name());
         match b {
-            Builtin::Sin | Builtin::Cos | Builtin::Tan => {
-                let a = self.expr(&args[0]);
-                self.dimensionless_argument(&name, &a, args[0].span, true);
-                U::Free
-            }
-            Builtin::Sinh
+            Builtin::Sin
+            | Builtin::Cos
+            | Builtin::Tan
+            | Builtin::Sinh
             | Builtin::Cosh
             | Builtin::Tanh
             | Builtin::Exp
@@ -404,23 +404,7 @@ impl<'a> Checker<'a> {
             Builtin::Sqrt => {
                 let a = self.expr(&args[0]);
                 let U::Known(d, _) = a else { return a };
-                match d.power(0.5) {
-                    Some(p) => U::known(p),
-                    None => {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::UnitMismatch,
-                                args[0].span,
-                                format!("the square root of `{}` is not a unit", show(d)),
-                            )
-                            .with_primary_label(format!(
-                                "this is `{}`, with an odd power",
-                                show(d)
-                            )),
-                        );
-                        U::Unknown
-                    }
-                }
+                self.raise(d, 0.5, args[0].span, args[0].span)
             }
             Builtin::Abs => self.expr(&args[0]),
             Builtin::Sign => {
@@ -496,7 +480,6 @@ impl<'a> Checker<'a> {
                     (x, args[0].span),
                     (xs, args[1].span),
                 );
-                let _ = span;
                 ys
             }
         }
@@ -669,50 +652,43 @@ impl<'a> Checker<'a> {
     pub fn block(&mut self, block: &ast::Block) {
         let depth = self.locals.len();
         for s in &block.stmts {
-            match &s.kind {
-                StmtKind::Let { name, value } => {
-                    self.begin();
-                    let u = self.expr(value);
-                    self.end(s.span);
-                    self.locals.push((name.name.clone(), u));
-                }
-                StmtKind::Assign { name, value } => {
-                    self.begin();
-                    let target = self.name(&name.name);
-                    self.equation("the two sides of `=`", (target, name.span), value, s.span);
-                }
-                StmtKind::If {
-                    cond,
-                    then,
-                    otherwise,
-                } => {
-                    self.begin();
-                    self.expr(cond);
-                    self.end(cond.span);
-                    self.block(then);
-                    let mut next = otherwise.as_deref();
-                    while let Some(e) = next {
-                        match e {
-                            ast::Else::Block(b) => {
-                                self.block(b);
-                                next = None;
-                            }
-                            ast::Else::If(stmt) => {
-                                let b = ast::Block {
-                                    stmts: vec![stmt.clone()],
-                                    span: stmt.span,
-                                };
-                                self.block(&b);
-                                next = None;
-                            }
-                        }
-                    }
-                }
-                StmtKind::Repeat { body, .. } => self.block(body),
-                StmtKind::Break => {}
-            }
+            self.stmt(s);
         }
         self.locals.truncate(depth);
+    }
+
+    /// One statement of a relation block; a `let` stays in scope to the end of its block.
+    fn stmt(&mut self, s: &ast::Stmt) {
+        match &s.kind {
+            StmtKind::Let { name, value } => {
+                self.begin();
+                let u = self.expr(value);
+                self.end(s.span);
+                self.locals.push((name.name.clone(), u));
+            }
+            StmtKind::Assign { name, value } => {
+                self.begin();
+                let target = self.name(&name.name);
+                self.equation("the two sides of `=`", (target, name.span), value, s.span);
+            }
+            StmtKind::If {
+                cond,
+                then,
+                otherwise,
+            } => {
+                self.begin();
+                self.expr(cond);
+                self.end(cond.span);
+                self.block(then);
+                match otherwise.as_deref() {
+                    Some(ast::Else::Block(b)) => self.block(b),
+                    Some(ast::Else::If(s)) => self.stmt(s),
+                    None => {}
+                }
+            }
+            StmtKind::Repeat { body, .. } => self.block(body),
+            StmtKind::Break => {}
+        }
     }
 }
 
@@ -784,7 +760,7 @@ pub(crate) fn class(
                 if matches!(value.kind, ExprKind::Number { unit: None, .. }) {
                     continue;
                 }
-                let u = members.unit(&d.name.name).unwrap_or(U::Unknown);
+                let u = c.name(&d.name.name);
                 let what = match d.kind {
                     DeclKind::Var | DeclKind::Pole => eq,
                     _ => "the member and its value",
@@ -797,14 +773,13 @@ pub(crate) fn class(
                 start,
                 ..
             } => {
-                let u = members.unit(&name.name).unwrap_or(U::Unknown);
-                if let Some(p) = members.unit(&partner.name) {
-                    c.agree(
-                        "a split and its partner",
-                        (u.clone(), name.span),
-                        (p, partner.span),
-                    );
-                }
+                let u = c.name(&name.name);
+                let p = c.name(&partner.name);
+                c.agree(
+                    "a split and its partner",
+                    (u.clone(), name.span),
+                    (p, partner.span),
+                );
                 match start {
                     Some(s) if !matches!(s.kind, ExprKind::Number { unit: None, .. }) => {
                         c.equation("the split and its start value", (u, name.span), s, m.span);
@@ -822,8 +797,8 @@ pub(crate) fn class(
                 c.equation(eq, (a, lhs.span), rhs, m.span);
             }
             MemberKind::Der { name, rhs } => {
-                let rate = match members.unit(&name.name) {
-                    Some(U::Known(d, text)) => {
+                let rate = match c.name(&name.name) {
+                    U::Known(d, text) => {
                         let text = text.map(|t| {
                             let t = if t.contains(['*', '/']) {
                                 format!("({t})")
@@ -834,11 +809,7 @@ pub(crate) fn class(
                         });
                         U::Known(d.times(super::SECOND_DIM.into(), -1), text)
                     }
-                    Some(U::Unknown) => {
-                        c.missing.push(name.name.clone());
-                        U::Unknown
-                    }
-                    _ => U::Unknown,
+                    other => other,
                 };
                 c.equation(
                     "the state's rate and its `der`",
@@ -902,7 +873,7 @@ fn sub(a: [i32; 5], b: [i32; 5]) -> [i32; 5] {
     d
 }
 
-/// A number as short as it reads: `100000` as `1e5`, `0.10471975511965977` as `0.1047`.
+/// A number as short as it reads: `100000` as `1e5`, `0.10471975511965977` as `0.10472`.
 fn number(x: f64) -> String {
     let r = x.round();
     if (x - r).abs() <= 1e-9 * x.abs() && r.abs() < 1e4 {
@@ -935,10 +906,10 @@ pub fn show(d: Dim) -> String {
     ];
     let cost = |d: &[i32; 5]| d.iter().map(|x| x.unsigned_abs()).sum::<u32>();
     let mut dims = d.dims;
-    let mut named: Option<(&str, i32)> = None;
-    // A named unit counts as one term, whatever its power.
+    // A named unit, counted as one term whatever its power, where it takes away mass (so that
+    // `m/s2` is not `N/kg`) and shortens.
+    let mut named: Option<(&str, super::Dims, i32)> = None;
     let mut best = cost(&dims);
-    // A named unit where it takes away mass (so that `m/s2` is not `N/kg`) and shortens.
     for &(name, nd) in NAMED {
         for p in [DEN, -DEN, 2 * DEN, -2 * DEN] {
             let mut rest = dims;
@@ -947,15 +918,13 @@ pub fn show(d: Dim) -> String {
             }
             if rest[1].abs() < dims[1].abs() && cost(&rest) + (DEN as u32) < best {
                 best = cost(&rest) + DEN as u32;
-                named = Some((name, p));
+                named = Some((name, nd, p));
             }
         }
     }
-    if let Some((name, p)) = named
-        && let Some((_, nd)) = NAMED.iter().find(|(n, _)| *n == name)
-    {
+    if let Some((_, nd, p)) = named {
         for (x, y) in dims.iter_mut().zip(nd) {
-            *x -= p * i32::from(*y);
+            *x -= p * i32::from(y);
         }
     }
     const BASE: [&str; 5] = ["m", "kg", "s", "K", "A"];
@@ -972,7 +941,7 @@ pub fn show(d: Dim) -> String {
             format!("{name}^({}/{})", p / g, DEN / g)
         }
     };
-    if let Some((name, p)) = named {
+    if let Some((name, _, p)) = named {
         if p > 0 {
             num.push(term(name, p));
         } else {
