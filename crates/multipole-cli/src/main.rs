@@ -7,6 +7,7 @@
 
 mod load;
 mod render;
+mod run;
 mod timings;
 
 use std::path::PathBuf;
@@ -151,6 +152,12 @@ enum Command {
         /// the same whatever the number.
         #[arg(long)]
         jobs: Option<usize>,
+        /// Run one shard of a study: the sweep points whose index modulo N is K (a static
+        /// sweep's lines: one turn of its first sweep each), into the shard's own folder
+        /// (default `SCHEME.shard-K-of-N`); `multipole merge` joins the N shards into the
+        /// output of the whole run (`docs/studies.md`).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
         /// Give a parameter (or an input's default, a state's initial value) another value, as an
         /// instance argument would: `--set cv.check=0`, or a scheme parameter, which moves every
         /// argument that reads it: `--set temp=60`; may be repeated.
@@ -158,6 +165,17 @@ enum Command {
         set: Vec<String>,
         #[command(flatten)]
         lib: LibArgs,
+    },
+    /// Join the shards of a study (`run --shard K/N`, each in its folder) into exactly what the
+    /// whole run writes: its CSVs, summaries and figures.
+    #[command(after_help = AFTER_HELP)]
+    Merge {
+        /// The shards' folders, every one of the N, in any order.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The folder for the results (default: a folder named after the scheme, as `run`'s).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Synthesise and print the computation plan of a scheme.
     #[command(after_help = AFTER_HELP)]
@@ -192,20 +210,20 @@ enum ProcessArg {
 
 /// The processes `run` can run (a plan for no process computes everything once, with no
 /// process to run it).
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum, serde::Serialize, serde::Deserialize)]
 enum RunProcessArg {
     Static,
     Dynamic,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum, serde::Serialize, serde::Deserialize)]
 enum MethodArg {
     Rk4,
     Dopri5,
     Bdf,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum, serde::Serialize, serde::Deserialize)]
 enum JacobianArg {
     Dense,
     Sparse,
@@ -303,35 +321,42 @@ fn run_command(cli: Cli) -> ExitCode {
             atol,
             jacobian,
             jobs,
+            shard,
             set,
             lib,
         } => {
-            let opts = multipole_run::DynamicOptions {
-                method: method.map(|m| match m {
-                    MethodArg::Rk4 => multipole_model::process::Method::Rk4,
-                    MethodArg::Dopri5 => multipole_model::process::Method::Dopri5,
-                    MethodArg::Bdf => multipole_model::process::Method::Bdf,
-                }),
+            let jobs = match jobs {
+                Some(0) => {
+                    eprintln!("error: `--jobs 0`: give at least 1");
+                    return ExitCode::from(1);
+                }
+                j => j,
+            };
+            let shard = match shard.as_deref().map(multipole_run::Shard::parse) {
+                None => None,
+                Some(Ok(s)) => Some(s),
+                Some(Err(msg)) => {
+                    eprintln!("error: {msg}");
+                    return ExitCode::from(1);
+                }
+            };
+            let spec = run::RunSpec {
+                file,
+                scheme,
+                process,
+                method,
                 step,
                 until,
-                progress: None,
-                native: None,
                 rtol,
                 atol,
-                jacobian: jacobian.map(|j| match j {
-                    JacobianArg::Dense => multipole_run::Jacobian::Dense,
-                    JacobianArg::Sparse => multipole_run::Jacobian::Sparse,
-                }),
-                jobs: match jobs {
-                    Some(0) => {
-                        eprintln!("error: `--jobs 0`: give at least 1");
-                        return ExitCode::from(1);
-                    }
-                    j => j,
-                },
+                jacobian,
+                set,
+                lib: lib.lib,
+                no_default_lib: lib.no_default_lib,
             };
-            run_scheme(&file, scheme.as_deref(), process, out, &opts, &set, &lib)
+            run::run_scheme(&spec, out, jobs, shard)
         }
+        Command::Merge { dirs, out } => run::merge(&dirs, out),
         Command::Plan {
             file,
             scheme,
@@ -469,188 +494,6 @@ fn flat(file: &PathBuf, scheme: Option<&str>, format: Format, lib: &LibArgs) -> 
 }
 
 #[allow(clippy::too_many_arguments)] // reason: one per command-line option
-fn run_scheme(
-    file: &PathBuf,
-    scheme: Option<&str>,
-    process: Option<RunProcessArg>,
-    out: Option<PathBuf>,
-    opts: &multipole_run::DynamicOptions,
-    set: &[String],
-    lib: &LibArgs,
-) -> ExitCode {
-    let (sources, mut model) = match load_model(file, scheme, lib) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
-    for item in set {
-        let parsed = item
-            .split_once('=')
-            .map(|(n, v)| (n.trim(), v.trim().parse::<f64>()));
-        let result = match &parsed {
-            Some((name, Ok(value))) => model.set(name, *value),
-            Some((_, Err(_))) | None => Err(format!(
-                "`--set {item}` is not `name=number` (for example `--set cv.check=0`)"
-            )),
-        };
-        if let Err(msg) = result {
-            eprintln!("error: {msg}");
-            return ExitCode::from(1);
-        }
-        if let Some((name, _)) = parsed {
-            for by in model.overridden(name) {
-                eprintln!("warning: `--set {item}` does not reach where {by}");
-            }
-        }
-    }
-    let processes: Vec<PlanProcess> = match process {
-        Some(RunProcessArg::Static) => vec![PlanProcess::Static],
-        Some(RunProcessArg::Dynamic) => vec![PlanProcess::Dynamic],
-        None => PlanProcess::of(&model)
-            .into_iter()
-            .filter(|p| *p != PlanProcess::None)
-            .collect(),
-    };
-    if processes.is_empty() {
-        eprintln!(
-            "error: `{}` has no process to run; add a `static` or `dynamic` block",
-            model.name
-        );
-        return ExitCode::from(1);
-    }
-    let dir =
-        out.unwrap_or_else(|| PathBuf::from(model.name.rsplit('.').next().unwrap_or(&model.name)));
-    if let Err(e) = std::fs::create_dir_all(&dir) {
-        eprintln!("error: cannot create `{}`: {e}", dir.display());
-        return ExitCode::from(1);
-    }
-    for process in processes {
-        let (plan, diags) = timings::phase("plan", || {
-            synthesize(
-                &model,
-                &PlanOptions {
-                    process,
-                    goal: Goal::Process,
-                },
-            )
-        });
-        render::emit(&sources, &diags);
-        let Some(plan) = plan else {
-            return ExitCode::from(1);
-        };
-        if let Err(problems) = timings::phase("verify", || verify(&plan)) {
-            return internal_error(&problems.join("\n"));
-        }
-        let started = std::time::Instant::now();
-        let progress = multipole_run::Progress::default();
-        // What the fraction done means: simulated time, or sweep points.
-        let what: Box<dyn Fn(f64) -> String + Send> = match process {
-            PlanProcess::Static => {
-                let points: usize = model
-                    .static_process
-                    .as_ref()
-                    .map_or(1, |s| multipole_model::process::sweep_points(&s.sweeps));
-                Box::new(move |f| {
-                    format!(
-                        "point {} of {points}",
-                        ((f * points as f64) as usize).min(points)
-                    )
-                })
-            }
-            _ => {
-                let until = opts
-                    .until
-                    .or(model.dynamic_process.as_ref().map(|d| d.until))
-                    .unwrap_or(1.0);
-                let points: usize = model
-                    .dynamic_process
-                    .as_ref()
-                    .map_or(1, |d| multipole_model::process::sweep_points(&d.sweeps));
-                if points > 1 {
-                    Box::new(move |f| {
-                        format!(
-                            "transient {} of {points}",
-                            ((f * points as f64) as usize).min(points)
-                        )
-                    })
-                } else {
-                    Box::new(move |f| format!("t = {:.4} s of {until} s simulated", f * until))
-                }
-            }
-        };
-        let bar = progress_bar(progress.clone(), what);
-        let (name, result) = timings::phase("run", || match process {
-            PlanProcess::Static => {
-                let path = dir.join("static.csv");
-                let r = multipole_run::run_static_jobs(
-                    &model,
-                    &plan,
-                    &path,
-                    Some(progress),
-                    None,
-                    opts.jobs,
-                );
-                (path, r)
-            }
-            _ => {
-                let path = dir.join("dynamic.csv");
-                let mut o = opts.clone();
-                o.progress = Some(progress);
-                let r = multipole_run::run_dynamic(&model, &plan, &path, &o);
-                (path, r)
-            }
-        });
-        bar.finish();
-        match result {
-            Ok(summary) => {
-                outln!(
-                    "{}: {} rows in {:.3} s",
-                    name.display(),
-                    summary.rows,
-                    started.elapsed().as_secs_f64()
-                );
-                if let Some(s) = &summary.summary {
-                    outln!("    summary {}", s.display());
-                }
-                for p in &summary.plots {
-                    outln!("    plot {}", p.display());
-                }
-                if let Some((steps, evaluations)) = summary.integrator {
-                    outln!("    {steps} steps, {evaluations} evaluations of the derivatives");
-                }
-                for (id, mean, most, solves) in &summary.iterations {
-                    outln!(
-                        "    block {id}: {solves} solves, {mean:.2} iterations on average, {most} at most"
-                    );
-                }
-                if !summary.failed.is_empty() {
-                    for f in &summary.failed {
-                        let d = render::run_failure(&model, &plan, &f.error)
-                            .with_note(format!("{}; the other points ran", f.at));
-                        render::emit(&sources, &[d]);
-                    }
-                    eprintln!(
-                        "error: {} of the sweep's points failed; each is marked in `{}` by a row of NaN",
-                        summary.failed.len(),
-                        name.display()
-                    );
-                    return ExitCode::from(1);
-                }
-            }
-            Err(e) => {
-                render::emit(&sources, &[render::run_failure(&model, &plan, &e)]);
-                if name.exists() {
-                    eprintln!(
-                        "note: the rows computed before the failure are in `{}`",
-                        name.display()
-                    );
-                }
-                return ExitCode::from(1);
-            }
-        }
-    }
-    ExitCode::SUCCESS
-}
-
 fn internal_error(what: &str) -> ExitCode {
     eprintln!("internal error: the planner made an invalid plan:\n{what}");
     ExitCode::from(INTERNAL)

@@ -13,6 +13,7 @@ use multipole_solve::{
 use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::{Program, compile};
+use crate::shard::ShardFile;
 use crate::{RunSummary, columns, first_not_finite, header, initial_values, loop_error};
 
 /// What the command line may change of a dynamic process.
@@ -34,6 +35,9 @@ pub struct DynamicOptions {
     pub jacobian: Option<Jacobian>,
     /// How many sweep points run at once (`--jobs`); `None` for every core.
     pub jobs: Option<usize>,
+    /// Run only this shard's sweep points, into its shard file (see [`crate::merge_dynamic`]);
+    /// a transient without sweeps runs whole in shard 0.
+    pub shard: Option<crate::Shard>,
 }
 
 /// How BDF's Jacobian is held and factored.
@@ -266,14 +270,13 @@ impl Rows<'_> {
     }
 }
 
-/// Runs the dynamic process of `model` with its plan, writing `csv`: time, then the recorded
-/// variables, at the recording rate (by default 1,000 rows over the run). With sweeps, one
-/// whole transient per point (see [`run_sweep`]).
-pub fn run_dynamic(
+/// What a dynamic run and its merge share: the process's settings resolved against `opts`,
+/// the compiled program, the recorded variables and the run's fingerprint, given to `then`.
+fn prepared(
     model: &FlatModel,
     plan: &Plan,
-    csv: &Path,
     opts: &DynamicOptions,
+    then: impl FnOnce(&Point<'_>, &[VarId], u64) -> Result<RunSummary, RunError>,
 ) -> Result<RunSummary, RunError> {
     let Some(process) = &model.dynamic_process else {
         return Err(RunError::Setup(format!(
@@ -332,9 +335,84 @@ pub fn run_dynamic(
         grid,
         every: record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps),
     };
-    if !process.sweeps.is_empty() {
-        return crate::sweep::run_sweep(&run, &recs, csv);
-    }
+    // What shards of this run must share with each other and with their merge.
+    let fingerprint = crate::shard::fingerprint(
+        &prog,
+        &[
+            process,
+            &initial_values(model),
+            &(method, until, h, opts.rtol, opts.atol, opts.jacobian),
+            &"dynamic",
+        ],
+    );
+    then(&run, &recs, fingerprint)
+}
+
+/// Runs the dynamic process of `model` with its plan, writing `csv`: time, then the recorded
+/// variables, at the recording rate (by default 1,000 rows over the run); with sweeps, their
+/// values first and one whole transient per point. Or, with a shard in the
+/// options, only the shard's points, into its file (see [`crate::shard_path`]).
+pub fn run_dynamic(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    opts: &DynamicOptions,
+) -> Result<RunSummary, RunError> {
+    prepared(model, plan, opts, |run, recs, fingerprint| {
+        if !run.process.sweeps.is_empty() {
+            return crate::sweep::run_sweep(run, recs, csv, fingerprint);
+        }
+        let Some(shard) = run.opts.shard else {
+            return run_once(run, recs, csv);
+        };
+        // Nothing to split: shard 0 runs the transient whole, and merge copies its files.
+        let mut file = ShardFile::<crate::shard::DynamicUnit>::new(shard, fingerprint, 0);
+        let summary = if shard.index == 0 {
+            let summary = run_once(run, recs, csv)?;
+            let written = std::iter::once(csv.to_path_buf())
+                .chain(summary.summary.clone())
+                .chain(summary.plots.iter().cloned());
+            file.whole = written
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect();
+            summary
+        } else {
+            RunSummary {
+                rows: 0,
+                iterations: Vec::new(),
+                plots: Vec::new(),
+                integrator: None,
+                failed: Vec::new(),
+                summary: None,
+            }
+        };
+        file.write(&crate::shard_path(csv))?;
+        Ok(summary)
+    })
+}
+
+/// Joins the shards of a dynamic process (their files, one per shard, in any order) into the
+/// CSV, figures, surfaces and summaries the unsharded run writes, byte for byte; `opts` are
+/// the options the shards ran with.
+pub fn merge_dynamic(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    opts: &DynamicOptions,
+    shards: &[std::path::PathBuf],
+) -> Result<RunSummary, RunError> {
+    prepared(model, plan, opts, |run, recs, fingerprint| {
+        if !run.process.sweeps.is_empty() {
+            return crate::sweep::merge_sweep(run, recs, csv, fingerprint, shards);
+        }
+        let files = crate::shard::read_all::<crate::shard::DynamicUnit>(shards, fingerprint, 0)?;
+        crate::shard::copy_whole(&files[0], csv)
+    })
+}
+
+/// A transient without sweeps, its rows written as they come.
+fn run_once(run: &Point<'_>, recs: &[VarId], csv: &Path) -> Result<RunSummary, RunError> {
+    let (model, process) = (run.model, run.process);
     let mut head = vec!["time [s]".to_string()];
     head.extend(recs.iter().map(|v| header(model, &process.display, *v)));
     let rec = Recorder::create(csv, &head).map_err(|e| RunError::Io {
@@ -344,8 +422,8 @@ pub fn run_dynamic(
     let mut rows = Rows {
         row: vec![0.0; head.len()],
         dy: Vec::new(),
-        recs: recs.clone(),
-        conv: crate::conversions(&process.display, &recs),
+        recs: recs.to_vec(),
+        conv: crate::conversions(&process.display, recs),
         rec: Some(rec),
         data: (!process.plots.is_empty() || !process.summaries.is_empty()).then(Vec::new),
         csv,
@@ -355,8 +433,8 @@ pub fn run_dynamic(
     rows.finish()?;
     let (steps, evaluations, iterations) = ran?;
     let data = rows.data.take().unwrap_or_default();
-    let mut plots = dynamic_plots(model, process, &recs, &data, csv)?;
-    let stats = crate::summary::of_rows(process, &recs, &data);
+    let mut plots = dynamic_plots(model, process, recs, &data, csv)?;
+    let stats = crate::summary::of_rows(process, recs, &data);
     let summary = crate::summary::write(model, process, csv, &[(Vec::new(), stats, false)])?;
     let summary = summary.map(|(path, figs)| {
         plots.extend(figs);

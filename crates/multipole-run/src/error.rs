@@ -73,6 +73,15 @@ pub enum RunError {
     /// The plan or process cannot be run as asked.
     #[error("{0}")]
     Setup(String),
+    /// A point's failure read back from a shard of a study (`--shard`): its code, message,
+    /// variables and time as the shard's run found them.
+    #[error("{message}")]
+    Recorded {
+        code: Code,
+        message: String,
+        vars: Vec<String>,
+        time: Option<f64>,
+    },
 }
 
 impl RunError {
@@ -84,6 +93,7 @@ impl RunError {
             RunError::Io { .. } => Code::CannotWrite,
             RunError::Integrator { .. } => Code::IntegratorFailed,
             RunError::Setup(_) => Code::RunSetup,
+            RunError::Recorded { code, .. } => *code,
         }
     }
 
@@ -96,6 +106,7 @@ impl RunError {
                 At::Time(t) => Some(*t),
                 _ => None,
             },
+            RunError::Recorded { time, .. } => *time,
             _ => None,
         }
     }
@@ -110,6 +121,7 @@ impl RunError {
             RunError::Integrator {
                 fastest: Some(f), ..
             } => vec![f.0.as_str()],
+            RunError::Recorded { vars, .. } => vars.iter().map(String::as_str).collect(),
             _ => Vec::new(),
         }
     }

@@ -10,14 +10,19 @@ mod machine;
 pub mod memory;
 pub mod plot;
 pub mod program;
+mod shard;
 mod static_;
 pub mod summary;
 mod sweep;
 
-pub use dynamic::{DynamicOptions, Jacobian, run_dynamic};
+pub use dynamic::{DynamicOptions, Jacobian, merge_dynamic, run_dynamic};
 pub use error::{At, RunError};
 pub use machine::{BlockFailure, Machine, Native, binary, powi};
-pub use static_::{run_static, run_static_jobs, run_static_native, run_static_with};
+pub use shard::{Shard, shard_path};
+pub use static_::{
+    StaticOptions, merge_static, run_static, run_static_jobs, run_static_native, run_static_opts,
+    run_static_with,
+};
 
 use std::collections::HashMap;
 

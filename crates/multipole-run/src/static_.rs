@@ -4,15 +4,17 @@
 //! order; nested sweeps give families of curves.
 
 use std::path::Path;
+use std::sync::Arc;
 
-use multipole_model::process::Odometer;
+use multipole_model::process::{Odometer, StaticProcess};
 use multipole_model::{FlatModel, VarId};
 use multipole_plan::Plan;
 use multipole_solve::Recorder;
 
 use crate::error::RunError;
 use crate::machine::Machine;
-use crate::program::compile;
+use crate::program::{Program, compile};
+use crate::shard::{ShardFile, StaticUnit, in_unit_order, read_all};
 use crate::{
     Counts, PointFailure, RunSummary, columns, figures, first_not_finite, header, in_order,
     initial_values, loop_error, merge_counts, point_at, write_figures,
@@ -56,74 +58,137 @@ pub fn run_static_jobs(
     native: Option<crate::Native>,
     jobs: Option<usize>,
 ) -> Result<RunSummary, RunError> {
-    let Some(process) = &model.static_process else {
-        return Err(RunError::Setup(format!(
-            "`{}` has no static process",
-            model.name
-        )));
+    let opts = StaticOptions {
+        progress,
+        native,
+        jobs,
+        shard: None,
     };
-    let prog = compile(model, plan);
+    run_static_opts(model, plan, csv, &opts)
+}
+
+/// How a static process is run.
+#[derive(Clone, Debug, Default)]
+pub struct StaticOptions {
+    /// Where the run reports how far it is (see [`crate::Progress`]).
+    pub progress: Option<crate::Progress>,
+    /// Generated code for the plan's steps (see [`crate::Native`]).
+    pub native: Option<crate::Native>,
+    /// How many lines run at once (`--jobs`); `None` for every core.
+    pub jobs: Option<usize>,
+    /// Run only this shard's lines, into its shard file (see [`crate::merge_static`]).
+    pub shard: Option<crate::Shard>,
+}
+
+/// A static process's sweep: what its lines need and what its CSV holds.
+struct Sweep<'a> {
+    model: &'a FlatModel,
+    process: &'a StaticProcess,
+    odometer: Odometer,
+    total: usize,
+    /// Points per line: one turn of the first (fastest) sweep.
+    line_len: usize,
+    lines: usize,
+    swept: Vec<VarId>,
+    /// The CSV's columns: the swept variables, then the recorded ones.
+    cols: Vec<VarId>,
+    fingerprint: u64,
+}
+
+impl<'a> Sweep<'a> {
+    fn new(model: &'a FlatModel, plan: &Plan) -> Result<(Sweep<'a>, Program), RunError> {
+        let Some(process) = &model.static_process else {
+            return Err(RunError::Setup(format!(
+                "`{}` has no static process",
+                model.name
+            )));
+        };
+        let prog = compile(model, plan);
+        let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
+        let mut cols: Vec<VarId> = swept.clone();
+        cols.extend(columns(&process.records, &process.plots, &swept));
+        let odometer = Odometer::new(&process.sweeps);
+        let total = odometer.points();
+        let line_len = odometer.first().1;
+        let fingerprint =
+            crate::shard::fingerprint(&prog, &[process, &initial_values(model), &"static"]);
+        Ok((
+            Sweep {
+                model,
+                process,
+                lines: total.div_ceil(line_len),
+                odometer,
+                total,
+                line_len,
+                swept,
+                cols,
+                fingerprint,
+            },
+            prog,
+        ))
+    }
+
+    /// Where point `k` is.
+    fn at(&self, k: usize) -> crate::At {
+        point_at(
+            self.model,
+            &self.process.sweeps,
+            &self.odometer.index(k),
+            k,
+            self.total,
+        )
+    }
+}
+
+/// A line's points, computed: each one's columns, or its failure; the loop counts.
+type Line = (Vec<Result<Vec<f64>, Arc<RunError>>>, Counts);
+
+/// [`run_static`] with its options: on `jobs` threads, or one shard of it.
+pub fn run_static_opts(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    opts: &StaticOptions,
+) -> Result<RunSummary, RunError> {
+    let (sweep, prog) = Sweep::new(model, plan)?;
     crate::memory::check(&prog, None, crate::memory::available_bytes())?;
+    let native = opts.native;
     if native.is_some_and(|n| n.fingerprint != prog.fingerprint()) {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
         ));
     }
-    let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
-    let recs = columns(&process.records, &process.plots, &swept);
-    let mut cols: Vec<VarId> = swept.clone();
-    cols.extend(&recs);
-    let mut data: Vec<Vec<f64>> = Vec::new();
-    let head: Vec<String> = cols
-        .iter()
-        .map(|v| header(model, &process.display, *v))
-        .collect();
-    let conv = crate::conversions(&process.display, &cols);
-    let io = |e| RunError::Io {
-        path: csv.display().to_string(),
-        source: e,
-    };
-    let mut rec = Recorder::create(csv, &head).map_err(io)?;
-    let odometer = Odometer::new(&process.sweeps);
-    let total = odometer.points();
-    // A sample's statistics (`sample.csv`) are taken from the rows as the CSV shows them.
-    let sampled = process.sweeps.iter().any(|s| s.joint.is_some());
-    let mut shown_rows: Vec<Vec<f64>> = Vec::new();
+    let (process, total, line_len) = (sweep.process, sweep.total, sweep.line_len);
     // A line is computed the same on any thread: from the given values, point after point.
-    let line_len = odometer.first().1;
-    let lines = total.div_ceil(line_len);
     let values = initial_values(model);
-    let line = |l: usize| -> (Vec<Result<Vec<f64>, PointFailure>>, Counts) {
+    let line = |l: usize| -> Line {
         let mut out = Vec::with_capacity(line_len);
         let mut m = Machine::new(&prog, &values).with_native(native);
         let mut counts = Vec::new();
         for point in l * line_len..((l + 1) * line_len).min(total) {
-            let index = odometer.index(point);
+            let index = sweep.odometer.index(point);
             for (s, &i) in process.sweeps.iter().zip(&index) {
                 m.slots[s.var.index()] = s.values[i];
             }
             m.invalidate();
-            let at = || point_at(model, &process.sweeps, &index, point, total);
             // The inputs' sources at time 0, their arguments from this point's parameters.
             for input in &process.inputs {
-                let source = crate::source_at(model, &prog, &m.slots, &swept, input);
+                let source = crate::source_at(model, &prog, &m.slots, &sweep.swept, input);
                 m.slots[prog.rep[input.var.index()] as usize] = source.value(0.0);
             }
             let failed = match m.run_main() {
-                Err(f) => Some(loop_error(plan, &prog, f, at())),
-                Ok(()) => first_not_finite(plan, &prog, &m.slots, &at()),
+                Err(f) => Some(loop_error(plan, &prog, f, sweep.at(point))),
+                Ok(()) => first_not_finite(plan, &prog, &m.slots, &sweep.at(point)),
             };
             match failed {
                 Some(e) => {
-                    out.push(Err(PointFailure {
-                        at: at(),
-                        error: std::sync::Arc::new(e),
-                    }));
+                    out.push(Err(Arc::new(e)));
                     // The next point starts afresh, not from a failed one.
                     merge_counts(&mut counts, m.iteration_counts());
                     m = Machine::new(&prog, &values).with_native(native);
                 }
-                None => out.push(Ok(cols
+                None => out.push(Ok(sweep
+                    .cols
                     .iter()
                     .map(|v| m.slots[prog.rep[v.index()] as usize])
                     .collect())),
@@ -132,73 +197,208 @@ pub fn run_static_jobs(
         merge_counts(&mut counts, m.iteration_counts());
         (out, counts)
     };
-    let mut failed: Vec<PointFailure> = Vec::new();
-    let mut counts: Counts = Vec::new();
-    let mut write_error = None;
-    let mut row = vec![0.0; cols.len()];
-    in_order(lines, jobs, line, |l, (points, c)| {
-        merge_counts(&mut counts, c);
+    let done = |l: usize| ((l + 1) * line_len).min(total) as f64 / total as f64;
+    let Some(shard) = opts.shard else {
+        let mut out = Writer::new(&sweep, csv)?;
+        in_order(sweep.lines, opts.jobs, line, |l, line| {
+            out.take(l, line);
+            crate::report(&opts.progress, done(l));
+        });
+        return out.finish(csv);
+    };
+    // One shard: its lines into its file, nothing else written.
+    let owned = shard.units(sweep.lines);
+    let mut file = ShardFile::new(shard, sweep.fingerprint, sweep.lines);
+    let (mut failed, mut iterations, mut rows) = (Vec::new(), Vec::new(), 0);
+    in_order(
+        owned.len(),
+        opts.jobs,
+        |i| line(owned[i]),
+        |i, (points, counts)| {
+            let l = owned[i];
+            let points = points
+                .into_iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    p.map_err(|e| {
+                        let f = crate::shard::Failure::of(&e);
+                        failed.push(PointFailure {
+                            at: sweep.at(l * line_len + k),
+                            error: e,
+                        });
+                        f
+                    })
+                })
+                .collect::<Vec<_>>();
+            rows += points.len() as u64;
+            merge_counts(&mut iterations, counts.clone());
+            file.done.push((l, StaticUnit { points, counts }));
+            crate::report(&opts.progress, (i + 1) as f64 / owned.len() as f64);
+        },
+    );
+    file.write(&crate::shard_path(csv))?;
+    Ok(RunSummary {
+        rows,
+        iterations,
+        plots: Vec::new(),
+        integrator: None,
+        failed,
+        summary: None,
+    })
+}
+
+/// Joins the shards of a static process (their files, one per shard, in any order) into the
+/// CSV, figures and sample statistics the unsharded run writes, byte for byte.
+pub fn merge_static(
+    model: &FlatModel,
+    plan: &Plan,
+    csv: &Path,
+    shards: &[std::path::PathBuf],
+) -> Result<RunSummary, RunError> {
+    let (sweep, _) = Sweep::new(model, plan)?;
+    let files = read_all::<StaticUnit>(shards, sweep.fingerprint, sweep.lines)?;
+    let mut out = Writer::new(&sweep, csv)?;
+    for (l, unit) in in_unit_order(files) {
+        let points = unit
+            .points
+            .into_iter()
+            .map(|p| p.map_err(|f| Arc::new(f.into_error())))
+            .collect();
+        out.take(l, (points, unit.counts));
+    }
+    out.finish(csv)
+}
+
+/// What writes a static sweep's output from its lines, given in order: the CSV as they come,
+/// then the figures and the sample's statistics.
+struct Writer<'s, 'a> {
+    sweep: &'s Sweep<'a>,
+    rec: Recorder<std::fs::File>,
+    head: Vec<String>,
+    conv: Vec<Option<(f64, f64)>>,
+    row: Vec<f64>,
+    /// The rows as computed, for the figures.
+    data: Vec<Vec<f64>>,
+    /// A sample's statistics (`sample.csv`) are taken from the rows as the CSV shows them.
+    sampled: bool,
+    shown_rows: Vec<Vec<f64>>,
+    failed: Vec<PointFailure>,
+    counts: Counts,
+    write_error: Option<std::io::Error>,
+}
+
+impl<'s, 'a> Writer<'s, 'a> {
+    fn new(sweep: &'s Sweep<'a>, csv: &Path) -> Result<Writer<'s, 'a>, RunError> {
+        let (model, process) = (sweep.model, sweep.process);
+        let head: Vec<String> = sweep
+            .cols
+            .iter()
+            .map(|v| header(model, &process.display, *v))
+            .collect();
+        let rec = Recorder::create(csv, &head).map_err(|e| io(csv, e))?;
+        Ok(Writer {
+            sweep,
+            rec,
+            conv: crate::conversions(&process.display, &sweep.cols),
+            row: vec![0.0; sweep.cols.len()],
+            head,
+            data: Vec::new(),
+            sampled: process.sweeps.iter().any(|s| s.joint.is_some()),
+            shown_rows: Vec::new(),
+            failed: Vec::new(),
+            counts: Vec::new(),
+            write_error: None,
+        })
+    }
+
+    /// Line `l`'s points.
+    fn take(&mut self, l: usize, (points, counts): Line) {
+        let sweep = self.sweep;
+        merge_counts(&mut self.counts, counts);
         for (k, p) in points.into_iter().enumerate() {
+            let point = l * sweep.line_len + k;
             let raw = match p {
                 Ok(raw) => raw,
-                Err(f) => {
+                Err(error) => {
                     // The failed point's row: its sweep values, then NaN.
-                    let index = odometer.index(l * line_len + k);
-                    let mut raw: Vec<f64> = process
+                    let index = sweep.odometer.index(point);
+                    let mut raw: Vec<f64> = sweep
+                        .process
                         .sweeps
                         .iter()
                         .zip(&index)
                         .map(|(s, &i)| s.values[i])
                         .collect();
-                    raw.resize(cols.len(), f64::NAN);
-                    failed.push(f);
+                    raw.resize(sweep.cols.len(), f64::NAN);
+                    self.failed.push(PointFailure {
+                        at: sweep.at(point),
+                        error,
+                    });
                     raw
                 }
             };
-            for ((slot, x), c) in row.iter_mut().zip(&raw).zip(&conv) {
+            for ((slot, x), c) in self.row.iter_mut().zip(&raw).zip(&self.conv) {
                 *slot = crate::shown(*x, *c);
             }
-            if write_error.is_none()
-                && let Err(e) = rec.row(&row)
+            if self.write_error.is_none()
+                && let Err(e) = self.rec.row(&self.row)
             {
-                write_error = Some(e);
+                self.write_error = Some(e);
             }
-            if !process.plots.is_empty() {
-                data.push(raw);
+            if !sweep.process.plots.is_empty() {
+                self.data.push(raw);
             }
-            if sampled {
-                shown_rows.push(row.clone());
+            if self.sampled {
+                self.shown_rows.push(self.row.clone());
             }
         }
-        let done = ((l + 1) * line_len).min(total);
-        crate::report(&progress, done as f64 / total as f64);
-    });
-    if let Some(e) = write_error {
-        return Err(io(e));
     }
-    rec.finish().map_err(io)?;
-    let columns: Vec<Option<VarId>> = cols.iter().map(|v| Some(*v)).collect();
-    // The curves' families: the sweeps outside the first wheel (the x axis's).
-    let first = odometer.first().0;
-    let families: Vec<usize> = (0..swept.len()).filter(|i| !first.contains(i)).collect();
-    let figs = figures(model, &process.plots, &columns, &families, &data);
-    let plots = write_figures(csv, "static", &figs)?;
-    let summary = if sampled {
-        let n = swept.len();
-        let names: Vec<String> = head[n..].to_vec();
-        let values: Vec<Vec<f64>> = (n..head.len())
-            .map(|c| shown_rows.iter().map(|r| r[c]).collect())
+
+    /// Closes the CSV and draws the figures.
+    fn finish(mut self, csv: &Path) -> Result<RunSummary, RunError> {
+        let sweep = self.sweep;
+        if let Some(e) = self.write_error.take() {
+            return Err(io(csv, e));
+        }
+        self.rec.finish().map_err(|e| io(csv, e))?;
+        let columns: Vec<Option<VarId>> = sweep.cols.iter().map(|v| Some(*v)).collect();
+        // The curves' families: the sweeps outside the first wheel (the x axis's).
+        let first = sweep.odometer.first().0;
+        let families: Vec<usize> = (0..sweep.swept.len())
+            .filter(|i| !first.contains(i))
             .collect();
-        Some(crate::summary::write_sample(csv, &names, &values)?)
-    } else {
-        None
-    };
-    Ok(RunSummary {
-        failed,
-        summary,
-        rows: rec.rows(),
-        iterations: counts,
-        plots,
-        integrator: None,
-    })
+        let figs = figures(
+            sweep.model,
+            &sweep.process.plots,
+            &columns,
+            &families,
+            &self.data,
+        );
+        let plots = write_figures(csv, "static", &figs)?;
+        let summary = if self.sampled {
+            let n = sweep.swept.len();
+            let names: Vec<String> = self.head[n..].to_vec();
+            let values: Vec<Vec<f64>> = (n..self.head.len())
+                .map(|c| self.shown_rows.iter().map(|r| r[c]).collect())
+                .collect();
+            Some(crate::summary::write_sample(csv, &names, &values)?)
+        } else {
+            None
+        };
+        Ok(RunSummary {
+            failed: self.failed,
+            summary,
+            rows: self.rec.rows(),
+            iterations: self.counts,
+            plots,
+            integrator: None,
+        })
+    }
+}
+
+fn io(csv: &Path, source: std::io::Error) -> RunError {
+    RunError::Io {
+        path: csv.display().to_string(),
+        source,
+    }
 }

@@ -15,51 +15,37 @@ use multipole_solve::Recorder;
 
 use crate::dynamic::{Point, Ran, Rows};
 use crate::error::RunError;
+use crate::shard::{DynamicUnit, Failure, ShardFile, in_unit_order, read_all};
 use crate::{
     PointFailure, RunSummary, conversions, header, in_order, initial_values, merge_counts,
     point_at, shown,
 };
 
-/// Runs every point of `run`'s sweeps (the first sweep varies fastest) and writes `csv`.
+/// A point's transient, computed: its rows (time, then `recs`) and how it ended.
+type Computed = (Vec<Vec<f64>>, Result<Ran, RunError>);
+
+/// Runs every point of `run`'s sweeps (the first sweep varies fastest) and writes `csv`; or,
+/// with a shard in the options, only the shard's points, into its file.
 pub(crate) fn run_sweep(
     run: &Point<'_>,
     recs: &[VarId],
     csv: &Path,
+    fingerprint: u64,
 ) -> Result<RunSummary, RunError> {
     let (model, process) = (run.model, run.process);
     let sweeps = &process.sweeps;
     let odometer = Odometer::new(sweeps);
     let total = odometer.points();
-    let swept: Vec<VarId> = sweeps.iter().map(|s| s.var).collect();
-    let io = |e| RunError::Io {
-        path: csv.display().to_string(),
-        source: e,
-    };
-    let mut head: Vec<String> = swept
-        .iter()
-        .map(|v| crate::sweep_header(model, &process.display, *v))
-        .collect();
-    head.push("time [s]".to_string());
-    head.extend(recs.iter().map(|v| header(model, &process.display, *v)));
-    let mut rec = Recorder::create(csv, &head).map_err(io)?;
-    let shown_sweep = conversions(&process.display, &swept);
-    let shown_recs = conversions(&process.display, recs);
     let base = initial_values(model);
-    // The sweep values of point k.
-    let point = |k: usize| -> Vec<f64> {
-        let index = odometer.index(k);
-        sweeps.iter().zip(index).map(|(s, i)| s.values[i]).collect()
-    };
     let quiet = crate::DynamicOptions {
         progress: None,
         ..run.opts.clone()
     };
     let worker = run.with_opts(&quiet);
-    // A point's transient: its rows as computed, and how it ended.
-    let transient = |k: usize| -> (Vec<Vec<f64>>, Result<Ran, RunError>) {
+    let transient = |k: usize| -> Computed {
         let mut values = base.clone();
-        for (s, x) in sweeps.iter().zip(point(k)) {
-            values[s.var.index()] = x;
+        for (s, i) in sweeps.iter().zip(odometer.index(k)) {
+            values[s.var.index()] = s.values[i];
         }
         let mut rows = Rows {
             row: vec![0.0; 1 + recs.len()],
@@ -73,108 +59,261 @@ pub(crate) fn run_sweep(
         let result = worker.run(&values, &mut rows);
         (rows.data.take().unwrap_or_default(), result)
     };
+    let Some(shard) = run.opts.shard else {
+        let mut out = Writer::new(run, recs, csv)?;
+        in_order(total, run.opts.jobs, transient, |k, point| {
+            out.take(k, point);
+            crate::report(&run.opts.progress, (k + 1) as f64 / total as f64);
+        });
+        return out.finish(csv);
+    };
+    // One shard: its points into its file, nothing else written.
+    let owned = shard.units(total);
+    let mut file = ShardFile::new(shard, fingerprint, total);
+    let mut summary = RunSummary {
+        rows: 0,
+        iterations: Vec::new(),
+        plots: Vec::new(),
+        integrator: Some((0, 0)),
+        failed: Vec::new(),
+        summary: None,
+    };
+    let (mut steps, mut evaluations) = (0, 0);
+    in_order(
+        owned.len(),
+        run.opts.jobs,
+        |i| transient(owned[i]),
+        |i, (rows, result)| {
+            let k = owned[i];
+            summary.rows += rows.len() as u64;
+            let (outcome, counts) = match result {
+                Ok((s, e, counts)) => {
+                    (steps, evaluations) = (steps + s, evaluations + e);
+                    merge_counts(&mut summary.iterations, counts.clone());
+                    (Ok((s, e)), counts)
+                }
+                Err(e) => {
+                    let f = Failure::of(&e);
+                    summary.failed.push(PointFailure {
+                        at: point_at(model, sweeps, &odometer.index(k), k, total),
+                        error: std::sync::Arc::new(e),
+                    });
+                    (Err(f), Vec::new())
+                }
+            };
+            file.done.push((
+                k,
+                DynamicUnit {
+                    rows,
+                    outcome,
+                    counts,
+                },
+            ));
+            crate::report(&run.opts.progress, (i + 1) as f64 / owned.len() as f64);
+        },
+    );
+    file.write(&crate::shard_path(csv))?;
+    summary.integrator = Some((steps, evaluations));
+    Ok(summary)
+}
 
-    let keep_data = !process.plots.is_empty() || !process.surfaces.is_empty();
-    // Each point's sweep values, summaries and whether it failed.
-    let mut summaries: Vec<(Vec<f64>, Vec<f64>, bool)> = Vec::new();
-    let mut data: Vec<Vec<f64>> = Vec::new();
-    let mut failed: Vec<PointFailure> = Vec::new();
-    let (mut steps, mut evaluations) = (0u64, 0u64);
-    let mut iterations = Vec::new();
-    let mut written = 0u64;
-    let mut out = Vec::new();
-    let mut write_error = None;
-    in_order(total, run.opts.jobs, transient, |k, (rows, result)| {
-        let x = point(k);
+/// Joins the shards of a sweep of transients into what the unsharded run writes.
+pub(crate) fn merge_sweep(
+    run: &Point<'_>,
+    recs: &[VarId],
+    csv: &Path,
+    fingerprint: u64,
+    shards: &[std::path::PathBuf],
+) -> Result<RunSummary, RunError> {
+    let total = Odometer::new(&run.process.sweeps).points();
+    let files = read_all::<DynamicUnit>(shards, fingerprint, total)?;
+    let mut out = Writer::new(run, recs, csv)?;
+    for (k, unit) in in_unit_order(files) {
+        let result = match unit.outcome {
+            Ok((steps, evaluations)) => Ok((steps, evaluations, unit.counts)),
+            Err(f) => Err(f.into_error()),
+        };
+        out.take(k, (unit.rows, result));
+    }
+    out.finish(csv)
+}
+
+/// What writes a sweep of transients from its points, given in order: the CSV as they come,
+/// then the figures, surfaces, summaries and a sample's statistics.
+struct Writer<'r, 'a> {
+    run: &'r Point<'a>,
+    recs: &'r [VarId],
+    odometer: Odometer,
+    total: usize,
+    width: usize,
+    rec: Recorder<std::fs::File>,
+    shown_sweep: Vec<Option<(f64, f64)>>,
+    shown_recs: Vec<Option<(f64, f64)>>,
+    /// Whether the rows are kept, for figures and surfaces: the sweep values, then the row.
+    keep_data: bool,
+    data: Vec<Vec<f64>>,
+    /// Each point's sweep values, summaries and whether it failed.
+    summaries: Vec<(Vec<f64>, Vec<f64>, bool)>,
+    failed: Vec<PointFailure>,
+    steps: u64,
+    evaluations: u64,
+    iterations: crate::Counts,
+    written: u64,
+    out: Vec<f64>,
+    write_error: Option<std::io::Error>,
+}
+
+impl<'r, 'a> Writer<'r, 'a> {
+    fn new(run: &'r Point<'a>, recs: &'r [VarId], csv: &Path) -> Result<Self, RunError> {
+        let (model, process) = (run.model, run.process);
+        let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
+        let mut head: Vec<String> = swept
+            .iter()
+            .map(|v| crate::sweep_header(model, &process.display, *v))
+            .collect();
+        head.push("time [s]".to_string());
+        head.extend(recs.iter().map(|v| header(model, &process.display, *v)));
+        let rec = Recorder::create(csv, &head).map_err(|e| io(csv, e))?;
+        let odometer = Odometer::new(&process.sweeps);
+        Ok(Writer {
+            run,
+            recs,
+            total: odometer.points(),
+            odometer,
+            width: head.len(),
+            rec,
+            shown_sweep: conversions(&process.display, &swept),
+            shown_recs: conversions(&process.display, recs),
+            keep_data: !process.plots.is_empty() || !process.surfaces.is_empty(),
+            data: Vec::new(),
+            summaries: Vec::new(),
+            failed: Vec::new(),
+            steps: 0,
+            evaluations: 0,
+            iterations: Vec::new(),
+            written: 0,
+            out: Vec::new(),
+            write_error: None,
+        })
+    }
+
+    fn row(&mut self, row: &[f64]) {
+        if self.write_error.is_none()
+            && let Err(e) = self.rec.row(row)
+        {
+            self.write_error = Some(e);
+        }
+        self.written += 1;
+    }
+
+    /// Point `k`'s transient.
+    fn take(&mut self, k: usize, (rows, result): Computed) {
+        let (model, process) = (self.run.model, self.run.process);
+        let index = self.odometer.index(k);
+        let x: Vec<f64> = process
+            .sweeps
+            .iter()
+            .zip(&index)
+            .map(|(s, &i)| s.values[i])
+            .collect();
         let mut lead: Vec<f64> = x
             .iter()
-            .zip(&shown_sweep)
+            .zip(&self.shown_sweep)
             .map(|(v, c)| shown(*v, *c))
             .collect();
+        let mut out = std::mem::take(&mut self.out);
         for r in &rows {
             out.clear();
             out.extend_from_slice(&lead);
             out.push(r[0]);
-            out.extend(r[1..].iter().zip(&shown_recs).map(|(v, c)| shown(*v, *c)));
-            if write_error.is_none()
-                && let Err(e) = rec.row(&out)
-            {
-                write_error = Some(e);
-            }
-            written += 1;
-            if keep_data {
+            out.extend(
+                r[1..]
+                    .iter()
+                    .zip(&self.shown_recs)
+                    .map(|(v, c)| shown(*v, *c)),
+            );
+            self.row(&out);
+            if self.keep_data {
                 let mut raw = x.clone();
                 raw.extend_from_slice(r);
-                data.push(raw);
+                self.data.push(raw);
             }
         }
+        self.out = out;
         let stats = if result.is_ok() {
-            crate::summary::of_rows(process, recs, &rows)
+            crate::summary::of_rows(process, self.recs, &rows)
         } else {
             vec![f64::NAN; process.summaries.len()]
         };
-        summaries.push((x, stats, result.is_err()));
+        self.summaries.push((x, stats, result.is_err()));
         match result {
             Ok((s, e, its)) => {
-                steps += s;
-                evaluations += e;
-                merge_counts(&mut iterations, its);
+                self.steps += s;
+                self.evaluations += e;
+                merge_counts(&mut self.iterations, its);
             }
             Err(e) => {
                 // The failure's row: the point's values, when it failed, no values.
                 lead.push(e.time().unwrap_or(f64::NAN));
-                lead.resize(head.len(), f64::NAN);
-                if write_error.is_none()
-                    && let Err(e) = rec.row(&lead)
-                {
-                    write_error = Some(e);
-                }
-                written += 1;
-                failed.push(PointFailure {
-                    at: point_at(model, sweeps, &odometer.index(k), k, total),
+                lead.resize(self.width, f64::NAN);
+                self.row(&lead);
+                self.failed.push(PointFailure {
+                    at: point_at(model, &process.sweeps, &index, k, self.total),
                     error: std::sync::Arc::new(e),
                 });
             }
         }
-        crate::report(&run.opts.progress, (k + 1) as f64 / total as f64);
-    });
-    rec.finish().map_err(io)?;
-    if let Some(e) = write_error {
-        return Err(io(e));
     }
-    let mut columns: Vec<Option<VarId>> = swept.iter().map(|v| Some(*v)).collect();
-    columns.push(None);
-    columns.extend(recs.iter().map(|v| Some(*v)));
-    let families: Vec<usize> = (0..swept.len()).collect();
-    let figs = crate::figures(model, &process.plots, &columns, &families, &data);
-    let mut plots = crate::write_figures(csv, "dynamic", &figs)?;
-    plots.extend(surfaces(run, recs, &data, csv)?);
-    let summary = crate::summary::write(model, process, csv, &summaries)?;
-    // A sample's statistics of each summary over the points, as `summary.csv` shows them.
-    if process.sweeps.iter().any(|s| s.joint.is_some()) && !process.summaries.is_empty() {
-        let names = crate::summary::columns(model, process);
-        let values: Vec<Vec<f64>> = (0..process.summaries.len())
-            .map(|i| {
-                summaries
-                    .iter()
-                    .map(|(_, stats, _)| crate::summary::shown_stat(process, i, stats[i]))
-                    .collect()
-            })
-            .collect();
-        crate::summary::write_sample(csv, &names, &values)?;
+
+    /// Closes the CSV and writes what is drawn and summarised from all the points.
+    fn finish(mut self, csv: &Path) -> Result<RunSummary, RunError> {
+        let (model, process) = (self.run.model, self.run.process);
+        self.rec.finish().map_err(|e| io(csv, e))?;
+        if let Some(e) = self.write_error.take() {
+            return Err(io(csv, e));
+        }
+        let n = process.sweeps.len();
+        let mut columns: Vec<Option<VarId>> = process.sweeps.iter().map(|s| Some(s.var)).collect();
+        columns.push(None);
+        columns.extend(self.recs.iter().map(|v| Some(*v)));
+        let families: Vec<usize> = (0..n).collect();
+        let figs = crate::figures(model, &process.plots, &columns, &families, &self.data);
+        let mut plots = crate::write_figures(csv, "dynamic", &figs)?;
+        plots.extend(surfaces(self.run, self.recs, &self.data, csv)?);
+        let summary = crate::summary::write(model, process, csv, &self.summaries)?;
+        // A sample's statistics of each summary over the points, as `summary.csv` shows them.
+        if process.sweeps.iter().any(|s| s.joint.is_some()) && !process.summaries.is_empty() {
+            let names = crate::summary::columns(model, process);
+            let values: Vec<Vec<f64>> = (0..process.summaries.len())
+                .map(|i| {
+                    self.summaries
+                        .iter()
+                        .map(|(_, stats, _)| crate::summary::shown_stat(process, i, stats[i]))
+                        .collect()
+                })
+                .collect();
+            crate::summary::write_sample(csv, &names, &values)?;
+        }
+        let summary = summary.map(|(path, figs)| {
+            plots.extend(figs);
+            path
+        });
+        Ok(RunSummary {
+            rows: self.written,
+            iterations: self.iterations,
+            plots,
+            integrator: Some((self.steps, self.evaluations)),
+            failed: self.failed,
+            summary,
+        })
     }
-    let summary = summary.map(|(path, figs)| {
-        plots.extend(figs);
-        path
-    });
-    Ok(RunSummary {
-        rows: written,
-        iterations,
-        plots,
-        integrator: Some((steps, evaluations)),
-        failed,
-        summary,
-    })
+}
+
+fn io(csv: &Path, source: std::io::Error) -> RunError {
+    RunError::Io {
+        path: csv.display().to_string(),
+        source,
+    }
 }
 
 /// The heat maps of `surface` items from the sweep's rows (sweep values, time, `recs`): `z`
