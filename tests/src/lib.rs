@@ -130,16 +130,49 @@ pub fn check_text(text: &str) -> Checked {
 }
 
 /// Checks a file with the component library beside it.
+/// The files it loads (`use "other.spec";`) are read too, as the command line reads them.
 pub fn check_with_library(path: &Path) -> Checked {
+    let (sources, missing) = with_library(path);
+    let mut checked = check(&sources, 1);
+    checked.diags.extend(missing);
+    checked
+}
+
+/// A file, the files it loads (`use "other.spec";`, each once, as the command line reads them)
+/// and the component library: the sources to check, the given file first; and the diagnostics
+/// of the files not found.
+fn with_library(path: &Path) -> (Vec<(String, String)>, Vec<multipole_syntax::Diagnostic>) {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let mut sources = vec![(path.display().to_string(), text)];
-    let canon = path.canonicalize().ok();
+    let mut seen: Vec<Option<std::path::PathBuf>> = vec![path.canonicalize().ok()];
+    let mut missing = Vec::new();
+    let mut next = 0;
+    while next < sources.len() {
+        let file = Path::new(&sources[next].0).to_path_buf();
+        let (ast, _) = parse_file(FileId(next as u32), &sources[next].1);
+        next += 1;
+        let Some(ast) = ast else { continue };
+        let dir = file.parent().unwrap_or(Path::new("."));
+        for u in multipole_model::file_uses(&ast) {
+            let other = dir.join(&u.path);
+            match std::fs::read_to_string(&other) {
+                Ok(text) => {
+                    let canon = other.canonicalize().ok();
+                    if !seen.contains(&canon) {
+                        seen.push(canon);
+                        sources.push((other.display().to_string(), text));
+                    }
+                }
+                Err(e) => missing.push(multipole_model::file_not_found(u, &other, &e)),
+            }
+        }
+    }
     sources.extend(
         library()
             .into_iter()
-            .filter(|(p, _)| Path::new(p).canonicalize().ok() != canon),
+            .filter(|(p, _)| !seen.contains(&Path::new(p).canonicalize().ok())),
     );
-    check(&sources, 1)
+    (sources, missing)
 }
 
 /// 1-based line and column (in characters) of a byte offset.
@@ -189,11 +222,8 @@ pub fn expectations(text: &str) -> Vec<Expected> {
 /// The model and plan of `scheme` (its name or the end of it) in the file at `path`, with the
 /// library; panics on any diagnostic.
 pub fn load_scheme(path: &Path, scheme: &str, process: PlanProcess) -> (FlatModel, Plan) {
-    let mut sources = vec![(
-        path.display().to_string(),
-        std::fs::read_to_string(path).unwrap(),
-    )];
-    sources.extend(library());
+    let (sources, missing) = with_library(path);
+    assert!(missing.is_empty(), "{missing:#?}");
     let c = check(&sources, 1);
     assert!(c.diags.is_empty(), "{:#?}", c.diags);
     let model = c

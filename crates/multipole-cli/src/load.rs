@@ -57,7 +57,7 @@ impl Sources {
     }
 
     /// Reads and parses the given files, then every `.spec` file under the library roots that is
-    /// not one of them.
+    /// not one of them, and the files that any of them loads (`use "other.spec";`), each once.
     pub fn load(
         &mut self,
         given: &[PathBuf],
@@ -100,7 +100,9 @@ impl Sources {
         }
         let mut parsed = Vec::new();
         let mut diags = Vec::new();
-        for p in paths {
+        // The files in order; a file's `use "other.spec";` adds the other at the end, once.
+        let mut queue: std::collections::VecDeque<PathBuf> = paths.into();
+        while let Some(p) = queue.pop_front() {
             let text = std::fs::read_to_string(&p)
                 .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
             let id = FileId(self.files.len() as u32);
@@ -108,6 +110,18 @@ impl Sources {
             diags.extend(d);
             self.files.push((p.display().to_string(), text));
             if let Some(ast) = ast {
+                let dir = p.parent().unwrap_or(Path::new("."));
+                for u in multipole_model::file_uses(&ast) {
+                    let other = dir.join(&u.path);
+                    match other.canonicalize() {
+                        Ok(canon) => {
+                            if seen.insert(canon) {
+                                queue.push_back(other);
+                            }
+                        }
+                        Err(e) => diags.push(multipole_model::file_not_found(u, &other, &e)),
+                    }
+                }
                 parsed.push(ParsedFile { file: id, ast });
             }
         }

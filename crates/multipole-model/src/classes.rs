@@ -161,7 +161,7 @@ impl Library {
                 let (name, kind) = match item {
                     Item::Class(c) => (&c.name, EntryKind::Class),
                     Item::Scheme(s) => (&s.name, EntryKind::Scheme),
-                    Item::Use(_) => continue,
+                    Item::Use(_) | Item::File(_) => continue,
                 };
                 let qualified = qualify(&package, &name.name);
                 if let Some(&prev) = self.by_name.get(&qualified) {

@@ -377,11 +377,23 @@ impl<'s, 'a> Writer<'s, 'a> {
         let plots = write_figures(csv, "static", &figs)?;
         let summary = if self.sampled {
             let n = sweep.swept.len();
-            let names: Vec<String> = self.head[n..].to_vec();
-            let values: Vec<Vec<f64>> = (n..self.head.len())
-                .map(|c| self.shown_rows.iter().map(|r| r[c]).collect())
+            // The grid sweeps: the statistics are taken at each of their points.
+            let grid: Vec<usize> = (0..n)
+                .filter(|&i| sweep.process.sweeps[i].joint.is_none())
                 .collect();
-            Some(crate::summary::write_sample(csv, &names, &values)?)
+            let grid_names: Vec<String> = grid.iter().map(|&i| self.head[i].clone()).collect();
+            let points: Vec<(Vec<f64>, Vec<f64>)> = self
+                .shown_rows
+                .iter()
+                .map(|r| (grid.iter().map(|&i| r[i]).collect(), r[n..].to_vec()))
+                .collect();
+            let names = &self.head[n..];
+            Some(crate::summary::write_sample(
+                csv,
+                &grid_names,
+                names,
+                &points,
+            )?)
         } else {
             None
         };

@@ -248,35 +248,67 @@ fn figures(
 /// static sweep), as the CSV shows it, with the number of points that did not fail, the mean,
 /// the standard deviation (of the sample, n - 1), the extremes and the 5, 25, 50, 75 and 95 %
 /// quantiles ([`multipole_model::sample::quantile`]). A point that failed (NaN) is left out.
+///
+/// `points` are each point's values of the grid sweeps (those not sampled, as shown) and its
+/// quantities. With grid sweeps (`grid` names them), the statistics are taken over the sample
+/// at each of their points, which lead the rows: a sample of tolerances at every load of a
+/// ramp, say.
 pub(crate) fn write_sample(
     csv: &Path,
+    grid: &[String],
     names: &[String],
-    columns: &[Vec<f64>],
+    points: &[(Vec<f64>, Vec<f64>)],
 ) -> Result<std::path::PathBuf, RunError> {
     use std::fmt::Write as _;
-    let path = csv.with_file_name("sample.csv");
-    let mut text = String::from("quantity,n,mean,sd,min,p5,p25,p50,p75,p95,max\n");
-    for (name, values) in names.iter().zip(columns) {
-        let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        let mean = v.iter().sum::<f64>() / n as f64;
-        let sd = if n > 1 {
-            (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64).sqrt()
-        } else {
-            f64::NAN
-        };
-        let q = |p: f64| multipole_model::sample::quantile(&v, p);
-        let quoted = if name.contains([',', '"']) {
+    let quote = |name: &str| {
+        if name.contains([',', '"']) {
             format!("\"{}\"", name.replace('"', "\"\""))
         } else {
-            name.clone()
-        };
-        let _ = write!(text, "{quoted},{n},{mean},{sd}");
-        for x in [q(0.0), q(0.05), q(0.25), q(0.5), q(0.75), q(0.95), q(1.0)] {
-            let _ = write!(text, ",{x}");
+            name.to_string()
         }
-        text.push('\n');
+    };
+    // The grid's points in order of first appearance, each with its sample's points.
+    let mut groups: Vec<(&[f64], Vec<&[f64]>)> = Vec::new();
+    let mut index: std::collections::HashMap<Vec<u64>, usize> = std::collections::HashMap::new();
+    for (at, values) in points {
+        let key: Vec<u64> = at.iter().map(|x| x.to_bits()).collect();
+        let k = *index.entry(key).or_insert_with(|| {
+            groups.push((at, Vec::new()));
+            groups.len() - 1
+        });
+        groups[k].1.push(values);
+    }
+    let path = csv.with_file_name("sample.csv");
+    let mut text = String::new();
+    for g in grid {
+        let _ = write!(text, "{},", quote(g));
+    }
+    text.push_str("quantity,n,mean,sd,min,p5,p25,p50,p75,p95,max\n");
+    for (at, members) in &groups {
+        for (i, name) in names.iter().enumerate() {
+            let mut v: Vec<f64> = members
+                .iter()
+                .map(|m| m[i])
+                .filter(|x| !x.is_nan())
+                .collect();
+            v.sort_by(f64::total_cmp);
+            let n = v.len();
+            let mean = v.iter().sum::<f64>() / n as f64;
+            let sd = if n > 1 {
+                (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64).sqrt()
+            } else {
+                f64::NAN
+            };
+            let q = |p: f64| multipole_model::sample::quantile(&v, p);
+            for x in at.iter() {
+                let _ = write!(text, "{x},");
+            }
+            let _ = write!(text, "{},{n},{mean},{sd}", quote(name));
+            for x in [q(0.0), q(0.05), q(0.25), q(0.5), q(0.75), q(0.95), q(1.0)] {
+                let _ = write!(text, ",{x}");
+            }
+            text.push('\n');
+        }
     }
     std::fs::write(&path, text).map_err(|e| RunError::Io {
         path: path.display().to_string(),

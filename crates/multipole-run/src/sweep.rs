@@ -284,15 +284,29 @@ impl<'r, 'a> Writer<'r, 'a> {
         // A sample's statistics of each summary over the points, as `summary.csv` shows them.
         if process.sweeps.iter().any(|s| s.joint.is_some()) && !process.summaries.is_empty() {
             let names = crate::summary::columns(model, process);
-            let values: Vec<Vec<f64>> = (0..process.summaries.len())
-                .map(|i| {
-                    self.summaries
+            // The grid sweeps: the statistics are taken at each of their points.
+            let grid: Vec<usize> = (0..n)
+                .filter(|&i| process.sweeps[i].joint.is_none())
+                .collect();
+            let grid_names: Vec<String> = grid
+                .iter()
+                .map(|&i| crate::sweep_header(model, &process.display, process.sweeps[i].var))
+                .collect();
+            let points: Vec<(Vec<f64>, Vec<f64>)> = self
+                .summaries
+                .iter()
+                .map(|(x, stats, _)| {
+                    let at = grid
                         .iter()
-                        .map(|(_, stats, _)| crate::summary::shown_stat(process, i, stats[i]))
-                        .collect()
+                        .map(|&i| shown(x[i], self.shown_sweep[i]))
+                        .collect();
+                    let values = (0..stats.len())
+                        .map(|i| crate::summary::shown_stat(process, i, stats[i]))
+                        .collect();
+                    (at, values)
                 })
                 .collect();
-            crate::summary::write_sample(csv, &names, &values)?;
+            crate::summary::write_sample(csv, &grid_names, &names, &points)?;
         }
         let summary = summary.map(|(path, figs)| {
             plots.extend(figs);

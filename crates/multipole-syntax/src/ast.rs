@@ -22,6 +22,8 @@ pub struct PackageDecl {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Item {
     Use(UseDecl),
+    /// `use "other.spec";`: another file to load, its path relative to this file's folder.
+    File(UseFile),
     Class(ClassDecl),
     Scheme(SchemeDecl),
 }
@@ -110,6 +112,17 @@ pub struct UseDecl {
     pub docs: Vec<String>,
     pub path: Path,
     pub glob: bool,
+    pub span: Span,
+}
+
+/// `use "transmission_dynamic.spec";`: loads another file (relative to this one's folder), so
+/// that its classes and schemes are found as a library's are: a scheme of another file can be
+/// extended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UseFile {
+    pub docs: Vec<String>,
+    /// The path as written, unescaped.
+    pub path: String,
     pub span: Span,
 }
 

@@ -140,6 +140,9 @@ codes! {
     /// another dimension, with unknown names, for a variable without a unit, or a second unit
     /// for a variable already shown in one.
     DisplayUnit = "E0138", "display-unit", Error;
+    /// A `use "other.spec";` whose file cannot be read: the path is relative to the folder of
+    /// the file that writes it.
+    FileNotFound = "E0139", "file-not-found", Error;
     /// A variable the goal needs that no relation can compute: the model has fewer equations than
     /// unknowns there (under-determined).
     NotComputable = "E0201", "not-computable", Error;

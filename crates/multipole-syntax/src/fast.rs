@@ -477,7 +477,23 @@ impl<'s> P<'s> {
                         span: self.span(start),
                     });
                 }
-                "use" => items.push(Item::Use(self.use_decl(start, docs)?)),
+                "use" => {
+                    let at = self.pos;
+                    self.keyword("use")?;
+                    self.skip();
+                    if self.peek() == Some(b'"') {
+                        let path = self.string()?;
+                        self.expect(b";")?;
+                        items.push(Item::File(UseFile {
+                            docs,
+                            path,
+                            span: self.span(start),
+                        }));
+                    } else {
+                        self.pos = at;
+                        items.push(Item::Use(self.use_decl(start, docs)?));
+                    }
+                }
                 "class" => items.push(Item::Class(self.class_decl(start, docs)?)),
                 "scheme" => items.push(Item::Scheme(self.scheme_decl(start, docs)?)),
                 _ if docs.is_empty() && self.pos == self.src.len() => break,
@@ -1774,6 +1790,15 @@ mod tests {
             "//// a comment, not a doc\nclass C { }",
             "/// doc\n//// comment\n/// more\nclass C { }",
             "/// doc at the end",
+            // Files to load.
+            "use \"base.spec\";\nscheme S extends B { }",
+            "/// the base\nuse \"dir/a b.spec\"; use x.*; use \"c\\\"q.spec\";",
+            "use \"\";",
+            "use\"a.spec\";",
+            "use \"a.spec\"",
+            "use \"a.spec\".*;",
+            "use \"unterminated.spec;",
+            "scheme S { use \"a.spec\"; }",
             // Random sweeps and samples.
             "scheme S { x: C; static { sweep x.a random normal(1, 0.1) points 100 seed 7; } }",
             "scheme S { x: C; static { sweep x.a random uniform(-1, 2 * 3) points 5 seed 0; } }",

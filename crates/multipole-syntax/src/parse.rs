@@ -266,7 +266,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::unit => "a unit",
         Rule::unit_factor | Rule::unit_base | Rule::unit_name => "a unit",
         Rule::kw_package => "`package`",
-        Rule::kw_use | Rule::use_decl => "`use`",
+        Rule::kw_use | Rule::use_decl | Rule::use_file => "`use`",
         Rule::kw_class | Rule::class_decl => "`class`",
         Rule::kw_scheme | Rule::scheme_decl => "`scheme`",
         Rule::kw_extends | Rule::extends => "`extends`",
@@ -397,6 +397,18 @@ impl Cx<'_> {
                     package = Some(PackageDecl { docs, path, span });
                 }
                 Rule::use_decl => items.push(Item::Use(self.use_decl(p))),
+                Rule::use_file => {
+                    let span = self.span(&p);
+                    let mut inner = p.into_inner();
+                    let docs = self.docs(inner.next());
+                    inner.next(); // kw_use
+                    let path = inner
+                        .next()
+                        .and_then(|s| s.into_inner().next())
+                        .map(|s| unescape(s.as_str()))
+                        .unwrap_or_default();
+                    items.push(Item::File(UseFile { docs, path, span }));
+                }
                 Rule::class_decl => items.push(Item::Class(self.class_decl(p))),
                 Rule::scheme_decl => items.push(Item::Scheme(self.scheme_decl(p))),
                 _ => {}

@@ -13,11 +13,16 @@ pub fn print_file(file: &SourceFile) -> String {
         p.blank();
     }
     for (i, item) in file.items.iter().enumerate() {
-        if i > 0 && !matches!((&file.items[i - 1], item), (Item::Use(_), Item::Use(_))) {
+        let is_use = |item: &Item| matches!(item, Item::Use(_) | Item::File(_));
+        if i > 0 && !(is_use(&file.items[i - 1]) && is_use(item)) {
             p.blank();
         }
         match item {
             Item::Use(u) => p.use_decl(u),
+            Item::File(u) => {
+                p.docs(&u.docs);
+                p.line(&format!("use {};", quote(&u.path)));
+            }
             Item::Class(c) => p.class(c),
             Item::Scheme(s) => p.scheme(s),
         }
