@@ -67,7 +67,46 @@ fn crate_files(
         .unwrap_or_else(|| spec.to_path_buf());
     let text = std::fs::read_to_string(spec).map_err(|e| format!("{}: {e}", spec.display()))?;
     let mut specs = vec![(rel.display().to_string(), text.clone())];
-    specs.extend(multipole_codegen::imported(&text, &library(root)));
+    // The files it loads (`use "other.spec";`, relative to the loading file), each once.
+    let mut next = 0;
+    while next < specs.len() {
+        let (path, loading) = specs[next].clone();
+        next += 1;
+        let dir = root
+            .join(&path)
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        for line in loading.lines() {
+            let Some(name) = line
+                .trim()
+                .strip_prefix("use \"")
+                .and_then(|r| r.split('"').next())
+            else {
+                continue;
+            };
+            let file = dir.join(name);
+            let other = file
+                .canonicalize()
+                .ok()
+                .and_then(|p| p.strip_prefix(root).ok().map(Path::to_path_buf))
+                .ok_or_else(|| format!("{path}: cannot load `{name}`"))?
+                .display()
+                .to_string();
+            if !specs.iter().any(|(p, _)| *p == other) {
+                let t = std::fs::read_to_string(&file).map_err(|e| format!("{other}: {e}"))?;
+                specs.push((other, t));
+            }
+        }
+    }
+    let own: Vec<String> = specs.iter().map(|(_, t)| t.clone()).collect();
+    for t in own {
+        for f in multipole_codegen::imported(&t, &library(root)) {
+            if !specs.iter().any(|(p, _)| *p == f.0) {
+                specs.push(f);
+            }
+        }
+    }
     let paths: Vec<String> = specs.iter().map(|(p, _)| p.clone()).collect();
     let schemes: Vec<(String, Vec<String>)> = match only {
         Some(s) => vec![s.to_string()],
