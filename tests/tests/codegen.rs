@@ -31,11 +31,14 @@ fn scheme_names(text: &str) -> Vec<String> {
 
 /// Every scheme to check: its file (under the root) and name. The transmission's transient is
 /// left out: its default run is RK4 at 1e-6 s over 3 s (40 s released, minutes in a test
-/// build); `cargo bench -p multipole-tests --bench transmission_dynamic` runs it, generated and
+/// build); so is its impulse sweep, ten transients (its point against the transient is
+/// tested in `studies.rs`); `cargo bench -p multipole-tests --bench transmission_dynamic` runs it, generated and
 /// interpreted.
 fn schemes(root: &Path) -> Vec<(PathBuf, String)> {
     let mut files = spec_files(&root.join("specs/schemes"));
-    files.retain(|f| !f.ends_with("transmission_dynamic.spec"));
+    files.retain(|f| {
+        !f.ends_with("transmission_dynamic.spec") && !f.ends_with("transmission_impulse_sweep.spec")
+    });
     for case in ["loop_methods.spec", "poppet.spec", "relief.spec"] {
         files.push(root.join("tests/cases/run").join(case));
     }
@@ -48,6 +51,26 @@ fn schemes(root: &Path) -> Vec<(PathBuf, String)> {
     out
 }
 
+/// What a solver of the schemes in `path` embeds: the file, the files it loads (`use
+/// "other.spec";`), then the library files any of them imports; by path under the root.
+fn embedded(root: &Path, path: &Path, lib: &[(String, String)]) -> Vec<(String, String)> {
+    let rel = |p: &Path| p.strip_prefix(root).unwrap().display().to_string();
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut own = vec![(rel(path), text.clone())];
+    for name in multipole_codegen::loaded(&text) {
+        let file = path.parent().unwrap().join(name).canonicalize().unwrap();
+        own.push((rel(&file), std::fs::read_to_string(&file).unwrap()));
+    }
+    for t in own.iter().map(|(_, t)| t.clone()).collect::<Vec<_>>() {
+        for f in imported(&t, lib) {
+            if !own.iter().any(|(p, _)| *p == f.0) {
+                own.push(f);
+            }
+        }
+    }
+    own
+}
+
 #[test]
 fn every_scheme_runs_the_same_generated_as_interpreted() {
     let root = repo_root();
@@ -56,10 +79,7 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
     let mut files: Vec<(String, String)> = Vec::new();
     let mut entries = Vec::new();
     for (path, name) in &list {
-        let rel = path.strip_prefix(&root).unwrap().display().to_string();
-        let text = std::fs::read_to_string(path).unwrap();
-        let mut own = vec![(rel.clone(), text.clone())];
-        own.extend(imported(&text, &lib));
+        let own = embedded(&root, path, &lib);
         for f in &own {
             if !files.iter().any(|(p, _)| *p == f.0) {
                 files.push(f.clone());
@@ -118,10 +138,7 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
     let mut stops = false;
     let mut nested = false;
     for (path, name) in &list {
-        let text = std::fs::read_to_string(path).unwrap();
-        let rel = path.strip_prefix(&root).unwrap().display().to_string();
-        let mut own = vec![(rel, text.clone())];
-        own.extend(imported(&text, &lib));
+        let own = embedded(&root, path, &lib);
         let (model, statics, dynamic) = multipole_codegen::load(&own, name).unwrap();
         stops |= model.states.iter().any(|s| s.limit.is_some());
         nested |= model

@@ -77,15 +77,8 @@ fn crate_files(
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
-        for line in loading.lines() {
-            let Some(name) = line
-                .trim()
-                .strip_prefix("use \"")
-                .and_then(|r| r.split('"').next())
-            else {
-                continue;
-            };
-            let file = dir.join(name);
+        for name in multipole_codegen::loaded(&loading) {
+            let file = dir.join(&name);
             let other = file
                 .canonicalize()
                 .ok()

@@ -66,6 +66,18 @@ pub fn imported(text: &str, lib: &[(String, String)]) -> Vec<(String, String)> {
     out
 }
 
+/// The files that `text` loads (`use "other.spec";`), as written: paths relative to its
+/// folder, which a solver must embed too.
+pub fn loaded(text: &str) -> Vec<String> {
+    let (ast, _) = multipole_syntax::parse_file(multipole_syntax::FileId(0), text);
+    ast.map(|a| {
+        multipole_model::file_uses(&a)
+            .map(|u| u.path.clone())
+            .collect()
+    })
+    .unwrap_or_default()
+}
+
 /// A module name for a scheme (`VolumeDischarge` -> `volume_discharge`).
 pub fn snake(name: &str) -> String {
     let mut out = String::new();
