@@ -953,23 +953,7 @@ fn a_sweep_of_transients_follows_the_exponential_at_every_point_on_any_number_of
 /// and the failed one keeps its rows, closed by a row of NaN at the time it failed.
 #[test]
 fn a_failing_point_of_a_sweep_is_named_and_the_others_complete() {
-    let text = "class V {
-            param k: 1/s = 1;
-            state x: 1 = 1;
-            der x = k * x;
-            var y: 1 = ln(2 - x);
-        }
-        scheme S {
-            v: V;
-            dynamic {
-                sweep v.k over [0.1, 2, 0.2];
-                method rk4; step 1e-3; until 1;
-                record v.x, v.y every 0.1;
-            }
-        }";
-    let mut c = multipole_tests::check_text(text);
-    assert!(c.diags.is_empty(), "{:#?}", c.diags);
-    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+    let (model, plan) = load("failing_point.spec", "FailingPoint", PlanProcess::Dynamic);
     let path = out("sweep-failure.csv");
     let summary = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
     // x = exp(k t) passes 2 (ln of a negative number) only for k = 2, after t = ln 2 / 2.

@@ -156,24 +156,7 @@ fn a_transient_without_sweeps_runs_whole_in_the_first_shard() {
 fn a_point_that_fails_in_a_shard_is_named_by_the_merge() {
     let dir = scratch("failing");
     // x = exp(k t) reaches 2, where ln(2 - x) fails, only for k = 2 (point 2 of 3).
-    let spec = "class V {
-            param k: 1/s = 1;
-            state x: 1 = 1;
-            der x = k * x;
-            var y: 1 = ln(2 - x);
-        }
-        scheme S {
-            v: V;
-            dynamic {
-                sweep v.k over [0.1, 2, 0.2];
-                method rk4; step 1e-3; until 1;
-                record v.x, v.y every 0.1;
-            }
-        }";
-    let file = dir.join("failing.spec");
-    std::fs::write(&file, spec).unwrap();
-    let file = file.display().to_string();
-    let merged = shard_and_merge(&dir, &file, &["--no-default-lib"], 2);
+    let merged = shard_and_merge(&dir, "tests/cases/run/failing_point.spec", &[], 2);
     let out = text(&merged);
     assert!(out.contains("sweep point 2 of 3"), "{out}");
     assert!(out.contains("v.k = 2e0"), "{out}");

@@ -377,14 +377,7 @@ pub fn run_dynamic(
                 .collect();
             summary
         } else {
-            RunSummary {
-                rows: 0,
-                iterations: Vec::new(),
-                plots: Vec::new(),
-                integrator: None,
-                failed: Vec::new(),
-                summary: None,
-            }
+            RunSummary::default()
         };
         file.write(&crate::shard_path(csv))?;
         Ok(summary)

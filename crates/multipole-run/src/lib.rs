@@ -111,8 +111,8 @@ pub struct PointFailure {
     pub error: std::sync::Arc<RunError>,
 }
 
-/// What a run wrote and how its loops went.
-#[derive(Clone, Debug)]
+/// What a run wrote and how its loops went (`Default`: nothing, as a shard with no points).
+#[derive(Clone, Debug, Default)]
 pub struct RunSummary {
     pub rows: u64,
     /// Per block: id, mean and largest iterations, solves.

@@ -237,14 +237,7 @@ pub(crate) fn copy_whole<U>(
     csv: &Path,
 ) -> Result<crate::RunSummary, RunError> {
     let dir = csv.parent().unwrap_or(Path::new("."));
-    let mut summary = crate::RunSummary {
-        rows: 0,
-        iterations: Vec::new(),
-        plots: Vec::new(),
-        integrator: None,
-        failed: Vec::new(),
-        summary: None,
-    };
+    let mut summary = crate::RunSummary::default();
     for name in &first.whole {
         let (from, to) = (first.dir.join(name), dir.join(name));
         let same = matches!(

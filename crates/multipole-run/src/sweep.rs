@@ -70,14 +70,7 @@ pub(crate) fn run_sweep(
     // One shard: its points into its file, nothing else written.
     let owned = shard.units(total);
     let mut file = ShardFile::new(shard, fingerprint, total);
-    let mut summary = RunSummary {
-        rows: 0,
-        iterations: Vec::new(),
-        plots: Vec::new(),
-        integrator: Some((0, 0)),
-        failed: Vec::new(),
-        summary: None,
-    };
+    let mut summary = RunSummary::default();
     let (mut steps, mut evaluations) = (0, 0);
     in_order(
         owned.len(),
