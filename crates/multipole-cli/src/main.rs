@@ -158,6 +158,11 @@ enum Command {
         /// output of the whole run (`docs/studies.md`).
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
+        /// What runs the plan: machine code compiled when the run starts (jit), the
+        /// interpreter (interp), or auto: the jit but for programs too small to gain. The
+        /// results are the same, bit for bit.
+        #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
+        engine: EngineArg,
         /// Give a parameter (or an input's default, a state's initial value) another value, as an
         /// instance argument would: `--set cv.check=0`, or a scheme parameter, which moves every
         /// argument that reads it: `--set temp=60`; may be repeated.
@@ -221,6 +226,13 @@ enum MethodArg {
     Rk4,
     Dopri5,
     Bdf,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum)]
+enum EngineArg {
+    Jit,
+    Interp,
+    Auto,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, ValueEnum, serde::Serialize, serde::Deserialize)]
@@ -322,6 +334,7 @@ fn run_command(cli: Cli) -> ExitCode {
             jacobian,
             jobs,
             shard,
+            engine,
             set,
             lib,
         } => {
@@ -354,7 +367,12 @@ fn run_command(cli: Cli) -> ExitCode {
                 lib: lib.lib,
                 no_default_lib: lib.no_default_lib,
             };
-            run::run_scheme(&spec, out, jobs, shard)
+            let engine = match engine {
+                EngineArg::Jit => multipole_run::Engine::Jit(multipole_jit::compile),
+                EngineArg::Interp => multipole_run::Engine::Interp,
+                EngineArg::Auto => multipole_run::Engine::Auto(multipole_jit::compile),
+            };
+            run::run_scheme(&spec, out, jobs, shard, engine)
         }
         Command::Merge { dirs, out } => run::merge(&dirs, out),
         Command::Plan {

@@ -178,12 +178,14 @@ pub(crate) fn run_scheme(
     out: Option<PathBuf>,
     jobs: Option<usize>,
     shard: Option<multipole_run::Shard>,
+    engine: multipole_run::Engine,
 ) -> ExitCode {
     let (sources, model, processes) = match model_of(spec) {
         Ok(x) => x,
         Err(code) => return code,
     };
-    let opts = spec.options(jobs, shard);
+    let mut opts = spec.options(jobs, shard);
+    opts.engine = engine;
     let dir = out.unwrap_or_else(|| match shard {
         None => default_dir(&model),
         Some(s) => {
@@ -225,6 +227,7 @@ pub(crate) fn run_scheme(
                     native: None,
                     jobs,
                     shard,
+                    engine: opts.engine,
                 };
                 multipole_run::run_static_opts(&model, &plan, &csv, &o)
             }
@@ -315,6 +318,11 @@ fn report(
             }
             for p in &summary.plots {
                 say(format!("    plot {}", p.display()));
+            }
+            if summary.engine.contains("failed") {
+                eprintln!("warning: {}", summary.engine);
+            } else if !summary.engine.is_empty() {
+                say(format!("    engine: {}", summary.engine));
             }
             if let Some((steps, evaluations)) = summary.integrator {
                 say(format!(

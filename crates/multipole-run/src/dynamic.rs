@@ -38,6 +38,8 @@ pub struct DynamicOptions {
     /// Run only this shard's sweep points, into its shard file (see [`crate::merge_dynamic`]);
     /// a transient without sweeps runs whole in shard 0.
     pub shard: Option<crate::Shard>,
+    /// The interpreter, or machine code compiled when the run starts (`--engine`).
+    pub engine: crate::Engine,
 }
 
 /// How BDF's Jacobian is held and factored.
@@ -325,11 +327,13 @@ fn prepared(
             recs.push(v);
         }
     }
+    let (code, engine) = crate::compiled(&prog, opts.engine);
     let run = Point {
         model,
         plan,
         process,
         prog: &prog,
+        compiled: code.as_deref(),
         opts,
         method,
         grid,
@@ -345,7 +349,9 @@ fn prepared(
             &"dynamic",
         ],
     );
-    then(&run, &recs, fingerprint)
+    let mut summary = then(&run, &recs, fingerprint)?;
+    summary.engine = engine;
+    Ok(summary)
 }
 
 /// Runs the dynamic process of `model` with its plan, writing `csv`: time, then the recorded
@@ -434,6 +440,7 @@ fn run_once(run: &Point<'_>, recs: &[VarId], csv: &Path) -> Result<RunSummary, R
         path
     });
     Ok(RunSummary {
+        engine: String::new(),
         rows: rows.rec.as_ref().map_or(0, Recorder::rows),
         iterations,
         plots,
@@ -450,6 +457,8 @@ pub(crate) struct Point<'a> {
     pub plan: &'a Plan,
     pub process: &'a DynamicProcess,
     pub prog: &'a Program,
+    /// Machine code for `prog`, when the run compiles it.
+    pub compiled: Option<&'a dyn crate::Compiled>,
     pub opts: &'a DynamicOptions,
     method: Method,
     grid: Grid,
@@ -486,7 +495,9 @@ impl Point<'_> {
             })
             .collect();
         let mut sys = Transient {
-            m: Machine::new(prog, values).with_native(opts.native),
+            m: Machine::new(prog, values)
+                .with_native(opts.native)
+                .with_compiled(self.compiled),
             plan,
             states: states.clone(),
             inputs,

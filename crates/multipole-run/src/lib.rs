@@ -17,7 +17,9 @@ mod sweep;
 
 pub use dynamic::{DynamicOptions, Jacobian, merge_dynamic, run_dynamic};
 pub use error::{At, RunError};
-pub use machine::{BlockFailure, Machine, Native, binary, powi};
+pub use machine::{
+    AUTO_MIN_OPS, BlockFailure, Compiled, Compiler, Engine, Machine, Native, binary, powi,
+};
 pub use shard::{Shard, shard_path};
 pub use static_::{
     StaticOptions, merge_static, run_static, run_static_jobs, run_static_native, run_static_opts,
@@ -126,6 +128,26 @@ pub struct RunSummary {
     pub failed: Vec<PointFailure>,
     /// A dynamic process's `summary.csv`, when it has summaries.
     pub summary: Option<std::path::PathBuf>,
+    /// What ran the program: the interpreter, or compiled code (and how long compiling took),
+    /// or the interpreter after the compiler failed, and why.
+    pub engine: String,
+}
+
+/// The code `engine` makes for `prog`, and what the run says of it.
+pub(crate) fn compiled(prog: &Program, engine: Engine) -> (Option<Box<dyn Compiled>>, String) {
+    let started = std::time::Instant::now();
+    match engine.compile(prog) {
+        Ok(None) => (None, "interpreter".to_string()),
+        Ok(Some(code)) => {
+            let what = format!(
+                "jit, {} operations compiled in {:.1} ms",
+                prog.ops.len(),
+                started.elapsed().as_secs_f64() * 1e3
+            );
+            (Some(code), what)
+        }
+        Err(why) => (None, format!("interpreter (the jit failed: {why})")),
+    }
 }
 
 /// The figures of a process's `plot` items from its rows (as computed: each figure converts to

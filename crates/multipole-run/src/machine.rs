@@ -42,6 +42,52 @@ pub struct Native {
 pub type NativeFn =
     fn(std::ops::Range<usize>, &mut Machine<'_>) -> Option<Result<(), BlockFailure>>;
 
+/// Machine code made for a program when a run starts (the JIT, `multipole-jit`): like
+/// [`Native`], it runs a range of operations on the machine's slots and returns `Some`, or
+/// `None` for a range it does not know (the machine then interprets it). It performs the
+/// interpreter's operations in its order, so the slots come out the same, bit for bit.
+pub trait Compiled: Send + Sync + std::fmt::Debug {
+    /// The [`Program::fingerprint`] of the program it was compiled from.
+    fn fingerprint(&self) -> u64;
+    fn run(
+        &self,
+        range: std::ops::Range<usize>,
+        m: &mut Machine<'_>,
+    ) -> Option<Result<(), BlockFailure>>;
+}
+
+/// What compiles a program to machine code (the JIT's entry point), or says why it did not.
+pub type Compiler = fn(&Program) -> Result<Box<dyn Compiled>, String>;
+
+/// How a run executes its program.
+#[derive(Clone, Copy, Debug, Default)]
+pub enum Engine {
+    /// The interpreter.
+    #[default]
+    Interp,
+    /// Machine code from the compiler, or the interpreter if it fails (the run says why).
+    Jit(Compiler),
+    /// The compiler for a program large enough to gain from it, else the interpreter.
+    Auto(Compiler),
+}
+
+/// Programs with fewer operations than this are interpreted under [`Engine::Auto`]: their
+/// evaluations cost less than compiling them would.
+pub const AUTO_MIN_OPS: usize = 64;
+
+impl Engine {
+    /// The code for `prog` under this engine: `Ok(None)` to interpret, `Err` with why the
+    /// compiler failed (the run is then interpreted).
+    pub fn compile(self, prog: &Program) -> Result<Option<Box<dyn Compiled>>, String> {
+        let compiler = match self {
+            Engine::Interp => return Ok(None),
+            Engine::Auto(_) if prog.ops.len() < AUTO_MIN_OPS => return Ok(None),
+            Engine::Jit(c) | Engine::Auto(c) => c,
+        };
+        compiler(prog).map(Some)
+    }
+}
+
 /// A program with its slots.
 #[derive(Clone, Debug)]
 pub struct Machine<'p> {
@@ -49,6 +95,7 @@ pub struct Machine<'p> {
     pub slots: Vec<f64>,
     blocks: Vec<BlockState>,
     native: Option<Native>,
+    compiled: Option<&'p dyn Compiled>,
     /// Whether the setup steps have run since the fixed inputs last changed.
     ready: bool,
 }
@@ -74,6 +121,7 @@ impl<'p> Machine<'p> {
             slots,
             blocks,
             native: None,
+            compiled: None,
             ready: false,
         }
     }
@@ -88,6 +136,18 @@ impl<'p> Machine<'p> {
     /// Whether generated code runs the ranges.
     pub fn is_native(&self) -> bool {
         self.native.is_some()
+    }
+
+    /// Runs the program's ranges with code compiled at run time (the JIT) instead of
+    /// interpreting them; `None` (interpret) when it was compiled from another program.
+    pub fn with_compiled(mut self, code: Option<&'p dyn Compiled>) -> Machine<'p> {
+        self.compiled = code.filter(|c| c.fingerprint() == self.prog.fingerprint());
+        self
+    }
+
+    /// Whether compiled code runs the ranges.
+    pub fn is_compiled(&self) -> bool {
+        self.compiled.is_some()
     }
 
     /// Says that a parameter or sweep value was changed: the setup steps run again before
@@ -144,6 +204,11 @@ impl<'p> Machine<'p> {
     fn run(&mut self, range: std::ops::Range<usize>) -> Result<(), BlockFailure> {
         if let Some(native) = self.native
             && let Some(done) = (native.run)(range.clone(), self)
+        {
+            return done;
+        }
+        if let Some(code) = self.compiled
+            && let Some(done) = code.run(range.clone(), self)
         {
             return done;
         }

@@ -62,7 +62,7 @@ pub fn run_static_jobs(
         progress,
         native,
         jobs,
-        shard: None,
+        ..StaticOptions::default()
     };
     run_static_opts(model, plan, csv, &opts)
 }
@@ -78,6 +78,8 @@ pub struct StaticOptions {
     pub jobs: Option<usize>,
     /// Run only this shard's lines, into its shard file (see [`crate::merge_static`]).
     pub shard: Option<crate::Shard>,
+    /// The interpreter, or machine code compiled when the run starts (`--engine`).
+    pub engine: crate::Engine,
 }
 
 /// A static process's sweep: what its lines need and what its CSV holds.
@@ -159,11 +161,15 @@ pub fn run_static_opts(
         ));
     }
     let (process, total, line_len) = (sweep.process, sweep.total, sweep.line_len);
+    let (code, engine) = crate::compiled(&prog, opts.engine);
+    let code = code.as_deref();
     // A line is computed the same on any thread: from the given values, point after point.
     let values = initial_values(model);
     let line = |l: usize| -> Line {
         let mut out = Vec::with_capacity(line_len);
-        let mut m = Machine::new(&prog, &values).with_native(native);
+        let mut m = Machine::new(&prog, &values)
+            .with_native(native)
+            .with_compiled(code);
         let mut counts = Vec::new();
         for point in l * line_len..((l + 1) * line_len).min(total) {
             let index = sweep.odometer.index(point);
@@ -185,7 +191,9 @@ pub fn run_static_opts(
                     out.push(Err(Arc::new(e)));
                     // The next point starts afresh, not from a failed one.
                     merge_counts(&mut counts, m.iteration_counts());
-                    m = Machine::new(&prog, &values).with_native(native);
+                    m = Machine::new(&prog, &values)
+                        .with_native(native)
+                        .with_compiled(code);
                 }
                 None => out.push(Ok(sweep
                     .cols
@@ -204,7 +212,9 @@ pub fn run_static_opts(
             out.take(l, line);
             crate::report(&opts.progress, done(l));
         });
-        return out.finish(csv);
+        let mut summary = out.finish(csv)?;
+        summary.engine = engine;
+        return Ok(summary);
     };
     // One shard: its lines into its file, nothing else written.
     let owned = shard.units(sweep.lines);
@@ -238,6 +248,7 @@ pub fn run_static_opts(
     );
     file.write(&crate::shard_path(csv))?;
     Ok(RunSummary {
+        engine,
         rows,
         iterations,
         plots: Vec::new(),
@@ -398,6 +409,7 @@ impl<'s, 'a> Writer<'s, 'a> {
             None
         };
         Ok(RunSummary {
+            engine: String::new(),
             failed: self.failed,
             summary,
             rows: self.rec.rows(),

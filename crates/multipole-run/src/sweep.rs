@@ -306,6 +306,7 @@ impl<'r, 'a> Writer<'r, 'a> {
             path
         });
         Ok(RunSummary {
+            engine: String::new(),
             rows: self.written,
             iterations: self.iterations,
             plots,

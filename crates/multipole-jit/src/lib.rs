@@ -1,0 +1,663 @@
+//! The JIT back end: a compiled program's ranges (the setup, the steps, the derivatives, the
+//! extras, each loop block's steps) translated to machine code with Cranelift when a run
+//! starts, and run by the machine's range hook ([`multipole_run::Compiled`]) in place of the
+//! interpreter. The Process managers, loop solvers and integrators stay as they are.
+//!
+//! The code performs the interpreter's operations in the interpreter's order on the same slots:
+//! additions, subtractions, products, quotients, square roots, absolute values, negations and
+//! comparisons are the processor's IEEE instructions, as the interpreter's are; everything else
+//! (the built-in functions, `max`, `min`, powers, table interpolation) is a call of the very
+//! function the interpreter calls. So the slots come out the same, bit for bit. A loop block
+//! is solved by a call back into the machine (`Machine::solve_block`), whose residuals run the
+//! block's own compiled range.
+//!
+//! Each range is a function `fn(slots, frame) -> i32` (0: done; else a block failed, kept in the
+//! frame). A long range is cut into functions of at most [`CHUNK`] operations where no jump
+//! crosses the cut, so that compiling stays linear in the program's size. Within a
+//! straight-line stretch, a slot read again is taken from a register rather than loaded.
+//!
+//! Only [`call`] holds `unsafe` code: calling the compiled functions, and what they call back.
+
+mod call;
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use cranelift_codegen::ir::condcodes::FloatCC;
+use cranelift_codegen::ir::immediates::Ieee64;
+use cranelift_codegen::ir::{
+    AbiParam, Block, FuncRef, InstBuilder, MemFlagsData, Signature, Type, UserFuncName, Value,
+    types,
+};
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext, Variable};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
+use multipole_model::builtins::Builtin;
+use multipole_run::Compiled;
+use multipole_run::program::{Op, Program};
+use multipole_syntax::ast::{BinaryOp, UnaryOp};
+
+/// The most operations in one compiled function: a range longer than this is cut into several.
+pub const CHUNK: usize = 2048;
+
+/// Compiles `prog` for this machine: the entry point of [`multipole_run::Engine::Jit`].
+pub fn compile(prog: &Program) -> Result<Box<dyn Compiled>, String> {
+    check(prog)?;
+    let mut jit = Jit::new(prog)?;
+    let mut entries = Vec::new();
+    for range in ranges(prog) {
+        let id = jit.range(range.clone())?;
+        entries.push((range, id));
+    }
+    jit.module
+        .finalize_definitions()
+        .map_err(|e| format!("cannot finish the machine code: {e}"))?;
+    let entries: HashMap<(usize, usize), *const u8> = entries
+        .into_iter()
+        .map(|(r, id)| ((r.start, r.end), jit.module.get_finalized_function(id)))
+        .collect();
+    Ok(Box::new(call::JitCode::new(
+        jit.module,
+        entries,
+        prog.fingerprint(),
+        prog.n_slots,
+    )))
+}
+
+/// Every slot an operation names is in the program, and every table and block it names too:
+/// what makes the compiled code's loads and stores stay inside the slots (see [`call`]).
+fn check(prog: &Program) -> Result<(), String> {
+    let n = prog.n_slots as u64;
+    let slot = |s: u32| {
+        (u64::from(s) < n)
+            .then_some(())
+            .ok_or(format!("slot {s} outside the {n} slots"))
+    };
+    for op in &prog.ops {
+        for s in slots_of(op) {
+            slot(s)?;
+        }
+        match *op {
+            Op::Interp { table, .. } if table as usize >= prog.tables.len() => {
+                return Err(format!("table {table} outside the program"));
+            }
+            Op::Block { index } if index as usize >= prog.blocks.len() => {
+                return Err(format!("block {index} outside the program"));
+            }
+            _ => {}
+        }
+    }
+    if u64::try_from(prog.n_slots).unwrap_or(u64::MAX) * 8 > i32::MAX as u64 {
+        return Err(format!("{n} slots: too many for 32-bit offsets"));
+    }
+    Ok(())
+}
+
+/// The slots an operation reads or writes.
+fn slots_of(op: &Op) -> Vec<u32> {
+    match *op {
+        Op::Copy { dst, a }
+        | Op::PowI { dst, a, .. }
+        | Op::Sqrt { dst, a }
+        | Op::Abs { dst, a }
+        | Op::Un { dst, a, .. }
+        | Op::Call1 { dst, a, .. } => vec![dst, a],
+        Op::Add { dst, a, b }
+        | Op::Sub { dst, a, b }
+        | Op::Mul { dst, a, b }
+        | Op::Div { dst, a, b }
+        | Op::Max { dst, a, b }
+        | Op::Min { dst, a, b }
+        | Op::Bin { dst, a, b, .. }
+        | Op::Call2 { dst, a, b, .. } => vec![dst, a, b],
+        Op::Call3 { dst, a, b, c, .. } | Op::Select { dst, c, a, b } => vec![dst, a, b, c],
+        Op::Interp { dst, x, .. } => vec![dst, x],
+        Op::Set { dst, .. } => vec![dst],
+        Op::JumpIfZero { c, .. } => vec![c],
+        Op::Count { counter, .. } => vec![counter],
+        Op::Jump { .. } | Op::Block { .. } => Vec::new(),
+    }
+}
+
+/// The ranges a machine runs: the setup, the steps, the derivatives, the extras and each
+/// block's steps, each once.
+fn ranges(prog: &Program) -> Vec<Range<usize>> {
+    let mut out: Vec<Range<usize>> = Vec::new();
+    let all = [&prog.setup, &prog.main, &prog.derivs, &prog.extra]
+        .into_iter()
+        .cloned()
+        .chain(prog.blocks.iter().map(|b| b.ops.clone()));
+    for r in all {
+        if r.start <= r.end && r.end <= prog.ops.len() && !out.contains(&r) {
+            out.push(r);
+        }
+    }
+    out
+}
+
+/// Where a range may be cut: `allowed[p]` when no jump crosses between operation `p - 1` and
+/// `p` (relative to the range).
+fn cuts(ops: &[Op]) -> Vec<bool> {
+    let mut diff = vec![0i64; ops.len() + 2];
+    let mut span = |from: usize, to: usize| {
+        // Positions from..to (exclusive) may not be cut.
+        if from < to {
+            diff[from] += 1;
+            diff[to] -= 1;
+        }
+    };
+    for (i, op) in ops.iter().enumerate() {
+        let target = match *op {
+            Op::JumpIfZero { to, .. } | Op::Jump { to } => to as usize,
+            Op::Count { exit, .. } => exit as usize,
+            _ => continue,
+        };
+        if target > i {
+            // Forward: the ops between are skipped; the target may begin the next piece.
+            span(i + 1, target);
+        } else {
+            // Backward: the loop from the target to the jump stays whole.
+            span(target + 1, i + 1);
+        }
+    }
+    let mut allowed = Vec::with_capacity(ops.len() + 1);
+    let mut depth = 0;
+    for d in diff.iter().take(ops.len() + 1) {
+        depth += d;
+        allowed.push(depth == 0);
+    }
+    allowed
+}
+
+/// The module being built, with the functions the code calls.
+struct Jit<'p> {
+    prog: &'p Program,
+    module: JITModule,
+    ctx: cranelift_codegen::Context,
+    fctx: FunctionBuilderContext,
+    /// The signature of every compiled function: `(slots, frame) -> i32`.
+    sig: Signature,
+    imports: HashMap<&'static str, FuncId>,
+    functions: u32,
+}
+
+impl<'p> Jit<'p> {
+    fn new(prog: &'p Program) -> Result<Jit<'p>, String> {
+        let mut flags = settings::builder();
+        for (k, v) in [
+            ("opt_level", "speed"),
+            ("use_colocated_libcalls", "false"),
+            ("is_pic", "false"),
+        ] {
+            flags.set(k, v).map_err(|e| format!("setting {k}: {e}"))?;
+        }
+        let isa = cranelift_native::builder()
+            .map_err(|e| format!("this machine is not supported: {e}"))?
+            .finish(settings::Flags::new(flags))
+            .map_err(|e| format!("no code generator for this machine: {e}"))?;
+        let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
+        for (name, ptr, _, _) in call::symbols() {
+            builder.symbol(name, ptr);
+        }
+        let mut module = JITModule::new(builder);
+        let ptr = module.target_config().pointer_type();
+        let mut sig = module.make_signature();
+        sig.params.push(AbiParam::new(ptr));
+        sig.params.push(AbiParam::new(ptr));
+        sig.returns.push(AbiParam::new(types::I32));
+        let mut imports = HashMap::new();
+        for (name, _, params, returns) in call::symbols() {
+            let mut s = module.make_signature();
+            let ty = |t: &call::Ty| match t {
+                call::Ty::F64 => types::F64,
+                call::Ty::I32 => types::I32,
+                call::Ty::Ptr => ptr,
+            };
+            s.params.extend(params.iter().map(|t| AbiParam::new(ty(t))));
+            s.returns
+                .extend(returns.iter().map(|t| AbiParam::new(ty(t))));
+            let id = module
+                .declare_function(name, Linkage::Import, &s)
+                .map_err(|e| format!("declaring {name}: {e}"))?;
+            imports.insert(name, id);
+        }
+        Ok(Jit {
+            prog,
+            ctx: module.make_context(),
+            module,
+            fctx: FunctionBuilderContext::new(),
+            sig,
+            imports,
+            functions: 0,
+        })
+    }
+
+    fn declare(&mut self) -> Result<FuncId, String> {
+        self.functions += 1;
+        self.module
+            .declare_function(&format!("f{}", self.functions), Linkage::Local, &self.sig)
+            .map_err(|e| format!("declaring a function: {e}"))
+    }
+
+    /// Compiles a range: one function, or one per piece and a function that calls them.
+    fn range(&mut self, range: Range<usize>) -> Result<FuncId, String> {
+        let ops = &self.prog.ops[range.clone()];
+        let allowed = cuts(ops);
+        let mut pieces = Vec::new();
+        let mut start = 0;
+        for (p, &free) in allowed.iter().enumerate().take(ops.len()).skip(1) {
+            if p - start >= CHUNK && free {
+                pieces.push(start..p);
+                start = p;
+            }
+        }
+        pieces.push(start..ops.len());
+        if pieces.len() == 1 {
+            return self.piece(range.start, pieces[0].clone());
+        }
+        let ids = pieces
+            .into_iter()
+            .map(|p| self.piece(range.start, p))
+            .collect::<Result<Vec<_>, _>>()?;
+        // The range: each piece in turn, stopping at a failure.
+        let id = self.declare()?;
+        self.ctx.func.signature = self.sig.clone();
+        self.ctx.func.name = UserFuncName::user(0, id.as_u32());
+        let refs: Vec<FuncRef> = ids
+            .iter()
+            .map(|p| self.module.declare_func_in_func(*p, &mut self.ctx.func))
+            .collect();
+        let config = self.module.target_config();
+        let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
+        let entry = b.create_block();
+        b.append_block_params_for_function_params(entry);
+        b.switch_to_block(entry);
+        let (slots, frame) = (b.block_params(entry)[0], b.block_params(entry)[1]);
+        for f in refs {
+            let call = b.ins().call(f, &[slots, frame]);
+            let rc = b.inst_results(call)[0];
+            let (fail, next) = (b.create_block(), b.create_block());
+            b.ins().brif(rc, fail, &[], next, &[]);
+            b.switch_to_block(fail);
+            b.ins().return_(&[rc]);
+            b.switch_to_block(next);
+        }
+        let zero = b.ins().iconst(types::I32, 0);
+        b.ins().return_(&[zero]);
+        b.seal_all_blocks();
+        b.finalize(config);
+        self.define(id)?;
+        Ok(id)
+    }
+
+    fn define(&mut self, id: FuncId) -> Result<(), String> {
+        self.module
+            .define_function(id, &mut self.ctx)
+            .map_err(|e| format!("compiling a function: {e:?}"))?;
+        self.module.clear_context(&mut self.ctx);
+        Ok(())
+    }
+
+    /// Compiles the operations `piece` of the range that starts at `base` (jumps are relative
+    /// to it) into one function.
+    fn piece(&mut self, base: usize, piece: Range<usize>) -> Result<FuncId, String> {
+        let id = self.declare()?;
+        self.ctx.func.signature = self.sig.clone();
+        self.ctx.func.name = UserFuncName::user(0, id.as_u32());
+        let mut imports = HashMap::new();
+        for (name, f) in &self.imports {
+            imports.insert(
+                *name,
+                self.module.declare_func_in_func(*f, &mut self.ctx.func),
+            );
+        }
+        let config = self.module.target_config();
+        let ptr = config.pointer_type();
+        let ops = &self.prog.ops[base..];
+        let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
+        let mut e = Emit::new(&mut b, ptr, imports);
+        e.body(ops, piece)?;
+        b.seal_all_blocks();
+        b.finalize(config);
+        self.define(id)?;
+        Ok(id)
+    }
+}
+
+/// The translation of one function's operations.
+struct Emit<'a, 'b> {
+    b: &'a mut FunctionBuilder<'b>,
+    imports: HashMap<&'static str, FuncRef>,
+    /// The slots' address (a variable: it is read again after a block is solved).
+    slots: Variable,
+    frame: Value,
+    /// The values of slots read or written since the start of the current straight stretch.
+    known: HashMap<u32, Value>,
+    /// The Cranelift block of each operation that starts a stretch, by its index in the range.
+    starts: HashMap<usize, Block>,
+}
+
+impl<'a, 'b> Emit<'a, 'b> {
+    fn new(
+        b: &'a mut FunctionBuilder<'b>,
+        ptr: Type,
+        imports: HashMap<&'static str, FuncRef>,
+    ) -> Emit<'a, 'b> {
+        let entry = b.create_block();
+        b.append_block_params_for_function_params(entry);
+        b.switch_to_block(entry);
+        let (slots_param, frame) = (b.block_params(entry)[0], b.block_params(entry)[1]);
+        let slots = b.declare_var(ptr);
+        b.def_var(slots, slots_param);
+        Emit {
+            b,
+            imports,
+            slots,
+            frame,
+            known: HashMap::new(),
+            starts: HashMap::new(),
+        }
+    }
+
+    fn start(&mut self, at: usize) -> Block {
+        *self
+            .starts
+            .entry(at)
+            .or_insert_with(|| self.b.create_block())
+    }
+
+    fn load(&mut self, slot: u32) -> Value {
+        if let Some(v) = self.known.get(&slot) {
+            return *v;
+        }
+        let base = self.b.use_var(self.slots);
+        let v = self
+            .b
+            .ins()
+            .load(types::F64, MemFlagsData::trusted(), base, (slot * 8) as i32);
+        self.known.insert(slot, v);
+        v
+    }
+
+    fn store(&mut self, slot: u32, v: Value) {
+        let base = self.b.use_var(self.slots);
+        self.b
+            .ins()
+            .store(MemFlagsData::trusted(), v, base, (slot * 8) as i32);
+        self.known.insert(slot, v);
+    }
+
+    fn call(&mut self, name: &str, args: &[Value]) -> Value {
+        let f = self.imports[name];
+        let call = self.b.ins().call(f, args);
+        self.b.inst_results(call)[0]
+    }
+
+    fn f64(&mut self, x: f64) -> Value {
+        self.b.ins().f64const(Ieee64::with_bits(x.to_bits()))
+    }
+
+    /// 1.0 where `c` holds, else 0.0: a comparison's value as the interpreter gives it.
+    fn flag(&mut self, c: Value) -> Value {
+        let (one, zero) = (self.f64(1.0), self.f64(0.0));
+        self.b.ins().select(c, one, zero)
+    }
+
+    fn cmp(&mut self, cc: FloatCC, x: Value, y: Value) -> Value {
+        let c = self.b.ins().fcmp(cc, x, y);
+        self.flag(c)
+    }
+
+    /// `x^n` as [`multipole_run::powi`] computes it.
+    fn powi(&mut self, x: Value, n: i32) -> Value {
+        match n {
+            0 => self.f64(1.0),
+            1 => x,
+            2 => self.b.ins().fmul(x, x),
+            3 => {
+                let y = self.b.ins().fmul(x, x);
+                self.b.ins().fmul(y, x)
+            }
+            4 => {
+                let y = self.b.ins().fmul(x, x);
+                self.b.ins().fmul(y, y)
+            }
+            -1 => {
+                let one = self.f64(1.0);
+                self.b.ins().fdiv(one, x)
+            }
+            -2 => {
+                let one = self.f64(1.0);
+                let y = self.b.ins().fmul(x, x);
+                self.b.ins().fdiv(one, y)
+            }
+            _ => {
+                let n = self.b.ins().iconst(types::I32, i64::from(n));
+                self.call("mp_powi", &[x, n])
+            }
+        }
+    }
+
+    /// The operations `piece` of `ops` (a range from its start; jumps relative to it).
+    fn body(&mut self, ops: &[Op], piece: Range<usize>) -> Result<(), String> {
+        let end = piece.end;
+        // Where stretches start: jump targets and the operations after jumps.
+        for i in piece.clone() {
+            match ops[i] {
+                Op::JumpIfZero { to, .. } | Op::Jump { to } => {
+                    self.start(to as usize);
+                    self.start(i + 1);
+                }
+                Op::Count { exit, .. } => {
+                    self.start(exit as usize);
+                    self.start(i + 1);
+                }
+                _ => {}
+            }
+        }
+        if self
+            .starts
+            .keys()
+            .any(|&t| t < piece.start || t > piece.end)
+        {
+            return Err("a jump leaves its piece".to_string());
+        }
+        // Falling into a stretch's start jumps there.
+        let mut open = true;
+        for i in piece {
+            if let Some(&blk) = self.starts.get(&i) {
+                if open {
+                    self.b.ins().jump(blk, &[]);
+                }
+                self.b.switch_to_block(blk);
+                self.known.clear();
+            }
+            open = self.op(i, ops[i])?;
+        }
+        let exit = self.start(end);
+        if open {
+            self.b.ins().jump(exit, &[]);
+        }
+        self.b.switch_to_block(exit);
+        let zero = self.b.ins().iconst(types::I32, 0);
+        self.b.ins().return_(&[zero]);
+        Ok(())
+    }
+
+    /// One operation; `false` when it ended its stretch (a jump).
+    fn op(&mut self, i: usize, op: Op) -> Result<bool, String> {
+        match op {
+            Op::Copy { dst, a } => {
+                let v = self.load(a);
+                self.store(dst, v);
+            }
+            Op::Add { dst, a, b }
+            | Op::Sub { dst, a, b }
+            | Op::Mul { dst, a, b }
+            | Op::Div { dst, a, b } => {
+                let (x, y) = (self.load(a), self.load(b));
+                let v = match op {
+                    Op::Add { .. } => self.b.ins().fadd(x, y),
+                    Op::Sub { .. } => self.b.ins().fsub(x, y),
+                    Op::Mul { .. } => self.b.ins().fmul(x, y),
+                    _ => self.b.ins().fdiv(x, y),
+                };
+                self.store(dst, v);
+            }
+            Op::Max { dst, a, b } | Op::Min { dst, a, b } => {
+                let (x, y) = (self.load(a), self.load(b));
+                let name = if matches!(op, Op::Max { .. }) {
+                    "mp_max"
+                } else {
+                    "mp_min"
+                };
+                let v = self.call(name, &[x, y]);
+                self.store(dst, v);
+            }
+            Op::PowI { dst, a, n } => {
+                let x = self.load(a);
+                let v = self.powi(x, n);
+                self.store(dst, v);
+            }
+            Op::Sqrt { dst, a } => {
+                let x = self.load(a);
+                let v = self.b.ins().sqrt(x);
+                self.store(dst, v);
+            }
+            Op::Abs { dst, a } => {
+                let x = self.load(a);
+                let v = self.b.ins().fabs(x);
+                self.store(dst, v);
+            }
+            Op::Un { op, dst, a } => {
+                let x = self.load(a);
+                let v = match op {
+                    UnaryOp::Neg => self.b.ins().fneg(x),
+                    UnaryOp::Not => {
+                        let zero = self.f64(0.0);
+                        self.cmp(FloatCC::Equal, x, zero)
+                    }
+                };
+                self.store(dst, v);
+            }
+            Op::Bin { op, dst, a, b } => {
+                let (x, y) = (self.load(a), self.load(b));
+                let v = match op {
+                    BinaryOp::Add => self.b.ins().fadd(x, y),
+                    BinaryOp::Sub => self.b.ins().fsub(x, y),
+                    BinaryOp::Mul => self.b.ins().fmul(x, y),
+                    BinaryOp::Div => self.b.ins().fdiv(x, y),
+                    BinaryOp::Pow => self.call("mp_pow", &[x, y]),
+                    BinaryOp::Or | BinaryOp::And => {
+                        let zero = self.f64(0.0);
+                        let p = self.b.ins().fcmp(FloatCC::NotEqual, x, zero);
+                        let q = self.b.ins().fcmp(FloatCC::NotEqual, y, zero);
+                        let c = if op == BinaryOp::Or {
+                            self.b.ins().bor(p, q)
+                        } else {
+                            self.b.ins().band(p, q)
+                        };
+                        self.flag(c)
+                    }
+                    BinaryOp::Eq => self.cmp(FloatCC::Equal, x, y),
+                    BinaryOp::Ne => self.cmp(FloatCC::NotEqual, x, y),
+                    BinaryOp::Lt => self.cmp(FloatCC::LessThan, x, y),
+                    BinaryOp::Le => self.cmp(FloatCC::LessThanOrEqual, x, y),
+                    BinaryOp::Gt => self.cmp(FloatCC::GreaterThan, x, y),
+                    BinaryOp::Ge => self.cmp(FloatCC::GreaterThanOrEqual, x, y),
+                };
+                self.store(dst, v);
+            }
+            Op::Call1 { f, dst, a } => {
+                let x = self.load(a);
+                let f = self.builtin(f);
+                let v = self.call("mp_call1", &[f, x]);
+                self.store(dst, v);
+            }
+            Op::Call2 { f, dst, a, b } => {
+                let (x, y) = (self.load(a), self.load(b));
+                let f = self.builtin(f);
+                let v = self.call("mp_call2", &[f, x, y]);
+                self.store(dst, v);
+            }
+            Op::Call3 { f, dst, a, b, c } => {
+                let (x, y, z) = (self.load(a), self.load(b), self.load(c));
+                let f = self.builtin(f);
+                let v = self.call("mp_call3", &[f, x, y, z]);
+                self.store(dst, v);
+            }
+            Op::Interp { dst, x, table } => {
+                let x = self.load(x);
+                let t = self.b.ins().iconst(types::I32, i64::from(table));
+                let v = self.call("mp_interp", &[self.frame, t, x]);
+                self.store(dst, v);
+            }
+            Op::Select { dst, c, a, b } => {
+                let (cv, x, y) = (self.load(c), self.load(a), self.load(b));
+                let zero = self.f64(0.0);
+                let cond = self.b.ins().fcmp(FloatCC::NotEqual, cv, zero);
+                let v = self.b.ins().select(cond, x, y);
+                self.store(dst, v);
+            }
+            Op::Set { dst, v } => {
+                let v = self.f64(v.0);
+                self.store(dst, v);
+            }
+            Op::JumpIfZero { c, to } => {
+                let cv = self.load(c);
+                let zero = self.f64(0.0);
+                let cond = self.b.ins().fcmp(FloatCC::Equal, cv, zero);
+                let (yes, no) = (self.start(to as usize), self.start(i + 1));
+                self.b.ins().brif(cond, yes, &[], no, &[]);
+                return Ok(false);
+            }
+            Op::Jump { to } => {
+                let to = self.start(to as usize);
+                self.b.ins().jump(to, &[]);
+                return Ok(false);
+            }
+            Op::Count {
+                counter,
+                limit,
+                exit,
+            } => {
+                let v = self.load(counter);
+                let lim = self.f64(f64::from(limit));
+                let cond = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, v, lim);
+                let (out, on) = (self.start(exit as usize), self.b.create_block());
+                self.b.ins().brif(cond, out, &[], on, &[]);
+                self.b.switch_to_block(on);
+                let one = self.f64(1.0);
+                let next = self.b.ins().fadd(v, one);
+                self.store(counter, next);
+                let after = self.start(i + 1);
+                self.b.ins().jump(after, &[]);
+                return Ok(false);
+            }
+            Op::Block { index } => {
+                let index = self.b.ins().iconst(types::I32, i64::from(index));
+                let rc = self.call("mp_block", &[self.frame, index]);
+                let (fail, on) = (self.b.create_block(), self.b.create_block());
+                self.b.ins().brif(rc, fail, &[], on, &[]);
+                self.b.switch_to_block(fail);
+                self.b.ins().return_(&[rc]);
+                // The block wrote slots: what is known of them is not, and the slots' address
+                // is read again.
+                self.b.switch_to_block(on);
+                let slots = self.call("mp_slots", &[self.frame]);
+                self.b.def_var(self.slots, slots);
+                self.known.clear();
+            }
+        }
+        Ok(true)
+    }
+
+    fn builtin(&mut self, f: Builtin) -> Value {
+        let index = Builtin::ALL.iter().position(|b| *b == f).unwrap_or(0);
+        self.b.ins().iconst(types::I32, index as i64)
+    }
+}
+
+#[cfg(test)]
+mod tests;
