@@ -36,6 +36,12 @@ fn main() {
             atol: tight.then_some(1e-14),
             // The generated code for the runs named so.
             native: name.contains("gen").then_some(long_line::NATIVE),
+            // The JIT for the runs named so (its compile is inside the time).
+            engine: if name.contains("jit") {
+                multipole_run::Engine::Jit(multipole_jit::compile)
+            } else {
+                multipole_run::Engine::Interp
+            },
             ..DynamicOptions::default()
         };
         let mut best = f64::INFINITY;
@@ -52,9 +58,15 @@ fn main() {
     let (t_tight, tight) = run(Some(Method::Bdf), None, "multipole-line-bdf-tight.csv", 3);
     let (t_gen, gen_rk4) = run(None, None, "multipole-line-gen-rk4.csv", 3);
     let (t_gen_bdf, _) = run(Some(Method::Bdf), None, "multipole-line-gen-bdf.csv", 3);
+    let (t_jit, jit_rk4) = run(None, None, "multipole-line-jit-rk4.csv", 3);
+    let (t_jit_bdf, jit_bdf) = run(Some(Method::Bdf), None, "multipole-line-jit-bdf.csv", 3);
     assert_eq!(
         gen_rk4, rk4,
         "the generated code computes what the interpreter does"
+    );
+    assert!(
+        jit_rk4 == rk4 && jit_bdf == bdf,
+        "the JIT computes what the interpreter does"
     );
     let error = |rows: &[Vec<f64>]| {
         let mut worst = 0.0f64;
@@ -85,4 +97,18 @@ fn main() {
         t_rk4 / t_gen
     );
     println!("generated bdf:                {t_gen_bdf:.3} s");
+    println!(
+        "jit rk4, compile included:    {t_jit:.3} s ({:.1} times faster than interpreted, {:.2} times the generated code's time)",
+        t_rk4 / t_jit,
+        t_jit / t_gen
+    );
+    println!("jit bdf, compile included:    {t_jit_bdf:.3} s");
+    let (_, prog) = (0, multipole_run::program::compile(&model, &plan));
+    let started = Instant::now();
+    let _code = multipole_jit::compile(&prog).unwrap();
+    println!(
+        "jit compile of the program ({} operations): {:.1} ms",
+        prog.ops.len(),
+        started.elapsed().as_secs_f64() * 1e3
+    );
 }

@@ -39,6 +39,11 @@ fn main() {
             method: Some(method),
             until: Some(until),
             native: name.contains("gen").then_some(transmission_dynamic::NATIVE),
+            engine: if name.contains("jit") {
+                multipole_run::Engine::Jit(multipole_jit::compile)
+            } else {
+                multipole_run::Engine::Interp
+            },
             rtol: tol.map(|t| t.0),
             atol: tol.map(|t| t.1),
             ..DynamicOptions::default()
@@ -61,6 +66,22 @@ fn main() {
     let (t_rk4, _, rk4) = timed(Method::Rk4, "transmission-bench-rk4.csv", None, 1);
     let (t_gen_bdf, _, gen_bdf) = timed(Method::Bdf, "transmission-bench-gen-bdf.csv", loose, 5);
     let (t_gen_rk4, _, gen_rk4) = timed(Method::Rk4, "transmission-bench-gen-rk4.csv", None, 1);
+    let (t_jit_bdf, _, jit_bdf) = timed(Method::Bdf, "transmission-bench-jit-bdf.csv", loose, 5);
+    let (t_jit_rk4, _, jit_rk4) = timed(Method::Rk4, "transmission-bench-jit-rk4.csv", None, 1);
+    assert!(
+        jit_bdf == bdf && jit_rk4 == rk4,
+        "the JIT computes what the interpreter does"
+    );
+    let prog = multipole_run::program::compile(&model, &plan);
+    let started = Instant::now();
+    let _code = multipole_jit::compile(&prog).unwrap();
+    let t_compile = started.elapsed().as_secs_f64();
+    println!(
+        "jit: rk4 {t_jit_rk4:.3} s ({:.2} times the generated code's {t_gen_rk4:.3} s), bdf {t_jit_bdf:.4} s; compile of the {} operations {:.1} ms",
+        t_jit_rk4 / t_gen_rk4,
+        prog.ops.len(),
+        t_compile * 1e3
+    );
     assert!(
         gen_bdf == bdf && gen_rk4 == rk4,
         "the generated code computes what the interpreter does"

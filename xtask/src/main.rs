@@ -318,7 +318,7 @@ fn files(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The crates each crate may depend on: syntax <- model <- plan <- run <- codegen <- cli (solve is a leaf under run).
+/// The crates each crate may depend on: syntax <- model <- plan <- run <- codegen <- cli (solve is a leaf under run; jit, beside codegen, is a back end over run that only the cli and the tests use).
 const ALLOWED: &[(&str, &[&str])] = &[
     ("multipole-syntax", &[]),
     ("multipole-model", &["multipole-syntax", "multipole-solve"]),
@@ -341,6 +341,10 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "multipole-plan",
             "multipole-run",
         ],
+    ),
+    (
+        "multipole-jit",
+        &["multipole-syntax", "multipole-model", "multipole-run"],
     ),
 ];
 

@@ -106,8 +106,9 @@ struct Frame<'m, 'p> {
 pub(crate) struct JitCode {
     /// The module that owns the code; used only to free it (invariant 4).
     module: Option<JITModule>,
-    /// Each range's function, by its start and end.
-    entries: HashMap<(usize, usize), usize>,
+    /// Each range's function, by its start and end, sorted (found by a binary search: a
+    /// program has a handful of ranges, looked up at every evaluation).
+    entries: Vec<((usize, usize), usize)>,
     fingerprint: u64,
     n_slots: usize,
 }
@@ -135,9 +136,12 @@ impl JitCode {
         fingerprint: u64,
         n_slots: usize,
     ) -> JitCode {
+        let mut entries: Vec<((usize, usize), usize)> =
+            entries.into_iter().map(|(k, p)| (k, p as usize)).collect();
+        entries.sort_unstable();
         JitCode {
             module: Some(module),
-            entries: entries.into_iter().map(|(k, p)| (k, p as usize)).collect(),
+            entries,
             fingerprint,
             n_slots,
         }
@@ -162,7 +166,9 @@ impl Compiled for JitCode {
     }
 
     fn run(&self, range: Range<usize>, m: &mut Machine<'_>) -> Option<Result<(), BlockFailure>> {
-        let &address = self.entries.get(&(range.start, range.end))?;
+        let key = (range.start, range.end);
+        let at = self.entries.binary_search_by(|e| e.0.cmp(&key)).ok()?;
+        let address = self.entries[at].1;
         if m.slots.len() != self.n_slots {
             return None;
         }

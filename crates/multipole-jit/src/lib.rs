@@ -185,8 +185,16 @@ struct Jit<'p> {
 impl<'p> Jit<'p> {
     fn new(prog: &'p Program) -> Result<Jit<'p>, String> {
         let mut flags = settings::builder();
+        // The IR verifier checks this crate's translation: on in debug builds (the tests), off
+        // in release builds, where it would take a third of the compile.
+        let verify = if cfg!(debug_assertions) {
+            "true"
+        } else {
+            "false"
+        };
         for (k, v) in [
             ("opt_level", "speed"),
+            ("enable_verifier", verify),
             ("use_colocated_libcalls", "false"),
             ("is_pic", "false"),
         ] {
@@ -316,7 +324,8 @@ impl<'p> Jit<'p> {
         let ptr = config.pointer_type();
         let ops = &self.prog.ops[base..];
         let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
-        let mut e = Emit::new(&mut b, ptr, imports);
+        let temp_base = self.prog.temp_base;
+        let mut e = Emit::new(&mut b, ptr, imports, temp_base);
         e.body(ops, piece)?;
         b.seal_all_blocks();
         b.finalize(config);
@@ -334,6 +343,11 @@ struct Emit<'a, 'b> {
     frame: Value,
     /// The values of slots read or written since the start of the current straight stretch.
     known: HashMap<u32, Value>,
+    /// Slots from here up are temporaries: held in variables (registers), read from the slots
+    /// when the function starts and written back before it returns or calls a block, so that
+    /// the slots are the interpreter's wherever anything else can see them.
+    temp_base: u32,
+    temps: HashMap<u32, Variable>,
     /// The Cranelift block of each operation that starts a stretch, by its index in the range.
     starts: HashMap<usize, Block>,
 }
@@ -343,6 +357,7 @@ impl<'a, 'b> Emit<'a, 'b> {
         b: &'a mut FunctionBuilder<'b>,
         ptr: Type,
         imports: HashMap<&'static str, FuncRef>,
+        temp_base: u32,
     ) -> Emit<'a, 'b> {
         let entry = b.create_block();
         b.append_block_params_for_function_params(entry);
@@ -356,7 +371,52 @@ impl<'a, 'b> Emit<'a, 'b> {
             slots,
             frame,
             known: HashMap::new(),
+            temp_base,
+            temps: HashMap::new(),
             starts: HashMap::new(),
+        }
+    }
+
+    /// Declares a variable for each temporary `ops` name, each holding its slot's value.
+    fn take_temps(&mut self, ops: &[Op]) {
+        let mut used: Vec<u32> = ops
+            .iter()
+            .flat_map(slots_of)
+            .filter(|s| *s >= self.temp_base)
+            .collect();
+        used.sort_unstable();
+        used.dedup();
+        for s in used {
+            let var = self.b.declare_var(types::F64);
+            self.temps.insert(s, var);
+        }
+        self.reload_temps();
+    }
+
+    /// The temporaries from the slots.
+    fn reload_temps(&mut self) {
+        let base = self.b.use_var(self.slots);
+        let mut temps: Vec<(u32, Variable)> = self.temps.iter().map(|(s, v)| (*s, *v)).collect();
+        temps.sort_unstable_by_key(|t| t.0);
+        for (s, var) in temps {
+            let v = self
+                .b
+                .ins()
+                .load(types::F64, MemFlagsData::trusted(), base, (s * 8) as i32);
+            self.b.def_var(var, v);
+        }
+    }
+
+    /// The temporaries to the slots.
+    fn flush_temps(&mut self) {
+        let base = self.b.use_var(self.slots);
+        let mut temps: Vec<(u32, Variable)> = self.temps.iter().map(|(s, v)| (*s, *v)).collect();
+        temps.sort_unstable_by_key(|t| t.0);
+        for (s, var) in temps {
+            let v = self.b.use_var(var);
+            self.b
+                .ins()
+                .store(MemFlagsData::trusted(), v, base, (s * 8) as i32);
         }
     }
 
@@ -368,6 +428,9 @@ impl<'a, 'b> Emit<'a, 'b> {
     }
 
     fn load(&mut self, slot: u32) -> Value {
+        if let Some(var) = self.temps.get(&slot) {
+            return self.b.use_var(*var);
+        }
         if let Some(v) = self.known.get(&slot) {
             return *v;
         }
@@ -381,6 +444,10 @@ impl<'a, 'b> Emit<'a, 'b> {
     }
 
     fn store(&mut self, slot: u32, v: Value) {
+        if let Some(var) = self.temps.get(&slot) {
+            self.b.def_var(*var, v);
+            return;
+        }
         let base = self.b.use_var(self.slots);
         self.b
             .ins()
@@ -442,6 +509,7 @@ impl<'a, 'b> Emit<'a, 'b> {
     /// The operations `piece` of `ops` (a range from its start; jumps relative to it).
     fn body(&mut self, ops: &[Op], piece: Range<usize>) -> Result<(), String> {
         let end = piece.end;
+        self.take_temps(&ops[piece.clone()]);
         // Where stretches start: jump targets and the operations after jumps.
         for i in piece.clone() {
             match ops[i] {
@@ -480,6 +548,7 @@ impl<'a, 'b> Emit<'a, 'b> {
             self.b.ins().jump(exit, &[]);
         }
         self.b.switch_to_block(exit);
+        self.flush_temps();
         let zero = self.b.ins().iconst(types::I32, 0);
         self.b.ins().return_(&[zero]);
         Ok(())
@@ -636,6 +705,7 @@ impl<'a, 'b> Emit<'a, 'b> {
                 return Ok(false);
             }
             Op::Block { index } => {
+                self.flush_temps();
                 let index = self.b.ins().iconst(types::I32, i64::from(index));
                 let rc = self.call("mp_block", &[self.frame, index]);
                 let (fail, on) = (self.b.create_block(), self.b.create_block());
@@ -648,6 +718,7 @@ impl<'a, 'b> Emit<'a, 'b> {
                 let slots = self.call("mp_slots", &[self.frame]);
                 self.b.def_var(self.slots, slots);
                 self.known.clear();
+                self.reload_temps();
             }
         }
         Ok(true)

@@ -152,7 +152,8 @@ fn program(ops: Vec<Op>) -> Program {
         rep: (0..SLOTS).collect(),
         computed: Vec::new(),
         computed_extra: Vec::new(),
-        temp_base: SLOTS,
+        // Slots 14.. are temporaries: the code holds them in registers between the slots.
+        temp_base: 14,
     }
 }
 
