@@ -31,27 +31,59 @@ pub(crate) enum Ty {
     Ptr,
 }
 
+/// Built-in function `F` of [`Builtin::ALL`], called with one, two or three arguments: each
+/// its own function, in which the interpreter's `eval` is folded for that function, so the
+/// code calls the function itself rather than a dispatch.
+extern "C" fn b1<const F: usize>(a: f64) -> f64 {
+    Builtin::ALL[F].eval(&[a])
+}
+
+extern "C" fn b2<const F: usize>(a: f64, b: f64) -> f64 {
+    Builtin::ALL[F].eval(&[a, b])
+}
+
+extern "C" fn b3<const F: usize>(a: f64, b: f64, c: f64) -> f64 {
+    Builtin::ALL[F].eval(&[a, b, c])
+}
+
+/// The name of built-in function `f`'s callback (`mp_b12`).
+pub(crate) fn builtin_symbol(f: Builtin) -> String {
+    let index = Builtin::ALL.iter().position(|b| *b == f).unwrap_or(0);
+    format!("mp_b{index}")
+}
+
+macro_rules! builtins {
+    ($($f:literal)*) => {
+        /// Each built-in function's callback: name, address, arguments and result.
+        fn builtin_symbols() -> Vec<(String, *const u8, &'static [Ty], &'static [Ty])> {
+            const F1: &[Ty] = &[Ty::F64];
+            const F2: &[Ty] = &[Ty::F64, Ty::F64];
+            const F3: &[Ty] = &[Ty::F64, Ty::F64, Ty::F64];
+            let mut out = Vec::new();
+            $(
+                if $f < Builtin::ALL.len() {
+                    let (address, params) = match Builtin::ALL[$f].arity() {
+                        1 => (b1::<$f> as *const u8, F1),
+                        2 => (b2::<$f> as *const u8, F2),
+                        _ => (b3::<$f> as *const u8, F3),
+                    };
+                    out.push((format!("mp_b{}", $f), address, params, &[Ty::F64][..]));
+                }
+            )*
+            out
+        }
+    };
+}
+
+// As many as there are built-in functions, and room for more (a test checks).
+builtins!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31);
+
+/// How many built-in functions have a callback.
+pub(crate) const BUILTIN_CALLBACKS: usize = 32;
+
 /// The callbacks: name, address, arguments and result.
-pub(crate) fn symbols() -> [(&'static str, *const u8, &'static [Ty], &'static [Ty]); 10] {
-    [
-        (
-            "mp_call1",
-            mp_call1 as *const u8,
-            &[Ty::I32, Ty::F64],
-            &[Ty::F64],
-        ),
-        (
-            "mp_call2",
-            mp_call2 as *const u8,
-            &[Ty::I32, Ty::F64, Ty::F64],
-            &[Ty::F64],
-        ),
-        (
-            "mp_call3",
-            mp_call3 as *const u8,
-            &[Ty::I32, Ty::F64, Ty::F64, Ty::F64],
-            &[Ty::F64],
-        ),
+pub(crate) fn symbols() -> Vec<(String, *const u8, &'static [Ty], &'static [Ty])> {
+    let fixed: [(&str, *const u8, &'static [Ty], &'static [Ty]); 7] = [
         (
             "mp_max",
             mp_max as *const u8,
@@ -89,7 +121,13 @@ pub(crate) fn symbols() -> [(&'static str, *const u8, &'static [Ty], &'static [T
             &[Ty::I32],
         ),
         ("mp_slots", mp_slots as *const u8, &[Ty::Ptr], &[Ty::Ptr]),
-    ]
+    ];
+    let mut out: Vec<(String, *const u8, &'static [Ty], &'static [Ty])> = fixed
+        .into_iter()
+        .map(|(n, p, a, r)| (n.to_string(), p, a, r))
+        .collect();
+    out.extend(builtin_symbols());
+    out
 }
 
 /// A compiled function: `(slots, frame) -> 0` when done, else a block failed.
@@ -192,22 +230,6 @@ impl Compiled for JitCode {
             Some(Err(frame.failure.take()?))
         }
     }
-}
-
-extern "C" fn mp_call1(f: i32, a: f64) -> f64 {
-    builtin(f).eval(&[a])
-}
-
-extern "C" fn mp_call2(f: i32, a: f64, b: f64) -> f64 {
-    builtin(f).eval(&[a, b])
-}
-
-extern "C" fn mp_call3(f: i32, a: f64, b: f64, c: f64) -> f64 {
-    builtin(f).eval(&[a, b, c])
-}
-
-fn builtin(f: i32) -> Builtin {
-    Builtin::ALL[usize::try_from(f).unwrap_or(0).min(Builtin::ALL.len() - 1)]
 }
 
 extern "C" fn mp_max(a: f64, b: f64) -> f64 {

@@ -178,7 +178,7 @@ struct Jit<'p> {
     fctx: FunctionBuilderContext,
     /// The signature of every compiled function: `(slots, frame) -> i32`.
     sig: Signature,
-    imports: HashMap<&'static str, FuncId>,
+    imports: HashMap<String, FuncId>,
     functions: u32,
 }
 
@@ -208,6 +208,9 @@ impl<'p> Jit<'p> {
         for (name, ptr, _, _) in call::symbols() {
             builder.symbol(name, ptr);
         }
+        if Builtin::ALL.len() > call::BUILTIN_CALLBACKS {
+            return Err("more built-in functions than callbacks".to_string());
+        }
         let mut module = JITModule::new(builder);
         let ptr = module.target_config().pointer_type();
         let mut sig = module.make_signature();
@@ -226,7 +229,7 @@ impl<'p> Jit<'p> {
             s.returns
                 .extend(returns.iter().map(|t| AbiParam::new(ty(t))));
             let id = module
-                .declare_function(name, Linkage::Import, &s)
+                .declare_function(&name, Linkage::Import, &s)
                 .map_err(|e| format!("declaring {name}: {e}"))?;
             imports.insert(name, id);
         }
@@ -316,7 +319,7 @@ impl<'p> Jit<'p> {
         let mut imports = HashMap::new();
         for (name, f) in &self.imports {
             imports.insert(
-                *name,
+                name.clone(),
                 self.module.declare_func_in_func(*f, &mut self.ctx.func),
             );
         }
@@ -337,7 +340,7 @@ impl<'p> Jit<'p> {
 /// The translation of one function's operations.
 struct Emit<'a, 'b> {
     b: &'a mut FunctionBuilder<'b>,
-    imports: HashMap<&'static str, FuncRef>,
+    imports: HashMap<String, FuncRef>,
     /// The slots' address (a variable: it is read again after a block is solved).
     slots: Variable,
     frame: Value,
@@ -356,7 +359,7 @@ impl<'a, 'b> Emit<'a, 'b> {
     fn new(
         b: &'a mut FunctionBuilder<'b>,
         ptr: Type,
-        imports: HashMap<&'static str, FuncRef>,
+        imports: HashMap<String, FuncRef>,
         temp_base: u32,
     ) -> Emit<'a, 'b> {
         let entry = b.create_block();
@@ -640,20 +643,17 @@ impl<'a, 'b> Emit<'a, 'b> {
             }
             Op::Call1 { f, dst, a } => {
                 let x = self.load(a);
-                let f = self.builtin(f);
-                let v = self.call("mp_call1", &[f, x]);
+                let v = self.call(&call::builtin_symbol(f), &[x]);
                 self.store(dst, v);
             }
             Op::Call2 { f, dst, a, b } => {
                 let (x, y) = (self.load(a), self.load(b));
-                let f = self.builtin(f);
-                let v = self.call("mp_call2", &[f, x, y]);
+                let v = self.call(&call::builtin_symbol(f), &[x, y]);
                 self.store(dst, v);
             }
             Op::Call3 { f, dst, a, b, c } => {
                 let (x, y, z) = (self.load(a), self.load(b), self.load(c));
-                let f = self.builtin(f);
-                let v = self.call("mp_call3", &[f, x, y, z]);
+                let v = self.call(&call::builtin_symbol(f), &[x, y, z]);
                 self.store(dst, v);
             }
             Op::Interp { dst, x, table } => {
@@ -722,11 +722,6 @@ impl<'a, 'b> Emit<'a, 'b> {
             }
         }
         Ok(true)
-    }
-
-    fn builtin(&mut self, f: Builtin) -> Value {
-        let index = Builtin::ALL.iter().position(|b| *b == f).unwrap_or(0);
-        self.b.ins().iconst(types::I32, index as i64)
     }
 }
 
