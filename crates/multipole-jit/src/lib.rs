@@ -94,6 +94,38 @@ fn check(prog: &Program) -> Result<(), String> {
     Ok(())
 }
 
+/// No constants (what an `Emit` starts with).
+fn no_consts() -> &'static HashMap<u32, f64> {
+    static NONE: std::sync::OnceLock<HashMap<u32, f64>> = std::sync::OnceLock::new();
+    NONE.get_or_init(HashMap::new)
+}
+
+/// The slot an operation writes, if any.
+fn dst_of(op: &Op) -> Option<u32> {
+    match *op {
+        Op::Copy { dst, .. }
+        | Op::Add { dst, .. }
+        | Op::Sub { dst, .. }
+        | Op::Mul { dst, .. }
+        | Op::Div { dst, .. }
+        | Op::Max { dst, .. }
+        | Op::Min { dst, .. }
+        | Op::PowI { dst, .. }
+        | Op::Sqrt { dst, .. }
+        | Op::Abs { dst, .. }
+        | Op::Un { dst, .. }
+        | Op::Bin { dst, .. }
+        | Op::Call1 { dst, .. }
+        | Op::Call2 { dst, .. }
+        | Op::Call3 { dst, .. }
+        | Op::Interp { dst, .. }
+        | Op::Select { dst, .. }
+        | Op::Set { dst, .. } => Some(dst),
+        Op::Count { counter, .. } => Some(counter),
+        Op::JumpIfZero { .. } | Op::Jump { .. } | Op::Block { .. } => None,
+    }
+}
+
 /// The slots an operation reads or writes.
 fn slots_of(op: &Op) -> Vec<u32> {
     match *op {
@@ -173,6 +205,8 @@ fn cuts(ops: &[Op]) -> Vec<bool> {
 /// The module being built, with the functions the code calls.
 struct Jit<'p> {
     prog: &'p Program,
+    /// The constant slots no operation writes, with their values: inlined into the code.
+    consts: HashMap<u32, f64>,
     module: JITModule,
     ctx: cranelift_codegen::Context,
     fctx: FunctionBuilderContext,
@@ -233,8 +267,17 @@ impl<'p> Jit<'p> {
                 .map_err(|e| format!("declaring {name}: {e}"))?;
             imports.insert(name, id);
         }
+        // A constant slot that an operation writes is not a constant (none is, today).
+        let written: std::collections::HashSet<u32> = prog.ops.iter().filter_map(dst_of).collect();
+        let consts = prog
+            .consts
+            .iter()
+            .filter(|(s, _)| !written.contains(s))
+            .copied()
+            .collect();
         Ok(Jit {
             prog,
+            consts,
             ctx: module.make_context(),
             module,
             fctx: FunctionBuilderContext::new(),
@@ -329,6 +372,7 @@ impl<'p> Jit<'p> {
         let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
         let temp_base = self.prog.temp_base;
         let mut e = Emit::new(&mut b, ptr, imports, temp_base);
+        e.consts = &self.consts;
         e.body(ops, piece)?;
         b.seal_all_blocks();
         b.finalize(config);
@@ -351,6 +395,8 @@ struct Emit<'a, 'b> {
     /// the slots are the interpreter's wherever anything else can see them.
     temp_base: u32,
     temps: HashMap<u32, Variable>,
+    /// The constants, inlined where read.
+    consts: &'a HashMap<u32, f64>,
     /// The Cranelift block of each operation that starts a stretch, by its index in the range.
     starts: HashMap<usize, Block>,
 }
@@ -376,6 +422,7 @@ impl<'a, 'b> Emit<'a, 'b> {
             known: HashMap::new(),
             temp_base,
             temps: HashMap::new(),
+            consts: no_consts(),
             starts: HashMap::new(),
         }
     }
@@ -433,6 +480,9 @@ impl<'a, 'b> Emit<'a, 'b> {
     fn load(&mut self, slot: u32) -> Value {
         if let Some(var) = self.temps.get(&slot) {
             return self.b.use_var(*var);
+        }
+        if let Some(&c) = self.consts.get(&slot) {
+            return self.f64(c);
         }
         if let Some(v) = self.known.get(&slot) {
             return *v;

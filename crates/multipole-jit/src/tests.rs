@@ -145,7 +145,8 @@ fn program(ops: Vec<Op>) -> Program {
         main: n..n,
         blocks: Vec::new(),
         tables: vec![(vec![-1.0, 0.0, 2.0, 10.0], vec![3.0, -1.0, 0.5, 7.0])],
-        consts: Vec::new(),
+        // Slot 7 is a constant, which the code inlines.
+        consts: vec![(7, 2.5)],
         derivatives: Vec::new(),
         derivs: n..n,
         extra: n..n,
