@@ -115,3 +115,46 @@ fn every_scheme_and_run_case_runs_the_same_compiled_as_interpreted() {
         "the failing cases fail the same way ({failures})"
     );
 }
+
+/// A compiler that fails leaves the run to the interpreter, which says why; the results are
+/// the interpreter's.
+#[test]
+fn a_failed_compile_falls_back_to_the_interpreter() {
+    fn refuse(
+        _: &multipole_run::program::Program,
+    ) -> Result<Box<dyn multipole_run::Compiled>, String> {
+        Err("no code for this machine".to_string())
+    }
+    let path = repo_root().join("specs/schemes/volume_discharge.spec");
+    let (model, plan) = load_scheme(&path, "VolumeDischarge", PlanProcess::Dynamic);
+    let csv = out_path("jit-fallback/dynamic.csv");
+    std::fs::create_dir_all(csv.parent().unwrap()).unwrap();
+    let opts = DynamicOptions {
+        engine: Engine::Jit(refuse),
+        ..DynamicOptions::default()
+    };
+    let ran = run_dynamic(&model, &plan, &csv, &opts).unwrap();
+    assert!(
+        ran.engine
+            .contains("the jit failed: no code for this machine"),
+        "{}",
+        ran.engine
+    );
+    let fell_back = std::fs::read(&csv).unwrap();
+    let plain = out_path("jit-fallback-interp/dynamic.csv");
+    std::fs::create_dir_all(plain.parent().unwrap()).unwrap();
+    run_dynamic(&model, &plan, &plain, &DynamicOptions::default()).unwrap();
+    assert_eq!(fell_back, std::fs::read(&plain).unwrap());
+    // Auto leaves a small program to the interpreter.
+    let small = DynamicOptions {
+        engine: Engine::Auto(multipole_jit::compile),
+        ..DynamicOptions::default()
+    };
+    let prog = multipole_run::program::compile(&model, &plan);
+    let ran = run_dynamic(&model, &plan, &plain, &small).unwrap();
+    if prog.ops.len() < multipole_run::AUTO_MIN_OPS {
+        assert_eq!(ran.engine, "interpreter");
+    } else {
+        assert!(ran.engine.starts_with("jit"), "{}", ran.engine);
+    }
+}

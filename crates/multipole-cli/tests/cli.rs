@@ -585,3 +585,39 @@ fn unit_warnings_can_be_denied_and_the_unchecked_listed() {
         "{text}"
     );
 }
+
+/// `--engine jit` and `--engine interp` write the same bytes, and the run says which ran.
+#[test]
+fn the_jit_and_the_interpreter_write_the_same_files() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("engines");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut said = Vec::new();
+    for engine in ["jit", "interp"] {
+        let out = dir.join(engine).display().to_string();
+        let o = multipole(&[
+            "run",
+            "specs/schemes/long_line.spec",
+            "--engine",
+            engine,
+            "--out",
+            &out,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        said.push(String::from_utf8_lossy(&o.stdout).to_string());
+    }
+    assert!(said[0].contains("engine: jit, "), "{}", said[0]);
+    assert!(said[1].contains("engine: interpreter"), "{}", said[1]);
+    for f in [
+        "dynamic.csv",
+        "dynamic_pressures.svg",
+        "dynamic_pressures.png",
+    ] {
+        assert_eq!(
+            std::fs::read(dir.join("jit").join(f)).unwrap(),
+            std::fs::read(dir.join("interp").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let bad = multipole(&["run", "specs/schemes/long_line.spec", "--engine", "llvm"]);
+    assert_eq!(bad.status.code(), Some(2), "a usage error");
+}
