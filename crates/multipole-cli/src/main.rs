@@ -159,7 +159,8 @@ enum Command {
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
         /// What runs the plan: machine code compiled when the run starts (jit), the
-        /// interpreter (interp), or auto: the jit but for programs too small to gain. The
+        /// interpreter (interp), or auto: the jit but for programs too small to gain (under 64
+        /// operations) or so large that their code outgrows the caches (over 50,000). The
         /// results are the same, bit for bit.
         #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
         engine: EngineArg,

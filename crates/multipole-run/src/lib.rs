@@ -18,7 +18,8 @@ mod sweep;
 pub use dynamic::{DynamicOptions, Jacobian, merge_dynamic, run_dynamic};
 pub use error::{At, RunError};
 pub use machine::{
-    AUTO_MIN_OPS, BlockFailure, Compiled, Compiler, Engine, Machine, Native, binary, powi,
+    AUTO_MAX_OPS, AUTO_MIN_OPS, BlockFailure, Compiled, Compiler, Engine, Machine, Native, binary,
+    powi,
 };
 pub use shard::{Shard, shard_path};
 pub use static_::{

@@ -67,7 +67,7 @@ pub enum Engine {
     Interp,
     /// Machine code from the compiler, or the interpreter if it fails (the run says why).
     Jit(Compiler),
-    /// The compiler for a program large enough to gain from it, else the interpreter.
+    /// The compiler for a program of a size that gains from it, else the interpreter.
     Auto(Compiler),
 }
 
@@ -75,13 +75,21 @@ pub enum Engine {
 /// evaluations cost less than compiling them would.
 pub const AUTO_MIN_OPS: usize = 64;
 
+/// Programs with more operations than this are interpreted under [`Engine::Auto`]: their
+/// machine code outgrows the processor's caches, and runs no faster than the interpreter's
+/// compact loop (the chain of 10⁵ volumes, 600,005 operations: 3.3 s to compile, then slower
+/// than interpreted; `docs/performance.md`).
+pub const AUTO_MAX_OPS: usize = 50_000;
+
 impl Engine {
     /// The code for `prog` under this engine: `Ok(None)` to interpret, `Err` with why the
     /// compiler failed (the run is then interpreted).
     pub fn compile(self, prog: &Program) -> Result<Option<Box<dyn Compiled>>, String> {
         let compiler = match self {
             Engine::Interp => return Ok(None),
-            Engine::Auto(_) if prog.ops.len() < AUTO_MIN_OPS => return Ok(None),
+            Engine::Auto(_) if !(AUTO_MIN_OPS..=AUTO_MAX_OPS).contains(&prog.ops.len()) => {
+                return Ok(None);
+            }
             Engine::Jit(c) | Engine::Auto(c) => c,
         };
         compiler(prog).map(Some)
