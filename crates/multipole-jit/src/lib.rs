@@ -94,12 +94,6 @@ fn check(prog: &Program) -> Result<(), String> {
     Ok(())
 }
 
-/// No constants (what an `Emit` starts with).
-fn no_consts() -> &'static HashMap<u32, f64> {
-    static NONE: std::sync::OnceLock<HashMap<u32, f64>> = std::sync::OnceLock::new();
-    NONE.get_or_init(HashMap::new)
-}
-
 /// The slot an operation writes, if any.
 fn dst_of(op: &Op) -> Option<u32> {
     match *op {
@@ -371,8 +365,7 @@ impl<'p> Jit<'p> {
         let ops = &self.prog.ops[base..];
         let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
         let temp_base = self.prog.temp_base;
-        let mut e = Emit::new(&mut b, ptr, imports, temp_base);
-        e.consts = &self.consts;
+        let mut e = Emit::new(&mut b, ptr, imports, temp_base, &self.consts);
         e.body(ops, piece)?;
         b.seal_all_blocks();
         b.finalize(config);
@@ -407,6 +400,7 @@ impl<'a, 'b> Emit<'a, 'b> {
         ptr: Type,
         imports: HashMap<String, FuncRef>,
         temp_base: u32,
+        consts: &'a HashMap<u32, f64>,
     ) -> Emit<'a, 'b> {
         let entry = b.create_block();
         b.append_block_params_for_function_params(entry);
@@ -422,7 +416,7 @@ impl<'a, 'b> Emit<'a, 'b> {
             known: HashMap::new(),
             temp_base,
             temps: HashMap::new(),
-            consts: no_consts(),
+            consts,
             starts: HashMap::new(),
         }
     }

@@ -154,6 +154,33 @@ impl<U: Serialize> ShardFile<U> {
     }
 }
 
+/// Runs `shard`'s units of `total` on `jobs` threads (`work`), turns each result into what the
+/// shard file keeps (`keep`, on this thread, in unit order) and writes the file to `path`.
+#[allow(clippy::too_many_arguments)] // reason: the shard, its run's settings, and the two steps
+pub(crate) fn run<T: Send, U: Serialize>(
+    shard: Shard,
+    fingerprint: u64,
+    total: usize,
+    jobs: Option<usize>,
+    progress: &Option<crate::Progress>,
+    path: &Path,
+    work: impl Fn(usize) -> T + Sync,
+    mut keep: impl FnMut(usize, T) -> U,
+) -> Result<(), RunError> {
+    let owned = shard.units(total);
+    let mut file = ShardFile::new(shard, fingerprint, total);
+    crate::in_order(
+        owned.len(),
+        jobs,
+        |i| work(owned[i]),
+        |i, result| {
+            file.done.push((owned[i], keep(owned[i], result)));
+            crate::report(progress, (i + 1) as f64 / owned.len() as f64);
+        },
+    );
+    file.write(path)
+}
+
 /// Reads the shard files of one process and checks that they are the `N` shards of one run
 /// with `fingerprint` and `units` units: the files in shard order.
 pub(crate) fn read_all<U: for<'de> Deserialize<'de>>(

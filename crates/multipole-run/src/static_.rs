@@ -14,7 +14,7 @@ use multipole_solve::Recorder;
 use crate::error::RunError;
 use crate::machine::Machine;
 use crate::program::{Program, compile};
-use crate::shard::{ShardFile, StaticUnit, in_unit_order, read_all};
+use crate::shard::{StaticUnit, in_unit_order, read_all};
 use crate::{
     Counts, PointFailure, RunSummary, columns, figures, first_not_finite, header, in_order,
     initial_values, loop_error, merge_counts, point_at, write_figures,
@@ -164,12 +164,13 @@ pub fn run_static_opts(
     let (code, engine) = crate::compiled(&prog, opts.engine);
     let code = code.as_deref();
     // A line is computed the same on any thread: from the given values, point after point.
-    let values = initial_values(model);
+    // Every line starts from a copy of one machine, made (and its code checked) once.
+    let fresh = Machine::new(&prog, &initial_values(model))
+        .with_native(native)
+        .with_compiled(code);
     let line = |l: usize| -> Line {
         let mut out = Vec::with_capacity(line_len);
-        let mut m = Machine::new(&prog, &values)
-            .with_native(native)
-            .with_compiled(code);
+        let mut m = fresh.clone();
         let mut counts = Vec::new();
         for point in l * line_len..((l + 1) * line_len).min(total) {
             let index = sweep.odometer.index(point);
@@ -191,9 +192,7 @@ pub fn run_static_opts(
                     out.push(Err(Arc::new(e)));
                     // The next point starts afresh, not from a failed one.
                     merge_counts(&mut counts, m.iteration_counts());
-                    m = Machine::new(&prog, &values)
-                        .with_native(native)
-                        .with_compiled(code);
+                    m = fresh.clone();
                 }
                 None => out.push(Ok(sweep
                     .cols
@@ -217,15 +216,16 @@ pub fn run_static_opts(
         return Ok(summary);
     };
     // One shard: its lines into its file, nothing else written.
-    let owned = shard.units(sweep.lines);
-    let mut file = ShardFile::new(shard, sweep.fingerprint, sweep.lines);
     let (mut failed, mut iterations, mut rows) = (Vec::new(), Vec::new(), 0);
-    in_order(
-        owned.len(),
+    crate::shard::run(
+        shard,
+        sweep.fingerprint,
+        sweep.lines,
         opts.jobs,
-        |i| line(owned[i]),
-        |i, (points, counts)| {
-            let l = owned[i];
+        &opts.progress,
+        &crate::shard_path(csv),
+        line,
+        |l, (points, counts): Line| {
             let points = points
                 .into_iter()
                 .enumerate()
@@ -242,11 +242,9 @@ pub fn run_static_opts(
                 .collect::<Vec<_>>();
             rows += points.len() as u64;
             merge_counts(&mut iterations, counts.clone());
-            file.done.push((l, StaticUnit { points, counts }));
-            crate::report(&opts.progress, (i + 1) as f64 / owned.len() as f64);
+            StaticUnit { points, counts }
         },
-    );
-    file.write(&crate::shard_path(csv))?;
+    )?;
     Ok(RunSummary {
         engine,
         rows,

@@ -259,14 +259,6 @@ pub(crate) fn write_sample(
     names: &[String],
     points: &[(Vec<f64>, Vec<f64>)],
 ) -> Result<std::path::PathBuf, RunError> {
-    use std::fmt::Write as _;
-    let quote = |name: &str| {
-        if name.contains([',', '"']) {
-            format!("\"{}\"", name.replace('"', "\"\""))
-        } else {
-            name.to_string()
-        }
-    };
     // The grid's points in order of first appearance, each with its sample's points.
     let mut groups: Vec<(&[f64], Vec<&[f64]>)> = Vec::new();
     let mut index: std::collections::HashMap<Vec<u64>, usize> = std::collections::HashMap::new();
@@ -279,11 +271,18 @@ pub(crate) fn write_sample(
         groups[k].1.push(values);
     }
     let path = csv.with_file_name("sample.csv");
-    let mut text = String::new();
-    for g in grid {
-        let _ = write!(text, "{},", quote(g));
-    }
-    text.push_str("quantity,n,mean,sd,min,p5,p25,p50,p75,p95,max\n");
+    let io = |e| RunError::Io {
+        path: path.display().to_string(),
+        source: e,
+    };
+    let mut head: Vec<String> = grid.to_vec();
+    head.extend(
+        [
+            "quantity", "n", "mean", "sd", "min", "p5", "p25", "p50", "p75", "p95", "max",
+        ]
+        .map(str::to_string),
+    );
+    let mut rec = Recorder::create(&path, &head).map_err(io)?;
     for (at, members) in &groups {
         for (i, name) in names.iter().enumerate() {
             let mut v: Vec<f64> = members
@@ -300,20 +299,22 @@ pub(crate) fn write_sample(
                 f64::NAN
             };
             let q = |p: f64| multipole_model::sample::quantile(&v, p);
-            for x in at.iter() {
-                let _ = write!(text, "{x},");
-            }
-            let _ = write!(text, "{},{n},{mean},{sd}", quote(name));
-            for x in [q(0.0), q(0.05), q(0.25), q(0.5), q(0.75), q(0.95), q(1.0)] {
-                let _ = write!(text, ",{x}");
-            }
-            text.push('\n');
+            let stats = [
+                n as f64,
+                mean,
+                sd,
+                q(0.0),
+                q(0.05),
+                q(0.25),
+                q(0.5),
+                q(0.75),
+                q(0.95),
+                q(1.0),
+            ];
+            rec.labelled_row(at, Some(name), &stats).map_err(io)?;
         }
     }
-    std::fs::write(&path, text).map_err(|e| RunError::Io {
-        path: path.display().to_string(),
-        source: e,
-    })?;
+    rec.finish().map_err(io)?;
     Ok(path)
 }
 

@@ -15,7 +15,7 @@ use multipole_solve::Recorder;
 
 use crate::dynamic::{Point, Ran, Rows};
 use crate::error::RunError;
-use crate::shard::{DynamicUnit, Failure, ShardFile, in_unit_order, read_all};
+use crate::shard::{DynamicUnit, Failure, in_unit_order, read_all};
 use crate::{
     PointFailure, RunSummary, conversions, header, in_order, initial_values, merge_counts,
     point_at, shown,
@@ -68,16 +68,17 @@ pub(crate) fn run_sweep(
         return out.finish(csv);
     };
     // One shard: its points into its file, nothing else written.
-    let owned = shard.units(total);
-    let mut file = ShardFile::new(shard, fingerprint, total);
     let mut summary = RunSummary::default();
     let (mut steps, mut evaluations) = (0, 0);
-    in_order(
-        owned.len(),
+    crate::shard::run(
+        shard,
+        fingerprint,
+        total,
         run.opts.jobs,
-        |i| transient(owned[i]),
-        |i, (rows, result)| {
-            let k = owned[i];
+        &run.opts.progress,
+        &crate::shard_path(csv),
+        transient,
+        |k, (rows, result)| {
             summary.rows += rows.len() as u64;
             let (outcome, counts) = match result {
                 Ok((s, e, counts)) => {
@@ -94,18 +95,13 @@ pub(crate) fn run_sweep(
                     (Err(f), Vec::new())
                 }
             };
-            file.done.push((
-                k,
-                DynamicUnit {
-                    rows,
-                    outcome,
-                    counts,
-                },
-            ));
-            crate::report(&run.opts.progress, (i + 1) as f64 / owned.len() as f64);
+            DynamicUnit {
+                rows,
+                outcome,
+                counts,
+            }
         },
-    );
-    file.write(&crate::shard_path(csv))?;
+    )?;
     summary.integrator = Some((steps, evaluations));
     Ok(summary)
 }

@@ -30,9 +30,28 @@ impl<W: Write> Recorder<W> {
 
     /// Writes one row; flushes every 64 rows (and at [`Recorder::finish`] or drop).
     pub fn row(&mut self, values: &[f64]) -> std::io::Result<()> {
+        self.labelled_row(values, None, &[])
+    }
+
+    /// Writes one row of numbers with a text field between them (`before`, `label`, `after`):
+    /// a table whose rows name what they are about, quoted as CSV needs.
+    pub fn labelled_row(
+        &mut self,
+        before: &[f64],
+        label: Option<&str>,
+        after: &[f64],
+    ) -> std::io::Result<()> {
         // The shortest text that reads back as the same number (`NaN`, `inf` as they are).
         let mut text = ryu::Buffer::new();
-        for v in values {
+        for v in before {
+            self.out
+                .write_field(text.format(*v))
+                .map_err(std::io::Error::other)?;
+        }
+        if let Some(label) = label {
+            self.out.write_field(label).map_err(std::io::Error::other)?;
+        }
+        for v in after {
             self.out
                 .write_field(text.format(*v))
                 .map_err(std::io::Error::other)?;
