@@ -273,12 +273,13 @@ impl Rows<'_> {
 }
 
 /// What a dynamic run and its merge share: the process's settings resolved against `opts`,
-/// the compiled program, the recorded variables and the run's fingerprint, given to `then`.
+/// the compiled program, the recorded variables and the run's fingerprint (taken when asked:
+/// only shards and merges need it), given to `then`.
 fn prepared(
     model: &FlatModel,
     plan: &Plan,
     opts: &DynamicOptions,
-    then: impl FnOnce(&Point<'_>, &[VarId], u64) -> Result<RunSummary, RunError>,
+    then: impl FnOnce(&Point<'_>, &[VarId], &dyn Fn() -> u64) -> Result<RunSummary, RunError>,
 ) -> Result<RunSummary, RunError> {
     let Some(process) = &model.dynamic_process else {
         return Err(RunError::Setup(format!(
@@ -340,16 +341,18 @@ fn prepared(
         every: record_every(process.records.iter().filter_map(|r| r.rate), h, grid.steps),
     };
     // What shards of this run must share with each other and with their merge.
-    let fingerprint = crate::shard::fingerprint(
-        &prog,
-        &[
-            process,
+    let fingerprint = || {
+        crate::shard::fingerprint(
+            &prog,
             &initial_values(model),
-            &(method, until, h, opts.rtol, opts.atol, opts.jacobian),
-            &"dynamic",
-        ],
-    );
-    let mut summary = then(&run, &recs, fingerprint)?;
+            &[
+                process,
+                &(method, until, h, opts.rtol, opts.atol, opts.jacobian),
+                &"dynamic",
+            ],
+        )
+    };
+    let mut summary = then(&run, &recs, &fingerprint)?;
     summary.engine = engine;
     Ok(summary)
 }
@@ -372,7 +375,7 @@ pub fn run_dynamic(
             return run_once(run, recs, csv);
         };
         // Nothing to split: shard 0 runs the transient whole, and merge copies its files.
-        let mut file = ShardFile::<crate::shard::DynamicUnit>::new(shard, fingerprint, 0);
+        let mut file = ShardFile::<crate::shard::DynamicUnit>::new(shard, fingerprint(), 0);
         let summary = if shard.index == 0 {
             let summary = run_once(run, recs, csv)?;
             let written = std::iter::once(csv.to_path_buf())
@@ -402,9 +405,9 @@ pub fn merge_dynamic(
 ) -> Result<RunSummary, RunError> {
     prepared(model, plan, opts, |run, recs, fingerprint| {
         if !run.process.sweeps.is_empty() {
-            return crate::sweep::merge_sweep(run, recs, csv, fingerprint, shards);
+            return crate::sweep::merge_sweep(run, recs, csv, fingerprint(), shards);
         }
-        let files = crate::shard::read_all::<crate::shard::DynamicUnit>(shards, fingerprint, 0)?;
+        let files = crate::shard::read_all::<crate::shard::DynamicUnit>(shards, fingerprint(), 0)?;
         crate::shard::copy_whole(&files[0], csv)
     })
 }

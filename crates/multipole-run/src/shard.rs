@@ -120,10 +120,19 @@ pub fn shard_path(csv: &Path) -> PathBuf {
     csv.with_extension("shard.ron")
 }
 
-/// The fingerprint of a run: what must be the same for shards to be merged.
-pub(crate) fn fingerprint(prog: &crate::program::Program, parts: &[&dyn std::fmt::Debug]) -> u64 {
+/// The fingerprint of a run: what must be the same for shards to be merged (the program, the
+/// variables' given values, by their bits, and the process's settings). Taken only by a shard
+/// and its merge.
+pub(crate) fn fingerprint(
+    prog: &crate::program::Program,
+    values: &[f64],
+    parts: &[&dyn std::fmt::Debug],
+) -> u64 {
     let mut h = fnv::FnvHasher::default();
     prog.fingerprint().hash(&mut h);
+    for v in values {
+        v.to_bits().hash(&mut h);
+    }
     for p in parts {
         format!("{p:?}").hash(&mut h);
     }

@@ -94,7 +94,6 @@ struct Sweep<'a> {
     swept: Vec<VarId>,
     /// The CSV's columns: the swept variables, then the recorded ones.
     cols: Vec<VarId>,
-    fingerprint: u64,
 }
 
 impl<'a> Sweep<'a> {
@@ -112,8 +111,6 @@ impl<'a> Sweep<'a> {
         let odometer = Odometer::new(&process.sweeps);
         let total = odometer.points();
         let line_len = odometer.first().1;
-        let fingerprint =
-            crate::shard::fingerprint(&prog, &[process, &initial_values(model), &"static"]);
         Ok((
             Sweep {
                 model,
@@ -124,10 +121,18 @@ impl<'a> Sweep<'a> {
                 line_len,
                 swept,
                 cols,
-                fingerprint,
             },
             prog,
         ))
+    }
+
+    /// What shards of this run must share with each other and with their merge.
+    fn fingerprint(&self, prog: &Program) -> u64 {
+        crate::shard::fingerprint(
+            prog,
+            &initial_values(self.model),
+            &[self.process, &"static"],
+        )
     }
 
     /// Where point `k` is.
@@ -219,7 +224,7 @@ pub fn run_static_opts(
     let (mut failed, mut iterations, mut rows) = (Vec::new(), Vec::new(), 0);
     crate::shard::run(
         shard,
-        sweep.fingerprint,
+        sweep.fingerprint(&prog),
         sweep.lines,
         opts.jobs,
         &opts.progress,
@@ -264,8 +269,8 @@ pub fn merge_static(
     csv: &Path,
     shards: &[std::path::PathBuf],
 ) -> Result<RunSummary, RunError> {
-    let (sweep, _) = Sweep::new(model, plan)?;
-    let files = read_all::<StaticUnit>(shards, sweep.fingerprint, sweep.lines)?;
+    let (sweep, prog) = Sweep::new(model, plan)?;
+    let files = read_all::<StaticUnit>(shards, sweep.fingerprint(&prog), sweep.lines)?;
     let mut out = Writer::new(&sweep, csv)?;
     for (l, unit) in in_unit_order(files) {
         let points = unit

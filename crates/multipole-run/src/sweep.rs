@@ -30,7 +30,7 @@ pub(crate) fn run_sweep(
     run: &Point<'_>,
     recs: &[VarId],
     csv: &Path,
-    fingerprint: u64,
+    fingerprint: &dyn Fn() -> u64,
 ) -> Result<RunSummary, RunError> {
     let (model, process) = (run.model, run.process);
     let sweeps = &process.sweeps;
@@ -72,7 +72,7 @@ pub(crate) fn run_sweep(
     let (mut steps, mut evaluations) = (0, 0);
     crate::shard::run(
         shard,
-        fingerprint,
+        fingerprint(),
         total,
         run.opts.jobs,
         &run.opts.progress,
