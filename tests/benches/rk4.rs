@@ -59,14 +59,15 @@ fn bench(c: &mut Criterion) {
         },
     );
     let prog = compile(model, &plan.unwrap());
-    let mut interp = Derivatives::new(model, &prog);
+    let mut interp = Derivatives::new(&multipole_run::initial_values(model), &prog);
     let y0 = interp.initial();
     let mut hand = Hand {
         m: 2.0,
         c: 800.0,
         d: 8.0,
     };
-    let mut generated = Derivatives::new(model, &prog).with_native(oscillator::NATIVE);
+    let mut generated = Derivatives::new(&multipole_run::initial_values(model), &prog)
+        .with_native(oscillator::NATIVE);
     assert!(generated.is_native(), "generated/oscillator.rs is stale");
     // All three compute the same motion.
     assert!((steps(&mut interp, &y0) - steps(&mut hand, &y0)).abs() < 1e-12);

@@ -96,7 +96,7 @@ proptest! {
         prop_assert!(c.diags.is_empty(), "{text}\n{:#?}", c.diags);
         let prog = multipole_run::program::compile(&c.models[0], &c.plans[0]);
         let pattern = prog.state_pattern();
-        let mut sys = Derivatives::new(&c.models[0], &prog);
+        let mut sys = Derivatives::new(&multipole_run::initial_values(&c.models[0]), &prog);
         let y0 = sys.initial();
         let mut f0 = vec![0.0; n];
         sys.rhs(0.0, &y0, &mut f0);

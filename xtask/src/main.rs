@@ -320,10 +320,14 @@ fn files(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
 
 /// The crates each crate may depend on: syntax <- model <- plan <- run <- codegen <- cli (solve is a leaf under run; jit, beside codegen, is a back end over run that only the cli and the tests use).
 const ALLOWED: &[(&str, &[&str])] = &[
-    ("multipole-syntax", &[]),
-    ("multipole-model", &["multipole-syntax", "multipole-solve"]),
-    ("multipole-plan", &["multipole-syntax", "multipole-model"]),
     ("multipole-solve", &[]),
+    ("multipole-runtime", &["multipole-solve"]),
+    ("multipole-syntax", &["multipole-runtime"]),
+    (
+        "multipole-model",
+        &["multipole-syntax", "multipole-solve", "multipole-runtime"],
+    ),
+    ("multipole-plan", &["multipole-syntax", "multipole-model"]),
     (
         "multipole-run",
         &[
@@ -331,6 +335,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "multipole-model",
             "multipole-plan",
             "multipole-solve",
+            "multipole-runtime",
         ],
     ),
     (
@@ -340,11 +345,17 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "multipole-model",
             "multipole-plan",
             "multipole-run",
+            "multipole-runtime",
         ],
     ),
     (
         "multipole-jit",
-        &["multipole-syntax", "multipole-model", "multipole-run"],
+        &[
+            "multipole-syntax",
+            "multipole-model",
+            "multipole-run",
+            "multipole-runtime",
+        ],
     ),
 ];
 
@@ -389,7 +400,7 @@ fn tidy(root: &Path) -> Vec<String> {
             let dep = line.split(['.', ' ', '=']).next().unwrap_or("");
             if dep.starts_with("multipole-") && !allowed.contains(&dep) && dep != *krate {
                 problems.push(format!(
-                    "crates/{krate}/Cargo.toml: depends on {dep}, against the direction syntax <- model <- plan <- run <- codegen <- cli"
+                    "crates/{krate}/Cargo.toml: depends on {dep}, against the direction solve <- runtime <- syntax <- model <- plan <- run <- codegen <- cli"
                 ));
             }
         }

@@ -167,7 +167,11 @@ pub fn run_failure(
     e: &multipole_run::RunError,
 ) -> Diagnostic {
     use multipole_plan::Origin;
-    let mut d = Diagnostic::new(e.code(), multipole_syntax::Span::NONE, e.to_string());
+    let mut d = Diagnostic::new(
+        multipole_run::code(e),
+        multipole_syntax::Span::NONE,
+        e.to_string(),
+    );
     for name in e.vars().into_iter().take(4) {
         // A derivative that is not a number is named `der x`: its place is x's `der`.
         let Some(v) = model.var_by_name(name.strip_prefix("der ").unwrap_or(name)) else {

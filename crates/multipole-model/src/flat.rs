@@ -4,13 +4,8 @@
 use serde::{Deserialize, Serialize};
 
 use multipole_syntax::Span;
-use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
-use crate::builtins::Builtin;
-
-/// A variable of the flat model: an index into [`FlatModel::vars`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub struct VarId(pub u32);
+pub use multipole_runtime::{Expr, Mode, VarId, VarKind};
 
 /// A relation (equation or directed relation) of the flat model: an index into
 /// [`FlatModel::relations`].
@@ -21,116 +16,9 @@ pub struct RelId(pub u32);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct InstanceId(pub u32);
 
-impl VarId {
-    pub fn index(self) -> usize {
-        self.0 as usize
-    }
-}
-
 impl RelId {
     pub fn index(self) -> usize {
         self.0 as usize
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum VarKind {
-    /// Known before the run; its value may come from a default, an override or a sweep.
-    Param,
-    /// Connected to other components' poles.
-    Pole,
-    /// An inner variable of a component.
-    Inner,
-    /// Known from outside at run time: a sweep, a source or its default.
-    Input,
-    /// Integrated over time from its derivative.
-    State,
-    /// A split variable: handed to neighbours and iterated until it equals its partner.
-    Split,
-    /// A discrete switch, 0 or 1.
-    Mode,
-}
-
-impl VarKind {
-    pub fn keyword(self) -> &'static str {
-        match self {
-            VarKind::Param => "param",
-            VarKind::Pole => "pole",
-            VarKind::Inner => "var",
-            VarKind::Input => "input",
-            VarKind::State => "state",
-            VarKind::Split => "split",
-            VarKind::Mode => "mode",
-        }
-    }
-
-    /// Whether an instance argument (or `--set`) may give it a value: a parameter, an input's
-    /// default, a state's initial value, a split's start.
-    pub fn settable(self) -> bool {
-        matches!(
-            self,
-            VarKind::Param | VarKind::Input | VarKind::State | VarKind::Split
-        )
-    }
-
-    /// Whether a connection may bind it.
-    pub fn connectable(self) -> bool {
-        matches!(self, VarKind::Pole | VarKind::State | VarKind::Split)
-    }
-}
-
-/// An expression over flat variables and, inside relation blocks, locals.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Expr {
-    Num(f64),
-    Var(VarId),
-    /// A local of a relation block (a `let`, or an output before it is written out).
-    Local(u32),
-    Unary(UnaryOp, Box<Expr>),
-    Binary(BinaryOp, Box<Expr>, Box<Expr>),
-    Call(Builtin, Vec<Expr>),
-    If(Box<Expr>, Box<Expr>, Box<Expr>),
-    /// A constant table column, only as an argument of `interp`.
-    List(Vec<f64>),
-}
-
-impl Expr {
-    /// Calls `f` on every variable the expression reads, in order, with repeats.
-    pub fn visit_vars(&self, f: &mut impl FnMut(VarId)) {
-        match self {
-            Expr::Var(v) => f(*v),
-            Expr::Num(_) | Expr::Local(_) | Expr::List(_) => {}
-            Expr::Unary(_, a) => a.visit_vars(f),
-            Expr::Binary(_, a, b) => {
-                a.visit_vars(f);
-                b.visit_vars(f);
-            }
-            Expr::Call(_, args) => args.iter().for_each(|a| a.visit_vars(f)),
-            Expr::If(c, a, b) => {
-                c.visit_vars(f);
-                a.visit_vars(f);
-                b.visit_vars(f);
-            }
-        }
-    }
-
-    /// Rewrites every variable id.
-    pub fn map_vars(&mut self, f: &impl Fn(VarId) -> VarId) {
-        match self {
-            Expr::Var(v) => *v = f(*v),
-            Expr::Num(_) | Expr::Local(_) | Expr::List(_) => {}
-            Expr::Unary(_, a) => a.map_vars(f),
-            Expr::Binary(_, a, b) => {
-                a.map_vars(f);
-                b.map_vars(f);
-            }
-            Expr::Call(_, args) => args.iter_mut().for_each(|a| a.map_vars(f)),
-            Expr::If(c, a, b) => {
-                c.map_vars(f);
-                a.map_vars(f);
-                b.map_vars(f);
-            }
-        }
     }
 }
 
@@ -249,14 +137,6 @@ pub struct State {
 pub struct Split {
     pub var: VarId,
     pub partner: VarId,
-}
-
-/// A discrete switch with hysteresis: it turns on when `on` holds and off when `off` holds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Mode {
-    pub var: VarId,
-    pub on: Expr,
-    pub off: Expr,
 }
 
 /// Two connected variables, which are one value.

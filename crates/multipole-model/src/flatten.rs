@@ -11,8 +11,9 @@ use multipole_syntax::ast::{self, FlowSign, SchemeItem};
 use multipole_syntax::{Code, Diagnostic, Span};
 
 use crate::classes::{EntryKind, Library, Template};
+use crate::eval;
 use crate::flat::*;
-use crate::lower::{Lowerer, Names, Scopes, did_you_mean, did_you_mean_ranked, eval};
+use crate::lower::{Lowerer, Names, Scopes, did_you_mean, did_you_mean_ranked};
 use crate::units;
 use petgraph::unionfind::UnionFind;
 

@@ -4,13 +4,11 @@
 //! Entry points: [`Library::new`] builds the class table from parsed files and checks every class;
 //! [`flatten`] instantiates one scheme. Both collect diagnostics; neither prints or panics.
 
-pub mod builtins;
 mod classes;
 mod display;
 mod flat;
 mod flatten;
 mod lower;
-pub mod process;
 pub mod sample;
 pub mod units;
 
@@ -18,7 +16,7 @@ pub use classes::{Library, ParsedFile};
 pub use display::{expr_text, flat_text};
 pub use flat::*;
 pub use flatten::flatten;
-pub use lower::eval;
+pub use multipole_runtime::{builtins, eval, process};
 
 /// The other files a file loads (`use "other.spec";`), in order: paths relative to its folder,
 /// read by whoever reads files (the command line), so that their classes and schemes join the

@@ -3,7 +3,8 @@
 
 use std::collections::HashMap;
 
-use multipole_syntax::ast::{self, ExprKind, StmtKind, UnaryOp};
+use crate::eval;
+use multipole_syntax::ast::{self, ExprKind, StmtKind};
 use multipole_syntax::{Code, Diagnostic, Span};
 
 use crate::builtins::{self, Builtin};
@@ -633,65 +634,6 @@ fn visit_locals(e: &Expr, f: &mut impl FnMut(u32)) {
             visit_locals(c, f);
             visit_locals(a, f);
             visit_locals(b, f);
-        }
-    }
-}
-
-/// Evaluates an expression with variable values from `var` and locals from `locals`.
-/// This is the reference semantics of expressions; booleans are 1 and 0.
-pub fn eval(e: &Expr, var: &dyn Fn(VarId) -> f64, locals: &[f64]) -> f64 {
-    use multipole_syntax::ast::BinaryOp as B;
-    let b = |x: bool| if x { 1.0 } else { 0.0 };
-    match e {
-        Expr::Num(x) => *x,
-        Expr::Var(v) => var(*v),
-        Expr::Local(l) => locals.get(*l as usize).copied().unwrap_or(f64::NAN),
-        Expr::List(_) => f64::NAN,
-        Expr::Unary(op, a) => {
-            let x = eval(a, var, locals);
-            match op {
-                UnaryOp::Neg => -x,
-                UnaryOp::Not => b(x == 0.0),
-            }
-        }
-        Expr::Binary(op, l, r) => {
-            let x = eval(l, var, locals);
-            let y = eval(r, var, locals);
-            match op {
-                B::Or => b(x != 0.0 || y != 0.0),
-                B::And => b(x != 0.0 && y != 0.0),
-                B::Eq => b(x == y),
-                B::Ne => b(x != y),
-                B::Lt => b(x < y),
-                B::Le => b(x <= y),
-                B::Gt => b(x > y),
-                B::Ge => b(x >= y),
-                B::Add => x + y,
-                B::Sub => x - y,
-                B::Mul => x * y,
-                B::Div => x / y,
-                B::Pow => x.powf(y),
-            }
-        }
-        Expr::If(c, t, o) => {
-            if eval(c, var, locals) != 0.0 {
-                eval(t, var, locals)
-            } else {
-                eval(o, var, locals)
-            }
-        }
-        Expr::Call(f, args) => {
-            if *f == Builtin::Interp {
-                if let [x, Expr::List(xs), Expr::List(ys)] = args.as_slice() {
-                    return builtins::interp(eval(x, var, locals), xs, ys);
-                }
-                return f64::NAN;
-            }
-            let mut vals = [0.0; 3];
-            for (slot, a) in vals.iter_mut().zip(args) {
-                *slot = eval(a, var, locals);
-            }
-            f.eval(&vals[..args.len().min(3)])
         }
     }
 }

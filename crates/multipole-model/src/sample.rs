@@ -88,23 +88,7 @@ pub fn latin_hypercube(ranges: &[(f64, f64)], n: usize, seed: u32) -> Vec<Vec<f6
         .collect()
 }
 
-/// The `q`-th quantile (0 to 1) of sorted values, interpolated linearly between order
-/// statistics (Hyndman and Fan's type 7, the default of R and NumPy).
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    match sorted.len() {
-        0 => f64::NAN,
-        1 => sorted[0],
-        n => {
-            let h = (n - 1) as f64 * q.clamp(0.0, 1.0);
-            let (i, f) = (h.floor() as usize, h - h.floor());
-            if i + 1 < n {
-                sorted[i] + f * (sorted[i + 1] - sorted[i])
-            } else {
-                sorted[n - 1]
-            }
-        }
-    }
-}
+pub use multipole_runtime::summary::quantile;
 
 #[cfg(test)]
 mod tests {

@@ -282,51 +282,7 @@ pub struct Shown {
     pub stat: Option<Stat>,
 }
 
-/// A summary of a variable over a transient.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Stat {
-    Max,
-    Min,
-    /// The value at the end.
-    Final,
-    /// The time average (trapezoidal over the recorded rows).
-    Mean,
-    /// The root mean square over time.
-    Rms,
-    /// When the largest value is first reached.
-    TimeOfMax,
-    /// When the smallest value is first reached.
-    TimeOfMin,
-}
-
-impl Stat {
-    pub const ALL: [Stat; 7] = [
-        Stat::TimeOfMax,
-        Stat::TimeOfMin,
-        Stat::Max,
-        Stat::Min,
-        Stat::Final,
-        Stat::Mean,
-        Stat::Rms,
-    ];
-
-    /// The word as written.
-    pub fn word(self) -> &'static str {
-        match self {
-            Stat::Max => "max",
-            Stat::Min => "min",
-            Stat::Final => "final",
-            Stat::Mean => "mean",
-            Stat::Rms => "rms",
-            Stat::TimeOfMax => "time_of_max",
-            Stat::TimeOfMin => "time_of_min",
-        }
-    }
-
-    pub fn from_word(w: &str) -> Option<Stat> {
-        Stat::ALL.into_iter().find(|s| s.word() == w)
-    }
-}
+pub use multipole_runtime::process::Stat;
 
 /// A unit as written, kept as canonical text without spaces (`Pa*s/m3`).
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -388,65 +344,7 @@ pub struct Expr {
     pub span: Span,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum UnaryOp {
-    Neg,
-    Not,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum BinaryOp {
-    Or,
-    And,
-    Eq,
-    Ne,
-    Lt,
-    Le,
-    Gt,
-    Ge,
-    Add,
-    Sub,
-    Mul,
-    Div,
-    Pow,
-}
-
-impl BinaryOp {
-    pub fn symbol(self) -> &'static str {
-        match self {
-            BinaryOp::Or => "||",
-            BinaryOp::And => "&&",
-            BinaryOp::Eq => "==",
-            BinaryOp::Ne => "!=",
-            BinaryOp::Lt => "<",
-            BinaryOp::Le => "<=",
-            BinaryOp::Gt => ">",
-            BinaryOp::Ge => ">=",
-            BinaryOp::Add => "+",
-            BinaryOp::Sub => "-",
-            BinaryOp::Mul => "*",
-            BinaryOp::Div => "/",
-            BinaryOp::Pow => "^",
-        }
-    }
-
-    /// Binding power: higher binds tighter.
-    pub fn precedence(self) -> u8 {
-        match self {
-            BinaryOp::Or => 1,
-            BinaryOp::And => 2,
-            BinaryOp::Eq | BinaryOp::Ne => 3,
-            BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => 4,
-            BinaryOp::Add | BinaryOp::Sub => 5,
-            BinaryOp::Mul | BinaryOp::Div => 6,
-            BinaryOp::Pow => 8,
-        }
-    }
-
-    pub fn right_assoc(self) -> bool {
-        self == BinaryOp::Pow
-    }
-}
+pub use multipole_runtime::ops::{BinaryOp, UnaryOp};
 
 /// Precedence of unary minus and `!`: below `^` (so `-x^2` is `-(x^2)`), above `*`.
 pub const UNARY_PRECEDENCE: u8 = 7;

@@ -22,8 +22,9 @@ use petgraph::unionfind::UnionFind;
 
 use super::Flattener;
 use crate::classes::Template;
+use crate::eval;
 use crate::flat::*;
-use crate::lower::{Lowerer, Names, Scopes, did_you_mean, eval};
+use crate::lower::{Lowerer, Names, Scopes, did_you_mean};
 use crate::units;
 use crate::units::check::{Checker, KnownUnits, U};
 

@@ -9,8 +9,8 @@
 
 use std::path::Path;
 
-use multipole_model::process::{DynamicProcess, Stat, display_of};
-use multipole_model::{FlatModel, VarId};
+use crate::process::{DynamicProcess, Stat, display_of};
+use crate::{Model, VarId};
 use multipole_solve::Recorder;
 
 use crate::error::RunError;
@@ -53,7 +53,7 @@ pub fn statistic(stat: Stat, t: &[f64], v: &[f64]) -> f64 {
 }
 
 /// The header of a summary column: `max(pv.p1) [MPa]`.
-fn column(model: &FlatModel, process: &DynamicProcess, i: usize) -> String {
+fn column(model: &Model, process: &DynamicProcess, i: usize) -> String {
     let s = &process.summaries[i];
     let var = model.var(s.var);
     let unit = match s.stat {
@@ -89,7 +89,7 @@ pub(crate) fn of_rows(process: &DynamicProcess, recs: &[VarId], rows: &[Vec<f64>
 }
 
 /// The headers of the summaries' columns.
-pub(crate) fn columns(model: &FlatModel, process: &DynamicProcess) -> Vec<String> {
+pub(crate) fn columns(model: &Model, process: &DynamicProcess) -> Vec<String> {
     (0..process.summaries.len())
         .map(|i| column(model, process, i))
         .collect()
@@ -116,7 +116,7 @@ fn is_time(stat: Stat) -> bool {
 /// summaries. `points` holds each point's sweep values, statistics and failure. Returns the CSV
 /// and the figures, when the process has summaries.
 pub(crate) fn write(
-    model: &FlatModel,
+    model: &Model,
     process: &DynamicProcess,
     csv: &Path,
     points: &[(Vec<f64>, Vec<f64>, bool)],
@@ -160,14 +160,14 @@ pub(crate) fn write(
 /// The figures of summaries against a sweep: one curve per statistic and per value of the
 /// other sweeps.
 fn figures(
-    model: &FlatModel,
+    model: &Model,
     process: &DynamicProcess,
     csv: &Path,
     points: &[(Vec<f64>, Vec<f64>, bool)],
 ) -> Result<Vec<std::path::PathBuf>, RunError> {
     let mut figs = Vec::new();
     for p in process.plots.iter().filter(|p| !p.stats.is_empty()) {
-        let multipole_model::process::PlotAxis::Var(xv) = p.x else {
+        let crate::process::PlotAxis::Var(xv) = p.x else {
             continue;
         };
         let Some(xi) = process.sweeps.iter().position(|s| s.var == xv) else {
@@ -247,7 +247,7 @@ fn figures(
 /// block): one row per quantity (a summary of a sweep of transients, a recorded variable of a
 /// static sweep), as the CSV shows it, with the number of points that did not fail, the mean,
 /// the standard deviation (of the sample, n - 1), the extremes and the 5, 25, 50, 75 and 95 %
-/// quantiles ([`multipole_model::sample::quantile`]). A point that failed (NaN) is left out.
+/// quantiles ([`quantile`]). A point that failed (NaN) is left out.
 ///
 /// `points` are each point's values of the grid sweeps (those not sampled, as shown) and its
 /// quantities. With grid sweeps (`grid` names them), the statistics are taken over the sample
@@ -298,7 +298,7 @@ pub(crate) fn write_sample(
             } else {
                 f64::NAN
             };
-            let q = |p: f64| multipole_model::sample::quantile(&v, p);
+            let q = |p: f64| quantile(&v, p);
             let stats = [
                 n as f64,
                 mean,
@@ -336,5 +336,23 @@ mod tests {
         // Of v^2: (1+9)/2 + (9+1)/2 + (1+9)/2*2 = 5 + 5 + 10 = 20 over 4 s.
         assert_eq!(statistic(Stat::Rms, &t, &v), 5.0f64.sqrt());
         assert!(statistic(Stat::Max, &[], &[]).is_nan());
+    }
+}
+
+/// The `q`-th quantile (0 to 1) of sorted values, interpolated linearly between order
+/// statistics (Hyndman and Fan's type 7, the default of R and NumPy).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        1 => sorted[0],
+        n => {
+            let h = (n - 1) as f64 * q.clamp(0.0, 1.0);
+            let (i, f) = (h.floor() as usize, h - h.floor());
+            if i + 1 < n {
+                sorted[i] + f * (sorted[i + 1] - sorted[i])
+            } else {
+                sorted[n - 1]
+            }
+        }
     }
 }

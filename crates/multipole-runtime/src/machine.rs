@@ -1,9 +1,9 @@
 //! Running a program: the slot array, the loop blocks solved in place, warm-started from the
 //! last converged values.
 
-use multipole_model::builtins;
+use crate::builtins;
+use crate::ops::{BinaryOp, UnaryOp};
 use multipole_solve::{LoopError, LoopSystem, LoopWork, solve_loop};
-use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
 use crate::program::{Op, Program, ResidualProg};
 

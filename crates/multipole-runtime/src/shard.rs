@@ -61,7 +61,7 @@ pub(crate) struct Failure {
 impl Failure {
     pub(crate) fn of(e: &RunError) -> Failure {
         Failure {
-            code: e.code().as_str().to_string(),
+            code: e.code().to_string(),
             message: e.to_string(),
             vars: e.vars().into_iter().map(str::to_string).collect(),
             time: e.time(),
@@ -70,8 +70,7 @@ impl Failure {
 
     pub(crate) fn into_error(self) -> RunError {
         RunError::Recorded {
-            code: multipole_syntax::Code::from_code(&self.code)
-                .unwrap_or(multipole_syntax::Code::RunSetup),
+            code: self.code,
             message: self.message,
             vars: self.vars,
             time: self.time,

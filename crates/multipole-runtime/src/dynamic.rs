@@ -3,16 +3,15 @@
 
 use std::path::Path;
 
-use multipole_model::process::{DynamicProcess, InitMode, Method, RecordRate, Source};
-use multipole_model::{Expr, FlatModel, VarId, eval};
-use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
+use crate::process::{DynamicProcess, InitMode, Method, RecordRate, Source};
+use crate::{Expr, Model, VarId, eval};
 use multipole_solve::{
     LoopMethod, LoopSettings, LoopSystem, LoopWork, OdeSystem, Recorder, Rk4, Stop, solve_loop,
 };
 
 use crate::error::{At, RunError};
 use crate::machine::Machine;
-use crate::program::{Program, compile};
+use crate::program::Program;
 use crate::shard::ShardFile;
 use crate::{RunSummary, columns, first_not_finite, header, initial_values, loop_error};
 
@@ -54,7 +53,7 @@ pub enum Jacobian {
 /// The states, derivatives, inputs, stops and switches of a transient over a machine.
 struct Transient<'p> {
     m: Machine<'p>,
-    plan: &'p Plan,
+    model: &'p Model,
     states: Vec<u32>,
     inputs: Vec<(u32, Source)>,
     /// The first failure since the last accepted point ([`Transient::accept`]): an
@@ -88,7 +87,7 @@ impl OdeSystem for Transient<'_> {
         }
         if let Err(f) = self.m.run_with_derivatives() {
             if self.failure.is_none() {
-                self.failure = Some(loop_error(self.plan, self.m.prog, f, At::Time(t)));
+                self.failure = Some(loop_error(self.model, self.m.prog, f, At::Time(t)));
             }
             dy.fill(f64::NAN);
             return;
@@ -101,12 +100,12 @@ impl OdeSystem for Transient<'_> {
         if self.failure.is_none() && dy.iter().any(|d| !d.is_finite()) {
             // What only the records read is computed too, so that the scan sees this state.
             let _ = self.m.run_extra();
-            self.failure = first_not_finite(self.plan, self.m.prog, &self.m.slots, &At::Time(t));
+            self.failure = first_not_finite(self.model, self.m.prog, &self.m.slots, &At::Time(t));
             if self.failure.is_none()
                 && let Some(i) = dy.iter().position(|d| !d.is_finite())
             {
                 self.failure = Some(RunError::NotFinite {
-                    var: format!("der {}", self.plan.name(VarId(self.states[i]))),
+                    var: format!("der {}", self.model.var(VarId(self.states[i])).name),
                     value: dy[i],
                     at: At::Time(t),
                 });
@@ -232,12 +231,12 @@ impl Rows<'_> {
         if let Some(e) = sys.failure.take() {
             return Err(e);
         }
-        let (plan, prog) = (sys.plan, sys.m.prog);
+        let (model, prog) = (sys.model, sys.m.prog);
         let at = At::Time(t);
         sys.m
             .run_extra()
-            .map_err(|f| loop_error(plan, prog, f, at.clone()))?;
-        if let Some(e) = first_not_finite(plan, prog, &sys.m.slots, &at) {
+            .map_err(|f| loop_error(model, prog, f, at.clone()))?;
+        if let Some(e) = first_not_finite(model, prog, &sys.m.slots, &at) {
             return Err(e);
         }
         self.row[0] = t;
@@ -276,8 +275,8 @@ impl Rows<'_> {
 /// the compiled program, the recorded variables and the run's fingerprint (taken when asked:
 /// only shards and merges need it), given to `then`.
 fn prepared(
-    model: &FlatModel,
-    plan: &Plan,
+    model: &Model,
+    prog: &Program,
     opts: &DynamicOptions,
     then: impl FnOnce(&Point<'_>, &[VarId], &dyn Fn() -> u64) -> Result<RunSummary, RunError>,
 ) -> Result<RunSummary, RunError> {
@@ -299,7 +298,6 @@ fn prepared(
     let h = opts.step.unwrap_or(until / 10_000.0);
     check_times(until, h, opts)?;
     let grid = Grid::new(h, until);
-    let prog = compile(model, plan);
     let available = crate::memory::available_bytes();
     crate::memory::check(&prog, None, available)?;
     if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
@@ -312,7 +310,7 @@ fn prepared(
     let skip: Vec<VarId> = process
         .sweeps
         .iter()
-        .filter(|s| model.var(s.var).kind != multipole_model::VarKind::State)
+        .filter(|s| model.var(s.var).kind != crate::VarKind::State)
         .map(|s| s.var)
         .collect();
     let mut recs = columns(&process.records, &process.plots, &skip);
@@ -328,12 +326,11 @@ fn prepared(
             recs.push(v);
         }
     }
-    let (code, engine) = crate::compiled(&prog, opts.engine);
+    let (code, engine) = crate::compiled(prog, opts.engine);
     let run = Point {
         model,
-        plan,
         process,
-        prog: &prog,
+        prog,
         compiled: code.as_deref(),
         opts,
         method,
@@ -362,12 +359,12 @@ fn prepared(
 /// values first and one whole transient per point. Or, with a shard in the
 /// options, only the shard's points, into its file (see [`crate::shard_path`]).
 pub fn run_dynamic(
-    model: &FlatModel,
-    plan: &Plan,
+    model: &Model,
+    prog: &Program,
     csv: &Path,
     opts: &DynamicOptions,
 ) -> Result<RunSummary, RunError> {
-    prepared(model, plan, opts, |run, recs, fingerprint| {
+    prepared(model, prog, opts, |run, recs, fingerprint| {
         if !run.process.sweeps.is_empty() {
             return crate::sweep::run_sweep(run, recs, csv, fingerprint);
         }
@@ -397,13 +394,13 @@ pub fn run_dynamic(
 /// CSV, figures, surfaces and summaries the unsharded run writes, byte for byte; `opts` are
 /// the options the shards ran with.
 pub fn merge_dynamic(
-    model: &FlatModel,
-    plan: &Plan,
+    model: &Model,
+    prog: &Program,
     csv: &Path,
     opts: &DynamicOptions,
     shards: &[std::path::PathBuf],
 ) -> Result<RunSummary, RunError> {
-    prepared(model, plan, opts, |run, recs, fingerprint| {
+    prepared(model, prog, opts, |run, recs, fingerprint| {
         if !run.process.sweeps.is_empty() {
             return crate::sweep::merge_sweep(run, recs, csv, fingerprint(), shards);
         }
@@ -456,8 +453,7 @@ fn run_once(run: &Point<'_>, recs: &[VarId], csv: &Path) -> Result<RunSummary, R
 /// What every transient of a process shares: the program, the settings resolved against the
 /// command line's, the time grid and the recording rate.
 pub(crate) struct Point<'a> {
-    pub model: &'a FlatModel,
-    pub plan: &'a Plan,
+    pub model: &'a Model,
     pub process: &'a DynamicProcess,
     pub prog: &'a Program,
     /// Machine code for `prog`, when the run compiles it.
@@ -485,8 +481,7 @@ impl Point<'_> {
     /// One transient from the variables' `values` (given, set, or a sweep point's), its rows
     /// to `rows`.
     pub(crate) fn run(&self, values: &[f64], rows: &mut Rows<'_>) -> Result<Ran, RunError> {
-        let (model, plan, prog, process, opts) =
-            (self.model, self.plan, self.prog, self.process, self.opts);
+        let (model, prog, process, opts) = (self.model, self.prog, self.process, self.opts);
         let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
         // The sources' arguments read parameters (given, set, derived or swept).
         let inputs: Vec<(u32, Source)> = process
@@ -501,7 +496,7 @@ impl Point<'_> {
             m: Machine::new(prog, values)
                 .with_native(opts.native)
                 .with_compiled(self.compiled),
-            plan,
+            model,
             states: states.clone(),
             inputs,
             failure: None,
@@ -511,7 +506,7 @@ impl Point<'_> {
         // stops' bounds read them.
         sys.m
             .run_setup()
-            .map_err(|f| loop_error(plan, prog, f, At::Init))?;
+            .map_err(|f| loop_error(model, prog, f, At::Init))?;
         let stops = stops(model, prog, &states, &sys.m.slots);
         let mut y = initial_state(model, &mut sys, process.init, values)?;
         multipole_solve::apply_stops(&stops, &mut y);
@@ -537,7 +532,7 @@ impl Point<'_> {
 /// The initial state: as given, at equilibrium (der = 0 by Newton from the given values), or
 /// the steady state of the same scheme.
 fn initial_state(
-    model: &FlatModel,
+    model: &Model,
     sys: &mut Transient<'_>,
     init: InitMode,
     values: &[f64],
@@ -629,7 +624,7 @@ fn run_rk4(
         }
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
             return Err(RunError::NotFinite {
-                var: sys.plan.name(VarId(sys.states[i])).to_string(),
+                var: sys.model.var(VarId(sys.states[i])).name.to_string(),
                 value: y[i],
                 at: At::Time(grid.time(k + 1)),
             });
@@ -741,7 +736,7 @@ fn run_adaptive(
                 rel(**ya, **da).total_cmp(&rel(**yb, **db))
             })
             .map(|(i, (y, d))| {
-                let var = sys.plan.name(VarId(sys.states[i])).to_string();
+                let var = sys.model.var(VarId(sys.states[i])).name.to_string();
                 Box::new((var, *y, *d))
             })
     } else {
@@ -775,7 +770,7 @@ fn use_sparse(pattern: &[Vec<usize>]) -> bool {
 const SMALL_SYSTEM: usize = 16;
 
 fn dynamic_plots(
-    model: &FlatModel,
+    model: &Model,
     process: &DynamicProcess,
     recs: &[VarId],
     data: &[Vec<f64>],
@@ -798,7 +793,7 @@ fn record_every(mut rates: impl Iterator<Item = RecordRate>, h: f64, steps: u64)
 
 /// The stops of the states with limits; their bounds read only parameters, from the slots
 /// after the setup (so that `--set` and the definitions move them).
-fn stops(model: &FlatModel, prog: &Program, states: &[u32], slots: &[f64]) -> Vec<Stop> {
+fn stops(model: &Model, prog: &Program, states: &[u32], slots: &[f64]) -> Vec<Stop> {
     let value = |e: &Expr| eval(e, &|v| slots[prog.rep[v.index()] as usize], &[]);
     model
         .states
@@ -821,7 +816,7 @@ fn stops(model: &FlatModel, prog: &Program, states: &[u32], slots: &[f64]) -> Ve
 }
 
 /// Mode slots with their conditions over representative slots.
-fn modes(model: &FlatModel, prog: &Program) -> Vec<(u32, Expr, Expr)> {
+fn modes(model: &Model, prog: &Program) -> Vec<(u32, Expr, Expr)> {
     let rep = |e: &Expr| {
         let mut e = e.clone();
         e.map_vars(&|v| VarId(prog.rep[v.index()]));
@@ -853,34 +848,33 @@ fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
     changed
 }
 
-/// The steady state of the same scheme (its static solution, everything computed), for
-/// `init steady`.
-fn steady_states(model: &FlatModel, states: &[u32], seed: &[f64]) -> Result<Vec<f64>, RunError> {
-    let (plan, diags) = synthesize(
-        model,
-        &PlanOptions {
-            process: PlanProcess::Static,
-            goal: Goal::All,
-        },
-    );
-    let Some(plan) = plan else {
-        let why: Vec<String> = diags.iter().map(|d| d.message.clone()).collect();
-        return Err(RunError::Setup(format!(
-            "no steady state can be planned for `init steady`: {}",
-            why.join("; ")
-        )));
+/// The steady state of the same scheme (its static solution, everything computed, by the
+/// program the front end made for it: [`Model::steady`]), for `init steady`.
+fn steady_states(model: &Model, states: &[u32], seed: &[f64]) -> Result<Vec<f64>, RunError> {
+    let prog = match &model.steady {
+        Some(Ok(prog)) => prog,
+        Some(Err(why)) => {
+            return Err(RunError::Setup(format!(
+                "no steady state can be planned for `init steady`: {why}"
+            )));
+        }
+        None => {
+            return Err(RunError::Setup(
+                "`init steady` needs the steady state's program, which this model was not given"
+                    .to_string(),
+            ));
+        }
     };
-    let prog = compile(model, &plan);
-    let mut m = Machine::new(&prog, &initial_values(model));
+    let mut m = Machine::new(prog, &initial_values(model));
     m.seed_guesses(seed);
     if let Some(p) = &model.dynamic_process {
         for i in &p.inputs {
-            let source = crate::source_at(model, &prog, &m.slots, &[], i);
+            let source = crate::source_at(model, prog, &m.slots, &[], i);
             m.slots[prog.rep[i.var.index()] as usize] = source.value(0.0);
         }
     }
     m.run_main()
-        .map_err(|f| loop_error(&plan, &prog, f, At::Init))?;
+        .map_err(|f| loop_error(model, prog, f, At::Init))?;
     Ok(states
         .iter()
         .map(|s| m.slots[prog.rep[*s as usize] as usize])

@@ -3,9 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use multipole_syntax::Span;
+use crate::span::Span;
 
-use crate::flat::{Expr, VarId};
+use crate::{Expr, VarId};
 
 /// How an algebraic loop is solved, and `iterate`'s settings with the defaults of the authors'
 /// process managers where they fit: the loop solvers' own types, one for the model and the run.
@@ -125,7 +125,51 @@ pub struct Summary {
     pub span: Span,
 }
 
-pub use multipole_syntax::ast::Stat;
+/// A summary of a variable over a transient.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Stat {
+    Max,
+    Min,
+    /// The value at the end.
+    Final,
+    /// The time average (trapezoidal over the recorded rows).
+    Mean,
+    /// The root mean square over time.
+    Rms,
+    /// When the largest value is first reached.
+    TimeOfMax,
+    /// When the smallest value is first reached.
+    TimeOfMin,
+}
+
+impl Stat {
+    pub const ALL: [Stat; 7] = [
+        Stat::TimeOfMax,
+        Stat::TimeOfMin,
+        Stat::Max,
+        Stat::Min,
+        Stat::Final,
+        Stat::Mean,
+        Stat::Rms,
+    ];
+
+    /// The word as written.
+    pub fn word(self) -> &'static str {
+        match self {
+            Stat::Max => "max",
+            Stat::Min => "min",
+            Stat::Final => "final",
+            Stat::Mean => "mean",
+            Stat::Rms => "rms",
+            Stat::TimeOfMax => "time_of_max",
+            Stat::TimeOfMin => "time_of_min",
+        }
+    }
+
+    pub fn from_word(w: &str) -> Option<Stat> {
+        Stat::ALL.into_iter().find(|s| s.word() == w)
+    }
+}
 
 /// `surface "title" z against time, x;`: a heat map of `z` over time and the sweep of `x` (the
 /// other sweeps at their first value), with a colour bar.

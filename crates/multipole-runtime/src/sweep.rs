@@ -9,8 +9,8 @@
 
 use std::path::Path;
 
-use multipole_model::VarId;
-use multipole_model::process::Odometer;
+use crate::VarId;
+use crate::process::Odometer;
 use multipole_solve::Recorder;
 
 use crate::dynamic::{Point, Ran, Rows};
@@ -339,9 +339,8 @@ fn surfaces(
         ) else {
             continue;
         };
-        let conv = |v: VarId| {
-            multipole_model::process::display_of(&f.display, v).map(|d| (d.factor, d.offset))
-        };
+        let conv =
+            |v: VarId| crate::process::display_of(&f.display, v).map(|d| (d.factor, d.offset));
         let first: Vec<u64> = process
             .sweeps
             .iter()

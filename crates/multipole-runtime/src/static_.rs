@@ -6,66 +6,18 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use multipole_model::process::{Odometer, StaticProcess};
-use multipole_model::{FlatModel, VarId};
-use multipole_plan::Plan;
+use crate::process::{Odometer, StaticProcess};
+use crate::{Model, VarId};
 use multipole_solve::Recorder;
 
 use crate::error::RunError;
 use crate::machine::Machine;
-use crate::program::{Program, compile};
+use crate::program::Program;
 use crate::shard::{StaticUnit, in_unit_order, read_all};
 use crate::{
     Counts, PointFailure, RunSummary, columns, figures, first_not_finite, header, in_order,
     initial_values, loop_error, merge_counts, point_at, write_figures,
 };
-
-/// Runs the static process of `model` with its plan, writing `csv`: the swept variables (the
-/// first, fastest, first), then the recorded ones.
-pub fn run_static(model: &FlatModel, plan: &Plan, csv: &Path) -> Result<RunSummary, RunError> {
-    run_static_with(model, plan, csv, None)
-}
-
-/// [`run_static`], reporting progress (see [`crate::Progress`]).
-pub fn run_static_with(
-    model: &FlatModel,
-    plan: &Plan,
-    csv: &Path,
-    progress: Option<crate::Progress>,
-) -> Result<RunSummary, RunError> {
-    run_static_native(model, plan, csv, progress, None)
-}
-
-/// [`run_static_with`], with generated code for the plan's steps (see [`crate::Native`]).
-pub fn run_static_native(
-    model: &FlatModel,
-    plan: &Plan,
-    csv: &Path,
-    progress: Option<crate::Progress>,
-    native: Option<crate::Native>,
-) -> Result<RunSummary, RunError> {
-    run_static_jobs(model, plan, csv, progress, native, None)
-}
-
-/// [`run_static_native`] on `jobs` threads (`None`: every core); the output is the same for
-/// any number. A point that fails is reported in the summary's `failed`, its row NaN after
-/// its sweep values, and the points after it run on.
-pub fn run_static_jobs(
-    model: &FlatModel,
-    plan: &Plan,
-    csv: &Path,
-    progress: Option<crate::Progress>,
-    native: Option<crate::Native>,
-    jobs: Option<usize>,
-) -> Result<RunSummary, RunError> {
-    let opts = StaticOptions {
-        progress,
-        native,
-        jobs,
-        ..StaticOptions::default()
-    };
-    run_static_opts(model, plan, csv, &opts)
-}
 
 /// How a static process is run.
 #[derive(Clone, Debug, Default)]
@@ -84,7 +36,7 @@ pub struct StaticOptions {
 
 /// A static process's sweep: what its lines need and what its CSV holds.
 struct Sweep<'a> {
-    model: &'a FlatModel,
+    model: &'a Model,
     process: &'a StaticProcess,
     odometer: Odometer,
     total: usize,
@@ -97,33 +49,29 @@ struct Sweep<'a> {
 }
 
 impl<'a> Sweep<'a> {
-    fn new(model: &'a FlatModel, plan: &Plan) -> Result<(Sweep<'a>, Program), RunError> {
+    fn new(model: &'a Model) -> Result<Sweep<'a>, RunError> {
         let Some(process) = &model.static_process else {
             return Err(RunError::Setup(format!(
                 "`{}` has no static process",
                 model.name
             )));
         };
-        let prog = compile(model, plan);
         let swept: Vec<VarId> = process.sweeps.iter().map(|s| s.var).collect();
         let mut cols: Vec<VarId> = swept.clone();
         cols.extend(columns(&process.records, &process.plots, &swept));
         let odometer = Odometer::new(&process.sweeps);
         let total = odometer.points();
         let line_len = odometer.first().1;
-        Ok((
-            Sweep {
-                model,
-                process,
-                lines: total.div_ceil(line_len),
-                odometer,
-                total,
-                line_len,
-                swept,
-                cols,
-            },
-            prog,
-        ))
+        Ok(Sweep {
+            model,
+            process,
+            lines: total.div_ceil(line_len),
+            odometer,
+            total,
+            line_len,
+            swept,
+            cols,
+        })
     }
 
     /// What shards of this run must share with each other and with their merge.
@@ -150,15 +98,18 @@ impl<'a> Sweep<'a> {
 /// A line's points, computed: each one's columns, or its failure; the loop counts.
 type Line = (Vec<Result<Vec<f64>, Arc<RunError>>>, Counts);
 
-/// [`run_static`] with its options: on `jobs` threads, or one shard of it.
-pub fn run_static_opts(
-    model: &FlatModel,
-    plan: &Plan,
+/// Runs the static process of `model` with its program, writing `csv`: the swept variables
+/// (the first, fastest, first), then the recorded ones; on `jobs` threads (the output is the
+/// same for any number), or one shard of it. A point that fails is reported in the summary's
+/// `failed`, its row NaN after its sweep values, and the points after it run on.
+pub fn run_static(
+    model: &Model,
+    prog: &Program,
     csv: &Path,
     opts: &StaticOptions,
 ) -> Result<RunSummary, RunError> {
-    let (sweep, prog) = Sweep::new(model, plan)?;
-    crate::memory::check(&prog, None, crate::memory::available_bytes())?;
+    let sweep = Sweep::new(model)?;
+    crate::memory::check(prog, None, crate::memory::available_bytes())?;
     let native = opts.native;
     if native.is_some_and(|n| n.fingerprint != prog.fingerprint()) {
         return Err(RunError::Setup(
@@ -166,11 +117,11 @@ pub fn run_static_opts(
         ));
     }
     let (process, total, line_len) = (sweep.process, sweep.total, sweep.line_len);
-    let (code, engine) = crate::compiled(&prog, opts.engine);
+    let (code, engine) = crate::compiled(prog, opts.engine);
     let code = code.as_deref();
     // A line is computed the same on any thread: from the given values, point after point.
     // Every line starts from a copy of one machine, made (and its code checked) once.
-    let fresh = Machine::new(&prog, &initial_values(model))
+    let fresh = Machine::new(prog, &initial_values(model))
         .with_native(native)
         .with_compiled(code);
     let line = |l: usize| -> Line {
@@ -185,12 +136,12 @@ pub fn run_static_opts(
             m.invalidate();
             // The inputs' sources at time 0, their arguments from this point's parameters.
             for input in &process.inputs {
-                let source = crate::source_at(model, &prog, &m.slots, &sweep.swept, input);
+                let source = crate::source_at(model, prog, &m.slots, &sweep.swept, input);
                 m.slots[prog.rep[input.var.index()] as usize] = source.value(0.0);
             }
             let failed = match m.run_main() {
-                Err(f) => Some(loop_error(plan, &prog, f, sweep.at(point))),
-                Ok(()) => first_not_finite(plan, &prog, &m.slots, &sweep.at(point)),
+                Err(f) => Some(loop_error(model, prog, f, sweep.at(point))),
+                Ok(()) => first_not_finite(model, prog, &m.slots, &sweep.at(point)),
             };
             match failed {
                 Some(e) => {
@@ -224,7 +175,7 @@ pub fn run_static_opts(
     let (mut failed, mut iterations, mut rows) = (Vec::new(), Vec::new(), 0);
     crate::shard::run(
         shard,
-        sweep.fingerprint(&prog),
+        sweep.fingerprint(prog),
         sweep.lines,
         opts.jobs,
         &opts.progress,
@@ -264,13 +215,13 @@ pub fn run_static_opts(
 /// Joins the shards of a static process (their files, one per shard, in any order) into the
 /// CSV, figures and sample statistics the unsharded run writes, byte for byte.
 pub fn merge_static(
-    model: &FlatModel,
-    plan: &Plan,
+    model: &Model,
+    prog: &Program,
     csv: &Path,
     shards: &[std::path::PathBuf],
 ) -> Result<RunSummary, RunError> {
-    let (sweep, prog) = Sweep::new(model, plan)?;
-    let files = read_all::<StaticUnit>(shards, sweep.fingerprint(&prog), sweep.lines)?;
+    let sweep = Sweep::new(model)?;
+    let files = read_all::<StaticUnit>(shards, sweep.fingerprint(prog), sweep.lines)?;
     let mut out = Writer::new(&sweep, csv)?;
     for (l, unit) in in_unit_order(files) {
         let points = unit

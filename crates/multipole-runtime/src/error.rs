@@ -1,7 +1,6 @@
 //! Runtime failures: what failed, where (sweep point) or when (time), with the last values.
 
 use multipole_solve::LoopError;
-use multipole_syntax::Code;
 
 /// Where in a run something happened.
 #[derive(Clone, Debug, PartialEq)]
@@ -77,7 +76,7 @@ pub enum RunError {
     /// variables and time as the shard's run found them.
     #[error("{message}")]
     Recorded {
-        code: Code,
+        code: String,
         message: String,
         vars: Vec<String>,
         time: Option<f64>,
@@ -85,15 +84,16 @@ pub enum RunError {
 }
 
 impl RunError {
-    /// The stable code of the failure (`docs/diagnostics.md`).
-    pub fn code(&self) -> Code {
+    /// The stable code of the failure (`docs/diagnostics.md`; the front end's `Code` of the
+    /// same text, which `multipole-run`'s tests check).
+    pub fn code(&self) -> &str {
         match self {
-            RunError::Loop { .. } => Code::LoopNotConverged,
-            RunError::NotFinite { .. } => Code::NotFiniteValue,
-            RunError::Io { .. } => Code::CannotWrite,
-            RunError::Integrator { .. } => Code::IntegratorFailed,
-            RunError::Setup(_) => Code::RunSetup,
-            RunError::Recorded { code, .. } => *code,
+            RunError::Loop { .. } => "E0302",
+            RunError::NotFinite { .. } => "E0301",
+            RunError::Io { .. } => "E0305",
+            RunError::Integrator { .. } => "E0303",
+            RunError::Setup(_) => "E0304",
+            RunError::Recorded { code, .. } => code,
         }
     }
 

@@ -1,0 +1,460 @@
+//! A plan compiled once into a flat program over an array of `f64` slots: three-address
+//! operations, with no name lookups and no allocation when it runs.
+//!
+//! Slots: every variable of the flat model (by `VarId`), then constants (set once), then the
+//! locals of relation blocks and loop counters, then temporaries shared by all expressions
+//! (an expression's temporaries are dead once its step is done).
+
+use std::hash::{Hash, Hasher};
+use std::ops::Range;
+
+use multipole_solve::LoopSettings;
+use serde::{Deserialize, Serialize};
+
+use crate::builtins::Builtin;
+use crate::ops::{BinaryOp, UnaryOp};
+
+/// An `f64` held by an operation, hashed by its bits (so that operations can derive `Hash`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Bits(pub f64);
+
+impl Hash for Bits {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.0.to_bits().hash(state);
+    }
+}
+
+/// One operation. Jumps are relative to the start of the range being run.
+#[derive(Clone, Copy, Debug, PartialEq, Hash, Serialize, Deserialize)]
+pub enum Op {
+    Copy {
+        dst: u32,
+        a: u32,
+    },
+    // The commonest operations have their own codes (one dispatch instead of two).
+    Add {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Sub {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Mul {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Div {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Max {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Min {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    /// `a` to a constant integer power (by multiplications).
+    PowI {
+        dst: u32,
+        a: u32,
+        n: i32,
+    },
+    Sqrt {
+        dst: u32,
+        a: u32,
+    },
+    Abs {
+        dst: u32,
+        a: u32,
+    },
+    Un {
+        op: UnaryOp,
+        dst: u32,
+        a: u32,
+    },
+    Bin {
+        op: BinaryOp,
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Call1 {
+        f: Builtin,
+        dst: u32,
+        a: u32,
+    },
+    Call2 {
+        f: Builtin,
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Call3 {
+        f: Builtin,
+        dst: u32,
+        a: u32,
+        b: u32,
+        c: u32,
+    },
+    Interp {
+        dst: u32,
+        x: u32,
+        table: u32,
+    },
+    Select {
+        dst: u32,
+        c: u32,
+        a: u32,
+        b: u32,
+    },
+    /// Sets a slot to a value (loop counters).
+    Set {
+        dst: u32,
+        v: Bits,
+    },
+    JumpIfZero {
+        c: u32,
+        to: u32,
+    },
+    Jump {
+        to: u32,
+    },
+    /// If `counter >= limit` jump to `exit`, else add one to the counter.
+    Count {
+        counter: u32,
+        limit: u32,
+        exit: u32,
+    },
+    /// Solve block `index` of the program.
+    Block {
+        index: u32,
+    },
+}
+
+/// How a residual of a block is read after its steps.
+#[derive(Clone, Copy, Debug, PartialEq, Hash, Serialize, Deserialize)]
+pub enum ResidualProg {
+    /// The tear's slot holds its new value.
+    Update,
+    /// This slot holds `lhs - rhs`.
+    Zero(u32),
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BlockProg {
+    pub id: u32,
+    pub tears: Vec<u32>,
+    pub start: Vec<f64>,
+    pub ops: Range<usize>,
+    pub residuals: Vec<ResidualProg>,
+    pub settings: LoopSettings,
+    /// How many of [`Program::computed`] are computed when this block has been solved: where
+    /// to look for the first value that is not a number when it fails.
+    pub computed_end: u32,
+}
+
+/// A compiled plan.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Program {
+    pub n_slots: usize,
+    pub ops: Vec<Op>,
+    /// The steps that read only parameters, sweeps and constants: run once per sweep point
+    /// (or once per transient), not at every evaluation.
+    pub setup: Range<usize>,
+    /// The steps that read states, sources or modes (or what those compute).
+    pub main: Range<usize>,
+    pub blocks: Vec<BlockProg>,
+    pub tables: Vec<(Vec<f64>, Vec<f64>)>,
+    /// Constant slots and their values.
+    pub consts: Vec<(u32, f64)>,
+    /// Each state's slot and the slot its derivative is computed into (by `derivs`).
+    pub derivatives: Vec<(u32, u32)>,
+    pub derivs: Range<usize>,
+    /// The steps of a transient that no derivative needs (what only the records read): run at
+    /// a recorded row, not at every evaluation. Empty for a static plan.
+    pub extra: Range<usize>,
+    /// The representative slot of every variable (connected variables share one).
+    pub rep: Vec<u32>,
+    /// The variables the steps compute, in plan order (for finding the first one not finite).
+    pub computed: Vec<u32>,
+    /// Which of `computed` the extras compute (not up to date between recorded rows).
+    pub computed_extra: Vec<bool>,
+    /// Slots from here up are temporaries (dead after their step).
+    pub temp_base: u32,
+}
+
+/// `acc` united with `other`, both sorted without repeats.
+fn union_into(acc: &mut Vec<u32>, other: &[u32]) {
+    if other.is_empty() {
+        return;
+    }
+    if acc.is_empty() {
+        acc.extend_from_slice(other);
+        return;
+    }
+    let mut out = Vec::with_capacity(acc.len() + other.len());
+    let (mut i, mut j) = (0, 0);
+    while i < acc.len() && j < other.len() {
+        match acc[i].cmp(&other[j]) {
+            std::cmp::Ordering::Less => {
+                out.push(acc[i]);
+                i += 1;
+            }
+            std::cmp::Ordering::Greater => {
+                out.push(other[j]);
+                j += 1;
+            }
+            std::cmp::Ordering::Equal => {
+                out.push(acc[i]);
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    out.extend_from_slice(&acc[i..]);
+    out.extend_from_slice(&other[j..]);
+    *acc = out;
+}
+
+/// How an operation uses a slot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    Read,
+    Write,
+    /// Read and written (a loop counter).
+    ReadWrite,
+}
+
+impl Op {
+    /// Calls `f` on every slot the operation names, with how it uses it: the operands first
+    /// (in the order `a`, `b`, `c`), then the result. The one place that knows each
+    /// operation's slots: compiling (moving temporaries), dependencies and the pattern use it.
+    pub fn visit_slots(&mut self, mut f: impl FnMut(&mut u32, Access)) {
+        use Access::{Read, ReadWrite, Write};
+        match self {
+            Op::Copy { dst, a }
+            | Op::Un { dst, a, .. }
+            | Op::Call1 { dst, a, .. }
+            | Op::PowI { dst, a, .. }
+            | Op::Sqrt { dst, a }
+            | Op::Abs { dst, a }
+            | Op::Interp { dst, x: a, .. } => {
+                f(a, Read);
+                f(dst, Write);
+            }
+            Op::Bin { dst, a, b, .. }
+            | Op::Call2 { dst, a, b, .. }
+            | Op::Add { dst, a, b }
+            | Op::Sub { dst, a, b }
+            | Op::Mul { dst, a, b }
+            | Op::Div { dst, a, b }
+            | Op::Max { dst, a, b }
+            | Op::Min { dst, a, b } => {
+                f(a, Read);
+                f(b, Read);
+                f(dst, Write);
+            }
+            Op::Call3 { dst, a, b, c, .. } | Op::Select { dst, c, a, b } => {
+                f(a, Read);
+                f(b, Read);
+                f(c, Read);
+                f(dst, Write);
+            }
+            Op::Set { dst, .. } => f(dst, Write),
+            Op::JumpIfZero { c, .. } => f(c, Read),
+            Op::Count { counter, .. } => f(counter, ReadWrite),
+            Op::Jump { .. } | Op::Block { .. } => {}
+        }
+    }
+
+    /// The slots it reads and the slot it writes.
+    fn slots(&self) -> (Vec<u32>, Option<u32>) {
+        let (mut reads, mut write) = (Vec::with_capacity(3), None);
+        let mut op = *self;
+        op.visit_slots(|s, access| {
+            if access != Access::Write {
+                reads.push(*s);
+            }
+            if access != Access::Read {
+                write = Some(*s);
+            }
+        });
+        (reads, write)
+    }
+}
+
+impl Program {
+    /// A hash of the operations, the ranges, the constants, the tables and the blocks: generated code
+    /// carries the fingerprint of the program it was made from, and is used only on that
+    /// program. Derived `Hash` fed to FNV-1a, whose algorithm is fixed (unlike the standard
+    /// library's hasher): the same on every run and every machine of the same word size.
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = fnv::FnvHasher::default();
+        self.ops.hash(&mut h);
+        for r in [&self.setup, &self.main, &self.derivs, &self.extra] {
+            r.hash(&mut h);
+        }
+        for (slot, v) in &self.consts {
+            (slot, Bits(*v)).hash(&mut h);
+        }
+        for (xs, ys) in &self.tables {
+            xs.iter().chain(ys).for_each(|v| Bits(*v).hash(&mut h));
+        }
+        (self.n_slots, self.temp_base).hash(&mut h);
+        for b in &self.blocks {
+            (&b.tears, &b.ops, &b.residuals).hash(&mut h);
+        }
+        h.finish()
+    }
+
+    /// For each state's derivative, the states it depends on: the sparsity of the Jacobian,
+    /// found by following the operations, round every `repeat` until nothing more is found. A
+    /// loop block is taken whole: everything it writes depends on everything it reads from
+    /// outside. Conservative: it may list a state that does not matter, never miss one that
+    /// does.
+    pub fn state_pattern(&self) -> Vec<Vec<usize>> {
+        // Each slot's set of states, sorted without repeats: memory with what depends on
+        // what (a chain's slots hold two or three states), not slots times states.
+        let mut deps: Vec<Vec<u32>> = vec![Vec::new(); self.n_slots];
+        for (i, (s, _)) in self.derivatives.iter().enumerate() {
+            deps[*s as usize] = vec![i as u32];
+        }
+        self.flow(self.setup.clone(), &mut deps);
+        self.flow(self.main.clone(), &mut deps);
+        self.flow(self.derivs.clone(), &mut deps);
+        self.derivatives
+            .iter()
+            .map(|(_, d)| deps[*d as usize].iter().map(|&j| j as usize).collect())
+            .collect()
+    }
+
+    fn flow(&self, range: Range<usize>, deps: &mut [Vec<u32>]) {
+        self.flow_ops(range.start, range.clone(), deps, &mut Vec::new());
+    }
+
+    /// Where the branches of the `if` whose `JumpIfZero` is at `k` (jumps relative to
+    /// `origin`) stop deciding what is written: the end of its `else`, or, where a branch
+    /// leaves a `repeat` (`break`), the end of that `repeat`.
+    fn branch_end(&self, origin: usize, k: usize, else_start: usize) -> usize {
+        // The then-branch ends with the jump over the else-branch.
+        let mut end = match self.ops.get(else_start.wrapping_sub(1)) {
+            Some(Op::Jump { to }) if else_start > k + 1 => origin + *to as usize,
+            _ => else_start,
+        };
+        let mut j = k + 1;
+        while j < end {
+            if let Op::Jump { to } = self.ops[j] {
+                end = end.max(origin + to as usize);
+            }
+            j += 1;
+        }
+        end
+    }
+
+    /// Follows the dependencies through `ops[span]`, jumps relative to `origin`; returns
+    /// whether any slot's set grew. What a branch writes depends on its condition too (`ctl`:
+    /// the conditions in force, each with where it stops). A jump back (a `repeat`) carries
+    /// what the end of its body computes round to its start: the body is followed again until
+    /// nothing grows (the sets only grow, so this ends).
+    fn flow_ops(
+        &self,
+        origin: usize,
+        span: Range<usize>,
+        deps: &mut [Vec<u32>],
+        ctl: &mut Vec<(usize, Vec<u32>)>,
+    ) -> bool {
+        let mut changed = false;
+        let outer = ctl.len();
+        for k in span {
+            while ctl.len() > outer && ctl.last().is_some_and(|(end, _)| *end <= k) {
+                ctl.pop();
+            }
+            let op = self.ops[k];
+            if let Op::Block { index } = op {
+                let b = &self.blocks[index as usize];
+                let (reads, writes) = self.block_slots(index as usize);
+                let mut all = Vec::new();
+                for r in reads.iter().filter(|r| writes.binary_search(r).is_err()) {
+                    union_into(&mut all, &deps[*r as usize]);
+                }
+                for w in writes.iter().chain(&b.tears) {
+                    changed |= deps[*w as usize] != all;
+                    deps[*w as usize].clone_from(&all);
+                }
+                continue;
+            }
+            match op {
+                Op::Jump { to } if origin + to as usize <= k => {
+                    while self.flow_ops(origin, origin + to as usize..k, deps, ctl) {
+                        changed = true;
+                    }
+                    continue;
+                }
+                Op::JumpIfZero { c, to } => {
+                    let end = self.branch_end(origin, k, origin + to as usize);
+                    ctl.push((end, deps[c as usize].clone()));
+                    continue;
+                }
+                _ => {}
+            }
+            let (reads, dst) = op.slots();
+            let Some(dst) = dst else { continue };
+            let mut acc = Vec::new();
+            for r in reads {
+                union_into(&mut acc, &deps[r as usize]);
+            }
+            for (_, cond) in ctl.iter() {
+                union_into(&mut acc, cond);
+            }
+            // Temporaries and variables are written once per step: overwrite. Locals of
+            // relation blocks may be written on several branches: accumulate.
+            let local = (dst as usize) >= self.rep.len() && dst < self.temp_base;
+            let d = &mut deps[dst as usize];
+            if local {
+                let before = d.len();
+                union_into(d, &acc);
+                changed |= d.len() != before;
+            } else {
+                // A temporary is dead after its step (and reused by the next one): only what
+                // outlives a step counts as grown.
+                changed |= dst < self.temp_base && *d != acc;
+                *d = acc;
+            }
+        }
+        ctl.truncate(outer);
+        changed
+    }
+
+    /// Every slot a block (with its nested blocks) reads and writes.
+    fn block_slots(&self, index: usize) -> (Vec<u32>, Vec<u32>) {
+        let b = &self.blocks[index];
+        let mut reads = Vec::new();
+        let mut writes: Vec<u32> = b.tears.clone();
+        for op in &self.ops[b.ops.clone()] {
+            if let Op::Block { index } = op {
+                let (r, w) = self.block_slots(*index as usize);
+                reads.extend(r);
+                writes.extend(w);
+            } else {
+                let (r, w) = op.slots();
+                reads.extend(r);
+                writes.extend(w);
+            }
+        }
+        reads.sort_unstable();
+        reads.dedup();
+        writes.sort_unstable();
+        writes.dedup();
+        (reads, writes)
+    }
+}
