@@ -299,7 +299,7 @@ fn prepared(
     check_times(until, h, opts)?;
     let grid = Grid::new(h, until);
     let available = crate::memory::available_bytes();
-    crate::memory::check(&prog, None, available)?;
+    crate::memory::check(prog, None, available)?;
     if opts.native.is_some() && opts.native.map(|n| n.fingerprint) != Some(prog.fingerprint()) {
         return Err(RunError::Setup(
             "the generated code was made from another plan: generate it again".to_string(),
@@ -340,7 +340,7 @@ fn prepared(
     // What shards of this run must share with each other and with their merge.
     let fingerprint = || {
         crate::shard::fingerprint(
-            &prog,
+            prog,
             &initial_values(model),
             &[
                 process,

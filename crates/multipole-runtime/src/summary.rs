@@ -318,6 +318,24 @@ pub(crate) fn write_sample(
     Ok(path)
 }
 
+/// The `q`-th quantile (0 to 1) of sorted values, interpolated linearly between order
+/// statistics (Hyndman and Fan's type 7, the default of R and NumPy).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        1 => sorted[0],
+        n => {
+            let h = (n - 1) as f64 * q.clamp(0.0, 1.0);
+            let (i, f) = (h.floor() as usize, h - h.floor());
+            if i + 1 < n {
+                sorted[i] + f * (sorted[i + 1] - sorted[i])
+            } else {
+                sorted[n - 1]
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -336,23 +354,5 @@ mod tests {
         // Of v^2: (1+9)/2 + (9+1)/2 + (1+9)/2*2 = 5 + 5 + 10 = 20 over 4 s.
         assert_eq!(statistic(Stat::Rms, &t, &v), 5.0f64.sqrt());
         assert!(statistic(Stat::Max, &[], &[]).is_nan());
-    }
-}
-
-/// The `q`-th quantile (0 to 1) of sorted values, interpolated linearly between order
-/// statistics (Hyndman and Fan's type 7, the default of R and NumPy).
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    match sorted.len() {
-        0 => f64::NAN,
-        1 => sorted[0],
-        n => {
-            let h = (n - 1) as f64 * q.clamp(0.0, 1.0);
-            let (i, f) = (h.floor() as usize, h - h.floor());
-            if i + 1 < n {
-                sorted[i] + f * (sorted[i + 1] - sorted[i])
-            } else {
-                sorted[n - 1]
-            }
-        }
     }
 }
