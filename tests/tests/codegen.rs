@@ -89,7 +89,9 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
     }
     let krate = solver_crate(&CrateInput {
         name: "all-schemes-solver".to_string(),
-        crates_dir: root.join("crates").display().to_string(),
+        runtime: multipole_codegen::runtime_path(
+            &root.join("crates/multipole-runtime").display().to_string(),
+        ),
         files,
         schemes: entries,
     })
@@ -205,23 +207,28 @@ fn the_source_generated_for_a_small_scheme() {
     insta::assert_snapshot!(source);
 }
 
-/// A generated solver's `set` is `multipole run --set`'s: a derived parameter set keeps the
-/// value given (its definition is dropped, so setup does not overwrite it), and values that are
-/// not numbers are refused. `Rise`'s stop is `half = L / 2`: set to 1.5 it stops the state at
-/// 1.5, not at the 0.5 that L = 1 would give.
+/// A standalone solver's `set` is `multipole run --set`'s for what its programs read as
+/// given: a parameter set moves those defined from it (the setup computes them), values that
+/// are not numbers are refused, and a parameter defined by others is refused with why (the
+/// programs compute it; FMI calls it a calculated parameter). `Rise`'s stop is
+/// `half = L / 2`: with L = 3 it stops the state at 1.5, not at the 0.5 that L = 1 gives.
 #[test]
-fn a_solver_sets_a_derived_parameter_as_the_command_line_does() {
+fn a_solver_sets_a_parameter_and_what_is_defined_from_it_follows() {
     let root = repo_root();
     let path = "tests/cases/run/trials.spec";
     let text = std::fs::read_to_string(root.join(path)).unwrap();
     let files = [(path, text.as_str())];
-    let mut solver = multipole_codegen::Solver::new(&files, "Stop", None, None).unwrap();
-    assert!(solver.set("c.half", f64::NAN).is_err(), "NaN is refused");
+    let bundle = multipole_codegen::bundle(&files, "Stop").unwrap();
+    let mut solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
+    assert!(solver.set("c.L", f64::NAN).is_err(), "NaN is refused");
     assert!(
         solver.set("c.x", f64::INFINITY).is_err(),
         "infinity is refused"
     );
-    solver.set("c.half", 1.5).unwrap();
+    let derived = solver.set("c.half", 1.5).unwrap_err();
+    assert!(derived.contains("defined by other parameters"), "{derived}");
+    solver.set("c.L", 3.0).unwrap();
+    assert_eq!(solver.get("c.L"), Ok(3.0));
     let csv = out_path("solver-derived.csv");
     solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
     let (_, rows) = read_csv(&csv);
@@ -236,23 +243,28 @@ fn a_solver_sets_parameters_and_runs_as_a_library() {
     let text = std::fs::read_to_string(root.join(path)).unwrap();
     let mut files = vec![(path.to_string(), text.clone())];
     files.extend(imported(&text, &library_files(&root)));
-    let files: Vec<(&str, &str)> = files
-        .iter()
-        .map(|(p, t)| (p.as_str(), t.as_str()))
-        .collect();
     // Without generated code the solver interprets; the API is the same.
-    let mut solver = multipole_codegen::Solver::new(&files, "VolumeDischarge", None, None).unwrap();
-    assert_eq!(solver.get("vol.p"), Some(1e7));
+    let bundle = multipole_codegen::bundle(&files, "VolumeDischarge").unwrap();
+    // What a generated crate holds reads back as it was written.
+    let bundle = multipole_runtime::Bundle::from_ron(&bundle.to_ron().unwrap()).unwrap();
+    let mut solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
+    assert_eq!(solver.get("vol.p"), Ok(1e7));
     solver.set("vol.p", 5e6).unwrap();
     assert!(
         solver.set("r.R", 1.0).is_err(),
         "a computed variable cannot be set"
     );
-    assert!(solver.set("nothing.here", 1.0).is_err());
+    let unknown = solver.set("nothing.here", 1.0).unwrap_err();
+    assert!(
+        unknown.contains("has no variable `nothing.here`"),
+        "{unknown}"
+    );
+    assert!(solver.get("nothing.here").is_err());
     let csv = out_path("solver-api.csv");
     let summary = solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
-    let (_, rows) = read_csv(&csv);
+    let (head, rows) = read_csv(&csv);
     assert_eq!(rows.len() as u64, summary.rows);
+    assert_eq!(solver.dynamic_columns().unwrap(), head);
     // p(t) = p0 exp(-t / (R C)), R = 2e5 / 1e-4, C = 1e-3 * 6.1e-10, from the new p0.
     let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
     for r in &rows {
@@ -264,6 +276,24 @@ fn a_solver_sets_parameters_and_runs_as_a_library() {
             r[1]
         );
     }
+    // Row by row: the CSV's rows, bit for bit; `false` stops the run where it is.
+    let mut seen = Vec::new();
+    solver
+        .run_dynamic_rows(DynamicOptions::default(), &mut |row| {
+            seen.push(row.to_vec());
+            true
+        })
+        .unwrap();
+    assert_eq!(seen, rows);
+    let mut count = 0;
+    let stopped = solver.run_dynamic_rows(DynamicOptions::default(), &mut |_| {
+        count += 1;
+        count < 10
+    });
+    assert!(
+        matches!(stopped, Err(multipole_runtime::RunError::Stopped(t)) if t == rows[9][0]),
+        "{stopped:?}"
+    );
     assert!(
         solver.run_static(&out_path("solver-none.csv")).is_err(),
         "no static process"

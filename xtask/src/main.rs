@@ -119,7 +119,7 @@ fn crate_files(
         .replace('_', "-");
     multipole_codegen::solver_crate(&multipole_codegen::CrateInput {
         name: format!("{stem}-solver"),
-        crates_dir: crates_dir.to_string(),
+        runtime: multipole_codegen::runtime_path(&format!("{crates_dir}/multipole-runtime")),
         files: specs,
         schemes,
     })

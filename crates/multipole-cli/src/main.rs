@@ -10,7 +10,7 @@ mod render;
 mod run;
 mod timings;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -90,7 +90,8 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
-    /// Print the Rust source generated for a scheme's plans (what `cargo xtask gen` builds).
+    /// Print the Rust source generated for a scheme's programs, or write a standalone solver
+    /// crate for it (`--crate DIR`: its one multipole dependency the runtime crate).
     #[command(after_help = AFTER_HELP)]
     Gen {
         /// The file that holds the scheme.
@@ -98,6 +99,14 @@ enum Command {
         /// The scheme, when the file has more than one.
         #[arg(long)]
         scheme: Option<String>,
+        /// Write a standalone solver crate into this folder instead of printing the module.
+        #[arg(long = "crate", value_name = "DIR")]
+        krate: Option<PathBuf>,
+        /// How the crate depends on `multipole-runtime`: the folder of its `Cargo.toml`, or a
+        /// version requirement (`0.1`); by default the runtime of the sources this program was
+        /// built from, where they still are.
+        #[arg(long, value_name = "PATH|VERSION")]
+        runtime: Option<String>,
         #[command(flatten)]
         lib: LibArgs,
     },
@@ -315,7 +324,16 @@ fn run_command(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, units, lib } => check(&files, units, &lib),
         Command::Doc { files } => doc(&files),
-        Command::Gen { file, scheme, lib } => gen_source(&file, scheme.as_deref(), &lib),
+        Command::Gen {
+            file,
+            scheme,
+            krate,
+            runtime,
+            lib,
+        } => match krate {
+            None => gen_source(&file, scheme.as_deref(), &lib),
+            Some(dir) => gen_crate(&file, scheme.as_deref(), &dir, runtime.as_deref(), &lib),
+        },
         Command::Flat {
             file,
             scheme,
@@ -424,6 +442,82 @@ fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
         },
         Err(e) => {
             eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Writes a standalone solver crate for the scheme into `dir` (see `multipole_codegen`).
+fn gen_crate(
+    file: &PathBuf,
+    scheme: Option<&str>,
+    dir: &Path,
+    runtime: Option<&str>,
+    lib: &LibArgs,
+) -> ExitCode {
+    let (sources, model) = match load_model(file, scheme, lib) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    // The runtime of the sources this program was built from, while they are there; else
+    // the version of the package registry's that matches this program.
+    let built_from = Path::new(env!("CARGO_MANIFEST_DIR")).join("../multipole-runtime");
+    let runtime = match runtime {
+        Some(r) if Path::new(r).join("Cargo.toml").is_file() => {
+            let abs = std::fs::canonicalize(r).unwrap_or_else(|_| PathBuf::from(r));
+            multipole_codegen::runtime_path(&abs.display().to_string())
+        }
+        Some(r) if r.chars().next().is_some_and(|c| c.is_ascii_digit()) => format!("{r:?}"),
+        Some(r) => {
+            eprintln!("error: `--runtime {r}` is neither a folder with a Cargo.toml nor a version");
+            return ExitCode::from(2);
+        }
+        None => match std::fs::canonicalize(&built_from) {
+            Ok(p) if p.join("Cargo.toml").is_file() => {
+                multipole_codegen::runtime_path(&p.display().to_string())
+            }
+            _ => format!("{:?}", multipole_run::RUNTIME_VERSION),
+        },
+    };
+    let name = dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .map(|n| {
+            n.chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() {
+                        c.to_ascii_lowercase()
+                    } else {
+                        '-'
+                    }
+                })
+                .collect::<String>()
+        })
+        .filter(|n| n.chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
+        .unwrap_or_else(|| "solver".to_string());
+    let paths: Vec<String> = sources.files.iter().map(|(p, _)| p.clone()).collect();
+    let input = multipole_codegen::CrateInput {
+        name,
+        runtime,
+        files: sources.files.clone(),
+        schemes: vec![(model.name.clone(), paths)],
+    };
+    let files = match multipole_codegen::solver_crate(&input) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    match multipole_codegen::write_crate(dir, &files) {
+        Ok(written) => {
+            for w in written {
+                outln!("wrote {w}");
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {}: {e}", dir.display());
             ExitCode::from(1)
         }
     }

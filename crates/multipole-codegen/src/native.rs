@@ -26,7 +26,7 @@ pub fn native_module(prog: &Program) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "use multipole_run::{{BlockFailure, Machine, Native}};\n\n\
+        "use multipole_runtime::{{BlockFailure, Machine, Native}};\n\n\
          /// The generated code of the plan, for a machine running this very program.\n\
          pub const NATIVE: Native = Native {{\n    fingerprint: {:#018x},\n    run,\n}};\n",
         prog.fingerprint()
@@ -94,7 +94,7 @@ fn system(out: &mut String, prog: &Program) {
     }
     let _ = writeln!(
         out,
-        "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        vec![{}]\n    }}\n}}\n\nimpl multipole_solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
+        "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        vec![{}]\n    }}\n}}\n\nimpl multipole_runtime::solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
         prog.derivatives
             .iter()
             .map(|(st, _)| format!("self.s[{st}]"))
@@ -292,7 +292,7 @@ impl Writer<'_> {
             Op::Max { dst, a, b } => (
                 dst,
                 format!(
-                    "multipole_model::builtins::max({}, {})",
+                    "multipole_runtime::builtins::max({}, {})",
                     r(self, a),
                     r(self, b)
                 ),
@@ -300,12 +300,14 @@ impl Writer<'_> {
             Op::Min { dst, a, b } => (
                 dst,
                 format!(
-                    "multipole_model::builtins::min({}, {})",
+                    "multipole_runtime::builtins::min({}, {})",
                     r(self, a),
                     r(self, b)
                 ),
             ),
-            Op::PowI { dst, a, n } => (dst, format!("multipole_run::powi({}, {n})", r(self, a))),
+            Op::PowI { dst, a, n } => {
+                (dst, format!("multipole_runtime::powi({}, {n})", r(self, a)))
+            }
             Op::Sqrt { dst, a } => (dst, format!("{}.sqrt()", r(self, a))),
             Op::Abs { dst, a } => (dst, format!("{}.abs()", r(self, a))),
             Op::Un { op, dst, a } => match op {
@@ -315,7 +317,7 @@ impl Writer<'_> {
             Op::Bin { op, dst, a, b } => (
                 dst,
                 format!(
-                    "multipole_run::binary(multipole_syntax::ast::BinaryOp::{}, {}, {})",
+                    "multipole_runtime::binary(multipole_runtime::ops::BinaryOp::{}, {}, {})",
                     binary_name(op),
                     r(self, a),
                     r(self, b)
@@ -324,14 +326,14 @@ impl Writer<'_> {
             Op::Call1 { f, dst, a } => (
                 dst,
                 format!(
-                    "multipole_model::builtins::Builtin::{f:?}.eval(&[{}])",
+                    "multipole_runtime::builtins::Builtin::{f:?}.eval(&[{}])",
                     r(self, a)
                 ),
             ),
             Op::Call2 { f, dst, a, b } => (
                 dst,
                 format!(
-                    "multipole_model::builtins::Builtin::{f:?}.eval(&[{}, {}])",
+                    "multipole_runtime::builtins::Builtin::{f:?}.eval(&[{}, {}])",
                     r(self, a),
                     r(self, b)
                 ),
@@ -339,7 +341,7 @@ impl Writer<'_> {
             Op::Call3 { f, dst, a, b, c } => (
                 dst,
                 format!(
-                    "multipole_model::builtins::Builtin::{f:?}.eval(&[{}, {}, {}])",
+                    "multipole_runtime::builtins::Builtin::{f:?}.eval(&[{}, {}, {}])",
                     r(self, a),
                     r(self, b),
                     r(self, c)
@@ -348,7 +350,7 @@ impl Writer<'_> {
             Op::Interp { dst, x, table } => (
                 dst,
                 format!(
-                    "multipole_model::builtins::interp({}, &prog.tables[{table}].0, &prog.tables[{table}].1)",
+                    "multipole_runtime::builtins::interp({}, &prog.tables[{table}].0, &prog.tables[{table}].1)",
                     r(self, x)
                 ),
             ),

@@ -8,6 +8,8 @@
 
 pub mod program;
 
+/// The version of the runtime this crate runs on (what a generated crate depends on).
+pub use multipole_runtime::VERSION as RUNTIME_VERSION;
 pub use multipole_runtime::{
     AUTO_MAX_OPS, AUTO_MIN_OPS, At, BlockFailure, Compiled, Compiler, Derivatives, DynamicOptions,
     Engine, Jacobian, Machine, Native, PointFailure, Progress, RunError, RunSummary, Shard,

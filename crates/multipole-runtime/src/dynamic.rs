@@ -212,6 +212,9 @@ pub(crate) struct Rows<'a> {
     pub(crate) rec: Option<Recorder<std::fs::File>>,
     /// The rows as computed, kept for the plots (and a sweep's CSV).
     pub(crate) data: Option<Vec<Vec<f64>>>,
+    /// Who is handed each row as the CSV shows it (a library's caller); `false` back ends
+    /// the run there.
+    pub(crate) sink: Option<&'a mut dyn FnMut(&[f64]) -> bool>,
     pub(crate) csv: &'a Path,
 }
 
@@ -247,14 +250,22 @@ impl Rows<'_> {
         if let Some(data) = &mut self.data {
             data.push(self.row.clone());
         }
-        let Some(rec) = &mut self.rec else {
+        if self.rec.is_none() && self.sink.is_none() {
             return Ok(());
-        };
+        }
         if self.conv.iter().any(Option::is_some) {
             for (slot, c) in self.row[1..].iter_mut().zip(&self.conv) {
                 *slot = crate::shown(*slot, *c);
             }
         }
+        if let Some(sink) = &mut self.sink
+            && !sink(&self.row)
+        {
+            return Err(RunError::Stopped(t));
+        }
+        let Some(rec) = &mut self.rec else {
+            return Ok(());
+        };
         let written = rec.row(&self.row);
         written.map_err(|e| self.io(e))
     }
@@ -305,27 +316,7 @@ fn prepared(
             "the generated code was made from another plan: generate it again".to_string(),
         ));
     }
-    // A swept parameter is a leading column of a sweep's CSV, constant over its transient; a
-    // swept state's leading column is its initial value, and it is recorded as it changes.
-    let skip: Vec<VarId> = process
-        .sweeps
-        .iter()
-        .filter(|s| model.var(s.var).kind != crate::VarKind::State)
-        .map(|s| s.var)
-        .collect();
-    let mut recs = columns(&process.records, &process.plots, &skip);
-    // What is summarised or drawn as a surface is recorded: both are taken from the CSV's
-    // rows.
-    for v in process
-        .summaries
-        .iter()
-        .map(|s| s.var)
-        .chain(process.surfaces.iter().map(|f| f.z))
-    {
-        if !recs.contains(&v) {
-            recs.push(v);
-        }
-    }
+    let recs = recorded_vars(model, process);
     let (code, engine) = crate::compiled(prog, opts.engine);
     let run = Point {
         model,
@@ -425,6 +416,7 @@ fn run_once(run: &Point<'_>, recs: &[VarId], csv: &Path) -> Result<RunSummary, R
         conv: crate::conversions(&process.display, recs),
         rec: Some(rec),
         data: (!process.plots.is_empty() || !process.summaries.is_empty()).then(Vec::new),
+        sink: None,
         csv,
     };
     let values = initial_values(model);
@@ -447,6 +439,88 @@ fn run_once(run: &Point<'_>, recs: &[VarId], csv: &Path) -> Result<RunSummary, R
         integrator: Some((steps, evaluations)),
         failed: Vec::new(),
         summary,
+    })
+}
+
+/// The columns of a dynamic process's CSV without sweeps, as its header names them: time,
+/// then what it records (and plots, summarises or draws as a surface).
+pub fn dynamic_header(model: &Model) -> Result<Vec<String>, RunError> {
+    let process = model
+        .dynamic_process
+        .as_ref()
+        .ok_or_else(|| RunError::Setup(format!("`{}` has no dynamic process", model.name)))?;
+    let mut head = vec!["time [s]".to_string()];
+    head.extend(
+        recorded_vars(model, process)
+            .iter()
+            .map(|v| header(model, &process.display, *v)),
+    );
+    Ok(head)
+}
+
+/// What a transient records: the process's records and plots, then what it summarises or
+/// draws as a surface (both are taken from the rows), but not what a sweep gives a value.
+fn recorded_vars(model: &Model, process: &DynamicProcess) -> Vec<VarId> {
+    // A swept parameter is a leading column of a sweep's CSV, constant over its transient; a
+    // swept state's leading column is its initial value, and it is recorded as it changes.
+    let skip: Vec<VarId> = process
+        .sweeps
+        .iter()
+        .filter(|s| model.var(s.var).kind != crate::VarKind::State)
+        .map(|s| s.var)
+        .collect();
+    let mut recs = columns(&process.records, &process.plots, &skip);
+    for v in process
+        .summaries
+        .iter()
+        .map(|s| s.var)
+        .chain(process.surfaces.iter().map(|f| f.z))
+    {
+        if !recs.contains(&v) {
+            recs.push(v);
+        }
+    }
+    recs
+}
+
+/// Runs the dynamic process of `model` (without sweeps) with its program, handing each
+/// recorded row, as the CSV would show it (the columns of [`dynamic_header`]), to `on_row`
+/// instead of writing a file; `on_row` returning `false` stops the run there
+/// ([`RunError::Stopped`]). No figures or summaries are made.
+pub fn run_dynamic_rows(
+    model: &Model,
+    prog: &Program,
+    opts: &DynamicOptions,
+    on_row: &mut dyn FnMut(&[f64]) -> bool,
+) -> Result<RunSummary, RunError> {
+    prepared(model, prog, opts, |run, recs, _| {
+        if !run.process.sweeps.is_empty() {
+            return Err(RunError::Setup(
+                "a sweep's transients are run into a CSV (`run_dynamic`), not row by row"
+                    .to_string(),
+            ));
+        }
+        let nowhere = Path::new("");
+        let mut rows = Rows {
+            row: vec![0.0; 1 + recs.len()],
+            dy: Vec::new(),
+            recs: recs.to_vec(),
+            conv: crate::conversions(&run.process.display, recs),
+            rec: None,
+            data: None,
+            sink: Some(on_row),
+            csv: nowhere,
+        };
+        let (steps, evaluations, iterations) = run.run(&initial_values(model), &mut rows)?;
+        Ok(RunSummary {
+            engine: String::new(),
+            rows: 0,
+            iterations,
+            plots: Vec::new(),
+            integrator: Some((steps, evaluations)),
+            failed: Vec::new(),
+            summary: None,
+        })
     })
 }
 

@@ -72,6 +72,9 @@ pub enum RunError {
     /// The plan or process cannot be run as asked.
     #[error("{0}")]
     Setup(String),
+    /// The caller stopped the run at this time (a row callback returned `false`).
+    #[error("stopped by the caller at t = {0} s")]
+    Stopped(f64),
     /// A point's failure read back from a shard of a study (`--shard`): its code, message,
     /// variables and time as the shard's run found them.
     #[error("{message}")]
@@ -92,7 +95,7 @@ impl RunError {
             RunError::NotFinite { .. } => "E0301",
             RunError::Io { .. } => "E0305",
             RunError::Integrator { .. } => "E0303",
-            RunError::Setup(_) => "E0304",
+            RunError::Setup(_) | RunError::Stopped(_) => "E0304",
             RunError::Recorded { code, .. } => code,
         }
     }

@@ -18,17 +18,27 @@ pub mod plot;
 pub mod process;
 pub mod program;
 mod shard;
+mod solver;
 pub mod span;
 mod static_;
 pub mod summary;
 mod sweep;
 
-pub use dynamic::{DynamicOptions, Jacobian, merge_dynamic, run_dynamic};
+pub use dynamic::{
+    DynamicOptions, Jacobian, dynamic_header, merge_dynamic, run_dynamic, run_dynamic_rows,
+};
+pub use solver::{Bundle, Solver};
+
+/// This runtime's version, which a generated crate outside this repository depends on.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 pub use error::{At, RunError};
 pub use machine::{
     AUTO_MAX_OPS, AUTO_MIN_OPS, BlockFailure, Compiled, Compiler, Engine, Machine, Native, binary,
     powi,
 };
+/// The numerical kernels (loop solvers, RK4, BDF, sources, the recorder), which generated code
+/// names through the runtime.
+pub use multipole_solve as solve;
 pub use shard::{Shard, shard_path};
 pub use static_::{StaticOptions, merge_static, run_static};
 

@@ -54,6 +54,7 @@ pub(crate) fn run_sweep(
             conv: vec![None; recs.len()],
             rec: None,
             data: Some(Vec::new()),
+            sink: None,
             csv,
         };
         let result = worker.run(&values, &mut rows);

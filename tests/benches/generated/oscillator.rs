@@ -5,7 +5,7 @@
 // The numbers are the model's, as written: one close to a named constant is not a slip.
 #![allow(clippy::approx_constant)]
 
-use multipole_run::{BlockFailure, Machine, Native};
+use multipole_runtime::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
@@ -84,7 +84,7 @@ impl System {
     }
 }
 
-impl multipole_solve::OdeSystem for System {
+impl multipole_runtime::solve::OdeSystem for System {
     fn dim(&self) -> usize {
         2
     }
