@@ -200,6 +200,9 @@ fn check_times(until: f64, h: f64, opts: &DynamicOptions) -> Result<(), RunError
     Ok(())
 }
 
+/// Who is handed a transient's rows one by one; `false` back stops the run.
+pub type RowSink<'a> = dyn FnMut(&[f64]) -> bool + 'a;
+
 /// Writes the rows of a transient: evaluates the plan at an accepted point and writes it.
 pub(crate) struct Rows<'a> {
     pub(crate) recs: Vec<VarId>,
@@ -214,7 +217,7 @@ pub(crate) struct Rows<'a> {
     pub(crate) data: Option<Vec<Vec<f64>>>,
     /// Who is handed each row as the CSV shows it (a library's caller); `false` back ends
     /// the run there.
-    pub(crate) sink: Option<&'a mut dyn FnMut(&[f64]) -> bool>,
+    pub(crate) sink: Option<&'a mut RowSink<'a>>,
     pub(crate) csv: &'a Path,
 }
 
