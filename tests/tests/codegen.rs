@@ -246,7 +246,7 @@ fn a_solver_sets_parameters_and_runs_as_a_library() {
     // Without generated code the solver interprets; the API is the same.
     let bundle = multipole_codegen::bundle(&files, "VolumeDischarge").unwrap();
     // What a generated crate holds reads back as it was written.
-    let bundle = multipole_runtime::Bundle::from_ron(&bundle.to_ron().unwrap()).unwrap();
+    let bundle = multipole_runtime::Bundle::from_bytes(&bundle.to_bytes().unwrap()).unwrap();
     let mut solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
     assert_eq!(solver.get("vol.p"), Ok(1e7));
     solver.set("vol.p", 5e6).unwrap();
@@ -314,4 +314,63 @@ fn rustfmt_refusing_the_code_is_an_error() {
         multipole_codegen::rustfmt("fn  f(){}").unwrap(),
         "fn f() {}\n"
     );
+}
+
+/// The solver's own path for co-simulation: a transient advanced interval by interval gives
+/// the run's rows (RK4 at the scheme's step in each interval; the volume discharge reads no
+/// time, so the same bits), and an input set by the caller replaces its source from then on.
+#[test]
+fn a_transient_stepped_by_intervals_is_the_runs() {
+    let root = repo_root();
+    let path = "specs/schemes/volume_discharge.spec";
+    let text = std::fs::read_to_string(root.join(path)).unwrap();
+    let mut files = vec![(path.to_string(), text.clone())];
+    files.extend(imported(&text, &library_files(&root)));
+    let bundle = multipole_codegen::bundle(&files, "VolumeDischarge").unwrap();
+    let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
+    let csv = out_path("solver-stepped.csv");
+    solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
+    let (_, rows) = read_csv(&csv);
+    let (p, q) = (
+        solver.var_id("vol.p").unwrap(),
+        solver.var_id("r.Q").unwrap(),
+    );
+    let mut st = solver.transient(DynamicOptions::default()).unwrap();
+    assert_eq!(st.step_size(), 1e-6);
+    for (k, r) in rows.iter().enumerate() {
+        if k > 0 {
+            // The recorded rows are every 1e-4 s: a hundred steps of 1e-6.
+            st.advance(1e-4).unwrap();
+        }
+        assert!((st.time() - r[0]).abs() <= 1e-15, "{} vs {}", st.time(), r[0]);
+        assert_eq!(st.value(p).unwrap(), r[1], "t = {}", r[0]);
+        assert_eq!(st.value(q).unwrap(), r[2], "t = {}", r[0]);
+    }
+    assert!(st.advance(-1.0).is_err());
+    assert!(st.advance(f64::NAN).is_err());
+    assert!(st.set_input(p, 1.0).is_err(), "a state is not an input");
+    // An interval that is not a multiple of the step ends on its end: 2.5 steps.
+    let mut st = solver.transient(DynamicOptions::default()).unwrap();
+    st.advance(2.5e-6).unwrap();
+    assert_eq!(st.time(), 2.5e-6);
+}
+
+/// A stepped transient that fails says what and when, and refuses to go on.
+#[test]
+fn a_stepped_transient_that_failed_goes_no_further() {
+    let root = repo_root();
+    let path = "tests/cases/run/nan.spec";
+    let text = std::fs::read_to_string(root.join(path)).unwrap();
+    let files = [(path, text.as_str())];
+    let bundle = multipole_codegen::bundle(&files, "Nan").unwrap();
+    let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
+    let q = solver.var_id("f.q").unwrap();
+    let mut st = solver.transient(DynamicOptions::default()).unwrap();
+    st.advance(0.5).unwrap();
+    assert!((st.value(q).unwrap() - 0.5f64.sqrt()).abs() < 1e-12);
+    st.advance(0.6).unwrap();
+    let e = st.value(q).unwrap_err().to_string();
+    assert!(e.contains("`f.q` is NaN") && e.contains("t = 1.1"), "{e}");
+    let again = st.advance(0.1).unwrap_err().to_string();
+    assert!(again.contains("failed before"), "{again}");
 }

@@ -2,7 +2,7 @@
 //! solver crate around them ([`solver_crate`]) whose one multipole dependency is the runtime
 //! (`multipole-runtime`: the interpreter's own machine, Process managers, loop solvers,
 //! integrators, sources and CSV recorder), only without interpreting and without the front end:
-//! the crate holds what a run reads of the scheme and its programs as data ([`bundle`], RON).
+//! the crate holds what a run reads of the scheme and its programs as data ([`bundle`], bytes).
 //!
 //! The generated code is a translation of the interpreter's program, operation for operation,
 //! so a generated solver writes the same CSV as `multipole run` (to the last bit on the same
@@ -117,17 +117,30 @@ pub fn bundle<S: AsRef<str>>(files: &[(S, S)], scheme: &str) -> Result<Bundle, S
 }
 
 /// The native module of one scheme: its static and dynamic programs' code, and a constructor
-/// of its solver from `data` (the path, relative to the module, of the bundle's RON text).
+/// of its solver from the bundle's bytes (`DATA`, in its submodule `data`: [`data_module`]).
 pub fn scheme_module(files: &[(String, String)], scheme: &str) -> Result<String, String> {
-    Ok(scheme_parts(files, scheme, "data.ron")?.0)
+    Ok(scheme_parts(files, scheme)?.0)
 }
 
-/// [`scheme_module`], and the bundle's RON text it includes from `data`.
-fn scheme_parts(
-    files: &[(String, String)],
-    scheme: &str,
-    data: &str,
-) -> Result<(String, String), String> {
+/// The module of a bundle's bytes: `pub const DATA: &[u8]`, a byte string.
+pub fn data_module(bytes: &[u8]) -> String {
+    let mut lit = String::with_capacity(bytes.len() * 2);
+    for &b in bytes {
+        match b {
+            b'\\' => lit.push_str("\\\\"),
+            b'"' => lit.push_str("\\\""),
+            b' '..=b'~' => lit.push(b as char),
+            _ => lit.push_str(&format!("\\x{b:02x}")),
+        }
+    }
+    format!(
+        "{HEADER}\n//!\n//! What the solver holds of the scheme: its variables, processes and programs (a\n//! `multipole_runtime::Bundle`, {} bytes).\n\npub const DATA: &[u8] = b\"{lit}\";\n",
+        bytes.len()
+    )
+}
+
+/// [`scheme_module`], and its data module ([`data_module`]).
+fn scheme_parts(files: &[(String, String)], scheme: &str) -> Result<(String, String), String> {
     let bundle = bundle(files, scheme)?;
     let mut out = format!(
         "{HEADER}\n//!\n//! Scheme `{}`: its programs as Rust, and its solver.\n\n// The numbers are the model's, as written: one close to a named constant is not a slip.\n#![allow(clippy::approx_constant)]\n\n",
@@ -154,17 +167,17 @@ fn scheme_parts(
         }
     };
     out.push_str(&format!(
-        "/// What the solver holds of the scheme: its variables, processes and programs (RON).\npub const DATA: &str = include_str!({data:?});\n\n/// The solver of `{scheme}`, with the generated code.\npub fn solver() -> Result<multipole_runtime::Solver, String> {{\n    multipole_runtime::Solver::new(multipole_runtime::Bundle::from_ron(DATA)?, {}, {})\n}}\n",
+        "mod data;\n\n/// The solver of `{scheme}`, with the generated code.\npub fn solver() -> Result<multipole_runtime::Solver, String> {{\n    multipole_runtime::Solver::new(multipole_runtime::Bundle::from_bytes(data::DATA)?, {}, {})\n}}\n",
         native(bundle.statics.is_some(), "static_plan"),
         native(bundle.dynamic.is_some(), "dynamic_plan"),
     ));
-    Ok((out, bundle.to_ron()?))
+    Ok((out, data_module(&bundle.to_bytes()?)))
 }
 
 /// Every file of a solver crate, by its path in the crate: `Cargo.toml` (its one multipole
 /// dependency the runtime), `src/lib.rs` (one module per scheme), `src/main.rs` (runs every
 /// scheme's processes into a folder), and each scheme's module and data (`src/<scheme>.rs`,
-/// `src/<scheme>.ron`). No `.spec` file: the crate needs no parser or planner.
+/// `src/<scheme>/data.rs`). No `.spec` file: the crate needs no parser or planner.
 pub fn solver_crate(input: &CrateInput) -> Result<Vec<(String, String)>, String> {
     let mut files = vec![(
         "Cargo.toml".to_string(),
@@ -216,9 +229,9 @@ pub fn solver_crate(input: &CrateInput) -> Result<Vec<(String, String)>, String>
             .filter(|(p, _)| paths.contains(p))
             .cloned()
             .collect();
-        let (module, data) = scheme_parts(&own, s, &format!("{m}.ron"))?;
+        let (module, data) = scheme_parts(&own, s)?;
         files.push((format!("src/{m}.rs"), module));
-        files.push((format!("src/{m}.ron"), data));
+        files.push((format!("src/{m}/data.rs"), data));
     }
     Ok(files)
 }

@@ -691,23 +691,39 @@ fn run_rk4(
         if k == grid.steps {
             break;
         }
-        switch_modes(course.modes, &mut sys.m.slots);
-        // RK4 has no trials: a failure in any stage ends the run.
-        sys.accept();
-        rk.step(sys, course.stops, t, &mut y, grid.step(k));
-        // A failure inside the step (a loop that did not converge) is the cause of any NaN.
-        if let Some(e) = sys.failure.take() {
-            return Err(e);
-        }
-        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-            return Err(RunError::NotFinite {
-                var: sys.model.var(VarId(sys.states[i])).name.to_string(),
-                value: y[i],
-                at: At::Time(grid.time(k + 1)),
-            });
-        }
+        rk4_step(sys, course, &mut rk, t, &mut y, grid.step(k), grid.time(k + 1))?;
     }
     Ok(grid.steps)
+}
+
+/// One RK4 step from `(t, y)` of `h`, to `t_next`, after the modes switch on the values at
+/// `(t, y)` (the machine's slots hold them): what a fixed-step run and a stepped transient do
+/// between two points.
+fn rk4_step(
+    sys: &mut Transient<'_>,
+    course: &Course<'_>,
+    rk: &mut Rk4,
+    t: f64,
+    y: &mut [f64],
+    h: f64,
+    t_next: f64,
+) -> Result<(), RunError> {
+    switch_modes(course.modes, &mut sys.m.slots);
+    // RK4 has no trials: a failure in any stage ends the run.
+    sys.accept();
+    rk.step(sys, course.stops, t, y, h);
+    // A failure inside the step (a loop that did not converge) is the cause of any NaN.
+    if let Some(e) = sys.failure.take() {
+        return Err(e);
+    }
+    if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+        return Err(RunError::NotFinite {
+            var: sys.model.var(VarId(sys.states[i])).name.to_string(),
+            value: y[i],
+            at: At::Time(t_next),
+        });
+    }
+    Ok(())
 }
 
 /// BDF, or the adaptive explicit pair (`dopri5`), with rows interpolated at the recording
@@ -956,4 +972,304 @@ fn steady_states(model: &Model, states: &[u32], seed: &[f64]) -> Result<Vec<f64>
         .iter()
         .map(|s| m.slots[prog.rep[*s as usize] as usize])
         .collect())
+}
+
+/// A transient advanced by its caller, interval by interval (what co-simulation needs): from
+/// the process's initial state (`init` as the process says), each interval integrated by RK4
+/// at the process's step (or `opts.step`), its last step shortened to end on the interval's
+/// end, the modes switched between steps and the stops applied, as `multipole run` does; inputs
+/// follow their sources until the caller gives them values. The values of every variable at
+/// the current time are read by [`Stepper::value`].
+pub struct Stepper<'p> {
+    sys: Transient<'p>,
+    stops: Vec<Stop>,
+    modes: Vec<(u32, Expr, Expr)>,
+    rk: Rk4,
+    y: Vec<f64>,
+    dy: Vec<f64>,
+    t: f64,
+    h: f64,
+    /// Whether the slots hold every value (the extras included) at `(t, y)`.
+    fresh: bool,
+    /// Why the transient cannot go on (the first failure), once it has failed.
+    failed: Option<String>,
+}
+
+impl std::fmt::Debug for Stepper<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Stepper")
+            .field("t", &self.t)
+            .field("h", &self.h)
+            .field("states", &self.y)
+            .field("failed", &self.failed)
+            .finish()
+    }
+}
+
+impl<'p> Stepper<'p> {
+    /// The transient of `model`'s dynamic process with `prog`, at time 0 (its initial state
+    /// found as the process says).
+    pub fn new(
+        model: &'p Model,
+        prog: &'p Program,
+        opts: &DynamicOptions,
+    ) -> Result<Stepper<'p>, RunError> {
+        let process = model.dynamic_process.as_ref().ok_or_else(|| {
+            RunError::Setup(format!("`{}` has no dynamic process", model.name))
+        })?;
+        if opts.native.is_some_and(|n| n.fingerprint != prog.fingerprint()) {
+            return Err(RunError::Setup(
+                "the generated code was made from another plan: generate it again".to_string(),
+            ));
+        }
+        let until = opts.until.unwrap_or(process.until);
+        let h = opts.step.or(process.step).unwrap_or(until / 10_000.0);
+        check_times(until, h, opts)?;
+        let values = initial_values(model);
+        let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
+        let inputs: Vec<(u32, Source)> = process
+            .inputs
+            .iter()
+            .map(|i| {
+                let source = crate::source_at(model, prog, &values, &[], i);
+                (prog.rep[i.var.index()], source)
+            })
+            .collect();
+        let mut sys = Transient {
+            m: Machine::new(prog, &values).with_native(opts.native),
+            model,
+            states: states.clone(),
+            inputs,
+            failure: None,
+            evaluations: 0,
+        };
+        sys.m
+            .run_setup()
+            .map_err(|f| loop_error(model, prog, f, At::Init))?;
+        let stops = stops(model, prog, &states, &sys.m.slots);
+        let mut y = initial_state(model, &mut sys, process.init, &values)?;
+        multipole_solve::apply_stops(&stops, &mut y);
+        let n = y.len();
+        let mut stepper = Stepper {
+            sys,
+            stops,
+            modes: modes(model, prog),
+            rk: Rk4::new(n),
+            y,
+            dy: vec![0.0; n],
+            t: 0.0,
+            h,
+            fresh: false,
+            failed: None,
+        };
+        stepper.refresh()?;
+        Ok(stepper)
+    }
+
+    /// The current time.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The fixed step the intervals are integrated with.
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// The states' current values, in the program's order of derivatives.
+    pub fn states(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Evaluates every variable at the current time and state (once per point).
+    fn refresh(&mut self) -> Result<(), RunError> {
+        if self.fresh {
+            return Ok(());
+        }
+        let (model, prog) = (self.sys.model, self.sys.m.prog);
+        self.sys.accept();
+        self.sys.rhs(self.t, &self.y, &mut self.dy);
+        if let Some(e) = self.sys.failure.take() {
+            return Err(e);
+        }
+        let at = At::Time(self.t);
+        self.sys
+            .m
+            .run_extra()
+            .map_err(|f| loop_error(model, prog, f, at.clone()))?;
+        if let Some(e) = first_not_finite(model, prog, &self.sys.m.slots, &at) {
+            return Err(e);
+        }
+        self.fresh = true;
+        Ok(())
+    }
+
+    /// The value of `v` at the current time (as computed, in its declared unit).
+    pub fn value(&mut self, v: VarId) -> Result<f64, RunError> {
+        self.usable()?;
+        if let Err(e) = self.refresh() {
+            return Err(self.fail(e));
+        }
+        let prog = self.sys.m.prog;
+        Ok(self.sys.m.slots[prog.rep[v.index()] as usize])
+    }
+
+    /// Gives input `v` the value `value` from now on, in place of its source; refused for a
+    /// variable that is not one of the process's inputs.
+    pub fn set_input(&mut self, v: VarId, value: f64) -> Result<(), String> {
+        let slot = self.sys.m.prog.rep[v.index()];
+        let input = self.sys.inputs.iter_mut().find(|(s, _)| *s == slot);
+        match input {
+            Some((_, source)) if value.is_finite() => {
+                *source = Source::Const { value };
+                self.fresh = false;
+                Ok(())
+            }
+            Some(_) => Err(format!("an input cannot be set to {value}")),
+            None => Err(format!(
+                "`{}` is not an input of the dynamic process",
+                self.sys.model.var(v).name
+            )),
+        }
+    }
+
+    fn usable(&self) -> Result<(), RunError> {
+        match &self.failed {
+            Some(why) => Err(RunError::Setup(format!(
+                "the transient failed before and cannot go on: {why}"
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    fn fail(&mut self, e: RunError) -> RunError {
+        self.failed = Some(e.to_string());
+        e
+    }
+
+    /// Sets the time (Model Exchange: the importer's integrator holds it).
+    pub fn set_time(&mut self, t: f64) {
+        if t != self.t {
+            self.t = t;
+            self.fresh = false;
+        }
+    }
+
+    /// Sets the states (Model Exchange), in the program's order of derivatives.
+    pub fn set_states(&mut self, y: &[f64]) -> Result<(), String> {
+        if y.len() != self.y.len() {
+            return Err(format!(
+                "{} states given, the transient has {}",
+                y.len(),
+                self.y.len()
+            ));
+        }
+        if y != self.y.as_slice() {
+            self.y.copy_from_slice(y);
+            self.fresh = false;
+        }
+        Ok(())
+    }
+
+    /// The derivatives at the current time and states (a rate into a stop cut to zero, as the
+    /// integrators cut it).
+    pub fn derivatives(&mut self, dy: &mut [f64]) -> Result<(), RunError> {
+        self.usable()?;
+        if let Err(e) = self.refresh() {
+            return Err(self.fail(e));
+        }
+        let n = dy.len().min(self.dy.len());
+        dy[..n].copy_from_slice(&self.dy[..n]);
+        multipole_solve::cut_rates(&self.stops, &self.y, dy);
+        Ok(())
+    }
+
+    /// Whether a discrete change is due at the current point: a mode whose condition now
+    /// switches it, or a state beyond its stop (what an importer's integrator cannot see
+    /// between its steps; handled by [`Stepper::update_discrete`]).
+    pub fn discrete_change_due(&mut self) -> Result<bool, RunError> {
+        self.usable()?;
+        if let Err(e) = self.refresh() {
+            return Err(self.fail(e));
+        }
+        let slots = &self.sys.m.slots;
+        let switch = self.modes.iter().any(|(slot, on, off)| {
+            let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
+            let now = slots[*slot as usize];
+            (now == 0.0 && value(on) != 0.0) || (now != 0.0 && value(off) != 0.0)
+        });
+        let beyond = self
+            .stops
+            .iter()
+            .any(|s| self.y[s.state] < s.lo || self.y[s.state] > s.hi);
+        Ok(switch || beyond)
+    }
+
+    /// Switches the modes whose condition holds and puts states beyond their stops on them;
+    /// whether the states changed.
+    pub fn update_discrete(&mut self) -> Result<bool, RunError> {
+        self.usable()?;
+        if let Err(e) = self.refresh() {
+            return Err(self.fail(e));
+        }
+        let switched = switch_modes(&self.modes, &mut self.sys.m.slots);
+        let before = self.y.clone();
+        multipole_solve::apply_stops(&self.stops, &mut self.y);
+        let moved = before != self.y;
+        if switched || moved {
+            self.fresh = false;
+        }
+        Ok(moved)
+    }
+
+    /// Integrates from the current time over `dt` (positive): RK4 steps of the step size, the
+    /// last one shortened to end at `time() + dt` (a last step shorter than a millionth of the
+    /// step joins the one before). A failure is returned and ends the transient.
+    pub fn advance(&mut self, dt: f64) -> Result<(), RunError> {
+        self.usable()?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(RunError::Setup(format!(
+                "a step must be a positive number of seconds, not {dt}"
+            )));
+        }
+        let grid = Grid::new(self.h.min(dt), dt);
+        let course = Course {
+            stops: &self.stops,
+            modes: &self.modes,
+            grid,
+            every: u64::MAX,
+        };
+        let t0 = self.t;
+        for k in 0..grid.steps {
+            let t = t0 + grid.time(k);
+            let evaluated = k == 0 && self.fresh;
+            if !course.modes.is_empty() && !evaluated {
+                // The switches read the algebraic values at the current state.
+                self.sys.accept();
+                self.sys.rhs(t, &self.y, &mut self.dy);
+                if let Some(e) = self.sys.failure.take() {
+                    return Err(self.fail(e));
+                }
+            }
+            self.fresh = false;
+            let t_next = if k + 1 == grid.steps {
+                t0 + dt
+            } else {
+                t0 + grid.time(k + 1)
+            };
+            if let Err(e) = rk4_step(
+                &mut self.sys,
+                &course,
+                &mut self.rk,
+                t,
+                &mut self.y,
+                grid.step(k),
+                t_next,
+            ) {
+                return Err(self.fail(e));
+            }
+        }
+        self.t = t0 + dt;
+        Ok(())
+    }
 }

@@ -10,6 +10,7 @@ pub mod builtins;
 mod dynamic;
 mod error;
 mod expr;
+pub mod fmi2;
 mod machine;
 pub mod memory;
 mod model;
@@ -25,7 +26,8 @@ pub mod summary;
 mod sweep;
 
 pub use dynamic::{
-    DynamicOptions, Jacobian, dynamic_header, merge_dynamic, run_dynamic, run_dynamic_rows,
+    DynamicOptions, Jacobian, RowSink, Stepper, dynamic_header, merge_dynamic, run_dynamic,
+    run_dynamic_rows,
 };
 pub use solver::{Bundle, Solver};
 

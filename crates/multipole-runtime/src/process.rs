@@ -18,7 +18,6 @@ pub struct Sweep {
     pub span: Span,
     /// Sweeps of the same group vary together (one sample of several variables: the random
     /// sweeps of a process, a `sample` block); `None` nests as a grid.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint: Option<u32>,
 }
 
@@ -179,7 +178,6 @@ pub struct Surface {
     pub z: VarId,
     pub x: VarId,
     /// The units `z` and `x` are shown in, when not their own.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub display: Vec<Display>,
     pub span: Span,
 }
@@ -202,11 +200,9 @@ pub struct Plot {
     pub x: PlotAxis,
     pub span: Span,
     /// The variables this figure shows in units of their own choosing.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub display: Vec<Display>,
     /// A figure of summaries against a sweep (`plot "peak" max p against h;`): the statistic
     /// of each of `ys`; empty for a figure of the variables themselves.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub stats: Vec<Stat>,
 }
 
@@ -284,7 +280,6 @@ pub struct StaticProcess {
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
     /// The variables the CSV shows in units of their own choosing (`record x in MPa`).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub display: Vec<Display>,
 }
 
@@ -330,13 +325,10 @@ impl InitMode {
 pub struct DynamicProcess {
     /// One whole transient per point, each from its own initial state; the first sweep written
     /// varies fastest. Empty: one transient.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sweeps: Vec<Sweep>,
     /// `summary ...;`: the statistics of each transient, in `summary.csv`.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub summaries: Vec<Summary>,
     /// `surface ...;`: heat maps over time and a sweep.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub surfaces: Vec<Surface>,
     pub method: Method,
     /// Fixed step (RK4) or initial step (adaptive methods); `None` for the method's default.
@@ -354,7 +346,6 @@ pub struct DynamicProcess {
     pub records: Vec<Record>,
     pub plots: Vec<Plot>,
     /// The variables the CSV shows in units of their own choosing (`record x in MPa`).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub display: Vec<Display>,
 }
 

@@ -9,12 +9,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::program::Program;
 use crate::{
-    DynamicOptions, Model, Native, RunError, RunSummary, StaticOptions, Var, dynamic_header,
-    run_dynamic, run_dynamic_rows, run_static,
+    DynamicOptions, Model, Native, RunError, RunSummary, StaticOptions, Stepper, Var, VarId,
+    dynamic_header, run_dynamic, run_dynamic_rows, run_static,
 };
 
 /// What a standalone solver holds of a scheme: made by the front end (`multipole-codegen`),
-/// read back by the solver (RON, whose floating-point numbers read back bit for bit).
+/// read back by the solver at start-up (postcard's binary form of serde, whose numbers read
+/// back bit for bit). Every field is written, none skipped: the form names no field.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Bundle {
     pub model: Model,
@@ -25,14 +26,14 @@ pub struct Bundle {
 }
 
 impl Bundle {
-    /// The bundle as RON text (what a generated crate embeds).
-    pub fn to_ron(&self) -> Result<String, String> {
-        ron::to_string(self).map_err(|e| format!("cannot write the bundle: {e}"))
+    /// The bundle's bytes (what a generated crate embeds).
+    pub fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        postcard::to_stdvec(self).map_err(|e| format!("cannot write the bundle: {e}"))
     }
 
-    /// A bundle read back from [`Bundle::to_ron`]'s text.
-    pub fn from_ron(text: &str) -> Result<Bundle, String> {
-        ron::from_str(text).map_err(|e| format!("the bundle cannot be read: {e}"))
+    /// A bundle read back from [`Bundle::to_bytes`]'s bytes.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Bundle, String> {
+        postcard::from_bytes(bytes).map_err(|e| format!("the bundle cannot be read: {e}"))
     }
 }
 
@@ -171,6 +172,24 @@ impl Solver {
             ..opts
         };
         run_dynamic_rows(&self.model, self.dynamic_program()?, &opts, on_row)
+    }
+
+    /// The transient of the dynamic process at time 0, to be advanced interval by interval
+    /// ([`Stepper::advance`]) with its values read and its inputs set in between: what a
+    /// co-simulation master does.
+    pub fn transient(&self, opts: DynamicOptions) -> Result<Stepper<'_>, RunError> {
+        let opts = DynamicOptions {
+            native: self.dynamic_native,
+            ..opts
+        };
+        Stepper::new(&self.model, self.dynamic_program()?, &opts)
+    }
+
+    /// The id of a variable by its dotted name; an unknown name is an error.
+    pub fn var_id(&self, name: &str) -> Result<VarId, String> {
+        self.model
+            .var_by_name(name)
+            .ok_or_else(|| format!("`{}` has no variable `{name}`", self.model.name))
     }
 
     /// Runs every process into `dir` (`static.csv`, `dynamic.csv`); the files and their rows.

@@ -119,13 +119,12 @@ pub mod dynamic_plan {
     }
 }
 
-/// What the solver holds of the scheme: its variables, processes and programs (RON).
-pub const DATA: &str = include_str!("volume_discharge.ron");
+mod data;
 
 /// The solver of `VolumeDischarge`, with the generated code.
 pub fn solver() -> Result<multipole_runtime::Solver, String> {
     multipole_runtime::Solver::new(
-        multipole_runtime::Bundle::from_ron(DATA)?,
+        multipole_runtime::Bundle::from_bytes(data::DATA)?,
         None,
         Some(dynamic_plan::NATIVE),
     )
