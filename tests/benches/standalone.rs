@@ -30,7 +30,10 @@ fn startup(c: &mut Criterion) {
             "specs/schemes/transmission_dynamic.spec",
             "TransmissionDynamic",
         ),
-        ("specs/schemes/transmission_steady.spec", "TransmissionSteady"),
+        (
+            "specs/schemes/transmission_steady.spec",
+            "TransmissionSteady",
+        ),
         ("specs/schemes/long_line.spec", "LongLine"),
     ] {
         let own = files(spec);

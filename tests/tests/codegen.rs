@@ -342,7 +342,12 @@ fn a_transient_stepped_by_intervals_is_the_runs() {
             // The recorded rows are every 1e-4 s: a hundred steps of 1e-6.
             st.advance(1e-4).unwrap();
         }
-        assert!((st.time() - r[0]).abs() <= 1e-15, "{} vs {}", st.time(), r[0]);
+        assert!(
+            (st.time() - r[0]).abs() <= 1e-15,
+            "{} vs {}",
+            st.time(),
+            r[0]
+        );
         assert_eq!(st.value(p).unwrap(), r[1], "t = {}", r[0]);
         assert_eq!(st.value(q).unwrap(), r[2], "t = {}", r[0]);
     }

@@ -110,6 +110,28 @@ enum Command {
         #[command(flatten)]
         lib: LibArgs,
     },
+    /// Export a scheme's dynamic process as an FMI 2.0 FMU (Co-Simulation and Model Exchange):
+    /// its standalone solver built as a shared library with cargo, and its model description.
+    #[command(after_help = AFTER_HELP)]
+    Fmu {
+        /// The file that holds the scheme.
+        file: PathBuf,
+        /// The scheme, when the file has more than one.
+        #[arg(long)]
+        scheme: Option<String>,
+        /// The FMU to write (by default the model identifier's, `volume_discharge.fmu`).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// How the FMU's crate depends on `multipole-runtime` (as for `gen --crate`).
+        #[arg(long, value_name = "PATH|VERSION")]
+        runtime: Option<String>,
+        /// Where the FMU's crate is written and built (by default `multipole-fmu` in the
+        /// system's temporary folder; its `target` is shared by every FMU built there).
+        #[arg(long, value_name = "DIR")]
+        build_dir: Option<PathBuf>,
+        #[command(flatten)]
+        lib: LibArgs,
+    },
     /// Print the flattened model of a scheme.
     #[command(after_help = AFTER_HELP)]
     Flat {
@@ -271,6 +293,9 @@ macro_rules! outln {
     };
 }
 
+// After the output macros, which it uses.
+mod fmu;
+
 fn emit(text: &str) {
     use std::io::Write;
     let mut stdout = std::io::stdout().lock();
@@ -324,6 +349,21 @@ fn run_command(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, units, lib } => check(&files, units, &lib),
         Command::Doc { files } => doc(&files),
+        Command::Fmu {
+            file,
+            scheme,
+            out,
+            runtime,
+            build_dir,
+            lib,
+        } => fmu::export(
+            &file,
+            scheme.as_deref(),
+            out.as_deref(),
+            runtime.as_deref(),
+            build_dir.as_deref(),
+            &lib,
+        ),
         Command::Gen {
             file,
             scheme,
@@ -447,6 +487,30 @@ fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
     }
 }
 
+/// How a generated crate names `multipole-runtime`: `--runtime` (a folder or a version), or
+/// the runtime of the sources this program was built from while they are there, else the
+/// version of the package registry's that matches this program.
+fn runtime_dependency(runtime: Option<&str>) -> Result<String, ExitCode> {
+    let built_from = Path::new(env!("CARGO_MANIFEST_DIR")).join("../multipole-runtime");
+    Ok(match runtime {
+        Some(r) if Path::new(r).join("Cargo.toml").is_file() => {
+            let abs = std::fs::canonicalize(r).unwrap_or_else(|_| PathBuf::from(r));
+            multipole_codegen::runtime_path(&abs.display().to_string())
+        }
+        Some(r) if r.chars().next().is_some_and(|c| c.is_ascii_digit()) => format!("{r:?}"),
+        Some(r) => {
+            eprintln!("error: `--runtime {r}` is neither a folder with a Cargo.toml nor a version");
+            return Err(ExitCode::from(2));
+        }
+        None => match std::fs::canonicalize(&built_from) {
+            Ok(p) if p.join("Cargo.toml").is_file() => {
+                multipole_codegen::runtime_path(&p.display().to_string())
+            }
+            _ => format!("{:?}", multipole_run::RUNTIME_VERSION),
+        },
+    })
+}
+
 /// Writes a standalone solver crate for the scheme into `dir` (see `multipole_codegen`).
 fn gen_crate(
     file: &PathBuf,
@@ -459,25 +523,9 @@ fn gen_crate(
         Ok(x) => x,
         Err(code) => return code,
     };
-    // The runtime of the sources this program was built from, while they are there; else
-    // the version of the package registry's that matches this program.
-    let built_from = Path::new(env!("CARGO_MANIFEST_DIR")).join("../multipole-runtime");
-    let runtime = match runtime {
-        Some(r) if Path::new(r).join("Cargo.toml").is_file() => {
-            let abs = std::fs::canonicalize(r).unwrap_or_else(|_| PathBuf::from(r));
-            multipole_codegen::runtime_path(&abs.display().to_string())
-        }
-        Some(r) if r.chars().next().is_some_and(|c| c.is_ascii_digit()) => format!("{r:?}"),
-        Some(r) => {
-            eprintln!("error: `--runtime {r}` is neither a folder with a Cargo.toml nor a version");
-            return ExitCode::from(2);
-        }
-        None => match std::fs::canonicalize(&built_from) {
-            Ok(p) if p.join("Cargo.toml").is_file() => {
-                multipole_codegen::runtime_path(&p.display().to_string())
-            }
-            _ => format!("{:?}", multipole_run::RUNTIME_VERSION),
-        },
+    let runtime = match runtime_dependency(runtime) {
+        Ok(r) => r,
+        Err(code) => return code,
     };
     let name = dir
         .file_name()

@@ -9,6 +9,7 @@
 //! machine). It carries the fingerprint of the program it was made from, and the solver refuses
 //! code that does not match the program it holds, rather than run it on the wrong slots.
 
+mod fmi;
 mod load;
 mod native;
 
@@ -16,6 +17,7 @@ use std::path::Path;
 
 use multipole_runtime::Bundle;
 
+pub use fmi::{fmu_crate, model_description, model_identifier, refusal};
 pub use load::load;
 pub use native::native_module;
 
@@ -140,7 +142,10 @@ pub fn data_module(bytes: &[u8]) -> String {
 }
 
 /// [`scheme_module`], and its data module ([`data_module`]).
-fn scheme_parts(files: &[(String, String)], scheme: &str) -> Result<(String, String), String> {
+pub(crate) fn scheme_parts(
+    files: &[(String, String)],
+    scheme: &str,
+) -> Result<(String, String), String> {
     let bundle = bundle(files, scheme)?;
     let mut out = format!(
         "{HEADER}\n//!\n//! Scheme `{}`: its programs as Rust, and its solver.\n\n// The numbers are the model's, as written: one close to a named constant is not a slip.\n#![allow(clippy::approx_constant)]\n\n",
@@ -167,7 +172,7 @@ fn scheme_parts(files: &[(String, String)], scheme: &str) -> Result<(String, Str
         }
     };
     out.push_str(&format!(
-        "mod data;\n\n/// The solver of `{scheme}`, with the generated code.\npub fn solver() -> Result<multipole_runtime::Solver, String> {{\n    multipole_runtime::Solver::new(multipole_runtime::Bundle::from_bytes(data::DATA)?, {}, {})\n}}\n",
+        "pub mod data;\n\n/// The solver of `{scheme}`, with the generated code.\npub fn solver() -> Result<multipole_runtime::Solver, String> {{\n    multipole_runtime::Solver::new(multipole_runtime::Bundle::from_bytes(data::DATA)?, {}, {})\n}}\n",
         native(bundle.statics.is_some(), "static_plan"),
         native(bundle.dynamic.is_some(), "dynamic_plan"),
     ));

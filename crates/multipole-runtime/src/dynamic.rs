@@ -691,7 +691,15 @@ fn run_rk4(
         if k == grid.steps {
             break;
         }
-        rk4_step(sys, course, &mut rk, t, &mut y, grid.step(k), grid.time(k + 1))?;
+        rk4_step(
+            sys,
+            course,
+            &mut rk,
+            t,
+            &mut y,
+            grid.step(k),
+            grid.time(k + 1),
+        )?;
     }
     Ok(grid.steps)
 }
@@ -1014,10 +1022,14 @@ impl<'p> Stepper<'p> {
         prog: &'p Program,
         opts: &DynamicOptions,
     ) -> Result<Stepper<'p>, RunError> {
-        let process = model.dynamic_process.as_ref().ok_or_else(|| {
-            RunError::Setup(format!("`{}` has no dynamic process", model.name))
-        })?;
-        if opts.native.is_some_and(|n| n.fingerprint != prog.fingerprint()) {
+        let process = model
+            .dynamic_process
+            .as_ref()
+            .ok_or_else(|| RunError::Setup(format!("`{}` has no dynamic process", model.name)))?;
+        if opts
+            .native
+            .is_some_and(|n| n.fingerprint != prog.fingerprint())
+        {
             return Err(RunError::Setup(
                 "the generated code was made from another plan: generate it again".to_string(),
             ));

@@ -206,7 +206,9 @@ impl Instance {
             }
             self.stepper = Some(st);
         }
-        self.stepper.as_mut().ok_or_else(|| "no transient".to_string())
+        self.stepper
+            .as_mut()
+            .ok_or_else(|| "no transient".to_string())
     }
 
     fn get_real(&mut self, vr: ValueReference) -> Result<f64, String> {
@@ -262,7 +264,9 @@ impl Instance {
             return Ok(());
         }
         if kind == VarKind::Input && matches!(self.phase, Phase::Running | Phase::Event) {
-            return Err(format!("`{name}` has no source to replace: it is a parameter of the run"));
+            return Err(format!(
+                "`{name}` has no source to replace: it is a parameter of the run"
+            ));
         }
         match self.phase {
             Phase::Instantiated | Phase::Initialization => {
@@ -309,9 +313,7 @@ fn text(s: *const c_char) -> String {
         return String::new();
     }
     // SAFETY (invariant 4): not null, NUL-terminated by the importer.
-    unsafe { CStr::from_ptr(s) }
-        .to_string_lossy()
-        .into_owned()
+    unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
 }
 
 /// An array of `n` from the importer (invariant 3); `None` when null with `n > 0`.
@@ -603,7 +605,9 @@ pub unsafe fn no_such_variables(c: *mut c_void, nvr: usize, what: &str) -> Statu
 /// What this FMU cannot do (FMU states, directional derivatives, input derivatives): said in
 /// its description, and refused with a message if asked.
 pub unsafe fn unsupported(c: *mut c_void, what: &str) -> Status {
-    with(c, |inst| inst.error(&format!("{what} is not supported by this FMU")))
+    with(c, |inst| {
+        inst.error(&format!("{what} is not supported by this FMU"))
+    })
 }
 
 pub unsafe fn fmi2DoStep(
@@ -625,9 +629,7 @@ pub unsafe fn fmi2DoStep(
         };
         let now = st.time();
         if (current - now).abs() > 1e-9 * now.abs().max(step.abs()).max(1e-300) {
-            let msg = format!(
-                "fmi2DoStep from t = {current} s, but the FMU is at t = {now} s"
-            );
+            let msg = format!("fmi2DoStep from t = {current} s, but the FMU is at t = {now} s");
             return inst.error(&msg);
         }
         match st.advance(step) {
@@ -641,7 +643,9 @@ pub unsafe fn fmi2DoStep(
 }
 
 pub unsafe fn fmi2CancelStep(c: *mut c_void) -> Status {
-    with(c, |inst| inst.error("fmi2CancelStep: the FMU's steps are not asynchronous"))
+    with(c, |inst| {
+        inst.error("fmi2CancelStep: the FMU's steps are not asynchronous")
+    })
 }
 
 /// `fmi2GetStatus` and its kinds: the steps are synchronous, so nothing is pending.
@@ -785,8 +789,11 @@ pub unsafe fn fmi2SetTime(c: *mut c_void, time: f64) -> Status {
 /// `x` holds `nx` elements.
 pub unsafe fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, nx: usize) -> Status {
     with(c, |inst| {
-        if let Err(s) = allowed(inst, "fmi2SetContinuousStates", &[Phase::Running, Phase::Event])
-        {
+        if let Err(s) = allowed(
+            inst,
+            "fmi2SetContinuousStates",
+            &[Phase::Running, Phase::Event],
+        ) {
             return s;
         }
         let Some(x) = slice(x, nx) else {
@@ -829,7 +836,11 @@ fn states_out(
             Err(e) => return inst.failed(&e),
         };
         if out.len() != st.states().len() {
-            let msg = format!("{what}: {} values asked, the model has {}", out.len(), st.states().len());
+            let msg = format!(
+                "{what}: {} values asked, the model has {}",
+                out.len(),
+                st.states().len()
+            );
             return inst.error(&msg);
         }
         match fill(st, out) {
@@ -842,7 +853,9 @@ fn states_out(
 /// # Safety
 /// `dx` has room for `nx` elements.
 pub unsafe fn fmi2GetDerivatives(c: *mut c_void, dx: *mut f64, nx: usize) -> Status {
-    states_out(c, "fmi2GetDerivatives", dx, nx, |st, out| st.derivatives(out))
+    states_out(c, "fmi2GetDerivatives", dx, nx, |st, out| {
+        st.derivatives(out)
+    })
 }
 
 /// # Safety
@@ -856,11 +869,7 @@ pub unsafe fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, nx: usize) ->
 
 /// # Safety
 /// `x` has room for `nx` elements.
-pub unsafe fn fmi2GetNominalsOfContinuousStates(
-    c: *mut c_void,
-    x: *mut f64,
-    nx: usize,
-) -> Status {
+pub unsafe fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *mut f64, nx: usize) -> Status {
     states_out(c, "fmi2GetNominalsOfContinuousStates", x, nx, |_, out| {
         out.fill(1.0);
         Ok(())
@@ -1027,7 +1036,10 @@ macro_rules! fmi2_export {
                 unsafe { f::no_such_variables(c, n, "fmi2SetString") }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
+            pub unsafe extern "C" fn fmi2GetFMUstate(
+                c: *mut c_void,
+                _s: *mut *mut c_void,
+            ) -> Status {
                 unsafe { f::unsupported(c, "fmi2GetFMUstate") }
             }
             #[unsafe(no_mangle)]
@@ -1035,7 +1047,10 @@ macro_rules! fmi2_export {
                 unsafe { f::unsupported(c, "fmi2SetFMUstate") }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
+            pub unsafe extern "C" fn fmi2FreeFMUstate(
+                c: *mut c_void,
+                _s: *mut *mut c_void,
+            ) -> Status {
                 unsafe { f::unsupported(c, "fmi2FreeFMUstate") }
             }
             #[unsafe(no_mangle)]
@@ -1110,11 +1125,19 @@ macro_rules! fmi2_export {
                 unsafe { f::fmi2CancelStep(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(c: *mut c_void, k: c_int, v: *mut Status) -> Status {
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: *mut c_void,
+                k: c_int,
+                v: *mut Status,
+            ) -> Status {
                 unsafe { f::fmi2GetStatus(c, k, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, k: c_int, v: *mut f64) -> Status {
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: *mut c_void,
+                k: c_int,
+                v: *mut f64,
+            ) -> Status {
                 unsafe { f::fmi2GetRealStatus(c, k, v) }
             }
             #[unsafe(no_mangle)]
@@ -1146,7 +1169,10 @@ macro_rules! fmi2_export {
                 unsafe { f::fmi2EnterEventMode(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2NewDiscreteStates(c: *mut c_void, info: *mut EventInfo) -> Status {
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: *mut c_void,
+                info: *mut EventInfo,
+            ) -> Status {
                 unsafe { f::fmi2NewDiscreteStates(c, info) }
             }
             #[unsafe(no_mangle)]
@@ -1167,19 +1193,35 @@ macro_rules! fmi2_export {
                 unsafe { f::fmi2SetTime(c, t) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, n: usize) -> Status {
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: *mut c_void,
+                x: *const f64,
+                n: usize,
+            ) -> Status {
                 unsafe { f::fmi2SetContinuousStates(c, x, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, dx: *mut f64, n: usize) -> Status {
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: *mut c_void,
+                dx: *mut f64,
+                n: usize,
+            ) -> Status {
                 unsafe { f::fmi2GetDerivatives(c, dx, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetEventIndicators(c: *mut c_void, _z: *mut f64, n: usize) -> Status {
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: *mut c_void,
+                _z: *mut f64,
+                n: usize,
+            ) -> Status {
                 unsafe { f::fmi2GetEventIndicators(c, n) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, n: usize) -> Status {
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: *mut c_void,
+                x: *mut f64,
+                n: usize,
+            ) -> Status {
                 unsafe { f::fmi2GetContinuousStates(c, x, n) }
             }
             #[unsafe(no_mangle)]
