@@ -128,6 +128,41 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
         clippy.success(),
         "clippy finds fault with the generated crate"
     );
+    // The library example of `docs/codegen.md`, as written, against this crate.
+    let doc = std::fs::read_to_string(root.join("docs/codegen.md")).unwrap();
+    let example = doc
+        .split("```rust\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("docs/codegen.md has a Rust example");
+    std::fs::create_dir_all(dir.join("examples")).unwrap();
+    std::fs::write(
+        dir.join("examples/doc.rs"),
+        format!(
+            "//! `docs/codegen.md`'s example.\n{}",
+            example.replace("volume_discharge_solver::", "all_schemes_solver::")
+        ),
+    )
+    .unwrap();
+    let ran = Command::new(&cargo)
+        .args([
+            "run",
+            "--release",
+            "--quiet",
+            "--example",
+            "doc",
+            "--manifest-path",
+        ])
+        .arg(dir.join("Cargo.toml"))
+        .env("CARGO_TARGET_DIR", root.join("target/gen-build"))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&ran.stdout);
+    assert!(
+        ran.status.success() && said.contains("largest error against the closed form"),
+        "docs/codegen.md's example: {said}{}",
+        String::from_utf8_lossy(&ran.stderr)
+    );
     let out = dir.join("out");
     let run = Command::new(root.join("target/gen-build/release/all-schemes-solver"))
         .arg(&out)

@@ -45,7 +45,9 @@ pub const CO_SIMULATION: c_int = 1;
 /// `fmi2ValueReference`.
 pub type ValueReference = c_uint;
 
-/// The logger of `fmi2CallbackFunctions` (a C variadic function, called with `"%s"`).
+/// The logger of `fmi2CallbackFunctions`: a C variadic function, called with the message as its
+/// own format (`%` doubled), so that importers that format it (with `vsnprintf`) and those
+/// that cannot (a Python callback sees only the format) read the same text.
 pub type Logger = Option<
     unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...),
 >;
@@ -71,6 +73,11 @@ pub struct EventInfo {
     pub values_of_continuous_states_changed: c_int,
     pub next_event_time_defined: c_int,
     pub next_event_time: f64,
+}
+
+/// A message as a C format string without conversions: `%` doubled, NUL taken out.
+fn format_string(message: &str) -> CString {
+    CString::new(message.replace('%', "%%").replace('\0', " ")).unwrap_or_default()
 }
 
 /// The FMU's GUID: a fingerprint of what its solver holds (the bundle's bytes), so that an
@@ -148,16 +155,16 @@ impl Instance {
         }
         let Some(logger) = self.logger else { return };
         let category = CString::new(category).unwrap_or_default();
-        let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        let message = format_string(message);
         // SAFETY: the logger is the importer's, given at instantiation with its environment;
-        // the strings are NUL-terminated and live across the call; the format is "%s".
+        // the strings are NUL-terminated and live across the call; the message is its own
+        // format, with no conversion in it.
         unsafe {
             logger(
                 self.env,
                 self.name.as_ptr(),
                 status,
                 category.as_ptr(),
-                c"%s".as_ptr(),
                 message.as_ptr(),
             );
         }
@@ -371,7 +378,7 @@ pub unsafe fn fmi2Instantiate(
         let name = CString::new(text(instance_name)).unwrap_or_default();
         let early = |message: &str| {
             if let Some(logger) = logger {
-                let message = CString::new(message).unwrap_or_default();
+                let message = format_string(message);
                 // SAFETY: as in `Instance::log`.
                 unsafe {
                     logger(
@@ -379,7 +386,6 @@ pub unsafe fn fmi2Instantiate(
                         name.as_ptr(),
                         ERROR,
                         c"logStatusError".as_ptr(),
-                        c"%s".as_ptr(),
                         message.as_ptr(),
                     );
                 }
