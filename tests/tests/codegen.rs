@@ -395,6 +395,43 @@ fn a_transient_stepped_by_intervals_is_the_runs() {
     assert_eq!(st.time(), 2.5e-6);
 }
 
+/// A scheme that reads the time, with modes and an input source: the generator with inertia
+/// advanced by the recorded interval (ten steps of 1e-4 s) gives every recorded value of the
+/// run bit for bit, the last row (where the run's grid ends at `until`) included.
+#[test]
+fn a_stepped_transient_with_modes_and_a_source_is_the_runs_bit_for_bit() {
+    let root = repo_root();
+    let path = "specs/schemes/generator.spec";
+    let text = std::fs::read_to_string(root.join(path)).unwrap();
+    let mut files = vec![(path.to_string(), text.clone())];
+    files.extend(imported(&text, &library_files(&root)));
+    let bundle = multipole_codegen::bundle(&files, "GeneratorInertia").unwrap();
+    let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
+    let csv = out_path("solver-stepped-generator.csv");
+    solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
+    let (head, rows) = read_csv(&csv);
+    let ids: Vec<_> = head[1..]
+        .iter()
+        .map(|h| solver.var_id(h.split(" [").next().unwrap()).unwrap())
+        .collect();
+    let mut st = solver.transient(DynamicOptions::default()).unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        if k > 0 {
+            st.advance(r[0] - rows[k - 1][0]).unwrap();
+        }
+        assert_eq!(st.time(), r[0]);
+        for (j, id) in ids.iter().enumerate() {
+            assert_eq!(
+                st.value(*id).unwrap(),
+                r[j + 1],
+                "{} at t = {}",
+                head[j + 1],
+                r[0]
+            );
+        }
+    }
+}
+
 /// A stepped transient that fails says what and when, and refuses to go on.
 #[test]
 fn a_stepped_transient_that_failed_goes_no_further() {

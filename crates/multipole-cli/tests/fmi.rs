@@ -180,7 +180,10 @@ fn largest_difference(fmu: &Path, run: &Path) -> f64 {
 /// The volume discharge, the long line and the generator with inertia: valid FMUs whose
 /// Co-Simulation (RK4 at the scheme's step) gives the run's rows within 1e-9 of each
 /// variable's range; and the volume discharge and the long line as Model Exchange under
-/// fmpy's CVode within 1e-5 of `multipole run --method bdf`.
+/// fmpy's CVode (relative tolerance 1e-10, absolute from the FMU's nominals) within 1e-5
+/// of `multipole run --method bdf --rtol 1e-11`. Both integrators are held well below the
+/// comparison's 1e-5: at BDF's default 1e-9 the long line's flows carry a global error of
+/// about 2e-5 of their range (against the same BDF at 1e-11 and 1e-12, and RK4 at 1e-5 s).
 #[test]
 fn fmus_validate_and_reproduce_the_runs() {
     let dir = scratch("runs");
@@ -207,7 +210,12 @@ fn fmus_validate_and_reproduce_the_runs() {
         if me {
             let me_csv = d.join("me.csv");
             fmpy(&["simulate", fmu_s, "me", me_csv.to_str().unwrap()]);
-            let bdf = run_csv(spec, scheme, &d.join("bdf"), &["--method", "bdf"]);
+            let bdf = run_csv(
+                spec,
+                scheme,
+                &d.join("bdf"),
+                &["--method", "bdf", "--rtol", "1e-11"],
+            );
             let diff = largest_difference(&me_csv, &bdf);
             assert!(diff <= 1e-5, "{scheme}: Model Exchange differs by {diff:e}");
         }

@@ -995,8 +995,12 @@ pub struct Stepper<'p> {
     rk: Rk4,
     y: Vec<f64>,
     dy: Vec<f64>,
+    /// Each state's scale: the magnitude of its initial value (1 where that is zero).
+    nominals: Vec<f64>,
     t: f64,
     h: f64,
+    /// The run's end: its grid's last point (a shortened step ends there).
+    until: f64,
     /// Whether the slots hold every value (the extras included) at `(t, y)`.
     fresh: bool,
     /// Why the transient cannot go on (the first failure), once it has failed.
@@ -1062,15 +1066,27 @@ impl<'p> Stepper<'p> {
         let mut y = initial_state(model, &mut sys, process.init, &values)?;
         multipole_solve::apply_stops(&stops, &mut y);
         let n = y.len();
+        let nominals = y
+            .iter()
+            .map(|x| {
+                if x.is_finite() && *x != 0.0 {
+                    x.abs()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
         let mut stepper = Stepper {
             sys,
             stops,
             modes: modes(model, prog),
             rk: Rk4::new(n),
+            nominals,
             y,
             dy: vec![0.0; n],
             t: 0.0,
             h,
+            until,
             fresh: false,
             failed: None,
         };
@@ -1091,6 +1107,13 @@ impl<'p> Stepper<'p> {
     /// The states' current values, in the program's order of derivatives.
     pub fn states(&self) -> &[f64] {
         &self.y
+    }
+
+    /// Each state's scale, for an importer's absolute tolerances: the magnitude of its
+    /// initial value, or 1 where that is zero (a flow of 1e-4 m³/s and a pressure of 1e7 Pa
+    /// are then held to the same relative accuracy).
+    pub fn nominals(&self) -> &[f64] {
+        &self.nominals
     }
 
     /// Evaluates every variable at the current time and state (once per point).
@@ -1234,9 +1257,11 @@ impl<'p> Stepper<'p> {
         Ok(moved)
     }
 
-    /// Integrates from the current time over `dt` (positive): RK4 steps of the step size, the
-    /// last one shortened to end at `time() + dt` (a last step shorter than a millionth of the
-    /// step joins the one before). A failure is returned and ends the transient.
+    /// Integrates from the current time over `dt` (positive): RK4 steps on the run's grid
+    /// (`k h` from time 0), so that intervals of whole steps give the run's values bit for
+    /// bit; an interval that ends between grid points ends with a part of a step (an end
+    /// within a millionth of a step of a grid point is that point). A failure is returned and
+    /// ends the transient.
     pub fn advance(&mut self, dt: f64) -> Result<(), RunError> {
         self.usable()?;
         if !(dt.is_finite() && dt > 0.0) {
@@ -1244,17 +1269,50 @@ impl<'p> Stepper<'p> {
                 "a step must be a positive number of seconds, not {dt}"
             )));
         }
-        let grid = Grid::new(self.h.min(dt), dt);
+        let (h, until) = (self.h, self.until);
         let course = Course {
             stops: &self.stops,
             modes: &self.modes,
-            grid,
+            grid: Grid::new(h, h),
             every: u64::MAX,
         };
-        let t0 = self.t;
-        for k in 0..grid.steps {
-            let t = t0 + grid.time(k);
-            let evaluated = k == 0 && self.fresh;
+        // The steps lie on the run's own grid, `k h` from time 0 and `until` at its end,
+        // whatever the intervals: intervals of whole steps give the run's steps bit for bit,
+        // and one that is not ends with a part of a step, the next interval beginning with the
+        // rest. An end within a millionth of a step of a grid point is that point.
+        let run = Grid::new(h, until);
+        let mut end = self.t + dt;
+        let m = (end / h).round();
+        if (end - until).abs() <= 1e-6 * h {
+            end = until;
+        } else if (end - m * h).abs() <= 1e-6 * h {
+            end = m * h;
+        }
+        let mut first = true;
+        while self.t < end {
+            let t = self.t;
+            let n = (t / h).round();
+            let on_grid = n * h == t;
+            let mut next = if on_grid {
+                n + 1.0
+            } else {
+                (t / h).floor() + 1.0
+            };
+            if next * h <= t {
+                next += 1.0;
+            }
+            let (point, full) = if t < until && next >= run.steps as f64 {
+                // The run's last step, shortened to end at `until`.
+                (until, until - t)
+            } else {
+                (next * h, if on_grid { h } else { next * h - t })
+            };
+            let (t_next, step) = if point <= end {
+                (point, full)
+            } else {
+                (end, end - t)
+            };
+            let evaluated = first && self.fresh;
             if !course.modes.is_empty() && !evaluated {
                 // The switches read the algebraic values at the current state.
                 self.sys.accept();
@@ -1264,24 +1322,20 @@ impl<'p> Stepper<'p> {
                 }
             }
             self.fresh = false;
-            let t_next = if k + 1 == grid.steps {
-                t0 + dt
-            } else {
-                t0 + grid.time(k + 1)
-            };
+            first = false;
             if let Err(e) = rk4_step(
                 &mut self.sys,
                 &course,
                 &mut self.rk,
                 t,
                 &mut self.y,
-                grid.step(k),
+                step,
                 t_next,
             ) {
                 return Err(self.fail(e));
             }
+            self.t = t_next;
         }
-        self.t = t0 + dt;
         Ok(())
     }
 }

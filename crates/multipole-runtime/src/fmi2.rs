@@ -876,8 +876,8 @@ pub unsafe fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, nx: usize) ->
 /// # Safety
 /// `x` has room for `nx` elements.
 pub unsafe fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *mut f64, nx: usize) -> Status {
-    states_out(c, "fmi2GetNominalsOfContinuousStates", x, nx, |_, out| {
-        out.fill(1.0);
+    states_out(c, "fmi2GetNominalsOfContinuousStates", x, nx, |st, out| {
+        out.copy_from_slice(st.nominals());
         Ok(())
     })
 }
