@@ -2,8 +2,8 @@
 //! generated code `generated/long_line.rs`) advanced in Co-Simulation steps of 1 ms over 0.3 s,
 //! through the FMI 2.0 functions an FMU exports (`multipole_runtime::fmi2`: `fmi2DoStep` and
 //! an `fmi2GetReal` of the six recorded variables after each) against the same through the
-//! crate's API (`Stepper::advance` and `Stepper::value`); each the best of five runs, in one
-//! run: `cargo bench -p multipole-tests --bench fmi_step`. Prints both times and the
+//! crate's API (`Stepper::advance` and `Stepper::value`); each the best of seven runs, interleaved,
+//! in one run: `cargo bench -p multipole-tests --bench fmi_step`. Prints both times and the
 //! overhead, and checks that both give the same values.
 
 #![allow(unsafe_code)]
@@ -87,14 +87,19 @@ fn main() {
             (started.elapsed().as_secs_f64(), values)
         }
     };
-    let best = |f: &dyn Fn() -> (f64, Vec<f64>)| {
-        (0..5)
-            .map(|_| f())
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .unwrap()
-    };
-    let (t_api, v_api) = best(&api);
-    let (t_fmi, v_fmi) = best(&through_fmi);
+    // Interleaved, so that neither pays the other's warm-up: the best of seven each.
+    let (mut api_best, mut fmi_best) = ((f64::INFINITY, Vec::new()), (f64::INFINITY, Vec::new()));
+    for _ in 0..7 {
+        let a = api();
+        if a.0 < api_best.0 {
+            api_best = a;
+        }
+        let f = through_fmi();
+        if f.0 < fmi_best.0 {
+            fmi_best = f;
+        }
+    }
+    let ((t_api, v_api), (t_fmi, v_fmi)) = (api_best, fmi_best);
     println!("long line, 300 steps of 1 ms (100 RK4 steps each), generated code:");
     println!("  the crate's API (Stepper::advance):   {t_api:.4} s");
     println!("  the FMI 2.0 functions (fmi2DoStep):   {t_fmi:.4} s");
@@ -102,11 +107,6 @@ fn main() {
         "  overhead of the FMI layer: {:+.2} %",
         (t_fmi / t_api - 1.0) * 100.0
     );
-    // The FMI's times are k h, the API's a sum of h: the last bits may differ.
-    for (a, b) in v_api.iter().zip(&v_fmi) {
-        assert!(
-            (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0),
-            "{a} vs {b}"
-        );
-    }
+    // Both step on the run's grid: the same bits.
+    assert_eq!(v_api, v_fmi);
 }

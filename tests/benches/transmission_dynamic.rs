@@ -66,6 +66,39 @@ fn main() {
     let (t_rk4, _, rk4) = timed(Method::Rk4, "transmission-bench-rk4.csv", None, 1);
     let (t_gen_bdf, _, gen_bdf) = timed(Method::Bdf, "transmission-bench-gen-bdf.csv", loose, 5);
     let (t_gen_rk4, _, gen_rk4) = timed(Method::Rk4, "transmission-bench-gen-rk4.csv", None, 1);
+    // The standalone solver (`multipole gen --crate`): its bundle read from bytes, the same
+    // generated code, through the runtime's `Solver`.
+    let standalone = {
+        let root = repo_root();
+        let spec = "specs/schemes/transmission_dynamic.spec";
+        let text = std::fs::read_to_string(root.join(spec)).unwrap();
+        let mut lib = Vec::new();
+        for p in multipole_tests::spec_files(&root.join("specs/lib")) {
+            let rel = p.strip_prefix(&root).unwrap().display().to_string();
+            lib.push((rel, std::fs::read_to_string(&p).unwrap()));
+        }
+        let mut files = vec![(spec.to_string(), text.clone())];
+        files.extend(multipole_codegen::imported(&text, &lib));
+        let mut bundle = multipole_codegen::bundle(&files, "TransmissionDynamic").unwrap();
+        if let Some(p) = bundle.model.dynamic_process.as_mut() {
+            p.plots.clear();
+        }
+        let bytes = bundle.to_bytes().unwrap();
+        let started = Instant::now();
+        let bundle = multipole_runtime::Bundle::from_bytes(&bytes).unwrap();
+        let solver =
+            multipole_runtime::Solver::new(bundle, None, Some(transmission_dynamic::NATIVE))
+                .unwrap();
+        let csv = out_path("transmission-bench-standalone-rk4.csv");
+        let opts = DynamicOptions {
+            method: Some(Method::Rk4),
+            until: Some(until),
+            ..DynamicOptions::default()
+        };
+        solver.run_dynamic(&csv, opts).unwrap();
+        let t = started.elapsed().as_secs_f64();
+        (t, read_csv(&csv).1)
+    };
     let (t_jit_bdf, _, jit_bdf) = timed(Method::Bdf, "transmission-bench-jit-bdf.csv", loose, 5);
     let (t_jit_rk4, _, jit_rk4) = timed(Method::Rk4, "transmission-bench-jit-rk4.csv", None, 1);
     assert!(
@@ -127,6 +160,15 @@ fn main() {
     println!(
         "generated rk4: {t_gen_rk4:.2} s ({:.2} times faster than interpreted)",
         t_rk4 / t_gen_rk4
+    );
+    assert!(
+        standalone.1 == gen_rk4,
+        "the standalone solver computes what the run does"
+    );
+    println!(
+        "standalone solver rk4: {:.2} s ({:.3} times the generated code's run)",
+        standalone.0,
+        standalone.0 / t_gen_rk4
     );
     println!(
         "generated bdf (rtol 1e-6): {t_gen_bdf:.3} s ({:.2} times faster than interpreted; ratio to generated rk4 {:.0})",
