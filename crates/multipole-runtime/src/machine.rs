@@ -210,15 +210,26 @@ impl<'p> Machine<'p> {
     }
 
     fn run(&mut self, range: std::ops::Range<usize>) -> Result<(), BlockFailure> {
-        if let Some(native) = self.native
-            && let Some(done) = (native.run)(range.clone(), self)
-        {
-            return done;
+        if range.is_empty() {
+            // Nothing to run (a model whose derivatives need no steps before them).
+            return Ok(());
         }
-        if let Some(code) = self.compiled
-            && let Some(done) = code.run(range.clone(), self)
-        {
-            return done;
+        // The outcome is matched rather than passed on: returning the callee's whole
+        // `Option<Result<..>>` copied it out of its stack slot right after the callee's
+        // narrower stores (a store-forwarding stall that was a third of the oscillator's step).
+        if let Some(native) = self.native {
+            match (native.run)(range.clone(), self) {
+                Some(Ok(())) => return Ok(()),
+                Some(Err(e)) => return Err(e),
+                None => {}
+            }
+        }
+        if let Some(code) = self.compiled {
+            match code.run(range.clone(), self) {
+                Some(Ok(())) => return Ok(()),
+                Some(Err(e)) => return Err(e),
+                None => {}
+            }
         }
         let prog: &'p Program = self.prog;
         let ops = &prog.ops[range];
