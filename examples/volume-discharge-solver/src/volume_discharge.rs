@@ -119,7 +119,7 @@ pub mod dynamic_plan {
     }
 }
 
-mod data;
+pub mod data;
 
 /// The solver of `VolumeDischarge`, with the generated code.
 pub fn solver() -> Result<multipole_runtime::Solver, String> {
