@@ -432,6 +432,39 @@ fn a_stepped_transient_with_modes_and_a_source_is_the_runs_bit_for_bit() {
     }
 }
 
+/// BDF through the stepper: each interval integrated by BDF from where the last one ended,
+/// following the closed form of the volume discharge, p0 exp(-t / (R C)), within the
+/// method's tolerance (1e-8 of p0 at the default rtol 1e-9), every interval ending on time.
+#[test]
+fn a_transient_stepped_by_bdf_follows_the_closed_form() {
+    let root = repo_root();
+    let path = "specs/schemes/volume_discharge.spec";
+    let text = std::fs::read_to_string(root.join(path)).unwrap();
+    let mut files = vec![(path.to_string(), text.clone())];
+    files.extend(imported(&text, &library_files(&root)));
+    let bundle = multipole_codegen::bundle(&files, "VolumeDischarge").unwrap();
+    let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
+    let p = solver.var_id("vol.p").unwrap();
+    let opts = DynamicOptions {
+        method: Some(multipole_runtime::process::Method::Bdf),
+        ..DynamicOptions::default()
+    };
+    let mut st = solver.transient(opts).unwrap();
+    // R = dpn / Qn, C = V beta (`specs/lib/hydraulics/basic.spec`).
+    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
+    for k in 1..=100 {
+        st.advance(1e-4).unwrap();
+        let t = st.time();
+        assert!((t - k as f64 * 1e-4).abs() <= 1e-15, "t = {t}");
+        let exact = 1e7 * (-t / tau).exp();
+        let got = st.value(p).unwrap();
+        assert!(
+            (got - exact).abs() <= 1e-8 * 1e7,
+            "t = {t}: {got} against {exact}"
+        );
+    }
+}
+
 /// A stepped transient that fails says what and when, and refuses to go on.
 #[test]
 fn a_stepped_transient_that_failed_goes_no_further() {

@@ -66,6 +66,14 @@ fn build_fmu(
         .iter()
         .cloned()
         .partition(|(p, _)| p == "modelDescription.xml");
+    // Two `multipole fmu` of the same model identifier share the crate's folder and its
+    // library: the second waits for the first (an advisory lock, released when the file is
+    // closed, at the end of this function or of the process).
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let lock_path = dir.with_extension("lock");
+    let held = std::fs::File::create(&lock_path)
+        .and_then(|f| f.lock().map(|()| f))
+        .map_err(|e| format!("{}: {e}", lock_path.display()))?;
     let _ = std::fs::remove_dir_all(dir.join("src"));
     multipole_codegen::write_crate(dir, &sources).map_err(|e| format!("{}: {e}", dir.display()))?;
     let lock = dir.join("Cargo.lock");
@@ -92,6 +100,7 @@ fn build_fmu(
     }
     let so = target.join("release").join(format!("lib{id}.so"));
     let binary = std::fs::read(&so).map_err(|e| format!("{}: {e}", so.display()))?;
+    drop(held);
     let xml = description
         .first()
         .map(|(_, t)| t.clone())

@@ -262,6 +262,38 @@ fn start_values_through_fmi_are_the_command_lines_set() {
     assert!(diff <= 1e-12, "the FMU and --set differ by {diff:e}");
 }
 
+/// A scheme integrated by BDF, with no step: its Co-Simulation integrates each
+/// communication step with BDF, and follows the closed form p0 exp(-t / (R C)) and the run
+/// (which integrates the whole transient at once) within the method's tolerance.
+#[test]
+fn a_bdf_schemes_co_simulation_steps_with_bdf() {
+    let dir = scratch("bdf");
+    let spec = "tests/fmi/volume_discharge_bdf.spec";
+    let fmu = fmu(spec, "VolumeDischargeBdf", &dir);
+    let fmu_s = fmu.to_str().unwrap();
+    let valid = fmpy(&["validate", fmu_s]);
+    assert!(valid.contains("\"problems\": []"), "{valid}");
+    let cs = dir.join("cs.csv");
+    fmpy(&["simulate", fmu_s, "cs", cs.to_str().unwrap()]);
+    let cols = columns(&cs);
+    let (t, p) = (&cols[0].1, &cols.iter().find(|c| c.0 == "vol.p").unwrap().1);
+    assert_eq!(t.len(), 101, "a row every 1e-4 s to 0.01 s");
+    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
+    for (t, p) in t.iter().zip(p) {
+        let exact = 1e7 * (-t / tau).exp();
+        assert!(
+            (p - exact).abs() <= 1e-7 * 1e7,
+            "t = {t}: {p} against {exact}"
+        );
+    }
+    let run = run_csv(spec, "VolumeDischargeBdf", &dir, &[]);
+    let diff = largest_difference(&cs, &run);
+    assert!(
+        diff <= 1e-7,
+        "BDF by communication steps and the run differ by {diff:e}"
+    );
+}
+
 /// A bad call sequence returns fmi2Error (3) with a logged message, never a crash: a
 /// variable set before instantiation, a wrong value reference, a step before
 /// initialization or from the wrong time, and a step after the model failed.

@@ -5,7 +5,7 @@
 
 use std::fmt::Write;
 
-use multipole_runtime::process::{InitMode, Method};
+use multipole_runtime::process::InitMode;
 use multipole_runtime::{Bundle, DynamicOptions, Solver, VarId, VarKind};
 
 use crate::{HEADER, snake};
@@ -22,15 +22,6 @@ pub fn refusal(bundle: &Bundle) -> Option<String> {
         return Some(format!(
             "`{name}`'s dynamic process sweeps {} variable(s): an FMU is one transient (the importer sets its parameters); make a scheme without the sweep",
             p.sweeps.len()
-        ));
-    }
-    if p.method != Method::Rk4 && p.step.is_none() {
-        return Some(format!(
-            "`{name}`'s dynamic process is `method {}` without a `step`: the FMU's Co-Simulation integrates with RK4 at the scheme's step; give one",
-            Method::NAMES
-                .iter()
-                .find(|(_, m)| *m == p.method)
-                .map_or("?", |(w, _)| *w)
         ));
     }
     None

@@ -751,39 +751,9 @@ fn run_adaptive(
         .map(|k| grid.time(k * course.every))
         .chain((!steps.is_multiple_of(course.every)).then_some(until))
         .collect();
-    let mut checkpoints: Vec<f64> = sys
-        .inputs
-        .iter()
-        .flat_map(|(_, s)| s.breakpoints())
-        .filter(|&c| c > 0.0 && c < until)
-        .collect();
-    checkpoints.sort_by(f64::total_cmp);
-    let defaults = multipole_solve::BdfSettings::default();
-    let settings = multipole_solve::BdfSettings {
-        h0: opts.step.unwrap_or(1e-6).min(until),
-        checkpoints,
-        // Never across more than one recorded row (a switch of a mode is seen at the end
-        // of a step: a long step over a straight stretch would overshoot it), nor a
-        // twentieth of a sine input's period.
-        max_step: sys
-            .inputs
-            .iter()
-            .map(|(_, s)| s.max_step())
-            .fold(course.every as f64 * h, f64::min),
-        explicit: method == Method::Dopri5,
-        rtol: opts.rtol.unwrap_or(defaults.rtol),
-        atol: opts.atol.unwrap_or(defaults.atol),
-    };
+    let settings = adaptive_settings(&sys.inputs, until, course.every as f64 * h, method, opts);
     let mut failure = None;
-    let pattern = sys.m.prog.state_pattern();
-    let sparse = match opts.jacobian {
-        Some(Jacobian::Dense) => false,
-        Some(Jacobian::Sparse) => true,
-        None => use_sparse(&pattern),
-    };
-    if !sparse && method == Method::Bdf {
-        crate::memory::check(sys.m.prog, Some(y.len()), crate::memory::available_bytes())?;
-    }
+    let pattern = jacobian_pattern(sys.m.prog, method, opts)?;
     let mut scratch = vec![0.0; y.len()];
     let result = multipole_solve::bdf(
         sys,
@@ -793,7 +763,7 @@ fn run_adaptive(
         until,
         &times,
         &settings,
-        sparse.then_some(pattern.as_slice()),
+        pattern.as_deref(),
         |sys, t, y| match rows.write(sys, t, y) {
             Ok(()) => {
                 crate::report(&opts.progress, t / until);
@@ -817,19 +787,80 @@ fn run_adaptive(
     if let Some(e) = failure {
         return Err(e);
     }
-    let e = match result {
-        Ok(stats) => return Ok(stats.steps),
-        Err(e) => e,
+    match result {
+        Ok(stats) => Ok(stats.steps),
+        Err(e) => Err(integrator_error(sys, method, e, &mut scratch)),
+    }
+}
+
+/// The adaptive method's settings for a run to `until`: landing on the inputs' corners, a
+/// step never longer than `longest` (a recorded row's interval) nor a twentieth of a sine
+/// input's period.
+fn adaptive_settings(
+    inputs: &[(u32, Source)],
+    until: f64,
+    longest: f64,
+    method: Method,
+    opts: &DynamicOptions,
+) -> multipole_solve::BdfSettings {
+    let mut checkpoints: Vec<f64> = inputs
+        .iter()
+        .flat_map(|(_, s)| s.breakpoints())
+        .filter(|&c| c > 0.0 && c < until)
+        .collect();
+    checkpoints.sort_by(f64::total_cmp);
+    let defaults = multipole_solve::BdfSettings::default();
+    multipole_solve::BdfSettings {
+        h0: opts.step.unwrap_or(1e-6).min(until),
+        checkpoints,
+        // A switch of a mode is seen at the end of a step: a long step over a straight
+        // stretch would overshoot it.
+        max_step: inputs
+            .iter()
+            .map(|(_, s)| s.max_step())
+            .fold(longest, f64::min),
+        explicit: method == Method::Dopri5,
+        rtol: opts.rtol.unwrap_or(defaults.rtol),
+        atol: opts.atol.unwrap_or(defaults.atol),
+    }
+}
+
+/// The Jacobian's pattern for BDF when it is held sparse (`None`: dense, or no Jacobian),
+/// after checking that a dense one fits in memory.
+fn jacobian_pattern(
+    prog: &Program,
+    method: Method,
+    opts: &DynamicOptions,
+) -> Result<Option<Vec<Vec<usize>>>, RunError> {
+    let pattern = prog.state_pattern();
+    let sparse = match opts.jacobian {
+        Some(Jacobian::Dense) => false,
+        Some(Jacobian::Sparse) => true,
+        None => use_sparse(&pattern),
     };
+    if !sparse && method == Method::Bdf {
+        crate::memory::check(prog, Some(pattern.len()), crate::memory::available_bytes())?;
+    }
+    Ok(sparse.then_some(pattern))
+}
+
+/// What an adaptive method's failure says: where and when it stopped, the cause a
+/// computation recorded, or else the state that changed fastest at its last accepted step.
+fn integrator_error(
+    sys: &mut Transient<'_>,
+    method: Method,
+    e: multipole_solve::BdfError,
+    scratch: &mut [f64],
+) -> RunError {
     let cause = sys.failure.take().map(Box::new);
     // Without a failure to blame, the state that changes fastest (relative to its size) at
     // the last accepted step: where the method's step had to shrink.
     let fastest = if cause.is_none() && e.y.len() == scratch.len() {
         let y = &e.y;
-        sys.rhs(e.t, y, &mut scratch);
+        sys.rhs(e.t, y, scratch);
         sys.accept();
         y.iter()
-            .zip(&scratch)
+            .zip(scratch.iter())
             .enumerate()
             .filter(|(_, (_, d))| d.is_finite())
             .max_by(|(_, (ya, da)), (_, (yb, db))| {
@@ -843,7 +874,7 @@ fn run_adaptive(
     } else {
         None
     };
-    Err(RunError::Integrator {
+    RunError::Integrator {
         fastest,
         method: if method == Method::Bdf {
             "the BDF method"
@@ -853,7 +884,7 @@ fn run_adaptive(
         at: At::Time(e.t),
         message: e.message,
         cause,
-    })
+    }
 }
 
 /// Whether the Jacobian is better sparse (faer's sparse LU over the plan's pattern, columns
@@ -983,9 +1014,10 @@ fn steady_states(model: &Model, states: &[u32], seed: &[f64]) -> Result<Vec<f64>
 }
 
 /// A transient advanced by its caller, interval by interval (what co-simulation needs): from
-/// the process's initial state (`init` as the process says), each interval integrated by RK4
-/// at the process's step (or `opts.step`), its last step shortened to end on the interval's
-/// end, the modes switched between steps and the stops applied, as `multipole run` does; inputs
+/// the process's initial state (`init` as the process says), each interval integrated by the
+/// process's method (or `opts.method`): RK4 at the process's step (or `opts.step`) on the
+/// run's grid, or BDF or dopri5 started afresh at each interval's beginning and landing on its
+/// end; the modes switched between steps and the stops applied, as `multipole run` does; inputs
 /// follow their sources until the caller gives them values. The values of every variable at
 /// the current time are read by [`Stepper::value`].
 pub struct Stepper<'p> {
@@ -1001,10 +1033,21 @@ pub struct Stepper<'p> {
     h: f64,
     /// The run's end: its grid's last point (a shortened step ends there).
     until: f64,
+    /// The adaptive method (`bdf`, `dopri5`) that integrates each interval, or `None` for RK4.
+    adaptive: Option<Adaptive>,
     /// Whether the slots hold every value (the extras included) at `(t, y)`.
     fresh: bool,
     /// Why the transient cannot go on (the first failure), once it has failed.
     failed: Option<String>,
+}
+
+/// What a stepper integrating with an adaptive method keeps: its settings (the inputs'
+/// corners, the tolerances) and the Jacobian's pattern when it is sparse.
+#[derive(Clone, Debug)]
+struct Adaptive {
+    method: Method,
+    settings: multipole_solve::BdfSettings,
+    pattern: Option<Vec<Vec<usize>>>,
 }
 
 impl std::fmt::Debug for Stepper<'_> {
@@ -1038,9 +1081,17 @@ impl<'p> Stepper<'p> {
                 "the generated code was made from another plan: generate it again".to_string(),
             ));
         }
+        // The caller's settings over the process's own.
+        let opts = &DynamicOptions {
+            step: opts.step.or(process.step),
+            rtol: opts.rtol.or(process.rtol),
+            atol: opts.atol.or(process.atol),
+            ..opts.clone()
+        };
         let until = opts.until.unwrap_or(process.until);
-        let h = opts.step.or(process.step).unwrap_or(until / 10_000.0);
+        let h = opts.step.unwrap_or(until / 10_000.0);
         check_times(until, h, opts)?;
+        let method = opts.method.unwrap_or(process.method);
         let values = initial_values(model);
         let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
         let inputs: Vec<(u32, Source)> = process
@@ -1051,6 +1102,15 @@ impl<'p> Stepper<'p> {
                 (prog.rep[i.var.index()], source)
             })
             .collect();
+        let adaptive = match method {
+            Method::Rk4 => None,
+            Method::Bdf | Method::Dopri5 => Some(Adaptive {
+                method,
+                // The interval bounds the step.
+                settings: adaptive_settings(&inputs, until, f64::INFINITY, method, opts),
+                pattern: jacobian_pattern(prog, method, opts)?,
+            }),
+        };
         let mut sys = Transient {
             m: Machine::new(prog, &values).with_native(opts.native),
             model,
@@ -1087,6 +1147,7 @@ impl<'p> Stepper<'p> {
             t: 0.0,
             h,
             until,
+            adaptive,
             fresh: false,
             failed: None,
         };
@@ -1260,14 +1321,19 @@ impl<'p> Stepper<'p> {
     /// Integrates from the current time over `dt` (positive): RK4 steps on the run's grid
     /// (`k h` from time 0), so that intervals of whole steps give the run's values bit for
     /// bit; an interval that ends between grid points ends with a part of a step (an end
-    /// within a millionth of a step of a grid point is that point). A failure is returned and
-    /// ends the transient.
+    /// within a millionth of a step of a grid point is that point). With an adaptive method,
+    /// the interval is integrated by it from the current time and states, as a run of its
+    /// own (the method's history does not span intervals: the importer may change inputs or
+    /// states between them). A failure is returned and ends the transient.
     pub fn advance(&mut self, dt: f64) -> Result<(), RunError> {
         self.usable()?;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RunError::Setup(format!(
                 "a step must be a positive number of seconds, not {dt}"
             )));
+        }
+        if self.adaptive.is_some() {
+            return self.advance_adaptive(dt);
         }
         let (h, until) = (self.h, self.until);
         let course = Course {
@@ -1336,6 +1402,67 @@ impl<'p> Stepper<'p> {
             }
             self.t = t_next;
         }
+        Ok(())
+    }
+
+    /// One interval with the adaptive method: started afresh from the current time and
+    /// states (the importer may have set inputs or states in between), landing on the
+    /// inputs' corners inside the interval and on its end, restarted where a mode switches.
+    fn advance_adaptive(&mut self, dt: f64) -> Result<(), RunError> {
+        let Some(a) = &self.adaptive else {
+            return Err(RunError::Setup("not an adaptive method".to_string()));
+        };
+        let (t0, end) = (self.t, self.t + dt);
+        let settings = multipole_solve::BdfSettings {
+            h0: a.settings.h0.min(dt),
+            checkpoints: a
+                .settings
+                .checkpoints
+                .iter()
+                .copied()
+                .filter(|&c| c > t0 && c < end)
+                .collect(),
+            ..a.settings.clone()
+        };
+        let modes = &self.modes;
+        let mut scratch = vec![0.0; self.y.len()];
+        let mut reached: Option<Vec<f64>> = None;
+        let result = multipole_solve::bdf(
+            &mut self.sys,
+            &self.stops,
+            &self.y,
+            t0,
+            end,
+            &[end],
+            &settings,
+            a.pattern.as_deref(),
+            |_, _, y| {
+                reached = Some(y.to_vec());
+                true
+            },
+            |sys, t, y| {
+                // A step the method accepted: the failures of its trials do not count.
+                sys.accept();
+                if modes.is_empty() {
+                    return false;
+                }
+                sys.rhs(t, y, &mut scratch);
+                switch_modes(modes, &mut sys.m.slots)
+            },
+        );
+        let method = a.method;
+        self.fresh = false;
+        if let Err(e) = result {
+            let e = integrator_error(&mut self.sys, method, e, &mut scratch);
+            return Err(self.fail(e));
+        }
+        self.sys.accept();
+        let Some(y) = reached else {
+            let e = RunError::Setup(format!("the method did not reach t = {end}"));
+            return Err(self.fail(e));
+        };
+        self.y = y;
+        self.t = end;
         Ok(())
     }
 }
