@@ -177,7 +177,8 @@ fn largest_difference(fmu: &Path, run: &Path) -> f64 {
     worst
 }
 
-/// The volume discharge, the long line and the generator with inertia: valid FMUs whose
+/// The volume discharge, the long line, the generator with inertia and a poppet between two
+/// stops (`tests/cases/run/poppet.spec`): valid FMUs whose
 /// Co-Simulation (RK4 at the scheme's step) gives the run's rows within 1e-9 of each
 /// variable's range; and the volume discharge and the long line as Model Exchange under
 /// fmpy's CVode (relative tolerance 1e-10, absolute from the FMU's nominals) within 1e-5
@@ -195,6 +196,8 @@ fn fmus_validate_and_reproduce_the_runs() {
         ),
         ("specs/schemes/long_line.spec", "LongLine", true),
         ("specs/schemes/generator.spec", "GeneratorInertia", false),
+        // Two stops: Model Exchange seats the poppet and frees it by its event indicators.
+        ("tests/cases/run/poppet.spec", "Lift", true),
     ] {
         let d = dir.join(scheme);
         std::fs::create_dir_all(&d).unwrap();
@@ -292,6 +295,47 @@ fn a_bdf_schemes_co_simulation_steps_with_bdf() {
         diff <= 1e-7,
         "BDF by communication steps and the run differ by {diff:e}"
     );
+}
+
+/// A mode with hysteresis under Model Exchange: the relief valve of
+/// `tests/cases/run/relief.spec` opens when the pressure rises above `pon` and closes when it
+/// falls below `poff`. Its event indicator lets CVode put each switch where the pressure
+/// crosses its threshold, so the sawtooth follows the closed form (a ramp of Qin / C while
+/// shut; an exponential towards Qin R with time constant R C while open) over its 17 periods.
+#[test]
+fn model_exchange_locates_a_modes_switch_by_its_event_indicator() {
+    let dir = scratch("relief");
+    let fmu = fmu("tests/cases/run/relief.spec", "Relief", &dir);
+    let me = dir.join("me.csv");
+    fmpy(&[
+        "simulate",
+        fmu.to_str().unwrap(),
+        "me",
+        me.to_str().unwrap(),
+    ]);
+    let cols = columns(&me);
+    let (t, p) = (&cols[0].1, &cols.iter().find(|c| c.0 == "v.p").unwrap().1);
+    let (c, q, pon, poff, r): (f64, f64, f64, f64, f64) = (1e-12, 1e-4, 2e5, 1.5e5, 1e9);
+    let (tau, rate, pinf) = (r * c, q / c, q * r);
+    let fill = pon / rate;
+    let open = tau * ((pon - pinf) / (poff - pinf)).ln();
+    let period = open + (pon - poff) / rate;
+    let exact = |t: f64| {
+        if t <= fill {
+            return t * rate;
+        }
+        let u = (t - fill) % period;
+        if u <= open {
+            pinf + (pon - pinf) * (-u / tau).exp()
+        } else {
+            poff + (u - open) * rate
+        }
+    };
+    assert!(t.last().copied().unwrap() >= 0.02 - 1e-12);
+    for (t, p) in t.iter().zip(p) {
+        let e = exact(*t);
+        assert!((p - e).abs() <= 1e-6 * pon, "t = {t}: {p} against {e}");
+    }
 }
 
 /// A bad call sequence returns fmi2Error (3) with a logged message, never a crash: a

@@ -194,11 +194,14 @@ pub fn model_description(bundle: &Bundle, id: &str, data: &[u8]) -> Result<Strin
     initial_unknowns.dedup();
     units.sort();
     let guid = multipole_runtime::fmi2::guid(data);
+    // As `Stepper::event_indicator_count`: one per mode, two per stop.
+    let indicators =
+        model.modes.len() + 2 * model.states.iter().filter(|s| s.limit.is_some()).count();
     let mut out = String::new();
     let _ = writeln!(out, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(
         out,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{guid}\" description=\"The scheme {} as an FMU\" generationTool=\"multipole\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">",
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{guid}\" description=\"The scheme {} as an FMU\" generationTool=\"multipole\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"{indicators}\">",
         escape(&model.name),
         escape(&model.name)
     );

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::ops::BinaryOp;
 use crate::process::{DynamicProcess, InitMode, Method, RecordRate, Source};
 use crate::{Expr, Model, VarId, eval};
 use multipole_solve::{
@@ -961,6 +962,62 @@ fn modes(model: &Model, prog: &Program) -> Vec<(u32, Expr, Expr)> {
         .collect()
 }
 
+/// Where a stop's state stands: -1 on (or below) its lower bound, +1 on its upper one, 0
+/// between them.
+fn seat(s: &Stop, y: &[f64]) -> i8 {
+    let x = y[s.state];
+    if x <= s.lo {
+        -1
+    } else if x >= s.hi {
+        1
+    } else {
+        0
+    }
+}
+
+/// A function of the slots whose sign is that of `cond` holding (see
+/// [`Stepper::event_indicators`]).
+fn zero_crossing(cond: &Expr, slots: &[f64]) -> f64 {
+    let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
+    match cond {
+        Expr::Binary(BinaryOp::Gt | BinaryOp::Ge, a, b) => value(a) - value(b),
+        Expr::Binary(BinaryOp::Lt | BinaryOp::Le, a, b) => value(b) - value(a),
+        c if value(c) != 0.0 => 1.0,
+        _ => -1.0,
+    }
+}
+
+/// As [`switch_modes`], where an importer's integrator located an event: a comparison that
+/// is within round-off of holding (its indicator above -1e-9 of its sides' size, where the
+/// root was put just before the crossing) counts as holding.
+fn switch_modes_at_root(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
+    let mut changed = false;
+    for (slot, on, off) in modes {
+        let now = slots[*slot as usize];
+        let watched = if now == 0.0 { on } else { off };
+        let holds = {
+            let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
+            value(watched) != 0.0
+                || match watched {
+                    Expr::Binary(
+                        BinaryOp::Gt | BinaryOp::Ge | BinaryOp::Lt | BinaryOp::Le,
+                        a,
+                        b,
+                    ) => {
+                        let size = value(a).abs().max(value(b).abs());
+                        zero_crossing(watched, slots) >= -1e-9 * size
+                    }
+                    _ => false,
+                }
+        };
+        if holds {
+            slots[*slot as usize] = if now == 0.0 { 1.0 } else { 0.0 };
+            changed = true;
+        }
+    }
+    changed
+}
+
 /// Turns the switches whose condition holds; returns whether any changed.
 fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
     let mut changed = false;
@@ -1035,6 +1092,9 @@ pub struct Stepper<'p> {
     until: f64,
     /// The adaptive method (`bdf`, `dopri5`) that integrates each interval, or `None` for RK4.
     adaptive: Option<Adaptive>,
+    /// Model Exchange's view of each stop: -1 seated on its lower bound, +1 on its upper one,
+    /// 0 free (see [`Stepper::derivatives`]).
+    seated: Vec<i8>,
     /// Whether the slots hold every value (the extras included) at `(t, y)`.
     fresh: bool,
     /// Why the transient cannot go on (the first failure), once it has failed.
@@ -1148,9 +1208,11 @@ impl<'p> Stepper<'p> {
             h,
             until,
             adaptive,
+            seated: Vec::new(),
             fresh: false,
             failed: None,
         };
+        stepper.seated = stepper.stops.iter().map(|s| seat(s, &stepper.y)).collect();
         stepper.refresh()?;
         Ok(stepper)
     }
@@ -1267,8 +1329,13 @@ impl<'p> Stepper<'p> {
         Ok(())
     }
 
-    /// The derivatives at the current time and states (a rate into a stop cut to zero, as the
-    /// integrators cut it).
+    /// The derivatives at the current time and states, for Model Exchange. A stop there is a
+    /// discrete state of its own: while a state is seated on a bound its rate (and that of
+    /// its velocity, if its `der` is one) is zero, and it is freed by an event when the push
+    /// on it turns away from the bound; while it is free its rates are the model's, and
+    /// reaching a bound is an event that seats it. (The built-in integrators instead put the
+    /// states back on their stops after every step; an importer's integrator cannot, and a
+    /// rate cut by the state's sign alone chatters about the bound under it.)
     pub fn derivatives(&mut self, dy: &mut [f64]) -> Result<(), RunError> {
         self.usable()?;
         if let Err(e) = self.refresh() {
@@ -1276,13 +1343,28 @@ impl<'p> Stepper<'p> {
         }
         let n = dy.len().min(self.dy.len());
         dy[..n].copy_from_slice(&self.dy[..n]);
-        multipole_solve::cut_rates(&self.stops, &self.y, dy);
+        for (s, seated) in self.stops.iter().zip(&self.seated) {
+            if *seated != 0 {
+                dy[s.state] = 0.0;
+                if let Some(v) = s.rate {
+                    dy[v] = 0.0;
+                }
+            }
+        }
         Ok(())
     }
 
+    /// The push of the model on stop `k`'s state: the rate of its velocity where its `der` is
+    /// one, else its own rate (at the current point, uncut).
+    fn push(&self, k: usize) -> f64 {
+        let s = &self.stops[k];
+        self.dy[s.rate.unwrap_or(s.state)]
+    }
+
     /// Whether a discrete change is due at the current point: a mode whose condition now
-    /// switches it, or a state beyond its stop (what an importer's integrator cannot see
-    /// between its steps; handled by [`Stepper::update_discrete`]).
+    /// switches it, a free state at or beyond its stop, or a seated one pushed away from it
+    /// (what an importer's integrator without event indicators cannot see between its
+    /// steps; handled by [`Stepper::update_discrete`]).
     pub fn discrete_change_due(&mut self) -> Result<bool, RunError> {
         self.usable()?;
         if let Err(e) = self.refresh() {
@@ -1294,26 +1376,122 @@ impl<'p> Stepper<'p> {
             let now = slots[*slot as usize];
             (now == 0.0 && value(on) != 0.0) || (now != 0.0 && value(off) != 0.0)
         });
-        let beyond = self
-            .stops
-            .iter()
-            .any(|s| self.y[s.state] < s.lo || self.y[s.state] > s.hi);
-        Ok(switch || beyond)
+        let stop = (0..self.stops.len()).any(|k| {
+            let (s, x) = (&self.stops[k], self.y[self.stops[k].state]);
+            match self.seated[k] {
+                0 => x < s.lo || x > s.hi,
+                -1 => self.push(k) >= 0.0,
+                _ => self.push(k) <= 0.0,
+            }
+        });
+        Ok(switch || stop)
     }
 
-    /// Switches the modes whose condition holds and puts states beyond their stops on them;
-    /// whether the states changed.
+    /// How many event indicators [`Stepper::event_indicators`] gives: one per mode, two per
+    /// stop.
+    pub fn event_indicator_count(&self) -> usize {
+        self.modes.len() + 2 * self.stops.len()
+    }
+
+    /// The event indicators at the current time and states, functions whose sign changes
+    /// where a discrete change is due (Model Exchange's zero crossings): for each mode, the
+    /// condition it waits for (`on` while off, `off` while on) as `a - b` for `a > b` or
+    /// `a >= b` and `b - a` for `a < b` or `a <= b`, and as +1 where it holds and -1 where not
+    /// for any other condition; then for each stop, the state's distance above its lower
+    /// bound and below its upper one (1 for a bound that is not finite).
+    pub fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), RunError> {
+        self.usable()?;
+        if z.len() != self.event_indicator_count() {
+            return Err(RunError::Setup(format!(
+                "{} event indicators asked, the model has {}",
+                z.len(),
+                self.event_indicator_count()
+            )));
+        }
+        if let Err(e) = self.refresh() {
+            return Err(self.fail(e));
+        }
+        let slots = &self.sys.m.slots;
+        for (z, (slot, on, off)) in z.iter_mut().zip(&self.modes) {
+            let watched = if slots[*slot as usize] == 0.0 {
+                on
+            } else {
+                off
+            };
+            *z = zero_crossing(watched, slots);
+        }
+        let n = self.modes.len();
+        for k in 0..self.stops.len() {
+            let s = &self.stops[k];
+            let x = self.y[s.state];
+            let (lo, hi) = match self.seated[k] {
+                // Positive while pressed onto the bound.
+                -1 => (-self.push(k), 1.0),
+                1 => (1.0, self.push(k)),
+                _ => (x - s.lo, s.hi - x),
+            };
+            z[n + 2 * k] = if s.lo.is_finite() { lo } else { 1.0 };
+            z[n + 2 * k + 1] = if s.hi.is_finite() { hi } else { 1.0 };
+        }
+        Ok(())
+    }
+
+    /// Switches the modes whose condition holds, seats the states that reached a stop (within
+    /// round-off of it, where an importer located the crossing, moving into it) on it with
+    /// their velocity into it stopped, and frees the seated ones pushed away; whether the
+    /// states changed.
     pub fn update_discrete(&mut self) -> Result<bool, RunError> {
         self.usable()?;
         if let Err(e) = self.refresh() {
             return Err(self.fail(e));
         }
-        let switched = switch_modes(&self.modes, &mut self.sys.m.slots);
-        let before = self.y.clone();
-        multipole_solve::apply_stops(&self.stops, &mut self.y);
-        let moved = before != self.y;
-        if switched || moved {
+        let switched = switch_modes_at_root(&self.modes, &mut self.sys.m.slots);
+        if switched {
             self.fresh = false;
+            if let Err(e) = self.refresh() {
+                return Err(self.fail(e));
+            }
+        }
+        let before = self.y.clone();
+        for k in 0..self.stops.len() {
+            let s = self.stops[k];
+            let x = self.y[s.state];
+            let near = |b: f64| (x - b).abs() <= 1e-9 * b.abs().max(s.hi - s.lo).min(1.0);
+            let into = self.dy[s.state];
+            if self.seated[k] == 0 {
+                if x <= s.lo || (near(s.lo) && into <= 0.0) {
+                    self.y[s.state] = s.lo;
+                    if let Some(v) = s.rate {
+                        self.y[v] = self.y[v].max(0.0);
+                    }
+                    self.seated[k] = -1;
+                } else if x >= s.hi || (near(s.hi) && into >= 0.0) {
+                    self.y[s.state] = s.hi;
+                    if let Some(v) = s.rate {
+                        self.y[v] = self.y[v].min(0.0);
+                    }
+                    self.seated[k] = 1;
+                }
+            }
+        }
+        let moved = before != self.y;
+        if moved {
+            self.fresh = false;
+            if let Err(e) = self.refresh() {
+                return Err(self.fail(e));
+            }
+        }
+        for k in 0..self.stops.len() {
+            // Seated only while pressed onto the bound: a push of zero frees it too (the
+            // crossing of an indicator from zero is not seen by every importer).
+            let away = match self.seated[k] {
+                -1 => self.push(k) >= 0.0,
+                1 => self.push(k) <= 0.0,
+                _ => false,
+            };
+            if away {
+                self.seated[k] = 0;
+            }
         }
         Ok(moved)
     }

@@ -821,6 +821,18 @@ fn states_out(
     n: usize,
     fill: impl FnOnce(&mut Stepper<'static>, &mut [f64]) -> Result<(), RunError>,
 ) -> Status {
+    values_out(c, what, out, n, |st| st.states().len(), fill)
+}
+
+/// As [`states_out`], for `len(stepper)` values.
+fn values_out(
+    c: *mut c_void,
+    what: &str,
+    out: *mut f64,
+    n: usize,
+    len: impl FnOnce(&Stepper<'static>) -> usize,
+    fill: impl FnOnce(&mut Stepper<'static>, &mut [f64]) -> Result<(), RunError>,
+) -> Status {
     with(c, |inst| {
         if let Err(s) = allowed(
             inst,
@@ -841,12 +853,9 @@ fn states_out(
             Ok(st) => st,
             Err(e) => return inst.failed(&e),
         };
-        if out.len() != st.states().len() {
-            let msg = format!(
-                "{what}: {} values asked, the model has {}",
-                out.len(),
-                st.states().len()
-            );
+        let len = len(st);
+        if out.len() != len {
+            let msg = format!("{what}: {} values asked, the model has {len}", out.len());
             return inst.error(&msg);
         }
         match fill(st, out) {
@@ -882,16 +891,23 @@ pub unsafe fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *mut f64, nx:
     })
 }
 
-/// The FMU has no event indicators (modes and stops are step events, seen at
-/// `fmi2CompletedIntegratorStep`).
-pub unsafe fn fmi2GetEventIndicators(c: *mut c_void, ni: usize) -> Status {
-    with(c, |inst| {
-        if ni == 0 {
-            OK
-        } else {
-            inst.error("fmi2GetEventIndicators: the FMU has no event indicators")
-        }
-    })
+/// The event indicators: one per mode (its watched condition's zero crossing), two per stop
+/// (the distances to its bounds); see [`Stepper::event_indicators`].
+///
+/// # Safety
+/// `z` has room for `ni` elements.
+pub unsafe fn fmi2GetEventIndicators(c: *mut c_void, z: *mut f64, ni: usize) -> Status {
+    if ni == 0 {
+        return with(c, |_| OK);
+    }
+    values_out(
+        c,
+        "fmi2GetEventIndicators",
+        z,
+        ni,
+        Stepper::event_indicator_count,
+        |st, out| st.event_indicators(out),
+    )
 }
 
 /// Exports the FMI 2.0 functions from a generated FMU crate (a `cdylib`): `make` makes the
@@ -1217,10 +1233,10 @@ macro_rules! fmi2_export {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetEventIndicators(
                 c: *mut c_void,
-                _z: *mut f64,
+                z: *mut f64,
                 n: usize,
             ) -> Status {
-                unsafe { f::fmi2GetEventIndicators(c, n) }
+                unsafe { f::fmi2GetEventIndicators(c, z, n) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetContinuousStates(
