@@ -17,7 +17,6 @@ use std::time::Instant;
 mod long_line;
 
 use multipole_runtime::{DynamicOptions, Solver, fmi2};
-use multipole_tests::repo_root;
 
 static SOLVER: OnceLock<Solver> = OnceLock::new();
 static DATA: OnceLock<Vec<u8>> = OnceLock::new();
@@ -27,17 +26,7 @@ fn make() -> Result<Solver, String> {
 }
 
 fn main() {
-    let root = repo_root();
-    let spec = "specs/schemes/long_line.spec";
-    let text = std::fs::read_to_string(root.join(spec)).unwrap();
-    let mut lib = Vec::new();
-    for p in multipole_tests::spec_files(&root.join("specs/lib")) {
-        let rel = p.strip_prefix(&root).unwrap().display().to_string();
-        lib.push((rel, std::fs::read_to_string(&p).unwrap()));
-    }
-    let mut files = vec![(spec.to_string(), text.clone())];
-    files.extend(multipole_codegen::imported(&text, &lib));
-    let bundle = multipole_codegen::bundle(&files, "LongLine").unwrap();
+    let bundle = multipole_tests::bundle_of("specs/schemes/long_line.spec", "LongLine");
     let data = DATA.get_or_init(|| bundle.to_bytes().unwrap());
     let solver = Solver::new(bundle, None, Some(long_line::NATIVE)).unwrap();
     let recorded: Vec<_> = solver.model().dynamic_process.as_ref().unwrap().records[0]

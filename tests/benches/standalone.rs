@@ -7,21 +7,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use multipole_tests::repo_root;
-
-/// The `.spec` texts of a scheme's file and the library files it imports.
-fn files(spec: &str) -> Vec<(String, String)> {
-    let root = repo_root();
-    let text = std::fs::read_to_string(root.join(spec)).unwrap();
-    let mut lib = Vec::new();
-    for p in multipole_tests::spec_files(&root.join("specs/lib")) {
-        let rel = p.strip_prefix(&root).unwrap().display().to_string();
-        lib.push((rel, std::fs::read_to_string(&p).unwrap()));
-    }
-    let mut own = vec![(spec.to_string(), text.clone())];
-    own.extend(multipole_codegen::imported(&text, &lib));
-    own
-}
+use multipole_tests::scheme_files as files;
 
 fn startup(c: &mut Criterion) {
     let mut group = c.benchmark_group("startup");

@@ -69,17 +69,10 @@ fn main() {
     // The standalone solver (`multipole gen --crate`): its bundle read from bytes, the same
     // generated code, through the runtime's `Solver`.
     let standalone = {
-        let root = repo_root();
-        let spec = "specs/schemes/transmission_dynamic.spec";
-        let text = std::fs::read_to_string(root.join(spec)).unwrap();
-        let mut lib = Vec::new();
-        for p in multipole_tests::spec_files(&root.join("specs/lib")) {
-            let rel = p.strip_prefix(&root).unwrap().display().to_string();
-            lib.push((rel, std::fs::read_to_string(&p).unwrap()));
-        }
-        let mut files = vec![(spec.to_string(), text.clone())];
-        files.extend(multipole_codegen::imported(&text, &lib));
-        let mut bundle = multipole_codegen::bundle(&files, "TransmissionDynamic").unwrap();
+        let mut bundle = multipole_tests::bundle_of(
+            "specs/schemes/transmission_dynamic.spec",
+            "TransmissionDynamic",
+        );
         if let Some(p) = bundle.model.dynamic_process.as_mut() {
             p.plots.clear();
         }

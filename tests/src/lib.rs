@@ -51,6 +51,28 @@ pub fn library() -> Vec<(String, String)> {
         .collect()
 }
 
+/// The `.spec` texts a solver of a scheme's file embeds: the file (`spec`, under the root)
+/// and the library files it imports, each by its path under the root.
+pub fn scheme_files(spec: &str) -> Vec<(String, String)> {
+    let root = repo_root();
+    let text = std::fs::read_to_string(root.join(spec)).unwrap();
+    let lib: Vec<(String, String)> = spec_files(&root.join("specs").join("lib"))
+        .into_iter()
+        .map(|p| {
+            let rel = p.strip_prefix(&root).unwrap_or(&p).display().to_string();
+            (rel, std::fs::read_to_string(&p).unwrap())
+        })
+        .collect();
+    let mut own = vec![(spec.to_string(), text.clone())];
+    own.extend(multipole_codegen::imported(&text, &lib));
+    own
+}
+
+/// The bundle (what a standalone solver holds) of `scheme` in the file `spec`.
+pub fn bundle_of(spec: &str, scheme: &str) -> multipole_runtime::Bundle {
+    multipole_codegen::bundle(&scheme_files(spec), scheme).unwrap()
+}
+
 /// What the front end made of some files.
 #[derive(Debug)]
 pub struct Checked {

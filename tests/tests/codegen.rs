@@ -9,7 +9,7 @@ use std::process::Command;
 
 use multipole_codegen::{CrateInput, imported, scheme_module, solver_crate, write_crate};
 use multipole_run::{DynamicOptions, run_dynamic, run_static};
-use multipole_tests::{out_path, read_csv, repo_root, spec_files};
+use multipole_tests::{bundle_of, out_path, read_csv, repo_root, spec_files};
 
 /// The library files, by their path under the root.
 fn library_files(root: &Path) -> Vec<(String, String)> {
@@ -232,11 +232,7 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
 
 #[test]
 fn the_source_generated_for_a_small_scheme() {
-    let root = repo_root();
-    let path = "specs/schemes/volume_discharge.spec";
-    let text = std::fs::read_to_string(root.join(path)).unwrap();
-    let mut files = vec![(path.to_string(), text.clone())];
-    files.extend(imported(&text, &library_files(&root)));
+    let files = multipole_tests::scheme_files("specs/schemes/volume_discharge.spec");
     let source =
         multipole_codegen::rustfmt(&scheme_module(&files, "VolumeDischarge").unwrap()).unwrap();
     insta::assert_snapshot!(source);
@@ -249,11 +245,7 @@ fn the_source_generated_for_a_small_scheme() {
 /// `half = L / 2`: with L = 3 it stops the state at 1.5, not at the 0.5 that L = 1 gives.
 #[test]
 fn a_solver_sets_a_parameter_and_what_is_defined_from_it_follows() {
-    let root = repo_root();
-    let path = "tests/cases/run/trials.spec";
-    let text = std::fs::read_to_string(root.join(path)).unwrap();
-    let files = [(path, text.as_str())];
-    let bundle = multipole_codegen::bundle(&files, "Stop").unwrap();
+    let bundle = bundle_of("tests/cases/run/trials.spec", "Stop");
     let mut solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
     assert!(solver.set("c.L", f64::NAN).is_err(), "NaN is refused");
     assert!(
@@ -273,13 +265,8 @@ fn a_solver_sets_a_parameter_and_what_is_defined_from_it_follows() {
 
 #[test]
 fn a_solver_sets_parameters_and_runs_as_a_library() {
-    let root = repo_root();
-    let path = "specs/schemes/volume_discharge.spec";
-    let text = std::fs::read_to_string(root.join(path)).unwrap();
-    let mut files = vec![(path.to_string(), text.clone())];
-    files.extend(imported(&text, &library_files(&root)));
     // Without generated code the solver interprets; the API is the same.
-    let bundle = multipole_codegen::bundle(&files, "VolumeDischarge").unwrap();
+    let bundle = bundle_of("specs/schemes/volume_discharge.spec", "VolumeDischarge");
     // What a generated crate holds reads back as it was written.
     let bundle = multipole_runtime::Bundle::from_bytes(&bundle.to_bytes().unwrap()).unwrap();
     let mut solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
@@ -356,12 +343,7 @@ fn rustfmt_refusing_the_code_is_an_error() {
 /// time, so the same bits), and an input set by the caller replaces its source from then on.
 #[test]
 fn a_transient_stepped_by_intervals_is_the_runs() {
-    let root = repo_root();
-    let path = "specs/schemes/volume_discharge.spec";
-    let text = std::fs::read_to_string(root.join(path)).unwrap();
-    let mut files = vec![(path.to_string(), text.clone())];
-    files.extend(imported(&text, &library_files(&root)));
-    let bundle = multipole_codegen::bundle(&files, "VolumeDischarge").unwrap();
+    let bundle = bundle_of("specs/schemes/volume_discharge.spec", "VolumeDischarge");
     let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
     let csv = out_path("solver-stepped.csv");
     solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
@@ -400,12 +382,7 @@ fn a_transient_stepped_by_intervals_is_the_runs() {
 /// run bit for bit, the last row (where the run's grid ends at `until`) included.
 #[test]
 fn a_stepped_transient_with_modes_and_a_source_is_the_runs_bit_for_bit() {
-    let root = repo_root();
-    let path = "specs/schemes/generator.spec";
-    let text = std::fs::read_to_string(root.join(path)).unwrap();
-    let mut files = vec![(path.to_string(), text.clone())];
-    files.extend(imported(&text, &library_files(&root)));
-    let bundle = multipole_codegen::bundle(&files, "GeneratorInertia").unwrap();
+    let bundle = bundle_of("specs/schemes/generator.spec", "GeneratorInertia");
     let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
     let csv = out_path("solver-stepped-generator.csv");
     solver.run_dynamic(&csv, DynamicOptions::default()).unwrap();
@@ -437,12 +414,7 @@ fn a_stepped_transient_with_modes_and_a_source_is_the_runs_bit_for_bit() {
 /// method's tolerance (1e-8 of p0 at the default rtol 1e-9), every interval ending on time.
 #[test]
 fn a_transient_stepped_by_bdf_follows_the_closed_form() {
-    let root = repo_root();
-    let path = "specs/schemes/volume_discharge.spec";
-    let text = std::fs::read_to_string(root.join(path)).unwrap();
-    let mut files = vec![(path.to_string(), text.clone())];
-    files.extend(imported(&text, &library_files(&root)));
-    let bundle = multipole_codegen::bundle(&files, "VolumeDischarge").unwrap();
+    let bundle = bundle_of("specs/schemes/volume_discharge.spec", "VolumeDischarge");
     let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
     let p = solver.var_id("vol.p").unwrap();
     let opts = DynamicOptions {
@@ -468,11 +440,7 @@ fn a_transient_stepped_by_bdf_follows_the_closed_form() {
 /// A stepped transient that fails says what and when, and refuses to go on.
 #[test]
 fn a_stepped_transient_that_failed_goes_no_further() {
-    let root = repo_root();
-    let path = "tests/cases/run/nan.spec";
-    let text = std::fs::read_to_string(root.join(path)).unwrap();
-    let files = [(path, text.as_str())];
-    let bundle = multipole_codegen::bundle(&files, "Nan").unwrap();
+    let bundle = bundle_of("tests/cases/run/nan.spec", "Nan");
     let solver = multipole_runtime::Solver::new(bundle, None, None).unwrap();
     let q = solver.var_id("f.q").unwrap();
     let mut st = solver.transient(DynamicOptions::default()).unwrap();

@@ -560,34 +560,10 @@ impl Point<'_> {
     /// to `rows`.
     pub(crate) fn run(&self, values: &[f64], rows: &mut Rows<'_>) -> Result<Ran, RunError> {
         let (model, prog, process, opts) = (self.model, self.prog, self.process, self.opts);
-        let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
-        // The sources' arguments read parameters (given, set, derived or swept).
-        let inputs: Vec<(u32, Source)> = process
-            .inputs
-            .iter()
-            .map(|i| {
-                let source = crate::source_at(model, prog, values, &[], i);
-                (prog.rep[i.var.index()], source)
-            })
-            .collect();
-        let mut sys = Transient {
-            m: Machine::new(prog, values)
-                .with_native(opts.native)
-                .with_compiled(self.compiled),
-            model,
-            states: states.clone(),
-            inputs,
-            failure: None,
-            evaluations: 0,
-        };
-        // The setup gives every parameter its value after `--set` and the definitions: the
-        // stops' bounds read them.
-        sys.m
-            .run_setup()
-            .map_err(|f| loop_error(model, prog, f, At::Init))?;
-        let stops = stops(model, prog, &states, &sys.m.slots);
-        let mut y = initial_state(model, &mut sys, process.init, values)?;
-        multipole_solve::apply_stops(&stops, &mut y);
+        let machine = Machine::new(prog, values)
+            .with_native(opts.native)
+            .with_compiled(self.compiled);
+        let (mut sys, stops, y) = begin(model, process, values, machine)?;
         let modes = modes(model, prog);
         rows.dy = vec![0.0; y.len()];
         let course = Course {
@@ -605,6 +581,43 @@ impl Point<'_> {
         };
         Ok((steps, sys.evaluations, sys.m.iteration_counts()))
     }
+}
+
+/// A transient's start from the variables' `values` (given, set, or a sweep point's) on
+/// `machine`: its system, with the inputs' sources (their arguments read parameters) and the
+/// setup run (it gives every parameter its value after `--set` and the definitions, which the
+/// stops' bounds read); its stops; and its initial state, put on them.
+fn begin<'p>(
+    model: &'p Model,
+    process: &DynamicProcess,
+    values: &[f64],
+    machine: Machine<'p>,
+) -> Result<(Transient<'p>, Vec<Stop>, Vec<f64>), RunError> {
+    let prog = machine.prog;
+    let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
+    let inputs: Vec<(u32, Source)> = process
+        .inputs
+        .iter()
+        .map(|i| {
+            let source = crate::source_at(model, prog, values, &[], i);
+            (prog.rep[i.var.index()], source)
+        })
+        .collect();
+    let mut sys = Transient {
+        m: machine,
+        model,
+        states,
+        inputs,
+        failure: None,
+        evaluations: 0,
+    };
+    sys.m
+        .run_setup()
+        .map_err(|f| loop_error(model, prog, f, At::Init))?;
+    let stops = stops(model, prog, &sys.states, &sys.m.slots);
+    let mut y = initial_state(model, &mut sys, process.init, values)?;
+    multipole_solve::apply_stops(&stops, &mut y);
+    Ok((sys, stops, y))
 }
 
 /// The initial state: as given, at equilibrium (der = 0 by Newton from the given values), or
@@ -1153,38 +1166,17 @@ impl<'p> Stepper<'p> {
         check_times(until, h, opts)?;
         let method = opts.method.unwrap_or(process.method);
         let values = initial_values(model);
-        let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
-        let inputs: Vec<(u32, Source)> = process
-            .inputs
-            .iter()
-            .map(|i| {
-                let source = crate::source_at(model, prog, &values, &[], i);
-                (prog.rep[i.var.index()], source)
-            })
-            .collect();
+        let machine = Machine::new(prog, &values).with_native(opts.native);
+        let (sys, stops, y) = begin(model, process, &values, machine)?;
         let adaptive = match method {
             Method::Rk4 => None,
             Method::Bdf | Method::Dopri5 => Some(Adaptive {
                 method,
                 // The interval bounds the step.
-                settings: adaptive_settings(&inputs, until, f64::INFINITY, method, opts),
+                settings: adaptive_settings(&sys.inputs, until, f64::INFINITY, method, opts),
                 pattern: jacobian_pattern(prog, method, opts)?,
             }),
         };
-        let mut sys = Transient {
-            m: Machine::new(prog, &values).with_native(opts.native),
-            model,
-            states: states.clone(),
-            inputs,
-            failure: None,
-            evaluations: 0,
-        };
-        sys.m
-            .run_setup()
-            .map_err(|f| loop_error(model, prog, f, At::Init))?;
-        let stops = stops(model, prog, &states, &sys.m.slots);
-        let mut y = initial_state(model, &mut sys, process.init, &values)?;
-        multipole_solve::apply_stops(&stops, &mut y);
         let n = y.len();
         let nominals = y
             .iter()
