@@ -231,6 +231,14 @@ impl<'p> Machine<'p> {
                 None => {}
             }
         }
+        self.interpret(range)
+    }
+
+    /// Runs `range` by the interpreter. A function of its own, not inlined into [`Machine::run`]:
+    /// inlined there with the back ends' dispatch, the loop came out slower (the long line's
+    /// RK4 0.54 to 0.70 s).
+    #[inline(never)]
+    fn interpret(&mut self, range: std::ops::Range<usize>) -> Result<(), BlockFailure> {
         let prog: &'p Program = self.prog;
         let ops = &prog.ops[range];
         let mut pc = 0usize;
