@@ -223,23 +223,8 @@ impl FlatModel {
     /// does not have, is an error that says what went wrong.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
         let Some(id) = self.var_by_name(name) else {
-            let instance = name.split('.').next().unwrap_or(name);
-            let known: Vec<&str> = self
-                .vars
-                .iter()
-                .filter(|v| v.name.split('.').next() == Some(instance))
-                .filter(|v| v.kind.settable())
-                .map(|v| v.name.as_str())
-                .collect();
-            return Err(if known.is_empty() {
-                format!("`{}` has no variable `{name}`", self.name)
-            } else {
-                format!(
-                    "`{}` has no variable `{name}`; `{instance}` can be given: {}",
-                    self.name,
-                    known.join(", ")
-                )
-            });
+            let vars = self.vars.iter().map(|v| (v.name.as_str(), v.kind));
+            return Err(multipole_runtime::unknown_name(&self.name, name, vars));
         };
         if !value.is_finite() {
             return Err(format!("`{name}` cannot be set to {value}"));

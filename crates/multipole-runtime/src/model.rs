@@ -81,23 +81,12 @@ impl Model {
     /// is defined from. An unknown name is an error naming what its instance can be given.
     pub fn set_given(&mut self, name: &str, value: f64) -> Result<(), String> {
         let Some(id) = self.var_by_name(name) else {
-            let instance = name.split('.').next().unwrap_or(name);
-            let known: Vec<&str> = self
-                .vars
-                .iter()
-                .filter(|v| v.name.split('.').next() == Some(instance))
-                .filter(|v| v.kind.settable() && v.definition.is_none())
-                .map(|v| v.name.as_str())
-                .collect();
-            return Err(if known.is_empty() {
-                format!("`{}` has no variable `{name}`", self.name)
-            } else {
-                format!(
-                    "`{}` has no variable `{name}`; `{instance}` can be given: {}",
-                    self.name,
-                    known.join(", ")
-                )
-            });
+            let vars = self.vars.iter().filter(|v| v.definition.is_none());
+            return Err(unknown_name(
+                &self.name,
+                name,
+                vars.map(|v| (v.name.as_str(), v.kind)),
+            ));
         };
         if !value.is_finite() {
             return Err(format!("`{name}` cannot be set to {value}"));
@@ -125,5 +114,28 @@ impl Model {
                 kind.keyword()
             )),
         }
+    }
+}
+
+/// What setting a name a model does not have says: that it has no such variable and, when
+/// the name's instance has some, which of its variables (of `vars`, by name and kind) can be
+/// given. The front end's `FlatModel::set` and a solver's `Model::set_given` both say it.
+pub fn unknown_name<'a>(
+    model: &str,
+    name: &str,
+    vars: impl Iterator<Item = (&'a str, VarKind)>,
+) -> String {
+    let instance = name.split('.').next().unwrap_or(name);
+    let known: Vec<&str> = vars
+        .filter(|(v, kind)| v.split('.').next() == Some(instance) && kind.settable())
+        .map(|(v, _)| v)
+        .collect();
+    if known.is_empty() {
+        format!("`{model}` has no variable `{name}`")
+    } else {
+        format!(
+            "`{model}` has no variable `{name}`; `{instance}` can be given: {}",
+            known.join(", ")
+        )
     }
 }
