@@ -1000,31 +1000,46 @@ fn zero_crossing(cond: &Expr, slots: &[f64]) -> f64 {
     }
 }
 
-/// As [`switch_modes`], where an importer's integrator located an event: a comparison that
+/// The condition a mode waits for: `on` while it is off, `off` while it is on.
+fn watched<'m>(slots: &[f64], (slot, on, off): &'m (u32, Expr, Expr)) -> &'m Expr {
+    if slots[*slot as usize] == 0.0 {
+        on
+    } else {
+        off
+    }
+}
+
+/// Whether `cond` holds at the slots.
+fn holds(cond: &Expr, slots: &[f64]) -> bool {
+    eval(cond, &|v| slots[v.index()], &[]) != 0.0
+}
+
+/// Whether `cond` holds where an importer's integrator located an event: a comparison that
 /// is within round-off of holding (its indicator above -1e-9 of its sides' size, where the
 /// root was put just before the crossing) counts as holding.
-fn switch_modes_at_root(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
+fn holds_at_root(cond: &Expr, slots: &[f64]) -> bool {
+    holds(cond, slots)
+        || match cond {
+            Expr::Binary(BinaryOp::Gt | BinaryOp::Ge | BinaryOp::Lt | BinaryOp::Le, a, b) => {
+                let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
+                let size = value(a).abs().max(value(b).abs());
+                zero_crossing(cond, slots) >= -1e-9 * size
+            }
+            _ => false,
+        }
+}
+
+/// Turns the switches whose watched condition holds by `test`; whether any changed.
+fn switch_where(
+    modes: &[(u32, Expr, Expr)],
+    slots: &mut [f64],
+    test: impl Fn(&Expr, &[f64]) -> bool,
+) -> bool {
     let mut changed = false;
-    for (slot, on, off) in modes {
-        let now = slots[*slot as usize];
-        let watched = if now == 0.0 { on } else { off };
-        let holds = {
-            let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
-            value(watched) != 0.0
-                || match watched {
-                    Expr::Binary(
-                        BinaryOp::Gt | BinaryOp::Ge | BinaryOp::Lt | BinaryOp::Le,
-                        a,
-                        b,
-                    ) => {
-                        let size = value(a).abs().max(value(b).abs());
-                        zero_crossing(watched, slots) >= -1e-9 * size
-                    }
-                    _ => false,
-                }
-        };
-        if holds {
-            slots[*slot as usize] = if now == 0.0 { 1.0 } else { 0.0 };
+    for m in modes {
+        if test(watched(slots, m), slots) {
+            let s = &mut slots[m.0 as usize];
+            *s = if *s == 0.0 { 1.0 } else { 0.0 };
             changed = true;
         }
     }
@@ -1033,21 +1048,7 @@ fn switch_modes_at_root(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool 
 
 /// Turns the switches whose condition holds; returns whether any changed.
 fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
-    let mut changed = false;
-    for (slot, on, off) in modes {
-        let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
-        let now = slots[*slot as usize];
-        let next = if now == 0.0 && value(on) != 0.0 {
-            1.0
-        } else if now != 0.0 && value(off) != 0.0 {
-            0.0
-        } else {
-            now
-        };
-        changed |= next != now;
-        slots[*slot as usize] = next;
-    }
-    changed
+    switch_where(modes, slots, holds)
 }
 
 /// The steady state of the same scheme (its static solution, everything computed, by the
@@ -1108,10 +1109,20 @@ pub struct Stepper<'p> {
     /// Model Exchange's view of each stop: -1 seated on its lower bound, +1 on its upper one,
     /// 0 free (see [`Stepper::derivatives`]).
     seated: Vec<i8>,
-    /// Whether the slots hold every value (the extras included) at `(t, y)`.
-    fresh: bool,
+    /// What the slots hold at `(t, y)`.
+    fresh: Fresh,
     /// Why the transient cannot go on (the first failure), once it has failed.
     failed: Option<String>,
+}
+
+/// What a stepper's slots hold at its current time and states: nothing yet, the values the
+/// derivatives need (all Model Exchange's integrator asks at every evaluation), or every
+/// value, the extras included and scanned for one that is not a number (what a read needs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fresh {
+    Stale,
+    Derivatives,
+    All,
 }
 
 /// What a stepper integrating with an adaptive method keeps: its settings (the inputs'
@@ -1188,6 +1199,7 @@ impl<'p> Stepper<'p> {
                 }
             })
             .collect();
+        let seated = stops.iter().map(|s| seat(s, &y)).collect();
         let mut stepper = Stepper {
             sys,
             stops,
@@ -1200,11 +1212,10 @@ impl<'p> Stepper<'p> {
             h,
             until,
             adaptive,
-            seated: Vec::new(),
-            fresh: false,
+            seated,
+            fresh: Fresh::Stale,
             failed: None,
         };
-        stepper.seated = stepper.stops.iter().map(|s| seat(s, &stepper.y)).collect();
         stepper.refresh()?;
         Ok(stepper)
     }
@@ -1231,17 +1242,29 @@ impl<'p> Stepper<'p> {
         &self.nominals
     }
 
-    /// Evaluates every variable at the current time and state (once per point).
-    fn refresh(&mut self) -> Result<(), RunError> {
-        if self.fresh {
+    /// Evaluates the derivatives (and what they need) at the current time and state, once
+    /// per point.
+    fn evaluate(&mut self) -> Result<(), RunError> {
+        if self.fresh != Fresh::Stale {
             return Ok(());
         }
-        let (model, prog) = (self.sys.model, self.sys.m.prog);
         self.sys.accept();
         self.sys.rhs(self.t, &self.y, &mut self.dy);
         if let Some(e) = self.sys.failure.take() {
             return Err(e);
         }
+        self.fresh = Fresh::Derivatives;
+        Ok(())
+    }
+
+    /// Evaluates every variable at the current time and state, once per point: the
+    /// derivatives, then the extras, and checks that each is a number.
+    fn refresh(&mut self) -> Result<(), RunError> {
+        if self.fresh == Fresh::All {
+            return Ok(());
+        }
+        self.evaluate()?;
+        let (model, prog) = (self.sys.model, self.sys.m.prog);
         let at = At::Time(self.t);
         self.sys
             .m
@@ -1250,7 +1273,7 @@ impl<'p> Stepper<'p> {
         if let Some(e) = first_not_finite(model, prog, &self.sys.m.slots, &at) {
             return Err(e);
         }
-        self.fresh = true;
+        self.fresh = Fresh::All;
         Ok(())
     }
 
@@ -1272,7 +1295,7 @@ impl<'p> Stepper<'p> {
         match input {
             Some((_, source)) if value.is_finite() => {
                 *source = Source::Const { value };
-                self.fresh = false;
+                self.fresh = Fresh::Stale;
                 Ok(())
             }
             Some(_) => Err(format!("an input cannot be set to {value}")),
@@ -1301,7 +1324,7 @@ impl<'p> Stepper<'p> {
     pub fn set_time(&mut self, t: f64) {
         if t != self.t {
             self.t = t;
-            self.fresh = false;
+            self.fresh = Fresh::Stale;
         }
     }
 
@@ -1316,7 +1339,7 @@ impl<'p> Stepper<'p> {
         }
         if y != self.y.as_slice() {
             self.y.copy_from_slice(y);
-            self.fresh = false;
+            self.fresh = Fresh::Stale;
         }
         Ok(())
     }
@@ -1330,11 +1353,17 @@ impl<'p> Stepper<'p> {
     /// rate cut by the state's sign alone chatters about the bound under it.)
     pub fn derivatives(&mut self, dy: &mut [f64]) -> Result<(), RunError> {
         self.usable()?;
-        if let Err(e) = self.refresh() {
+        if dy.len() != self.dy.len() {
+            return Err(RunError::Setup(format!(
+                "{} derivatives asked, the transient has {}",
+                dy.len(),
+                self.dy.len()
+            )));
+        }
+        if let Err(e) = self.evaluate() {
             return Err(self.fail(e));
         }
-        let n = dy.len().min(self.dy.len());
-        dy[..n].copy_from_slice(&self.dy[..n]);
+        dy.copy_from_slice(&self.dy);
         for (s, seated) in self.stops.iter().zip(&self.seated) {
             if *seated != 0 {
                 dy[s.state] = 0.0;
@@ -1359,15 +1388,11 @@ impl<'p> Stepper<'p> {
     /// steps; handled by [`Stepper::update_discrete`]).
     pub fn discrete_change_due(&mut self) -> Result<bool, RunError> {
         self.usable()?;
-        if let Err(e) = self.refresh() {
+        if let Err(e) = self.evaluate() {
             return Err(self.fail(e));
         }
         let slots = &self.sys.m.slots;
-        let switch = self.modes.iter().any(|(slot, on, off)| {
-            let value = |e: &Expr| eval(e, &|v| slots[v.index()], &[]);
-            let now = slots[*slot as usize];
-            (now == 0.0 && value(on) != 0.0) || (now != 0.0 && value(off) != 0.0)
-        });
+        let switch = self.modes.iter().any(|m| holds(watched(slots, m), slots));
         let stop = (0..self.stops.len()).any(|k| {
             let (s, x) = (&self.stops[k], self.y[self.stops[k].state]);
             match self.seated[k] {
@@ -1400,17 +1425,12 @@ impl<'p> Stepper<'p> {
                 self.event_indicator_count()
             )));
         }
-        if let Err(e) = self.refresh() {
+        if let Err(e) = self.evaluate() {
             return Err(self.fail(e));
         }
         let slots = &self.sys.m.slots;
-        for (z, (slot, on, off)) in z.iter_mut().zip(&self.modes) {
-            let watched = if slots[*slot as usize] == 0.0 {
-                on
-            } else {
-                off
-            };
-            *z = zero_crossing(watched, slots);
+        for (z, m) in z.iter_mut().zip(&self.modes) {
+            *z = zero_crossing(watched(slots, m), slots);
         }
         let n = self.modes.len();
         for k in 0..self.stops.len() {
@@ -1434,13 +1454,13 @@ impl<'p> Stepper<'p> {
     /// states changed.
     pub fn update_discrete(&mut self) -> Result<bool, RunError> {
         self.usable()?;
-        if let Err(e) = self.refresh() {
+        if let Err(e) = self.evaluate() {
             return Err(self.fail(e));
         }
-        let switched = switch_modes_at_root(&self.modes, &mut self.sys.m.slots);
+        let switched = switch_where(&self.modes, &mut self.sys.m.slots, holds_at_root);
         if switched {
-            self.fresh = false;
-            if let Err(e) = self.refresh() {
+            self.fresh = Fresh::Stale;
+            if let Err(e) = self.evaluate() {
                 return Err(self.fail(e));
             }
         }
@@ -1468,8 +1488,8 @@ impl<'p> Stepper<'p> {
         }
         let moved = before != self.y;
         if moved {
-            self.fresh = false;
-            if let Err(e) = self.refresh() {
+            self.fresh = Fresh::Stale;
+            if let Err(e) = self.evaluate() {
                 return Err(self.fail(e));
             }
         }
@@ -1548,7 +1568,7 @@ impl<'p> Stepper<'p> {
             } else {
                 (end, end - t)
             };
-            let evaluated = first && self.fresh;
+            let evaluated = first && self.fresh != Fresh::Stale;
             if !course.modes.is_empty() && !evaluated {
                 // The switches read the algebraic values at the current state.
                 self.sys.accept();
@@ -1557,7 +1577,7 @@ impl<'p> Stepper<'p> {
                     return Err(self.fail(e));
                 }
             }
-            self.fresh = false;
+            self.fresh = Fresh::Stale;
             first = false;
             if let Err(e) = rk4_step(
                 &mut self.sys,
@@ -1621,7 +1641,7 @@ impl<'p> Stepper<'p> {
             },
         );
         let method = a.method;
-        self.fresh = false;
+        self.fresh = Fresh::Stale;
         if let Err(e) = result {
             let e = integrator_error(&mut self.sys, method, e, &mut scratch);
             return Err(self.fail(e));
