@@ -226,26 +226,11 @@ impl FlatModel {
             let vars = self.vars.iter().map(|v| (v.name.as_str(), v.kind));
             return Err(multipole_runtime::unknown_name(&self.name, name, vars));
         };
-        if !value.is_finite() {
-            return Err(format!("`{name}` cannot be set to {value}"));
-        }
-        if self.structural.binary_search(&id).is_ok() {
-            return Err(format!(
-                "`{name}` fixes an array's size or a loop's range, which are made when the \
-                 scheme is flattened; change it in the file"
-            ));
-        }
+        let structural = self.structural.binary_search(&id).is_ok();
         let var = &mut self.vars[id.index()];
-        match var.kind {
-            kind if kind.settable() => {
-                var.value = Some(value);
-                var.definition = None;
-                Ok(())
-            }
-            kind => Err(format!(
-                "`{name}` is a {} and is computed; only a param, an input, a state or a split can be set",
-                kind.keyword()
-            )),
-        }
+        multipole_runtime::check_set(name, value, var.kind, structural)?;
+        var.value = Some(value);
+        var.definition = None;
+        Ok(())
     }
 }

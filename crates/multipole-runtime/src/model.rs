@@ -88,33 +88,45 @@ impl Model {
                 vars.map(|v| (v.name.as_str(), v.kind)),
             ));
         };
-        if !value.is_finite() {
-            return Err(format!("`{name}` cannot be set to {value}"));
-        }
-        if self.structural.binary_search(&id).is_ok() {
-            return Err(format!(
-                "`{name}` fixes an array's size or a loop's range, which are made when the \
-                 scheme is flattened; change it in the file"
-            ));
-        }
         let var = &mut self.vars[id.index()];
+        check_set(
+            name,
+            value,
+            var.kind,
+            self.structural.binary_search(&id).is_ok(),
+        )?;
         if var.definition.is_some() {
             return Err(format!(
                 "`{name}` is defined by other parameters and computed from them; set those \
                  (or give `{name}` a value in the file)"
             ));
         }
-        match var.kind {
-            kind if kind.settable() => {
-                var.value = Some(value);
-                Ok(())
-            }
-            kind => Err(format!(
-                "`{name}` is a {} and is computed; only a param, an input, a state or a split can be set",
-                kind.keyword()
-            )),
-        }
+        var.value = Some(value);
+        Ok(())
     }
+}
+
+/// What `--set name=value` checks of a variable the model has, of kind `kind`: a finite
+/// value, a variable that does not fix the structure (`structural`), and one that is given
+/// rather than computed. The front end's `FlatModel::set` and a solver's `Model::set_given`
+/// both check it.
+pub fn check_set(name: &str, value: f64, kind: VarKind, structural: bool) -> Result<(), String> {
+    if !value.is_finite() {
+        return Err(format!("`{name}` cannot be set to {value}"));
+    }
+    if structural {
+        return Err(format!(
+            "`{name}` fixes an array's size or a loop's range, which are made when the \
+             scheme is flattened; change it in the file"
+        ));
+    }
+    if !kind.settable() {
+        return Err(format!(
+            "`{name}` is a {} and is computed; only a param, an input, a state or a split can be set",
+            kind.keyword()
+        ));
+    }
+    Ok(())
 }
 
 /// What setting a name a model does not have says: that it has no such variable and, when

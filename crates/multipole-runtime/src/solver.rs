@@ -96,11 +96,7 @@ impl Solver {
     /// by others has its definition, computed when a run starts), an input's default, a
     /// state's initial value, a split's start. An unknown name is an error.
     pub fn get(&self, name: &str) -> Result<f64, String> {
-        let v = self
-            .model
-            .var_by_name(name)
-            .ok_or_else(|| format!("`{}` has no variable `{name}`", self.model.name))?;
-        let var = self.model.var(v);
+        let var = self.model.var(self.var_id(name)?);
         var.value.ok_or_else(|| match &var.definition {
             Some(_) => {
                 format!("`{name}` is defined by other parameters: it is computed when a run starts")
@@ -115,6 +111,14 @@ impl Solver {
     /// starts.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
         self.model.set_given(name, value)
+    }
+
+    /// `opts` with the dynamic program's generated code.
+    fn dynamic_opts(&self, opts: DynamicOptions) -> DynamicOptions {
+        DynamicOptions {
+            native: self.dynamic_native,
+            ..opts
+        }
     }
 
     fn dynamic_program(&self) -> Result<&Program, RunError> {
@@ -146,11 +150,12 @@ impl Solver {
 
     /// Runs the dynamic process, writing `csv` (and its figures and summaries beside it).
     pub fn run_dynamic(&self, csv: &Path, opts: DynamicOptions) -> Result<RunSummary, RunError> {
-        let opts = DynamicOptions {
-            native: self.dynamic_native,
-            ..opts
-        };
-        run_dynamic(&self.model, self.dynamic_program()?, csv, &opts)
+        run_dynamic(
+            &self.model,
+            self.dynamic_program()?,
+            csv,
+            &self.dynamic_opts(opts),
+        )
     }
 
     /// The columns of the dynamic process's rows (time, then what it records), as the CSV's
@@ -167,10 +172,7 @@ impl Solver {
         opts: DynamicOptions,
         on_row: &mut dyn FnMut(&[f64]) -> bool,
     ) -> Result<RunSummary, RunError> {
-        let opts = DynamicOptions {
-            native: self.dynamic_native,
-            ..opts
-        };
+        let opts = self.dynamic_opts(opts);
         run_dynamic_rows(&self.model, self.dynamic_program()?, &opts, on_row)
     }
 
@@ -178,11 +180,11 @@ impl Solver {
     /// ([`Stepper::advance`]) with its values read and its inputs set in between: what a
     /// co-simulation master does.
     pub fn transient(&self, opts: DynamicOptions) -> Result<Stepper<'_>, RunError> {
-        let opts = DynamicOptions {
-            native: self.dynamic_native,
-            ..opts
-        };
-        Stepper::new(&self.model, self.dynamic_program()?, &opts)
+        Stepper::new(
+            &self.model,
+            self.dynamic_program()?,
+            &self.dynamic_opts(opts),
+        )
     }
 
     /// The id of a variable by its dotted name; an unknown name is an error.
