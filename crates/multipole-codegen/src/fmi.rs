@@ -105,13 +105,7 @@ pub fn model_description(bundle: &Bundle, id: &str, data: &[u8]) -> Result<Strin
     let mut st = solver
         .transient(DynamicOptions::default())
         .map_err(|e| format!("the initial state cannot be found: {e}"))?;
-    let until = p.until;
-    let h = p.step.unwrap_or(until / 10_000.0);
-    let every = match p.records.iter().find_map(|r| r.rate) {
-        Some(multipole_runtime::process::RecordRate::Each(n)) => f64::from(n.max(1)) * h,
-        Some(multipole_runtime::process::RecordRate::Every(dt)) => dt,
-        None => until / 1000.0,
-    };
+    let (until, every) = (p.until, multipole_runtime::record_interval(p));
     let mut units: Vec<String> = Vec::new();
     let mut vars = String::new();
     let mut index = 0usize;

@@ -928,6 +928,14 @@ fn dynamic_plots(
     crate::write_figures(csv, "dynamic", &figs)
 }
 
+/// The interval between the rows a run of `process` with its own settings writes: its step
+/// (or a ten-thousandth of its span) times every how many steps a row is written.
+pub fn record_interval(process: &DynamicProcess) -> f64 {
+    let h = process.step.unwrap_or(process.until / 10_000.0);
+    let steps = Grid::new(h, process.until).steps;
+    record_every(process.records.iter().filter_map(|r| r.rate), h, steps) as f64 * h
+}
+
 /// Every how many steps a row is written.
 fn record_every(mut rates: impl Iterator<Item = RecordRate>, h: f64, steps: u64) -> u64 {
     match rates.next() {

@@ -26,8 +26,8 @@ pub mod summary;
 mod sweep;
 
 pub use dynamic::{
-    DynamicOptions, Jacobian, RowSink, Stepper, dynamic_header, merge_dynamic, run_dynamic,
-    run_dynamic_rows,
+    DynamicOptions, Jacobian, RowSink, Stepper, dynamic_header, merge_dynamic, record_interval,
+    run_dynamic, run_dynamic_rows,
 };
 pub use solver::{Bundle, Solver};
 
