@@ -177,6 +177,24 @@ fn largest_difference(fmu: &Path, run: &Path) -> f64 {
     worst
 }
 
+/// Checks that the CSV's `vol.p` is the volume discharge's closed form p0 exp(-t / (R C))
+/// within 1e-7 of p0, for a volume of 1 l of oil (beta 6.1e-10 1/Pa) drained through a
+/// laminar resistor of nominal drop `dpn` at 1e-4 m3/s (R = dpn / Qn, C = V beta:
+/// `specs/lib/hydraulics/basic.spec`); the number of rows.
+fn follows_the_discharge(csv: &Path, p0: f64, dpn: f64) -> usize {
+    let cols = columns(csv);
+    let (t, p) = (&cols[0].1, &cols.iter().find(|c| c.0 == "vol.p").unwrap().1);
+    let tau = (dpn / 1e-4) * (1e-3 * 6.1e-10);
+    for (t, p) in t.iter().zip(p) {
+        let exact = p0 * (-t / tau).exp();
+        assert!(
+            (p - exact).abs() <= 1e-7 * p0,
+            "t = {t}: {p} against {exact}"
+        );
+    }
+    t.len()
+}
+
 /// The volume discharge, the long line, the generator with inertia and a poppet between two
 /// stops (`tests/cases/run/poppet.spec`): valid FMUs whose
 /// Co-Simulation (RK4 at the scheme's step) gives the run's rows within 1e-9 of each
@@ -244,17 +262,8 @@ fn start_values_through_fmi_are_the_command_lines_set() {
         "vol.p=5e6",
         "r.dpn=4e5",
     ]);
-    let cols = columns(&cs);
-    let (t, p) = (&cols[0].1, &cols.iter().find(|c| c.0 == "vol.p").unwrap().1);
-    // R = dpn / Qn, C = V beta (`specs/lib/hydraulics/basic.spec`).
-    let tau = (4e5 / 1e-4) * (1e-3 * 6.1e-10);
-    for (t, p) in t.iter().zip(p) {
-        let exact = 5e6 * (-t / tau).exp();
-        assert!(
-            (p - exact).abs() <= 1e-7 * 5e6,
-            "t = {t}: {p} against {exact}"
-        );
-    }
+    let rows = follows_the_discharge(&cs, 5e6, 4e5);
+    assert_eq!(rows, 101, "a row every 1e-4 s to 0.01 s");
     let run = run_csv(
         "specs/schemes/volume_discharge.spec",
         "VolumeDischarge",
@@ -278,17 +287,8 @@ fn a_bdf_schemes_co_simulation_steps_with_bdf() {
     assert!(valid.contains("\"problems\": []"), "{valid}");
     let cs = dir.join("cs.csv");
     fmpy(&["simulate", fmu_s, "cs", cs.to_str().unwrap()]);
-    let cols = columns(&cs);
-    let (t, p) = (&cols[0].1, &cols.iter().find(|c| c.0 == "vol.p").unwrap().1);
-    assert_eq!(t.len(), 101, "a row every 1e-4 s to 0.01 s");
-    let tau = (2e5 / 1e-4) * (1e-3 * 6.1e-10);
-    for (t, p) in t.iter().zip(p) {
-        let exact = 1e7 * (-t / tau).exp();
-        assert!(
-            (p - exact).abs() <= 1e-7 * 1e7,
-            "t = {t}: {p} against {exact}"
-        );
-    }
+    let rows = follows_the_discharge(&cs, 1e7, 2e5);
+    assert_eq!(rows, 101, "a row every 1e-4 s to 0.01 s");
     let run = run_csv(spec, "VolumeDischargeBdf", &dir, &[]);
     let diff = largest_difference(&cs, &run);
     assert!(
