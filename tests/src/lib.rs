@@ -401,3 +401,25 @@ pub fn run_machine(model: &FlatModel, plan: &Plan) -> Result<Vec<f64>, String> {
     m.run_main().map_err(|e| format!("{e:?}"))?;
     Ok(prog.rep.iter().map(|&s| m.slots[s as usize]).collect())
 }
+
+/// The closed form of `tests/cases/run/relief.spec`'s sawtooth at time `t`: the pressure and
+/// whether the valve is open. A volume `C` is filled at `Qin` from 0 Pa (a ramp of `Qin / C`)
+/// until `pon`, then drained through the open valve's `R` (an exponential towards `Qin R`
+/// with time constant `R C`) until `poff`, and so on. The period is
+/// `R C ln((pon - Qin R) / (poff - Qin R)) + (pon - poff) C / Qin`.
+pub fn relief_sawtooth(t: f64) -> (f64, bool) {
+    let (c, q, pon, poff, r): (f64, f64, f64, f64, f64) = (1e-12, 1e-4, 2e5, 1.5e5, 1e9);
+    let (tau, rate, pinf) = (r * c, q / c, q * r);
+    let fill = pon / rate;
+    let open = tau * ((pon - pinf) / (poff - pinf)).ln();
+    let period = open + (pon - poff) / rate;
+    if t <= fill {
+        return (t * rate, false);
+    }
+    let u = (t - fill) % period;
+    if u <= open {
+        (pinf + (pon - pinf) * (-u / tau).exp(), true)
+    } else {
+        (poff + (u - open) * rate, false)
+    }
+}

@@ -306,40 +306,44 @@ fn a_stiff_chain_of_fifty_volumes_agrees_between_bdf_and_rk4() {
     assert!(rk.last().unwrap()[1] > 1e6);
 }
 
+/// A mode with hysteresis, switched where its condition comes to hold inside a step: the
+/// relief valve's sawtooth (`relief.spec`, 17 periods in 20 ms) follows its closed form
+/// ([`multipole_tests::relief_sawtooth`]) with RK4 (1 µs steps), BDF and dopri5 at their
+/// default tolerances. Switched at the ends of the steps instead, RK4 was 1.7e-2 of `pon`
+/// off by the end and BDF 1.6e-1.
 #[test]
-fn a_switch_with_hysteresis_runs_with_rk4_and_with_bdf_alike() {
+fn a_switch_with_hysteresis_is_made_where_its_condition_comes_to_hold() {
+    use multipole_model::process::Method;
     let (model, plan) = load("relief.spec", "Relief", PlanProcess::Dynamic);
-    let mut runs = Vec::new();
-    for (name, method) in [
-        ("relief-rk4.csv", None),
-        (
-            "relief-bdf.csv",
-            Some(multipole_model::process::Method::Bdf),
-        ),
+    let pon = 2e5;
+    for (name, method, tol) in [
+        ("relief-rk4.csv", None, 1e-9),
+        ("relief-bdf.csv", Some(Method::Bdf), 1e-7),
+        ("relief-dopri5.csv", Some(Method::Dopri5), 1e-7),
     ] {
         let path = out(name);
         run_dynamic(&model, &plan, &path, &with(method)).unwrap();
-        runs.push(read(&path).1);
-    }
-    // Openings: the valve turns on when p passes 2e5 and off below 1.5e5.
-    let openings = |rows: &[Vec<f64>]| {
-        rows.windows(2)
-            .filter(|w| w[0][2] == 0.0 && w[1][2] == 1.0)
-            .count()
-    };
-    let (a, b) = (openings(&runs[0]), openings(&runs[1]));
-    // Fill 5e-4 s, drain ln 2 ms: a period of about 1.19 ms, so 16 or 17 openings in 20 ms.
-    assert!((15..=18).contains(&a), "{a} openings with RK4");
-    assert!(a.abs_diff(b) <= 1, "{a} openings with RK4, {b} with BDF");
-    for rows in &runs {
-        for r in rows.iter().filter(|r| r[0] > 2.5e-3) {
-            assert!(
-                (1.45e5..=2.05e5).contains(&r[1]),
-                "t = {}: p = {}",
-                r[0],
-                r[1]
-            );
+        let rows = read(&path).1;
+        assert_eq!(rows.len(), 2001, "{method:?}: a row every 1e-5 s");
+        let mut worst: f64 = 0.0;
+        for r in &rows {
+            let exact = multipole_tests::relief_sawtooth(r[0]).0;
+            worst = worst.max((r[1] - exact).abs());
         }
+        assert!(
+            worst <= tol * pon,
+            "{method:?}: {worst:e} Pa from the closed form"
+        );
+        eprintln!("{method:?}: {:e} of pon from the closed form", worst / pon);
+        // The valve opens as often as the closed form's.
+        let opened = |open: &dyn Fn(&[f64]) -> bool| {
+            rows.windows(2)
+                .filter(|w| !open(&w[0]) && open(&w[1]))
+                .count()
+        };
+        let exact = opened(&|r| multipole_tests::relief_sawtooth(r[0]).1);
+        assert!(exact >= 15, "{exact} openings in the closed form");
+        assert_eq!(opened(&|r| r[2] == 1.0), exact, "{method:?}");
     }
 }
 

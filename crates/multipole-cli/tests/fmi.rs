@@ -315,25 +315,10 @@ fn model_exchange_locates_a_modes_switch_by_its_event_indicator() {
     ]);
     let cols = columns(&me);
     let (t, p) = (&cols[0].1, &cols.iter().find(|c| c.0 == "v.p").unwrap().1);
-    let (c, q, pon, poff, r): (f64, f64, f64, f64, f64) = (1e-12, 1e-4, 2e5, 1.5e5, 1e9);
-    let (tau, rate, pinf) = (r * c, q / c, q * r);
-    let fill = pon / rate;
-    let open = tau * ((pon - pinf) / (poff - pinf)).ln();
-    let period = open + (pon - poff) / rate;
-    let exact = |t: f64| {
-        if t <= fill {
-            return t * rate;
-        }
-        let u = (t - fill) % period;
-        if u <= open {
-            pinf + (pon - pinf) * (-u / tau).exp()
-        } else {
-            poff + (u - open) * rate
-        }
-    };
+    let pon = 2e5;
     assert!(t.last().copied().unwrap() >= 0.02 - 1e-12);
     for (t, p) in t.iter().zip(p) {
-        let e = exact(*t);
+        let e = multipole_tests::relief_sawtooth(*t).0;
         assert!((p - e).abs() <= 1e-6 * pon, "t = {t}: {p} against {e}");
     }
 }

@@ -1,5 +1,6 @@
 //! The dynamic Process manager: the clock, the states in a vector, their derivatives from the
-//! plan, inputs from sources, hard stops and discrete switches, integrated by RK4.
+//! plan, inputs from sources, hard stops and discrete switches (each located inside the step
+//! where its condition comes to hold), integrated by RK4, BDF or dopri5.
 
 use std::path::Path;
 
@@ -688,19 +689,14 @@ fn run_rk4(
 ) -> Result<u64, RunError> {
     let grid = course.grid;
     let mut rk = Rk4::new(y.len());
-    let mut dy = vec![0.0; y.len()];
+    let mut work = Switches::default();
     for k in 0..=grid.steps {
         let t = grid.time(k);
+        // The switches read the values at the current state: the row's evaluation, or the
+        // previous step's at its end.
         if k % course.every == 0 || k == grid.steps {
             crate::report(&opts.progress, k as f64 / grid.steps as f64);
             rows.write(sys, t, &y)?;
-        } else if !course.modes.is_empty() {
-            // The switches read the algebraic values at the current state.
-            sys.accept();
-            sys.rhs(t, &y, &mut dy);
-            if let Some(e) = sys.failure.take() {
-                return Err(e);
-            }
         }
         if k == grid.steps {
             break;
@@ -709,6 +705,7 @@ fn run_rk4(
             sys,
             course,
             &mut rk,
+            &mut work,
             t,
             &mut y,
             grid.step(k),
@@ -718,23 +715,70 @@ fn run_rk4(
     Ok(grid.steps)
 }
 
-/// One RK4 step from `(t, y)` of `h`, to `t_next`, after the modes switch on the values at
-/// `(t, y)` (the machine's slots hold them): what a fixed-step run and a stepped transient do
-/// between two points.
+/// One RK4 step from `(t, y)` of `h`, to `t_next`: what a fixed-step run and a stepped
+/// transient do between two points. The machine's slots hold the values at `(t, y)`; the
+/// modes whose condition holds there switch first. A mode whose condition comes to hold
+/// inside the step switches where it does: the step is taken again to that time (the
+/// crossing located by [`first_switch`]), the mode switched, and the rest of the step taken
+/// from there. With modes, the step ends with the slots at `(t_next, y)`.
+#[allow(clippy::too_many_arguments)] // reason: the step's system, course, method and buffers, each once
 fn rk4_step(
     sys: &mut Transient<'_>,
     course: &Course<'_>,
     rk: &mut Rk4,
-    t: f64,
+    work: &mut Switches,
+    mut t: f64,
     y: &mut [f64],
-    h: f64,
+    mut h: f64,
     t_next: f64,
 ) -> Result<(), RunError> {
-    switch_modes(course.modes, &mut sys.m.slots);
+    let (modes, stops) = (course.modes, course.stops);
     // RK4 has no trials: a failure in any stage ends the run.
     sys.accept();
-    rk.step(sys, course.stops, t, y, h);
-    // A failure inside the step (a loop that did not converge) is the cause of any NaN.
+    if modes.is_empty() {
+        rk.step(sys, stops, t, y, h);
+        return stepped(sys, y, t_next);
+    }
+    work.dy.resize(y.len(), 0.0);
+    if switch_modes(modes, &mut sys.m.slots) {
+        // What the switched modes wait for now reads the values in their new modes.
+        evaluate(sys, t, y, &mut work.dy)?;
+    }
+    let mut switches = 0;
+    loop {
+        mark_waiting(modes, &sys.m.slots, &mut work.g);
+        work.y.clear();
+        work.y.extend_from_slice(y);
+        rk.step(sys, stops, t, y, h);
+        stepped(sys, y, t_next)?;
+        evaluate(sys, t_next, y, &mut work.dy)?;
+        if switches == MAX_SWITCHES_IN_STEP || !crossed(modes, &sys.m.slots, &work.g) {
+            return Ok(());
+        }
+        let (t0, y0, dy) = (t, &work.y, &mut work.dy);
+        let at = first_switch(sys, modes, &work.g, (t, t_next), |sys, x| {
+            y.copy_from_slice(y0);
+            rk.step(sys, stops, t0, y, x - t0);
+            stepped(sys, y, x)?;
+            evaluate(sys, x, y, dy)
+        })?;
+        switch_modes(modes, &mut sys.m.slots);
+        evaluate(sys, at, y, &mut work.dy)?;
+        switches += 1;
+        if at >= t_next {
+            return Ok(());
+        }
+        (t, h) = (at, t_next - at);
+    }
+}
+
+/// The most switches located inside one step; beyond them (modes that chatter), the step
+/// goes on to its end and the next switch is made there.
+const MAX_SWITCHES_IN_STEP: usize = 64;
+
+/// After a step to `t`: the failure of a stage (a loop that did not converge), the cause of
+/// any value that is not a number, or else the first state that is not finite.
+fn stepped(sys: &mut Transient<'_>, y: &[f64], t: f64) -> Result<(), RunError> {
     if let Some(e) = sys.failure.take() {
         return Err(e);
     }
@@ -742,10 +786,170 @@ fn rk4_step(
         return Err(RunError::NotFinite {
             var: sys.model.var(VarId(sys.states[i])).name.to_string(),
             value: y[i],
-            at: At::Time(t_next),
+            at: At::Time(t),
         });
     }
     Ok(())
+}
+
+/// Evaluates the system at `(t, y)`, so that the slots hold its values; its failure.
+fn evaluate(sys: &mut Transient<'_>, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), RunError> {
+    sys.rhs(t, y, dy);
+    match sys.failure.take() {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// What locating the modes' switches inside a step keeps: each mode's watched condition's
+/// function at the step's start (NaN where it held there already, so that it is no crossing
+/// of this step), the states at the start (RK4 takes the step again to trial times) or at a
+/// trial time (BDF's interpolant), and the derivatives' scratch.
+#[derive(Clone, Debug, Default)]
+struct Switches {
+    g: Vec<f64>,
+    y: Vec<f64>,
+    dy: Vec<f64>,
+}
+
+/// Marks what each mode waits for at the slots, as a step starts (see [`Switches`]).
+fn mark_waiting(modes: &[(u32, Expr, Expr)], slots: &[f64], g: &mut Vec<f64>) {
+    g.clear();
+    g.extend(modes.iter().map(|m| {
+        let cond = watched(slots, m);
+        if holds(cond, slots) {
+            f64::NAN
+        } else {
+            zero_crossing(cond, slots)
+        }
+    }));
+}
+
+/// Whether a mode's watched condition that did not hold at the step's start (`g`, see
+/// [`mark_waiting`]) holds at the slots.
+fn crossed(modes: &[(u32, Expr, Expr)], slots: &[f64], g: &[f64]) -> bool {
+    modes
+        .iter()
+        .zip(g)
+        .any(|(m, g)| !g.is_nan() && holds(watched(slots, m), slots))
+}
+
+/// The earliest time in `(lo, hi]` at which a mode's watched condition that did not hold at
+/// `lo` (`g`, see [`mark_waiting`]) holds, the slots holding the values at `hi`, where one
+/// does. `at(sys, t)` evaluates the system at a time inside the step (its slots, and the
+/// caller's states there); each condition's crossing is closed in on by
+/// [`multipole_solve::first_holding`] on its [`zero_crossing`] function, to a ten-billionth
+/// of the step. Ends with the system evaluated at the time it returns, where the condition
+/// holds.
+fn first_switch<'p>(
+    sys: &mut Transient<'p>,
+    modes: &[(u32, Expr, Expr)],
+    g: &[f64],
+    (lo, hi): (f64, f64),
+    mut at: impl FnMut(&mut Transient<'p>, f64) -> Result<(), RunError>,
+) -> Result<f64, RunError> {
+    let tol = 1e-10 * (hi - lo) + 4.0 * f64::EPSILON * hi.abs();
+    let mut first = hi;
+    // Whether the slots hold the values at `first`.
+    let mut there = true;
+    for (m, &g_lo) in modes.iter().zip(g) {
+        if g_lo.is_nan() {
+            continue;
+        }
+        if !there {
+            at(sys, first)?;
+            there = true;
+        }
+        let slots = &sys.m.slots;
+        let cond = watched(slots, m);
+        if !holds(cond, slots) {
+            continue;
+        }
+        let g_hi = zero_crossing(cond, slots);
+        first = multipole_solve::first_holding(
+            |x| {
+                at(sys, x)?;
+                let slots = &sys.m.slots;
+                Ok((holds(cond, slots), zero_crossing(cond, slots)))
+            },
+            (lo, g_lo),
+            (first, g_hi),
+            tol,
+        )?;
+        there = false;
+    }
+    if !there {
+        at(sys, first)?;
+    }
+    Ok(first)
+}
+
+/// The modes' switches of an adaptive run: after each accepted step, the first crossing
+/// inside it, located on the method's interpolant; the method restarts there.
+struct ModeEvents<'c> {
+    modes: &'c [(u32, Expr, Expr)],
+    work: Switches,
+}
+
+impl ModeEvents<'_> {
+    /// At the start: the modes whose condition holds switch, and what each waits for is
+    /// marked.
+    fn start(&mut self, sys: &mut Transient<'_>, t: f64, y: &[f64]) {
+        use multipole_solve::Events;
+        self.switch(sys, t, y);
+    }
+}
+
+impl<'p> multipole_solve::Events<Transient<'p>> for ModeEvents<'_> {
+    fn after_step(
+        &mut self,
+        sys: &mut Transient<'p>,
+        step: &multipole_solve::Step<'_>,
+    ) -> Option<f64> {
+        // A step the method accepted: the failures of its trials do not count.
+        sys.accept();
+        let modes = self.modes;
+        if modes.is_empty() {
+            return None;
+        }
+        let Switches { g, y, dy } = &mut self.work;
+        dy.resize(step.y.len(), 0.0);
+        y.resize(step.y.len(), 0.0);
+        sys.rhs(step.t, step.y, dy);
+        sys.accept();
+        let slots = &sys.m.slots;
+        if !crossed(modes, slots, g) {
+            // A condition that held at the start too (a mode that chatters) switches at the
+            // step's end.
+            if modes.iter().any(|m| holds(watched(slots, m), slots)) {
+                return Some(step.t);
+            }
+            mark_waiting(modes, slots, g);
+            return None;
+        }
+        let located = first_switch(sys, modes, g, (step.t0, step.t), |sys, x| {
+            step.at(x, y);
+            evaluate(sys, x, y, dy)
+        });
+        sys.accept();
+        // Where an evaluation inside the step failed, the switch is made at its end.
+        Some(located.unwrap_or(step.t))
+    }
+
+    fn switch(&mut self, sys: &mut Transient<'p>, t: f64, y: &[f64]) -> bool {
+        let modes = self.modes;
+        let Switches { g, dy, .. } = &mut self.work;
+        dy.resize(y.len(), 0.0);
+        sys.rhs(t, y, dy);
+        let changed = switch_modes(modes, &mut sys.m.slots);
+        if changed {
+            // What the switched modes wait for reads the values in their new modes.
+            sys.rhs(t, y, dy);
+        }
+        sys.accept();
+        mark_waiting(modes, &sys.m.slots, g);
+        changed
+    }
 }
 
 /// BDF, or the adaptive explicit pair (`dopri5`), with rows interpolated at the recording
@@ -768,7 +972,13 @@ fn run_adaptive(
     let settings = adaptive_settings(&sys.inputs, until, course.every as f64 * h, method, opts);
     let mut failure = None;
     let pattern = jacobian_pattern(sys.m.prog, method, opts)?;
-    let mut scratch = vec![0.0; y.len()];
+    let mut events = ModeEvents {
+        modes: course.modes,
+        work: Switches::default(),
+    };
+    if !course.modes.is_empty() {
+        events.start(sys, 0.0, &y);
+    }
     let result = multipole_solve::bdf(
         sys,
         course.stops,
@@ -788,22 +998,14 @@ fn run_adaptive(
                 false
             }
         },
-        |sys, t, y| {
-            // A step the method accepted: the failures of its trials do not count.
-            sys.accept();
-            if course.modes.is_empty() {
-                return false;
-            }
-            sys.rhs(t, y, &mut scratch);
-            switch_modes(course.modes, &mut sys.m.slots)
-        },
+        &mut events,
     );
     if let Some(e) = failure {
         return Err(e);
     }
     match result {
         Ok(stats) => Ok(stats.steps),
-        Err(e) => Err(integrator_error(sys, method, e, &mut scratch)),
+        Err(e) => Err(integrator_error(sys, method, e, &mut vec![0.0; y.len()])),
     }
 }
 
@@ -827,8 +1029,8 @@ fn adaptive_settings(
     multipole_solve::BdfSettings {
         h0: opts.step.unwrap_or(1e-6).min(until),
         checkpoints,
-        // A switch of a mode is seen at the end of a step: a long step over a straight
-        // stretch would overshoot it.
+        // A mode's condition is tested at each step's end (a crossing is then located inside
+        // the step): a step long enough to cross and cross back would miss both.
         max_step: inputs
             .iter()
             .map(|(_, s)| s.max_step())
@@ -1104,6 +1306,7 @@ pub struct Stepper<'p> {
     stops: Vec<Stop>,
     modes: Vec<(u32, Expr, Expr)>,
     rk: Rk4,
+    switches: Switches,
     y: Vec<f64>,
     dy: Vec<f64>,
     /// Each state's scale: the magnitude of its initial value (1 where that is zero).
@@ -1213,6 +1416,7 @@ impl<'p> Stepper<'p> {
             stops,
             modes: modes(model, prog),
             rk: Rk4::new(n),
+            switches: Switches::default(),
             nominals,
             y,
             dy: vec![0.0; n],
@@ -1576,9 +1780,9 @@ impl<'p> Stepper<'p> {
             } else {
                 (end, end - t)
             };
-            let evaluated = first && self.fresh != Fresh::Stale;
-            if !course.modes.is_empty() && !evaluated {
-                // The switches read the algebraic values at the current state.
+            // The switches read the values at the current state: evaluated already, or by
+            // the previous step at its end.
+            if !course.modes.is_empty() && first && self.fresh == Fresh::Stale {
                 self.sys.accept();
                 self.sys.rhs(t, &self.y, &mut self.dy);
                 if let Some(e) = self.sys.failure.take() {
@@ -1591,6 +1795,7 @@ impl<'p> Stepper<'p> {
                 &mut self.sys,
                 &course,
                 &mut self.rk,
+                &mut self.switches,
                 t,
                 &mut self.y,
                 step,
@@ -1622,8 +1827,13 @@ impl<'p> Stepper<'p> {
                 .collect(),
             ..a.settings.clone()
         };
-        let modes = &self.modes;
-        let mut scratch = vec![0.0; self.y.len()];
+        let mut events = ModeEvents {
+            modes: &self.modes,
+            work: Switches::default(),
+        };
+        if !self.modes.is_empty() {
+            events.start(&mut self.sys, t0, &self.y);
+        }
         let mut reached: Option<Vec<f64>> = None;
         let result = multipole_solve::bdf(
             &mut self.sys,
@@ -1638,19 +1848,12 @@ impl<'p> Stepper<'p> {
                 reached = Some(y.to_vec());
                 true
             },
-            |sys, t, y| {
-                // A step the method accepted: the failures of its trials do not count.
-                sys.accept();
-                if modes.is_empty() {
-                    return false;
-                }
-                sys.rhs(t, y, &mut scratch);
-                switch_modes(modes, &mut sys.m.slots)
-            },
+            &mut events,
         );
         let method = a.method;
         self.fresh = Fresh::Stale;
         if let Err(e) = result {
+            let mut scratch = vec![0.0; self.y.len()];
             let e = integrator_error(&mut self.sys, method, e, &mut scratch);
             return Err(self.fail(e));
         }

@@ -213,9 +213,57 @@ fn next_stop(settings: &BdfSettings, t: f64, t_end: f64) -> f64 {
     after.min(t + settings.max_step.max(near)).min(t_end)
 }
 
+/// The discrete switches of an integration: found after each step the method accepts, and
+/// made where they are due, which restarts the method there.
+pub trait Events<S> {
+    /// After a step the method accepted: the earliest time in the step (`step.t0` to
+    /// `step.t`) at which a switch is due, if any. `step.at` gives the states inside the step
+    /// from the method's interpolant.
+    fn after_step(&mut self, sys: &mut S, step: &Step<'_>) -> Option<f64>;
+    /// Makes the switches due at `t`, the states being `y`; whether anything changed.
+    fn switch(&mut self, sys: &mut S, t: f64, y: &[f64]) -> bool;
+}
+
+/// No discrete switches.
+impl<S> Events<S> for () {
+    fn after_step(&mut self, _: &mut S, _: &Step<'_>) -> Option<f64> {
+        None
+    }
+    fn switch(&mut self, _: &mut S, _: f64, _: &[f64]) -> bool {
+        false
+    }
+}
+
+/// A step the method accepted: from `t0` to `t`, where the states are `y` (in their stops).
+pub struct Step<'a> {
+    pub t0: f64,
+    pub t: f64,
+    pub y: &'a [f64],
+    interpolant: &'a dyn Fn(f64, &mut [f64]),
+}
+
+impl std::fmt::Debug for Step<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Step")
+            .field("t0", &self.t0)
+            .field("t", &self.t)
+            .field("y", &self.y)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Step<'_> {
+    /// The states at `t` inside the step, from the method's interpolant, put back into their
+    /// stops.
+    pub fn at(&self, t: f64, y: &mut [f64]) {
+        (self.interpolant)(t, y);
+    }
+}
+
 /// Integrates from `t0` with states `y0` to `t_end`, calling `output(sys, t, y)` at each of
-/// `times` (interpolated; it returns false to stop early) and `on_step(sys, t, y)` after every
-/// step (it returns true when a discrete switch changed, which restarts the method there).
+/// `times` (interpolated; it returns false to stop early), and `events` after every step: a
+/// switch due inside the step is made where it is due (the outputs before it are the old
+/// segment's), and the method restarts there.
 /// `pattern[i]` lists the states derivative `i` depends on; with it the Jacobian is sparse.
 #[allow(clippy::too_many_arguments)] // reason: the problem, its tolerances and its output, each once
 pub fn bdf<S: OdeSystem>(
@@ -228,7 +276,7 @@ pub fn bdf<S: OdeSystem>(
     settings: &BdfSettings,
     pattern: Option<&[Vec<usize>]>,
     mut output: impl FnMut(&mut S, f64, &[f64]) -> bool,
-    mut on_step: impl FnMut(&mut S, f64, &[f64]) -> bool,
+    events: &mut impl Events<S>,
 ) -> Result<BdfStats, BdfError> {
     let n = y0.len();
     let cell = RefCell::new(Cell {
@@ -259,7 +307,7 @@ pub fn bdf<S: OdeSystem>(
         settings,
         stats: BdfStats::default(),
         output: &mut output,
-        on_step: &mut on_step,
+        events,
     };
     // Outputs at the start.
     while run.next < times.len() && times[run.next] <= t0 {
@@ -512,7 +560,7 @@ where
 }
 
 /// What the integration loop shares across segments.
-struct Run<'r, 's, S, O, P> {
+struct Run<'r, 's, S, O, E> {
     cell: &'r RefCell<Cell<'s, S>>,
     stops: &'r [Stop],
     times: &'r [f64],
@@ -522,15 +570,32 @@ struct Run<'r, 's, S, O, P> {
     settings: &'r BdfSettings,
     stats: BdfStats,
     output: &'r mut O,
-    on_step: &'r mut P,
+    events: &'r mut E,
 }
 
-impl<S, O, P> Run<'_, '_, S, O, P>
+impl<S, O, E> Run<'_, '_, S, O, E>
 where
     S: OdeSystem,
     O: FnMut(&mut S, f64, &[f64]) -> bool,
-    P: FnMut(&mut S, f64, &[f64]) -> bool,
+    E: Events<S>,
 {
+    /// Writes the outputs at the times up to `upto` from `state` (the method's interpolant);
+    /// false where an output asked to stop.
+    fn emit_until(&mut self, upto: f64, state: &dyn Fn(f64, &mut [f64])) -> bool {
+        let mut y = Vec::new();
+        while self.next < self.times.len() && self.times[self.next] <= upto {
+            let t = self.times[self.next];
+            y.resize(self.cell.borrow().x.len(), 0.0);
+            state(t, &mut y);
+            if !(self.output)(&mut *self.cell.borrow_mut().sys, t, &y) {
+                self.next = self.times.len();
+                return false;
+            }
+            self.next += 1;
+        }
+        true
+    }
+
     /// Steps `solver` to the end, writing the outputs on the way; `Some((t, y))` where a
     /// discrete switch ends the segment (the method restarts there), `None` at the end (or
     /// where an output asked to stop).
@@ -542,53 +607,68 @@ where
         Eqn: OdeEquations<T = f64> + 'a,
         Sol: OdeSolverMethod<'a, Eqn>,
     {
-        let (stops, times, t_end) = (self.stops, self.times, self.t_end);
+        let (stops, t_end) = (self.stops, self.t_end);
         let t0 = solver.state().t;
         // No cap on the number of steps: the run ends at `t_end`.
         *solver.config_mut().as_base_mut().maximum_number_timesteps = usize::MAX;
         let mut stop = next_stop(self.settings, t0, t_end);
         solver.set_stop_time(stop).map_err(|e| fail(t0, e))?;
         loop {
+            let t_before = solver.state().t;
             let reason = solver.step().map_err(|e| BdfError {
                 y: solver.state().y.clone_as_vec(),
                 ..fail(solver.state().t, e)
             })?;
             self.stats.steps += 1;
             let t = solver.state().t;
-            while self.next < times.len() && times[self.next] <= t {
-                let mut y = solver
-                    .interpolate(times[self.next])
-                    .map_err(|e| fail(t, e))?
-                    .clone_as_vec();
-                apply_stops(stops, &mut y);
-                if !(self.output)(&mut *self.cell.borrow_mut().sys, times[self.next], &y) {
-                    self.next = times.len();
+            let mut y = solver.state().y.clone_as_vec();
+            apply_stops(stops, &mut y);
+            let interpolant = |x: f64, out: &mut [f64]| match solver.interpolate(x) {
+                Ok(v) => {
+                    out.copy_from_slice(&v.clone_as_vec());
+                    apply_stops(stops, out);
+                }
+                Err(_) => out.fill(f64::NAN),
+            };
+            let step = Step {
+                t0: t_before,
+                t,
+                y: &y,
+                interpolant: &interpolant,
+            };
+            let due = self
+                .events
+                .after_step(&mut *self.cell.borrow_mut().sys, &step)
+                .map(|x| x.clamp(t_before, t));
+            // The outputs before a switch are this segment's.
+            if !self.emit_until(due.unwrap_or(t), &interpolant) {
+                return Ok(None);
+            }
+            let near_end = |x: f64| x >= t_end - 1e-12 * t_end.abs().max(1.0);
+            if let Some(x) = due {
+                let mut yx = y.clone();
+                if x < t {
+                    interpolant(x, &mut yx);
+                }
+                let switched = self.events.switch(&mut *self.cell.borrow_mut().sys, x, &yx);
+                if switched && !near_end(x) {
+                    return Ok(Some((x, yx)));
+                }
+                if !self.emit_until(t, &interpolant) {
                     return Ok(None);
                 }
-                self.next += 1;
             }
             // The end, to the solver's round-off (it may land a hair short): the outputs left
             // are at the end, from the last state.
-            if t >= t_end - 1e-12 * t_end.abs().max(1.0) {
-                let mut y = solver.state().y.clone_as_vec();
-                apply_stops(stops, &mut y);
-                while self.next < times.len() {
-                    if !(self.output)(&mut *self.cell.borrow_mut().sys, times[self.next], &y) {
-                        break;
-                    }
-                    self.next += 1;
-                }
+            if near_end(t) {
+                let last = |_: f64, out: &mut [f64]| out.copy_from_slice(&y);
+                self.emit_until(f64::INFINITY, &last);
                 return Ok(None);
             }
             // Reached the stop (by stopping there, or by a step that ends on it): the next one.
             if matches!(reason, OdeSolverStopReason::TstopReached) || t >= stop {
                 stop = next_stop(self.settings, t, t_end);
                 solver.set_stop_time(stop).map_err(|e| fail(t, e))?;
-            }
-            let mut y = solver.state().y.clone_as_vec();
-            apply_stops(stops, &mut y);
-            if (self.on_step)(&mut *self.cell.borrow_mut().sys, t, &y) {
-                return Ok(Some((t, y)));
             }
         }
     }
