@@ -4,7 +4,9 @@
 //! Prints the wall times (integration and recording; no plots), their ratio, and how far each
 //! is from RK4 at 2.5e-6 s, the reference, on every recorded column (relative to the column's
 //! largest magnitude); BDF also at tolerances that bring it near RK4's accuracy. The same runs
-//! with the generated code (`generated/long_line.rs`, kept fresh by `cargo xtask codegen`).
+//! with the generated code (`generated/long_line.rs`, kept fresh by `cargo xtask codegen`), the
+//! JIT compiled before the run, and `auto`, which compiles it on another thread while the run
+//! begins interpreted.
 
 use std::time::Instant;
 
@@ -37,7 +39,10 @@ fn main() {
             // The generated code for the runs named so.
             native: name.contains("gen").then_some(long_line::NATIVE),
             // The JIT for the runs named so (its compile is inside the time).
-            engine: if name.contains("jit") {
+            // `auto`: compiled on another thread while the run begins interpreted.
+            engine: if name.contains("auto") {
+                multipole_run::Engine::Auto(multipole_jit::compile)
+            } else if name.contains("jit") {
                 multipole_run::Engine::Jit(multipole_jit::compile)
             } else {
                 multipole_run::Engine::Interp
@@ -60,12 +65,14 @@ fn main() {
     let (t_gen_bdf, _) = run(Some(Method::Bdf), None, "multipole-line-gen-bdf.csv", 3);
     let (t_jit, jit_rk4) = run(None, None, "multipole-line-jit-rk4.csv", 3);
     let (t_jit_bdf, jit_bdf) = run(Some(Method::Bdf), None, "multipole-line-jit-bdf.csv", 3);
+    let (t_auto, auto_rk4) = run(None, None, "multipole-line-auto-rk4.csv", 3);
+    let (t_jit2, _) = run(None, None, "multipole-line-jit-rk4.csv", 3);
     assert_eq!(
         gen_rk4, rk4,
         "the generated code computes what the interpreter does"
     );
     assert!(
-        jit_rk4 == rk4 && jit_bdf == bdf,
+        jit_rk4 == rk4 && jit_bdf == bdf && auto_rk4 == rk4,
         "the JIT computes what the interpreter does"
     );
     let error = |rows: &[Vec<f64>]| {
@@ -103,6 +110,10 @@ fn main() {
         t_jit / t_gen
     );
     println!("jit bdf, compile included:    {t_jit_bdf:.3} s");
+    println!(
+        "auto rk4, compiled beside:    {t_auto:.3} s (the jit's compile first, again after it: {t_jit2:.3} s; {:.2} times that)",
+        t_auto / t_jit2
+    );
     let (_, prog) = (0, multipole_run::program::compile(&model, &plan));
     let started = Instant::now();
     let _code = multipole_jit::compile(&prog).unwrap();

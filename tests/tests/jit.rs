@@ -158,3 +158,38 @@ fn a_failed_compile_falls_back_to_the_interpreter() {
         assert!(ran.engine.starts_with("jit"), "{}", ran.engine);
     }
 }
+
+/// `auto` on a run of one thread of work (a transient without sweeps) compiles on another
+/// thread while the run begins interpreted, and the machine takes the code at its first range
+/// after the compile is done: the CSV is the interpreter's, byte for byte (both compute the
+/// same slots, so the switch changes nothing), and the run says the code was compiled beside
+/// it. The long line: 3,002 operations, compiled in tens of milliseconds, against seconds of
+/// interpreting in a test build.
+#[test]
+fn auto_compiles_beside_the_run_and_switches_without_changing_a_bit() {
+    let path = repo_root().join("specs/schemes/long_line.spec");
+    let (mut model, plan) = load_scheme(&path, "LongLine", PlanProcess::Dynamic);
+    model.dynamic_process.as_mut().unwrap().plots.clear();
+    let mut csvs = Vec::new();
+    for (tag, engine) in [
+        ("interp", Engine::Interp),
+        ("auto", Engine::Auto(multipole_jit::compile)),
+    ] {
+        let csv = out_path(&format!("jit-beside-{tag}/run.csv"));
+        std::fs::create_dir_all(csv.parent().unwrap()).unwrap();
+        let opts = DynamicOptions {
+            engine,
+            ..DynamicOptions::default()
+        };
+        let ran = run_dynamic(&model, &plan, &csv, &opts).unwrap();
+        if tag == "auto" && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1) {
+            assert!(
+                ran.engine.starts_with("jit") && ran.engine.contains("on another thread"),
+                "{}",
+                ran.engine
+            );
+        }
+        csvs.push(std::fs::read(&csv).unwrap());
+    }
+    assert!(csvs[0] == csvs[1], "the run with the switch differs");
+}

@@ -191,7 +191,8 @@ enum Command {
         shard: Option<String>,
         /// What runs the plan: machine code compiled when the run starts (jit), the
         /// interpreter (interp), or auto: the jit but for programs too small to gain (under 64
-        /// operations) or so large that their code outgrows the caches (over 50,000). The
+        /// operations) or so large that their code outgrows the caches (over 50,000), and for
+        /// a run without sweeps compiled on another core while the run begins interpreted. The
         /// results are the same, bit for bit.
         #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
         engine: EngineArg,

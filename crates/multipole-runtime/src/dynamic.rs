@@ -322,12 +322,14 @@ fn prepared(
         ));
     }
     let recs = recorded_vars(model, process);
-    let (code, engine) = crate::compiled(prog, opts.engine);
+    // A transient without sweeps is one thread of work: its code may be compiled on another.
+    let code = crate::Code::new(prog, opts.engine, process.sweeps.is_empty());
     let run = Point {
         model,
         process,
         prog,
-        compiled: code.as_deref(),
+        compiled: code.ready(),
+        pending: code.pending(),
         opts,
         method,
         grid,
@@ -346,7 +348,7 @@ fn prepared(
         )
     };
     let mut summary = then(&run, &recs, &fingerprint)?;
-    summary.engine = engine;
+    summary.engine = code.engine(prog);
     Ok(summary)
 }
 
@@ -535,8 +537,10 @@ pub(crate) struct Point<'a> {
     pub model: &'a Model,
     pub process: &'a DynamicProcess,
     pub prog: &'a Program,
-    /// Machine code for `prog`, when the run compiles it.
+    /// Machine code for `prog`, when the run compiles it before it starts.
     pub compiled: Option<&'a dyn crate::Compiled>,
+    /// Machine code for `prog` being compiled while the run goes on.
+    pub pending: Option<&'a crate::machine::Pending>,
     pub opts: &'a DynamicOptions,
     method: Method,
     grid: Grid,
@@ -563,7 +567,8 @@ impl Point<'_> {
         let (model, prog, process, opts) = (self.model, self.prog, self.process, self.opts);
         let machine = Machine::new(prog, values)
             .with_native(opts.native)
-            .with_compiled(self.compiled);
+            .with_compiled(self.compiled)
+            .with_pending(self.pending);
         let (mut sys, stops, y) = begin(model, process, values, machine)?;
         let modes = modes(model, prog);
         rows.dy = vec![0.0; y.len()];

@@ -153,20 +153,86 @@ pub struct RunSummary {
     pub engine: String,
 }
 
-/// The code `engine` makes for `prog`, and what the run says of it.
-pub(crate) fn compiled(prog: &Program, engine: Engine) -> (Option<Box<dyn Compiled>>, String) {
-    let started = std::time::Instant::now();
-    match engine.compile(prog) {
-        Ok(None) => (None, "interpreter".to_string()),
-        Ok(Some(code)) => {
-            let what = format!(
-                "jit, {} operations compiled in {:.1} ms",
-                prog.ops.len(),
-                started.elapsed().as_secs_f64() * 1e3
-            );
-            (Some(code), what)
+/// The code `engine` makes for `prog`: compiled before the run, or, where `background` (a run
+/// of one thread of work, under [`Engine::Auto`], on a machine of more than one core),
+/// compiled on another thread while the run begins interpreted, so that compiling never
+/// delays a run.
+pub(crate) struct Code {
+    ready: Option<Box<dyn Compiled>>,
+    pending: Option<std::sync::Arc<machine::Pending>>,
+    /// What the run says of the engine, where it is known before the run.
+    what: String,
+}
+
+impl Code {
+    pub(crate) fn new(prog: &Program, engine: Engine, background: bool) -> Code {
+        let two_cores = std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
+        if let (Engine::Auto(compiler), true, true) = (engine, background, two_cores)
+            && engine.compiles(prog)
+        {
+            let pending = std::sync::Arc::new(machine::Pending::new());
+            let (done, prog) = (pending.clone(), prog.clone());
+            let spawned = std::thread::Builder::new()
+                .name("jit".to_string())
+                .spawn(move || {
+                    let started = std::time::Instant::now();
+                    let code = compiler(&prog);
+                    let _ = done.set((code, started.elapsed()));
+                });
+            if spawned.is_ok() {
+                return Code {
+                    ready: None,
+                    pending: Some(pending),
+                    what: String::new(),
+                };
+            }
         }
-        Err(why) => (None, format!("interpreter (the jit failed: {why})")),
+        let started = std::time::Instant::now();
+        let (ready, what) = match engine.compile(prog) {
+            Ok(None) => (None, "interpreter".to_string()),
+            Ok(Some(code)) => {
+                let what = format!(
+                    "jit, {} operations compiled in {:.1} ms",
+                    prog.ops.len(),
+                    started.elapsed().as_secs_f64() * 1e3
+                );
+                (Some(code), what)
+            }
+            Err(why) => (None, format!("interpreter (the jit failed: {why})")),
+        };
+        Code {
+            ready,
+            pending: None,
+            what,
+        }
+    }
+
+    /// The code compiled before the run.
+    pub(crate) fn ready(&self) -> Option<&dyn Compiled> {
+        self.ready.as_deref()
+    }
+
+    /// The code being compiled while the run goes on.
+    pub(crate) fn pending(&self) -> Option<&machine::Pending> {
+        self.pending.as_deref()
+    }
+
+    /// What ran the program, said after the run: for code compiled on another thread, how
+    /// long that took (the interpreter ran the start of the run meanwhile), or that the run
+    /// ended first.
+    pub(crate) fn engine(&self, prog: &Program) -> String {
+        let Some(pending) = &self.pending else {
+            return self.what.clone();
+        };
+        match pending.get() {
+            Some((Ok(_), took)) => format!(
+                "jit, {} operations compiled in {:.1} ms on another thread, the interpreter running meanwhile",
+                prog.ops.len(),
+                took.as_secs_f64() * 1e3
+            ),
+            Some((Err(why), _)) => format!("interpreter (the jit failed: {why})"),
+            None => "interpreter (the run ended before the jit's compile)".to_string(),
+        }
     }
 }
 

@@ -85,16 +85,25 @@ impl Engine {
     /// The code for `prog` under this engine: `Ok(None)` to interpret, `Err` with why the
     /// compiler failed (the run is then interpreted).
     pub fn compile(self, prog: &Program) -> Result<Option<Box<dyn Compiled>>, String> {
-        let compiler = match self {
-            Engine::Interp => return Ok(None),
-            Engine::Auto(_) if !(AUTO_MIN_OPS..=AUTO_MAX_OPS).contains(&prog.ops.len()) => {
-                return Ok(None);
-            }
-            Engine::Jit(c) | Engine::Auto(c) => c,
-        };
-        compiler(prog).map(Some)
+        match self {
+            Engine::Jit(c) | Engine::Auto(c) if self.compiles(prog) => c(prog).map(Some),
+            _ => Ok(None),
+        }
+    }
+
+    /// Whether this engine compiles `prog` (rather than interpreting it).
+    pub fn compiles(self, prog: &Program) -> bool {
+        match self {
+            Engine::Interp => false,
+            Engine::Auto(_) => (AUTO_MIN_OPS..=AUTO_MAX_OPS).contains(&prog.ops.len()),
+            Engine::Jit(_) => true,
+        }
     }
 }
+
+/// Machine code being compiled on another thread while a run begins interpreted: the
+/// compiler's outcome and how long it took, once it is done (see [`Machine::with_pending`]).
+pub type Pending = std::sync::OnceLock<(Result<Box<dyn Compiled>, String>, std::time::Duration)>;
 
 /// A program with its slots.
 #[derive(Clone, Debug)]
@@ -104,6 +113,8 @@ pub struct Machine<'p> {
     blocks: Vec<BlockState>,
     native: Option<Native>,
     compiled: Option<&'p dyn Compiled>,
+    /// Code still being compiled, taken at the first range after it is done.
+    pending: Option<&'p Pending>,
     /// Whether the setup steps have run since the fixed inputs last changed.
     ready: bool,
 }
@@ -130,6 +141,7 @@ impl<'p> Machine<'p> {
             blocks,
             native: None,
             compiled: None,
+            pending: None,
             ready: false,
         }
     }
@@ -150,6 +162,14 @@ impl<'p> Machine<'p> {
     /// interpreting them; `None` (interpret) when it was compiled from another program.
     pub fn with_compiled(mut self, code: Option<&'p dyn Compiled>) -> Machine<'p> {
         self.compiled = code.filter(|c| c.fingerprint() == self.prog.fingerprint());
+        self
+    }
+
+    /// Interprets until the code being compiled elsewhere is done, then runs it (unless it
+    /// was compiled from another program, or the compiler failed). The code computes what the
+    /// interpreter does, bit for bit, so when the switch comes does not change the results.
+    pub fn with_pending(mut self, pending: Option<&'p Pending>) -> Machine<'p> {
+        self.pending = pending;
         self
     }
 
@@ -222,6 +242,17 @@ impl<'p> Machine<'p> {
                 Some(Ok(())) => return Ok(()),
                 Some(Err(e)) => return Err(e),
                 None => {}
+            }
+        }
+        if let Some(pending) = self.pending
+            && let Some((done, _)) = pending.get()
+        {
+            self.pending = None;
+            if self.compiled.is_none()
+                && let Ok(code) = done
+                && code.fingerprint() == self.prog.fingerprint()
+            {
+                self.compiled = Some(code.as_ref());
             }
         }
         if let Some(code) = self.compiled {

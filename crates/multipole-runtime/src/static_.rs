@@ -117,13 +117,14 @@ pub fn run_static(
         ));
     }
     let (process, total, line_len) = (sweep.process, sweep.total, sweep.line_len);
-    let (code, engine) = crate::compiled(prog, opts.engine);
-    let code = code.as_deref();
+    // One line is one thread of work: its code may be compiled on another.
+    let code = crate::Code::new(prog, opts.engine, sweep.lines <= 1);
     // A line is computed the same on any thread: from the given values, point after point.
     // Every line starts from a copy of one machine, made (and its code checked) once.
     let fresh = Machine::new(prog, &initial_values(model))
         .with_native(native)
-        .with_compiled(code);
+        .with_compiled(code.ready())
+        .with_pending(code.pending());
     let line = |l: usize| -> Line {
         let mut out = Vec::with_capacity(line_len);
         let mut m = fresh.clone();
@@ -168,7 +169,7 @@ pub fn run_static(
             crate::report(&opts.progress, done(l));
         });
         let mut summary = out.finish(csv)?;
-        summary.engine = engine;
+        summary.engine = code.engine(prog);
         return Ok(summary);
     };
     // One shard: its lines into its file, nothing else written.
@@ -202,7 +203,7 @@ pub fn run_static(
         },
     )?;
     Ok(RunSummary {
-        engine,
+        engine: code.engine(prog),
         rows,
         iterations,
         plots: Vec::new(),
