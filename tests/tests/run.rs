@@ -1182,3 +1182,26 @@ fn a_static_sweep_writes_the_same_bytes_on_any_number_of_threads() {
     }
     assert_eq!(bytes[0], bytes[1]);
 }
+
+/// A relay that chatters (`sliding.spec`: no hysteresis, the state driven onto the threshold
+/// from both sides) is not located at every crossing: a mode that switched less than a step
+/// before is switched at the step's end, so the slide costs about what a step does (four
+/// evaluations, one at its end, a row's), where locating every crossing took 64 located
+/// switches a step, 933 evaluations. The state reaches 0 at t = 1 and stays within a step's
+/// travel of it.
+#[test]
+fn a_chattering_relay_slides_at_the_cost_of_its_steps() {
+    let (model, plan) = load("sliding.spec", "Sliding", PlanProcess::Dynamic);
+    let path = out("sliding.csv");
+    let ran = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
+    let (steps, evaluations) = ran.integrator.unwrap();
+    assert_eq!(steps, 3000);
+    assert!(
+        evaluations <= 7 * steps,
+        "{evaluations} evaluations over {steps} steps"
+    );
+    for r in &read(&path).1 {
+        let exact = (1.0 - r[0]).max(0.0);
+        assert!((r[1] - exact).abs() <= 2e-3, "t = {}: x = {}", r[0], r[1]);
+    }
+}

@@ -745,13 +745,15 @@ fn rk4_step(
         return stepped(sys, y, t_next);
     }
     work.dy.resize(y.len(), 0.0);
-    if switch_modes(modes, &mut sys.m.slots) {
+    if switch_at(modes, &mut sys.m.slots, t, &mut work.last) {
         // What the switched modes wait for now reads the values in their new modes.
         evaluate(sys, t, y, &mut work.dy)?;
     }
+    let step = h;
     let mut switches = 0;
     loop {
         mark_waiting(modes, &sys.m.slots, &mut work.g);
+        work.chattering(t, step);
         work.y.clear();
         work.y.extend_from_slice(y);
         rk.step(sys, stops, t, y, h);
@@ -767,7 +769,7 @@ fn rk4_step(
             stepped(sys, y, x)?;
             evaluate(sys, x, y, dy)
         })?;
-        switch_modes(modes, &mut sys.m.slots);
+        switch_at(modes, &mut sys.m.slots, at, &mut work.last);
         evaluate(sys, at, y, &mut work.dy)?;
         switches += 1;
         if at >= t_next {
@@ -808,13 +810,37 @@ fn evaluate(sys: &mut Transient<'_>, t: f64, y: &[f64], dy: &mut [f64]) -> Resul
 
 /// What locating the modes' switches inside a step keeps: each mode's watched condition's
 /// function at the step's start (NaN where it held there already, so that it is no crossing
-/// of this step), the states at the start (RK4 takes the step again to trial times) or at a
-/// trial time (BDF's interpolant), and the derivatives' scratch.
+/// of this step, or where the mode chatters), when each mode last switched, the states at the
+/// start (RK4 takes the step again to trial times) or at a trial time (BDF's interpolant), and
+/// the derivatives' scratch.
 #[derive(Clone, Debug, Default)]
 struct Switches {
     g: Vec<f64>,
+    last: Vec<f64>,
     y: Vec<f64>,
     dy: Vec<f64>,
+}
+
+impl Switches {
+    /// A mode that switched less than a step `h` before the step's start `t0` chatters (a
+    /// relay without hysteresis sliding on its threshold, whose crossings come ever closer):
+    /// it is not located in this step but switched at its end, as if it had held at the
+    /// start, so that sliding costs what it did before and every restart makes a step's
+    /// progress.
+    fn chattering(&mut self, t0: f64, h: f64) {
+        for (g, last) in self.g.iter_mut().zip(&self.last) {
+            if t0 - last < h {
+                *g = f64::NAN;
+            }
+        }
+    }
+}
+
+/// Turns the switches whose watched condition holds, at time `t`, remembering when each
+/// turned (`last`, one per mode); whether any did.
+fn switch_at(modes: &[(u32, Expr, Expr)], slots: &mut [f64], t: f64, last: &mut Vec<f64>) -> bool {
+    last.resize(modes.len(), f64::NEG_INFINITY);
+    switch_where(modes, slots, holds, |i| last[i] = t)
 }
 
 /// Marks what each mode waits for at the slots, as a step starts (see [`Switches`]).
@@ -917,7 +943,8 @@ impl<'p> multipole_solve::Events<Transient<'p>> for ModeEvents<'_> {
         if modes.is_empty() {
             return None;
         }
-        let Switches { g, y, dy } = &mut self.work;
+        self.work.chattering(step.t0, step.t - step.t0);
+        let Switches { g, y, dy, .. } = &mut self.work;
         dy.resize(step.y.len(), 0.0);
         y.resize(step.y.len(), 0.0);
         sys.rhs(step.t, step.y, dy);
@@ -943,10 +970,10 @@ impl<'p> multipole_solve::Events<Transient<'p>> for ModeEvents<'_> {
 
     fn switch(&mut self, sys: &mut Transient<'p>, t: f64, y: &[f64]) -> bool {
         let modes = self.modes;
-        let Switches { g, dy, .. } = &mut self.work;
+        let Switches { g, dy, last, .. } = &mut self.work;
         dy.resize(y.len(), 0.0);
         sys.rhs(t, y, dy);
-        let changed = switch_modes(modes, &mut sys.m.slots);
+        let changed = switch_at(modes, &mut sys.m.slots, t, last);
         if changed {
             // What the switched modes wait for reads the values in their new modes.
             sys.rhs(t, y, dy);
@@ -1244,26 +1271,24 @@ fn holds_at_root(cond: &Expr, slots: &[f64]) -> bool {
         }
 }
 
-/// Turns the switches whose watched condition holds by `test`; whether any changed.
+/// Turns the switches whose watched condition holds by `test`, telling `turned` the index of
+/// each; whether any changed.
 fn switch_where(
     modes: &[(u32, Expr, Expr)],
     slots: &mut [f64],
     test: impl Fn(&Expr, &[f64]) -> bool,
+    mut turned: impl FnMut(usize),
 ) -> bool {
     let mut changed = false;
-    for m in modes {
+    for (i, m) in modes.iter().enumerate() {
         if test(watched(slots, m), slots) {
             let s = &mut slots[m.0 as usize];
             *s = if *s == 0.0 { 1.0 } else { 0.0 };
+            turned(i);
             changed = true;
         }
     }
     changed
-}
-
-/// Turns the switches whose condition holds; returns whether any changed.
-fn switch_modes(modes: &[(u32, Expr, Expr)], slots: &mut [f64]) -> bool {
-    switch_where(modes, slots, holds)
 }
 
 /// The steady state of the same scheme (its static solution, everything computed, by the
@@ -1674,7 +1699,7 @@ impl<'p> Stepper<'p> {
         if let Err(e) = self.evaluate() {
             return Err(self.fail(e));
         }
-        let switched = switch_where(&self.modes, &mut self.sys.m.slots, holds_at_root);
+        let switched = switch_where(&self.modes, &mut self.sys.m.slots, holds_at_root, |_| {});
         if switched {
             self.fresh = Fresh::Stale;
             if let Err(e) = self.evaluate() {
