@@ -749,8 +749,9 @@ fn rk4_step(
         // What the switched modes wait for now reads the values in their new modes.
         evaluate(sys, t, y, &mut work.dy)?;
     }
+    // Each located switch masks its mode for the rest of the step (`chattering`), so the
+    // loop ends after at most one location per mode.
     let step = h;
-    let mut switches = 0;
     loop {
         mark_waiting(modes, &sys.m.slots, &mut work.g);
         work.chattering(t, step);
@@ -759,7 +760,7 @@ fn rk4_step(
         rk.step(sys, stops, t, y, h);
         stepped(sys, y, t_next)?;
         evaluate(sys, t_next, y, &mut work.dy)?;
-        if switches == MAX_SWITCHES_IN_STEP || !crossed(modes, &sys.m.slots, &work.g) {
+        if !crossed(modes, &sys.m.slots, &work.g) {
             return Ok(());
         }
         let (t0, y0, dy) = (t, &work.y, &mut work.dy);
@@ -771,17 +772,12 @@ fn rk4_step(
         })?;
         switch_at(modes, &mut sys.m.slots, at, &mut work.last);
         evaluate(sys, at, y, &mut work.dy)?;
-        switches += 1;
         if at >= t_next {
             return Ok(());
         }
         (t, h) = (at, t_next - at);
     }
 }
-
-/// The most switches located inside one step; beyond them (modes that chatter), the step
-/// goes on to its end and the next switch is made there.
-const MAX_SWITCHES_IN_STEP: usize = 64;
 
 /// After a step to `t`: the failure of a stage (a loop that did not converge), the cause of
 /// any value that is not a number, or else the first state that is not finite.
@@ -922,12 +918,19 @@ struct ModeEvents<'c> {
     work: Switches,
 }
 
-impl ModeEvents<'_> {
-    /// At the start: the modes whose condition holds switch, and what each waits for is
-    /// marked.
-    fn start(&mut self, sys: &mut Transient<'_>, t: f64, y: &[f64]) {
+impl<'c> ModeEvents<'c> {
+    /// The switches of a run starting at `(t, y)`: there the modes whose condition holds
+    /// switch, and what each waits for is marked.
+    fn new(modes: &'c [(u32, Expr, Expr)], sys: &mut Transient<'_>, t: f64, y: &[f64]) -> Self {
         use multipole_solve::Events;
-        self.switch(sys, t, y);
+        let mut events = ModeEvents {
+            modes,
+            work: Switches::default(),
+        };
+        if !modes.is_empty() {
+            events.switch(sys, t, y);
+        }
+        events
     }
 }
 
@@ -1004,13 +1007,7 @@ fn run_adaptive(
     let settings = adaptive_settings(&sys.inputs, until, course.every as f64 * h, method, opts);
     let mut failure = None;
     let pattern = jacobian_pattern(sys.m.prog, method, opts)?;
-    let mut events = ModeEvents {
-        modes: course.modes,
-        work: Switches::default(),
-    };
-    if !course.modes.is_empty() {
-        events.start(sys, 0.0, &y);
-    }
+    let mut events = ModeEvents::new(course.modes, sys, 0.0, &y);
     let result = multipole_solve::bdf(
         sys,
         course.stops,
@@ -1814,8 +1811,7 @@ impl<'p> Stepper<'p> {
             // the previous step at its end.
             if !course.modes.is_empty() && first && self.fresh == Fresh::Stale {
                 self.sys.accept();
-                self.sys.rhs(t, &self.y, &mut self.dy);
-                if let Some(e) = self.sys.failure.take() {
+                if let Err(e) = evaluate(&mut self.sys, t, &self.y, &mut self.dy) {
                     return Err(self.fail(e));
                 }
             }
@@ -1857,13 +1853,7 @@ impl<'p> Stepper<'p> {
                 .collect(),
             ..a.settings.clone()
         };
-        let mut events = ModeEvents {
-            modes: &self.modes,
-            work: Switches::default(),
-        };
-        if !self.modes.is_empty() {
-            events.start(&mut self.sys, t0, &self.y);
-        }
+        let mut events = ModeEvents::new(&self.modes, &mut self.sys, t0, &self.y);
         let mut reached: Option<Vec<f64>> = None;
         let result = multipole_solve::bdf(
             &mut self.sys,

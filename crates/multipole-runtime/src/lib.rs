@@ -166,9 +166,10 @@ pub(crate) struct Code {
 
 impl Code {
     pub(crate) fn new(prog: &Program, engine: Engine, background: bool) -> Code {
-        let two_cores = std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
-        if let (Engine::Auto(compiler), true, true) = (engine, background, two_cores)
+        if let Engine::Auto(compiler) = engine
+            && background
             && engine.compiles(prog)
+            && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
         {
             let pending = std::sync::Arc::new(machine::Pending::new());
             let (done, prog) = (pending.clone(), prog.clone());
@@ -190,14 +191,7 @@ impl Code {
         let started = std::time::Instant::now();
         let (ready, what) = match engine.compile(prog) {
             Ok(None) => (None, "interpreter".to_string()),
-            Ok(Some(code)) => {
-                let what = format!(
-                    "jit, {} operations compiled in {:.1} ms",
-                    prog.ops.len(),
-                    started.elapsed().as_secs_f64() * 1e3
-                );
-                (Some(code), what)
-            }
+            Ok(Some(code)) => (Some(code), compiled_in(prog, started.elapsed())),
             Err(why) => (None, format!("interpreter (the jit failed: {why})")),
         };
         Code {
@@ -226,14 +220,22 @@ impl Code {
         };
         match pending.get() {
             Some((Ok(_), took)) => format!(
-                "jit, {} operations compiled in {:.1} ms on another thread, the interpreter running meanwhile",
-                prog.ops.len(),
-                took.as_secs_f64() * 1e3
+                "{} on another thread, the interpreter running meanwhile",
+                compiled_in(prog, *took)
             ),
             Some((Err(why), _)) => format!("interpreter (the jit failed: {why})"),
             None => "interpreter (the run ended before the jit's compile)".to_string(),
         }
     }
+}
+
+/// What a run says of code compiled for it.
+fn compiled_in(prog: &Program, took: std::time::Duration) -> String {
+    format!(
+        "jit, {} operations compiled in {:.1} ms",
+        prog.ops.len(),
+        took.as_secs_f64() * 1e3
+    )
 }
 
 /// The figures of a process's `plot` items from its rows (as computed: each figure converts to

@@ -234,12 +234,16 @@ impl<S> Events<S> for () {
     }
 }
 
+/// The states at a time, written into the slice given: the method's interpolant inside its
+/// last step, or the last state.
+type States<'a> = dyn Fn(f64, &mut [f64]) -> Result<(), BdfError> + 'a;
+
 /// A step the method accepted: from `t0` to `t`, where the states are `y` (in their stops).
 pub struct Step<'a> {
     pub t0: f64,
     pub t: f64,
     pub y: &'a [f64],
-    interpolant: &'a dyn Fn(f64, &mut [f64]),
+    interpolant: &'a States<'a>,
 }
 
 impl std::fmt::Debug for Step<'_> {
@@ -254,9 +258,11 @@ impl std::fmt::Debug for Step<'_> {
 
 impl Step<'_> {
     /// The states at `t` inside the step, from the method's interpolant, put back into their
-    /// stops.
+    /// stops (NaN where the interpolant fails).
     pub fn at(&self, t: f64, y: &mut [f64]) {
-        (self.interpolant)(t, y);
+        if (self.interpolant)(t, y).is_err() {
+            y.fill(f64::NAN);
+        }
     }
 }
 
@@ -580,20 +586,22 @@ where
     E: Events<S>,
 {
     /// Writes the outputs at the times up to `upto` from `state` (the method's interpolant);
-    /// false where an output asked to stop.
-    fn emit_until(&mut self, upto: f64, state: &dyn Fn(f64, &mut [f64])) -> bool {
+    /// false where an output asked to stop, an error where the interpolant failed.
+    fn emit_until(&mut self, upto: f64, state: &States) -> Result<bool, BdfError> {
         let mut y = Vec::new();
         while self.next < self.times.len() && self.times[self.next] <= upto {
             let t = self.times[self.next];
-            y.resize(self.cell.borrow().x.len(), 0.0);
-            state(t, &mut y);
+            if y.is_empty() {
+                y.resize(self.cell.borrow().x.len(), 0.0);
+            }
+            state(t, &mut y)?;
             if !(self.output)(&mut *self.cell.borrow_mut().sys, t, &y) {
                 self.next = self.times.len();
-                return false;
+                return Ok(false);
             }
             self.next += 1;
         }
-        true
+        Ok(true)
     }
 
     /// Steps `solver` to the end, writing the outputs on the way; `Some((t, y))` where a
@@ -623,12 +631,11 @@ where
             let t = solver.state().t;
             let mut y = solver.state().y.clone_as_vec();
             apply_stops(stops, &mut y);
-            let interpolant = |x: f64, out: &mut [f64]| match solver.interpolate(x) {
-                Ok(v) => {
-                    out.copy_from_slice(&v.clone_as_vec());
-                    apply_stops(stops, out);
-                }
-                Err(_) => out.fill(f64::NAN),
+            let interpolant = |x: f64, out: &mut [f64]| -> Result<(), BdfError> {
+                let v = solver.interpolate(x).map_err(|e| fail(t, e))?;
+                out.copy_from_slice(&v.clone_as_vec());
+                apply_stops(stops, out);
+                Ok(())
             };
             let step = Step {
                 t0: t_before,
@@ -641,28 +648,31 @@ where
                 .after_step(&mut *self.cell.borrow_mut().sys, &step)
                 .map(|x| x.clamp(t_before, t));
             // The outputs before a switch are this segment's.
-            if !self.emit_until(due.unwrap_or(t), &interpolant) {
+            if !self.emit_until(due.unwrap_or(t), &interpolant)? {
                 return Ok(None);
             }
             let near_end = |x: f64| x >= t_end - 1e-12 * t_end.abs().max(1.0);
             if let Some(x) = due {
                 let mut yx = y.clone();
                 if x < t {
-                    interpolant(x, &mut yx);
+                    interpolant(x, &mut yx)?;
                 }
                 let switched = self.events.switch(&mut *self.cell.borrow_mut().sys, x, &yx);
                 if switched && !near_end(x) {
                     return Ok(Some((x, yx)));
                 }
-                if !self.emit_until(t, &interpolant) {
+                if !self.emit_until(t, &interpolant)? {
                     return Ok(None);
                 }
             }
             // The end, to the solver's round-off (it may land a hair short): the outputs left
             // are at the end, from the last state.
             if near_end(t) {
-                let last = |_: f64, out: &mut [f64]| out.copy_from_slice(&y);
-                self.emit_until(f64::INFINITY, &last);
+                let last = |_: f64, out: &mut [f64]| -> Result<(), BdfError> {
+                    out.copy_from_slice(&y);
+                    Ok(())
+                };
+                self.emit_until(f64::INFINITY, &last)?;
                 return Ok(None);
             }
             // Reached the stop (by stopping there, or by a step that ends on it): the next one.
