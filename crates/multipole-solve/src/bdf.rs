@@ -15,13 +15,14 @@ use std::cell::RefCell;
 
 use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::{
-    ConstantOp, FaerSparseLU, FaerSparseMat, JacobianColoring, Matrix, NalgebraLU, NalgebraMat,
-    NonLinearOp, NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverConfig,
+    ConstantOp, FaerSparseMat, JacobianColoring, Matrix, NalgebraLU, NalgebraMat, NonLinearOp,
+    NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverConfig,
     OdeSolverMethod, OdeSolverProblem, OdeSolverStopReason, Op, ParameterisedOp, UnitCallable,
     Vector,
 };
 
 use crate::ode::{OdeSystem, Stop, apply_stops, cut_rates};
+use crate::sparse_lu::PatternLu;
 
 /// Tolerances and first step of the BDF method.
 #[derive(Clone, Debug, PartialEq)]
@@ -334,11 +335,7 @@ pub fn bdf<S: OdeSystem>(
         } else if pattern.is_some() {
             let problem =
                 problem::<FaerSparseMat<f64>, _, _>(rhs, jac, pattern, *seg_t0, seg_y0, settings)?;
-            run.segment(
-                problem
-                    .bdf::<FaerSparseLU<f64>>()
-                    .map_err(|e| fail(*seg_t0, e))?,
-            )?
+            run.segment(problem.bdf::<PatternLu>().map_err(|e| fail(*seg_t0, e))?)?
         } else {
             let problem =
                 problem::<NalgebraMat<f64>, _, _>(rhs, jac, None, *seg_t0, seg_y0, settings)?;

@@ -13,6 +13,7 @@ pub mod math;
 mod ode;
 mod record;
 mod source;
+mod sparse_lu;
 
 pub use bdf::{BdfError, BdfSettings, BdfStats, Events, Step, bdf};
 pub use event::first_holding;
