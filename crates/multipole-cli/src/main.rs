@@ -174,8 +174,9 @@ enum Command {
         /// The absolute tolerance of the adaptive methods (default 1e-12).
         #[arg(long)]
         atol: Option<f64>,
-        /// How BDF holds its Jacobian: sparse (faer's sparse LU over the plan's pattern) or
-        /// dense (nalgebra's LU); by default sparse, but dense for small, dense systems.
+        /// How BDF holds its Jacobian: sparse (a sparse LU over the plan's pattern: a band LU
+        /// where the pattern is banded, faer's otherwise) or dense (nalgebra's LU); by default
+        /// sparse, but dense for small, dense systems.
         #[arg(long, value_enum)]
         jacobian: Option<JacobianArg>,
         /// How many threads run a sweep (default: every core): the transients of a dynamic

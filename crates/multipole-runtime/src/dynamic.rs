@@ -48,7 +48,8 @@ pub struct DynamicOptions {
 pub enum Jacobian {
     /// nalgebra's dense LU, one column of differences per evaluation.
     Dense,
-    /// faer's sparse LU over the plan's pattern, the columns that share no row grouped.
+    /// A sparse LU over the plan's pattern (in its band where the pattern is banded, else
+    /// faer's), the columns that share no row grouped.
     Sparse,
 }
 
@@ -1132,7 +1133,7 @@ fn integrator_error(
     }
 }
 
-/// Whether the Jacobian is better sparse (faer's sparse LU over the plan's pattern, columns
+/// Whether the Jacobian is better sparse (a sparse LU over the plan's pattern, columns
 /// grouped by colouring) than dense (nalgebra's LU, one column per evaluation): for all but
 /// small systems, and for those too when the pattern leaves most entries out. (The
 /// transmission's transient, a small system with a sparse pattern: sparse 0.194 s, dense

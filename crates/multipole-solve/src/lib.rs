@@ -6,6 +6,7 @@
 //! Everything here is generic over small traits ([`LoopSystem`], [`OdeSystem`]) and knows
 //! nothing of specs, models or plans.
 
+mod band;
 mod bdf;
 mod event;
 mod loops;

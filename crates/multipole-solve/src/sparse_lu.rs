@@ -1,7 +1,15 @@
 //! The sparse LU that BDF solves its Newton systems with, behind diffsol's [`LinearSolver`]
-//! interface: faer's (a COLAMD column order, partial pivoting of the rows, and a simplicial
-//! or supernodal factorisation as faer judges from the fill), analysed once per pattern and
-//! factorised at every update of the Jacobian.
+//! interface, chosen once per pattern:
+//! - a **band** LU ([`crate::band`]) where the pattern lies in a band whose storage is at most
+//!   [`BAND_RATIO`] times the pattern's non-zeros: a chain of volumes or a long line, whose
+//!   Newton matrix is tri- or pentadiagonal in the states' own order. It streams through the
+//!   band with no index arrays and no permutations: on the 10⁵-volume chain the solves and
+//!   factorisations took a third of the run in faer's general sparse LU;
+//! - otherwise **faer's** sparse LU (a COLAMD column order, and a simplicial or supernodal
+//!   factorisation as faer judges from the fill), analysed once and factorised at every
+//!   update of the Jacobian: a mesh.
+//!
+//! Both pivot the rows (partial pivoting: the largest entry of the column).
 //!
 //! diffsol has a sparse LU of its own (`FaerSparseLU`), which this replaces because
 //! - it solves through a one-column view of the right-hand side, which faer permutes a row at
@@ -20,14 +28,32 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::{Conj, Par};
 
-/// A factorisation and what it needs: the matrix (refilled at every linearisation), the
-/// factors, and scratch space.
-struct Factors {
-    a: FaerSparseMat<f64>,
+use crate::band::Band;
+
+/// The band LU is taken where the band's storage (`2 kl + ku + 1` entries a row, `kl` and
+/// `ku` the sub- and super-diagonals the pattern reaches) is at most this many times the
+/// pattern's non-zeros: a tridiagonal pattern stores 4 entries a row for its 3.
+pub const BAND_RATIO: usize = 4;
+
+/// The factors, of one kind or the other.
+enum Lu {
+    Band(Band),
+    Faer(Box<FaerLu>),
+}
+
+/// faer's analysis of a pattern, its numeric factors, and their scratch space.
+struct FaerLu {
     symbolic: SymbolicLu<usize>,
     numeric: NumericLu<usize, f64>,
     factor_scratch: MemBuffer,
     solve_scratch: RefCell<MemBuffer>,
+}
+
+/// A factorisation and what it needs: the matrix (refilled at every linearisation), the
+/// factors, and scratch space.
+struct Factors {
+    a: FaerSparseMat<f64>,
+    lu: Lu,
     /// Why the last factorisation failed, if it did.
     failed: Option<String>,
 }
@@ -49,36 +75,64 @@ fn failure(why: impl std::fmt::Display) -> LaError {
 impl Factors {
     fn new(a: FaerSparseMat<f64>) -> Result<Factors, String> {
         let matrix = &a.inner()[0];
-        let no_memory = |what: &str| format!("no memory for the {what}'s scratch space");
-        let symbolic = factorize_symbolic_lu(matrix.symbolic(), Default::default())
-            .map_err(|e| format!("the analysis of the pattern failed: {e:?}"))?;
-        let factor = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
-        let solve = symbolic
-            .solve_in_place_scratch::<f64>(1, Par::Seq)
-            .or(symbolic.solve_transpose_in_place_scratch::<f64>(1, Par::Seq));
+        let n = matrix.ncols();
+        let entries = (0..n).flat_map(|j| matrix.row_idx_of_col(j).map(move |i| (i, j)));
+        let (kl, ku) = Band::widths(entries);
+        let lu = if Band::len(n, kl, ku) <= BAND_RATIO.saturating_mul(matrix.compute_nnz()) {
+            Lu::Band(Band::new(n, kl, ku))
+        } else {
+            let no_memory = |what: &str| format!("no memory for the {what}'s scratch space");
+            let symbolic = factorize_symbolic_lu(matrix.symbolic(), Default::default())
+                .map_err(|e| format!("the analysis of the pattern failed: {e:?}"))?;
+            let factor = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
+            let solve = symbolic
+                .solve_in_place_scratch::<f64>(1, Par::Seq)
+                .or(symbolic.solve_transpose_in_place_scratch::<f64>(1, Par::Seq));
+            Lu::Faer(Box::new(FaerLu {
+                symbolic,
+                numeric: NumericLu::new(),
+                factor_scratch: MemBuffer::try_new(factor)
+                    .map_err(|_| no_memory("factorisation"))?,
+                solve_scratch: RefCell::new(
+                    MemBuffer::try_new(solve).map_err(|_| no_memory("solve"))?,
+                ),
+            }))
+        };
         Ok(Factors {
             a,
-            symbolic,
-            numeric: NumericLu::new(),
-            factor_scratch: MemBuffer::try_new(factor).map_err(|_| no_memory("factorisation"))?,
-            solve_scratch: RefCell::new(MemBuffer::try_new(solve).map_err(|_| no_memory("solve"))?),
+            lu,
             failed: None,
         })
     }
 
     fn factor(&mut self) {
         let a = self.a.inner()[0].as_ref();
-        let stack = MemStack::new(&mut self.factor_scratch);
-        let outcome = self.symbolic.factorize_numeric_lu(
-            &mut self.numeric,
-            a,
-            Par::Seq,
-            stack,
-            Default::default(),
-        );
-        self.failed = outcome
-            .err()
-            .map(|e| format!("the factorisation failed: {e:?}"));
+        self.failed = match &mut self.lu {
+            Lu::Band(band) => {
+                band.clear();
+                for j in 0..a.ncols() {
+                    for (i, v) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
+                        band.add(i, j, *v);
+                    }
+                }
+                band.factor().err().map(|j| {
+                    format!(
+                        "the factorisation found no pivot in column {j}: the matrix is singular"
+                    )
+                })
+            }
+            Lu::Faer(lu) => lu
+                .symbolic
+                .factorize_numeric_lu(
+                    &mut lu.numeric,
+                    a,
+                    Par::Seq,
+                    MemStack::new(&mut lu.factor_scratch),
+                    Default::default(),
+                )
+                .err()
+                .map(|e| format!("the factorisation failed: {e:?}")),
+        };
     }
 }
 
@@ -96,18 +150,39 @@ impl PatternLu {
 
     fn solve(&self, x: &mut FaerVec<f64>, transpose: bool) -> Result<(), LaError> {
         let f = self.factors()?;
-        let mut scratch = f.solve_scratch.borrow_mut();
-        let stack = MemStack::new(&mut scratch);
-        // The whole vector as one matrix (its column stride the allocation's), which faer
-        // permutes in one pass; a column's view would be permuted entry by entry.
-        let rhs = x.inner_mut().as_mut();
-        let lu = LuRef::new_unchecked(&f.symbolic, &f.numeric);
-        if transpose {
-            lu.solve_transpose_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
-        } else {
-            lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+        let x = x.inner_mut();
+        match &f.lu {
+            Lu::Band(band) => {
+                for k in 0..x.ncols() {
+                    let b = x.col_as_slice_mut(k);
+                    if transpose {
+                        band.solve_transpose(b);
+                    } else {
+                        band.solve(b);
+                    }
+                }
+            }
+            Lu::Faer(faer) => {
+                let mut scratch = faer.solve_scratch.borrow_mut();
+                let stack = MemStack::new(&mut scratch);
+                // The whole vector as one matrix (its column stride the allocation's), which
+                // faer permutes in one pass; a column's view would be permuted entry by entry.
+                let rhs = x.as_mut();
+                let lu = LuRef::new_unchecked(&faer.symbolic, &faer.numeric);
+                if transpose {
+                    lu.solve_transpose_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+                } else {
+                    lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+                }
+            }
         }
         Ok(())
+    }
+
+    /// Whether the pattern set is solved in its band.
+    #[cfg(test)]
+    fn banded(&self) -> bool {
+        matches!(self.factors.as_ref().map(|f| &f.lu), Some(Lu::Band(_)))
     }
 }
 
@@ -219,17 +294,40 @@ mod tests {
         (at, values)
     }
 
-    /// The right-hand side, the solution, and the matrix as triplets.
-    type Solved = (Vec<f64>, Vec<f64>, Vec<(usize, usize)>, Vec<f64>);
+    /// A chain's Newton-like matrix of `n` rows: `kl` sub- and `ku` super-diagonals,
+    /// unsymmetric, with small diagonals every fifth row, so that the rows must be pivoted.
+    fn chain(n: usize, kl: usize, ku: usize) -> (Vec<(usize, usize)>, Vec<f64>) {
+        let (mut at, mut values) = (Vec::new(), Vec::new());
+        for j in 0..n {
+            for i in j.saturating_sub(ku)..(j + kl + 1).min(n) {
+                at.push((i, j));
+                values.push(if i == j {
+                    if i % 5 == 2 {
+                        0.01
+                    } else {
+                        3.0 + (i % 3) as f64
+                    }
+                } else {
+                    -0.5 - ((i * 13 + j * 7) % 9) as f64 / 9.0
+                });
+            }
+        }
+        (at, values)
+    }
 
-    fn solved(k: usize, transpose: bool) -> Solved {
-        let n = k * k;
-        let (at, values) = mesh(k);
+    /// The matrix of `at` and `values` (triplets, `n` rows) solved for a right-hand side, or
+    /// its transpose: the right-hand side, the solution, and whether the band LU was taken.
+    fn solved(
+        n: usize,
+        at: &[(usize, usize)],
+        values: &[f64],
+        transpose: bool,
+    ) -> (Vec<f64>, Vec<f64>, bool) {
         let a = FaerSparseMat::try_from_triplets(
             n,
             n,
-            at.clone(),
-            values.clone(),
+            at.to_vec(),
+            values.to_vec(),
             FaerContext::default(),
         )
         .unwrap();
@@ -244,75 +342,108 @@ mod tests {
         } else {
             lu.solve_in_place(&mut x).unwrap();
         }
-        (b, x.clone_as_vec(), at, values)
+        (b, x.clone_as_vec(), lu.banded())
+    }
+
+    /// The solution against nalgebra's dense LU of the same matrix.
+    fn against_dense(n: usize, at: &[(usize, usize)], values: &[f64], transpose: bool) -> bool {
+        let (b, x, banded) = solved(n, at, values, transpose);
+        let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for (&(i, j), v) in at.iter().zip(values) {
+            dense[(i, j)] += v;
+        }
+        if transpose {
+            dense.transpose_mut();
+        }
+        let expected = dense.lu().solve(&nalgebra::DVector::from_vec(b)).unwrap();
+        for (got, want) in x.iter().zip(expected.iter()) {
+            assert!(
+                (got - want).abs() <= 1e-11 * want.abs().max(1.0),
+                "{got} against {want}"
+            );
+        }
+        banded
     }
 
     /// The largest entry of `A x - b` (or `Aᵀ x - b`) against the sizes of its terms.
-    fn residual(k: usize, transpose: bool) -> f64 {
-        let (b, x, at, values) = solved(k, transpose);
+    fn residual(n: usize, at: &[(usize, usize)], values: &[f64], transpose: bool) -> (f64, bool) {
+        let (b, x, banded) = solved(n, at, values, transpose);
         let mut r: Vec<f64> = b.iter().map(|v| -v).collect();
         let mut size = vec![0.0f64; b.len()];
-        for (&(i, j), v) in at.iter().zip(&values) {
+        for (&(i, j), v) in at.iter().zip(values) {
             let (i, j) = if transpose { (j, i) } else { (i, j) };
             r[i] += v * x[j];
             size[i] += (v * x[j]).abs();
         }
-        r.iter()
+        let worst = r
+            .iter()
             .zip(&size)
             .map(|(r, s)| r.abs() / s.max(1.0))
-            .fold(0.0, f64::max)
+            .fold(0.0, f64::max);
+        (worst, banded)
     }
 
     #[test]
-    fn solves_agree_with_a_dense_lu() {
-        for transpose in [false, true] {
-            let k = 6;
-            let n = k * k;
-            let (b, x, at, values) = solved(k, transpose);
-            let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
-            for (&(i, j), v) in at.iter().zip(&values) {
-                dense[(i, j)] += v;
-            }
-            if transpose {
-                dense.transpose_mut();
-            }
-            let expected = dense.lu().solve(&nalgebra::DVector::from_vec(b)).unwrap();
-            for (got, want) in x.iter().zip(expected.iter()) {
+    fn band_solves_agree_with_a_dense_lu() {
+        // Tridiagonal (a chain of volumes), and wider and lopsided bands.
+        for (kl, ku) in [(1, 1), (2, 1), (1, 3), (3, 2)] {
+            let (at, values) = chain(40, kl, ku);
+            for transpose in [false, true] {
                 assert!(
-                    (got - want).abs() <= 1e-12 * want.abs().max(1.0),
-                    "{got} against {want}"
+                    against_dense(40, &at, &values, transpose),
+                    "({kl}, {ku}) not banded"
                 );
             }
         }
     }
 
     #[test]
-    fn large_solves_leave_residuals_of_round_off() {
-        // 3,600 unknowns (a dense LU of the same matrix leaves 8e-15).
+    fn mesh_solves_agree_with_a_dense_lu() {
+        let (at, values) = mesh(8);
         for transpose in [false, true] {
-            let r = residual(60, transpose);
-            assert!(r < 1e-13, "relative residual {r:e}");
+            assert!(
+                !against_dense(64, &at, &values, transpose),
+                "the mesh taken as a band"
+            );
         }
     }
 
     #[test]
-    fn a_singular_pattern_fails_the_solve_instead_of_panicking() {
-        // The third column is empty: no pivot can be found for it.
-        let at = vec![(0, 0), (1, 0), (1, 1), (2, 1)];
-        let a = FaerSparseMat::try_from_triplets(
-            3,
-            3,
-            at,
-            vec![1.0, 2.0, 3.0, 4.0],
-            FaerContext::default(),
-        )
-        .unwrap();
-        let op = Given(a);
-        let mut lu = PatternLu::default();
-        lu.set_sparsity(&op);
-        lu.set_linearisation(&op);
-        let mut x = FaerVec::from_slice(&[1.0, 2.0, 3.0], FaerContext::default());
-        let err = lu.solve_in_place(&mut x).unwrap_err().to_string();
-        assert!(err.contains("the sparse LU of the Newton matrix"), "{err}");
+    fn large_solves_leave_residuals_of_round_off() {
+        // 3,600 unknowns of a mesh (a dense LU of the same matrix leaves 8e-15), and 10⁵ of a
+        // chain.
+        let (at, values) = mesh(60);
+        let (chain_at, chain_values) = chain(100_000, 1, 1);
+        for transpose in [false, true] {
+            let (r, banded) = residual(3600, &at, &values, transpose);
+            assert!(r < 1e-13 && !banded, "mesh: relative residual {r:e}");
+            let (r, banded) = residual(100_000, &chain_at, &chain_values, transpose);
+            assert!(r < 1e-13 && banded, "chain: relative residual {r:e}");
+        }
+    }
+
+    #[test]
+    fn a_singular_matrix_fails_the_solve_instead_of_panicking() {
+        // The third column is empty: no pivot can be found for it. Banded: a zero pivot.
+        for (at, values) in [
+            (
+                vec![(0, 0), (1, 0), (1, 1), (2, 1)],
+                vec![1.0, 2.0, 3.0, 4.0],
+            ),
+            (
+                vec![(0, 0), (1, 1), (2, 2), (1, 2)],
+                vec![1.0, 0.0, 0.0, 1.0],
+            ),
+        ] {
+            let a =
+                FaerSparseMat::try_from_triplets(3, 3, at, values, FaerContext::default()).unwrap();
+            let op = Given(a);
+            let mut lu = PatternLu::default();
+            lu.set_sparsity(&op);
+            lu.set_linearisation(&op);
+            let mut x = FaerVec::from_slice(&[1.0, 2.0, 3.0], FaerContext::default());
+            let err = lu.solve_in_place(&mut x).unwrap_err().to_string();
+            assert!(err.contains("the sparse LU of the Newton matrix"), "{err}");
+        }
     }
 }

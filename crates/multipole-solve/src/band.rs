@@ -1,0 +1,182 @@
+//! LU with partial pivoting of a banded matrix, in the band's own storage: Gaussian
+//! elimination by columns as LAPACK's unblocked band factorisation (`dgbtf2`) and its solves
+//! (`dgbtrs`) do it (Golub and Van Loan, *Matrix Computations*, 4th ed., §4.3.5: the row
+//! interchanges widen U's band from `ku` to `kl + ku`).
+//!
+//! The storage is by columns, `2 kl + ku + 1` entries each: entry `(i, j)` of the matrix at
+//! `kl + ku + i - j` in column `j`, the top `kl` rows of each column holding the fill that the
+//! interchanges bring into U. A chain of volumes (a tridiagonal Newton matrix) is factorised
+//! and solved by streaming through 4 entries a row, with no index arrays.
+
+/// A banded matrix and, once factorised, its LU factors and row interchanges.
+#[derive(Clone, Debug)]
+pub(crate) struct Band {
+    n: usize,
+    /// The number of sub- and super-diagonals of the matrix.
+    kl: usize,
+    ku: usize,
+    /// The columns, `2 kl + ku + 1` entries each.
+    ab: Vec<f64>,
+    /// The row interchanged with row `j` at step `j`.
+    pivots: Vec<usize>,
+    /// The reciprocals of U's diagonal: the solves multiply by them (a division on the
+    /// solve's chain of dependent operations would take most of its time).
+    inverses: Vec<f64>,
+}
+
+impl Band {
+    /// The band of an `n` × `n` matrix with `kl` sub- and `ku` super-diagonals, zero.
+    pub(crate) fn new(n: usize, kl: usize, ku: usize) -> Band {
+        Band {
+            n,
+            kl,
+            ku,
+            ab: vec![0.0; n * (2 * kl + ku + 1)],
+            pivots: vec![0; n],
+            inverses: vec![0.0; n],
+        }
+    }
+
+    /// The entries a column holds.
+    fn ld(&self) -> usize {
+        2 * self.kl + self.ku + 1
+    }
+
+    /// Where entry `(i, j)` is, for `j - kl - ku <= i <= j + kl`.
+    fn at(&self, i: usize, j: usize) -> usize {
+        j * self.ld() + self.kl + self.ku + i - j
+    }
+
+    /// The sub- and super-diagonals a pattern's entries reach (`(row, column)` pairs).
+    pub(crate) fn widths(entries: impl Iterator<Item = (usize, usize)>) -> (usize, usize) {
+        entries.fold((0, 0), |(kl, ku), (i, j)| {
+            (kl.max(i.saturating_sub(j)), ku.max(j.saturating_sub(i)))
+        })
+    }
+
+    /// The entries the band stores.
+    pub(crate) fn len(n: usize, kl: usize, ku: usize) -> usize {
+        n.saturating_mul(2 * kl + ku + 1)
+    }
+
+    /// Clears the matrix (to be filled again by [`Band::set`]).
+    pub(crate) fn clear(&mut self) {
+        self.ab.fill(0.0);
+    }
+
+    /// Adds `v` to entry `(i, j)`, which must lie in the band.
+    pub(crate) fn add(&mut self, i: usize, j: usize, v: f64) {
+        let k = self.at(i, j);
+        self.ab[k] += v;
+    }
+
+    /// Factorises the matrix in place: `P A = L U`. `Err(j)` where column `j` has no
+    /// non-zero pivot (the matrix is singular).
+    pub(crate) fn factor(&mut self) -> Result<(), usize> {
+        let (n, kl, ku) = (self.n, self.kl, self.ku);
+        // The last column that the interchanges so far have reached.
+        let mut ju = 0;
+        for j in 0..n {
+            let km = kl.min(n - 1 - j);
+            let mut p = 0;
+            let mut best = self.ab[self.at(j, j)].abs();
+            for i in 1..=km {
+                let v = self.ab[self.at(j + i, j)].abs();
+                // The first of the largest; a NaN is taken, so that it shows.
+                if v > best || (v.is_nan() && !best.is_nan()) {
+                    (p, best) = (i, v);
+                }
+            }
+            self.pivots[j] = j + p;
+            if self.ab[self.at(j + p, j)] == 0.0 {
+                return Err(j);
+            }
+            ju = ju.max((j + ku + p).min(n - 1));
+            if p != 0 {
+                for c in j..=ju {
+                    let (a, b) = (self.at(j, c), self.at(j + p, c));
+                    self.ab.swap(a, b);
+                }
+            }
+            let r = 1.0 / self.ab[self.at(j, j)];
+            self.inverses[j] = r;
+            if km > 0 {
+                let col = self.at(j + 1, j);
+                for v in &mut self.ab[col..col + km] {
+                    *v *= r;
+                }
+                for c in j + 1..=ju {
+                    let u = self.ab[self.at(j, c)];
+                    if u != 0.0 {
+                        let target = self.at(j + 1, c);
+                        for i in 0..km {
+                            self.ab[target + i] -= self.ab[col + i] * u;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `A x = b` in place with the factors of [`Band::factor`].
+    pub(crate) fn solve(&self, b: &mut [f64]) {
+        let (n, kl) = (self.n, self.kl);
+        let kv = self.kl + self.ku;
+        for j in 0..n {
+            let p = self.pivots[j];
+            if p != j {
+                b.swap(j, p);
+            }
+            let km = kl.min(n - 1 - j);
+            let bj = b[j];
+            if km > 0 && bj != 0.0 {
+                let col = self.at(j + 1, j);
+                for (x, l) in b[j + 1..=j + km].iter_mut().zip(&self.ab[col..col + km]) {
+                    *x -= l * bj;
+                }
+            }
+        }
+        for j in (0..n).rev() {
+            b[j] *= self.inverses[j];
+            let bj = b[j];
+            let lo = j.saturating_sub(kv);
+            if bj != 0.0 && lo < j {
+                let col = self.at(lo, j);
+                for (x, u) in b[lo..j].iter_mut().zip(&self.ab[col..col + (j - lo)]) {
+                    *x -= u * bj;
+                }
+            }
+        }
+    }
+
+    /// Solves `Aᵀ x = b` in place with the factors of [`Band::factor`].
+    pub(crate) fn solve_transpose(&self, b: &mut [f64]) {
+        let (n, kl) = (self.n, self.kl);
+        let kv = self.kl + self.ku;
+        for j in 0..n {
+            let lo = j.saturating_sub(kv);
+            let col = self.at(lo, j);
+            let mut s = b[j];
+            for (x, u) in b[lo..j].iter().zip(&self.ab[col..col + (j - lo)]) {
+                s -= u * x;
+            }
+            b[j] = s * self.inverses[j];
+        }
+        for j in (0..n).rev() {
+            let km = kl.min(n - 1 - j);
+            if km > 0 {
+                let col = self.at(j + 1, j);
+                let mut s = b[j];
+                for (x, l) in b[j + 1..=j + km].iter().zip(&self.ab[col..col + km]) {
+                    s -= l * x;
+                }
+                b[j] = s;
+            }
+            let p = self.pivots[j];
+            if p != j {
+                b.swap(j, p);
+            }
+        }
+    }
+}
