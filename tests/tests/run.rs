@@ -1205,3 +1205,34 @@ fn a_chattering_relay_slides_at_the_cost_of_its_steps() {
         assert!((r[1] - exact).abs() <= 2e-3, "t = {}: x = {}", r[0], r[1]);
     }
 }
+
+/// The adaptive methods on the same relay: after each switch they start again with the step
+/// they last took (diffsol's own first step, reckoned from the states' size, is 1e-7 s with
+/// the state at zero: the run took over 60 s, 10⁴ steps for every millisecond of sliding).
+/// The state slides within one longest step (the recording interval, 1e-2 s, at a rate of 1)
+/// of the threshold.
+#[test]
+fn a_chattering_relay_slides_under_the_adaptive_methods_too() {
+    use multipole_model::process::Method;
+    let (model, plan) = load("sliding.spec", "Sliding", PlanProcess::Dynamic);
+    for method in [Method::Bdf, Method::Dopri5] {
+        let path = out(&format!("sliding-{method:?}.csv"));
+        let opts = DynamicOptions {
+            method: Some(method),
+            ..DynamicOptions::default()
+        };
+        let ran = run_dynamic(&model, &plan, &path, &opts).unwrap();
+        let (steps, _) = ran.integrator.unwrap();
+        // 3 s at no more than 1e-2 s a step, twice over for the switches.
+        assert!(steps <= 600, "{method:?}: {steps} steps");
+        for r in &read(&path).1 {
+            let exact = (1.0 - r[0]).max(0.0);
+            assert!(
+                (r[1] - exact).abs() <= 1e-2 * (1.0 + 1e-9),
+                "{method:?}: t = {}: x = {}",
+                r[0],
+                r[1]
+            );
+        }
+    }
+}

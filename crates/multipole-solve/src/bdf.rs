@@ -17,8 +17,8 @@ use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::{
     ConstantOp, FaerSparseMat, JacobianColoring, Matrix, NalgebraLU, NalgebraMat, NonLinearOp,
     NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverConfig,
-    OdeSolverMethod, OdeSolverProblem, OdeSolverStopReason, Op, ParameterisedOp, UnitCallable,
-    Vector,
+    OdeSolverMethod, OdeSolverProblem, OdeSolverState, OdeSolverStopReason, Op, ParameterisedOp,
+    Tableau, UnitCallable, Vector,
 };
 
 use crate::ode::{OdeSystem, Stop, apply_stops, cut_rates};
@@ -325,30 +325,61 @@ pub fn bdf<S: OdeSystem>(
     }
     // Segments: a discrete switch restarts the method from where it happened, so that its
     // history never spans the jump.
-    let mut start = (t0, y0.to_vec());
+    // A segment after a switch starts with the step the method last took before it, where
+    // that is longer than the first step diffsol reckons (Hairer's, from the states' size and
+    // rates: minute where the states are near zero, so that a mode that chatters restarted the
+    // method at such a step at every switch: a relay sliding on its threshold took over 10⁷
+    // segments of 1e-7 s for 3 s). Too long a step for what follows is cut by the error test.
+    let mut start = (t0, y0.to_vec(), None);
     loop {
-        let (seg_t0, seg_y0) = &start;
+        let (seg_t0, seg_y0, h) = &start;
+        let (seg_t0, h) = (*seg_t0, *h);
         let end = if settings.explicit {
             let problem =
-                problem::<NalgebraMat<f64>, _, _>(rhs, jac, None, *seg_t0, seg_y0, settings)?;
-            run.segment(problem.tsit45().map_err(|e| fail(*seg_t0, e))?)?
+                problem::<NalgebraMat<f64>, _, _>(rhs, jac, None, seg_t0, seg_y0, settings)?;
+            let mut state = problem
+                .rk_state(&Tableau::tsit45())
+                .map_err(|e| fail(seg_t0, e))?;
+            if let Some(h) = h {
+                let s = state.as_mut();
+                *s.h = s.h.max(h);
+            }
+            run.segment(problem.tsit45_solver(state).map_err(|e| fail(seg_t0, e))?)?
         } else if pattern.is_some() {
             let problem =
-                problem::<FaerSparseMat<f64>, _, _>(rhs, jac, pattern, *seg_t0, seg_y0, settings)?;
-            run.segment(problem.bdf::<PatternLu>().map_err(|e| fail(*seg_t0, e))?)?
-        } else {
-            let problem =
-                problem::<NalgebraMat<f64>, _, _>(rhs, jac, None, *seg_t0, seg_y0, settings)?;
+                problem::<FaerSparseMat<f64>, _, _>(rhs, jac, pattern, seg_t0, seg_y0, settings)?;
+            let mut state = problem
+                .bdf_state::<PatternLu>()
+                .map_err(|e| fail(seg_t0, e))?;
+            if let Some(h) = h {
+                let s = state.as_mut();
+                *s.h = s.h.max(h);
+            }
             run.segment(
                 problem
-                    .bdf::<NalgebraLU<f64>>()
-                    .map_err(|e| fail(*seg_t0, e))?,
+                    .bdf_solver::<PatternLu>(state)
+                    .map_err(|e| fail(seg_t0, e))?,
+            )?
+        } else {
+            let problem =
+                problem::<NalgebraMat<f64>, _, _>(rhs, jac, None, seg_t0, seg_y0, settings)?;
+            let mut state = problem
+                .bdf_state::<NalgebraLU<f64>>()
+                .map_err(|e| fail(seg_t0, e))?;
+            if let Some(h) = h {
+                let s = state.as_mut();
+                *s.h = s.h.max(h);
+            }
+            run.segment(
+                problem
+                    .bdf_solver::<NalgebraLU<f64>>(state)
+                    .map_err(|e| fail(seg_t0, e))?,
             )?
         };
         match end {
-            Some(switch) => {
+            Some((t, y, h)) => {
                 run.stats.restarts += 1;
-                start = switch;
+                start = (t, y, Some(h));
             }
             None => break,
         }
@@ -601,13 +632,13 @@ where
         Ok(true)
     }
 
-    /// Steps `solver` to the end, writing the outputs on the way; `Some((t, y))` where a
-    /// discrete switch ends the segment (the method restarts there), `None` at the end (or
-    /// where an output asked to stop).
+    /// Steps `solver` to the end, writing the outputs on the way; `Some((t, y, h))` where a
+    /// discrete switch ends the segment (the method restarts there, with `h` the last step
+    /// it took), `None` at the end (or where an output asked to stop).
     fn segment<'a, Eqn, Sol>(
         &mut self,
         mut solver: Sol,
-    ) -> Result<Option<(f64, Vec<f64>)>, BdfError>
+    ) -> Result<Option<(f64, Vec<f64>, f64)>, BdfError>
     where
         Eqn: OdeEquations<T = f64> + 'a,
         Sol: OdeSolverMethod<'a, Eqn>,
@@ -656,7 +687,7 @@ where
                 }
                 let switched = self.events.switch(&mut *self.cell.borrow_mut().sys, x, &yx);
                 if switched && !near_end(x) {
-                    return Ok(Some((x, yx)));
+                    return Ok(Some((x, yx, t - t_before)));
                 }
                 if !self.emit_until(t, &interpolant)? {
                     return Ok(None);
