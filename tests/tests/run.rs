@@ -736,41 +736,47 @@ fn sources_read_parameters_after_they_are_set() {
     }
 }
 
-/// On a small mesh (a pattern that is not banded), BDF's sparse and dense Jacobians give the
-/// same transient within the method's tolerance, and the pattern handed to the integrator is
-/// exactly the finite-difference Jacobian's non-zeros (the model is linear: no entry is zero
-/// by accident).
+/// On small meshes, BDF's sparse and dense Jacobians give the same transient within the
+/// method's tolerance (the 4 × 4 mesh's sparse Newton matrix solved in its band, the 8 × 8
+/// mesh's by faer's sparse LU: its band would store more than four times its non-zeros), and
+/// the pattern handed to the integrator is exactly the finite-difference Jacobian's non-zeros
+/// (the model is linear: no entry is zero by accident).
 #[test]
 fn a_mesh_runs_the_same_with_a_sparse_and_a_dense_jacobian_and_its_pattern_is_exact() {
     use multipole_run::Jacobian;
-    let text = multipole_tests::generate::mesh(4, "bdf", 2e-3);
-    let mut c = multipole_tests::check_text(&text);
-    assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
-    let (model, plan) = (c.models.remove(0), c.plans.remove(0));
-    let mut results = Vec::new();
-    for j in [Jacobian::Dense, Jacobian::Sparse] {
-        let path = out(&format!("mesh-{j:?}.csv"));
-        let opts = DynamicOptions {
-            jacobian: Some(j),
-            rtol: Some(1e-8),
-            atol: Some(1e-6),
-            ..DynamicOptions::default()
-        };
-        run_dynamic(&model, &plan, &path, &opts).unwrap();
-        results.push(read(&path).1);
-    }
-    assert_eq!(results[0].len(), results[1].len());
-    for (a, b) in results[0].iter().zip(&results[1]) {
-        for (x, y) in a.iter().zip(b).skip(1) {
-            assert!((x - y).abs() <= 1e-5 * 1e7, "{a:?} vs {b:?}");
+    let mut meshes = Vec::new();
+    for k in [8, 4] {
+        let text = multipole_tests::generate::mesh(k, "bdf", 2e-3);
+        let mut c = multipole_tests::check_text(&text);
+        assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+        let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+        let mut results = Vec::new();
+        for j in [Jacobian::Dense, Jacobian::Sparse] {
+            let path = out(&format!("mesh{k}-{j:?}.csv"));
+            let opts = DynamicOptions {
+                jacobian: Some(j),
+                rtol: Some(1e-8),
+                atol: Some(1e-6),
+                ..DynamicOptions::default()
+            };
+            run_dynamic(&model, &plan, &path, &opts).unwrap();
+            results.push(read(&path).1);
         }
+        assert_eq!(results[0].len(), results[1].len());
+        for (a, b) in results[0].iter().zip(&results[1]) {
+            for (x, y) in a.iter().zip(b).skip(1) {
+                assert!((x - y).abs() <= 1e-5 * 1e7, "{k} x {k}: {a:?} vs {b:?}");
+            }
+        }
+        // The last row has the pressure falling from the source's corner to the tank's.
+        let last = results[1].last().unwrap();
+        assert!(
+            last[1] > last[2] && last[2] > last[3] && last[3] > 0.0,
+            "{k} x {k}: {last:?}"
+        );
+        meshes.push((model, plan));
     }
-    // The last row has the pressure falling from the source's corner to the tank's.
-    let last = results[1].last().unwrap();
-    assert!(
-        last[1] > last[2] && last[2] > last[3] && last[3] > 0.0,
-        "{last:?}"
-    );
+    let (model, plan) = meshes.pop().unwrap();
     // The pattern against finite differences of the derivatives.
     let prog = multipole_run::program::compile(&model, &plan);
     let pattern = prog.state_pattern();
