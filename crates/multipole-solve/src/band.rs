@@ -19,9 +19,6 @@ pub(crate) struct Band {
     ab: Vec<f64>,
     /// The row interchanged with row `j` at step `j`.
     pivots: Vec<usize>,
-    /// The reciprocals of U's diagonal: the solves multiply by them (a division on the
-    /// solve's chain of dependent operations would take most of its time).
-    inverses: Vec<f64>,
 }
 
 impl Band {
@@ -31,9 +28,8 @@ impl Band {
             n,
             kl,
             ku,
-            ab: vec![0.0; n * (2 * kl + ku + 1)],
+            ab: vec![0.0; Band::len(n, kl, ku)],
             pivots: vec![0; n],
-            inverses: vec![0.0; n],
         }
     }
 
@@ -59,7 +55,7 @@ impl Band {
         n.saturating_mul(2 * kl + ku + 1)
     }
 
-    /// Clears the matrix (to be filled again by [`Band::set`]).
+    /// Clears the matrix (to be filled again by [`Band::add`]).
     pub(crate) fn clear(&mut self) {
         self.ab.fill(0.0);
     }
@@ -98,9 +94,8 @@ impl Band {
                     self.ab.swap(a, b);
                 }
             }
-            let r = 1.0 / self.ab[self.at(j, j)];
-            self.inverses[j] = r;
             if km > 0 {
+                let r = 1.0 / self.ab[self.at(j, j)];
                 let col = self.at(j + 1, j);
                 for v in &mut self.ab[col..col + km] {
                     *v *= r;
@@ -138,7 +133,7 @@ impl Band {
             }
         }
         for j in (0..n).rev() {
-            b[j] *= self.inverses[j];
+            b[j] /= self.ab[self.at(j, j)];
             let bj = b[j];
             let lo = j.saturating_sub(kv);
             if bj != 0.0 && lo < j {
@@ -161,7 +156,7 @@ impl Band {
             for (x, u) in b[lo..j].iter().zip(&self.ab[col..col + (j - lo)]) {
                 s -= u * x;
             }
-            b[j] = s * self.inverses[j];
+            b[j] = s / self.ab[self.at(j, j)];
         }
         for j in (0..n).rev() {
             let km = kl.min(n - 1 - j);

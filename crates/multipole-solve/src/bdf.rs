@@ -340,10 +340,7 @@ pub fn bdf<S: OdeSystem>(
             let mut state = problem
                 .rk_state(&Tableau::tsit45())
                 .map_err(|e| fail(seg_t0, e))?;
-            if let Some(h) = h {
-                let s = state.as_mut();
-                *s.h = s.h.max(h);
-            }
+            first_step(&mut state, h);
             run.segment(problem.tsit45_solver(state).map_err(|e| fail(seg_t0, e))?)?
         } else if pattern.is_some() {
             let problem =
@@ -351,10 +348,7 @@ pub fn bdf<S: OdeSystem>(
             let mut state = problem
                 .bdf_state::<PatternLu>()
                 .map_err(|e| fail(seg_t0, e))?;
-            if let Some(h) = h {
-                let s = state.as_mut();
-                *s.h = s.h.max(h);
-            }
+            first_step(&mut state, h);
             run.segment(
                 problem
                     .bdf_solver::<PatternLu>(state)
@@ -366,10 +360,7 @@ pub fn bdf<S: OdeSystem>(
             let mut state = problem
                 .bdf_state::<NalgebraLU<f64>>()
                 .map_err(|e| fail(seg_t0, e))?;
-            if let Some(h) = h {
-                let s = state.as_mut();
-                *s.h = s.h.max(h);
-            }
+            first_step(&mut state, h);
             run.segment(
                 problem
                     .bdf_solver::<NalgebraLU<f64>>(state)
@@ -386,6 +377,15 @@ pub fn bdf<S: OdeSystem>(
     }
     run.stats.evaluations = cell.borrow().evaluations;
     Ok(run.stats)
+}
+
+/// A segment's first step: diffsol's reckoning, or `h`, the step before the switch that
+/// began the segment, where that is longer (see [`bdf`]).
+fn first_step<V: Vector<T = f64>>(state: &mut impl OdeSolverState<V>, h: Option<f64>) {
+    if let Some(h) = h {
+        let s = state.as_mut();
+        *s.h = s.h.max(h);
+    }
 }
 
 fn fail(t: f64, e: diffsol::error::DiffsolError) -> BdfError {

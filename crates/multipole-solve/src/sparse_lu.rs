@@ -16,7 +16,7 @@
 //!   a time (a call per entry: 18 % of a 10⁴-volume chain's run went to those copies); here
 //!   the solve is given the whole vector as a matrix, which faer permutes in one pass;
 //! - a factorisation that fails panics there; here it is kept, and the solves after it fail
-//!   with what faer said, so that the step fails and the run reports where.
+//!   with what the factorisation found, so that the step fails and the run reports where.
 
 use std::cell::RefCell;
 
@@ -61,9 +61,8 @@ struct Factors {
 /// The sparse LU of the Newton matrix (see the module's documentation).
 #[derive(Default)]
 pub struct PatternLu {
-    factors: Option<Factors>,
-    /// Why the pattern could not be analysed, if it could not.
-    unusable: Option<String>,
+    /// The factors of the pattern set, or why it could not be analysed.
+    factors: Option<Result<Factors, String>>,
 }
 
 fn failure(why: impl std::fmt::Display) -> LaError {
@@ -138,10 +137,10 @@ impl Factors {
 
 impl PatternLu {
     fn factors(&self) -> Result<&Factors, LaError> {
-        match (&self.factors, &self.unusable) {
-            (_, Some(why)) => Err(failure(why)),
-            (None, None) => Err(LaError::from(LinearSolverError::LuNotInitialized)),
-            (Some(f), None) => match &f.failed {
+        match &self.factors {
+            None => Err(LaError::from(LinearSolverError::LuNotInitialized)),
+            Some(Err(why)) => Err(failure(why)),
+            Some(Ok(f)) => match &f.failed {
                 Some(why) => Err(failure(why)),
                 None => Ok(f),
             },
@@ -182,7 +181,13 @@ impl PatternLu {
     /// Whether the pattern set is solved in its band.
     #[cfg(test)]
     fn banded(&self) -> bool {
-        matches!(self.factors.as_ref().map(|f| &f.lu), Some(Lu::Band(_)))
+        matches!(
+            &self.factors,
+            Some(Ok(Factors {
+                lu: Lu::Band(_),
+                ..
+            }))
+        )
     }
 }
 
@@ -193,7 +198,7 @@ impl LinearSolver<FaerSparseMat<f64>> for PatternLu {
         &mut self,
         op: &C,
     ) {
-        if let Some(f) = self.factors.as_mut() {
+        if let Some(Ok(f)) = self.factors.as_mut() {
             op.matrix_inplace(&mut f.a);
             f.factor();
         }
@@ -207,10 +212,7 @@ impl LinearSolver<FaerSparseMat<f64>> for PatternLu {
     ) {
         let a =
             FaerSparseMat::new_from_sparsity(op.nrows(), op.ncols(), op.sparsity(), *op.context());
-        (self.factors, self.unusable) = match Factors::new(a) {
-            Ok(f) => (Some(f), None),
-            Err(why) => (None, Some(why)),
-        };
+        self.factors = Some(Factors::new(a));
     }
 
     fn solve_in_place(&self, x: &mut FaerVec<f64>) -> Result<(), LaError> {
@@ -424,24 +426,28 @@ mod tests {
 
     #[test]
     fn a_singular_matrix_fails_the_solve_instead_of_panicking() {
-        // The third column is empty: no pivot can be found for it. Banded: a zero pivot.
-        for (at, values) in [
-            (
-                vec![(0, 0), (1, 0), (1, 1), (2, 1)],
-                vec![1.0, 2.0, 3.0, 4.0],
-            ),
-            (
-                vec![(0, 0), (1, 1), (2, 2), (1, 2)],
-                vec![1.0, 0.0, 0.0, 1.0],
-            ),
-        ] {
+        // Banded, a zero pivot: the second column's only entry is zero.
+        let small = (
+            3,
+            vec![(0, 0), (1, 1), (2, 2), (1, 2)],
+            vec![1.0, 0.0, 0.0, 1.0],
+            true,
+        );
+        // Through faer's LU, an empty column: a diagonal with its column 20 left out, and two
+        // corner entries that make its band far wider than its non-zeros.
+        let n = 40;
+        let mut at: Vec<(usize, usize)> = (0..n).filter(|&i| i != 20).map(|i| (i, i)).collect();
+        at.extend([(0, n - 1), (n - 1, 0)]);
+        let wide = (n, at.clone(), vec![2.0; at.len()], false);
+        for (n, at, values, banded) in [small, wide] {
             let a =
-                FaerSparseMat::try_from_triplets(3, 3, at, values, FaerContext::default()).unwrap();
+                FaerSparseMat::try_from_triplets(n, n, at, values, FaerContext::default()).unwrap();
             let op = Given(a);
             let mut lu = PatternLu::default();
             lu.set_sparsity(&op);
             lu.set_linearisation(&op);
-            let mut x = FaerVec::from_slice(&[1.0, 2.0, 3.0], FaerContext::default());
+            assert_eq!(lu.banded(), banded);
+            let mut x = FaerVec::from_slice(&vec![1.0; n], FaerContext::default());
             let err = lu.solve_in_place(&mut x).unwrap_err().to_string();
             assert!(err.contains("the sparse LU of the Newton matrix"), "{err}");
         }
