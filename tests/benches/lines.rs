@@ -114,11 +114,12 @@ fn main() {
         "auto rk4, compiled beside:    {t_auto:.3} s (the jit's compile first, again after it: {t_jit2:.3} s; {:.2} times that)",
         t_auto / t_jit2
     );
-    let (_, prog) = (0, multipole_run::program::compile(&model, &plan));
+    let prog = multipole_run::program::compile(&model, &plan);
     let started = Instant::now();
-    let _code = multipole_jit::compile(&prog).unwrap();
+    let code = multipole_jit::compile(&prog).unwrap();
     println!(
-        "jit compile of the program ({} operations): {:.1} ms",
+        "jit compile of the program ({} of its {} operations; the setup is interpreted): {:.1} ms",
+        code.operations(),
         prog.ops.len(),
         started.elapsed().as_secs_f64() * 1e3
     );

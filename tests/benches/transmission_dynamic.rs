@@ -100,11 +100,12 @@ fn main() {
     );
     let prog = multipole_run::program::compile(&model, &plan);
     let started = Instant::now();
-    let _code = multipole_jit::compile(&prog).unwrap();
+    let code = multipole_jit::compile(&prog).unwrap();
     let t_compile = started.elapsed().as_secs_f64();
     println!(
-        "jit: rk4 {t_jit_rk4:.3} s ({:.2} times the generated code's {t_gen_rk4:.3} s), bdf {t_jit_bdf:.4} s; compile of the {} operations {:.1} ms",
+        "jit: rk4 {t_jit_rk4:.3} s ({:.2} times the generated code's {t_gen_rk4:.3} s), bdf {t_jit_bdf:.4} s; compile of {} of the {} operations (the setup is interpreted) {:.1} ms",
         t_jit_rk4 / t_gen_rk4,
+        code.operations(),
         prog.ops.len(),
         t_compile * 1e3
     );

@@ -163,8 +163,8 @@ fn a_failed_compile_falls_back_to_the_interpreter() {
 /// thread while the run begins interpreted, and the machine takes the code at its first range
 /// after the compile is done: the CSV is the interpreter's, byte for byte (both compute the
 /// same slots, so the switch changes nothing), and the run says the code was compiled beside
-/// it. The long line: 3,002 operations, compiled in tens of milliseconds, against seconds of
-/// interpreting in a test build.
+/// it. The long line: 941 of its 3,002 operations compiled (its setup is interpreted), in
+/// milliseconds, against seconds of interpreting in a test build.
 #[test]
 fn auto_compiles_beside_the_run_and_switches_without_changing_a_bit() {
     let path = repo_root().join("specs/schemes/long_line.spec");

@@ -83,19 +83,7 @@ pub(crate) const BUILTIN_CALLBACKS: usize = 32;
 
 /// The callbacks: name, address, arguments and result.
 pub(crate) fn symbols() -> Vec<(String, *const u8, &'static [Ty], &'static [Ty])> {
-    let fixed: [(&str, *const u8, &'static [Ty], &'static [Ty]); 7] = [
-        (
-            "mp_max",
-            mp_max as *const u8,
-            &[Ty::F64, Ty::F64],
-            &[Ty::F64],
-        ),
-        (
-            "mp_min",
-            mp_min as *const u8,
-            &[Ty::F64, Ty::F64],
-            &[Ty::F64],
-        ),
+    let fixed: [(&str, *const u8, &'static [Ty], &'static [Ty]); 5] = [
         (
             "mp_powi",
             mp_powi as *const u8,
@@ -149,6 +137,8 @@ pub(crate) struct JitCode {
     entries: Vec<((usize, usize), usize)>,
     fingerprint: u64,
     n_slots: usize,
+    /// How many operations the entries cover.
+    operations: usize,
 }
 
 // The module is never used through a shared reference: it is only freed, on drop, which
@@ -173,6 +163,7 @@ impl JitCode {
         entries: HashMap<(usize, usize), *const u8>,
         fingerprint: u64,
         n_slots: usize,
+        operations: usize,
     ) -> JitCode {
         let mut entries: Vec<((usize, usize), usize)> =
             entries.into_iter().map(|(k, p)| (k, p as usize)).collect();
@@ -182,6 +173,7 @@ impl JitCode {
             entries,
             fingerprint,
             n_slots,
+            operations,
         }
     }
 }
@@ -201,6 +193,10 @@ impl Drop for JitCode {
 impl Compiled for JitCode {
     fn fingerprint(&self) -> u64 {
         self.fingerprint
+    }
+
+    fn operations(&self) -> usize {
+        self.operations
     }
 
     fn run(&self, range: Range<usize>, m: &mut Machine<'_>) -> Option<Result<(), BlockFailure>> {
@@ -230,14 +226,6 @@ impl Compiled for JitCode {
             Some(Err(frame.failure.take()?))
         }
     }
-}
-
-extern "C" fn mp_max(a: f64, b: f64) -> f64 {
-    builtins::max(a, b)
-}
-
-extern "C" fn mp_min(a: f64, b: f64) -> f64 {
-    builtins::min(a, b)
 }
 
 extern "C" fn mp_powi(x: f64, n: i32) -> f64 {

@@ -1,13 +1,16 @@
-//! The JIT back end: a compiled program's ranges (the setup, the steps, the derivatives, the
-//! extras, each loop block's steps) translated to machine code with Cranelift when a run
-//! starts, and run by the machine's range hook ([`multipole_run::Compiled`]) in place of the
-//! interpreter. The Process managers, loop solvers and integrators stay as they are.
+//! The JIT back end: a compiled program's ranges (the steps, the derivatives, the extras, each
+//! loop block's steps, and a static program's setup: a transient's runs once and is
+//! interpreted) translated to machine code with Cranelift when a run starts, and run by the
+//! machine's range hook ([`multipole_run::Compiled`]) in place of the interpreter. The Process
+//! managers, loop solvers and integrators stay as they are.
 //!
 //! The code performs the interpreter's operations in the interpreter's order on the same slots:
 //! additions, subtractions, products, quotients, square roots, absolute values, negations and
-//! comparisons are the processor's IEEE instructions, as the interpreter's are; everything else
-//! (the built-in functions, `max`, `min`, powers, table interpolation) is a call of the very
-//! function the interpreter calls. So the slots come out the same, bit for bit. A loop block
+//! comparisons are the processor's IEEE instructions, as the interpreter's are; `max` and `min`
+//! are comparisons and selections that give what the interpreter's functions give (their tie
+//! of `+0` against `-0` asked of those functions, [`Tie`]); everything else (the built-in
+//! functions, powers, table interpolation) is a call of the very function the interpreter
+//! calls. So the slots come out the same, bit for bit. A loop block
 //! is solved by a call back into the machine (`Machine::solve_block`), whose residuals run the
 //! block's own compiled range.
 //!
@@ -38,6 +41,46 @@ use multipole_run::Compiled;
 use multipole_run::program::{Op, Program};
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
+/// Which of two equal values `max` or `min` returns (only `+0` and `-0` tell them apart).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Tie {
+    First,
+    Second,
+    /// The bits of both and-ed: `+0` from `+0` and `-0`.
+    And,
+    /// The bits of both or-ed: `-0` from `+0` and `-0`.
+    Or,
+}
+
+impl Tie {
+    /// The tie rule of `f`, seen on `+0` against `-0` both ways: the standard library leaves
+    /// it to the platform, so it is asked of the very function the interpreter calls.
+    fn of(f: fn(f64, f64) -> f64) -> Tie {
+        let bb = std::hint::black_box;
+        let positive = |v: f64| v.to_bits() == 0;
+        match (
+            positive(f(bb(0.0), bb(-0.0))),
+            positive(f(bb(-0.0), bb(0.0))),
+        ) {
+            (true, false) => Tie::First,
+            (false, true) => Tie::Second,
+            (true, true) => Tie::And,
+            (false, false) => Tie::Or,
+        }
+    }
+}
+
+/// The tie rules of the interpreter's `max` and `min`.
+struct Ties {
+    max: Tie,
+    min: Tie,
+}
+
+static TIES: std::sync::LazyLock<Ties> = std::sync::LazyLock::new(|| Ties {
+    max: Tie::of(multipole_model::builtins::max),
+    min: Tie::of(multipole_model::builtins::min),
+});
+
 /// The most operations in one compiled function: a range longer than this is cut into several.
 pub const CHUNK: usize = 2048;
 
@@ -46,7 +89,9 @@ pub fn compile(prog: &Program) -> Result<Box<dyn Compiled>, String> {
     check(prog)?;
     let mut jit = Jit::new(prog)?;
     let mut entries = Vec::new();
-    for range in ranges(prog) {
+    let ranges = ranges(prog);
+    let operations = ranges.iter().map(|r| r.len()).sum();
+    for range in ranges {
         let id = jit.range(range.clone())?;
         entries.push((range, id));
     }
@@ -62,6 +107,7 @@ pub fn compile(prog: &Program) -> Result<Box<dyn Compiled>, String> {
         entries,
         prog.fingerprint(),
         prog.n_slots,
+        operations,
     )))
 }
 
@@ -146,13 +192,18 @@ fn slots_of(op: &Op) -> Vec<u32> {
     }
 }
 
-/// The ranges a machine runs: the setup, the steps, the derivatives, the extras and each
-/// block's steps, each once.
+/// The ranges compiled, each once: the steps, the derivatives, the extras, each block's steps,
+/// and a static program's setup.
 fn ranges(prog: &Program) -> Vec<Range<usize>> {
     let mut out: Vec<Range<usize>> = Vec::new();
-    let all = [&prog.setup, &prog.main, &prog.derivs, &prog.extra]
+    // A transient's setup runs once before its thousands of evaluations (again only where a
+    // parameter changes), so it is interpreted: compiling it would cost milliseconds to save
+    // microseconds (the long line: 2,061 of its 3,002 operations). A static program's setup
+    // may run at every point of a sweep, as often as its steps, and is compiled.
+    let setup = prog.derivatives.is_empty().then(|| prog.setup.clone());
+    let all = setup
         .into_iter()
-        .cloned()
+        .chain([prog.main.clone(), prog.derivs.clone(), prog.extra.clone()])
         .chain(prog.blocks.iter().map(|b| b.ops.clone()));
     for r in all {
         if r.start <= r.end && r.end <= prog.ops.len() && !out.contains(&r) {
@@ -523,6 +574,46 @@ impl<'a, 'b> Emit<'a, 'b> {
         self.flag(c)
     }
 
+    /// `max(x, y)` (or `min`) as the interpreter's function computes it, in registers: not a
+    /// number (the one `f64::NAN`) if either is; else the larger (smaller); of two equal
+    /// values, the one the interpreter's function gives for a tie, which matters only for
+    /// `+0` against `-0` ([`Tie`]). A call would cost more than the comparison: every
+    /// floating-point register is lost across it.
+    fn extreme(&mut self, max: bool, x: Value, y: Value) -> Value {
+        let (wins, tie) = if max {
+            (FloatCC::GreaterThan, TIES.max)
+        } else {
+            (FloatCC::LessThan, TIES.min)
+        };
+        let y_wins = self.b.ins().fcmp(wins, y, x);
+        let mut v = self.b.ins().select(y_wins, y, x);
+        match tie {
+            Tie::First => {}
+            Tie::Second => {
+                let equal = self.b.ins().fcmp(FloatCC::Equal, x, y);
+                v = self.b.ins().select(equal, y, v);
+            }
+            Tie::And | Tie::Or => {
+                let equal = self.b.ins().fcmp(FloatCC::Equal, x, y);
+                let flags = MemFlagsData::new();
+                let (i, j) = (
+                    self.b.ins().bitcast(types::I64, flags, x),
+                    self.b.ins().bitcast(types::I64, flags, y),
+                );
+                let k = if tie == Tie::And {
+                    self.b.ins().band(i, j)
+                } else {
+                    self.b.ins().bor(i, j)
+                };
+                let both = self.b.ins().bitcast(types::F64, flags, k);
+                v = self.b.ins().select(equal, both, v);
+            }
+        }
+        let nan = self.b.ins().fcmp(FloatCC::Unordered, x, y);
+        let not_a_number = self.f64(f64::NAN);
+        self.b.ins().select(nan, not_a_number, v)
+    }
+
     /// `x^n` as [`multipole_run::powi`] computes it.
     fn powi(&mut self, x: Value, n: i32) -> Value {
         match n {
@@ -623,12 +714,7 @@ impl<'a, 'b> Emit<'a, 'b> {
             }
             Op::Max { dst, a, b } | Op::Min { dst, a, b } => {
                 let (x, y) = (self.load(a), self.load(b));
-                let name = if matches!(op, Op::Max { .. }) {
-                    "mp_max"
-                } else {
-                    "mp_min"
-                };
-                let v = self.call(name, &[x, y]);
+                let v = self.extreme(matches!(op, Op::Max { .. }), x, y);
                 self.store(dst, v);
             }
             Op::PowI { dst, a, n } => {

@@ -250,3 +250,99 @@ fn a_range_longer_than_a_piece_is_cut_and_runs_the_same() {
         assert!(same(*a, *b), "{a:e} against {b:e}");
     }
 }
+
+/// `max` and `min`, compiled inline, give the interpreter's values on every pair of the values
+/// where they could differ: `+0` against `-0` both ways (the tie), not-a-number on either side,
+/// infinities, equal values.
+#[test]
+fn max_and_min_inline_agree_with_the_interpreter_on_ties_and_nans() {
+    let values = [
+        0.0,
+        -0.0,
+        f64::NAN,
+        -f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1.5,
+        -1.5,
+        f64::MIN_POSITIVE,
+    ];
+    let ops = vec![
+        Op::Max { dst: 8, a: 0, b: 1 },
+        Op::Min { dst: 9, a: 0, b: 1 },
+        Op::Max {
+            dst: 10,
+            a: 1,
+            b: 0,
+        },
+        Op::Min {
+            dst: 11,
+            a: 1,
+            b: 0,
+        },
+    ];
+    let prog = program(ops);
+    let code = crate::compile(&prog).unwrap();
+    for &x in &values {
+        for &y in &values {
+            let mut inputs = vec![0.0; SLOTS as usize];
+            inputs[0] = x;
+            inputs[1] = y;
+            let mut interp = Machine::new(&prog, &inputs);
+            let mut jit = Machine::new(&prog, &inputs).with_compiled(Some(&*code));
+            interp.run_main().unwrap();
+            jit.run_main().unwrap();
+            for slot in 8..12 {
+                let (a, b) = (interp.slots[slot], jit.slots[slot]);
+                // Bit for bit, the sign of a zero included; any NaN is the one `f64::NAN`.
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "slot {slot} of max/min({x:e}, {y:e}): interpreted {a:e}, compiled {b:e}"
+                );
+            }
+        }
+    }
+}
+
+/// A transient's setup (a program with derivatives) is left to the interpreter, and a static
+/// program's is compiled; either way the slots are the interpreter's, and the code says how
+/// many operations it compiled.
+#[test]
+fn a_transients_setup_is_interpreted_and_a_static_ones_compiled() {
+    // Setup: slot 8 from the inputs; steps: slot 9 from it; derivatives: slot 10.
+    let ops = vec![
+        Op::Mul { dst: 8, a: 0, b: 1 },
+        Op::Add { dst: 8, a: 8, b: 2 },
+        Op::Sqrt { dst: 9, a: 8 },
+        Op::Sub {
+            dst: 10,
+            a: 9,
+            b: 3,
+        },
+    ];
+    let values: Vec<f64> = (0..8).map(|i| 1.0 + f64::from(i)).collect();
+    for transient in [false, true] {
+        let mut prog = program(ops.clone());
+        prog.setup = 0..2;
+        prog.main = 2..3;
+        prog.derivs = 3..4;
+        prog.extra = 4..4;
+        if transient {
+            prog.derivatives = vec![(3, 10)];
+        }
+        let code = crate::compile(&prog).unwrap();
+        let mut m = Machine::new(&prog, &values);
+        // The setup is the code's only for the static program.
+        assert_eq!(code.run(0..2, &mut m).is_some(), !transient);
+        assert_eq!(code.operations(), if transient { 2 } else { 4 });
+        let mut interp = Machine::new(&prog, &values);
+        let mut jit = Machine::new(&prog, &values).with_compiled(Some(&*code));
+        interp.run_with_derivatives().unwrap();
+        jit.run_with_derivatives().unwrap();
+        assert_eq!(jit.slots[10], (1.0f64 * 2.0 + 3.0).sqrt() - 4.0);
+        for (a, b) in interp.slots.iter().zip(&jit.slots) {
+            assert!(same(*a, *b), "{a:e} against {b:e}");
+        }
+    }
+}

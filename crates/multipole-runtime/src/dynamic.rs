@@ -349,7 +349,7 @@ fn prepared(
         )
     };
     let mut summary = then(&run, &recs, &fingerprint)?;
-    summary.engine = code.engine(prog);
+    summary.engine = code.engine();
     Ok(summary)
 }
 

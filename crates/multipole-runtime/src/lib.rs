@@ -191,7 +191,10 @@ impl Code {
         let started = std::time::Instant::now();
         let (ready, what) = match engine.compile(prog) {
             Ok(None) => (None, "interpreter".to_string()),
-            Ok(Some(code)) => (Some(code), compiled_in(prog, started.elapsed())),
+            Ok(Some(code)) => {
+                let what = compiled_in(&*code, started.elapsed());
+                (Some(code), what)
+            }
             Err(why) => (None, format!("interpreter (the jit failed: {why})")),
         };
         Code {
@@ -214,14 +217,14 @@ impl Code {
     /// What ran the program, said after the run: for code compiled on another thread, how
     /// long that took (the interpreter ran the start of the run meanwhile), or that the run
     /// ended first.
-    pub(crate) fn engine(&self, prog: &Program) -> String {
+    pub(crate) fn engine(&self) -> String {
         let Some(pending) = &self.pending else {
             return self.what.clone();
         };
         match pending.get() {
-            Some((Ok(_), took)) => format!(
+            Some((Ok(code), took)) => format!(
                 "{} on another thread, the interpreter running meanwhile",
-                compiled_in(prog, *took)
+                compiled_in(&**code, *took)
             ),
             Some((Err(why), _)) => format!("interpreter (the jit failed: {why})"),
             None => "interpreter (the run ended before the jit's compile)".to_string(),
@@ -230,10 +233,10 @@ impl Code {
 }
 
 /// What a run says of code compiled for it.
-fn compiled_in(prog: &Program, took: std::time::Duration) -> String {
+fn compiled_in(code: &dyn Compiled, took: std::time::Duration) -> String {
     format!(
         "jit, {} operations compiled in {:.1} ms",
-        prog.ops.len(),
+        code.operations(),
         took.as_secs_f64() * 1e3
     )
 }

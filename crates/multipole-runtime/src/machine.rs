@@ -49,6 +49,8 @@ pub type NativeFn =
 pub trait Compiled: Send + Sync + std::fmt::Debug {
     /// The [`Program::fingerprint`] of the program it was compiled from.
     fn fingerprint(&self) -> u64;
+    /// How many of the program's operations it compiled (the rest are interpreted).
+    fn operations(&self) -> usize;
     fn run(
         &self,
         range: std::ops::Range<usize>,

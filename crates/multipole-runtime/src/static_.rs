@@ -169,7 +169,7 @@ pub fn run_static(
             crate::report(&opts.progress, done(l));
         });
         let mut summary = out.finish(csv)?;
-        summary.engine = code.engine(prog);
+        summary.engine = code.engine();
         return Ok(summary);
     };
     // One shard: its lines into its file, nothing else written.
@@ -203,7 +203,7 @@ pub fn run_static(
         },
     )?;
     Ok(RunSummary {
-        engine: code.engine(prog),
+        engine: code.engine(),
         rows,
         iterations,
         plots: Vec::new(),
