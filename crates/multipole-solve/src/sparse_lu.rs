@@ -387,8 +387,11 @@ mod tests {
 
     #[test]
     fn band_solves_agree_with_a_dense_lu() {
-        // Tridiagonal (a chain of volumes), and wider and lopsided bands.
-        for (kl, ku) in [(1, 1), (2, 1), (1, 3), (3, 2)] {
+        // Tridiagonal (a chain of volumes), and wider and lopsided bands: one sub-diagonal
+        // and up to four super-diagonals of U with the interchanges (the solves that keep
+        // their running values in registers), and two or three sub-diagonals (the general
+        // solve).
+        for (kl, ku) in [(1, 0), (1, 1), (1, 2), (1, 3), (2, 1), (3, 2)] {
             let (at, values) = chain(40, kl, ku);
             for transpose in [false, true] {
                 assert!(
