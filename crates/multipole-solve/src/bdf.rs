@@ -17,12 +17,12 @@ use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::{
     ConstantOp, FaerSparseMat, JacobianColoring, Matrix, NalgebraLU, NalgebraMat, NonLinearOp,
     NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverConfig,
-    OdeSolverMethod, OdeSolverProblem, OdeSolverState, OdeSolverStopReason, Op, ParameterisedOp,
-    Tableau, UnitCallable, Vector,
+    OdeSolverMethod, OdeSolverOptions, OdeSolverProblem, OdeSolverState, OdeSolverStopReason, Op,
+    ParameterisedOp, Tableau, UnitCallable, Vector,
 };
 
 use crate::ode::{OdeSystem, Stop, apply_stops, cut_rates};
-use crate::sparse_lu::PatternLu;
+use crate::sparse_lu::{self, PatternLu};
 
 /// Tolerances and first step of the BDF method.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,6 +60,8 @@ pub struct BdfStats {
     pub evaluations: u64,
     /// Restarts after discrete switches.
     pub restarts: u64,
+    /// Factorisations of the Newton matrix (BDF; none for the explicit method).
+    pub factorisations: u64,
 }
 
 struct Cell<'s, S> {
@@ -342,9 +344,12 @@ pub fn bdf<S: OdeSystem>(
                 .map_err(|e| fail(seg_t0, e))?;
             first_step(&mut state, h);
             run.segment(problem.tsit45_solver(state).map_err(|e| fail(seg_t0, e))?)?
-        } else if pattern.is_some() {
-            let problem =
+        } else if let Some(p) = pattern {
+            let mut problem =
                 problem::<FaerSparseMat<f64>, _, _>(rhs, jac, pattern, seg_t0, seg_y0, settings)?;
+            if !sparse_lu::banded(p) {
+                keep_the_newton_matrix_longer(&mut problem.ode_options);
+            }
             let mut state = problem
                 .bdf_state::<PatternLu>()
                 .map_err(|e| fail(seg_t0, e))?;
@@ -570,6 +575,22 @@ where
     fn get_params(&self, _p: &mut M::V) {}
 }
 
+/// When the Newton matrix `I - c J` is factorised afresh, where a factorisation costs tens of
+/// solves (faer's general sparse LU, whose factors fill in: 17 solves on a mesh of 10⁴
+/// volumes, 12 on one of 10⁵; a band LU's costs about two, a small dense one's little).
+///
+/// diffsol's schedule, CVODE's, refreshes it when `c` has changed by 30 % since (its step
+/// size) or after 20 steps. A matrix of an older `c` still converges: on the stiffest modes
+/// the iteration contracts the error by about `|c / c_old - 1|`, which is below 1 until the
+/// step has doubled. So the matrix is refreshed where that is reached (a change of 100 %), and
+/// otherwise with the Jacobian it is made of (every 50 steps); a Newton iteration that does
+/// not converge refreshes it as before. The results move within the tolerances; the 10⁴ mesh
+/// takes 29 factorisations instead of 147, its solves unchanged (`docs/performance.md`).
+fn keep_the_newton_matrix_longer(o: &mut OdeSolverOptions<f64>) {
+    o.threshold_to_update_jacobian = 1.0;
+    o.update_jacobian_after_steps = o.update_rhs_jacobian_after_steps;
+}
+
 /// The problem of one segment: the system from `y0` at `t0`.
 fn problem<M, F, G>(
     f: F,
@@ -645,6 +666,7 @@ where
     {
         let (stops, t_end) = (self.stops, self.t_end);
         let t0 = solver.state().t;
+        let factorisations = self.stats.factorisations;
         // No cap on the number of steps: the run ends at `t_end`.
         *solver.config_mut().as_base_mut().maximum_number_timesteps = usize::MAX;
         let mut stop = next_stop(self.settings, t0, t_end);
@@ -656,6 +678,8 @@ where
                 ..fail(solver.state().t, e)
             })?;
             self.stats.steps += 1;
+            self.stats.factorisations =
+                factorisations + solver.get_statistics().number_of_linear_solver_setups as u64;
             let t = solver.state().t;
             let mut y = solver.state().y.clone_as_vec();
             apply_stops(stops, &mut y);
@@ -709,5 +733,143 @@ where
                 solver.set_stop_time(stop).map_err(|e| fail(t, e))?;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Diffusion on a `k` × `k` grid, zero outside it: `y_a' = d (Σ_b y_b - 4 y_a)` over the
+    /// four neighbours `b` of `a`.
+    struct Grid {
+        k: usize,
+        d: f64,
+    }
+
+    impl OdeSystem for Grid {
+        fn dim(&self) -> usize {
+            self.k * self.k
+        }
+
+        fn rhs(&mut self, _: f64, y: &[f64], dy: &mut [f64]) {
+            let k = self.k;
+            for i in 0..k {
+                for j in 0..k {
+                    let a = i * k + j;
+                    let mut s = -4.0 * y[a];
+                    if i > 0 {
+                        s += y[a - k];
+                    }
+                    if i + 1 < k {
+                        s += y[a + k];
+                    }
+                    if j > 0 {
+                        s += y[a - 1];
+                    }
+                    if j + 1 < k {
+                        s += y[a + 1];
+                    }
+                    dy[a] = self.d * s;
+                }
+            }
+        }
+    }
+
+    impl Grid {
+        fn pattern(&self) -> Vec<Vec<usize>> {
+            let k = self.k;
+            (0..k * k)
+                .map(|a| {
+                    let (i, j) = (a / k, a % k);
+                    let mut row = vec![a];
+                    if i > 0 {
+                        row.push(a - k);
+                    }
+                    if i + 1 < k {
+                        row.push(a + k);
+                    }
+                    if j > 0 {
+                        row.push(a - 1);
+                    }
+                    if j + 1 < k {
+                        row.push(a + 1);
+                    }
+                    row.sort_unstable();
+                    row
+                })
+                .collect()
+        }
+
+        /// Mode `(p, q)` of the grid: `sin(p π (i + 1) / (k + 1)) sin(q π (j + 1) / (k + 1))`,
+        /// and its rate `d (2 cos(p π / (k + 1)) + 2 cos(q π / (k + 1)) - 4)`.
+        fn mode(&self, p: usize, q: usize) -> (Vec<f64>, f64) {
+            let h = std::f64::consts::PI / (self.k + 1) as f64;
+            let v = (0..self.k * self.k)
+                .map(|a| {
+                    let (i, j) = ((a / self.k + 1) as f64, (a % self.k + 1) as f64);
+                    (p as f64 * h * i).sin() * (q as f64 * h * j).sin()
+                })
+                .collect();
+            let rate = self.d * (2.0 * (p as f64 * h).cos() + 2.0 * (q as f64 * h).cos() - 4.0);
+            (v, rate)
+        }
+    }
+
+    /// A stiff grid (its rates from -0.16 d to -7.8 d) started on its slowest and fastest
+    /// modes: BDF's dense and sparse runs both follow the closed form, the sum of the two
+    /// modes each decaying at its rate, within the tolerances; and the sparse run, whose
+    /// pattern goes to faer's LU (a band would store six times its non-zeros), refreshes its
+    /// Newton matrix less often than the dense run's schedule does.
+    #[test]
+    fn a_stiff_grid_follows_its_modes_and_the_sparse_lu_refreshes_less() {
+        let mut grid = Grid { k: 10, d: 1e4 };
+        let (slow, rate_slow) = grid.mode(1, 1);
+        let (fast, rate_fast) = grid.mode(10, 10);
+        let y0: Vec<f64> = slow.iter().zip(&fast).map(|(a, b)| a + b).collect();
+        let pattern = grid.pattern();
+        assert!(!sparse_lu::banded(&pattern));
+        let times: Vec<f64> = (1..=20).map(|i| f64::from(i) * 5e-4).collect();
+        let settings = BdfSettings {
+            rtol: 1e-8,
+            atol: 1e-10,
+            ..BdfSettings::default()
+        };
+        let mut factorisations = Vec::new();
+        for pattern in [None, Some(&pattern[..])] {
+            let mut worst = 0.0f64;
+            let stats = bdf(
+                &mut grid,
+                &[],
+                &y0,
+                0.0,
+                0.01,
+                &times,
+                &settings,
+                pattern,
+                |_, t, y| {
+                    for (a, v) in y.iter().enumerate() {
+                        let exact =
+                            slow[a] * (rate_slow * t).exp() + fast[a] * (rate_fast * t).exp();
+                        worst = worst.max((v - exact).abs());
+                    }
+                    true
+                },
+                &mut (),
+            )
+            .unwrap();
+            assert!(
+                worst < 1e-7,
+                "sparse: {}: off by {worst:e}",
+                pattern.is_some()
+            );
+            factorisations.push(stats.factorisations);
+        }
+        assert!(
+            factorisations[1] < factorisations[0] && factorisations[1] > 0,
+            "factorisations: dense {}, sparse {}",
+            factorisations[0],
+            factorisations[1]
+        );
     }
 }

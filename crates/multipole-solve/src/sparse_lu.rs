@@ -35,6 +35,30 @@ use crate::band::Band;
 /// pattern's non-zeros: a tridiagonal pattern stores 4 entries a row for its 3.
 pub const BAND_RATIO: usize = 4;
 
+/// Whether a band holds a matrix of `n` rows with `kl` sub- and `ku` super-diagonals and `nnz`
+/// non-zeros cheaply enough to be solved in it (see [`BAND_RATIO`]).
+fn band_fits(n: usize, kl: usize, ku: usize, nnz: usize) -> bool {
+    Band::len(n, kl, ku) <= BAND_RATIO.saturating_mul(nnz)
+}
+
+/// Whether the Newton matrix of a Jacobian's pattern (`pattern[i]`: the columns of row `i`'s
+/// non-zeros, each once) is solved in its band, as [`PatternLu`] will choose.
+pub(crate) fn banded(pattern: &[Vec<usize>]) -> bool {
+    let n = pattern.len();
+    let entries = pattern
+        .iter()
+        .enumerate()
+        .flat_map(|(i, row)| row.iter().map(move |&j| (i, j)));
+    let (kl, ku) = Band::widths(entries);
+    // The diagonal is in the Newton matrix whether or not the Jacobian has it.
+    let nnz = pattern
+        .iter()
+        .enumerate()
+        .map(|(i, row)| row.len() + usize::from(!row.contains(&i)))
+        .sum();
+    band_fits(n, kl, ku, nnz)
+}
+
 /// The factors, of one kind or the other.
 enum Lu {
     Band(Band),
@@ -77,7 +101,7 @@ impl Factors {
         let n = matrix.ncols();
         let entries = (0..n).flat_map(|j| matrix.row_idx_of_col(j).map(move |i| (i, j)));
         let (kl, ku) = Band::widths(entries);
-        let lu = if Band::len(n, kl, ku) <= BAND_RATIO.saturating_mul(matrix.compute_nnz()) {
+        let lu = if band_fits(n, kl, ku, matrix.compute_nnz()) {
             Lu::Band(Band::new(n, kl, ku))
         } else {
             let no_memory = |what: &str| format!("no memory for the {what}'s scratch space");
@@ -393,6 +417,12 @@ mod tests {
         // solve).
         for (kl, ku) in [(1, 0), (1, 1), (1, 2), (1, 3), (2, 1), (3, 2)] {
             let (at, values) = chain(40, kl, ku);
+            // What BDF is told of the pattern beforehand is what the LU then takes.
+            let mut rows = vec![Vec::new(); 40];
+            for &(i, j) in &at {
+                rows[i].push(j);
+            }
+            assert!(banded(&rows), "({kl}, {ku})");
             for transpose in [false, true] {
                 assert!(
                     against_dense(40, &at, &values, transpose),
@@ -405,6 +435,11 @@ mod tests {
     #[test]
     fn mesh_solves_agree_with_a_dense_lu() {
         let (at, values) = mesh(8);
+        let mut rows = vec![Vec::new(); 64];
+        for &(i, j) in &at {
+            rows[i].push(j);
+        }
+        assert!(!banded(&rows));
         for transpose in [false, true] {
             assert!(
                 !against_dense(64, &at, &values, transpose),
