@@ -61,7 +61,11 @@ fn a_transients_summary_counts_its_steps_and_evaluations() {
     // `step 1e-4; until 1; record ... every 1e-3;`
     let rows = read(&path).1.len() as u64;
     assert_eq!(rows, 1001);
-    assert_eq!(rk4.integrator, Some((10_000, 4 * 10_000 + rows)));
+    let rk4 = rk4.integrator.expect("a transient's figures");
+    assert_eq!(
+        (rk4.steps, rk4.evaluations, rk4.factorisations),
+        (10_000, 4 * 10_000 + rows, 0)
+    );
     let bdf = run_dynamic(
         &model,
         &plan,
@@ -69,10 +73,13 @@ fn a_transients_summary_counts_its_steps_and_evaluations() {
         &with(Some(multipole_model::process::Method::Bdf)),
     )
     .unwrap();
-    let (steps, evaluations) = bdf.integrator.expect("a transient's figures");
+    let bdf = bdf.integrator.expect("a transient's figures");
+    let (steps, evaluations, factorisations) = (bdf.steps, bdf.evaluations, bdf.factorisations);
+    // At least the first Newton matrix, and at most one a step (and one more for each
+    // failed Newton iteration, none on this linear system).
     assert!(
-        steps > 0 && evaluations >= steps,
-        "{steps} steps, {evaluations} evaluations"
+        steps > 0 && evaluations >= steps && factorisations >= 1 && factorisations <= steps,
+        "{steps} steps, {evaluations} evaluations, {factorisations} factorisations"
     );
 }
 
@@ -1200,7 +1207,9 @@ fn a_chattering_relay_slides_at_the_cost_of_its_steps() {
     let (model, plan) = load("sliding.spec", "Sliding", PlanProcess::Dynamic);
     let path = out("sliding.csv");
     let ran = run_dynamic(&model, &plan, &path, &DynamicOptions::default()).unwrap();
-    let (steps, evaluations) = ran.integrator.unwrap();
+    let multipole_run::Integrated {
+        steps, evaluations, ..
+    } = ran.integrator.unwrap();
     assert_eq!(steps, 3000);
     assert!(
         evaluations <= 7 * steps,
@@ -1228,7 +1237,7 @@ fn a_chattering_relay_slides_under_the_adaptive_methods_too() {
             ..DynamicOptions::default()
         };
         let ran = run_dynamic(&model, &plan, &path, &opts).unwrap();
-        let (steps, _) = ran.integrator.unwrap();
+        let steps = ran.integrator.unwrap().steps;
         // 3 s at no more than 1e-2 s a step, twice over for the switches.
         assert!(steps <= 600, "{method:?}: {steps} steps");
         for r in &read(&path).1 {

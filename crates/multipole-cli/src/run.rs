@@ -324,9 +324,15 @@ fn report(
             } else if !summary.engine.is_empty() {
                 say(format!("    engine: {}", summary.engine));
             }
-            if let Some((steps, evaluations)) = summary.integrator {
+            if let Some(i) = summary.integrator {
+                let factorised = match i.factorisations {
+                    0 => String::new(),
+                    1 => ", 1 factorisation of the Newton matrix".to_string(),
+                    n => format!(", {n} factorisations of the Newton matrix"),
+                };
                 say(format!(
-                    "    {steps} steps, {evaluations} evaluations of the derivatives"
+                    "    {} steps, {} evaluations of the derivatives{factorised}",
+                    i.steps, i.evaluations
                 ));
             }
             for (id, mean, most, solves) in &summary.iterations {

@@ -12,8 +12,8 @@ pub mod program;
 pub use multipole_runtime::VERSION as RUNTIME_VERSION;
 pub use multipole_runtime::{
     AUTO_MAX_OPS, AUTO_MIN_OPS, At, BlockFailure, Compiled, Compiler, Derivatives, DynamicOptions,
-    Engine, Jacobian, Machine, Native, PointFailure, Progress, RunError, RunSummary, Shard,
-    StaticOptions, binary, memory, plot, powi, shard_path, summary,
+    Engine, Integrated, Jacobian, Machine, Native, PointFailure, Progress, RunError, RunSummary,
+    Shard, StaticOptions, binary, memory, plot, powi, shard_path, summary,
 };
 
 use std::path::Path;

@@ -15,7 +15,9 @@ use crate::error::{At, RunError};
 use crate::machine::Machine;
 use crate::program::Program;
 use crate::shard::ShardFile;
-use crate::{RunSummary, columns, first_not_finite, header, initial_values, loop_error};
+use crate::{
+    Integrated, RunSummary, columns, first_not_finite, header, initial_values, loop_error,
+};
 
 /// What the command line may change of a dynamic process.
 #[derive(Clone, Debug, Default)]
@@ -430,7 +432,7 @@ fn run_once(run: &Point<'_>, recs: &[VarId], csv: &Path) -> Result<RunSummary, R
     let values = initial_values(model);
     let ran = run.run(&values, &mut rows);
     rows.finish()?;
-    let (steps, evaluations, iterations) = ran?;
+    let (integrated, iterations) = ran?;
     let data = rows.data.take().unwrap_or_default();
     let mut plots = dynamic_plots(model, process, recs, &data, csv)?;
     let stats = crate::summary::of_rows(process, recs, &data);
@@ -444,7 +446,7 @@ fn run_once(run: &Point<'_>, recs: &[VarId], csv: &Path) -> Result<RunSummary, R
         rows: rows.rec.as_ref().map_or(0, Recorder::rows),
         iterations,
         plots,
-        integrator: Some((steps, evaluations)),
+        integrator: Some(integrated),
         failed: Vec::new(),
         summary,
     })
@@ -519,13 +521,13 @@ pub fn run_dynamic_rows(
             sink: Some(on_row),
             csv: nowhere,
         };
-        let (steps, evaluations, iterations) = run.run(&initial_values(model), &mut rows)?;
+        let (integrated, iterations) = run.run(&initial_values(model), &mut rows)?;
         Ok(RunSummary {
             engine: String::new(),
             rows: 0,
             iterations,
             plots: Vec::new(),
-            integrator: Some((steps, evaluations)),
+            integrator: Some(integrated),
             failed: Vec::new(),
             summary: None,
         })
@@ -548,8 +550,8 @@ pub(crate) struct Point<'a> {
     every: u64,
 }
 
-/// A transient's steps, evaluations of the derivatives and loop iterations per block.
-pub(crate) type Ran = (u64, u64, Vec<(u32, f64, u32, u64)>);
+/// What a transient's integrator did, and its loop iterations per block.
+pub(crate) type Ran = (Integrated, Vec<(u32, f64, u32, u64)>);
 
 impl Point<'_> {
     /// The same transients under other options (a sweep's points report no progress of their
@@ -581,12 +583,18 @@ impl Point<'_> {
         };
         // The evaluations of the integration, not of finding the initial state.
         sys.evaluations = 0;
-        let steps = if self.method == Method::Bdf || self.method == Method::Dopri5 {
+        let (steps, factorisations) = if self.method == Method::Bdf || self.method == Method::Dopri5
+        {
             run_adaptive(&mut sys, rows, &course, y, self.method, opts)?
         } else {
-            run_rk4(&mut sys, rows, &course, y, opts)?
+            (run_rk4(&mut sys, rows, &course, y, opts)?, 0)
         };
-        Ok((steps, sys.evaluations, sys.m.iteration_counts()))
+        let integrated = Integrated {
+            steps,
+            evaluations: sys.evaluations,
+            factorisations,
+        };
+        Ok((integrated, sys.m.iteration_counts()))
     }
 }
 
@@ -989,7 +997,8 @@ impl<'p> multipole_solve::Events<Transient<'p>> for ModeEvents<'_> {
 }
 
 /// BDF, or the adaptive explicit pair (`dopri5`), with rows interpolated at the recording
-/// times, landing on the inputs' corners, restarted where a mode switches.
+/// times, landing on the inputs' corners, restarted where a mode switches: its steps and
+/// factorisations of the Newton matrix.
 fn run_adaptive(
     sys: &mut Transient<'_>,
     rows: &mut Rows<'_>,
@@ -997,7 +1006,7 @@ fn run_adaptive(
     y: Vec<f64>,
     method: Method,
     opts: &DynamicOptions,
-) -> Result<u64, RunError> {
+) -> Result<(u64, u64), RunError> {
     let grid = course.grid;
     let Grid { h, until, steps } = grid;
     // The rows at the fixed-step grid's recorded times, and at the end.
@@ -1034,7 +1043,7 @@ fn run_adaptive(
         return Err(e);
     }
     match result {
-        Ok(stats) => Ok(stats.steps),
+        Ok(stats) => Ok((stats.steps, stats.factorisations)),
         Err(e) => Err(integrator_error(sys, method, e, &mut vec![0.0; y.len()])),
     }
 }

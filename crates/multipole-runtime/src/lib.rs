@@ -141,9 +141,9 @@ pub struct RunSummary {
     pub iterations: Vec<(u32, f64, u32, u64)>,
     /// The plot files written.
     pub plots: Vec<std::path::PathBuf>,
-    /// A transient's integrator: its steps and its evaluations of the derivatives (those of
-    /// the Jacobian's finite differences included); `None` for a static process.
-    pub integrator: Option<(u64, u64)>,
+    /// What a transient's integrator did (a sweep's: summed over its points); `None` for a
+    /// static process.
+    pub integrator: Option<Integrated>,
     /// The sweep points that failed, in point order (a sweep of transients runs every point).
     pub failed: Vec<PointFailure>,
     /// A dynamic process's `summary.csv`, when it has summaries.
@@ -229,6 +229,24 @@ impl Code {
             Some((Err(why), _)) => format!("interpreter (the jit failed: {why})"),
             None => "interpreter (the run ended before the jit's compile)".to_string(),
         }
+    }
+}
+
+/// What a transient's integrator did: its steps, its evaluations of the derivatives (those of
+/// the Jacobian's finite differences included) and its factorisations of the Newton matrix
+/// (BDF's; none for the explicit methods).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Integrated {
+    pub steps: u64,
+    pub evaluations: u64,
+    pub factorisations: u64,
+}
+
+impl std::ops::AddAssign for Integrated {
+    fn add_assign(&mut self, other: Integrated) {
+        self.steps += other.steps;
+        self.evaluations += other.evaluations;
+        self.factorisations += other.factorisations;
     }
 }
 

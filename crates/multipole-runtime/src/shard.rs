@@ -90,12 +90,12 @@ pub(crate) struct StaticUnit {
 #[derive(Debug, Serialize, Deserialize)]
 pub(crate) struct DynamicUnit {
     pub(crate) rows: Vec<Vec<f64>>,
-    pub(crate) outcome: Result<(u64, u64), Failure>,
+    pub(crate) outcome: Result<crate::Integrated, Failure>,
     pub(crate) counts: crate::Counts,
 }
 
 /// What the format of a shard file is; a file of another is refused.
-const FORMAT: u32 = 1;
+const FORMAT: u32 = 2;
 
 /// A shard's file: which shard, of what, and its units by index.
 #[derive(Debug, Serialize, Deserialize)]
@@ -339,12 +339,17 @@ mod tests {
             0,
             DynamicUnit {
                 rows: vec![values.clone()],
-                outcome: Ok((3, 4)),
+                outcome: Ok(crate::Integrated {
+                    steps: 3,
+                    evaluations: 4,
+                    factorisations: 5,
+                }),
                 counts: vec![(1, 2.5, 3, 4)],
             },
         ));
         let text = ron::to_string(&f).unwrap();
         let back: ShardFile<DynamicUnit> = ron::from_str(&text).unwrap();
+        assert_eq!(back.done[0].1.outcome.as_ref().unwrap().factorisations, 5);
         let got = &back.done[0].1.rows[0];
         for (a, b) in values.iter().zip(got) {
             assert_eq!(a.to_bits(), b.to_bits(), "{a:e}");

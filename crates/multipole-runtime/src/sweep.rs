@@ -9,8 +9,8 @@
 
 use std::path::Path;
 
-use crate::VarId;
 use crate::process::Odometer;
+use crate::{Integrated, VarId};
 use multipole_solve::Recorder;
 
 use crate::dynamic::{Point, Ran, Rows};
@@ -70,7 +70,7 @@ pub(crate) fn run_sweep(
     };
     // One shard: its points into its file, nothing else written.
     let mut summary = RunSummary::default();
-    let (mut steps, mut evaluations) = (0, 0);
+    let mut integrated = Integrated::default();
     crate::shard::run(
         shard,
         fingerprint(),
@@ -82,10 +82,10 @@ pub(crate) fn run_sweep(
         |k, (rows, result)| {
             summary.rows += rows.len() as u64;
             let (outcome, counts) = match result {
-                Ok((s, e, counts)) => {
-                    (steps, evaluations) = (steps + s, evaluations + e);
+                Ok((i, counts)) => {
+                    integrated += i;
                     merge_counts(&mut summary.iterations, counts.clone());
-                    (Ok((s, e)), counts)
+                    (Ok(i), counts)
                 }
                 Err(e) => {
                     let f = Failure::of(&e);
@@ -103,7 +103,7 @@ pub(crate) fn run_sweep(
             }
         },
     )?;
-    summary.integrator = Some((steps, evaluations));
+    summary.integrator = Some(integrated);
     Ok(summary)
 }
 
@@ -120,7 +120,7 @@ pub(crate) fn merge_sweep(
     let mut out = Writer::new(run, recs, csv)?;
     for (k, unit) in in_unit_order(files) {
         let result = match unit.outcome {
-            Ok((steps, evaluations)) => Ok((steps, evaluations, unit.counts)),
+            Ok(integrated) => Ok((integrated, unit.counts)),
             Err(f) => Err(f.into_error()),
         };
         out.take(k, (unit.rows, result));
@@ -145,8 +145,7 @@ struct Writer<'r, 'a> {
     /// Each point's sweep values, summaries and whether it failed.
     summaries: Vec<(Vec<f64>, Vec<f64>, bool)>,
     failed: Vec<PointFailure>,
-    steps: u64,
-    evaluations: u64,
+    integrated: Integrated,
     iterations: crate::Counts,
     written: u64,
     out: Vec<f64>,
@@ -178,8 +177,7 @@ impl<'r, 'a> Writer<'r, 'a> {
             data: Vec::new(),
             summaries: Vec::new(),
             failed: Vec::new(),
-            steps: 0,
-            evaluations: 0,
+            integrated: Integrated::default(),
             iterations: Vec::new(),
             written: 0,
             out: Vec::new(),
@@ -237,9 +235,8 @@ impl<'r, 'a> Writer<'r, 'a> {
         };
         self.summaries.push((x, stats, result.is_err()));
         match result {
-            Ok((s, e, its)) => {
-                self.steps += s;
-                self.evaluations += e;
+            Ok((i, its)) => {
+                self.integrated += i;
                 merge_counts(&mut self.iterations, its);
             }
             Err(e) => {
@@ -307,7 +304,7 @@ impl<'r, 'a> Writer<'r, 'a> {
             rows: self.written,
             iterations: self.iterations,
             plots,
-            integrator: Some((self.steps, self.evaluations)),
+            integrator: Some(self.integrated),
             failed: self.failed,
             summary,
         })
