@@ -333,6 +333,9 @@ pub fn bdf<S: OdeSystem>(
     // method at such a step at every switch: a relay sliding on its threshold took over 10⁷
     // segments of 1e-7 s for 3 s). Too long a step for what follows is cut by the error test.
     let mut start = (t0, y0.to_vec(), None);
+    // A pattern that is not banded goes to faer's LU, whose factorisation costs a dozen
+    // solves: its Newton matrix is kept longer (decided once, not per segment).
+    let keep_longer = pattern.is_some_and(|p| !sparse_lu::banded(p));
     loop {
         let (seg_t0, seg_y0, h) = &start;
         let (seg_t0, h) = (*seg_t0, *h);
@@ -344,10 +347,10 @@ pub fn bdf<S: OdeSystem>(
                 .map_err(|e| fail(seg_t0, e))?;
             first_step(&mut state, h);
             run.segment(problem.tsit45_solver(state).map_err(|e| fail(seg_t0, e))?)?
-        } else if let Some(p) = pattern {
+        } else if pattern.is_some() {
             let mut problem =
                 problem::<FaerSparseMat<f64>, _, _>(rhs, jac, pattern, seg_t0, seg_y0, settings)?;
-            if !sparse_lu::banded(p) {
+            if keep_longer {
                 keep_the_newton_matrix_longer(&mut problem.ode_options);
             }
             let mut state = problem
