@@ -312,7 +312,8 @@ fn the_plan_of_a_ten_thousand_volume_chain_is_verified_and_its_pattern_banded() 
         .map(|(i, v)| (v.name.as_str(), i))
         .collect();
     for (i, row) in pattern.iter().enumerate() {
-        let name = plan.name(multipole_model::VarId(prog.derivatives[i].0));
+        let state = prog.var_of(prog.derivatives[i].0).expect("a state's slot");
+        let name = plan.name(multipole_model::VarId(state.0));
         let k: usize = name
             .trim_start_matches('v')
             .trim_end_matches(".p")

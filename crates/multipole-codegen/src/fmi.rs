@@ -158,7 +158,11 @@ pub fn model_description(bundle: &Bundle, id: &str, data: &[u8]) -> Result<Strin
     // The derivatives, in the program's order of states.
     let mut derivatives = Vec::new();
     for (k, (slot, _)) in prog.derivatives.iter().enumerate() {
-        let state = VarId(*slot);
+        let Some(state) = prog.var_of(*slot) else {
+            return Err(format!(
+                "internal error: the state slot {slot} holds no variable"
+            ));
+        };
         let Some(&(_, of)) = state_index.iter().find(|(s, _)| *s == state) else {
             return Err(format!(
                 "internal error: the state `{}` is not in the description",

@@ -84,7 +84,9 @@ fn system(out: &mut String, prog: &Program) {
     };
     let _ = writeln!(
         out,
-        "\n/// The derivatives as an ODE system of their own, with no machine in between: states in,\n/// derivatives out (inputs keep their given values).\n#[derive(Clone, Debug)]\npub struct System {{\n    s: Box<[f64; {n}]>,\n}}\n\nimpl System {{\n    /// The system with the model's given values (`values`: one per variable, NaN where none).\n    pub fn new(values: &[f64]) -> System {{\n        let mut s = Box::new([f64::NAN; {n}]);\n        let k = values.len().min({n});\n        s[..k].copy_from_slice(&values[..k]);"
+        "\n/// The derivatives as an ODE system of their own, with no machine in between: states in,\n/// derivatives out (inputs keep their given values).\n#[derive(Clone, Debug)]\npub struct System {{\n    s: Box<[f64; {n}]>,\n}}\n\nimpl System {{\n    /// The system with the model's given values (`values`: one per variable, NaN where none).\n    pub fn new(values: &[f64]) -> System {{\n        let mut s = Box::new([f64::NAN; {n}]);\n        // The variable each slot holds (u32::MAX: none).\n        const VARS: [u32; {}] = {:?};\n        for (slot, &v) in VARS.iter().enumerate() {{\n            if let Some(x) = values.get(v as usize) {{\n                s[slot] = *x;\n            }}\n        }}",
+        prog.slot_var.len(),
+        prog.slot_var
     );
     for (slot, v) in &prog.consts {
         let _ = writeln!(out, "        s[{slot}] = {};", lit(*v));

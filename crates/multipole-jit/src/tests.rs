@@ -155,6 +155,7 @@ fn program(ops: Vec<Op>) -> Program {
         computed_extra: Vec::new(),
         // Slots 14.. are temporaries: the code holds them in registers between the slots.
         temp_base: 14,
+        slot_var: (0..14).collect(),
     }
 }
 

@@ -129,7 +129,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
             }
         }
     }
-    Program {
+    let mut prog = Program {
         n_slots: (base + c.temp_max) as usize,
         ops: c.ops,
         setup,
@@ -148,7 +148,89 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
         },
         computed: c.computed,
         temp_base: base,
+        slot_var: Vec::new(),
+    };
+    renumber(&mut prog, n);
+    prog
+}
+
+/// Numbers the slots afresh (they were the variables' indices, then the constants and locals,
+/// then the temporaries): the states first, then their derivatives, then every other slot in
+/// the order the operations first touch it, then the variables no operation touches; the
+/// temporaries stay on top. A variable that is not its own representative has no slot of its
+/// own. An evaluation then copies the states in and the derivatives out as two runs of
+/// memory, and the operations walk the slots mostly front to back (the 10⁵ chain's states
+/// lay about ten slots apart, each on a cache line of its own).
+fn renumber(prog: &mut Program, n_vars: u32) {
+    const NONE: u32 = u32::MAX;
+    let base = prog.temp_base;
+    let mut new = vec![NONE; base as usize];
+    let mut next = 0u32;
+    let mut number = |s: u32, new: &mut [u32]| {
+        if s < base && new[s as usize] == NONE {
+            new[s as usize] = next;
+            next += 1;
+        }
+    };
+    for &(state, _) in &prog.derivatives {
+        number(state, &mut new);
     }
+    for &(_, d) in &prog.derivatives {
+        number(d, &mut new);
+    }
+    for op in &mut prog.ops {
+        op.visit_slots(|s, _| number(*s, &mut new));
+    }
+    for b in &prog.blocks {
+        for &t in &b.tears {
+            number(t, &mut new);
+        }
+        for r in &b.residuals {
+            if let ResidualProg::Zero(s) = r {
+                number(*s, &mut new);
+            }
+        }
+    }
+    for &(s, _) in &prog.consts {
+        number(s, &mut new);
+    }
+    for &r in &prog.rep {
+        number(r, &mut new);
+    }
+    let new_base = next;
+    let map = |s: &mut u32| {
+        *s = if *s < base {
+            new[*s as usize]
+        } else {
+            *s - base + new_base
+        };
+    };
+    for op in &mut prog.ops {
+        op.visit_slots(|s, _| map(s));
+    }
+    for b in &mut prog.blocks {
+        b.tears.iter_mut().for_each(map);
+        for r in &mut b.residuals {
+            if let ResidualProg::Zero(s) = r {
+                map(s);
+            }
+        }
+    }
+    prog.consts.iter_mut().for_each(|(s, _)| map(s));
+    for (st, d) in &mut prog.derivatives {
+        map(st);
+        map(d);
+    }
+    prog.rep.iter_mut().for_each(map);
+    let mut slot_var = vec![Program::NO_VAR; new_base as usize];
+    for (old, &s) in new.iter().enumerate() {
+        if s != NONE && (old as u32) < n_vars {
+            slot_var[s as usize] = old as u32;
+        }
+    }
+    prog.slot_var = slot_var;
+    prog.n_slots = prog.n_slots - base as usize + new_base as usize;
+    prog.temp_base = new_base;
 }
 
 /// Which steps read nothing that varies during a run (they go to the setup), and what varies

@@ -60,6 +60,9 @@ struct Transient<'p> {
     m: Machine<'p>,
     model: &'p Model,
     states: Vec<u32>,
+    /// The first slot of the states and of their derivatives where each lies in one run
+    /// ([`Program::derivative_runs`]).
+    runs: Option<(usize, usize)>,
     inputs: Vec<(u32, Source)>,
     /// The first failure since the last accepted point ([`Transient::accept`]): an
     /// integrator's trial (a BDF Newton iterate, a difference probe, a line-search step) may
@@ -77,6 +80,16 @@ impl Transient<'_> {
     }
 }
 
+impl Transient<'_> {
+    /// The name of the `i`-th state.
+    fn state_name(&self, i: usize) -> &str {
+        self.m
+            .prog
+            .var_of(self.states[i])
+            .map_or("?", |v| self.model.var(v).name.as_str())
+    }
+}
+
 impl OdeSystem for Transient<'_> {
     fn dim(&self) -> usize {
         self.states.len()
@@ -87,8 +100,13 @@ impl OdeSystem for Transient<'_> {
         for (slot, s) in &self.inputs {
             self.m.slots[*slot as usize] = s.value(t);
         }
-        for (slot, v) in self.states.iter().zip(y) {
-            self.m.slots[*slot as usize] = *v;
+        match self.runs {
+            Some((s0, _)) => self.m.slots[s0..s0 + y.len()].copy_from_slice(y),
+            None => {
+                for (slot, v) in self.states.iter().zip(y) {
+                    self.m.slots[*slot as usize] = *v;
+                }
+            }
         }
         if let Err(f) = self.m.run_with_derivatives() {
             if self.failure.is_none() {
@@ -97,8 +115,13 @@ impl OdeSystem for Transient<'_> {
             dy.fill(f64::NAN);
             return;
         }
-        for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
-            *d = self.m.slots[*slot as usize];
+        match self.runs {
+            Some((_, d0)) => dy.copy_from_slice(&self.m.slots[d0..d0 + dy.len()]),
+            None => {
+                for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
+                    *d = self.m.slots[*slot as usize];
+                }
+            }
         }
         // The computed variables are scanned (for the first one not finite, to name it) only
         // when a derivative is not finite; record rows scan them all.
@@ -110,7 +133,7 @@ impl OdeSystem for Transient<'_> {
                 && let Some(i) = dy.iter().position(|d| !d.is_finite())
             {
                 self.failure = Some(RunError::NotFinite {
-                    var: format!("der {}", self.model.var(VarId(self.states[i])).name),
+                    var: format!("der {}", self.state_name(i)),
                     value: dy[i],
                     at: At::Time(t),
                 });
@@ -614,7 +637,7 @@ fn begin<'p>(
         .inputs
         .iter()
         .map(|i| {
-            let source = crate::source_at(model, prog, values, &[], i);
+            let source = crate::source_at(model, prog, &machine.slots, &[], i);
             (prog.rep[i.var.index()], source)
         })
         .collect();
@@ -622,6 +645,7 @@ fn begin<'p>(
         m: machine,
         model,
         states,
+        runs: prog.derivative_runs(),
         inputs,
         failure: None,
         evaluations: 0,
@@ -645,7 +669,8 @@ fn initial_state(
 ) -> Result<Vec<f64>, RunError> {
     let prog = sys.m.prog;
     let states = sys.states.clone();
-    let mut y: Vec<f64> = states.iter().map(|s| values[*s as usize]).collect();
+    let state_vars: Vec<VarId> = states.iter().filter_map(|s| prog.var_of(*s)).collect();
+    let mut y: Vec<f64> = state_vars.iter().map(|v| values[v.index()]).collect();
     match init {
         InitMode::Given => {}
         InitMode::Equilibrium => {
@@ -686,7 +711,7 @@ fn initial_state(
             let seed: Vec<f64> = (0..model.vars.len())
                 .map(|v| sys.m.slots[prog.rep[v] as usize])
                 .collect();
-            y = steady_states(model, &states, &seed)?;
+            y = steady_states(model, &state_vars, &seed)?;
         }
     }
     Ok(y)
@@ -796,7 +821,7 @@ fn stepped(sys: &mut Transient<'_>, y: &[f64], t: f64) -> Result<(), RunError> {
     }
     if let Some(i) = y.iter().position(|v| !v.is_finite()) {
         return Err(RunError::NotFinite {
-            var: sys.model.var(VarId(sys.states[i])).name.to_string(),
+            var: sys.state_name(i).to_string(),
             value: y[i],
             at: At::Time(t),
         });
@@ -1123,7 +1148,7 @@ fn integrator_error(
                 rel(**ya, **da).total_cmp(&rel(**yb, **db))
             })
             .map(|(i, (y, d))| {
-                let var = sys.model.var(VarId(sys.states[i])).name.to_string();
+                let var = sys.state_name(i).to_string();
                 Box::new((var, *y, *d))
             })
     } else {
@@ -1300,7 +1325,7 @@ fn switch_where(
 
 /// The steady state of the same scheme (its static solution, everything computed, by the
 /// program the front end made for it: [`Model::steady`]), for `init steady`.
-fn steady_states(model: &Model, states: &[u32], seed: &[f64]) -> Result<Vec<f64>, RunError> {
+fn steady_states(model: &Model, states: &[VarId], seed: &[f64]) -> Result<Vec<f64>, RunError> {
     let prog = match &model.steady {
         Some(Ok(prog)) => prog,
         Some(Err(why)) => {
@@ -1327,7 +1352,7 @@ fn steady_states(model: &Model, states: &[u32], seed: &[f64]) -> Result<Vec<f64>
         .map_err(|f| loop_error(model, prog, f, At::Init))?;
     Ok(states
         .iter()
-        .map(|s| m.slots[prog.rep[*s as usize] as usize])
+        .map(|s| m.slots[prog.slot_of(*s) as usize])
         .collect())
 }
 

@@ -536,7 +536,7 @@ pub(crate) fn loop_error(model: &Model, prog: &Program, f: BlockFailure, at: At)
     let names: Vec<&str> = b
         .tears
         .iter()
-        .map(|t| model.var(VarId(*t)).name.as_str())
+        .map(|t| prog.var_of(*t).map_or("?", |v| model.var(v).name.as_str()))
         .collect();
     let last = match &f.error {
         multipole_solve::LoopError::NotConverged { x, r, .. }
@@ -573,10 +573,10 @@ pub(crate) fn first_not_finite(
     slots: &[f64],
     at: &At,
 ) -> Option<RunError> {
-    prog.computed.iter().find_map(|&s| {
-        let v = slots[s as usize];
+    prog.computed.iter().find_map(|&var| {
+        let v = slots[prog.slot_of(VarId(var)) as usize];
         (!v.is_finite()).then(|| RunError::NotFinite {
-            var: model.var(VarId(s)).name.to_string(),
+            var: model.var(VarId(var)).name.to_string(),
             value: v,
             at: at.clone(),
         })

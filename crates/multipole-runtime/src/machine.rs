@@ -124,11 +124,7 @@ pub struct Machine<'p> {
 impl<'p> Machine<'p> {
     /// Slots from `values` (one per variable of the model; `NaN` where none).
     pub fn new(prog: &'p Program, values: &[f64]) -> Machine<'p> {
-        let mut slots = vec![f64::NAN; prog.n_slots];
-        slots[..values.len()].copy_from_slice(values);
-        for &(s, v) in &prog.consts {
-            slots[s as usize] = v;
-        }
+        let slots = prog.initial_slots(values);
         let blocks = prog
             .blocks
             .iter()
@@ -356,7 +352,8 @@ impl<'p> Machine<'p> {
     pub fn seed_guesses(&mut self, values: &[f64]) {
         for (state, b) in self.blocks.iter_mut().zip(&self.prog.blocks) {
             for (guess, &tear) in state.guess.iter_mut().zip(&b.tears) {
-                if let Some(v) = values.get(tear as usize).filter(|v| v.is_finite()) {
+                let value = self.prog.var_of(tear).and_then(|v| values.get(v.index()));
+                if let Some(v) = value.filter(|v| v.is_finite()) {
                     *guess = *v;
                 }
             }

@@ -12,6 +12,7 @@ use multipole_solve::LoopSettings;
 use serde::{Deserialize, Serialize};
 
 use crate::builtins::Builtin;
+use crate::expr::VarId;
 use crate::ops::{BinaryOp, UnaryOp};
 
 /// An `f64` held by an operation, hashed by its bits (so that operations can derive `Hash`).
@@ -191,6 +192,13 @@ pub struct Program {
     pub computed_extra: Vec<bool>,
     /// Slots from here up are temporaries (dead after their step).
     pub temp_base: u32,
+    /// The variable whose value each slot below [`Program::temp_base`] holds (a
+    /// representative), or [`Program::NO_VAR`] for a constant, a local, a derivative or a
+    /// residual. Slots are not numbered as the variables are: the states come first, then
+    /// their derivatives, then the rest in the order the operations first touch them, so that
+    /// an evaluation copies the states in and the derivatives out as two runs of memory, and
+    /// the operations walk the slots front to back (`docs/architecture.md`).
+    pub slot_var: Vec<u32>,
 }
 
 /// `acc` united with `other`, both sorted without repeats.
@@ -294,6 +302,50 @@ impl Op {
 }
 
 impl Program {
+    /// What [`Program::slot_var`] holds for a slot that is no variable's.
+    pub const NO_VAR: u32 = u32::MAX;
+
+    /// The variable whose value `slot` holds, if any (a representative: see [`Program::rep`]).
+    pub fn var_of(&self, slot: u32) -> Option<VarId> {
+        self.slot_var
+            .get(slot as usize)
+            .filter(|&&v| v != Program::NO_VAR)
+            .map(|&v| VarId(v))
+    }
+
+    /// Where the states' slots and their derivatives' slots each lie in one run, in the
+    /// states' order (as [`Program::slot_var`]'s numbering lays them): the first slot of
+    /// each, so that they can be copied as slices.
+    pub fn derivative_runs(&self) -> Option<(usize, usize)> {
+        let (&(s0, d0), rest) = self.derivatives.split_first()?;
+        let consecutive = rest
+            .iter()
+            .zip(1..)
+            .all(|(&(s, d), k)| s == s0 + k && d == d0 + k);
+        consecutive.then_some((s0 as usize, d0 as usize))
+    }
+
+    /// The slot that holds variable `v`'s value (its representative's).
+    pub fn slot_of(&self, v: VarId) -> u32 {
+        self.rep[v.index()]
+    }
+
+    /// The slots' starting values from one value per variable (`values`, indexed by
+    /// variable; `NaN` where none, as for the slots that hold no variable), and the
+    /// constants.
+    pub fn initial_slots(&self, values: &[f64]) -> Vec<f64> {
+        let mut slots = vec![f64::NAN; self.n_slots];
+        for (slot, &v) in slots.iter_mut().zip(&self.slot_var) {
+            if let Some(x) = values.get(v as usize) {
+                *slot = *x;
+            }
+        }
+        for &(s, v) in &self.consts {
+            slots[s as usize] = v;
+        }
+        slots
+    }
+
     /// A hash of the operations, the ranges, the constants, the tables and the blocks: generated code
     /// carries the fingerprint of the program it was made from, and is used only on that
     /// program. Derived `Hash` fed to FNV-1a, whose algorithm is fixed (unlike the standard
@@ -310,7 +362,7 @@ impl Program {
         for (xs, ys) in &self.tables {
             xs.iter().chain(ys).for_each(|v| Bits(*v).hash(&mut h));
         }
-        (self.n_slots, self.temp_base).hash(&mut h);
+        (self.n_slots, self.temp_base, &self.slot_var).hash(&mut h);
         for b in &self.blocks {
             (&b.tears, &b.ops, &b.residuals).hash(&mut h);
         }
@@ -418,7 +470,7 @@ impl Program {
             }
             // Temporaries and variables are written once per step: overwrite. Locals of
             // relation blocks may be written on several branches: accumulate.
-            let local = (dst as usize) >= self.rep.len() && dst < self.temp_base;
+            let local = dst < self.temp_base && self.var_of(dst).is_none();
             let d = &mut deps[dst as usize];
             if local {
                 let before = d.len();

@@ -11,7 +11,7 @@ pub mod dynamic_plan {
 
     /// The generated code of the plan, for a machine running this very program.
     pub const NATIVE: Native = Native {
-        fingerprint: 0xb4c9c2d3ad94eb12,
+        fingerprint: 0x7d0c327952b6c616,
         run,
     };
 
@@ -27,43 +27,43 @@ pub mod dynamic_plan {
 
     fn setup(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
         {
-            let s: &mut [f64; 21] = m
+            let s: &mut [f64; 17] = m
                 .slots
                 .as_mut_slice()
                 .try_into()
                 .expect("the program's slots");
-            s[10] = s[5] / s[6];
-            s[8] = 0.0_f64;
-            s[2] = s[12];
-            s[15] = 1.0_f64 / s[10];
-            let t0 = s[0] * s[1];
-            s[18] = 1.0_f64 / t0;
+            s[4] = s[2] / s[3];
+            s[6] = 0.0_f64;
+            s[8] = s[7];
+            s[10] = 1.0_f64 / s[4];
+            let t0 = s[11] * s[12];
+            s[13] = 1.0_f64 / t0;
         }
         Ok(())
     }
 
     fn steps(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
         {
-            let s: &mut [f64; 21] = m
+            let s: &mut [f64; 17] = m
                 .slots
                 .as_mut_slice()
                 .try_into()
                 .expect("the program's slots");
-            let t0 = s[4] - s[8];
-            s[3] = t0 * s[15];
+            let t0 = s[0] - s[6];
+            s[14] = t0 * s[10];
         }
         Ok(())
     }
 
     fn derivatives(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
         {
-            let s: &mut [f64; 21] = m
+            let s: &mut [f64; 17] = m
                 .slots
                 .as_mut_slice()
                 .try_into()
                 .expect("the program's slots");
-            let t1 = s[2] - s[3];
-            s[17] = t1 * s[18];
+            let t1 = s[8] - s[14];
+            s[1] = t1 * s[13];
         }
         Ok(())
     }
@@ -76,29 +76,37 @@ pub mod dynamic_plan {
     /// derivatives out (inputs keep their given values).
     #[derive(Clone, Debug)]
     pub struct System {
-        s: Box<[f64; 21]>,
+        s: Box<[f64; 17]>,
     }
 
     impl System {
         /// The system with the model's given values (`values`: one per variable, NaN where none).
         pub fn new(values: &[f64]) -> System {
-            let mut s = Box::new([f64::NAN; 21]);
-            let k = values.len().min(21);
-            s[..k].copy_from_slice(&values[..k]);
-            s[14] = 0.0_f64;
-            s[16] = 1.0_f64;
-            s[10] = s[5] / s[6];
-            s[8] = 0.0_f64;
-            s[2] = s[12];
-            s[15] = 1.0_f64 / s[10];
-            let t0 = s[0] * s[1];
-            s[18] = 1.0_f64 / t0;
+            let mut s = Box::new([f64::NAN; 17]);
+            // The variable each slot holds (u32::MAX: none).
+            const VARS: [u32; 15] = [
+                4, 4294967295, 5, 6, 10, 4294967295, 8, 12, 2, 4294967295, 4294967295, 0, 1,
+                4294967295, 3,
+            ];
+            for (slot, &v) in VARS.iter().enumerate() {
+                if let Some(x) = values.get(v as usize) {
+                    s[slot] = *x;
+                }
+            }
+            s[5] = 0.0_f64;
+            s[9] = 1.0_f64;
+            s[4] = s[2] / s[3];
+            s[6] = 0.0_f64;
+            s[8] = s[7];
+            s[10] = 1.0_f64 / s[4];
+            let t0 = s[11] * s[12];
+            s[13] = 1.0_f64 / t0;
             System { s }
         }
 
         /// The states' values in their slots.
         pub fn initial(&self) -> Vec<f64> {
-            vec![self.s[4]]
+            vec![self.s[0]]
         }
     }
 
@@ -109,12 +117,12 @@ pub mod dynamic_plan {
 
         fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
             let s = &mut *self.s;
-            s[4] = y[0];
-            let t0 = s[4] - s[8];
-            s[3] = t0 * s[15];
-            let t1 = s[2] - s[3];
-            s[17] = t1 * s[18];
-            dy[0] = s[17];
+            s[0] = y[0];
+            let t0 = s[0] - s[6];
+            s[14] = t0 * s[10];
+            let t1 = s[8] - s[14];
+            s[1] = t1 * s[13];
+            dy[0] = s[1];
         }
     }
 }

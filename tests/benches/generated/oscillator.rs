@@ -9,7 +9,7 @@ use multipole_runtime::{BlockFailure, Machine, Native};
 
 /// The generated code of the plan, for a machine running this very program.
 pub const NATIVE: Native = Native {
-    fingerprint: 0x96f0a0fc48931da7,
+    fingerprint: 0x513a1a1c23f16ee2,
     run,
 };
 
@@ -30,7 +30,7 @@ fn setup(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
             .as_mut_slice()
             .try_into()
             .expect("the program's slots");
-        s[7] = 1.0_f64 / s[0];
+        s[6] = 1.0_f64 / s[5];
     }
     Ok(())
 }
@@ -46,12 +46,12 @@ fn derivatives(m: &mut Machine<'_>) -> Result<(), BlockFailure> {
             .as_mut_slice()
             .try_into()
             .expect("the program's slots");
-        s[5] = s[4];
-        let t0 = s[1] * s[3];
-        let t1 = s[2] * s[4];
+        s[2] = s[1];
+        let t0 = s[7] * s[0];
+        let t1 = s[8] * s[1];
         let t2 = t0 + t1;
         let t3 = -t2;
-        s[6] = t3 * s[7];
+        s[3] = t3 * s[6];
     }
     Ok(())
 }
@@ -71,16 +71,23 @@ impl System {
     /// The system with the model's given values (`values`: one per variable, NaN where none).
     pub fn new(values: &[f64]) -> System {
         let mut s = Box::new([f64::NAN; 13]);
-        let k = values.len().min(13);
-        s[..k].copy_from_slice(&values[..k]);
-        s[8] = 1.0_f64;
-        s[7] = 1.0_f64 / s[0];
+        // The variable each slot holds (u32::MAX: none).
+        const VARS: [u32; 9] = [
+            3, 4, 4294967295, 4294967295, 4294967295, 0, 4294967295, 1, 2,
+        ];
+        for (slot, &v) in VARS.iter().enumerate() {
+            if let Some(x) = values.get(v as usize) {
+                s[slot] = *x;
+            }
+        }
+        s[4] = 1.0_f64;
+        s[6] = 1.0_f64 / s[5];
         System { s }
     }
 
     /// The states' values in their slots.
     pub fn initial(&self) -> Vec<f64> {
-        vec![self.s[3], self.s[4]]
+        vec![self.s[0], self.s[1]]
     }
 }
 
@@ -91,15 +98,15 @@ impl multipole_runtime::solve::OdeSystem for System {
 
     fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
         let s = &mut *self.s;
-        s[3] = y[0];
-        s[4] = y[1];
-        s[5] = s[4];
-        let t0 = s[1] * s[3];
-        let t1 = s[2] * s[4];
+        s[0] = y[0];
+        s[1] = y[1];
+        s[2] = s[1];
+        let t0 = s[7] * s[0];
+        let t1 = s[8] * s[1];
         let t2 = t0 + t1;
         let t3 = -t2;
-        s[6] = t3 * s[7];
-        dy[0] = s[5];
-        dy[1] = s[6];
+        s[3] = t3 * s[6];
+        dy[0] = s[2];
+        dy[1] = s[3];
     }
 }
