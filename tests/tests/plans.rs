@@ -299,6 +299,16 @@ fn the_plan_of_a_ten_thousand_volume_chain_is_verified_and_its_pattern_banded() 
     let prog = multipole_run::program::compile(&model, &plan);
     let pattern = prog.state_pattern();
     assert_eq!(pattern.len(), n);
+    // The states and their derivatives each lie in one run of slots, and every variable's
+    // slot names a variable of that slot (its representative).
+    assert_eq!(prog.derivative_runs(), Some((0, n)));
+    for v in 0..model.vars.len() {
+        let slot = prog.rep[v];
+        let held = prog
+            .var_of(slot)
+            .expect("a variable's slot holds a variable");
+        assert_eq!(prog.rep[held.index()], slot);
+    }
     let state_index: std::collections::HashMap<u32, usize> = prog
         .derivatives
         .iter()
