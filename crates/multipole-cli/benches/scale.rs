@@ -2,15 +2,21 @@
 //! generated chains (issue 20's shape: N volumes, N + 1 laminar resistors, BDF over 0.01 s)
 //! and meshes (k x k volumes with four neighbours each), printing each phase's time, the peak
 //! memory and the growth between sizes. `cargo bench -p multipole-cli --bench scale`; the
-//! largest chain is `SCALE_MAX` volumes (100,000 by default).
+//! largest chain is `SCALE_MAX` volumes (100,000 by default; 1,000,000 adds the 10⁶ chain and
+//! the 1,000 x 1,000 mesh), and sizes above `SCALE_RUN_MAX` are only checked, not run. Each
+//! phase shows its time and, where the peak memory grew in it, the peak when it ended.
 
 use std::path::Path;
 use std::process::Command;
 
 use multipole_tests::generate::{mesh, stiff_chain};
 
-/// The `timings:` line of a command's standard error, as (phase, seconds) and the peak MB.
-fn timings(args: &[&str]) -> (Vec<(String, f64)>, f64) {
+/// (phase, a figure): its seconds, or the peak MB when it ended.
+type Phases = Vec<(String, f64)>;
+
+/// The `timings:` line of a command's standard error, as each phase's seconds and the peak
+/// MB, and its `memory:` line, as the peak MB when each phase ended.
+fn timings(args: &[&str]) -> (Phases, f64, Phases) {
     let out = Command::new(env!("CARGO_BIN_EXE_multipole"))
         .args(args)
         .arg("--timings")
@@ -38,22 +44,59 @@ fn timings(args: &[&str]) -> (Vec<(String, f64)>, f64) {
             phases.push((name, secs));
         }
     }
-    (phases, peak)
+    let memory = err
+        .lines()
+        .find_map(|l| l.strip_prefix("memory: "))
+        .map(|line| {
+            line.split(", ")
+                .filter_map(|part| {
+                    let (name, mb) = part.strip_suffix(" MB")?.rsplit_once(' ')?;
+                    Some((name.to_string(), mb.parse().ok()?))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    (phases, peak, memory)
 }
 
-fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut Option<(usize, f64, f64)>) {
+/// The growth of a command's time and memory from the previous size's (`prev`: size, time,
+/// peak memory).
+type Prev = Option<(usize, f64, f64)>;
+
+fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) {
     let file = file.to_str().unwrap();
-    for cmd in ["check", "run"] {
+    let run_max: usize = std::env::var("SCALE_RUN_MAX")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(usize::MAX);
+    for (k, cmd) in ["check", "run"].into_iter().enumerate() {
+        if cmd == "run" && size > run_max {
+            continue;
+        }
         let mut args = vec![cmd, file, "--no-default-lib"];
         let out = out.to_str().unwrap();
         if cmd == "run" {
             args.extend(["--out", out]);
         }
-        let (phases, peak) = timings(&args);
+        let (phases, peak, memory) = timings(&args);
         let total: f64 = phases.iter().map(|(_, s)| s).sum();
-        let text: Vec<String> = phases.iter().map(|(n, s)| format!("{n} {s:.3}")).collect();
-        let growth = match prev {
-            Some((n, t, m)) if cmd == "run" => format!(
+        // Each phase's time, and the peak memory when it ended where that grew in it.
+        let mut last = 0.0;
+        let text: Vec<String> = phases
+            .iter()
+            .map(|(n, s)| {
+                let m = memory.iter().find(|(p, _)| p == n).map(|(_, m)| *m);
+                match m {
+                    Some(m) if m > last + 0.5 => {
+                        last = m;
+                        format!("{n} {s:.3} s to {m:.0} MB")
+                    }
+                    _ => format!("{n} {s:.3} s"),
+                }
+            })
+            .collect();
+        let growth = match &prev[k] {
+            Some((n, t, m)) => format!(
                 "  (x{:.1} size: x{:.1} time, x{:.1} memory)",
                 size as f64 / *n as f64,
                 total / *t,
@@ -65,9 +108,7 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut Option<(usi
             "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB  [{}]{growth}",
             text.join(", ")
         );
-        if cmd == "run" {
-            *prev = Some((size, total, peak));
-        }
+        prev[k] = Some((size, total, peak));
     }
 }
 
@@ -78,7 +119,7 @@ fn main() {
         .unwrap_or(100_000);
     let dir = std::env::temp_dir().join("multipole-scale");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut prev = None;
+    let mut prev = [None, None];
     for n in [1_000usize, 10_000, 100_000, 1_000_000]
         .into_iter()
         .filter(|&n| n <= max)
@@ -88,8 +129,11 @@ fn main() {
         std::fs::write(&file, text).unwrap();
         row("chain", n, &file, &dir.join(format!("chain{n}")), &mut prev);
     }
-    let mut prev = None;
-    for k in [32usize, 100, 316].into_iter().filter(|&k| k * k <= max) {
+    let mut prev = [None, None];
+    for k in [32usize, 100, 316, 1000]
+        .into_iter()
+        .filter(|&k| k * k <= max)
+    {
         let file = dir.join(format!("mesh{k}.spec"));
         std::fs::write(&file, mesh(k, "bdf", 0.01)).unwrap();
         row(

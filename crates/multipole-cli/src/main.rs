@@ -47,7 +47,8 @@ struct Cli {
     #[command(subcommand)]
     command: Command,
     /// Print the wall time of each phase (reading and parsing, classes, flattening, planning
-    /// and verifying, running) and the peak memory to standard error.
+    /// and verifying, running) and the peak memory to standard error, and on a second line
+    /// the peak memory when each phase ended.
     #[arg(long, global = true)]
     timings: bool,
     /// Treat every warning as an error (a unit mismatch W0136, an unknown unit W0117, ...): the

@@ -515,6 +515,21 @@ fn timings_report_every_phase() {
     }
     if cfg!(target_os = "linux") {
         assert!(line.contains("peak memory"), "{err}");
+        // The peak when each phase ended: never falling, and at most the whole run's.
+        let memory: Vec<f64> = err
+            .lines()
+            .find_map(|l| l.strip_prefix("memory: "))
+            .unwrap_or_default()
+            .split(", ")
+            .filter_map(|p| p.strip_suffix(" MB")?.rsplit_once(' ')?.1.parse().ok())
+            .collect();
+        assert_eq!(memory.len(), 5, "{err}");
+        assert!(memory.windows(2).all(|w| w[0] <= w[1]), "{err}");
+        let peak: f64 = line
+            .rsplit_once("peak memory ")
+            .and_then(|(_, m)| m.strip_suffix(" MB")?.parse().ok())
+            .unwrap_or(f64::NAN);
+        assert!(memory[4] <= peak, "{err}");
     }
 }
 
