@@ -76,7 +76,7 @@ pub struct Var {
     pub value: Option<f64>,
     /// For a parameter defined by other parameters: the definition, so that a sweep of one
     /// parameter moves those defined by it.
-    pub definition: Option<Expr>,
+    pub definition: Option<Box<Expr>>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,8 +150,8 @@ pub struct Binding {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Instance {
     pub name: String,
-    /// Qualified class name: `hydraulics.ResH`.
-    pub class: String,
+    /// Qualified class name: `hydraulics.ResH` (shared by the class's instances).
+    pub class: std::sync::Arc<str>,
     pub span: Span,
 }
 

@@ -77,6 +77,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
         units_checked: HashSet::new(),
+        class_names: FnvHashMap::default(),
     };
     let decl = lib.scheme_decl(e);
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
@@ -391,6 +392,8 @@ struct Flattener<'a> {
     /// The instance declarations inside classes whose arguments' units have been checked
     /// (once per declaration, not per instance of the class), by where they start.
     units_checked: HashSet<(u32, u32)>,
+    /// Each class's qualified name, shared by its instances.
+    class_names: FnvHashMap<usize, std::sync::Arc<str>>,
 }
 
 /// Names in a scheme's expressions (its parameters' values, instance arguments): the scheme's
@@ -526,7 +529,7 @@ impl<'a> Flattener<'a> {
         if self.scheme_params.is_empty() {
             self.model.instances.push(Instance {
                 name: scheme.name.clone(),
-                class: self.model.name.clone(),
+                class: self.model.name.as_str().into(),
                 span: scheme.span,
             });
         }
@@ -541,7 +544,7 @@ impl<'a> Flattener<'a> {
             instance: InstanceId(self.model.instances.len() as u32 - 1),
             span: d.name.span,
             value: Some(v),
-            definition: reads.then_some(e),
+            definition: reads.then(|| Box::new(e)),
         });
         self.scheme_params.insert(d.name.name.clone(), id);
         if d.shared {
@@ -628,9 +631,15 @@ impl<'a> Flattener<'a> {
             return;
         }
         let id = InstanceId(self.model.instances.len() as u32);
+        let lib = self.lib;
+        let class_name = self
+            .class_names
+            .entry(class)
+            .or_insert_with(|| lib.entries[class].qualified.as_str().into())
+            .clone();
         self.model.instances.push(Instance {
             name: name.clone(),
-            class: self.lib.entries[class].qualified.clone(),
+            class: class_name,
             span: i.name.span,
         });
         let base = self.model.vars.len() as u32;
@@ -775,13 +784,13 @@ impl<'a> Flattener<'a> {
             var_name.push('.');
             var_name.push_str(&tv.name);
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
-                _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)),
+                _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)).map(Box::new),
                 (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {
                     let mut e = e.clone();
                     e.map_vars(&at);
                     let mut reads = false;
                     e.visit_vars(&mut |_| reads = true);
-                    reads.then_some(e)
+                    reads.then(|| Box::new(e))
                 }
                 _ => None,
             };

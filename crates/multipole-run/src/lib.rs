@@ -33,7 +33,7 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
             kind: v.kind,
             unit: v.unit.clone(),
             value: v.value,
-            definition: v.definition.clone(),
+            definition: v.definition.as_deref().cloned(),
         })
         .collect();
     let states = model
