@@ -195,7 +195,7 @@ impl Code {
                 let what = compiled_in(&*code, started.elapsed());
                 (Some(code), what)
             }
-            Err(why) => (None, format!("interpreter (the jit failed: {why})")),
+            Err(why) => (None, jit_failed(&why)),
         };
         Code {
             ready,
@@ -226,7 +226,7 @@ impl Code {
                 "{} on another thread, the interpreter running meanwhile",
                 compiled_in(&**code, *took)
             ),
-            Some((Err(why), _)) => format!("interpreter (the jit failed: {why})"),
+            Some((Err(why), _)) => jit_failed(why),
             None => "interpreter (the run ended before the jit's compile)".to_string(),
         }
     }
@@ -248,6 +248,11 @@ impl std::ops::AddAssign for Integrated {
         self.evaluations += other.evaluations;
         self.factorisations += other.factorisations;
     }
+}
+
+/// What a run says when the compiler failed and the interpreter ran instead.
+fn jit_failed(why: &str) -> String {
+    format!("interpreter (the jit failed: {why})")
 }
 
 /// What a run says of code compiled for it.
