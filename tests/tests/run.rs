@@ -751,7 +751,8 @@ fn sources_read_parameters_after_they_are_set() {
 #[test]
 fn a_mesh_runs_the_same_with_a_sparse_and_a_dense_jacobian_and_its_pattern_is_exact() {
     use multipole_run::Jacobian;
-    let mut meshes = Vec::new();
+    // The 4 × 4 mesh's model and plan, for the pattern below.
+    let mut small = None;
     for k in [8, 4] {
         let text = multipole_tests::generate::mesh(k, "bdf", 2e-3);
         let mut c = multipole_tests::check_text(&text);
@@ -781,9 +782,9 @@ fn a_mesh_runs_the_same_with_a_sparse_and_a_dense_jacobian_and_its_pattern_is_ex
             last[1] > last[2] && last[2] > last[3] && last[3] > 0.0,
             "{k} x {k}: {last:?}"
         );
-        meshes.push((model, plan));
+        small = Some((model, plan));
     }
-    let (model, plan) = meshes.pop().unwrap();
+    let (model, plan) = small.unwrap();
     // The pattern against finite differences of the derivatives.
     let prog = multipole_run::program::compile(&model, &plan);
     let pattern = prog.state_pattern();

@@ -36,7 +36,8 @@ pub(crate) enum EntryKind {
 
 #[derive(Debug)]
 pub(crate) struct Entry {
-    pub qualified: String,
+    /// The qualified name: `hydraulics.ResH` (shared with the flat model's instances of it).
+    pub qualified: std::sync::Arc<str>,
     pub kind: EntryKind,
     pub file: usize,
     /// Index in the file's items.
@@ -136,7 +137,7 @@ impl Library {
         self.entries
             .iter()
             .filter(|e| e.kind == EntryKind::Scheme && self.files[e.file].file == file)
-            .map(|e| e.qualified.clone())
+            .map(|e| e.qualified.to_string())
             .collect()
     }
 
@@ -145,7 +146,7 @@ impl Library {
         self.entries
             .iter()
             .filter(|e| e.kind == EntryKind::Class)
-            .map(|e| e.qualified.clone())
+            .map(|e| e.qualified.to_string())
             .collect()
     }
 
@@ -178,7 +179,7 @@ impl Library {
                 }
                 self.by_name.insert(qualified.clone(), self.entries.len());
                 self.entries.push(Entry {
-                    qualified,
+                    qualified: qualified.as_str().into(),
                     kind,
                     file: fi,
                     item: ii,
@@ -303,10 +304,7 @@ impl Library {
                 Err(d)
             }
             many => {
-                let names: Vec<&str> = many
-                    .iter()
-                    .map(|&e| self.entries[e].qualified.as_str())
-                    .collect();
+                let names: Vec<&str> = many.iter().map(|&e| &*self.entries[e].qualified).collect();
                 Err(Diagnostic::new(
                     Code::UnknownClass,
                     path.span,
@@ -430,21 +428,21 @@ impl Library {
                         decl.name.name, self.entries[c].qualified
                     ));
                     // The classes being compiled from `c` down to this one: the cycle.
-                    let mut cycle = vec![self.entries[e].qualified.clone()];
+                    let mut cycle = vec![self.entries[e].qualified.to_string()];
                     if c != e {
                         for (outer, span) in stack.iter().rev() {
                             d = d.with_label(
                                 *span,
                                 format!("in `{}`", self.entries[*outer].qualified),
                             );
-                            cycle.push(self.entries[*outer].qualified.clone());
+                            cycle.push(self.entries[*outer].qualified.to_string());
                             if *outer == c {
                                 break;
                             }
                         }
                     }
                     cycle.reverse();
-                    cycle.push(self.entries[c].qualified.clone());
+                    cycle.push(self.entries[c].qualified.to_string());
                     diags.push(d.with_note(format!("the cycle: {}", cycle.join(" -> "))));
                     ok = false;
                 }

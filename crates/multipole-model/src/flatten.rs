@@ -31,7 +31,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             .entries
             .iter()
             .filter(|e| e.kind == EntryKind::Scheme)
-            .map(|e| e.qualified.clone())
+            .map(|e| e.qualified.to_string())
             .collect();
         let mut d = Diagnostic::new(
             Code::UnknownScheme,
@@ -51,7 +51,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     let mut cx = Flattener {
         lib,
         model: FlatModel {
-            name: lib.entries[e].qualified.clone(),
+            name: lib.entries[e].qualified.to_string(),
             instances: Vec::new(),
             vars: Vec::new(),
             relations: Vec::new(),
@@ -77,7 +77,6 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
         units_checked: HashSet::new(),
-        class_names: FnvHashMap::default(),
     };
     let decl = lib.scheme_decl(e);
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
@@ -392,8 +391,6 @@ struct Flattener<'a> {
     /// The instance declarations inside classes whose arguments' units have been checked
     /// (once per declaration, not per instance of the class), by where they start.
     units_checked: HashSet<(u32, u32)>,
-    /// Each class's qualified name, shared by its instances.
-    class_names: FnvHashMap<usize, std::sync::Arc<str>>,
 }
 
 /// Names in a scheme's expressions (its parameters' values, instance arguments): the scheme's
@@ -631,15 +628,9 @@ impl<'a> Flattener<'a> {
             return;
         }
         let id = InstanceId(self.model.instances.len() as u32);
-        let lib = self.lib;
-        let class_name = self
-            .class_names
-            .entry(class)
-            .or_insert_with(|| lib.entries[class].qualified.as_str().into())
-            .clone();
         self.model.instances.push(Instance {
             name: name.clone(),
-            class: class_name,
+            class: self.lib.entries[class].qualified.clone(),
             span: i.name.span,
         });
         let base = self.model.vars.len() as u32;

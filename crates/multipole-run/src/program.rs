@@ -166,37 +166,31 @@ fn renumber(prog: &mut Program, n_vars: u32) {
     let base = prog.temp_base;
     let mut new = vec![NONE; base as usize];
     let mut next = 0u32;
-    let mut number = |s: u32, new: &mut [u32]| {
+    let mut number = |s: u32| {
         if s < base && new[s as usize] == NONE {
             new[s as usize] = next;
             next += 1;
         }
     };
     for &(state, _) in &prog.derivatives {
-        number(state, &mut new);
+        number(state);
     }
     for &(_, d) in &prog.derivatives {
-        number(d, &mut new);
+        number(d);
     }
     for op in &mut prog.ops {
-        op.visit_slots(|s, _| number(*s, &mut new));
+        op.visit_slots(|s, _| number(*s));
     }
     for b in &prog.blocks {
-        for &t in &b.tears {
-            number(t, &mut new);
-        }
+        b.tears.iter().for_each(|&t| number(t));
         for r in &b.residuals {
             if let ResidualProg::Zero(s) = r {
-                number(*s, &mut new);
+                number(*s);
             }
         }
     }
-    for &(s, _) in &prog.consts {
-        number(s, &mut new);
-    }
-    for &r in &prog.rep {
-        number(r, &mut new);
-    }
+    prog.consts.iter().for_each(|&(s, _)| number(s));
+    prog.rep.iter().for_each(|&r| number(r));
     let new_base = next;
     let map = |s: &mut u32| {
         *s = if *s < base {

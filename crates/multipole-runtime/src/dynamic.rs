@@ -595,7 +595,7 @@ impl Point<'_> {
             .with_native(opts.native)
             .with_compiled(self.compiled)
             .with_pending(self.pending);
-        let (mut sys, stops, y) = begin(model, process, values, machine)?;
+        let (mut sys, stops, y) = begin(model, process, machine)?;
         let modes = modes(model, prog);
         rows.dy = vec![0.0; y.len()];
         let course = Course {
@@ -628,11 +628,12 @@ impl Point<'_> {
 fn begin<'p>(
     model: &'p Model,
     process: &DynamicProcess,
-    values: &[f64],
     machine: Machine<'p>,
 ) -> Result<(Transient<'p>, Vec<Stop>, Vec<f64>), RunError> {
     let prog = machine.prog;
     let states: Vec<u32> = prog.derivatives.iter().map(|d| d.0).collect();
+    // The states as given: the machine's slots start from the variables' values.
+    let given: Vec<f64> = states.iter().map(|&s| machine.slots[s as usize]).collect();
     let inputs: Vec<(u32, Source)> = process
         .inputs
         .iter()
@@ -654,23 +655,21 @@ fn begin<'p>(
         .run_setup()
         .map_err(|f| loop_error(model, prog, f, At::Init))?;
     let stops = stops(model, prog, &sys.states, &sys.m.slots);
-    let mut y = initial_state(model, &mut sys, process.init, values)?;
+    let mut y = initial_state(model, &mut sys, process.init, given)?;
     multipole_solve::apply_stops(&stops, &mut y);
     Ok((sys, stops, y))
 }
 
-/// The initial state: as given, at equilibrium (der = 0 by Newton from the given values), or
-/// the steady state of the same scheme.
+/// The initial state: as `given`, at equilibrium (der = 0 by Newton from the given values),
+/// or the steady state of the same scheme.
 fn initial_state(
     model: &Model,
     sys: &mut Transient<'_>,
     init: InitMode,
-    values: &[f64],
+    given: Vec<f64>,
 ) -> Result<Vec<f64>, RunError> {
     let prog = sys.m.prog;
-    let states = sys.states.clone();
-    let state_vars: Vec<VarId> = states.iter().filter_map(|s| prog.var_of(*s)).collect();
-    let mut y: Vec<f64> = state_vars.iter().map(|v| values[v.index()]).collect();
+    let mut y = given;
     match init {
         InitMode::Given => {}
         InitMode::Equilibrium => {
@@ -711,7 +710,16 @@ fn initial_state(
             let seed: Vec<f64> = (0..model.vars.len())
                 .map(|v| sys.m.slots[prog.rep[v] as usize])
                 .collect();
-            y = steady_states(model, &state_vars, &seed)?;
+            let vars = sys
+                .states
+                .iter()
+                .map(|&s| {
+                    prog.var_of(s).ok_or_else(|| {
+                        RunError::Setup(format!("internal error: state slot {s} holds no variable"))
+                    })
+                })
+                .collect::<Result<Vec<VarId>, RunError>>()?;
+            y = steady_states(model, &vars, &seed)?;
         }
     }
     Ok(y)
@@ -1352,7 +1360,7 @@ fn steady_states(model: &Model, states: &[VarId], seed: &[f64]) -> Result<Vec<f6
         .map_err(|f| loop_error(model, prog, f, At::Init))?;
     Ok(states
         .iter()
-        .map(|s| m.slots[prog.slot_of(*s) as usize])
+        .map(|s| m.slots[prog.rep[s.index()] as usize])
         .collect())
 }
 
@@ -1451,7 +1459,7 @@ impl<'p> Stepper<'p> {
         let method = opts.method.unwrap_or(process.method);
         let values = initial_values(model);
         let machine = Machine::new(prog, &values).with_native(opts.native);
-        let (sys, stops, y) = begin(model, process, &values, machine)?;
+        let (sys, stops, y) = begin(model, process, machine)?;
         let adaptive = match method {
             Method::Rk4 => None,
             Method::Bdf | Method::Dopri5 => Some(Adaptive {

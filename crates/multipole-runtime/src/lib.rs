@@ -579,7 +579,7 @@ pub(crate) fn first_not_finite(
     at: &At,
 ) -> Option<RunError> {
     prog.computed.iter().find_map(|&var| {
-        let v = slots[prog.slot_of(VarId(var)) as usize];
+        let v = slots[prog.rep[var as usize] as usize];
         (!v.is_finite()).then(|| RunError::NotFinite {
             var: model.var(VarId(var)).name.to_string(),
             value: v,

@@ -325,11 +325,6 @@ impl Program {
         consecutive.then_some((s0 as usize, d0 as usize))
     }
 
-    /// The slot that holds variable `v`'s value (its representative's).
-    pub fn slot_of(&self, v: VarId) -> u32 {
-        self.rep[v.index()]
-    }
-
     /// The slots' starting values from one value per variable (`values`, indexed by
     /// variable; `NaN` where none, as for the slots that hold no variable), and the
     /// constants.

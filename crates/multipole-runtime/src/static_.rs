@@ -132,7 +132,7 @@ pub fn run_static(
         for point in l * line_len..((l + 1) * line_len).min(total) {
             let index = sweep.odometer.index(point);
             for (s, &i) in process.sweeps.iter().zip(&index) {
-                m.slots[prog.slot_of(s.var) as usize] = s.values[i];
+                m.slots[prog.rep[s.var.index()] as usize] = s.values[i];
             }
             m.invalidate();
             // The inputs' sources at time 0, their arguments from this point's parameters.

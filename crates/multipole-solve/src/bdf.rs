@@ -756,48 +756,31 @@ mod tests {
         }
 
         fn rhs(&mut self, _: f64, y: &[f64], dy: &mut [f64]) {
-            let k = self.k;
-            for i in 0..k {
-                for j in 0..k {
-                    let a = i * k + j;
-                    let mut s = -4.0 * y[a];
-                    if i > 0 {
-                        s += y[a - k];
-                    }
-                    if i + 1 < k {
-                        s += y[a + k];
-                    }
-                    if j > 0 {
-                        s += y[a - 1];
-                    }
-                    if j + 1 < k {
-                        s += y[a + 1];
-                    }
-                    dy[a] = self.d * s;
-                }
+            for (a, d) in dy.iter_mut().enumerate() {
+                let s: f64 = self.neighbours(a).map(|b| y[b]).sum();
+                *d = self.d * (s - 4.0 * y[a]);
             }
         }
     }
 
     impl Grid {
+        /// The nodes next to node `a` (row-major), those inside the grid.
+        fn neighbours(&self, a: usize) -> impl Iterator<Item = usize> {
+            let (k, i, j) = (self.k, a / self.k, a % self.k);
+            [
+                (i > 0).then(|| a - k),
+                (i + 1 < k).then(|| a + k),
+                (j > 0).then(|| a - 1),
+                (j + 1 < k).then(|| a + 1),
+            ]
+            .into_iter()
+            .flatten()
+        }
+
         fn pattern(&self) -> Vec<Vec<usize>> {
-            let k = self.k;
-            (0..k * k)
+            (0..self.k * self.k)
                 .map(|a| {
-                    let (i, j) = (a / k, a % k);
-                    let mut row = vec![a];
-                    if i > 0 {
-                        row.push(a - k);
-                    }
-                    if i + 1 < k {
-                        row.push(a + k);
-                    }
-                    if j > 0 {
-                        row.push(a - 1);
-                    }
-                    if j + 1 < k {
-                        row.push(a + 1);
-                    }
+                    let mut row: Vec<usize> = self.neighbours(a).chain([a]).collect();
                     row.sort_unstable();
                     row
                 })
