@@ -231,12 +231,7 @@ impl Library {
                 diags.push(d);
             }
         } else if self.by_name.contains_key(&path) {
-            let simple = u
-                .path
-                .segments
-                .last()
-                .map(|s| s.name.clone())
-                .unwrap_or_default();
+            let simple = u.path.last_name().to_string();
             scope.single.push((simple, path));
         } else {
             diags.push(
@@ -254,7 +249,7 @@ impl Library {
     pub(crate) fn resolve(&self, scope: &Scope, path: &ast::Path) -> Result<usize, Diagnostic> {
         let dotted = path.dotted();
         let mut found: Vec<usize> = Vec::new();
-        if path.segments.len() > 1 {
+        if path.len() > 1 {
             if let Some(&e) = self.by_name.get(&dotted) {
                 found.push(e);
             }
@@ -616,7 +611,7 @@ impl Library {
                 MemberKind::Mode { name, .. } => (name, VarKind::Mode, None),
                 _ => continue,
             };
-            if let Some(&existing) = t.by_name.get(&name.name) {
+            if let Some(&existing) = t.by_name.get(name.name.as_str()) {
                 let prev = &t.vars[existing as usize];
                 let inherited = existing < n_inherited;
                 if inherited && prev.kind == VarKind::Param && kind == VarKind::Param {
@@ -655,9 +650,9 @@ impl Library {
                 diags.push(d);
             }
             let id = t.vars.len() as u32;
-            t.by_name.insert(name.name.clone(), id);
+            t.by_name.insert(name.name.to_string(), id);
             t.vars.push_back(TVar {
-                name: name.name.clone(),
+                name: name.name.to_string(),
                 kind,
                 unit: unit.map(|u| std::sync::Arc::from(u.text.as_str())),
                 dim: unit
@@ -672,7 +667,7 @@ impl Library {
         // Instances and ports: names of their own, distinct from the variables and each other.
         let mut structural: HashMap<String, Span> = HashMap::new();
         for c in &t.children {
-            structural.insert(c.decl.name.name.clone(), c.decl.name.span);
+            structural.insert(c.decl.name.name.to_string(), c.decl.name.span);
         }
         for (name, p) in &t.ports {
             structural.insert(name.clone(), p.name.span);
@@ -682,7 +677,7 @@ impl Library {
                 MemberKind::Instance(i) => (&i.name, "an instance"),
                 MemberKind::Port(p) => (&p.name, "a port"),
                 MemberKind::Decl(d) if d.shared => {
-                    if let Some(&id) = t.by_name.get(&d.name.name)
+                    if let Some(&id) = t.by_name.get(d.name.name.as_str())
                         && t.vars[id as usize].span.same_place(d.name.span)
                     {
                         t.shared.push_back(id);
@@ -693,9 +688,9 @@ impl Library {
             };
             let prev = t
                 .by_name
-                .get(&name.name)
+                .get(name.name.as_str())
                 .map(|&v| t.vars[v as usize].span)
-                .or_else(|| structural.get(&name.name).copied());
+                .or_else(|| structural.get(name.name.as_str()).copied());
             if let Some(prev) = prev {
                 diags.push(
                     Diagnostic::new(
@@ -709,10 +704,10 @@ impl Library {
                 );
                 continue;
             }
-            structural.insert(name.name.clone(), name.span);
+            structural.insert(name.name.to_string(), name.span);
             if let MemberKind::Port(p) = &m.kind {
                 check_port(&t, &decl.members, p, diags);
-                t.ports.insert(name.name.clone(), Arc::new(p.clone()));
+                t.ports.insert(name.name.to_string(), Arc::new(p.clone()));
             }
         }
         for m in &decl.members {
@@ -743,7 +738,7 @@ impl Library {
         for m in &decl.members {
             match &m.kind {
                 MemberKind::Decl(d) => {
-                    let Some(&id) = t.by_name.get(&d.name.name) else {
+                    let Some(&id) = t.by_name.get(d.name.name.as_str()) else {
                         continue;
                     };
                     if !t.vars[id as usize].span.same_place(d.name.span) {
@@ -774,10 +769,10 @@ impl Library {
                     start,
                     ..
                 } => {
-                    let Some(&id) = t.by_name.get(&name.name) else {
+                    let Some(&id) = t.by_name.get(name.name.as_str()) else {
                         continue;
                     };
-                    match t.by_name.get(&partner.name) {
+                    match t.by_name.get(partner.name.as_str()) {
                         Some(&p) if t.vars[p as usize].kind != VarKind::Split && p != id => {
                             splits.push((VarId(id), VarId(p)));
                         }
@@ -807,7 +802,7 @@ impl Library {
                     }
                 }
                 MemberKind::Mode { name, on, off, .. } => {
-                    let Some(&id) = t.by_name.get(&name.name) else {
+                    let Some(&id) = t.by_name.get(name.name.as_str()) else {
                         continue;
                     };
                     let on = lw.expr(on, &all, &scopes);
@@ -874,7 +869,7 @@ impl Library {
         for m in &decl.members {
             if let MemberKind::Decl(d) = &m.kind
                 && d.kind == DeclKind::State
-                && let Some(&id) = t.by_name.get(&d.name.name)
+                && let Some(&id) = t.by_name.get(d.name.name.as_str())
             {
                 let inherited = t.states.iter().any(|s| s.0 == VarId(id));
                 if !inherited && !der_spans.contains_key(&id) {
@@ -937,8 +932,11 @@ fn check_port(
                 .any(|m| matches!(&m.kind, MemberKind::Instance(i) if i.name.name == name))
     };
     for m in &p.members {
-        let [seg] = m.path.segments.as_slice() else {
-            let first = &m.path.segments[0];
+        let first = m.path.segment(0).unwrap_or_else(|| ast::Ident {
+            name: Default::default(),
+            span: m.path.span,
+        });
+        if m.path.len() != 1 {
             if !is_child(&first.name) {
                 diags.push(
                     Diagnostic::new(
@@ -953,11 +951,12 @@ fn check_port(
                 );
             }
             continue;
-        };
+        }
+        let seg = first;
         if m.path.has_indices() {
             continue;
         }
-        match t.by_name.get(&seg.name) {
+        match t.by_name.get(seg.name.as_str()) {
             Some(&v) if t.vars[v as usize].kind.connectable() => {}
             Some(&v) => diags.push(
                 Diagnostic::new(
@@ -1061,7 +1060,7 @@ fn state_of(
     what: &str,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<u32> {
-    match t.by_name.get(&name.name) {
+    match t.by_name.get(name.name.as_str()) {
         Some(&id) if t.vars[id as usize].kind == VarKind::State => Some(id),
         Some(&id) => {
             let v = &t.vars[id as usize];
@@ -1098,7 +1097,7 @@ fn state_of(
 fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<RelKind> {
     let mut ok = true;
     let lookup = |id: &ast::Ident, role: &str, diags: &mut Vec<Diagnostic>| -> Option<VarId> {
-        match t.by_name.get(&id.name) {
+        match t.by_name.get(id.name.as_str()) {
             Some(&v) => Some(VarId(v)),
             None => {
                 let mut d = Diagnostic::new(
@@ -1122,7 +1121,7 @@ fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<Rel
         let found = lookup(i, "input", lw.diags);
         ok &= found.is_some();
         if let Some(v) = found {
-            if inputs.insert(i.name.clone(), v).is_some() {
+            if inputs.insert(i.name.to_string(), v).is_some() {
                 lw.diags.push(Diagnostic::new(
                     Code::RelScope,
                     i.span,
@@ -1139,7 +1138,7 @@ fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<Rel
         let found = lookup(o, "output", lw.diags);
         ok &= found.is_some();
         if let Some(v) = found {
-            if inputs.contains_key(&o.name) || output_ids.iter().any(|x| x.0 == v) {
+            if inputs.contains_key(o.name.as_str()) || output_ids.iter().any(|x| x.0 == v) {
                 lw.diags.push(
                     Diagnostic::new(
                         Code::RelScope,
@@ -1169,7 +1168,7 @@ fn lower_rel(t: &Template, r: &ast::RelDecl, lw: &mut Lowerer<'_>) -> Option<Rel
                 continue;
             }
             output_ids.push((v, outputs.len() as u32));
-            outputs.push((o.name.clone(), o.span));
+            outputs.push((o.name.to_string(), o.span));
         }
     }
     if r.outputs.is_empty() {

@@ -11,8 +11,8 @@ use crate::process::*;
 
 fn ident(name: String) -> ast::Path {
     ast::Path::plain(
-        vec![ast::Ident {
-            name,
+        &[ast::Ident {
+            name: name.into(),
             span: Span::default(),
         }],
         Span::default(),
@@ -59,7 +59,7 @@ fn to_ast(e: &Expr, name: &dyn Fn(VarId) -> String) -> ast::Expr {
         }),
         Expr::Call(f, args) => mk(ExprKind::Call {
             func: ast::Ident {
-                name: f.name().to_string(),
+                name: f.name().into(),
                 span: Span::default(),
             },
             args: args.iter().map(|a| to_ast(a, name)).collect(),

@@ -1,7 +1,6 @@
 //! Instantiation of a scheme: instances from templates, parameter overrides, connections and
 //! processes, into a [`FlatModel`].
 
-use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};
 use std::rc::Rc;
 
@@ -86,19 +85,19 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         let scope = scopes
             .entry(*owner)
             .or_insert_with(|| lib.scopes[lib.entries[*owner].file].clone());
-        if let SchemeItem::Use(u) = item.as_ref() {
+        if let SchemeItem::Use(u) = item.get() {
             lib.add_use(scope, u, cx.diags);
         }
     }
     for (item, _) in &items {
-        if let SchemeItem::Param(m) = item.as_ref() {
+        if let SchemeItem::Param(m) = item.get() {
             cx.scheme_param(&decl.name, m);
         }
     }
     let mut children = Vec::new();
     let mut wiring: Vec<Wire<'_>> = Vec::new();
     for (item, owner) in &items {
-        match item.as_ref() {
+        match item.get() {
             SchemeItem::Instance(i) => {
                 let class = cx.scheme_class(&scopes[owner], i);
                 children.push(ChildSpec { decl: i, class });
@@ -154,7 +153,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     cx.check_bindings();
     let mut seen: HashMap<ast::ProcessKind, Span> = HashMap::new();
     for (item, _) in &items {
-        if let SchemeItem::Process(p) = item.as_ref() {
+        if let SchemeItem::Process(p) = item.get() {
             if let Some(prev) = seen.insert(p.kind, p.span) {
                 cx.diags.push(
                     Diagnostic::new(
@@ -219,9 +218,9 @@ fn scheme_items<'l>(
     e: usize,
     stack: &mut Vec<usize>,
     diags: &mut Vec<Diagnostic>,
-) -> Option<Vec<(Cow<'l, SchemeItem>, usize)>> {
+) -> Option<Vec<(ItemRef<'l>, usize)>> {
     let decl = lib.scheme_decl(e);
-    let mut items: Vec<(Cow<'l, SchemeItem>, usize)> = Vec::with_capacity(decl.items.len());
+    let mut items: Vec<(ItemRef<'l>, usize)> = Vec::with_capacity(decl.items.len());
     if let Some(base) = &decl.base {
         let scope = &lib.scopes[lib.entries[e].file];
         let b = match lib.resolve(scope, base) {
@@ -275,36 +274,58 @@ fn scheme_items<'l>(
     }
     let key = |item: &SchemeItem| -> Option<(u8, String)> {
         match item {
-            SchemeItem::Instance(i) => Some((0, i.name.name.clone())),
+            SchemeItem::Instance(i) => Some((0, i.name.name.to_string())),
             SchemeItem::Param(m) => match &m.kind {
-                ast::MemberKind::Decl(d) => Some((1, d.name.name.clone())),
+                ast::MemberKind::Decl(d) => Some((1, d.name.name.to_string())),
                 _ => None,
             },
             SchemeItem::Process(p) => Some((2, p.kind.keyword().to_string())),
             _ => None,
         }
     };
-    let inherited = items.len();
+    // Where each of the bases' named items is (a map, not a search: a derived scheme of a large
+    // base would be quadratic).
+    let mut inherited: HashMap<(u8, String), usize> = HashMap::new();
+    for (at, (x, _)) in items.iter().enumerate() {
+        if let Some(k) = key(x.get()) {
+            inherited.entry(k).or_insert(at);
+        }
+    }
     for item in &decl.items {
-        let k = if inherited > 0 { key(item) } else { None };
-        let replaced = k.as_ref().and_then(|k| {
-            items[..inherited]
-                .iter()
-                .position(|(x, _)| key(x).as_ref() == Some(k))
-        });
+        let replaced = if inherited.is_empty() {
+            None
+        } else {
+            key(item).and_then(|k| inherited.get(&k).copied())
+        };
         match (replaced, item) {
             (Some(at), SchemeItem::Process(p)) if p.amend => {
-                let SchemeItem::Process(base) = items[at].0.as_ref() else {
+                let SchemeItem::Process(base) = items[at].0.get() else {
                     unreachable!("the key of a process");
                 };
                 let merged = amend(base, p);
-                items[at] = (Cow::Owned(SchemeItem::Process(merged)), e);
+                items[at] = (ItemRef::Amended(Box::new(SchemeItem::Process(merged))), e);
             }
-            (Some(at), _) => items[at] = (Cow::Borrowed(item), e),
-            (None, _) => items.push((Cow::Borrowed(item), e)),
+            (Some(at), _) => items[at] = (ItemRef::File(item), e),
+            (None, _) => items.push((ItemRef::File(item), e)),
         }
     }
     Some(items)
+}
+
+/// A scheme's item as flattening reads it: the file's own, or a base's process amended by a
+/// derived scheme. Two words, not the item's size: a large scheme has millions of items.
+enum ItemRef<'l> {
+    File(&'l SchemeItem),
+    Amended(Box<SchemeItem>),
+}
+
+impl ItemRef<'_> {
+    fn get(&self) -> &SchemeItem {
+        match self {
+            ItemRef::File(item) => item,
+            ItemRef::Amended(item) => item,
+        }
+    }
 }
 
 /// A base scheme's process amended by a derived one's: a setting, a sweep or a source given
@@ -410,7 +431,7 @@ impl Names for SchemeNames<'_> {
 fn dotted_name(e: &ast::Expr) -> Option<&ast::Path> {
     use ast::ExprKind as K;
     match &e.kind {
-        K::Path(p) => (p.segments.len() > 1).then_some(p),
+        K::Path(p) => (p.len() > 1).then_some(p),
         K::Number { .. } | K::Bool(_) => None,
         K::Call { args, .. } | K::List(args) => args.iter().find_map(dotted_name),
         K::Unary { operand, .. } => dotted_name(operand),
@@ -466,7 +487,7 @@ impl<'a> Flattener<'a> {
         let ast::MemberKind::Decl(d) = &m.kind else {
             return;
         };
-        if let Some(&prev) = self.scheme_params.get(&d.name.name) {
+        if let Some(&prev) = self.scheme_params.get(d.name.name.as_str()) {
             let prev = self.model.vars[prev.index()].span;
             self.diags.push(
                 Diagnostic::new(
@@ -525,14 +546,14 @@ impl<'a> Flattener<'a> {
         e.visit_vars(&mut |_| reads = true);
         if self.scheme_params.is_empty() {
             self.model.instances.push(Instance {
-                name: scheme.name.clone(),
+                name: scheme.name.to_string(),
                 class: self.model.name.as_str().into(),
                 span: scheme.span,
             });
         }
         let id = VarId(self.model.vars.len() as u32);
         self.model.vars.push(Var {
-            name: d.name.name.clone(),
+            name: d.name.name.to_string(),
             kind: VarKind::Param,
             unit: d
                 .unit
@@ -543,7 +564,7 @@ impl<'a> Flattener<'a> {
             value: Some(v),
             definition: reads.then(|| Box::new(e)),
         });
-        self.scheme_params.insert(d.name.name.clone(), id);
+        self.scheme_params.insert(d.name.name.to_string(), id);
         if d.shared {
             self.scheme_shared.push(id);
         }
@@ -647,7 +668,7 @@ impl<'a> Flattener<'a> {
             if !self.first_given(&mut given, &arg.name.name, arg.span) {
                 continue;
             }
-            let target = t.by_name.get(&arg.name.name).copied();
+            let target = t.by_name.get(arg.name.name.as_str()).copied();
             let ok_kind = target
                 .map(|v| t.vars[v as usize].kind)
                 .filter(|k| k.settable());
@@ -1048,46 +1069,73 @@ impl<'a> Flattener<'a> {
 
     /// Checks each group of connected variables: at most one state, one unit.
     fn check_bindings(&mut self) {
+        // The pairs already bound are no longer asked for: a large scheme's map of them is
+        // hundreds of MB, freed before the groups' tables are made.
+        self.bound = FnvHashMap::default();
+        const NONE: u32 = u32::MAX;
         let n = self.model.vars.len();
         let mut sets = UnionFind::<u32>::new(n);
-        let mut first_span: HashMap<u32, Span> = HashMap::new();
-        for b in &self.model.bindings {
+        // Each variable's first binding (where a message about it points).
+        let mut first = vec![NONE; n];
+        for (i, b) in self.model.bindings.iter().enumerate() {
             sets.union(b.a.0, b.b.0);
-            first_span.entry(b.a.0).or_insert(b.span);
-            first_span.entry(b.b.0).or_insert(b.span);
-        }
-        // Each bound variable once in its group, in the order the bindings name them; the
-        // groups in the order of their first binding.
-        let mut seen = vec![false; n];
-        let mut group_of: HashMap<u32, usize> = HashMap::new();
-        let mut groups: Vec<Vec<VarId>> = Vec::new();
-        for b in &self.model.bindings {
             for v in [b.a, b.b] {
-                if !std::mem::replace(&mut seen[v.index()], true) {
-                    let next = groups.len();
-                    let g = *group_of.entry(sets.find_mut(v.0)).or_insert(next);
-                    if g == next {
-                        groups.push(Vec::new());
-                    }
-                    groups[g].push(v);
+                if first[v.index()] == NONE {
+                    first[v.index()] = i as u32;
                 }
             }
         }
-        for g in &groups {
-            let states: Vec<VarId> = g
+        // Each bound variable once in its group, in the order the bindings name them; the
+        // groups in the order of their first binding. The groups are one table, each group's
+        // members after the previous group's (a counting sort), not a vector each.
+        let mut seen = vec![false; n];
+        let mut group_of_root = vec![NONE; n];
+        let mut order: Vec<(u32, VarId)> = Vec::new();
+        let mut starts: Vec<u32> = vec![0];
+        for b in &self.model.bindings {
+            for v in [b.a, b.b] {
+                if std::mem::replace(&mut seen[v.index()], true) {
+                    continue;
+                }
+                let root = sets.find_mut(v.0) as usize;
+                if group_of_root[root] == NONE {
+                    group_of_root[root] = (starts.len() - 1) as u32;
+                    starts.push(0);
+                }
+                let g = group_of_root[root];
+                starts[g as usize + 1] += 1;
+                order.push((g, v));
+            }
+        }
+        drop((seen, group_of_root, sets));
+        for g in 1..starts.len() {
+            starts[g] += starts[g - 1];
+        }
+        let mut next = starts.clone();
+        let mut members = vec![VarId(0); order.len()];
+        for (g, v) in order {
+            members[next[g as usize] as usize] = v;
+            next[g as usize] += 1;
+        }
+        drop(next);
+        let first_span = |v: VarId| self.model.bindings[first[v.index()] as usize].span;
+        let groups = starts
+            .windows(2)
+            .map(|w| &members[w[0] as usize..w[1] as usize]);
+        for g in groups {
+            let mut states = g
                 .iter()
                 .copied()
-                .filter(|v| self.model.var(*v).kind == VarKind::State)
-                .collect();
-            if states.len() > 1 {
-                let (a, b) = (self.model.var(states[0]), self.model.var(states[1]));
+                .filter(|v| self.model.var(*v).kind == VarKind::State);
+            if let (Some(s0), Some(s1)) = (states.next(), states.next()) {
+                let (a, b) = (self.model.var(s0), self.model.var(s1));
                 self.diags.push(
                     Diagnostic::new(
                         Code::ConflictingConnection,
-                        first_span[&states[1].0],
+                        first_span(s1),
                         format!("connections bind two states, `{}` and `{}`", a.name, b.name),
                     )
-                    .with_label(first_span[&states[0].0], format!("`{}` is connected here", a.name))
+                    .with_label(first_span(s0), format!("`{}` is connected here", a.name))
                     .with_note("each state is integrated on its own; connect a state to poles that read it"),
                 );
             }
@@ -1102,7 +1150,7 @@ impl<'a> Flattener<'a> {
                     Some((w, dw)) if !units::same(dw, d) => {
                         let (a, b) = (self.model.var(w), self.model.var(v));
                         let d = units_differ(
-                            first_span[&v.0],
+                            first_span(v),
                             format!("{} is connected to {}", named(b), named(a)),
                             "different units",
                             a,

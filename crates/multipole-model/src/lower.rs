@@ -180,7 +180,7 @@ impl Lowerer<'_> {
     }
 
     fn name(&mut self, p: &ast::Path, names: &dyn Names, locals: &Scopes) -> Expr {
-        if p.segments.len() != 1
+        if p.len() != 1
             && let Some(found) = names.dotted(&p.dotted())
         {
             return match found {
@@ -198,7 +198,7 @@ impl Lowerer<'_> {
                 }
             };
         }
-        if p.segments.len() != 1 {
+        if p.len() != 1 {
             self.error(
                 Diagnostic::new(
                     Code::UnknownName,
@@ -210,7 +210,7 @@ impl Lowerer<'_> {
             );
             return Expr::Num(f64::NAN);
         }
-        let name = &p.segments[0].name;
+        let name = p.first_name();
         if let Some(l) = locals.get(name) {
             return Expr::Local(l);
         }
@@ -397,7 +397,9 @@ impl Lowerer<'_> {
             match &s.kind {
                 StmtKind::Let { name, value } => {
                     let v = self.rel_expr(value, names, scopes, rel, assigned);
-                    if rel.outputs.contains(&name.name) || rel.inputs.contains_key(&name.name) {
+                    if rel.outputs.iter().any(|o| *o == name.name)
+                        || rel.inputs.contains_key(name.name.as_str())
+                    {
                         self.error(
                             Diagnostic::new(
                                 Code::RelScope,
@@ -432,7 +434,7 @@ impl Lowerer<'_> {
                             ),
                         )
                         .with_primary_label("cannot assign here");
-                        if rel.inputs.contains_key(&name.name) {
+                        if rel.inputs.contains_key(name.name.as_str()) {
                             d = d.with_note("inputs of a relation are read-only");
                         } else {
                             d = d

@@ -5,6 +5,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::Span;
 
+/// A name in the tree: a string kept inline when it is short, as nearly every name is.
+pub type Name = compact_str::CompactString;
+
 /// One `.spec` file: an optional package declaration, then imports, classes and schemes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SourceFile {
@@ -30,20 +33,45 @@ pub enum Item {
 
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Ident {
-    pub name: String,
+    /// Inline up to 24 bytes (no allocation of its own): a large scheme has millions of names.
+    pub name: Name,
     pub span: Span,
 }
 
 /// A dotted name: `hydraulics.ResH`, `pv.Q1`; where it names an instance's member, its
 /// segments may carry indices into arrays of instances: `t[i + 1].p1`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Kept as its segments' names joined by dots, in one string inline when short, with the
+/// segments' places and the indices boxed aside when there are any: a large scheme has millions
+/// of paths, nearly all of one or two short segments written without space (the grammar's
+/// `path` is compound-atomic), and a vector of segments each was a fifth of its syntax tree.
+/// Equality compares the names and the indices (spans never take part in it).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Path {
-    pub segments: Vec<Ident>,
-    /// None when no segment has an index; otherwise one entry per segment (boxed: most paths
-    /// have none, and a large scheme has a million paths).
+    /// The segments' names joined by dots, without the indices (`t.p1` for `t[i + 1].p1`).
+    names: Name,
+    /// None when the segments follow one another from the path's start (each one after the
+    /// previous and its dot) and have no index.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub indices: Option<Box<[Option<Index>]>>,
+    extra: Option<Box<PathExtra>>,
     pub span: Span,
+}
+
+/// What a path with indices, or one not read from a source as written, keeps aside.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct PathExtra {
+    /// Where each segment starts in its file.
+    starts: Box<[u32]>,
+    /// None when no segment has an index; otherwise one entry per segment.
+    indices: Option<Box<[Option<Index>]>>,
+}
+
+impl PartialEq for Path {
+    fn eq(&self, other: &Path) -> bool {
+        self.names == other.names
+            && self.extra.as_ref().and_then(|x| x.indices.as_ref())
+                == other.extra.as_ref().and_then(|x| x.indices.as_ref())
+    }
 }
 
 /// An index into an array of instances.
@@ -59,32 +87,119 @@ pub enum Index {
 
 impl Path {
     /// A path of plain names, without indices.
-    pub fn plain(segments: Vec<Ident>, span: Span) -> Path {
-        Path {
-            segments,
-            indices: None,
-            span,
+    pub fn plain(segments: &[Ident], span: Span) -> Path {
+        Path::new(segments, None, span)
+    }
+
+    /// A path of `segments` with, when some segment has one, an index for each (`None` where
+    /// a segment has none).
+    pub fn new(segments: &[Ident], indices: Option<Box<[Option<Index>]>>, span: Span) -> Path {
+        let mut names = Name::default();
+        let mut contiguous = true;
+        let mut at = span.start;
+        for (i, s) in segments.iter().enumerate() {
+            if i > 0 {
+                names.push('.');
+                at += 1;
+            }
+            names.push_str(&s.name);
+            contiguous &= s.span.file == span.file && s.span.start == at;
+            at += s.name.len() as u32;
+            contiguous &= s.span.end == at;
         }
+        let extra = (!contiguous || indices.is_some()).then(|| {
+            Box::new(PathExtra {
+                starts: segments.iter().map(|s| s.span.start).collect(),
+                indices,
+            })
+        });
+        Path { names, extra, span }
+    }
+
+    /// The number of segments.
+    pub fn len(&self) -> usize {
+        if self.names.is_empty() {
+            return 0;
+        }
+        1 + self.names.bytes().filter(|&c| c == b'.').count()
+    }
+
+    /// Whether the path has no segment (only a path made up in a recovery from an error).
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// The segments' names joined by dots, without indices: `t.p1` for `t[i + 1].p1`.
+    pub fn names(&self) -> &str {
+        &self.names
+    }
+
+    /// The segments, each with its name and where it is written.
+    pub fn segments(&self) -> impl Iterator<Item = Ident> + '_ {
+        let n = self.len();
+        let mut from = self.span.start;
+        self.names
+            .split('.')
+            .take(n)
+            .enumerate()
+            .map(move |(i, name)| {
+                let start = match &self.extra {
+                    Some(x) => x.starts.get(i).copied().unwrap_or(from),
+                    None => from,
+                };
+                from = start + name.len() as u32 + 1;
+                Ident {
+                    name: Name::from(name),
+                    span: Span {
+                        file: self.span.file,
+                        start,
+                        end: start + name.len() as u32,
+                    },
+                }
+            })
+    }
+
+    /// Segment `i` (`None` past the last).
+    pub fn segment(&self, i: usize) -> Option<Ident> {
+        self.segments().nth(i)
+    }
+
+    /// The first segment's name (empty for a path without segments).
+    pub fn first_name(&self) -> &str {
+        self.names.split('.').next().unwrap_or("")
+    }
+
+    /// The last segment's name (empty for a path without segments).
+    pub fn last_name(&self) -> &str {
+        self.names.rsplit('.').next().unwrap_or("")
     }
 
     /// The index written on segment `i`, if any.
     pub fn index(&self, i: usize) -> Option<&Index> {
-        self.indices.as_ref()?.get(i).and_then(Option::as_ref)
+        self.extra
+            .as_ref()?
+            .indices
+            .as_ref()?
+            .get(i)
+            .and_then(Option::as_ref)
     }
 
     /// Whether some segment has an index.
     pub fn has_indices(&self) -> bool {
-        self.indices.is_some()
+        self.extra.as_ref().is_some_and(|x| x.indices.is_some())
     }
 
     /// The path as written, segments joined by dots, indices included.
     pub fn dotted(&self) -> String {
+        if !self.has_indices() {
+            return self.names.to_string();
+        }
         let mut out = String::new();
-        for (i, s) in self.segments.iter().enumerate() {
+        for (i, name) in self.names.split('.').enumerate() {
             if i > 0 {
                 out.push('.');
             }
-            out.push_str(&s.name);
+            out.push_str(name);
             match self.index(i) {
                 None => {}
                 Some(Index::All) => out.push_str("[*]"),

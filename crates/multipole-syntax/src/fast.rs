@@ -22,6 +22,8 @@
 //! word, in the grammar's order; the one place where the grammar backtracks over a whole
 //! alternative (a modification or an equation in a class) backtracks here too.
 
+use smallvec::SmallVec;
+
 use crate::ast::*;
 use crate::parse::{MAX_NESTING, is_reserved, skip_blank};
 use crate::{FileId, Span};
@@ -246,7 +248,7 @@ impl<'s> P<'s> {
         let start = self.pos;
         self.pos = end;
         Ok(Ident {
-            name: name.to_string(),
+            name: Name::from(name),
             span: self.span(start),
         })
     }
@@ -255,37 +257,20 @@ impl<'s> P<'s> {
     fn path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
-        // Counted first, so that the vector is allocated at its length.
-        let mut count = 1;
-        let mut at = self.pos;
-        loop {
-            while self.src.get(at).copied().is_some_and(ident_char) {
-                at += 1;
-            }
-            if self.src.get(at) == Some(&b'.')
-                && self.src.get(at + 1).copied().is_some_and(ident_start)
-            {
-                count += 1;
-                at += 1;
-            } else {
-                break;
-            }
-        }
-        let mut segments = Vec::with_capacity(count);
+        let mut segments: SmallVec<[Ident; 4]> = SmallVec::new();
         segments.push(self.name_here()?);
         while self.peek() == Some(b'.') && self.peek_at(1).is_some_and(ident_start) {
             self.pos += 1;
             segments.push(self.name_here()?);
         }
-        Ok(Path::plain(segments, self.span(start)))
+        Ok(Path::plain(&segments, self.span(start)))
     }
 
     /// `ref_path = ${ ident ~ index? ~ ("." ~ ident ~ index?)* }` (skipping first).
     fn ref_path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
-        // Most references are `instance.member`.
-        let mut segments = Vec::with_capacity(2);
+        let mut segments: SmallVec<[Ident; 4]> = SmallVec::new();
         let mut indices: Vec<Option<Index>> = Vec::new();
         loop {
             segments.push(self.name_here()?);
@@ -306,11 +291,7 @@ impl<'s> P<'s> {
             indices.resize(segments.len(), None);
             indices.into_boxed_slice()
         });
-        Ok(Path {
-            segments,
-            indices,
-            span: self.span(start),
-        })
+        Ok(Path::new(&segments, indices, self.span(start)))
     }
 
     /// `index = !{ "[" ~ (index_all | index_range | expr) ~ "]" }`, at its `[`.

@@ -444,7 +444,7 @@ impl Cx<'_> {
             );
         }
         Ident {
-            name: name.to_string(),
+            name: Name::from(name),
             span,
         }
     }
@@ -453,7 +453,7 @@ impl Cx<'_> {
         match pair {
             Some(p) => self.name(&p),
             None => Ident {
-                name: String::new(),
+                name: Name::default(),
                 span: Span::default(),
             },
         }
@@ -462,10 +462,10 @@ impl Cx<'_> {
     /// A `path` or a `ref_path` (whose segments may carry indices).
     fn path(&mut self, pair: Option<Pair<'_, Rule>>) -> Path {
         let Some(pair) = pair else {
-            return Path::plain(vec![], Span::default());
+            return Path::plain(&[], Span::default());
         };
         let span = self.span(&pair);
-        let mut segments = Vec::new();
+        let mut segments: Vec<Ident> = Vec::new();
         let mut indices: Vec<Option<Index>> = Vec::new();
         for p in pair.into_inner() {
             if p.as_rule() == Rule::index {
@@ -494,11 +494,7 @@ impl Cx<'_> {
             indices.resize(segments.len(), None);
             indices.into_boxed_slice()
         });
-        Path {
-            segments,
-            indices,
-            span,
-        }
+        Path::new(&segments, indices, span)
     }
 
     fn integer(&mut self, pair: Option<Pair<'_, Rule>>) -> u32 {

@@ -367,7 +367,7 @@ impl Printer {
                                 IterSettingKind::Adjust(e)
                                 | IterSettingKind::Abs(e)
                                 | IterSettingKind::Rel(e) => print_expr(e),
-                                IterSettingKind::Method(m) => m.name.clone(),
+                                IterSettingKind::Method(m) => m.name.to_string(),
                             };
                             format!("{} {value}", s.kind.keyword())
                         })

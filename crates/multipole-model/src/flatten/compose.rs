@@ -154,7 +154,7 @@ impl<'a> Flattener<'a> {
             if matches!(a.value.kind, ast::ExprKind::Number { unit: None, .. }) {
                 continue;
             }
-            let Some(&id) = t.by_name.get(&a.name.name) else {
+            let Some(&id) = t.by_name.get(a.name.name.as_str()) else {
                 continue;
             };
             let v = &t.vars[id as usize];
@@ -270,8 +270,8 @@ fn substitute<'e>(e: &'e ast::Expr, loops: &Loops) -> Cow<'e, ast::Expr> {
     let mut e = e.clone();
     fn walk(e: &mut ast::Expr, loops: &Loops) {
         match &mut e.kind {
-            K::Path(p) if p.segments.len() == 1 => {
-                if let Some((_, v)) = loops.iter().rev().find(|(n, _)| *n == p.segments[0].name) {
+            K::Path(p) if p.len() == 1 => {
+                if let Some((_, v)) = loops.iter().rev().find(|(n, _)| *n == p.first_name()) {
                     e.kind = K::Number {
                         value: *v,
                         text: v.to_string(),
@@ -646,7 +646,7 @@ impl<'a> Flattener<'a> {
                         self.too_big(f.span, "unrolls", "loop items");
                         return;
                     }
-                    loops.push((f.var.name.clone(), i as f64));
+                    loops.push((f.var.name.to_string(), i as f64));
                     for item in &f.body {
                         self.unroll(ns, item.into(), loops, connects);
                     }
@@ -671,18 +671,18 @@ impl<'a> Flattener<'a> {
         };
         if !p.has_indices() {
             let mut c = first;
-            for seg in &p.segments {
-                c.names.push(Cow::Borrowed(&seg.name));
+            for (seg, name) in p.segments().zip(p.names().split('.')) {
+                c.names.push(Cow::Borrowed(name));
                 c.spans.push(seg.span);
             }
             return Some(smallvec::smallvec![c]);
         }
         // Each path so far with its full name (`prefix` and the names, each ended by a dot).
         let mut out = vec![(first, prefix.to_string())];
-        for (i, seg) in p.segments.iter().enumerate() {
+        for (i, (seg, name)) in p.segments().zip(p.names().split('.')).enumerate() {
             let Some(index) = p.index(i) else {
                 for (c, full) in &mut out {
-                    c.names.push(Cow::Borrowed(&seg.name));
+                    c.names.push(Cow::Borrowed(name));
                     c.spans.push(seg.span);
                     full.push_str(&seg.name);
                     full.push('.');
@@ -709,13 +709,13 @@ impl<'a> Flattener<'a> {
                     Index::One(e) => vec![self.whole(own, e, loops, "an index")?],
                     Index::All => match size {
                         Some(n) => (1..=i64::from(n)).collect(),
-                        None => return self.unknown_array(seg, "[*]"),
+                        None => return self.unknown_array(&seg, "[*]"),
                     },
                     Index::Range(a, b) => {
                         let a = self.whole(own, a, loops, "an index")?;
                         let b = self.whole(own, b, loops, "an index")?;
                         if size.is_none() {
-                            return self.unknown_array(seg, "a range");
+                            return self.unknown_array(&seg, "a range");
                         }
                         (a..=b).collect()
                     }
@@ -1259,10 +1259,10 @@ fn literal(e: &ast::Expr, loops: &Loops) -> Option<f64> {
     use ast::ExprKind as K;
     match &e.kind {
         K::Number { value, .. } => Some(*value),
-        K::Path(p) if p.segments.len() == 1 && !p.has_indices() => loops
+        K::Path(p) if p.len() == 1 && !p.has_indices() => loops
             .iter()
             .rev()
-            .find(|(n, _)| *n == p.segments[0].name)
+            .find(|(n, _)| *n == p.first_name())
             .map(|(_, v)| *v),
         K::Unary {
             op: ast::UnaryOp::Neg,

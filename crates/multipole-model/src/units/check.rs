@@ -249,21 +249,21 @@ impl<'a> Checker<'a> {
     }
 
     fn path(&mut self, p: &ast::Path) -> U {
-        if p.segments.len() != 1 {
+        if p.len() != 1 {
             return U::Unknown;
         }
-        self.name(&p.segments[0].name)
+        self.name(p.first_name())
     }
 
     /// The unit of a name: a `let` in scope, a member, `pi`.
-    fn name(&mut self, name: &String) -> U {
+    fn name(&mut self, name: &str) -> U {
         if let Some((_, u)) = self.locals.iter().rev().find(|(n, _)| n == name) {
             return u.clone();
         }
         match self.members.unit(name) {
             Some(U::Unknown) => {
-                if !self.missing.contains(name) {
-                    self.missing.push(name.clone());
+                if !self.missing.iter().any(|m| m == name) {
+                    self.missing.push(name.to_string());
                 }
                 U::Unknown
             }
@@ -664,7 +664,7 @@ impl<'a> Checker<'a> {
                 self.begin();
                 let u = self.expr(value);
                 self.end(s.span);
-                self.locals.push((name.name.clone(), u));
+                self.locals.push((name.name.to_string(), u));
             }
             StmtKind::Assign { name, value } => {
                 self.begin();
@@ -725,7 +725,8 @@ pub(crate) fn class(
                 if d.unit.is_some() || !matches!(d.kind, DeclKind::Var | DeclKind::Param) {
                     continue;
                 }
-                let (Some(value), Some(&id)) = (&d.value, t.by_name.get(&d.name.name)) else {
+                let (Some(value), Some(&id)) = (&d.value, t.by_name.get(d.name.name.as_str()))
+                else {
                     continue;
                 };
                 if t.vars[id as usize].dim.is_some()
