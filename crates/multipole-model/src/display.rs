@@ -74,7 +74,7 @@ fn to_ast(e: &Expr, name: &dyn Fn(VarId) -> String) -> ast::Expr {
 
 /// An expression of `model` as text, variables by dotted name, locals as `_0`, `_1`, ...
 pub fn expr_text(model: &FlatModel, e: &Expr) -> String {
-    print_expr(&to_ast(e, &|v| model.var(v).name.clone()))
+    print_expr(&to_ast(e, &|v| model.var(v).name.to_string()))
 }
 
 fn stmts_text(model: &FlatModel, stmts: &[Stmt], indent: usize, out: &mut String) {
@@ -285,7 +285,7 @@ fn records_text(model: &FlatModel, records: &[Record], plots: &[Plot], out: &mut
     for p in plots {
         let x = match p.x {
             PlotAxis::Time => "time".to_string(),
-            PlotAxis::Var(v) => model.var(v).name.clone(),
+            PlotAxis::Var(v) => model.var(v).name.to_string(),
         };
         let _ = writeln!(
             out,

@@ -63,8 +63,9 @@ impl Stmt {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Var {
-    /// Dotted name: `pv.Q1`.
-    pub name: String,
+    /// Dotted name: `pv.Q1`; inline when short, as nearly every one is (a large scheme has
+    /// millions of variables).
+    pub name: multipole_syntax::ast::Name,
     pub kind: VarKind,
     /// The unit as written, if any.
     pub unit: Option<std::sync::Arc<str>>,

@@ -125,7 +125,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     let shared: HashMap<String, VarId> = cx
         .scheme_shared
         .iter()
-        .map(|&v| (cx.model.var(v).name.clone(), v))
+        .map(|&v| (cx.model.var(v).name.to_string(), v))
         .collect();
     let ns = Ns {
         prefix: String::new(),
@@ -385,7 +385,7 @@ struct Flattener<'a> {
     /// Instance full name (`line.t[3]`) to its declaration span, and its template with the id
     /// of its first variable; none when its class has errors (reported where the class is), so
     /// that paths through it are not reported again.
-    instances: FnvHashMap<String, (Span, Option<Placed<'a>>)>,
+    instances: FnvHashMap<ast::Name, (Span, Option<Placed<'a>>)>,
     /// Arrays of instances by full name: their sizes and where they are declared.
     arrays: FnvHashMap<String, (u32, Span)>,
     /// Modifications by the full name of the instance they change.
@@ -553,7 +553,7 @@ impl<'a> Flattener<'a> {
         }
         let id = VarId(self.model.vars.len() as u32);
         self.model.vars.push(Var {
-            name: d.name.name.to_string(),
+            name: d.name.name.clone(),
             kind: VarKind::Param,
             unit: d
                 .unit
@@ -640,12 +640,12 @@ impl<'a> Flattener<'a> {
     ) {
         // A class with errors was reported where it is declared.
         let Some(t) = &self.lib.templates[class] else {
-            self.instances.insert(name, (i.name.span, None));
+            self.instances.insert(name.into(), (i.name.span, None));
             return;
         };
         if self.model.instances.len() >= compose::MAX_TOTAL {
             self.too_big(i.span, "makes", "instances");
-            self.instances.insert(name, (i.name.span, None));
+            self.instances.insert(name.into(), (i.name.span, None));
             return;
         }
         let id = InstanceId(self.model.instances.len() as u32);
@@ -656,7 +656,7 @@ impl<'a> Flattener<'a> {
         });
         let base = self.model.vars.len() as u32;
         self.instances
-            .insert(name.clone(), (i.name.span, Some((t, base))));
+            .insert(name.as_str().into(), (i.name.span, Some((t, base))));
         let at = |v: VarId| VarId(v.0 + base);
 
         // Overrides, as constants; a parameter given by the scheme's parameters keeps that
@@ -791,7 +791,8 @@ impl<'a> Flattener<'a> {
             };
         }
         for (v, tv) in t.vars.iter().enumerate() {
-            let mut var_name = String::with_capacity(name.len() + 1 + tv.name.len());
+            let mut var_name =
+                multipole_syntax::ast::Name::with_capacity(name.len() + 1 + tv.name.len());
             var_name.push_str(&name);
             var_name.push('.');
             var_name.push_str(&tv.name);

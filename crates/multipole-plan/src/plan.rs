@@ -161,7 +161,7 @@ pub struct Plan {
     /// The variables asked for.
     pub goal: Vec<VarId>,
     /// Every variable of the flat model by dotted name, indexed by `VarId`.
-    pub vars: Vec<String>,
+    pub vars: Vec<multipole_syntax::ast::Name>,
     /// What is known before the steps run.
     pub known: Vec<Known>,
     /// Connected variables: `(alias, representative)`; the plan computes the representative.

@@ -29,7 +29,7 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
         .vars
         .iter()
         .map(|v| multipole_runtime::Var {
-            name: v.name.clone(),
+            name: v.name.to_string(),
             kind: v.kind,
             unit: v.unit.clone(),
             value: v.value,

@@ -417,7 +417,7 @@ impl<'a> Flattener<'a> {
             if c.decl.size.is_some() && size.is_none() {
                 // Reported; paths through it are not reported again.
                 let full = format!("{}{}", ns.prefix, c.decl.name.name);
-                self.instances.insert(full, (c.decl.name.span, None));
+                self.instances.insert(full.into(), (c.decl.name.span, None));
                 continue;
             }
             if let Some(n) = size {
@@ -441,12 +441,12 @@ impl<'a> Flattener<'a> {
                 // Paths through it, or its elements, are not reported again.
                 match size {
                     None => {
-                        self.instances.insert(full, (c.decl.name.span, None));
+                        self.instances.insert(full.into(), (c.decl.name.span, None));
                     }
                     Some(n) => {
                         for k in 1..=n {
                             self.instances
-                                .insert(format!("{full}[{k}]"), (c.decl.name.span, None));
+                                .insert(format!("{full}[{k}]").into(), (c.decl.name.span, None));
                         }
                     }
                 }
@@ -559,7 +559,7 @@ impl<'a> Flattener<'a> {
                 format!("no instance `{name}` to modify"),
             )
             .with_primary_label("unknown instance");
-            let names: Vec<String> = self.instances.keys().cloned().collect();
+            let names: Vec<String> = self.instances.keys().map(|k| k.to_string()).collect();
             if let Some(note) = did_you_mean(&name, &names) {
                 d = d.with_note(note);
             }
@@ -694,7 +694,7 @@ impl<'a> Flattener<'a> {
                 let mut array = full.clone();
                 array.push_str(&seg.name);
                 let size = self.arrays.get(&array).map(|x| x.0);
-                if size.is_none() && self.instances.contains_key(&array) {
+                if size.is_none() && self.instances.contains_key(array.as_str()) {
                     self.diags.push(
                         Diagnostic::new(
                             Code::BadIndex,
@@ -833,7 +833,7 @@ impl<'a> Flattener<'a> {
                     // Name the first segment that is not an instance.
                     for k in 0..last {
                         let name = format!("{ns_prefix}{}", cp.names[..=k].join("."));
-                        match self.instances.get(&name) {
+                        match self.instances.get(name.as_str()) {
                             None => return self.unknown_instance(ns_prefix, cp, k),
                             // Inside an instance whose class has errors: already reported.
                             Some((_, None)) => return None,
@@ -896,7 +896,8 @@ impl<'a> Flattener<'a> {
         let mut names: Vec<String> = self
             .instances
             .keys()
-            .chain(self.arrays.keys())
+            .map(|n| n.as_str())
+            .chain(self.arrays.keys().map(String::as_str))
             .filter_map(|n| n.strip_prefix(&within))
             .filter(|n| !n.contains('.'))
             .map(str::to_string)
