@@ -703,3 +703,106 @@ pub enum RecordRate {
 // does with `static_assert_size!`).
 #[cfg(target_pointer_width = "64")]
 const _: () = assert!(std::mem::size_of::<SchemeItem>() <= 72);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::FileId;
+
+    /// Every path of `src`'s scheme (its connections' ends), from both parsers.
+    fn ends(src: &str) -> Vec<Vec<Path>> {
+        let fast = crate::fast::parse(FileId(0), src).expect("the fast parser takes it");
+        let (pest, diags) = crate::parse::parse_with_pest(FileId(0), src);
+        assert!(diags.is_empty(), "{diags:?}");
+        [fast, pest.expect("pest parses it")]
+            .into_iter()
+            .map(|tree| {
+                let Some(Item::Scheme(s)) = tree.items.into_iter().next() else {
+                    panic!("a scheme first");
+                };
+                s.items
+                    .into_iter()
+                    .flat_map(|i| match i {
+                        SchemeItem::Connect(c) => c.ends,
+                        _ => Vec::new(),
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// A path's segments name the text they are read from, with or without indices, and the
+    /// count, the names and the printed form follow the text.
+    #[test]
+    fn a_paths_segments_are_where_they_are_written() {
+        let src =
+            "scheme S {\n    connect t[i + 1].p1 = a.b;\n    connect line.t[*].q = x.y.z;\n}\n";
+        for paths in ends(src) {
+            let written: Vec<(&str, Vec<&str>, usize)> = vec![
+                ("t[i + 1].p1", vec!["t", "p1"], 1),
+                ("a.b", vec!["a", "b"], 0),
+                ("line.t[*].q", vec!["line", "t", "q"], 1),
+                ("x.y.z", vec!["x", "y", "z"], 0),
+            ];
+            assert_eq!(paths.len(), written.len());
+            for (p, (text, names, indexed)) in paths.iter().zip(written) {
+                assert_eq!(&src[p.span.start as usize..p.span.end as usize], text);
+                assert_eq!(p.len(), names.len());
+                assert_eq!(p.names(), names.join("."));
+                assert_eq!(p.dotted(), text);
+                assert_eq!(p.first_name(), names[0]);
+                assert_eq!(p.last_name(), *names.last().unwrap());
+                assert_eq!(p.has_indices(), indexed > 0);
+                let segs: Vec<Ident> = p.segments().collect();
+                assert_eq!(segs.len(), names.len());
+                for (s, name) in segs.iter().zip(&names) {
+                    assert_eq!(s.name, *name);
+                    assert_eq!(&src[s.span.start as usize..s.span.end as usize], *name);
+                }
+                assert_eq!(
+                    p.segment(names.len() - 1).map(|s| s.name),
+                    Some(Name::from(*names.last().unwrap()))
+                );
+                assert!(p.segment(names.len()).is_none());
+            }
+        }
+    }
+
+    /// Paths compare by names and indices, not by where they are written.
+    #[test]
+    fn paths_equal_by_names_and_indices() {
+        let at = |start: u32, name: &str| Ident {
+            name: name.into(),
+            span: Span {
+                file: FileId(0),
+                start,
+                end: start + name.len() as u32,
+            },
+        };
+        let a = Path::plain(
+            &[at(0, "v"), at(2, "p")],
+            Span {
+                file: FileId(0),
+                start: 0,
+                end: 3,
+            },
+        );
+        let b = Path::plain(
+            &[at(10, "v"), at(20, "p")],
+            Span {
+                file: FileId(0),
+                start: 10,
+                end: 21,
+            },
+        );
+        assert_eq!(a, b);
+        assert_eq!(b.segment(1).map(|s| s.span.start), Some(20));
+        let indexed = Path::new(
+            &[at(0, "v"), at(2, "p")],
+            Some(vec![Some(Index::All), None].into()),
+            a.span,
+        );
+        assert_ne!(a, indexed);
+        assert_ne!(a, Path::plain(&[at(0, "v"), at(2, "q")], a.span));
+    }
+}
