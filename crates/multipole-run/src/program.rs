@@ -172,50 +172,16 @@ fn renumber(prog: &mut Program, n_vars: u32) {
             next += 1;
         }
     };
-    for &(state, _) in &prog.derivatives {
-        number(state);
-    }
-    for &(_, d) in &prog.derivatives {
-        number(d);
-    }
-    for op in &mut prog.ops {
-        op.visit_slots(|s, _| number(*s));
-    }
-    for b in &prog.blocks {
-        b.tears.iter().for_each(|&t| number(t));
-        for r in &b.residuals {
-            if let ResidualProg::Zero(s) = r {
-                number(*s);
-            }
-        }
-    }
-    prog.consts.iter().for_each(|&(s, _)| number(s));
-    prog.rep.iter().for_each(|&r| number(r));
+    // In this order: the states, their derivatives, then what the operations touch.
+    each_slot(prog, |s| number(*s));
     let new_base = next;
-    let map = |s: &mut u32| {
+    each_slot(prog, |s| {
         *s = if *s < base {
             new[*s as usize]
         } else {
             *s - base + new_base
         };
-    };
-    for op in &mut prog.ops {
-        op.visit_slots(|s, _| map(s));
-    }
-    for b in &mut prog.blocks {
-        b.tears.iter_mut().for_each(map);
-        for r in &mut b.residuals {
-            if let ResidualProg::Zero(s) = r {
-                map(s);
-            }
-        }
-    }
-    prog.consts.iter_mut().for_each(|(s, _)| map(s));
-    for (st, d) in &mut prog.derivatives {
-        map(st);
-        map(d);
-    }
-    prog.rep.iter_mut().for_each(map);
+    });
     let mut slot_var = vec![Program::NO_VAR; new_base as usize];
     for (old, &s) in new.iter().enumerate() {
         if s != NONE && (old as u32) < n_vars {
@@ -225,6 +191,27 @@ fn renumber(prog: &mut Program, n_vars: u32) {
     prog.slot_var = slot_var;
     prog.n_slots = prog.n_slots - base as usize + new_base as usize;
     prog.temp_base = new_base;
+}
+
+/// Every slot the program names, the states first, then their derivatives, then the
+/// operations', the blocks' tears and residuals, the constants and the variables'
+/// representatives ([`renumber`] numbers them in this order, then maps them all).
+fn each_slot(prog: &mut Program, mut f: impl FnMut(&mut u32)) {
+    prog.derivatives.iter_mut().for_each(|(s, _)| f(s));
+    prog.derivatives.iter_mut().for_each(|(_, d)| f(d));
+    for op in &mut prog.ops {
+        op.visit_slots(|s, _| f(s));
+    }
+    for b in &mut prog.blocks {
+        b.tears.iter_mut().for_each(&mut f);
+        for r in &mut b.residuals {
+            if let ResidualProg::Zero(s) = r {
+                f(s);
+            }
+        }
+    }
+    prog.consts.iter_mut().for_each(|(s, _)| f(s));
+    prog.rep.iter_mut().for_each(f);
 }
 
 /// Which steps read nothing that varies during a run (they go to the setup), and what varies

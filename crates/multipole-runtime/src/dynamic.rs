@@ -60,9 +60,6 @@ struct Transient<'p> {
     m: Machine<'p>,
     model: &'p Model,
     states: Vec<u32>,
-    /// The first slot of the states and of their derivatives where each lies in one run
-    /// ([`Program::derivative_runs`]).
-    runs: Option<(usize, usize)>,
     inputs: Vec<(u32, Source)>,
     /// The first failure since the last accepted point ([`Transient::accept`]): an
     /// integrator's trial (a BDF Newton iterate, a difference probe, a line-search step) may
@@ -100,14 +97,7 @@ impl OdeSystem for Transient<'_> {
         for (slot, s) in &self.inputs {
             self.m.slots[*slot as usize] = s.value(t);
         }
-        match self.runs {
-            Some((s0, _)) => self.m.slots[s0..s0 + y.len()].copy_from_slice(y),
-            None => {
-                for (slot, v) in self.states.iter().zip(y) {
-                    self.m.slots[*slot as usize] = *v;
-                }
-            }
-        }
+        self.m.set_states(y);
         if let Err(f) = self.m.run_with_derivatives() {
             if self.failure.is_none() {
                 self.failure = Some(loop_error(self.model, self.m.prog, f, At::Time(t)));
@@ -115,14 +105,7 @@ impl OdeSystem for Transient<'_> {
             dy.fill(f64::NAN);
             return;
         }
-        match self.runs {
-            Some((_, d0)) => dy.copy_from_slice(&self.m.slots[d0..d0 + dy.len()]),
-            None => {
-                for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
-                    *d = self.m.slots[*slot as usize];
-                }
-            }
-        }
+        self.m.get_derivatives(dy);
         // The computed variables are scanned (for the first one not finite, to name it) only
         // when a derivative is not finite; record rows scan them all.
         if self.failure.is_none() && dy.iter().any(|d| !d.is_finite()) {
@@ -646,7 +629,6 @@ fn begin<'p>(
         m: machine,
         model,
         states,
-        runs: prog.derivative_runs(),
         inputs,
         failure: None,
         evaluations: 0,

@@ -112,16 +112,12 @@ impl multipole_solve::OdeSystem for Derivatives<'_> {
     }
 
     fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        for ((s, _), v) in self.m.prog.derivatives.iter().zip(y) {
-            self.m.slots[*s as usize] = *v;
-        }
+        self.m.set_states(y);
         if self.m.run_with_derivatives().is_err() {
             dy.fill(f64::NAN);
             return;
         }
-        for (d, (_, slot)) in dy.iter_mut().zip(&self.m.prog.derivatives) {
-            *d = self.m.slots[*slot as usize];
-        }
+        self.m.get_derivatives(dy);
     }
 }
 

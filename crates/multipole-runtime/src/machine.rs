@@ -119,6 +119,9 @@ pub struct Machine<'p> {
     pending: Option<&'p Pending>,
     /// Whether the setup steps have run since the fixed inputs last changed.
     ready: bool,
+    /// The first slot of the states and of their derivatives where each lies in one run
+    /// ([`Program::derivative_runs`]): copied as slices.
+    runs: Option<(usize, usize)>,
 }
 
 impl<'p> Machine<'p> {
@@ -141,6 +144,31 @@ impl<'p> Machine<'p> {
             compiled: None,
             pending: None,
             ready: false,
+            runs: prog.derivative_runs(),
+        }
+    }
+
+    /// Puts the states `y` (in the order of [`Program::derivatives`]) in their slots.
+    pub fn set_states(&mut self, y: &[f64]) {
+        match self.runs {
+            Some((s0, _)) => self.slots[s0..s0 + y.len()].copy_from_slice(y),
+            None => {
+                for ((s, _), v) in self.prog.derivatives.iter().zip(y) {
+                    self.slots[*s as usize] = *v;
+                }
+            }
+        }
+    }
+
+    /// The derivatives' values, in the order of [`Program::derivatives`], into `dy`.
+    pub fn get_derivatives(&self, dy: &mut [f64]) {
+        match self.runs {
+            Some((_, d0)) => dy.copy_from_slice(&self.slots[d0..d0 + dy.len()]),
+            None => {
+                for (d, (_, slot)) in dy.iter_mut().zip(&self.prog.derivatives) {
+                    *d = self.slots[*slot as usize];
+                }
+            }
         }
     }
 

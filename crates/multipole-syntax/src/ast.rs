@@ -771,30 +771,13 @@ mod tests {
     /// Paths compare by names and indices, not by where they are written.
     #[test]
     fn paths_equal_by_names_and_indices() {
-        let at = |start: u32, name: &str| Ident {
+        let span = |start: usize, end: usize| Span::new(FileId(0), start, end);
+        let at = |start: usize, name: &str| Ident {
             name: name.into(),
-            span: Span {
-                file: FileId(0),
-                start,
-                end: start + name.len() as u32,
-            },
+            span: span(start, start + name.len()),
         };
-        let a = Path::plain(
-            &[at(0, "v"), at(2, "p")],
-            Span {
-                file: FileId(0),
-                start: 0,
-                end: 3,
-            },
-        );
-        let b = Path::plain(
-            &[at(10, "v"), at(20, "p")],
-            Span {
-                file: FileId(0),
-                start: 10,
-                end: 21,
-            },
-        );
+        let a = Path::plain(&[at(0, "v"), at(2, "p")], span(0, 3));
+        let b = Path::plain(&[at(10, "v"), at(20, "p")], span(10, 21));
         assert_eq!(a, b);
         assert_eq!(b.segment(1).map(|s| s.span.start), Some(20));
         let indexed = Path::new(
