@@ -44,7 +44,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
         });
         return (None, vec![d]);
     };
-    let Some(items) = scheme_items(lib, e, &mut Vec::new(), &mut diags) else {
+    let Some(mut items) = scheme_items(lib, e, &mut Vec::new(), &mut diags) else {
         return (None, diags);
     };
     let mut cx = Flattener {
@@ -97,7 +97,9 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     let mut children = Vec::new();
     let mut wiring: Vec<Wire<'_>> = Vec::new();
     for (item, owner) in &items {
-        match item.get() {
+        // An amended item is a process, read below.
+        let ItemRef::File(item) = item else { continue };
+        match item {
             SchemeItem::Instance(i) => {
                 let class = cx.scheme_class(&scopes[owner], i);
                 children.push(ChildSpec { decl: i, class });
@@ -108,6 +110,10 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             _ => {}
         }
     }
+    // Only the processes are read again, at the end: a large scheme's list of items is a
+    // hundred MB at a million components.
+    items.retain(|(item, _)| matches!(item.get(), SchemeItem::Process(_)));
+    items.shrink_to_fit();
     // Room for the scheme's own instances and their members at once: a large scheme is mostly
     // these, and growing by doubling moves every one of them several times.
     let (mut vars, mut rels) = (0, 0);
@@ -303,7 +309,10 @@ fn scheme_items<'l>(
                     unreachable!("the key of a process");
                 };
                 let merged = amend(base, p);
-                items[at] = (ItemRef::Amended(Box::new(SchemeItem::Process(merged))), e);
+                items[at] = (
+                    ItemRef::Amended(Box::new(SchemeItem::Process(Box::new(merged)))),
+                    e,
+                );
             }
             (Some(at), _) => items[at] = (ItemRef::File(item), e),
             (None, _) => items.push((ItemRef::File(item), e)),

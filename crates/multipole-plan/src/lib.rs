@@ -12,6 +12,7 @@
 //!
 //! Entry points: [`synthesize`] and [`verify`].
 
+mod groups;
 pub mod invert;
 mod matching;
 mod plan;

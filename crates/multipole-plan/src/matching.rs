@@ -75,7 +75,7 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     }
     // Newly computed classes lower the count of the equations that mention them.
     let settle = |v: VarId, open: &mut Vec<usize>, queue: &mut VecDeque<usize>| {
-        for &m in &p.uses[v.index()] {
+        for m in p.uses(v) {
             if is_eq(m) && open[m] > 0 {
                 open[m] -= 1;
                 if open[m] == 1 {

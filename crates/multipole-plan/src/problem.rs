@@ -7,6 +7,7 @@ use multipole_model::{Expr, FlatModel, RelKind, VarId, VarKind};
 use multipole_syntax::Span;
 use petgraph::unionfind::UnionFind;
 
+use crate::groups::Groups;
 use crate::invert::{self, Direction};
 use crate::plan::{Known, KnownKind, Origin, PlanProcess};
 
@@ -107,13 +108,15 @@ pub(crate) struct Problem<'m> {
     /// The representative of each variable's class: its state if it has one, else the smallest
     /// id in it.
     pub rep: Vec<VarId>,
-    /// Members of each class, by representative (empty for non-representatives).
-    pub members: Vec<Vec<VarId>>,
+    /// Members of each class, by representative (empty for non-representatives), in id order:
+    /// see [`Problem::members`].
+    members: Groups<VarId>,
     /// Known classes, by representative.
     pub known: Vec<Option<KnownKind>>,
     pub nodes: Vec<Node>,
-    /// Nodes that mention each class, by representative.
-    pub uses: Vec<Vec<usize>>,
+    /// Nodes that mention each class as an unknown, by representative, in node order: see
+    /// [`Problem::uses`].
+    uses: Groups<u32>,
 }
 
 impl<'m> Problem<'m> {
@@ -138,10 +141,11 @@ impl<'m> Problem<'m> {
                 *r = s;
             }
         }
-        let mut members = vec![Vec::new(); n];
-        for (v, r) in rep.iter().enumerate() {
-            members[r.index()].push(VarId(v as u32));
-        }
+        let members = Groups::build(n, || {
+            rep.iter()
+                .enumerate()
+                .map(|(v, r)| (r.index(), VarId(v as u32)))
+        });
 
         // What the process sets from outside.
         let (sweeps, sources): (Vec<VarId>, Vec<VarId>) = match process {
@@ -221,8 +225,10 @@ impl<'m> Problem<'m> {
             rep,
             members,
             known,
-            nodes: Vec::new(),
-            uses: vec![Vec::new(); n],
+            nodes: Vec::with_capacity(
+                model.relations.len() + model.splits.len() + model.states.len(),
+            ),
+            uses: Groups::empty(),
         };
         let r = |e: &Expr, rep: &[VarId]| {
             let mut e = e.clone();
@@ -277,16 +283,29 @@ impl<'m> Problem<'m> {
                 p.push(kind, Origin::Definition(id), v.span);
             }
         }
+        let nodes = &p.nodes;
+        p.uses = Groups::build(n, || {
+            nodes
+                .iter()
+                .enumerate()
+                .flat_map(|(id, node)| node.unknowns.iter().map(move |v| (v.index(), id as u32)))
+        });
         p
+    }
+
+    /// The members of the class `rep` represents.
+    pub fn members(&self, rep: VarId) -> &[VarId] {
+        self.members.get(rep.index())
+    }
+
+    /// The nodes that mention the class `rep` represents as an unknown, in order.
+    pub fn uses(&self, rep: VarId) -> impl Iterator<Item = usize> + '_ {
+        self.uses.get(rep.index()).iter().map(|&n| n as usize)
     }
 
     fn push(&mut self, kind: NodeKind, origin: Origin, span: Span) {
         let mut vars = kind.vars();
         vars.retain(|v| self.known[v.index()].is_none());
-        let id = self.nodes.len();
-        for v in &vars {
-            self.uses[v.index()].push(id);
-        }
         self.nodes.push(Node {
             kind,
             origin,
@@ -369,7 +388,7 @@ impl<'m> Problem<'m> {
     /// A start value for a class: the first member with a value (a state's initial value, a
     /// split's start), else 0.
     pub fn start_value(&self, rep: VarId) -> f64 {
-        self.members[rep.index()]
+        self.members(rep)
             .iter()
             .find_map(|m| {
                 let v = self.model.var(*m);
@@ -382,7 +401,7 @@ impl<'m> Problem<'m> {
 
     /// Whether a class holds a declared split variable.
     pub fn is_split(&self, rep: VarId) -> bool {
-        self.members[rep.index()]
+        self.members(rep)
             .iter()
             .any(|m| self.model.var(*m).kind == VarKind::Split)
     }

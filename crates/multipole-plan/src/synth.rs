@@ -157,7 +157,7 @@ impl<'m> Unconnected<'m> {
         }
         let mut poles: HashMap<&'m Option<std::sync::Arc<str>>, Vec<VarId>> = HashMap::new();
         for (i, v) in model.vars.iter().enumerate() {
-            if v.kind == VarKind::Pole && p.members[p.rep[i].index()].len() == 1 {
+            if v.kind == VarKind::Pole && p.members(p.rep[i]).len() == 1 {
                 poles.entry(&v.unit).or_default().push(VarId(i as u32));
             }
         }
@@ -192,7 +192,7 @@ impl Synth<'_, '_> {
 
     /// A place to point at for a class: its first declared member that is not a parameter.
     fn class_span(&self, v: VarId) -> Span {
-        let members = &self.p.members[v.index()];
+        let members = self.p.members(v);
         members
             .iter()
             .find(|m| !matches!(self.model().var(**m).kind, VarKind::Param))
@@ -364,7 +364,7 @@ impl Synth<'_, '_> {
         // Point first at the user's scheme: the connection of its group, or the instance whose
         // pole is connected to nothing; the declaration in its class comes second.
         let model = self.model();
-        let members = &self.p.members[r.index()];
+        let members = self.p.members(r);
         let pole = model.var(r).kind == VarKind::Pole;
         let binding = unconnected.first_binding.get(&r).copied();
         let instance = model.instances[model.var(r).instance.0 as usize].span;
@@ -419,8 +419,7 @@ impl Synth<'_, '_> {
                 }
             }
         }
-        let uses = &self.p.uses[r.index()];
-        for &n in uses.iter().take(4) {
+        for n in self.p.uses(r).take(4) {
             d = d.with_label(
                 self.p.nodes[n].span,
                 format!(
@@ -436,7 +435,9 @@ impl Synth<'_, '_> {
         } else {
             d = d.with_note("it is asked for by the goal");
         }
-        let others: Vec<&str> = self.p.members[r.index()]
+        let others: Vec<&str> = self
+            .p
+            .members(r)
             .iter()
             .filter(|m| **m != r)
             .map(|m| self.p.name(*m))
@@ -444,7 +445,7 @@ impl Synth<'_, '_> {
         if !others.is_empty() {
             d = d.with_note(format!("connected to: {}", others.join(", ")));
         }
-        d = d.with_note(if uses.is_empty() {
+        d = d.with_note(if self.p.uses(r).next().is_none() {
             "no relation mentions it: connect it to a pole that is computed, give it a value, or add an equation"
         } else {
             "the model has fewer relations than unknowns here: connect it to a pole that is computed, give it a value, or add an equation"

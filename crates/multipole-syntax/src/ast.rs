@@ -519,8 +519,8 @@ pub enum SchemeItem {
     /// `param temp: degC = 40;`: a parameter of the scheme, which instance arguments may read.
     Param(Box<Member>),
     Instance(Box<InstanceDecl>),
-    Connect(ConnectDecl),
-    Process(ProcessBlock),
+    Connect(Box<ConnectDecl>),
+    Process(Box<ProcessBlock>),
     For(Box<ForDecl>),
     Modify(Box<ModifyDecl>),
 }

@@ -966,8 +966,9 @@ impl<'s> P<'s> {
     /// `connect_decl = { docs ~ kw_connect ~ ref_path ~ ("=" ~ ref_path)+ ~ ";" }` after its docs.
     fn connect_decl(&mut self, start: usize, docs: Vec<String>) -> R<ConnectDecl> {
         self.keyword("connect")?;
-        // Most connections join two ends.
-        let mut ends = Vec::with_capacity(2);
+        // Gathered aside, so that the ends kept are exactly as many as written (a vector grown
+        // from two would hold four for three ends, and a large scheme has millions).
+        let mut ends: SmallVec<[Path; 4]> = SmallVec::new();
         ends.push(self.ref_path().map_err(|_| Stop::Bail)?);
         loop {
             self.skip();
@@ -985,7 +986,12 @@ impl<'s> P<'s> {
         }
         Ok(ConnectDecl {
             docs,
-            ends,
+            ends: {
+                // Not `into_vec` or `collect`, which keep room for four.
+                let mut exact = Vec::with_capacity(ends.len());
+                exact.extend(ends);
+                exact
+            },
             span: self.span(start),
         })
     }
@@ -1158,7 +1164,7 @@ impl<'s> P<'s> {
             SchemeItem::Instance(Box::new(self.instance_decl(start, docs).map_err(bail)?))
         } else {
             match word {
-                "connect" => SchemeItem::Connect(self.connect_decl(start, docs)?),
+                "connect" => SchemeItem::Connect(Box::new(self.connect_decl(start, docs)?)),
                 "use" => SchemeItem::Use(Box::new(self.use_decl(start, docs).map_err(bail)?)),
                 "shared" | "param" => {
                     let kind = MemberKind::Decl(self.decl(word).map_err(bail)?);
@@ -1168,7 +1174,9 @@ impl<'s> P<'s> {
                         span: self.span(start),
                     }))
                 }
-                "static" | "dynamic" => SchemeItem::Process(self.process_block(start, docs)?),
+                "static" | "dynamic" => {
+                    SchemeItem::Process(Box::new(self.process_block(start, docs)?))
+                }
                 "for" => SchemeItem::For(Box::new(self.for_decl(start, docs)?)),
                 _ => SchemeItem::Modify(Box::new(self.modify_decl(start, docs).map_err(bail)?)),
             }

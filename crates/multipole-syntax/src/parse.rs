@@ -1107,7 +1107,9 @@ impl Cx<'_> {
                     Rule::instance_decl => {
                         SchemeItem::Instance(Box::new(self.instance_decl(span, docs, inner)))
                     }
-                    Rule::connect_decl => SchemeItem::Connect(self.connect_decl(span, docs, inner)),
+                    Rule::connect_decl => {
+                        SchemeItem::Connect(Box::new(self.connect_decl(span, docs, inner)))
+                    }
                     Rule::for_decl => SchemeItem::For(Box::new(self.for_decl(span, docs, inner))),
                     _ => SchemeItem::Modify(Box::new(self.modify_decl(span, docs, inner))),
                 }
@@ -1123,13 +1125,13 @@ impl Cx<'_> {
                 inner.next(); // keyword
                 let amend = inner.next_if(|p| p.as_rule() == Rule::amend).is_some();
                 let items = inner.map(|p| self.process_item(p)).collect();
-                SchemeItem::Process(ProcessBlock {
+                SchemeItem::Process(Box::new(ProcessBlock {
                     docs,
                     kind,
                     amend,
                     items,
                     span,
-                })
+                }))
             }
         }
     }

@@ -426,9 +426,15 @@ impl<'a> Flattener<'a> {
             }
             placed.push((c, size));
         }
+        drop(names);
 
         // 2. Loops unrolled: modifications recorded by target, connections kept for step 4.
-        let mut connects: Vec<Pending<'d>> = Vec::new();
+        let mut connects: Vec<Pending<'d>> = Vec::with_capacity(
+            wiring
+                .iter()
+                .filter(|w| matches!(w, Wire::Connect(_)))
+                .count(),
+        );
         let mut loops: Loops = Vec::new();
         for w in wiring {
             self.unroll(ns, w, &mut loops, &mut connects);
@@ -476,7 +482,14 @@ impl<'a> Flattener<'a> {
             }
         }
 
-        // 4. The connections, now that every instance inside is placed.
+        // 4. The connections, now that every instance inside is placed. Room for a binding per
+        // pair of ends written (more for arrays, fewer for repeats): doubling would copy them all.
+        let pairs: usize = connects
+            .iter()
+            .map(|(c, _)| c.ends.len().saturating_sub(1))
+            .sum();
+        self.model.bindings.reserve(pairs);
+        self.bound.reserve(pairs);
         for (decl, loops) in connects {
             self.connect_ends(ns, decl, &loops);
         }

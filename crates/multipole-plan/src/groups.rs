@@ -1,0 +1,80 @@
+//! Lists of values by key in one table (compressed rows), for the planner's tables over every
+//! class: a vector per key would be an allocation per key, and a large model has millions.
+
+/// For each key `k < keys`, the values given for it, in the order given.
+///
+/// The offsets are `u32`: every value stands for a mention of a variable in the flat model,
+/// which holds at least one expression node (32 bytes) per mention, so a model with 2³² of them
+/// could not be held in memory to be planned.
+#[derive(Clone, Debug)]
+pub(crate) struct Groups<T> {
+    starts: Vec<u32>,
+    items: Vec<T>,
+}
+
+impl<T: Copy> Groups<T> {
+    /// Builds the table from `pairs`, called twice (to count, then to fill), which must give
+    /// the same pairs both times; every key must be below `keys`.
+    pub fn build<I>(keys: usize, pairs: impl Fn() -> I) -> Groups<T>
+    where
+        I: Iterator<Item = (usize, T)>,
+    {
+        let mut starts = vec![0u32; keys + 1];
+        for (k, _) in pairs() {
+            starts[k + 1] += 1;
+        }
+        for k in 0..keys {
+            starts[k + 1] += starts[k];
+        }
+        let mut next: Vec<u32> = starts[..keys].to_vec();
+        // Every place is written below; the first value only fills them until then.
+        let Some((_, fill)) = pairs().next() else {
+            return Groups {
+                starts,
+                items: Vec::new(),
+            };
+        };
+        let mut items = vec![fill; starts[keys] as usize];
+        for (k, v) in pairs() {
+            items[next[k] as usize] = v;
+            next[k] += 1;
+        }
+        Groups { starts, items }
+    }
+
+    /// No keys.
+    pub fn empty() -> Groups<T> {
+        Groups {
+            starts: vec![0],
+            items: Vec::new(),
+        }
+    }
+
+    /// The values of key `k`.
+    pub fn get(&self, k: usize) -> &[T] {
+        &self.items[self.starts[k] as usize..self.starts[k + 1] as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Groups;
+
+    #[test]
+    fn values_are_grouped_by_key_in_the_order_given() {
+        let pairs = [(2, 'a'), (0, 'b'), (2, 'c'), (3, 'd'), (0, 'e')];
+        let g = Groups::build(5, || pairs.iter().copied());
+        assert_eq!(g.get(0), ['b', 'e']);
+        assert_eq!(g.get(1), [] as [char; 0]);
+        assert_eq!(g.get(2), ['a', 'c']);
+        assert_eq!(g.get(3), ['d']);
+        assert_eq!(g.get(4), [] as [char; 0]);
+    }
+
+    #[test]
+    fn no_keys_no_values() {
+        let g: Groups<u32> = Groups::build(0, std::iter::empty);
+        assert!(g.items.is_empty());
+        assert_eq!(g.starts, [0]);
+    }
+}
