@@ -150,7 +150,8 @@ pub struct Binding {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Instance {
-    pub name: String,
+    /// Inline when short, as nearly every one is (a large scheme has millions).
+    pub name: multipole_syntax::ast::Name,
     /// Qualified class name: `hydraulics.ResH` (shared by the class's instances).
     pub class: std::sync::Arc<str>,
     pub span: Span,

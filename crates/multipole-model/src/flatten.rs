@@ -63,7 +63,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             structural: Vec::new(),
         },
         diags: &mut diags,
-        instances: FnvHashMap::default(),
+        instances: Instances::default(),
         arrays: FnvHashMap::default(),
         mods: FnvHashMap::default(),
         mod_count: 0,
@@ -116,18 +116,20 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     items.shrink_to_fit();
     // Room for the scheme's own instances and their members at once: a large scheme is mostly
     // these, and growing by doubling moves every one of them several times.
-    let (mut vars, mut rels) = (0, 0);
+    let (mut vars, mut rels, mut states) = (0, 0, 0);
     for t in children
         .iter()
         .filter_map(|c| lib.templates.get(c.class?)?.as_ref())
     {
         vars += t.vars.len();
         rels += t.relations.len();
+        states += t.states.len();
     }
     cx.instances.reserve(children.len());
     cx.model.instances.reserve(children.len());
     cx.model.vars.reserve(vars);
     cx.model.relations.reserve(rels);
+    cx.model.states.reserve(states);
     let shared: HashMap<String, VarId> = cx
         .scheme_shared
         .iter()
@@ -387,14 +389,19 @@ fn find_scheme(lib: &Library, name: &str) -> Option<usize> {
 /// An instance's template and the id of its first variable.
 type Placed<'a> = (&'a Template, u32);
 
+/// Instances by full name: see [`Flattener::instances`].
+type Instances<'a> = indexmap::IndexMap<ast::Name, (Span, Option<Placed<'a>>), fnv::FnvBuildHasher>;
+
 struct Flattener<'a> {
     lib: &'a Library,
     model: FlatModel,
     diags: &'a mut Vec<Diagnostic>,
     /// Instance full name (`line.t[3]`) to its declaration span, and its template with the id
     /// of its first variable; none when its class has errors (reported where the class is), so
-    /// that paths through it are not reported again.
-    instances: FnvHashMap<ast::Name, (Span, Option<Placed<'a>>)>,
+    /// that paths through it are not reported again. In the order placed, and one dense table
+    /// with an index beside it (a hash map of these entries would be a quarter of a large
+    /// scheme's flattening memory, half of it empty buckets).
+    instances: Instances<'a>,
     /// Arrays of instances by full name: their sizes and where they are declared.
     arrays: FnvHashMap<String, (u32, Span)>,
     /// Modifications by the full name of the instance they change.
@@ -555,7 +562,7 @@ impl<'a> Flattener<'a> {
         e.visit_vars(&mut |_| reads = true);
         if self.scheme_params.is_empty() {
             self.model.instances.push(Instance {
-                name: scheme.name.to_string(),
+                name: scheme.name.clone(),
                 class: self.model.name.as_str().into(),
                 span: scheme.span,
             });
@@ -658,6 +665,7 @@ impl<'a> Flattener<'a> {
             return;
         }
         let id = InstanceId(self.model.instances.len() as u32);
+        let name = ast::Name::from(name);
         self.model.instances.push(Instance {
             name: name.clone(),
             class: self.lib.entries[class].qualified.clone(),
@@ -665,7 +673,7 @@ impl<'a> Flattener<'a> {
         });
         let base = self.model.vars.len() as u32;
         self.instances
-            .insert(name.as_str().into(), (i.name.span, Some((t, base))));
+            .insert(name.clone(), (i.name.span, Some((t, base))));
         let at = |v: VarId| VarId(v.0 + base);
 
         // Overrides, as constants; a parameter given by the scheme's parameters keeps that

@@ -18,11 +18,20 @@ use crate::problem::{NodeKind, Problem};
 #[derive(Debug)]
 pub(crate) struct Assignment {
     pub outputs: Vec<Vec<VarId>>,
-    pub computed_by: Vec<Option<usize>>,
+    /// The node computing each class, by representative: see [`Assignment::computed_by`]. Eight
+    /// bytes a class, not sixteen: a large model has millions.
+    computed_by: Vec<Option<u32>>,
     /// Nodes that could compute nothing: over-determined.
     pub left_over: Vec<usize>,
     /// Nodes whose output was already computed by another fixed-direction node.
     pub conflicts: Vec<(usize, VarId, usize)>,
+}
+
+impl Assignment {
+    /// The node computing the class `rep` represents, if any.
+    pub fn computed_by(&self, rep: VarId) -> Option<usize> {
+        self.computed_by[rep.index()].map(|n| n as usize)
+    }
 }
 
 pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
@@ -148,7 +157,10 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     left_over.sort_unstable();
     Assignment {
         outputs,
-        computed_by,
+        computed_by: computed_by
+            .into_iter()
+            .map(|by| by.map(|n| n as u32))
+            .collect(),
         left_over,
         conflicts,
     }

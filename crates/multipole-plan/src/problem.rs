@@ -324,15 +324,18 @@ impl<'m> Problem<'m> {
 
     /// What is known, in variable order (representatives).
     pub fn known_list(&self) -> Vec<Known> {
-        (0..self.rep.len())
-            .filter_map(|i| {
-                let kind = self.known[i]?;
-                (self.rep[i].index() == i).then_some(Known {
-                    var: VarId(i as u32),
-                    kind,
-                })
+        let known = |i: usize| {
+            let kind = self.known[i]?;
+            (self.rep[i].index() == i).then_some(Known {
+                var: VarId(i as u32),
+                kind,
             })
-            .collect()
+        };
+        // Counted first: a large model has millions, and a vector grown by doubling would keep
+        // room for as many again.
+        let mut list = Vec::with_capacity((0..self.rep.len()).filter_map(known).count());
+        list.extend((0..self.rep.len()).filter_map(known));
+        list
     }
 
     /// The variables a process asks for.

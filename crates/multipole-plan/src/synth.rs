@@ -62,7 +62,8 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
     };
     let needed = s.needed(&goal);
     let order = s.components(&needed, &Default::default());
-    let mut steps = Vec::new();
+    // A step per component at most: room for them at once (a large model has millions).
+    let mut steps = Vec::with_capacity(order.len());
     for comp in order {
         let step = if !s.is_loop(&comp, &Default::default()) {
             s.node_step(comp[0])
@@ -94,10 +95,16 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
         goal,
         vars: model.vars.iter().map(|v| v.name.clone()).collect(),
         known: p.known_list(),
-        aliases: (0..p.rep.len())
-            .filter(|&i| p.rep[i].index() != i)
-            .map(|i| (VarId(i as u32), p.rep[i]))
-            .collect(),
+        aliases: {
+            let aliased = |i: &usize| p.rep[*i].index() != *i;
+            let mut aliases = Vec::with_capacity((0..p.rep.len()).filter(aliased).count());
+            aliases.extend(
+                (0..p.rep.len())
+                    .filter(aliased)
+                    .map(|i| (VarId(i as u32), p.rep[i])),
+            );
+            aliases
+        },
         steps,
         derivatives,
     };
@@ -245,7 +252,7 @@ impl Synth<'_, '_> {
                 .with_primary_label("left over"),
             };
             for u in &node.unknowns {
-                if let Some(m) = self.a.computed_by[u.index()] {
+                if let Some(m) = self.a.computed_by(*u) {
                     d = d.with_label(
                         self.p.nodes[m].span,
                         format!(
@@ -321,7 +328,7 @@ impl Synth<'_, '_> {
             if self.p.known[r.index()].is_some() {
                 continue;
             }
-            let Some(n) = self.a.computed_by[r.index()] else {
+            let Some(n) = self.a.computed_by(r) else {
                 missing.push(r);
                 continue;
             };
@@ -468,7 +475,7 @@ impl Synth<'_, '_> {
                 if torn.contains_key(r) {
                     continue;
                 }
-                if let Some(m) = self.a.computed_by[r.index()]
+                if let Some(m) = self.a.computed_by(*r)
                     && m != n
                     && let Some(&mi) = index.get(&m)
                 {
@@ -715,7 +722,7 @@ impl Synth<'_, '_> {
             // Every tear is computed by a node of its loop; one that is not would leave its
             // tear without a residual, which `verify` reports (the residuals no longer pair
             // with the tears), so the plan is refused rather than solved wrongly.
-            let Some(n) = self.a.computed_by[t.index()] else {
+            let Some(n) = self.a.computed_by(t) else {
                 continue;
             };
             let (form, text) = if origin == TearOrigin::Implicit {

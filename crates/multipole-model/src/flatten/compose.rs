@@ -88,8 +88,9 @@ impl<'d> From<&'d ast::ForItem> for Wire<'d> {
 }
 
 /// A connection waiting for the instances it names, with the loop variables it was written
-/// under (none outside loops: nothing is allocated for it).
-type Pending<'d> = (&'d ast::ConnectDecl, Loops);
+/// under (none outside loops: nothing is allocated for it, and the entry is two words, for a
+/// large scheme has millions).
+type Pending<'d> = (&'d ast::ConnectDecl, Option<Box<Loops>>);
 
 /// An instance to place in a namespace, with its class resolved (none when it could not be:
 /// already reported).
@@ -491,7 +492,7 @@ impl<'a> Flattener<'a> {
         self.model.bindings.reserve(pairs);
         self.bound.reserve(pairs);
         for (decl, loops) in connects {
-            self.connect_ends(ns, decl, &loops);
+            self.connect_ends(ns, decl, loops.as_deref().unwrap_or(&Vec::new()));
         }
 
         // A shared parameter of this namespace that nobody inside reads.
@@ -589,7 +590,9 @@ impl<'a> Flattener<'a> {
         connects: &mut Vec<Pending<'d>>,
     ) {
         match item {
-            Wire::Connect(c) => connects.push((c, loops.clone())),
+            Wire::Connect(c) => {
+                connects.push((c, (!loops.is_empty()).then(|| Box::new(loops.clone()))))
+            }
             Wire::Modify(m) => {
                 let Some(targets) = self.expand(&ns.prefix, ns.own, &m.target, loops) else {
                     return;

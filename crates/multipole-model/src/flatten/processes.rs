@@ -13,7 +13,7 @@ use crate::process::*;
 
 /// Names in a source's arguments: the scheme's parameters, and `inst.param`.
 struct ProcessNames<'a, 'b> {
-    instances: &'b fnv::FnvHashMap<ast::Name, (Span, Option<super::Placed<'a>>)>,
+    instances: &'b super::Instances<'a>,
     scheme_params: &'b fnv::FnvHashMap<String, VarId>,
 }
 
