@@ -163,7 +163,7 @@ pub fn check_with_library(path: &Path) -> Checked {
 /// A file, the files it loads (`use "other.spec";`, each once, as the command line reads them)
 /// and the component library: the sources to check, the given file first; and the diagnostics
 /// of the files not found.
-fn with_library(path: &Path) -> (Vec<(String, String)>, Vec<multipole_syntax::Diagnostic>) {
+pub fn with_library(path: &Path) -> (Vec<(String, String)>, Vec<multipole_syntax::Diagnostic>) {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let mut sources = vec![(path.display().to_string(), text)];
     let mut seen: Vec<Option<std::path::PathBuf>> = vec![path.canonicalize().ok()];

@@ -15,7 +15,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use multipole_model::{FlatModel, Library, flat_text, flatten};
+use multipole_model::{FlatModel, Library, flat_text, flatten, flatten_taking};
 use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize, verify};
 use multipole_syntax::{Code, Diagnostic, Span};
 
@@ -609,13 +609,16 @@ fn check(files: &[PathBuf], units: bool, lib: &LibArgs) -> ExitCode {
     let classes = library.classes().len();
     let mut library = Some(library);
     for (i, s) in names.iter().enumerate() {
-        let Some(lib) = library.as_ref() else { break };
-        let (model, diags) = timings::phase("flatten", || flatten(lib, s));
-        if i + 1 == names.len() {
-            // Planning the last scheme needs neither the syntax trees nor the templates, which
-            // are a third of the memory of a large scheme's check.
-            library = None;
-        }
+        let (model, diags) = if i + 1 == names.len() {
+            // The last scheme's declarations are freed as they are flattened, and planning it
+            // needs neither the syntax trees nor the templates: a large scheme's tree is as
+            // large as its flat model.
+            let Some(mut lib) = library.take() else { break };
+            timings::phase("flatten", || flatten_taking(&mut lib, s))
+        } else {
+            let Some(lib) = library.as_ref() else { break };
+            timings::phase("flatten", || flatten(lib, s))
+        };
         errors |= render::emit(&sources, &diags);
         let Some(model) = model else { continue };
         for process in PlanProcess::of(&model) {
@@ -811,7 +814,7 @@ fn load_model(
     if errors {
         return Err(ExitCode::from(1));
     }
-    match flatten_one(&sources, &library, scheme) {
+    match flatten_one(&sources, library, scheme) {
         Some(model) => Ok((sources, model)),
         None => Err(ExitCode::from(1)),
     }
@@ -831,10 +834,11 @@ fn print_ron(value: &impl serde::Serialize) -> ExitCode {
     }
 }
 
-/// Flattens the scheme asked for, or the only scheme of the given file.
+/// Flattens the scheme asked for, or the only scheme of the given file; the library is not
+/// needed afterwards, and the scheme's declarations are freed as they are flattened.
 fn flatten_one(
     sources: &load::Sources,
-    library: &Library,
+    mut library: Library,
     scheme: Option<&str>,
 ) -> Option<FlatModel> {
     let in_file: Vec<String> = sources
@@ -859,7 +863,8 @@ fn flatten_one(
             }
         },
     };
-    let (model, diags) = timings::phase("flatten", || flatten(library, &name));
+    let (model, diags) = timings::phase("flatten", || flatten_taking(&mut library, &name));
+    drop(library);
     render::emit(sources, &diags);
     model
 }

@@ -326,6 +326,15 @@ impl Library {
         }
     }
 
+    /// Takes scheme `e`'s own items out of its declaration, which is left without them.
+    pub(crate) fn take_scheme_items(&mut self, e: usize) -> Vec<ast::SchemeItem> {
+        let entry = &self.entries[e];
+        match &mut self.files[entry.file].ast.items[entry.item] {
+            Item::Scheme(s) => std::mem::take(&mut s.items),
+            _ => unreachable!("entry {} is not a scheme", entry.qualified),
+        }
+    }
+
     /// Compiles class `e` (and its bases first). Returns whether it compiled.
     fn compile(
         &mut self,

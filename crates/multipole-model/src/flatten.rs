@@ -19,32 +19,60 @@ use petgraph::unionfind::UnionFind;
 mod compose;
 mod processes;
 
-use compose::{Arg, ChildSpec, Modification, Ns, Own, Wire};
+use compose::{Arg, ChildSpec, Held, Modification, Ns, Own, Wire};
 
 /// Flattens the scheme named `scheme` (qualified, or simple when that is unique).
 /// Returns the model when there were no errors, and every diagnostic found.
 pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnostic>) {
+    match find_scheme(lib, scheme) {
+        Some(e) => flatten_entry(lib, e, None),
+        None => (None, vec![unknown_scheme(lib, scheme)]),
+    }
+}
+
+/// Flattens as [`flatten`] does, taking the scheme's own items out of the library as it goes:
+/// each instance declaration is freed once placed and each connection once bound, so that a
+/// large scheme's syntax tree is not held beside its whole flat model. The library keeps its
+/// classes and its other schemes (a base scheme's items are borrowed), but no longer this
+/// scheme's items: it is for the last use of the library, as `check`'s last scheme or a run's.
+pub fn flatten_taking(lib: &mut Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnostic>) {
+    match find_scheme(lib, scheme) {
+        Some(e) => {
+            let own = lib.take_scheme_items(e);
+            flatten_entry(lib, e, Some(own))
+        }
+        None => (None, vec![unknown_scheme(lib, scheme)]),
+    }
+}
+
+/// No scheme `scheme`: the diagnostic, with the schemes there are.
+fn unknown_scheme(lib: &Library, scheme: &str) -> Diagnostic {
+    let names: Vec<String> = lib
+        .entries
+        .iter()
+        .filter(|e| e.kind == EntryKind::Scheme)
+        .map(|e| e.qualified.to_string())
+        .collect();
+    Diagnostic::new(
+        Code::UnknownScheme,
+        Span::NONE,
+        format!("no scheme `{scheme}`"),
+    )
+    .with_note(if names.is_empty() {
+        "the files declare no scheme".to_string()
+    } else {
+        format!("schemes: {}", names.join(", "))
+    })
+}
+
+/// Flattens scheme `e`, whose own items are `own` when they were taken out of the library.
+fn flatten_entry(
+    lib: &Library,
+    e: usize,
+    own: Option<Vec<SchemeItem>>,
+) -> (Option<FlatModel>, Vec<Diagnostic>) {
     let mut diags = Vec::new();
-    let Some(e) = find_scheme(lib, scheme) else {
-        let names: Vec<String> = lib
-            .entries
-            .iter()
-            .filter(|e| e.kind == EntryKind::Scheme)
-            .map(|e| e.qualified.to_string())
-            .collect();
-        let mut d = Diagnostic::new(
-            Code::UnknownScheme,
-            Span::NONE,
-            format!("no scheme `{scheme}`"),
-        );
-        d = d.with_note(if names.is_empty() {
-            "the files declare no scheme".to_string()
-        } else {
-            format!("schemes: {}", names.join(", "))
-        });
-        return (None, vec![d]);
-    };
-    let Some(mut items) = scheme_items(lib, e, &mut Vec::new(), &mut diags) else {
+    let Some(items) = scheme_items(lib, e, own, &mut Vec::new(), &mut diags) else {
         return (None, diags);
     };
     let mut cx = Flattener {
@@ -94,26 +122,59 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
             cx.scheme_param(&decl.name, m);
         }
     }
+    // The items taken apart: the instances to place, the wiring in the order written, the
+    // processes for the end. An owned instance or connection moves to where it is used, and is
+    // freed there; an owned loop or modification is kept aside and borrowed.
     let mut children = Vec::new();
-    let mut wiring: Vec<Wire<'_>> = Vec::new();
-    for (item, owner) in &items {
-        // An amended item is a process, read below.
-        let ItemRef::File(item) = item else { continue };
+    let mut slots: Vec<Slot<'_>> = Vec::new();
+    let mut kept: Vec<SchemeItem> = Vec::new();
+    let mut processes: Vec<ItemRef<'_>> = Vec::new();
+    for (item, owner) in items {
         match item {
-            SchemeItem::Instance(i) => {
-                let class = cx.scheme_class(&scopes[owner], i);
-                children.push(ChildSpec { decl: i, class });
-            }
-            SchemeItem::Connect(c) => wiring.push(Wire::Connect(c)),
-            SchemeItem::For(f) => wiring.push(Wire::For(f)),
-            SchemeItem::Modify(m) => wiring.push(Wire::Modify(m)),
-            _ => {}
+            ItemRef::File(item) => match item {
+                SchemeItem::Instance(i) => {
+                    let class = cx.scheme_class(&scopes[&owner], i);
+                    children.push(ChildSpec {
+                        decl: Held::Ref(i),
+                        class,
+                    });
+                }
+                SchemeItem::Connect(c) => slots.push(Slot::Wire(Wire::Connect(Held::Ref(c)))),
+                SchemeItem::For(f) => slots.push(Slot::Wire(Wire::For(f))),
+                SchemeItem::Modify(m) => slots.push(Slot::Wire(Wire::Modify(m))),
+                SchemeItem::Process(_) => processes.push(ItemRef::File(item)),
+                SchemeItem::Use(_) | SchemeItem::Param(_) => {}
+            },
+            ItemRef::Owned(item) => match item {
+                SchemeItem::Instance(i) => {
+                    let class = cx.scheme_class(&scopes[&owner], &i);
+                    children.push(ChildSpec {
+                        decl: Held::Own(i),
+                        class,
+                    });
+                }
+                SchemeItem::Connect(c) => slots.push(Slot::Wire(Wire::Connect(Held::Own(c)))),
+                SchemeItem::For(_) | SchemeItem::Modify(_) => {
+                    slots.push(Slot::Kept(kept.len()));
+                    kept.push(item);
+                }
+                SchemeItem::Process(_) => processes.push(ItemRef::Owned(item)),
+                SchemeItem::Use(_) | SchemeItem::Param(_) => {}
+            },
+            ItemRef::Amended(_) => processes.push(item),
         }
     }
-    // Only the processes are read again, at the end: a large scheme's list of items is a
-    // hundred MB at a million components.
-    items.retain(|(item, _)| matches!(item.get(), SchemeItem::Process(_)));
-    items.shrink_to_fit();
+    let wiring: Vec<Wire<'_>> = slots
+        .into_iter()
+        .map(|slot| match slot {
+            Slot::Wire(w) => w,
+            Slot::Kept(k) => match &kept[k] {
+                SchemeItem::For(f) => Wire::For(f),
+                SchemeItem::Modify(m) => Wire::Modify(m),
+                _ => unreachable!("only loops and modifications are kept"),
+            },
+        })
+        .collect();
     // Room for the scheme's own instances and their members at once: a large scheme is mostly
     // these, and growing by doubling moves every one of them several times.
     let (mut vars, mut rels, mut states) = (0, 0, 0);
@@ -160,7 +221,7 @@ pub fn flatten(lib: &Library, scheme: &str) -> (Option<FlatModel>, Vec<Diagnosti
     cx.flow_nodes();
     cx.check_bindings();
     let mut seen: HashMap<ast::ProcessKind, Span> = HashMap::new();
-    for (item, _) in &items {
+    for item in &processes {
         if let SchemeItem::Process(p) = item.get() {
             if let Some(prev) = seen.insert(p.kind, p.span) {
                 cx.diags.push(
@@ -221,14 +282,17 @@ fn dedup(diags: &mut Vec<Diagnostic>) {
 /// that declares it. A derived scheme's instance or parameter replaces the base's of the same
 /// name (in the base's place), a process replaces the base's of its kind (or amends it, written
 /// `static extends { ... }`); connections, loops and modifications add to the base's.
+/// The scheme's own items are `own` when they were taken out of the library.
 fn scheme_items<'l>(
     lib: &'l Library,
     e: usize,
+    own: Option<Vec<SchemeItem>>,
     stack: &mut Vec<usize>,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Vec<(ItemRef<'l>, usize)>> {
     let decl = lib.scheme_decl(e);
-    let mut items: Vec<(ItemRef<'l>, usize)> = Vec::with_capacity(decl.items.len());
+    let count = own.as_ref().map_or(decl.items.len(), Vec::len);
+    let mut items: Vec<(ItemRef<'l>, usize)> = Vec::with_capacity(count);
     if let Some(base) = &decl.base {
         let scope = &lib.scopes[lib.entries[e].file];
         let b = match lib.resolve(scope, base) {
@@ -277,7 +341,7 @@ fn scheme_items<'l>(
             return None;
         }
         stack.push(e);
-        items = scheme_items(lib, b, stack, diags)?;
+        items = scheme_items(lib, b, None, stack, diags)?;
         stack.pop();
     }
     let key = |item: &SchemeItem| -> Option<(u8, String)> {
@@ -299,13 +363,17 @@ fn scheme_items<'l>(
             inherited.entry(k).or_insert(at);
         }
     }
-    for item in &decl.items {
+    let mine: Box<dyn Iterator<Item = ItemRef<'l>>> = match own {
+        Some(own) => Box::new(own.into_iter().map(ItemRef::Owned)),
+        None => Box::new(decl.items.iter().map(ItemRef::File)),
+    };
+    for item in mine {
         let replaced = if inherited.is_empty() {
             None
         } else {
-            key(item).and_then(|k| inherited.get(&k).copied())
+            key(item.get()).and_then(|k| inherited.get(&k).copied())
         };
-        match (replaced, item) {
+        match (replaced, item.get()) {
             (Some(at), SchemeItem::Process(p)) if p.amend => {
                 let SchemeItem::Process(base) = items[at].0.get() else {
                     unreachable!("the key of a process");
@@ -316,17 +384,25 @@ fn scheme_items<'l>(
                     e,
                 );
             }
-            (Some(at), _) => items[at] = (ItemRef::File(item), e),
-            (None, _) => items.push((ItemRef::File(item), e)),
+            (Some(at), _) => items[at] = (item, e),
+            (None, _) => items.push((item, e)),
         }
     }
     Some(items)
 }
 
-/// A scheme's item as flattening reads it: the file's own, or a base's process amended by a
-/// derived scheme. Two words, not the item's size: a large scheme has millions of items.
+/// Where a scheme's wiring item is while its items are taken apart: ready, or kept aside (an
+/// owned loop or modification, borrowed once every item is taken).
+enum Slot<'l> {
+    Wire(Wire<'l>),
+    Kept(usize),
+}
+
+/// A scheme's item as flattening reads it: the file's own, one taken out of the library, or a
+/// base's process amended by a derived scheme. Three words: a large scheme has millions.
 enum ItemRef<'l> {
     File(&'l SchemeItem),
+    Owned(SchemeItem),
     Amended(Box<SchemeItem>),
 }
 
@@ -334,6 +410,7 @@ impl ItemRef<'_> {
     fn get(&self) -> &SchemeItem {
         match self {
             ItemRef::File(item) => item,
+            ItemRef::Owned(item) => item,
             ItemRef::Amended(item) => item,
         }
     }
@@ -912,7 +989,7 @@ impl<'a> Flattener<'a> {
             .children
             .iter()
             .map(|c| ChildSpec {
-                decl: &c.decl,
+                decl: Held::Ref(&c.decl),
                 class: Some(c.class),
             })
             .collect();

@@ -15,7 +15,7 @@ pub mod units;
 pub use classes::{Library, ParsedFile};
 pub use display::{expr_text, flat_text};
 pub use flat::*;
-pub use flatten::flatten;
+pub use flatten::{flatten, flatten_taking};
 pub use multipole_runtime::{builtins, eval, process};
 
 /// The other files a file loads (`use "other.spec";`), in order: paths relative to its folder,

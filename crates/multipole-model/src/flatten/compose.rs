@@ -68,11 +68,29 @@ impl Ns<'_> {
     }
 }
 
+/// A declaration borrowed from where it is written, or owned: the items of the scheme flattened
+/// last are taken out of the library ([`super::flatten_taking`]), so that each is freed once it
+/// is placed or connected (a large scheme's declarations are most of its syntax tree).
+pub(super) enum Held<'d, T> {
+    Ref(&'d T),
+    Own(Box<T>),
+}
+
+impl<T> std::ops::Deref for Held<'_, T> {
+    type Target = T;
+
+    fn deref(&self) -> &T {
+        match self {
+            Held::Ref(t) => t,
+            Held::Own(t) => t,
+        }
+    }
+}
+
 /// A connection, loop or modification of a namespace, borrowed from where it is written (the
-/// scheme, or a class's template).
-#[derive(Clone, Copy)]
+/// scheme, or a class's template), or a connection taken out of the scheme flattened last.
 pub(super) enum Wire<'d> {
-    Connect(&'d ast::ConnectDecl),
+    Connect(Held<'d, ast::ConnectDecl>),
     Modify(&'d ast::ModifyDecl),
     For(&'d ast::ForDecl),
 }
@@ -80,7 +98,7 @@ pub(super) enum Wire<'d> {
 impl<'d> From<&'d ast::ForItem> for Wire<'d> {
     fn from(item: &'d ast::ForItem) -> Wire<'d> {
         match item {
-            ast::ForItem::Connect(c) => Wire::Connect(c),
+            ast::ForItem::Connect(c) => Wire::Connect(Held::Ref(c)),
             ast::ForItem::Modify(m) => Wire::Modify(m),
             ast::ForItem::For(f) => Wire::For(f),
         }
@@ -90,12 +108,12 @@ impl<'d> From<&'d ast::ForItem> for Wire<'d> {
 /// A connection waiting for the instances it names, with the loop variables it was written
 /// under (none outside loops: nothing is allocated for it, and the entry is two words, for a
 /// large scheme has millions).
-type Pending<'d> = (&'d ast::ConnectDecl, Option<Box<Loops>>);
+type Pending<'d> = (Held<'d, ast::ConnectDecl>, Option<Box<Loops>>);
 
 /// An instance to place in a namespace, with its class resolved (none when it could not be:
 /// already reported).
 pub(super) struct ChildSpec<'d> {
-    pub decl: &'d ast::InstanceDecl,
+    pub decl: Held<'d, ast::InstanceDecl>,
     pub class: Option<usize>,
 }
 
@@ -382,7 +400,7 @@ impl<'a> Flattener<'a> {
     ) {
         // 1. Names and array sizes.
         let mut placed: Vec<(ChildSpec<'d>, Option<u32>)> = Vec::with_capacity(children.len());
-        let mut names: FnvHashMap<&'d str, Span> = FnvHashMap::default();
+        let mut names: FnvHashMap<ast::Name, Span> = FnvHashMap::default();
         names.reserve(children.len());
         for c in children {
             if let Some(&prev) = names.get(c.decl.name.name.as_str()) {
@@ -396,7 +414,7 @@ impl<'a> Flattener<'a> {
                 );
                 continue;
             }
-            names.insert(&c.decl.name.name, c.decl.name.span);
+            names.insert(c.decl.name.name.clone(), c.decl.name.span);
             let size = match &c.decl.size {
                 None => None,
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
@@ -441,7 +459,8 @@ impl<'a> Flattener<'a> {
             self.unroll(ns, w, &mut loops, &mut connects);
         }
 
-        // 3. The instances, each with its arguments and modifications.
+        // 3. The instances, each with its arguments and modifications; each declaration is freed
+        // once placed, if it was taken out of the library.
         for (c, size) in placed {
             let full = format!("{}{}", ns.prefix, c.decl.name.name);
             let Some(class) = c.class else {
@@ -459,7 +478,7 @@ impl<'a> Flattener<'a> {
                 }
                 continue;
             };
-            self.check_arg_units(ns, c.decl, class);
+            self.check_arg_units(ns, &c.decl, class);
             let mut args = Vec::with_capacity(c.decl.args.len());
             for a in &c.decl.args {
                 args.push(Arg {
@@ -471,13 +490,13 @@ impl<'a> Flattener<'a> {
             match size {
                 None => {
                     let args = self.modified(&full, args);
-                    self.place(ns, full, c.decl, class, args);
+                    self.place(ns, full, &c.decl, class, args);
                 }
                 Some(n) => {
                     for k in 1..=n {
                         let name = format!("{full}[{k}]");
                         let args = self.modified(&name, args.clone());
-                        self.place(ns, name, c.decl, class, args);
+                        self.place(ns, name, &c.decl, class, args);
                     }
                 }
             }
@@ -491,8 +510,9 @@ impl<'a> Flattener<'a> {
             .sum();
         self.model.bindings.reserve(pairs);
         self.bound.reserve(pairs);
+        // Each is freed once connected, if it was taken out of the library.
         for (decl, loops) in connects {
-            self.connect_ends(ns, decl, loops.as_deref().unwrap_or(&Vec::new()));
+            self.connect_ends(ns, &decl, loops.as_deref().unwrap_or(&Vec::new()));
         }
 
         // A shared parameter of this namespace that nobody inside reads.
