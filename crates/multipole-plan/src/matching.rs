@@ -45,9 +45,9 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     // Fixed directions first.
     for (i, node) in p.nodes.iter().enumerate() {
         let outs: Vec<VarId> = match &node.kind {
-            NodeKind::Directed { outputs, .. } => outputs.clone(),
+            NodeKind::Directed(d) => d.outputs.clone(),
             NodeKind::Fixed { var, .. } => vec![*var],
-            NodeKind::Equation { .. } => continue,
+            NodeKind::Equation(_) => continue,
         };
         let mut any = false;
         for o in outs {
@@ -70,7 +70,7 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     }
 
     // Propagation: an equation with one uncomputed unknown must compute it.
-    let is_eq = |i: usize| matches!(p.nodes[i].kind, NodeKind::Equation { .. });
+    let is_eq = |i: usize| matches!(p.nodes[i].kind, NodeKind::Equation(_));
     let mut open: Vec<usize> = vec![0; n_nodes];
     let mut queue = VecDeque::new();
     for (i, count) in open.iter_mut().enumerate() {
@@ -129,7 +129,7 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
             .unknowns
             .iter()
             .filter(|u| computed_by[u.index()].is_none())
-            .map(|&u| (cost(&p.nodes[e].direction(u)), u))
+            .map(|&u| (cost(&p.direction(e, u)), u))
             .collect();
         c.sort_unstable();
         candidates[e] = c.into_iter().map(|(c, u)| (u, c)).collect();

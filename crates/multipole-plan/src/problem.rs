@@ -11,44 +11,37 @@ use crate::groups::Groups;
 use crate::invert::{self, Direction};
 use crate::plan::{Known, KnownKind, Origin, PlanProcess};
 
+/// What a node is. An equation's sides and a definition's expression are not copied into the
+/// node: they are the model's, read through [`Problem::sides`] with each variable replaced by
+/// its class's representative (a large model has millions of nodes, and the copies were a
+/// tenth of its planning's memory).
 #[derive(Clone, Debug)]
 pub(crate) enum NodeKind {
-    /// `lhs = rhs`: may compute any one of its unknowns.
-    Equation { lhs: Expr, rhs: Expr },
-    /// `var := expr` only (a parameter definition).
-    Fixed { var: VarId, expr: Expr },
+    /// `lhs = rhs`: may compute any one of its unknowns. The sides are the relation's of the
+    /// node's origin, `split = partner` for a split, `0 = der` for a steady state (the state's
+    /// index in the model).
+    Equation(Sides),
+    /// `var := expr` only (a parameter definition: `var` is the class of the parameter of the
+    /// node's origin).
+    Fixed { var: VarId },
     /// A relation block: computes all its outputs from its inputs.
-    Directed {
-        rel: multipole_model::RelId,
-        inputs: Vec<VarId>,
-        outputs: Vec<VarId>,
-    },
+    Directed(Box<Directed>),
 }
 
-impl NodeKind {
-    /// Every class it mentions, known or not, sorted, without repeats.
-    pub fn vars(&self) -> Vec<VarId> {
-        let mut vars = Vec::new();
-        match self {
-            NodeKind::Equation { lhs, rhs } => {
-                lhs.visit_vars(&mut |v| vars.push(v));
-                rhs.visit_vars(&mut |v| vars.push(v));
-            }
-            NodeKind::Fixed { var, expr } => {
-                vars.push(*var);
-                expr.visit_vars(&mut |v| vars.push(v));
-            }
-            NodeKind::Directed {
-                inputs, outputs, ..
-            } => {
-                vars.extend(inputs);
-                vars.extend(outputs);
-            }
-        }
-        vars.sort_unstable();
-        vars.dedup();
-        vars
-    }
+/// Where an equation's sides are in the model.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Sides {
+    Relation(multipole_model::RelId),
+    Split { var: VarId, partner: VarId },
+    Steady(u32),
+}
+
+/// A relation block's classes.
+#[derive(Clone, Debug)]
+pub(crate) struct Directed {
+    pub rel: multipole_model::RelId,
+    pub inputs: Vec<VarId>,
+    pub outputs: Vec<VarId>,
 }
 
 #[derive(Clone, Debug)]
@@ -64,8 +57,8 @@ impl Node {
     /// The classes this node reads when it computes `outputs`.
     pub fn reads(&self, outputs: &[VarId]) -> Vec<VarId> {
         match &self.kind {
-            NodeKind::Directed { inputs, .. } => {
-                let mut r: Vec<VarId> = inputs.clone();
+            NodeKind::Directed(d) => {
+                let mut r: Vec<VarId> = d.inputs.clone();
                 r.sort_unstable();
                 r.dedup();
                 r
@@ -76,28 +69,6 @@ impl Node {
                 .copied()
                 .filter(|u| !outputs.contains(u))
                 .collect(),
-        }
-    }
-
-    /// How this node can compute `var`.
-    pub fn direction(&self, var: VarId) -> Direction {
-        match &self.kind {
-            NodeKind::Equation { lhs, rhs } => invert::solve(lhs, rhs, var),
-            NodeKind::Fixed { var: v, expr } if *v == var => Direction::Explicit(invert::Solved {
-                expr: expr.clone(),
-                inversion: invert::Inversion::None,
-                branches: vec![],
-                inverted: false,
-            }),
-            NodeKind::Directed { outputs, .. } if outputs.contains(&var) => {
-                Direction::Explicit(invert::Solved {
-                    expr: Expr::Num(f64::NAN),
-                    inversion: invert::Inversion::None,
-                    branches: vec![],
-                    inverted: false,
-                })
-            }
-            _ => Direction::Lossy("a fixed direction"),
         }
     }
 }
@@ -230,24 +201,17 @@ impl<'m> Problem<'m> {
             ),
             uses: Groups::empty(),
         };
-        let r = |e: &Expr, rep: &[VarId]| {
-            let mut e = e.clone();
-            e.map_vars(&|v| rep[v.index()]);
-            e
-        };
         for (i, rel) in model.relations.iter().enumerate() {
+            let id = multipole_model::RelId(i as u32);
             let kind = match &rel.kind {
-                RelKind::Equation { lhs, rhs } => NodeKind::Equation {
-                    lhs: r(lhs, &p.rep),
-                    rhs: r(rhs, &p.rep),
-                },
+                RelKind::Equation { .. } => NodeKind::Equation(Sides::Relation(id)),
                 RelKind::Directed {
                     inputs, outputs, ..
-                } => NodeKind::Directed {
-                    rel: multipole_model::RelId(i as u32),
+                } => NodeKind::Directed(Box::new(Directed {
+                    rel: id,
                     inputs: inputs.iter().map(|v| p.rep[v.index()]).collect(),
                     outputs: outputs.iter().map(|o| p.rep[o.0.index()]).collect(),
-                },
+                })),
             };
             p.push(
                 kind,
@@ -256,30 +220,24 @@ impl<'m> Problem<'m> {
             );
         }
         for s in &model.splits {
-            let kind = NodeKind::Equation {
-                lhs: Expr::Var(p.rep[s.var.index()]),
-                rhs: Expr::Var(p.rep[s.partner.index()]),
-            };
+            let kind = NodeKind::Equation(Sides::Split {
+                var: s.var,
+                partner: s.partner,
+            });
             p.push(kind, Origin::Split(s.var), model.var(s.var).span);
         }
         if process == PlanProcess::Static {
-            for s in model.states.iter().filter(|s| !unread[s.var.index()]) {
-                let kind = NodeKind::Equation {
-                    lhs: Expr::Num(0.0),
-                    rhs: r(&s.der, &p.rep),
-                };
-                p.push(kind, Origin::Steady(s.var), s.der_span);
+            for (i, s) in model.states.iter().enumerate() {
+                if !unread[s.var.index()] {
+                    let kind = NodeKind::Equation(Sides::Steady(i as u32));
+                    p.push(kind, Origin::Steady(s.var), s.der_span);
+                }
             }
         }
         for (i, v) in model.vars.iter().enumerate() {
             let id = VarId(i as u32);
-            if let Some(def) = &v.definition
-                && p.known[p.rep[i].index()].is_none()
-            {
-                let kind = NodeKind::Fixed {
-                    var: p.rep[i],
-                    expr: r(def, &p.rep),
-                };
+            if v.definition.is_some() && p.known[p.rep[i].index()].is_none() {
+                let kind = NodeKind::Fixed { var: p.rep[i] };
                 p.push(kind, Origin::Definition(id), v.span);
             }
         }
@@ -304,7 +262,7 @@ impl<'m> Problem<'m> {
     }
 
     fn push(&mut self, kind: NodeKind, origin: Origin, span: Span) {
-        let mut vars = kind.vars();
+        let mut vars = self.vars_of(&kind, origin);
         vars.retain(|v| self.known[v.index()].is_none());
         self.nodes.push(Node {
             kind,
@@ -312,6 +270,111 @@ impl<'m> Problem<'m> {
             span,
             unknowns: vars,
         });
+    }
+
+    /// Every class node `n` mentions, known or not, sorted, without repeats.
+    pub fn vars(&self, n: usize) -> Vec<VarId> {
+        self.vars_of(&self.nodes[n].kind, self.nodes[n].origin)
+    }
+
+    fn vars_of(&self, kind: &NodeKind, origin: Origin) -> Vec<VarId> {
+        let mut vars = Vec::new();
+        let mut class = |v: VarId| vars.push(self.rep[v.index()]);
+        match kind {
+            NodeKind::Equation(sides) => {
+                let (lhs, rhs) = self.model_sides(*sides);
+                lhs.visit_vars(&mut class);
+                rhs.visit_vars(&mut class);
+            }
+            NodeKind::Fixed { var } => {
+                if let Some(def) = self.definition(origin) {
+                    def.visit_vars(&mut class);
+                }
+                vars.push(*var);
+            }
+            NodeKind::Directed(d) => {
+                vars.extend(&d.inputs);
+                vars.extend(&d.outputs);
+            }
+        }
+        vars.sort_unstable();
+        vars.dedup();
+        vars
+    }
+
+    /// An equation's sides as the model has them (its own variables, not the classes').
+    fn model_sides(
+        &self,
+        sides: Sides,
+    ) -> (std::borrow::Cow<'m, Expr>, std::borrow::Cow<'m, Expr>) {
+        use std::borrow::Cow;
+        let m = self.model;
+        match sides {
+            Sides::Relation(r) => match &m.relations[r.index()].kind {
+                RelKind::Equation { lhs, rhs } => (Cow::Borrowed(lhs), Cow::Borrowed(rhs)),
+                RelKind::Directed { .. } => unreachable!("an equation's relation"),
+            },
+            Sides::Split { var, partner } => {
+                (Cow::Owned(Expr::Var(var)), Cow::Owned(Expr::Var(partner)))
+            }
+            Sides::Steady(s) => (
+                Cow::Owned(Expr::Num(0.0)),
+                Cow::Borrowed(&m.states[s as usize].der),
+            ),
+        }
+    }
+
+    /// The expression a definition's node computes its parameter from (the model's).
+    fn definition(&self, origin: Origin) -> Option<&'m Expr> {
+        match origin {
+            Origin::Definition(v) => self.model.var(v).definition.as_deref(),
+            _ => None,
+        }
+    }
+
+    /// An expression of the model over the classes: each variable replaced by its
+    /// representative.
+    fn of_classes(&self, e: &Expr) -> Expr {
+        let mut e = e.clone();
+        e.map_vars(&|v| self.rep[v.index()]);
+        e
+    }
+
+    /// An equation's sides over the classes.
+    pub fn sides(&self, sides: Sides) -> (Expr, Expr) {
+        let (lhs, rhs) = self.model_sides(sides);
+        (self.of_classes(&lhs), self.of_classes(&rhs))
+    }
+
+    /// What a definition's node computes its parameter's class from, over the classes.
+    pub fn definition_expr(&self, n: usize) -> Expr {
+        self.definition(self.nodes[n].origin)
+            .map_or(Expr::Num(f64::NAN), |e| self.of_classes(e))
+    }
+
+    /// How node `n` can compute `var`.
+    pub fn direction(&self, n: usize, var: VarId) -> Direction {
+        match &self.nodes[n].kind {
+            NodeKind::Equation(sides) => {
+                let (lhs, rhs) = self.sides(*sides);
+                invert::solve(&lhs, &rhs, var)
+            }
+            NodeKind::Fixed { var: v } if *v == var => Direction::Explicit(invert::Solved {
+                expr: self.definition_expr(n),
+                inversion: invert::Inversion::None,
+                branches: vec![],
+                inverted: false,
+            }),
+            NodeKind::Directed(d) if d.outputs.contains(&var) => {
+                Direction::Explicit(invert::Solved {
+                    expr: Expr::Num(f64::NAN),
+                    inversion: invert::Inversion::None,
+                    branches: vec![],
+                    inverted: false,
+                })
+            }
+            _ => Direction::Lossy("a fixed direction"),
+        }
     }
 
     /// The representatives of the unknown classes, in order.

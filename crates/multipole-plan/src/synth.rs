@@ -300,9 +300,8 @@ impl Synth<'_, '_> {
     }
 
     fn known_vars_of(&self, n: usize) -> Vec<&str> {
-        self.p.nodes[n]
-            .kind
-            .vars()
+        self.p
+            .vars(n)
             .into_iter()
             .filter(|v| self.p.known[v.index()].is_some())
             .map(|v| self.p.name(v))
@@ -557,26 +556,27 @@ impl Synth<'_, '_> {
 
     fn zero_expr(&self, n: usize) -> Expr {
         match &self.p.nodes[n].kind {
-            NodeKind::Equation { lhs, rhs } => {
-                Expr::Binary(BinaryOp::Sub, Box::new(lhs.clone()), Box::new(rhs.clone()))
+            NodeKind::Equation(sides) => {
+                let (lhs, rhs) = self.p.sides(*sides);
+                Expr::Binary(BinaryOp::Sub, Box::new(lhs), Box::new(rhs))
             }
-            NodeKind::Fixed { var, expr } => Expr::Binary(
+            NodeKind::Fixed { var } => Expr::Binary(
                 BinaryOp::Sub,
                 Box::new(Expr::Var(*var)),
-                Box::new(expr.clone()),
+                Box::new(self.p.definition_expr(n)),
             ),
-            NodeKind::Directed { .. } => Expr::Num(0.0),
+            NodeKind::Directed(_) => Expr::Num(0.0),
         }
     }
 
     /// The step of a node outside any loop.
     fn node_step(&mut self, n: usize) -> Option<Step> {
         let node = &self.p.nodes[n];
-        if let NodeKind::Directed { rel, .. } = &node.kind {
-            return Some(Step::Call(self.call(n, *rel)));
+        if let NodeKind::Directed(d) = &node.kind {
+            return Some(Step::Call(self.call(n, d.rel)));
         }
         let v = *self.outputs(n).first()?;
-        match node.direction(v) {
+        match self.p.direction(n, v) {
             Direction::Explicit(s) => Some(Step::Assign(self.assign_step(n, v, s))),
             Direction::Implicit => {
                 // Solved numerically on its own: a block of one tear.
@@ -637,11 +637,11 @@ impl Synth<'_, '_> {
         let mut tears: BTreeMap<VarId, TearOrigin> = BTreeMap::new();
         // Relations that cannot be solved explicitly for their variable make it a tear.
         for &n in comp {
-            if matches!(self.p.nodes[n].kind, NodeKind::Directed { .. }) {
+            if matches!(self.p.nodes[n].kind, NodeKind::Directed(_)) {
                 continue;
             }
             if let Some(&v) = self.outputs(n).first()
-                && !matches!(self.p.nodes[n].direction(v), Direction::Explicit(_))
+                && !matches!(self.p.direction(n, v), Direction::Explicit(_))
             {
                 tears.insert(v, TearOrigin::Implicit);
             }
@@ -702,7 +702,7 @@ impl Synth<'_, '_> {
             let implicit = outs
                 .first()
                 .is_some_and(|v| tears.get(v) == Some(&TearOrigin::Implicit));
-            if implicit && !matches!(self.p.nodes[n].kind, NodeKind::Directed { .. }) {
+            if implicit && !matches!(self.p.nodes[n].kind, NodeKind::Directed(_)) {
                 continue; // only a residual
             }
             let step = self.node_step(n);
