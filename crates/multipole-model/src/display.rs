@@ -174,7 +174,7 @@ pub fn flat_text(model: &FlatModel) -> String {
                 model.var(s.var).name,
                 expr_text(model, &s.der)
             );
-            if let Some((lo, hi)) = &s.limit {
+            if let Some((lo, hi)) = s.limit.as_deref() {
                 let _ = write!(
                     line,
                     "  limit [{}, {}]",

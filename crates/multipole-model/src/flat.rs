@@ -129,8 +129,8 @@ pub struct State {
     pub var: VarId,
     pub der: Expr,
     pub der_span: Span,
-    /// Hard stops `[lo, hi]`.
-    pub limit: Option<(Expr, Expr)>,
+    /// Hard stops `[lo, hi]`: boxed, for few states have them and a large model has millions.
+    pub limit: Option<Box<(Expr, Expr)>>,
 }
 
 /// A split variable and the variable it stands in for.

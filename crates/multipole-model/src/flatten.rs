@@ -496,8 +496,9 @@ struct Flattener<'a> {
     scheme_shared: Vec<VarId>,
     /// Shared parameters that some instance has a parameter of the name of.
     shared_used: HashSet<VarId>,
-    /// Connected pairs (smaller id first) to their binding.
-    bound: FnvHashMap<(VarId, VarId), usize>,
+    /// Connected pairs (smaller id first) to their binding's index (a `u32`, as a variable's id is:
+    /// the map has an entry per binding, millions in a large scheme).
+    bound: FnvHashMap<(VarId, VarId), u32>,
     /// The scheme's own parameters, by name.
     scheme_params: FnvHashMap<String, VarId>,
     /// Class names not found: the diagnostic of the first use and the number of uses.
@@ -941,7 +942,7 @@ impl<'a> Flattener<'a> {
             let limit = limit.clone().map(|(mut lo, mut hi)| {
                 lo.map_vars(&at);
                 hi.map_vars(&at);
-                (lo, hi)
+                Box::new((lo, hi))
             });
             self.model.states.push(State {
                 var: at(*v),
@@ -1139,7 +1140,7 @@ impl<'a> Flattener<'a> {
             let (a, b) = (w[0].0, w[1].0);
             let key = (a.min(b), a.max(b));
             if let Some(&prev) = self.bound.get(&key) {
-                let prev = &self.model.bindings[prev];
+                let prev = &self.model.bindings[prev as usize];
                 let d = Diagnostic::new(
                     Code::DuplicateConnection,
                     w[1].1,
@@ -1153,7 +1154,7 @@ impl<'a> Flattener<'a> {
                 self.diags.push(d);
                 continue;
             }
-            self.bound.insert(key, self.model.bindings.len());
+            self.bound.insert(key, self.model.bindings.len() as u32);
             self.model.bindings.push(Binding {
                 a,
                 b,

@@ -430,7 +430,7 @@ impl<'m> Problem<'m> {
                 }
                 for s in &m.states {
                     s.der.visit_vars(&mut |v| goal.push(v));
-                    if let Some((lo, hi)) = &s.limit {
+                    if let Some((lo, hi)) = s.limit.as_deref() {
                         lo.visit_vars(&mut |v| goal.push(v));
                         hi.visit_vars(&mut |v| goal.push(v));
                     }

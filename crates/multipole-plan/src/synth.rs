@@ -89,27 +89,33 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
     } else {
         Vec::new()
     };
+    let known = p.known_list();
+    let aliases = {
+        let aliased = |i: &usize| p.rep[*i].index() != *i;
+        let mut aliases = Vec::with_capacity((0..p.rep.len()).filter(aliased).count());
+        aliases.extend(
+            (0..p.rep.len())
+                .filter(aliased)
+                .map(|i| (VarId(i as u32), p.rep[i])),
+        );
+        aliases
+    };
+    let mut diags = std::mem::take(&mut s.diags);
+    // The problem's tables are freed before the plan copies every name: at a million
+    // components both are hundreds of MB, and they need not be held at once.
+    drop(s);
+    drop((a, p));
     let mut plan = Plan {
         scheme: model.name.clone(),
         process: opts.process,
         goal,
         vars: model.vars.iter().map(|v| v.name.clone()).collect(),
-        known: p.known_list(),
-        aliases: {
-            let aliased = |i: &usize| p.rep[*i].index() != *i;
-            let mut aliases = Vec::with_capacity((0..p.rep.len()).filter(aliased).count());
-            aliases.extend(
-                (0..p.rep.len())
-                    .filter(aliased)
-                    .map(|i| (VarId(i as u32), p.rep[i])),
-            );
-            aliases
-        },
+        known,
+        aliases,
         steps,
         derivatives,
     };
     number_blocks(&mut plan.steps, &mut 0);
-    let mut diags = s.diags;
     // `iterate` where there is nothing to iterate changes nothing: say so.
     let iterate_span = match opts.process {
         PlanProcess::Static => model.static_process.as_ref().and_then(|s| s.iterate_span),

@@ -42,7 +42,7 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
         .map(|s| multipole_runtime::State {
             var: s.var,
             der: s.der.clone(),
-            limit: s.limit.clone(),
+            limit: s.limit.as_deref().cloned(),
         })
         .collect();
     let steady = model
