@@ -545,12 +545,55 @@ pub struct NamedArg {
     pub span: Span,
 }
 
-/// `connect a.p2 = b.p1;` (two or more ends, all bound together)
+/// `connect a.p2 = b.p1;` (two or more ends, all bound together). 128 bytes and one allocation
+/// for the two ends nearly every connection has: a large scheme has millions.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConnectDecl {
-    pub docs: Vec<String>,
-    pub ends: Vec<Path>,
+    pub docs: Docs,
+    /// Two inline; more on the heap, exactly as many as written.
+    pub ends: smallvec::SmallVec<[Path; 2]>,
     pub span: Span,
+}
+
+/// Doc comments where few declarations have any: one word, boxed when there are some. Read,
+/// printed and serialised as the list of lines.
+#[derive(Clone, Default, PartialEq)]
+#[expect(
+    clippy::box_collection,
+    reason = "one word where a vector is three: the extra allocation is only for the few with docs"
+)]
+pub struct Docs(Option<Box<Vec<String>>>);
+
+impl From<Vec<String>> for Docs {
+    fn from(lines: Vec<String>) -> Docs {
+        Docs((!lines.is_empty()).then(|| Box::new(lines)))
+    }
+}
+
+impl std::ops::Deref for Docs {
+    type Target = [String];
+
+    fn deref(&self) -> &[String] {
+        self.0.as_deref().map_or(&[], Vec::as_slice)
+    }
+}
+
+impl std::fmt::Debug for Docs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl Serialize for Docs {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        (**self).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Docs {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Docs, D::Error> {
+        Vec::<String>::deserialize(d).map(Docs::from)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -709,6 +752,48 @@ mod tests {
     use super::*;
     use crate::FileId;
 
+    /// A scheme's items are what a large scheme is made of (`docs/architecture.md`).
+    #[test]
+    fn a_schemes_items_are_small() {
+        assert_eq!(std::mem::size_of::<SchemeItem>(), 16);
+        assert!(std::mem::size_of::<ConnectDecl>() <= 128);
+        assert_eq!(std::mem::size_of::<Docs>(), 8);
+    }
+
+    /// A connection's ends and docs, from both parsers: two ends inline, more kept exactly, the
+    /// docs as written, printed as their lines.
+    #[test]
+    fn a_connections_ends_and_docs_are_as_written() {
+        let src = "scheme S {\n    /// joins\n    ///\n    /// three\n    connect a.p = b.p = c.p;\n    connect a.q = b.q;\n}\n";
+        let fast = crate::fast::parse(FileId(0), src).expect("the fast parser takes it");
+        let (pest, diags) = crate::parse::parse_with_pest(FileId(0), src);
+        assert!(diags.is_empty(), "{diags:?}");
+        for tree in [fast, pest.expect("pest parses it")] {
+            let Some(Item::Scheme(s)) = tree.items.into_iter().next() else {
+                panic!("a scheme first");
+            };
+            let connects: Vec<&ConnectDecl> = s
+                .items
+                .iter()
+                .filter_map(|i| match i {
+                    SchemeItem::Connect(c) => Some(&**c),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(connects.len(), 2);
+            let (three, two) = (connects[0], connects[1]);
+            assert_eq!(&*three.docs, ["joins", "", "three"]);
+            assert_eq!(format!("{:?}", three.docs), r#"["joins", "", "three"]"#);
+            assert!(two.docs.is_empty());
+            assert_eq!(format!("{:?}", two.docs), "[]");
+            let names = |c: &ConnectDecl| c.ends.iter().map(Path::dotted).collect::<Vec<_>>();
+            assert_eq!(names(three), ["a.p", "b.p", "c.p"]);
+            assert_eq!((three.ends.spilled(), three.ends.capacity()), (true, 3));
+            assert_eq!(names(two), ["a.q", "b.q"]);
+            assert!(!two.ends.spilled());
+        }
+    }
+
     /// Every path of `src`'s scheme (its connections' ends), from both parsers.
     fn ends(src: &str) -> Vec<Vec<Path>> {
         let fast = crate::fast::parse(FileId(0), src).expect("the fast parser takes it");
@@ -723,7 +808,7 @@ mod tests {
                 s.items
                     .into_iter()
                     .flat_map(|i| match i {
-                        SchemeItem::Connect(c) => c.ends,
+                        SchemeItem::Connect(c) => c.ends.into_vec(),
                         _ => Vec::new(),
                     })
                     .collect()

@@ -966,9 +966,7 @@ impl<'s> P<'s> {
     /// `connect_decl = { docs ~ kw_connect ~ ref_path ~ ("=" ~ ref_path)+ ~ ";" }` after its docs.
     fn connect_decl(&mut self, start: usize, docs: Vec<String>) -> R<ConnectDecl> {
         self.keyword("connect")?;
-        // Gathered aside, so that the ends kept are exactly as many as written (a vector grown
-        // from two would hold four for three ends, and a large scheme has millions).
-        let mut ends: SmallVec<[Path; 4]> = SmallVec::new();
+        let mut ends: SmallVec<[Path; 2]> = SmallVec::new();
         ends.push(self.ref_path().map_err(|_| Stop::Bail)?);
         loop {
             self.skip();
@@ -984,14 +982,11 @@ impl<'s> P<'s> {
                 _ => return Err(Stop::Bail),
             }
         }
+        // More than two ends spilled to the heap with room for four: keep as many as written.
+        ends.shrink_to_fit();
         Ok(ConnectDecl {
-            docs,
-            ends: {
-                // Not `into_vec` or `collect`, which keep room for four.
-                let mut exact = Vec::with_capacity(ends.len());
-                exact.extend(ends);
-                exact
-            },
+            docs: docs.into(),
+            ends,
             span: self.span(start),
         })
     }
