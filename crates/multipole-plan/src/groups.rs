@@ -50,6 +50,27 @@ impl<T: Copy> Groups<T> {
         }
     }
 
+    /// No keys, with room for `keys` of them and `items` values.
+    pub fn with_capacity(keys: usize, items: usize) -> Groups<T> {
+        let mut starts = Vec::with_capacity(keys + 1);
+        starts.push(0);
+        Groups {
+            starts,
+            items: Vec::with_capacity(items),
+        }
+    }
+
+    /// Adds the next key, with `values`.
+    pub fn push(&mut self, values: impl IntoIterator<Item = T>) {
+        self.items.extend(values);
+        self.starts.push(self.items.len() as u32);
+    }
+
+    /// How many keys there are.
+    pub fn len(&self) -> usize {
+        self.starts.len() - 1
+    }
+
     /// The values of key `k`.
     pub fn get(&self, k: usize) -> &[T] {
         &self.items[self.starts[k] as usize..self.starts[k + 1] as usize]
@@ -69,6 +90,18 @@ mod tests {
         assert_eq!(g.get(2), ['a', 'c']);
         assert_eq!(g.get(3), ['d']);
         assert_eq!(g.get(4), [] as [char; 0]);
+    }
+
+    #[test]
+    fn keys_pushed_in_order_keep_their_values() {
+        let mut g = Groups::with_capacity(3, 4);
+        g.push([1, 2]);
+        g.push([]);
+        g.push([3]);
+        assert_eq!(g.len(), 3);
+        assert_eq!(g.get(0), [1, 2]);
+        assert_eq!(g.get(1), [] as [i32; 0]);
+        assert_eq!(g.get(2), [3]);
     }
 
     #[test]

@@ -11,13 +11,15 @@ use std::collections::{BTreeMap, HashMap, VecDeque};
 use multipole_model::VarId;
 use petgraph::unionfind::UnionFind;
 
+use crate::groups::Groups;
 use crate::invert::{Direction, Inversion};
 use crate::problem::{NodeKind, Problem};
 
 /// The result: for each node the classes it computes, for each class the node computing it.
 #[derive(Debug)]
 pub(crate) struct Assignment {
-    pub outputs: Vec<Vec<VarId>>,
+    /// The classes each node computes: see [`Assignment::outputs`].
+    outputs: Groups<VarId>,
     /// The node computing each class, by representative: see [`Assignment::computed_by`]. Eight
     /// bytes a class, not sixteen: a large model has millions.
     computed_by: Vec<Option<u32>>,
@@ -28,6 +30,11 @@ pub(crate) struct Assignment {
 }
 
 impl Assignment {
+    /// The classes node `n` computes.
+    pub fn outputs(&self, n: usize) -> &[VarId] {
+        self.outputs.get(n)
+    }
+
     /// The node computing the class `rep` represents, if any.
     pub fn computed_by(&self, rep: VarId) -> Option<usize> {
         self.computed_by[rep.index()].map(|n| n as usize)
@@ -77,7 +84,7 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
         if !is_eq(i) {
             continue;
         }
-        *count = p.nodes[i].unknowns.len();
+        *count = p.unknowns(i).len();
         if *count == 1 {
             queue.push_back(i);
         }
@@ -104,8 +111,8 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
         if assigned[i] || open[i] != 1 {
             continue;
         }
-        let Some(&u) = p.nodes[i]
-            .unknowns
+        let Some(&u) = p
+            .unknowns(i)
             .iter()
             .find(|u| computed_by[u.index()].is_none())
         else {
@@ -125,8 +132,8 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     let rest: Vec<usize> = (0..n_nodes).filter(|&i| is_eq(i) && !assigned[i]).collect();
     let mut candidates: Vec<Vec<(VarId, u32)>> = vec![Vec::new(); n_nodes];
     for &e in &rest {
-        let mut c: Vec<(u32, VarId)> = p.nodes[e]
-            .unknowns
+        let mut c: Vec<(u32, VarId)> = p
+            .unknowns(e)
             .iter()
             .filter(|u| computed_by[u.index()].is_none())
             .map(|&u| (cost(&p.direction(e, u)), u))
@@ -155,8 +162,13 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
         }
     }
     left_over.sort_unstable();
+    // One table, not a vector a node: a large model has millions of nodes.
+    let mut table = Groups::with_capacity(n_nodes, n_nodes);
+    for o in outputs {
+        table.push(o);
+    }
     Assignment {
-        outputs,
+        outputs: table,
         computed_by: computed_by
             .into_iter()
             .map(|by| by.map(|n| n as u32))

@@ -44,33 +44,12 @@ pub(crate) struct Directed {
     pub outputs: Vec<VarId>,
 }
 
+/// A node; the unknown classes it mentions are [`Problem::unknowns`].
 #[derive(Clone, Debug)]
 pub(crate) struct Node {
     pub kind: NodeKind,
     pub origin: Origin,
     pub span: Span,
-    /// The unknown classes it mentions, sorted, without repeats.
-    pub unknowns: Vec<VarId>,
-}
-
-impl Node {
-    /// The classes this node reads when it computes `outputs`.
-    pub fn reads(&self, outputs: &[VarId]) -> Vec<VarId> {
-        match &self.kind {
-            NodeKind::Directed(d) => {
-                let mut r: Vec<VarId> = d.inputs.clone();
-                r.sort_unstable();
-                r.dedup();
-                r
-            }
-            _ => self
-                .unknowns
-                .iter()
-                .copied()
-                .filter(|u| !outputs.contains(u))
-                .collect(),
-        }
-    }
 }
 
 pub(crate) struct Problem<'m> {
@@ -88,6 +67,9 @@ pub(crate) struct Problem<'m> {
     /// Nodes that mention each class as an unknown, by representative, in node order: see
     /// [`Problem::uses`].
     uses: Groups<u32>,
+    /// The unknown classes each node mentions, sorted, without repeats: see
+    /// [`Problem::unknowns`].
+    unknowns: Groups<VarId>,
 }
 
 impl<'m> Problem<'m> {
@@ -200,6 +182,7 @@ impl<'m> Problem<'m> {
                 model.relations.len() + model.splits.len() + model.states.len(),
             ),
             uses: Groups::empty(),
+            unknowns: Groups::with_capacity(model.relations.len(), 0),
         };
         for (i, rel) in model.relations.iter().enumerate() {
             let id = multipole_model::RelId(i as u32);
@@ -241,14 +224,35 @@ impl<'m> Problem<'m> {
                 p.push(kind, Origin::Definition(id), v.span);
             }
         }
-        let nodes = &p.nodes;
+        let unknowns = &p.unknowns;
         p.uses = Groups::build(n, || {
-            nodes
-                .iter()
-                .enumerate()
-                .flat_map(|(id, node)| node.unknowns.iter().map(move |v| (v.index(), id as u32)))
+            (0..unknowns.len())
+                .flat_map(|id| unknowns.get(id).iter().map(move |v| (v.index(), id as u32)))
         });
         p
+    }
+
+    /// The unknown classes node `n` mentions, sorted, without repeats.
+    pub fn unknowns(&self, n: usize) -> &[VarId] {
+        self.unknowns.get(n)
+    }
+
+    /// The classes node `n` reads when it computes `outputs`.
+    pub fn reads(&self, n: usize, outputs: &[VarId]) -> Vec<VarId> {
+        match &self.nodes[n].kind {
+            NodeKind::Directed(d) => {
+                let mut r: Vec<VarId> = d.inputs.clone();
+                r.sort_unstable();
+                r.dedup();
+                r
+            }
+            _ => self
+                .unknowns(n)
+                .iter()
+                .copied()
+                .filter(|u| !outputs.contains(u))
+                .collect(),
+        }
     }
 
     /// The members of the class `rep` represents.
@@ -262,14 +266,11 @@ impl<'m> Problem<'m> {
     }
 
     fn push(&mut self, kind: NodeKind, origin: Origin, span: Span) {
-        let mut vars = self.vars_of(&kind, origin);
-        vars.retain(|v| self.known[v.index()].is_none());
-        self.nodes.push(Node {
-            kind,
-            origin,
-            span,
-            unknowns: vars,
-        });
+        let vars = self.vars_of(&kind, origin);
+        let known = &self.known;
+        self.unknowns
+            .push(vars.into_iter().filter(|v| known[v.index()].is_none()));
+        self.nodes.push(Node { kind, origin, span });
     }
 
     /// Every class node `n` mentions, known or not, sorted, without repeats.

@@ -12,6 +12,7 @@ use multipole_model::{Expr, FlatModel, VarId, VarKind, expr_text};
 use multipole_syntax::ast::BinaryOp;
 use multipole_syntax::{Code, Diagnostic, Span};
 
+use crate::groups::Groups;
 use crate::invert::Direction;
 use crate::matching::{Assignment, assign};
 use crate::plan::*;
@@ -44,9 +45,10 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
         _ => model.dynamic_process.as_ref().map(|d| d.iterate),
     }
     .unwrap_or_default();
-    let reads = (0..p.nodes.len())
-        .map(|n| p.nodes[n].reads(&a.outputs[n]))
-        .collect();
+    let mut reads = Groups::with_capacity(p.nodes.len(), 0);
+    for n in 0..p.nodes.len() {
+        reads.push(p.reads(n, a.outputs(n)));
+    }
     let mut s = Synth {
         p: &p,
         a: &a,
@@ -185,7 +187,7 @@ struct Synth<'a, 'm> {
     p: &'a Problem<'m>,
     a: &'a Assignment,
     /// What each node reads, given what it computes.
-    reads: Vec<Vec<VarId>>,
+    reads: Groups<VarId>,
     solver: LoopSettings,
     diags: Vec<Diagnostic>,
 }
@@ -196,11 +198,11 @@ impl Synth<'_, '_> {
     }
 
     fn outputs(&self, n: usize) -> &[VarId] {
-        &self.a.outputs[n]
+        self.a.outputs(n)
     }
 
     fn reads(&self, n: usize) -> &[VarId] {
-        &self.reads[n]
+        self.reads.get(n)
     }
 
     /// A place to point at for a class: its first declared member that is not a parameter.
@@ -257,7 +259,7 @@ impl Synth<'_, '_> {
                 )
                 .with_primary_label("left over"),
             };
-            for u in &node.unknowns {
+            for u in self.p.unknowns(n) {
                 if let Some(m) = self.a.computed_by(*u) {
                     d = d.with_label(
                         self.p.nodes[m].span,
@@ -270,7 +272,7 @@ impl Synth<'_, '_> {
                 }
             }
             let known: Vec<&str> = self.known_vars_of(n);
-            if node.unknowns.is_empty() {
+            if self.p.unknowns(n).is_empty() {
                 d = d.with_note(format!(
                     "all its variables are known before the run: {}",
                     known.join(", ")
