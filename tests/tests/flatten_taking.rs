@@ -56,7 +56,16 @@ fn taking_the_items_flattens_as_borrowing_them() {
             }
             schemes += 1;
             with_errors += usize::from(borrowed.is_none());
-            derived += usize::from(sources[0].1.contains(" extends "));
+            let extends = format!(
+                "scheme {} extends ",
+                scheme.rsplit('.').next().unwrap_or("")
+            );
+            derived += usize::from(
+                sources[0]
+                    .1
+                    .lines()
+                    .any(|l| l.trim_start().starts_with(&extends)),
+            );
         }
     }
     // What the comparison covered.

@@ -941,19 +941,20 @@ fn check_port(
                 .any(|m| matches!(&m.kind, MemberKind::Instance(i) if i.name.name == name))
     };
     for m in &p.members {
-        let first = m.path.segment(0).unwrap_or_else(|| ast::Ident {
+        // The first segment: an instance when there are more, else the port's member.
+        let seg = m.path.segment(0).unwrap_or_else(|| ast::Ident {
             name: Default::default(),
             span: m.path.span,
         });
         if m.path.len() != 1 {
-            if !is_child(&first.name) {
+            if !is_child(&seg.name) {
                 diags.push(
                     Diagnostic::new(
                         Code::UnknownInstance,
-                        first.span,
+                        seg.span,
                         format!(
                             "port `{}`: no instance `{}` in this class",
-                            p.name.name, first.name
+                            p.name.name, seg.name
                         ),
                     )
                     .with_primary_label("unknown instance"),
@@ -961,7 +962,6 @@ fn check_port(
             }
             continue;
         }
-        let seg = first;
         if m.path.has_indices() {
             continue;
         }

@@ -12,6 +12,7 @@ use multipole_syntax::{Code, Diagnostic, Span};
 use crate::classes::{EntryKind, Library, Template};
 use crate::eval;
 use crate::flat::*;
+use crate::groups::Groups;
 use crate::lower::{Lowerer, Names, Scopes, did_you_mean, did_you_mean_ranked};
 use crate::units;
 use petgraph::unionfind::UnionFind;
@@ -1182,12 +1183,11 @@ impl<'a> Flattener<'a> {
             }
         }
         // Each bound variable once in its group, in the order the bindings name them; the
-        // groups in the order of their first binding. The groups are one table, each group's
-        // members after the previous group's (a counting sort), not a vector each.
+        // groups in the order of their first binding, in one table, not a vector each.
         let mut seen = vec![false; n];
         let mut group_of_root = vec![NONE; n];
         let mut order: Vec<(u32, VarId)> = Vec::new();
-        let mut starts: Vec<u32> = vec![0];
+        let mut count = 0;
         for b in &self.model.bindings {
             for v in [b.a, b.b] {
                 if std::mem::replace(&mut seen[v.index()], true) {
@@ -1195,30 +1195,19 @@ impl<'a> Flattener<'a> {
                 }
                 let root = sets.find_mut(v.0) as usize;
                 if group_of_root[root] == NONE {
-                    group_of_root[root] = (starts.len() - 1) as u32;
-                    starts.push(0);
+                    group_of_root[root] = count;
+                    count += 1;
                 }
-                let g = group_of_root[root];
-                starts[g as usize + 1] += 1;
-                order.push((g, v));
+                order.push((group_of_root[root], v));
             }
         }
         drop((seen, group_of_root, sets));
-        for g in 1..starts.len() {
-            starts[g] += starts[g - 1];
-        }
-        let mut next = starts.clone();
-        let mut members = vec![VarId(0); order.len()];
-        for (g, v) in order {
-            members[next[g as usize] as usize] = v;
-            next[g as usize] += 1;
-        }
-        drop(next);
+        let groups = Groups::build(count as usize, || {
+            order.iter().map(|&(g, v)| (g as usize, v))
+        });
+        drop(order);
         let first_span = |v: VarId| self.model.bindings[first[v.index()] as usize].span;
-        let groups = starts
-            .windows(2)
-            .map(|w| &members[w[0] as usize..w[1] as usize]);
-        for g in groups {
+        for g in (0..groups.len()).map(|g| groups.get(g)) {
             let mut states = g
                 .iter()
                 .copied()

@@ -8,6 +8,7 @@ mod classes;
 mod display;
 mod flat;
 mod flatten;
+pub mod groups;
 mod lower;
 pub mod sample;
 pub mod units;

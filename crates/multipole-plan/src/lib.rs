@@ -12,7 +12,6 @@
 //!
 //! Entry points: [`synthesize`] and [`verify`].
 
-mod groups;
 pub mod invert;
 mod matching;
 mod plan;

@@ -11,9 +11,9 @@ use std::collections::{BTreeMap, HashMap, VecDeque};
 use multipole_model::VarId;
 use petgraph::unionfind::UnionFind;
 
-use crate::groups::Groups;
 use crate::invert::{Direction, Inversion};
 use crate::problem::{NodeKind, Problem};
+use multipole_model::groups::Groups;
 
 /// The result: for each node the classes it computes, for each class the node computing it.
 #[derive(Debug)]

@@ -7,9 +7,9 @@ use multipole_model::{Expr, FlatModel, RelKind, VarId, VarKind};
 use multipole_syntax::Span;
 use petgraph::unionfind::UnionFind;
 
-use crate::groups::Groups;
 use crate::invert::{self, Direction};
 use crate::plan::{Known, KnownKind, Origin, PlanProcess};
+use multipole_model::groups::Groups;
 
 /// What a node is. An equation's sides and a definition's expression are not copied into the
 /// node: they are the model's, read through [`Problem::sides`] with each variable replaced by
@@ -172,17 +172,17 @@ impl<'m> Problem<'m> {
             }
         }
 
+        // Room for a node per relation, split and state (definitions add a few more).
+        let nodes = model.relations.len() + model.splits.len() + model.states.len();
         let mut p = Problem {
             model,
             process,
             rep,
             members,
             known,
-            nodes: Vec::with_capacity(
-                model.relations.len() + model.splits.len() + model.states.len(),
-            ),
+            nodes: Vec::with_capacity(nodes),
             uses: Groups::empty(),
-            unknowns: Groups::with_capacity(model.relations.len(), 0),
+            unknowns: Groups::with_capacity(nodes, 0),
         };
         for (i, rel) in model.relations.iter().enumerate() {
             let id = multipole_model::RelId(i as u32);
@@ -335,7 +335,7 @@ impl<'m> Problem<'m> {
 
     /// An expression of the model over the classes: each variable replaced by its
     /// representative.
-    fn of_classes(&self, e: &Expr) -> Expr {
+    pub fn of_classes(&self, e: &Expr) -> Expr {
         let mut e = e.clone();
         e.map_vars(&|v| self.rep[v.index()]);
         e
@@ -388,18 +388,15 @@ impl<'m> Problem<'m> {
 
     /// What is known, in variable order (representatives).
     pub fn known_list(&self) -> Vec<Known> {
-        let known = |i: usize| {
-            let kind = self.known[i]?;
-            (self.rep[i].index() == i).then_some(Known {
-                var: VarId(i as u32),
-                kind,
+        exactly(|| {
+            (0..self.rep.len()).filter_map(|i| {
+                let kind = self.known[i]?;
+                (self.rep[i].index() == i).then_some(Known {
+                    var: VarId(i as u32),
+                    kind,
+                })
             })
-        };
-        // Counted first: a large model has millions, and a vector grown by doubling would keep
-        // room for as many again.
-        let mut list = Vec::with_capacity((0..self.rep.len()).filter_map(known).count());
-        list.extend((0..self.rep.len()).filter_map(known));
-        list
+        })
     }
 
     /// The variables a process asks for.
@@ -472,4 +469,13 @@ impl<'m> Problem<'m> {
             .iter()
             .any(|m| self.model.var(*m).kind == VarKind::Split)
     }
+}
+
+/// The items of `items()` in a vector of exactly their number, counted first (so `items` is
+/// called twice): one grown by doubling copies itself as it grows, and the plan's lists over
+/// every class are made at the planner's peak of memory (at a million components, tens of MB).
+pub(crate) fn exactly<T, I: Iterator<Item = T>>(items: impl Fn() -> I) -> Vec<T> {
+    let mut out = Vec::with_capacity(items().count());
+    out.extend(items());
+    out
 }

@@ -12,11 +12,11 @@ use multipole_model::{Expr, FlatModel, VarId, VarKind, expr_text};
 use multipole_syntax::ast::BinaryOp;
 use multipole_syntax::{Code, Diagnostic, Span};
 
-use crate::groups::Groups;
 use crate::invert::Direction;
 use crate::matching::{Assignment, assign};
 use crate::plan::*;
-use crate::problem::{NodeKind, Problem};
+use crate::problem::{NodeKind, Problem, exactly};
+use multipole_model::groups::Groups;
 
 /// What to plan for.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,29 +79,20 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
         model
             .states
             .iter()
-            .map(|st| {
-                let mut expr = st.der.clone();
-                expr.map_vars(&|v| p.rep[v.index()]);
-                Derivative {
-                    state: p.rep[st.var.index()],
-                    expr,
-                }
+            .map(|st| Derivative {
+                state: p.rep[st.var.index()],
+                expr: p.of_classes(&st.der),
             })
             .collect()
     } else {
         Vec::new()
     };
     let known = p.known_list();
-    let aliases = {
-        let aliased = |i: &usize| p.rep[*i].index() != *i;
-        let mut aliases = Vec::with_capacity((0..p.rep.len()).filter(aliased).count());
-        aliases.extend(
-            (0..p.rep.len())
-                .filter(aliased)
-                .map(|i| (VarId(i as u32), p.rep[i])),
-        );
-        aliases
-    };
+    let aliases = exactly(|| {
+        (0..p.rep.len())
+            .filter(|&i| p.rep[i].index() != i)
+            .map(|i| (VarId(i as u32), p.rep[i]))
+    });
     let mut diags = std::mem::take(&mut s.diags);
     // The problem's tables are freed before the plan copies every name: at a million
     // components both are hundreds of MB, and they need not be held at once.

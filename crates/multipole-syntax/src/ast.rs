@@ -134,8 +134,8 @@ impl Path {
         &self.names
     }
 
-    /// The segments, each with its name and where it is written.
-    pub fn segments(&self) -> impl Iterator<Item = Ident> + '_ {
+    /// The segments' names, each with where it is written (borrowed: no name is copied).
+    pub fn parts(&self) -> impl Iterator<Item = (&str, Span)> + '_ {
         let n = self.len();
         let mut from = self.span.start;
         self.names
@@ -148,15 +148,21 @@ impl Path {
                     None => from,
                 };
                 from = start + name.len() as u32 + 1;
-                Ident {
-                    name: Name::from(name),
-                    span: Span {
-                        file: self.span.file,
-                        start,
-                        end: start + name.len() as u32,
-                    },
-                }
+                let span = Span {
+                    file: self.span.file,
+                    start,
+                    end: start + name.len() as u32,
+                };
+                (name, span)
             })
+    }
+
+    /// The segments, each with its name and where it is written.
+    pub fn segments(&self) -> impl Iterator<Item = Ident> + '_ {
+        self.parts().map(|(name, span)| Ident {
+            name: Name::from(name),
+            span,
+        })
     }
 
     /// Segment `i` (`None` past the last).
@@ -743,22 +749,18 @@ pub enum RecordRate {
 }
 
 // A large scheme is mostly connections and instances: keep their items small (as rustc's AST
-// does with `static_assert_size!`).
+// does with `static_assert_size!`; `docs/architecture.md`).
 #[cfg(target_pointer_width = "64")]
-const _: () = assert!(std::mem::size_of::<SchemeItem>() <= 72);
+const _: () = {
+    assert!(std::mem::size_of::<SchemeItem>() <= 16);
+    assert!(std::mem::size_of::<ConnectDecl>() <= 128);
+    assert!(std::mem::size_of::<Docs>() <= 8);
+};
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::FileId;
-
-    /// A scheme's items are what a large scheme is made of (`docs/architecture.md`).
-    #[test]
-    fn a_schemes_items_are_small() {
-        assert_eq!(std::mem::size_of::<SchemeItem>(), 16);
-        assert!(std::mem::size_of::<ConnectDecl>() <= 128);
-        assert_eq!(std::mem::size_of::<Docs>(), 8);
-    }
 
     /// A connection's ends and docs, from both parsers: two ends inline, more kept exactly, the
     /// docs as written, printed as their lines.

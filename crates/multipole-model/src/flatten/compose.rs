@@ -707,20 +707,20 @@ impl<'a> Flattener<'a> {
         };
         if !p.has_indices() {
             let mut c = first;
-            for (seg, name) in p.segments().zip(p.names().split('.')) {
+            for (name, span) in p.parts() {
                 c.names.push(Cow::Borrowed(name));
-                c.spans.push(seg.span);
+                c.spans.push(span);
             }
             return Some(smallvec::smallvec![c]);
         }
         // Each path so far with its full name (`prefix` and the names, each ended by a dot).
         let mut out = vec![(first, prefix.to_string())];
-        for (i, (seg, name)) in p.segments().zip(p.names().split('.')).enumerate() {
+        for (i, (name, span)) in p.parts().enumerate() {
             let Some(index) = p.index(i) else {
                 for (c, full) in &mut out {
                     c.names.push(Cow::Borrowed(name));
-                    c.spans.push(seg.span);
-                    full.push_str(&seg.name);
+                    c.spans.push(span);
+                    full.push_str(name);
                     full.push('.');
                 }
                 continue;
@@ -728,16 +728,12 @@ impl<'a> Flattener<'a> {
             let mut next = Vec::with_capacity(out.len());
             for (c, full) in out {
                 let mut array = full.clone();
-                array.push_str(&seg.name);
+                array.push_str(name);
                 let size = self.arrays.get(&array).map(|x| x.0);
                 if size.is_none() && self.instances.contains_key(array.as_str()) {
                     self.diags.push(
-                        Diagnostic::new(
-                            Code::BadIndex,
-                            seg.span,
-                            format!("`{}` is not an array", seg.name),
-                        )
-                        .with_primary_label("an index on a single instance"),
+                        Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
+                            .with_primary_label("an index on a single instance"),
                     );
                     return None;
                 }
@@ -745,13 +741,13 @@ impl<'a> Flattener<'a> {
                     Index::One(e) => vec![self.whole(own, e, loops, "an index")?],
                     Index::All => match size {
                         Some(n) => (1..=i64::from(n)).collect(),
-                        None => return self.unknown_array(&seg, "[*]"),
+                        None => return self.unknown_array(name, span, "[*]"),
                     },
                     Index::Range(a, b) => {
                         let a = self.whole(own, a, loops, "an index")?;
                         let b = self.whole(own, b, loops, "an index")?;
                         if size.is_none() {
-                            return self.unknown_array(&seg, "a range");
+                            return self.unknown_array(name, span, "a range");
                         }
                         (a..=b).collect()
                     }
@@ -767,8 +763,7 @@ impl<'a> Flattener<'a> {
                                 format!("index {k} is out of range"),
                             )
                             .with_primary_label(format!(
-                                "`{}` has {n} elements, numbered from 1 to {n}",
-                                seg.name
+                                "`{name}` has {n} elements, numbered from 1 to {n}"
                             ))
                             .with_label(self.arrays[&array].1, "declared here"),
                         );
@@ -783,12 +778,12 @@ impl<'a> Flattener<'a> {
                     } else {
                         c.clone().expect("the path is kept until the last element")
                     };
-                    let name = format!("{}[{k}]", seg.name);
+                    let element = format!("{name}[{k}]");
                     let mut f = full.clone();
-                    f.push_str(&name);
+                    f.push_str(&element);
                     f.push('.');
-                    d.names.push(Cow::Owned(name));
-                    d.spans.push(seg.span);
+                    d.names.push(Cow::Owned(element));
+                    d.spans.push(span);
                     next.push((d, f));
                 }
             }
@@ -812,12 +807,12 @@ impl<'a> Flattener<'a> {
         }
     }
 
-    fn unknown_array<T>(&mut self, seg: &ast::Ident, what: &str) -> Option<T> {
+    fn unknown_array<T>(&mut self, name: &str, span: Span, what: &str) -> Option<T> {
         self.diags.push(
             Diagnostic::new(
                 Code::BadIndex,
-                seg.span,
-                format!("`{}` is not an array of this namespace", seg.name),
+                span,
+                format!("`{name}` is not an array of this namespace"),
             )
             .with_primary_label(format!("{what} needs an array whose size is known here")),
         );

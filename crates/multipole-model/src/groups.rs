@@ -1,5 +1,6 @@
-//! Lists of values by key in one table (compressed rows), for the planner's tables over every
-//! class: a vector per key would be an allocation per key, and a large model has millions.
+//! Lists of values by key in one table (compressed rows), for the flattener's groups of
+//! connected variables and the planner's tables over every class and node: a vector per key
+//! would be an allocation per key, and a large model has millions.
 
 /// For each key `k < keys`, the values given for it, in the order given.
 ///
@@ -7,7 +8,7 @@
 /// which holds at least one expression node (32 bytes) per mention, so a model with 2³² of them
 /// could not be held in memory to be planned.
 #[derive(Clone, Debug)]
-pub(crate) struct Groups<T> {
+pub struct Groups<T> {
     starts: Vec<u32>,
     items: Vec<T>,
 }
@@ -69,6 +70,11 @@ impl<T: Copy> Groups<T> {
     /// How many keys there are.
     pub fn len(&self) -> usize {
         self.starts.len() - 1
+    }
+
+    /// Whether there is no key.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// The values of key `k`.
