@@ -486,7 +486,7 @@ struct Flattener<'a> {
     mods: FnvHashMap<String, Vec<Modification>>,
     /// How many modifications were recorded: their order.
     mod_count: usize,
-    /// How many items the loops have unrolled, for [`compose::MAX_TOTAL`].
+    /// How many items the loops have unrolled, for [`compose::MAX_UNROLLED`].
     unrolled: usize,
     /// Whether a scheme too big to make was reported.
     reported_size: bool,
@@ -738,8 +738,8 @@ impl<'a> Flattener<'a> {
             self.instances.insert(name.into(), (i.name.span, None));
             return;
         };
-        if self.model.instances.len() >= compose::MAX_TOTAL {
-            self.too_big(i.span, "makes", "instances");
+        if self.model.instances.len() >= compose::MAX_INSTANCES {
+            self.too_big(i.span, "makes", compose::MAX_INSTANCES, "instances");
             self.instances.insert(name.into(), (i.name.span, None));
             return;
         }

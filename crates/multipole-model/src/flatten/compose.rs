@@ -32,9 +32,15 @@ use crate::units::check::{Checker, KnownUnits, U};
 /// must not exhaust the memory.
 pub(super) const MAX_ELEMENTS: f64 = 2e6;
 
-/// The most instances a scheme may make, and the most items its loops may unroll, however
-/// they nest (arrays of subsystems holding arrays, loops in loops).
-pub(super) const MAX_TOTAL: usize = 2_500_000;
+/// The most instances a scheme may make, however arrays and loops nest (arrays of subsystems
+/// holding arrays, loops in loops): five times the 10⁶-volume chain's 2,000,003 and more than
+/// the 1,000 x 1,000 mesh's 3,000,002, while a mistake such as two nested loops of 10⁴ stops
+/// at a few gigabytes.
+pub(super) const MAX_INSTANCES: usize = 5_000_000;
+
+/// The most items a scheme's loops may unroll in all: a mesh written as loops unrolls about
+/// four connections a volume.
+pub(super) const MAX_UNROLLED: usize = 10_000_000;
 
 /// What a namespace's own names are: the scheme's parameters, or an instance's members.
 #[derive(Clone, Copy)]
@@ -678,8 +684,8 @@ impl<'a> Flattener<'a> {
                 }
                 for i in from..=to {
                     self.unrolled += f.body.len();
-                    if self.unrolled > MAX_TOTAL {
-                        self.too_big(f.span, "unrolls", "loop items");
+                    if self.unrolled > MAX_UNROLLED {
+                        self.too_big(f.span, "unrolls", MAX_UNROLLED, "loop items");
                         return;
                     }
                     loops.push((f.var.name.to_string(), i as f64));
@@ -792,14 +798,15 @@ impl<'a> Flattener<'a> {
         Some(out.into_iter().map(|(c, _)| c).collect())
     }
 
-    /// Reports, once, a scheme that makes more than [`MAX_TOTAL`] of something.
-    pub(super) fn too_big(&mut self, at: Span, verb: &str, what: &str) {
+    /// Reports, once, a scheme that makes more than `most` of something ([`MAX_INSTANCES`],
+    /// [`MAX_UNROLLED`]).
+    pub(super) fn too_big(&mut self, at: Span, verb: &str, most: usize, what: &str) {
         if !std::mem::replace(&mut self.reported_size, true) {
             self.diags.push(
                 Diagnostic::new(
                     Code::BadIndex,
                     at,
-                    format!("the scheme {verb} more than {MAX_TOTAL} {what}"),
+                    format!("the scheme {verb} more than {most} {what}"),
                 )
                 .with_primary_label("here, the scheme grows past what it may make")
                 .with_note("arrays and loops multiply when they nest; check their sizes"),
