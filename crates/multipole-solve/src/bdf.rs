@@ -333,8 +333,9 @@ pub fn bdf<S: OdeSystem>(
     // method at such a step at every switch: a relay sliding on its threshold took over 10⁷
     // segments of 1e-7 s for 3 s). Too long a step for what follows is cut by the error test.
     let mut start = (t0, y0.to_vec(), None);
-    // A pattern that is not banded goes to faer's LU, whose factorisation costs a dozen
-    // solves: its Newton matrix is kept longer (decided once, not per segment).
+    // A pattern that is not banded goes to a general sparse LU (on its symmetric structure, or
+    // faer's), whose factorisation costs a dozen solves or more: its Newton matrix is kept
+    // longer (decided once, not per segment).
     let keep_longer = pattern.is_some_and(|p| !sparse_lu::banded(p));
     loop {
         let (seg_t0, seg_y0, h) = &start;

@@ -15,6 +15,7 @@ mod ode;
 mod record;
 mod source;
 mod sparse_lu;
+mod symmetric_lu;
 
 pub use bdf::{BdfError, BdfSettings, BdfStats, Events, Step, bdf};
 pub use event::first_holding;

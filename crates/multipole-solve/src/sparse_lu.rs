@@ -5,11 +5,18 @@
 //!   Newton matrix is tri- or pentadiagonal in the states' own order. It streams through the
 //!   band with no index arrays and no permutations: on the 10⁵-volume chain the solves and
 //!   factorisations took a third of the run in faer's general sparse LU;
+//! - otherwise, where the pattern is symmetric or nearly (at least [`SYMMETRY`] of its
+//!   off-diagonal entries have their transposed entry: a mesh, a network), the **supernodal LU
+//!   on the symmetric structure** ([`crate::symmetric_lu`]): an order for `A + Aᵀ` and the
+//!   diagonal as the pivots, each checked against the entries below it. On the 316 x 316
+//!   mesh its factors hold about half the entries of faer's, and the run took half the time.
+//!   Where a diagonal pivot is refused, the matrix is factorised by faer's LU instead, for
+//!   the rest of the run;
 //! - otherwise **faer's** sparse LU (a COLAMD column order, and a simplicial or supernodal
 //!   factorisation as faer judges from the fill), analysed once and factorised at every
-//!   update of the Jacobian: a mesh.
+//!   update of the Jacobian.
 //!
-//! Both pivot the rows (partial pivoting: the largest entry of the column).
+//! The band LU and faer's pivot the rows (partial pivoting: the largest entry of the column).
 //!
 //! diffsol has a sparse LU of its own (`FaerSparseLU`), which this replaces because
 //! - it solves through a one-column view of the right-hand side, which faer permutes a row at
@@ -26,9 +33,16 @@ use diffsol_la::{
 };
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
-use faer::{Conj, Par};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
 
 use crate::band::Band;
+use crate::symmetric_lu::{self, SymmetricLu};
+
+/// The LU on the symmetric structure is taken where at least this fraction of the pattern's
+/// off-diagonal entries have their transposed entry in it too (UMFPACK's threshold for its
+/// symmetric strategy).
+pub const SYMMETRY: f64 = 0.5;
 
 /// The band LU is taken where the band's storage (`2 kl + ku + 1` entries a row, `kl` and
 /// `ku` the sub- and super-diagonals the pattern reaches) is at most this many times the
@@ -59,10 +73,20 @@ pub(crate) fn banded(pattern: &[Vec<usize>]) -> bool {
     band_fits(n, kl, ku, nnz)
 }
 
-/// The factors, of one kind or the other.
+/// The factors, of one kind or another.
 enum Lu {
     Band(Band),
+    Symmetric(Box<Symmetric>),
     Faer(Box<FaerLu>),
+}
+
+/// The LU on the symmetric structure ([`SymmetricLu`]), and faer's partial-pivoting LU of the
+/// same matrix once a diagonal pivot has been refused: from then on, for the rest of the run.
+struct Symmetric {
+    lu: SymmetricLu,
+    /// The matrix's values in its column order, gathered for each factorisation.
+    values: Vec<f64>,
+    pivoted: Option<Box<FaerLu>>,
 }
 
 /// faer's analysis of a pattern, its numeric factors, and their scratch space.
@@ -71,6 +95,49 @@ struct FaerLu {
     numeric: NumericLu<usize, f64>,
     factor_scratch: MemBuffer,
     solve_scratch: RefCell<MemBuffer>,
+}
+
+impl FaerLu {
+    fn new(matrix: SymbolicSparseColMatRef<'_, usize>) -> Result<FaerLu, String> {
+        let no_memory = |what: &str| format!("no memory for the {what}'s scratch space");
+        let symbolic = factorize_symbolic_lu(matrix, Default::default())
+            .map_err(|e| format!("the analysis of the pattern failed: {e:?}"))?;
+        let factor = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
+        let solve = symbolic
+            .solve_in_place_scratch::<f64>(1, Par::Seq)
+            .or(symbolic.solve_transpose_in_place_scratch::<f64>(1, Par::Seq));
+        Ok(FaerLu {
+            symbolic,
+            numeric: NumericLu::new(),
+            factor_scratch: MemBuffer::try_new(factor).map_err(|_| no_memory("factorisation"))?,
+            solve_scratch: RefCell::new(MemBuffer::try_new(solve).map_err(|_| no_memory("solve"))?),
+        })
+    }
+
+    /// Factorises `a`; why it failed, if it did.
+    fn factor(&mut self, a: SparseColMatRef<'_, usize, f64>) -> Option<String> {
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                a,
+                Par::Seq,
+                MemStack::new(&mut self.factor_scratch),
+                Default::default(),
+            )
+            .err()
+            .map(|e| format!("the factorisation failed: {e:?}"))
+    }
+
+    fn solve(&self, rhs: MatMut<'_, f64>, transpose: bool) {
+        let mut scratch = self.solve_scratch.borrow_mut();
+        let stack = MemStack::new(&mut scratch);
+        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        if transpose {
+            lu.solve_transpose_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+        } else {
+            lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+        }
+    }
 }
 
 /// A factorisation and what it needs: the matrix (refilled at every linearisation), the
@@ -95,6 +162,19 @@ fn failure(why: impl std::fmt::Display) -> LaError {
     )))
 }
 
+/// A pattern's columns compressed (the rows of each column as faer keeps them).
+fn compressed(matrix: SymbolicSparseColMatRef<'_, usize>) -> (Vec<usize>, Vec<usize>) {
+    let n = matrix.ncols();
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::with_capacity(matrix.compute_nnz());
+    col_ptr.push(0);
+    for j in 0..n {
+        row_idx.extend(matrix.row_idx_of_col(j));
+        col_ptr.push(row_idx.len());
+    }
+    (col_ptr, row_idx)
+}
+
 impl Factors {
     fn new(a: FaerSparseMat<f64>) -> Result<Factors, String> {
         let matrix = &a.inner()[0];
@@ -104,22 +184,17 @@ impl Factors {
         let lu = if band_fits(n, kl, ku, matrix.compute_nnz()) {
             Lu::Band(Band::new(n, kl, ku))
         } else {
-            let no_memory = |what: &str| format!("no memory for the {what}'s scratch space");
-            let symbolic = factorize_symbolic_lu(matrix.symbolic(), Default::default())
-                .map_err(|e| format!("the analysis of the pattern failed: {e:?}"))?;
-            let factor = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
-            let solve = symbolic
-                .solve_in_place_scratch::<f64>(1, Par::Seq)
-                .or(symbolic.solve_transpose_in_place_scratch::<f64>(1, Par::Seq));
-            Lu::Faer(Box::new(FaerLu {
-                symbolic,
-                numeric: NumericLu::new(),
-                factor_scratch: MemBuffer::try_new(factor)
-                    .map_err(|_| no_memory("factorisation"))?,
-                solve_scratch: RefCell::new(
-                    MemBuffer::try_new(solve).map_err(|_| no_memory("solve"))?,
-                ),
-            }))
+            let (col_ptr, row_idx) = compressed(matrix.symbolic());
+            if symmetric_lu::symmetry(n, &col_ptr, &row_idx) >= SYMMETRY {
+                let lu = SymmetricLu::new(n, &col_ptr, &row_idx)?;
+                Lu::Symmetric(Box::new(Symmetric {
+                    lu,
+                    values: Vec::with_capacity(row_idx.len()),
+                    pivoted: None,
+                }))
+            } else {
+                Lu::Faer(Box::new(FaerLu::new(matrix.symbolic())?))
+            }
         };
         Ok(Factors {
             a,
@@ -144,17 +219,25 @@ impl Factors {
                     )
                 })
             }
-            Lu::Faer(lu) => lu
-                .symbolic
-                .factorize_numeric_lu(
-                    &mut lu.numeric,
-                    a,
-                    Par::Seq,
-                    MemStack::new(&mut lu.factor_scratch),
-                    Default::default(),
-                )
-                .err()
-                .map(|e| format!("the factorisation failed: {e:?}")),
+            Lu::Symmetric(sym) => {
+                if sym.pivoted.is_none() {
+                    sym.values.clear();
+                    for j in 0..a.ncols() {
+                        sym.values.extend_from_slice(a.val_of_col(j));
+                    }
+                    if sym.lu.factor(&sym.values).is_err() {
+                        match FaerLu::new(a.symbolic()) {
+                            Ok(lu) => sym.pivoted = Some(Box::new(lu)),
+                            Err(why) => {
+                                self.failed = Some(why);
+                                return;
+                            }
+                        }
+                    }
+                }
+                sym.pivoted.as_mut().and_then(|lu| lu.factor(a))
+            }
+            Lu::Faer(lu) => lu.factor(a),
         };
     }
 }
@@ -185,33 +268,40 @@ impl PatternLu {
                     }
                 }
             }
-            Lu::Faer(faer) => {
-                let mut scratch = faer.solve_scratch.borrow_mut();
-                let stack = MemStack::new(&mut scratch);
-                // The whole vector as one matrix (its column stride the allocation's), which
-                // faer permutes in one pass; a column's view would be permuted entry by entry.
-                let rhs = x.as_mut();
-                let lu = LuRef::new_unchecked(&faer.symbolic, &faer.numeric);
-                if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
-                } else {
-                    lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+            Lu::Symmetric(sym) => match &sym.pivoted {
+                Some(lu) => lu.solve(x.as_mut(), transpose),
+                None => {
+                    for k in 0..x.ncols() {
+                        sym.lu.solve(x.col_as_slice_mut(k), transpose);
+                    }
                 }
-            }
+            },
+            // The whole vector as one matrix (its column stride the allocation's), which faer
+            // permutes in one pass; a column's view would be permuted entry by entry.
+            Lu::Faer(lu) => lu.solve(x.as_mut(), transpose),
         }
         Ok(())
+    }
+
+    /// Which LU the pattern set took: `band`, `symmetric`, `symmetric, then pivoted` (a
+    /// diagonal pivot refused), or `faer`.
+    #[cfg(test)]
+    fn kind(&self) -> &'static str {
+        match &self.factors {
+            Some(Ok(f)) => match &f.lu {
+                Lu::Band(_) => "band",
+                Lu::Symmetric(s) if s.pivoted.is_some() => "symmetric, then pivoted",
+                Lu::Symmetric(_) => "symmetric",
+                Lu::Faer(_) => "faer",
+            },
+            _ => "none",
+        }
     }
 
     /// Whether the pattern set is solved in its band.
     #[cfg(test)]
     fn banded(&self) -> bool {
-        matches!(
-            &self.factors,
-            Some(Ok(Factors {
-                lu: Lu::Band(_),
-                ..
-            }))
-        )
+        self.kind() == "band"
     }
 }
 
@@ -349,6 +439,17 @@ mod tests {
         values: &[f64],
         transpose: bool,
     ) -> (Vec<f64>, Vec<f64>, bool) {
+        let (b, x, kind) = solved_by(n, at, values, transpose);
+        (b, x, kind == "band")
+    }
+
+    /// As [`solved`], with which LU was taken ([`PatternLu::kind`]).
+    fn solved_by(
+        n: usize,
+        at: &[(usize, usize)],
+        values: &[f64],
+        transpose: bool,
+    ) -> (Vec<f64>, Vec<f64>, &'static str) {
         let a = FaerSparseMat::try_from_triplets(
             n,
             n,
@@ -368,12 +469,17 @@ mod tests {
         } else {
             lu.solve_in_place(&mut x).unwrap();
         }
-        (b, x.clone_as_vec(), lu.banded())
+        (b, x.clone_as_vec(), lu.kind())
     }
 
-    /// The solution against nalgebra's dense LU of the same matrix.
-    fn against_dense(n: usize, at: &[(usize, usize)], values: &[f64], transpose: bool) -> bool {
-        let (b, x, banded) = solved(n, at, values, transpose);
+    /// The solution against nalgebra's dense LU of the same matrix; which LU was taken.
+    fn against_dense_by(
+        n: usize,
+        at: &[(usize, usize)],
+        values: &[f64],
+        transpose: bool,
+    ) -> &'static str {
+        let (b, x, kind) = solved_by(n, at, values, transpose);
         let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
         for (&(i, j), v) in at.iter().zip(values) {
             dense[(i, j)] += v;
@@ -388,7 +494,12 @@ mod tests {
                 "{got} against {want}"
             );
         }
-        banded
+        kind
+    }
+
+    /// As [`against_dense_by`]: whether the band LU was taken.
+    fn against_dense(n: usize, at: &[(usize, usize)], values: &[f64], transpose: bool) -> bool {
+        against_dense_by(n, at, values, transpose) == "band"
     }
 
     /// The largest entry of `A x - b` (or `Aᵀ x - b`) against the sizes of its terms.
@@ -440,10 +551,46 @@ mod tests {
             rows[i].push(j);
         }
         assert!(!banded(&rows));
+        // Its small diagonals are refused as pivots (one is less than a hundredth of an entry
+        // below it once updated), and faer pivots the matrix.
         for transpose in [false, true] {
-            assert!(
-                !against_dense(64, &at, &values, transpose),
-                "the mesh taken as a band"
+            assert_eq!(
+                against_dense_by(64, &at, &values, transpose),
+                "symmetric, then pivoted"
+            );
+        }
+        // With its diagonals as large as the rest, the matrix is factorised on its diagonal.
+        let strong: Vec<f64> = at
+            .iter()
+            .zip(&values)
+            .map(|(&(i, j), &v)| if i == j { v.max(12.0) } else { v })
+            .collect();
+        for transpose in [false, true] {
+            assert_eq!(against_dense_by(64, &at, &strong, transpose), "symmetric");
+        }
+        // Most of the mesh's entries above the diagonal left out: a pattern too unsymmetric for
+        // the LU on the symmetric structure (fewer than half its entries have their transposed
+        // one), solved by faer's.
+        let (at, values): (Vec<_>, Vec<_>) = at
+            .into_iter()
+            .zip(values)
+            .filter(|&((i, j), _)| i >= j || (i + 3 * j) % 5 == 0)
+            .unzip();
+        for transpose in [false, true] {
+            assert_eq!(against_dense_by(64, &at, &values, transpose), "faer");
+        }
+    }
+
+    #[test]
+    fn a_refused_diagonal_pivot_is_pivoted_by_faer() {
+        // The mesh and two more unknowns that swap: zero diagonals, a one in each other's row.
+        let (mut at, mut values) = mesh(8);
+        at.extend([(64, 65), (65, 64)]);
+        values.extend([1.0, 1.0]);
+        for transpose in [false, true] {
+            assert_eq!(
+                against_dense_by(66, &at, &values, transpose),
+                "symmetric, then pivoted"
             );
         }
     }
