@@ -338,3 +338,56 @@ fn the_plan_of_a_ten_thousand_volume_chain_is_verified_and_its_pattern_banded() 
         assert_eq!(row, &want, "{name}");
     }
 }
+
+/// Empties every step's text, as a plan made without them has.
+fn without_texts(steps: &mut [Step]) {
+    for s in steps {
+        match s {
+            Step::Assign(a) => a.text.clear(),
+            Step::Call(c) => c.text.clear(),
+            Step::Block(b) => {
+                without_texts(&mut b.steps);
+                for r in &mut b.residuals {
+                    r.text.clear();
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_plan_without_texts_is_the_plan_with_its_texts_left_out() {
+    // What `check` and `run` plan (no step texts) against what `plan` prints, on every scheme
+    // of the planner's and the runs' cases and of the example schemes.
+    use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize, synthesize_without_texts};
+    let (mut plans, mut texts) = (0, 0);
+    for dir in ["tests/cases/plan/ok", "tests/cases/run", "specs/schemes"] {
+        for path in spec_files(&repo_root().join(dir)) {
+            for model in check_with_library(&path).models {
+                for process in PlanProcess::of(&model) {
+                    let goal = if process == PlanProcess::None {
+                        Goal::All
+                    } else {
+                        Goal::Process
+                    };
+                    let opts = PlanOptions { process, goal };
+                    let (with, d1) = synthesize(&model, &opts);
+                    let (without, d2) = synthesize_without_texts(&model, &opts);
+                    let messages = |d: &[multipole_syntax::Diagnostic]| {
+                        d.iter().map(|d| d.message.clone()).collect::<Vec<_>>()
+                    };
+                    assert_eq!(messages(&d1), messages(&d2), "{}", path.display());
+                    let (Some(mut with), Some(without)) = (with, without) else {
+                        continue;
+                    };
+                    multipole_plan::verify(&without).unwrap();
+                    texts += with.text(&model).len();
+                    without_texts(&mut with.steps);
+                    assert_eq!(with, without, "{}: {}", path.display(), model.name);
+                    plans += 1;
+                }
+            }
+        }
+    }
+    assert!(plans >= 40 && texts > 0, "{plans} plans compared");
+}

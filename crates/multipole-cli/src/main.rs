@@ -16,7 +16,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use multipole_model::{FlatModel, Library, flat_text, flatten, flatten_taking};
-use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize, verify};
+use multipole_plan::{
+    Goal, PlanOptions, PlanProcess, synthesize, synthesize_without_texts, verify,
+};
 use multipole_syntax::{Code, Diagnostic, Span};
 
 /// mimalloc instead of the system's allocator: a large scheme is millions of small allocations
@@ -630,7 +632,8 @@ fn check(files: &[PathBuf], units: bool, lib: &LibArgs) -> ExitCode {
                     Goal::Process
                 },
             };
-            let (plan, diags) = timings::phase("plan", || synthesize(&model, &opts));
+            // Checked, never printed: the steps need no texts.
+            let (plan, diags) = timings::phase("plan", || synthesize_without_texts(&model, &opts));
             errors |= render::emit(&sources, &diags);
             if let Some(Err(problems)) = timings::phase("verify", || plan.as_ref().map(verify)) {
                 return internal_error(&problems.join("\n"));

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use multipole_model::FlatModel;
-use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize, verify};
+use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize_without_texts, verify};
 use serde::{Deserialize, Serialize};
 
 use crate::{JacobianArg, LibArgs, MethodArg, RunProcessArg, emit, render, timings};
@@ -133,8 +133,9 @@ fn plan_of(
     model: &FlatModel,
     process: PlanProcess,
 ) -> Result<Plan, ExitCode> {
+    // Run, never printed: the steps need no texts.
     let (plan, diags) = timings::phase("plan", || {
-        synthesize(
+        synthesize_without_texts(
             model,
             &PlanOptions {
                 process,

@@ -20,5 +20,5 @@ mod synth;
 mod verify;
 
 pub use plan::*;
-pub use synth::{Goal, PlanOptions, synthesize};
+pub use synth::{Goal, PlanOptions, synthesize, synthesize_without_texts};
 pub use verify::verify;

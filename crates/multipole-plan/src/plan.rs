@@ -78,7 +78,7 @@ pub struct Assign {
     pub inverted: bool,
     /// Branches chosen where an inverse is not unique.
     pub branches: Vec<String>,
-    /// The step as text, for people.
+    /// The step as text, for people (empty in a plan from `synthesize_without_texts`).
     pub text: String,
 }
 

@@ -38,6 +38,25 @@ pub struct PlanOptions {
 /// Plans `model` for a process and goal. Returns the plan when one exists, and the diagnostics
 /// that explain why when not.
 pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<Diagnostic>) {
+    synthesize_with(model, opts, true)
+}
+
+/// As [`synthesize`], without the steps' texts for people (`Assign::text`, `Call::text`,
+/// `Residual::text` left empty): for what only checks or runs the plan, never prints it. The
+/// texts of a large model's steps are a tenth of its plan's memory (the 10⁶-volume chain's
+/// check: 2.4 million steps, their texts about 150 MB).
+pub fn synthesize_without_texts(
+    model: &FlatModel,
+    opts: &PlanOptions,
+) -> (Option<Plan>, Vec<Diagnostic>) {
+    synthesize_with(model, opts, false)
+}
+
+fn synthesize_with(
+    model: &FlatModel,
+    opts: &PlanOptions,
+    texts: bool,
+) -> (Option<Plan>, Vec<Diagnostic>) {
     let p = Problem::new(model, opts.process);
     let a = assign(&p);
     let solver = match opts.process {
@@ -55,6 +74,7 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
         reads,
         solver,
         diags: Vec::new(),
+        texts,
     };
     s.report_left_over();
     let goal: Vec<VarId> = match &opts.goal {
@@ -181,6 +201,8 @@ struct Synth<'a, 'm> {
     reads: Groups<VarId>,
     solver: LoopSettings,
     diags: Vec<Diagnostic>,
+    /// Whether the steps get their texts for people.
+    texts: bool,
 }
 
 impl Synth<'_, '_> {
@@ -599,28 +621,42 @@ impl Synth<'_, '_> {
     fn call(&self, n: usize, rel: multipole_model::RelId) -> Call {
         let outputs = self.outputs(n).to_vec();
         let inputs = self.reads(n);
-        let outs: Vec<&str> = outputs.iter().map(|v| self.p.name(*v)).collect();
-        let ins: Vec<&str> = inputs.iter().map(|v| self.p.name(*v)).collect();
+        let names = |vs: &[VarId]| -> Vec<&str> {
+            if self.texts {
+                vs.iter().map(|v| self.p.name(*v)).collect()
+            } else {
+                Vec::new()
+            }
+        };
+        let (outs, ins) = (names(&outputs), names(inputs));
         Call {
             rel,
-            text: format!(
-                "({}) := {} from ({})",
-                outs.join(", "),
-                self.rel_name(n),
-                ins.join(", ")
-            ),
+            text: if self.texts {
+                format!(
+                    "({}) := {} from ({})",
+                    outs.join(", "),
+                    self.rel_name(n),
+                    ins.join(", ")
+                )
+            } else {
+                String::new()
+            },
             inputs: inputs.to_vec(),
             outputs,
         }
     }
 
     fn assign_step(&self, n: usize, v: VarId, s: crate::invert::Solved) -> Assign {
-        let text = format!(
-            "{} := {}    [{}]",
-            self.p.name(v),
-            expr_text(self.model(), &s.expr),
-            self.rel_name(n)
-        );
+        let text = if self.texts {
+            format!(
+                "{} := {}    [{}]",
+                self.p.name(v),
+                expr_text(self.model(), &s.expr),
+                self.rel_name(n)
+            )
+        } else {
+            String::new()
+        };
         Assign {
             var: v,
             expr: s.expr,
@@ -726,12 +762,16 @@ impl Synth<'_, '_> {
             };
             let (form, text) = if origin == TearOrigin::Implicit {
                 let z = self.zero_expr(n);
-                let text = format!(
-                    "0 = {}    (for {}) [{}]",
-                    expr_text(self.model(), &z),
-                    self.p.name(t),
-                    self.rel_name(n)
-                );
+                let text = if self.texts {
+                    format!(
+                        "0 = {}    (for {}) [{}]",
+                        expr_text(self.model(), &z),
+                        self.p.name(t),
+                        self.rel_name(n)
+                    )
+                } else {
+                    String::new()
+                };
                 if self.solver.method == LoopMethod::Fixed {
                     self.diags.push(
                         Diagnostic::new(
@@ -748,10 +788,12 @@ impl Synth<'_, '_> {
                 }
                 (ResidualForm::Zero(z), text)
             } else {
-                (
-                    ResidualForm::Update,
-                    format!("{} <- [{}]", self.p.name(t), self.rel_name(n)),
-                )
+                let text = if self.texts {
+                    format!("{} <- [{}]", self.p.name(t), self.rel_name(n))
+                } else {
+                    String::new()
+                };
+                (ResidualForm::Update, text)
             };
             residuals.push(Residual {
                 tear: t,

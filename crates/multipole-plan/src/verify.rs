@@ -132,20 +132,24 @@ impl Verifier<'_> {
         }
     }
 
-    fn writes(&mut self, x: VarId, what: &str) {
+    /// Checks what a step computes; `what` describes the step, made only for a message.
+    fn writes<S: std::fmt::Display>(&mut self, x: VarId, what: impl Fn() -> S) {
         if x.index() >= self.known.len() {
             self.errors.push(format!(
-                "{what} computes variable {}, which does not exist",
+                "{} computes variable {}, which does not exist",
+                what(),
                 x.0
             ));
         } else if self.is_known(x) {
             self.errors.push(format!(
-                "{what} computes `{}`, which is known",
+                "{} computes `{}`, which is known",
+                what(),
                 self.plan.name(x)
             ));
         } else if self.computed_at(x).is_some() {
             self.errors.push(format!(
-                "{what} computes `{}` a second time",
+                "{} computes `{}` a second time",
+                what(),
                 self.plan.name(x)
             ));
         } else {
@@ -160,13 +164,17 @@ impl Verifier<'_> {
                 Step::Assign(a) => {
                     let mut reads = Vec::new();
                     a.expr.visit_vars(&mut |x| reads.push(x));
-                    self.reads(&reads, || &a.text);
-                    self.writes(a.var, &a.text);
+                    let plan = self.plan;
+                    let what = || described(plan, &a.text, &[a.var]);
+                    self.reads(&reads, what);
+                    self.writes(a.var, what);
                 }
                 Step::Call(c) => {
-                    self.reads(&c.inputs, || &c.text);
+                    let plan = self.plan;
+                    let what = || described(plan, &c.text, &c.outputs);
+                    self.reads(&c.inputs, what);
                     for &o in &c.outputs {
-                        self.writes(o, &c.text);
+                        self.writes(o, what);
                     }
                 }
                 Step::Block(b) => self.block(b),
@@ -240,7 +248,7 @@ impl Verifier<'_> {
                     let mut reads = Vec::new();
                     e.visit_vars(&mut |x| reads.push(x));
                     self.reads(&reads, || format!("{what}: residual"));
-                    self.writes(r.tear, &format!("{what}: residual"));
+                    self.writes(r.tear, || format!("{what}: residual"));
                 }
             }
         }
@@ -250,4 +258,16 @@ impl Verifier<'_> {
             }
         }
     }
+}
+
+/// A step's text, or, in a plan made without texts, what the step computes.
+fn described<'t>(plan: &Plan, text: &'t str, outputs: &[VarId]) -> std::borrow::Cow<'t, str> {
+    if !text.is_empty() {
+        return text.into();
+    }
+    let names: Vec<&str> = outputs
+        .iter()
+        .map(|v| plan.vars.get(v.index()).map_or("?", |n| n.as_str()))
+        .collect();
+    format!("the step computing {}", names.join(", ")).into()
 }
