@@ -135,7 +135,7 @@ pub fn model_description(bundle: &Bundle, id: &str, data: &[u8]) -> Result<Strin
         vars.push_str(">\n      <Real");
         if let Some(u) = &var.unit {
             let _ = write!(vars, " unit=\"{}\"", escape(u));
-            if !units.iter().any(|x| x == u.as_ref()) {
+            if !units.iter().any(|x| x.as_str() == &**u) {
                 units.push(u.to_string());
             }
         }

@@ -50,7 +50,7 @@ pub(crate) struct Entry {
 pub(crate) struct TVar {
     pub name: String,
     pub kind: VarKind,
-    pub unit: Option<std::sync::Arc<str>>,
+    pub unit: Option<multipole_runtime::Unit>,
     /// The unit's dimension, where its names are known; for a `var x = e;` or `param k = e;`
     /// without a unit, `e`'s where that is known (`units::check`).
     pub dim: Option<units::check::Dim>,
@@ -663,7 +663,7 @@ impl Library {
             t.vars.push_back(TVar {
                 name: name.name.to_string(),
                 kind,
-                unit: unit.map(|u| std::sync::Arc::from(u.text.as_str())),
+                unit: unit.map(|u| multipole_runtime::Unit::from(u.text.as_str())),
                 dim: unit
                     .and_then(|u| units::dimension(&u.text).ok())
                     .map(Into::into),

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use multipole_syntax::Span;
 
-pub use multipole_runtime::{Expr, Mode, VarId, VarKind};
+pub use multipole_runtime::{Expr, Mode, Unit, VarId, VarKind};
 
 /// A relation (equation or directed relation) of the flat model: an index into
 /// [`FlatModel::relations`].
@@ -68,7 +68,7 @@ pub struct Var {
     pub name: multipole_syntax::ast::Name,
     pub kind: VarKind,
     /// The unit as written, if any.
-    pub unit: Option<std::sync::Arc<str>>,
+    pub unit: Option<multipole_runtime::Unit>,
     pub instance: InstanceId,
     /// The declaration in its class.
     pub span: Span,
@@ -236,3 +236,7 @@ impl FlatModel {
         Ok(())
     }
 }
+
+// A flat model holds a variable for every member of every instance (8 million at the 10⁶-volume
+// chain): its size is the model's.
+const _: () = assert!(std::mem::size_of::<Var>() <= 80);

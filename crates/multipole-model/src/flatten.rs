@@ -618,7 +618,7 @@ impl<'a> Flattener<'a> {
                     dim.into(),
                     d.unit
                         .as_ref()
-                        .map(|u| std::sync::Arc::from(u.text.as_str())),
+                        .map(|u| multipole_runtime::Unit::from(u.text.as_str())),
                 ),
                 _ => units::check::U::Unknown,
             };
@@ -653,7 +653,7 @@ impl<'a> Flattener<'a> {
             unit: d
                 .unit
                 .as_ref()
-                .map(|u| std::sync::Arc::from(u.text.as_str())),
+                .map(|u| multipole_runtime::Unit::from(u.text.as_str())),
             instance: InstanceId(self.model.instances.len() as u32 - 1),
             span: d.name.span,
             value: Some(v),

@@ -171,7 +171,7 @@ struct Unconnected<'m> {
     /// The first connection of each connected class, by representative.
     first_binding: HashMap<VarId, Span>,
     /// The poles connected to nothing, by unit, in model order.
-    poles: HashMap<&'m Option<std::sync::Arc<str>>, Vec<VarId>>,
+    poles: HashMap<&'m Option<multipole_model::Unit>, Vec<VarId>>,
 }
 
 impl<'m> Unconnected<'m> {
@@ -181,7 +181,7 @@ impl<'m> Unconnected<'m> {
         for b in &model.bindings {
             first_binding.entry(p.rep[b.a.index()]).or_insert(b.span);
         }
-        let mut poles: HashMap<&'m Option<std::sync::Arc<str>>, Vec<VarId>> = HashMap::new();
+        let mut poles: HashMap<&'m Option<multipole_model::Unit>, Vec<VarId>> = HashMap::new();
         for (i, v) in model.vars.iter().enumerate() {
             if v.kind == VarKind::Pole && p.members(p.rep[i]).len() == 1 {
                 poles.entry(&v.unit).or_default().push(VarId(i as u32));

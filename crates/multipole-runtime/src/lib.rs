@@ -47,7 +47,7 @@ pub use static_::{StaticOptions, merge_static, run_static};
 use std::collections::HashMap;
 
 pub use expr::{Expr, VarId, VarKind, eval};
-pub use model::{Mode, Model, State, Var, check_set, unknown_name};
+pub use model::{Mode, Model, State, Unit, Var, check_set, unknown_name};
 
 use crate::process::{Display, display_of};
 

@@ -11,6 +11,55 @@ use crate::expr::{Expr, VarId, VarKind};
 use crate::process::{DynamicProcess, StaticProcess};
 use crate::program::Program;
 
+/// A unit as written (`Pa`, `m3/s`), shared and one word wide: a flat model holds one for each
+/// of its millions of variables, where an `Arc<str>` would take two words. It reads as the
+/// `str` it holds, and is printed and serialised as that text.
+#[derive(Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Unit(Arc<Box<str>>);
+
+impl std::ops::Deref for Unit {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl From<&str> for Unit {
+    fn from(s: &str) -> Unit {
+        Unit(Arc::new(s.into()))
+    }
+}
+
+impl From<String> for Unit {
+    fn from(s: String) -> Unit {
+        Unit(Arc::new(s.into_boxed_str()))
+    }
+}
+
+impl std::fmt::Display for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self)
+    }
+}
+
+impl std::fmt::Debug for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(&**self, f)
+    }
+}
+
+impl Serialize for Unit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Unit {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Unit, D::Error> {
+        String::deserialize(d).map(Unit::from)
+    }
+}
+
 /// A variable as a run sees it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Var {
@@ -18,7 +67,7 @@ pub struct Var {
     pub name: String,
     pub kind: VarKind,
     /// The unit as written, if any.
-    pub unit: Option<Arc<str>>,
+    pub unit: Option<Unit>,
     /// For a parameter: its value; for an input: its default; for a state: its initial value;
     /// for a split: its start value; for a mode: 0 or 1.
     pub value: Option<f64>,

@@ -24,7 +24,7 @@
 //! dimensions are a warning (W0136), since an empirical formula may be right in the units its
 //! author fitted it in.
 
-use std::sync::Arc;
+use multipole_runtime::Unit;
 
 use multipole_syntax::ast::{self, BinaryOp, DeclKind, ExprKind, MemberKind, StmtKind, UnaryOp};
 use multipole_syntax::{Code, Diagnostic, Span};
@@ -116,7 +116,7 @@ impl From<Dimension> for Dim {
 #[derive(Clone, Debug)]
 pub enum U {
     /// A unit, with its text where it is a declared one carried through unchanged.
-    Known(Dim, Option<Arc<str>>),
+    Known(Dim, Option<Unit>),
     /// A bare number: it takes the unit of what it stands beside.
     Free,
     /// Not known (a member without a unit): agrees with anything, not checked.
@@ -133,7 +133,7 @@ impl U {
     }
 
     fn radians() -> U {
-        U::Known(Dim::ONE, Some(Arc::from("rad")))
+        U::Known(Dim::ONE, Some(Unit::from("rad")))
     }
 
     /// The unit as it is shown in messages.
@@ -206,7 +206,7 @@ impl<'a> Checker<'a> {
         match &e.kind {
             ExprKind::Number { unit: None, .. } | ExprKind::Bool(_) => U::Free,
             ExprKind::Number { unit: Some(u), .. } => match dimension(&u.text) {
-                Ok(d) => U::Known(d.into(), Some(Arc::from(u.text.as_str()))),
+                Ok(d) => U::Known(d.into(), Some(Unit::from(u.text.as_str()))),
                 Err(bad) => {
                     self.diags.push(
                         Diagnostic::new(
@@ -443,7 +443,7 @@ impl<'a> Checker<'a> {
                 let (from, to, result) = if b == Builtin::Radians {
                     (deg, "deg", U::radians())
                 } else {
-                    (Dim::ONE, "rad", U::Known(deg, Some(Arc::from("deg"))))
+                    (Dim::ONE, "rad", U::Known(deg, Some(Unit::from("deg"))))
                 };
                 if let U::Known(d, _) = &a {
                     if !d.is_plain() {
@@ -806,7 +806,7 @@ pub(crate) fn class(
                             } else {
                                 t.to_string()
                             };
-                            Arc::from(format!("{t}/s"))
+                            Unit::from(format!("{t}/s"))
                         });
                         U::Known(d.times(super::SECOND_DIM.into(), -1), text)
                     }
