@@ -12,7 +12,7 @@ pub fn run_plan(model: &FlatModel, plan: &Plan) -> Result<Vec<f64>, String> {
     let mut x: Vec<f64> = model
         .vars
         .iter()
-        .map(|v| v.value.unwrap_or(f64::NAN))
+        .map(|v| v.value.get().unwrap_or(f64::NAN))
         .collect();
     steps(model, &plan.steps, &mut x)?;
     for &(alias, rep) in &plan.aliases {

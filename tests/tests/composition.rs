@@ -106,7 +106,7 @@ fn the_long_line_as_a_subsystem_runs_as_the_hand_written_line() {
     assert!(nested.var_by_name("line.t[20].Q2").is_some());
     // The segments' lengths come from the subsystem's parameters (`l = len / n`).
     let l = nested.var_by_name("line.t[7].l").unwrap();
-    assert_eq!(nested.var(l).value, Some(1.0));
+    assert_eq!(nested.var(l).value.get(), Some(1.0));
     assert!(nested.var(l).definition.is_some());
     let (head, a) = run(&nested, 0.03, "line-nested");
     let (_, b) = run(&flat, 0.03, "line-flat2");
@@ -194,7 +194,7 @@ fn flow_ports_close_the_rectifiers_nodes_as_the_junctions_do() {
 #[test]
 fn a_composite_flattens_with_its_arguments_modifications_and_shared_parameters() {
     let m = model("tests/cases/model/ok/composition.spec", "Composed");
-    let value = |name: &str| m.var(m.var_by_name(name).unwrap()).value.unwrap();
+    let value = |name: &str| m.var(m.var_by_name(name).unwrap()).value.get().unwrap();
     // Arguments read the enclosing class's parameters; the element modified has its own.
     assert_eq!(value("pairs[1].r2.k"), 4e9);
     assert_eq!(value("pairs[2].r2.k"), 6e9);
@@ -249,7 +249,7 @@ fn an_outer_modification_wins_over_an_inner_one() {
     let c = multipole_tests::check_text(text);
     assert!(c.diags.is_empty(), "{:#?}", c.diags);
     let m = &c.models[0];
-    let value = |name: &str| m.var(m.var_by_name(name).unwrap()).value.unwrap();
+    let value = |name: &str| m.var(m.var_by_name(name).unwrap()).value.get().unwrap();
     assert_eq!(value("two.a.k"), 2.0);
     assert_eq!(value("two.b.k"), 4.0);
 }
@@ -281,7 +281,8 @@ fn an_array_inside_two_subsystems_is_the_flat_chain() {
 fn a_scenario_replaces_modifies_adds_and_amends() {
     let base = model("tests/cases/model/ok/scheme_extends.spec", "Base");
     let m = model("tests/cases/model/ok/scheme_extends.spec", "Scenario");
-    let value = |m: &FlatModel, name: &str| m.var(m.var_by_name(name).unwrap()).value.unwrap();
+    let value =
+        |m: &FlatModel, name: &str| m.var(m.var_by_name(name).unwrap()).value.get().unwrap();
     // The scheme parameter given again replaces the base's; the instance reading it follows.
     assert_eq!(value(&m, "high.p0"), 2e5);
     assert_eq!(value(&base, "high.p0"), 3e5);

@@ -27,7 +27,13 @@ fn two_resistors_and_a_volume() {
 fn a_scheme_using_extends() {
     let m = flat("extends.spec");
     // The motor redeclares the inherited displacement with its own default.
-    assert_eq!(m.var(m.var_by_name("motor.V1").unwrap()).value, Some(28e-6));
-    assert_eq!(m.var(m.var_by_name("pump.V1").unwrap()).value, Some(56e-6));
+    assert_eq!(
+        m.var(m.var_by_name("motor.V1").unwrap()).value.get(),
+        Some(28e-6)
+    );
+    assert_eq!(
+        m.var(m.var_by_name("pump.V1").unwrap()).value.get(),
+        Some(56e-6)
+    );
     insta::assert_snapshot!(flat_text(&m));
 }

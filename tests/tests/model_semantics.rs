@@ -14,6 +14,7 @@ fn model(text: &str) -> FlatModel {
 fn value(m: &FlatModel, name: &str) -> Option<f64> {
     m.var(m.var_by_name(name).unwrap_or_else(|| panic!("no {name}")))
         .value
+        .get()
 }
 
 #[test]
@@ -154,5 +155,5 @@ fn a_deep_inheritance_chain_keeps_every_member() {
     assert_eq!(names[1], "c.x");
     assert_eq!(names[2000], "c.p1999");
     let last = model.var_by_name("c.p1999").unwrap();
-    assert_eq!(model.vars[last.index()].value, Some(2000.0));
+    assert_eq!(model.vars[last.index()].value.get(), Some(2000.0));
 }

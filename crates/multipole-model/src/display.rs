@@ -126,7 +126,7 @@ pub fn flat_text(model: &FlatModel) -> String {
         if let Some(u) = &v.unit {
             let _ = write!(line, " [{u}]");
         }
-        if let Some(x) = v.value {
+        if let Some(x) = v.value.get() {
             let _ = write!(line, " = {x:?}");
         }
         if let Some(d) = &v.definition {

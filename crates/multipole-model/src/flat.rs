@@ -74,10 +74,68 @@ pub struct Var {
     pub span: Span,
     /// For a parameter: its value after overrides (already evaluated); for an input: its default;
     /// for a state: its initial value; for a split: its start value; for a mode: 0 or 1.
-    pub value: Option<f64>,
+    pub value: MaybeF64,
     /// For a parameter defined by other parameters: the definition, so that a sweep of one
     /// parameter moves those defined by it.
     pub definition: Option<Box<Expr>>,
+}
+
+/// An optional number in one word (an `Option<f64>` takes two): `None` is a signalling NaN of
+/// a payload of its own, which no arithmetic makes (arithmetic quiets a NaN); every other
+/// number, a NaN included, is itself. Compared, printed and serialised as the `Option<f64>`.
+#[derive(Clone, Copy)]
+pub struct MaybeF64(f64);
+
+impl MaybeF64 {
+    const NONE: u64 = 0x7ff4_6e6f_6e65_0000;
+
+    pub const fn none() -> MaybeF64 {
+        MaybeF64(f64::from_bits(Self::NONE))
+    }
+
+    pub fn get(self) -> Option<f64> {
+        (self.0.to_bits() != Self::NONE).then_some(self.0)
+    }
+
+    pub fn is_some(self) -> bool {
+        self.get().is_some()
+    }
+}
+
+impl From<Option<f64>> for MaybeF64 {
+    fn from(v: Option<f64>) -> MaybeF64 {
+        v.map_or(MaybeF64::none(), MaybeF64)
+    }
+}
+
+impl From<f64> for MaybeF64 {
+    fn from(v: f64) -> MaybeF64 {
+        MaybeF64(v)
+    }
+}
+
+impl PartialEq for MaybeF64 {
+    fn eq(&self, other: &MaybeF64) -> bool {
+        self.get() == other.get()
+    }
+}
+
+impl std::fmt::Debug for MaybeF64 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(&self.get(), f)
+    }
+}
+
+impl Serialize for MaybeF64 {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.get().serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for MaybeF64 {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<MaybeF64, D::Error> {
+        Option::<f64>::deserialize(d).map(MaybeF64::from)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -231,7 +289,7 @@ impl FlatModel {
         let structural = self.structural.binary_search(&id).is_ok();
         let var = &mut self.vars[id.index()];
         multipole_runtime::check_set(name, value, var.kind, structural)?;
-        var.value = Some(value);
+        var.value = Some(value).into();
         var.definition = None;
         Ok(())
     }
@@ -239,4 +297,44 @@ impl FlatModel {
 
 // A flat model holds a variable for every member of every instance (8 million at the 10⁶-volume
 // chain): its size is the model's.
-const _: () = assert!(std::mem::size_of::<Var>() <= 80);
+const _: () = assert!(std::mem::size_of::<Var>() <= 72);
+
+#[cfg(test)]
+mod tests {
+    use super::MaybeF64;
+
+    #[test]
+    fn a_maybe_number_is_none_only_where_it_was_made_none() {
+        let none = MaybeF64::none();
+        assert_eq!(none.get(), None);
+        assert_eq!(MaybeF64::from(None).get(), None);
+        for x in [0.0, -0.0, 1.5e300, f64::INFINITY, f64::MIN_POSITIVE / 4.0] {
+            assert_eq!(MaybeF64::from(x).get(), Some(x));
+            assert_eq!(MaybeF64::from(Some(x)).get(), Some(x));
+        }
+        // A NaN is a number here: any arithmetic's NaN, the sentinel's own quieted by an
+        // operation on it included.
+        let zero = std::hint::black_box(0.0f64);
+        for nan in [
+            zero / zero,
+            f64::NAN,
+            -f64::NAN,
+            none.0 + 1.0,
+            none.0 * zero,
+        ] {
+            assert!(
+                MaybeF64::from(nan).get().is_some_and(f64::is_nan),
+                "{:x}",
+                nan.to_bits()
+            );
+        }
+        // Compared as the Option it stands for.
+        assert_eq!(MaybeF64::from(2.0), MaybeF64::from(Some(2.0)));
+        assert_ne!(MaybeF64::from(f64::NAN), MaybeF64::from(f64::NAN));
+        assert_ne!(none, MaybeF64::from(0.0));
+        assert_eq!(
+            format!("{none:?} {:?}", MaybeF64::from(3.0)),
+            "None Some(3.0)"
+        );
+    }
+}

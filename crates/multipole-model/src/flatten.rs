@@ -570,7 +570,7 @@ impl<'a> Flattener<'a> {
     fn scheme_value(&self, e: &Expr) -> f64 {
         eval(
             e,
-            &|v| self.model.vars[v.index()].value.unwrap_or(f64::NAN),
+            &|v| self.model.vars[v.index()].value.get().unwrap_or(f64::NAN),
             &[],
         )
     }
@@ -656,7 +656,7 @@ impl<'a> Flattener<'a> {
                 .map(|u| multipole_runtime::Unit::from(u.text.as_str())),
             instance: InstanceId(self.model.instances.len() as u32 - 1),
             span: d.name.span,
-            value: Some(v),
+            value: Some(v).into(),
             definition: reads.then(|| Box::new(e)),
         });
         self.scheme_params.insert(d.name.name.to_string(), id);
@@ -856,7 +856,7 @@ impl<'a> Flattener<'a> {
                 );
                 continue;
             }
-            overrides.insert(v as u32, shared.value.unwrap_or(f64::NAN));
+            overrides.insert(v as u32, shared.value.get().unwrap_or(f64::NAN));
             defined.insert(v as u32, Expr::Var(sh));
         }
 
@@ -909,7 +909,7 @@ impl<'a> Flattener<'a> {
                 unit: tv.unit.clone(),
                 instance: id,
                 span: tv.span,
-                value: values[v],
+                value: values[v].into(),
                 definition,
             });
         }

@@ -457,7 +457,7 @@ impl<'m> Problem<'m> {
             .find_map(|m| {
                 let v = self.model.var(*m);
                 matches!(v.kind, VarKind::Split | VarKind::State)
-                    .then_some(v.value)
+                    .then_some(v.value.get())
                     .flatten()
             })
             .unwrap_or(0.0)

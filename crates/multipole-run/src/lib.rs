@@ -32,7 +32,7 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
             name: v.name.to_string(),
             kind: v.kind,
             unit: v.unit.clone(),
-            value: v.value,
+            value: v.value.get(),
             definition: v.definition.as_deref().cloned(),
         })
         .collect();
@@ -88,7 +88,7 @@ pub fn initial_values(model: &FlatModel) -> Vec<f64> {
     model
         .vars
         .iter()
-        .map(|v| v.value.unwrap_or(f64::NAN))
+        .map(|v| v.value.get().unwrap_or(f64::NAN))
         .collect()
 }
 

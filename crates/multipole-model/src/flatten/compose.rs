@@ -348,7 +348,7 @@ impl<'a> Flattener<'a> {
     pub(super) fn value_of(&self, e: &Expr) -> f64 {
         eval(
             e,
-            &|v| self.model.vars[v.index()].value.unwrap_or(f64::NAN),
+            &|v| self.model.vars[v.index()].value.get().unwrap_or(f64::NAN),
             &[],
         )
     }
