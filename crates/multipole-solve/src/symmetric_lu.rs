@@ -235,6 +235,21 @@ impl SymmetricLu {
         &self.pattern[self.pattern_ptr[s]..self.pattern_ptr[s + 1]]
     }
 
+    /// Supernode `s`'s factors, for the solves.
+    fn panel(&self, s: usize) -> Panel<'_> {
+        let (f, e) = (self.begin[s], self.begin[s + 1]);
+        let pattern = self.pattern_of(s);
+        Panel {
+            f,
+            e,
+            w: e - f,
+            m: e - f + pattern.len(),
+            pattern,
+            l: &self.l[self.l_ptr[s]..self.l_ptr[s + 1]],
+            u: &self.u[self.u_ptr[s]..self.u_ptr[s + 1]],
+        }
+    }
+
     /// Where entry `(i, j)` of the ordered matrix is kept: an index of `l`, or of `u` offset by
     /// `l.len()`.
     fn destination(&self, i: usize, j: usize) -> Option<usize> {
@@ -444,11 +459,15 @@ impl SymmetricLu {
     /// `y ← L⁻¹ y`, `L` unit lower triangular.
     fn solve_l(&self, y: &mut [f64]) {
         for s in 0..self.supernodes() {
-            let (f, e) = (self.begin[s], self.begin[s + 1]);
-            let w = e - f;
-            let pat = self.pattern_of(s);
-            let m = w + pat.len();
-            let block = &self.l[self.l_ptr[s]..self.l_ptr[s + 1]];
+            let Panel {
+                f,
+                e,
+                w,
+                m,
+                pattern: pat,
+                l: block,
+                ..
+            } = self.panel(s);
             for t in 0..w {
                 let yt = y[f + t];
                 if yt == 0.0 {
@@ -468,12 +487,15 @@ impl SymmetricLu {
     /// `y ← U⁻¹ y`, `U` upper triangular.
     fn solve_u(&self, y: &mut [f64]) {
         for s in (0..self.supernodes()).rev() {
-            let (f, e) = (self.begin[s], self.begin[s + 1]);
-            let w = e - f;
-            let pat = self.pattern_of(s);
-            let m = w + pat.len();
-            let block = &self.l[self.l_ptr[s]..self.l_ptr[s + 1]];
-            let u = &self.u[self.u_ptr[s]..self.u_ptr[s + 1]];
+            let Panel {
+                f,
+                e,
+                w,
+                m,
+                pattern: pat,
+                l: block,
+                u,
+            } = self.panel(s);
             for (c, &k) in pat.iter().enumerate() {
                 let yk = y[k];
                 if yk != 0.0 {
@@ -498,12 +520,15 @@ impl SymmetricLu {
     /// `y ← U⁻ᵀ y`.
     fn solve_ut(&self, y: &mut [f64]) {
         for s in 0..self.supernodes() {
-            let (f, e) = (self.begin[s], self.begin[s + 1]);
-            let w = e - f;
-            let pat = self.pattern_of(s);
-            let m = w + pat.len();
-            let block = &self.l[self.l_ptr[s]..self.l_ptr[s + 1]];
-            let u = &self.u[self.u_ptr[s]..self.u_ptr[s + 1]];
+            let Panel {
+                f,
+                e,
+                w,
+                m,
+                pattern: pat,
+                l: block,
+                u,
+            } = self.panel(s);
             for t in 0..w {
                 let col = &block[t * m..t * m + w];
                 let dot: f64 = y[f..f + t].iter().zip(&col[..t]).map(|(a, b)| a * b).sum();
@@ -523,11 +548,15 @@ impl SymmetricLu {
     /// `y ← L⁻ᵀ y`.
     fn solve_lt(&self, y: &mut [f64]) {
         for s in (0..self.supernodes()).rev() {
-            let (f, e) = (self.begin[s], self.begin[s + 1]);
-            let w = e - f;
-            let pat = self.pattern_of(s);
-            let m = w + pat.len();
-            let block = &self.l[self.l_ptr[s]..self.l_ptr[s + 1]];
+            let Panel {
+                f,
+                e,
+                w,
+                m,
+                pattern: pat,
+                l: block,
+                ..
+            } = self.panel(s);
             for t in (0..w).rev() {
                 let col = &block[t * m..(t + 1) * m];
                 let below: f64 = pat.iter().zip(&col[w..]).map(|(&i, &l)| l * y[i]).sum();
@@ -540,6 +569,19 @@ impl SymmetricLu {
             }
         }
     }
+}
+
+/// A supernode's factors: its columns `f..e` (`w` of them), its rows (`m`: the diagonal
+/// block's, then `pattern`), its `L` (`m × w`) and its `U` beyond the diagonal block
+/// (`w × pattern.len()`), both column-major.
+struct Panel<'a> {
+    f: usize,
+    e: usize,
+    w: usize,
+    m: usize,
+    pattern: &'a [usize],
+    l: &'a [f64],
+    u: &'a [f64],
 }
 
 /// `out (rows × cols, column-major) = A (rows × inner, column stride lda) · B (inner × cols,
