@@ -96,10 +96,6 @@ impl MaybeF64 {
     pub fn get(self) -> Option<f64> {
         (self.0.to_bits() != Self::NONE).then_some(self.0)
     }
-
-    pub fn is_some(self) -> bool {
-        self.get().is_some()
-    }
 }
 
 impl From<Option<f64>> for MaybeF64 {
@@ -289,7 +285,7 @@ impl FlatModel {
         let structural = self.structural.binary_search(&id).is_ok();
         let var = &mut self.vars[id.index()];
         multipole_runtime::check_set(name, value, var.kind, structural)?;
-        var.value = Some(value).into();
+        var.value = value.into();
         var.definition = None;
         Ok(())
     }

@@ -656,7 +656,7 @@ impl<'a> Flattener<'a> {
                 .map(|u| multipole_runtime::Unit::from(u.text.as_str())),
             instance: InstanceId(self.model.instances.len() as u32 - 1),
             span: d.name.span,
-            value: Some(v).into(),
+            value: v.into(),
             definition: reads.then(|| Box::new(e)),
         });
         self.scheme_params.insert(d.name.name.to_string(), id);

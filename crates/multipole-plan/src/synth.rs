@@ -42,9 +42,9 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
 }
 
 /// As [`synthesize`], without the steps' texts for people (`Assign::text`, `Call::text`,
-/// `Residual::text` left empty): for what only checks or runs the plan, never prints it. The
-/// texts of a large model's steps are a tenth of its plan's memory (the 10⁶-volume chain's
-/// check: 2.4 million steps, their texts about 150 MB).
+/// `Residual::text` left empty): for what only checks or runs the plan, never prints it. Left
+/// out, they took the 10⁶-volume chain's `check` from 2,422 to 2,312 MB, and the 1,000 x
+/// 1,000 mesh's from 6,192 to 5,773 MB (`docs/performance.md`).
 pub fn synthesize_without_texts(
     model: &FlatModel,
     opts: &PlanOptions,
@@ -206,6 +206,11 @@ struct Synth<'a, 'm> {
 }
 
 impl Synth<'_, '_> {
+    /// A step's text for people, made only where the plan has them.
+    fn text(&self, make: impl FnOnce() -> String) -> String {
+        if self.texts { make() } else { String::new() }
+    }
+
     fn model(&self) -> &FlatModel {
         self.p.model
     }
@@ -621,42 +626,31 @@ impl Synth<'_, '_> {
     fn call(&self, n: usize, rel: multipole_model::RelId) -> Call {
         let outputs = self.outputs(n).to_vec();
         let inputs = self.reads(n);
-        let names = |vs: &[VarId]| -> Vec<&str> {
-            if self.texts {
-                vs.iter().map(|v| self.p.name(*v)).collect()
-            } else {
-                Vec::new()
-            }
-        };
-        let (outs, ins) = (names(&outputs), names(inputs));
+        let names = |vs: &[VarId]| vs.iter().map(|v| self.p.name(*v)).collect::<Vec<_>>();
         Call {
             rel,
-            text: if self.texts {
+            text: self.text(|| {
                 format!(
                     "({}) := {} from ({})",
-                    outs.join(", "),
+                    names(&outputs).join(", "),
                     self.rel_name(n),
-                    ins.join(", ")
+                    names(inputs).join(", ")
                 )
-            } else {
-                String::new()
-            },
+            }),
             inputs: inputs.to_vec(),
             outputs,
         }
     }
 
     fn assign_step(&self, n: usize, v: VarId, s: crate::invert::Solved) -> Assign {
-        let text = if self.texts {
+        let text = self.text(|| {
             format!(
                 "{} := {}    [{}]",
                 self.p.name(v),
                 expr_text(self.model(), &s.expr),
                 self.rel_name(n)
             )
-        } else {
-            String::new()
-        };
+        });
         Assign {
             var: v,
             expr: s.expr,
@@ -762,16 +756,14 @@ impl Synth<'_, '_> {
             };
             let (form, text) = if origin == TearOrigin::Implicit {
                 let z = self.zero_expr(n);
-                let text = if self.texts {
+                let text = self.text(|| {
                     format!(
                         "0 = {}    (for {}) [{}]",
                         expr_text(self.model(), &z),
                         self.p.name(t),
                         self.rel_name(n)
                     )
-                } else {
-                    String::new()
-                };
+                });
                 if self.solver.method == LoopMethod::Fixed {
                     self.diags.push(
                         Diagnostic::new(
@@ -788,11 +780,7 @@ impl Synth<'_, '_> {
                 }
                 (ResidualForm::Zero(z), text)
             } else {
-                let text = if self.texts {
-                    format!("{} <- [{}]", self.p.name(t), self.rel_name(n))
-                } else {
-                    String::new()
-                };
+                let text = self.text(|| format!("{} <- [{}]", self.p.name(t), self.rel_name(n)));
                 (ResidualForm::Update, text)
             };
             residuals.push(Residual {

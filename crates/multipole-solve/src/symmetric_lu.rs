@@ -43,7 +43,9 @@ pub const PIVOT_THRESHOLD: f64 = 0.01;
 const SMALL_PRODUCT: usize = 4096;
 
 /// Why a factorisation on the diagonal failed: the column (of the matrix as given) whose
-/// diagonal pivot was zero, not finite, or too small against the entries below it.
+/// diagonal pivot was zero, or too small against the entries below it. A value that is not a
+/// number is carried through, as the band LU and faer's carry it, for Newton's iteration to
+/// reject: partial pivoting would do no better with it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PivotRefused {
     pub column: usize,
@@ -172,6 +174,7 @@ impl SymmetricLu {
             }
         }
         begin.push(n);
+        pattern_ptr.push(pattern.len());
         let ns = begin.len() - 1;
         let mut supernode_of = vec![0u32; n];
         let (mut l_ptr, mut u_ptr) = (Vec::with_capacity(ns + 1), Vec::with_capacity(ns + 1));
@@ -179,14 +182,12 @@ impl SymmetricLu {
         for s in 0..ns {
             let (f, e) = (begin[s], begin[s + 1]);
             supernode_of[f..e].fill(s as u32);
-            let r = pattern_ptr.get(s + 1).copied().unwrap_or(pattern.len()) - pattern_ptr[s];
-            let w = e - f;
+            let (w, r) = (e - f, pattern_ptr[s + 1] - pattern_ptr[s]);
             l_ptr.push(l_len);
             u_ptr.push(u_len);
             l_len += (w + r) * w;
             u_len += w * r;
         }
-        pattern_ptr.push(pattern.len());
         l_ptr.push(l_len);
         u_ptr.push(u_len);
         let mut lu = SymmetricLu {
@@ -278,11 +279,11 @@ impl SymmetricLu {
 
     /// Factorises the matrix whose values, in the analysed pattern's column-compressed order,
     /// are `values`.
-    pub fn factor(&mut self, values: &[f64]) -> Result<(), PivotRefused> {
+    pub fn factor(&mut self, values: impl IntoIterator<Item = f64>) -> Result<(), PivotRefused> {
         self.l.fill(0.0);
         self.u.fill(0.0);
         let l_len = self.l.len();
-        for (&d, &v) in self.dest.iter().zip(values) {
+        for (&d, v) in self.dest.iter().zip(values) {
             if d < l_len {
                 self.l[d] += v;
             } else {
@@ -293,14 +294,20 @@ impl SymmetricLu {
         for s in 0..self.supernodes() {
             self.update(s);
             self.factor_supernode(s)?;
-            if let Some(&first) = self.pattern_of(s).first() {
-                self.at[s] = 0;
-                let t = self.supernode_of[first] as usize;
-                self.next[s] = self.head[t];
-                self.head[t] = s;
-            }
+            self.wait(s, 0);
         }
         Ok(())
+    }
+
+    /// Puts supernode `d` in the list of the supernode its pattern reaches at `at`, to update
+    /// it; nowhere if its pattern ends before.
+    fn wait(&mut self, d: usize, at: usize) {
+        if let Some(&row) = self.pattern_of(d).get(at) {
+            let t = self.supernode_of[row] as usize;
+            self.at[d] = at;
+            self.next[d] = self.head[t];
+            self.head[t] = d;
+        }
     }
 
     /// Subtracts from supernode `s` the products of the earlier supernodes that reach its
@@ -328,17 +335,17 @@ impl SymmetricLu {
             // The product of d's L rows `rd[a..]` and its U columns `rd[a..]`: the block of
             // s's columns `rd[a..b]` (all of it) and s's U rows `rd[a..b]` beyond them.
             let rows = rd.len() - a;
-            let cols = rd.len() - a;
             let (ld, ud) = (self.l_ptr[d], self.u_ptr[d]);
+            let l_rows = ld + wd + a..ld + md * wd;
             self.product.clear();
             self.product.resize(rows * (b - a), 0.0);
             product(
                 &mut self.product,
                 rows,
                 b - a,
-                &self.l[ld + wd + a..ld + md * wd],
+                &self.l[l_rows.clone()],
                 md,
-                &self.u[ud + a * wd..ud + (a + cols) * wd],
+                &self.u[ud + a * wd..ud + rd.len() * wd],
                 wd,
                 wd,
             );
@@ -358,7 +365,7 @@ impl SymmetricLu {
                     &mut self.product,
                     rows,
                     cols,
-                    &self.l[ld + wd + a..ld + md * wd],
+                    &self.l[l_rows],
                     md,
                     &self.u[ud + b * wd..ud + rd.len() * wd],
                     wd,
@@ -373,11 +380,8 @@ impl SymmetricLu {
                         col[i - f] -= v;
                     }
                 }
-                self.at[d] = b;
-                let t = self.supernode_of[rd[b]] as usize;
-                self.next[d] = self.head[t];
-                self.head[t] = d;
             }
+            self.wait(d, b);
             d = following;
         }
     }
@@ -397,11 +401,9 @@ impl SymmetricLu {
             let refused = PivotRefused {
                 column: self.fwd[f + k],
             };
-            if !pivot.is_finite() || pivot == 0.0 {
-                return Err(refused);
-            }
+            // `max` passes over a NaN, and a NaN pivot fails no comparison: it is carried on.
             let largest = col[k + 1..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if largest.is_nan() || largest * PIVOT_THRESHOLD > pivot.abs() {
+            if pivot == 0.0 || largest * PIVOT_THRESHOLD > pivot.abs() {
                 return Err(refused);
             }
             let inverse = 1.0 / pivot;
@@ -749,7 +751,7 @@ mod tests {
         let n = cols.len();
         let (ptr, idx, val) = compress(cols);
         let mut lu = SymmetricLu::new(n, &ptr, &idx).unwrap();
-        lu.factor(&val).unwrap();
+        lu.factor(val).unwrap();
         let x: Vec<f64> = (0..n).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
         let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
         for (j, col) in cols.iter().enumerate() {
@@ -821,7 +823,7 @@ mod tests {
             .collect();
         let (ptr, idx, val) = compress(&cols);
         let mut lu = SymmetricLu::new(n, &ptr, &idx).unwrap();
-        let refused = lu.factor(&val).unwrap_err();
+        let refused = lu.factor(val).unwrap_err();
         assert!(matches!(refused.column, 2 | 7), "{refused:?}");
         // Diagonals a thousandth of the entries below them, with nothing else to change them.
         let cols: Columns = (0..n)
@@ -833,7 +835,7 @@ mod tests {
             .collect();
         let (ptr, idx, val) = compress(&cols);
         let mut lu = SymmetricLu::new(n, &ptr, &idx).unwrap();
-        let refused = lu.factor(&val).unwrap_err();
+        let refused = lu.factor(val).unwrap_err();
         assert!(matches!(refused.column, 2 | 7), "{refused:?}");
     }
 }
