@@ -357,7 +357,7 @@ fn without_texts(steps: &mut [Step]) {
 
 #[test]
 fn a_plan_without_texts_is_the_plan_with_its_texts_left_out() {
-    // What `check` and `run` plan (no step texts) against what `plan` prints, on every scheme
+    // What `check` and `run` plan (no step texts, no names) against what `plan` prints, on every scheme
     // of the planner's and the runs' cases and of the example schemes.
     use multipole_plan::{Goal, PlanOptions, PlanProcess, synthesize, synthesize_without_texts};
     let (mut plans, mut texts) = (0, 0);
@@ -383,6 +383,13 @@ fn a_plan_without_texts_is_the_plan_with_its_texts_left_out() {
                     multipole_plan::verify(&without).unwrap();
                     texts += with.text(&model).len();
                     without_texts(&mut with.steps);
+                    assert_eq!(with.vars.len(), model.vars.len());
+                    assert_eq!(
+                        with.vars.get(multipole_model::VarId(0)),
+                        Some(&*model.vars[0].name)
+                    );
+                    assert_eq!(without.vars.get(multipole_model::VarId(0)), None);
+                    with.vars = multipole_plan::VarNames::unnamed(with.vars.len());
                     assert_eq!(with, without, "{}: {}", path.display(), model.name);
                     plans += 1;
                 }

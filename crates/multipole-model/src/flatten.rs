@@ -101,7 +101,7 @@ fn flatten_entry(
         flow_links: Vec::new(),
         scheme_shared: Vec::new(),
         shared_used: HashSet::new(),
-        bound: FnvHashMap::default(),
+        second_ends: Vec::new(),
         scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
         units_checked: HashSet::new(),
@@ -497,9 +497,11 @@ struct Flattener<'a> {
     scheme_shared: Vec<VarId>,
     /// Shared parameters that some instance has a parameter of the name of.
     shared_used: HashSet<VarId>,
-    /// Connected pairs (smaller id first) to their binding's index (a `u32`, as a variable's id is:
-    /// the map has an entry per binding, millions in a large scheme).
-    bound: FnvHashMap<(VarId, VarId), u32>,
+    /// Where each binding's second end is written, for the warning when the same two poles are
+    /// connected again. Repeats are found once everything is bound, by sorting the pairs: a hash
+    /// map of the pairs bound so far was 100 MB at the 10⁶ chain's peak, while its connections'
+    /// syntax was still held.
+    second_ends: Vec<Span>,
     /// The scheme's own parameters, by name.
     scheme_params: FnvHashMap<String, VarId>,
     /// Class names not found: the diagnostic of the first use and the number of uses.
@@ -1138,37 +1140,63 @@ impl<'a> Flattener<'a> {
             ends.push((v, span));
         }
         for w in ends.windows(2) {
-            let (a, b) = (w[0].0, w[1].0);
-            let key = (a.min(b), a.max(b));
-            if let Some(&prev) = self.bound.get(&key) {
-                let prev = &self.model.bindings[prev as usize];
-                let d = Diagnostic::new(
-                    Code::DuplicateConnection,
-                    w[1].1,
-                    format!(
-                        "`{}` and `{}` are already connected",
-                        self.model.var(a).name,
-                        self.model.var(b).name
-                    ),
-                )
-                .with_label(prev.span, "connected here");
-                self.diags.push(d);
-                continue;
-            }
-            self.bound.insert(key, self.model.bindings.len() as u32);
+            self.second_ends.push(w[1].1);
             self.model.bindings.push(Binding {
-                a,
-                b,
+                a: w[0].0,
+                b: w[1].0,
                 span: w[0].1.to(w[1].1),
             });
         }
     }
 
+    /// Warns of each binding of two poles already bound together, and drops it: the first
+    /// binding of each pair stays.
+    fn repeated_bindings(&mut self) {
+        let second_ends = std::mem::take(&mut self.second_ends);
+        let bindings = &self.model.bindings;
+        let mut pairs: Vec<(u32, u32, u32)> = bindings
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (b.a.0.min(b.b.0), b.a.0.max(b.b.0), i as u32))
+            .collect();
+        pairs.sort_unstable();
+        // Each repeat with the first binding of its pair.
+        let mut repeats: Vec<(u32, u32)> = pairs
+            .chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
+            .flat_map(|run| run[1..].iter().map(|r| (r.2, run[0].2)))
+            .collect();
+        drop(pairs);
+        if repeats.is_empty() {
+            return;
+        }
+        repeats.sort_unstable();
+        for &(i, first) in &repeats {
+            let b = &bindings[i as usize];
+            self.diags.push(
+                Diagnostic::new(
+                    Code::DuplicateConnection,
+                    second_ends[i as usize],
+                    format!(
+                        "`{}` and `{}` are already connected",
+                        self.model.var(b.a).name,
+                        self.model.var(b.b).name
+                    ),
+                )
+                .with_label(bindings[first as usize].span, "connected here"),
+            );
+        }
+        let mut next = repeats.iter().map(|r| r.0 as usize).peekable();
+        let mut i = 0;
+        self.model.bindings.retain(|_| {
+            let repeat = next.next_if_eq(&i).is_some();
+            i += 1;
+            !repeat
+        });
+    }
+
     /// Checks each group of connected variables: at most one state, one unit.
     fn check_bindings(&mut self) {
-        // The pairs already bound are no longer asked for: a large scheme's map of them is
-        // hundreds of MB, freed before the groups' tables are made.
-        self.bound = FnvHashMap::default();
+        self.repeated_bindings();
         const NONE: u32 = u32::MAX;
         let n = self.model.vars.len();
         let mut sets = UnionFind::<u32>::new(n);

@@ -160,8 +160,9 @@ pub struct Plan {
     pub process: PlanProcess,
     /// The variables asked for.
     pub goal: Vec<VarId>,
-    /// Every variable of the flat model by dotted name, indexed by `VarId`.
-    pub vars: Vec<multipole_syntax::ast::Name>,
+    /// Every variable of the flat model by dotted name, indexed by `VarId` (only their count in
+    /// a plan from `synthesize_without_texts`).
+    pub vars: VarNames,
     /// What is known before the steps run.
     pub known: Vec<Known>,
     /// Connected variables: `(alias, representative)`; the plan computes the representative.
@@ -170,9 +171,67 @@ pub struct Plan {
     pub derivatives: Vec<Derivative>,
 }
 
+/// The flat model's variables by name, indexed by `VarId`; or, in a plan made without texts,
+/// only how many there are. The names are for people (the printed plan, a verifier's report):
+/// a plan that is only checked and run needs none, and a copy of a 10⁶-volume chain's names is
+/// 183 MiB beside the model's own. Serialised as the list of names.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VarNames {
+    names: Vec<multipole_syntax::ast::Name>,
+    count: usize,
+}
+
+impl VarNames {
+    /// Every variable's name, in `VarId` order.
+    pub fn new(names: Vec<multipole_syntax::ast::Name>) -> VarNames {
+        VarNames {
+            count: names.len(),
+            names,
+        }
+    }
+
+    /// `count` variables without their names.
+    pub fn unnamed(count: usize) -> VarNames {
+        VarNames {
+            names: Vec::new(),
+            count,
+        }
+    }
+
+    /// How many variables there are.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The name of `v`, if the plan has its names.
+    pub fn get(&self, v: VarId) -> Option<&str> {
+        self.names.get(v.index()).map(|n| n.as_str())
+    }
+}
+
+impl Serialize for VarNames {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.names.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for VarNames {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<VarNames, D::Error> {
+        Vec::deserialize(d).map(VarNames::new)
+    }
+}
+
 impl Plan {
-    pub fn name(&self, v: VarId) -> &str {
-        &self.vars[v.index()]
+    /// The name of `v`; in a plan without names, `variable N` (its index).
+    pub fn name(&self, v: VarId) -> std::borrow::Cow<'_, str> {
+        match self.vars.get(v) {
+            Some(name) => name.into(),
+            None => format!("variable {}", v.0).into(),
+        }
     }
 
     /// What computes `v` (or its representative): the relation of its step, or, for a tear,
@@ -217,10 +276,10 @@ impl Plan {
     /// The plan as text, for people.
     pub fn text(&self, model: &FlatModel) -> String {
         let mut out = String::new();
-        let goal: Vec<&str> = self.goal.iter().map(|v| self.name(*v)).collect();
+        let goal: Vec<_> = self.goal.iter().map(|v| self.name(*v)).collect();
         let _ = writeln!(out, "plan {} ({:?})", self.scheme, self.process);
         let _ = writeln!(out, "goal: {}", goal.join(", "));
-        let mut by_kind: Vec<(KnownKind, Vec<&str>)> = Vec::new();
+        let mut by_kind: Vec<(KnownKind, Vec<_>)> = Vec::new();
         for k in &self.known {
             match by_kind.iter_mut().find(|(kind, _)| *kind == k.kind) {
                 Some((_, names)) => names.push(self.name(k.var)),

@@ -42,9 +42,10 @@ pub fn synthesize(model: &FlatModel, opts: &PlanOptions) -> (Option<Plan>, Vec<D
 }
 
 /// As [`synthesize`], without the steps' texts for people (`Assign::text`, `Call::text`,
-/// `Residual::text` left empty): for what only checks or runs the plan, never prints it. Left
-/// out, they took the 10⁶-volume chain's `check` from 2,422 to 2,312 MB, and the 1,000 x
-/// 1,000 mesh's from 6,192 to 5,773 MB (`docs/performance.md`).
+/// `Residual::text` left empty) and without the variables' names (`Plan::vars` holds only their
+/// count; the model has them): for what only checks or runs the plan, never prints it. The
+/// texts left out took the 10⁶-volume chain's `check` from 2,422 to 2,312 MB, and the
+/// 1,000 x 1,000 mesh's from 6,192 to 5,773 MB (`docs/performance.md`).
 pub fn synthesize_without_texts(
     model: &FlatModel,
     opts: &PlanOptions,
@@ -122,7 +123,11 @@ fn synthesize_with(
         scheme: model.name.clone(),
         process: opts.process,
         goal,
-        vars: model.vars.iter().map(|v| v.name.clone()).collect(),
+        vars: if texts {
+            VarNames::new(model.vars.iter().map(|v| v.name.clone()).collect())
+        } else {
+            VarNames::unnamed(model.vars.len())
+        },
         known,
         aliases,
         steps,

@@ -265,9 +265,6 @@ fn described<'t>(plan: &Plan, text: &'t str, outputs: &[VarId]) -> std::borrow::
     if !text.is_empty() {
         return text.into();
     }
-    let names: Vec<&str> = outputs
-        .iter()
-        .map(|v| plan.vars.get(v.index()).map_or("?", |n| n.as_str()))
-        .collect();
+    let names: Vec<_> = outputs.iter().map(|&v| plan.name(v)).collect();
     format!("the step computing {}", names.join(", ")).into()
 }

@@ -515,7 +515,7 @@ impl<'a> Flattener<'a> {
             .map(|(c, _)| c.ends.len().saturating_sub(1))
             .sum();
         self.model.bindings.reserve(pairs);
-        self.bound.reserve(pairs);
+        self.second_ends.reserve(pairs);
         // Each is freed once connected, if it was taken out of the library.
         for (decl, loops) in connects {
             self.connect_ends(ns, &decl, loops.as_deref().unwrap_or(&Vec::new()));
