@@ -18,6 +18,7 @@ use crate::units;
 use petgraph::unionfind::UnionFind;
 
 mod compose;
+mod instances;
 mod processes;
 
 use compose::{Arg, ChildSpec, Held, Modification, Ns, Own, Wire};
@@ -92,7 +93,7 @@ fn flatten_entry(
             structural: Vec::new(),
         },
         diags: &mut diags,
-        instances: Instances::default(),
+        instances: instances::InstanceTable::default(),
         arrays: FnvHashMap::default(),
         mods: FnvHashMap::default(),
         mod_count: 0,
@@ -187,7 +188,7 @@ fn flatten_entry(
         rels += t.relations.len();
         states += t.states.len();
     }
-    cx.instances.reserve(children.len());
+    cx.instances.reserve(children.len(), &cx.model.instances);
     cx.model.instances.reserve(children.len());
     cx.model.vars.reserve(vars);
     cx.model.relations.reserve(rels);
@@ -467,19 +468,14 @@ fn find_scheme(lib: &Library, name: &str) -> Option<usize> {
 /// An instance's template and the id of its first variable.
 type Placed<'a> = (&'a Template, u32);
 
-/// Instances by full name: see [`Flattener::instances`].
-type Instances<'a> = indexmap::IndexMap<ast::Name, (Span, Option<Placed<'a>>), fnv::FnvBuildHasher>;
-
 struct Flattener<'a> {
     lib: &'a Library,
     model: FlatModel,
     diags: &'a mut Vec<Diagnostic>,
-    /// Instance full name (`line.t[3]`) to its declaration span, and its template with the id
-    /// of its first variable; none when its class has errors (reported where the class is), so
-    /// that paths through it are not reported again. In the order placed, and one dense table
-    /// with an index beside it (a hash map of these entries would be a quarter of a large
-    /// scheme's flattening memory, half of it empty buckets).
-    instances: Instances<'a>,
+    /// Instance full name (`line.t[3]`) to its template with the id of its first variable;
+    /// none when its class has errors (reported where the class is), so that paths through it
+    /// are not reported again. In the order placed.
+    instances: instances::InstanceTable<'a>,
     /// Arrays of instances by full name: their sizes and where they are declared.
     arrays: FnvHashMap<String, (u32, Span)>,
     /// Modifications by the full name of the instance they change.
@@ -737,12 +733,14 @@ impl<'a> Flattener<'a> {
     ) {
         // A class with errors was reported where it is declared.
         let Some(t) = &self.lib.templates[class] else {
-            self.instances.insert(name.into(), (i.name.span, None));
+            self.instances
+                .not_placed(&self.model.instances, name.into());
             return;
         };
         if self.model.instances.len() >= compose::MAX_INSTANCES {
             self.too_big(i.span, "makes", compose::MAX_INSTANCES, "instances");
-            self.instances.insert(name.into(), (i.name.span, None));
+            self.instances
+                .not_placed(&self.model.instances, name.into());
             return;
         }
         let id = InstanceId(self.model.instances.len() as u32);
@@ -753,8 +751,7 @@ impl<'a> Flattener<'a> {
             span: i.name.span,
         });
         let base = self.model.vars.len() as u32;
-        self.instances
-            .insert(name.clone(), (i.name.span, Some((t, base))));
+        self.instances.placed(&self.model.instances, id, t, base);
         let at = |v: VarId| VarId(v.0 + base);
 
         // Overrides, as constants; a parameter given by the scheme's parameters keeps that

@@ -442,7 +442,8 @@ impl<'a> Flattener<'a> {
             if c.decl.size.is_some() && size.is_none() {
                 // Reported; paths through it are not reported again.
                 let full = format!("{}{}", ns.prefix, c.decl.name.name);
-                self.instances.insert(full.into(), (c.decl.name.span, None));
+                self.instances
+                    .not_placed(&self.model.instances, full.into());
                 continue;
             }
             if let Some(n) = size {
@@ -473,12 +474,13 @@ impl<'a> Flattener<'a> {
                 // Paths through it, or its elements, are not reported again.
                 match size {
                     None => {
-                        self.instances.insert(full.into(), (c.decl.name.span, None));
+                        self.instances
+                            .not_placed(&self.model.instances, full.into());
                     }
                     Some(n) => {
                         for k in 1..=n {
                             self.instances
-                                .insert(format!("{full}[{k}]").into(), (c.decl.name.span, None));
+                                .not_placed(&self.model.instances, format!("{full}[{k}]").into());
                         }
                     }
                 }
@@ -550,7 +552,7 @@ impl<'a> Flattener<'a> {
     /// The parameter names of the instances placed under `prefix`, for hints.
     fn param_names_inside(&self, prefix: &str) -> Vec<String> {
         let mut names = Vec::new();
-        for (name, (_, placed)) in &self.instances {
+        for (name, placed) in self.instances.iter(&self.model.instances) {
             if let (true, Some((t, _))) = (name.starts_with(prefix), placed) {
                 names.extend(
                     t.vars
@@ -599,7 +601,11 @@ impl<'a> Flattener<'a> {
                 format!("no instance `{name}` to modify"),
             )
             .with_primary_label("unknown instance");
-            let names: Vec<String> = self.instances.keys().map(|k| k.to_string()).collect();
+            let names: Vec<String> = self
+                .instances
+                .iter(&self.model.instances)
+                .map(|(k, _)| k.to_string())
+                .collect();
             if let Some(note) = did_you_mean(&name, &names) {
                 d = d.with_note(note);
             }
@@ -736,7 +742,7 @@ impl<'a> Flattener<'a> {
                 let mut array = full.clone();
                 array.push_str(name);
                 let size = self.arrays.get(&array).map(|x| x.0);
-                if size.is_none() && self.instances.contains_key(array.as_str()) {
+                if size.is_none() && self.instances.contains(&self.model.instances, &array) {
                     self.diags.push(
                         Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
                             .with_primary_label("an index on a single instance"),
@@ -841,7 +847,10 @@ impl<'a> Flattener<'a> {
                     if let Some(&v) = self.scheme_params.get(cp.names[0].as_ref()) {
                         return Some(End::Var(v));
                     }
-                    if self.instances.contains_key(cp.names[0].as_ref()) {
+                    if self
+                        .instances
+                        .contains(&self.model.instances, cp.names[0].as_ref())
+                    {
                         self.diags.push(
                             Diagnostic::new(
                                 Code::UnknownMember,
@@ -863,18 +872,18 @@ impl<'a> Flattener<'a> {
             } else {
                 Cow::Owned(format!("{ns_prefix}{}", cp.names[..last].join(".")))
             };
-            match self.instances.get(inst.as_ref()) {
-                Some((_, Some((t, base)))) => (*t, *base, inst.into_owned()),
+            match self.instances.get(&self.model.instances, inst.as_ref()) {
+                Some(Some((t, base))) => (t, base, inst.into_owned()),
                 // An instance whose class has errors: already reported.
-                Some((_, None)) => return None,
+                Some(None) => return None,
                 None => {
                     // Name the first segment that is not an instance.
                     for k in 0..last {
                         let name = format!("{ns_prefix}{}", cp.names[..=k].join("."));
-                        match self.instances.get(name.as_str()) {
+                        match self.instances.get(&self.model.instances, &name) {
                             None => return self.unknown_instance(ns_prefix, cp, k),
                             // Inside an instance whose class has errors: already reported.
-                            Some((_, None)) => return None,
+                            Some(None) => return None,
                             Some(_) => {}
                         }
                     }
@@ -933,8 +942,8 @@ impl<'a> Flattener<'a> {
         }
         let mut names: Vec<String> = self
             .instances
-            .keys()
-            .map(|n| n.as_str())
+            .iter(&self.model.instances)
+            .map(|(n, _)| n)
             .chain(self.arrays.keys().map(String::as_str))
             .filter_map(|n| n.strip_prefix(&within))
             .filter(|n| !n.contains('.'))

@@ -13,7 +13,9 @@ use crate::process::*;
 
 /// Names in a source's arguments: the scheme's parameters, and `inst.param`.
 struct ProcessNames<'a, 'b> {
-    instances: &'b super::Instances<'a>,
+    instances: &'b super::instances::InstanceTable<'a>,
+    /// The model's instances, whose names the table's are.
+    placed: &'b [Instance],
     scheme_params: &'b fnv::FnvHashMap<String, VarId>,
 }
 
@@ -26,8 +28,7 @@ impl Names for ProcessNames<'_, '_> {
     }
     fn dotted(&self, path: &str) -> Option<Result<VarId, (Code, String)>> {
         let (inst, member) = path.rsplit_once('.')?;
-        let (_, placed) = self.instances.get(inst)?;
-        let (t, base) = (*placed)?;
+        let (t, base) = self.instances.get(self.placed, inst)??;
         let local = *t.by_name.get(member)?;
         Some(if t.vars[local as usize].kind == VarKind::Param {
             Ok(VarId(base + local))
@@ -794,6 +795,7 @@ impl Flattener<'_> {
         let before = self.diags.len();
         let names = ProcessNames {
             instances: &self.instances,
+            placed: &self.model.instances,
             scheme_params: &self.scheme_params,
         };
         let mut lw = Lowerer { diags: self.diags };
