@@ -107,7 +107,7 @@ fn the_long_line_as_a_subsystem_runs_as_the_hand_written_line() {
     // The segments' lengths come from the subsystem's parameters (`l = len / n`).
     let l = nested.var_by_name("line.t[7].l").unwrap();
     assert_eq!(nested.var(l).value.get(), Some(1.0));
-    assert!(nested.var(l).definition.is_some());
+    assert!(nested.definition(l).is_some());
     let (head, a) = run(&nested, 0.03, "line-nested");
     let (_, b) = run(&flat, 0.03, "line-flat2");
     assert_eq!(head[1], "line.t[1].p1 [Pa]");

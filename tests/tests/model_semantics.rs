@@ -28,9 +28,8 @@ fn parameters_follow_overrides_in_dependency_order() {
     assert_eq!(value(&m, "y.c"), Some(30.0));
     // An overridden parameter is a constant; the ones defined from it keep their definition.
     assert_eq!(value(&m, "z.c"), Some(4.0));
-    let zb = m.var(m.var_by_name("z.b").unwrap());
-    assert!(zb.definition.is_none());
-    assert!(m.var(m.var_by_name("z.c").unwrap()).definition.is_some());
+    assert!(m.definition(m.var_by_name("z.b").unwrap()).is_none());
+    assert!(m.definition(m.var_by_name("z.c").unwrap()).is_some());
 }
 
 #[test]

@@ -121,7 +121,8 @@ pub fn flat_text(model: &FlatModel) -> String {
     }
     let _ = writeln!(out, "\nvariables:");
     let width = model.vars.iter().map(|v| v.name.len()).max().unwrap_or(0);
-    for v in &model.vars {
+    for (i, v) in model.vars.iter().enumerate() {
+        let id = VarId(i as u32);
         let mut line = format!("    {:width$}  {:6}", v.name, v.kind.keyword());
         if let Some(u) = &v.unit {
             let _ = write!(line, " [{u}]");
@@ -129,7 +130,7 @@ pub fn flat_text(model: &FlatModel) -> String {
         if let Some(x) = v.value.get() {
             let _ = write!(line, " = {x:?}");
         }
-        if let Some(d) = &v.definition {
+        if let Some(d) = model.definition(id) {
             let _ = write!(line, " (= {})", expr_text(model, d));
         }
         let _ = writeln!(out, "{}", line.trim_end());

@@ -75,9 +75,6 @@ pub struct Var {
     /// For a parameter: its value after overrides (already evaluated); for an input: its default;
     /// for a state: its initial value; for a split: its start value; for a mode: 0 or 1.
     pub value: MaybeF64,
-    /// For a parameter defined by other parameters: the definition, so that a sweep of one
-    /// parameter moves those defined by it.
-    pub definition: Option<Box<Expr>>,
 }
 
 /// An optional number in one word (an `Option<f64>` takes two): `None` is a signalling NaN of
@@ -223,6 +220,11 @@ pub struct FlatModel {
     pub splits: Vec<Split>,
     pub modes: Vec<Mode>,
     pub bindings: Vec<Binding>,
+    /// The parameters defined by other parameters, with their definitions, so that a sweep of
+    /// one parameter moves those defined by it. Sorted by variable; beside the variables, not
+    /// in each, since few have one (a word in each is 61 MiB at the 10⁶ chain).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub definitions: Vec<(VarId, Expr)>,
     pub static_process: Option<crate::process::StaticProcess>,
     pub dynamic_process: Option<crate::process::DynamicProcess>,
     /// The parameters that array sizes, loop ranges and indices read (with those they are
@@ -286,14 +288,22 @@ impl FlatModel {
         let var = &mut self.vars[id.index()];
         multipole_runtime::check_set(name, value, var.kind, structural)?;
         var.value = value.into();
-        var.definition = None;
+        if let Ok(i) = self.definitions.binary_search_by_key(&id, |d| d.0) {
+            self.definitions.remove(i);
+        }
         Ok(())
+    }
+
+    /// The definition of parameter `v`, if it is defined by other parameters.
+    pub fn definition(&self, v: VarId) -> Option<&Expr> {
+        let i = self.definitions.binary_search_by_key(&v, |d| d.0).ok()?;
+        Some(&self.definitions[i].1)
     }
 }
 
 // A flat model holds a variable for every member of every instance (8 million at the 10⁶-volume
 // chain): its size is the model's.
-const _: () = assert!(std::mem::size_of::<Var>() <= 72);
+const _: () = assert!(std::mem::size_of::<Var>() <= 64);
 
 #[cfg(test)]
 mod tests {

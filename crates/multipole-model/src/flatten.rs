@@ -88,6 +88,7 @@ fn flatten_entry(
             splits: Vec::new(),
             modes: Vec::new(),
             bindings: Vec::new(),
+            definitions: Vec::new(),
             static_process: None,
             dynamic_process: None,
             structural: Vec::new(),
@@ -248,6 +249,8 @@ fn flatten_entry(
     model.relations.shrink_to_fit();
     model.states.shrink_to_fit();
     model.bindings.shrink_to_fit();
+    // Made as the variables are, in their order.
+    debug_assert!(model.definitions.is_sorted_by_key(|d| d.0));
     dedup(&mut diags);
     let failed = diags.iter().any(Diagnostic::is_error);
     ((!failed).then_some(model), diags)
@@ -655,8 +658,10 @@ impl<'a> Flattener<'a> {
             instance: InstanceId(self.model.instances.len() as u32 - 1),
             span: d.name.span,
             value: v.into(),
-            definition: reads.then(|| Box::new(e)),
         });
+        if reads {
+            self.model.definitions.push((id, e));
+        }
         self.scheme_params.insert(d.name.name.to_string(), id);
         if d.shared {
             self.scheme_shared.push(id);
@@ -892,13 +897,13 @@ impl<'a> Flattener<'a> {
             var_name.push('.');
             var_name.push_str(&tv.name);
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
-                _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)).map(Box::new),
+                _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)),
                 (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {
                     let mut e = e.clone();
                     e.map_vars(&at);
                     let mut reads = false;
                     e.visit_vars(&mut |_| reads = true);
-                    reads.then(|| Box::new(e))
+                    reads.then_some(e)
                 }
                 _ => None,
             };
@@ -909,8 +914,11 @@ impl<'a> Flattener<'a> {
                 instance: id,
                 span: tv.span,
                 value: values[v].into(),
-                definition,
             });
+            if let Some(d) = definition {
+                let id = VarId(self.model.vars.len() as u32 - 1);
+                self.model.definitions.push((id, d));
+            }
         }
         for (kind, span) in &t.relations {
             let mut kind = kind.clone();

@@ -136,10 +136,8 @@ impl<'m> Problem<'m> {
             for sp in &model.splits {
                 mark(sp.partner);
             }
-            for v in &model.vars {
-                if let Some(d) = &v.definition {
-                    d.visit_vars(&mut mark);
-                }
+            for (_, d) in &model.definitions {
+                d.visit_vars(&mut mark);
             }
         }
         let unread: Vec<bool> = (0..n)
@@ -158,7 +156,7 @@ impl<'m> Problem<'m> {
                 Some(KnownKind::Source)
             } else {
                 match v.kind {
-                    VarKind::Param if v.definition.is_none() => Some(KnownKind::Param),
+                    VarKind::Param if model.definition(id).is_none() => Some(KnownKind::Param),
                     VarKind::Input => Some(KnownKind::Input),
                     VarKind::State if process != PlanProcess::Static || unread[i] => {
                         Some(KnownKind::State)
@@ -217,11 +215,11 @@ impl<'m> Problem<'m> {
                 }
             }
         }
-        for (i, v) in model.vars.iter().enumerate() {
-            let id = VarId(i as u32);
-            if v.definition.is_some() && p.known[p.rep[i].index()].is_none() {
+        for &(id, _) in &model.definitions {
+            let i = id.index();
+            if p.known[p.rep[i].index()].is_none() {
                 let kind = NodeKind::Fixed { var: p.rep[i] };
-                p.push(kind, Origin::Definition(id), v.span);
+                p.push(kind, Origin::Definition(id), model.var(id).span);
             }
         }
         let unknowns = &p.unknowns;
@@ -328,7 +326,7 @@ impl<'m> Problem<'m> {
     /// The expression a definition's node computes its parameter from (the model's).
     fn definition(&self, origin: Origin) -> Option<&'m Expr> {
         match origin {
-            Origin::Definition(v) => self.model.var(v).definition.as_deref(),
+            Origin::Definition(v) => self.model.definition(v),
             _ => None,
         }
     }

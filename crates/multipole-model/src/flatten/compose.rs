@@ -369,7 +369,7 @@ impl<'a> Flattener<'a> {
         while let Some(v) = stack.pop() {
             if !self.model.structural.contains(&v) {
                 self.model.structural.push(v);
-                if let Some(d) = &self.model.vars[v.index()].definition {
+                if let Some(d) = self.model.definition(v) {
                     d.visit_vars(&mut |w| stack.push(w));
                 }
             }
