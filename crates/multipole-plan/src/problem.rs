@@ -331,12 +331,15 @@ impl<'m> Problem<'m> {
         }
     }
 
+    /// The representatives, the rest of the problem freed.
+    pub fn into_rep(self) -> Vec<VarId> {
+        self.rep
+    }
+
     /// An expression of the model over the classes: each variable replaced by its
     /// representative.
     pub fn of_classes(&self, e: &Expr) -> Expr {
-        let mut e = e.clone();
-        e.map_vars(&|v| self.rep[v.index()]);
-        e
+        over_classes(&self.rep, e)
     }
 
     /// An equation's sides over the classes.
@@ -467,6 +470,13 @@ impl<'m> Problem<'m> {
             .iter()
             .any(|m| self.model.var(*m).kind == VarKind::Split)
     }
+}
+
+/// An expression of the model over the classes of `rep` (each variable's representative).
+pub(crate) fn over_classes(rep: &[VarId], e: &Expr) -> Expr {
+    let mut e = e.clone();
+    e.map_vars(&|v| rep[v.index()]);
+    e
 }
 
 /// The items of `items()` in a vector of exactly their number, counted first (so `items` is

@@ -15,7 +15,7 @@ use multipole_syntax::{Code, Diagnostic, Span};
 use crate::invert::Direction;
 use crate::matching::{Assignment, assign};
 use crate::plan::*;
-use crate::problem::{NodeKind, Problem, exactly};
+use crate::problem::{NodeKind, Problem, exactly, over_classes};
 use multipole_model::groups::Groups;
 
 /// What to plan for.
@@ -95,19 +95,6 @@ fn synthesize_with(
         };
         steps.extend(step);
     }
-    let derivatives = if opts.process != PlanProcess::Static && !matches!(opts.goal, Goal::Vars(_))
-    {
-        model
-            .states
-            .iter()
-            .map(|st| Derivative {
-                state: p.rep[st.var.index()],
-                expr: p.of_classes(&st.der),
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
     let known = p.known_list();
     let aliases = exactly(|| {
         (0..p.rep.len())
@@ -115,10 +102,26 @@ fn synthesize_with(
             .map(|i| (VarId(i as u32), p.rep[i]))
     });
     let mut diags = std::mem::take(&mut s.diags);
-    // The problem's tables are freed before the plan copies every name: at a million
-    // components both are hundreds of MB, and they need not be held at once.
+    // The problem's and the matching's tables are freed before the derivatives are made, which
+    // need only the representatives: at the 10⁶ chain the tables are about 300 MiB and the
+    // derivatives 160 MiB, and they need not be held at once.
     drop(s);
-    drop((a, p));
+    drop(a);
+    let rep = p.into_rep();
+    let derivatives = if opts.process != PlanProcess::Static && !matches!(opts.goal, Goal::Vars(_))
+    {
+        model
+            .states
+            .iter()
+            .map(|st| Derivative {
+                state: rep[st.var.index()],
+                expr: over_classes(&rep, &st.der),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    drop(rep);
     let mut plan = Plan {
         scheme: model.name.clone(),
         process: opts.process,
