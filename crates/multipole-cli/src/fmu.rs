@@ -28,7 +28,14 @@ pub fn export(
         Ok(r) => r,
         Err(code) => return code,
     };
-    let files = match multipole_codegen::fmu_crate(&sources.files, &model.name, &runtime) {
+    let texts = match sources.texts() {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let files = match multipole_codegen::fmu_crate(&texts, &model.name, &runtime) {
         Ok(f) => f,
         Err(e) => {
             eprintln!("error: {e}");

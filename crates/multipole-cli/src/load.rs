@@ -37,10 +37,24 @@ impl Roots {
 /// The name under which an embedded library file is shown in diagnostics.
 pub const EMBEDDED_PREFIX: &str = "<multipole>/lib/";
 
+/// A text this large or larger is released once parsed (see [`Text`]).
+pub const RELEASE_FROM: usize = 8 << 20;
+
+/// A file's text: held, or, for a large file once parsed, released and read again when a
+/// diagnostic or a generated crate needs it. The syntax tree owns everything a later phase
+/// reads, so a large generated scheme's text (186 MB at the 10⁶-volume chain) is not held
+/// beside its tree and its flat model. Read again, it must be the text that was parsed: the
+/// same length and CRC-32.
+enum Text {
+    Held(String),
+    Released { path: PathBuf, len: usize, crc: u32 },
+}
+
 /// Every file read, by [`FileId`], and what rendering their diagnostics needs to remember.
 #[derive(Default)]
 pub struct Sources {
-    pub files: Vec<(String, String)>,
+    /// Each file's name as shown, and its text.
+    files: Vec<(String, Text)>,
     given: usize,
     /// Where library classes were looked for.
     pub roots: Roots,
@@ -51,6 +65,45 @@ pub struct Sources {
 }
 
 impl Sources {
+    /// How many files were read.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// The name of file `id` as shown.
+    pub fn name(&self, id: FileId) -> &str {
+        &self.files[id.0 as usize].0
+    }
+
+    /// The text of file `id` as it was parsed: held, or read again; an error when it can no
+    /// longer be read or has changed since.
+    pub fn text(&self, id: FileId) -> Result<std::borrow::Cow<'_, str>, String> {
+        match &self.files[id.0 as usize].1 {
+            Text::Held(text) => Ok(text.as_str().into()),
+            Text::Released { path, len, crc } => {
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| format!("cannot read `{}` again: {e}", path.display()))?;
+                if text.len() != *len || crc32fast::hash(text.as_bytes()) != *crc {
+                    return Err(format!(
+                        "`{}` has changed since it was read",
+                        path.display()
+                    ));
+                }
+                Ok(text.into())
+            }
+        }
+    }
+
+    /// Every file's name and text, for what embeds them (a generated crate).
+    pub fn texts(&self) -> Result<Vec<(String, String)>, String> {
+        (0..self.files.len())
+            .map(|i| {
+                let id = FileId(i as u32);
+                Ok((self.name(id).to_string(), self.text(id)?.into_owned()))
+            })
+            .collect()
+    }
+
     /// The ids of the files named on the command line.
     pub fn given(&self) -> impl Iterator<Item = FileId> + use<> {
         (0..self.given as u32).map(FileId)
@@ -108,6 +161,15 @@ impl Sources {
             let id = FileId(self.files.len() as u32);
             let (ast, d) = parse_file(id, &text);
             diags.extend(d);
+            let text = if text.len() >= RELEASE_FROM {
+                Text::Released {
+                    path: p.clone(),
+                    len: text.len(),
+                    crc: crc32fast::hash(text.as_bytes()),
+                }
+            } else {
+                Text::Held(text)
+            };
             self.files.push((p.display().to_string(), text));
             if let Some(ast) = ast {
                 let dir = p.parent().unwrap_or(Path::new("."));
@@ -130,8 +192,10 @@ impl Sources {
                 let id = FileId(self.files.len() as u32);
                 let (ast, d) = parse_file(id, text);
                 diags.extend(d);
-                self.files
-                    .push((format!("{EMBEDDED_PREFIX}{path}"), (*text).to_string()));
+                self.files.push((
+                    format!("{EMBEDDED_PREFIX}{path}"),
+                    Text::Held((*text).to_string()),
+                ));
                 if let Some(ast) = ast {
                     parsed.push(ParsedFile { file: id, ast });
                 }
@@ -202,4 +266,56 @@ fn library_dirs(files: &[PathBuf], explicit: &[PathBuf], no_default: bool) -> Ve
         }
     }
     roots
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scheme file of at least [`RELEASE_FROM`] bytes, padded with comments, whose last
+    /// class reads a name that does not exist.
+    fn large_file(dir: &Path) -> (PathBuf, String) {
+        std::fs::create_dir_all(dir).unwrap();
+        let path = dir.join("large.spec");
+        let mut text = String::with_capacity(RELEASE_FROM + 100);
+        while text.len() < RELEASE_FROM {
+            text.push_str("// a comment that makes the file large enough to be released\n");
+        }
+        text.push_str("class A { pole p: Pa; p = zz; }\n");
+        std::fs::write(&path, &text).unwrap();
+        (path, text)
+    }
+
+    #[test]
+    fn a_large_text_is_read_again_as_parsed_and_refused_once_changed() {
+        let dir = std::env::temp_dir().join(format!("multipole-release-{}", std::process::id()));
+        let (path, text) = large_file(&dir);
+        let mut sources = Sources::default();
+        let (parsed, _) = sources.load(&[path.clone()], &Roots::default()).unwrap();
+        assert_eq!(parsed.len(), 1);
+        let id = FileId(0);
+        assert!(matches!(sources.files[0].1, Text::Released { .. }));
+        assert_eq!(sources.text(id).unwrap(), text);
+        // The same length, one byte changed: refused, and a diagnostic in it still renders.
+        let changed = text.replacen("zz", "zy", 1);
+        std::fs::write(&path, &changed).unwrap();
+        let e = sources.text(id).unwrap_err();
+        assert!(e.contains("has changed since it was read"), "{e}");
+        let d = Diagnostic::new(
+            multipole_syntax::Code::UnknownName,
+            multipole_syntax::Span::new(id, text.len() - 5, text.len() - 3),
+            "unknown",
+        );
+        assert!(crate::render::emit(&sources, &[d]));
+        std::fs::remove_file(&path).unwrap();
+        let e = sources.text(id).unwrap_err();
+        assert!(e.contains("cannot read"), "{e}");
+        // A small file is held.
+        let small = dir.join("small.spec");
+        std::fs::write(&small, "class B { pole p: Pa; }\n").unwrap();
+        let mut sources = Sources::default();
+        sources.load(&[small], &Roots::default()).unwrap();
+        assert!(matches!(sources.files[0].1, Text::Held(_)));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

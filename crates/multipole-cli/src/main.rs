@@ -474,7 +474,14 @@ fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
         Ok(x) => x,
         Err(code) => return code,
     };
-    match multipole_codegen::scheme_module(&sources.files, &model.name) {
+    let texts = match sources.texts() {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    match multipole_codegen::scheme_module(&texts, &model.name) {
         Ok(text) => match multipole_codegen::rustfmt_or_plain(&text) {
             Ok(text) => {
                 out!("{text}");
@@ -548,11 +555,18 @@ fn gen_crate(
         })
         .filter(|n| n.chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
         .unwrap_or_else(|| "solver".to_string());
-    let paths: Vec<String> = sources.files.iter().map(|(p, _)| p.clone()).collect();
+    let files = match sources.texts() {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let paths: Vec<String> = files.iter().map(|(p, _)| p.clone()).collect();
     let input = multipole_codegen::CrateInput {
         name,
         runtime,
-        files: sources.files.clone(),
+        files,
         schemes: vec![(model.name.clone(), paths)],
     };
     let files = match multipole_codegen::solver_crate(&input) {
@@ -590,7 +604,7 @@ fn doc(files: &[PathBuf]) -> ExitCode {
     }
     let documented: Vec<(String, multipole_syntax::ast::SourceFile)> = parsed
         .into_iter()
-        .map(|p| (sources.files[p.file.0 as usize].0.clone(), p.ast))
+        .map(|p| (sources.name(p.file).to_string(), p.ast))
         .collect();
     out!("{}", multipole_syntax::library_markdown(&documented));
     ExitCode::SUCCESS

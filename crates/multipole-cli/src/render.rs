@@ -37,10 +37,22 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
             .collect();
         return emit(sources, &denied);
     }
+    // A file released and changed since it was parsed is shown without its lines.
     let mut files = SimpleFiles::new();
-    for (name, text) in &sources.files {
-        files.add(name.as_str(), text.as_str());
+    let mut changed: Vec<Option<String>> = Vec::new();
+    for i in 0..sources.len() {
+        let id = multipole_syntax::FileId(i as u32);
+        let text = sources.text(id).unwrap_or_else(|e| {
+            changed.resize(i + 1, None);
+            changed[i] = Some(e);
+            "".into()
+        });
+        files.add(sources.name(id), text);
     }
+    let shown = |file: multipole_syntax::FileId| {
+        (file.0 as usize) < sources.len()
+            && changed.get(file.0 as usize).is_none_or(Option::is_none)
+    };
     let choice = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         termcolor::ColorChoice::Auto
     } else {
@@ -51,7 +63,6 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
     let config = term::Config::default();
     let mut sorted: Vec<&Diagnostic> = diags.iter().collect();
     sorted.sort_by_key(|d| (d.primary.file, d.primary.start, d.severity));
-    let n = sources.files.len() as u32;
     let (mut hidden_errors, mut hidden_warnings) = (0usize, 0usize);
     for d in &sorted {
         if sources.shown.get() >= MAX_SHOWN {
@@ -73,15 +84,24 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
             Severity::Error => CsSeverity::Error,
             Severity::Warning => CsSeverity::Warning,
         };
+        let spans = std::iter::once(d.primary).chain(d.labels.iter().map(|l| l.span));
+        for span in spans {
+            if let Some(Some(why)) = changed.get(span.file.0 as usize) {
+                notes.push(format!(
+                    "{why}: at its bytes {}..{}, whose lines are not shown",
+                    span.start, span.end
+                ));
+            }
+        }
         let mut labels = Vec::new();
-        if d.primary.file.0 < n {
+        if shown(d.primary.file) {
             labels.push(
                 Label::primary(d.primary.file.0 as usize, d.primary.range())
                     .with_message(d.primary_label.clone()),
             );
         }
         for l in &d.labels {
-            if l.span.file.0 < n {
+            if shown(l.span.file) {
                 labels.push(
                     Label::secondary(l.span.file.0 as usize, l.span.range())
                         .with_message(l.message.clone()),
@@ -116,10 +136,18 @@ pub fn unit_coverage(
     let mut gaps: Vec<_> = coverage.gaps.iter().collect();
     gaps.sort_by_key(|g| (g.span.file, g.span.start));
     let mut names: Vec<&str> = Vec::new();
+    // Each file's text once: a released one is read again.
+    let mut texts: Vec<Option<Option<std::borrow::Cow<'_, str>>>> = Vec::new();
+    texts.resize_with(sources.len(), || None);
     for g in gaps {
-        let Some((file, text)) = sources.files.get(g.span.file.0 as usize) else {
+        let i = g.span.file.0 as usize;
+        let Some(slot) = texts.get_mut(i) else {
             continue;
         };
+        let Some(text) = slot.get_or_insert_with(|| sources.text(g.span.file).ok()) else {
+            continue;
+        };
+        let file = sources.name(g.span.file);
         let (line, col) = line_col(text, g.span.start as usize);
         let list: Vec<String> = g.names.iter().map(|n| format!("`{n}`")).collect();
         let _ = writeln!(

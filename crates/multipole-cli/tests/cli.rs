@@ -636,3 +636,33 @@ fn the_jit_and_the_interpreter_write_the_same_files() {
     let bad = multipole(&["run", "specs/schemes/long_line.spec", "--engine", "llvm"]);
     assert_eq!(bad.status.code(), Some(2), "a usage error");
 }
+
+#[test]
+fn a_large_file_released_once_parsed_still_shows_its_line_and_caret() {
+    // Texts of 8 MiB or more are released after parsing and read again for the diagnostic.
+    let dir = std::env::temp_dir().join(format!("multipole-cli-large-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("large.spec");
+    let mut text = String::new();
+    let mut lines = 0;
+    while text.len() < 8 << 20 {
+        text.push_str("// a comment that makes the file large enough to be released\n");
+        lines += 1;
+    }
+    text.push_str("class A { pole p: Pa; p = zz; }\n");
+    std::fs::write(&path, &text).unwrap();
+    let out = multipole(&["check", path.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("error[E0106]"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("large.spec:{}:27", lines + 1)),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("class A { pole p: Pa; p = zz; }"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("^^"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
