@@ -291,7 +291,9 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("multipole-release-{}", std::process::id()));
         let (path, text) = large_file(&dir);
         let mut sources = Sources::default();
-        let (parsed, _) = sources.load(std::slice::from_ref(&path), &Roots::default()).unwrap();
+        let (parsed, _) = sources
+            .load(std::slice::from_ref(&path), &Roots::default())
+            .unwrap();
         assert_eq!(parsed.len(), 1);
         let id = FileId(0);
         assert!(matches!(sources.files[0].1, Text::Released { .. }));
