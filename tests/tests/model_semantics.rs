@@ -156,3 +156,36 @@ fn a_deep_inheritance_chain_keeps_every_member() {
     let last = model.var_by_name("c.p1999").unwrap();
     assert_eq!(model.vars[last.index()].value.get(), Some(2000.0));
 }
+
+#[test]
+fn only_a_pair_bound_twice_is_a_repeated_connection() {
+    // A ring of connections (a = b, b = c, c = a) joins what is already joined without repeating
+    // a pair; `b.p = a.p` and the pair `c.p = b.p` inside a three-end connection repeat one.
+    let text = "class B { pole p: Pa; } class P { pole p: Pa; p = 1; }
+scheme S {
+    a: B; b: B; c: B; d: P;
+    connect a.p = b.p;
+    connect b.p = c.p;
+    connect c.p = a.p;
+    connect b.p = a.p;
+    connect d.p = c.p = b.p;
+}";
+    let c = check_text(text);
+    let repeats: Vec<(usize, &str)> = c
+        .diags
+        .iter()
+        .map(|d| {
+            assert_eq!(d.code, multipole_syntax::Code::DuplicateConnection, "{d:?}");
+            let line = text[..d.primary.start as usize].matches('\n').count() + 1;
+            (line, &text[d.primary.range()])
+        })
+        .collect();
+    assert_eq!(repeats, vec![(7, "a.p"), (8, "b.p")]);
+    let m = &c.models[0];
+    // Each repeat is dropped; the ring's closing binding stays.
+    assert_eq!(m.bindings.len(), 4);
+    let line_of =
+        |b: &multipole_model::Binding| text[..b.span.start as usize].matches('\n').count() + 1;
+    let lines: Vec<usize> = m.bindings.iter().map(line_of).collect();
+    assert_eq!(lines, vec![4, 5, 6, 8]);
+}

@@ -1155,26 +1155,38 @@ impl<'a> Flattener<'a> {
     }
 
     /// Warns of each binding of two poles already bound together, and drops it: the first
-    /// binding of each pair stays.
-    fn repeated_bindings(&mut self) {
+    /// binding of each pair stays. Only a binding whose ends an earlier one had already joined
+    /// can repeat a pair: `closing` lists those, in order (the union-find of
+    /// [`Flattener::check_bindings`] finds them, and a network of pipes has few or none).
+    fn repeated_bindings(&mut self, closing: Vec<u32>) {
         let second_ends = std::mem::take(&mut self.second_ends);
+        if closing.is_empty() {
+            return;
+        }
         let bindings = &self.model.bindings;
-        let mut pairs: Vec<(u32, u32, u32)> = bindings
-            .iter()
-            .enumerate()
-            .map(|(i, b)| (b.a.0.min(b.b.0), b.a.0.max(b.b.0), i as u32))
-            .collect();
-        pairs.sort_unstable();
+        let pair = |i: u32| {
+            let b = &bindings[i as usize];
+            (b.a.min(b.b), b.a.max(b.b))
+        };
+        // The first binding of each pair that a closing binding binds.
+        let mut first: FnvHashMap<(VarId, VarId), u32> =
+            closing.iter().map(|&i| (pair(i), u32::MAX)).collect();
+        for i in 0..bindings.len() as u32 {
+            if let Some(f) = first.get_mut(&pair(i))
+                && *f == u32::MAX
+            {
+                *f = i;
+            }
+        }
         // Each repeat with the first binding of its pair.
-        let mut repeats: Vec<(u32, u32)> = pairs
-            .chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
-            .flat_map(|run| run[1..].iter().map(|r| (r.2, run[0].2)))
+        let repeats: Vec<(u32, u32)> = closing
+            .iter()
+            .map(|&i| (i, first[&pair(i)]))
+            .filter(|&(i, f)| i != f)
             .collect();
-        drop(pairs);
         if repeats.is_empty() {
             return;
         }
-        repeats.sort_unstable();
         for &(i, first) in &repeats {
             let b = &bindings[i as usize];
             self.diags.push(
@@ -1201,14 +1213,18 @@ impl<'a> Flattener<'a> {
 
     /// Checks each group of connected variables: at most one state, one unit.
     fn check_bindings(&mut self) {
-        self.repeated_bindings();
         const NONE: u32 = u32::MAX;
         let n = self.model.vars.len();
         let mut sets = UnionFind::<u32>::new(n);
-        // Each variable's first binding (where a message about it points).
+        // Each variable's first binding (where a message about it points): never a repeated
+        // one, which comes after the first of its pair.
         let mut first = vec![NONE; n];
+        // The bindings whose ends were already joined: only these can repeat a pair.
+        let mut closing = Vec::new();
         for (i, b) in self.model.bindings.iter().enumerate() {
-            sets.union(b.a.0, b.b.0);
+            if !sets.union(b.a.0, b.b.0) {
+                closing.push(i as u32);
+            }
             for v in [b.a, b.b] {
                 if first[v.index()] == NONE {
                     first[v.index()] = i as u32;
@@ -1281,5 +1297,6 @@ impl<'a> Flattener<'a> {
                 }
             }
         }
+        self.repeated_bindings(closing);
     }
 }
