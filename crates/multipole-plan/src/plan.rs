@@ -95,7 +95,9 @@ pub struct Call {
 pub enum Step {
     Assign(Assign),
     Call(Call),
-    Block(Block),
+    /// Boxed: a block is larger than an assignment, and a plan of a million components has a
+    /// million assignments and few blocks.
+    Block(Box<Block>),
 }
 
 /// Why a variable is a tear variable.
@@ -354,3 +356,7 @@ fn steps_text(plan: &Plan, steps: &[Step], depth: usize, out: &mut String) {
         }
     }
 }
+
+// A plan has a step for nearly every relation (a million at the 10⁶-volume chain): its size is
+// the plan's.
+const _: () = assert!(std::mem::size_of::<Step>() <= 96);

@@ -615,7 +615,7 @@ impl Synth<'_, '_> {
             Direction::Implicit => {
                 // Solved numerically on its own: a block of one tear.
                 let tears = BTreeMap::from([(v, TearOrigin::Implicit)]);
-                Some(Step::Block(self.make_block(&tears, vec![])))
+                Some(Step::Block(Box::new(self.make_block(&tears, vec![]))))
             }
             Direction::Lossy(f) => {
                 let d = Diagnostic::new(
@@ -750,7 +750,7 @@ impl Synth<'_, '_> {
             }
         }
         steps.extend(last);
-        Step::Block(self.make_block(&tears, steps))
+        Step::Block(Box::new(self.make_block(&tears, steps)))
     }
 
     fn make_block(&mut self, tears: &BTreeMap<VarId, TearOrigin>, steps: Vec<Step>) -> Block {
