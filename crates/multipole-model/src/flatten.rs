@@ -497,9 +497,10 @@ struct Flattener<'a> {
     /// Shared parameters that some instance has a parameter of the name of.
     shared_used: HashSet<VarId>,
     /// Where each binding's second end is written, for the warning when the same two poles are
-    /// connected again. Repeats are found once everything is bound, by sorting the pairs: a hash
-    /// map of the pairs bound so far was 100 MB at the 10⁶ chain's peak, while its connections'
-    /// syntax was still held.
+    /// connected again. Repeats are found once everything is bound, among the bindings that
+    /// join what was already joined ([`Flattener::repeated_bindings`]): a hash map of the pairs
+    /// bound so far was 100 MB at the 10⁶ chain's peak, while its connections' syntax was still
+    /// held.
     second_ends: Vec<Span>,
     /// The scheme's own parameters, by name.
     scheme_params: FnvHashMap<String, VarId>,
