@@ -30,6 +30,18 @@ fn parameters_follow_overrides_in_dependency_order() {
     assert_eq!(value(&m, "z.c"), Some(4.0));
     assert!(m.definition(m.var_by_name("z.b").unwrap()).is_none());
     assert!(m.definition(m.var_by_name("z.c").unwrap()).is_some());
+    // The walk over every variable finds what the search for each finds.
+    let walked: Vec<_> = m.definition_of_each().collect();
+    assert_eq!(walked.len(), m.vars.len());
+    for (i, d) in walked.into_iter().enumerate() {
+        assert_eq!(
+            d,
+            m.definition(multipole_model::VarId(i as u32)),
+            "{}",
+            m.vars[i].name
+        );
+    }
+    assert!(m.definitions.len() >= 2, "{:?}", m.definitions);
 }
 
 #[test]

@@ -28,12 +28,9 @@ pub fn export(
         Ok(r) => r,
         Err(code) => return code,
     };
-    let texts = match sources.texts() {
+    let texts = match crate::source_texts(&sources) {
         Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
+        Err(code) => return code,
     };
     let files = match multipole_codegen::fmu_crate(&texts, &model.name, &runtime) {
         Ok(f) => f,

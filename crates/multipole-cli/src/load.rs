@@ -312,6 +312,13 @@ mod tests {
         std::fs::remove_file(&path).unwrap();
         let e = sources.text(id).unwrap_err();
         assert!(e.contains("cannot read"), "{e}");
+        // Diagnostics read again only the files they point into.
+        let elsewhere = multipole_syntax::Span::new(FileId(1), 0, 1);
+        let texts = crate::render::texts_of(&sources, std::iter::once(elsewhere));
+        assert!(matches!(&texts[0], Ok(t) if t.is_empty()), "{:?}", texts[0]);
+        let here = multipole_syntax::Span::new(id, 0, 1);
+        let texts = crate::render::texts_of(&sources, std::iter::once(here));
+        assert!(texts[0].is_err());
         // A small file is held.
         let small = dir.join("small.spec");
         std::fs::write(&small, "class B { pole p: Pa; }\n").unwrap();

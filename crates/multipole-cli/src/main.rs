@@ -469,17 +469,23 @@ fn load(files: &[PathBuf], lib: &LibArgs) -> Result<(load::Sources, Library, boo
     Ok((sources, library, errors))
 }
 
+/// Every source's name and text, for what embeds them; the error told when a released source
+/// can no longer be read as it was parsed.
+fn source_texts(sources: &load::Sources) -> Result<Vec<(String, String)>, ExitCode> {
+    sources.texts().map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(1)
+    })
+}
+
 fn gen_source(file: &PathBuf, scheme: Option<&str>, lib: &LibArgs) -> ExitCode {
     let (sources, model) = match load_model(file, scheme, lib) {
         Ok(x) => x,
         Err(code) => return code,
     };
-    let texts = match sources.texts() {
+    let texts = match source_texts(&sources) {
         Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
+        Err(code) => return code,
     };
     match multipole_codegen::scheme_module(&texts, &model.name) {
         Ok(text) => match multipole_codegen::rustfmt_or_plain(&text) {
@@ -555,12 +561,9 @@ fn gen_crate(
         })
         .filter(|n| n.chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
         .unwrap_or_else(|| "solver".to_string());
-    let files = match sources.texts() {
+    let files = match source_texts(&sources) {
         Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
+        Err(code) => return code,
     };
     let paths: Vec<String> = files.iter().map(|(p, _)| p.clone()).collect();
     let input = multipole_codegen::CrateInput {

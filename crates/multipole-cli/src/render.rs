@@ -6,7 +6,7 @@ use codespan_reporting::term::{self, termcolor};
 
 use std::io::Write;
 
-use multipole_syntax::{Code, Diagnostic, Severity};
+use multipole_syntax::{Code, Diagnostic, FileId, Severity, Span};
 
 use crate::load::Sources;
 
@@ -37,22 +37,14 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
             .collect();
         return emit(sources, &denied);
     }
-    // A file released and changed since it was parsed is shown without its lines.
+    let texts = texts_of(sources, diags.iter().flat_map(spans));
     let mut files = SimpleFiles::new();
-    let mut changed: Vec<Option<String>> = Vec::new();
-    for i in 0..sources.len() {
-        let id = multipole_syntax::FileId(i as u32);
-        let text = sources.text(id).unwrap_or_else(|e| {
-            changed.resize(i + 1, None);
-            changed[i] = Some(e);
-            "".into()
-        });
-        files.add(sources.name(id), text);
+    for (i, text) in texts.iter().enumerate() {
+        let name = sources.name(FileId(i as u32));
+        files.add(name, text.as_deref().unwrap_or(""));
     }
-    let shown = |file: multipole_syntax::FileId| {
-        (file.0 as usize) < sources.len()
-            && changed.get(file.0 as usize).is_none_or(Option::is_none)
-    };
+    // A file released and changed since it was parsed is shown without its lines.
+    let shown = |file: FileId| matches!(texts.get(file.0 as usize), Some(Ok(_)));
     let choice = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         termcolor::ColorChoice::Auto
     } else {
@@ -84,9 +76,8 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
             Severity::Error => CsSeverity::Error,
             Severity::Warning => CsSeverity::Warning,
         };
-        let spans = std::iter::once(d.primary).chain(d.labels.iter().map(|l| l.span));
-        for span in spans {
-            if let Some(Some(why)) = changed.get(span.file.0 as usize) {
+        for span in spans(d) {
+            if let Some(Err(why)) = texts.get(span.file.0 as usize) {
                 notes.push(format!(
                     "{why}: at its bytes {}..{}, whose lines are not shown",
                     span.start, span.end
@@ -125,6 +116,31 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
     diags.iter().any(Diagnostic::is_error)
 }
 
+/// Where a diagnostic points: its primary span, then its labels'.
+fn spans(d: &Diagnostic) -> impl Iterator<Item = Span> + '_ {
+    std::iter::once(d.primary).chain(d.labels.iter().map(|l| l.span))
+}
+
+/// Each file's text, by file id, where one of `spans` points into it (a released file is read
+/// again only then), and empty elsewhere; for a released file that changed, why it cannot be
+/// shown.
+pub(crate) fn texts_of(
+    sources: &Sources,
+    spans: impl Iterator<Item = Span>,
+) -> Vec<Result<std::borrow::Cow<'_, str>, String>> {
+    let mut needed = vec![false; sources.len()];
+    for s in spans {
+        if let Some(n) = needed.get_mut(s.file.0 as usize) {
+            *n = true;
+        }
+    }
+    let text = |(i, needed)| match needed {
+        true => sources.text(FileId(i as u32)),
+        false => Ok("".into()),
+    };
+    needed.into_iter().enumerate().map(text).collect()
+}
+
 /// `multipole check --units`: each statement whose units were not fully checked, at its
 /// place, with the members it reads that have no unit; then the share checked.
 pub fn unit_coverage(
@@ -136,15 +152,9 @@ pub fn unit_coverage(
     let mut gaps: Vec<_> = coverage.gaps.iter().collect();
     gaps.sort_by_key(|g| (g.span.file, g.span.start));
     let mut names: Vec<&str> = Vec::new();
-    // Each file's text once: a released one is read again.
-    let mut texts: Vec<Option<Option<std::borrow::Cow<'_, str>>>> = Vec::new();
-    texts.resize_with(sources.len(), || None);
+    let texts = texts_of(sources, gaps.iter().map(|g| g.span));
     for g in gaps {
-        let i = g.span.file.0 as usize;
-        let Some(slot) = texts.get_mut(i) else {
-            continue;
-        };
-        let Some(text) = slot.get_or_insert_with(|| sources.text(g.span.file).ok()) else {
+        let Some(Ok(text)) = texts.get(g.span.file.0 as usize) else {
             continue;
         };
         let file = sources.name(g.span.file);

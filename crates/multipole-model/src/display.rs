@@ -121,8 +121,7 @@ pub fn flat_text(model: &FlatModel) -> String {
     }
     let _ = writeln!(out, "\nvariables:");
     let width = model.vars.iter().map(|v| v.name.len()).max().unwrap_or(0);
-    for (i, v) in model.vars.iter().enumerate() {
-        let id = VarId(i as u32);
+    for (v, definition) in model.vars.iter().zip(model.definition_of_each()) {
         let mut line = format!("    {:width$}  {:6}", v.name, v.kind.keyword());
         if let Some(u) = &v.unit {
             let _ = write!(line, " [{u}]");
@@ -130,7 +129,7 @@ pub fn flat_text(model: &FlatModel) -> String {
         if let Some(x) = v.value.get() {
             let _ = write!(line, " = {x:?}");
         }
-        if let Some(d) = model.definition(id) {
+        if let Some(d) = definition {
             let _ = write!(line, " (= {})", expr_text(model, d));
         }
         let _ = writeln!(out, "{}", line.trim_end());

@@ -299,6 +299,13 @@ impl FlatModel {
         let i = self.definitions.binary_search_by_key(&v, |d| d.0).ok()?;
         Some(&self.definitions[i].1)
     }
+
+    /// Each variable's definition, in the variables' order: one walk of the sorted list, for
+    /// what goes through every variable (not a search for each).
+    pub fn definition_of_each(&self) -> impl Iterator<Item = Option<&Expr>> + '_ {
+        let mut defs = self.definitions.iter().peekable();
+        (0..self.vars.len()).map(move |i| defs.next_if(|d| d.0.index() == i).map(|d| &d.1))
+    }
 }
 
 // A flat model holds a variable for every member of every instance (8 million at the 10⁶-volume

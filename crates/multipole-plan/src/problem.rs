@@ -148,7 +148,8 @@ impl<'m> Problem<'m> {
             })
             .collect();
         let mut known = vec![None; n];
-        for (i, v) in model.vars.iter().enumerate() {
+        let vars = model.vars.iter().zip(model.definition_of_each());
+        for (i, (v, definition)) in vars.enumerate() {
             let id = VarId(i as u32);
             let kind = if sweeps.contains(&id) {
                 Some(KnownKind::Sweep)
@@ -156,7 +157,7 @@ impl<'m> Problem<'m> {
                 Some(KnownKind::Source)
             } else {
                 match v.kind {
-                    VarKind::Param if model.definition(id).is_none() => Some(KnownKind::Param),
+                    VarKind::Param if definition.is_none() => Some(KnownKind::Param),
                     VarKind::Input => Some(KnownKind::Input),
                     VarKind::State if process != PlanProcess::Static || unread[i] => {
                         Some(KnownKind::State)

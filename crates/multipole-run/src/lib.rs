@@ -18,7 +18,7 @@ pub use multipole_runtime::{
 
 use std::path::Path;
 
-use multipole_model::{FlatModel, VarId};
+use multipole_model::FlatModel;
 use multipole_plan::{Goal, Plan, PlanOptions, PlanProcess, synthesize};
 use multipole_syntax::Code;
 
@@ -28,13 +28,13 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
     let vars = model
         .vars
         .iter()
-        .enumerate()
-        .map(|(i, v)| multipole_runtime::Var {
+        .zip(model.definition_of_each())
+        .map(|(v, definition)| multipole_runtime::Var {
             name: v.name.to_string(),
             kind: v.kind,
             unit: v.unit.clone(),
             value: v.value.get(),
-            definition: model.definition(VarId(i as u32)).cloned(),
+            definition: definition.cloned(),
         })
         .collect();
     let states = model

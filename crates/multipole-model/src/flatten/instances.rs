@@ -40,6 +40,13 @@ struct Entry<'a> {
     base: u32,
 }
 
+impl<'a> Entry<'a> {
+    /// A placed instance's template and first variable.
+    fn placed(self) -> Option<Placed<'a>> {
+        self.template.map(|t| (t, self.base))
+    }
+}
+
 fn hash(name: &str) -> u64 {
     FnvBuildHasher::default().hash_one(name)
 }
@@ -82,19 +89,12 @@ impl<'a> InstanceTable<'a> {
 
     /// Enters `entry` under `full`, in the place of an entry of that name if there is one.
     fn enter(&mut self, instances: &[Instance], full: &str, entry: Entry<'a>) {
-        let h = hash(full);
-        let (entries, unplaced) = (&self.entries, &self.unplaced);
-        let found = self
-            .index
-            .find(h, |&i| {
-                name(entries[i as usize], instances, unplaced) == full
-            })
-            .copied();
-        match found {
-            Some(i) => self.entries[i as usize] = entry,
+        match self.find(instances, full) {
+            Some(i) => self.entries[i] = entry,
             None => {
                 let i = self.entries.len() as u32;
-                self.index.insert_unique(h, i, |&i| {
+                let (entries, unplaced) = (&self.entries, &self.unplaced);
+                self.index.insert_unique(hash(full), i, |&i| {
                     hash(name(entries[i as usize], instances, unplaced))
                 });
                 self.entries.push(entry);
@@ -102,14 +102,18 @@ impl<'a> InstanceTable<'a> {
         }
     }
 
+    /// The index of the entry named `full`.
+    fn find(&self, instances: &[Instance], full: &str) -> Option<usize> {
+        let i = self.index.find(hash(full), |&i| {
+            name(self.entries[i as usize], instances, &self.unplaced) == full
+        })?;
+        Some(*i as usize)
+    }
+
     /// The instance named `full`: its template and first variable, or none when it was not
     /// placed; `None` when there is no instance of that name.
     pub(super) fn get(&self, instances: &[Instance], full: &str) -> Option<Option<Placed<'a>>> {
-        let i = *self.index.find(hash(full), |&i| {
-            name(self.entries[i as usize], instances, &self.unplaced) == full
-        })?;
-        let e = self.entries[i as usize];
-        Some(e.template.map(|t| (t, e.base)))
+        Some(self.entries[self.find(instances, full)?].placed())
     }
 
     pub(super) fn contains(&self, instances: &[Instance], full: &str) -> bool {
@@ -122,12 +126,9 @@ impl<'a> InstanceTable<'a> {
         &'s self,
         instances: &'s [Instance],
     ) -> impl Iterator<Item = (&'s str, Option<Placed<'a>>)> + 's {
-        self.entries.iter().map(move |&e| {
-            (
-                name(e, instances, &self.unplaced),
-                e.template.map(|t| (t, e.base)),
-            )
-        })
+        self.entries
+            .iter()
+            .map(move |&e| (name(e, instances, &self.unplaced), e.placed()))
     }
 }
 
