@@ -26,7 +26,7 @@ mod call;
 use std::collections::HashMap;
 use std::ops::Range;
 
-use cranelift_codegen::ir::condcodes::FloatCC;
+use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::immediates::Ieee64;
 use cranelift_codegen::ir::{
     AbiParam, Block, FuncRef, InstBuilder, MemFlagsData, Signature, Type, UserFuncName, Value,
@@ -38,7 +38,7 @@ use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
 use multipole_model::builtins::Builtin;
 use multipole_run::Compiled;
-use multipole_run::program::{Op, Program};
+use multipole_run::program::{Op, Program, Repeat, repeats};
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
 /// Which of two equal values `max` or `min` returns (only `+0` and `-0` tell them apart).
@@ -343,21 +343,33 @@ impl<'p> Jit<'p> {
     fn range(&mut self, range: Range<usize>) -> Result<FuncId, String> {
         let ops = &self.prog.ops[range.clone()];
         let allowed = cuts(ops);
+        // The repeats no jump enters or crosses, each a loop (by where it starts).
+        let loops: HashMap<usize, Repeat> = repeats(ops)
+            .into_iter()
+            .filter(|r| (r.start + 1..r.end()).all(|p| allowed[p]))
+            .map(|r| (r.start, r))
+            .collect();
+        // Pieces of at most CHUNK operations of code (a loop counts as its body), cut where
+        // no jump crosses and never inside a loop.
         let mut pieces = Vec::new();
-        let mut start = 0;
-        for (p, &free) in allowed.iter().enumerate().take(ops.len()).skip(1) {
-            if p - start >= CHUNK && free {
+        let (mut start, mut size, mut p) = (0, 0, 0);
+        while p < ops.len() {
+            if size >= CHUNK && allowed[p] {
                 pieces.push(start..p);
-                start = p;
+                (start, size) = (p, 0);
+            }
+            match loops.get(&p) {
+                Some(r) => (p, size) = (r.end(), size + r.period),
+                None => (p, size) = (p + 1, size + 1),
             }
         }
         pieces.push(start..ops.len());
         if pieces.len() == 1 {
-            return self.piece(range.start, pieces[0].clone());
+            return self.piece(range.start, pieces[0].clone(), &loops);
         }
         let ids = pieces
             .into_iter()
-            .map(|p| self.piece(range.start, p))
+            .map(|p| self.piece(range.start, p, &loops))
             .collect::<Result<Vec<_>, _>>()?;
         // The range: each piece in turn, stopping at a failure.
         let id = self.declare()?;
@@ -400,7 +412,12 @@ impl<'p> Jit<'p> {
 
     /// Compiles the operations `piece` of the range that starts at `base` (jumps are relative
     /// to it) into one function.
-    fn piece(&mut self, base: usize, piece: Range<usize>) -> Result<FuncId, String> {
+    fn piece(
+        &mut self,
+        base: usize,
+        piece: Range<usize>,
+        loops: &HashMap<usize, Repeat>,
+    ) -> Result<FuncId, String> {
         let id = self.declare()?;
         self.ctx.func.signature = self.sig.clone();
         self.ctx.func.name = UserFuncName::user(0, id.as_u32());
@@ -417,7 +434,7 @@ impl<'p> Jit<'p> {
         let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut self.fctx);
         let temp_base = self.prog.temp_base;
         let mut e = Emit::new(&mut b, ptr, imports, temp_base, &self.consts);
-        e.body(ops, piece)?;
+        e.body(ops, piece, loops)?;
         b.seal_all_blocks();
         b.finalize(config);
         self.define(id)?;
@@ -443,6 +460,22 @@ struct Emit<'a, 'b> {
     consts: &'a HashMap<u32, f64>,
     /// The Cranelift block of each operation that starts a stretch, by its index in the range.
     starts: HashMap<usize, Block>,
+    /// The repeat whose body is being emitted as a loop's, if any.
+    rolled: Option<Rolled>,
+}
+
+/// A repeat's body in its loop: the operations' slots are those of repetition `k`, each moved
+/// from the first repetition's by `k` times its stride.
+struct Rolled {
+    repeat: Repeat,
+    /// The repetition (an `i64` variable of the loop) and, by stride, the slots' address moved
+    /// by `k` times the stride.
+    k: Value,
+    at: HashMap<i64, Value>,
+    /// The values of slots read or written since the body's last store (by the slot of the
+    /// first repetition, whose stride is one: the same slot in every repetition). A store
+    /// forgets the others: two slots of different strides meet in some repetitions.
+    known: HashMap<u32, Value>,
 }
 
 impl<'a, 'b> Emit<'a, 'b> {
@@ -469,12 +502,26 @@ impl<'a, 'b> Emit<'a, 'b> {
             temps: HashMap::new(),
             consts,
             starts: HashMap::new(),
+            rolled: None,
         }
     }
 
-    /// Declares a variable for each temporary `ops` name, each holding its slot's value.
-    fn take_temps(&mut self, ops: &[Op]) {
-        let mut used: Vec<u32> = ops
+    /// Declares a variable for each temporary that the operations `piece` of `ops` name
+    /// outside the loops, each holding its slot's value (inside a loop, the temporaries are
+    /// in the slots).
+    fn take_temps(&mut self, ops: &[Op], piece: Range<usize>, loops: &HashMap<usize, Repeat>) {
+        let mut straight = Vec::new();
+        let mut i = piece.start;
+        while i < piece.end {
+            match loops.get(&i) {
+                Some(r) if r.end() <= piece.end => i = r.end(),
+                _ => {
+                    straight.push(ops[i]);
+                    i += 1;
+                }
+            }
+        }
+        let mut used: Vec<u32> = straight
             .iter()
             .flat_map(slots_of)
             .filter(|s| *s >= self.temp_base)
@@ -523,6 +570,9 @@ impl<'a, 'b> Emit<'a, 'b> {
     }
 
     fn load(&mut self, slot: u32) -> Value {
+        if self.rolled.is_some() {
+            return self.load_rolled(slot);
+        }
         if let Some(var) = self.temps.get(&slot) {
             return self.b.use_var(*var);
         }
@@ -542,6 +592,9 @@ impl<'a, 'b> Emit<'a, 'b> {
     }
 
     fn store(&mut self, slot: u32, v: Value) {
+        if self.rolled.is_some() {
+            return self.store_rolled(slot, v);
+        }
         if let Some(var) = self.temps.get(&slot) {
             self.b.def_var(*var, v);
             return;
@@ -551,6 +604,138 @@ impl<'a, 'b> Emit<'a, 'b> {
             .ins()
             .store(MemFlagsData::trusted(), v, base, (slot * 8) as i32);
         self.known.insert(slot, v);
+    }
+
+    /// The address that slot `slot` of the first repetition has in the current one, less the
+    /// slot's own offset; and its stride.
+    fn rolled_base(&mut self, slot: u32) -> (Value, i64) {
+        let base = self.b.use_var(self.slots);
+        let r = self.rolled.as_mut().expect("inside a loop");
+        let stride = r.repeat.stride(slot).expect("a slot of the body");
+        if stride == 0 {
+            return (base, 0);
+        }
+        // The body is one Cranelift block, and no operation of it changes the slots' address.
+        let at = match r.at.get(&stride) {
+            Some(at) => *at,
+            None => {
+                let off = self.b.ins().imul_imm_s(r.k, stride * 8);
+                let at = self.b.ins().iadd(base, off);
+                r.at.insert(stride, at);
+                at
+            }
+        };
+        (at, stride)
+    }
+
+    /// A slot inside a loop: a constant (of stride zero) inlined, else what the body last
+    /// read or wrote of it, else loaded.
+    fn load_rolled(&mut self, slot: u32) -> Value {
+        let r = self.rolled.as_ref().expect("inside a loop");
+        if let Some(v) = r.known.get(&slot) {
+            return *v;
+        }
+        if r.repeat.stride(slot) == Some(0)
+            && let Some(&c) = self.consts.get(&slot)
+        {
+            return self.f64(c);
+        }
+        let (base, _) = self.rolled_base(slot);
+        let v = self
+            .b
+            .ins()
+            .load(types::F64, MemFlagsData::trusted(), base, (slot * 8) as i32);
+        let r = self.rolled.as_mut().expect("inside a loop");
+        r.known.insert(slot, v);
+        v
+    }
+
+    fn store_rolled(&mut self, slot: u32, v: Value) {
+        let (base, _) = self.rolled_base(slot);
+        self.b
+            .ins()
+            .store(MemFlagsData::trusted(), v, base, (slot * 8) as i32);
+        let r = self.rolled.as_mut().expect("inside a loop");
+        r.known.clear();
+        r.known.insert(slot, v);
+    }
+
+    /// A repeat as a loop over its body, `k` from 0 to its count: the body's operations at
+    /// repetition `k`, in the interpreter's order. Inside it the temporaries are in the slots
+    /// (the body names them at strides of their own): those held in variables that it reads
+    /// or writes are stored before it, and those it writes loaded after it.
+    fn rolled(&mut self, ops: &[Op], repeat: &Repeat) -> Result<(), String> {
+        // The temporaries held in variables whose slots the loop reads or writes: to the
+        // slots before it, and those it writes from the slots after it.
+        let meets = |t: u32, (s, d): (u32, i64)| {
+            let gap = i64::from(t) - i64::from(s);
+            if d == 0 {
+                gap == 0
+            } else {
+                gap % d == 0 && (0..repeat.count as i64).contains(&(gap / d))
+            }
+        };
+        let written: Vec<(u32, i64)> = (repeat.start..repeat.start + repeat.period)
+            .filter_map(|j| dst_of(&ops[j]))
+            .map(|s| (s, repeat.stride(s).expect("a slot of the body")))
+            .collect();
+        let mut touched: Vec<(u32, Variable, bool)> = self
+            .temps
+            .iter()
+            .filter(|(t, _)| repeat.strides.iter().any(|&sd| meets(**t, sd)))
+            .map(|(t, v)| (*t, *v, written.iter().any(|&sd| meets(*t, sd))))
+            .collect();
+        touched.sort_unstable_by_key(|t| t.0);
+        let base = self.b.use_var(self.slots);
+        for &(t, var, _) in &touched {
+            let v = self.b.use_var(var);
+            self.b
+                .ins()
+                .store(MemFlagsData::trusted(), v, base, (t * 8) as i32);
+        }
+        self.known.clear();
+        let k = self.b.declare_var(types::I64);
+        let zero = self.b.ins().iconst(types::I64, 0);
+        self.b.def_var(k, zero);
+        let (head, body, exit) = (
+            self.b.create_block(),
+            self.b.create_block(),
+            self.b.create_block(),
+        );
+        self.b.ins().jump(head, &[]);
+        self.b.switch_to_block(head);
+        let kv = self.b.use_var(k);
+        let more = self
+            .b
+            .ins()
+            .icmp_imm_s(IntCC::UnsignedLessThan, kv, repeat.count as i64);
+        self.b.ins().brif(more, body, &[], exit, &[]);
+        self.b.switch_to_block(body);
+        let kv = self.b.use_var(k);
+        self.rolled = Some(Rolled {
+            repeat: repeat.clone(),
+            k: kv,
+            at: HashMap::new(),
+            known: HashMap::new(),
+        });
+        let body = repeat.start..repeat.start + repeat.period;
+        for (j, op) in body.clone().zip(&ops[body]) {
+            self.op(j, *op)?;
+        }
+        self.rolled = None;
+        let next = self.b.ins().iadd_imm_s(kv, 1);
+        self.b.def_var(k, next);
+        self.b.ins().jump(head, &[]);
+        self.b.switch_to_block(exit);
+        let base = self.b.use_var(self.slots);
+        for &(t, var, _) in touched.iter().filter(|t| t.2) {
+            let v = self
+                .b
+                .ins()
+                .load(types::F64, MemFlagsData::trusted(), base, (t * 8) as i32);
+            self.b.def_var(var, v);
+        }
+        Ok(())
     }
 
     fn call(&mut self, name: &str, args: &[Value]) -> Value {
@@ -645,9 +830,14 @@ impl<'a, 'b> Emit<'a, 'b> {
     }
 
     /// The operations `piece` of `ops` (a range from its start; jumps relative to it).
-    fn body(&mut self, ops: &[Op], piece: Range<usize>) -> Result<(), String> {
+    fn body(
+        &mut self,
+        ops: &[Op],
+        piece: Range<usize>,
+        loops: &HashMap<usize, Repeat>,
+    ) -> Result<(), String> {
         let end = piece.end;
-        self.take_temps(&ops[piece.clone()]);
+        self.take_temps(ops, piece.clone(), loops);
         // Where stretches start: jump targets and the operations after jumps.
         for i in piece.clone() {
             match ops[i] {
@@ -671,15 +861,26 @@ impl<'a, 'b> Emit<'a, 'b> {
         }
         // Falling into a stretch's start jumps there.
         let mut open = true;
-        for i in piece {
+        let mut i = piece.start;
+        while i < piece.end {
             if let Some(&blk) = self.starts.get(&i) {
                 if open {
                     self.b.ins().jump(blk, &[]);
                 }
                 self.b.switch_to_block(blk);
                 self.known.clear();
+                open = true;
             }
-            open = self.op(i, ops[i])?;
+            match loops.get(&i) {
+                Some(r) if open && r.end() <= piece.end => {
+                    self.rolled(ops, r)?;
+                    i = r.end();
+                }
+                _ => {
+                    open = self.op(i, ops[i])?;
+                    i += 1;
+                }
+            }
         }
         let exit = self.start(end);
         if open {

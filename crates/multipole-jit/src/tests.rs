@@ -4,7 +4,7 @@
 
 use multipole_model::builtins::Builtin;
 use multipole_run::Machine;
-use multipole_run::program::{Bits, Op, Program};
+use multipole_run::program::{Bits, Op, Program, Repeat, repeats};
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 use proptest::prelude::*;
 
@@ -344,6 +344,75 @@ fn a_transients_setup_is_interpreted_and_a_static_ones_compiled() {
         assert_eq!(jit.slots[10], (1.0f64 * 2.0 + 3.0).sqrt() - 4.0);
         for (a, b) in interp.slots.iter().zip(&jit.slots) {
             assert!(same(*a, *b), "{a:e} against {b:e}");
+        }
+    }
+}
+
+/// `body` repeated `count` times, each slot it names moved by its stride (`strides[slot]`)
+/// from one repetition to the next.
+fn repeated(body: &[Op], strides: &[u32], count: usize) -> Vec<Op> {
+    let mut out = Vec::with_capacity(body.len() * count);
+    for k in 0..count as u32 {
+        for op in body {
+            let mut op = *op;
+            op.visit_slots(|s, _| *s += k * strides[*s as usize]);
+            out.push(op);
+        }
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// A body repeated with strides (a network's like components), between random
+    /// operations, `if`s and loops: compiled as a loop, it computes the interpreter's slots.
+    /// The constant slot (7) and the temporaries (14 and up) are among those that move.
+    #[test]
+    fn a_repeated_body_compiled_as_a_loop_computes_the_interpreters_slots(
+        before in items(),
+        body in prop::collection::vec(op(), 1..7),
+        strides in prop::collection::vec(prop::sample::select(vec![0u32, 0, 1, 2, 3]), SLOTS as usize),
+        count in 4usize..60,
+        after in items(),
+        inputs in prop::collection::vec(-10.0f64..10.0, 8),
+    ) {
+        let mut ops = Vec::new();
+        flatten(&before, 0, &mut ops);
+        let start = ops.len();
+        ops.extend(repeated(&body, &strides, count));
+        let end = ops.len();
+        let mut tail = Vec::new();
+        flatten(&after, 0, &mut tail);
+        // The items' jumps are relative to their own start.
+        for op in &mut tail {
+            match op {
+                Op::JumpIfZero { to, .. } | Op::Jump { to } | Op::Count { exit: to, .. } => {
+                    *to += end as u32;
+                }
+                _ => {}
+            }
+        }
+        ops.extend(tail);
+        if body.len() * count >= Repeat::MIN_OPS {
+            let found = repeats(&ops);
+            prop_assert!(
+                found.iter().any(|r| r.start < end && r.end() > start),
+                "no repeat found in {found:?}"
+            );
+        }
+        let mut prog = program(ops);
+        prog.n_slots = SLOTS as usize + 3 * count;
+        prog.rep = (0..prog.n_slots as u32).collect();
+        let code = crate::compile(&prog).map_err(TestCaseError::fail)?;
+        let mut values: Vec<f64> = (0..prog.n_slots).map(|i| 0.25 + i as f64 * 0.125).collect();
+        values[..8].copy_from_slice(&inputs);
+        let mut interp = Machine::new(&prog, &values);
+        let mut jit = Machine::new(&prog, &values).with_compiled(Some(&*code));
+        interp.run_main().unwrap();
+        jit.run_main().unwrap();
+        for (i, (a, b)) in interp.slots.iter().zip(&jit.slots).enumerate() {
+            prop_assert!(same(*a, *b), "slot {}: interpreted {:e}, compiled {:e}", i, a, b);
         }
     }
 }

@@ -5,7 +5,7 @@ use crate::builtins;
 use crate::ops::{BinaryOp, UnaryOp};
 use multipole_solve::{LoopError, LoopSystem, LoopWork, solve_loop};
 
-use crate::program::{Op, Program, ResidualProg};
+use crate::program::{Op, Program, ResidualProg, rolled_len};
 
 /// A block that did not converge, found while running.
 #[derive(Clone, Debug)]
@@ -77,10 +77,11 @@ pub enum Engine {
 /// evaluations cost less than compiling them would.
 pub const AUTO_MIN_OPS: usize = 64;
 
-/// Programs with more operations than this are interpreted under [`Engine::Auto`]: their
-/// machine code outgrows the processor's caches, and runs no faster than the interpreter's
-/// compact loop (the chain of 10⁵ volumes, 600,005 operations: 3.3 s to compile, then slower
-/// than interpreted; `docs/performance.md`).
+/// Programs with more operations than this, a repeated body counted once
+/// ([`crate::program::rolled_len`]: compiled code runs it as a loop), are interpreted under
+/// [`Engine::Auto`]: their machine code outgrows the processor's caches, and runs no faster
+/// than the interpreter's compact loop (a program of 600,005 operations compiled straight: 3.3
+/// s to compile, then slower than interpreted; `docs/performance.md`).
 pub const AUTO_MAX_OPS: usize = 50_000;
 
 impl Engine {
@@ -97,7 +98,10 @@ impl Engine {
     pub fn compiles(self, prog: &Program) -> bool {
         match self {
             Engine::Interp => false,
-            Engine::Auto(_) => (AUTO_MIN_OPS..=AUTO_MAX_OPS).contains(&prog.ops.len()),
+            Engine::Auto(_) => {
+                let n = prog.ops.len();
+                n >= AUTO_MIN_OPS && (n <= AUTO_MAX_OPS || rolled_len(&prog.ops) <= AUTO_MAX_OPS)
+            }
             Engine::Jit(_) => true,
         }
     }

@@ -505,3 +505,348 @@ impl Program {
         (reads, writes)
     }
 }
+
+/// A stretch of operations that is one body repeated, each slot it names moved by the same
+/// stride from one repetition to the next: the operations of a network's like components, one
+/// after another (a chain of volumes: `Sub`, `Mul` for each resistor's flow, a hundred thousand
+/// times). Compiled code runs it as a loop over the body ([`repeats`]), so that its size, and
+/// the time to compile it, go with the body, not with the network.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Repeat {
+    /// Where it starts, in the operations given to [`repeats`].
+    pub start: usize,
+    /// The body's length and how many times it is repeated (at least [`Repeat::MIN_COUNT`]).
+    pub period: usize,
+    pub count: usize,
+    /// Every slot the body names (as its first repetition names it), sorted, with how far it
+    /// moves from one repetition to the next: one stride a slot, wherever the body names it.
+    pub strides: Vec<(u32, i64)>,
+}
+
+impl Repeat {
+    /// The longest body looked for.
+    pub const MAX_PERIOD: usize = 32;
+    /// The fewest repetitions, and the fewest operations, of a repeat worth a loop.
+    pub const MIN_COUNT: usize = 4;
+    pub const MIN_OPS: usize = 32;
+
+    /// Where it ends (exclusive).
+    pub fn end(&self) -> usize {
+        self.start + self.period * self.count
+    }
+
+    /// The stride of a slot the body names.
+    pub fn stride(&self, slot: u32) -> Option<i64> {
+        self.strides
+            .binary_search_by_key(&slot, |s| s.0)
+            .ok()
+            .map(|i| self.strides[i].1)
+    }
+}
+
+/// An operation with its slots taken out (zero), and those slots in the order
+/// [`Op::visit_slots`] gives them: two operations of one shape differ only in their slots.
+fn shape(op: &Op) -> (Op, [u32; 4], usize) {
+    let (mut shape, mut slots, mut n) = (*op, [0u32; 4], 0);
+    shape.visit_slots(|s, _| {
+        slots[n] = *s;
+        *s = 0;
+        n += 1;
+    });
+    (shape, slots, n)
+}
+
+/// Whether an operation may be in a repeated body: not a jump, a counter or a block.
+fn repeatable(op: &Op) -> bool {
+    !matches!(
+        op,
+        Op::Jump { .. } | Op::JumpIfZero { .. } | Op::Count { .. } | Op::Block { .. }
+    )
+}
+
+/// The repeats in `ops`, in order and disjoint: at each operation, the body of at most
+/// [`Repeat::MAX_PERIOD`] operations that covers the most operations from there (the
+/// shortest of those that cover as many), if it repeats [`Repeat::MIN_COUNT`] times and
+/// covers [`Repeat::MIN_OPS`] operations. Linear in the operations (for each, a bounded
+/// number of bodies tried; a repeat found is stepped over).
+pub fn repeats(ops: &[Op]) -> Vec<Repeat> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < ops.len() {
+        let mut best: Option<Repeat> = None;
+        for period in 1..=Repeat::MAX_PERIOD {
+            if i + period * Repeat::MIN_COUNT > ops.len()
+                || best.as_ref().is_some_and(|b| b.end() >= ops.len())
+            {
+                break;
+            }
+            // A multiple of the best body's length repeats it and ends no later.
+            if best.as_ref().is_some_and(|b| period % b.period == 0) {
+                continue;
+            }
+            if let Some(r) = repeat_at(ops, i, period)
+                && best.as_ref().is_none_or(|b| r.end() > b.end())
+            {
+                best = Some(r);
+            }
+        }
+        match best {
+            Some(r) => {
+                i = r.end();
+                out.push(r);
+            }
+            None => i += 1,
+        }
+    }
+    out
+}
+
+/// The repeat of the body `ops[i..i + period]` from `i`, if it is one worth a loop.
+fn repeat_at(ops: &[Op], i: usize, period: usize) -> Option<Repeat> {
+    let shapes = |j: usize| shape(&ops[j]);
+    // Repetition `r` of the body's operation `j` against the first: the same shape, and
+    // every slot moved by `r` times the stride from the first repetition to the second.
+    let matches = |r: usize, j: usize, strides: &[i64; 4]| {
+        let (a, b) = (shapes(i + j), shapes(i + r * period + j));
+        a.0 == b.0
+            && (0..a.2).all(|k| i64::from(b.1[k]) == i64::from(a.1[k]) + r as i64 * strides[k])
+    };
+    // The strides, operand by operand, each checked on the first repetitions before anything
+    // else is (where nothing repeats, a try costs a comparison or two).
+    let mut strides: Vec<[i64; 4]> = Vec::with_capacity(period);
+    for j in 0..period {
+        let (a, b) = (shapes(i + j), shapes(i + period + j));
+        if !repeatable(&ops[i + j]) || a.0 != b.0 {
+            return None;
+        }
+        let mut d = [0i64; 4];
+        for ((d, x), y) in d.iter_mut().zip(&a.1).zip(&b.1).take(a.2) {
+            *d = i64::from(*y) - i64::from(*x);
+        }
+        if !(2..Repeat::MIN_COUNT).all(|r| matches(r, j, &d)) {
+            return None;
+        }
+        strides.push(d);
+    }
+    // One stride a slot.
+    let mut by_slot: Vec<(u32, i64)> = (0..period)
+        .flat_map(|j| {
+            let (_, slots, n) = shapes(i + j);
+            let d = strides[j];
+            (0..n).map(move |k| (slots[k], d[k]))
+        })
+        .collect();
+    by_slot.sort_unstable();
+    by_slot.dedup();
+    if by_slot.windows(2).any(|w| w[0].0 == w[1].0) {
+        return None;
+    }
+    // As many repetitions as follow with the same strides.
+    let mut count = Repeat::MIN_COUNT;
+    while i + (count + 1) * period <= ops.len()
+        && (0..period).all(|j| matches(count, j, &strides[j]))
+    {
+        count += 1;
+    }
+    (count * period >= Repeat::MIN_OPS).then_some(Repeat {
+        start: i,
+        period,
+        count,
+        strides: by_slot,
+    })
+}
+
+/// How many operations `ops` amounts to with each repeat counted as its body: what compiled
+/// code for it grows with.
+pub fn rolled_len(ops: &[Op]) -> usize {
+    repeats(ops)
+        .iter()
+        .fold(ops.len(), |n, r| n - r.period * (r.count - 1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `body` repeated `count` times, its slots moved by `stride(slot)` each time.
+    fn repeated(body: &[Op], stride: impl Fn(u32) -> u32, count: u32) -> Vec<Op> {
+        let mut out = Vec::new();
+        for k in 0..count {
+            for op in body {
+                let mut op = *op;
+                op.visit_slots(|s, _| *s += k * stride(*s));
+                out.push(op);
+            }
+        }
+        out
+    }
+
+    /// Each repeat found is its body moved by its strides, repetition by repetition.
+    fn check(ops: &[Op], found: &[Repeat]) {
+        for r in found {
+            for k in 0..r.count {
+                for j in 0..r.period {
+                    let mut want = ops[r.start + j];
+                    want.visit_slots(|s, _| {
+                        *s = (i64::from(*s) + k as i64 * r.stride(*s).unwrap()) as u32;
+                    });
+                    assert_eq!(ops[r.start + k * r.period + j], want, "{r:?}, {k}, {j}");
+                }
+            }
+        }
+    }
+
+    /// A chain's flows (`Sub` into a temporary, `Mul` by a resistor's inverse into the flow),
+    /// after a first flow of its own (the source's, whose slots fit no stride): one repeat of
+    /// two operations, from the second flow on, each slot with its stride (the temporary's
+    /// none).
+    #[test]
+    fn a_chains_flows_are_one_repeat_after_the_first() {
+        let mut ops = vec![
+            Op::Sub {
+                dst: 900,
+                a: 500,
+                b: 0,
+            },
+            Op::Mul {
+                dst: 600,
+                a: 900,
+                b: 299,
+            },
+        ];
+        let body = [
+            Op::Sub {
+                dst: 900,
+                a: 0,
+                b: 1,
+            },
+            Op::Mul {
+                dst: 601,
+                a: 900,
+                b: 302,
+            },
+        ];
+        // The pressures and the flows move by one, the inverses by two (each beside its
+        // resistance), the temporary not at all.
+        let stride = |s: u32| match s {
+            300..600 => 2,
+            900.. => 0,
+            _ => 1,
+        };
+        ops.extend(repeated(&body, stride, 100));
+        let found = repeats(&ops);
+        assert_eq!(
+            found,
+            vec![Repeat {
+                start: 2,
+                period: 2,
+                count: 100,
+                strides: vec![(0, 1), (1, 1), (302, 2), (601, 1), (900, 0)],
+            }]
+        );
+        check(&ops, &found);
+        assert_eq!(rolled_len(&ops), 4);
+    }
+
+    /// Too few repetitions, a jump in the body, a slot at two strides, operations of
+    /// another kind or a table of its own: no repeat.
+    #[test]
+    fn what_does_not_repeat_is_no_repeat() {
+        let add = |k: u32| Op::Add {
+            dst: 100 + k,
+            a: k,
+            b: 50 + 2 * k,
+        };
+        // Fifteen repetitions of two: 30 operations, under the fewest a loop is worth.
+        let short: Vec<Op> = (0..15).flat_map(|k| [add(k), add(k + 1000)]).collect();
+        assert_eq!(repeats(&short), Vec::new());
+        let long: Vec<Op> = (0..40).map(add).collect();
+        check(&long, &repeats(&long));
+        assert_eq!(repeats(&long).len(), 1);
+        // A jump every other operation.
+        let jumps: Vec<Op> = (0..40)
+            .flat_map(|k| [add(k), Op::JumpIfZero { c: k, to: 0 }])
+            .collect();
+        assert_eq!(repeats(&jumps), Vec::new());
+        // Slot 7 read at stride 0 by the first operation and written at stride 1 by the
+        // second of each repetition (7 + k): no stride of its own for a body from the first
+        // or the second operation. From the third, the body reads 7 and writes 8 + k.
+        let two: Vec<Op> = (0..40)
+            .flat_map(|k| {
+                [
+                    Op::Copy { dst: 200 + k, a: 7 },
+                    Op::Copy {
+                        dst: 7 + k,
+                        a: 300 + k,
+                    },
+                ]
+            })
+            .collect();
+        let found = repeats(&two);
+        check(&two, &found);
+        assert_eq!(found.len(), 1);
+        assert_eq!((found[0].start, found[0].period), (2, 2));
+        // Every other operation a division, or reading another table.
+        let kinds: Vec<Op> = (0..40)
+            .map(|k| match k % 3 {
+                0 => add(k),
+                _ => Op::Interp {
+                    dst: 100 + k,
+                    x: k,
+                    table: k,
+                },
+            })
+            .collect();
+        assert_eq!(repeats(&kinds), Vec::new());
+    }
+
+    /// Random runs of repeated bodies between random operations: whatever is found is the
+    /// body moved by its strides, disjoint and in order.
+    #[test]
+    fn repeats_found_in_noise_are_their_bodies_moved() {
+        let mut seed = 12345u64;
+        let mut next = move |n: u32| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) % u64::from(n)) as u32
+        };
+        let mut ops = Vec::new();
+        for _ in 0..30 {
+            for _ in 0..next(20) {
+                ops.push(Op::Add {
+                    dst: next(64),
+                    a: next(64),
+                    b: next(64),
+                });
+            }
+            let body: Vec<Op> = (0..1 + next(6))
+                .map(|_| match next(3) {
+                    0 => Op::Sub {
+                        dst: next(64),
+                        a: next(64),
+                        b: next(64),
+                    },
+                    1 => Op::Sqrt {
+                        dst: next(64),
+                        a: next(64),
+                    },
+                    _ => Op::Select {
+                        dst: next(64),
+                        c: next(64),
+                        a: next(64),
+                        b: next(64),
+                    },
+                })
+                .collect();
+            let strides: Vec<u32> = (0..64).map(|_| next(3)).collect();
+            ops.extend(repeated(&body, |s| strides[s as usize], 4 + next(40)));
+        }
+        let found = repeats(&ops);
+        assert!(found.len() >= 10, "{} repeats", found.len());
+        check(&ops, &found);
+        for w in found.windows(2) {
+            assert!(w[0].end() <= w[1].start);
+        }
+    }
+}

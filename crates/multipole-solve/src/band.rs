@@ -7,6 +7,12 @@
 //! `kl + ku + i - j` in column `j`, the top `kl` rows of each column holding the fill that the
 //! interchanges bring into U. A chain of volumes (a tridiagonal Newton matrix) is factorised
 //! and solved by streaming through 4 entries a row, with no index arrays.
+//!
+//! Once factorised, each row of U off its diagonal is kept divided by its diagonal entry
+//! (`U = D U'`, `U'` with a unit diagonal, `D⁻¹` held as [`Band::recips`]): the back
+//! substitution `x = U'⁻¹ (D⁻¹ y)` then has one multiplication and one subtraction a row on
+//! its chain of dependent values, not a third for the division (Golub and Van Loan, §3.1, the
+//! `LDU` form of the factors).
 
 /// A banded matrix and, once factorised, its LU factors and row interchanges.
 #[derive(Clone, Debug)]
@@ -22,6 +28,9 @@ pub(crate) struct Band {
     /// The reciprocals of U's diagonal, which the solves multiply by: a division's latency
     /// would lie on the back substitution's chain, one a row.
     recips: Vec<f64>,
+    /// Whether the factorisation interchanged any rows (a diagonally dominant Newton matrix
+    /// never does: its solves then read no pivots).
+    interchanged: bool,
 }
 
 impl Band {
@@ -34,6 +43,7 @@ impl Band {
             ab: vec![0.0; Band::len(n, kl, ku)],
             pivots: vec![0; n],
             recips: vec![0.0; n],
+            interchanged: false,
         }
     }
 
@@ -70,10 +80,11 @@ impl Band {
         self.ab[k] += v;
     }
 
-    /// Factorises the matrix in place: `P A = L U`. `Err(j)` where column `j` has no
+    /// Factorises the matrix in place: `P A = L D U'`. `Err(j)` where column `j` has no
     /// non-zero pivot (the matrix is singular).
     pub(crate) fn factor(&mut self) -> Result<(), usize> {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
+        self.interchanged = false;
         // The last column that the interchanges so far have reached.
         let mut ju = 0;
         for j in 0..n {
@@ -93,6 +104,7 @@ impl Band {
             }
             ju = ju.max((j + ku + p).min(n - 1));
             if p != 0 {
+                self.interchanged = true;
                 for c in j..=ju {
                     let (a, b) = (self.at(j, c), self.at(j + p, c));
                     self.ab.swap(a, b);
@@ -100,6 +112,8 @@ impl Band {
             }
             let r = 1.0 / self.ab[self.at(j, j)];
             self.recips[j] = r;
+            // Row j of U is final once its column is the pivot's; `U'` keeps it divided by
+            // the diagonal. The update below uses the undivided entry.
             if km > 0 {
                 let col = self.at(j + 1, j);
                 for v in &mut self.ab[col..col + km] {
@@ -114,6 +128,10 @@ impl Band {
                         }
                     }
                 }
+            }
+            for c in j + 1..=ju {
+                let k = self.at(j, c);
+                self.ab[k] *= r;
             }
         }
         Ok(())
@@ -134,8 +152,9 @@ impl Band {
 
     /// [`Band::solve`] for one sub-diagonal and `KV` super-diagonals of U (`kl + ku`). The
     /// forward substitution carries the running entry (`b[j + 1] -= l_j b[j]` after the
-    /// interchange of step `j`, which can only be with row `j + 1`); the back substitution
-    /// goes by rows, `x_j = (b_j - Σ_k u_{j,j+k} x_{j+k}) / u_jj`, with the last `KV`
+    /// interchange of step `j`, which can only be with row `j + 1`; none to look for where
+    /// the factorisation made none) and stores it divided by U's diagonal; the back
+    /// substitution goes by rows, `x_j = b_j - Σ_k u'_{j,j+k} x_{j+k}`, with the last `KV`
     /// values of `x` held in an array the compiler keeps in registers. Without them each row
     /// waited for the store of the row before (the general loops: 1.45 ms a solve of a
     /// 10⁵-row chain, against 0.52 ms).
@@ -146,15 +165,22 @@ impl Band {
             return;
         }
         let mut cur = b[0];
-        for j in 0..n - 1 {
-            let mut next = b[j + 1];
-            if self.pivots[j] != j {
-                std::mem::swap(&mut cur, &mut next);
+        if self.interchanged {
+            for j in 0..n - 1 {
+                let mut next = b[j + 1];
+                if self.pivots[j] != j {
+                    std::mem::swap(&mut cur, &mut next);
+                }
+                b[j] = cur * self.recips[j];
+                cur = next - self.ab[j * ld + KV + 1] * cur;
             }
-            b[j] = cur;
-            cur = next - self.ab[j * ld + KV + 1] * cur;
+        } else {
+            for j in 0..n - 1 {
+                b[j] = cur * self.recips[j];
+                cur = b[j + 1] - self.ab[j * ld + KV + 1] * cur;
+            }
         }
-        b[n - 1] = cur;
+        b[n - 1] = cur * self.recips[n - 1];
         // `w[k - 1]` is x_{j+k}; the last KV rows have fewer terms.
         let mut w = [0.0f64; KV];
         let tail = n.saturating_sub(KV);
@@ -169,10 +195,9 @@ impl Band {
                     s -= self.ab[(j + k) * ld + KV - k] * w[k - 1];
                 }
             }
-            let x = s * self.recips[j];
-            b[j] = x;
+            b[j] = s;
             w.rotate_right(1);
-            w[0] = x;
+            w[0] = s;
         }
     }
 
@@ -194,8 +219,10 @@ impl Band {
                 }
             }
         }
+        for (x, r) in b.iter_mut().zip(&self.recips) {
+            *x *= r;
+        }
         for j in (0..n).rev() {
-            b[j] *= self.recips[j];
             let bj = b[j];
             let lo = j.saturating_sub(kv);
             if bj != 0.0 && lo < j {
@@ -218,7 +245,11 @@ impl Band {
             for (x, u) in b[lo..j].iter().zip(&self.ab[col..col + (j - lo)]) {
                 s -= u * x;
             }
-            b[j] = s * self.recips[j];
+            b[j] = s;
+        }
+        // `Uᵀ = U'ᵀ D`: the unit triangle solved above, then the diagonal.
+        for (x, r) in b.iter_mut().zip(&self.recips) {
+            *x *= r;
         }
         for j in (0..n).rev() {
             let km = kl.min(n - 1 - j);

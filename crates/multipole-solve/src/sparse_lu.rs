@@ -509,12 +509,21 @@ mod tests {
                 rows[i].push(j);
             }
             assert!(banded(&rows), "({kl}, {ku})");
-            for transpose in [false, true] {
-                assert_eq!(
-                    against_dense(40, &at, &values, transpose),
-                    "band",
-                    "({kl}, {ku})"
-                );
+            // And with a strong diagonal, as a Newton matrix `I - c J` of a chain of volumes
+            // has: no interchanges (the solves that read no pivots).
+            let strong: Vec<f64> = at
+                .iter()
+                .zip(&values)
+                .map(|(&(i, j), &v)| if i == j { 10.0 + v } else { v })
+                .collect();
+            for values in [&values, &strong] {
+                for transpose in [false, true] {
+                    assert_eq!(
+                        against_dense(40, &at, values, transpose),
+                        "band",
+                        "({kl}, {ku})"
+                    );
+                }
             }
         }
     }
