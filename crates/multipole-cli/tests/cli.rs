@@ -666,3 +666,49 @@ fn a_large_file_released_once_parsed_still_shows_its_line_and_caret() {
     assert!(stderr.contains("^^"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A rustfmt that stops without an answer, killed by a signal (the real one overflows its
+/// stack on the module of a 100 x 100 mesh): `gen` prints the module unformatted, with a
+/// warning, and succeeds; it is not the generator's internal error. The module is the one
+/// the real rustfmt formats, less its layout.
+#[cfg(unix)]
+#[test]
+fn gen_prints_the_module_unformatted_where_rustfmt_stops_without_an_answer() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = std::env::temp_dir().join(format!("multipole-cli-rustfmt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fake = dir.join("rustfmt");
+    // It reads its input, as rustfmt does before it formats, then aborts.
+    std::fs::write(&fake, "#!/bin/sh\ncat > /dev/null\nkill -ABRT $$\n").unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let spec = "specs/schemes/volume_discharge.spec";
+    let path = format!(
+        "{}:{}",
+        dir.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let crashed = Command::new(env!("CARGO_BIN_EXE_multipole"))
+        .args(["gen", spec])
+        .current_dir(root())
+        .env_remove("MULTIPOLE_LIB")
+        .env("PATH", &path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&crashed.stderr);
+    assert!(crashed.status.success(), "{err}");
+    assert!(
+        err.contains("warning: rustfmt stopped without formatting the code")
+            && err.contains("it is written unformatted"),
+        "{err}"
+    );
+    let formatted = multipole(&["gen", spec]);
+    assert!(formatted.status.success());
+    let words = |b: &[u8]| -> String {
+        String::from_utf8_lossy(b)
+            .chars()
+            .filter(|c| !c.is_whitespace() && *c != ',')
+            .collect()
+    };
+    assert_eq!(words(&crashed.stdout), words(&formatted.stdout));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -287,6 +287,10 @@ pub enum FormatError {
     /// rustfmt refused the text: the generator wrote something that is not valid Rust.
     #[error("internal error: rustfmt refused the generated code: {0}")]
     Rejected(String),
+    /// rustfmt stopped without an answer, killed by a signal (it overflows its stack on the
+    /// module of a network of thousands of components): the text is still valid Rust.
+    #[error("rustfmt stopped without formatting the code ({0}); it is written unformatted")]
+    Crashed(String),
 }
 
 /// Formats Rust source with `rustfmt`. A refusal is the generator's bug and is returned with
@@ -312,15 +316,23 @@ pub fn rustfmt(text: &str) -> Result<String, FormatError> {
         .map_err(|e| FormatError::NotFound(e.to_string()))?;
     let stderr = String::from_utf8_lossy(&out.stderr).trim().to_string();
     if !out.status.success() {
-        return Err(FormatError::Rejected(stderr));
+        // A refusal is an exit code with rustfmt's message; a crash is a signal.
+        return Err(match out.status.code() {
+            Some(_) => FormatError::Rejected(stderr),
+            None => FormatError::Crashed(match stderr.lines().find(|l| !l.is_empty()) {
+                Some(line) => line.to_string(),
+                None => out.status.to_string(),
+            }),
+        });
     }
     String::from_utf8(out.stdout).map_err(|e| FormatError::Rejected(e.to_string()))
 }
 
-/// [`rustfmt`], with the text unformatted (and a note on stderr) when rustfmt is missing.
+/// [`rustfmt`], with the text unformatted (and a note on stderr) when rustfmt is missing or
+/// stopped without an answer.
 pub fn rustfmt_or_plain(text: &str) -> Result<String, FormatError> {
     match rustfmt(text) {
-        Err(e @ FormatError::NotFound(_)) => {
+        Err(e @ (FormatError::NotFound(_) | FormatError::Crashed(_))) => {
             eprintln!("warning: {e}");
             Ok(text.to_string())
         }
