@@ -441,8 +441,12 @@ impl<'m> Problem<'m> {
                 }
             }
         }
-        let mut seen = std::collections::HashSet::new();
-        goal.retain(|v| seen.insert(*v));
+        // Each once, in the order first named (a variable's id is its index in the model).
+        let mut seen = vec![false; m.vars.len()];
+        goal.retain(|v| match seen.get_mut(v.index()) {
+            Some(s) => !std::mem::replace(s, true),
+            None => true,
+        });
         goal
     }
 

@@ -498,21 +498,18 @@ impl Synth<'_, '_> {
     /// edges.
     fn components(&self, nodes: &[usize], torn: &BTreeMap<VarId, TearOrigin>) -> Vec<Vec<usize>> {
         let mut g: DiGraph<usize, ()> = DiGraph::with_capacity(nodes.len(), nodes.len() * 2);
-        let mut index: std::collections::HashMap<usize, NodeIndex> =
-            std::collections::HashMap::with_capacity(nodes.len());
+        let index = NodeIndices::new(nodes, |n| g.add_node(n));
         for &n in nodes {
-            index.insert(n, g.add_node(n));
-        }
-        for &n in nodes {
+            let ni = index.get(n).expect("a node of the graph");
             for r in self.reads(n) {
                 if torn.contains_key(r) {
                     continue;
                 }
                 if let Some(m) = self.a.computed_by(*r)
                     && m != n
-                    && let Some(&mi) = index.get(&m)
+                    && let Some(mi) = index.get(m)
                 {
-                    g.add_edge(mi, index[&n], ());
+                    g.add_edge(mi, ni, ());
                 }
             }
         }
@@ -811,6 +808,41 @@ impl Synth<'_, '_> {
             steps,
             residuals,
             solver: self.solver,
+        }
+    }
+}
+
+/// The graph's node of each plan node: by position in a table where the nodes are most of those
+/// up to the largest (the whole plan's components: no hashing of a million nodes), else in a
+/// hash map (a component's own).
+enum NodeIndices {
+    Dense(Vec<u32>),
+    Sparse(HashMap<usize, NodeIndex>),
+}
+
+impl NodeIndices {
+    const NONE: u32 = u32::MAX;
+
+    fn new(nodes: &[usize], mut add: impl FnMut(usize) -> NodeIndex) -> NodeIndices {
+        let end = nodes.iter().max().map_or(0, |m| m + 1);
+        if end <= 4 * nodes.len() {
+            let mut table = vec![NodeIndices::NONE; end];
+            for &n in nodes {
+                table[n] = add(n).index() as u32;
+            }
+            NodeIndices::Dense(table)
+        } else {
+            NodeIndices::Sparse(nodes.iter().map(|&n| (n, add(n))).collect())
+        }
+    }
+
+    fn get(&self, n: usize) -> Option<NodeIndex> {
+        match self {
+            NodeIndices::Dense(t) => t
+                .get(n)
+                .filter(|&&i| i != NodeIndices::NONE)
+                .map(|&i| NodeIndex::new(i as usize)),
+            NodeIndices::Sparse(m) => m.get(&n).copied(),
         }
     }
 }
