@@ -452,3 +452,25 @@ fn a_stepped_transient_that_failed_goes_no_further() {
     let again = st.advance(0.1).unwrap_err().to_string();
     assert!(again.contains("failed before"), "{again}");
 }
+
+/// The module of a network too large for rustfmt to format whole (a chain of 6,000 volumes:
+/// 24,002 operations of steps and derivatives in the ODE system's `rhs`): its longest
+/// functions are marked `#[rustfmt::skip]`, written indented already, and rustfmt formats the
+/// rest; a smaller network's module has no such mark.
+#[test]
+fn a_large_networks_module_is_formatted_less_its_longest_functions() {
+    let module = |n: usize| {
+        let text = multipole_tests::generate::stiff_chain(n, "bdf", 1e-6, 0.01);
+        scheme_module(&[("chain.spec".to_string(), text)], "Stiff").unwrap()
+    };
+    let large = module(6_000);
+    assert!(
+        large.contains("#[rustfmt::skip]\n    fn rhs("),
+        "rhs not skipped"
+    );
+    let formatted = multipole_codegen::rustfmt(&large).unwrap();
+    assert!(formatted.contains("fn rhs(&mut self"));
+    let small = module(100);
+    assert!(!small.contains("rustfmt::skip"));
+    multipole_codegen::rustfmt(&small).unwrap();
+}

@@ -82,9 +82,19 @@ fn system(out: &mut String, prog: &Program) {
         temps: true,
         declared: vec![false; n],
     };
+    // As for a range's function (see `function`): rustfmt overflows its stack on tens of
+    // thousands of statements (the 100 x 100 mesh's), so those are written indented already.
+    let skip = |ops: usize| {
+        if ops > LONGEST_FORMATTED {
+            "#[rustfmt::skip]\n    "
+        } else {
+            ""
+        }
+    };
     let _ = writeln!(
         out,
-        "\n/// The derivatives as an ODE system of their own, with no machine in between: states in,\n/// derivatives out (inputs keep their given values).\n#[derive(Clone, Debug)]\npub struct System {{\n    s: Box<[f64; {n}]>,\n}}\n\nimpl System {{\n    /// The system with the model's given values (`values`: one per variable, NaN where none).\n    pub fn new(values: &[f64]) -> System {{\n        let mut s = Box::new([f64::NAN; {n}]);\n        // The variable each slot holds (u32::MAX: none).\n        const VARS: [u32; {}] = {:?};\n        for (slot, &v) in VARS.iter().enumerate() {{\n            if let Some(x) = values.get(v as usize) {{\n                s[slot] = *x;\n            }}\n        }}",
+        "\n/// The derivatives as an ODE system of their own, with no machine in between: states in,\n/// derivatives out (inputs keep their given values).\n#[derive(Clone, Debug)]\npub struct System {{\n    s: Box<[f64; {n}]>,\n}}\n\nimpl System {{\n    /// The system with the model's given values (`values`: one per variable, NaN where none).\n    {}pub fn new(values: &[f64]) -> System {{\n        let mut s = Box::new([f64::NAN; {n}]);\n        // The variable each slot holds (u32::MAX: none).\n        const VARS: [u32; {}] = {:?};\n        for (slot, &v) in VARS.iter().enumerate() {{\n            if let Some(x) = values.get(v as usize) {{\n                s[slot] = *x;\n            }}\n        }}",
+        skip(prog.setup.len()),
         prog.slot_var.len(),
         prog.slot_var
     );
@@ -96,13 +106,14 @@ fn system(out: &mut String, prog: &Program) {
     }
     let _ = writeln!(
         out,
-        "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        vec![{}]\n    }}\n}}\n\nimpl multipole_runtime::solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
+        "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        vec![{}]\n    }}\n}}\n\nimpl multipole_runtime::solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    {}fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
         prog.derivatives
             .iter()
             .map(|(st, _)| format!("self.s[{st}]"))
             .collect::<Vec<_>>()
             .join(", "),
-        prog.derivatives.len()
+        prog.derivatives.len(),
+        skip(prog.derivs.end - prog.main.start)
     );
     for (i, (st, _)) in prog.derivatives.iter().enumerate() {
         let _ = writeln!(out, "        s[{st}] = y[{i}];");
