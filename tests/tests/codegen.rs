@@ -453,24 +453,68 @@ fn a_stepped_transient_that_failed_goes_no_further() {
     assert!(again.contains("failed before"), "{again}");
 }
 
-/// The module of a network too large for rustfmt to format whole (a chain of 6,000 volumes:
-/// 24,002 operations of steps and derivatives in the ODE system's `rhs`): its longest
-/// functions are marked `#[rustfmt::skip]`, written indented already, and rustfmt formats the
-/// rest; a smaller network's module has no such mark.
+/// A network's like components are written as loops (`program::repeats`), and the states and
+/// derivatives copied as slices: the module of a chain of 6,000 volumes has no more lines than
+/// a chain of 100's, and rustfmt formats it whole.
+/// A program of more than 10,000 operations that do not repeat (their slots at random) has
+/// its longest functions marked `#[rustfmt::skip]`, written indented already, and rustfmt
+/// formats the rest (it overflows its stack on tens of thousands of statements).
 #[test]
-fn a_large_networks_module_is_formatted_less_its_longest_functions() {
+fn a_large_networks_module_is_loops_and_formatted() {
     let module = |n: usize| {
         let text = multipole_tests::generate::stiff_chain(n, "bdf", 1e-6, 0.01);
         scheme_module(&[("chain.spec".to_string(), text)], "Stiff").unwrap()
     };
-    let large = module(6_000);
+    let (large, small) = (module(6_000), module(100));
+    assert!(large.contains("for k in 0..5999usize {"), "no loop");
+    // Only the data grows: the variable of each slot, on one line.
+    let lines = |m: &str| m.lines().count();
+    assert!(lines(&large) <= lines(&small), "{} lines", lines(&large));
+    assert!(!large.contains("rustfmt::skip"));
+    multipole_codegen::rustfmt(&large).unwrap();
+
+    use multipole_run::program::{Op, Program};
+    let n = 12_000u32;
+    let mut seed = 7u64;
+    let mut slot = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 33) % u64::from(n)) as u32
+    };
+    let ops: Vec<Op> = (0..n)
+        .map(|_| Op::Add {
+            dst: n + slot(),
+            a: slot(),
+            b: slot(),
+        })
+        .collect();
+    let prog = Program {
+        n_slots: 2 * n as usize + 2,
+        setup: 0..0,
+        main: 0..ops.len() - 1,
+        derivs: ops.len() - 1..ops.len(),
+        extra: ops.len()..ops.len(),
+        ops,
+        blocks: Vec::new(),
+        tables: Vec::new(),
+        consts: Vec::new(),
+        derivatives: vec![(2 * n, 2 * n + 1)],
+        rep: Vec::new(),
+        computed: Vec::new(),
+        computed_extra: Vec::new(),
+        temp_base: 2 * n + 2,
+        slot_var: Vec::new(),
+    };
+    let native = multipole_codegen::native_module(&prog);
     assert!(
-        large.contains("#[rustfmt::skip]\n    fn rhs("),
+        native.contains("#[rustfmt::skip]\nfn steps("),
+        "steps not skipped"
+    );
+    assert!(
+        native.contains("#[rustfmt::skip]\n    fn rhs("),
         "rhs not skipped"
     );
-    let formatted = multipole_codegen::rustfmt(&large).unwrap();
+    let formatted = multipole_codegen::rustfmt(&native).unwrap();
     assert!(formatted.contains("fn rhs(&mut self"));
-    let small = module(100);
-    assert!(!small.contains("rustfmt::skip"));
-    multipole_codegen::rustfmt(&small).unwrap();
 }

@@ -9,7 +9,7 @@
 use std::fmt::Write;
 use std::ops::Range;
 
-use multipole_run::program::{Op, Program};
+use multipole_run::program::{Op, Program, Repeat, repeats};
 use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
 /// The module text: `pub const NATIVE: Native` and the functions it dispatches to.
@@ -77,15 +77,19 @@ fn system(out: &mut String, prog: &Program) {
         return;
     }
     let n = prog.n_slots;
+    // Many states are copied as slices where they lie in one run (a few, one by one).
+    let n_states = prog.derivatives.len();
+    let runs = prog.derivative_runs().filter(|_| n_states >= 16);
     let mut w = Writer {
         prog,
         temps: true,
         declared: vec![false; n],
+        rolled: None,
     };
     // As for a range's function (see `function`): rustfmt overflows its stack on tens of
     // thousands of statements (the 100 x 100 mesh's), so those are written indented already.
-    let skip = |ops: usize| {
-        if ops > LONGEST_FORMATTED {
+    let skip = |ops: &[Op]| {
+        if written_len(ops) > LONGEST_FORMATTED {
             "#[rustfmt::skip]\n    "
         } else {
             ""
@@ -94,38 +98,84 @@ fn system(out: &mut String, prog: &Program) {
     let _ = writeln!(
         out,
         "\n/// The derivatives as an ODE system of their own, with no machine in between: states in,\n/// derivatives out (inputs keep their given values).\n#[derive(Clone, Debug)]\npub struct System {{\n    s: Box<[f64; {n}]>,\n}}\n\nimpl System {{\n    /// The system with the model's given values (`values`: one per variable, NaN where none).\n    {}pub fn new(values: &[f64]) -> System {{\n        let mut s = Box::new([f64::NAN; {n}]);\n        // The variable each slot holds (u32::MAX: none).\n        const VARS: [u32; {}] = {:?};\n        for (slot, &v) in VARS.iter().enumerate() {{\n            if let Some(x) = values.get(v as usize) {{\n                s[slot] = *x;\n            }}\n        }}",
-        skip(prog.setup.len()),
+        skip(&prog.ops[prog.setup.clone()]),
         prog.slot_var.len(),
         prog.slot_var
     );
     for (slot, v) in &prog.consts {
         let _ = writeln!(out, "        s[{slot}] = {};", lit(*v));
     }
-    for op in &prog.ops[prog.setup.clone()] {
-        let _ = writeln!(out, "        {}", w.statement(op));
-    }
+    w.ops(out, &prog.ops[prog.setup.clone()], "        ");
     let _ = writeln!(
         out,
-        "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        vec![{}]\n    }}\n}}\n\nimpl multipole_runtime::solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    {}fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
-        prog.derivatives
-            .iter()
-            .map(|(st, _)| format!("self.s[{st}]"))
-            .collect::<Vec<_>>()
-            .join(", "),
-        prog.derivatives.len(),
-        skip(prog.derivs.end - prog.main.start)
+        "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        {}\n    }}\n}}\n\nimpl multipole_runtime::solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    {}fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
+        match runs {
+            Some((s0, _)) => format!("self.s[{s0}..{}].to_vec()", s0 + n_states),
+            None => format!(
+                "vec![{}]",
+                prog.derivatives
+                    .iter()
+                    .map(|(st, _)| format!("self.s[{st}]"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        },
+        n_states,
+        skip(&prog.ops[prog.main.start..prog.derivs.end])
     );
-    for (i, (st, _)) in prog.derivatives.iter().enumerate() {
-        let _ = writeln!(out, "        s[{st}] = y[{i}];");
+    // The states in and the derivatives out: as slices where each lies in one run of slots.
+    match runs {
+        Some((s0, _)) => {
+            let _ = writeln!(
+                out,
+                "        s[{s0}..{}].copy_from_slice(y);",
+                s0 + n_states
+            );
+        }
+        None => {
+            for (i, (st, _)) in prog.derivatives.iter().enumerate() {
+                let _ = writeln!(out, "        s[{st}] = y[{i}];");
+            }
+        }
     }
     w.declared.fill(false);
-    for op in &prog.ops[prog.main.start..prog.derivs.end] {
-        let _ = writeln!(out, "        {}", w.statement(op));
-    }
-    for (i, (_, d)) in prog.derivatives.iter().enumerate() {
-        let _ = writeln!(out, "        dy[{i}] = s[{d}];");
+    w.ops(out, &prog.ops[prog.main.start..prog.derivs.end], "        ");
+    match runs {
+        Some((_, d0)) => {
+            let _ = writeln!(
+                out,
+                "        dy.copy_from_slice(&s[{d0}..{}]);",
+                d0 + n_states
+            );
+        }
+        None => {
+            for (i, (_, d)) in prog.derivatives.iter().enumerate() {
+                let _ = writeln!(out, "        dy[{i}] = s[{d}];");
+            }
+        }
     }
     out.push_str("    }\n}\n");
+}
+
+/// The fewest operations a repeat covers to be written as a loop. LLVM's code for a short
+/// repeat is faster straight (the long line's 20 segments, repeats of 19: RK4 in 0.062 s
+/// straight, 0.069 s as loops); a network's is the size of its bodies as loops, not of the
+/// network, and compiles in seconds, not minutes. (The JIT loops from
+/// [`Repeat::MIN_OPS`] on: its compile is part of every run.)
+const LOOP_MIN_OPS: usize = 2048;
+
+/// The repeats of `ops` written as loops.
+fn loops(ops: &[Op]) -> Vec<Repeat> {
+    let mut all = repeats(ops);
+    all.retain(|r| r.period * r.count >= LOOP_MIN_OPS);
+    all
+}
+
+/// The statements `ops` are written as, a loop's body once.
+fn written_len(ops: &[Op]) -> usize {
+    loops(ops)
+        .iter()
+        .fold(ops.len(), |n, r| n - r.period * (r.count - 1))
 }
 
 /// The most operations in a function that rustfmt is given to format.
@@ -140,7 +190,7 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
         );
         return;
     }
-    if ops.len() > LONGEST_FORMATTED {
+    if written_len(ops) > LONGEST_FORMATTED {
         // rustfmt overflows its stack on a function of tens of thousands of statements (the
         // setup of a 200-segment line); the generator writes this one indented already.
         out.push_str("#[rustfmt::skip]\n");
@@ -159,6 +209,7 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
         prog,
         temps: !jumps,
         declared: vec![false; prog.n_slots],
+        rolled: None,
     };
     if uses_tables(ops) {
         out.push_str("    let prog = m.prog;\n");
@@ -189,29 +240,25 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
         out.push_str("            _ => break,\n        }\n    }\n    Ok(())\n}\n");
         return;
     }
-    let mut open = false;
-    for op in ops {
-        if let Op::Block { index } = op {
-            if open {
-                out.push_str("    }\n");
-                open = false;
-            }
-            let _ = writeln!(out, "    m.solve_block({index})?;");
-            continue;
-        }
-        if !open {
+    // Segments of straight-line code over a view of the slots, between the blocks solved.
+    for segment in ops.split_inclusive(|op| matches!(op, Op::Block { .. })) {
+        let (straight, block) = match segment.split_last() {
+            Some((Op::Block { index }, rest)) => (rest, Some(*index)),
+            _ => (segment, None),
+        };
+        if !straight.is_empty() {
             let _ = writeln!(
                 out,
                 "    {{\n        let s: &mut [f64; {}] = m.slots.as_mut_slice().try_into().expect(\"the program's slots\");",
                 prog.n_slots
             );
-            open = true;
             w.declared.fill(false);
+            w.ops(out, straight, "        ");
+            out.push_str("    }\n");
         }
-        let _ = writeln!(out, "        {}", w.statement(op));
-    }
-    if open {
-        out.push_str("    }\n");
+        if let Some(index) = block {
+            let _ = writeln!(out, "    m.solve_block({index})?;");
+        }
     }
     out.push_str("    Ok(())\n}\n");
 }
@@ -260,23 +307,45 @@ struct Writer<'p> {
     temps: bool,
     /// Temporaries declared so far in the current segment.
     declared: Vec<bool>,
+    /// The repeat whose body is being written as a loop's, over `k` (see [`Writer::ops`]).
+    rolled: Option<Repeat>,
 }
 
 impl Writer<'_> {
     fn is_temp(&self, slot: u32) -> bool {
-        self.temps && slot >= self.prog.temp_base
+        self.temps && self.rolled.is_none() && slot >= self.prog.temp_base
+    }
+
+    /// A slot's stride in the loop being written (0 outside one).
+    fn stride(&self, slot: u32) -> i64 {
+        self.rolled
+            .as_ref()
+            .and_then(|r| r.stride(slot))
+            .unwrap_or(0)
     }
 
     fn slot(&self, slot: u32) -> String {
+        let k = |d: i64| match d.abs() {
+            1 => "k".to_string(),
+            d => format!("{d} * k"),
+        };
+        let at = match self.stride(slot) {
+            0 => format!("{slot}"),
+            d if slot == 0 && d > 0 => k(d),
+            d if d > 0 => format!("{slot} + {}", k(d)),
+            d => format!("{slot} - {}", k(d)),
+        };
         if self.temps {
-            format!("s[{slot}]")
+            format!("s[{at}]")
         } else {
-            format!("m.slots[{slot}]")
+            format!("m.slots[{at}]")
         }
     }
 
     fn read(&self, slot: u32) -> String {
-        if let Some((_, v)) = self.prog.consts.iter().find(|(s, _)| *s == slot) {
+        if self.stride(slot) == 0
+            && let Some((_, v)) = self.prog.consts.iter().find(|(s, _)| *s == slot)
+        {
             return lit(*v);
         }
         if self.is_temp(slot) && self.declared[slot as usize] {
@@ -291,6 +360,63 @@ impl Writer<'_> {
             format!("let t{} = {value};", dst - self.prog.temp_base)
         } else {
             format!("{} = {value};", self.slot(dst))
+        }
+    }
+
+    /// Straight-line operations (no jump, counter or block), `indent` deep, each repeat of
+    /// them as a loop over the repetition `k` with its body once, each slot moved by `k` times
+    /// its stride ([`multipole_run::program::repeats`]): the interpreter's operations in its
+    /// order. Inside a loop the temporaries are slots: those declared as locals that it reads
+    /// or writes are stored before it, and those it writes are read from the slots after it.
+    fn ops(&mut self, out: &mut String, ops: &[Op], indent: &str) {
+        let loops = loops(ops);
+        let mut next = loops.iter().peekable();
+        let mut i = 0;
+        while i < ops.len() {
+            let Some(r) = next.next_if(|r| r.start == i) else {
+                let _ = writeln!(out, "{indent}{}", self.statement(&ops[i]));
+                i += 1;
+                continue;
+            };
+            let meets = |t: u32, (s, d): (u32, i64)| {
+                let gap = i64::from(t) - i64::from(s);
+                if d == 0 {
+                    gap == 0
+                } else {
+                    gap % d == 0 && (0..r.count as i64).contains(&(gap / d))
+                }
+            };
+            let body = &ops[r.start..r.start + r.period];
+            let written: Vec<(u32, i64)> = body
+                .iter()
+                .filter_map(dst)
+                .map(|s| (s, r.stride(s).unwrap_or(0)))
+                .collect();
+            let locals: Vec<u32> = (self.prog.temp_base..self.prog.n_slots as u32)
+                .filter(|&t| self.is_temp(t) && self.declared[t as usize])
+                .collect();
+            let touched: Vec<(u32, bool)> = locals
+                .into_iter()
+                .filter(|&t| r.strides.iter().any(|&sd| meets(t, sd)))
+                .map(|t| (t, written.iter().any(|&sd| meets(t, sd))))
+                .collect();
+            let base = self.prog.temp_base;
+            for &(t, _) in &touched {
+                let _ = writeln!(out, "{indent}s[{t}] = t{};", t - base);
+            }
+            let _ = writeln!(out, "{indent}for k in 0..{}usize {{", r.count);
+            self.rolled = Some(r.clone());
+            let inner = format!("{indent}    ");
+            for op in body {
+                let _ = writeln!(out, "{inner}{}", self.statement(op));
+            }
+            self.rolled = None;
+            let _ = writeln!(out, "{indent}}}");
+            // What the loop wrote is read from the slots until written again.
+            for &(t, _) in touched.iter().filter(|t| t.1) {
+                self.declared[t as usize] = false;
+            }
+            i = r.end();
         }
     }
 
@@ -401,4 +527,16 @@ fn binary_name(op: BinaryOp) -> &'static str {
         BinaryOp::Gt => "Gt",
         BinaryOp::Ge => "Ge",
     }
+}
+
+/// The slot an operation writes, if any.
+fn dst(op: &Op) -> Option<u32> {
+    let mut out = None;
+    let mut op = *op;
+    op.visit_slots(|s, access| {
+        if access != multipole_run::program::Access::Read {
+            out = Some(*s);
+        }
+    });
+    out
 }
