@@ -157,17 +157,21 @@ fn system(out: &mut String, prog: &Program) {
     out.push_str("    }\n}\n");
 }
 
-/// The fewest operations a repeat covers to be written as a loop. LLVM's code for a short
-/// repeat is faster straight (the long line's 20 segments, repeats of 19: RK4 in 0.062 s
-/// straight, 0.069 s as loops); a network's is the size of its bodies as loops, not of the
-/// network, and compiles in seconds, not minutes. (The JIT loops from
-/// [`Repeat::MIN_OPS`] on: its compile is part of every run.)
+/// The fewest operations a repeat covers to be written as a loop, in a function of at most
+/// [`LONGEST_FORMATTED`] operations. LLVM's code for a short repeat is faster straight (the
+/// long line's 20 segments, repeats of 19: RK4 in 0.062 s straight, 0.069 s as loops); a
+/// network's code is the size of its bodies as loops, not of the network, and compiles in
+/// seconds, not minutes. A longer function (a network's: the 100 x 100 mesh's rows are
+/// repeats of 99) writes every repeat as a loop. (The JIT loops every repeat: its compile is
+/// part of every run.)
 const LOOP_MIN_OPS: usize = 2048;
 
 /// The repeats of `ops` written as loops.
 fn loops(ops: &[Op]) -> Vec<Repeat> {
     let mut all = repeats(ops);
-    all.retain(|r| r.period * r.count >= LOOP_MIN_OPS);
+    if ops.len() <= LONGEST_FORMATTED {
+        all.retain(|r| r.period * r.count >= LOOP_MIN_OPS);
+    }
     all
 }
 
