@@ -163,11 +163,30 @@ fn every_scheme_runs_the_same_generated_as_interpreted() {
         "docs/codegen.md's example: {said}{}",
         String::from_utf8_lossy(&ran.stderr)
     );
-    let out = dir.join("out");
-    let run = Command::new(root.join("target/gen-build/release/all-schemes-solver"))
-        .arg(&out)
+    // Its command line: `--help` says how to call it and writes nothing; an option it does
+    // not know, or a second folder, is a usage error (exit 2), not a folder of that name.
+    let solver = root.join("target/gen-build/release/all-schemes-solver");
+    let help = Command::new(&solver)
+        .arg("--help")
+        .current_dir(&dir)
         .output()
         .unwrap();
+    assert!(help.status.success());
+    assert!(String::from_utf8_lossy(&help.stdout).starts_with("usage: all-schemes-solver [OUT]"));
+    for args in [&["--out"][..], &["a", "b"]] {
+        let bad = Command::new(&solver)
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(bad.status.code(), Some(2), "{args:?}");
+        assert!(String::from_utf8_lossy(&bad.stderr).contains("unexpected argument"));
+    }
+    for made in ["--help", "--out", "a", "b"] {
+        assert!(!dir.join(made).exists(), "{made} written");
+    }
+    let out = dir.join("out");
+    let run = Command::new(&solver).arg(&out).output().unwrap();
     // Some run cases fail on purpose (a fixed point that diverges): the generated solver must
     // fail where the interpreter does, with the rows before the failure alike.
     let stderr = String::from_utf8_lossy(&run.stderr).to_string();

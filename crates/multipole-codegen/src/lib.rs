@@ -258,8 +258,36 @@ const MAIN: &str = r#"{HEADER}
 
 use std::process::ExitCode;
 
+/// How the program is called.
+fn usage() -> String {
+    let me = std::env::args()
+        .next()
+        .and_then(|p| {
+            std::path::Path::new(&p)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .unwrap_or_default();
+    format!(
+        "usage: {me} [OUT]\n\nRuns every scheme's processes, writing OUT/<scheme>/static.csv and dynamic.csv\n(OUT: `out` by default)."
+    )
+}
+
 fn main() -> ExitCode {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "out".to_string());
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        println!("{}", usage());
+        return ExitCode::SUCCESS;
+    }
+    // One folder, and not an option: `--out` is not taken for a folder of that name.
+    if let Some(bad) = args
+        .get(1)
+        .or(args.first().filter(|a| a.starts_with('-')))
+    {
+        eprintln!("error: unexpected argument `{bad}`\n\n{}", usage());
+        return ExitCode::from(2);
+    }
+    let out = args.first().cloned().unwrap_or_else(|| "out".to_string());
     let mut failed = false;
     for (name, make) in {crate}::schemes() {
         match make().and_then(|solver| solver.run_all(&std::path::Path::new(&out).join(name))) {

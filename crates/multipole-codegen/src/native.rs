@@ -124,35 +124,25 @@ fn system(out: &mut String, prog: &Program) {
         skip(&prog.ops[prog.main.start..prog.derivs.end])
     );
     // The states in and the derivatives out: as slices where each lies in one run of slots.
-    match runs {
-        Some((s0, _)) => {
-            let _ = writeln!(
-                out,
-                "        s[{s0}..{}].copy_from_slice(y);",
-                s0 + n_states
-            );
-        }
-        None => {
-            for (i, (st, _)) in prog.derivatives.iter().enumerate() {
-                let _ = writeln!(out, "        s[{st}] = y[{i}];");
-            }
-        }
+    let (states_in, derivatives_out): (Vec<String>, Vec<String>) = match runs {
+        Some((s0, d0)) => (
+            vec![format!("s[{s0}..{}].copy_from_slice(y);", s0 + n_states)],
+            vec![format!("dy.copy_from_slice(&s[{d0}..{}]);", d0 + n_states)],
+        ),
+        None => prog
+            .derivatives
+            .iter()
+            .enumerate()
+            .map(|(i, (st, d))| (format!("s[{st}] = y[{i}];"), format!("dy[{i}] = s[{d}];")))
+            .unzip(),
+    };
+    for line in states_in {
+        let _ = writeln!(out, "        {line}");
     }
     w.declared.fill(false);
     w.ops(out, &prog.ops[prog.main.start..prog.derivs.end], "        ");
-    match runs {
-        Some((_, d0)) => {
-            let _ = writeln!(
-                out,
-                "        dy.copy_from_slice(&s[{d0}..{}]);",
-                d0 + n_states
-            );
-        }
-        None => {
-            for (i, (_, d)) in prog.derivatives.iter().enumerate() {
-                let _ = writeln!(out, "        dy[{i}] = s[{d}];");
-            }
-        }
+    for line in derivatives_out {
+        let _ = writeln!(out, "        {line}");
     }
     out.push_str("    }\n}\n");
 }
@@ -382,27 +372,10 @@ impl Writer<'_> {
                 i += 1;
                 continue;
             };
-            let meets = |t: u32, (s, d): (u32, i64)| {
-                let gap = i64::from(t) - i64::from(s);
-                if d == 0 {
-                    gap == 0
-                } else {
-                    gap % d == 0 && (0..r.count as i64).contains(&(gap / d))
-                }
-            };
             let body = &ops[r.start..r.start + r.period];
-            let written: Vec<(u32, i64)> = body
-                .iter()
-                .filter_map(dst)
-                .map(|s| (s, r.stride(s).unwrap_or(0)))
-                .collect();
-            let locals: Vec<u32> = (self.prog.temp_base..self.prog.n_slots as u32)
+            let touched: Vec<(u32, bool)> = (self.prog.temp_base..self.prog.n_slots as u32)
                 .filter(|&t| self.is_temp(t) && self.declared[t as usize])
-                .collect();
-            let touched: Vec<(u32, bool)> = locals
-                .into_iter()
-                .filter(|&t| r.strides.iter().any(|&sd| meets(t, sd)))
-                .map(|t| (t, written.iter().any(|&sd| meets(t, sd))))
+                .filter_map(|t| Some((t, r.touches(body, t)?)))
                 .collect();
             let base = self.prog.temp_base;
             for &(t, _) in &touched {
@@ -531,16 +504,4 @@ fn binary_name(op: BinaryOp) -> &'static str {
         BinaryOp::Gt => "Gt",
         BinaryOp::Ge => "Ge",
     }
-}
-
-/// The slot an operation writes, if any.
-fn dst(op: &Op) -> Option<u32> {
-    let mut out = None;
-    let mut op = *op;
-    op.visit_slots(|s, access| {
-        if access != multipole_run::program::Access::Read {
-            out = Some(*s);
-        }
-    });
-    out
 }

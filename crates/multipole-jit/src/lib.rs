@@ -667,23 +667,11 @@ impl<'a, 'b> Emit<'a, 'b> {
     fn rolled(&mut self, ops: &[Op], repeat: &Repeat) -> Result<(), String> {
         // The temporaries held in variables whose slots the loop reads or writes: to the
         // slots before it, and those it writes from the slots after it.
-        let meets = |t: u32, (s, d): (u32, i64)| {
-            let gap = i64::from(t) - i64::from(s);
-            if d == 0 {
-                gap == 0
-            } else {
-                gap % d == 0 && (0..repeat.count as i64).contains(&(gap / d))
-            }
-        };
-        let written: Vec<(u32, i64)> = (repeat.start..repeat.start + repeat.period)
-            .filter_map(|j| dst_of(&ops[j]))
-            .map(|s| (s, repeat.stride(s).expect("a slot of the body")))
-            .collect();
+        let body = &ops[repeat.start..repeat.start + repeat.period];
         let mut touched: Vec<(u32, Variable, bool)> = self
             .temps
             .iter()
-            .filter(|(t, _)| repeat.strides.iter().any(|&sd| meets(**t, sd)))
-            .map(|(t, v)| (*t, *v, written.iter().any(|&sd| meets(*t, sd))))
+            .filter_map(|(t, v)| Some((*t, *v, repeat.touches(body, *t)?)))
             .collect();
         touched.sort_unstable_by_key(|t| t.0);
         let base = self.b.use_var(self.slots);

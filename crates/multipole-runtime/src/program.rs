@@ -285,6 +285,17 @@ impl Op {
         }
     }
 
+    /// The slot it writes (or reads and writes), if any.
+    pub fn written(&self) -> Option<u32> {
+        let (mut op, mut out) = (*self, None);
+        op.visit_slots(|s, access| {
+            if access != Access::Read {
+                out = Some(*s);
+            }
+        });
+        out
+    }
+
     /// The slots it reads and the slot it writes.
     fn slots(&self) -> (Vec<u32>, Option<u32>) {
         let (mut reads, mut write) = (Vec::with_capacity(3), None);
@@ -535,6 +546,23 @@ impl Repeat {
         self.start + self.period * self.count
     }
 
+    /// Whether the repeat names slot `t` in some repetition (`Some`), and whether it writes
+    /// it there; `body` is its body (its first `period` operations).
+    pub fn touches(&self, body: &[Op], t: u32) -> Option<bool> {
+        let reaches = |s: u32| {
+            let (gap, d) = (i64::from(t) - i64::from(s), self.stride(s).unwrap_or(0));
+            if d == 0 {
+                gap == 0
+            } else {
+                gap % d == 0 && (0..self.count as i64).contains(&(gap / d))
+            }
+        };
+        self.strides
+            .iter()
+            .any(|&(s, _)| reaches(s))
+            .then(|| body.iter().filter_map(Op::written).any(reaches))
+    }
+
     /// The stride of a slot the body names.
     pub fn stride(&self, slot: u32) -> Option<i64> {
         self.strides
@@ -746,6 +774,15 @@ mod tests {
         );
         check(&ops, &found);
         assert_eq!(rolled_len(&ops), 4);
+        // What the loop reads and writes over its repetitions: the temporary (written), a
+        // pressure and an inverse (read), the last flow (written), and nothing past them.
+        let (r, body) = (&found[0], &ops[2..4]);
+        assert_eq!(r.touches(body, 900), Some(true));
+        assert_eq!(r.touches(body, 50), Some(false));
+        assert_eq!(r.touches(body, 350), Some(false));
+        assert_eq!(r.touches(body, 700), Some(true));
+        assert_eq!(r.touches(body, 701), None);
+        assert_eq!(r.touches(body, 303), None);
     }
 
     /// Too few repetitions, a jump in the body, a slot at two strides, operations of
