@@ -17,7 +17,10 @@
 //! Each range is a function `fn(slots, frame) -> i32` (0: done; else a block failed, kept in the
 //! frame). A long range is cut into functions of at most [`CHUNK`] operations where no jump
 //! crosses the cut, so that compiling stays linear in the program's size. Within a
-//! straight-line stretch, a slot read again is taken from a register rather than loaded.
+//! straight-line stretch, a slot read again is taken from a register rather than loaded. A
+//! repeat ([`multipole_run::program::repeats`]: a network's like components, one body of
+//! operations with each slot moved by a stride) is a loop over its repetitions with the body
+//! once, so that the code grows with the distinct bodies, not with the network.
 //!
 //! Only [`call`] holds `unsafe` code: calling the compiled functions, and what they call back.
 
@@ -472,9 +475,10 @@ struct Rolled {
     /// by `k` times the stride.
     k: Value,
     at: HashMap<i64, Value>,
-    /// The values of slots read or written since the body's last store (by the slot of the
-    /// first repetition, whose stride is one: the same slot in every repetition). A store
-    /// forgets the others: two slots of different strides meet in some repetitions.
+    /// The values of slots read or written since the body's last store, by the slot the body
+    /// names (which has one stride, so one address in a repetition wherever the body names
+    /// it). A store forgets the others: two slots of different strides meet in some
+    /// repetitions.
     known: HashMap<u32, Value>,
 }
 
