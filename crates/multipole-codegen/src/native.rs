@@ -77,6 +77,10 @@ fn system(out: &mut String, prog: &Program) {
         return;
     }
     let n = prog.n_slots;
+    let (setup, rhs) = (
+        &prog.ops[prog.setup.clone()],
+        &prog.ops[prog.main.start..prog.derivs.end],
+    );
     // Many states are copied as slices where they lie in one run (a few, one by one).
     let n_states = prog.derivatives.len();
     let runs = prog.derivative_runs().filter(|_| n_states >= 16);
@@ -98,14 +102,14 @@ fn system(out: &mut String, prog: &Program) {
     let _ = writeln!(
         out,
         "\n/// The derivatives as an ODE system of their own, with no machine in between: states in,\n/// derivatives out (inputs keep their given values).\n#[derive(Clone, Debug)]\npub struct System {{\n    s: Box<[f64; {n}]>,\n}}\n\nimpl System {{\n    /// The system with the model's given values (`values`: one per variable, NaN where none).\n    {}pub fn new(values: &[f64]) -> System {{\n        let mut s = Box::new([f64::NAN; {n}]);\n        // The variable each slot holds (u32::MAX: none).\n        const VARS: [u32; {}] = {:?};\n        for (slot, &v) in VARS.iter().enumerate() {{\n            if let Some(x) = values.get(v as usize) {{\n                s[slot] = *x;\n            }}\n        }}",
-        skip(&prog.ops[prog.setup.clone()]),
+        skip(setup),
         prog.slot_var.len(),
         prog.slot_var
     );
     for (slot, v) in &prog.consts {
         let _ = writeln!(out, "        s[{slot}] = {};", lit(*v));
     }
-    w.ops(out, &prog.ops[prog.setup.clone()], "        ");
+    w.ops(out, setup, "        ", loops_every_repeat(setup));
     let _ = writeln!(
         out,
         "        System {{ s }}\n    }}\n\n    /// The states' values in their slots.\n    pub fn initial(&self) -> Vec<f64> {{\n        {}\n    }}\n}}\n\nimpl multipole_runtime::solve::OdeSystem for System {{\n    fn dim(&self) -> usize {{\n        {}\n    }}\n\n    {}fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {{\n        let s = &mut *self.s;",
@@ -121,7 +125,7 @@ fn system(out: &mut String, prog: &Program) {
             ),
         },
         n_states,
-        skip(&prog.ops[prog.main.start..prog.derivs.end])
+        skip(rhs)
     );
     // The states in and the derivatives out: as slices where each lies in one run of slots.
     let (states_in, derivatives_out): (Vec<String>, Vec<String>) = match runs {
@@ -140,7 +144,7 @@ fn system(out: &mut String, prog: &Program) {
         let _ = writeln!(out, "        {line}");
     }
     w.declared.fill(false);
-    w.ops(out, &prog.ops[prog.main.start..prog.derivs.end], "        ");
+    w.ops(out, rhs, "        ", loops_every_repeat(rhs));
     for line in derivatives_out {
         let _ = writeln!(out, "        {line}");
     }
@@ -156,20 +160,25 @@ fn system(out: &mut String, prog: &Program) {
 /// part of every run.)
 const LOOP_MIN_OPS: usize = 2048;
 
-/// The repeats of `ops` written as loops.
-fn loops(ops: &[Op]) -> Vec<Repeat> {
+/// Whether a function of these operations writes every repeat as a loop (else only those of
+/// [`LOOP_MIN_OPS`]).
+fn loops_every_repeat(function: &[Op]) -> bool {
+    function.len() > LONGEST_FORMATTED
+}
+
+/// The repeats of `ops` written as loops: all of them, or those of [`LOOP_MIN_OPS`].
+fn loops(ops: &[Op], every: bool) -> Vec<Repeat> {
     let mut all = repeats(ops);
-    if ops.len() <= LONGEST_FORMATTED {
+    if !every {
         all.retain(|r| r.period * r.count >= LOOP_MIN_OPS);
     }
     all
 }
 
-/// The statements `ops` are written as, a loop's body once.
-fn written_len(ops: &[Op]) -> usize {
-    loops(ops)
-        .iter()
-        .fold(ops.len(), |n, r| n - r.period * (r.count - 1))
+/// The statements a function of `ops` is written as, a loop's body once.
+fn written_len(function: &[Op]) -> usize {
+    let loops = loops(function, loops_every_repeat(function));
+    function.len() - loops.iter().map(Repeat::folded).sum::<usize>()
 }
 
 /// The most operations in a function that rustfmt is given to format.
@@ -234,7 +243,9 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
         out.push_str("            _ => break,\n        }\n    }\n    Ok(())\n}\n");
         return;
     }
-    // Segments of straight-line code over a view of the slots, between the blocks solved.
+    // Segments of straight-line code over a view of the slots, between the blocks solved;
+    // whether every repeat is a loop is the function's choice, as its `rustfmt::skip` was.
+    let every = loops_every_repeat(ops);
     for segment in ops.split_inclusive(|op| matches!(op, Op::Block { .. })) {
         let (straight, block) = match segment.split_last() {
             Some((Op::Block { index }, rest)) => (rest, Some(*index)),
@@ -247,7 +258,7 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
                 prog.n_slots
             );
             w.declared.fill(false);
-            w.ops(out, straight, "        ");
+            w.ops(out, straight, "        ", every);
             out.push_str("    }\n");
         }
         if let Some(index) = block {
@@ -359,11 +370,12 @@ impl Writer<'_> {
 
     /// Straight-line operations (no jump, counter or block), `indent` deep, each repeat of
     /// them as a loop over the repetition `k` with its body once, each slot moved by `k` times
-    /// its stride ([`multipole_run::program::repeats`]): the interpreter's operations in its
+    /// its stride ([`multipole_run::program::repeats`]; `every` repeat, or only long ones:
+    /// [`loops_every_repeat`] of the function they are in): the interpreter's operations in its
     /// order. Inside a loop the temporaries are slots: those declared as locals that it reads
     /// or writes are stored before it, and those it writes are read from the slots after it.
-    fn ops(&mut self, out: &mut String, ops: &[Op], indent: &str) {
-        let loops = loops(ops);
+    fn ops(&mut self, out: &mut String, ops: &[Op], indent: &str, every: bool) {
+        let loops = loops(ops, every);
         let mut next = loops.iter().peekable();
         let mut i = 0;
         while i < ops.len() {

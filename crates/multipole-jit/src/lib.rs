@@ -143,32 +143,6 @@ fn check(prog: &Program) -> Result<(), String> {
     Ok(())
 }
 
-/// The slot an operation writes, if any.
-fn dst_of(op: &Op) -> Option<u32> {
-    match *op {
-        Op::Copy { dst, .. }
-        | Op::Add { dst, .. }
-        | Op::Sub { dst, .. }
-        | Op::Mul { dst, .. }
-        | Op::Div { dst, .. }
-        | Op::Max { dst, .. }
-        | Op::Min { dst, .. }
-        | Op::PowI { dst, .. }
-        | Op::Sqrt { dst, .. }
-        | Op::Abs { dst, .. }
-        | Op::Un { dst, .. }
-        | Op::Bin { dst, .. }
-        | Op::Call1 { dst, .. }
-        | Op::Call2 { dst, .. }
-        | Op::Call3 { dst, .. }
-        | Op::Interp { dst, .. }
-        | Op::Select { dst, .. }
-        | Op::Set { dst, .. } => Some(dst),
-        Op::Count { counter, .. } => Some(counter),
-        Op::JumpIfZero { .. } | Op::Jump { .. } | Op::Block { .. } => None,
-    }
-}
-
 /// The slots an operation reads or writes.
 fn slots_of(op: &Op) -> Vec<u32> {
     match *op {
@@ -316,7 +290,8 @@ impl<'p> Jit<'p> {
             imports.insert(name, id);
         }
         // A constant slot that an operation writes is not a constant (none is, today).
-        let written: std::collections::HashSet<u32> = prog.ops.iter().filter_map(dst_of).collect();
+        let written: std::collections::HashSet<u32> =
+            prog.ops.iter().filter_map(Op::written).collect();
         let consts = prog
             .consts
             .iter()
@@ -611,16 +586,16 @@ impl<'a, 'b> Emit<'a, 'b> {
     }
 
     /// The address that slot `slot` of the first repetition has in the current one, less the
-    /// slot's own offset; and its stride.
-    fn rolled_base(&mut self, slot: u32) -> (Value, i64) {
+    /// slot's own offset.
+    fn rolled_base(&mut self, slot: u32) -> Value {
         let base = self.b.use_var(self.slots);
         let r = self.rolled.as_mut().expect("inside a loop");
         let stride = r.repeat.stride(slot).expect("a slot of the body");
         if stride == 0 {
-            return (base, 0);
+            return base;
         }
         // The body is one Cranelift block, and no operation of it changes the slots' address.
-        let at = match r.at.get(&stride) {
+        match r.at.get(&stride) {
             Some(at) => *at,
             None => {
                 let off = self.b.ins().imul_imm_s(r.k, stride * 8);
@@ -628,8 +603,7 @@ impl<'a, 'b> Emit<'a, 'b> {
                 r.at.insert(stride, at);
                 at
             }
-        };
-        (at, stride)
+        }
     }
 
     /// A slot inside a loop: a constant (of stride zero) inlined, else what the body last
@@ -644,7 +618,7 @@ impl<'a, 'b> Emit<'a, 'b> {
         {
             return self.f64(c);
         }
-        let (base, _) = self.rolled_base(slot);
+        let base = self.rolled_base(slot);
         let v = self
             .b
             .ins()
@@ -655,7 +629,7 @@ impl<'a, 'b> Emit<'a, 'b> {
     }
 
     fn store_rolled(&mut self, slot: u32, v: Value) {
-        let (base, _) = self.rolled_base(slot);
+        let base = self.rolled_base(slot);
         self.b
             .ins()
             .store(MemFlagsData::trusted(), v, base, (slot * 8) as i32);
@@ -671,11 +645,11 @@ impl<'a, 'b> Emit<'a, 'b> {
     fn rolled(&mut self, ops: &[Op], repeat: &Repeat) -> Result<(), String> {
         // The temporaries held in variables whose slots the loop reads or writes: to the
         // slots before it, and those it writes from the slots after it.
-        let body = &ops[repeat.start..repeat.start + repeat.period];
+        let body = repeat.start..repeat.start + repeat.period;
         let mut touched: Vec<(u32, Variable, bool)> = self
             .temps
             .iter()
-            .filter_map(|(t, v)| Some((*t, *v, repeat.touches(body, *t)?)))
+            .filter_map(|(t, v)| Some((*t, *v, repeat.touches(&ops[body.clone()], *t)?)))
             .collect();
         touched.sort_unstable_by_key(|t| t.0);
         let base = self.b.use_var(self.slots);
@@ -689,7 +663,7 @@ impl<'a, 'b> Emit<'a, 'b> {
         let k = self.b.declare_var(types::I64);
         let zero = self.b.ins().iconst(types::I64, 0);
         self.b.def_var(k, zero);
-        let (head, body, exit) = (
+        let (head, each, exit) = (
             self.b.create_block(),
             self.b.create_block(),
             self.b.create_block(),
@@ -701,8 +675,8 @@ impl<'a, 'b> Emit<'a, 'b> {
             .b
             .ins()
             .icmp_imm_s(IntCC::UnsignedLessThan, kv, repeat.count as i64);
-        self.b.ins().brif(more, body, &[], exit, &[]);
-        self.b.switch_to_block(body);
+        self.b.ins().brif(more, each, &[], exit, &[]);
+        self.b.switch_to_block(each);
         let kv = self.b.use_var(k);
         self.rolled = Some(Rolled {
             repeat: repeat.clone(),
@@ -710,7 +684,6 @@ impl<'a, 'b> Emit<'a, 'b> {
             at: HashMap::new(),
             known: HashMap::new(),
         });
-        let body = repeat.start..repeat.start + repeat.period;
         for (j, op) in body.clone().zip(&ops[body]) {
             self.op(j, *op)?;
         }

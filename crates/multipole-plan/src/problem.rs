@@ -443,10 +443,7 @@ impl<'m> Problem<'m> {
         }
         // Each once, in the order first named (a variable's id is its index in the model).
         let mut seen = vec![false; m.vars.len()];
-        goal.retain(|v| match seen.get_mut(v.index()) {
-            Some(s) => !std::mem::replace(s, true),
-            None => true,
-        });
+        goal.retain(|v| !std::mem::replace(&mut seen[v.index()], true));
         goal
     }
 

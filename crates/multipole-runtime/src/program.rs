@@ -546,6 +546,11 @@ impl Repeat {
         self.start + self.period * self.count
     }
 
+    /// The operations its loop leaves out of the code: every repetition but the first.
+    pub fn folded(&self) -> usize {
+        self.period * (self.count - 1)
+    }
+
     /// Whether the repeat names slot `t` in some repetition (`Some`), and whether it writes
     /// it there; `body` is its body (its first `period` operations).
     pub fn touches(&self, body: &[Op], t: u32) -> Option<bool> {
@@ -687,9 +692,7 @@ fn repeat_at(ops: &[Op], i: usize, period: usize) -> Option<Repeat> {
 /// How many operations `ops` amounts to with each repeat counted as its body: what compiled
 /// code for it grows with.
 pub fn rolled_len(ops: &[Op]) -> usize {
-    repeats(ops)
-        .iter()
-        .fold(ops.len(), |n, r| n - r.period * (r.count - 1))
+    ops.len() - repeats(ops).iter().map(Repeat::folded).sum::<usize>()
 }
 
 #[cfg(test)]
@@ -797,9 +800,17 @@ mod tests {
         // Fifteen repetitions of two: 30 operations, under the fewest a loop is worth.
         let short: Vec<Op> = (0..15).flat_map(|k| [add(k), add(k + 1000)]).collect();
         assert_eq!(repeats(&short), Vec::new());
+        // Forty of one: a repeat of one operation, its three slots at their strides.
         let long: Vec<Op> = (0..40).map(add).collect();
-        check(&long, &repeats(&long));
-        assert_eq!(repeats(&long).len(), 1);
+        assert_eq!(
+            repeats(&long),
+            vec![Repeat {
+                start: 0,
+                period: 1,
+                count: 40,
+                strides: vec![(0, 1), (50, 2), (100, 1)],
+            }]
+        );
         // A jump every other operation.
         let jumps: Vec<Op> = (0..40)
             .flat_map(|k| [add(k), Op::JumpIfZero { c: k, to: 0 }])
@@ -823,7 +834,7 @@ mod tests {
         check(&two, &found);
         assert_eq!(found.len(), 1);
         assert_eq!((found[0].start, found[0].period), (2, 2));
-        // Every other operation a division, or reading another table.
+        // Two of every three operations reading a table of their own.
         let kinds: Vec<Op> = (0..40)
             .map(|k| match k % 3 {
                 0 => add(k),
