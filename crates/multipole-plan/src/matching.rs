@@ -44,53 +44,58 @@ impl Assignment {
 pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     let n_nodes = p.nodes.len();
     let n_vars = p.rep.len();
-    let mut outputs: Vec<Vec<VarId>> = vec![Vec::new(); n_nodes];
-    let mut computed_by: Vec<Option<usize>> = vec![None; n_vars];
+    // Four bytes a node and a class where a large model has millions of each: the outputs of
+    // a relation block (the only node that may compute more than one class) aside, the one
+    // output of every other node in `single`.
+    let mut single: Vec<u32> = vec![NONE; n_nodes];
+    let mut block_outputs: Vec<(usize, Vec<VarId>)> = Vec::new();
+    let mut computed_by: Vec<Option<u32>> = vec![None; n_vars];
     let mut conflicts = Vec::new();
     let mut left_over = Vec::new();
 
     // Fixed directions first.
     for (i, node) in p.nodes.iter().enumerate() {
-        let outs: Vec<VarId> = match &node.kind {
-            NodeKind::Directed(d) => d.outputs.clone(),
-            NodeKind::Fixed { var, .. } => vec![*var],
+        let outs: &[VarId] = match &node.kind {
+            NodeKind::Directed(d) => &d.outputs,
+            NodeKind::Fixed { var, .. } => std::slice::from_ref(var),
             NodeKind::Equation(_) => continue,
         };
-        let mut any = false;
-        for o in outs {
+        let mut computes = Vec::new();
+        for &o in outs {
             if p.known[o.index()].is_some() {
                 // Computing something known: over-determined.
                 continue;
             }
             match computed_by[o.index()] {
-                Some(other) => conflicts.push((i, o, other)),
+                Some(other) => conflicts.push((i, o, other as usize)),
                 None => {
-                    computed_by[o.index()] = Some(i);
-                    outputs[i].push(o);
-                    any = true;
+                    computed_by[o.index()] = Some(i as u32);
+                    computes.push(o);
                 }
             }
         }
-        if !any {
-            left_over.push(i);
+        match computes[..] {
+            [] => left_over.push(i),
+            [o] if matches!(node.kind, NodeKind::Fixed { .. }) => single[i] = o.0,
+            _ => block_outputs.push((i, computes)),
         }
     }
 
     // Propagation: an equation with one uncomputed unknown must compute it.
     let is_eq = |i: usize| matches!(p.nodes[i].kind, NodeKind::Equation(_));
-    let mut open: Vec<usize> = vec![0; n_nodes];
+    let mut open: Vec<u32> = vec![0; n_nodes];
     let mut queue = VecDeque::new();
     for (i, count) in open.iter_mut().enumerate() {
         if !is_eq(i) {
             continue;
         }
-        *count = p.unknowns(i).len();
+        *count = p.unknowns(i).len() as u32;
         if *count == 1 {
             queue.push_back(i);
         }
     }
     // Newly computed classes lower the count of the equations that mention them.
-    let settle = |v: VarId, open: &mut Vec<usize>, queue: &mut VecDeque<usize>| {
+    let settle = |v: VarId, open: &mut Vec<u32>, queue: &mut VecDeque<usize>| {
         for m in p.uses(v) {
             if is_eq(m) && open[m] > 0 {
                 open[m] -= 1;
@@ -119,17 +124,19 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
             continue;
         };
         assigned[i] = true;
-        computed_by[u.index()] = Some(i);
-        outputs[i].push(u);
+        computed_by[u.index()] = Some(i as u32);
+        single[i] = u.0;
         open[i] = 0;
         settle(u, &mut open, &mut queue);
     }
+    drop(open);
 
     // Matching over what is left: the loops. Each direction has a cost (below); within each
     // connected part of what is left, a matching of least total cost is found by successive
     // shortest augmenting paths; a part too large for that is matched greedily, cheap
     // directions first.
     let rest: Vec<usize> = (0..n_nodes).filter(|&i| is_eq(i) && !assigned[i]).collect();
+    drop(assigned);
     let mut candidates: Vec<Vec<(VarId, u32)>> = vec![Vec::new(); n_nodes];
     for &e in &rest {
         let mut c: Vec<(u32, VarId)> = p
@@ -157,26 +164,30 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     }
     for &e in &rest {
         match matched_node[e] {
-            Some(v) => outputs[e].push(v),
+            Some(v) => single[e] = v.0,
             None => left_over.push(e),
         }
     }
     left_over.sort_unstable();
     // One table, not a vector a node: a large model has millions of nodes.
     let mut table = Groups::with_capacity(n_nodes, n_nodes);
-    for o in outputs {
-        table.push(o);
+    let mut blocks = block_outputs.into_iter().peekable();
+    for (i, &o) in single.iter().enumerate() {
+        match blocks.next_if(|b| b.0 == i) {
+            Some((_, outs)) => table.push(outs),
+            None => table.push((o != NONE).then_some(VarId(o))),
+        }
     }
     Assignment {
         outputs: table,
-        computed_by: computed_by
-            .into_iter()
-            .map(|by| by.map(|n| n as u32))
-            .collect(),
+        computed_by,
         left_over,
         conflicts,
     }
 }
+
+/// No output in `assign`'s table of single outputs.
+const NONE: u32 = u32::MAX;
 
 /// The cost of computing a variable in a direction: alone on one side 0; by inverting
 /// arithmetic 1; through an inverse defined everywhere (a square root squared, `ln`
@@ -230,7 +241,7 @@ fn least_cost(
     part: &[usize],
     candidates: &[Vec<(VarId, u32)>],
     matched_node: &mut [Option<VarId>],
-    computed_by: &mut [Option<usize>],
+    computed_by: &mut [Option<u32>],
 ) {
     let cost_of = |e: usize, v: VarId| {
         candidates[e]
@@ -253,7 +264,9 @@ fn least_cost(
                 if dist_var.get(&v).is_none_or(|&old| dv < old) {
                     dist_var.insert(v, dv);
                     reached_by.insert(v, a);
-                    if let Some(b) = computed_by[v.index()].filter(|&b| matched_node[b] == Some(v))
+                    if let Some(b) = computed_by[v.index()]
+                        .map(|b| b as usize)
+                        .filter(|&b| matched_node[b] == Some(v))
                     {
                         let db = dv - cost_of(b, v);
                         if dist_eq.get(&b).is_none_or(|&old| db < old) {
@@ -275,7 +288,7 @@ fn least_cost(
             let a = reached_by[&v];
             let prev = matched_node[a];
             matched_node[a] = Some(v);
-            computed_by[v.index()] = Some(a);
+            computed_by[v.index()] = Some(a as u32);
             match prev {
                 Some(pv) if a != start => v = pv,
                 _ => break,
@@ -292,7 +305,7 @@ fn augment(
     limit: u32,
     candidates: &[Vec<(VarId, u32)>],
     matched_node: &mut [Option<VarId>],
-    computed_by: &mut [Option<usize>],
+    computed_by: &mut [Option<u32>],
 ) -> bool {
     // parent of a class: the equation that reached it.
     let mut parent: HashMap<VarId, usize> = HashMap::new();
@@ -312,14 +325,15 @@ fn augment(
                         let e = parent[&v];
                         let prev = matched_node[e];
                         matched_node[e] = Some(v);
-                        computed_by[v.index()] = Some(e);
+                        computed_by[v.index()] = Some(e as u32);
                         match prev {
                             Some(pv) if e != start => v = pv,
                             _ => return true,
                         }
                     }
                 }
-                Some(owner) if matched_node[owner] == Some(v) => {
+                Some(owner) if matched_node[owner as usize] == Some(v) => {
+                    let owner = owner as usize;
                     // Matched in this phase: it may move.
                     parent.insert(v, e);
                     if visited_eq.insert(owner) {

@@ -863,7 +863,7 @@ impl<'a> Flattener<'a> {
                     }
                     return self.unknown_instance(ns_prefix, cp, 0);
                 }
-                Own::Class(t, base) => (t, base, ns_prefix.trim_end_matches('.').to_string()),
+                Own::Class(t, base) => (t, base, Cow::Borrowed(ns_prefix.trim_end_matches('.'))),
             }
         } else {
             // `inst.member` in the scheme, the common case, needs no new string.
@@ -873,7 +873,7 @@ impl<'a> Flattener<'a> {
                 Cow::Owned(format!("{ns_prefix}{}", cp.names[..last].join(".")))
             };
             match self.instances.get(&self.model.instances, inst.as_ref()) {
-                Some(Some((t, base))) => (t, base, inst.into_owned()),
+                Some(Some((t, base))) => (t, base, inst),
                 // An instance whose class has errors: already reported.
                 Some(None) => return None,
                 None => {

@@ -7,11 +7,18 @@
 //! flattening's peak beside the model it copies; this is 16 bytes an instance and 5 a bucket.
 //! An instance not placed (its class has errors, or it is one too many) keeps its name here,
 //! so that paths through it are not reported again.
+//!
+//! Beside the hash table, a small table of the names found last: connections written one after
+//! another name the same few instances again and again (a resistor's four ends, a volume's
+//! neighbours), and at a million instances every probe of the large table is a miss of the
+//! caches, where the small table stays in them. An entry of the small table is checked against
+//! the name like any other, so it only ever answers what the large table would.
 
+use std::cell::Cell;
 use std::hash::BuildHasher;
 
 use fnv::FnvBuildHasher;
-use hashbrown::HashTable;
+use hashbrown::{HashTable, hash_table};
 
 use multipole_syntax::ast::Name;
 
@@ -28,7 +35,15 @@ pub(super) struct InstanceTable<'a> {
     index: HashTable<u32>,
     /// The names of the instances not placed.
     unplaced: Vec<Name>,
+    /// The entries found last, by their names' hash: in each, the hash's upper half and the
+    /// entry's index plus one (zero for none). Empty until the table is large enough to need it.
+    recent: Box<[Cell<u64>]>,
 }
+
+/// The small table's size, in entries of 8 bytes: 128 KiB, within a core's second-level cache,
+/// and more than the instances that a mesh's row of connections names between two mentions of
+/// the same volume.
+const RECENT: usize = 1 << 14;
 
 #[derive(Clone, Copy)]
 struct Entry<'a> {
@@ -54,6 +69,9 @@ fn hash(name: &str) -> u64 {
 impl<'a> InstanceTable<'a> {
     /// Room for `n` more instances.
     pub(super) fn reserve(&mut self, n: usize, instances: &[Instance]) {
+        if self.recent.is_empty() && self.entries.len() + n > RECENT {
+            self.recent = (0..RECENT).map(|_| Cell::new(0)).collect();
+        }
         self.entries.reserve(n);
         let (entries, unplaced) = (&self.entries, &self.unplaced);
         self.index
@@ -89,14 +107,16 @@ impl<'a> InstanceTable<'a> {
 
     /// Enters `entry` under `full`, in the place of an entry of that name if there is one.
     fn enter(&mut self, instances: &[Instance], full: &str, entry: Entry<'a>) {
-        match self.find(instances, full) {
-            Some(i) => self.entries[i] = entry,
-            None => {
-                let i = self.entries.len() as u32;
-                let (entries, unplaced) = (&self.entries, &self.unplaced);
-                self.index.insert_unique(hash(full), i, |&i| {
-                    hash(name(entries[i as usize], instances, unplaced))
-                });
+        let (entries, unplaced) = (&self.entries, &self.unplaced);
+        let at = self.entries.len() as u32;
+        match self.index.entry(
+            hash(full),
+            |&i| name(entries[i as usize], instances, unplaced) == full,
+            |&i| hash(name(entries[i as usize], instances, unplaced)),
+        ) {
+            hash_table::Entry::Occupied(e) => self.entries[*e.get() as usize] = entry,
+            hash_table::Entry::Vacant(e) => {
+                e.insert(at);
                 self.entries.push(entry);
             }
         }
@@ -104,10 +124,23 @@ impl<'a> InstanceTable<'a> {
 
     /// The index of the entry named `full`.
     fn find(&self, instances: &[Instance], full: &str) -> Option<usize> {
-        let i = self.index.find(hash(full), |&i| {
-            name(self.entries[i as usize], instances, &self.unplaced) == full
-        })?;
-        Some(*i as usize)
+        let h = hash(full);
+        let named = |i: usize| name(self.entries[i], instances, &self.unplaced) == full;
+        if self.recent.is_empty() {
+            return self
+                .index
+                .find(h, |&i| named(i as usize))
+                .map(|&i| i as usize);
+        }
+        let tag = tag(h);
+        let slot = &self.recent[tag as usize % RECENT];
+        let seen = slot.get();
+        if seen >> 32 == tag && seen as u32 != 0 && named(seen as u32 as usize - 1) {
+            return Some(seen as u32 as usize - 1);
+        }
+        let i = *self.index.find(h, |&i| named(i as usize))? as usize;
+        slot.set(tag << 32 | (i as u64 + 1));
+        Some(i)
     }
 
     /// The instance named `full`: its template and first variable, or none when it was not
@@ -132,10 +165,112 @@ impl<'a> InstanceTable<'a> {
     }
 }
 
+/// The small table's key of a name's hash: FNV's middle bits are poorly spread over names that
+/// differ in their last characters (`n3_14`, `n3_15`), and a multiplication spreads every bit
+/// into the upper half.
+fn tag(h: u64) -> u64 {
+    h.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32
+}
+
 /// The full name of `e`.
 fn name<'s>(e: Entry<'_>, instances: &'s [Instance], unplaced: &'s [Name]) -> &'s str {
     match e.template {
         Some(_) => &instances[e.at as usize].name,
         None => &unplaced[e.at as usize],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::HashMap;
+    use std::sync::Arc;
+
+    use super::*;
+    use multipole_syntax::Span;
+
+    /// A table of `n` placed instances named as a mesh's are, with its model's instances.
+    fn mesh(n: usize) -> Vec<Instance> {
+        (0..n)
+            .map(|i| Instance {
+                name: format!("n{}_{}", i / 100, i % 100).as_str().into(),
+                class: Arc::from("Node"),
+                span: Span::NONE,
+            })
+            .collect()
+    }
+
+    /// Every lookup of a large table (one with the small table of names found last) answers
+    /// what a map by name answers, whether the names come again soon after (a row of
+    /// connections), in a stride that makes the small table's entries collide, or not at all;
+    /// an entry entered again under its name is replaced in place, and a name never entered is
+    /// none.
+    #[test]
+    fn lookups_answer_what_a_map_by_name_answers() {
+        let t = Template::default();
+        let n = 3 * RECENT;
+        let instances = mesh(n);
+        let mut table = InstanceTable::default();
+        table.reserve(n, &instances);
+        assert!(!table.recent.is_empty());
+        let mut expected = HashMap::new();
+        for (i, inst) in instances.iter().enumerate() {
+            table.placed(&instances, InstanceId(i as u32), &t, 7 * i as u32);
+            expected.insert(inst.name.to_string(), 7 * i as u32);
+        }
+        // Replaced in place: the same index, the new first variable.
+        table.placed(&instances, InstanceId(5), &t, 1);
+        expected.insert(instances[5].name.to_string(), 1);
+        table.not_placed(&instances, "broken".into());
+
+        let check = |name: &str| {
+            let got = table.get(&instances, name).map(|p| p.map(|(_, base)| base));
+            let want = match name {
+                "broken" => Some(None),
+                _ => expected.get(name).map(|&b| Some(b)),
+            };
+            assert_eq!(got, want, "{name}");
+        };
+        for round in 0..3 {
+            for i in 0..n {
+                // Each name a few times in a row, then its neighbour's, then one far away.
+                for j in [i, i, (i + 1) % n, (i * 7919 + round) % n, (i + RECENT) % n] {
+                    check(&instances[j].name);
+                }
+            }
+        }
+        for name in ["broken", "n0_100", "n", "", "n1_1.p"] {
+            check(name);
+        }
+        // Two names of one key, only the first entered: the second is none, though the small
+        // table holds the first under that key.
+        let mut by_tag = HashMap::new();
+        let (a, b) = (0u32..)
+            .map(|i| format!("x{i}"))
+            .find_map(|name| {
+                let earlier = by_tag.insert(tag(hash(&name)), name.clone());
+                earlier.map(|e| (e, name))
+            })
+            .expect("two names of one key");
+        let mut with_a = instances.clone();
+        with_a.push(Instance {
+            name: a.as_str().into(),
+            class: Arc::from("Node"),
+            span: Span::NONE,
+        });
+        table.placed(&with_a, InstanceId(n as u32), &t, 3);
+        assert_eq!(
+            table.get(&with_a, &a).map(|p| p.map(|p| p.1)),
+            Some(Some(3))
+        );
+        assert_eq!(table.get(&with_a, &b).map(|p| p.map(|p| p.1)), None, "{b}");
+        let instances = with_a;
+        assert_eq!(table.iter(&instances).count(), n + 2);
+        assert_eq!(
+            table
+                .iter(&instances)
+                .nth(5)
+                .map(|(name, p)| (name, p.map(|p| p.1))),
+            Some(("n0_5", Some(1)))
+        );
     }
 }
