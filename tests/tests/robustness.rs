@@ -226,3 +226,52 @@ fn hints_rank_names_of_the_same_shape_and_kind_first() {
         "{class:?}"
     );
 }
+
+/// A large scheme full of misspelt instance names is checked in a time of its size: every
+/// misspelling is reported, and the "did you mean", which looks through every instance's name,
+/// is given to the first hundred only (a 100 x 100 mesh with 9,900 such ends took 104 s to
+/// check when each had its hint, and 0.4 s now).
+#[test]
+fn misspelt_instances_by_the_thousand_are_reported_each_and_hinted_a_hundred_times() {
+    let text = multipole_tests::generate::mesh(40, "bdf", 0.01);
+    let mut wrong = 0;
+    let text: String = text
+        .lines()
+        .map(|l| {
+            match l
+                .strip_prefix("    connect h")
+                .and_then(|r| r.split_once(".p1 = n"))
+            {
+                Some((link, node)) => {
+                    wrong += 1;
+                    format!("    connect h{link}.p1 = m{node}\n")
+                }
+                None => format!("{l}\n"),
+            }
+        })
+        .collect();
+    assert_eq!(wrong, 40 * 39);
+    let c = check_text(&text);
+    let unknown: Vec<_> = c
+        .diags
+        .iter()
+        .filter(|d| d.code.as_str() == "E0120")
+        .collect();
+    assert_eq!(unknown.len(), wrong, "{:?}", &c.diags[..3]);
+    let hinted: Vec<usize> = (0..unknown.len())
+        .filter(|&i| {
+            unknown[i]
+                .notes
+                .iter()
+                .any(|n| n.starts_with("did you mean"))
+        })
+        .collect();
+    assert_eq!(hinted, (0..100).collect::<Vec<_>>());
+    // `m0_0` is one letter from the node `n0_0` and from the links `h0_0` and `v0_0`.
+    assert!(
+        unknown[0].message.contains("`m0_0`")
+            && unknown[0].notes.iter().any(|n| n.contains("`n0_0`")),
+        "{:?}",
+        unknown[0]
+    );
+}

@@ -107,6 +107,7 @@ fn flatten_entry(
         scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
         units_checked: HashSet::new(),
+        instance_hints: MAX_INSTANCE_HINTS,
     };
     let decl = lib.scheme_decl(e);
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
@@ -509,6 +510,24 @@ struct Flattener<'a> {
     /// The instance declarations inside classes whose arguments' units have been checked
     /// (once per declaration, not per instance of the class), by where they start.
     units_checked: HashSet<(u32, u32)>,
+    /// How many more diagnostics may look through every instance's name for a "did you mean"
+    /// ([`MAX_INSTANCE_HINTS`]).
+    instance_hints: u32,
+}
+
+/// The diagnostics that look through every instance's name for a "did you mean" (an unknown
+/// instance, a modification of none, a shared parameter nobody reads), at most: each such hint
+/// costs the whole scheme, and a scheme of 10⁴ instances with 10⁴ unknown ones took 104 s to
+/// check when each had its hint. The diagnostics after these are reported without one.
+const MAX_INSTANCE_HINTS: u32 = 100;
+
+impl Flattener<'_> {
+    /// Whether one more diagnostic may look through every instance for its hint.
+    fn instance_hint(&mut self) -> bool {
+        let left = self.instance_hints > 0;
+        self.instance_hints = self.instance_hints.saturating_sub(1);
+        left
+    }
 }
 
 /// Names in a scheme's expressions (its parameters' values, instance arguments): the scheme's

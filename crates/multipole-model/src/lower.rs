@@ -47,14 +47,41 @@ fn shape(c: char) -> u8 {
 /// length, the longest shared start, and the alphabet, so the hint never depends on the order
 /// of `candidates`. Up to three are named (one for a name of one or two letters): the nearest,
 /// and those at most one edit further.
-pub(crate) fn did_you_mean(name: &str, candidates: &[String]) -> Option<String> {
-    let ranked: Vec<(String, u8)> = candidates.iter().map(|c| (c.clone(), 0)).collect();
-    did_you_mean_ranked(name, &ranked)
+pub(crate) fn did_you_mean<S: AsRef<str>>(name: &str, candidates: &[S]) -> Option<String> {
+    nearest(name, candidates.iter().map(|c| (c.as_ref(), 0)))
 }
 
 /// [`did_you_mean`] with a rank of each candidate's kind (lower first), after the distance and
 /// the shape: what the user is likelier to have meant (a given parameter before a derived one).
 pub(crate) fn did_you_mean_ranked(name: &str, candidates: &[(String, u8)]) -> Option<String> {
+    nearest(name, candidates.iter().map(|(c, rank)| (c.as_str(), *rank)))
+}
+
+/// The least number of edits between two ASCII names that their letters alone show, whatever
+/// their order (the larger of the two counts of letters one has and the other has not): never
+/// more than the Damerau-Levenshtein distance, since an insertion, a deletion or a substitution
+/// changes either count by at most one and a transposition changes neither. It takes a pass
+/// over each name where the distance takes a table of both, and rules out nearly every name of
+/// a large scheme. None when either name is not ASCII.
+fn letters_apart(a: &str, b: &str) -> Option<usize> {
+    if !a.is_ascii() || !b.is_ascii() {
+        return None;
+    }
+    let mut count = [0i32; 128];
+    for c in a.bytes() {
+        count[c as usize] += 1;
+    }
+    for c in b.bytes() {
+        count[c as usize] -= 1;
+    }
+    let (more, fewer) = count.iter().fold((0, 0), |(m, f), &c| {
+        (m + c.max(0) as usize, f + (-c).max(0) as usize)
+    });
+    Some(more.max(fewer))
+}
+
+/// The hint of [`did_you_mean_ranked`] over any candidates.
+fn nearest<'c>(name: &str, candidates: impl Iterator<Item = (&'c str, u8)>) -> Option<String> {
     let len = |c: &str| c.chars().count();
     let limit = (len(name).max(2) / 3).max(1);
     let prefix = |c: &str| {
@@ -69,10 +96,9 @@ pub(crate) fn did_you_mean_ranked(name: &str, candidates: &[(String, u8)]) -> Op
             .filter(|(a, b)| shape(*a) != shape(*b))
             .count()
     };
-    let mut near: Vec<(usize, &String, u8)> = candidates
-        .iter()
-        .filter(|(c, _)| c.as_str() != name)
-        .map(|(c, rank)| (strsim::damerau_levenshtein(name, c), c, *rank))
+    let mut near: Vec<(usize, &str, u8)> = candidates
+        .filter(|&(c, _)| c != name && letters_apart(name, c).is_none_or(|d| d <= limit))
+        .map(|(c, rank)| (strsim::damerau_levenshtein(name, c), c, rank))
         .filter(|(d, _, _)| *d <= limit)
         .collect();
     // The parts a name is made of (its runs of letters and of digits) say more of what was
@@ -637,5 +663,31 @@ fn visit_locals(e: &Expr, f: &mut impl FnMut(u32)) {
             visit_locals(a, f);
             visit_locals(b, f);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    proptest! {
+        /// The letters two names differ by never exceed their Damerau-Levenshtein distance, so
+        /// that ruling a candidate out by them never loses a hint: names over a few letters,
+        /// so that many are near one another, transpositions and repeats included.
+        #[test]
+        fn letters_apart_is_at_most_the_edit_distance(a in "[ab1_]{0,8}", b in "[ab1_]{0,8}") {
+            let d = strsim::damerau_levenshtein(&a, &b);
+            prop_assert!(letters_apart(&a, &b).unwrap() <= d, "{a} {b} {d}");
+        }
+    }
+
+    #[test]
+    fn letters_apart_counts_what_one_name_has_and_the_other_has_not() {
+        assert_eq!(letters_apart("n1_0", "m1_0"), Some(1));
+        assert_eq!(letters_apart("ab", "ba"), Some(0));
+        assert_eq!(letters_apart("n12_3", "n1"), Some(3));
+        assert_eq!(letters_apart("p", "π"), None);
     }
 }

@@ -530,9 +530,13 @@ impl<'a> Flattener<'a> {
         };
         for v in own_shared {
             if !self.shared_used.contains(&v) {
+                let hint = self.instance_hint();
                 let var = self.model.var(v);
                 let short = var.name.rsplit('.').next().unwrap_or(&var.name).to_string();
-                let mut names: Vec<String> = self.param_names_inside(&ns.prefix);
+                let mut names = match hint {
+                    true => self.param_names_inside(&ns.prefix),
+                    false => Vec::new(),
+                };
                 names.sort();
                 names.dedup();
                 let mut d = Diagnostic::new(
@@ -601,11 +605,14 @@ impl<'a> Flattener<'a> {
                 format!("no instance `{name}` to modify"),
             )
             .with_primary_label("unknown instance");
-            let names: Vec<String> = self
-                .instances
-                .iter(&self.model.instances)
-                .map(|(k, _)| k.to_string())
-                .collect();
+            let names: Vec<String> = match self.instance_hint() {
+                true => self
+                    .instances
+                    .iter(&self.model.instances)
+                    .map(|(k, _)| k.to_string())
+                    .collect(),
+                false => Vec::new(),
+            };
             if let Some(note) = did_you_mean(&name, &names) {
                 d = d.with_note(note);
             }
@@ -902,12 +909,9 @@ impl<'a> Flattener<'a> {
         let mut cands: Vec<String> = t.vars.iter().map(|v| v.name.clone()).collect();
         cands.extend(t.ports.keys().cloned());
         let class = self
-            .model
             .instances
-            .iter()
-            .rev()
-            .find(|i| i.name == inst)
-            .map(|i| i.class.clone())
+            .id(&self.model.instances, &inst)
+            .map(|id| self.model.instances[id.0 as usize].class.clone())
             .unwrap_or_default();
         let mut d = Diagnostic::new(
             Code::UnknownMember,
@@ -940,15 +944,22 @@ impl<'a> Flattener<'a> {
             );
             return None;
         }
-        let mut names: Vec<String> = self
-            .instances
-            .iter(&self.model.instances)
-            .map(|(n, _)| n)
-            .chain(self.arrays.keys().map(String::as_str))
-            .filter_map(|n| n.strip_prefix(&within))
-            .filter(|n| !n.contains('.'))
-            .map(str::to_string)
-            .collect();
+        // The names in the namespace, the scheme's parameters too where a name alone is
+        // written (the hint's order does not depend on theirs).
+        let note = self.instance_hint().then(|| {
+            let mut names: Vec<&str> = self
+                .instances
+                .iter(&self.model.instances)
+                .map(|(n, _)| n)
+                .chain(self.arrays.keys().map(String::as_str))
+                .filter_map(|n| n.strip_prefix(&within))
+                .filter(|n| !n.contains('.'))
+                .collect();
+            if k == 0 && cp.names.len() == 1 {
+                names.extend(self.scheme_params.keys().map(String::as_str));
+            }
+            did_you_mean(name, &names)
+        });
         let where_ = if within.is_empty() {
             "this scheme".to_string()
         } else {
@@ -960,11 +971,7 @@ impl<'a> Flattener<'a> {
             format!("no instance `{name}` in {where_}"),
         )
         .with_primary_label("unknown instance");
-        if k == 0 && cp.names.len() == 1 {
-            names.extend(self.scheme_params.keys().cloned());
-        }
-        names.sort();
-        if let Some(note) = did_you_mean(name, &names) {
+        if let Some(note) = note.flatten() {
             d = d.with_note(note);
         }
         self.diags.push(d);

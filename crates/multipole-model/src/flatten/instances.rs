@@ -149,6 +149,12 @@ impl<'a> InstanceTable<'a> {
         Some(self.entries[self.find(instances, full)?].placed())
     }
 
+    /// The model's id of the placed instance named `full`.
+    pub(super) fn id(&self, instances: &[Instance], full: &str) -> Option<InstanceId> {
+        let e = self.entries[self.find(instances, full)?];
+        e.template.map(|_| InstanceId(e.at))
+    }
+
     pub(super) fn contains(&self, instances: &[Instance], full: &str) -> bool {
         self.get(instances, full).is_some()
     }
