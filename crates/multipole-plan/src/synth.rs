@@ -702,19 +702,31 @@ impl Synth<'_, '_> {
         while (!by_splits || flat) && inner.iter().any(|c| self.is_loop(c, &all_torn)) {
             let mut best: Option<(usize, Reverse<VarId>)> = None;
             for c in inner.iter().filter(|c| self.is_loop(c, &all_torn)) {
+                // Each untorn output of the loop with its node and how many of the loop's
+                // other nodes read it: one pass over what the loop's nodes read, not one for
+                // each output (that was cubic in a large loop: a 32 x 32 mesh at steady state
+                // took 14 s to plan).
+                let mut readers: HashMap<VarId, (usize, usize)> = HashMap::new();
                 for &n in c {
                     for &v in self.outputs(n) {
-                        if all_torn.contains_key(&v) {
-                            continue;
+                        if !all_torn.contains_key(&v) {
+                            readers.insert(v, (n, 0));
                         }
-                        let readers = c
-                            .iter()
-                            .filter(|&&m| m != n && self.reads(m).contains(&v))
-                            .count();
-                        let key = (readers, Reverse(v));
-                        if best.is_none_or(|b| key > b) {
-                            best = Some(key);
+                    }
+                }
+                for &m in c {
+                    for v in self.reads(m) {
+                        if let Some((n, count)) = readers.get_mut(v)
+                            && *n != m
+                        {
+                            *count += 1;
                         }
+                    }
+                }
+                for (&v, &(_, count)) in &readers {
+                    let key = (count, Reverse(v));
+                    if best.is_none_or(|b| key > b) {
+                        best = Some(key);
                     }
                 }
             }
