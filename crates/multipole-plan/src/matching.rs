@@ -44,9 +44,9 @@ impl Assignment {
 pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     let n_nodes = p.nodes.len();
     let n_vars = p.rep.len();
-    // Four bytes a node and a class where a large model has millions of each: the outputs of
-    // a relation block (the only node that may compute more than one class) aside, the one
-    // output of every other node in `single`.
+    // A large model has millions of nodes and classes: four bytes a node for its one output
+    // (`single`; a relation block's, the only node that may compute several, aside), eight a
+    // class for the node computing it.
     let mut single: Vec<u32> = vec![NONE; n_nodes];
     let mut block_outputs: Vec<(usize, Vec<VarId>)> = Vec::new();
     let mut computed_by: Vec<Option<u32>> = vec![None; n_vars];

@@ -605,15 +605,15 @@ impl<'a> Flattener<'a> {
                 format!("no instance `{name}` to modify"),
             )
             .with_primary_label("unknown instance");
-            let names: Vec<String> = match self.instance_hint() {
-                true => self
+            let note = self.instance_hint().then(|| {
+                let names: Vec<&str> = self
                     .instances
                     .iter(&self.model.instances)
-                    .map(|(k, _)| k.to_string())
-                    .collect(),
-                false => Vec::new(),
-            };
-            if let Some(note) = did_you_mean(&name, &names) {
+                    .map(|(k, _)| k)
+                    .collect();
+                did_you_mean(&name, &names)
+            });
+            if let Some(note) = note.flatten() {
                 d = d.with_note(note);
             }
             self.diags.push(d);

@@ -35,8 +35,8 @@ pub(super) struct InstanceTable<'a> {
     index: HashTable<u32>,
     /// The names of the instances not placed.
     unplaced: Vec<Name>,
-    /// The entries found last, by their names' hash: in each, the hash's upper half and the
-    /// entry's index plus one (zero for none). Empty until the table is large enough to need it.
+    /// The entries found last, by their names' keys ([`tag`]): in each, the key and the entry's
+    /// index plus one (zero for none). Empty until the table is large enough to need it.
     recent: Box<[Cell<u64>]>,
 }
 
