@@ -762,6 +762,25 @@ impl<'a> Flattener<'a> {
                 .not_placed(&self.model.instances, name.into());
             return;
         };
+        if ns.depth >= compose::MAX_DEPTH {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::CyclicComposition,
+                    i.name.span,
+                    format!(
+                        "`{}` would be nested {} levels deep, more than the {} there may be",
+                        i.name.name,
+                        ns.depth + 1,
+                        compose::MAX_DEPTH
+                    ),
+                )
+                .with_primary_label("one level of composition too many")
+                .with_note("each class here holds an instance of the next: shorten the chain"),
+            );
+            self.instances
+                .not_placed(&self.model.instances, name.into());
+            return;
+        }
         if self.model.instances.len() >= compose::MAX_INSTANCES {
             self.too_big(i.span, "makes", compose::MAX_INSTANCES, "instances");
             self.instances

@@ -87,7 +87,8 @@ codes! {
     UnknownUnit = "W0117", "unknown-unit", Warning;
     /// A name used as a class where it is a scheme, or the other way round.
     NotAClass = "E0118", "not-a-class", Error;
-    /// A class contains an instance of itself, directly or through the classes it contains.
+    /// A class contains an instance of itself, directly or through the classes it contains; or
+    /// composition nests more than 100 levels deep.
     CyclicComposition = "E0119", "cyclic-composition", Error;
     /// A scheme instance or connection names an instance that does not exist.
     UnknownInstance = "E0120", "unknown-instance", Error;

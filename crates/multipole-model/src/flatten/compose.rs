@@ -38,6 +38,12 @@ pub(super) const MAX_ELEMENTS: f64 = 2e6;
 /// at a few gigabytes.
 pub(super) const MAX_INSTANCES: usize = 5_000_000;
 
+/// The most levels of composition: an instance of a scheme is at level 1, an instance inside
+/// it at level 2. Engineering models nest a few levels; a chain of classes each holding the
+/// next, thousands deep, would make names as long as the chain for every instance (memory that
+/// grows with the square of the depth) and recurse as deep in the flattener.
+pub(super) const MAX_DEPTH: u32 = 100;
+
 /// The most items a scheme's loops may unroll in all: a mesh written as loops unrolls about
 /// four connections a volume.
 pub(super) const MAX_UNROLLED: usize = 10_000_000;
