@@ -90,14 +90,11 @@ fn system(out: &mut String, prog: &Program) {
         declared: vec![false; n],
         rolled: None,
     };
-    // As for a range's function (see `function`): rustfmt overflows its stack on tens of
-    // thousands of statements (the 100 x 100 mesh's), so those are written indented already.
-    let skip = |ops: &[Op]| {
-        if written_len(ops) > LONGEST_FORMATTED {
-            "#[rustfmt::skip]\n    "
-        } else {
-            ""
-        }
+    // As for a range's function: a long `new` or `rhs` (the 100 x 100 mesh's) is written
+    // indented already.
+    let skip = |ops: &[Op]| match skips_rustfmt(ops) {
+        true => "#[rustfmt::skip]\n    ",
+        false => "",
     };
     let _ = writeln!(
         out,
@@ -184,6 +181,13 @@ fn written_len(function: &[Op]) -> usize {
 /// The most operations in a function that rustfmt is given to format.
 const LONGEST_FORMATTED: usize = 10_000;
 
+/// Whether the function of these operations is marked `#[rustfmt::skip]` (and written
+/// indented already): rustfmt overflows its stack on a function of tens of thousands of
+/// statements (the setup of a 200-segment line, the 100 x 100 mesh's `rhs`).
+fn skips_rustfmt(function: &[Op]) -> bool {
+    written_len(function) > LONGEST_FORMATTED
+}
+
 fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
     let ops = &prog.ops[range];
     if ops.is_empty() {
@@ -193,9 +197,7 @@ fn function(out: &mut String, prog: &Program, range: Range<usize>, name: &str) {
         );
         return;
     }
-    if written_len(ops) > LONGEST_FORMATTED {
-        // rustfmt overflows its stack on a function of tens of thousands of statements (the
-        // setup of a 200-segment line); the generator writes this one indented already.
+    if skips_rustfmt(ops) {
         out.push_str("#[rustfmt::skip]\n");
     }
     let _ = writeln!(

@@ -636,19 +636,20 @@ pub fn repeats(ops: &[Op]) -> Vec<Repeat> {
 
 /// The repeat of the body `ops[i..i + period]` from `i`, if it is one worth a loop.
 fn repeat_at(ops: &[Op], i: usize, period: usize) -> Option<Repeat> {
-    let shapes = |j: usize| shape(&ops[j]);
-    // Repetition `r` of the body's operation `j` against the first: the same shape, and
-    // every slot moved by `r` times the stride from the first repetition to the second.
-    let matches = |r: usize, j: usize, strides: &[i64; 4]| {
-        let (a, b) = (shapes(i + j), shapes(i + r * period + j));
-        a.0 == b.0
-            && (0..a.2).all(|k| i64::from(b.1[k]) == i64::from(a.1[k]) + r as i64 * strides[k])
-    };
-    // The strides, operand by operand, each checked on the first repetitions before anything
-    // else is (where nothing repeats, a try costs a comparison or two).
+    // The body's operations, each as its shape and slots, and the stride of each slot from
+    // the first repetition to the second, operand by operand. Each stride is checked on the
+    // first repetitions before the next operation is looked at (where nothing repeats, a try
+    // costs a comparison or two).
+    let mut body: Vec<(Op, [u32; 4], usize)> = Vec::with_capacity(period);
     let mut strides: Vec<[i64; 4]> = Vec::with_capacity(period);
+    // Repetition `r` of the body's operation `j`: the same shape, and every slot moved by `r`
+    // times the stride.
+    let matches = |r: usize, a: &(Op, [u32; 4], usize), d: &[i64; 4], j: usize| {
+        let b = shape(&ops[i + r * period + j]);
+        a.0 == b.0 && (0..a.2).all(|k| i64::from(b.1[k]) == i64::from(a.1[k]) + r as i64 * d[k])
+    };
     for j in 0..period {
-        let (a, b) = (shapes(i + j), shapes(i + period + j));
+        let (a, b) = (shape(&ops[i + j]), shape(&ops[i + period + j]));
         if !repeatable(&ops[i + j]) || a.0 != b.0 {
             return None;
         }
@@ -656,18 +657,17 @@ fn repeat_at(ops: &[Op], i: usize, period: usize) -> Option<Repeat> {
         for ((d, x), y) in d.iter_mut().zip(&a.1).zip(&b.1).take(a.2) {
             *d = i64::from(*y) - i64::from(*x);
         }
-        if !(2..Repeat::MIN_COUNT).all(|r| matches(r, j, &d)) {
+        if !(2..Repeat::MIN_COUNT).all(|r| matches(r, &a, &d, j)) {
             return None;
         }
+        body.push(a);
         strides.push(d);
     }
     // One stride a slot.
-    let mut by_slot: Vec<(u32, i64)> = (0..period)
-        .flat_map(|j| {
-            let (_, slots, n) = shapes(i + j);
-            let d = strides[j];
-            (0..n).map(move |k| (slots[k], d[k]))
-        })
+    let mut by_slot: Vec<(u32, i64)> = body
+        .iter()
+        .zip(&strides)
+        .flat_map(|((_, slots, n), d)| (0..*n).map(move |k| (slots[k], d[k])))
         .collect();
     by_slot.sort_unstable();
     by_slot.dedup();
@@ -677,7 +677,7 @@ fn repeat_at(ops: &[Op], i: usize, period: usize) -> Option<Repeat> {
     // As many repetitions as follow with the same strides.
     let mut count = Repeat::MIN_COUNT;
     while i + (count + 1) * period <= ops.len()
-        && (0..period).all(|j| matches(count, j, &strides[j]))
+        && (0..period).all(|j| matches(count, &body[j], &strides[j], j))
     {
         count += 1;
     }

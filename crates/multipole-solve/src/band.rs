@@ -268,3 +268,66 @@ impl Band {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Band;
+
+    /// A tridiagonal matrix of `n` rows with `diag` on its diagonal and off-diagonal entries
+    /// of at most 1.5, as a dense matrix beside its band.
+    fn tridiagonal(n: usize, diag: impl Fn(usize) -> f64) -> (Band, nalgebra::DMatrix<f64>) {
+        let mut band = Band::new(n, 1, 1);
+        let mut dense = nalgebra::DMatrix::zeros(n, n);
+        for i in 0..n {
+            for j in i.saturating_sub(1)..(i + 2).min(n) {
+                let v = if i == j {
+                    diag(i)
+                } else {
+                    -0.5 - ((i * 13 + j * 7) % 9) as f64 / 9.0
+                };
+                band.add(i, j, v);
+                dense[(i, j)] = v;
+            }
+        }
+        (band, dense)
+    }
+
+    /// The factorisation interchanges rows exactly where partial pivoting must (a diagonal
+    /// that dominates its column needs none: the solves then read no pivots), and both solves,
+    /// with and without interchanges, give a dense LU's solutions.
+    #[test]
+    fn solves_with_and_without_interchanges_agree_with_a_dense_lu() {
+        let n = 30;
+        let strong = tridiagonal(n, |i| 3.5 + (i % 3) as f64);
+        let weak = tridiagonal(n, |i| if i % 5 == 2 { 0.01 } else { 3.0 });
+        for ((mut band, dense), interchanges) in [(strong, false), (weak, true)] {
+            band.factor().unwrap();
+            assert_eq!(band.interchanged, interchanges);
+            assert_eq!(
+                band.pivots.iter().enumerate().any(|(j, &p)| p != j),
+                interchanges
+            );
+            let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+            for transpose in [false, true] {
+                let mut x = b.clone();
+                let a = if transpose {
+                    band.solve_transpose(&mut x);
+                    dense.transpose()
+                } else {
+                    band.solve(&mut x);
+                    dense.clone()
+                };
+                let want = a
+                    .lu()
+                    .solve(&nalgebra::DVector::from_vec(b.clone()))
+                    .unwrap();
+                for (got, want) in x.iter().zip(want.iter()) {
+                    assert!(
+                        (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                        "{got} against {want} (transposed: {transpose})"
+                    );
+                }
+            }
+        }
+    }
+}
