@@ -36,12 +36,13 @@ fn steps(model: &FlatModel, steps_: &[Step], x: &mut [f64]) -> Result<(), String
 }
 
 fn call(model: &FlatModel, rel: usize, outputs: &[VarId], x: &mut [f64]) {
+    let kind = model.relations[rel].kind.get();
     let RelKind::Directed {
         outputs: outs,
         locals,
         body,
         ..
-    } = &model.relations[rel].kind
+    } = &*kind
     else {
         return;
     };

@@ -82,11 +82,7 @@ fn diamond_inheritance_keeps_one_copy_of_the_bases_relations() {
          class D extends L, R { p = l + r + 1; q = 1; }
          scheme S { d: D; }",
     );
-    let equations = m
-        .relations
-        .iter()
-        .filter(|r| matches!(r.kind, RelKind::Equation { .. }))
-        .count();
+    let equations = m.relations.iter().filter(|r| r.is_equation()).count();
     // `d = p - q`, `p = l + r + 1`, `q = 1`, and the definitions of `l` and `r`.
     assert_eq!(equations, 5, "{:#?}", m.relations);
     assert_eq!(m.states.len(), 1);
@@ -102,7 +98,7 @@ fn instances_are_contiguous_and_relations_are_shifted() {
     );
     assert_eq!(m.vars.len(), 7);
     assert_eq!(m.vars[4].name, "r2.g");
-    let RelKind::Equation { rhs, .. } = &m.relations[2].kind else {
+    let RelKind::Equation { rhs, .. } = &*m.relations[2].kind.get() else {
         panic!()
     };
     let mut seen = Vec::new();
@@ -130,7 +126,7 @@ fn relation_blocks_list_the_parameters_they_read_as_inputs() {
         "class A { param k = 2; pole x; pole y; x = 3; rel y from (x) { y = k * x; } }
          scheme S { a: A; }",
     );
-    let RelKind::Directed { inputs, .. } = &m.relations[1].kind else {
+    let RelKind::Directed { inputs, .. } = &*m.relations[1].kind.get() else {
         panic!()
     };
     let names: Vec<&str> = inputs.iter().map(|v| m.var(*v).name.as_str()).collect();
@@ -144,7 +140,7 @@ fn expressions_evaluate_as_documented() {
         "class A { pole y; y = -2^2 + 2^3^2 / 512 + interp(1.5, [1, 2], [10, 20]) + signv(0.5e-7, 1e-7) + (if 1 < 2 && !(3 > 4) then 100 else 0); }
          scheme S { a: A; }",
     );
-    let RelKind::Equation { rhs, .. } = &m.relations[0].kind else {
+    let RelKind::Equation { rhs, .. } = &*m.relations[0].kind.get() else {
         panic!()
     };
     // -4 + 1 + 15 + 0.5 + 100

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use multipole_syntax::ast::{self, DeclKind, Item, MemberKind};
 use multipole_syntax::{Code, Diagnostic, FileId, Span};
 
-use crate::flat::{Expr, RelKind, Stmt, VarId, VarKind};
+use crate::flat::{Expr, RelKind, VarId, VarKind};
 use crate::lower::{Lowerer, Names, Scopes, did_you_mean};
 use crate::units;
 
@@ -62,7 +62,9 @@ pub(crate) struct TVar {
 }
 
 /// A state of a template: the variable, its derivative, where `der` is written, its limits.
-pub(crate) type TState = (VarId, Expr, Span, Option<(Expr, Expr)>);
+/// A state of a class: its variable, its derivative (shared by the instances), the `der`'s
+/// place and its limits.
+pub(crate) type TState = (VarId, Arc<Expr>, Span, Option<(Expr, Expr)>);
 
 /// An instance inside a composite class, with its class resolved.
 #[derive(Clone, Debug)]
@@ -81,7 +83,8 @@ pub(crate) struct TChild {
 pub(crate) struct Template {
     pub vars: imbl::Vector<TVar>,
     pub by_name: imbl::HashMap<String, u32>,
-    pub relations: imbl::Vector<(RelKind, Span)>,
+    /// Shared by the instances (`flat::Shaped`).
+    pub relations: imbl::Vector<(Arc<RelKind>, Span)>,
     pub states: imbl::Vector<TState>,
     pub splits: imbl::Vector<(VarId, VarId)>,
     pub modes: imbl::Vector<(VarId, Expr, Expr)>,
@@ -549,22 +552,22 @@ impl Library {
                 if t.relations.iter().any(|(_, s)| s.same_place(*span)) {
                     continue;
                 }
-                let mut kind = kind.clone();
-                map_rel(&mut kind, &map);
-                t.relations.push_back((kind, *span));
+                let mut kind = RelKind::clone(kind);
+                kind.map_vars(&map);
+                t.relations.push_back((Arc::new(kind), *span));
             }
             for (v, der, span, limit) in &bt.states {
                 if t.states.iter().any(|(_, _, s, _)| s.same_place(*span)) {
                     continue;
                 }
-                let mut der = der.clone();
+                let mut der = Expr::clone(der);
                 der.map_vars(&map);
                 let limit = limit.clone().map(|(mut lo, mut hi)| {
                     lo.map_vars(&map);
                     hi.map_vars(&map);
                     (lo, hi)
                 });
-                t.states.push_back((map(*v), der, *span, limit));
+                t.states.push_back((map(*v), Arc::new(der), *span, limit));
             }
             for (s, p) in &bt.splits {
                 let split = (map(*s), map(*p));
@@ -840,7 +843,7 @@ impl Library {
                         );
                         continue;
                     }
-                    states.push((VarId(id), der, m.span, None));
+                    states.push((VarId(id), Arc::new(der), m.span, None));
                 }
                 MemberKind::Limit { name, lo, hi } => {
                     let Some(id) = state_of(&t, name, "limit", lw.diags) else {
@@ -902,7 +905,8 @@ impl Library {
         for (id, v) in values {
             t.vars[id as usize].value = Some(v);
         }
-        t.relations.extend(relations);
+        t.relations
+            .extend(relations.into_iter().map(|(r, s)| (Arc::new(r), s)));
         t.states.extend(states);
         t.splits.extend(splits);
         t.modes.extend(modes);
@@ -1037,29 +1041,6 @@ fn decl_kind(k: DeclKind) -> VarKind {
         DeclKind::Var => VarKind::Inner,
         DeclKind::Input => VarKind::Input,
         DeclKind::State => VarKind::State,
-    }
-}
-
-fn map_rel(kind: &mut RelKind, map: &impl Fn(VarId) -> VarId) {
-    match kind {
-        RelKind::Equation { lhs, rhs } => {
-            lhs.map_vars(map);
-            rhs.map_vars(map);
-        }
-        RelKind::Directed {
-            inputs,
-            outputs,
-            body,
-            ..
-        } => {
-            for v in inputs.iter_mut() {
-                *v = map(*v);
-            }
-            for o in outputs.iter_mut() {
-                o.0 = map(o.0);
-            }
-            body.iter_mut().for_each(|s: &mut Stmt| s.map_vars(map));
-        }
     }
 }
 

@@ -136,7 +136,7 @@ pub fn flat_text(model: &FlatModel) -> String {
     }
     let _ = writeln!(out, "\nrelations:");
     for (i, r) in model.relations.iter().enumerate() {
-        match &r.kind {
+        match &*r.kind.get() {
             RelKind::Equation { lhs, rhs } => {
                 let _ = writeln!(
                     out,
@@ -172,7 +172,7 @@ pub fn flat_text(model: &FlatModel) -> String {
             let mut line = format!(
                 "    der {} = {};",
                 model.var(s.var).name,
-                expr_text(model, &s.der)
+                expr_text(model, &s.der.get())
             );
             if let Some((lo, hi)) = s.limit.as_deref() {
                 let _ = write!(

@@ -145,18 +145,139 @@ pub enum RelKind {
     },
 }
 
+impl RelKind {
+    /// Replaces every variable id by `f` of it.
+    pub fn map_vars(&mut self, f: &impl Fn(VarId) -> VarId) {
+        match self {
+            RelKind::Equation { lhs, rhs } => {
+                lhs.map_vars(f);
+                rhs.map_vars(f);
+            }
+            RelKind::Directed {
+                inputs,
+                outputs,
+                body,
+                ..
+            } => {
+                inputs.iter_mut().for_each(|v| *v = f(*v));
+                outputs.iter_mut().for_each(|o| o.0 = f(o.0));
+                body.iter_mut().for_each(|s| s.map_vars(f));
+            }
+        }
+    }
+}
+
+/// What every instance of a class has alike, kept once for them all: an expression or a
+/// relation as the class states it, over the class's own variable ids, with the instance's
+/// first variable beside it (`base`), which each of those ids is counted from. A million
+/// instances of a class are a million bases and one tree, not a million trees (a model's
+/// relations and derivatives were a third of the 10⁶ mesh's memory, `docs/performance.md`).
+/// What the model makes itself (a flow node's sum) is its own shape, at base 0.
+#[derive(Clone, Debug)]
+pub struct Shaped<T> {
+    shape: std::sync::Arc<T>,
+    base: u32,
+}
+
+impl<T> Shaped<T> {
+    /// `shape` over the model's own variable ids.
+    pub fn own(shape: T) -> Shaped<T> {
+        Shaped {
+            shape: std::sync::Arc::new(shape),
+            base: 0,
+        }
+    }
+
+    /// A class's `shape`, for the instance whose first variable is `base`.
+    pub fn of_class(shape: std::sync::Arc<T>, base: u32) -> Shaped<T> {
+        Shaped { shape, base }
+    }
+
+    /// The shape and the base its variable ids count from: what a reader that maps every
+    /// variable anyway (the planner) reads, adding the base as it maps.
+    pub fn shape(&self) -> (&T, u32) {
+        (&self.shape, self.base)
+    }
+}
+
+/// What can be shifted to the model's own variable ids.
+pub trait Shift: Clone {
+    fn shift(&mut self, base: u32);
+}
+
+impl Shift for Expr {
+    fn shift(&mut self, base: u32) {
+        self.map_vars(&|v| VarId(v.0 + base));
+    }
+}
+
+impl Shift for RelKind {
+    fn shift(&mut self, base: u32) {
+        self.map_vars(&|v| VarId(v.0 + base));
+    }
+}
+
+impl<T: Shift> Shaped<T> {
+    /// Over the model's variable ids: borrowed at base 0, a shifted copy otherwise.
+    pub fn get(&self) -> std::borrow::Cow<'_, T> {
+        if self.base == 0 {
+            std::borrow::Cow::Borrowed(&self.shape)
+        } else {
+            let mut t = T::clone(&self.shape);
+            t.shift(self.base);
+            std::borrow::Cow::Owned(t)
+        }
+    }
+}
+
+impl Shaped<Expr> {
+    /// Calls `f` on every variable the expression reads (the model's ids), in order, with
+    /// repeats.
+    pub fn visit_vars(&self, f: &mut impl FnMut(VarId)) {
+        let base = self.base;
+        self.shape.visit_vars(&mut |v| f(VarId(v.0 + base)));
+    }
+}
+
+/// Compared as what it stands for, over the model's variable ids.
+impl<T: Shift + PartialEq> PartialEq for Shaped<T> {
+    fn eq(&self, other: &Shaped<T>) -> bool {
+        (self.base == other.base && std::sync::Arc::ptr_eq(&self.shape, &other.shape))
+            || self.get() == other.get()
+    }
+}
+
+/// Serialised as what it stands for, so a flat model's text does not show how it is kept.
+impl<T: Shift + Serialize> Serialize for Shaped<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.get().serialize(s)
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Shaped<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Shaped<T>, D::Error> {
+        T::deserialize(d).map(Shaped::own)
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Relation {
-    pub kind: RelKind,
+    /// Over the model's variable ids: `kind.get()`; kept once per class (`Shaped`).
+    pub kind: Shaped<RelKind>,
     pub instance: InstanceId,
     pub span: Span,
 }
 
 impl Relation {
+    pub fn is_equation(&self) -> bool {
+        matches!(self.kind.shape().0, RelKind::Equation { .. })
+    }
+
     /// The variables the relation mentions, sorted, without repeats.
     pub fn vars(&self) -> Vec<VarId> {
         let mut out = Vec::new();
-        match &self.kind {
+        let (kind, base) = self.kind.shape();
+        match kind {
             RelKind::Equation { lhs, rhs } => {
                 lhs.visit_vars(&mut |v| out.push(v));
                 rhs.visit_vars(&mut |v| out.push(v));
@@ -168,6 +289,7 @@ impl Relation {
                 out.extend(outputs.iter().map(|o| o.0));
             }
         }
+        out.iter_mut().for_each(|v| v.0 += base);
         out.sort_unstable();
         out.dedup();
         out
@@ -178,7 +300,8 @@ impl Relation {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct State {
     pub var: VarId,
-    pub der: Expr,
+    /// Over the model's variable ids: `der.get()`; kept once per class (`Shaped`).
+    pub der: Shaped<Expr>,
     pub der_span: Span,
     /// Hard stops `[lo, hi]`: boxed, for few states have them and a large model has millions.
     pub limit: Option<Box<(Expr, Expr)>>,
@@ -314,7 +437,58 @@ const _: () = assert!(std::mem::size_of::<Var>() <= 64);
 
 #[cfg(test)]
 mod tests {
-    use super::MaybeF64;
+    use super::{MaybeF64, RelKind, Shaped};
+    use multipole_runtime::{Expr, VarId};
+    use multipole_syntax::ast::BinaryOp;
+    use std::sync::Arc;
+
+    fn sum(a: u32, b: u32) -> Expr {
+        Expr::Binary(
+            BinaryOp::Add,
+            Box::new(Expr::Var(VarId(a))),
+            Box::new(Expr::Binary(
+                BinaryOp::Mul,
+                Box::new(Expr::Num(2.0)),
+                Box::new(Expr::Var(VarId(b))),
+            )),
+        )
+    }
+
+    #[test]
+    fn a_class_shape_reads_as_its_instance_own_copy() {
+        // One shape for three instances, at their bases, against the copies a flattener made
+        // before: each shifted by hand.
+        let shape = Arc::new(RelKind::Equation {
+            lhs: Expr::Var(VarId(1)),
+            rhs: sum(0, 2),
+        });
+        for base in [0, 3, 1_000_000] {
+            let shared = Shaped::of_class(shape.clone(), base);
+            let own = Shaped::own(RelKind::Equation {
+                lhs: Expr::Var(VarId(base + 1)),
+                rhs: sum(base, base + 2),
+            });
+            assert_eq!(*shared.get(), *own.get());
+            assert_eq!(shared, own);
+            assert_eq!(
+                ron::to_string(&shared).unwrap(),
+                ron::to_string(&own).unwrap()
+            );
+            let back: Shaped<RelKind> = ron::from_str(&ron::to_string(&shared).unwrap()).unwrap();
+            assert_eq!(back, own);
+            assert_eq!(back.shape().1, 0);
+            let (kind, b) = shared.shape();
+            assert_eq!((kind, b), (&*shape, base));
+            let mut seen = vec![];
+            Shaped::of_class(Arc::new(sum(0, 2)), base).visit_vars(&mut |v| seen.push(v.0));
+            assert_eq!(seen, [base, base + 2]);
+        }
+        // Two instances of one class are two relations.
+        assert_ne!(
+            Shaped::of_class(shape.clone(), 3),
+            Shaped::of_class(shape, 4)
+        );
+    }
 
     #[test]
     fn a_maybe_number_is_none_only_where_it_was_made_none() {

@@ -960,32 +960,13 @@ impl<'a> Flattener<'a> {
             }
         }
         for (kind, span) in &t.relations {
-            let mut kind = kind.clone();
-            match &mut kind {
-                RelKind::Equation { lhs, rhs } => {
-                    lhs.map_vars(&at);
-                    rhs.map_vars(&at);
-                }
-                RelKind::Directed {
-                    inputs,
-                    outputs,
-                    body,
-                    ..
-                } => {
-                    inputs.iter_mut().for_each(|v| *v = at(*v));
-                    outputs.iter_mut().for_each(|o| o.0 = at(o.0));
-                    body.iter_mut().for_each(|s| s.map_vars(&at));
-                }
-            }
             self.model.relations.push(Relation {
-                kind,
+                kind: Shaped::of_class(kind.clone(), base),
                 instance: id,
                 span: *span,
             });
         }
         for (v, der, span, limit) in &t.states {
-            let mut der = der.clone();
-            der.map_vars(&at);
             let limit = limit.clone().map(|(mut lo, mut hi)| {
                 lo.map_vars(&at);
                 hi.map_vars(&at);
@@ -993,7 +974,7 @@ impl<'a> Flattener<'a> {
             });
             self.model.states.push(State {
                 var: at(*v),
-                der,
+                der: Shaped::of_class(der.clone(), base),
                 der_span: *span,
                 limit,
             });

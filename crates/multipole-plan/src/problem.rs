@@ -122,7 +122,9 @@ impl<'m> Problem<'m> {
         if process == PlanProcess::Static {
             let mut mark = |v: VarId| read[rep[v.index()].index()] = true;
             for rel in &model.relations {
-                match &rel.kind {
+                let (kind, base) = rel.kind.shape();
+                let mut mark = |v: VarId| mark(VarId(v.0 + base));
+                match kind {
                     RelKind::Equation { lhs, rhs } => {
                         lhs.visit_vars(&mut mark);
                         rhs.visit_vars(&mut mark);
@@ -185,14 +187,16 @@ impl<'m> Problem<'m> {
         };
         for (i, rel) in model.relations.iter().enumerate() {
             let id = multipole_model::RelId(i as u32);
-            let kind = match &rel.kind {
+            let (shape, base) = rel.kind.shape();
+            let class = |v: VarId| p.rep[v.index() + base as usize];
+            let kind = match shape {
                 RelKind::Equation { .. } => NodeKind::Equation(Sides::Relation(id)),
                 RelKind::Directed {
                     inputs, outputs, ..
                 } => NodeKind::Directed(Box::new(Directed {
                     rel: id,
-                    inputs: inputs.iter().map(|v| p.rep[v.index()]).collect(),
-                    outputs: outputs.iter().map(|o| p.rep[o.0.index()]).collect(),
+                    inputs: inputs.iter().map(|&v| class(v)).collect(),
+                    outputs: outputs.iter().map(|o| class(o.0)).collect(),
                 })),
             };
             p.push(
@@ -282,7 +286,8 @@ impl<'m> Problem<'m> {
         let mut class = |v: VarId| vars.push(self.rep[v.index()]);
         match kind {
             NodeKind::Equation(sides) => {
-                let (lhs, rhs) = self.model_sides(*sides);
+                let (lhs, rhs, base) = self.model_sides(*sides);
+                let mut class = |v: VarId| class(VarId(v.0 + base));
                 lhs.visit_vars(&mut class);
                 rhs.visit_vars(&mut class);
             }
@@ -302,25 +307,30 @@ impl<'m> Problem<'m> {
         vars
     }
 
-    /// An equation's sides as the model has them (its own variables, not the classes').
+    /// An equation's sides as the model has them (its own variables, not the classes'), over
+    /// variable ids counted from the base beside them (`multipole_model::Shaped`).
     fn model_sides(
         &self,
         sides: Sides,
-    ) -> (std::borrow::Cow<'m, Expr>, std::borrow::Cow<'m, Expr>) {
+    ) -> (std::borrow::Cow<'m, Expr>, std::borrow::Cow<'m, Expr>, u32) {
         use std::borrow::Cow;
         let m = self.model;
         match sides {
-            Sides::Relation(r) => match &m.relations[r.index()].kind {
-                RelKind::Equation { lhs, rhs } => (Cow::Borrowed(lhs), Cow::Borrowed(rhs)),
-                RelKind::Directed { .. } => unreachable!("an equation's relation"),
+            Sides::Relation(r) => match m.relations[r.index()].kind.shape() {
+                (RelKind::Equation { lhs, rhs }, base) => {
+                    (Cow::Borrowed(lhs), Cow::Borrowed(rhs), base)
+                }
+                (RelKind::Directed { .. }, _) => unreachable!("an equation's relation"),
             },
-            Sides::Split { var, partner } => {
-                (Cow::Owned(Expr::Var(var)), Cow::Owned(Expr::Var(partner)))
-            }
-            Sides::Steady(s) => (
-                Cow::Owned(Expr::Num(0.0)),
-                Cow::Borrowed(&m.states[s as usize].der),
+            Sides::Split { var, partner } => (
+                Cow::Owned(Expr::Var(var)),
+                Cow::Owned(Expr::Var(partner)),
+                0,
             ),
+            Sides::Steady(s) => {
+                let (der, base) = m.states[s as usize].der.shape();
+                (Cow::Owned(Expr::Num(0.0)), Cow::Borrowed(der), base)
+            }
         }
     }
 
@@ -340,13 +350,16 @@ impl<'m> Problem<'m> {
     /// An expression of the model over the classes: each variable replaced by its
     /// representative.
     pub fn of_classes(&self, e: &Expr) -> Expr {
-        over_classes(&self.rep, e)
+        over_classes(&self.rep, e, 0)
     }
 
     /// An equation's sides over the classes.
     pub fn sides(&self, sides: Sides) -> (Expr, Expr) {
-        let (lhs, rhs) = self.model_sides(sides);
-        (self.of_classes(&lhs), self.of_classes(&rhs))
+        let (lhs, rhs, base) = self.model_sides(sides);
+        (
+            over_classes(&self.rep, &lhs, base),
+            over_classes(&self.rep, &rhs, base),
+        )
     }
 
     /// What a definition's node computes its parameter's class from, over the classes.
@@ -475,9 +488,11 @@ impl<'m> Problem<'m> {
 }
 
 /// An expression of the model over the classes of `rep` (each variable's representative).
-pub(crate) fn over_classes(rep: &[VarId], e: &Expr) -> Expr {
+/// An expression of the model over the classes, its variable ids counted from `base`
+/// (`multipole_model::Shaped`).
+pub(crate) fn over_classes(rep: &[VarId], e: &Expr, base: u32) -> Expr {
     let mut e = e.clone();
-    e.map_vars(&|v| rep[v.index()]);
+    e.map_vars(&|v| rep[v.index() + base as usize]);
     e
 }
 

@@ -115,7 +115,10 @@ fn synthesize_with(
             .iter()
             .map(|st| Derivative {
                 state: rep[st.var.index()],
-                expr: over_classes(&rep, &st.der),
+                expr: {
+                    let (der, base) = st.der.shape();
+                    over_classes(&rep, der, base)
+                },
             })
             .collect()
     } else {

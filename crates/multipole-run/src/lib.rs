@@ -42,7 +42,7 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
         .iter()
         .map(|s| multipole_runtime::State {
             var: s.var,
-            der: s.der.clone(),
+            der: s.der.get().into_owned(),
             limit: s.limit.as_deref().cloned(),
         })
         .collect();

@@ -366,12 +366,15 @@ impl Compiler<'_> {
 
     /// A relation block's statements, then its outputs copied to their slots.
     fn call(&mut self, rel: usize, outputs: &[VarId], out: &mut Vec<Op>) {
-        let RelKind::Directed {
-            outputs: outs,
-            locals,
-            body,
-            ..
-        } = &self.model.relations[rel].kind
+        let (
+            RelKind::Directed {
+                outputs: outs,
+                locals,
+                body,
+                ..
+            },
+            shift,
+        ) = self.model.relations[rel].kind.shape()
         else {
             return;
         };
@@ -382,7 +385,7 @@ impl Compiler<'_> {
         let mut body = body.clone();
         let rep = &self.rep;
         body.iter_mut()
-            .for_each(|s| s.map_vars(&|v| VarId(rep[v.index()])));
+            .for_each(|s| s.map_vars(&|v| VarId(rep[v.index() + shift as usize])));
         self.stmts(&body, base, &mut ops);
         // Jumps inside the body are relative to the block being run: shift them by where the
         // body starts.

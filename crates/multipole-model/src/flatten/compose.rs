@@ -1303,10 +1303,10 @@ impl<'a> Flattener<'a> {
             }
             let instance = self.model.var(flows[0].0).instance;
             self.model.relations.push(Relation {
-                kind: RelKind::Equation {
+                kind: Shaped::own(RelKind::Equation {
                     lhs: sum,
                     rhs: Expr::Num(0.0),
-                },
+                }),
                 instance,
                 span,
             });
