@@ -1,7 +1,7 @@
 //! The meaning the model gives to declarations, checked on small texts against values worked out
 //! by hand.
 
-use multipole_model::{FlatModel, RelKind, VarKind};
+use multipole_model::{FlatModel, RelKind, VarId, VarKind};
 use multipole_tests::check_text;
 
 fn model(text: &str) -> FlatModel {
@@ -38,7 +38,7 @@ fn parameters_follow_overrides_in_dependency_order() {
             d,
             m.definition(multipole_model::VarId(i as u32)),
             "{}",
-            m.vars[i].name
+            m.var_name(VarId(i as u32))
         );
     }
     assert!(m.definitions.len() >= 2, "{:?}", m.definitions);
@@ -66,7 +66,7 @@ fn diamond_inheritance_keeps_one_member() {
          class D extends L, R { p = l + r; }
          scheme S { d: D(k = 5); }",
     );
-    let names: Vec<&str> = m.vars.iter().map(|v| v.name.as_str()).collect();
+    let names: Vec<_> = m.var_names().collect();
     assert_eq!(names, ["d.k", "d.p", "d.l", "d.r"]);
     assert_eq!(m.relations.len(), 3);
 }
@@ -97,15 +97,15 @@ fn instances_are_contiguous_and_relations_are_shifted() {
          scheme S { s: Src; r1: R; r2: R(g = 2); connect s.o = r1.b; connect r1.a = r2.b; }",
     );
     assert_eq!(m.vars.len(), 7);
-    assert_eq!(m.vars[4].name, "r2.g");
+    assert_eq!(m.var_name(VarId(4)), "r2.g");
     let RelKind::Equation { rhs, .. } = &*m.relations[2].kind.get() else {
         panic!()
     };
     let mut seen = Vec::new();
-    rhs.visit_vars(&mut |v| seen.push(m.var(v).name.clone()));
+    rhs.visit_vars(&mut |v| seen.push(m.var_name(v)));
     assert_eq!(seen, ["r2.g", "r2.b"]);
     assert_eq!(m.bindings.len(), 2);
-    assert_eq!(m.var(m.bindings[1].a).name, "r1.a");
+    assert_eq!(m.var_name(m.bindings[1].a), "r1.a");
 }
 
 #[test]
@@ -129,7 +129,7 @@ fn relation_blocks_list_the_parameters_they_read_as_inputs() {
     let RelKind::Directed { inputs, .. } = &*m.relations[1].kind.get() else {
         panic!()
     };
-    let names: Vec<&str> = inputs.iter().map(|v| m.var(*v).name.as_str()).collect();
+    let names: Vec<_> = inputs.iter().map(|v| m.var_name(*v)).collect();
     assert_eq!(names, ["a.x", "a.k"]);
 }
 
@@ -156,7 +156,7 @@ fn a_deep_inheritance_chain_keeps_every_member() {
     assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
     let model = c.models.remove(0);
     // The scheme's pseudo instance has no variables here: c.* are all.
-    let names: Vec<&str> = model.vars.iter().map(|v| v.name.as_str()).collect();
+    let names: Vec<_> = model.var_names().collect();
     assert_eq!(names.len(), 2001);
     assert_eq!(names[0], "c.p0");
     assert_eq!(names[1], "c.x");
@@ -196,4 +196,51 @@ scheme S {
         |b: &multipole_model::Binding| text[..b.span.start as usize].matches('\n').count() + 1;
     let lines: Vec<usize> = m.bindings.iter().map(line_of).collect();
     assert_eq!(lines, vec![4, 5, 6, 8]);
+}
+
+#[test]
+fn a_class_declares_its_members_once_for_all_its_instances() {
+    let m = model(
+        "class A { param k: Pa = 1; pole p: Pa; p = k; }
+         class B { param g = 2; pole q: m3/s; q = g; }
+         class Line { a: A; b: B; }
+         scheme S { param t: Pa = 4; a1: A; bb: B; a11: A(k = t); line: Line; }",
+    );
+    let names: Vec<_> = m.var_names().collect();
+    assert_eq!(
+        names,
+        [
+            "t", "a1.k", "a1.p", "bb.g", "bb.q", "a11.k", "a11.p", "line.a.k", "line.a.p",
+            "line.b.g", "line.b.q"
+        ]
+    );
+    // One member each for the scheme's parameter, A's two and B's two, whatever the instances.
+    assert_eq!(m.members.len(), 5, "{:#?}", m.members);
+    let a1 = m.var_by_name("a1.k").unwrap();
+    let a11 = m.var_by_name("a11.k").unwrap();
+    let deep = m.var_by_name("line.a.k").unwrap();
+    assert_eq!(m.var(a1).member, m.var(a11).member);
+    assert_eq!(m.var(a1).member, m.var(deep).member);
+    assert_eq!(m.var_unit(a1).map(|u| &**u), Some("Pa"));
+    assert_eq!(m.var_unit(m.var_by_name("bb.g").unwrap()), None);
+    assert_eq!(m.var_span(a1), m.var_span(deep));
+    // Each instance keeps its own value.
+    assert_eq!(value(&m, "a1.k"), Some(1.0));
+    assert_eq!(value(&m, "a11.k"), Some(4.0));
+    // Every name finds its variable, and nothing near one finds any.
+    for (i, n) in names.iter().enumerate() {
+        assert_eq!(m.var_by_name(n), Some(VarId(i as u32)), "{n}");
+        assert_eq!(m.view(VarId(i as u32)).name, *n);
+    }
+    for near in [
+        "a1k", "a1xk", "a1.kk", "a1.", ".k", "a11", "a1..k", "line.ak", "line.a", "tt", "",
+    ] {
+        assert_eq!(m.var_by_name(near), None, "{near}");
+    }
+    // The model's text still writes each variable out in full.
+    let text = ron::to_string(&m).unwrap();
+    assert!(text.contains("name:\"line.a.k\""), "{text}");
+    let back: FlatModel = ron::from_str(&text).unwrap();
+    assert_eq!(back.var_names().collect::<Vec<_>>(), names);
+    assert_eq!(back, m);
 }

@@ -315,11 +315,11 @@ fn the_plan_of_a_ten_thousand_volume_chain_is_verified_and_its_pattern_banded() 
         .enumerate()
         .map(|(i, (s, _))| (*s, i))
         .collect();
-    let by_name: std::collections::HashMap<&str, usize> = model
-        .vars
+    let names: Vec<_> = model.var_names().collect();
+    let by_name: std::collections::HashMap<&str, usize> = names
         .iter()
         .enumerate()
-        .map(|(i, v)| (v.name.as_str(), i))
+        .map(|(i, n)| (n.as_str(), i))
         .collect();
     for (i, row) in pattern.iter().enumerate() {
         let state = prog.var_of(prog.derivatives[i].0).expect("a state's slot");
@@ -386,7 +386,7 @@ fn a_plan_without_texts_is_the_plan_with_its_texts_left_out() {
                     assert_eq!(with.vars.len(), model.vars.len());
                     assert_eq!(
                         with.vars.get(multipole_model::VarId(0)),
-                        Some(&*model.vars[0].name)
+                        Some(&*model.var_name(multipole_model::VarId(0)))
                     );
                     assert_eq!(without.vars.get(multipole_model::VarId(0)), None);
                     with.vars = multipole_plan::VarNames::unnamed(with.vars.len());

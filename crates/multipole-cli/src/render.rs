@@ -222,7 +222,7 @@ pub fn run_failure(
                 (rel.span, rel.instance, "is computed here")
             }
             Some(Origin::Split(x) | Origin::Steady(x) | Origin::Definition(x)) => {
-                (model.var(x).span, model.var(x).instance, "is computed here")
+                (model.var_span(x), model.var(x).instance, "is computed here")
             }
             None => match model.states.iter().find(|s| s.var == v) {
                 Some(s) => (s.der_span, model.var(v).instance, "changes by this `der`"),

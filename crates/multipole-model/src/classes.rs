@@ -61,7 +61,6 @@ pub(crate) struct TVar {
     pub initial_mode: bool,
 }
 
-/// A state of a template: the variable, its derivative, where `der` is written, its limits.
 /// A state of a class: its variable, its derivative (shared by the instances), the `der`'s
 /// place and its limits.
 pub(crate) type TState = (VarId, Arc<Expr>, Span, Option<(Expr, Expr)>);

@@ -74,7 +74,7 @@ fn to_ast(e: &Expr, name: &dyn Fn(VarId) -> String) -> ast::Expr {
 
 /// An expression of `model` as text, variables by dotted name, locals as `_0`, `_1`, ...
 pub fn expr_text(model: &FlatModel, e: &Expr) -> String {
-    print_expr(&to_ast(e, &|v| model.var(v).name.to_string()))
+    print_expr(&to_ast(e, &|v| model.var_name(v).to_string()))
 }
 
 fn stmts_text(model: &FlatModel, stmts: &[Stmt], indent: usize, out: &mut String) {
@@ -106,7 +106,7 @@ fn stmts_text(model: &FlatModel, stmts: &[Stmt], indent: usize, out: &mut String
 }
 
 fn names(model: &FlatModel, vars: &[VarId]) -> String {
-    let n: Vec<&str> = vars.iter().map(|v| model.var(*v).name.as_str()).collect();
+    let n: Vec<_> = vars.iter().map(|v| model.var_name(*v)).collect();
     n.join(", ")
 }
 
@@ -120,9 +120,11 @@ pub fn flat_text(model: &FlatModel) -> String {
         let _ = writeln!(out, "    {}: {}", i.name, i.class);
     }
     let _ = writeln!(out, "\nvariables:");
-    let width = model.vars.iter().map(|v| v.name.len()).max().unwrap_or(0);
-    for (v, definition) in model.vars.iter().zip(model.definition_of_each()) {
-        let mut line = format!("    {:width$}  {:6}", v.name, v.kind.keyword());
+    let all: Vec<_> = model.var_names().collect();
+    let width = all.iter().map(|n| n.len()).max().unwrap_or(0);
+    for (i, definition) in model.definition_of_each().enumerate() {
+        let v = model.view(VarId(i as u32));
+        let mut line = format!("    {:width$}  {:6}", all[i], v.kind.keyword());
         if let Some(u) = &v.unit {
             let _ = write!(line, " [{u}]");
         }
@@ -153,7 +155,7 @@ pub fn flat_text(model: &FlatModel) -> String {
             } => {
                 let outs: Vec<String> = outputs
                     .iter()
-                    .map(|(v, l)| format!("{} <- _{l}", model.var(*v).name))
+                    .map(|(v, l)| format!("{} <- _{l}", model.var_name(*v)))
                     .collect();
                 let _ = writeln!(
                     out,
@@ -171,7 +173,7 @@ pub fn flat_text(model: &FlatModel) -> String {
         for s in &model.states {
             let mut line = format!(
                 "    der {} = {};",
-                model.var(s.var).name,
+                model.var_name(s.var),
                 expr_text(model, &s.der.get())
             );
             if let Some((lo, hi)) = s.limit.as_deref() {
@@ -191,8 +193,8 @@ pub fn flat_text(model: &FlatModel) -> String {
             let _ = writeln!(
                 out,
                 "    {} stands for {}",
-                model.var(s.var).name,
-                model.var(s.partner).name
+                model.var_name(s.var),
+                model.var_name(s.partner)
             );
         }
     }
@@ -202,7 +204,7 @@ pub fn flat_text(model: &FlatModel) -> String {
             let _ = writeln!(
                 out,
                 "    {}: on {}; off {};",
-                model.var(m.var).name,
+                model.var_name(m.var),
                 expr_text(model, &m.on),
                 expr_text(model, &m.off)
             );
@@ -210,7 +212,7 @@ pub fn flat_text(model: &FlatModel) -> String {
     }
     let _ = writeln!(out, "\nconnections:");
     for b in &model.bindings {
-        let _ = writeln!(out, "    {} = {}", model.var(b.a).name, model.var(b.b).name);
+        let _ = writeln!(out, "    {} = {}", model.var_name(b.a), model.var_name(b.b));
     }
     if let Some(p) = &model.static_process {
         let _ = writeln!(out, "\nstatic:");
@@ -251,7 +253,7 @@ fn sweeps_text(model: &FlatModel, sweeps: &[Sweep], out: &mut String) {
         let _ = writeln!(
             out,
             "    sweep {} over {} values from {:?} to {:?}",
-            model.var(s.var).name,
+            model.var_name(s.var),
             s.values.len(),
             s.values.first().copied().unwrap_or(f64::NAN),
             s.values.last().copied().unwrap_or(f64::NAN)
@@ -269,7 +271,7 @@ fn iterate_text(it: &LoopSettings, out: &mut String) {
 
 fn inputs_text(model: &FlatModel, inputs: &[InputSource], out: &mut String) {
     for i in inputs {
-        let _ = writeln!(out, "    input {} = {:?}", model.var(i.var).name, i.source);
+        let _ = writeln!(out, "    input {} = {:?}", model.var_name(i.var), i.source);
     }
 }
 
@@ -285,7 +287,7 @@ fn records_text(model: &FlatModel, records: &[Record], plots: &[Plot], out: &mut
     for p in plots {
         let x = match p.x {
             PlotAxis::Time => "time".to_string(),
-            PlotAxis::Var(v) => model.var(v).name.to_string(),
+            PlotAxis::Var(v) => model.var_name(v).to_string(),
         };
         let _ = writeln!(
             out,

@@ -61,20 +61,57 @@ impl Stmt {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// A variable of the flat model: 24 bytes (a 10⁶-volume mesh has 16 million). What every
+/// instance of a class has alike (the member's name, unit and declaration) is its `Member`,
+/// kept once per class; the variable's dotted name is its instance's and its member's
+/// (`FlatModel::var_name`).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Var {
-    /// Dotted name: `pv.Q1`; inline when short, as nearly every one is (a large scheme has
-    /// millions of variables).
-    pub name: multipole_syntax::ast::Name,
     pub kind: VarKind,
-    /// The unit as written, if any.
-    pub unit: Option<multipole_runtime::Unit>,
     pub instance: InstanceId,
-    /// The declaration in its class.
-    pub span: Span,
+    /// Its declaration: an index into [`FlatModel::members`].
+    pub member: u32,
     /// For a parameter: its value after overrides (already evaluated); for an input: its default;
     /// for a state: its initial value; for a split: its start value; for a mode: 0 or 1.
     pub value: MaybeF64,
+}
+
+/// A member as its class declares it, shared by the variables it makes in every instance of
+/// the class.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Member {
+    /// The member's name; a variable's dotted name is its instance's, a dot and this one
+    /// (`pv.Q1`), or this alone where `bare` (a scheme's own parameter, named as written).
+    pub name: multipole_syntax::ast::Name,
+    pub bare: bool,
+    /// The unit as written, if any.
+    pub unit: Option<multipole_runtime::Unit>,
+    /// The declaration in its class.
+    pub span: Span,
+}
+
+/// A variable with its name, unit and declaration written out (`FlatModel::view`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct VarView {
+    pub name: multipole_syntax::ast::Name,
+    pub kind: VarKind,
+    pub unit: Option<multipole_runtime::Unit>,
+    pub instance: InstanceId,
+    pub span: Span,
+    pub value: MaybeF64,
+}
+
+/// A variable as a flat model's text shows it (`multipole flat --format ron`): its name, unit
+/// and declaration written out, as they were when each variable kept its own.
+#[derive(Serialize, Deserialize)]
+#[serde(rename = "Var")]
+struct VarText {
+    name: multipole_syntax::ast::Name,
+    kind: VarKind,
+    unit: Option<multipole_runtime::Unit>,
+    instance: InstanceId,
+    span: Span,
+    value: MaybeF64,
 }
 
 /// An optional number in one word (an `Option<f64>` takes two): `None` is a signalling NaN of
@@ -332,12 +369,18 @@ pub struct Instance {
 }
 
 /// A scheme flattened.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Serialised, and compared, with each variable's name, unit and declaration written out
+/// (`VarText`, `VarView`): two models are equal when they say the same, however their members
+/// are shared.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(into = "FlatModelText", from = "FlatModelText")]
 pub struct FlatModel {
     /// Qualified scheme name.
     pub name: String,
     pub instances: Vec<Instance>,
     pub vars: Vec<Var>,
+    /// The members the variables are declared by: a class's once, whatever its instances.
+    pub members: Vec<Member>,
     pub relations: Vec<Relation>,
     pub states: Vec<State>,
     pub splits: Vec<Split>,
@@ -357,17 +400,192 @@ pub struct FlatModel {
     pub structural: Vec<VarId>,
 }
 
+/// A flat model as its text shows it: every variable with its name, unit and declaration.
+#[derive(Serialize, Deserialize)]
+#[serde(rename = "FlatModel")]
+struct FlatModelText {
+    name: String,
+    instances: Vec<Instance>,
+    vars: Vec<VarText>,
+    relations: Vec<Relation>,
+    states: Vec<State>,
+    splits: Vec<Split>,
+    modes: Vec<Mode>,
+    bindings: Vec<Binding>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    definitions: Vec<(VarId, Expr)>,
+    static_process: Option<crate::process::StaticProcess>,
+    dynamic_process: Option<crate::process::DynamicProcess>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    structural: Vec<VarId>,
+}
+
+impl PartialEq for FlatModel {
+    fn eq(&self, other: &FlatModel) -> bool {
+        self.name == other.name
+            && self.instances == other.instances
+            && self.vars.len() == other.vars.len()
+            && (0..self.vars.len() as u32).all(|i| self.view(VarId(i)) == other.view(VarId(i)))
+            && self.relations == other.relations
+            && self.states == other.states
+            && self.splits == other.splits
+            && self.modes == other.modes
+            && self.bindings == other.bindings
+            && self.definitions == other.definitions
+            && self.static_process == other.static_process
+            && self.dynamic_process == other.dynamic_process
+            && self.structural == other.structural
+    }
+}
+
+impl From<FlatModel> for FlatModelText {
+    fn from(m: FlatModel) -> FlatModelText {
+        let vars = (0..m.vars.len() as u32)
+            .map(|i| {
+                let (v, id) = (&m.vars[i as usize], VarId(i));
+                let member = m.member(id);
+                VarText {
+                    name: m.var_name(id),
+                    kind: v.kind,
+                    unit: member.unit.clone(),
+                    instance: v.instance,
+                    span: member.span,
+                    value: v.value,
+                }
+            })
+            .collect();
+        FlatModelText {
+            name: m.name,
+            instances: m.instances,
+            vars,
+            relations: m.relations,
+            states: m.states,
+            splits: m.splits,
+            modes: m.modes,
+            bindings: m.bindings,
+            definitions: m.definitions,
+            static_process: m.static_process,
+            dynamic_process: m.dynamic_process,
+            structural: m.structural,
+        }
+    }
+}
+
+/// Each variable read back with a member of its own, named in full.
+impl From<FlatModelText> for FlatModel {
+    fn from(m: FlatModelText) -> FlatModel {
+        let (vars, members) = m
+            .vars
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let var = Var {
+                    kind: v.kind,
+                    instance: v.instance,
+                    member: i as u32,
+                    value: v.value,
+                };
+                let member = Member {
+                    name: v.name,
+                    bare: true,
+                    unit: v.unit,
+                    span: v.span,
+                };
+                (var, member)
+            })
+            .unzip();
+        FlatModel {
+            name: m.name,
+            instances: m.instances,
+            vars,
+            members,
+            relations: m.relations,
+            states: m.states,
+            splits: m.splits,
+            modes: m.modes,
+            bindings: m.bindings,
+            definitions: m.definitions,
+            static_process: m.static_process,
+            dynamic_process: m.dynamic_process,
+            structural: m.structural,
+        }
+    }
+}
+
 impl FlatModel {
     pub fn var(&self, id: VarId) -> &Var {
         &self.vars[id.index()]
     }
 
+    /// The declaration of variable `id`, shared with its class's other instances.
+    pub fn member(&self, id: VarId) -> &Member {
+        &self.members[self.vars[id.index()].member as usize]
+    }
+
+    /// The dotted name of variable `id`: `pv.Q1`, its instance's name and its member's.
+    pub fn var_name(&self, id: VarId) -> multipole_syntax::ast::Name {
+        let v = &self.vars[id.index()];
+        let m = &self.members[v.member as usize];
+        if m.bare {
+            return m.name.clone();
+        }
+        let instance = &self.instances[v.instance.0 as usize].name;
+        let mut name =
+            multipole_syntax::ast::Name::with_capacity(instance.len() + 1 + m.name.len());
+        name.push_str(instance);
+        name.push('.');
+        name.push_str(&m.name);
+        name
+    }
+
+    /// Whether variable `id` is named `name` (without making its name).
+    pub fn var_is_named(&self, id: VarId, name: &str) -> bool {
+        let v = &self.vars[id.index()];
+        let m = &self.members[v.member as usize];
+        if m.bare {
+            return m.name == name;
+        }
+        let instance = &self.instances[v.instance.0 as usize].name;
+        name.len() == instance.len() + 1 + m.name.len()
+            && name.starts_with(instance.as_str())
+            && name.ends_with(m.name.as_str())
+            && name.as_bytes()[instance.len()] == b'.'
+    }
+
+    /// Variable `id` with its name, unit and declaration written out: what messages read.
+    pub fn view(&self, id: VarId) -> VarView {
+        let v = &self.vars[id.index()];
+        let m = self.member(id);
+        VarView {
+            name: self.var_name(id),
+            kind: v.kind,
+            unit: m.unit.clone(),
+            instance: v.instance,
+            span: m.span,
+            value: v.value,
+        }
+    }
+
+    /// The unit variable `id` is declared in, as written.
+    pub fn var_unit(&self, id: VarId) -> Option<&multipole_runtime::Unit> {
+        self.member(id).unit.as_ref()
+    }
+
+    /// Where variable `id` is declared, in its class.
+    pub fn var_span(&self, id: VarId) -> Span {
+        self.member(id).span
+    }
+
+    /// Every variable's dotted name, in order.
+    pub fn var_names(&self) -> impl Iterator<Item = multipole_syntax::ast::Name> + '_ {
+        (0..self.vars.len() as u32).map(|i| self.var_name(VarId(i)))
+    }
+
     /// The variable with this dotted name.
     pub fn var_by_name(&self, name: &str) -> Option<VarId> {
-        self.vars
-            .iter()
-            .position(|v| v.name == name)
-            .map(|i| VarId(i as u32))
+        (0..self.vars.len() as u32)
+            .map(VarId)
+            .find(|&v| self.var_is_named(v, name))
     }
 
     /// Where a process gives `name` its own values, so that a value set on the model does not
@@ -404,7 +622,11 @@ impl FlatModel {
     /// does not have, is an error that says what went wrong.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
         let Some(id) = self.var_by_name(name) else {
-            let vars = self.vars.iter().map(|v| (v.name.as_str(), v.kind));
+            let names: Vec<_> = self.var_names().collect();
+            let vars = names
+                .iter()
+                .zip(&self.vars)
+                .map(|(n, v)| (n.as_str(), v.kind));
             return Err(multipole_runtime::unknown_name(&self.name, name, vars));
         };
         let structural = self.structural.binary_search(&id).is_ok();
@@ -433,7 +655,7 @@ impl FlatModel {
 
 // A flat model holds a variable for every member of every instance (8 million at the 10⁶-volume
 // chain): its size is the model's.
-const _: () = assert!(std::mem::size_of::<Var>() <= 64);
+const _: () = assert!(std::mem::size_of::<Var>() <= 24);
 
 #[cfg(test)]
 mod tests {

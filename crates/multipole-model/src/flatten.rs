@@ -83,6 +83,7 @@ fn flatten_entry(
             name: lib.entries[e].qualified.to_string(),
             instances: Vec::new(),
             vars: Vec::new(),
+            members: Vec::new(),
             relations: Vec::new(),
             states: Vec::new(),
             splits: Vec::new(),
@@ -108,6 +109,7 @@ fn flatten_entry(
         unresolved: HashMap::new(),
         units_checked: HashSet::new(),
         instance_hints: MAX_INSTANCE_HINTS,
+        members_of: vec![u32::MAX; lib.templates.len()],
     };
     let decl = lib.scheme_decl(e);
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
@@ -198,7 +200,7 @@ fn flatten_entry(
     let shared: HashMap<String, VarId> = cx
         .scheme_shared
         .iter()
-        .map(|&v| (cx.model.var(v).name.to_string(), v))
+        .map(|&v| (cx.model.var_name(v).to_string(), v))
         .collect();
     let ns = Ns {
         prefix: String::new(),
@@ -258,12 +260,12 @@ fn flatten_entry(
 }
 
 /// A variable with its unit, for messages: `` `a.p` [Pa] ``.
-fn named(v: &Var) -> String {
+fn named(v: &VarView) -> String {
     format!("`{}` [{}]", v.name, v.unit.as_deref().unwrap_or(""))
 }
 
 /// Two variables whose units cannot meet, each labelled where it is declared.
-fn units_differ(at: Span, message: String, label: &str, a: &Var, b: &Var) -> Diagnostic {
+fn units_differ(at: Span, message: String, label: &str, a: &VarView, b: &VarView) -> Diagnostic {
     Diagnostic::new(Code::ConflictingConnection, at, message)
         .with_primary_label(label)
         .with_label(a.span, format!("`{}` declared here", a.name))
@@ -513,6 +515,9 @@ struct Flattener<'a> {
     /// How many more diagnostics may look through every instance's name for a "did you mean"
     /// ([`MAX_INSTANCE_HINTS`]).
     instance_hints: u32,
+    /// Each class's first member in `FlatModel::members`, once an instance of it is placed
+    /// (`u32::MAX` before): the members are the class's, whatever its instances.
+    members_of: Vec<u32>,
 }
 
 /// The diagnostics that look through every instance's name for a "did you mean" (an unknown
@@ -604,7 +609,7 @@ impl<'a> Flattener<'a> {
             return;
         };
         if let Some(&prev) = self.scheme_params.get(d.name.name.as_str()) {
-            let prev = self.model.vars[prev.index()].span;
+            let prev = self.model.var_span(prev);
             self.diags.push(
                 Diagnostic::new(
                     Code::DuplicateMember,
@@ -646,7 +651,7 @@ impl<'a> Flattener<'a> {
             let members = compose::ArgUnits {
                 own: compose::Own::Scheme,
                 scheme_params: &self.scheme_params,
-                vars: &self.model.vars,
+                model: &self.model,
             };
             let mut c = units::check::Checker::new(&members);
             c.equation(
@@ -668,15 +673,19 @@ impl<'a> Flattener<'a> {
             });
         }
         let id = VarId(self.model.vars.len() as u32);
-        self.model.vars.push(Var {
+        self.model.members.push(Member {
             name: d.name.name.clone(),
-            kind: VarKind::Param,
+            bare: true,
             unit: d
                 .unit
                 .as_ref()
                 .map(|u| multipole_runtime::Unit::from(u.text.as_str())),
-            instance: InstanceId(self.model.instances.len() as u32 - 1),
             span: d.name.span,
+        });
+        self.model.vars.push(Var {
+            kind: VarKind::Param,
+            instance: InstanceId(self.model.instances.len() as u32 - 1),
+            member: self.model.members.len() as u32 - 1,
             value: v.into(),
         });
         if reads {
@@ -877,12 +886,12 @@ impl<'a> Flattener<'a> {
             if overrides.contains_key(&(v as u32)) {
                 continue;
             }
-            let shared = self.model.var(sh);
             if let (Some(Ok(a)), Some(Ok(b))) = (
-                shared.unit.as_deref().map(units::dimension),
+                self.model.var_unit(sh).map(|u| units::dimension(u)),
                 tv.unit.as_deref().map(units::dimension),
             ) && !units::same(a, b)
             {
+                let shared = &self.model.view(sh);
                 self.diags.push(
                     Diagnostic::new(
                         Code::ConflictingConnection,
@@ -899,7 +908,8 @@ impl<'a> Flattener<'a> {
                 );
                 continue;
             }
-            overrides.insert(v as u32, shared.value.get().unwrap_or(f64::NAN));
+            let value = self.model.var(sh).value.get();
+            overrides.insert(v as u32, value.unwrap_or(f64::NAN));
             defined.insert(v as u32, Expr::Var(sh));
         }
 
@@ -929,12 +939,17 @@ impl<'a> Flattener<'a> {
                     .map(|e| eval(e, &|p| values[p.index()].unwrap_or(f64::NAN), &[]))
             };
         }
+        if self.members_of[class] == u32::MAX {
+            self.members_of[class] = self.model.members.len() as u32;
+            self.model.members.extend(t.vars.iter().map(|tv| Member {
+                name: tv.name.as_str().into(),
+                bare: false,
+                unit: tv.unit.clone(),
+                span: tv.span,
+            }));
+        }
+        let members = self.members_of[class];
         for (v, tv) in t.vars.iter().enumerate() {
-            let mut var_name =
-                multipole_syntax::ast::Name::with_capacity(name.len() + 1 + tv.name.len());
-            var_name.push_str(&name);
-            var_name.push('.');
-            var_name.push_str(&tv.name);
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
                 _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)),
                 (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {
@@ -947,11 +962,9 @@ impl<'a> Flattener<'a> {
                 _ => None,
             };
             self.model.vars.push(Var {
-                name: var_name,
                 kind: tv.kind,
-                unit: tv.unit.clone(),
                 instance: id,
-                span: tv.span,
+                member: members + v as u32,
                 value: values[v].into(),
             });
             if let Some(d) = definition {
@@ -1116,7 +1129,7 @@ impl<'a> Flattener<'a> {
                 compose::End::Port(members) => {
                     let names: Vec<String> = members
                         .iter()
-                        .map(|(v, _)| format!("`{}`", self.model.var(*v).name))
+                        .map(|(v, _)| format!("`{}`", self.model.var_name(*v)))
                         .collect();
                     self.diags.push(
                         Diagnostic::new(
@@ -1138,8 +1151,8 @@ impl<'a> Flattener<'a> {
     fn bind_all(&mut self, given: Vec<(VarId, Span)>) {
         let mut ends: Vec<(VarId, Span)> = Vec::new();
         for (v, span) in given {
-            let var = self.model.var(v);
-            if !var.kind.connectable() {
+            if !self.model.var(v).kind.connectable() {
+                let var = self.model.view(v);
                 self.diags.push(
                     Diagnostic::new(
                         Code::NotAPole,
@@ -1156,7 +1169,7 @@ impl<'a> Flattener<'a> {
                     Diagnostic::new(
                         Code::SelfConnection,
                         span,
-                        format!("`{}` is connected to itself", var.name),
+                        format!("`{}` is connected to itself", self.model.var_name(v)),
                     )
                     .with_label(*prev, "the same pole"),
                 );
@@ -1215,8 +1228,8 @@ impl<'a> Flattener<'a> {
                     second_ends[i as usize],
                     format!(
                         "`{}` and `{}` are already connected",
-                        self.model.var(b.a).name,
-                        self.model.var(b.b).name
+                        self.model.var_name(b.a),
+                        self.model.var_name(b.b)
                     ),
                 )
                 .with_label(bindings[first as usize].span, "connected here"),
@@ -1282,7 +1295,7 @@ impl<'a> Flattener<'a> {
                 .copied()
                 .filter(|v| self.model.var(*v).kind == VarKind::State);
             if let (Some(s0), Some(s1)) = (states.next(), states.next()) {
-                let (a, b) = (self.model.var(s0), self.model.var(s1));
+                let (a, b) = (self.model.view(s0), self.model.view(s1));
                 self.diags.push(
                     Diagnostic::new(
                         Code::ConflictingConnection,
@@ -1295,14 +1308,14 @@ impl<'a> Flattener<'a> {
             }
             let mut unit_of: Option<(VarId, units::Dimension)> = None;
             for &v in g {
-                let Some(u) = &self.model.var(v).unit else {
+                let Some(u) = self.model.var_unit(v) else {
                     continue;
                 };
                 let Ok(d) = units::dimension(u) else { continue };
                 match unit_of {
                     None => unit_of = Some((v, d)),
                     Some((w, dw)) if !units::same(dw, d) => {
-                        let (a, b) = (self.model.var(w), self.model.var(v));
+                        let (a, b) = (&self.model.view(w), &self.model.view(v));
                         let d = units_differ(
                             first_span(v),
                             format!("{} is connected to {}", named(b), named(a)),

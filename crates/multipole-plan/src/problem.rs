@@ -210,7 +210,7 @@ impl<'m> Problem<'m> {
                 var: s.var,
                 partner: s.partner,
             });
-            p.push(kind, Origin::Split(s.var), model.var(s.var).span);
+            p.push(kind, Origin::Split(s.var), model.var_span(s.var));
         }
         if process == PlanProcess::Static {
             for (i, s) in model.states.iter().enumerate() {
@@ -224,7 +224,7 @@ impl<'m> Problem<'m> {
             let i = id.index();
             if p.known[p.rep[i].index()].is_none() {
                 let kind = NodeKind::Fixed { var: p.rep[i] };
-                p.push(kind, Origin::Definition(id), model.var(id).span);
+                p.push(kind, Origin::Definition(id), model.var_span(id));
             }
         }
         let unknowns = &p.unknowns;
@@ -461,8 +461,8 @@ impl<'m> Problem<'m> {
     }
 
     /// The name of a class: its representative's dotted name.
-    pub fn name(&self, v: VarId) -> &str {
-        &self.model.var(v).name
+    pub fn name(&self, v: VarId) -> multipole_syntax::ast::Name {
+        self.model.var_name(v)
     }
 
     /// A start value for a class: the first member with a value (a state's initial value, a

@@ -130,7 +130,7 @@ fn synthesize_with(
         process: opts.process,
         goal,
         vars: if texts {
-            VarNames::new(model.vars.iter().map(|v| v.name.clone()).collect())
+            VarNames::new(model.var_names().collect())
         } else {
             VarNames::unnamed(model.vars.len())
         },
@@ -182,7 +182,7 @@ struct Unconnected<'m> {
     /// The first connection of each connected class, by representative.
     first_binding: HashMap<VarId, Span>,
     /// The poles connected to nothing, by unit, in model order.
-    poles: HashMap<&'m Option<multipole_model::Unit>, Vec<VarId>>,
+    poles: HashMap<Option<&'m multipole_model::Unit>, Vec<VarId>>,
 }
 
 impl<'m> Unconnected<'m> {
@@ -192,10 +192,11 @@ impl<'m> Unconnected<'m> {
         for b in &model.bindings {
             first_binding.entry(p.rep[b.a.index()]).or_insert(b.span);
         }
-        let mut poles: HashMap<&'m Option<multipole_model::Unit>, Vec<VarId>> = HashMap::new();
+        let mut poles: HashMap<Option<&'m multipole_model::Unit>, Vec<VarId>> = HashMap::new();
         for (i, v) in model.vars.iter().enumerate() {
             if v.kind == VarKind::Pole && p.members(p.rep[i]).len() == 1 {
-                poles.entry(&v.unit).or_default().push(VarId(i as u32));
+                let id = VarId(i as u32);
+                poles.entry(model.var_unit(id)).or_default().push(id);
             }
         }
         Unconnected {
@@ -241,14 +242,14 @@ impl Synth<'_, '_> {
             .iter()
             .find(|m| !matches!(self.model().var(**m).kind, VarKind::Param))
             .or(members.first())
-            .map_or(Span::NONE, |m| self.model().var(*m).span)
+            .map_or(Span::NONE, |m| self.model().var_span(*m))
     }
 
     fn node_label(&self, n: usize) -> String {
         match self.outputs(n) {
             [] => "left over".to_string(),
             outs => {
-                let names: Vec<&str> = outs.iter().map(|o| self.p.name(*o)).collect();
+                let names: Vec<_> = outs.iter().map(|o| self.p.name(*o)).collect();
                 format!("computes `{}` here", names.join("`, `"))
             }
         }
@@ -300,7 +301,7 @@ impl Synth<'_, '_> {
                     );
                 }
             }
-            let known: Vec<&str> = self.known_vars_of(n);
+            let known = self.known_vars_of(n);
             if self.p.unknowns(n).is_empty() {
                 d = d.with_note(format!(
                     "all its variables are known before the run: {}",
@@ -336,7 +337,7 @@ impl Synth<'_, '_> {
         self.instance_of(n).map(|i| i.span)
     }
 
-    fn known_vars_of(&self, n: usize) -> Vec<&str> {
+    fn known_vars_of(&self, n: usize) -> Vec<multipole_syntax::ast::Name> {
         self.p
             .vars(n)
             .into_iter()
@@ -436,14 +437,13 @@ impl Synth<'_, '_> {
         // A pole connected to nothing: the poles of the same unit that are connected to nothing
         // either, in other instances, are what it was likely meant to meet.
         if pole && members.len() == 1 {
-            let same: Vec<&str> = unconnected
+            let same: Vec<_> = unconnected
                 .poles
-                .get(&model.var(r).unit)
+                .get(&model.var_unit(r))
                 .into_iter()
                 .flatten()
-                .map(|v| model.var(*v))
-                .filter(|v| v.instance != model.var(r).instance)
-                .map(|v| v.name.as_str())
+                .filter(|v| model.var(**v).instance != model.var(r).instance)
+                .map(|&v| model.var_name(v))
                 .take(4)
                 .collect();
             match same.as_slice() {
@@ -473,12 +473,12 @@ impl Synth<'_, '_> {
             );
         }
         if chain.len() > 1 {
-            let names: Vec<&str> = chain.iter().rev().map(|v| self.p.name(*v)).collect();
+            let names: Vec<_> = chain.iter().rev().map(|v| self.p.name(*v)).collect();
             d = d.with_note(format!("needed for {}", names.join(" <- ")));
         } else {
             d = d.with_note("it is asked for by the goal");
         }
-        let others: Vec<&str> = self
+        let others: Vec<_> = self
             .p
             .members(r)
             .iter()
@@ -582,9 +582,9 @@ impl Synth<'_, '_> {
                 let inst = &m.instances[m.relations[r.index()].instance.0 as usize].name;
                 format!("r{} ({inst})", r.0)
             }
-            Origin::Split(v) => format!("split {}", m.var(*v).name),
-            Origin::Steady(v) => format!("steady der {} = 0", m.var(*v).name),
-            Origin::Definition(v) => format!("definition of {}", m.var(*v).name),
+            Origin::Split(v) => format!("split {}", m.var_name(*v)),
+            Origin::Steady(v) => format!("steady der {} = 0", m.var_name(*v)),
+            Origin::Definition(v) => format!("definition of {}", m.var_name(*v)),
         }
     }
 

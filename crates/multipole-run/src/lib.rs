@@ -29,10 +29,13 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
         .vars
         .iter()
         .zip(model.definition_of_each())
-        .map(|(v, definition)| multipole_runtime::Var {
-            name: v.name.to_string(),
+        .enumerate()
+        .map(|(i, (v, definition))| multipole_runtime::Var {
+            name: model
+                .var_name(multipole_model::VarId(i as u32))
+                .into_string(),
             kind: v.kind,
-            unit: v.unit.clone(),
+            unit: model.var_unit(multipole_model::VarId(i as u32)).cloned(),
             value: v.value.get(),
             definition: definition.cloned(),
         })

@@ -134,16 +134,16 @@ pub(super) struct ChildSpec<'d> {
 pub(super) struct ArgUnits<'a, 'b> {
     pub own: Own<'a>,
     pub scheme_params: &'b FnvHashMap<String, VarId>,
-    pub vars: &'b [Var],
+    pub model: &'b FlatModel,
 }
 
 impl KnownUnits for ArgUnits<'_, '_> {
     fn unit(&self, name: &str) -> Option<U> {
         match self.own {
             Own::Scheme => {
-                let v = &self.vars[self.scheme_params.get(name)?.index()];
-                Some(match v.unit.as_deref().map(crate::units::dimension) {
-                    Some(Ok(d)) => U::Known(d.into(), v.unit.clone()),
+                let unit = self.model.var_unit(*self.scheme_params.get(name)?);
+                Some(match unit.map(|u| crate::units::dimension(u)) {
+                    Some(Ok(d)) => U::Known(d.into(), unit.cloned()),
                     _ => U::Unknown,
                 })
             }
@@ -178,7 +178,7 @@ impl<'a> Flattener<'a> {
         let members = ArgUnits {
             own: ns.own,
             scheme_params: &self.scheme_params,
-            vars: &self.model.vars,
+            model: &self.model,
         };
         let mut c = Checker::new(&members);
         for a in &decl.args {
@@ -537,7 +537,7 @@ impl<'a> Flattener<'a> {
         for v in own_shared {
             if !self.shared_used.contains(&v) {
                 let hint = self.instance_hint();
-                let var = self.model.var(v);
+                let var = self.model.view(v);
                 let short = var.name.rsplit('.').next().unwrap_or(&var.name).to_string();
                 let mut names = match hint {
                     true => self.param_names_inside(&ns.prefix),
@@ -1014,7 +1014,7 @@ impl<'a> Flattener<'a> {
                 match self.resolve(&prefix, own, &cp, depth + 1)? {
                     End::Var(v) => {
                         if !self.model.var(v).kind.connectable() {
-                            let var = self.model.var(v);
+                            let var = self.model.view(v);
                             self.diags.push(
                                 Diagnostic::new(
                                     Code::NotAPole,
@@ -1136,32 +1136,33 @@ impl<'a> Flattener<'a> {
                 return;
             }
             for (j, (a, b)) in w[0].0.iter().zip(&w[1].0).enumerate() {
-                let (va, vb) = (self.model.var(a.0), self.model.var(b.0));
+                let (ua, ub) = (self.model.var_unit(a.0), self.model.var_unit(b.0));
+                let (va, vb) = (|| self.model.var_name(a.0), || self.model.var_name(b.0));
                 let mismatch = if a.1.is_some() != b.1.is_some() {
                     Some(format!(
                         "member {} of `{}` (`{}`) is {}a flow, of `{}` (`{}`) {}",
                         j + 1,
                         w[0].2.dotted(),
-                        va.name,
+                        va(),
                         if a.1.is_some() { "" } else { "not " },
                         w[1].2.dotted(),
-                        vb.name,
+                        vb(),
                         if b.1.is_some() { "is" } else { "is not" }
                     ))
                 } else {
                     match (
-                        va.unit.as_deref().map(units::dimension),
-                        vb.unit.as_deref().map(units::dimension),
+                        ua.map(|u| units::dimension(u)),
+                        ub.map(|u| units::dimension(u)),
                     ) {
                         (Some(Ok(da)), Some(Ok(db))) if !units::same(da, db) => Some(format!(
                             "member {} of `{}` is `{}` [{}], of `{}` `{}` [{}]",
                             j + 1,
                             w[0].2.dotted(),
-                            va.name,
-                            va.unit.as_deref().unwrap_or(""),
+                            va(),
+                            ua.map_or("", |u| u),
                             w[1].2.dotted(),
-                            vb.name,
-                            vb.unit.as_deref().unwrap_or("")
+                            vb(),
+                            ub.map_or("", |u| u)
                         )),
                         _ => None,
                     }
@@ -1258,14 +1259,13 @@ impl<'a> Flattener<'a> {
             let mut unit: Option<(VarId, units::Dimension)> = None;
             let mut bad = false;
             for &(v, _) in &flows {
-                let var = self.model.var(v);
-                let Some(Ok(d)) = var.unit.as_deref().map(units::dimension) else {
+                let Some(Ok(d)) = self.model.var_unit(v).map(|u| units::dimension(u)) else {
                     continue;
                 };
                 match unit {
                     None => unit = Some((v, d)),
                     Some((w, dw)) if !units::same(dw, d) => {
-                        let (a, b) = (self.model.var(w), self.model.var(v));
+                        let (a, b) = (&self.model.view(w), &self.model.view(v));
                         let d = super::units_differ(
                             span,
                             format!(

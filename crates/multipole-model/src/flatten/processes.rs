@@ -608,7 +608,7 @@ impl Flattener<'_> {
             }
         };
         for &v in found {
-            let var = &self.model.vars[v.index()];
+            let var = self.model.view(v);
             let own = var.unit.as_deref().map(crate::units::dimension);
             let Some(Ok(from)) = own else {
                 let why = match &var.unit {
@@ -746,7 +746,7 @@ impl Flattener<'_> {
     /// state's initial value (`states`).
     fn target(&mut self, p: &ast::Path, what: &str, states: bool) -> Option<VarId> {
         let v = self.path(p)?;
-        let var = self.model.var(v);
+        let var = self.model.view(v);
         if self.model.structural.contains(&v) {
             self.diags.push(
                 Diagnostic::new(
