@@ -534,7 +534,7 @@ pub enum SchemeItem {
 /// `md: MD(n = 1500);`
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InstanceDecl {
-    pub docs: Vec<String>,
+    pub docs: Docs,
     pub name: Ident,
     pub class: Path,
     /// `t: TubeG[20];`: an array of instances `t[1]` ... `t[20]`.
@@ -754,6 +754,7 @@ pub enum RecordRate {
 const _: () = {
     assert!(std::mem::size_of::<SchemeItem>() <= 16);
     assert!(std::mem::size_of::<ConnectDecl>() <= 128);
+    assert!(std::mem::size_of::<InstanceDecl>() <= 144);
     assert!(std::mem::size_of::<Docs>() <= 8);
 };
 

@@ -934,7 +934,7 @@ impl<'s> P<'s> {
         };
         self.expect(b";")?;
         Ok(InstanceDecl {
-            docs,
+            docs: docs.into(),
             name,
             class,
             size,

@@ -729,7 +729,7 @@ impl Cx<'_> {
             }
         }
         InstanceDecl {
-            docs,
+            docs: docs.into(),
             name,
             class,
             size,
