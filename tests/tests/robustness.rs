@@ -275,3 +275,49 @@ fn misspelt_instances_by_the_thousand_are_reported_each_and_hinted_a_hundred_tim
         unknown[0]
     );
 }
+
+/// A node where thousands of flows meet (a manifold, a bus) is one equation of as many terms.
+/// Solving it for its one unknown peeled the sum by searching the rest of it at each of its
+/// terms, quadratic in the node: a star of 10⁵ branches took 103 s to check. The flow into the
+/// star is the branches' sum, worked out by hand.
+#[test]
+fn a_node_of_twenty_thousand_flows_is_solved_for_its_unknown() {
+    let n = 20_000;
+    let mut text = String::from(
+        "class R {
+             param k: Pa*s/m3 = 1e9;
+             pole p1: Pa; pole p2: Pa; pole Q: m3/s;
+             port a = (p1, flow Q);
+             port b = (p2, flow -Q);
+             p1 - p2 = k * Q;
+         }
+         class Supply { param p0: Pa = 2e5; pole p: Pa; pole Q: m3/s; port b = (p, flow -Q); p = p0; }
+         class Drain { pole p: Pa; pole Q: m3/s; port a = (p, flow Q); p = 0; }
+         scheme Star {
+             s: Supply;
+             d: Drain;
+",
+    );
+    for i in 0..n {
+        text.push_str(&format!("    r{i}: R(k = {});\n", 1e9 * (1 + i % 3) as f64));
+    }
+    for i in 0..n {
+        text.push_str(&format!(
+            "    connect s.b = r{i}.a;\n    connect r{i}.b = d.a;\n"
+        ));
+    }
+    text.push_str("    static { record s.Q, d.Q; }\n}\n");
+    let c = check_text(&text);
+    assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+    let (model, plan) = (&c.models[0], &c.plans[0]);
+    let x = multipole_tests::run_machine(model, plan).unwrap();
+    let q = |name: &str| x[model.var_by_name(name).unwrap().index()];
+    let expected: f64 = (0..n).map(|i| 2e5 / (1e9 * (1 + i % 3) as f64)).sum();
+    for name in ["s.Q", "d.Q"] {
+        assert!(
+            (q(name) - expected).abs() <= 1e-12 * expected,
+            "{name} = {} against {expected}",
+            q(name)
+        );
+    }
+}

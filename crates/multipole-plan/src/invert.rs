@@ -154,6 +154,32 @@ fn contains(e: &Expr, var: VarId) -> bool {
     occurrences(e, var) > 0
 }
 
+/// The way down from `e` to the first occurrence of `var`: at each level the index of the
+/// operand that holds it (a binary operation's `a` is 0, `b` 1; a call's arguments and an
+/// `if`'s condition and branches in order). One walk of `e`, so that peeling a side of
+/// thousands of terms (a flow node's sum) costs its size, not its size squared.
+fn path_to(e: &Expr, var: VarId, path: &mut Vec<u32>) -> bool {
+    let down = |i: u32, e: &Expr, path: &mut Vec<u32>| {
+        path.push(i);
+        let found = path_to(e, var, path);
+        if !found {
+            path.pop();
+        }
+        found
+    };
+    match e {
+        Expr::Var(v) => *v == var,
+        Expr::Num(_) | Expr::Local(_) | Expr::List(_) => false,
+        Expr::Unary(_, a) => down(0, a, path),
+        Expr::Binary(_, a, b) => down(0, a, path) || down(1, b, path),
+        Expr::Call(_, args) => args
+            .iter()
+            .enumerate()
+            .any(|(i, a)| down(i as u32, a, path)),
+        Expr::If(c, a, b) => down(0, c, path) || down(1, a, path) || down(2, b, path),
+    }
+}
+
 fn bin(op: BinaryOp, a: Expr, b: Expr) -> Expr {
     Expr::Binary(op, Box::new(a), Box::new(b))
 }
@@ -175,24 +201,30 @@ fn isolate(
     let mut side = side;
     let mut target = target;
     let mut worst = |k: Inversion| *inversion = (*inversion).max(k);
+    // Twice in the side: only the resistance law, taken whole.
+    if occurrences(side, var) == 2 {
+        let Some((a, b)) = resistance_law(side, var) else {
+            return Err("two occurrences");
+        };
+        worst(Inversion::Total);
+        branches.push("resistance law (A + B |x|) x: the root for A, B >= 0");
+        return Ok(law_root(a, b, target));
+    }
+    // Once: the way down to it, found in one walk.
+    let mut path = Vec::new();
+    path_to(side, var, &mut path);
+    let mut path = path.into_iter();
     loop {
-        if occurrences(side, var) == 2 {
-            let Some((a, b)) = resistance_law(side, var) else {
-                return Err("two occurrences");
-            };
-            worst(Inversion::Total);
-            branches.push("resistance law (A + B |x|) x: the root for A, B >= 0");
-            return Ok(law_root(a, b, target));
-        }
         match side {
             Expr::Var(v) if *v == var => return Ok(target),
             Expr::Unary(UnaryOp::Neg, a) => {
+                path.next();
                 target = Expr::Unary(UnaryOp::Neg, Box::new(target));
                 side = a;
             }
             Expr::Unary(UnaryOp::Not, _) => return Err("!"),
             Expr::Binary(op, a, b) => {
-                let in_a = contains(a, var);
+                let in_a = path.next() == Some(0);
                 let (next, t) = match (op, in_a) {
                     (B::Add, true) => (a, bin(B::Sub, target, (**b).clone())),
                     (B::Add, false) => (b, bin(B::Sub, target, (**a).clone())),
@@ -227,6 +259,8 @@ fn isolate(
                 target = t;
             }
             Expr::Call(f, args) => {
+                // The argument that holds `var` (the first of a one-argument call).
+                let step = path.next();
                 let (next, t) = match (f, args.as_slice()) {
                     (Builtin::Sqrt, [a]) => {
                         worst(Inversion::Total);
@@ -276,7 +310,7 @@ fn isolate(
                     (Builtin::Degrees, [a]) => (a, call(Builtin::Radians, target)),
                     (Builtin::Pow, [a, b]) => {
                         worst(Inversion::Restricted);
-                        if contains(a, var) {
+                        if step == Some(0) {
                             branches.push("power: the principal (non-negative) root");
                             (
                                 a,
@@ -437,5 +471,39 @@ mod tests {
         assert_eq!(solve(&lhs, &v(Y), X), Direction::Implicit);
         // ...but y is explicit.
         assert!(matches!(solve(&lhs, &v(Y), Y), Direction::Explicit(_)));
+    }
+
+    #[test]
+    fn a_long_sum_is_solved_for_any_of_its_terms() {
+        // sqrt(1 + x0) - 3 * x1 + 2 * x2 + x3 + ... over 300 terms, left to right as a flow node's sum
+        // is written, solved for a term at its start, its middle and its end: the solution
+        // makes the equation hold.
+        let n = 300u32;
+        // Each term holds its variable a level or two down, on either side.
+        let term = |i: u32| match i % 4 {
+            0 => call(Builtin::Sqrt, bin(BinaryOp::Add, n_(1.0), v(VarId(i)))),
+            1 => Expr::Unary(
+                UnaryOp::Neg,
+                Box::new(bin(BinaryOp::Mul, n_(3.0), v(VarId(i)))),
+            ),
+            2 => bin(BinaryOp::Mul, n_(2.0), v(VarId(i))),
+            _ => v(VarId(i)),
+        };
+        fn n_(x: f64) -> Expr {
+            Expr::Num(x)
+        }
+        let sum = (1..n).fold(term(0), |s, i| bin(BinaryOp::Add, s, term(i)));
+        let value = |i: u32| 1.0 + f64::from(i) / 7.0;
+        // The sum's value where every term has its value: solved for any one term, the others
+        // given, the solution is that term's value.
+        let total = n_(eval(&sum, &|id| value(id.0), &[]));
+        for var in [0, 1, 2, 3, 150, 151, n - 2, n - 1] {
+            let Direction::Explicit(s) = solve(&sum, &total, VarId(var)) else {
+                panic!("{var} not solved")
+            };
+            let x = eval(&s.expr, &|id| value(id.0), &[]);
+            assert!((x - value(var)).abs() < 1e-9 * value(var), "{var}: {x}");
+            assert!(s.inverted);
+        }
     }
 }

@@ -1297,10 +1297,7 @@ impl<'a> Flattener<'a> {
                 FlowSign::In => Expr::Var(v),
                 FlowSign::Out => Expr::Unary(ast::UnaryOp::Neg, Box::new(Expr::Var(v))),
             };
-            let mut sum = term(flows[0]);
-            for &f in &flows[1..] {
-                sum = Expr::Binary(ast::BinaryOp::Add, Box::new(sum), Box::new(term(f)));
-            }
+            let sum = sum_of(flows.iter().map(|&f| term(f)).collect());
             let instance = self.model.var(flows[0].0).instance;
             self.model.relations.push(Relation {
                 kind: Shaped::own(RelKind::Equation {
@@ -1312,6 +1309,27 @@ impl<'a> Flattener<'a> {
             });
         }
     }
+}
+
+/// The sum of a node's flows, as written for a few (`a + b + c`, left to right) and as two
+/// halves added for more than `SUM_RUN`: every walk of an expression recurses as deep as it
+/// nests, and a node where 10⁵ flows meet would nest as deep (a stack overflow in a thread of
+/// the default size at 20,000), where halves nest `SUM_RUN + log2(n / SUM_RUN)` deep.
+fn sum_of(mut terms: Vec<Expr>) -> Expr {
+    const SUM_RUN: usize = 64;
+    if terms.len() <= SUM_RUN {
+        let mut terms = terms.into_iter();
+        let first = terms.next().unwrap_or(Expr::Num(0.0));
+        return terms.fold(first, |sum, t| {
+            Expr::Binary(ast::BinaryOp::Add, Box::new(sum), Box::new(t))
+        });
+    }
+    let right = terms.split_off(terms.len() / 2);
+    Expr::Binary(
+        ast::BinaryOp::Add,
+        Box::new(sum_of(terms)),
+        Box::new(sum_of(right)),
+    )
 }
 
 /// The value of an expression of numbers and loop variables joined by `+ - * /` and unary
