@@ -321,3 +321,51 @@ fn a_node_of_twenty_thousand_flows_is_solved_for_its_unknown() {
         );
     }
 }
+
+/// One connection of a thousand ends (a bus written in one statement) with one end written
+/// twice: the repeat is reported where it is written again, with the first as its label, as in
+/// a connection of three, and the rest are bound.
+#[test]
+fn a_pole_repeated_in_a_connection_of_a_thousand_ends_is_reported_at_its_repeat() {
+    let n = 1000;
+    let mut head = String::from(
+        "class V { param g: m3/(s*Pa) = 1e-9; pole p: Pa; pole Q: m3/s; Q = g * p; }
+         class Source { param p0: Pa = 1e5; pole p: Pa; p = p0; }
+         scheme Bus {
+             s: Source;
+",
+    );
+    for i in 0..n {
+        head.push_str(&format!("    v{i}: V;\n"));
+    }
+    let mut ends: Vec<String> = (0..n).map(|i| format!("v{i}.p")).collect();
+    ends.push("s.p".into());
+    // The thousand and one distinct ends are one value: a thousand bindings.
+    let c = check_text(&format!("{head}    connect {};\n}}\n", ends.join(" = ")));
+    assert!(c.diags.is_empty(), "{:?}", c.diags);
+    assert_eq!(c.models[0].bindings.len(), n);
+    // Without the source the value is computed by nothing: the note names ten of the ends it
+    // is connected to, not a thousand.
+    let c = check_text(&format!(
+        "{head}    connect {};\n}}\n",
+        ends[..n].join(" = ")
+    ));
+    let d = &c.diags[0];
+    assert_eq!(d.code.as_str(), "E0201", "{d:?}");
+    assert!(
+        d.notes.iter().any(|n| n.ends_with(", v10.p and 989 more")),
+        "{:?}",
+        d.notes
+    );
+    ends.insert(700, "v3.p".into());
+    let text = format!("{head}    connect {};\n}}\n", ends.join(" = "));
+    let c = check_text(&text);
+    assert_eq!(c.diags.len(), 1, "{:?}", c.diags);
+    let d = &c.diags[0];
+    assert_eq!(d.code.as_str(), "E0124");
+    let first = text.find("= v3.p =").unwrap() + 2;
+    let again = text.rfind("= v3.p =").unwrap() + 2;
+    assert!(first < again);
+    assert_eq!(d.primary.start as usize, again, "{d:?}");
+    assert_eq!(d.labels[0].span.start as usize, first, "{d:?}");
+}

@@ -1149,7 +1149,11 @@ impl<'a> Flattener<'a> {
 
     /// Binds the variables of one connection together (each to the next).
     fn bind_all(&mut self, given: Vec<(VarId, Span)>) {
-        let mut ends: Vec<(VarId, Span)> = Vec::new();
+        let mut ends: Vec<(VarId, Span)> = Vec::with_capacity(given.len());
+        // The ends seen, by variable, for a connection of many (`connect a = b = c = ...` over
+        // a bus): a search of the ends before each was quadratic in them (10⁵ ends, 3 s).
+        let mut seen: FnvHashMap<VarId, Span> = FnvHashMap::default();
+        let many = given.len() > 16;
         for (v, span) in given {
             if !self.model.var(v).kind.connectable() {
                 let var = self.model.view(v);
@@ -1164,16 +1168,23 @@ impl<'a> Flattener<'a> {
                 );
                 continue;
             }
-            if let Some((_, prev)) = ends.iter().find(|(e, _)| *e == v) {
+            let prev = match many {
+                true => seen.get(&v).copied(),
+                false => ends.iter().find(|(e, _)| *e == v).map(|e| e.1),
+            };
+            if let Some(prev) = prev {
                 self.diags.push(
                     Diagnostic::new(
                         Code::SelfConnection,
                         span,
                         format!("`{}` is connected to itself", self.model.var_name(v)),
                     )
-                    .with_label(*prev, "the same pole"),
+                    .with_label(prev, "the same pole"),
                 );
                 continue;
+            }
+            if many {
+                seen.insert(v, span);
             }
             ends.push((v, span));
         }

@@ -478,15 +478,21 @@ impl Synth<'_, '_> {
         } else {
             d = d.with_note("it is asked for by the goal");
         }
-        let others: Vec<_> = self
-            .p
-            .members(r)
+        // The members it is connected to, the first few of a bus of thousands.
+        const NAMED: usize = 10;
+        let members = self.p.members(r);
+        let others: Vec<_> = members
             .iter()
             .filter(|m| **m != r)
+            .take(NAMED)
             .map(|m| self.p.name(*m))
             .collect();
         if !others.is_empty() {
-            d = d.with_note(format!("connected to: {}", others.join(", ")));
+            let more = members.len() - 1 - others.len();
+            d = d.with_note(match more {
+                0 => format!("connected to: {}", others.join(", ")),
+                _ => format!("connected to: {} and {more} more", others.join(", ")),
+            });
         }
         d = d.with_note(if self.p.uses(r).next().is_none() {
             "no relation mentions it: connect it to a pole that is computed, give it a value, or add an equation"
