@@ -80,7 +80,10 @@ pub(crate) struct TChild {
 /// members (a clone is O(1)), so a chain of N classes costs O(N log N), not O(N^2).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Template {
-    pub vars: imbl::Vector<TVar>,
+    /// Each member behind a pointer: a persistent vector keeps its elements in chunks of 64,
+    /// and a chunk of members was 8 KB for the few members most classes have (a library of 10⁵
+    /// classes took 1.5 GB).
+    pub vars: imbl::Vector<Arc<TVar>>,
     pub by_name: imbl::HashMap<String, u32>,
     /// Shared by the instances (`flat::Shaped`).
     pub relations: imbl::Vector<(Arc<RelKind>, Span)>,
@@ -538,12 +541,12 @@ impl Library {
             let map = |id: VarId| VarId(remap[id.index()]);
             for (i, v) in bt.vars.iter().enumerate() {
                 if remap[i] >= offset {
-                    let mut v = v.clone();
+                    let mut v = TVar::clone(v);
                     if let Some(val) = &mut v.value {
                         val.map_vars(&map);
                     }
                     t.by_name.insert(v.name.clone(), remap[i]);
-                    t.vars.push_back(v);
+                    t.vars.push_back(Arc::new(v));
                 }
             }
             // Diamond: a relation, state or split reached through two bases is declared once.
@@ -662,7 +665,7 @@ impl Library {
             }
             let id = t.vars.len() as u32;
             t.by_name.insert(name.name.to_string(), id);
-            t.vars.push_back(TVar {
+            t.vars.push_back(Arc::new(TVar {
                 name: name.name.to_string(),
                 kind,
                 unit: unit.map(|u| multipole_runtime::Unit::from(u.text.as_str())),
@@ -672,7 +675,7 @@ impl Library {
                 span: name.span,
                 value: None,
                 initial_mode: matches!(&m.kind, MemberKind::Mode { initial: true, .. }),
-            });
+            }));
         }
 
         // Instances and ports: names of their own, distinct from the variables and each other.
@@ -902,7 +905,7 @@ impl Library {
             }
         }
         for (id, v) in values {
-            t.vars[id as usize].value = Some(v);
+            Arc::make_mut(&mut t.vars[id as usize]).value = Some(v);
         }
         t.relations
             .extend(relations.into_iter().map(|(r, s)| (Arc::new(r), s)));

@@ -744,7 +744,7 @@ pub(crate) fn class(
         }
         for (id, dim) in found {
             if let Some(v) = t.vars.get_mut(id as usize) {
-                v.dim = Some(dim);
+                std::sync::Arc::make_mut(v).dim = Some(dim);
             }
         }
     }
