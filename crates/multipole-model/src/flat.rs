@@ -90,8 +90,11 @@ pub struct Member {
     pub span: Span,
 }
 
-/// A variable with its name, unit and declaration written out (`FlatModel::view`).
-#[derive(Clone, Debug, PartialEq)]
+/// A variable with its name, unit and declaration written out (`FlatModel::view`): what
+/// messages read, and what a flat model's text shows of each variable (`multipole flat
+/// --format ron`), as it was when each variable kept its own.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "Var")]
 pub struct VarView {
     pub name: multipole_syntax::ast::Name,
     pub kind: VarKind,
@@ -99,19 +102,6 @@ pub struct VarView {
     pub instance: InstanceId,
     pub span: Span,
     pub value: MaybeF64,
-}
-
-/// A variable as a flat model's text shows it (`multipole flat --format ron`): its name, unit
-/// and declaration written out, as they were when each variable kept its own.
-#[derive(Serialize, Deserialize)]
-#[serde(rename = "Var")]
-struct VarText {
-    name: multipole_syntax::ast::Name,
-    kind: VarKind,
-    unit: Option<multipole_runtime::Unit>,
-    instance: InstanceId,
-    span: Span,
-    value: MaybeF64,
 }
 
 /// An optional number in one word (an `Option<f64>` takes two): `None` is a signalling NaN of
@@ -370,7 +360,7 @@ pub struct Instance {
 
 /// A scheme flattened.
 /// Serialised, and compared, with each variable's name, unit and declaration written out
-/// (`VarText`, `VarView`): two models are equal when they say the same, however their members
+/// (`VarView`): two models are equal when they say the same, however their members
 /// are shared.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(into = "FlatModelText", from = "FlatModelText")]
@@ -406,7 +396,7 @@ pub struct FlatModel {
 struct FlatModelText {
     name: String,
     instances: Vec<Instance>,
-    vars: Vec<VarText>,
+    vars: Vec<VarView>,
     relations: Vec<Relation>,
     states: Vec<State>,
     splits: Vec<Split>,
@@ -440,20 +430,7 @@ impl PartialEq for FlatModel {
 
 impl From<FlatModel> for FlatModelText {
     fn from(m: FlatModel) -> FlatModelText {
-        let vars = (0..m.vars.len() as u32)
-            .map(|i| {
-                let (v, id) = (&m.vars[i as usize], VarId(i));
-                let member = m.member(id);
-                VarText {
-                    name: m.var_name(id),
-                    kind: v.kind,
-                    unit: member.unit.clone(),
-                    instance: v.instance,
-                    span: member.span,
-                    value: v.value,
-                }
-            })
-            .collect();
+        let vars = (0..m.vars.len() as u32).map(|i| m.view(VarId(i))).collect();
         FlatModelText {
             name: m.name,
             instances: m.instances,
