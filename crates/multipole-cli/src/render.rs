@@ -99,12 +99,24 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
                 );
             }
         }
+        let excerpt = match texts.get(d.primary.file.0 as usize) {
+            Some(Ok(text)) => Excerpt::of(sources.name(d.primary.file).to_string(), text, d),
+            _ => None,
+        };
+        if let Some(x) = &excerpt {
+            for l in &mut labels {
+                l.range = x.range(l.range.clone());
+            }
+        }
         let cs = CsDiagnostic::new(severity)
             .with_code(d.code.as_str())
             .with_message(d.message.clone())
             .with_labels(labels)
             .with_notes(notes);
-        let _ = term::emit_to_write_style(&mut writer, &config, &files, &cs);
+        let _ = match &excerpt {
+            Some(x) => term::emit_to_write_style(&mut writer, &config, x, &cs),
+            None => term::emit_to_write_style(&mut writer, &config, &files, &cs),
+        };
     }
     if hidden_errors + hidden_warnings > 0 {
         let _ = writeln!(
@@ -114,6 +126,112 @@ pub fn emit(sources: &Sources, diags: &[Diagnostic]) -> bool {
     }
     let _ = writer.flush();
     diags.iter().any(Diagnostic::is_error)
+}
+
+/// A line longer than this is shown around the diagnostic's place, not whole: a sum of
+/// thousands of terms on one line (E0001) printed the whole line, 26 KB for 2,000 terms.
+const LONG_LINE: usize = 240;
+
+/// What of a long line a diagnostic is shown against, where all its places are on that line:
+/// the text from a little before its primary place, with `…` where the line goes on, numbered
+/// with the line's own line and columns (`codespan_reporting`'s `Files`).
+struct Excerpt {
+    name: String,
+    text: String,
+    /// The line's number, 1-based.
+    line: usize,
+    /// The characters of the line before the excerpt.
+    column: usize,
+    /// Where the excerpt starts in the file, and the length of its `…` in front.
+    start: usize,
+    prefix: usize,
+}
+
+impl Excerpt {
+    const BEFORE: usize = 60;
+
+    fn of(name: String, text: &str, d: &Diagnostic) -> Option<Excerpt> {
+        let at = (d.primary.start as usize).min(text.len());
+        let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+        let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+        let on_line = |s: Span| {
+            s.file == d.primary.file
+                && (s.start as usize) >= line_start
+                && (s.end as usize) <= line_end
+        };
+        if line_end - line_start <= LONG_LINE || !spans(d).all(on_line) {
+            return None;
+        }
+        let floor = |mut i: usize| {
+            while !text.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let start = floor(at.saturating_sub(Excerpt::BEFORE).max(line_start));
+        let end = floor((start + LONG_LINE).min(line_end));
+        let prefix = if start > line_start { "… " } else { "" };
+        let suffix = if end < line_end { " …" } else { "" };
+        Some(Excerpt {
+            name,
+            text: format!("{prefix}{}{suffix}", &text[start..end]),
+            line: text[..line_start].matches('\n').count() + 1,
+            column: text[line_start..start].chars().count(),
+            start,
+            prefix: prefix.len(),
+        })
+    }
+
+    /// A range of the file as a range of the excerpt, cut to what it shows.
+    fn range(&self, r: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        let shown = self.text.len() - self.prefix;
+        let at = |i: usize| self.prefix + i.saturating_sub(self.start).min(shown);
+        at(r.start)..at(r.end)
+    }
+}
+
+impl<'a> codespan_reporting::files::Files<'a> for Excerpt {
+    type FileId = usize;
+    type Name = &'a str;
+    type Source = &'a str;
+
+    fn name(&'a self, _: usize) -> Result<&'a str, codespan_reporting::files::Error> {
+        Ok(&self.name)
+    }
+
+    fn source(&'a self, _: usize) -> Result<&'a str, codespan_reporting::files::Error> {
+        Ok(&self.text)
+    }
+
+    fn line_index(&'a self, _: usize, _: usize) -> Result<usize, codespan_reporting::files::Error> {
+        Ok(0)
+    }
+
+    fn line_number(
+        &'a self,
+        _: usize,
+        _: usize,
+    ) -> Result<usize, codespan_reporting::files::Error> {
+        Ok(self.line)
+    }
+
+    fn column_number(
+        &'a self,
+        _: usize,
+        _: usize,
+        byte: usize,
+    ) -> Result<usize, codespan_reporting::files::Error> {
+        let byte = byte.clamp(self.prefix, self.text.len());
+        Ok(self.column + self.text[self.prefix..byte].chars().count() + 1)
+    }
+
+    fn line_range(
+        &'a self,
+        _: usize,
+        _: usize,
+    ) -> Result<std::ops::Range<usize>, codespan_reporting::files::Error> {
+        Ok(0..self.text.len())
+    }
 }
 
 /// Where a diagnostic points: its primary span, then its labels'.

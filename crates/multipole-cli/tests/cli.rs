@@ -712,3 +712,42 @@ fn gen_prints_the_module_unformatted_where_rustfmt_stops_without_an_answer() {
     assert_eq!(words(&crashed.stdout), words(&formatted.stdout));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A mistake on a line of thousands of characters (a generated sum) is shown around its place,
+/// with the line's own line and column: the whole line was printed, 26 KB for 2,000 terms.
+#[test]
+fn a_mistake_on_a_very_long_line_is_shown_around_its_place() {
+    let dir = std::env::temp_dir().join(format!("multipole-cli-long-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut terms = vec!["1"; 300];
+    terms[200] = "zzz";
+    let line = format!("class A {{ pole p; p = {}; }}", terms.join(" + "));
+    let column = line.find("zzz").unwrap() + 1;
+    let spec = dir.join("long.spec");
+    std::fs::write(
+        &spec,
+        format!("// a long line\n{line}\nscheme S {{ a: A; }}\n"),
+    )
+    .unwrap();
+    let out = multipole(&["check", spec.to_str().unwrap(), "--no-default-lib"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("unknown name `zzz`"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("long.spec:2:{column}")),
+        "{stderr}"
+    );
+    // The excerpt, with the caret under the name, and `…` where the line goes on both ways.
+    let lines: Vec<&str> = stderr.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with("2 │ … "))
+        .expect(&stderr);
+    let (shown, caret) = (lines[at], lines[at + 1]);
+    assert!(shown.ends_with(" …"), "{shown}");
+    let name_at = shown[..shown.find("zzz").unwrap()].chars().count();
+    let caret_at = caret[..caret.find('^').unwrap()].chars().count();
+    assert_eq!(name_at, caret_at, "{shown}\n{caret}");
+    assert!(stderr.len() < 2_000, "{} bytes", stderr.len());
+    std::fs::remove_dir_all(&dir).ok();
+}
