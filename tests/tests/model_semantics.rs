@@ -237,6 +237,22 @@ fn a_class_declares_its_members_once_for_all_its_instances() {
     ] {
         assert_eq!(m.var_by_name(near), None, "{near}");
     }
+    // A parameter defined by others: one tree for the class's instances, each read over its
+    // own variables.
+    let m2 = model(
+        "class A { param k = 1; param k2 = 2 * k + 1; pole p; p = k2; }
+         scheme S { x: A; y: A(k = 3); z: A; }",
+    );
+    let (dx, dz) = (
+        m2.definition(m2.var_by_name("x.k2").unwrap()).unwrap(),
+        m2.definition(m2.var_by_name("z.k2").unwrap()).unwrap(),
+    );
+    assert!(std::ptr::eq(dx.shape().0, dz.shape().0));
+    assert_ne!(dx.shape().1, dz.shape().1);
+    let mut read = vec![];
+    dz.visit_vars(&mut |v| read.push(m2.var_name(v)));
+    assert_eq!(read, ["z.k"]);
+    assert_eq!(value(&m2, "y.k2"), Some(7.0));
     // The model's text still writes each variable out in full.
     let text = ron::to_string(&m).unwrap();
     assert!(text.contains("name:\"line.a.k\""), "{text}");

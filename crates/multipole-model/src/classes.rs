@@ -56,7 +56,8 @@ pub(crate) struct TVar {
     pub dim: Option<units::check::Dim>,
     pub span: Span,
     /// Parameter definition, input default, state initial value, split start: over parameters.
-    pub value: Option<Expr>,
+    /// Shared by the instances' definitions (`flat::Shaped`).
+    pub value: Option<Arc<Expr>>,
     /// A mode's initial value.
     pub initial_mode: bool,
 }
@@ -543,7 +544,7 @@ impl Library {
                 if remap[i] >= offset {
                     let mut v = TVar::clone(v);
                     if let Some(val) = &mut v.value {
-                        val.map_vars(&map);
+                        Arc::make_mut(val).map_vars(&map);
                     }
                     t.by_name.insert(v.name.clone(), remap[i]);
                     t.vars.push_back(Arc::new(v));
@@ -905,7 +906,7 @@ impl Library {
             }
         }
         for (id, v) in values {
-            Arc::make_mut(&mut t.vars[id as usize]).value = Some(v);
+            Arc::make_mut(&mut t.vars[id as usize]).value = Some(Arc::new(v));
         }
         t.relations
             .extend(relations.into_iter().map(|(r, s)| (Arc::new(r), s)));

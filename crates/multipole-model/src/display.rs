@@ -132,7 +132,7 @@ pub fn flat_text(model: &FlatModel) -> String {
             let _ = write!(line, " = {x:?}");
         }
         if let Some(d) = definition {
-            let _ = write!(line, " (= {})", expr_text(model, d));
+            let _ = write!(line, " (= {})", expr_text(model, &d.get()));
         }
         let _ = writeln!(out, "{}", line.trim_end());
     }

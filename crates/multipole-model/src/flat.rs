@@ -380,7 +380,7 @@ pub struct FlatModel {
     /// one parameter moves those defined by it. Sorted by variable; beside the variables, not
     /// in each, since few have one (a word in each is 61 MiB at the 10⁶ chain).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub definitions: Vec<(VarId, Expr)>,
+    pub definitions: Vec<(VarId, Shaped<Expr>)>,
     pub static_process: Option<crate::process::StaticProcess>,
     pub dynamic_process: Option<crate::process::DynamicProcess>,
     /// The parameters that array sizes, loop ranges and indices read (with those they are
@@ -403,7 +403,7 @@ struct FlatModelText {
     modes: Vec<Mode>,
     bindings: Vec<Binding>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    definitions: Vec<(VarId, Expr)>,
+    definitions: Vec<(VarId, Shaped<Expr>)>,
     static_process: Option<crate::process::StaticProcess>,
     dynamic_process: Option<crate::process::DynamicProcess>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -616,15 +616,16 @@ impl FlatModel {
         Ok(())
     }
 
-    /// The definition of parameter `v`, if it is defined by other parameters.
-    pub fn definition(&self, v: VarId) -> Option<&Expr> {
+    /// The definition of parameter `v`, if it is defined by other parameters (over the model's
+    /// ids: `get()`; its class's, shared by the instances, where it is the class's).
+    pub fn definition(&self, v: VarId) -> Option<&Shaped<Expr>> {
         let i = self.definitions.binary_search_by_key(&v, |d| d.0).ok()?;
         Some(&self.definitions[i].1)
     }
 
     /// Each variable's definition, in the variables' order: one walk of the sorted list, for
     /// what goes through every variable (not a search for each).
-    pub fn definition_of_each(&self) -> impl Iterator<Item = Option<&Expr>> + '_ {
+    pub fn definition_of_each(&self) -> impl Iterator<Item = Option<&Shaped<Expr>>> + '_ {
         let mut defs = self.definitions.iter().peekable();
         (0..self.vars.len()).map(move |i| defs.next_if(|d| d.0.index() == i).map(|d| &d.1))
     }

@@ -107,6 +107,7 @@ fn flatten_entry(
         second_ends: Vec::new(),
         scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
+        unresolvable: HashSet::new(),
         units_checked: HashSet::new(),
         instance_hints: MAX_INSTANCE_HINTS,
         members_of: vec![u32::MAX; lib.templates.len()],
@@ -509,6 +510,8 @@ struct Flattener<'a> {
     scheme_params: FnvHashMap<String, VarId>,
     /// Class names not found: the diagnostic of the first use and the number of uses.
     unresolved: HashMap<String, (usize, u32)>,
+    /// The class names not found in a scope (by its address), not looked for again.
+    unresolvable: HashSet<(usize, String)>,
     /// The instance declarations inside classes whose arguments' units have been checked
     /// (once per declaration, not per instance of the class), by where they start.
     units_checked: HashSet<(u32, u32)>,
@@ -689,7 +692,7 @@ impl<'a> Flattener<'a> {
             value: v.into(),
         });
         if reads {
-            self.model.definitions.push((id, e));
+            self.model.definitions.push((id, Shaped::own(e)));
         }
         self.scheme_params.insert(d.name.name.to_string(), id);
         if d.shared {
@@ -704,15 +707,27 @@ impl<'a> Flattener<'a> {
         scope: &crate::classes::Scope,
         i: &ast::InstanceDecl,
     ) -> Option<usize> {
+        // A class not found in this scope is not looked for again: its diagnostic, with its
+        // hints over every class, was 37 µs an instance (10⁵ instances of a misspelt class,
+        // 3.7 s; with a library of 10⁵ classes, hours).
+        let dotted = i.class.dotted();
+        let key = (std::ptr::from_ref(scope) as usize, dotted);
+        if self.unresolvable.contains(&key) {
+            if let Some(seen) = self.unresolved.get_mut(&key.1) {
+                seen.1 += 1;
+            }
+            return None;
+        }
         let class = match self.lib.resolve(scope, &i.class) {
             Ok(c) => c,
             Err(d) => {
                 let n = self.diags.len();
-                let seen = self.unresolved.entry(i.class.dotted()).or_insert((n, 0));
+                let seen = self.unresolved.entry(key.1.clone()).or_insert((n, 0));
                 seen.1 += 1;
                 if seen.0 == n {
                     self.diags.push(d);
                 }
+                self.unresolvable.insert(key);
                 return None;
             }
         };
@@ -951,13 +966,13 @@ impl<'a> Flattener<'a> {
         let members = self.members_of[class];
         for (v, tv) in t.vars.iter().enumerate() {
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
-                _ if defined.contains_key(&(v as u32)) => defined.remove(&(v as u32)),
-                (Some(e), false) if tv.kind == VarKind::Param && !matches!(e, Expr::Num(_)) => {
-                    let mut e = e.clone();
-                    e.map_vars(&at);
+                _ if defined.contains_key(&(v as u32)) => {
+                    defined.remove(&(v as u32)).map(Shaped::own)
+                }
+                (Some(e), false) if tv.kind == VarKind::Param && !matches!(**e, Expr::Num(_)) => {
                     let mut reads = false;
                     e.visit_vars(&mut |_| reads = true);
-                    reads.then_some(e)
+                    reads.then(|| Shaped::of_class(e.clone(), base))
                 }
                 _ => None,
             };

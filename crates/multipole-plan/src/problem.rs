@@ -335,7 +335,7 @@ impl<'m> Problem<'m> {
     }
 
     /// The expression a definition's node computes its parameter from (the model's).
-    fn definition(&self, origin: Origin) -> Option<&'m Expr> {
+    fn definition(&self, origin: Origin) -> Option<&'m multipole_model::Shaped<Expr>> {
         match origin {
             Origin::Definition(v) => self.model.definition(v),
             _ => None,
@@ -345,12 +345,6 @@ impl<'m> Problem<'m> {
     /// The representatives, the rest of the problem freed.
     pub fn into_rep(self) -> Vec<VarId> {
         self.rep
-    }
-
-    /// An expression of the model over the classes: each variable replaced by its
-    /// representative.
-    pub fn of_classes(&self, e: &Expr) -> Expr {
-        over_classes(&self.rep, e, 0)
     }
 
     /// An equation's sides over the classes.
@@ -365,7 +359,10 @@ impl<'m> Problem<'m> {
     /// What a definition's node computes its parameter's class from, over the classes.
     pub fn definition_expr(&self, n: usize) -> Expr {
         self.definition(self.nodes[n].origin)
-            .map_or(Expr::Num(f64::NAN), |e| self.of_classes(e))
+            .map_or(Expr::Num(f64::NAN), |d| {
+                let (e, base) = d.shape();
+                over_classes(&self.rep, e, base)
+            })
     }
 
     /// How node `n` can compute `var`.

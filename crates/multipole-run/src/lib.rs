@@ -37,7 +37,7 @@ pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
             kind: v.kind,
             unit: model.var_unit(multipole_model::VarId(i as u32)).cloned(),
             value: v.value.get(),
-            definition: definition.cloned(),
+            definition: definition.map(|d| d.get().into_owned()),
         })
         .collect();
     let states = model
