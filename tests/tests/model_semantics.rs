@@ -82,7 +82,11 @@ fn diamond_inheritance_keeps_one_copy_of_the_bases_relations() {
          class D extends L, R { p = l + r + 1; q = 1; }
          scheme S { d: D; }",
     );
-    let equations = m.relations.iter().filter(|r| r.is_equation()).count();
+    let equations = m
+        .relations
+        .iter()
+        .filter(|r| matches!(r.kind.shape().0, RelKind::Equation { .. }))
+        .count();
     // `d = p - q`, `p = l + r + 1`, `q = 1`, and the definitions of `l` and `r`.
     assert_eq!(equations, 5, "{:#?}", m.relations);
     assert_eq!(m.states.len(), 1);

@@ -172,11 +172,12 @@ impl Excerpt {
         let end = floor((start + LONG_LINE).min(line_end));
         let prefix = if start > line_start { "… " } else { "" };
         let suffix = if end < line_end { " …" } else { "" };
+        let (line, column) = line_col(text, start);
         Some(Excerpt {
             name,
             text: format!("{prefix}{}{suffix}", &text[start..end]),
-            line: text[..line_start].matches('\n').count() + 1,
-            column: text[line_start..start].chars().count(),
+            line,
+            column: column - 1,
             start,
             prefix: prefix.len(),
         })

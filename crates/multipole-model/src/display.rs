@@ -120,11 +120,12 @@ pub fn flat_text(model: &FlatModel) -> String {
         let _ = writeln!(out, "    {}: {}", i.name, i.class);
     }
     let _ = writeln!(out, "\nvariables:");
-    let all: Vec<_> = model.var_names().collect();
-    let width = all.iter().map(|n| n.len()).max().unwrap_or(0);
-    for (i, definition) in model.definition_of_each().enumerate() {
-        let v = model.view(VarId(i as u32));
-        let mut line = format!("    {:width$}  {:6}", all[i], v.kind.keyword());
+    let vars: Vec<VarView> = (0..model.vars.len() as u32)
+        .map(|i| model.view(VarId(i)))
+        .collect();
+    let width = vars.iter().map(|v| v.name.len()).max().unwrap_or(0);
+    for (v, definition) in vars.iter().zip(model.definition_of_each()) {
+        let mut line = format!("    {:width$}  {:6}", v.name, v.kind.keyword());
         if let Some(u) = &v.unit {
             let _ = write!(line, " [{u}]");
         }

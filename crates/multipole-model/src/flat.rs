@@ -296,10 +296,6 @@ pub struct Relation {
 }
 
 impl Relation {
-    pub fn is_equation(&self) -> bool {
-        matches!(self.kind.shape().0, RelKind::Equation { .. })
-    }
-
     /// The variables the relation mentions, sorted, without repeats.
     pub fn vars(&self) -> Vec<VarId> {
         let mut out = Vec::new();

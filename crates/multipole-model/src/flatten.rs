@@ -107,7 +107,7 @@ fn flatten_entry(
         second_ends: Vec::new(),
         scheme_params: FnvHashMap::default(),
         unresolved: HashMap::new(),
-        unresolvable: HashSet::new(),
+        unresolvable: FnvHashMap::default(),
         units_checked: HashSet::new(),
         instance_hints: MAX_INSTANCE_HINTS,
         members_of: vec![u32::MAX; lib.templates.len()],
@@ -510,8 +510,8 @@ struct Flattener<'a> {
     scheme_params: FnvHashMap<String, VarId>,
     /// Class names not found: the diagnostic of the first use and the number of uses.
     unresolved: HashMap<String, (usize, u32)>,
-    /// The class names not found in a scope (by its address), not looked for again.
-    unresolvable: HashSet<(usize, String)>,
+    /// The class names not found in each scope (by its address), not looked for again.
+    unresolvable: FnvHashMap<usize, HashSet<String>>,
     /// The instance declarations inside classes whose arguments' units have been checked
     /// (once per declaration, not per instance of the class), by where they start.
     units_checked: HashSet<(u32, u32)>,
@@ -710,10 +710,13 @@ impl<'a> Flattener<'a> {
         // A class not found in this scope is not looked for again: its diagnostic, with its
         // hints over every class, was 37 µs an instance (10⁵ instances of a misspelt class,
         // 3.7 s; with a library of 10⁵ classes, hours).
-        let dotted = i.class.dotted();
-        let key = (std::ptr::from_ref(scope) as usize, dotted);
-        if self.unresolvable.contains(&key) {
-            if let Some(seen) = self.unresolved.get_mut(&key.1) {
+        let scope_at = std::ptr::from_ref(scope) as usize;
+        if self
+            .unresolvable
+            .get(&scope_at)
+            .is_some_and(|names| names.contains(i.class.names()))
+        {
+            if let Some(seen) = self.unresolved.get_mut(&i.class.dotted()) {
                 seen.1 += 1;
             }
             return None;
@@ -722,12 +725,15 @@ impl<'a> Flattener<'a> {
             Ok(c) => c,
             Err(d) => {
                 let n = self.diags.len();
-                let seen = self.unresolved.entry(key.1.clone()).or_insert((n, 0));
+                let seen = self.unresolved.entry(i.class.dotted()).or_insert((n, 0));
                 seen.1 += 1;
                 if seen.0 == n {
                     self.diags.push(d);
                 }
-                self.unresolvable.insert(key);
+                self.unresolvable
+                    .entry(scope_at)
+                    .or_default()
+                    .insert(i.class.names().to_string());
                 return None;
             }
         };

@@ -351,18 +351,15 @@ impl<'m> Problem<'m> {
     pub fn sides(&self, sides: Sides) -> (Expr, Expr) {
         let (lhs, rhs, base) = self.model_sides(sides);
         (
-            over_classes(&self.rep, &lhs, base),
-            over_classes(&self.rep, &rhs, base),
+            over_classes(&self.rep, (&lhs, base)),
+            over_classes(&self.rep, (&rhs, base)),
         )
     }
 
     /// What a definition's node computes its parameter's class from, over the classes.
     pub fn definition_expr(&self, n: usize) -> Expr {
         self.definition(self.nodes[n].origin)
-            .map_or(Expr::Num(f64::NAN), |d| {
-                let (e, base) = d.shape();
-                over_classes(&self.rep, e, base)
-            })
+            .map_or(Expr::Num(f64::NAN), |d| over_classes(&self.rep, d.shape()))
     }
 
     /// How node `n` can compute `var`.
@@ -484,10 +481,9 @@ impl<'m> Problem<'m> {
     }
 }
 
-/// An expression of the model over the classes of `rep` (each variable's representative).
-/// An expression of the model over the classes, its variable ids counted from `base`
-/// (`multipole_model::Shaped`).
-pub(crate) fn over_classes(rep: &[VarId], e: &Expr, base: u32) -> Expr {
+/// An expression of the model over the classes of `rep` (each variable's representative), its
+/// variable ids counted from `base` (a `multipole_model::Shaped`'s `shape()`).
+pub(crate) fn over_classes(rep: &[VarId], (e, base): (&Expr, u32)) -> Expr {
     let mut e = e.clone();
     e.map_vars(&|v| rep[v.index() + base as usize]);
     e

@@ -115,10 +115,7 @@ fn synthesize_with(
             .iter()
             .map(|st| Derivative {
                 state: rep[st.var.index()],
-                expr: {
-                    let (der, base) = st.der.shape();
-                    over_classes(&rep, der, base)
-                },
+                expr: over_classes(&rep, st.der.shape()),
             })
             .collect()
     } else {

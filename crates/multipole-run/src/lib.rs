@@ -26,18 +26,17 @@ use multipole_syntax::Code;
 /// transient that starts `init steady`, the program of the same scheme's steady state.
 pub fn run_model(model: &FlatModel) -> multipole_runtime::Model {
     let vars = model
-        .vars
-        .iter()
-        .zip(model.definition_of_each())
+        .definition_of_each()
         .enumerate()
-        .map(|(i, (v, definition))| multipole_runtime::Var {
-            name: model
-                .var_name(multipole_model::VarId(i as u32))
-                .into_string(),
-            kind: v.kind,
-            unit: model.var_unit(multipole_model::VarId(i as u32)).cloned(),
-            value: v.value.get(),
-            definition: definition.map(|d| d.get().into_owned()),
+        .map(|(i, definition)| {
+            let v = model.view(multipole_model::VarId(i as u32));
+            multipole_runtime::Var {
+                name: v.name.into_string(),
+                kind: v.kind,
+                unit: v.unit,
+                value: v.value.get(),
+                definition: definition.map(|d| d.get().into_owned()),
+            }
         })
         .collect();
     let states = model
