@@ -25,7 +25,7 @@ fn steps(model: &FlatModel, steps_: &[Step], x: &mut [f64]) -> Result<(), String
     for s in steps_ {
         match s {
             Step::Assign(a) => {
-                let v = eval(&a.expr, &|id| x[id.index()], &[]);
+                let v = eval(&a.expr.get(), &|id| x[id.index()], &[]);
                 x[a.var.index()] = v;
             }
             Step::Call(c) => call(model, c.rel.index(), &c.outputs, x),

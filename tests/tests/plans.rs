@@ -398,3 +398,45 @@ fn a_plan_without_texts_is_the_plan_with_its_texts_left_out() {
     }
     assert!(plans >= 40 && texts > 0, "{plans} plans compared");
 }
+
+/// A class's equation is solved once for all its instances, each reading the shared solution
+/// over its own classes; an instance two of whose variables are connected to each other is
+/// solved over its classes instead, where the equation is another one (`a = x + x`): the
+/// class's solution `b := a - c` would read what it computes.
+#[test]
+fn a_class_equation_is_solved_once_unless_an_instance_joins_its_variables() {
+    let text = "
+class Src { param v = 6; pole p; p = v; }
+class Fix { param v = 2; pole p; p = v; }
+class Sum { pole a; pole b; pole c; a = b + c; }
+scheme S {
+    s1: Src; s2: Src; s3: Src; f1: Fix; f2: Fix;
+    k1: Sum; k2: Sum; k3: Sum;
+    connect s1.p = k1.a; connect f1.p = k1.c;
+    connect s2.p = k2.a; connect f2.p = k2.c;
+    connect s3.p = k3.a; connect k3.b = k3.c;
+}";
+    let mut c = multipole_tests::check_text(text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let (m, plan) = (c.models.remove(0), c.plans.remove(0));
+    let step_of = |name: &str| {
+        let v = m.var_by_name(name).unwrap();
+        plan.steps.iter().find_map(|s| match s {
+            Step::Assign(a) if a.var == v => Some(a),
+            _ => None,
+        })
+    };
+    for k in ["k1", "k2"] {
+        let a = step_of(&format!("{k}.b")).expect("b computed by an assignment");
+        assert!(a.inverted && a.expr.is_shared(), "{}", plan.text(&m));
+    }
+    assert!(
+        step_of("k3.b").is_none() && plan.blocks().len() == 1,
+        "k3's b and c are one unknown twice in its equation: {}",
+        plan.text(&m)
+    );
+    let x = run_plan(&m, &plan).unwrap();
+    assert!(close(value(&m, &x, "k1.b"), 4.0, 1e-12));
+    assert!(close(value(&m, &x, "k2.b"), 4.0, 1e-12));
+    assert!(close(value(&m, &x, "k3.b"), 3.0, 1e-9));
+}

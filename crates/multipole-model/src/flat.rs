@@ -225,6 +225,14 @@ impl<T> Shaped<T> {
     pub fn shape(&self) -> (&T, u32) {
         (&self.shape, self.base)
     }
+
+    /// Where the shape is, when other instances (or the class) hold it too: what a reader that
+    /// derives something from a class's shape once for all its instances keys it by. `None`
+    /// for a shape of its own (a flow node's sum).
+    pub fn shared_key(&self) -> Option<usize> {
+        (std::sync::Arc::strong_count(&self.shape) > 1)
+            .then_some(std::sync::Arc::as_ptr(&self.shape) as usize)
+    }
 }
 
 /// What can be shifted to the model's own variable ids.

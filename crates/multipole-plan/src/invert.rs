@@ -16,9 +16,9 @@ use multipole_syntax::ast::{BinaryOp, UnaryOp};
 
 /// How an equation can compute one of its variables.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Direction {
+pub enum Direction<E = Expr> {
     /// Explicitly: `var = expr`.
-    Explicit(Solved),
+    Explicit(Solved<E>),
     /// The variable occurs more than once: only numerically (a residual).
     Implicit,
     /// The variable sits under a function that loses information (`abs`, `min`, `if`, ...),
@@ -43,13 +43,29 @@ pub enum Inversion {
 }
 
 #[derive(Clone, Debug, PartialEq)]
-pub struct Solved {
-    pub expr: Expr,
+pub struct Solved<E = Expr> {
+    pub expr: E,
     pub inversion: Inversion,
     /// The branches chosen on the way, such as "asin: principal value in [-pi/2, pi/2]".
     pub branches: Vec<&'static str>,
     /// Whether the equation had to be rearranged (the variable was not alone on one side).
     pub inverted: bool,
+}
+
+impl<E> Direction<E> {
+    /// The same direction, its solution's expression made by `f`.
+    pub fn map<F>(self, f: impl FnOnce(E) -> F) -> Direction<F> {
+        match self {
+            Direction::Explicit(s) => Direction::Explicit(Solved {
+                expr: f(s.expr),
+                inversion: s.inversion,
+                branches: s.branches,
+                inverted: s.inverted,
+            }),
+            Direction::Implicit => Direction::Implicit,
+            Direction::Lossy(f) => Direction::Lossy(f),
+        }
+    }
 }
 
 /// How many times `var` occurs in `e`.

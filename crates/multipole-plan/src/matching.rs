@@ -194,7 +194,7 @@ const NONE: u32 = u32::MAX;
 /// exponentiated) 2; numerically, as a residual, because it occurs more than once 3; through an
 /// inverse with a restricted domain or a branch (`ln` of an `exp`, an even root) 10, which may fail
 /// or pick another solution; under a lossy function (only as a residual) 12.
-fn cost(d: &Direction) -> u32 {
+fn cost<E>(d: &Direction<E>) -> u32 {
     match d {
         Direction::Explicit(s) => match s.inversion {
             Inversion::None => 0,

@@ -68,11 +68,96 @@ pub enum Origin {
     Definition(VarId),
 }
 
+/// An expression a step computes, over the classes (their representatives): its own tree, or
+/// a tree that every instance of a class shares with the classes it reads beside it.
+///
+/// A class's equation solved for one of its variables is the same tree for each of its
+/// instances whose variables are in distinct classes; only the classes differ. At a million
+/// components the plan's own trees were a third of planning's memory (`docs/performance.md`).
+/// Read with [`StepExpr::get`] or [`StepExpr::visit_vars`]; compared and serialised as the
+/// expression it stands for, so a plan's text does not show how it is kept.
+#[derive(Clone, Debug)]
+pub struct StepExpr(StepRepr);
+
+#[derive(Clone, Debug)]
+enum StepRepr {
+    Own(Expr),
+    /// `shape` reads its `Var(i)` as the class `classes[i]`.
+    Shared(std::sync::Arc<Expr>, Box<[VarId]>),
+}
+
+impl StepExpr {
+    /// `expr`, over the classes.
+    pub fn own(expr: Expr) -> StepExpr {
+        StepExpr(StepRepr::Own(expr))
+    }
+
+    /// `shape`, whose `Var(i)` is the class `classes[i]`.
+    pub fn shared(shape: std::sync::Arc<Expr>, classes: Box<[VarId]>) -> StepExpr {
+        debug_assert!({
+            let mut ok = true;
+            shape.visit_vars(&mut |v| ok &= v.index() < classes.len());
+            ok
+        });
+        StepExpr(StepRepr::Shared(shape, classes))
+    }
+
+    /// The expression over the classes: borrowed when it is the step's own, else a copy.
+    pub fn get(&self) -> std::borrow::Cow<'_, Expr> {
+        match &self.0 {
+            StepRepr::Own(e) => std::borrow::Cow::Borrowed(e),
+            StepRepr::Shared(shape, classes) => {
+                let mut e = Expr::clone(shape);
+                e.map_vars(&|v| classes[v.index()]);
+                std::borrow::Cow::Owned(e)
+            }
+        }
+    }
+
+    /// Whether the tree is a class's, shared with its other instances.
+    pub fn is_shared(&self) -> bool {
+        matches!(self.0, StepRepr::Shared(..))
+    }
+
+    /// Calls `f` on every class the expression reads, in order, with repeats.
+    pub fn visit_vars(&self, f: &mut impl FnMut(VarId)) {
+        match &self.0 {
+            StepRepr::Own(e) => e.visit_vars(f),
+            StepRepr::Shared(shape, classes) => shape.visit_vars(&mut |v| f(classes[v.index()])),
+        }
+    }
+}
+
+impl From<Expr> for StepExpr {
+    fn from(expr: Expr) -> StepExpr {
+        StepExpr::own(expr)
+    }
+}
+
+/// Compared as the expressions they stand for.
+impl PartialEq for StepExpr {
+    fn eq(&self, other: &StepExpr) -> bool {
+        *self.get() == *other.get()
+    }
+}
+
+impl Serialize for StepExpr {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.get().serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for StepExpr {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<StepExpr, D::Error> {
+        Expr::deserialize(d).map(StepExpr::own)
+    }
+}
+
 /// `var := expr`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Assign {
     pub var: VarId,
-    pub expr: Expr,
+    pub expr: StepExpr,
     pub origin: Origin,
     /// Whether the equation was rearranged to compute `var`.
     pub inverted: bool,
@@ -152,7 +237,7 @@ pub struct Block {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Derivative {
     pub state: VarId,
-    pub expr: Expr,
+    pub expr: StepExpr,
 }
 
 /// A computation plan for one scheme, process and goal.
@@ -306,7 +391,7 @@ impl Plan {
                 out,
                 "der {} = {}",
                 self.name(d.state),
-                expr_text(model, &d.expr)
+                expr_text(model, &d.expr.get())
             );
         }
         out
@@ -360,3 +445,4 @@ fn steps_text(plan: &Plan, steps: &[Step], depth: usize, out: &mut String) {
 // A plan has a step for nearly every relation (a million at the 10⁶-volume chain): its size is
 // the plan's.
 const _: () = assert!(std::mem::size_of::<Step>() <= 96);
+const _: () = assert!(std::mem::size_of::<StepExpr>() <= 32);

@@ -7,8 +7,14 @@ use multipole_model::{Expr, FlatModel, RelKind, VarId, VarKind};
 use multipole_syntax::Span;
 use petgraph::unionfind::UnionFind;
 
+use std::cell::RefCell;
+use std::sync::Arc;
+
+use fnv::FnvHashMap;
+use smallvec::SmallVec;
+
 use crate::invert::{self, Direction};
-use crate::plan::{Known, KnownKind, Origin, PlanProcess};
+use crate::plan::{Known, KnownKind, Origin, PlanProcess, StepExpr};
 use multipole_model::groups::Groups;
 
 /// What a node is. An equation's sides and a definition's expression are not copied into the
@@ -70,6 +76,35 @@ pub(crate) struct Problem<'m> {
     /// The unknown classes each node mentions, sorted, without repeats: see
     /// [`Problem::unknowns`].
     unknowns: Groups<VarId>,
+    /// A class's equation solved for one of its variables, by the shape's key and the
+    /// variable's id in the class: see [`Problem::class_direction`].
+    solved: RefCell<FnvHashMap<(usize, u32), Direction<Renumbered>>>,
+}
+
+/// An expression whose `Var(i)` is the class's variable `reads[i]` (its id in the class), each
+/// read once or more: what an instance maps to its classes (`StepExpr::shared`).
+pub(crate) type Renumbered = (Arc<Expr>, Arc<[u32]>);
+
+/// `e` over the class's variables, renumbered in the order they are first read.
+pub(crate) fn renumbered(mut e: Expr) -> Renumbered {
+    let mut reads: Vec<u32> = Vec::new();
+    e.visit_vars(&mut |v| {
+        if !reads.contains(&v.0) {
+            reads.push(v.0);
+        }
+    });
+    e.map_vars(&|v| {
+        let i = reads.iter().position(|&r| r == v.0);
+        VarId(i.expect("every variable was seen") as u32)
+    });
+    (Arc::new(e), reads.into())
+}
+
+/// A renumbered expression read by the instance whose first variable is `base`, over the
+/// classes of `rep`.
+pub(crate) fn instance_of((shape, reads): &Renumbered, rep: &[VarId], base: u32) -> StepExpr {
+    let classes = reads.iter().map(|&l| rep[(l + base) as usize]).collect();
+    StepExpr::shared(shape.clone(), classes)
 }
 
 impl<'m> Problem<'m> {
@@ -184,6 +219,7 @@ impl<'m> Problem<'m> {
             nodes: Vec::with_capacity(nodes),
             uses: Groups::empty(),
             unknowns: Groups::with_capacity(nodes, 0),
+            solved: RefCell::default(),
         };
         for (i, rel) in model.relations.iter().enumerate() {
             let id = multipole_model::RelId(i as u32);
@@ -363,21 +399,26 @@ impl<'m> Problem<'m> {
     }
 
     /// How node `n` can compute `var`.
-    pub fn direction(&self, n: usize, var: VarId) -> Direction {
+    pub fn direction(&self, n: usize, var: VarId) -> Direction<StepExpr> {
         match &self.nodes[n].kind {
             NodeKind::Equation(sides) => {
+                if let Sides::Relation(r) = sides
+                    && let Some(d) = self.class_direction(*r, var)
+                {
+                    return d;
+                }
                 let (lhs, rhs) = self.sides(*sides);
-                invert::solve(&lhs, &rhs, var)
+                invert::solve(&lhs, &rhs, var).map(StepExpr::own)
             }
             NodeKind::Fixed { var: v } if *v == var => Direction::Explicit(invert::Solved {
-                expr: self.definition_expr(n),
+                expr: StepExpr::own(self.definition_expr(n)),
                 inversion: invert::Inversion::None,
                 branches: vec![],
                 inverted: false,
             }),
             NodeKind::Directed(d) if d.outputs.contains(&var) => {
                 Direction::Explicit(invert::Solved {
-                    expr: Expr::Num(f64::NAN),
+                    expr: StepExpr::own(Expr::Num(f64::NAN)),
                     inversion: invert::Inversion::None,
                     branches: vec![],
                     inverted: false,
@@ -385,6 +426,41 @@ impl<'m> Problem<'m> {
             }
             _ => Direction::Lossy("a fixed direction"),
         }
+    }
+
+    /// Relation `r`, an equation its class states for all its instances, solved for `var` as
+    /// the class's equation solved for the variable of `var`'s class, once per class and
+    /// variable: that is the instance's own solution when the variables the equation mentions
+    /// are in distinct classes (only the names differ). `None` where they are not (two of them
+    /// connected: over the classes the equation is another one), or the equation is the
+    /// relation's own.
+    fn class_direction(
+        &self,
+        r: multipole_model::RelId,
+        var: VarId,
+    ) -> Option<Direction<StepExpr>> {
+        let rel = &self.model.relations[r.index()];
+        let key = rel.kind.shared_key()?;
+        let (RelKind::Equation { lhs, rhs }, base) = rel.kind.shape() else {
+            return None;
+        };
+        let mut locals: SmallVec<[u32; 8]> = SmallVec::new();
+        lhs.visit_vars(&mut |v| locals.push(v.0));
+        rhs.visit_vars(&mut |v| locals.push(v.0));
+        locals.sort_unstable();
+        locals.dedup();
+        let class = |l: u32| self.rep[(l + base) as usize];
+        let mut classes: SmallVec<[VarId; 8]> = locals.iter().map(|&l| class(l)).collect();
+        let local = locals[classes.iter().position(|&c| c == var)?];
+        classes.sort_unstable();
+        if classes.windows(2).any(|w| w[0] == w[1]) {
+            return None;
+        }
+        let mut solved = self.solved.borrow_mut();
+        let d = solved
+            .entry((key, local))
+            .or_insert_with(|| invert::solve(lhs, rhs, VarId(local)).map(renumbered));
+        Some(d.clone().map(|s| instance_of(&s, &self.rep, base)))
     }
 
     /// The representatives of the unknown classes, in order.

@@ -15,7 +15,10 @@ use multipole_syntax::{Code, Diagnostic, Span};
 use crate::invert::Direction;
 use crate::matching::{Assignment, assign};
 use crate::plan::*;
-use crate::problem::{NodeKind, Problem, exactly, over_classes};
+use crate::problem::{
+    NodeKind, Problem, Renumbered, exactly, instance_of, over_classes, renumbered,
+};
+use fnv::FnvHashMap;
 use multipole_model::groups::Groups;
 
 /// What to plan for.
@@ -110,14 +113,23 @@ fn synthesize_with(
     let rep = p.into_rep();
     let derivatives = if opts.process != PlanProcess::Static && !matches!(opts.goal, Goal::Vars(_))
     {
-        model
-            .states
-            .iter()
-            .map(|st| Derivative {
+        // A class's derivative is one tree for all its instances, read over each one's classes.
+        let mut shapes: FnvHashMap<usize, Renumbered> = FnvHashMap::default();
+        let mut derivative = |st: &multipole_model::State| {
+            let expr = match st.der.shared_key() {
+                Some(key) => {
+                    let (der, base) = st.der.shape();
+                    let shape = shapes.entry(key).or_insert_with(|| renumbered(der.clone()));
+                    instance_of(shape, &rep, base)
+                }
+                None => StepExpr::own(over_classes(&rep, st.der.shape())),
+            };
+            Derivative {
                 state: rep[st.var.index()],
-                expr: over_classes(&rep, st.der.shape()),
-            })
-            .collect()
+                expr,
+            }
+        };
+        model.states.iter().map(&mut derivative).collect()
     } else {
         Vec::new()
     };
@@ -653,12 +665,12 @@ impl Synth<'_, '_> {
         }
     }
 
-    fn assign_step(&self, n: usize, v: VarId, s: crate::invert::Solved) -> Assign {
+    fn assign_step(&self, n: usize, v: VarId, s: crate::invert::Solved<StepExpr>) -> Assign {
         let text = self.text(|| {
             format!(
                 "{} := {}    [{}]",
                 self.p.name(v),
-                expr_text(self.model(), &s.expr),
+                expr_text(self.model(), &s.expr.get()),
                 self.rel_name(n)
             )
         });

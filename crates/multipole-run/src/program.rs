@@ -104,7 +104,7 @@ pub fn compile(model: &FlatModel, plan: &Plan) -> Program {
     for d in &plan.derivatives {
         let slot = c.next;
         c.next += 1;
-        c.expr_into(&d.expr, slot, &mut deriv_ops);
+        c.expr_into(&d.expr.get(), slot, &mut deriv_ops);
         derivatives.push((d.state.0, slot));
     }
     setup_ops.append(&mut c.hoisted);
@@ -322,7 +322,7 @@ impl Compiler<'_> {
             match s {
                 Step::Assign(a) => {
                     self.temp_used = 0;
-                    self.expr_into(&a.expr, a.var.0, out);
+                    self.expr_into(&a.expr.get(), a.var.0, out);
                     self.computed.push(a.var.0);
                 }
                 Step::Call(call) => {
