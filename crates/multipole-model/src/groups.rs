@@ -81,6 +81,11 @@ impl<T: Copy> Groups<T> {
     pub fn get(&self, k: usize) -> &[T] {
         &self.items[self.starts[k] as usize..self.starts[k + 1] as usize]
     }
+
+    /// The values of each key, in key order.
+    pub fn iter(&self) -> impl Iterator<Item = &[T]> {
+        (0..self.len()).map(|k| self.get(k))
+    }
 }
 
 #[cfg(test)]

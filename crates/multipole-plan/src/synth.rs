@@ -4,9 +4,6 @@
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap, HashMap};
 
-use petgraph::algo::kosaraju_scc;
-use petgraph::graph::{DiGraph, NodeIndex};
-
 use multipole_model::process::{LoopMethod, LoopSettings};
 use multipole_model::{Expr, FlatModel, VarId, VarKind, expr_text};
 use multipole_syntax::ast::BinaryOp;
@@ -90,11 +87,11 @@ fn synthesize_with(
     let order = s.components(&needed, &Default::default());
     // A step per component at most: room for them at once (a large model has millions).
     let mut steps = Vec::with_capacity(order.len());
-    for comp in order {
-        let step = if !s.is_loop(&comp, &Default::default()) {
+    for comp in order.iter() {
+        let step = if !s.is_loop(comp, &Default::default()) {
             s.node_step(comp[0])
         } else {
-            Some(s.block(&comp, &Default::default()))
+            Some(s.block(comp, &Default::default()))
         };
         steps.extend(step);
     }
@@ -511,63 +508,60 @@ impl Synth<'_, '_> {
         self.diags.push(d);
     }
 
-    /// Strongly connected components of `nodes`, in a topological order (producers first; among
-    /// independent components, the one with the smallest node first). `torn` classes do not make
-    /// edges.
-    fn components(&self, nodes: &[usize], torn: &BTreeMap<VarId, TearOrigin>) -> Vec<Vec<usize>> {
-        let mut g: DiGraph<usize, ()> = DiGraph::with_capacity(nodes.len(), nodes.len() * 2);
-        let index = NodeIndices::new(nodes, |n| g.add_node(n));
-        for &n in nodes {
-            let ni = index.get(n).expect("a node of the graph");
-            for r in self.reads(n) {
-                if torn.contains_key(r) {
-                    continue;
-                }
-                if let Some(m) = self.a.computed_by(*r)
-                    && m != n
-                    && let Some(mi) = index.get(m)
-                {
-                    g.add_edge(mi, ni, ());
-                }
-            }
-        }
-        let sccs = kosaraju_scc(&g);
-        let mut comp_of = vec![0usize; g.node_count()];
-        let mut comps: Vec<Vec<usize>> = Vec::with_capacity(sccs.len());
-        for (c, scc) in sccs.iter().enumerate() {
-            let mut members: Vec<usize> = scc.iter().map(|i| g[*i]).collect();
-            members.sort_unstable();
-            for i in scc {
-                comp_of[i.index()] = c;
-            }
-            comps.push(members);
-        }
+    /// Strongly connected components of `nodes` (ascending), in a topological order (producers
+    /// first; among independent components, the one with the smallest node first), each
+    /// component's nodes ascending. `torn` classes do not make edges.
+    ///
+    /// Every table is over positions in `nodes` and the components are one table, not a vector
+    /// each: a large model's plan is millions of components of one node, and a graph library's
+    /// vectors per component and per node were most of planning's memory.
+    fn components(&self, nodes: &[usize], torn: &BTreeMap<VarId, TearOrigin>) -> Groups<usize> {
+        debug_assert!(nodes.is_sorted());
+        let index = NodeIndices::new(nodes);
+        // Producer to consumer, by the producer's position.
+        let succ: Groups<u32> = Groups::build(nodes.len(), || {
+            nodes.iter().enumerate().flat_map(|(ni, &n)| {
+                let index = &index;
+                self.reads(n).iter().filter_map(move |r| {
+                    if torn.contains_key(r) {
+                        return None;
+                    }
+                    let m = self.a.computed_by(*r).filter(|&m| m != n)?;
+                    Some((index.get(m)? as usize, ni as u32))
+                })
+            })
+        });
+        let (comp_of, count) = strong_components(&succ);
+        let members: Groups<usize> = Groups::build(count, || {
+            comp_of.iter().zip(nodes).map(|(&c, &n)| (c as usize, n))
+        });
         // Kahn's algorithm on the condensation, smallest first.
-        let mut indegree = vec![0usize; comps.len()];
-        let mut succ: Vec<Vec<usize>> = vec![Vec::new(); comps.len()];
-        for e in g.edge_indices() {
-            let Some((a, b)) = g.edge_endpoints(e) else {
-                continue;
-            };
-            let (ca, cb) = (comp_of[a.index()], comp_of[b.index()]);
-            if ca != cb {
-                succ[ca].push(cb);
-                indegree[cb] += 1;
-            }
+        let cross = || {
+            (0..succ.len()).flat_map(|v| {
+                let comp_of = &comp_of;
+                succ.get(v).iter().filter_map(move |&w| {
+                    let (a, b) = (comp_of[v], comp_of[w as usize]);
+                    (a != b).then_some((a as usize, b))
+                })
+            })
+        };
+        let mut indegree = vec![0u32; count];
+        for (_, b) in cross() {
+            indegree[b as usize] += 1;
         }
-        let mut heap: BinaryHeap<Reverse<(usize, usize)>> = comps
-            .iter()
-            .enumerate()
-            .filter(|(c, _)| indegree[*c] == 0)
-            .map(|(c, m)| Reverse((m[0], c)))
+        let next: Groups<u32> = Groups::build(count, cross);
+        drop(succ);
+        let mut heap: BinaryHeap<Reverse<(usize, u32)>> = (0..count)
+            .filter(|&c| indegree[c] == 0)
+            .map(|c| Reverse((members.get(c)[0], c as u32)))
             .collect();
-        let mut order = Vec::with_capacity(comps.len());
+        let mut order = Groups::with_capacity(count, nodes.len());
         while let Some(Reverse((_, c))) = heap.pop() {
-            order.push(std::mem::take(&mut comps[c]));
-            for &d in &succ[c] {
-                indegree[d] -= 1;
-                if indegree[d] == 0 {
-                    heap.push(Reverse((comps[d][0], d)));
+            order.push(members.get(c as usize).iter().copied());
+            for &d in next.get(c as usize) {
+                indegree[d as usize] -= 1;
+                if indegree[d as usize] == 0 {
+                    heap.push(Reverse((members.get(d as usize)[0], d)));
                 }
             }
         }
@@ -755,9 +749,9 @@ impl Synth<'_, '_> {
         }
         let mut steps = Vec::new();
         let mut last = Vec::new();
-        for c in inner {
-            if self.is_loop(&c, &all_torn) {
-                steps.push(self.block(&c, &all_torn));
+        for c in inner.iter() {
+            if self.is_loop(c, &all_torn) {
+                steps.push(self.block(c, &all_torn));
                 continue;
             }
             let n = c[0];
@@ -842,37 +836,174 @@ impl Synth<'_, '_> {
     }
 }
 
-/// The graph's node of each plan node: by position in a table where the nodes are most of those
-/// up to the largest (the whole plan's components: no hashing of a million nodes), else in a
-/// hash map (a component's own).
+/// The position of each plan node in a list of them: by position in a table where the nodes
+/// are most of those up to the largest (the whole plan's components: no hashing of a million
+/// nodes), else in a hash map (a component's own).
 enum NodeIndices {
     Dense(Vec<u32>),
-    Sparse(HashMap<usize, NodeIndex>),
+    Sparse(HashMap<usize, u32>),
 }
 
 impl NodeIndices {
     const NONE: u32 = u32::MAX;
 
-    fn new(nodes: &[usize], mut add: impl FnMut(usize) -> NodeIndex) -> NodeIndices {
+    fn new(nodes: &[usize]) -> NodeIndices {
         let end = nodes.iter().max().map_or(0, |m| m + 1);
         if end <= 4 * nodes.len() {
             let mut table = vec![NodeIndices::NONE; end];
-            for &n in nodes {
-                table[n] = add(n).index() as u32;
+            for (i, &n) in nodes.iter().enumerate() {
+                table[n] = i as u32;
             }
             NodeIndices::Dense(table)
         } else {
-            NodeIndices::Sparse(nodes.iter().map(|&n| (n, add(n))).collect())
+            NodeIndices::Sparse(
+                nodes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &n)| (n, i as u32))
+                    .collect(),
+            )
         }
     }
 
-    fn get(&self, n: usize) -> Option<NodeIndex> {
+    fn get(&self, n: usize) -> Option<u32> {
         match self {
-            NodeIndices::Dense(t) => t
-                .get(n)
-                .filter(|&&i| i != NodeIndices::NONE)
-                .map(|&i| NodeIndex::new(i as usize)),
+            NodeIndices::Dense(t) => t.get(n).copied().filter(|&i| i != NodeIndices::NONE),
             NodeIndices::Sparse(m) => m.get(&n).copied(),
         }
+    }
+}
+
+/// The strongly connected components of the graph whose edges from `v` go to `succ.get(v)`:
+/// each vertex's component, numbered from 0 in the order they are found, and their number.
+///
+/// Tarjan's algorithm (R. Tarjan, "Depth-first search and linear graph algorithms", SIAM J.
+/// Comput. 1(2), 1972), with the depth-first search's own stack kept in a vector: a chain of a
+/// million relations is a path a million deep.
+fn strong_components(succ: &Groups<u32>) -> (Vec<u32>, usize) {
+    const UNSEEN: u32 = u32::MAX;
+    let n = succ.len();
+    let mut index = vec![UNSEEN; n];
+    let mut low = vec![0u32; n];
+    let mut comp = vec![UNSEEN; n];
+    // Vertices visited and not yet in a component, in the order visited.
+    let mut open: Vec<u32> = Vec::new();
+    // The search's path: each vertex with the next of its edges to follow.
+    let mut path: Vec<(u32, u32)> = Vec::new();
+    let (mut visited, mut count) = (0u32, 0u32);
+    for root in 0..n as u32 {
+        if index[root as usize] != UNSEEN {
+            continue;
+        }
+        index[root as usize] = visited;
+        low[root as usize] = visited;
+        visited += 1;
+        open.push(root);
+        path.push((root, 0));
+        while let Some((v, e)) = path.last_mut() {
+            let (v, out) = (*v as usize, succ.get(*v as usize));
+            if let Some(&w) = out.get(*e as usize) {
+                *e += 1;
+                let w = w as usize;
+                if index[w] == UNSEEN {
+                    index[w] = visited;
+                    low[w] = visited;
+                    visited += 1;
+                    open.push(w as u32);
+                    path.push((w as u32, 0));
+                } else if comp[w] == UNSEEN {
+                    // Still open: on the path's side of the search.
+                    low[v] = low[v].min(index[w]);
+                }
+                continue;
+            }
+            path.pop();
+            if let Some(&(u, _)) = path.last() {
+                low[u as usize] = low[u as usize].min(low[v]);
+            }
+            if low[v] == index[v] {
+                while let Some(w) = open.pop() {
+                    comp[w as usize] = count;
+                    if w as usize == v {
+                        break;
+                    }
+                }
+                count += 1;
+            }
+        }
+    }
+    (comp, count as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::strong_components;
+    use multipole_model::groups::Groups;
+
+    /// Components against mutual reachability by the transitive closure (Warshall's
+    /// algorithm), on random graphs of up to 12 vertices; an edge never goes to a component
+    /// found later (they are found sinks first).
+    #[test]
+    fn components_are_the_mutually_reachable_vertices() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for _ in 0..500 {
+            let n = (next() % 12 + 1) as usize;
+            let density = next() % 4 + 1;
+            let edges: Vec<(usize, u32)> = (0..n * n)
+                .filter(|_| next() % 10 < density)
+                .map(|k| (k / n, (k % n) as u32))
+                .collect();
+            let succ = Groups::build(n, || edges.iter().copied());
+            let (comp, count) = strong_components(&succ);
+            let mut reach = vec![vec![false; n]; n];
+            for (v, row) in reach.iter_mut().enumerate() {
+                row[v] = true;
+            }
+            for &(v, w) in &edges {
+                reach[v][w as usize] = true;
+            }
+            for k in 0..n {
+                for i in 0..n {
+                    for j in 0..n {
+                        if reach[i][k] && reach[k][j] {
+                            reach[i][j] = true;
+                        }
+                    }
+                }
+            }
+            for i in 0..n {
+                for j in 0..n {
+                    assert_eq!(comp[i] == comp[j], reach[i][j] && reach[j][i], "{edges:?}");
+                }
+            }
+            assert!(comp.iter().all(|&c| (c as usize) < count));
+            let mut seen = vec![false; count];
+            comp.iter().for_each(|&c| seen[c as usize] = true);
+            assert!(seen.iter().all(|&s| s), "components numbered without gaps");
+            for &(v, w) in &edges {
+                assert!(comp[v] >= comp[w as usize], "{edges:?}");
+            }
+        }
+    }
+
+    /// A path of a million vertices, and the same path closed into one cycle, on the test's
+    /// own (default-sized) thread: the search keeps its path in a vector, not on the stack.
+    #[test]
+    fn a_path_a_million_deep_is_searched_without_recursion() {
+        let n = 1_000_000;
+        let path = Groups::build(n, || (0..n - 1).map(|v| (v, v as u32 + 1)));
+        let (comp, count) = strong_components(&path);
+        assert_eq!(count, n);
+        assert!(comp.windows(2).all(|w| w[0] == w[1] + 1), "sinks first");
+        let cycle = Groups::build(n, || (0..n).map(|v| (v, ((v + 1) % n) as u32)));
+        let (comp, count) = strong_components(&cycle);
+        assert_eq!(count, 1);
+        assert!(comp.iter().all(|&c| c == 0));
     }
 }
