@@ -264,3 +264,115 @@ fn a_class_declares_its_members_once_for_all_its_instances() {
     assert_eq!(back.var_names().collect::<Vec<_>>(), names);
     assert_eq!(back, m);
 }
+
+/// The text as written, and with each connection inside a loop of one turn (`for i in 1..1`),
+/// which the flattener resolves the general way, once the instances are placed: a scheme's
+/// connection of two ends `instance.member` is found among its instances before they are placed
+/// (`Pending::Pair`), and must bind as that does, report the same mistakes and leave out the
+/// same ends.
+fn connected_both_ways(
+    classes: &str,
+    instances: &str,
+    connects: &[&str],
+    after: &str,
+) -> [String; 2] {
+    let direct: String = connects.iter().map(|c| format!("    {c}\n")).collect();
+    let looped: String = connects
+        .iter()
+        .map(|c| format!("    for i in 1..1 {{ {c} }}\n"))
+        .collect();
+    [direct, looped].map(|body| format!("{classes}\nscheme S {{\n{instances}\n{body}{after}\n}}\n"))
+}
+
+/// What a text flattens to, for comparing two texts: each binding by its ends' names, and each
+/// diagnostic by its code, its message and the text under its caret.
+fn bound_and_reported(text: &str) -> (Vec<(String, String)>, Vec<String>) {
+    let c = check_text(text);
+    let bindings = c
+        .models
+        .iter()
+        .flat_map(|m| {
+            m.bindings
+                .iter()
+                .map(|b| (m.var_name(b.a).to_string(), m.var_name(b.b).to_string()))
+        })
+        .collect();
+    let diags = c
+        .diags
+        .iter()
+        .map(|d| {
+            let at = &text[d.primary.start as usize..d.primary.end as usize];
+            format!("{:?} {} at `{at}`", d.code, d.message)
+        })
+        .collect();
+    (bindings, diags)
+}
+
+#[test]
+fn a_connection_found_before_its_instances_are_placed_binds_as_one_found_after() {
+    let classes = "
+class R { param k = 1; pole p1; pole p2; pole Q; Q = (p1 - p2) / k; port a = (p1, flow Q); port b = (p2, flow -Q); }
+class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
+    // Poles, flows (nodes of a flow and its partner), ports, one instance declared after the
+    // connections that name it.
+    let ok = connected_both_ways(
+        classes,
+        "r1: R; r2: R; v: V; w: V;",
+        &[
+            "connect r1.p2 = v.p;",
+            "connect v.p = r2.p1;",
+            "connect r1.Q = v.Qa;",
+            "connect r2.Q = v.Qb;",
+            "connect r2.b = r3.a;",
+            "connect w.p = r3.p2;",
+            "connect w.Qa = r3.Q;",
+            "connect w.Qb = r1.Q;",
+        ],
+        "    r3: R;",
+    );
+    let (direct, looped) = (bound_and_reported(&ok[0]), bound_and_reported(&ok[1]));
+    assert!(
+        !direct.1.iter().any(|d| d.starts_with('E')),
+        "{:#?}",
+        direct.1
+    );
+    assert_eq!(direct.0.len(), 9, "{:#?}", direct.0);
+    assert_eq!(direct, looped);
+    // A member that is a parameter, one that does not exist, an instance that does not, one
+    // whose class has errors (left out, reported at its class), one declared twice (the first
+    // is meant), an array named without an index, and a pole connected to itself.
+    let classes = format!("{classes}\nclass Bad {{ pole p; p = nosuch; }}");
+    let bad = connected_both_ways(
+        &classes,
+        "r1: R; r2: R; v: V; x: Bad; v: R; t: R[2];",
+        &[
+            "connect r1.k = v.p;",
+            "connect r1.nope = v.p;",
+            "connect zz.p = v.p;",
+            "connect r2.p1 = x.p;",
+            "connect v.Qa = r2.p2;",
+            "connect t.p1 = r1.p1;",
+            "connect t[1].p1 = r1.p2;",
+            "connect r2.p2 = r2.p2;",
+        ],
+        "",
+    );
+    let (direct, looped) = (bound_and_reported(&bad[0]), bound_and_reported(&bad[1]));
+    let codes = |r: &(Vec<(String, String)>, Vec<String>)| r.1.join("\n");
+    for code in [
+        "NotAPole",
+        "UnknownMember",
+        "UnknownInstance",
+        "UnknownName",
+        "DuplicateInstance",
+        "BadIndex",
+        "SelfConnection",
+    ] {
+        assert!(
+            codes(&direct).contains(code),
+            "{code} in {}",
+            codes(&direct)
+        );
+    }
+    assert_eq!(direct, looped);
+}

@@ -74,8 +74,16 @@ fn flatten_entry(
     own: Option<Vec<SchemeItem>>,
 ) -> (Option<FlatModel>, Vec<Diagnostic>) {
     let mut diags = Vec::new();
-    let Some(items) = scheme_items(lib, e, own, &mut Vec::new(), &mut diags) else {
-        return (None, diags);
+    let items = if lib.scheme_decl(e).base.is_none() {
+        match own {
+            Some(own) => SchemeItems::Own(own),
+            None => SchemeItems::File(&lib.scheme_decl(e).items),
+        }
+    } else {
+        match scheme_items(lib, e, own, &mut Vec::new(), &mut diags) {
+            Some(items) => SchemeItems::Merged(items),
+            None => return (None, diags),
+        }
     };
     let mut cx = Flattener {
         lib,
@@ -116,27 +124,31 @@ fn flatten_entry(
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
     // another file, with other imports).
     let mut scopes: HashMap<usize, crate::classes::Scope> = HashMap::new();
-    for (item, owner) in &items {
+    let (mut instances, mut wires) = (0, 0);
+    for (item, owner) in items.each(e) {
         let scope = scopes
-            .entry(*owner)
-            .or_insert_with(|| lib.scopes[lib.entries[*owner].file].clone());
-        if let SchemeItem::Use(u) = item.get() {
-            lib.add_use(scope, u, cx.diags);
+            .entry(owner)
+            .or_insert_with(|| lib.scopes[lib.entries[owner].file].clone());
+        match item {
+            SchemeItem::Use(u) => lib.add_use(scope, u, cx.diags),
+            SchemeItem::Instance(_) => instances += 1,
+            SchemeItem::Connect(_) | SchemeItem::For(_) | SchemeItem::Modify(_) => wires += 1,
+            SchemeItem::Param(_) | SchemeItem::Process(_) => {}
         }
     }
-    for (item, _) in &items {
-        if let SchemeItem::Param(m) = item.get() {
+    for (item, _) in items.each(e) {
+        if let SchemeItem::Param(m) = item {
             cx.scheme_param(&decl.name, m);
         }
     }
     // The items taken apart: the instances to place, the wiring in the order written, the
     // processes for the end. An owned instance or connection moves to where it is used, and is
     // freed there; an owned loop or modification is kept aside and borrowed.
-    let mut children = Vec::new();
-    let mut slots: Vec<Slot<'_>> = Vec::new();
+    let mut children = Vec::with_capacity(instances);
+    let mut slots: Vec<Slot<'_>> = Vec::with_capacity(wires);
     let mut kept: Vec<SchemeItem> = Vec::new();
     let mut processes: Vec<ItemRef<'_>> = Vec::new();
-    for (item, owner) in items {
+    for (item, owner) in items.into_each(e) {
         match item {
             ItemRef::File(item) => match item {
                 SchemeItem::Instance(i) => {
@@ -398,6 +410,37 @@ fn scheme_items<'l>(
         }
     }
     Some(items)
+}
+
+/// A scheme's items as flattening reads them: its own when it has no base (taken out of the
+/// library, or the file's), else its bases' merged with its own ([`scheme_items`]). Read in
+/// place, without a list of references to them: a large scheme has tens of millions of items.
+enum SchemeItems<'l> {
+    Own(Vec<SchemeItem>),
+    File(&'l [SchemeItem]),
+    Merged(Vec<(ItemRef<'l>, usize)>),
+}
+
+impl<'l> SchemeItems<'l> {
+    /// Each item with the scheme that declares it (`e` for a scheme's own).
+    fn each(&self, e: usize) -> Box<dyn Iterator<Item = (&SchemeItem, usize)> + '_> {
+        match self {
+            SchemeItems::Own(items) => Box::new(items.iter().map(move |i| (i, e))),
+            SchemeItems::File(items) => Box::new(items.iter().map(move |i| (i, e))),
+            SchemeItems::Merged(items) => Box::new(items.iter().map(|(i, o)| (i.get(), *o))),
+        }
+    }
+
+    /// The items, taken.
+    fn into_each(self, e: usize) -> Box<dyn Iterator<Item = (ItemRef<'l>, usize)> + 'l> {
+        match self {
+            SchemeItems::Own(items) => {
+                Box::new(items.into_iter().map(move |i| (ItemRef::Owned(i), e)))
+            }
+            SchemeItems::File(items) => Box::new(items.iter().map(move |i| (ItemRef::File(i), e))),
+            SchemeItems::Merged(items) => Box::new(items.into_iter()),
+        }
+    }
 }
 
 /// Where a scheme's wiring item is while its items are taken apart: ready, or kept aside (an
@@ -785,12 +828,12 @@ impl<'a> Flattener<'a> {
         i: &ast::InstanceDecl,
         class: usize,
         args: Vec<Arg>,
-    ) {
+    ) -> Option<u32> {
         // A class with errors was reported where it is declared.
         let Some(t) = &self.lib.templates[class] else {
             self.instances
                 .not_placed(&self.model.instances, name.into());
-            return;
+            return None;
         };
         if ns.depth >= compose::MAX_DEPTH {
             self.diags.push(
@@ -809,13 +852,13 @@ impl<'a> Flattener<'a> {
             );
             self.instances
                 .not_placed(&self.model.instances, name.into());
-            return;
+            return None;
         }
         if self.model.instances.len() >= compose::MAX_INSTANCES {
             self.too_big(i.span, "makes", compose::MAX_INSTANCES, "instances");
             self.instances
                 .not_placed(&self.model.instances, name.into());
-            return;
+            return None;
         }
         let id = InstanceId(self.model.instances.len() as u32);
         let name = ast::Name::from(name);
@@ -1030,7 +1073,7 @@ impl<'a> Flattener<'a> {
             });
         }
         if t.children.is_empty() && t.wiring.is_empty() {
-            return;
+            return Some(base);
         }
         // A composite class: its own shared parameters join the ones from outside.
         let mut shared = ns.shared.clone();
@@ -1058,6 +1101,7 @@ impl<'a> Flattener<'a> {
             .collect();
         let wiring = t.wiring.iter().map(|w| Wire::from(w.as_ref())).collect();
         self.body(&inner, children, wiring);
+        Some(base)
     }
 
     fn param_value(

@@ -120,7 +120,29 @@ impl<'d> From<&'d ast::ForItem> for Wire<'d> {
 /// A connection waiting for the instances it names, with the loop variables it was written
 /// under (none outside loops: nothing is allocated for it, and the entry is two words, for a
 /// large scheme has millions).
-type Pending<'d> = (Held<'d, ast::ConnectDecl>, Option<Box<Loops>>);
+/// A connection waiting for the instances it names to be placed.
+pub(super) enum Pending<'d> {
+    /// As written, with the variables of the loops it is inside.
+    Decl(Held<'d, ast::ConnectDecl>, Option<Box<Loops>>),
+    /// Two ends `instance.member` of the scheme's own instances, found before they are placed:
+    /// each the instance's place among the scheme's children, the member's id in its class,
+    /// and where the end is written. The declaration is freed here, before the instances are
+    /// placed: a large scheme's connections are most of its syntax tree (`docs/performance.md`).
+    Pair([(u32, u32, Span); 2]),
+}
+
+/// What the first step of [`Flattener::body`] made of each child.
+#[derive(Clone, Copy)]
+enum Child {
+    /// A second instance of the name, or an array whose size is wrong: reported.
+    Skipped,
+    One,
+    Array(u32),
+}
+
+fn name_hash(name: &str) -> u64 {
+    std::hash::BuildHasher::hash_one(&fnv::FnvBuildHasher::default(), name)
+}
 
 /// An instance to place in a namespace, with its class resolved (none when it could not be:
 /// already reported).
@@ -410,23 +432,30 @@ impl<'a> Flattener<'a> {
         children: Vec<ChildSpec<'d>>,
         wiring: Vec<Wire<'d>>,
     ) {
-        // 1. Names and array sizes.
-        let mut placed: Vec<(ChildSpec<'d>, Option<u32>)> = Vec::with_capacity(children.len());
-        let mut names: FnvHashMap<ast::Name, Span> = FnvHashMap::default();
-        names.reserve(children.len());
-        for c in children {
-            if let Some(&prev) = names.get(c.decl.name.name.as_str()) {
+        // 1. Names and array sizes. The names are looked up in a table of the children's places
+        // hashed by name, not a map of copies of them (at a million instances, 5 bytes a
+        // bucket against 40).
+        let hash_of = |i: u32| name_hash(&children[i as usize].decl.name.name);
+        let mut names: hashbrown::HashTable<u32> =
+            hashbrown::HashTable::with_capacity(children.len());
+        let mut state: Vec<Child> = Vec::with_capacity(children.len());
+        for (i, c) in children.iter().enumerate() {
+            let name = c.decl.name.name.as_str();
+            let hash = name_hash(name);
+            let first = names.find(hash, |&j| children[j as usize].decl.name.name == name);
+            if let Some(&prev) = first {
                 self.diags.push(
                     Diagnostic::new(
                         Code::DuplicateInstance,
                         c.decl.name.span,
                         format!("a second instance named `{}`", c.decl.name.name),
                     )
-                    .with_label(prev, "the first one"),
+                    .with_label(children[prev as usize].decl.name.span, "the first one"),
                 );
+                state.push(Child::Skipped);
                 continue;
             }
-            names.insert(c.decl.name.name.clone(), c.decl.name.span);
+            names.insert_unique(hash, i as u32, |&j| hash_of(j));
             let size = match &c.decl.size {
                 None => None,
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
@@ -450,17 +479,18 @@ impl<'a> Flattener<'a> {
                 let full = format!("{}{}", ns.prefix, c.decl.name.name);
                 self.instances
                     .not_placed(&self.model.instances, full.into());
+                state.push(Child::Skipped);
                 continue;
             }
             if let Some(n) = size {
                 let full = format!("{}{}", ns.prefix, c.decl.name.name);
                 self.arrays.insert(full, (n, c.decl.name.span));
             }
-            placed.push((c, size));
+            state.push(size.map_or(Child::One, Child::Array));
         }
-        drop(names);
 
-        // 2. Loops unrolled: modifications recorded by target, connections kept for step 4.
+        // 2. Loops unrolled: modifications recorded by target, connections kept for step 4. A
+        // scheme's connection of two ends `instance.member` is found at once.
         let mut connects: Vec<Pending<'d>> = Vec::with_capacity(
             wiring
                 .iter()
@@ -468,13 +498,37 @@ impl<'a> Flattener<'a> {
                 .count(),
         );
         let mut loops: Loops = Vec::new();
+        let scheme = matches!(ns.own, Own::Scheme) && ns.prefix.is_empty();
         for w in wiring {
-            self.unroll(ns, w, &mut loops, &mut connects);
+            match w {
+                Wire::Connect(c) if scheme => {
+                    let end = |p: &ast::Path| self.pair_end(p, &names, &children, &state);
+                    match &c.ends[..] {
+                        [a, b] => match (end(a), end(b)) {
+                            (Some(a), Some(b)) => connects.push(Pending::Pair([a, b])),
+                            _ => connects.push(Pending::Decl(c, None)),
+                        },
+                        _ => connects.push(Pending::Decl(c, None)),
+                    }
+                }
+                w => self.unroll(ns, w, &mut loops, &mut connects),
+            }
         }
+        drop(names);
 
         // 3. The instances, each with its arguments and modifications; each declaration is freed
         // once placed, if it was taken out of the library.
-        for (c, size) in placed {
+        const NONE: u32 = u32::MAX;
+        let mut base_of: Vec<u32> = Vec::new();
+        if connects.iter().any(|p| matches!(p, Pending::Pair(_))) {
+            base_of = vec![NONE; children.len()];
+        }
+        for (i, (c, size)) in children.into_iter().zip(state).enumerate() {
+            let size = match size {
+                Child::Skipped => continue,
+                Child::One => None,
+                Child::Array(n) => Some(n),
+            };
             let full = format!("{}{}", ns.prefix, c.decl.name.name);
             let Some(class) = c.class else {
                 // Paths through it, or its elements, are not reported again.
@@ -504,7 +558,11 @@ impl<'a> Flattener<'a> {
             match size {
                 None => {
                     let args = self.modified(&full, args);
-                    self.place(ns, full, &c.decl, class, args);
+                    if let Some(base) = self.place(ns, full, &c.decl, class, args)
+                        && let Some(b) = base_of.get_mut(i)
+                    {
+                        *b = base;
+                    }
                 }
                 Some(n) => {
                     for k in 1..=n {
@@ -520,13 +578,30 @@ impl<'a> Flattener<'a> {
         // pair of ends written (more for arrays, fewer for repeats): doubling would copy them all.
         let pairs: usize = connects
             .iter()
-            .map(|(c, _)| c.ends.len().saturating_sub(1))
+            .map(|p| match p {
+                Pending::Decl(c, _) => c.ends.len().saturating_sub(1),
+                Pending::Pair(_) => 1,
+            })
             .sum();
         self.model.bindings.reserve(pairs);
         self.second_ends.reserve(pairs);
         // Each is freed once connected, if it was taken out of the library.
-        for (decl, loops) in connects {
-            self.connect_ends(ns, &decl, loops.as_deref().unwrap_or(&Vec::new()));
+        for p in connects {
+            match p {
+                Pending::Decl(decl, loops) => {
+                    self.connect_ends(ns, &decl, loops.as_deref().unwrap_or(&Vec::new()))
+                }
+                // As `connect_ends` binds them: an end whose instance was not placed (its
+                // class has errors, or it is one too many) is left out, already reported.
+                Pending::Pair(ends) => {
+                    let vars = ends
+                        .iter()
+                        .filter(|e| base_of[e.0 as usize] != NONE)
+                        .map(|&(i, local, span)| (VarId(base_of[i as usize] + local), span))
+                        .collect();
+                    self.bind_all(vars);
+                }
+            }
         }
 
         // A shared parameter of this namespace that nobody inside reads.
@@ -627,6 +702,33 @@ impl<'a> Flattener<'a> {
     }
 
     /// One item of a body, with the loop variables in scope.
+    /// An end `instance.member` of a scheme's connection, found among the scheme's `children`
+    /// before they are placed, where `resolve` would find it once they are: a child of one
+    /// instance (not an array, not skipped) whose class is found and has a variable `member`.
+    /// `None` for any other end, which is resolved as written once the instances are placed.
+    fn pair_end(
+        &self,
+        p: &ast::Path,
+        names: &hashbrown::HashTable<u32>,
+        children: &[ChildSpec<'_>],
+        state: &[Child],
+    ) -> Option<(u32, u32, Span)> {
+        if p.has_indices() || p.len() != 2 {
+            return None;
+        }
+        let (inst, member) = p.names().split_once('.')?;
+        let &i = names.find(name_hash(inst), |&j| {
+            children[j as usize].decl.name.name == inst
+        })?;
+        let c = &children[i as usize];
+        if !matches!(state[i as usize], Child::One) {
+            return None;
+        }
+        let t = self.lib.templates.get(c.class?)?.as_ref()?;
+        let &local = t.by_name.get(member)?;
+        Some((i, local, p.span))
+    }
+
     fn unroll<'d>(
         &mut self,
         ns: &Ns<'a>,
@@ -635,9 +737,10 @@ impl<'a> Flattener<'a> {
         connects: &mut Vec<Pending<'d>>,
     ) {
         match item {
-            Wire::Connect(c) => {
-                connects.push((c, (!loops.is_empty()).then(|| Box::new(loops.clone()))))
-            }
+            Wire::Connect(c) => connects.push(Pending::Decl(
+                c,
+                (!loops.is_empty()).then(|| Box::new(loops.clone())),
+            )),
             Wire::Modify(m) => {
                 let Some(targets) = self.expand(&ns.prefix, ns.own, &m.target, loops) else {
                     return;
