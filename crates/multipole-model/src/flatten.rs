@@ -155,7 +155,7 @@ fn flatten_entry(
                     let class = cx.scheme_class(&scopes[&owner], i);
                     children.push(ChildSpec {
                         decl: Held::Ref(i),
-                        class,
+                        class: class.map(|c| c as u32),
                     });
                 }
                 SchemeItem::Connect(c) => slots.push(Slot::Wire(Wire::Connect(Held::Ref(c)))),
@@ -169,7 +169,7 @@ fn flatten_entry(
                     let class = cx.scheme_class(&scopes[&owner], &i);
                     children.push(ChildSpec {
                         decl: Held::Own(i),
-                        class,
+                        class: class.map(|c| c as u32),
                     });
                 }
                 SchemeItem::Connect(c) => slots.push(Slot::Wire(Wire::Connect(Held::Own(c)))),
@@ -199,7 +199,7 @@ fn flatten_entry(
     let (mut vars, mut rels, mut states) = (0, 0, 0);
     for t in children
         .iter()
-        .filter_map(|c| lib.templates.get(c.class?)?.as_ref())
+        .filter_map(|c| lib.templates.get(c.class? as usize)?.as_ref())
     {
         vars += t.vars.len();
         rels += t.relations.len();
@@ -1096,7 +1096,7 @@ impl<'a> Flattener<'a> {
             .iter()
             .map(|c| ChildSpec {
                 decl: Held::Ref(&c.decl),
-                class: Some(c.class),
+                class: Some(c.class as u32),
             })
             .collect();
         let wiring = t.wiring.iter().map(|w| Wire::from(w.as_ref())).collect();

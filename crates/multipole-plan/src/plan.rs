@@ -162,9 +162,9 @@ pub struct Assign {
     /// Whether the equation was rearranged to compute `var`.
     pub inverted: bool,
     /// Branches chosen where an inverse is not unique.
-    pub branches: Vec<String>,
+    pub branches: Box<[String]>,
     /// The step as text, for people (empty in a plan from `synthesize_without_texts`).
-    pub text: String,
+    pub text: Box<str>,
 }
 
 /// A directed relation block run as written.
@@ -173,7 +173,7 @@ pub struct Call {
     pub rel: RelId,
     pub inputs: Vec<VarId>,
     pub outputs: Vec<VarId>,
-    pub text: String,
+    pub text: Box<str>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -444,5 +444,5 @@ fn steps_text(plan: &Plan, steps: &[Step], depth: usize, out: &mut String) {
 
 // A plan has a step for nearly every relation (a million at the 10⁶-volume chain): its size is
 // the plan's.
-const _: () = assert!(std::mem::size_of::<Step>() <= 96);
+const _: () = assert!(std::mem::size_of::<Step>() <= 80);
 const _: () = assert!(std::mem::size_of::<StepExpr>() <= 32);

@@ -50,12 +50,12 @@ pub(crate) struct Directed {
     pub outputs: Vec<VarId>,
 }
 
-/// A node; the unknown classes it mentions are [`Problem::unknowns`].
+/// A node; the unknown classes it mentions are [`Problem::unknowns`], and where it is written
+/// [`Problem::span`] (the model's, by its origin: a large model has millions of nodes).
 #[derive(Clone, Debug)]
 pub(crate) struct Node {
     pub kind: NodeKind,
     pub origin: Origin,
-    pub span: Span,
 }
 
 pub(crate) struct Problem<'m> {
@@ -235,24 +235,20 @@ impl<'m> Problem<'m> {
                     outputs: outputs.iter().map(|o| class(o.0)).collect(),
                 })),
             };
-            p.push(
-                kind,
-                Origin::Relation(multipole_model::RelId(i as u32)),
-                rel.span,
-            );
+            p.push(kind, Origin::Relation(multipole_model::RelId(i as u32)));
         }
         for s in &model.splits {
             let kind = NodeKind::Equation(Sides::Split {
                 var: s.var,
                 partner: s.partner,
             });
-            p.push(kind, Origin::Split(s.var), model.var_span(s.var));
+            p.push(kind, Origin::Split(s.var));
         }
         if process == PlanProcess::Static {
             for (i, s) in model.states.iter().enumerate() {
                 if !unread[s.var.index()] {
                     let kind = NodeKind::Equation(Sides::Steady(i as u32));
-                    p.push(kind, Origin::Steady(s.var), s.der_span);
+                    p.push(kind, Origin::Steady(s.var));
                 }
             }
         }
@@ -260,7 +256,7 @@ impl<'m> Problem<'m> {
             let i = id.index();
             if p.known[p.rep[i].index()].is_none() {
                 let kind = NodeKind::Fixed { var: p.rep[i] };
-                p.push(kind, Origin::Definition(id), model.var_span(id));
+                p.push(kind, Origin::Definition(id));
             }
         }
         let unknowns = &p.unknowns;
@@ -304,12 +300,24 @@ impl<'m> Problem<'m> {
         self.uses.get(rep.index()).iter().map(|&n| n as usize)
     }
 
-    fn push(&mut self, kind: NodeKind, origin: Origin, span: Span) {
+    /// Where node `n` is written: its relation, its split or parameter's declaration, or its
+    /// state's derivative.
+    pub fn span(&self, n: usize) -> Span {
+        let m = self.model;
+        let node = &self.nodes[n];
+        match (node.origin, &node.kind) {
+            (_, NodeKind::Equation(Sides::Steady(s))) => m.states[*s as usize].der_span,
+            (Origin::Relation(r), _) => m.relations[r.index()].span,
+            (Origin::Split(v) | Origin::Steady(v) | Origin::Definition(v), _) => m.var_span(v),
+        }
+    }
+
+    fn push(&mut self, kind: NodeKind, origin: Origin) {
         let vars = self.vars_of(&kind, origin);
         let known = &self.known;
         self.unknowns
             .push(vars.into_iter().filter(|v| known[v.index()].is_none()));
-        self.nodes.push(Node { kind, origin, span });
+        self.nodes.push(Node { kind, origin });
     }
 
     /// Every class node `n` mentions, known or not, sorted, without repeats.
@@ -378,9 +386,20 @@ impl<'m> Problem<'m> {
         }
     }
 
-    /// The representatives, the rest of the problem freed.
-    pub fn into_rep(self) -> Vec<VarId> {
-        self.rep
+    /// The representatives, and what is known in variable order (representatives), the rest
+    /// of the problem freed first.
+    pub fn into_classes(self) -> (Vec<VarId>, Vec<Known>) {
+        let Problem { rep, known, .. } = self;
+        let list = exactly(|| {
+            (0..rep.len()).filter_map(|i| {
+                let kind = known[i]?;
+                (rep[i].index() == i).then_some(Known {
+                    var: VarId(i as u32),
+                    kind,
+                })
+            })
+        });
+        (rep, list)
     }
 
     /// An equation's sides over the classes.
@@ -469,19 +488,6 @@ impl<'m> Problem<'m> {
             .filter(|&i| self.rep[i].index() == i && self.known[i].is_none())
             .map(|i| VarId(i as u32))
             .collect()
-    }
-
-    /// What is known, in variable order (representatives).
-    pub fn known_list(&self) -> Vec<Known> {
-        exactly(|| {
-            (0..self.rep.len()).filter_map(|i| {
-                let kind = self.known[i]?;
-                (self.rep[i].index() == i).then_some(Known {
-                    var: VarId(i as u32),
-                    kind,
-                })
-            })
-        })
     }
 
     /// The variables a process asks for.

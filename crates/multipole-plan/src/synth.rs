@@ -95,19 +95,19 @@ fn synthesize_with(
         };
         steps.extend(step);
     }
-    let known = p.known_list();
-    let aliases = exactly(|| {
-        (0..p.rep.len())
-            .filter(|&i| p.rep[i].index() != i)
-            .map(|i| (VarId(i as u32), p.rep[i]))
-    });
+    drop((order, needed));
     let mut diags = std::mem::take(&mut s.diags);
-    // The problem's and the matching's tables are freed before the derivatives are made, which
-    // need only the representatives: at the 10⁶ chain the tables are about 300 MiB and the
-    // derivatives 160 MiB, and they need not be held at once.
+    // The problem's and the matching's tables are freed before the plan's lists over every
+    // class and the derivatives are made, which need only the representatives and what is
+    // known: at the 10⁶ mesh the tables are about 400 MB, and they need not be held at once.
     drop(s);
     drop(a);
-    let rep = p.into_rep();
+    let (rep, known) = p.into_classes();
+    let aliases = exactly(|| {
+        (0..rep.len())
+            .filter(|&i| rep[i].index() != i)
+            .map(|i| (VarId(i as u32), rep[i]))
+    });
     let derivatives = if opts.process != PlanProcess::Static && !matches!(opts.goal, Goal::Vars(_))
     {
         // A class's derivative is one tree for all its instances, read over each one's classes.
@@ -225,8 +225,12 @@ struct Synth<'a, 'm> {
 
 impl Synth<'_, '_> {
     /// A step's text for people, made only where the plan has them.
-    fn text(&self, make: impl FnOnce() -> String) -> String {
-        if self.texts { make() } else { String::new() }
+    fn text(&self, make: impl FnOnce() -> String) -> Box<str> {
+        if self.texts {
+            make().into()
+        } else {
+            Box::default()
+        }
     }
 
     fn model(&self) -> &FlatModel {
@@ -265,11 +269,11 @@ impl Synth<'_, '_> {
         for &(n, v, other) in &self.a.conflicts {
             let d = Diagnostic::new(
                 Code::LeftOver,
-                self.p.nodes[n].span,
+                self.p.span(n),
                 format!("`{}` is computed by two relation blocks", self.p.name(v)),
             )
             .with_primary_label("the second")
-            .with_label(self.p.nodes[other].span, "the first")
+            .with_label(self.p.span(other), "the first")
             .with_note("a variable is computed by exactly one relation; remove one, or give one of them another output");
             self.diags.push(d);
         }
@@ -277,7 +281,6 @@ impl Synth<'_, '_> {
             if self.a.conflicts.iter().any(|c| c.0 == n) {
                 continue;
             }
-            let node = &self.p.nodes[n];
             // Point first at the user's scheme (the instance), then at the relation in its
             // class.
             let mut d = match self.instance_span(n).filter(|s| !s.is_none()) {
@@ -287,10 +290,10 @@ impl Synth<'_, '_> {
                     "a relation of this instance is left over: every variable it could compute is computed by another",
                 )
                 .with_primary_label(format!("its relation is left over{}", self.in_instance(n)))
-                .with_label(node.span, "the relation left over"),
+                .with_label(self.p.span(n), "the relation left over"),
                 None => Diagnostic::new(
                     Code::LeftOver,
-                    node.span,
+                    self.p.span(n),
                     "this relation is left over: every variable it could compute is computed by another",
                 )
                 .with_primary_label("left over"),
@@ -298,7 +301,7 @@ impl Synth<'_, '_> {
             for u in self.p.unknowns(n) {
                 if let Some(m) = self.a.computed_by(*u) {
                     d = d.with_label(
-                        self.p.nodes[m].span,
+                        self.p.span(m),
                         format!(
                             "`{}` is computed here{}",
                             self.p.name(*u),
@@ -470,7 +473,7 @@ impl Synth<'_, '_> {
         }
         for n in self.p.uses(r).take(4) {
             d = d.with_label(
-                self.p.nodes[n].span,
+                self.p.span(n),
                 format!(
                     "mentions `{name}` but {}{}",
                     self.node_label(n),
@@ -629,7 +632,7 @@ impl Synth<'_, '_> {
             Direction::Lossy(f) => {
                 let d = Diagnostic::new(
                     Code::NotInvertible,
-                    node.span,
+                    self.p.span(n),
                     format!("`{}` cannot be computed from this relation: it sits under `{f}`", self.p.name(v)),
                 )
                 .with_primary_label(format!("needed to compute `{}`", self.p.name(v)))
@@ -797,7 +800,7 @@ impl Synth<'_, '_> {
                     self.diags.push(
                         Diagnostic::new(
                             Code::Untearable,
-                            self.p.nodes[n].span,
+                            self.p.span(n),
                             format!(
                                 "the relaxed fixed point cannot iterate this loop: this relation cannot be solved for `{}`",
                                 self.p.name(t)
@@ -816,7 +819,7 @@ impl Synth<'_, '_> {
                 tear: t,
                 origin: self.p.nodes[n].origin,
                 form,
-                text,
+                text: text.into(),
             });
         }
         Block {

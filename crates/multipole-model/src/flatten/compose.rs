@@ -17,7 +17,7 @@ use fnv::FnvHashMap;
 use smallvec::SmallVec;
 
 use multipole_syntax::ast::{self, FlowSign, Index};
-use multipole_syntax::{Code, Diagnostic, Span};
+use multipole_syntax::{Code, Diagnostic, FileId, Span};
 use petgraph::unionfind::UnionFind;
 
 use super::Flattener;
@@ -128,7 +128,16 @@ pub(super) enum Pending<'d> {
     /// each the instance's place among the scheme's children, the member's id in its class,
     /// and where the end is written. The declaration is freed here, before the instances are
     /// placed: a large scheme's connections are most of its syntax tree (`docs/performance.md`).
-    Pair([(u32, u32, Span); 2]),
+    Pair(FileId, [PairEnd; 2]),
+}
+
+/// An end of a [`Pending::Pair`], in the connection's file.
+#[derive(Clone, Copy)]
+pub(super) struct PairEnd {
+    child: u32,
+    local: u32,
+    start: u32,
+    end: u32,
 }
 
 /// What the first step of [`Flattener::body`] made of each child.
@@ -148,7 +157,7 @@ fn name_hash(name: &str) -> u64 {
 /// already reported).
 pub(super) struct ChildSpec<'d> {
     pub decl: Held<'d, ast::InstanceDecl>,
-    pub class: Option<usize>,
+    pub class: Option<u32>,
 }
 
 /// The units of the names an instance argument reads: the scheme's parameters, or the
@@ -504,8 +513,8 @@ impl<'a> Flattener<'a> {
                 Wire::Connect(c) if scheme => {
                     let end = |p: &ast::Path| self.pair_end(p, &names, &children, &state);
                     match &c.ends[..] {
-                        [a, b] => match (end(a), end(b)) {
-                            (Some(a), Some(b)) => connects.push(Pending::Pair([a, b])),
+                        [a, b] if a.span.file == b.span.file => match (end(a), end(b)) {
+                            (Some(x), Some(y)) => connects.push(Pending::Pair(a.span.file, [x, y])),
                             _ => connects.push(Pending::Decl(c, None)),
                         },
                         _ => connects.push(Pending::Decl(c, None)),
@@ -520,7 +529,7 @@ impl<'a> Flattener<'a> {
         // once placed, if it was taken out of the library.
         const NONE: u32 = u32::MAX;
         let mut base_of: Vec<u32> = Vec::new();
-        if connects.iter().any(|p| matches!(p, Pending::Pair(_))) {
+        if connects.iter().any(|p| matches!(p, Pending::Pair(..))) {
             base_of = vec![NONE; children.len()];
         }
         for (i, (c, size)) in children.into_iter().zip(state).enumerate() {
@@ -530,7 +539,7 @@ impl<'a> Flattener<'a> {
                 Child::Array(n) => Some(n),
             };
             let full = format!("{}{}", ns.prefix, c.decl.name.name);
-            let Some(class) = c.class else {
+            let Some(class) = c.class.map(|c| c as usize) else {
                 // Paths through it, or its elements, are not reported again.
                 match size {
                     None => {
@@ -580,7 +589,7 @@ impl<'a> Flattener<'a> {
             .iter()
             .map(|p| match p {
                 Pending::Decl(c, _) => c.ends.len().saturating_sub(1),
-                Pending::Pair(_) => 1,
+                Pending::Pair(..) => 1,
             })
             .sum();
         self.model.bindings.reserve(pairs);
@@ -593,11 +602,15 @@ impl<'a> Flattener<'a> {
                 }
                 // As `connect_ends` binds them: an end whose instance was not placed (its
                 // class has errors, or it is one too many) is left out, already reported.
-                Pending::Pair(ends) => {
+                Pending::Pair(file, ends) => {
                     let vars = ends
                         .iter()
-                        .filter(|e| base_of[e.0 as usize] != NONE)
-                        .map(|&(i, local, span)| (VarId(base_of[i as usize] + local), span))
+                        .filter(|e| base_of[e.child as usize] != NONE)
+                        .map(|e| {
+                            let (start, end) = (e.start, e.end);
+                            let var = VarId(base_of[e.child as usize] + e.local);
+                            (var, Span { file, start, end })
+                        })
                         .collect();
                     self.bind_all(vars);
                 }
@@ -712,7 +725,7 @@ impl<'a> Flattener<'a> {
         names: &hashbrown::HashTable<u32>,
         children: &[ChildSpec<'_>],
         state: &[Child],
-    ) -> Option<(u32, u32, Span)> {
+    ) -> Option<PairEnd> {
         if p.has_indices() || p.len() != 2 {
             return None;
         }
@@ -724,9 +737,14 @@ impl<'a> Flattener<'a> {
         if !matches!(state[i as usize], Child::One) {
             return None;
         }
-        let t = self.lib.templates.get(c.class?)?.as_ref()?;
+        let t = self.lib.templates.get(c.class? as usize)?.as_ref()?;
         let &local = t.by_name.get(member)?;
-        Some((i, local, p.span))
+        Some(PairEnd {
+            child: i,
+            local,
+            start: p.span.start,
+            end: p.span.end,
+        })
     }
 
     fn unroll<'d>(
