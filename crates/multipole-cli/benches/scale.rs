@@ -5,6 +5,9 @@
 //! largest chain is `SCALE_MAX` volumes (100,000 by default; 1,000,000 adds the 10⁶ chain and
 //! the 1,000 x 1,000 mesh), and sizes above `SCALE_RUN_MAX` are only checked, not run. Each
 //! phase shows its time and, where the peak memory grew in it, the peak when it ended.
+//! `SCALE_REPEAT=n` runs each command `n` times and shows the fastest run (this machine's noise
+//! is a tenth of a run and more; the growth between sizes is then the fastest against the
+//! fastest).
 
 use std::path::Path;
 use std::process::Command;
@@ -78,8 +81,17 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
         if cmd == "run" {
             args.extend(["--out", out]);
         }
-        let (phases, peak, memory) = timings(&args);
-        let total: f64 = phases.iter().map(|(_, s)| s).sum();
+        let repeat: usize = std::env::var("SCALE_REPEAT")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(1)
+            .max(1);
+        let total = |phases: &Phases| phases.iter().map(|(_, s)| s).sum::<f64>();
+        let (phases, peak, memory) = (0..repeat)
+            .map(|_| timings(&args))
+            .min_by(|a, b| total(&a.0).total_cmp(&total(&b.0)))
+            .expect("one run at least");
+        let total = total(&phases);
         // Each phase's time, and the peak memory when it ended where that grew in it.
         let mut last = 0.0;
         let text: Vec<String> = phases
@@ -104,8 +116,12 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
             ),
             _ => String::new(),
         };
+        let best = match repeat {
+            1 => String::new(),
+            n => format!(" (fastest of {n})"),
+        };
         println!(
-            "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB  [{}]{growth}",
+            "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}",
             text.join(", ")
         );
         prev[k] = Some((size, total, peak));
