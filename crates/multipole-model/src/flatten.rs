@@ -74,10 +74,11 @@ fn flatten_entry(
     own: Option<Vec<SchemeItem>>,
 ) -> (Option<FlatModel>, Vec<Diagnostic>) {
     let mut diags = Vec::new();
-    let items = if lib.scheme_decl(e).base.is_none() {
+    let decl = lib.scheme_decl(e);
+    let items = if decl.base.is_none() {
         match own {
             Some(own) => SchemeItems::Own(own),
-            None => SchemeItems::File(&lib.scheme_decl(e).items),
+            None => SchemeItems::File(&decl.items),
         }
     } else {
         match scheme_items(lib, e, own, &mut Vec::new(), &mut diags) {
@@ -120,7 +121,6 @@ fn flatten_entry(
         instance_hints: MAX_INSTANCE_HINTS,
         members_of: vec![u32::MAX; lib.templates.len()],
     };
-    let decl = lib.scheme_decl(e);
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
     // another file, with other imports).
     let mut scopes: HashMap<usize, crate::classes::Scope> = HashMap::new();

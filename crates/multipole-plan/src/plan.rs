@@ -128,12 +128,6 @@ impl StepExpr {
     }
 }
 
-impl From<Expr> for StepExpr {
-    fn from(expr: Expr) -> StepExpr {
-        StepExpr::own(expr)
-    }
-}
-
 /// Compared as the expressions they stand for.
 impl PartialEq for StepExpr {
     fn eq(&self, other: &StepExpr) -> bool {

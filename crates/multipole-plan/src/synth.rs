@@ -112,21 +112,21 @@ fn synthesize_with(
     {
         // A class's derivative is one tree for all its instances, read over each one's classes.
         let mut shapes: FnvHashMap<usize, Renumbered> = FnvHashMap::default();
-        let mut derivative = |st: &multipole_model::State| {
-            let expr = match st.der.shared_key() {
-                Some(key) => {
-                    let (der, base) = st.der.shape();
-                    let shape = shapes.entry(key).or_insert_with(|| renumbered(der.clone()));
-                    instance_of(shape, &rep, base)
-                }
-                None => StepExpr::own(over_classes(&rep, st.der.shape())),
-            };
-            Derivative {
+        model
+            .states
+            .iter()
+            .map(|st| Derivative {
                 state: rep[st.var.index()],
-                expr,
-            }
-        };
-        model.states.iter().map(&mut derivative).collect()
+                expr: match st.der.shared_key() {
+                    Some(key) => {
+                        let (der, base) = st.der.shape();
+                        let shape = shapes.entry(key).or_insert_with(|| renumbered(der.clone()));
+                        instance_of(shape, &rep, base)
+                    }
+                    None => StepExpr::own(over_classes(&rep, st.der.shape())),
+                },
+            })
+            .collect()
     } else {
         Vec::new()
     };

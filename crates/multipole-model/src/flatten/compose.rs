@@ -117,12 +117,11 @@ impl<'d> From<&'d ast::ForItem> for Wire<'d> {
     }
 }
 
-/// A connection waiting for the instances it names, with the loop variables it was written
-/// under (none outside loops: nothing is allocated for it, and the entry is two words, for a
-/// large scheme has millions).
-/// A connection waiting for the instances it names to be placed.
+/// A connection waiting for the instances it names to be placed (40 bytes: a large scheme has
+/// millions).
 pub(super) enum Pending<'d> {
-    /// As written, with the variables of the loops it is inside.
+    /// As written, with the variables of the loops it is inside (none outside loops: nothing is
+    /// allocated for them).
     Decl(Held<'d, ast::ConnectDecl>, Option<Box<Loops>>),
     /// Two ends `instance.member` of the scheme's own instances, found before they are placed:
     /// each the instance's place among the scheme's children, the member's id in its class,
@@ -147,10 +146,6 @@ enum Child {
     Skipped,
     One,
     Array(u32),
-}
-
-fn name_hash(name: &str) -> u64 {
-    std::hash::BuildHasher::hash_one(&fnv::FnvBuildHasher::default(), name)
 }
 
 /// An instance to place in a namespace, with its class resolved (none when it could not be:
@@ -444,13 +439,13 @@ impl<'a> Flattener<'a> {
         // 1. Names and array sizes. The names are looked up in a table of the children's places
         // hashed by name, not a map of copies of them (at a million instances, 5 bytes a
         // bucket against 40).
-        let hash_of = |i: u32| name_hash(&children[i as usize].decl.name.name);
+        let hash_of = |i: u32| super::instances::hash(&children[i as usize].decl.name.name);
         let mut names: hashbrown::HashTable<u32> =
             hashbrown::HashTable::with_capacity(children.len());
         let mut state: Vec<Child> = Vec::with_capacity(children.len());
         for (i, c) in children.iter().enumerate() {
             let name = c.decl.name.name.as_str();
-            let hash = name_hash(name);
+            let hash = super::instances::hash(name);
             let first = names.find(hash, |&j| children[j as usize].decl.name.name == name);
             if let Some(&prev) = first {
                 self.diags.push(
@@ -714,7 +709,6 @@ impl<'a> Flattener<'a> {
         }
     }
 
-    /// One item of a body, with the loop variables in scope.
     /// An end `instance.member` of a scheme's connection, found among the scheme's `children`
     /// before they are placed, where `resolve` would find it once they are: a child of one
     /// instance (not an array, not skipped) whose class is found and has a variable `member`.
@@ -730,7 +724,7 @@ impl<'a> Flattener<'a> {
             return None;
         }
         let (inst, member) = p.names().split_once('.')?;
-        let &i = names.find(name_hash(inst), |&j| {
+        let &i = names.find(super::instances::hash(inst), |&j| {
             children[j as usize].decl.name.name == inst
         })?;
         let c = &children[i as usize];
@@ -747,6 +741,7 @@ impl<'a> Flattener<'a> {
         })
     }
 
+    /// One item of a body, with the loop variables in scope.
     fn unroll<'d>(
         &mut self,
         ns: &Ns<'a>,

@@ -62,7 +62,8 @@ impl<'a> Entry<'a> {
     }
 }
 
-fn hash(name: &str) -> u64 {
+/// An instance name's hash, for the tables of names by place.
+pub(super) fn hash(name: &str) -> u64 {
     FnvBuildHasher::default().hash_one(name)
 }
 
