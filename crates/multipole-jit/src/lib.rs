@@ -321,10 +321,21 @@ impl<'p> Jit<'p> {
     fn range(&mut self, range: Range<usize>) -> Result<FuncId, String> {
         let ops = &self.prog.ops[range.clone()];
         let allowed = cuts(ops);
-        // The repeats no jump enters or crosses, each a loop (by where it starts).
+        // Where jumps land: a stretch of code starts there, which a loop cannot hold.
+        let mut landed = vec![false; ops.len() + 1];
+        for op in ops {
+            if let Op::JumpIfZero { to, .. } | Op::Jump { to } | Op::Count { exit: to, .. } = *op
+                && let Some(l) = landed.get_mut(to as usize)
+            {
+                *l = true;
+            }
+        }
+        // The repeats no jump enters or crosses, each a loop (by where it starts): a jump may
+        // land at a repeat's start or end, not between its repetitions (an `if` whose last
+        // operation the first repetition continues).
         let loops: HashMap<usize, Repeat> = repeats(ops)
             .into_iter()
-            .filter(|r| (r.start + 1..r.end()).all(|p| allowed[p]))
+            .filter(|r| (r.start + 1..r.end()).all(|p| allowed[p] && !landed[p]))
             .map(|r| (r.start, r))
             .collect();
         // Pieces of at most CHUNK operations of code (a loop counts as its body), cut where

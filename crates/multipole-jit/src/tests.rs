@@ -416,3 +416,33 @@ proptest! {
         }
     }
 }
+
+/// An `if` whose last operation is the first repetition of a repeat that follows it: the jump
+/// past the `if` lands between repetitions, where a loop has no place for it to land, so the
+/// operations are compiled one by one and compute the interpreter's slots either way the
+/// condition goes (found by the property above; Cranelift's verifier refused the loop).
+#[test]
+fn a_jump_landing_between_repetitions_keeps_them_out_of_a_loop() {
+    let mut ops = vec![Op::JumpIfZero { c: 0, to: 2 }];
+    ops.extend(repeated(
+        &[Op::Copy { dst: 15, a: 3 }],
+        &[0; SLOTS as usize],
+        32,
+    ));
+    let mut prog = program(ops);
+    prog.n_slots = SLOTS as usize;
+    prog.rep = (0..prog.n_slots as u32).collect();
+    let code = crate::compile(&prog).expect("compiles");
+    for cond in [0.0, 1.0] {
+        let mut values: Vec<f64> = (0..prog.n_slots).map(|i| 0.5 + i as f64).collect();
+        values[0] = cond;
+        let mut interp = Machine::new(&prog, &values);
+        let mut jit = Machine::new(&prog, &values).with_compiled(Some(&*code));
+        interp.run_main().unwrap();
+        jit.run_main().unwrap();
+        assert_eq!(jit.slots[15], values[3]);
+        for (a, b) in interp.slots.iter().zip(&jit.slots) {
+            assert!(same(*a, *b), "{a:e} against {b:e}");
+        }
+    }
+}
