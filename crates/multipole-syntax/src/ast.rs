@@ -551,14 +551,158 @@ pub struct NamedArg {
     pub span: Span,
 }
 
-/// `connect a.p2 = b.p1;` (two or more ends, all bound together). 128 bytes and one allocation
-/// for the two ends nearly every connection has: a large scheme has millions.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// `connect a.p2 = b.p1;` (two or more ends, all bound together).
+///
+/// A large scheme has millions, nearly all of two plain ends (`a.p2 = b.p1`, no index, each
+/// written without space). Those keep both names in one string, inline when short, and where
+/// each starts: 56 bytes and no allocation of their own, against 128 for two [`Path`]s. The ends
+/// are read through [`ConnectDecl::ends`], as paths either way. Compared, printed and serialised
+/// as the paths they stand for.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(from = "ConnectText", into = "ConnectText")]
 pub struct ConnectDecl {
     pub docs: Docs,
-    /// Two inline; more on the heap, exactly as many as written.
-    pub ends: smallvec::SmallVec<[Path; 2]>,
+    ends: Ends,
     pub span: Span,
+}
+
+#[derive(Clone)]
+enum Ends {
+    /// Two plain paths in the connection's file: their names joined by `=` (which no name has),
+    /// and where each starts.
+    Two { names: Name, starts: [u32; 2] },
+    /// Any other: exactly as many paths as written.
+    Many(Box<[Path]>),
+}
+
+/// The ends of a [`ConnectDecl`], as paths: made for a compact pair, borrowed otherwise.
+#[derive(Debug)]
+pub enum ConnectEnds<'a> {
+    Two([Path; 2]),
+    Many(&'a [Path]),
+}
+
+impl std::ops::Deref for ConnectEnds<'_> {
+    type Target = [Path];
+
+    fn deref(&self) -> &[Path] {
+        match self {
+            ConnectEnds::Two(two) => two,
+            ConnectEnds::Many(many) => many,
+        }
+    }
+}
+
+impl ConnectDecl {
+    /// A connection of `ends` (two or more), kept compact where it can be.
+    pub fn new(docs: Docs, ends: smallvec::SmallVec<[Path; 2]>, span: Span) -> ConnectDecl {
+        let plain =
+            |p: &Path| p.extra.is_none() && p.span.file == span.file && !p.names.contains('=');
+        let ends = match &ends[..] {
+            [a, b] if plain(a) && plain(b) => {
+                let mut names = Name::with_capacity(a.names.len() + 1 + b.names.len());
+                names.push_str(&a.names);
+                names.push('=');
+                names.push_str(&b.names);
+                Ends::Two {
+                    names,
+                    starts: [a.span.start, b.span.start],
+                }
+            }
+            _ => Ends::Many(ends.into_vec().into_boxed_slice()),
+        };
+        ConnectDecl { docs, ends, span }
+    }
+
+    /// The ends, in the order written.
+    pub fn ends(&self) -> ConnectEnds<'_> {
+        match &self.ends {
+            Ends::Two { names, starts } => {
+                let (a, b) = names.split_once('=').unwrap_or((names, ""));
+                let path = |names: &str, start: u32| Path {
+                    names: Name::from(names),
+                    extra: None,
+                    span: Span {
+                        file: self.span.file,
+                        start,
+                        end: start + names.len() as u32,
+                    },
+                };
+                ConnectEnds::Two([path(a, starts[0]), path(b, starts[1])])
+            }
+            Ends::Many(many) => ConnectEnds::Many(many),
+        }
+    }
+
+    /// The two ends' names and places, borrowed, when the connection is of two plain paths in
+    /// its own file (what a large scheme's connections nearly all are).
+    pub fn plain_pair(&self) -> Option<[(&str, Span); 2]> {
+        let Ends::Two { names, starts } = &self.ends else {
+            return None;
+        };
+        let (a, b) = names.split_once('=')?;
+        let at = |name: &str, start: u32| Span {
+            file: self.span.file,
+            start,
+            end: start + name.len() as u32,
+        };
+        Some([(a, at(a, starts[0])), (b, at(b, starts[1]))])
+    }
+
+    /// The number of ends.
+    pub fn len(&self) -> usize {
+        match &self.ends {
+            Ends::Two { .. } => 2,
+            Ends::Many(many) => many.len(),
+        }
+    }
+
+    /// Whether it has no end (never, as parsed).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl PartialEq for ConnectDecl {
+    fn eq(&self, other: &ConnectDecl) -> bool {
+        self.docs == other.docs && *self.ends() == *other.ends()
+    }
+}
+
+impl std::fmt::Debug for ConnectDecl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ConnectDecl")
+            .field("docs", &self.docs)
+            .field("ends", &&*self.ends())
+            .field("span", &self.span)
+            .finish()
+    }
+}
+
+/// A [`ConnectDecl`] as serialised: its docs, its ends and its span.
+#[derive(Serialize, Deserialize)]
+#[serde(rename = "ConnectDecl")]
+struct ConnectText {
+    docs: Docs,
+    ends: Vec<Path>,
+    span: Span,
+}
+
+impl From<ConnectText> for ConnectDecl {
+    fn from(t: ConnectText) -> ConnectDecl {
+        ConnectDecl::new(t.docs, t.ends.into(), t.span)
+    }
+}
+
+impl From<ConnectDecl> for ConnectText {
+    fn from(c: ConnectDecl) -> ConnectText {
+        let ends = c.ends().to_vec();
+        ConnectText {
+            docs: c.docs,
+            ends,
+            span: c.span,
+        }
+    }
 }
 
 /// Doc comments where few declarations have any: one word, boxed when there are some. Read,
@@ -753,7 +897,7 @@ pub enum RecordRate {
 #[cfg(target_pointer_width = "64")]
 const _: () = {
     assert!(std::mem::size_of::<SchemeItem>() <= 16);
-    assert!(std::mem::size_of::<ConnectDecl>() <= 128);
+    assert!(std::mem::size_of::<ConnectDecl>() <= 56);
     assert!(std::mem::size_of::<InstanceDecl>() <= 144);
     assert!(std::mem::size_of::<Docs>() <= 8);
 };
@@ -789,11 +933,11 @@ mod tests {
             assert_eq!(format!("{:?}", three.docs), r#"["joins", "", "three"]"#);
             assert!(two.docs.is_empty());
             assert_eq!(format!("{:?}", two.docs), "[]");
-            let names = |c: &ConnectDecl| c.ends.iter().map(Path::dotted).collect::<Vec<_>>();
+            let names = |c: &ConnectDecl| c.ends().iter().map(Path::dotted).collect::<Vec<_>>();
             assert_eq!(names(three), ["a.p", "b.p", "c.p"]);
-            assert_eq!((three.ends.spilled(), three.ends.capacity()), (true, 3));
+            assert!(matches!(three.ends, Ends::Many(_)));
             assert_eq!(names(two), ["a.q", "b.q"]);
-            assert!(!two.ends.spilled());
+            assert!(matches!(two.ends, Ends::Two { .. }));
         }
     }
 
@@ -811,7 +955,7 @@ mod tests {
                 s.items
                     .into_iter()
                     .flat_map(|i| match i {
-                        SchemeItem::Connect(c) => c.ends.into_vec(),
+                        SchemeItem::Connect(c) => c.ends().to_vec(),
                         _ => Vec::new(),
                     })
                     .collect()

@@ -982,13 +982,7 @@ impl<'s> P<'s> {
                 _ => return Err(Stop::Bail),
             }
         }
-        // More than two ends spilled to the heap with room for four: keep as many as written.
-        ends.shrink_to_fit();
-        Ok(ConnectDecl {
-            docs: docs.into(),
-            ends,
-            span: self.span(start),
-        })
+        Ok(ConnectDecl::new(docs.into(), ends, self.span(start)))
     }
 
     /// `modify_decl = { docs ~ ref_path ~ args ~ ";" }` after its docs.

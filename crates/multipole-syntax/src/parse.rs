@@ -746,13 +746,8 @@ impl Cx<'_> {
         mut inner: Pairs<'_, Rule>,
     ) -> ConnectDecl {
         inner.next(); // kw_connect
-        let mut ends: smallvec::SmallVec<[Path; 2]> = inner.map(|p| self.path(Some(p))).collect();
-        ends.shrink_to_fit();
-        ConnectDecl {
-            docs: docs.into(),
-            ends,
-            span,
-        }
+        let ends = inner.map(|p| self.path(Some(p))).collect();
+        ConnectDecl::new(docs.into(), ends, span)
     }
 
     /// The rest of a `modify_decl` after its docs.

@@ -195,7 +195,7 @@ impl Printer {
 
     fn connect(&mut self, c: &ConnectDecl) {
         self.docs(&c.docs);
-        let ends: Vec<String> = c.ends.iter().map(Path::dotted).collect();
+        let ends: Vec<String> = c.ends().iter().map(Path::dotted).collect();
         self.line(&format!("connect {};", ends.join(" = ")));
     }
 

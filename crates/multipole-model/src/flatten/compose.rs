@@ -506,12 +506,11 @@ impl<'a> Flattener<'a> {
         for w in wiring {
             match w {
                 Wire::Connect(c) if scheme => {
-                    let end = |p: &ast::Path| self.pair_end(p, &names, &children, &state);
-                    match &c.ends[..] {
-                        [a, b] if a.span.file == b.span.file => match (end(a), end(b)) {
-                            (Some(x), Some(y)) => connects.push(Pending::Pair(a.span.file, [x, y])),
-                            _ => connects.push(Pending::Decl(c, None)),
-                        },
+                    let end = |(p, at)| self.pair_end(p, at, &names, &children, &state);
+                    match c.plain_pair().map(|[a, b]| (end(a), end(b))) {
+                        Some((Some(x), Some(y))) => {
+                            connects.push(Pending::Pair(c.span.file, [x, y]))
+                        }
                         _ => connects.push(Pending::Decl(c, None)),
                     }
                 }
@@ -583,7 +582,7 @@ impl<'a> Flattener<'a> {
         let pairs: usize = connects
             .iter()
             .map(|p| match p {
-                Pending::Decl(c, _) => c.ends.len().saturating_sub(1),
+                Pending::Decl(c, _) => c.len().saturating_sub(1),
                 Pending::Pair(..) => 1,
             })
             .sum();
@@ -715,15 +714,16 @@ impl<'a> Flattener<'a> {
     /// `None` for any other end, which is resolved as written once the instances are placed.
     fn pair_end(
         &self,
-        p: &ast::Path,
+        path: &str,
+        at: Span,
         names: &hashbrown::HashTable<u32>,
         children: &[ChildSpec<'_>],
         state: &[Child],
     ) -> Option<PairEnd> {
-        if p.has_indices() || p.len() != 2 {
+        let (inst, member) = path.split_once('.')?;
+        if member.contains('.') {
             return None;
         }
-        let (inst, member) = p.names().split_once('.')?;
         let &i = names.find(super::instances::hash(inst), |&j| {
             children[j as usize].decl.name.name == inst
         })?;
@@ -736,8 +736,8 @@ impl<'a> Flattener<'a> {
         Some(PairEnd {
             child: i,
             local,
-            start: p.span.start,
-            end: p.span.end,
+            start: at.start,
+            end: at.end,
         })
     }
 
@@ -1171,8 +1171,9 @@ impl<'a> Flattener<'a> {
     /// A connection: single poles bound together, or ports bound member by member (flows
     /// joined into nodes that are closed at the end, see [`Flattener::flow_nodes`]).
     fn connect_ends(&mut self, ns: &Ns<'a>, decl: &ast::ConnectDecl, loops: &Loops) {
+        let ends = decl.ends();
         let mut resolved: SmallVec<[(End, Span, &ast::Path); 4]> = SmallVec::new();
-        for p in &decl.ends {
+        for p in ends.iter() {
             // An end that does not resolve is reported, and the others are still checked.
             let Some(paths) = self.expand(&ns.prefix, ns.own, p, loops) else {
                 continue;
