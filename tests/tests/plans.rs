@@ -343,8 +343,8 @@ fn the_plan_of_a_ten_thousand_volume_chain_is_verified_and_its_pattern_banded() 
 fn without_texts(steps: &mut [Step]) {
     for s in steps {
         match s {
-            Step::Assign(a) => a.text = Box::default(),
-            Step::Call(c) => c.text = Box::default(),
+            Step::Assign(a) => a.text = Default::default(),
+            Step::Call(c) => c.text = Default::default(),
             Step::Block(b) => {
                 without_texts(&mut b.steps);
                 for r in &mut b.residuals {

@@ -9,6 +9,7 @@
 use std::collections::{BTreeMap, HashMap, VecDeque};
 
 use multipole_model::VarId;
+use nonmax::NonMaxU32;
 use petgraph::unionfind::UnionFind;
 
 use crate::invert::{Direction, Inversion};
@@ -20,9 +21,9 @@ use multipole_model::groups::Groups;
 pub(crate) struct Assignment {
     /// The classes each node computes: see [`Assignment::outputs`].
     outputs: Groups<VarId>,
-    /// The node computing each class, by representative: see [`Assignment::computed_by`]. Eight
-    /// bytes a class, not sixteen: a large model has millions.
-    computed_by: Vec<Option<u32>>,
+    /// The node computing each class, by representative: see [`Assignment::computed_by`]. Four
+    /// bytes a class: a large model has millions.
+    computed_by: Vec<Option<NonMaxU32>>,
     /// Nodes that could compute nothing: over-determined.
     pub left_over: Vec<usize>,
     /// Nodes whose output was already computed by another fixed-direction node.
@@ -37,7 +38,7 @@ impl Assignment {
 
     /// The node computing the class `rep` represents, if any.
     pub fn computed_by(&self, rep: VarId) -> Option<usize> {
-        self.computed_by[rep.index()].map(|n| n as usize)
+        self.computed_by[rep.index()].map(|n| n.get() as usize)
     }
 }
 
@@ -45,11 +46,11 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     let n_nodes = p.nodes.len();
     let n_vars = p.rep.len();
     // A large model has millions of nodes and classes: four bytes a node for its one output
-    // (`single`; a relation block's, the only node that may compute several, aside), eight a
+    // (`single`; a relation block's, the only node that may compute several, aside), four a
     // class for the node computing it.
     let mut single: Vec<u32> = vec![NONE; n_nodes];
     let mut block_outputs: Vec<(usize, Vec<VarId>)> = Vec::new();
-    let mut computed_by: Vec<Option<u32>> = vec![None; n_vars];
+    let mut computed_by: Vec<Option<NonMaxU32>> = vec![None; n_vars];
     let mut conflicts = Vec::new();
     let mut left_over = Vec::new();
 
@@ -67,9 +68,9 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
                 continue;
             }
             match computed_by[o.index()] {
-                Some(other) => conflicts.push((i, o, other as usize)),
+                Some(other) => conflicts.push((i, o, other.get() as usize)),
                 None => {
-                    computed_by[o.index()] = Some(i as u32);
+                    computed_by[o.index()] = NonMaxU32::new(i as u32);
                     computes.push(o);
                 }
             }
@@ -124,7 +125,7 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
             continue;
         };
         assigned[i] = true;
-        computed_by[u.index()] = Some(i as u32);
+        computed_by[u.index()] = NonMaxU32::new(i as u32);
         single[i] = u.0;
         open[i] = 0;
         settle(u, &mut open, &mut queue);
@@ -241,7 +242,7 @@ fn least_cost(
     part: &[usize],
     candidates: &[Vec<(VarId, u32)>],
     matched_node: &mut [Option<VarId>],
-    computed_by: &mut [Option<u32>],
+    computed_by: &mut [Option<NonMaxU32>],
 ) {
     let cost_of = |e: usize, v: VarId| {
         candidates[e]
@@ -265,7 +266,7 @@ fn least_cost(
                     dist_var.insert(v, dv);
                     reached_by.insert(v, a);
                     if let Some(b) = computed_by[v.index()]
-                        .map(|b| b as usize)
+                        .map(|b| b.get() as usize)
                         .filter(|&b| matched_node[b] == Some(v))
                     {
                         let db = dv - cost_of(b, v);
@@ -288,7 +289,7 @@ fn least_cost(
             let a = reached_by[&v];
             let prev = matched_node[a];
             matched_node[a] = Some(v);
-            computed_by[v.index()] = Some(a as u32);
+            computed_by[v.index()] = NonMaxU32::new(a as u32);
             match prev {
                 Some(pv) if a != start => v = pv,
                 _ => break,
@@ -305,7 +306,7 @@ fn augment(
     limit: u32,
     candidates: &[Vec<(VarId, u32)>],
     matched_node: &mut [Option<VarId>],
-    computed_by: &mut [Option<u32>],
+    computed_by: &mut [Option<NonMaxU32>],
 ) -> bool {
     // parent of a class: the equation that reached it.
     let mut parent: HashMap<VarId, usize> = HashMap::new();
@@ -325,15 +326,15 @@ fn augment(
                         let e = parent[&v];
                         let prev = matched_node[e];
                         matched_node[e] = Some(v);
-                        computed_by[v.index()] = Some(e as u32);
+                        computed_by[v.index()] = NonMaxU32::new(e as u32);
                         match prev {
                             Some(pv) if e != start => v = pv,
                             _ => return true,
                         }
                     }
                 }
-                Some(owner) if matched_node[owner as usize] == Some(v) => {
-                    let owner = owner as usize;
+                Some(owner) if matched_node[owner.get() as usize] == Some(v) => {
+                    let owner = owner.get() as usize;
                     // Matched in this phase: it may move.
                     parent.insert(v, e);
                     if visited_eq.insert(owner) {

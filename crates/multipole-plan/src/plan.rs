@@ -81,19 +81,59 @@ pub struct StepExpr(StepRepr);
 
 #[derive(Clone, Debug)]
 enum StepRepr {
-    Own(Expr),
+    /// Boxed, so that the shared form, which nearly every step of a large plan has, keeps its
+    /// classes inline in the same 32 bytes.
+    Own(Box<Expr>),
     /// `shape` reads its `Var(i)` as the class `classes[i]`.
-    Shared(std::sync::Arc<Expr>, Box<[VarId]>),
+    Shared(std::sync::Arc<Expr>, Classes),
+}
+
+/// The classes a shared tree reads: up to five inline (an allocation each would be as large
+/// as what it holds, and a large plan has millions), more on the heap.
+#[derive(Clone, Debug)]
+enum Classes {
+    Inline {
+        len: u8,
+        ids: [VarId; INLINE_CLASSES],
+    },
+    Heap(Box<[VarId]>),
+}
+
+const INLINE_CLASSES: usize = 5;
+
+impl std::ops::Deref for Classes {
+    type Target = [VarId];
+
+    fn deref(&self) -> &[VarId] {
+        match self {
+            Classes::Inline { len, ids } => &ids[..*len as usize],
+            Classes::Heap(ids) => ids,
+        }
+    }
 }
 
 impl StepExpr {
     /// `expr`, over the classes.
     pub fn own(expr: Expr) -> StepExpr {
-        StepExpr(StepRepr::Own(expr))
+        StepExpr(StepRepr::Own(Box::new(expr)))
     }
 
     /// `shape`, whose `Var(i)` is the class `classes[i]`.
-    pub fn shared(shape: std::sync::Arc<Expr>, classes: Box<[VarId]>) -> StepExpr {
+    pub fn shared(
+        shape: std::sync::Arc<Expr>,
+        classes: impl ExactSizeIterator<Item = VarId>,
+    ) -> StepExpr {
+        let classes = if classes.len() <= INLINE_CLASSES {
+            let mut ids = [VarId(0); INLINE_CLASSES];
+            let mut len = 0;
+            for (slot, c) in ids.iter_mut().zip(classes) {
+                *slot = c;
+                len += 1;
+            }
+            Classes::Inline { len, ids }
+        } else {
+            Classes::Heap(classes.collect())
+        };
         debug_assert!({
             let mut ok = true;
             shape.visit_vars(&mut |v| ok &= v.index() < classes.len());
@@ -105,7 +145,7 @@ impl StepExpr {
     /// The expression over the classes: borrowed when it is the step's own, else a copy.
     pub fn get(&self) -> std::borrow::Cow<'_, Expr> {
         match &self.0 {
-            StepRepr::Own(e) => std::borrow::Cow::Borrowed(e),
+            StepRepr::Own(e) => std::borrow::Cow::Borrowed(&**e),
             StepRepr::Shared(shape, classes) => {
                 let mut e = Expr::clone(shape);
                 e.map_vars(&|v| classes[v.index()]);
@@ -156,18 +196,112 @@ pub struct Assign {
     /// Whether the equation was rearranged to compute `var`.
     pub inverted: bool,
     /// Branches chosen where an inverse is not unique.
-    pub branches: Box<[String]>,
+    pub branches: Branches,
     /// The step as text, for people (empty in a plan from `synthesize_without_texts`).
-    pub text: Box<str>,
+    pub text: Text,
 }
 
 /// A directed relation block run as written.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Call {
     pub rel: RelId,
-    pub inputs: Vec<VarId>,
-    pub outputs: Vec<VarId>,
-    pub text: Box<str>,
+    pub inputs: Box<[VarId]>,
+    pub outputs: Box<[VarId]>,
+    pub text: Text,
+}
+
+/// A step's text in one word: none when empty, as in a plan made without texts, which may have
+/// millions of steps. Read as the string, compared and serialised as it.
+#[derive(Clone, Default, PartialEq, Eq)]
+#[expect(
+    clippy::box_collection,
+    reason = "one word where a string is two or three: a plan without texts has none"
+)]
+pub struct Text(Option<Box<String>>);
+
+impl From<String> for Text {
+    fn from(text: String) -> Text {
+        Text((!text.is_empty()).then(|| Box::new(text)))
+    }
+}
+
+impl From<&str> for Text {
+    fn from(text: &str) -> Text {
+        Text::from(text.to_string())
+    }
+}
+
+impl std::ops::Deref for Text {
+    type Target = str;
+
+    fn deref(&self) -> &str {
+        self.0.as_deref().map_or("", String::as_str)
+    }
+}
+
+impl std::fmt::Debug for Text {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(&**self, f)
+    }
+}
+
+impl std::fmt::Display for Text {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self)
+    }
+}
+
+impl Serialize for Text {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Text {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Text, D::Error> {
+        String::deserialize(d).map(Text::from)
+    }
+}
+
+/// The branches an assignment chose, in one word: none where the inverse is unique, as nearly
+/// every one is. Read as the list, compared and serialised as it.
+#[derive(Clone, Default, PartialEq, Eq)]
+#[expect(
+    clippy::box_collection,
+    reason = "one word where a list is two or three: nearly every step has none"
+)]
+pub struct Branches(Option<Box<Vec<String>>>);
+
+impl From<Vec<String>> for Branches {
+    fn from(list: Vec<String>) -> Branches {
+        Branches((!list.is_empty()).then(|| Box::new(list)))
+    }
+}
+
+impl std::ops::Deref for Branches {
+    type Target = [String];
+
+    fn deref(&self) -> &[String] {
+        self.0.as_deref().map_or(&[], Vec::as_slice)
+    }
+}
+
+impl std::fmt::Debug for Branches {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl Serialize for Branches {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        (**self).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Branches {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Branches, D::Error> {
+        Vec::<String>::deserialize(d).map(Branches::from)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -401,7 +535,7 @@ fn steps_text(plan: &Plan, steps: &[Step], depth: usize, out: &mut String) {
                 if a.inverted {
                     line.push_str("    (inverted)");
                 }
-                for b in &a.branches {
+                for b in a.branches.iter() {
                     let _ = write!(line, "    [{b}]");
                 }
                 let _ = writeln!(out, "{line}");
@@ -438,5 +572,8 @@ fn steps_text(plan: &Plan, steps: &[Step], depth: usize, out: &mut String) {
 
 // A plan has a step for nearly every relation (a million at the 10⁶-volume chain): its size is
 // the plan's.
-const _: () = assert!(std::mem::size_of::<Step>() <= 80);
+const _: () = assert!(std::mem::size_of::<Assign>() <= 64);
+const _: () = assert!(std::mem::size_of::<Call>() <= 64);
+const _: () = assert!(std::mem::size_of::<Origin>() <= 8);
+const _: () = assert!(std::mem::size_of::<Step>() <= 64);
 const _: () = assert!(std::mem::size_of::<StepExpr>() <= 32);

@@ -11,6 +11,7 @@ use std::cell::RefCell;
 use std::sync::Arc;
 
 use fnv::FnvHashMap;
+use nonmax::NonMaxU32;
 use smallvec::SmallVec;
 
 use crate::invert::{self, Direction};
@@ -103,8 +104,10 @@ pub(crate) fn renumbered(mut e: Expr) -> Renumbered {
 /// A renumbered expression read by the instance whose first variable is `base`, over the
 /// classes of `rep`.
 pub(crate) fn instance_of((shape, reads): &Renumbered, rep: &[VarId], base: u32) -> StepExpr {
-    let classes = reads.iter().map(|&l| rep[(l + base) as usize]).collect();
-    StepExpr::shared(shape.clone(), classes)
+    StepExpr::shared(
+        shape.clone(),
+        reads.iter().map(|&l| rep[(l + base) as usize]),
+    )
 }
 
 impl<'m> Problem<'m> {
@@ -115,20 +118,27 @@ impl<'m> Problem<'m> {
             sets.union(b.a.0, b.b.0);
         }
         // The smallest id represents its class (ids ascend, so the first seen is the least).
-        let mut least: Vec<Option<u32>> = vec![None; n];
+        // Four bytes a variable in these tables: a large model has millions.
+        let mut least: Vec<Option<NonMaxU32>> = vec![None; n];
         let mut rep: Vec<VarId> = (0..n as u32)
-            .map(|v| VarId(*least[sets.find_mut(v) as usize].get_or_insert(v)))
+            .map(|v| {
+                let first = &mut least[sets.find_mut(v) as usize];
+                VarId(first.get_or_insert(NonMaxU32::new(v).expect("an id")).get())
+            })
             .collect();
+        drop((least, sets));
         // A class with a state is represented by the state: it is what is integrated.
-        let mut state_of_class: Vec<Option<VarId>> = vec![None; n];
+        let mut state_of_class: Vec<Option<NonMaxU32>> = vec![None; n];
         for st in &model.states {
-            state_of_class[rep[st.var.index()].index()].get_or_insert(st.var);
+            state_of_class[rep[st.var.index()].index()]
+                .get_or_insert(NonMaxU32::new(st.var.0).expect("an id"));
         }
         for r in rep.iter_mut() {
             if let Some(s) = state_of_class[r.index()] {
-                *r = s;
+                *r = VarId(s.get());
             }
         }
+        drop(state_of_class);
         let members = Groups::build(n, || {
             rep.iter()
                 .enumerate()

@@ -8,6 +8,7 @@ use multipole_model::process::{LoopMethod, LoopSettings};
 use multipole_model::{Expr, FlatModel, VarId, VarKind, expr_text};
 use multipole_syntax::ast::BinaryOp;
 use multipole_syntax::{Code, Diagnostic, Span};
+use nonmax::NonMaxU32;
 
 use crate::invert::Direction;
 use crate::matching::{Assignment, assign};
@@ -225,11 +226,11 @@ struct Synth<'a, 'm> {
 
 impl Synth<'_, '_> {
     /// A step's text for people, made only where the plan has them.
-    fn text(&self, make: impl FnOnce() -> String) -> Box<str> {
+    fn text(&self, make: impl FnOnce() -> String) -> Text {
         if self.texts {
             make().into()
         } else {
-            Box::default()
+            Text::default()
         }
     }
 
@@ -358,14 +359,16 @@ impl Synth<'_, '_> {
     /// The nodes the goal needs; reports each needed class that nothing computes.
     fn needed(&mut self, goal: &[VarId]) -> Vec<usize> {
         let n_vars = self.p.rep.len();
-        // For each class, the class whose computation needs it (itself for a goal).
-        let mut why: Vec<Option<VarId>> = vec![None; n_vars];
+        // For each class, the class whose computation needs it (itself for a goal); four bytes
+        // a class.
+        let mut why: Vec<Option<NonMaxU32>> = vec![None; n_vars];
+        let id = |v: VarId| NonMaxU32::new(v.0);
         let mut node_needed = vec![false; self.p.nodes.len()];
         let mut stack: Vec<VarId> = Vec::new();
         for g in goal {
             let r = self.p.rep[g.index()];
             if why[r.index()].is_none() {
-                why[r.index()] = Some(r);
+                why[r.index()] = id(r);
                 stack.push(r);
             }
         }
@@ -385,7 +388,7 @@ impl Synth<'_, '_> {
             let out = self.outputs(n).first().copied().unwrap_or(r);
             for &x in self.reads(n) {
                 if why[x.index()].is_none() {
-                    why[x.index()] = Some(out);
+                    why[x.index()] = id(out);
                     stack.push(x);
                 }
             }
@@ -402,11 +405,16 @@ impl Synth<'_, '_> {
             .collect()
     }
 
-    fn report_missing(&mut self, r: VarId, why: &[Option<VarId>], unconnected: &Unconnected<'_>) {
+    fn report_missing(
+        &mut self,
+        r: VarId,
+        why: &[Option<NonMaxU32>],
+        unconnected: &Unconnected<'_>,
+    ) {
         // The chain from the goal down to `r`.
         let mut chain = vec![r];
         let mut cur = r;
-        while let Some(w) = why[cur.index()] {
+        while let Some(w) = why[cur.index()].map(|w| VarId(w.get())) {
             if w == cur || chain.len() > 50 {
                 break;
             }
@@ -657,8 +665,8 @@ impl Synth<'_, '_> {
                     names(inputs).join(", ")
                 )
             }),
-            inputs: inputs.to_vec(),
-            outputs,
+            inputs: inputs.into(),
+            outputs: outputs.into(),
         }
     }
 
@@ -676,7 +684,12 @@ impl Synth<'_, '_> {
             expr: s.expr,
             origin: self.p.nodes[n].origin,
             inverted: s.inverted,
-            branches: s.branches.iter().map(|b| b.to_string()).collect(),
+            branches: s
+                .branches
+                .iter()
+                .map(|b| b.to_string())
+                .collect::<Vec<_>>()
+                .into(),
             text,
         }
     }
@@ -819,7 +832,7 @@ impl Synth<'_, '_> {
                 tear: t,
                 origin: self.p.nodes[n].origin,
                 form,
-                text: text.into(),
+                text: text.to_string(),
             });
         }
         Block {
