@@ -577,3 +577,63 @@ const _: () = assert!(std::mem::size_of::<Call>() <= 64);
 const _: () = assert!(std::mem::size_of::<Origin>() <= 8);
 const _: () = assert!(std::mem::size_of::<Step>() <= 64);
 const _: () = assert!(std::mem::size_of::<StepExpr>() <= 32);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use multipole_syntax::ast::BinaryOp;
+
+    /// `Var(0) + Var(1) + ... + Var(n - 1)`.
+    fn sum(n: u32) -> Expr {
+        (1..n).fold(Expr::Var(VarId(0)), |acc, i| {
+            Expr::Binary(BinaryOp::Add, Box::new(acc), Box::new(Expr::Var(VarId(i))))
+        })
+    }
+
+    /// A shared tree reads its classes the same whether they are kept inline (up to five) or on
+    /// the heap (more): as the tree with each variable replaced by its class, and in order.
+    #[test]
+    fn a_shared_tree_reads_its_classes_inline_or_not() {
+        for n in [1, 2, 5, 6, 9] {
+            let classes: Vec<VarId> = (0..n).map(|i| VarId(100 + 7 * i)).collect();
+            let shared = StepExpr::shared(std::sync::Arc::new(sum(n)), classes.iter().copied());
+            let mut own = sum(n);
+            own.map_vars(&|v| classes[v.index()]);
+            assert_eq!(*shared.get(), own, "{n} classes");
+            assert_eq!(shared, StepExpr::own(own.clone()));
+            let mut read = Vec::new();
+            shared.visit_vars(&mut |v| read.push(v));
+            assert_eq!(read, classes, "{n} classes");
+            let StepRepr::Shared(_, kept) = &shared.0 else {
+                panic!("shared");
+            };
+            assert_eq!(
+                matches!(kept, Classes::Inline { .. }),
+                n as usize <= INLINE_CLASSES
+            );
+        }
+    }
+
+    /// A step's text and branches read, compare and serialise as the string and the list they
+    /// hold, empty or not.
+    #[test]
+    fn texts_and_branches_are_their_contents() {
+        for text in ["", "x := y    [eq]"] {
+            let t = Text::from(text);
+            assert_eq!(&*t, text);
+            assert_eq!(t.to_string(), text);
+            assert_eq!(format!("{t:?}"), format!("{text:?}"));
+            let ron = ron::to_string(&t).unwrap();
+            assert_eq!(ron, ron::to_string(text).unwrap());
+            assert_eq!(ron::from_str::<Text>(&ron).unwrap(), t);
+        }
+        for list in [vec![], vec!["+".to_string(), "-".to_string()]] {
+            let b = Branches::from(list.clone());
+            assert_eq!(&*b, &list[..]);
+            assert_eq!(format!("{b:?}"), format!("{list:?}"));
+            let ron = ron::to_string(&b).unwrap();
+            assert_eq!(ron, ron::to_string(&list).unwrap());
+            assert_eq!(ron::from_str::<Branches>(&ron).unwrap(), b);
+        }
+    }
+}
