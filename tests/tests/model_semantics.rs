@@ -341,6 +341,21 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
     // A member that is a parameter, one that does not exist, an instance that does not, one
     // whose class has errors (left out, reported at its class), one declared twice (the first
     // is meant), an array named without an index, and a pole connected to itself.
+    // Of two instances of one name the first is meant, also where the second is declared just
+    // after the instance the connection names before it (the flattener tries the instances
+    // declared beside those named last before its table of names).
+    let dup = connected_both_ways(
+        classes,
+        "a: R; b: R; a: V;",
+        &["connect b.p1 = a.Qa;", "connect b.p2 = a.p1;"],
+        "",
+    );
+    let (direct, looped) = (bound_and_reported(&dup[0]), bound_and_reported(&dup[1]));
+    assert!(
+        direct.1.join("\n").contains("UnknownMember `a` (R)"),
+        "{direct:#?}"
+    );
+    assert_eq!(direct, looped);
     let classes = format!("{classes}\nclass Bad {{ pole p; p = nosuch; }}");
     let bad = connected_both_ways(
         &classes,

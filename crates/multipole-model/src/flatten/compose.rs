@@ -117,6 +117,35 @@ impl<'d> From<&'d ast::ForItem> for Wire<'d> {
     }
 }
 
+/// The children a scheme's last connections named, each tried with the one declared after it
+/// before the table of names: connections mostly name instances declared beside those named
+/// just before, and at a million instances a look-up in the table is a miss of the cache or
+/// two. Only a child that is not skipped is taken from here: a name declared twice is skipped
+/// after its first, which is the one the table holds (and a skipped child's end would take the
+/// general path anyway).
+#[derive(Default)]
+struct Recent {
+    at: [u32; 4],
+    next: usize,
+}
+
+impl Recent {
+    fn find(&self, name: &str, children: &[ChildSpec<'_>], state: &[Child]) -> Option<u32> {
+        self.at.iter().flat_map(|&k| [k, k + 1]).find(|&j| {
+            let j = j as usize;
+            children.get(j).is_some_and(|c| c.decl.name.name == name)
+                && !matches!(state[j], Child::Skipped)
+        })
+    }
+
+    fn saw(&mut self, i: u32) {
+        if !self.at.contains(&i) {
+            self.at[self.next] = i;
+            self.next = (self.next + 1) % self.at.len();
+        }
+    }
+}
+
 /// A connection waiting for the instances it names to be placed (40 bytes: a large scheme has
 /// millions).
 pub(super) enum Pending<'d> {
@@ -503,10 +532,12 @@ impl<'a> Flattener<'a> {
         );
         let mut loops: Loops = Vec::new();
         let scheme = matches!(ns.own, Own::Scheme) && ns.prefix.is_empty();
+        let mut recent = Recent::default();
         for w in wiring {
             match w {
                 Wire::Connect(c) if scheme => {
-                    let end = |(p, at)| self.pair_end(p, at, &names, &children, &state);
+                    let mut end =
+                        |(p, at)| self.pair_end(p, at, &names, &mut recent, &children, &state);
                     match c.plain_pair().map(|[a, b]| (end(a), end(b))) {
                         Some((Some(x), Some(y))) => {
                             connects.push(Pending::Pair(c.span.file, [x, y]))
@@ -717,6 +748,7 @@ impl<'a> Flattener<'a> {
         path: &str,
         at: Span,
         names: &hashbrown::HashTable<u32>,
+        recent: &mut Recent,
         children: &[ChildSpec<'_>],
         state: &[Child],
     ) -> Option<PairEnd> {
@@ -724,9 +756,13 @@ impl<'a> Flattener<'a> {
         if member.contains('.') {
             return None;
         }
-        let &i = names.find(super::instances::hash(inst), |&j| {
-            children[j as usize].decl.name.name == inst
-        })?;
+        let i = match recent.find(inst, children, state) {
+            Some(i) => i,
+            None => *names.find(super::instances::hash(inst), |&j| {
+                children[j as usize].decl.name.name == inst
+            })?,
+        };
+        recent.saw(i);
         let c = &children[i as usize];
         if !matches!(state[i as usize], Child::One) {
             return None;
