@@ -1365,6 +1365,9 @@ impl<'a> Flattener<'a> {
         });
         drop(order);
         let first_span = |v: VarId| self.model.bindings[first[v.index()] as usize].span;
+        // Each member's dimension once (a model has millions of bound variables and a few
+        // members): None for a member without a unit, or whose unit is not understood.
+        let mut dims: Vec<Option<Option<units::Dimension>>> = vec![None; self.model.members.len()];
         for g in (0..groups.len()).map(|g| groups.get(g)) {
             let mut states = g
                 .iter()
@@ -1384,10 +1387,12 @@ impl<'a> Flattener<'a> {
             }
             let mut unit_of: Option<(VarId, units::Dimension)> = None;
             for &v in g {
-                let Some(u) = self.model.var_unit(v) else {
-                    continue;
-                };
-                let Ok(d) = units::dimension(u) else { continue };
+                let member = self.model.var(v).member as usize;
+                let dim = dims[member].get_or_insert_with(|| {
+                    let u = self.model.var_unit(v)?;
+                    units::dimension(u).ok()
+                });
+                let Some(d) = *dim else { continue };
                 match unit_of {
                     None => unit_of = Some((v, d)),
                     Some((w, dw)) if !units::same(dw, d) => {

@@ -475,20 +475,26 @@ impl<'a> Flattener<'a> {
         for (i, c) in children.iter().enumerate() {
             let name = c.decl.name.name.as_str();
             let hash = super::instances::hash(name);
-            let first = names.find(hash, |&j| children[j as usize].decl.name.name == name);
-            if let Some(&prev) = first {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::DuplicateInstance,
-                        c.decl.name.span,
-                        format!("a second instance named `{}`", c.decl.name.name),
-                    )
-                    .with_label(children[prev as usize].decl.name.span, "the first one"),
-                );
-                state.push(Child::Skipped);
-                continue;
+            let named = |&j: &u32| children[j as usize].decl.name.name == name;
+            // One probe of the table both finds a first of the name and makes room for it.
+            match names.entry(hash, named, |&j| hash_of(j)) {
+                hashbrown::hash_table::Entry::Vacant(e) => {
+                    e.insert(i as u32);
+                }
+                hashbrown::hash_table::Entry::Occupied(e) => {
+                    let prev = *e.get() as usize;
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::DuplicateInstance,
+                            c.decl.name.span,
+                            format!("a second instance named `{}`", c.decl.name.name),
+                        )
+                        .with_label(children[prev].decl.name.span, "the first one"),
+                    );
+                    state.push(Child::Skipped);
+                    continue;
+                }
             }
-            names.insert_unique(hash, i as u32, |&j| hash_of(j));
             let size = match &c.decl.size {
                 None => None,
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
