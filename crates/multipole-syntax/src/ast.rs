@@ -600,10 +600,7 @@ impl ConnectDecl {
             |p: &Path| p.extra.is_none() && p.span.file == span.file && !p.names.contains('=');
         let ends = match &ends[..] {
             [a, b] if plain(a) && plain(b) => {
-                let mut names = Name::with_capacity(a.names.len() + 1 + b.names.len());
-                names.push_str(&a.names);
-                names.push('=');
-                names.push_str(&b.names);
+                let names = joined(&a.names, &b.names);
                 Ends::Two {
                     names,
                     starts: [a.span.start, b.span.start],
@@ -661,6 +658,27 @@ impl ConnectDecl {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// `a=b`, made inline where it fits without growing a string piece by piece (a large scheme
+/// has millions).
+fn joined(a: &str, b: &str) -> Name {
+    const INLINE: usize = std::mem::size_of::<Name>();
+    let n = a.len() + 1 + b.len();
+    if n <= INLINE {
+        let mut buf = [0u8; INLINE];
+        buf[..a.len()].copy_from_slice(a.as_bytes());
+        buf[a.len()] = b'=';
+        buf[a.len() + 1..n].copy_from_slice(b.as_bytes());
+        if let Ok(text) = std::str::from_utf8(&buf[..n]) {
+            return Name::from(text);
+        }
+    }
+    let mut names = Name::with_capacity(n);
+    names.push_str(a);
+    names.push('=');
+    names.push_str(b);
+    names
 }
 
 impl PartialEq for ConnectDecl {
