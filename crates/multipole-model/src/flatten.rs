@@ -1341,29 +1341,28 @@ impl<'a> Flattener<'a> {
             }
         }
         // Each bound variable once in its group, in the order the bindings name them; the
-        // groups in the order of their first binding, in one table, not a vector each.
-        let mut seen = vec![false; n];
+        // groups in the order of their first binding, in one table, not a vector each. A
+        // variable is taken at its first binding, and its root is found there once (which
+        // leaves it one step from its root for the table's two passes): no list of the pairs
+        // and no marks beside the table (144 MB at the 10⁶ mesh, freed just before planning
+        // starts, where the allocator still held them).
         let mut group_of_root = vec![NONE; n];
-        let mut order: Vec<(u32, VarId)> = Vec::new();
         let mut count = 0;
-        for b in &self.model.bindings {
-            for v in [b.a, b.b] {
-                if std::mem::replace(&mut seen[v.index()], true) {
-                    continue;
-                }
+        for (i, b) in self.model.bindings.iter().enumerate() {
+            for v in firsts(&first, i, b) {
                 let root = sets.find_mut(v.0) as usize;
                 if group_of_root[root] == NONE {
                     group_of_root[root] = count;
                     count += 1;
                 }
-                order.push((group_of_root[root], v));
             }
         }
-        drop((seen, group_of_root, sets));
         let groups = Groups::build(count as usize, || {
-            order.iter().map(|&(g, v)| (g as usize, v))
+            self.model.bindings.iter().enumerate().flat_map(|(i, b)| {
+                firsts(&first, i, b).map(|v| (group_of_root[sets.find(v.0) as usize] as usize, v))
+            })
         });
-        drop(order);
+        drop((group_of_root, sets));
         let first_span = |v: VarId| self.model.bindings[first[v.index()] as usize].span;
         // Each member's dimension once (a model has millions of bound variables and a few
         // members): None for a member without a unit, or whose unit is not understood.
@@ -1413,4 +1412,13 @@ impl<'a> Flattener<'a> {
         }
         self.repeated_bindings(closing);
     }
+}
+
+/// The variables binding `i` names whose first binding it is (`first`), each once.
+fn firsts(first: &[u32], i: usize, b: &Binding) -> impl Iterator<Item = VarId> + use<> {
+    let take_a = first[b.a.index()] == i as u32;
+    let take_b = first[b.b.index()] == i as u32 && b.b != b.a;
+    [take_a.then_some(b.a), take_b.then_some(b.b)]
+        .into_iter()
+        .flatten()
 }
