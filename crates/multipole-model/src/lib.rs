@@ -17,7 +17,7 @@ pub use classes::{Library, ParsedFile};
 pub use display::{expr_text, flat_text};
 pub use flat::*;
 pub use flatten::{flatten, flatten_taking};
-pub use multipole_runtime::{builtins, eval, process};
+pub use multipole_runtime::{builtins, eval, lines, process};
 
 /// The other files a file loads (`use "other.spec";`), in order: paths relative to its folder,
 /// read by whoever reads files (the command line), so that their classes and schemes join the

@@ -264,45 +264,8 @@ impl<'de> Deserialize<'de> for Text {
 }
 
 /// The branches an assignment chose, in one word: none where the inverse is unique, as nearly
-/// every one is. Read as the list, compared and serialised as it.
-#[derive(Clone, Default, PartialEq, Eq)]
-#[expect(
-    clippy::box_collection,
-    reason = "one word where a list is two or three: nearly every step has none"
-)]
-pub struct Branches(Option<Box<Vec<String>>>);
-
-impl From<Vec<String>> for Branches {
-    fn from(list: Vec<String>) -> Branches {
-        Branches((!list.is_empty()).then(|| Box::new(list)))
-    }
-}
-
-impl std::ops::Deref for Branches {
-    type Target = [String];
-
-    fn deref(&self) -> &[String] {
-        self.0.as_deref().map_or(&[], Vec::as_slice)
-    }
-}
-
-impl std::fmt::Debug for Branches {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_list().entries(self.iter()).finish()
-    }
-}
-
-impl Serialize for Branches {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        (**self).serialize(s)
-    }
-}
-
-impl<'de> Deserialize<'de> for Branches {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Branches, D::Error> {
-        Vec::<String>::deserialize(d).map(Branches::from)
-    }
-}
+/// every one is ([`multipole_model::lines::Lines`]).
+pub type Branches = multipole_model::lines::Lines;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Step {

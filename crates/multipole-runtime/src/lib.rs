@@ -11,6 +11,7 @@ mod dynamic;
 mod error;
 mod expr;
 pub mod fmi2;
+pub mod lines;
 mod machine;
 pub mod memory;
 mod model;

@@ -723,46 +723,9 @@ impl From<ConnectDecl> for ConnectText {
     }
 }
 
-/// Doc comments where few declarations have any: one word, boxed when there are some. Read,
-/// printed and serialised as the list of lines.
-#[derive(Clone, Default, PartialEq)]
-#[expect(
-    clippy::box_collection,
-    reason = "one word where a vector is three: the extra allocation is only for the few with docs"
-)]
-pub struct Docs(Option<Box<Vec<String>>>);
-
-impl From<Vec<String>> for Docs {
-    fn from(lines: Vec<String>) -> Docs {
-        Docs((!lines.is_empty()).then(|| Box::new(lines)))
-    }
-}
-
-impl std::ops::Deref for Docs {
-    type Target = [String];
-
-    fn deref(&self) -> &[String] {
-        self.0.as_deref().map_or(&[], Vec::as_slice)
-    }
-}
-
-impl std::fmt::Debug for Docs {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_list().entries(self.iter()).finish()
-    }
-}
-
-impl Serialize for Docs {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        (**self).serialize(s)
-    }
-}
-
-impl<'de> Deserialize<'de> for Docs {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Docs, D::Error> {
-        Vec::<String>::deserialize(d).map(Docs::from)
-    }
-}
+/// Doc comments where few declarations have any: one word, boxed when there are some
+/// ([`multipole_runtime::lines::Lines`]). Read, printed and serialised as the list of lines.
+pub type Docs = multipole_runtime::lines::Lines;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum ProcessKind {
