@@ -596,8 +596,13 @@ impl std::ops::Deref for ConnectEnds<'_> {
 impl ConnectDecl {
     /// A connection of `ends` (two or more), kept compact where it can be.
     pub fn new(docs: Docs, ends: smallvec::SmallVec<[Path; 2]>, span: Span) -> ConnectDecl {
-        let plain =
-            |p: &Path| p.extra.is_none() && p.span.file == span.file && !p.names.contains('=');
+        // Its place is its start and its names' length: the ends are made again from those.
+        let plain = |p: &Path| {
+            p.extra.is_none()
+                && p.span.file == span.file
+                && p.span.end == p.span.start + p.names.len() as u32
+                && !p.names.contains('=')
+        };
         let ends = match &ends[..] {
             [a, b] if plain(a) && plain(b) => {
                 let names = joined(&a.names, &b.names);
