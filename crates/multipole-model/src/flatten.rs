@@ -5,6 +5,7 @@ use std::collections::{HashMap, HashSet};
 use std::rc::Rc;
 
 use fnv::FnvHashMap;
+use smallvec::SmallVec;
 
 use multipole_syntax::ast::{self, FlowSign, SchemeItem};
 use multipole_syntax::{Code, Diagnostic, Span};
@@ -1213,8 +1214,10 @@ impl<'a> Flattener<'a> {
     }
 
     /// Binds the variables of one connection together (each to the next).
-    fn bind_all(&mut self, given: Vec<(VarId, Span)>) {
-        let mut ends: Vec<(VarId, Span)> = Vec::with_capacity(given.len());
+    fn bind_all(&mut self, given: impl IntoIterator<Item = (VarId, Span)>) {
+        // Nearly every connection has two ends: none of these lists allocates for them.
+        let given: SmallVec<[(VarId, Span); 4]> = given.into_iter().collect();
+        let mut ends: SmallVec<[(VarId, Span); 4]> = SmallVec::with_capacity(given.len());
         // The ends seen, by variable, for a connection of many (`connect a = b = c = ...` over
         // a bus): a search of the ends before each was quadratic in them (10⁵ ends, 3 s).
         let mut seen: FnvHashMap<VarId, Span> = FnvHashMap::default();
@@ -1367,7 +1370,7 @@ impl<'a> Flattener<'a> {
         // Each member's dimension once (a model has millions of bound variables and a few
         // members): None for a member without a unit, or whose unit is not understood.
         let mut dims: Vec<Option<Option<units::Dimension>>> = vec![None; self.model.members.len()];
-        for g in (0..groups.len()).map(|g| groups.get(g)) {
+        for g in groups.iter() {
             let mut states = g
                 .iter()
                 .copied()

@@ -641,8 +641,7 @@ impl<'a> Flattener<'a> {
                             let (start, end) = (e.start, e.end);
                             let var = VarId(base_of[e.child as usize] + e.local);
                             (var, Span { file, start, end })
-                        })
-                        .collect();
+                        });
                     self.bind_all(vars);
                 }
             }
@@ -1231,13 +1230,10 @@ impl<'a> Flattener<'a> {
             .filter(|e| matches!(e.0, End::Port(_)))
             .count();
         if ports == 0 {
-            let vars: Vec<(VarId, Span)> = resolved
-                .into_iter()
-                .map(|(e, s, _)| match e {
-                    End::Var(v) => (v, s),
-                    End::Port(_) => unreachable!("counted no ports"),
-                })
-                .collect();
+            let vars = resolved.into_iter().map(|(e, s, _)| match e {
+                End::Var(v) => (v, s),
+                End::Port(_) => unreachable!("counted no ports"),
+            });
             self.bind_all(vars);
             return;
         }
@@ -1360,8 +1356,7 @@ impl<'a> Flattener<'a> {
                     ));
                 }
             } else {
-                let vars: Vec<(VarId, Span)> = lists.iter().map(|l| (l.0[j].0, l.1)).collect();
-                self.bind_all(vars);
+                self.bind_all(lists.iter().map(|l| (l.0[j].0, l.1)));
             }
         }
     }
@@ -1449,7 +1444,7 @@ impl<'a> Flattener<'a> {
             if let [(a, sa), (b, sb)] = flows.as_slice()
                 && sa != sb
             {
-                self.bind_all(vec![(*a, span), (*b, span)]);
+                self.bind_all([(*a, span), (*b, span)]);
                 continue;
             }
             let term = |(v, s): (VarId, FlowSign)| match s {
