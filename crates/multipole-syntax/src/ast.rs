@@ -618,21 +618,17 @@ impl ConnectDecl {
 
     /// The ends, in the order written.
     pub fn ends(&self) -> ConnectEnds<'_> {
+        if let Some(pair) = self.plain_pair() {
+            return ConnectEnds::Two(pair.map(|(names, span)| Path {
+                names: Name::from(names),
+                extra: None,
+                span,
+            }));
+        }
         match &self.ends {
-            Ends::Two { names, starts } => {
-                let (a, b) = names.split_once('=').unwrap_or((names, ""));
-                let path = |names: &str, start: u32| Path {
-                    names: Name::from(names),
-                    extra: None,
-                    span: Span {
-                        file: self.span.file,
-                        start,
-                        end: start + names.len() as u32,
-                    },
-                };
-                ConnectEnds::Two([path(a, starts[0]), path(b, starts[1])])
-            }
             Ends::Many(many) => ConnectEnds::Many(many),
+            // Never: a pair's names always hold the `=` that joins them.
+            Ends::Two { .. } => ConnectEnds::Many(&[]),
         }
     }
 
