@@ -37,6 +37,7 @@ pub(crate) fn parse(file: FileId, src: &str) -> Option<SourceFile> {
         file,
         level: 0,
         guard: 0,
+        semicolons: Semicolons::default(),
     };
     p.file().ok()
 }
@@ -66,6 +67,41 @@ struct P<'s> {
     level: usize,
     /// The recursion of expressions, units and statements being read.
     guard: usize,
+    semicolons: Semicolons,
+}
+
+/// How many `;` follow a place in the text: at most as many as a scheme's items from there,
+/// which a scheme's list of items reserves at once. A large scheme has millions of items, and
+/// a list grown by doubling touches twice their memory and copies them each time (at the 10⁶
+/// mesh, a fifth of the parse's page faults). Counted forward only, so once over the text
+/// however many schemes a file has.
+#[derive(Default)]
+struct Semicolons {
+    /// In the whole text, once counted.
+    total: Option<usize>,
+    /// Counted up to here, and how many were before it.
+    cursor: usize,
+    before: usize,
+}
+
+impl Semicolons {
+    fn after(&mut self, src: &[u8], pos: usize) -> usize {
+        // By blocks whose counts fit a byte, which the compiler turns into vector compares
+        // (six times the speed of counting byte by byte: 23 ms for the 10⁶ mesh's 364 MB).
+        let count = |bytes: &[u8]| {
+            let blocks = bytes.chunks_exact(64);
+            let rest = blocks.remainder().iter().filter(|&&b| b == b';').count();
+            blocks.fold(rest, |n, block| {
+                n + block.iter().map(|&b| u8::from(b == b';')).sum::<u8>() as usize
+            })
+        };
+        let total = *self.total.get_or_insert_with(|| count(src));
+        if pos > self.cursor {
+            self.before += count(&src[self.cursor..pos]);
+            self.cursor = pos;
+        }
+        total - self.before
+    }
 }
 
 fn ident_start(c: u8) -> bool {
@@ -177,8 +213,16 @@ impl<'s> P<'s> {
 
     /// Items, each read by `item` from its first character, up to and including the `}` that
     /// closes them.
-    fn until_close<T>(&mut self, mut item: impl FnMut(&mut Self) -> R<T>) -> R<Vec<T>> {
-        let mut items = Vec::new();
+    fn until_close<T>(&mut self, item: impl FnMut(&mut Self) -> R<T>) -> R<Vec<T>> {
+        self.until_close_in(Vec::new(), item)
+    }
+
+    /// [`Self::until_close`] into `items` (which may have room reserved).
+    fn until_close_in<T>(
+        &mut self,
+        mut items: Vec<T>,
+        mut item: impl FnMut(&mut Self) -> R<T>,
+    ) -> R<Vec<T>> {
         loop {
             self.skip();
             if self.peek() == Some(b'}') {
@@ -1131,8 +1175,14 @@ impl<'s> P<'s> {
             None
         };
         self.expect(b"{")?;
-        let mut items = self.until_close(Self::scheme_item)?;
-        items.shrink_to_fit();
+        // Each item ends in a `;` of its own, or holds some (a block): room for them all.
+        let room = self.semicolons.after(self.src, self.pos);
+        let mut items = self.until_close_in(Vec::with_capacity(room), Self::scheme_item)?;
+        // The room beyond the items was never written (a scheme followed by classes in its
+        // file): given back where it is most of the list.
+        if items.capacity() > 2 * items.len() + 16 {
+            items.shrink_to_fit();
+        }
         Ok(SchemeDecl {
             docs,
             name,
