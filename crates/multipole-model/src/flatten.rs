@@ -1343,6 +1343,15 @@ impl<'a> Flattener<'a> {
                 }
             }
         }
+        // Each member's dimension once (a model has millions of bound variables and a few
+        // members): None for a member without a unit, or whose unit is not understood.
+        let mut dims: Vec<Option<Option<units::Dimension>>> = vec![None; self.model.members.len()];
+        if bindings_agree(&self.model, &first, &mut sets, &mut dims) {
+            self.repeated_bindings(closing);
+            return;
+        }
+        // Some group has two states or two units: its messages name the variables in the order
+        // the bindings name them.
         // Each bound variable once in its group, in the order the bindings name them; the
         // groups in the order of their first binding, in one table, not a vector each. A
         // variable is taken at its first binding, and its root is found there once (which
@@ -1367,9 +1376,6 @@ impl<'a> Flattener<'a> {
         });
         drop((group_of_root, sets));
         let first_span = |v: VarId| self.model.bindings[first[v.index()] as usize].span;
-        // Each member's dimension once (a model has millions of bound variables and a few
-        // members): None for a member without a unit, or whose unit is not understood.
-        let mut dims: Vec<Option<Option<units::Dimension>>> = vec![None; self.model.members.len()];
         for g in groups.iter() {
             let mut states = g
                 .iter()
@@ -1418,6 +1424,64 @@ impl<'a> Flattener<'a> {
 }
 
 /// The variables binding `i` names whose first binding it is (`first`), each once.
+/// Whether every group of bound variables has at most one state, and one dimension among the
+/// variables with a unit, exactly equal (which [`units::same`] then finds the same too). The
+/// variables are walked in the order of their ids, each one step from its root, and each
+/// group's summary is one word at its root: a single pass where the order of the bindings,
+/// which a message needs, takes three passes across tables of millions (at the 10⁶ mesh,
+/// 0.1 s against 0.8 s). Where it answers no, the caller finds which groups and reports them.
+fn bindings_agree(
+    model: &FlatModel,
+    first: &[u32],
+    sets: &mut UnionFind<u32>,
+    dims: &mut [Option<Option<units::Dimension>>],
+) -> bool {
+    // A root's word: the states counted in the top two bits (up to two), and below them the
+    // member (plus one) of the group's first variable with a dimension, or zero.
+    const STATE: u32 = 1 << 30;
+    const MEMBER: u32 = STATE - 1;
+    if dims.len() >= MEMBER as usize {
+        return false;
+    }
+    let exact = |a: &units::Dimension, b: &units::Dimension| {
+        a.dims == b.dims && a.scale == b.scale && a.offset == b.offset
+    };
+    let mut summary = vec![0u32; first.len()];
+    for (i, &f) in first.iter().enumerate() {
+        if f == u32::MAX {
+            continue;
+        }
+        let v = VarId(i as u32);
+        let word = &mut summary[sets.find_mut(v.0) as usize];
+        let var = model.var(v);
+        if var.kind == VarKind::State {
+            if *word >= STATE {
+                return false;
+            }
+            *word += STATE;
+        }
+        let member = var.member as usize;
+        let dim = *dims[member].get_or_insert_with(|| {
+            let u = model.var_unit(v)?;
+            units::dimension(u).ok()
+        });
+        let Some(d) = dim else { continue };
+        match (*word & MEMBER) as usize {
+            0 => *word |= member as u32 + 1,
+            m => {
+                // A member is summarised only with its dimension.
+                let Some(Some(dm)) = dims[m - 1] else {
+                    return false;
+                };
+                if !exact(&dm, &d) {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
 fn firsts(first: &[u32], i: usize, b: &Binding) -> impl Iterator<Item = VarId> + use<> {
     let take_a = first[b.a.index()] == i as u32;
     let take_b = first[b.b.index()] == i as u32 && b.b != b.a;
