@@ -86,6 +86,8 @@ fn synthesize_with(
     };
     let needed = s.needed(&goal);
     let order = s.components(&needed, &Default::default());
+    // Freed before the steps are made, whose allocations may then reuse its memory.
+    drop(needed);
     // A step per component at most: room for them at once (a large model has millions).
     let mut steps = Vec::with_capacity(order.len());
     for comp in order.iter() {
@@ -96,7 +98,7 @@ fn synthesize_with(
         };
         steps.extend(step);
     }
-    drop((order, needed));
+    drop(order);
     let mut diags = std::mem::take(&mut s.diags);
     // The problem's and the matching's tables are freed before the plan's lists over every
     // class and the derivatives are made, which need only the representatives and what is
@@ -562,20 +564,20 @@ impl Synth<'_, '_> {
         }
         let next: Groups<u32> = Groups::build(count, cross);
         drop(succ);
-        let mut heap: BinaryHeap<Reverse<(usize, u32)>> = (0..count)
-            .filter(|&c| indegree[c] == 0)
-            .map(|c| Reverse((members.get(c)[0], c as u32)))
+        // The components by their first node: the order in which the nodes first name them,
+        // since the nodes are sorted and each component's members too.
+        let mut seen = vec![false; count];
+        let by_first: Vec<u32> = comp_of
+            .iter()
+            .filter(|&&c| !std::mem::replace(&mut seen[c as usize], true))
+            .copied()
             .collect();
+        drop(seen);
         let mut order = Groups::with_capacity(count, nodes.len());
-        while let Some(Reverse((_, c))) = heap.pop() {
-            order.push(members.get(c as usize).iter().copied());
-            for &d in next.get(c as usize) {
-                indegree[d as usize] -= 1;
-                if indegree[d as usize] == 0 {
-                    heap.push(Reverse((members.get(d as usize)[0], d)));
-                }
-            }
-        }
+        drop(comp_of);
+        smallest_first(&by_first, &next, indegree, |c| {
+            order.push(members.get(c as usize).iter().copied())
+        });
         order
     }
 
@@ -890,6 +892,54 @@ impl NodeIndices {
     }
 }
 
+/// A topological order of a directed acyclic graph that always takes the first vertex ready
+/// (Kahn's algorithm, A. B. Kahn, "Topological sorting of large networks", Comm. ACM 5(11),
+/// 1962), given to `emit` one by one, where `by_rank` lists the vertices from first to last
+/// and `indegree` counts each vertex's predecessors in `next`.
+///
+/// A cursor walks `by_rank`, taking each vertex ready when it comes to it and stepping over
+/// the others; only a vertex that becomes ready after the cursor has passed it waits in a
+/// heap, and it ranks before the cursor's. It is the order that a heap of every ready vertex
+/// gives, without the heap's cost for the vertices that come ready in their rank's order: in
+/// a large network nearly all of them. There a heap of millions, each pop a walk through
+/// memory, made the components' order 0.67-0.73 s of the 10⁶ mesh's planning (0.24-0.31 s
+/// now).
+fn smallest_first(
+    by_rank: &[u32],
+    next: &Groups<u32>,
+    mut indegree: Vec<u32>,
+    mut emit: impl FnMut(u32),
+) {
+    let mut rank = vec![0u32; by_rank.len()];
+    for (r, &v) in by_rank.iter().enumerate() {
+        rank[v as usize] = r as u32;
+    }
+    let mut late: BinaryHeap<Reverse<u32>> = BinaryHeap::new();
+    let mut cursor = 0;
+    loop {
+        while cursor < by_rank.len() && indegree[by_rank[cursor] as usize] != 0 {
+            cursor += 1;
+        }
+        // Every waiting vertex ranks before the cursor, so before the cursor's vertex.
+        let v = if let Some(Reverse(r)) = late.pop() {
+            by_rank[r as usize]
+        } else if let Some(&v) = by_rank.get(cursor) {
+            cursor += 1;
+            v
+        } else {
+            break;
+        };
+        emit(v);
+        for &w in next.get(v as usize) {
+            let d = &mut indegree[w as usize];
+            *d -= 1;
+            if *d == 0 && (rank[w as usize] as usize) < cursor {
+                late.push(Reverse(rank[w as usize]));
+            }
+        }
+    }
+}
+
 /// The strongly connected components of the graph whose edges from `v` go to `succ.get(v)`:
 /// each vertex's component, numbered from 0 in the order they are found, and their number.
 ///
@@ -953,12 +1003,76 @@ fn strong_components(succ: &Groups<u32>) -> (Vec<u32>, usize) {
 
 #[cfg(test)]
 mod tests {
-    use super::strong_components;
+    use super::{smallest_first, strong_components};
     use multipole_model::groups::Groups;
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
 
     /// Components against mutual reachability by the transitive closure (Warshall's
     /// algorithm), on random graphs of up to 12 vertices; an edge never goes to a component
     /// found later (they are found sinks first).
+    #[test]
+    fn the_first_ready_order_is_that_of_a_heap_of_every_ready_vertex() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for round in 0..2000 {
+            let n = (next() % 40) as usize;
+            // Edges go forward in a random topological numbering; the ranks are another random
+            // order, and in every fourth round the numbering itself, as in a large network.
+            let shuffled = |next: &mut dyn FnMut() -> u64| {
+                let mut p: Vec<u32> = (0..n as u32).collect();
+                for i in (1..n).rev() {
+                    p.swap(i, (next() % (i as u64 + 1)) as usize);
+                }
+                p
+            };
+            let topo = shuffled(&mut next);
+            let by_rank = if round % 4 == 0 {
+                topo.clone()
+            } else {
+                shuffled(&mut next)
+            };
+            let density = next() % 30 + 1;
+            let edges: Vec<(usize, u32)> = (0..n * n)
+                .filter(|k| k / n < k % n && next() % 100 < density)
+                .map(|k| (topo[k / n] as usize, topo[k % n]))
+                .collect();
+            let succ = Groups::build(n, || edges.iter().copied());
+            let mut indegree = vec![0u32; n];
+            for &(_, w) in &edges {
+                indegree[w as usize] += 1;
+            }
+            let mut rank = vec![0u32; n];
+            for (r, &v) in by_rank.iter().enumerate() {
+                rank[v as usize] = r as u32;
+            }
+            let mut expected = Vec::new();
+            let mut left = indegree.clone();
+            let mut heap: BinaryHeap<Reverse<(u32, u32)>> = (0..n as u32)
+                .filter(|&v| left[v as usize] == 0)
+                .map(|v| Reverse((rank[v as usize], v)))
+                .collect();
+            while let Some(Reverse((_, v))) = heap.pop() {
+                expected.push(v);
+                for &w in succ.get(v as usize) {
+                    left[w as usize] -= 1;
+                    if left[w as usize] == 0 {
+                        heap.push(Reverse((rank[w as usize], w)));
+                    }
+                }
+            }
+            assert_eq!(expected.len(), n);
+            let mut order = Vec::new();
+            smallest_first(&by_rank, &succ, indegree, |v| order.push(v));
+            assert_eq!(order, expected, "{edges:?}");
+        }
+    }
+
     #[test]
     fn components_are_the_mutually_reachable_vertices() {
         let mut seed = 0x2545_f491_4f6c_dd1d_u64;
