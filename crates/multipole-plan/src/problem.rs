@@ -5,7 +5,6 @@
 use multipole_model::process::PlotAxis;
 use multipole_model::{Expr, FlatModel, RelKind, VarId, VarKind};
 use multipole_syntax::Span;
-use petgraph::unionfind::UnionFind;
 
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -110,23 +109,40 @@ pub(crate) fn instance_of((shape, reads): &Renumbered, rep: &[VarId], base: u32)
     )
 }
 
+/// For each of `n` variables, the least variable joined to it by `pairs`.
+///
+/// A union-find whose root is always its set's least member (a union hangs the larger root
+/// under the smaller; a find halves its path, R. E. Tarjan and J. van Leeuwen, "Worst-case
+/// analysis of set union algorithms", J. ACM 31(2), 1984). So a variable's parent is never
+/// above it, and one pass in ascending order, each variable reading its parent's root found
+/// just before, makes the table of parents the table of representatives: one table of four
+/// bytes a variable, where a union by rank needs its ranks beside and a table from each root
+/// to its least member (at the 10⁶ mesh, 16 million variables: 144 MB less, freed or not).
+fn least_of_classes(n: usize, pairs: impl Iterator<Item = (VarId, VarId)>) -> Vec<VarId> {
+    let mut parent: Vec<VarId> = (0..n as u32).map(VarId).collect();
+    let find = |parent: &mut [VarId], mut v: VarId| {
+        while parent[v.index()] != v {
+            let up = parent[parent[v.index()].index()];
+            parent[v.index()] = up;
+            v = up;
+        }
+        v
+    };
+    for (a, b) in pairs {
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        parent[ra.max(rb).index()] = ra.min(rb);
+    }
+    for v in 0..n {
+        parent[v] = parent[parent[v].index()];
+    }
+    parent
+}
+
 impl<'m> Problem<'m> {
     pub fn new(model: &'m FlatModel, process: PlanProcess) -> Problem<'m> {
         let n = model.vars.len();
-        let mut sets = UnionFind::<u32>::new(n);
-        for b in &model.bindings {
-            sets.union(b.a.0, b.b.0);
-        }
-        // The smallest id represents its class (ids ascend, so the first seen is the least).
-        // Four bytes a variable in these tables: a large model has millions.
-        let mut least: Vec<Option<NonMaxU32>> = vec![None; n];
-        let mut rep: Vec<VarId> = (0..n as u32)
-            .map(|v| {
-                let first = &mut least[sets.find_mut(v) as usize];
-                VarId(first.get_or_insert(NonMaxU32::new(v).expect("an id")).get())
-            })
-            .collect();
-        drop((least, sets));
+        // The smallest id represents its class.
+        let mut rep = least_of_classes(n, model.bindings.iter().map(|b| (b.a, b.b)));
         // A class with a state is represented by the state: it is what is integrated.
         let mut state_of_class: Vec<Option<NonMaxU32>> = vec![None; n];
         for st in &model.states {
@@ -588,4 +604,53 @@ pub(crate) fn exactly<T, I: Iterator<Item = T>>(items: impl Fn() -> I) -> Vec<T>
     let mut out = Vec::with_capacity(items().count());
     out.extend(items());
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::least_of_classes;
+    use multipole_model::VarId;
+    use petgraph::unionfind::UnionFind;
+
+    /// Against petgraph's union-find (union by rank): the same classes, each represented by
+    /// its least member, over random pairs, few to many, chains in both directions included.
+    #[test]
+    fn each_variable_is_represented_by_the_least_of_its_class() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for round in 0..500 {
+            let n = (next() % 200 + 1) as usize;
+            let pairs: Vec<(VarId, VarId)> = match round % 3 {
+                // A chain joined from its far end, and one from its near end.
+                0 => (1..n as u32)
+                    .rev()
+                    .map(|v| (VarId(v), VarId(v - 1)))
+                    .collect(),
+                1 => (1..n as u32).map(|v| (VarId(v), VarId(v - 1))).collect(),
+                _ => (0..next() % (2 * n as u64))
+                    .map(|_| {
+                        let mut v = || VarId((next() % n as u64) as u32);
+                        (v(), v())
+                    })
+                    .collect(),
+            };
+            let mut sets = UnionFind::<u32>::new(n);
+            for &(a, b) in &pairs {
+                sets.union(a.0, b.0);
+            }
+            let expected: Vec<VarId> = (0..n as u32)
+                .map(|v| VarId((0..n as u32).find(|&w| sets.equiv(v, w)).unwrap()))
+                .collect();
+            assert_eq!(
+                least_of_classes(n, pairs.iter().copied()),
+                expected,
+                "{pairs:?}"
+            );
+        }
+    }
 }
