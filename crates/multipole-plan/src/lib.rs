@@ -22,3 +22,15 @@ mod verify;
 pub use plan::*;
 pub use synth::{Goal, PlanOptions, synthesize, synthesize_without_texts};
 pub use verify::verify;
+
+/// The unit tests' random numbers: Marsaglia's xorshift64 ("Xorshift RNGs", J. Stat. Softw.
+/// 8(14), 2003) from `seed`, which must not be zero.
+#[cfg(test)]
+fn xorshift(mut seed: u64) -> impl FnMut() -> u64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    }
+}

@@ -616,13 +616,7 @@ mod tests {
     /// its least member, over random pairs, few to many, chains in both directions included.
     #[test]
     fn each_variable_is_represented_by_the_least_of_its_class() {
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::xorshift(0x2545_f491_4f6c_dd1d_u64);
         for round in 0..500 {
             let n = (next() % 200 + 1) as usize;
             let pairs: Vec<(VarId, VarId)> = match round % 3 {

@@ -1008,18 +1008,11 @@ mod tests {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
 
-    /// Components against mutual reachability by the transitive closure (Warshall's
-    /// algorithm), on random graphs of up to 12 vertices; an edge never goes to a component
-    /// found later (they are found sinks first).
+    /// The cursor's order against a heap of every ready vertex, on random acyclic graphs of up
+    /// to 40 vertices, ranked at random or in topological order.
     #[test]
     fn the_first_ready_order_is_that_of_a_heap_of_every_ready_vertex() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::xorshift(0x9e37_79b9_7f4a_7c15_u64);
         for round in 0..2000 {
             let n = (next() % 40) as usize;
             // Edges go forward in a random topological numbering; the ranks are another random
@@ -1073,15 +1066,12 @@ mod tests {
         }
     }
 
+    /// Components against mutual reachability by the transitive closure (Warshall's
+    /// algorithm), on random graphs of up to 12 vertices; an edge never goes to a component
+    /// found later (they are found sinks first).
     #[test]
     fn components_are_the_mutually_reachable_vertices() {
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::xorshift(0x2545_f491_4f6c_dd1d_u64);
         for _ in 0..500 {
             let n = (next() % 12 + 1) as usize;
             let density = next() % 4 + 1;
