@@ -1423,13 +1423,12 @@ impl<'a> Flattener<'a> {
     }
 }
 
-/// The variables binding `i` names whose first binding it is (`first`), each once.
 /// Whether every group of bound variables has at most one state, and one dimension among the
 /// variables with a unit, exactly equal (which [`units::same`] then finds the same too). The
-/// variables are walked in the order of their ids, each one step from its root, and each
-/// group's summary is one word at its root: a single pass where the order of the bindings,
-/// which a message needs, takes three passes across tables of millions (at the 10⁶ mesh,
-/// 0.1 s against 0.8 s). Where it answers no, the caller finds which groups and reports them.
+/// variables are walked in the order of their ids, and each group's summary is one word at
+/// its root: a single pass where the order of the bindings, which a message needs, takes
+/// three passes across tables of millions (at the 10⁶ mesh, 0.15 s against 0.55–0.8 s).
+/// Where it answers no, the caller finds which groups and reports them.
 fn bindings_agree(
     model: &FlatModel,
     first: &[u32],
@@ -1482,6 +1481,7 @@ fn bindings_agree(
     true
 }
 
+/// The variables binding `i` names whose first binding it is (`first`), each once.
 fn firsts(first: &[u32], i: usize, b: &Binding) -> impl Iterator<Item = VarId> + use<> {
     let take_a = first[b.a.index()] == i as u32;
     let take_b = first[b.b.index()] == i as u32 && b.b != b.a;

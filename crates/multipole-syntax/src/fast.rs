@@ -1175,7 +1175,8 @@ impl<'s> P<'s> {
             None
         };
         self.expect(b"{")?;
-        // Each item ends in a `;` of its own, or holds some (a block): room for them all.
+        // An item ends in a `;` of its own or holds some (a block, a loop): room for them
+        // all. A list that outgrows it (empty blocks) grows as any list does.
         let room = self.semicolons.after(self.src, self.pos);
         let mut items = self.until_close_in(Vec::with_capacity(room), Self::scheme_item)?;
         // The room beyond the items was never written (a scheme followed by classes in its
