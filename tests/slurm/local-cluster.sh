@@ -19,8 +19,14 @@ stop() {
     done
 }
 
-free_port() {
-    python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
+# Two free ports, from two sockets bound at once: asked one at a time, the system may give
+# the same port twice (it did: slurmctld then "talking with itself", slurmd unable to bind).
+free_ports() {
+    python3 -c 'import socket
+s = [socket.socket() for _ in range(2)]
+for x in s:
+    x.bind(("127.0.0.1", 0))
+print(*(x.getsockname()[1] for x in s))'
 }
 
 case $cmd in
@@ -46,6 +52,7 @@ munged --force --socket="$dir"/munge/socket --key-file="$dir"/munge/munge.key \
     --log-file="$dir"/log/munged.log --pid-file="$dir"/munge/munged.pid \
     --seed-file="$dir"/munge/seed </dev/null >>"$started" 2>&1
 
+read -r ctld_port slurmd_port < <(free_ports)
 host=$(hostname -s)
 cpus=$(nproc)
 cat >"$dir"/slurm.conf <<CONF
@@ -62,8 +69,8 @@ SlurmctldPidFile=$dir/slurmctld.pid
 SlurmdPidFile=$dir/slurmd.pid
 SlurmctldLogFile=$dir/log/slurmctld.log
 SlurmdLogFile=$dir/log/slurmd.log
-SlurmctldPort=$(free_port)
-SlurmdPort=$(free_port)
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
 ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
 SelectType=select/cons_tres

@@ -264,11 +264,44 @@ pub fn load_scheme(path: &Path, scheme: &str, process: PlanProcess) -> (FlatMode
     (model, plan.unwrap())
 }
 
-/// A path for an output file in this test run's temporary folder.
+/// A path for an output file in this test process's own folder, made empty when the process
+/// first asks for one.
+///
+/// The folders are under the build's own directory (`target/debug/run-tests`, beside the
+/// test binaries), so a clean checkout or `cargo clean` starts without them, and the folders
+/// of processes that ended more than an hour ago are removed as a new one is made: a run of
+/// the whole suite writes about 11 MB, which in the system's temporary folder had grown to
+/// 4.9 GB over 439 runs.
 pub fn out_path(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("multipole-run-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let exe = std::env::current_exe().ok();
+        // The test binary is `target/<profile>/deps/<name>-<hash>`.
+        let root = exe
+            .as_deref()
+            .and_then(Path::parent)
+            .and_then(Path::parent)
+            .map_or_else(std::env::temp_dir, Path::to_path_buf)
+            .join("run-tests");
+        if let Ok(entries) = std::fs::read_dir(&root) {
+            let hour = std::time::Duration::from_secs(3600);
+            for e in entries.flatten() {
+                let old = e
+                    .metadata()
+                    .and_then(|m| m.modified())
+                    .is_ok_and(|t| t.elapsed().is_ok_and(|age| age > hour));
+                if old {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
+        // A folder of this process's id is an ended process's: no file of it is this run's.
+        let dir = root.join(std::process::id().to_string());
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    })
+    .join(name)
 }
 
 /// A CSV as a header and rows of numbers.
