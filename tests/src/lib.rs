@@ -267,11 +267,11 @@ pub fn load_scheme(path: &Path, scheme: &str, process: PlanProcess) -> (FlatMode
 /// A path for an output file in this test process's own folder, made empty when the process
 /// first asks for one.
 ///
-/// The folders are under the build's own directory (`target/debug/run-tests`, beside the
-/// test binaries), so a clean checkout or `cargo clean` starts without them, and the folders
-/// of processes that ended more than an hour ago are removed as a new one is made: a run of
-/// the whole suite writes about 11 MB, which in the system's temporary folder had grown to
-/// 4.9 GB over 439 runs.
+/// The folders are in the build's own scratch folder (`target/tmp`, where cargo points the
+/// integration tests' `CARGO_TARGET_TMPDIR`), under `run-tests`, so a clean checkout or
+/// `cargo clean` starts without them, and those untouched for more than an hour are removed as
+/// a new one is made: a run of the whole suite writes about 11 MB, which in the system's
+/// temporary folder had grown to 4.9 GB over 439 runs.
 pub fn out_path(name: &str) -> PathBuf {
     static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     DIR.get_or_init(|| {
@@ -279,9 +279,8 @@ pub fn out_path(name: &str) -> PathBuf {
         // The test binary is `target/<profile>/deps/<name>-<hash>`.
         let root = exe
             .as_deref()
-            .and_then(Path::parent)
-            .and_then(Path::parent)
-            .map_or_else(std::env::temp_dir, Path::to_path_buf)
+            .and_then(|e| e.ancestors().nth(3))
+            .map_or_else(std::env::temp_dir, |target| target.join("tmp"))
             .join("run-tests");
         if let Ok(entries) = std::fs::read_dir(&root) {
             let hour = std::time::Duration::from_secs(3600);

@@ -338,9 +338,6 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
     );
     assert_eq!(direct.0.len(), 9, "{:#?}", direct.0);
     assert_eq!(direct, looped);
-    // A member that is a parameter, one that does not exist, an instance that does not, one
-    // whose class has errors (left out, reported at its class), one declared twice (the first
-    // is meant), an array named without an index, and a pole connected to itself.
     // Of two instances of one name the first is meant, also where the second is declared just
     // after the instance the connection names before it (the flattener tries the instances
     // declared beside those named last before its table of names).
@@ -356,6 +353,9 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
         "{direct:#?}"
     );
     assert_eq!(direct, looped);
+    // A member that is a parameter, one that does not exist, an instance that does not, one
+    // whose class has errors (left out, reported at its class), one declared twice (the first
+    // is meant), an array named without an index, and a pole connected to itself.
     let classes = format!("{classes}\nclass Bad {{ pole p; p = nosuch; }}");
     let bad = connected_both_ways(
         &classes,

@@ -1343,8 +1343,7 @@ impl<'a> Flattener<'a> {
                 }
             }
         }
-        // Each member's dimension once (a model has millions of bound variables and a few
-        // members): None for a member without a unit, or whose unit is not understood.
+        // Each member's dimension, once found (`member_dimension`).
         let mut dims: Vec<Option<Option<units::Dimension>>> = vec![None; self.model.members.len()];
         if bindings_agree(&self.model, &first, &mut sets, &mut dims) {
             self.repeated_bindings(closing);
@@ -1395,12 +1394,9 @@ impl<'a> Flattener<'a> {
             }
             let mut unit_of: Option<(VarId, units::Dimension)> = None;
             for &v in g {
-                let member = self.model.var(v).member as usize;
-                let dim = dims[member].get_or_insert_with(|| {
-                    let u = self.model.var_unit(v)?;
-                    units::dimension(u).ok()
-                });
-                let Some(d) = *dim else { continue };
+                let Some(d) = member_dimension(&self.model, &mut dims, v) else {
+                    continue;
+                };
                 match unit_of {
                     None => unit_of = Some((v, d)),
                     Some((w, dw)) if !units::same(dw, d) => {
@@ -1460,11 +1456,9 @@ fn bindings_agree(
             *word += STATE;
         }
         let member = var.member as usize;
-        let dim = *dims[member].get_or_insert_with(|| {
-            let u = model.var_unit(v)?;
-            units::dimension(u).ok()
-        });
-        let Some(d) = dim else { continue };
+        let Some(d) = member_dimension(model, dims, v) else {
+            continue;
+        };
         match (*word & MEMBER) as usize {
             0 => *word |= member as u32 + 1,
             m => {
@@ -1479,6 +1473,20 @@ fn bindings_agree(
         }
     }
     true
+}
+
+/// The dimension of `v`'s unit, found once for its member in `dims` (a model has millions of
+/// bound variables and a few members): none for a member without a unit, or whose unit is not
+/// understood.
+fn member_dimension(
+    model: &FlatModel,
+    dims: &mut [Option<Option<units::Dimension>>],
+    v: VarId,
+) -> Option<units::Dimension> {
+    *dims[model.var(v).member as usize].get_or_insert_with(|| {
+        let u = model.var_unit(v)?;
+        units::dimension(u).ok()
+    })
 }
 
 /// The variables binding `i` names whose first binding it is (`first`), each once.

@@ -564,15 +564,14 @@ impl Synth<'_, '_> {
         }
         let next: Groups<u32> = Groups::build(count, cross);
         drop(succ);
-        // The components by their first node: the order in which the nodes first name them,
-        // since the nodes are sorted and each component's members too.
-        let mut seen = vec![false; count];
+        // The components by their first node: each where the nodes, which are sorted, reach
+        // its first member.
         let by_first: Vec<u32> = comp_of
             .iter()
-            .filter(|&&c| !std::mem::replace(&mut seen[c as usize], true))
-            .copied()
+            .zip(nodes)
+            .filter(|&(&c, &n)| members.get(c as usize)[0] == n)
+            .map(|(&c, _)| c)
             .collect();
-        drop(seen);
         let mut order = Groups::with_capacity(count, nodes.len());
         drop(comp_of);
         smallest_first(&by_first, &next, indegree, |c| {
