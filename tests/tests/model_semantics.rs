@@ -121,7 +121,7 @@ fn sweeps_are_evenly_spaced_and_nested_in_order() {
     let st = m.static_process.unwrap();
     assert_eq!(st.sweeps[0].values, [-1.0, -0.5, 0.0, 0.5, 1.0]);
     assert_eq!(st.sweeps[1].values, [2.0, 3.0]);
-    assert_eq!(m.vars[1].kind, VarKind::Input);
+    assert_eq!(m.vars[1].kind(), VarKind::Input);
 }
 
 #[test]
@@ -223,8 +223,8 @@ fn a_class_declares_its_members_once_for_all_its_instances() {
     let a1 = m.var_by_name("a1.k").unwrap();
     let a11 = m.var_by_name("a11.k").unwrap();
     let deep = m.var_by_name("line.a.k").unwrap();
-    assert_eq!(m.var(a1).member, m.var(a11).member);
-    assert_eq!(m.var(a1).member, m.var(deep).member);
+    assert_eq!(m.var(a1).member(), m.var(a11).member());
+    assert_eq!(m.var(a1).member(), m.var(deep).member());
     assert_eq!(m.var_unit(a1).map(|u| &**u), Some("Pa"));
     assert_eq!(m.var_unit(m.var_by_name("bb.g").unwrap()), None);
     assert_eq!(m.var_span(a1), m.var_span(deep));

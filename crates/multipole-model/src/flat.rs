@@ -61,19 +61,73 @@ impl Stmt {
     }
 }
 
-/// A variable of the flat model: 24 bytes (a 10⁶-volume mesh has 16 million). What every
+/// A variable of the flat model: 16 bytes (a 10⁶-volume mesh has 16 million). What every
 /// instance of a class has alike (the member's name, unit and declaration) is its `Member`,
 /// kept once per class; the variable's dotted name is its instance's and its member's
-/// (`FlatModel::var_name`).
-#[derive(Clone, Debug, PartialEq)]
+/// (`FlatModel::var_name`). Its kind and its member share one word: the kind in the top three
+/// bits, the member in the other 29 (members are a class's, once for all its instances, so a
+/// model has few; only a model read back from its text has one per variable).
+#[derive(Clone, PartialEq)]
 pub struct Var {
-    pub kind: VarKind,
+    kind_and_member: u32,
     pub instance: InstanceId,
-    /// Its declaration: an index into [`FlatModel::members`].
-    pub member: u32,
     /// For a parameter: its value after overrides (already evaluated); for an input: its default;
     /// for a state: its initial value; for a split: its start value; for a mode: 0 or 1.
     pub value: MaybeF64,
+}
+
+impl Var {
+    /// The most members a model can have: 2²⁹ (536 million) less one.
+    pub const MAX_MEMBER: u32 = (1 << Self::KIND_SHIFT) - 1;
+    const KIND_SHIFT: u32 = 29;
+
+    /// A variable of `kind` declared by `member`, an index into [`FlatModel::members`] of at
+    /// most [`Var::MAX_MEMBER`] (a model that large needs 8 GiB for its variables alone).
+    pub fn new(kind: VarKind, instance: InstanceId, member: u32, value: MaybeF64) -> Var {
+        assert!(member <= Self::MAX_MEMBER, "more than 2^29 members");
+        let kind: u32 = match kind {
+            VarKind::Param => 0,
+            VarKind::Pole => 1,
+            VarKind::Inner => 2,
+            VarKind::Input => 3,
+            VarKind::State => 4,
+            VarKind::Split => 5,
+            VarKind::Mode => 6,
+        };
+        Var {
+            kind_and_member: (kind << Self::KIND_SHIFT) | member,
+            instance,
+            value,
+        }
+    }
+
+    pub fn kind(&self) -> VarKind {
+        match self.kind_and_member >> Self::KIND_SHIFT {
+            0 => VarKind::Param,
+            1 => VarKind::Pole,
+            2 => VarKind::Inner,
+            3 => VarKind::Input,
+            4 => VarKind::State,
+            5 => VarKind::Split,
+            _ => VarKind::Mode,
+        }
+    }
+
+    /// Its declaration: an index into [`FlatModel::members`].
+    pub fn member(&self) -> u32 {
+        self.kind_and_member & Self::MAX_MEMBER
+    }
+}
+
+impl std::fmt::Debug for Var {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Var")
+            .field("kind", &self.kind())
+            .field("instance", &self.instance)
+            .field("member", &self.member())
+            .field("value", &self.value)
+            .finish()
+    }
 }
 
 /// A member as its class declares it, shared by the variables it makes in every instance of
@@ -460,12 +514,7 @@ impl From<FlatModelText> for FlatModel {
             .into_iter()
             .enumerate()
             .map(|(i, v)| {
-                let var = Var {
-                    kind: v.kind,
-                    instance: v.instance,
-                    member: i as u32,
-                    value: v.value,
-                };
+                let var = Var::new(v.kind, v.instance, i as u32, v.value);
                 let member = Member {
                     name: v.name,
                     bare: true,
@@ -500,13 +549,13 @@ impl FlatModel {
 
     /// The declaration of variable `id`, shared with its class's other instances.
     pub fn member(&self, id: VarId) -> &Member {
-        &self.members[self.vars[id.index()].member as usize]
+        &self.members[self.vars[id.index()].member() as usize]
     }
 
     /// The dotted name of variable `id`: `pv.Q1`, its instance's name and its member's.
     pub fn var_name(&self, id: VarId) -> multipole_syntax::ast::Name {
         let v = &self.vars[id.index()];
-        let m = &self.members[v.member as usize];
+        let m = &self.members[v.member() as usize];
         if m.bare {
             return m.name.clone();
         }
@@ -522,7 +571,7 @@ impl FlatModel {
     /// Whether variable `id` is named `name` (without making its name).
     pub fn var_is_named(&self, id: VarId, name: &str) -> bool {
         let v = &self.vars[id.index()];
-        let m = &self.members[v.member as usize];
+        let m = &self.members[v.member() as usize];
         if m.bare {
             return m.name == name;
         }
@@ -539,7 +588,7 @@ impl FlatModel {
         let m = self.member(id);
         VarView {
             name: self.var_name(id),
-            kind: v.kind,
+            kind: v.kind(),
             unit: m.unit.clone(),
             instance: v.instance,
             span: m.span,
@@ -607,12 +656,12 @@ impl FlatModel {
             let vars = names
                 .iter()
                 .zip(&self.vars)
-                .map(|(n, v)| (n.as_str(), v.kind));
+                .map(|(n, v)| (n.as_str(), v.kind()));
             return Err(multipole_runtime::unknown_name(&self.name, name, vars));
         };
         let structural = self.structural.binary_search(&id).is_ok();
         let var = &mut self.vars[id.index()];
-        multipole_runtime::check_set(name, value, var.kind, structural)?;
+        multipole_runtime::check_set(name, value, var.kind(), structural)?;
         var.value = value.into();
         if let Ok(i) = self.definitions.binary_search_by_key(&id, |d| d.0) {
             self.definitions.remove(i);
@@ -635,14 +684,35 @@ impl FlatModel {
     }
 }
 
-// A flat model holds a variable for every member of every instance (8 million at the 10⁶-volume
-// chain): its size is the model's.
-const _: () = assert!(std::mem::size_of::<Var>() <= 24);
+// A flat model holds a variable for every member of every instance (16 million at the 10⁶-volume
+// mesh): its size is the model's.
+const _: () = assert!(std::mem::size_of::<Var>() <= 16);
 
 #[cfg(test)]
 mod tests {
-    use super::{MaybeF64, RelKind, Shaped};
-    use multipole_runtime::{Expr, VarId};
+    use super::{InstanceId, MaybeF64, RelKind, Shaped, Var};
+    use multipole_runtime::{Expr, VarId, VarKind};
+
+    /// Every kind, with the least and the most members, is read back as it was made.
+    #[test]
+    fn a_variable_keeps_its_kind_and_member_in_one_word() {
+        let kinds = [
+            VarKind::Param,
+            VarKind::Pole,
+            VarKind::Inner,
+            VarKind::Input,
+            VarKind::State,
+            VarKind::Split,
+            VarKind::Mode,
+        ];
+        for kind in kinds {
+            for member in [0, 1, 12_345, Var::MAX_MEMBER - 1, Var::MAX_MEMBER] {
+                let v = Var::new(kind, InstanceId(7), member, MaybeF64::from(2.5));
+                assert_eq!((v.kind(), v.member()), (kind, member));
+                assert_eq!((v.instance, v.value.get()), (InstanceId(7), Some(2.5)));
+            }
+        }
+    }
     use multipole_syntax::ast::BinaryOp;
     use std::sync::Arc;
 

@@ -729,12 +729,12 @@ impl<'a> Flattener<'a> {
                 .map(|u| multipole_runtime::Unit::from(u.text.as_str())),
             span: d.name.span,
         });
-        self.model.vars.push(Var {
-            kind: VarKind::Param,
-            instance: InstanceId(self.model.instances.len() as u32 - 1),
-            member: self.model.members.len() as u32 - 1,
-            value: v.into(),
-        });
+        self.model.vars.push(Var::new(
+            VarKind::Param,
+            InstanceId(self.model.instances.len() as u32 - 1),
+            self.model.members.len() as u32 - 1,
+            v.into(),
+        ));
         if reads {
             self.model.definitions.push((id, Shaped::own(e)));
         }
@@ -1026,12 +1026,9 @@ impl<'a> Flattener<'a> {
                 }
                 _ => None,
             };
-            self.model.vars.push(Var {
-                kind: tv.kind,
-                instance: id,
-                member: members + v as u32,
-                value: values[v].into(),
-            });
+            self.model
+                .vars
+                .push(Var::new(tv.kind, id, members + v as u32, values[v].into()));
             if let Some(d) = definition {
                 let id = VarId(self.model.vars.len() as u32 - 1);
                 self.model.definitions.push((id, d));
@@ -1223,7 +1220,7 @@ impl<'a> Flattener<'a> {
         let mut seen: FnvHashMap<VarId, Span> = FnvHashMap::default();
         let many = given.len() > 16;
         for (v, span) in given {
-            if !self.model.var(v).kind.connectable() {
+            if !self.model.var(v).kind().connectable() {
                 let var = self.model.view(v);
                 self.diags.push(
                     Diagnostic::new(
@@ -1379,7 +1376,7 @@ impl<'a> Flattener<'a> {
             let mut states = g
                 .iter()
                 .copied()
-                .filter(|v| self.model.var(*v).kind == VarKind::State);
+                .filter(|v| self.model.var(*v).kind() == VarKind::State);
             if let (Some(s0), Some(s1)) = (states.next(), states.next()) {
                 let (a, b) = (self.model.view(s0), self.model.view(s1));
                 self.diags.push(
@@ -1449,13 +1446,13 @@ fn bindings_agree(
         let v = VarId(i as u32);
         let word = &mut summary[sets.find_mut(v.0) as usize];
         let var = model.var(v);
-        if var.kind == VarKind::State {
+        if var.kind() == VarKind::State {
             if *word >= STATE {
                 return false;
             }
             *word += STATE;
         }
-        let member = var.member as usize;
+        let member = var.member() as usize;
         let Some(d) = member_dimension(model, dims, v) else {
             continue;
         };
@@ -1483,7 +1480,7 @@ fn member_dimension(
     dims: &mut [Option<Option<units::Dimension>>],
     v: VarId,
 ) -> Option<units::Dimension> {
-    *dims[model.var(v).member as usize].get_or_insert_with(|| {
+    *dims[model.var(v).member() as usize].get_or_insert_with(|| {
         let u = model.var_unit(v)?;
         units::dimension(u).ok()
     })

@@ -206,7 +206,7 @@ impl<'m> Problem<'m> {
         let unread: Vec<bool> = (0..n)
             .map(|i| {
                 process == PlanProcess::Static
-                    && model.vars[i].kind == VarKind::State
+                    && model.vars[i].kind() == VarKind::State
                     && !read[rep[i].index()]
             })
             .collect();
@@ -219,7 +219,7 @@ impl<'m> Problem<'m> {
             } else if sources.contains(&id) {
                 Some(KnownKind::Source)
             } else {
-                match v.kind {
+                match v.kind() {
                     VarKind::Param if definition.is_none() => Some(KnownKind::Param),
                     VarKind::Input => Some(KnownKind::Input),
                     VarKind::State if process != PlanProcess::Static || unread[i] => {
@@ -574,7 +574,7 @@ impl<'m> Problem<'m> {
             .iter()
             .find_map(|m| {
                 let v = self.model.var(*m);
-                matches!(v.kind, VarKind::Split | VarKind::State)
+                matches!(v.kind(), VarKind::Split | VarKind::State)
                     .then_some(v.value.get())
                     .flatten()
             })
@@ -585,7 +585,7 @@ impl<'m> Problem<'m> {
     pub fn is_split(&self, rep: VarId) -> bool {
         self.members(rep)
             .iter()
-            .any(|m| self.model.var(*m).kind == VarKind::Split)
+            .any(|m| self.model.var(*m).kind() == VarKind::Split)
     }
 }
 

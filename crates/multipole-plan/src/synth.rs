@@ -203,7 +203,7 @@ impl<'m> Unconnected<'m> {
         }
         let mut poles: HashMap<Option<&'m multipole_model::Unit>, Vec<VarId>> = HashMap::new();
         for (i, v) in model.vars.iter().enumerate() {
-            if v.kind == VarKind::Pole && p.members(p.rep[i]).len() == 1 {
+            if v.kind() == VarKind::Pole && p.members(p.rep[i]).len() == 1 {
                 let id = VarId(i as u32);
                 poles.entry(model.var_unit(id)).or_default().push(id);
             }
@@ -253,7 +253,7 @@ impl Synth<'_, '_> {
         let members = self.p.members(v);
         members
             .iter()
-            .find(|m| !matches!(self.model().var(**m).kind, VarKind::Param))
+            .find(|m| !matches!(self.model().var(**m).kind(), VarKind::Param))
             .or(members.first())
             .map_or(Span::NONE, |m| self.model().var_span(*m))
     }
@@ -428,7 +428,7 @@ impl Synth<'_, '_> {
         // pole is connected to nothing; the declaration in its class comes second.
         let model = self.model();
         let members = self.p.members(r);
-        let pole = model.var(r).kind == VarKind::Pole;
+        let pole = model.var(r).kind() == VarKind::Pole;
         let binding = unconnected.first_binding.get(&r).copied();
         let instance = model.instances[model.var(r).instance.0 as usize].span;
         let (primary, label) = match binding {

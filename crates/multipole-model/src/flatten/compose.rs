@@ -1170,7 +1170,7 @@ impl<'a> Flattener<'a> {
             for cp in self.expand(&prefix, own, &m.path, &Vec::new())? {
                 match self.resolve(&prefix, own, &cp, depth + 1)? {
                     End::Var(v) => {
-                        if !self.model.var(v).kind.connectable() {
+                        if !self.model.var(v).kind().connectable() {
                             let var = self.model.view(v);
                             self.diags.push(
                                 Diagnostic::new(
