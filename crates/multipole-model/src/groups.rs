@@ -20,14 +20,18 @@ impl<T: Copy> Groups<T> {
     where
         I: Iterator<Item = (usize, T)>,
     {
+        // Each key's count, then (summed over the keys before it) where its values start, at
+        // `starts[k + 1]`; each value placed moves it on, to where the key's values end, which
+        // is where the next key's start. No second table of places: a large model's tables
+        // have millions of keys.
         let mut starts = vec![0u32; keys + 1];
         for (k, _) in pairs() {
             starts[k + 1] += 1;
         }
-        for k in 0..keys {
-            starts[k + 1] += starts[k];
+        let mut total = 0;
+        for start in &mut starts[1..] {
+            total += std::mem::replace(start, total);
         }
-        let mut next: Vec<u32> = starts[..keys].to_vec();
         // Every place is written below; the first value only fills them until then.
         let Some((_, fill)) = pairs().next() else {
             return Groups {
@@ -35,10 +39,11 @@ impl<T: Copy> Groups<T> {
                 items: Vec::new(),
             };
         };
-        let mut items = vec![fill; starts[keys] as usize];
+        let mut items = vec![fill; total as usize];
         for (k, v) in pairs() {
-            items[next[k] as usize] = v;
-            next[k] += 1;
+            let next = &mut starts[k + 1];
+            items[*next as usize] = v;
+            *next += 1;
         }
         Groups { starts, items }
     }
@@ -91,6 +96,31 @@ impl<T: Copy> Groups<T> {
 #[cfg(test)]
 mod tests {
     use super::Groups;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Built in one table, each key holds what a vector per key collects, in the same
+        /// order.
+        #[test]
+        fn a_table_holds_what_a_vector_per_key_would(
+            keys in 0usize..40,
+            pairs in proptest::collection::vec((0usize..40, any::<u16>()), 0..200),
+        ) {
+            let pairs: Vec<(usize, u16)> = pairs
+                .into_iter()
+                .filter(|&(k, _)| k < keys)
+                .collect();
+            let mut each = vec![Vec::new(); keys];
+            for &(k, v) in &pairs {
+                each[k].push(v);
+            }
+            let g = Groups::build(keys, || pairs.iter().copied());
+            prop_assert_eq!(g.len(), keys);
+            for (k, values) in each.iter().enumerate() {
+                prop_assert_eq!(g.get(k), values.as_slice());
+            }
+        }
+    }
 
     #[test]
     fn values_are_grouped_by_key_in_the_order_given() {

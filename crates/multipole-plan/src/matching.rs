@@ -138,7 +138,10 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
     // directions first.
     let rest: Vec<usize> = (0..n_nodes).filter(|&i| is_eq(i) && !assigned[i]).collect();
     drop(assigned);
-    let mut candidates: Vec<Vec<(VarId, u32)>> = vec![Vec::new(); n_nodes];
+    let mut candidates = Candidates {
+        rest: &rest,
+        lists: Vec::with_capacity(rest.len()),
+    };
     for &e in &rest {
         let mut c: Vec<(u32, VarId)> = p
             .unknowns(e)
@@ -147,28 +150,35 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
             .map(|&u| (cost(&p.direction(e, u)), u))
             .collect();
         c.sort_unstable();
-        candidates[e] = c.into_iter().map(|(c, u)| (u, c)).collect();
+        candidates
+            .lists
+            .push(c.into_iter().map(|(c, u)| (u, c)).collect());
     }
-    let mut matched_node: Vec<Option<VarId>> = vec![None; n_nodes];
+    let mut matched_node = Matched {
+        rest: &rest,
+        classes: vec![None; rest.len()],
+    };
     for part in parts(&rest, &candidates) {
         if part.len() <= MAX_OPTIMAL {
             least_cost(&part, &candidates, &mut matched_node, &mut computed_by);
         } else {
             for limit in [COST_INVERTED, COST_BRANCH, COST_LOSSY] {
                 for &e in &part {
-                    if matched_node[e].is_none() {
+                    if matched_node.get(e).is_none() {
                         augment(e, limit, &candidates, &mut matched_node, &mut computed_by);
                     }
                 }
             }
         }
     }
-    for &e in &rest {
-        match matched_node[e] {
+    for (&e, matched) in rest.iter().zip(&matched_node.classes) {
+        match matched {
             Some(v) => single[e] = v.0,
             None => left_over.push(e),
         }
     }
+    drop(candidates);
+    drop(matched_node);
     left_over.sort_unstable();
     // One table, not a vector a node: a large model has millions of nodes.
     let mut table = Groups::with_capacity(n_nodes, n_nodes);
@@ -184,6 +194,50 @@ pub(crate) fn assign(p: &Problem<'_>) -> Assignment {
         computed_by,
         left_over,
         conflicts,
+    }
+}
+
+/// The directions each equation left to match may take, with their costs, cheapest first: by
+/// node, for the equations left only (`rest`, in node order). A large model has millions of
+/// nodes and few of them, or none, in loops: a list for every node was 120 MB at the 10⁶ mesh,
+/// which has no loop.
+struct Candidates<'r> {
+    rest: &'r [usize],
+    lists: Vec<Vec<(VarId, u32)>>,
+}
+
+impl Candidates<'_> {
+    /// Node `e`'s candidates; none for a node not left to match.
+    fn get(&self, e: usize) -> &[(VarId, u32)] {
+        self.rest
+            .binary_search(&e)
+            .map_or(&[], |i| self.lists[i].as_slice())
+    }
+}
+
+/// The class each equation left to match computes, if matched so far: by node, for those
+/// equations only, as [`Candidates`].
+struct Matched<'r> {
+    rest: &'r [usize],
+    classes: Vec<Option<VarId>>,
+}
+
+impl Matched<'_> {
+    /// The class node `e` is matched with; none for a node not left to match.
+    fn get(&self, e: usize) -> Option<VarId> {
+        self.rest
+            .binary_search(&e)
+            .ok()
+            .and_then(|i| self.classes[i])
+    }
+
+    /// Matches node `e`, one of the equations left, with `v`; returns what it was matched with.
+    fn set(&mut self, e: usize, v: VarId) -> Option<VarId> {
+        let i = self
+            .rest
+            .binary_search(&e)
+            .expect("only an equation left to match is matched");
+        self.classes[i].replace(v)
     }
 }
 
@@ -216,12 +270,12 @@ const COST_LOSSY: u32 = 12;
 const MAX_OPTIMAL: usize = 400;
 
 /// The connected parts of the equations left and their candidates, each in equation order.
-fn parts(rest: &[usize], candidates: &[Vec<(VarId, u32)>]) -> Vec<Vec<usize>> {
+fn parts(rest: &[usize], candidates: &Candidates<'_>) -> Vec<Vec<usize>> {
     // Equations joined through the candidates they share (indices into `rest`).
     let mut sets = UnionFind::<usize>::new(rest.len());
     let mut first_eq: HashMap<VarId, usize> = HashMap::new();
     for (i, &e) in rest.iter().enumerate() {
-        for &(v, _) in &candidates[e] {
+        for &(v, _) in candidates.get(e) {
             let other = *first_eq.entry(v).or_insert(i);
             sets.union(i, other);
         }
@@ -240,12 +294,13 @@ fn parts(rest: &[usize], candidates: &[Vec<(VarId, u32)>]) -> Vec<Vec<usize>> {
 /// (Bellman-Ford on the residual graph, whose matched edges cost their negative).
 fn least_cost(
     part: &[usize],
-    candidates: &[Vec<(VarId, u32)>],
-    matched_node: &mut [Option<VarId>],
+    candidates: &Candidates<'_>,
+    matched_node: &mut Matched<'_>,
     computed_by: &mut [Option<NonMaxU32>],
 ) {
     let cost_of = |e: usize, v: VarId| {
-        candidates[e]
+        candidates
+            .get(e)
             .iter()
             .find(|c| c.0 == v)
             .map_or(i64::MAX / 4, |c| i64::from(c.1))
@@ -257,8 +312,8 @@ fn least_cost(
         let mut queue = VecDeque::from([start]);
         while let Some(a) = queue.pop_front() {
             let da = dist_eq[&a];
-            for &(v, c) in &candidates[a] {
-                if matched_node[a] == Some(v) {
+            for &(v, c) in candidates.get(a) {
+                if matched_node.get(a) == Some(v) {
                     continue;
                 }
                 let dv = da + i64::from(c);
@@ -267,7 +322,7 @@ fn least_cost(
                     reached_by.insert(v, a);
                     if let Some(b) = computed_by[v.index()]
                         .map(|b| b.get() as usize)
-                        .filter(|&b| matched_node[b] == Some(v))
+                        .filter(|&b| matched_node.get(b) == Some(v))
                     {
                         let db = dv - cost_of(b, v);
                         if dist_eq.get(&b).is_none_or(|&old| db < old) {
@@ -287,8 +342,7 @@ fn least_cost(
         let Some(mut v) = best else { continue };
         loop {
             let a = reached_by[&v];
-            let prev = matched_node[a];
-            matched_node[a] = Some(v);
+            let prev = matched_node.set(a, v);
             computed_by[v.index()] = NonMaxU32::new(a as u32);
             match prev {
                 Some(pv) if a != start => v = pv,
@@ -304,8 +358,8 @@ fn least_cost(
 fn augment(
     start: usize,
     limit: u32,
-    candidates: &[Vec<(VarId, u32)>],
-    matched_node: &mut [Option<VarId>],
+    candidates: &Candidates<'_>,
+    matched_node: &mut Matched<'_>,
     computed_by: &mut [Option<NonMaxU32>],
 ) -> bool {
     // parent of a class: the equation that reached it.
@@ -313,7 +367,7 @@ fn augment(
     let mut queue = VecDeque::from([start]);
     let mut visited_eq = std::collections::HashSet::from([start]);
     while let Some(e) = queue.pop_front() {
-        for &(v, c) in &candidates[e] {
+        for &(v, c) in candidates.get(e) {
             if parent.contains_key(&v) || c > limit {
                 continue;
             }
@@ -324,8 +378,7 @@ fn augment(
                     let mut v = v;
                     loop {
                         let e = parent[&v];
-                        let prev = matched_node[e];
-                        matched_node[e] = Some(v);
+                        let prev = matched_node.set(e, v);
                         computed_by[v.index()] = NonMaxU32::new(e as u32);
                         match prev {
                             Some(pv) if e != start => v = pv,
@@ -333,7 +386,7 @@ fn augment(
                         }
                     }
                 }
-                Some(owner) if matched_node[owner.get() as usize] == Some(v) => {
+                Some(owner) if matched_node.get(owner.get() as usize) == Some(v) => {
                     let owner = owner.get() as usize;
                     // Matched in this phase: it may move.
                     parent.insert(v, e);

@@ -65,8 +65,9 @@ pub(crate) struct Problem<'m> {
     /// id in it.
     pub rep: Vec<VarId>,
     /// Members of each class, by representative (empty for non-representatives), in id order:
-    /// see [`Problem::members`].
-    members: Groups<VarId>,
+    /// see [`Problem::members`]. Made when first asked for: only messages and loops need them,
+    /// and the table is 128 MB at the 10⁶ mesh, which has neither.
+    members: std::cell::OnceCell<Groups<VarId>>,
     /// Known classes, by representative.
     pub known: Vec<Option<KnownKind>>,
     pub nodes: Vec<Node>,
@@ -155,11 +156,6 @@ impl<'m> Problem<'m> {
             }
         }
         drop(state_of_class);
-        let members = Groups::build(n, || {
-            rep.iter()
-                .enumerate()
-                .map(|(v, r)| (r.index(), VarId(v as u32)))
-        });
 
         // What the process sets from outside.
         let (sweeps, sources): (Vec<VarId>, Vec<VarId>) = match process {
@@ -240,7 +236,7 @@ impl<'m> Problem<'m> {
             model,
             process,
             rep,
-            members,
+            members: std::cell::OnceCell::new(),
             known,
             nodes: Vec::with_capacity(nodes),
             uses: Groups::empty(),
@@ -318,7 +314,15 @@ impl<'m> Problem<'m> {
 
     /// The members of the class `rep` represents.
     pub fn members(&self, rep: VarId) -> &[VarId] {
-        self.members.get(rep.index())
+        let members = self.members.get_or_init(|| {
+            Groups::build(self.rep.len(), || {
+                self.rep
+                    .iter()
+                    .enumerate()
+                    .map(|(v, r)| (r.index(), VarId(v as u32)))
+            })
+        });
+        members.get(rep.index())
     }
 
     /// The nodes that mention the class `rep` represents as an unknown, in order.
