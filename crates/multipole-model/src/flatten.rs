@@ -939,8 +939,17 @@ impl<'a> Flattener<'a> {
                 }
             }
         }
+        // The template's variables once, in a plain list: each walk of its persistent vector
+        // starts with a copy of a 336-byte iterator, and a walk for each use at each of millions
+        // of instances was a tenth of placing them.
+        let tvars: SmallVec<[&crate::classes::TVar; 16]> = t.vars.iter().map(|v| &**v).collect();
         // A shared parameter reaches every parameter of its name that is not given.
-        for (v, tv) in t.vars.iter().enumerate().filter(|_| !ns.shared.is_empty()) {
+        for (v, tv) in tvars
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|_| !ns.shared.is_empty())
+        {
             if tv.kind != VarKind::Param {
                 continue;
             }
@@ -979,15 +988,15 @@ impl<'a> Flattener<'a> {
         }
 
         // Values: parameters in dependency order, then the rest from them.
-        let n = t.vars.len();
+        let n = tvars.len();
         let mut values: Vec<Option<f64>> = vec![None; n];
         let mut state = vec![0u8; n]; // 0 new, 1 active, 2 done
         for v in 0..n {
-            if t.vars[v].kind == VarKind::Param {
+            if tvars[v].kind == VarKind::Param {
                 self.param_value(t, v, &overrides, &mut values, &mut state, i);
             }
         }
-        for (v, tv) in t.vars.iter().enumerate() {
+        for (v, tv) in tvars.iter().copied().enumerate() {
             if tv.kind == VarKind::Param {
                 continue;
             }
@@ -1006,7 +1015,7 @@ impl<'a> Flattener<'a> {
         }
         if self.members_of[class] == u32::MAX {
             self.members_of[class] = self.model.members.len() as u32;
-            self.model.members.extend(t.vars.iter().map(|tv| Member {
+            self.model.members.extend(tvars.iter().map(|tv| Member {
                 name: tv.name.as_str().into(),
                 bare: false,
                 unit: tv.unit.clone(),
@@ -1014,7 +1023,7 @@ impl<'a> Flattener<'a> {
             }));
         }
         let members = self.members_of[class];
-        for (v, tv) in t.vars.iter().enumerate() {
+        for (v, tv) in tvars.iter().copied().enumerate() {
             let definition = match (&tv.value, overrides.contains_key(&(v as u32))) {
                 _ if defined.contains_key(&(v as u32)) => {
                     defined.remove(&(v as u32)).map(Shaped::own)
@@ -1054,21 +1063,26 @@ impl<'a> Flattener<'a> {
                 limit,
             });
         }
-        for (s, p) in &t.splits {
-            self.model.splits.push(Split {
-                var: at(*s),
-                partner: at(*p),
-            });
+        // Most classes have neither splits nor modes: no walk (and no iterator) for them.
+        if !t.splits.is_empty() {
+            for (s, p) in &t.splits {
+                self.model.splits.push(Split {
+                    var: at(*s),
+                    partner: at(*p),
+                });
+            }
         }
-        for (m, on, off) in &t.modes {
-            let (mut on, mut off) = (on.clone(), off.clone());
-            on.map_vars(&at);
-            off.map_vars(&at);
-            self.model.modes.push(Mode {
-                var: at(*m),
-                on,
-                off,
-            });
+        if !t.modes.is_empty() {
+            for (m, on, off) in &t.modes {
+                let (mut on, mut off) = (on.clone(), off.clone());
+                on.map_vars(&at);
+                off.map_vars(&at);
+                self.model.modes.push(Mode {
+                    var: at(*m),
+                    on,
+                    off,
+                });
+            }
         }
         if t.children.is_empty() && t.wiring.is_empty() {
             return Some(base);
