@@ -121,6 +121,7 @@ fn flatten_entry(
         units_checked: HashSet::new(),
         instance_hints: MAX_INSTANCE_HINTS,
         members_of: vec![u32::MAX; lib.templates.len()],
+        plain: vec![None; lib.templates.len()],
     };
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
     // another file, with other imports).
@@ -565,6 +566,19 @@ struct Flattener<'a> {
     /// Each class's first member in `FlatModel::members`, once an instance of it is placed
     /// (`u32::MAX` before): the members are the class's, whatever its instances.
     members_of: Vec<u32>,
+    /// Each class's variables, relations and states in plain lists, made when its first
+    /// instance is placed: see [`Plain`].
+    plain: Vec<Option<Rc<Plain<'a>>>>,
+}
+
+/// A template's variables, relations and states in plain lists, for placing its instances. The
+/// template keeps them in persistent vectors (shared with the classes that extend it), and
+/// each walk of one begins with an iterator of 136 bytes built and copied: at a million
+/// instances and five walks each, that was a tenth of placing them.
+struct Plain<'a> {
+    vars: Vec<&'a crate::classes::TVar>,
+    relations: Vec<&'a (std::sync::Arc<RelKind>, Span)>,
+    states: Vec<&'a crate::classes::TState>,
 }
 
 /// The diagnostics that look through every instance's name for a "did you mean" (an unknown
@@ -939,10 +953,16 @@ impl<'a> Flattener<'a> {
                 }
             }
         }
-        // The template's variables once, in a plain list: each walk of its persistent vector
-        // starts with a copy of a 336-byte iterator, and a walk for each use at each of millions
-        // of instances was a tenth of placing them.
-        let tvars: SmallVec<[&crate::classes::TVar; 16]> = t.vars.iter().map(|v| &**v).collect();
+        let plain = self.plain[class]
+            .get_or_insert_with(|| {
+                Rc::new(Plain {
+                    vars: t.vars.iter().map(|v| &**v).collect(),
+                    relations: t.relations.iter().collect(),
+                    states: t.states.iter().collect(),
+                })
+            })
+            .clone();
+        let tvars = &plain.vars;
         // A shared parameter reaches every parameter of its name that is not given.
         for (v, tv) in tvars
             .iter()
@@ -1043,14 +1063,14 @@ impl<'a> Flattener<'a> {
                 self.model.definitions.push((id, d));
             }
         }
-        for (kind, span) in &t.relations {
+        for &(kind, span) in &plain.relations {
             self.model.relations.push(Relation {
                 kind: Shaped::of_class(kind.clone(), base),
                 instance: id,
                 span: *span,
             });
         }
-        for (v, der, span, limit) in &t.states {
+        for &(v, der, span, limit) in &plain.states {
             let limit = limit.clone().map(|(mut lo, mut hi)| {
                 lo.map_vars(&at);
                 hi.map_vars(&at);
