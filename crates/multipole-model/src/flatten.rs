@@ -1011,8 +1011,8 @@ impl<'a> Flattener<'a> {
         let n = tvars.len();
         let mut values: Vec<Option<f64>> = vec![None; n];
         let mut state = vec![0u8; n]; // 0 new, 1 active, 2 done
-        for v in 0..n {
-            if tvars[v].kind == VarKind::Param {
+        for (v, tv) in tvars.iter().enumerate() {
+            if tv.kind == VarKind::Param {
                 self.param_value(t, v, &overrides, &mut values, &mut state, i);
             }
         }
