@@ -91,6 +91,18 @@ impl Path {
         Path::new(segments, None, span)
     }
 
+    /// A path of names without indices as written, one after another with a dot between
+    /// (`text` is `h0_1.p2`, from `span.start`): the text is its names. A parser's path that
+    /// was made of its segments would be this one.
+    pub fn written(text: &str, span: Span) -> Path {
+        debug_assert_eq!(span.end - span.start, text.len() as u32);
+        Path {
+            names: Name::from(text),
+            extra: None,
+            span,
+        }
+    }
+
     /// A path of `segments` with, when some segment has one, an index for each (`None` where
     /// a segment has none).
     pub fn new(segments: &[Ident], indices: Option<Box<[Option<Index>]>>, span: Span) -> Path {

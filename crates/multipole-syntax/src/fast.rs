@@ -314,6 +314,31 @@ impl<'s> P<'s> {
     fn ref_path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
+        // Nearly every path is of names alone, and its text is then its names: taken as
+        // written, without a name made for each segment and the names joined again (a large
+        // scheme's connections have millions). At an index, the path is read again below.
+        loop {
+            let end = self.word_end().ok_or(Stop::Fail)?;
+            if is_reserved(&self.text[self.pos..end]) {
+                return Err(Stop::Bail);
+            }
+            self.pos = end;
+            if self.peek() == Some(b'[') {
+                self.pos = start;
+                return self.indexed_path();
+            }
+            if self.peek() == Some(b'.') && self.peek_at(1).is_some_and(ident_start) {
+                self.pos += 1;
+            } else {
+                break;
+            }
+        }
+        Ok(Path::written(&self.text[start..self.pos], self.span(start)))
+    }
+
+    /// A `ref_path` with an index, at its start.
+    fn indexed_path(&mut self) -> R<Path> {
+        let start = self.pos;
         let mut segments: SmallVec<[Ident; 4]> = SmallVec::new();
         let mut indices: Vec<Option<Index>> = Vec::new();
         loop {
