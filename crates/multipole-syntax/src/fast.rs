@@ -301,37 +301,40 @@ impl<'s> P<'s> {
     fn path(&mut self) -> R<Path> {
         self.skip();
         let start = self.pos;
-        let mut segments: SmallVec<[Ident; 4]> = SmallVec::new();
-        segments.push(self.name_here()?);
-        while self.peek() == Some(b'.') && self.peek_at(1).is_some_and(ident_start) {
-            self.pos += 1;
-            segments.push(self.name_here()?);
-        }
-        Ok(Path::plain(&segments, self.span(start)))
+        self.dotted_names(false)?;
+        Ok(Path::written(&self.text[start..self.pos], self.span(start)))
     }
 
-    /// `ref_path = ${ ident ~ index? ~ ("." ~ ident ~ index?)* }` (skipping first).
-    fn ref_path(&mut self) -> R<Path> {
-        self.skip();
-        let start = self.pos;
-        // Nearly every path is of names alone, and its text is then its names: taken as
-        // written, without a name made for each segment and the names joined again (a large
-        // scheme's connections have millions). At an index, the path is read again below.
+    /// A path's names from `pos`, a dot between each two, read as far as they go: whether an
+    /// index follows a name (`[`, where it stops, when `indexed` allows one). A path of names
+    /// alone (nearly every one) is then its text as written, without a name made for each
+    /// segment and the names joined again: a large scheme's connections have millions.
+    fn dotted_names(&mut self, indexed: bool) -> R<bool> {
         loop {
             let end = self.word_end().ok_or(Stop::Fail)?;
             if is_reserved(&self.text[self.pos..end]) {
                 return Err(Stop::Bail);
             }
             self.pos = end;
-            if self.peek() == Some(b'[') {
-                self.pos = start;
-                return self.indexed_path();
+            if indexed && self.peek() == Some(b'[') {
+                return Ok(true);
             }
             if self.peek() == Some(b'.') && self.peek_at(1).is_some_and(ident_start) {
                 self.pos += 1;
             } else {
-                break;
+                return Ok(false);
             }
+        }
+    }
+
+    /// `ref_path = ${ ident ~ index? ~ ("." ~ ident ~ index?)* }` (skipping first).
+    fn ref_path(&mut self) -> R<Path> {
+        self.skip();
+        let start = self.pos;
+        // A path with an index is read again, segment by segment.
+        if self.dotted_names(true)? {
+            self.pos = start;
+            return self.indexed_path();
         }
         Ok(Path::written(&self.text[start..self.pos], self.span(start)))
     }
