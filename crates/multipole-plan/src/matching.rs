@@ -274,8 +274,8 @@ fn parts(rest: &[usize], candidates: &Candidates<'_>) -> Vec<Vec<usize>> {
     // Equations joined through the candidates they share (indices into `rest`).
     let mut sets = UnionFind::<usize>::new(rest.len());
     let mut first_eq: HashMap<VarId, usize> = HashMap::new();
-    for (i, &e) in rest.iter().enumerate() {
-        for &(v, _) in candidates.get(e) {
+    for (i, list) in candidates.lists.iter().enumerate() {
+        for &(v, _) in list {
             let other = *first_eq.entry(v).or_insert(i);
             sets.union(i, other);
         }
