@@ -175,8 +175,9 @@ impl<'m> Problem<'m> {
         };
         // In a steady state, a state that nothing reads (a meter: `der V = Q`) keeps its given
         // value: its derivative set to zero would only constrain what it integrates.
-        let mut read = vec![false; n];
-        if process == PlanProcess::Static {
+        // (Only a steady state asks: a dynamic process's tables of every class are not made.)
+        let unread: Vec<bool> = if process == PlanProcess::Static {
+            let mut read = vec![false; n];
             let mut mark = |v: VarId| read[rep[v.index()].index()] = true;
             for rel in &model.relations {
                 let (kind, base) = rel.kind.shape();
@@ -198,14 +199,12 @@ impl<'m> Problem<'m> {
             for (_, d) in &model.definitions {
                 d.visit_vars(&mut mark);
             }
-        }
-        let unread: Vec<bool> = (0..n)
-            .map(|i| {
-                process == PlanProcess::Static
-                    && model.vars[i].kind() == VarKind::State
-                    && !read[rep[i].index()]
-            })
-            .collect();
+            (0..n)
+                .map(|i| model.vars[i].kind() == VarKind::State && !read[rep[i].index()])
+                .collect()
+        } else {
+            Vec::new()
+        };
         let mut known = vec![None; n];
         let vars = model.vars.iter().zip(model.definition_of_each());
         for (i, (v, definition)) in vars.enumerate() {
@@ -294,11 +293,12 @@ impl<'m> Problem<'m> {
         self.unknowns.get(n)
     }
 
-    /// The classes node `n` reads when it computes `outputs`.
-    pub fn reads(&self, n: usize, outputs: &[VarId]) -> Vec<VarId> {
+    /// The classes node `n` reads when it computes `outputs` (inline up to eight: this is asked
+    /// of each of a large model's millions of nodes).
+    pub fn reads(&self, n: usize, outputs: &[VarId]) -> SmallVec<[VarId; 8]> {
         match &self.nodes[n].kind {
             NodeKind::Directed(d) => {
-                let mut r: Vec<VarId> = d.inputs.clone();
+                let mut r: SmallVec<[VarId; 8]> = d.inputs.iter().copied().collect();
                 r.sort_unstable();
                 r.dedup();
                 r
