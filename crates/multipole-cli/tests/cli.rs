@@ -8,13 +8,6 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// Where a test writes its files: cargo's scratch folder for integration tests, inside the
-/// target folder (so a `cargo clean` removes them), not the system's temporary folder, where
-/// folders named by process id pile up run after run.
-fn scratch() -> &'static Path {
-    Path::new(env!("CARGO_TARGET_TMPDIR"))
-}
-
 fn multipole(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_multipole"))
         .args(args)
@@ -173,7 +166,7 @@ fn plan_prints_text_and_ron_and_names_an_unknown_goal() {
 
 #[test]
 fn set_gives_values_and_says_where_a_process_overrides_them() {
-    let out = scratch().join(format!("multipole-cli-set-{}", std::process::id()));
+    let out = multipole_tests::out_path("set");
     let out_s = out.to_str().unwrap();
     let run = |set: &str| {
         multipole(&[
@@ -258,7 +251,7 @@ fn check_gives_the_same_bytes_every_run() {
 #[test]
 fn command_line_time_settings_are_checked_and_none_is_no_process_to_run() {
     let scheme = "specs/schemes/volume_discharge.spec";
-    let out_dir = scratch().join(format!("multipole-cli-times-{}", std::process::id()));
+    let out_dir = multipole_tests::out_path("times");
     let out_dir = out_dir.display().to_string();
     for (flag, value, says) in [
         ("--step", "0", "step must be a positive number"),
@@ -295,7 +288,7 @@ fn a_relation_connected_to_its_own_input_is_solved() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let dir = scratch().join("multipole-cli-self-loop");
+    let dir = multipole_tests::out_path("self-loop");
     let out = multipole(&["run", case, "--out", dir.to_str().unwrap()]);
     assert!(
         out.status.success(),
@@ -310,9 +303,11 @@ fn a_relation_connected_to_its_own_input_is_solved() {
     assert!((a - (a.sin() + 1.0)).abs() < 1e-8);
 }
 
-/// A fresh folder outside the repository (so no `specs/lib` is found above it).
+/// A fresh folder outside the repository (so no `specs/lib` is found above it): in the
+/// system's temporary folder, not the build's (which is inside the repository), under a fixed
+/// name made empty at each use.
 fn outside(name: &str) -> PathBuf {
-    let dir = scratch().join(format!("multipole-cli-{name}"));
+    let dir = std::env::temp_dir().join(format!("multipole-cli-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -473,8 +468,8 @@ fn run_failures_have_codes_and_the_place_of_the_equation() {
             .strip_prefix("// error[")
             .and_then(|r| r.split_once("]: "))
             .unwrap_or_else(|| panic!("{}: no expectation", case.display()));
-        let out_dir = scratch().join(format!(
-            "multipole-cli-run-err-{}",
+        let out_dir = multipole_tests::out_path(&format!(
+            "run-err-{}",
             case.file_stem().unwrap().to_string_lossy()
         ));
         let _ = std::fs::remove_dir_all(&out_dir);
@@ -544,7 +539,7 @@ fn timings_report_every_phase() {
 /// needs (issue 20): 100,000 states with `--jacobian dense` would need 240 GB.
 #[test]
 fn a_run_that_cannot_get_its_memory_says_how_much_it_needs() {
-    let dir = scratch().join(format!("multipole-cli-memory-{}", std::process::id()));
+    let dir = multipole_tests::out_path("memory");
     std::fs::create_dir_all(&dir).unwrap();
     let spec = dir.join("chain.spec");
     std::fs::write(
@@ -647,7 +642,7 @@ fn the_jit_and_the_interpreter_write_the_same_files() {
 #[test]
 fn a_large_file_released_once_parsed_still_shows_its_line_and_caret() {
     // Texts of 8 MiB or more are released after parsing and read again for the diagnostic.
-    let dir = scratch().join(format!("multipole-cli-large-{}", std::process::id()));
+    let dir = multipole_tests::out_path("large");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("large.spec");
     let mut text = String::new();
@@ -682,7 +677,7 @@ fn a_large_file_released_once_parsed_still_shows_its_line_and_caret() {
 #[test]
 fn gen_prints_the_module_unformatted_where_rustfmt_stops_without_an_answer() {
     use std::os::unix::fs::PermissionsExt;
-    let dir = scratch().join(format!("multipole-cli-rustfmt-{}", std::process::id()));
+    let dir = multipole_tests::out_path("rustfmt");
     std::fs::create_dir_all(&dir).unwrap();
     let fake = dir.join("rustfmt");
     // It reads its input, as rustfmt does before it formats, then aborts.
@@ -724,7 +719,7 @@ fn gen_prints_the_module_unformatted_where_rustfmt_stops_without_an_answer() {
 /// with the line's own line and column: the whole line was printed, 26 KB for 2,000 terms.
 #[test]
 fn a_mistake_on_a_very_long_line_is_shown_around_its_place() {
-    let dir = scratch().join(format!("multipole-cli-long-{}", std::process::id()));
+    let dir = multipole_tests::out_path("long");
     std::fs::create_dir_all(&dir).unwrap();
     let mut terms = vec!["1"; 300];
     terms[200] = "zzz";

@@ -692,6 +692,8 @@ const _: () = assert!(std::mem::size_of::<Var>() <= 16);
 mod tests {
     use super::{InstanceId, MaybeF64, RelKind, Shaped, Var};
     use multipole_runtime::{Expr, VarId, VarKind};
+    use multipole_syntax::ast::BinaryOp;
+    use std::sync::Arc;
 
     /// Every kind, with the least and the most members, is read back as it was made.
     #[test]
@@ -713,8 +715,6 @@ mod tests {
             }
         }
     }
-    use multipole_syntax::ast::BinaryOp;
-    use std::sync::Arc;
 
     fn sum(a: u32, b: u32) -> Expr {
         Expr::Binary(

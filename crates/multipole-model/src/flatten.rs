@@ -566,19 +566,21 @@ struct Flattener<'a> {
     /// Each class's first member in `FlatModel::members`, once an instance of it is placed
     /// (`u32::MAX` before): the members are the class's, whatever its instances.
     members_of: Vec<u32>,
-    /// Each class's variables, relations and states in plain lists, made when its first
-    /// instance is placed: see [`Plain`].
+    /// Each class's variables, relations, states, splits and modes in plain lists, made when
+    /// its first instance is placed: see [`Plain`].
     plain: Vec<Option<Rc<Plain<'a>>>>,
 }
 
-/// A template's variables, relations and states in plain lists, for placing its instances. The
-/// template keeps them in persistent vectors (shared with the classes that extend it), and
-/// each walk of one begins with an iterator of 136 bytes built and copied: at a million
-/// instances and five walks each, that was a tenth of placing them.
+/// A template's variables, relations, states, splits and modes in plain lists, for placing its
+/// instances. The template keeps them in persistent vectors (shared with the classes that
+/// extend it), and each walk of one begins with an iterator of 136 bytes built and copied: at a
+/// million instances and seven walks each, that was a tenth of placing them.
 struct Plain<'a> {
     vars: Vec<&'a crate::classes::TVar>,
     relations: Vec<&'a (std::sync::Arc<RelKind>, Span)>,
     states: Vec<&'a crate::classes::TState>,
+    splits: Vec<&'a (VarId, VarId)>,
+    modes: Vec<&'a (VarId, Expr, Expr)>,
 }
 
 /// The diagnostics that look through every instance's name for a "did you mean" (an unknown
@@ -959,6 +961,8 @@ impl<'a> Flattener<'a> {
                     vars: t.vars.iter().map(|v| &**v).collect(),
                     relations: t.relations.iter().collect(),
                     states: t.states.iter().collect(),
+                    splits: t.splits.iter().collect(),
+                    modes: t.modes.iter().collect(),
                 })
             })
             .clone();
@@ -1013,7 +1017,7 @@ impl<'a> Flattener<'a> {
         let mut state = vec![0u8; n]; // 0 new, 1 active, 2 done
         for (v, tv) in tvars.iter().enumerate() {
             if tv.kind == VarKind::Param {
-                self.param_value(t, v, &overrides, &mut values, &mut state, i);
+                self.param_value(tvars, v, &overrides, &mut values, &mut state, i);
             }
         }
         for (v, tv) in tvars.iter().copied().enumerate() {
@@ -1083,26 +1087,21 @@ impl<'a> Flattener<'a> {
                 limit,
             });
         }
-        // Most classes have neither splits nor modes: no walk (and no iterator) for them.
-        if !t.splits.is_empty() {
-            for (s, p) in &t.splits {
-                self.model.splits.push(Split {
-                    var: at(*s),
-                    partner: at(*p),
-                });
-            }
+        for &(s, p) in &plain.splits {
+            self.model.splits.push(Split {
+                var: at(*s),
+                partner: at(*p),
+            });
         }
-        if !t.modes.is_empty() {
-            for (m, on, off) in &t.modes {
-                let (mut on, mut off) = (on.clone(), off.clone());
-                on.map_vars(&at);
-                off.map_vars(&at);
-                self.model.modes.push(Mode {
-                    var: at(*m),
-                    on,
-                    off,
-                });
-            }
+        for &(m, on, off) in &plain.modes {
+            let (mut on, mut off) = (on.clone(), off.clone());
+            on.map_vars(&at);
+            off.map_vars(&at);
+            self.model.modes.push(Mode {
+                var: at(*m),
+                on,
+                off,
+            });
         }
         if t.children.is_empty() && t.wiring.is_empty() {
             return Some(base);
@@ -1138,7 +1137,7 @@ impl<'a> Flattener<'a> {
 
     fn param_value(
         &mut self,
-        t: &Template,
+        vars: &[&crate::classes::TVar],
         v: usize,
         overrides: &FnvHashMap<u32, f64>,
         values: &mut [Option<f64>],
@@ -1152,8 +1151,8 @@ impl<'a> Flattener<'a> {
             self.diags.push(
                 Diagnostic::new(
                     Code::BadParameter,
-                    t.vars[v].span,
-                    format!("parameter `{}` depends on itself", t.vars[v].name),
+                    vars[v].span,
+                    format!("parameter `{}` depends on itself", vars[v].name),
                 )
                 .with_label(inst.name.span, "in this instance"),
             );
@@ -1163,13 +1162,13 @@ impl<'a> Flattener<'a> {
         state[v] = 1;
         let value = if let Some(&o) = overrides.get(&(v as u32)) {
             Some(o)
-        } else if let Some(e) = &t.vars[v].value {
+        } else if let Some(e) = &vars[v].value {
             let mut deps = Vec::new();
             e.visit_vars(&mut |d| deps.push(d.index()));
             let mut ok = true;
             for d in deps {
                 ok &= self
-                    .param_value(t, d, overrides, values, state, inst)
+                    .param_value(vars, d, overrides, values, state, inst)
                     .is_some();
             }
             ok.then(|| eval(e, &|p| values[p.index()].unwrap_or(f64::NAN), &[]))
@@ -1180,15 +1179,15 @@ impl<'a> Flattener<'a> {
                     inst.name.span,
                     format!(
                         "parameter `{}` of `{}` has no value",
-                        t.vars[v].name, inst.name.name
+                        vars[v].name, inst.name.name
                     ),
                 )
-                .with_label(t.vars[v].span, "declared without a default")
+                .with_label(vars[v].span, "declared without a default")
                 .with_note(format!(
                     "give it in the instance: `{}: {}({} = ...)`",
                     inst.name.name,
                     inst.class.dotted(),
-                    t.vars[v].name
+                    vars[v].name
                 )),
             );
             None

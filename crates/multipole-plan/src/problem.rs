@@ -6,7 +6,7 @@ use multipole_model::process::PlotAxis;
 use multipole_model::{Expr, FlatModel, RelKind, VarId, VarKind};
 use multipole_syntax::Span;
 
-use std::cell::RefCell;
+use std::cell::{OnceCell, RefCell};
 use std::sync::Arc;
 
 use fnv::FnvHashMap;
@@ -67,7 +67,7 @@ pub(crate) struct Problem<'m> {
     /// Members of each class, by representative (empty for non-representatives), in id order:
     /// see [`Problem::members`]. Made when first asked for: only messages and loops need them,
     /// and the table is 128 MB at the 10⁶ mesh, which has neither.
-    members: std::cell::OnceCell<Groups<VarId>>,
+    members: OnceCell<Groups<VarId>>,
     /// Known classes, by representative.
     pub known: Vec<Option<KnownKind>>,
     pub nodes: Vec<Node>,
@@ -235,7 +235,7 @@ impl<'m> Problem<'m> {
             model,
             process,
             rep,
-            members: std::cell::OnceCell::new(),
+            members: OnceCell::new(),
             known,
             nodes: Vec::with_capacity(nodes),
             uses: Groups::empty(),
