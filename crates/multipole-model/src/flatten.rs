@@ -207,7 +207,7 @@ fn flatten_entry(
         rels += t.relations.len();
         states += t.states.len();
     }
-    cx.instances.reserve(children.len(), &cx.model.instances);
+    cx.instances.reserve(children.len());
     cx.model.instances.reserve(children.len());
     cx.model.vars.reserve(vars);
     cx.model.relations.reserve(rels);
@@ -838,6 +838,11 @@ impl<'a> Flattener<'a> {
         false
     }
 
+    /// Places instance `name` of class `class`, declared by `i`, with `args`: its variables,
+    /// relations, states and the like, then its own body if its class has one. `child` is its
+    /// place among the scheme's children when it is one of them, found by that
+    /// ([`InstanceTable::adopt`](instances::InstanceTable::adopt)). Its first variable, or
+    /// none when it is not placed (reported).
     fn place(
         &mut self,
         ns: &Ns<'a>,
@@ -845,6 +850,7 @@ impl<'a> Flattener<'a> {
         i: &ast::InstanceDecl,
         class: usize,
         args: Vec<Arg>,
+        child: Option<u32>,
     ) -> Option<u32> {
         // A class with errors was reported where it is declared.
         let Some(t) = &self.lib.templates[class] else {
@@ -885,7 +891,8 @@ impl<'a> Flattener<'a> {
             span: i.name.span,
         });
         let base = self.model.vars.len() as u32;
-        self.instances.placed(&self.model.instances, id, t, base);
+        self.instances
+            .placed(&self.model.instances, id, t, base, child);
         let at = |v: VarId| VarId(v.0 + base);
 
         // Overrides, as constants; a parameter given by the scheme's parameters keeps that

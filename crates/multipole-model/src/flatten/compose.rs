@@ -554,7 +554,11 @@ impl<'a> Flattener<'a> {
                 w => self.unroll(ns, w, &mut loops, &mut connects),
             }
         }
-        drop(names);
+        // The scheme's own names are its instances' full names: the table of instances takes
+        // them over, and finds each child by its place once placed.
+        if scheme {
+            self.instances.adopt(names, children.len());
+        }
 
         // 3. The instances, each with its arguments and modifications; each declaration is freed
         // once placed, if it was taken out of the library.
@@ -598,7 +602,8 @@ impl<'a> Flattener<'a> {
             match size {
                 None => {
                     let args = self.modified(&full, args);
-                    if let Some(base) = self.place(ns, full, &c.decl, class, args)
+                    if let Some(base) =
+                        self.place(ns, full, &c.decl, class, args, scheme.then_some(i as u32))
                         && let Some(b) = base_of.get_mut(i)
                     {
                         *b = base;
@@ -608,7 +613,7 @@ impl<'a> Flattener<'a> {
                     for k in 1..=n {
                         let name = format!("{full}[{k}]");
                         let args = self.modified(&name, args.clone());
-                        self.place(ns, name, &c.decl, class, args);
+                        self.place(ns, name, &c.decl, class, args, None);
                     }
                 }
             }

@@ -8,6 +8,16 @@
 //! An instance not placed (its class has errors, or it is one too many) keeps its name here,
 //! so that paths through it are not reported again.
 //!
+//! The scheme's own instances are not hashed a second time: the scheme's body hashes its
+//! children's names to find them before they are placed (step 1 of `body`), and at the top
+//! level a child's name is its full name, so the table takes that table over ([`adopt`]) with
+//! each child's entry once it is placed. At a million instances each of those probes is a
+//! miss of the caches, and the two tables were where flattening grew faster than the scheme.
+//! A child that is an array, or is not placed, has no entry of its own there: its name is not
+//! matched, and its elements, or its name as not placed, are in the hash table like any other.
+//!
+//! [`adopt`]: InstanceTable::adopt
+//!
 //! Beside the hash table, a small table of the names found last: connections written one after
 //! another name the same few instances again and again (a resistor's four ends, a volume's
 //! neighbours), and at a million instances every probe of the large table is a miss of the
@@ -31,8 +41,14 @@ use crate::flat::{Instance, InstanceId};
 pub(super) struct InstanceTable<'a> {
     /// In the order entered.
     entries: Vec<Entry<'a>>,
-    /// Indices into `entries`, hashed by name.
+    /// Indices into `entries`, hashed by name: all but the scheme's own instances.
     index: HashTable<u32>,
+    /// The scheme's own instances ([`InstanceTable::adopt`]): its body's table of its
+    /// children's places, hashed by name as `index` is.
+    children: HashTable<u32>,
+    /// Each of the scheme's children's index into `entries`, [`NONE`] until it is placed (and
+    /// for ever for an array or a child not placed).
+    entry_of: Vec<u32>,
     /// The names of the instances not placed.
     unplaced: Vec<Name>,
     /// The entries found last, by their names' keys ([`tag`]): in each, the key and the entry's
@@ -44,6 +60,9 @@ pub(super) struct InstanceTable<'a> {
 /// and more than the instances that a mesh's row of connections names between two mentions of
 /// the same volume.
 const RECENT: usize = 1 << 14;
+
+/// No entry: a scheme's child not (or not yet) placed as one instance.
+const NONE: u32 = u32::MAX;
 
 #[derive(Clone, Copy)]
 struct Entry<'a> {
@@ -68,31 +87,48 @@ pub(super) fn hash(name: &str) -> u64 {
 }
 
 impl<'a> InstanceTable<'a> {
-    /// Room for `n` more instances.
-    pub(super) fn reserve(&mut self, n: usize, instances: &[Instance]) {
+    /// Room for `n` more instances (in the order entered: the scheme's own ones are hashed by
+    /// its body, [`InstanceTable::adopt`]).
+    pub(super) fn reserve(&mut self, n: usize) {
         if self.recent.is_empty() && self.entries.len() + n > RECENT {
             self.recent = (0..RECENT).map(|_| Cell::new(0)).collect();
         }
         self.entries.reserve(n);
-        let (entries, unplaced) = (&self.entries, &self.unplaced);
-        self.index
-            .reserve(n, |&i| hash(name(entries[i as usize], instances, unplaced)));
     }
 
-    /// Instance `id` of the model, placed from template `t` with its first variable at `base`.
+    /// Takes over the scheme's body's table of its `n` children's places hashed by name
+    /// ([`hash`]), before any is placed: a child placed as one instance is then entered by its
+    /// place ([`InstanceTable::placed`]'s `child`), not hashed again. Its names must be the
+    /// children's full names (a scheme's, not a class's), and none entered yet.
+    pub(super) fn adopt(&mut self, children: HashTable<u32>, n: usize) {
+        debug_assert!(self.entry_of.is_empty(), "one scheme's children");
+        self.children = children;
+        self.entry_of = vec![NONE; n];
+    }
+
+    /// Instance `id` of the model, placed from template `t` with its first variable at `base`;
+    /// `child` is its place among the scheme's children when it is one of those (adopted).
     pub(super) fn placed(
         &mut self,
         instances: &[Instance],
         id: InstanceId,
         t: &'a Template,
         base: u32,
+        child: Option<u32>,
     ) {
         let entry = Entry {
             template: Some(t),
             at: id.0,
             base,
         };
-        self.enter(instances, &instances[id.0 as usize].name, entry);
+        match child {
+            Some(c) => {
+                debug_assert_eq!(self.entry_of[c as usize], NONE, "placed once");
+                self.entry_of[c as usize] = self.entries.len() as u32;
+                self.entries.push(entry);
+            }
+            None => self.enter(instances, &instances[id.0 as usize].name, entry),
+        }
     }
 
     /// An instance named `full` that was not placed: paths through it are not reported again.
@@ -107,7 +143,10 @@ impl<'a> InstanceTable<'a> {
     }
 
     /// Enters `entry` under `full`, in the place of an entry of that name if there is one.
+    /// (None is one of the scheme's children: those are entered once, by their place, and a
+    /// child's name, having neither dot nor index, is no other instance's.)
     fn enter(&mut self, instances: &[Instance], full: &str, entry: Entry<'a>) {
+        debug_assert!(self.child(instances, hash(full), full).is_none());
         let (entries, unplaced) = (&self.entries, &self.unplaced);
         let at = self.entries.len() as u32;
         match self.index.entry(
@@ -123,23 +162,50 @@ impl<'a> InstanceTable<'a> {
         }
     }
 
+    /// The index of the entry of the scheme's child named `full` (hashed `h`), if it is one
+    /// placed as one instance.
+    fn child(&self, instances: &[Instance], h: u64, full: &str) -> Option<usize> {
+        // A child's name has neither a dot nor an index: no probe for the names inside.
+        if self.entry_of.is_empty() || full.contains(['.', '[']) {
+            return None;
+        }
+        let &c = self.children.find(h, |&c| {
+            let e = self.entry_of[c as usize];
+            e != NONE && name(self.entries[e as usize], instances, &self.unplaced) == full
+        })?;
+        Some(self.entry_of[c as usize] as usize)
+    }
+
+    /// The index of the entry named `full`, looked up in the large tables.
+    fn lookup(&self, instances: &[Instance], h: u64, full: &str) -> Option<usize> {
+        self.child(instances, h, full).or_else(|| {
+            let named = |i: usize| name(self.entries[i], instances, &self.unplaced) == full;
+            self.index
+                .find(h, |&i| named(i as usize))
+                .map(|&i| i as usize)
+        })
+    }
+
     /// The index of the entry named `full`.
     fn find(&self, instances: &[Instance], full: &str) -> Option<usize> {
         let h = hash(full);
-        let named = |i: usize| name(self.entries[i], instances, &self.unplaced) == full;
         if self.recent.is_empty() {
-            return self
-                .index
-                .find(h, |&i| named(i as usize))
-                .map(|&i| i as usize);
+            return self.lookup(instances, h, full);
         }
         let tag = tag(h);
         let slot = &self.recent[tag as usize % RECENT];
         let seen = slot.get();
-        if seen >> 32 == tag && seen as u32 != 0 && named(seen as u32 as usize - 1) {
+        if seen >> 32 == tag
+            && seen as u32 != 0
+            && name(
+                self.entries[seen as u32 as usize - 1],
+                instances,
+                &self.unplaced,
+            ) == full
+        {
             return Some(seen as u32 as usize - 1);
         }
-        let i = *self.index.find(h, |&i| named(i as usize))? as usize;
+        let i = self.lookup(instances, h, full)?;
         slot.set(tag << 32 | (i as u64 + 1));
         Some(i)
     }
@@ -217,15 +283,15 @@ mod tests {
         let n = 3 * RECENT;
         let instances = mesh(n);
         let mut table = InstanceTable::default();
-        table.reserve(n, &instances);
+        table.reserve(n);
         assert!(!table.recent.is_empty());
         let mut expected = HashMap::new();
         for (i, inst) in instances.iter().enumerate() {
-            table.placed(&instances, InstanceId(i as u32), &t, 7 * i as u32);
+            table.placed(&instances, InstanceId(i as u32), &t, 7 * i as u32, None);
             expected.insert(inst.name.to_string(), 7 * i as u32);
         }
         // Replaced in place: the same index, the new first variable.
-        table.placed(&instances, InstanceId(5), &t, 1);
+        table.placed(&instances, InstanceId(5), &t, 1, None);
         expected.insert(instances[5].name.to_string(), 1);
         table.not_placed(&instances, "broken".into());
 
@@ -264,7 +330,7 @@ mod tests {
             class: Arc::from("Node"),
             span: Span::NONE,
         });
-        table.placed(&with_a, InstanceId(n as u32), &t, 3);
+        table.placed(&with_a, InstanceId(n as u32), &t, 3, None);
         assert_eq!(
             table.get(&with_a, &a).map(|p| p.map(|p| p.1)),
             Some(Some(3))
@@ -279,5 +345,84 @@ mod tests {
                 .map(|(name, p)| (name, p.map(|p| p.1))),
             Some(("n0_5", Some(1)))
         );
+    }
+
+    /// A scheme's children adopted from its body's table answer what a map by name answers:
+    /// each placed child by its place, an array's elements and the instances inside by the
+    /// hash table, a child not placed as not placed, and an array's own name as none; in the
+    /// order entered, with the small table of names found last in front of both.
+    #[test]
+    fn adopted_children_answer_what_a_map_by_name_answers() {
+        let t = Template::default();
+        for n in [10, 3 * RECENT] {
+            // The scheme's children: `c{i}`; every seventh an array of two, every eleventh not
+            // placed, every thirteenth a composite with one instance inside.
+            let names: Vec<String> = (0..n).map(|i| format!("c{i}")).collect();
+            let mut children = HashTable::new();
+            for (i, name) in names.iter().enumerate() {
+                children.insert_unique(hash(name), i as u32, |&j| hash(&names[j as usize]));
+            }
+            let mut table = InstanceTable::default();
+            table.reserve(n);
+            table.adopt(children, n);
+            let mut instances: Vec<Instance> = Vec::new();
+            let mut expected: HashMap<String, Option<u32>> = HashMap::new();
+            let mut order = Vec::new();
+            // Places `name` (one of the children when `child`), as the flattener does.
+            fn place<'a>(
+                table: &mut InstanceTable<'a>,
+                instances: &mut Vec<Instance>,
+                t: &'a Template,
+                name: &str,
+                child: Option<u32>,
+            ) -> u32 {
+                let id = InstanceId(instances.len() as u32);
+                instances.push(Instance {
+                    name: name.into(),
+                    class: Arc::from("Node"),
+                    span: Span::NONE,
+                });
+                table.placed(instances, id, t, 3 * id.0, child);
+                3 * id.0
+            }
+            for (i, name) in names.iter().enumerate() {
+                let mut entered = vec![];
+                if i % 7 == 3 {
+                    for k in 1..=2 {
+                        entered.push((format!("{name}[{k}]"), None));
+                    }
+                } else if i % 11 == 5 {
+                    table.not_placed(&instances, name.as_str().into());
+                    expected.insert(name.clone(), None);
+                    order.push(name.clone());
+                } else {
+                    entered.push((name.clone(), Some(i as u32)));
+                    if i % 13 == 0 {
+                        entered.push((format!("{name}.inner"), None));
+                    }
+                }
+                for (name, child) in entered {
+                    let base = place(&mut table, &mut instances, &t, &name, child);
+                    expected.insert(name.clone(), Some(base));
+                    order.push(name);
+                }
+            }
+            let check = |name: &str| {
+                let got = table.get(&instances, name).map(|p| p.map(|(_, base)| base));
+                assert_eq!(got, expected.get(name).copied(), "{name}");
+            };
+            for _ in 0..2 {
+                for name in &names {
+                    check(name);
+                    check(&format!("{name}[1]"));
+                    check(&format!("{name}.inner"));
+                }
+            }
+            for name in ["c3", "c", "", "c0.", "c1[3]", "inner"] {
+                check(name);
+            }
+            let entered: Vec<&str> = table.iter(&instances).map(|(name, _)| name).collect();
+            assert_eq!(entered, order);
+        }
     }
 }
