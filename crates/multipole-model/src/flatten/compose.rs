@@ -122,10 +122,12 @@ impl<'d> From<&'d ast::ForItem> for Wire<'d> {
 /// just before, and at a million instances a look-up in the table is a miss of the cache or
 /// two. Only a child that is not skipped is taken from here: a name declared twice is skipped
 /// after its first, which is the one the table holds (and a skipped child's end would take the
-/// general path anyway).
+/// general path anyway). Eight of them: a mesh's node and its two links name five instances
+/// in their eight connections, four of them new; with four, one end in ten missed the table
+/// of recent children (its child had been replaced the connection before), with eight none do.
 #[derive(Default)]
 struct Recent {
-    at: [u32; 4],
+    at: [u32; 8],
     next: usize,
 }
 
