@@ -7,10 +7,14 @@
 //! phase shows its time and, where the peak memory grew in it, the peak when it ended.
 //! `SCALE_REPEAT=n` runs each command `n` times and shows the fastest run (this machine's noise
 //! is a tenth of a run and more; the growth between sizes is then the fastest against the
-//! fastest).
+//! fastest). After each check, the bench writes as much fresh memory as the check's peak and
+//! prints how fast that went: on a virtual machine the host backs a guest's fresh pages when
+//! they are first touched, a few hundred MB fast and gigabytes at a speed that varies from
+//! minute to minute, and a large check's time moves with it (`docs/performance.md`).
 
 use std::path::Path;
 use std::process::Command;
+use std::time::Instant;
 
 use multipole_tests::generate::{mesh, stiff_chain};
 
@@ -60,6 +64,38 @@ fn timings(args: &[&str]) -> (Phases, f64, Phases) {
         })
         .unwrap_or_default();
     (phases, peak, memory)
+}
+
+/// The command's allocator, so that the fresh pages below are taken as the command takes them
+/// (mimalloc asks for huge pages).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+/// The seconds a fresh process (this bench again, `SCALE_FRESH_PAGES=mb`) takes to write one
+/// byte in each page of `mb` MB of fresh memory; NaN if it could not be run.
+fn fresh_pages(mb: f64) -> f64 {
+    let Ok(exe) = std::env::current_exe() else {
+        return f64::NAN;
+    };
+    Command::new(exe)
+        .env("SCALE_FRESH_PAGES", mb.to_string())
+        .output()
+        .ok()
+        .and_then(|out| String::from_utf8(out.stdout).ok()?.trim().parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+/// `SCALE_FRESH_PAGES=mb`: writes one byte in each page of `mb` MB of fresh memory and prints
+/// the seconds it took.
+fn write_fresh_pages(mb: &str) {
+    let n = (mb.parse::<f64>().unwrap_or(0.0) * (1 << 20) as f64) as usize;
+    let start = Instant::now();
+    let mut pages = vec![0u8; n];
+    for i in (0..n).step_by(4096) {
+        pages[i] = 1;
+    }
+    std::hint::black_box(&pages);
+    println!("{}", start.elapsed().as_secs_f64());
 }
 
 /// The growth of a command's time and memory from the previous size's (`prev`: size, time,
@@ -124,11 +160,21 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
             "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}",
             text.join(", ")
         );
+        if cmd == "check" && peak.is_finite() {
+            let secs = fresh_pages(peak);
+            println!(
+                "{label} {size:>7} fresh pages: {peak:.0} MB written in {secs:.3} s ({:.1} GB/s) just after",
+                peak * (1 << 20) as f64 / 1e9 / secs
+            );
+        }
         prev[k] = Some((size, total, peak));
     }
 }
 
 fn main() {
+    if let Ok(mb) = std::env::var("SCALE_FRESH_PAGES") {
+        return write_fresh_pages(&mb);
+    }
     let max: usize = std::env::var("SCALE_MAX")
         .ok()
         .and_then(|s| s.parse().ok())
