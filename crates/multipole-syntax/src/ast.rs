@@ -552,7 +552,9 @@ pub struct InstanceDecl {
     /// `t: TubeG[20];`: an array of instances `t[1]` ... `t[20]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub size: Option<Box<Expr>>,
-    pub args: Vec<NamedArg>,
+    /// One pointer, not three: a large scheme's millions of instances mostly have none, and
+    /// with it a declaration is 128 bytes, not 144 (a 160-byte allocation).
+    pub args: thin_vec::ThinVec<NamedArg>,
     pub span: Span,
 }
 
@@ -892,7 +894,7 @@ pub enum RecordRate {
 const _: () = {
     assert!(std::mem::size_of::<SchemeItem>() <= 16);
     assert!(std::mem::size_of::<ConnectDecl>() <= 56);
-    assert!(std::mem::size_of::<InstanceDecl>() <= 144);
+    assert!(std::mem::size_of::<InstanceDecl>() <= 128);
     assert!(std::mem::size_of::<Docs>() <= 8);
 };
 

@@ -1010,7 +1010,7 @@ impl<'s> P<'s> {
             name,
             class,
             size,
-            args,
+            args: args.into(),
             span: self.span(start),
         })
     }

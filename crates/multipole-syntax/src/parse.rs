@@ -733,7 +733,7 @@ impl Cx<'_> {
             name,
             class,
             size,
-            args,
+            args: args.into(),
             span,
         }
     }
