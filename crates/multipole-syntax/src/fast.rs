@@ -284,17 +284,23 @@ impl<'s> P<'s> {
     }
 
     fn name_here(&mut self) -> R<Ident> {
-        let end = self.word_end().ok_or(Stop::Fail)?;
-        let name = &self.text[self.pos..end];
-        if is_reserved(name) {
-            return Err(Stop::Bail);
-        }
         let start = self.pos;
-        self.pos = end;
+        let name = self.word_here()?;
         Ok(Ident {
             name: Name::from(name),
             span: self.span(start),
         })
+    }
+
+    /// The identifier at `pos` (not a reserved word), moving past it.
+    fn word_here(&mut self) -> R<&'s str> {
+        let end = self.word_end().ok_or(Stop::Fail)?;
+        let word = &self.text[self.pos..end];
+        if is_reserved(word) {
+            return Err(Stop::Bail);
+        }
+        self.pos = end;
+        Ok(word)
     }
 
     /// `path = ${ ident ~ ("." ~ ident)* }` (skipping first).
@@ -311,11 +317,7 @@ impl<'s> P<'s> {
     /// segment and the names joined again: a large scheme's connections have millions.
     fn dotted_names(&mut self, indexed: bool) -> R<bool> {
         loop {
-            let end = self.word_end().ok_or(Stop::Fail)?;
-            if is_reserved(&self.text[self.pos..end]) {
-                return Err(Stop::Bail);
-            }
-            self.pos = end;
+            self.word_here()?;
             if indexed && self.peek() == Some(b'[') {
                 return Ok(true);
             }

@@ -171,17 +171,21 @@ impl<'a> InstanceTable<'a> {
         }
         let &c = self.children.find(h, |&c| {
             let e = self.entry_of[c as usize];
-            e != NONE && name(self.entries[e as usize], instances, &self.unplaced) == full
+            e != NONE && self.is_named(e as usize, instances, full)
         })?;
         Some(self.entry_of[c as usize] as usize)
+    }
+
+    /// Whether entry `i` is named `full`.
+    fn is_named(&self, i: usize, instances: &[Instance], full: &str) -> bool {
+        name(self.entries[i], instances, &self.unplaced) == full
     }
 
     /// The index of the entry named `full`, looked up in the large tables.
     fn lookup(&self, instances: &[Instance], h: u64, full: &str) -> Option<usize> {
         self.child(instances, h, full).or_else(|| {
-            let named = |i: usize| name(self.entries[i], instances, &self.unplaced) == full;
             self.index
-                .find(h, |&i| named(i as usize))
+                .find(h, |&i| self.is_named(i as usize, instances, full))
                 .map(|&i| i as usize)
         })
     }
@@ -197,11 +201,7 @@ impl<'a> InstanceTable<'a> {
         let seen = slot.get();
         if seen >> 32 == tag
             && seen as u32 != 0
-            && name(
-                self.entries[seen as u32 as usize - 1],
-                instances,
-                &self.unplaced,
-            ) == full
+            && self.is_named(seen as u32 as usize - 1, instances, full)
         {
             return Some(seen as u32 as usize - 1);
         }
