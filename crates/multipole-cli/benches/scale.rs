@@ -171,6 +171,15 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
     }
 }
 
+/// Writes a generated spec and waits until it is on disk: the kernel would otherwise write
+/// the 10⁶ mesh's 364 MB back about 30 s later, in the middle of the runs measured.
+fn write_synced(file: &Path, text: &str) {
+    use std::io::Write;
+    let mut f = std::fs::File::create(file).unwrap();
+    f.write_all(text.as_bytes()).unwrap();
+    f.sync_all().unwrap();
+}
+
 fn main() {
     if let Ok(mb) = std::env::var("SCALE_FRESH_PAGES") {
         return write_fresh_pages(&mb);
@@ -188,7 +197,7 @@ fn main() {
     {
         let text = stiff_chain(n, "bdf", 1e-6, 0.01);
         let file = dir.join(format!("chain{n}.spec"));
-        std::fs::write(&file, text).unwrap();
+        write_synced(&file, &text);
         row("chain", n, &file, &dir.join(format!("chain{n}")), &mut prev);
     }
     let mut prev = [None, None];
@@ -197,7 +206,7 @@ fn main() {
         .filter(|&k| k * k <= max)
     {
         let file = dir.join(format!("mesh{k}.spec"));
-        std::fs::write(&file, mesh(k, "bdf", 0.01)).unwrap();
+        write_synced(&file, &mesh(k, "bdf", 0.01));
         row(
             "mesh ",
             k * k,

@@ -50,6 +50,40 @@ enum Text {
     Released { path: PathBuf, len: usize, crc: u32 },
 }
 
+/// Reads and parses the file at `path` as file `id`: a large one mapped while it is parsed
+/// ([`crate::mapped`]) and released, a small one read and held.
+fn read_and_parse(
+    path: &Path,
+    id: FileId,
+) -> std::io::Result<(
+    Option<multipole_syntax::ast::SourceFile>,
+    Vec<Diagnostic>,
+    Text,
+)> {
+    let file = std::fs::File::open(path)?;
+    let large = file.metadata()?.len() >= RELEASE_FROM as u64;
+    let released = |text: &str| Text::Released {
+        path: path.to_path_buf(),
+        len: text.len(),
+        crc: crc32fast::hash(text.as_bytes()),
+    };
+    if large
+        && let Some(parsed) = crate::mapped::with_text(&file, |text| {
+            let (ast, d) = parse_file(id, text);
+            (ast, d, released(text))
+        })
+    {
+        return parsed;
+    }
+    let text = std::io::read_to_string(file)?;
+    let (ast, d) = parse_file(id, &text);
+    let text = match text.len() >= RELEASE_FROM {
+        true => released(&text),
+        false => Text::Held(text),
+    };
+    Ok((ast, d, text))
+}
+
 /// Every file read, by [`FileId`], and what rendering their diagnostics needs to remember.
 #[derive(Default)]
 pub struct Sources {
@@ -156,20 +190,10 @@ impl Sources {
         // The files in order; a file's `use "other.spec";` adds the other at the end, once.
         let mut queue: std::collections::VecDeque<PathBuf> = paths.into();
         while let Some(p) = queue.pop_front() {
-            let text = std::fs::read_to_string(&p)
-                .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+            let cannot = |e: std::io::Error| format!("cannot read `{}`: {e}", p.display());
             let id = FileId(self.files.len() as u32);
-            let (ast, d) = parse_file(id, &text);
+            let (ast, d, text) = read_and_parse(&p, id).map_err(cannot)?;
             diags.extend(d);
-            let text = if text.len() >= RELEASE_FROM {
-                Text::Released {
-                    path: p.clone(),
-                    len: text.len(),
-                    crc: crc32fast::hash(text.as_bytes()),
-                }
-            } else {
-                Text::Held(text)
-            };
             self.files.push((p.display().to_string(), text));
             if let Some(ast) = ast {
                 let dir = p.parent().unwrap_or(Path::new("."));
@@ -325,6 +349,36 @@ mod tests {
         let mut sources = Sources::default();
         sources.load(&[small], &Roots::default()).unwrap();
         assert!(matches!(sources.files[0].1, Text::Held(_)));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A large file, mapped, parses as its text read into memory does; one that is not UTF-8
+    /// is refused as a small one is, with the same message.
+    #[test]
+    fn a_mapped_file_parses_as_its_text_and_is_refused_as_a_read_one_is() {
+        let dir = std::env::temp_dir().join(format!("multipole-mapped-{}", std::process::id()));
+        let (path, text) = large_file(&dir);
+        let mut sources = Sources::default();
+        let (parsed, diags) = sources
+            .load(std::slice::from_ref(&path), &Roots::default())
+            .unwrap();
+        let (ast, read_diags) = parse_file(FileId(0), &text);
+        assert_eq!(Some(&parsed[0].ast), ast.as_ref());
+        assert_eq!(format!("{diags:?}"), format!("{read_diags:?}"));
+        let mut bad = text.into_bytes();
+        bad[10] = 0xff;
+        let small = dir.join("small.spec");
+        std::fs::write(&path, &bad).unwrap();
+        std::fs::write(&small, &bad[..100]).unwrap();
+        let refused = |p: &Path| {
+            let Err(e) = Sources::default().load(&[p.to_path_buf()], &Roots::default()) else {
+                panic!("{} is not UTF-8 and was read", p.display());
+            };
+            e.replace(&p.display().to_string(), "FILE")
+        };
+        let (large, small) = (refused(&path), refused(&small));
+        assert_eq!(large, small);
+        assert!(large.contains("valid UTF-8"), "{large}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

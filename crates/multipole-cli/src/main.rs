@@ -6,6 +6,7 @@
 //! error (a bug of multipole: please report it), as sysexits' EX_SOFTWARE.
 
 mod load;
+mod mapped;
 mod render;
 mod run;
 mod timings;
