@@ -310,14 +310,31 @@ mod tests {
         (path, text)
     }
 
-    #[test]
-    fn a_large_text_is_read_again_as_parsed_and_refused_once_changed() {
-        let dir = std::env::temp_dir().join(format!("multipole-release-{}", std::process::id()));
+    /// A large file in a folder of its own (`multipole-{tag}-{pid}`), loaded: the folder, the
+    /// file, its text, the sources and what loading gave.
+    #[allow(clippy::type_complexity)]
+    fn load_large(
+        tag: &str,
+    ) -> (
+        PathBuf,
+        PathBuf,
+        String,
+        Sources,
+        Vec<ParsedFile>,
+        Vec<Diagnostic>,
+    ) {
+        let dir = std::env::temp_dir().join(format!("multipole-{tag}-{}", std::process::id()));
         let (path, text) = large_file(&dir);
         let mut sources = Sources::default();
-        let (parsed, _) = sources
+        let (parsed, diags) = sources
             .load(std::slice::from_ref(&path), &Roots::default())
             .unwrap();
+        (dir, path, text, sources, parsed, diags)
+    }
+
+    #[test]
+    fn a_large_text_is_read_again_as_parsed_and_refused_once_changed() {
+        let (dir, path, text, sources, parsed, _) = load_large("release");
         assert_eq!(parsed.len(), 1);
         let id = FileId(0);
         assert!(matches!(sources.files[0].1, Text::Released { .. }));
@@ -356,12 +373,7 @@ mod tests {
     /// is refused as a small one is, with the same message.
     #[test]
     fn a_mapped_file_parses_as_its_text_and_is_refused_as_a_read_one_is() {
-        let dir = std::env::temp_dir().join(format!("multipole-mapped-{}", std::process::id()));
-        let (path, text) = large_file(&dir);
-        let mut sources = Sources::default();
-        let (parsed, diags) = sources
-            .load(std::slice::from_ref(&path), &Roots::default())
-            .unwrap();
+        let (dir, path, text, _, parsed, diags) = load_large("mapped");
         let (ast, read_diags) = parse_file(FileId(0), &text);
         assert_eq!(Some(&parsed[0].ast), ast.as_ref());
         assert_eq!(format!("{diags:?}"), format!("{read_diags:?}"));
