@@ -22,8 +22,9 @@ use multipole_tests::generate::{mesh, stiff_chain};
 type Phases = Vec<(String, f64)>;
 
 /// The `timings:` line of a command's standard error, as each phase's seconds and the peak
-/// MB, and its `memory:` line, as the peak MB when each phase ended.
-fn timings(args: &[&str]) -> (Phases, f64, Phases) {
+/// MB, its `memory:` line, as the peak MB when each phase ended, and its `cpu:` line, as the
+/// user and system seconds and the page faults (empty where the system does not say them).
+fn timings(args: &[&str]) -> (Phases, f64, Phases, Vec<f64>) {
     let out = Command::new(env!("CARGO_BIN_EXE_multipole"))
         .args(args)
         .arg("--timings")
@@ -63,7 +64,16 @@ fn timings(args: &[&str]) -> (Phases, f64, Phases) {
                 .collect()
         })
         .unwrap_or_default();
-    (phases, peak, memory)
+    let cpu = err
+        .lines()
+        .find_map(|l| l.strip_prefix("cpu: "))
+        .map(|line| {
+            line.split(", ")
+                .filter_map(|p| p.trim_end_matches(" s").rsplit_once(' ')?.1.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    (phases, peak, memory, cpu)
 }
 
 /// The command's allocator, so that the fresh pages below are taken as the command takes them
@@ -123,7 +133,7 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
             .unwrap_or(1)
             .max(1);
         let total = |phases: &Phases| phases.iter().map(|(_, s)| s).sum::<f64>();
-        let (phases, peak, memory) = (0..repeat)
+        let (phases, peak, memory, cpu) = (0..repeat)
             .map(|_| timings(&args))
             .min_by(|a, b| total(&a.0).total_cmp(&total(&b.0)))
             .expect("one run at least");
@@ -156,8 +166,15 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
             1 => String::new(),
             n => format!(" (fastest of {n})"),
         };
+        // How much of the time was the kernel's: at 10⁶ mostly clearing fresh pages.
+        let kernel = match cpu[..] {
+            [user, system, faults] => {
+                format!("  (user {user:.2} s, system {system:.2} s, {faults} page faults)")
+            }
+            _ => String::new(),
+        };
         println!(
-            "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}",
+            "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}{kernel}",
             text.join(", ")
         );
         if cmd == "check" && peak.is_finite() {

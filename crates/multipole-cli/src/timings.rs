@@ -2,7 +2,9 @@
 //! cost of a model can be measured through the real command (issue 20's scale benchmarks): a
 //! line `timings: PHASE SECONDS s, …, peak memory MB` and a line `memory: PHASE MB, …`, the
 //! peak resident memory when each phase (its last part) ended, so that what each phase adds
-//! to the peak shows.
+//! to the peak shows. A third line, `cpu: user SECONDS s, system SECONDS s, page faults N`, says
+//! how much of the time was the kernel's (at a million components mostly its clearing of fresh
+//! pages, `docs/performance.md`), where the system says it (Linux).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -51,6 +53,21 @@ fn peak_kb() -> Option<u64> {
         .ok()
 }
 
+/// This process's user and system time in seconds and its page faults (minor and major), from
+/// `/proc/self/stat` (Linux), whose times are in ticks of 1/100 s on every Linux the command
+/// runs on (`USER_HZ`).
+fn cpu() -> Option<(f64, f64, u64)> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the command's name, which is in parentheses and may hold spaces: the
+    // state is the 3rd field of the line, the faults the 10th and 12th, the times the 14th and
+    // 15th.
+    let rest: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let field = |n: usize| rest.get(n - 3)?.parse::<u64>().ok();
+    let faults = field(10)? + field(12)?;
+    let ticks = |n| field(n).map(|t| t as f64 / 100.0);
+    Some((ticks(14)?, ticks(15)?, faults))
+}
+
 fn mb(kb: u64) -> String {
     format!("{:.1} MB", kb as f64 / 1024.0)
 }
@@ -75,5 +92,8 @@ pub fn report() {
         .collect();
     if !memory.is_empty() {
         eprintln!("memory: {}", memory.join(", "));
+    }
+    if let Some((user, system, faults)) = cpu() {
+        eprintln!("cpu: user {user:.2} s, system {system:.2} s, page faults {faults}");
     }
 }

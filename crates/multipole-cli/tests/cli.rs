@@ -532,6 +532,29 @@ fn timings_report_every_phase() {
             .and_then(|(_, m)| m.strip_suffix(" MB")?.parse().ok())
             .unwrap_or(f64::NAN);
         assert!(memory[4] <= peak, "{err}");
+        // The process's own times and faults: a check has faulted pages in, and its times are
+        // at most the wall time of a command that has one thread at work (the clock of the
+        // times is coarse, 10 ms).
+        let cpu: Vec<f64> = err
+            .lines()
+            .find_map(|l| l.strip_prefix("cpu: "))
+            .unwrap_or_default()
+            .split(", ")
+            .filter_map(|p| p.trim_end_matches(" s").rsplit_once(' ')?.1.parse().ok())
+            .collect();
+        assert_eq!(cpu.len(), 3, "{err}");
+        let wall: f64 = line
+            .split(", ")
+            .filter_map(|p| {
+                p.strip_suffix(" s")?
+                    .rsplit_once(' ')?
+                    .1
+                    .parse::<f64>()
+                    .ok()
+            })
+            .sum();
+        assert!(cpu[2] > 0.0, "{err}");
+        assert!(cpu[0] + cpu[1] <= wall + 0.5, "{err}");
     }
 }
 
