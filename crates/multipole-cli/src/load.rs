@@ -61,18 +61,15 @@ fn read_and_parse(
     Text,
 )> {
     let file = std::fs::File::open(path)?;
-    let large = file.metadata()?.len() >= RELEASE_FROM as u64;
     let released = |text: &str| Text::Released {
         path: path.to_path_buf(),
         len: text.len(),
         crc: crc32fast::hash(text.as_bytes()),
     };
-    if large
-        && let Some(parsed) = crate::mapped::with_text(&file, |text| {
-            let (ast, d) = parse_file(id, text);
-            (ast, d, released(text))
-        })
-    {
+    if let Some(parsed) = crate::mapped::with_text(&file, RELEASE_FROM as u64, |text| {
+        let (ast, d) = parse_file(id, text);
+        (ast, d, released(text))
+    }) {
         return parsed;
     }
     let text = std::io::read_to_string(file)?;

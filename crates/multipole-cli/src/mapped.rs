@@ -22,15 +22,20 @@
 use std::fs::File;
 use std::io;
 
-/// Runs `f` on the text of `file` (a regular file of `len` bytes), mapped: `None` when it could
-/// not be mapped (the caller reads it instead), an error when it is not UTF-8 (the error
-/// reading it would give).
-pub fn with_text<R>(file: &File, f: impl FnOnce(&str) -> R) -> Option<io::Result<R>> {
-    if !file.metadata().ok()?.is_file() {
+/// Runs `f` on the text of `file`, mapped, if it is a regular file of `at_least` bytes or more:
+/// `None` when it is not, or could not be mapped (the caller reads it instead), an error when it
+/// is not UTF-8 (the error reading it would give).
+pub fn with_text<R>(
+    file: &File,
+    at_least: u64,
+    f: impl FnOnce(&str) -> R,
+) -> Option<io::Result<R>> {
+    let meta = file.metadata().ok()?;
+    if !meta.is_file() || meta.len() < at_least {
         return None;
     }
-    // SAFETY: a read-only private map of a regular file, dropped when this function returns
-    // (see the module's invariants for a file changed meanwhile).
+    // SAFETY: a read-only map of a regular file, dropped when this function returns (see the
+    // module's invariants for a file changed meanwhile).
     #[allow(unsafe_code)]
     let map = unsafe { memmap2::MmapOptions::new().map(file) }.ok()?;
     // The parser reads the text once from start to end.
@@ -42,4 +47,37 @@ pub fn with_text<R>(file: &File, f: impl FnOnce(&str) -> R) -> Option<io::Result
             "stream did not contain valid UTF-8",
         )),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A regular file long enough is mapped and read as written; one shorter, or a folder, is
+    /// left to be read; bytes that are not UTF-8 are refused as reading refuses them.
+    #[test]
+    fn a_regular_file_long_enough_is_mapped_as_written() {
+        let dir = std::env::temp_dir().join(format!("multipole-map-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("a.spec");
+        let text = "class A { pole p: Pa; }\n".repeat(1000);
+        std::fs::write(&path, &text).unwrap();
+        let file = File::open(&path).unwrap();
+        let len = text.len() as u64;
+        let seen = with_text(&file, len, str::to_string)
+            .expect("mapped")
+            .unwrap();
+        assert_eq!(seen, text);
+        assert!(with_text(&file, len + 1, |_| ()).is_none());
+        assert!(with_text(&File::open(&dir).unwrap(), 0, |_| ()).is_none());
+        let mut bad = text.into_bytes();
+        bad[3] = 0xff;
+        std::fs::write(&path, &bad).unwrap();
+        let mapped = with_text(&File::open(&path).unwrap(), 0, |_| ()).expect("mapped");
+        let read = std::fs::read_to_string(&path).unwrap_err();
+        let mapped = mapped.unwrap_err();
+        assert_eq!(mapped.kind(), read.kind());
+        assert_eq!(mapped.to_string(), read.to_string());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
