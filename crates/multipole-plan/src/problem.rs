@@ -523,15 +523,32 @@ impl<'m> Problem<'m> {
     /// The variables a process asks for.
     pub fn process_goal(&self) -> Vec<VarId> {
         let m = self.model;
-        let mut goal = Vec::new();
+        // Each once, in the order first named (a variable's id is its index in the model): a
+        // variable is kept as it is met, so that the list is never longer than the goal (the
+        // derivatives of a million states name each variable several times).
+        struct Firsts {
+            vars: Vec<VarId>,
+            seen: Vec<bool>,
+        }
+        impl Firsts {
+            fn push(&mut self, v: VarId) {
+                if !std::mem::replace(&mut self.seen[v.index()], true) {
+                    self.vars.push(v);
+                }
+            }
+        }
+        let mut goal = Firsts {
+            vars: Vec::new(),
+            seen: vec![false; m.vars.len()],
+        };
         let records = |records: &[multipole_model::process::Record],
                        plots: &[multipole_model::process::Plot],
-                       goal: &mut Vec<VarId>| {
+                       goal: &mut Firsts| {
             for r in records {
-                goal.extend(&r.vars);
+                r.vars.iter().for_each(|&v| goal.push(v));
             }
             for p in plots {
-                goal.extend(&p.ys);
+                p.ys.iter().for_each(|&v| goal.push(v));
                 if let PlotAxis::Var(v) = p.x {
                     goal.push(v);
                 }
@@ -560,10 +577,7 @@ impl<'m> Problem<'m> {
                 }
             }
         }
-        // Each once, in the order first named (a variable's id is its index in the model).
-        let mut seen = vec![false; m.vars.len()];
-        goal.retain(|v| !std::mem::replace(&mut seen[v.index()], true));
-        goal
+        goal.vars
     }
 
     /// The name of a class: its representative's dotted name.

@@ -402,9 +402,9 @@ impl Synth<'_, '_> {
                 self.report_missing(r, &why, &unconnected);
             }
         }
-        (0..self.p.nodes.len())
-            .filter(|&n| node_needed[n])
-            .collect()
+        let mut needed = Vec::with_capacity(node_needed.iter().filter(|&&b| b).count());
+        needed.extend((0..self.p.nodes.len()).filter(|&n| node_needed[n]));
+        needed
     }
 
     fn report_missing(
@@ -566,12 +566,14 @@ impl Synth<'_, '_> {
         drop(succ);
         // The components by their first node: each where the nodes, which are sorted, reach
         // its first member.
-        let by_first: Vec<u32> = comp_of
-            .iter()
-            .zip(nodes)
-            .filter(|&(&c, &n)| members.get(c as usize)[0] == n)
-            .map(|(&c, _)| c)
-            .collect();
+        let mut by_first: Vec<u32> = Vec::with_capacity(count);
+        by_first.extend(
+            comp_of
+                .iter()
+                .zip(nodes)
+                .filter(|&(&c, &n)| members.get(c as usize)[0] == n)
+                .map(|(&c, _)| c),
+        );
         let mut order = Groups::with_capacity(count, nodes.len());
         drop(comp_of);
         smallest_first(&by_first, &next, indegree, |c| {
