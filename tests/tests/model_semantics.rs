@@ -356,9 +356,9 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
     // A member that is a parameter, one that does not exist, an instance that does not, one
     // whose class has errors (left out, reported at its class), one declared twice (the first
     // is meant), an array named without an index, and a pole connected to itself.
-    let classes = format!("{classes}\nclass Bad {{ pole p; p = nosuch; }}");
+    let with_bad = format!("{classes}\nclass Bad {{ pole p; p = nosuch; }}");
     let bad = connected_both_ways(
-        &classes,
+        &with_bad,
         "r1: R; r2: R; v: V; x: Bad; v: R; t: R[2];",
         &[
             "connect r1.k = v.p;",
@@ -389,5 +389,56 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
             codes(&direct)
         );
     }
+    assert_eq!(direct, looped);
+    // Every connection of two plain ends, so that each is written where its binding will be
+    // before the instances are placed (none is left for after): the bindings made inside a
+    // subsystem come before the scheme's own, in the order written; the mistakes among them are
+    // reported once the instances are placed, in the order written, and their bindings left out.
+    let classes = format!("{classes}\nclass Two {{ r: R; s: R; connect r.p2 = s.p1; }}");
+    let pairs = [
+        "connect r1.p2 = v.p;",
+        "connect v.Qa = r2.p1;",
+        "connect r2.Q = v.Qb;",
+        "connect v.x = r1.Q;",
+    ];
+    let written = connected_both_ways(&classes, "tw: Two; r1: R; r2: R; v: V;", &pairs, "");
+    let (direct, looped) = (
+        bound_and_reported(&written[0]),
+        bound_and_reported(&written[1]),
+    );
+    let bound: Vec<String> = direct.0.iter().map(|(a, b)| format!("{a} = {b}")).collect();
+    assert_eq!(
+        bound,
+        [
+            "tw.r.p2 = tw.s.p1",
+            "r1.p2 = v.p",
+            "v.Qa = r2.p1",
+            "r2.Q = v.Qb",
+            "v.x = r1.Q"
+        ],
+        "{direct:#?}"
+    );
+    assert_eq!(direct, looped);
+    let mistaken = [
+        "connect r1.p2 = v.p;",
+        "connect r1.k = v.p;",
+        "connect r2.p2 = r2.p2;",
+        "connect v.x = r2.k;",
+    ];
+    let written = connected_both_ways(&classes, "tw: Two; r1: R; r2: R; v: V;", &mistaken, "");
+    let (direct, looped) = (
+        bound_and_reported(&written[0]),
+        bound_and_reported(&written[1]),
+    );
+    let codes: Vec<&str> = direct
+        .1
+        .iter()
+        .filter_map(|d| d.split(' ').next())
+        .collect();
+    assert_eq!(
+        codes,
+        ["NotAPole", "SelfConnection", "NotAPole"],
+        "{direct:#?}"
+    );
     assert_eq!(direct, looped);
 }

@@ -1252,47 +1252,7 @@ impl<'a> Flattener<'a> {
 
     /// Binds the variables of one connection together (each to the next).
     fn bind_all(&mut self, given: impl IntoIterator<Item = (VarId, Span)>) {
-        // Nearly every connection has two ends: none of these lists allocates for them.
-        let given: SmallVec<[(VarId, Span); 4]> = given.into_iter().collect();
-        let mut ends: SmallVec<[(VarId, Span); 4]> = SmallVec::with_capacity(given.len());
-        // The ends seen, by variable, for a connection of many (`connect a = b = c = ...` over
-        // a bus): a search of the ends before each was quadratic in them (10⁵ ends, 3 s).
-        let mut seen: FnvHashMap<VarId, Span> = FnvHashMap::default();
-        let many = given.len() > 16;
-        for (v, span) in given {
-            if !self.model.var(v).kind().connectable() {
-                let var = self.model.view(v);
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::NotAPole,
-                        span,
-                        format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
-                    )
-                    .with_label(var.span, "declared here")
-                    .with_note("only poles, states and splits can be connected"),
-                );
-                continue;
-            }
-            let prev = match many {
-                true => seen.get(&v).copied(),
-                false => ends.iter().find(|(e, _)| *e == v).map(|e| e.1),
-            };
-            if let Some(prev) = prev {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::SelfConnection,
-                        span,
-                        format!("`{}` is connected to itself", self.model.var_name(v)),
-                    )
-                    .with_label(prev, "the same pole"),
-                );
-                continue;
-            }
-            if many {
-                seen.insert(v, span);
-            }
-            ends.push((v, span));
-        }
+        let ends = self.bindable(given);
         for w in ends.windows(2) {
             self.second_ends.push(w[1].1);
             self.model.bindings.push(Binding {
@@ -1301,6 +1261,65 @@ impl<'a> Flattener<'a> {
                 span: w[0].1.to(w[1].1),
             });
         }
+    }
+
+    /// The ends of one connection that can be bound, in order: each that is not a pole, or
+    /// that the connection has already, is reported and left out.
+    fn bindable(
+        &mut self,
+        given: impl IntoIterator<Item = (VarId, Span)>,
+    ) -> SmallVec<[(VarId, Span); 4]> {
+        // Nearly every connection has two ends: none of these lists allocates for them.
+        let given: SmallVec<[(VarId, Span); 4]> = given.into_iter().collect();
+        let mut ends: SmallVec<[(VarId, Span); 4]> = SmallVec::with_capacity(given.len());
+        // The ends seen, by variable, for a connection of many (`connect a = b = c = ...` over
+        // a bus): a search of the ends before each was quadratic in them (10⁵ ends, 3 s).
+        let mut seen: FnvHashMap<VarId, Span> = FnvHashMap::default();
+        let many = given.len() > 16;
+        for (v, span) in given {
+            let prev = match many {
+                true => seen.get(&v).copied(),
+                false => ends.iter().find(|(e, _)| *e == v).map(|e| e.1),
+            };
+            if self.end_refused(v, span, prev) {
+                continue;
+            }
+            if many {
+                seen.insert(v, span);
+            }
+            ends.push((v, span));
+        }
+        ends
+    }
+
+    /// Whether the end `v` written at `span` cannot be bound, reported: it is not a pole, or
+    /// the connection already has it (`prev`, where; only asked of an end that is a pole).
+    fn end_refused(&mut self, v: VarId, span: Span, prev: Option<Span>) -> bool {
+        if !self.model.var(v).kind().connectable() {
+            let var = self.model.view(v);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::NotAPole,
+                    span,
+                    format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
+                )
+                .with_label(var.span, "declared here")
+                .with_note("only poles, states and splits can be connected"),
+            );
+            return true;
+        }
+        if let Some(prev) = prev {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::SelfConnection,
+                    span,
+                    format!("`{}` is connected to itself", self.model.var_name(v)),
+                )
+                .with_label(prev, "the same pole"),
+            );
+            return true;
+        }
+        false
     }
 
     /// Warns of each binding of two poles already bound together, and drops it: the first

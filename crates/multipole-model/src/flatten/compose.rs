@@ -170,6 +170,27 @@ pub(super) struct PairEnd {
     end: u32,
 }
 
+/// The scheme's connections of two plain ends, written at once where their bindings will be
+/// while every connection before them was one too (at a million instances, a list of them
+/// waiting for the instances, [`Pending::Pair`], was 320 MB written and read once). Each is a
+/// [`Binding`] whose ends hold the children's places, and its second end; what else it needs
+/// once the instances are placed is here. The first connection of another kind ends the
+/// writing: those written become pending pairs before it, so that every connection is bound
+/// in the order written.
+#[derive(Default)]
+struct Written {
+    direct: bool,
+    rest: Vec<WrittenRest>,
+}
+
+/// What a written pair's binding does not hold: its ends' members, and where its first end
+/// ends.
+#[derive(Clone, Copy)]
+struct WrittenRest {
+    locals: [u32; 2],
+    end: u32,
+}
+
 /// What the first step of [`Flattener::body`] made of each child.
 #[derive(Clone, Copy)]
 enum Child {
@@ -531,15 +552,25 @@ impl<'a> Flattener<'a> {
         }
 
         // 2. Loops unrolled: modifications recorded by target, connections kept for step 4. A
-        // scheme's connection of two ends `instance.member` is found at once.
-        let mut connects: Vec<Pending<'d>> = Vec::with_capacity(
-            wiring
-                .iter()
-                .filter(|w| matches!(w, Wire::Connect(_)))
-                .count(),
-        );
-        let mut loops: Loops = Vec::new();
+        // scheme's connection of two ends `instance.member` is found at once, and while every
+        // connection before it was one too, it is written where its binding will be (see
+        // `Written`).
+        let wires = wiring
+            .iter()
+            .filter(|w| matches!(w, Wire::Connect(_)))
+            .count();
         let scheme = matches!(ns.own, Own::Scheme) && ns.prefix.is_empty();
+        let mut written = Written::default();
+        let mut connects: Vec<Pending<'d>> = Vec::new();
+        if scheme && self.model.bindings.is_empty() && self.second_ends.is_empty() {
+            written.direct = true;
+            self.model.bindings.reserve(wires);
+            self.second_ends.reserve(wires);
+            written.rest.reserve(wires);
+        } else {
+            connects.reserve(wires);
+        }
+        let mut loops: Loops = Vec::new();
         let mut recent = Recent::default();
         for w in wiring {
             match w {
@@ -547,13 +578,28 @@ impl<'a> Flattener<'a> {
                     let mut end =
                         |(p, at)| self.pair_end(p, at, &names, &mut recent, &children, &state);
                     match c.plain_pair().map(|[a, b]| (end(a), end(b))) {
+                        Some((Some(x), Some(y))) if written.direct => {
+                            self.write_pair(c.span.file, [x, y], &mut written)
+                        }
                         Some((Some(x), Some(y))) => {
                             connects.push(Pending::Pair(c.span.file, [x, y]))
                         }
-                        _ => connects.push(Pending::Decl(c, None)),
+                        _ => {
+                            self.stop_writing(&mut written, &mut connects, wires);
+                            connects.push(Pending::Decl(c, None))
+                        }
                     }
                 }
-                w => self.unroll(ns, w, &mut loops, &mut connects),
+                w => {
+                    let before = connects.len();
+                    self.unroll(ns, w, &mut loops, &mut connects);
+                    if written.direct && connects.len() > before {
+                        // What the loop made goes after the pairs written before it.
+                        let made = connects.split_off(before);
+                        self.stop_writing(&mut written, &mut connects, wires);
+                        connects.extend(made);
+                    }
+                }
             }
         }
         // The scheme's own names are its instances' full names: the table of instances takes
@@ -566,9 +612,17 @@ impl<'a> Flattener<'a> {
         // once placed, if it was taken out of the library.
         const NONE: u32 = u32::MAX;
         let mut base_of: Vec<u32> = Vec::new();
-        if connects.iter().any(|p| matches!(p, Pending::Pair(..))) {
+        if !written.rest.is_empty() || connects.iter().any(|p| matches!(p, Pending::Pair(..))) {
             base_of = vec![NONE; children.len()];
         }
+        // The pairs written are set aside while the instances are placed: the bindings made
+        // inside them come first, as they would have been made.
+        let own = written.direct.then(|| {
+            (
+                std::mem::take(&mut self.model.bindings),
+                std::mem::take(&mut self.second_ends),
+            )
+        });
         for (i, (c, size)) in children.into_iter().zip(state).enumerate() {
             let size = match size {
                 Child::Skipped => continue,
@@ -621,8 +675,48 @@ impl<'a> Flattener<'a> {
             }
         }
 
-        // 4. The connections, now that every instance inside is placed. Room for a binding per
-        // pair of ends written (more for arrays, fewer for repeats): doubling would copy them all.
+        // 4. The connections, now that every instance inside is placed. The pairs written are
+        // bound where they are (as `bind_all` binds them: an end whose instance was not placed,
+        // its class has errors or it is one too many, is left out, already reported), after the
+        // bindings made inside the instances.
+        if let Some((mut bindings, mut seconds)) = own {
+            let mut kept = 0;
+            for (k, rest) in written.rest.iter().enumerate() {
+                let (b, second) = (&bindings[k], seconds[k]);
+                let first = Span {
+                    end: rest.end,
+                    ..b.span
+                };
+                let ends = [
+                    (b.a.0, rest.locals[0], first),
+                    (b.b.0, rest.locals[1], second),
+                ]
+                .into_iter()
+                .filter(|&(child, ..)| base_of[child as usize] != NONE)
+                .map(|(child, local, at)| (VarId(base_of[child as usize] + local), at));
+                if let [(a, at_a), (b, at_b)] = self.bindable(ends)[..] {
+                    bindings[kept] = Binding {
+                        a,
+                        b,
+                        span: at_a.to(at_b),
+                    };
+                    seconds[kept] = at_b;
+                    kept += 1;
+                }
+            }
+            bindings.truncate(kept);
+            seconds.truncate(kept);
+            drop(written);
+            if self.model.bindings.is_empty() && self.second_ends.is_empty() {
+                self.model.bindings = bindings;
+                self.second_ends = seconds;
+            } else {
+                self.model.bindings.extend(bindings);
+                self.second_ends.extend(seconds);
+            }
+        }
+        // Room for a binding per pair of ends written (more for arrays, fewer for repeats):
+        // doubling would copy them all.
         let pairs: usize = connects
             .iter()
             .map(|p| match p {
@@ -787,6 +881,63 @@ impl<'a> Flattener<'a> {
             start: at.start,
             end: at.end,
         })
+    }
+
+    /// Writes a scheme's connection of two plain ends where its binding will be (`Written`).
+    fn write_pair(&mut self, file: FileId, [x, y]: [PairEnd; 2], written: &mut Written) {
+        self.model.bindings.push(Binding {
+            a: VarId(x.child),
+            b: VarId(y.child),
+            span: Span {
+                file,
+                start: x.start,
+                end: y.end,
+            },
+        });
+        self.second_ends.push(Span {
+            file,
+            start: y.start,
+            end: y.end,
+        });
+        written.rest.push(WrittenRest {
+            locals: [x.local, y.local],
+            end: x.end,
+        });
+    }
+
+    /// Ends the writing of pairs (`Written`): those written so far become the first of the
+    /// connections waiting, room made for `wires` of them.
+    fn stop_writing<'d>(
+        &mut self,
+        written: &mut Written,
+        connects: &mut Vec<Pending<'d>>,
+        wires: usize,
+    ) {
+        if !written.direct {
+            return;
+        }
+        written.direct = false;
+        let bindings = std::mem::take(&mut self.model.bindings);
+        let seconds = std::mem::take(&mut self.second_ends);
+        let rest = std::mem::take(&mut written.rest);
+        let mut pending = Vec::with_capacity(wires);
+        pending.extend(bindings.iter().zip(&seconds).zip(&rest).map(|((b, s), r)| {
+            let x = PairEnd {
+                child: b.a.0,
+                local: r.locals[0],
+                start: b.span.start,
+                end: r.end,
+            };
+            let y = PairEnd {
+                child: b.b.0,
+                local: r.locals[1],
+                start: s.start,
+                end: s.end,
+            };
+            Pending::Pair(b.span.file, [x, y])
+        }));
+        pending.append(connects);
+        *connects = pending;
     }
 
     /// One item of a body, with the loop variables in scope.
