@@ -401,11 +401,11 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
         "connect r2.Q = v.Qb;",
         "connect v.x = r1.Q;",
     ];
-    let written = connected_both_ways(&classes, "tw: Two; r1: R; r2: R; v: V;", &pairs, "");
-    let (direct, looped) = (
-        bound_and_reported(&written[0]),
-        bound_and_reported(&written[1]),
-    );
+    let both = |connects: &[&str]| {
+        connected_both_ways(&classes, "tw: Two; r1: R; r2: R; v: V;", connects, "")
+            .map(|text| bound_and_reported(&text))
+    };
+    let [direct, looped] = both(&pairs);
     let bound: Vec<String> = direct.0.iter().map(|(a, b)| format!("{a} = {b}")).collect();
     assert_eq!(
         bound,
@@ -425,11 +425,7 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
         "connect r2.p2 = r2.p2;",
         "connect v.x = r2.k;",
     ];
-    let written = connected_both_ways(&classes, "tw: Two; r1: R; r2: R; v: V;", &mistaken, "");
-    let (direct, looped) = (
-        bound_and_reported(&written[0]),
-        bound_and_reported(&written[1]),
-    );
+    let [direct, looped] = both(&mistaken);
     let codes: Vec<&str> = direct
         .1
         .iter()
