@@ -1294,7 +1294,20 @@ impl<'a> Flattener<'a> {
 
     /// Whether the end `v` written at `span` cannot be bound, reported: it is not a pole, or
     /// the connection already has it (`prev`, where; only asked of an end that is a pole).
+    /// Asked of every end of millions: the report is apart, out of the way.
+    #[inline]
     fn end_refused(&mut self, v: VarId, span: Span, prev: Option<Span>) -> bool {
+        if prev.is_none() && self.model.var(v).kind().connectable() {
+            return false;
+        }
+        self.refuse_end(v, span, prev);
+        true
+    }
+
+    /// Reports why the end `v` cannot be bound (`end_refused`).
+    #[cold]
+    #[inline(never)]
+    fn refuse_end(&mut self, v: VarId, span: Span, prev: Option<Span>) {
         if !self.model.var(v).kind().connectable() {
             let var = self.model.view(v);
             self.diags.push(
@@ -1306,9 +1319,7 @@ impl<'a> Flattener<'a> {
                 .with_label(var.span, "declared here")
                 .with_note("only poles, states and splits can be connected"),
             );
-            return true;
-        }
-        if let Some(prev) = prev {
+        } else if let Some(prev) = prev {
             self.diags.push(
                 Diagnostic::new(
                     Code::SelfConnection,
@@ -1317,9 +1328,7 @@ impl<'a> Flattener<'a> {
                 )
                 .with_label(prev, "the same pole"),
             );
-            return true;
         }
-        false
     }
 
     /// Warns of each binding of two poles already bound together, and drops it: the first

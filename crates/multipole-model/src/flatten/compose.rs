@@ -687,6 +687,27 @@ impl<'a> Flattener<'a> {
                     end: rest.end,
                     ..b.span
                 };
+                // Nearly every pair: both instances placed, two poles, not the same one. It
+                // binds as it was written.
+                let var = |child: VarId, local: u32| {
+                    let base = base_of[child.index()];
+                    (base != NONE).then(|| VarId(base + local))
+                };
+                let pole = |v: VarId| self.model.var(v).kind().connectable();
+                if let (Some(x), Some(y)) = (var(b.a, rest.locals[0]), var(b.b, rest.locals[1]))
+                    && x != y
+                    && pole(x)
+                    && pole(y)
+                {
+                    bindings[kept] = Binding {
+                        a: x,
+                        b: y,
+                        span: first.to(second),
+                    };
+                    seconds[kept] = second;
+                    kept += 1;
+                    continue;
+                }
                 let ends = [
                     (b.a.0, rest.locals[0], first),
                     (b.b.0, rest.locals[1], second),
