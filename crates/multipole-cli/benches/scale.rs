@@ -109,8 +109,8 @@ fn write_fresh_pages(mb: &str) {
 }
 
 /// The growth of a command's time and memory from the previous size's (`prev`: size, time,
-/// peak memory).
-type Prev = Option<(usize, f64, f64)>;
+/// peak memory, user seconds).
+type Prev = Option<(usize, f64, f64, f64)>;
 
 fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) {
     let file = file.to_str().unwrap();
@@ -153,13 +153,22 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
                 }
             })
             .collect();
+        // The process's user seconds, where the system says them: their growth is the
+        // program's own, without the kernel's clearing of fresh pages.
+        let user = cpu.first().copied().unwrap_or(f64::NAN);
         let growth = match &prev[k] {
-            Some((n, t, m)) => format!(
-                "  (x{:.1} size: x{:.1} time, x{:.1} memory)",
-                size as f64 / *n as f64,
-                total / *t,
-                peak / *m
-            ),
+            Some((n, t, m, u)) => {
+                let own = match user / *u {
+                    g if g.is_finite() => format!(" (user x{g:.1})"),
+                    _ => String::new(),
+                };
+                format!(
+                    "  (x{:.1} size: x{:.1} time{own}, x{:.1} memory)",
+                    size as f64 / *n as f64,
+                    total / *t,
+                    peak / *m
+                )
+            }
             _ => String::new(),
         };
         let best = match repeat {
@@ -184,7 +193,7 @@ fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) 
                 peak * (1 << 20) as f64 / 1e9 / secs
             );
         }
-        prev[k] = Some((size, total, peak));
+        prev[k] = Some((size, total, peak, user));
     }
 }
 
