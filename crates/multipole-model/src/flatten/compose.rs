@@ -591,13 +591,10 @@ impl<'a> Flattener<'a> {
                     }
                 }
                 w => {
-                    let before = connects.len();
                     self.unroll(ns, w, &mut loops, &mut connects);
-                    if written.direct && connects.len() > before {
-                        // What the loop made goes after the pairs written before it.
-                        let made = connects.split_off(before);
+                    // While pairs are written nothing waits: what the loop made goes after them.
+                    if !connects.is_empty() {
                         self.stop_writing(&mut written, &mut connects, wires);
-                        connects.extend(made);
                     }
                 }
             }
@@ -682,46 +679,37 @@ impl<'a> Flattener<'a> {
         if let Some((mut bindings, mut seconds)) = own {
             let mut kept = 0;
             for (k, rest) in written.rest.iter().enumerate() {
-                let (b, second) = (&bindings[k], seconds[k]);
+                let (children, second) = ([bindings[k].a, bindings[k].b], seconds[k]);
                 let first = Span {
                     end: rest.end,
-                    ..b.span
+                    ..bindings[k].span
                 };
-                // Nearly every pair: both instances placed, two poles, not the same one. It
-                // binds as it was written.
-                let var = |child: VarId, local: u32| {
-                    let base = base_of[child.index()];
-                    (base != NONE).then(|| VarId(base + local))
+                let var = |i: usize| {
+                    let base = base_of[children[i].index()];
+                    (base != NONE).then(|| VarId(base + rest.locals[i]))
                 };
                 let pole = |v: VarId| self.model.var(v).kind().connectable();
-                if let (Some(x), Some(y)) = (var(b.a, rest.locals[0]), var(b.b, rest.locals[1]))
-                    && x != y
-                    && pole(x)
-                    && pole(y)
-                {
-                    bindings[kept] = Binding {
-                        a: x,
-                        b: y,
-                        span: first.to(second),
-                    };
-                    seconds[kept] = second;
-                    kept += 1;
-                    continue;
-                }
-                let ends = [
-                    (b.a.0, rest.locals[0], first),
-                    (b.b.0, rest.locals[1], second),
-                ]
-                .into_iter()
-                .filter(|&(child, ..)| base_of[child as usize] != NONE)
-                .map(|(child, local, at)| (VarId(base_of[child as usize] + local), at));
-                if let [(a, at_a), (b, at_b)] = self.bindable(ends)[..] {
+                let bound = match (var(0), var(1)) {
+                    // Nearly every pair: both instances placed, two poles, not the same one.
+                    (Some(x), Some(y)) if x != y && pole(x) && pole(y) => Some((x, y)),
+                    (x, y) => {
+                        let ends = [(x, first), (y, second)]
+                            .into_iter()
+                            .filter_map(|(v, at)| Some((v?, at)));
+                        match self.bindable(ends)[..] {
+                            [(x, _), (y, _)] => Some((x, y)),
+                            _ => None,
+                        }
+                    }
+                };
+                // Both ends kept: the binding is the pair as written.
+                if let Some((a, b)) = bound {
                     bindings[kept] = Binding {
                         a,
                         b,
-                        span: at_a.to(at_b),
+                        span: first.to(second),
                     };
-                    seconds[kept] = at_b;
+                    seconds[kept] = second;
                     kept += 1;
                 }
             }
@@ -927,7 +915,7 @@ impl<'a> Flattener<'a> {
     }
 
     /// Ends the writing of pairs (`Written`): those written so far become the first of the
-    /// connections waiting, room made for `wires` of them.
+    /// connections waiting, before those in `connects`, room made for `wires` of them.
     fn stop_writing<'d>(
         &mut self,
         written: &mut Written,
