@@ -437,4 +437,60 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
         "{direct:#?}"
     );
     assert_eq!(direct, looped);
+    // Connections of three ends and more among the pairs, each written as one group: each end
+    // is bound to the next, and an end left out (no pole, an end the connection has already,
+    // an instance not placed) joins its neighbours, as when the connection waits as written.
+    let classes = format!("{classes}\nclass Bad {{ pole p; p = nosuch; }}");
+    let groups = |connects: &[&str]| {
+        connected_both_ways(
+            &classes,
+            "tw: Two; r1: R; r2: R; v: V; w: V; x: Bad;",
+            connects,
+            "",
+        )
+        .map(|text| bound_and_reported(&text))
+    };
+    let names = |r: &(Vec<(String, String)>, Vec<String>)| -> Vec<String> {
+        r.0.iter().map(|(a, b)| format!("{a} = {b}")).collect()
+    };
+    let [direct, looped] = groups(&[
+        "connect r1.p2 = v.p = r2.p1;",
+        "connect r1.Q = v.Qa;",
+        "connect r2.Q = v.Qb = w.Qa = w.Qb;",
+        "connect w.p = r2.p2;",
+    ]);
+    assert_eq!(
+        names(&direct),
+        [
+            "tw.r.p2 = tw.s.p1",
+            "r1.p2 = v.p",
+            "v.p = r2.p1",
+            "r1.Q = v.Qa",
+            "r2.Q = v.Qb",
+            "v.Qb = w.Qa",
+            "w.Qa = w.Qb",
+            "w.p = r2.p2"
+        ],
+        "{direct:#?}"
+    );
+    assert_eq!(direct, looped);
+    let [direct, looped] = groups(&[
+        "connect r1.p2 = r1.k = v.p;",
+        "connect r2.p1 = v.Qa = r2.p1;",
+        "connect v.x = x.p = w.p;",
+        "connect w.Qa = w.Qb = r1.k = r2.Q;",
+    ]);
+    // A model with errors has no bindings to show: the mistakes, in the order written (the
+    // instance not placed reported at its class, once).
+    let codes: Vec<&str> = direct
+        .1
+        .iter()
+        .filter_map(|d| d.split(' ').next())
+        .collect();
+    assert_eq!(
+        codes,
+        ["UnknownName", "NotAPole", "SelfConnection", "NotAPole"],
+        "{direct:#?}"
+    );
+    assert_eq!(direct, looped);
 }

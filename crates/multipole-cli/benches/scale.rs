@@ -7,7 +7,9 @@
 //! phase shows its time and, where the peak memory grew in it, the peak when it ended.
 //! `SCALE_REPEAT=n` runs each command `n` times and shows the fastest run (this machine's noise
 //! is a tenth of a run and more; the growth between sizes is then the fastest against the
-//! fastest). After each check, the bench writes as much fresh memory as the check's peak and
+//! fastest); the rounds take the sizes in turn (all of a shape's sizes, then all again), so that
+//! each size's runs are spread over the same minutes as the others' and a slow stretch of the
+//! machine does not fall on one size's runs alone. After each check, the bench writes as much fresh memory as the check's peak and
 //! prints how fast that went: on a virtual machine the host backs a guest's fresh pages when
 //! they are first touched, a few hundred MB fast and gigabytes at a speed that varies from
 //! minute to minute, and a large check's time moves with it (`docs/performance.md`).
@@ -112,89 +114,136 @@ fn write_fresh_pages(mb: &str) {
 /// peak memory, user seconds).
 type Prev = Option<(usize, f64, f64, f64)>;
 
-fn row(label: &str, size: usize, file: &Path, out: &Path, prev: &mut [Prev; 2]) {
-    let file = file.to_str().unwrap();
+/// One run of a command: its phases, its peak MB, the peak when each phase ended, its user and
+/// system seconds and page faults, and the seconds a fresh process then took to write as much
+/// fresh memory (NaN after a `run`).
+type Sample = (Phases, f64, Phases, Vec<f64>, f64);
+
+/// The commands measured at a size: `check`, and `run` up to `SCALE_RUN_MAX`.
+fn commands(size: usize) -> Vec<&'static str> {
     let run_max: usize = std::env::var("SCALE_RUN_MAX")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(usize::MAX);
-    for (k, cmd) in ["check", "run"].into_iter().enumerate() {
-        if cmd == "run" && size > run_max {
-            continue;
-        }
-        let mut args = vec![cmd, file, "--no-default-lib"];
-        let out = out.to_str().unwrap();
-        if cmd == "run" {
-            args.extend(["--out", out]);
-        }
-        let repeat: usize = std::env::var("SCALE_REPEAT")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(1)
-            .max(1);
-        let total = |phases: &Phases| phases.iter().map(|(_, s)| s).sum::<f64>();
-        let (phases, peak, memory, cpu) = (0..repeat)
-            .map(|_| timings(&args))
-            .min_by(|a, b| total(&a.0).total_cmp(&total(&b.0)))
-            .expect("one run at least");
-        let total = total(&phases);
-        // Each phase's time, and the peak memory when it ended where that grew in it.
-        let mut last = 0.0;
-        let text: Vec<String> = phases
-            .iter()
-            .map(|(n, s)| {
-                let m = memory.iter().find(|(p, _)| p == n).map(|(_, m)| *m);
-                match m {
-                    Some(m) if m > last + 0.5 => {
-                        last = m;
-                        format!("{n} {s:.3} s to {m:.0} MB")
-                    }
-                    _ => format!("{n} {s:.3} s"),
-                }
-            })
-            .collect();
-        // The process's user seconds, where the system says them: their growth is the
-        // program's own, without the kernel's clearing of fresh pages.
-        let user = cpu.first().copied().unwrap_or(f64::NAN);
-        let growth = match &prev[k] {
-            Some((n, t, m, u)) => {
-                let own = match user / *u {
-                    g if g.is_finite() => format!(" (user x{g:.1})"),
-                    _ => String::new(),
-                };
-                format!(
-                    "  (x{:.1} size: x{:.1} time{own}, x{:.1} memory)",
-                    size as f64 / *n as f64,
-                    total / *t,
-                    peak / *m
-                )
-            }
-            _ => String::new(),
-        };
-        let best = match repeat {
-            1 => String::new(),
-            n => format!(" (fastest of {n})"),
-        };
-        // How much of the time was the kernel's: at 10⁶ mostly clearing fresh pages.
-        let kernel = match cpu[..] {
-            [user, system, faults] => {
-                format!("  (user {user:.2} s, system {system:.2} s, {faults} page faults)")
-            }
-            _ => String::new(),
-        };
-        println!(
-            "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}{kernel}",
-            text.join(", ")
-        );
-        if cmd == "check" && peak.is_finite() {
-            let secs = fresh_pages(peak);
-            println!(
-                "{label} {size:>7} fresh pages: {peak:.0} MB written in {secs:.3} s ({:.1} GB/s) just after",
-                peak * (1 << 20) as f64 / 1e9 / secs
-            );
-        }
-        prev[k] = Some((size, total, peak, user));
+    let mut cmds = vec!["check"];
+    if size <= run_max {
+        cmds.push("run");
     }
+    cmds
+}
+
+/// Runs `cmd` once on `file`, and after a check measures the fresh pages.
+fn sample(cmd: &str, file: &Path, out: &Path) -> Sample {
+    let mut args = vec![cmd, file.to_str().unwrap(), "--no-default-lib"];
+    if cmd == "run" {
+        args.extend(["--out", out.to_str().unwrap()]);
+    }
+    let (phases, peak, memory, cpu) = timings(&args);
+    let fresh = if cmd == "check" && peak.is_finite() {
+        fresh_pages(peak)
+    } else {
+        f64::NAN
+    };
+    (phases, peak, memory, cpu, fresh)
+}
+
+/// The sum of a run's phases.
+fn total(phases: &Phases) -> f64 {
+    phases.iter().map(|(_, s)| s).sum()
+}
+
+/// Measures every size of a shape, `SCALE_REPEAT` times, the sizes taken in turn in each round
+/// (the smallest to the largest, then again), so that the fastest run of each size comes from
+/// the same stretch of the machine's time as the others' and their growth is a ratio within one
+/// run; then prints a row for each size and command, its fastest run.
+fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)]) {
+    let repeat: usize = std::env::var("SCALE_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
+        .max(1);
+    let mut best: Vec<Vec<Option<Sample>>> = sizes
+        .iter()
+        .map(|(n, _, _)| vec![None; commands(*n).len()])
+        .collect();
+    for _ in 0..repeat {
+        for ((size, file, out), best) in sizes.iter().zip(&mut best) {
+            for (cmd, best) in commands(*size).into_iter().zip(best) {
+                let s = sample(cmd, file, out);
+                if best.as_ref().is_none_or(|b| total(&s.0) < total(&b.0)) {
+                    *best = Some(s);
+                }
+            }
+        }
+    }
+    let mut prev = [None, None];
+    for ((size, _, _), best) in sizes.iter().zip(best) {
+        for (k, (cmd, s)) in commands(*size).into_iter().zip(best).enumerate() {
+            if let Some(s) = s {
+                row(label, *size, cmd, repeat, s, &mut prev[k]);
+            }
+        }
+    }
+}
+
+fn row(label: &str, size: usize, cmd: &str, repeat: usize, s: Sample, prev: &mut Prev) {
+    let (phases, peak, memory, cpu, fresh) = s;
+    let total = total(&phases);
+    // Each phase's time, and the peak memory when it ended where that grew in it.
+    let mut last = 0.0;
+    let text: Vec<String> = phases
+        .iter()
+        .map(|(n, s)| {
+            let m = memory.iter().find(|(p, _)| p == n).map(|(_, m)| *m);
+            match m {
+                Some(m) if m > last + 0.5 => {
+                    last = m;
+                    format!("{n} {s:.3} s to {m:.0} MB")
+                }
+                _ => format!("{n} {s:.3} s"),
+            }
+        })
+        .collect();
+    // The process's user seconds, where the system says them: their growth is the program's
+    // own, without the kernel's clearing of fresh pages.
+    let user = cpu.first().copied().unwrap_or(f64::NAN);
+    let growth = match prev {
+        Some((n, t, m, u)) => {
+            let own = match user / *u {
+                g if g.is_finite() => format!(" (user x{g:.1})"),
+                _ => String::new(),
+            };
+            format!(
+                "  (x{:.1} size: x{:.1} time{own}, x{:.1} memory)",
+                size as f64 / *n as f64,
+                total / *t,
+                peak / *m
+            )
+        }
+        _ => String::new(),
+    };
+    let best = match repeat {
+        1 => String::new(),
+        n => format!(" (fastest of {n})"),
+    };
+    // How much of the time was the kernel's: at 10⁶ mostly clearing fresh pages.
+    let kernel = match cpu[..] {
+        [user, system, faults] => {
+            format!("  (user {user:.2} s, system {system:.2} s, {faults} page faults)")
+        }
+        _ => String::new(),
+    };
+    println!(
+        "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}{kernel}",
+        text.join(", ")
+    );
+    if fresh.is_finite() {
+        println!(
+            "{label} {size:>7} fresh pages: {peak:.0} MB written in {fresh:.3} s ({:.1} GB/s) just after",
+            peak * (1 << 20) as f64 / 1e9 / fresh
+        );
+    }
+    *prev = Some((size, total, peak, user));
 }
 
 /// Writes a generated spec and waits until it is on disk: the kernel would otherwise write
@@ -216,29 +265,24 @@ fn main() {
         .unwrap_or(100_000);
     let dir = std::env::temp_dir().join("multipole-scale");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut prev = [None, None];
+    let mut chains = Vec::new();
     for n in [1_000usize, 10_000, 100_000, 1_000_000]
         .into_iter()
         .filter(|&n| n <= max)
     {
-        let text = stiff_chain(n, "bdf", 1e-6, 0.01);
         let file = dir.join(format!("chain{n}.spec"));
-        write_synced(&file, &text);
-        row("chain", n, &file, &dir.join(format!("chain{n}")), &mut prev);
+        write_synced(&file, &stiff_chain(n, "bdf", 1e-6, 0.01));
+        chains.push((n, file, dir.join(format!("chain{n}"))));
     }
-    let mut prev = [None, None];
+    shape("chain", &chains);
+    let mut meshes = Vec::new();
     for k in [32usize, 100, 316, 1000]
         .into_iter()
         .filter(|&k| k * k <= max)
     {
         let file = dir.join(format!("mesh{k}.spec"));
         write_synced(&file, &mesh(k, "bdf", 0.01));
-        row(
-            "mesh ",
-            k * k,
-            &file,
-            &dir.join(format!("mesh{k}")),
-            &mut prev,
-        );
+        meshes.push((k * k, file, dir.join(format!("mesh{k}"))));
     }
+    shape("mesh ", &meshes);
 }

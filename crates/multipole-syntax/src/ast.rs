@@ -661,6 +661,21 @@ impl ConnectDecl {
         Some([(a, at(a, starts[0])), (b, at(b, starts[1]))])
     }
 
+    /// The ends' names and places, borrowed, when every end is a plain path (no index, its
+    /// segments one after another): a pair as [`ConnectDecl::plain_pair`] gives it, or each of
+    /// more ends (`connect r0.p2 = v0.p = r1.p1;`).
+    pub fn plain_ends(&self) -> Option<smallvec::SmallVec<[(&str, Span); 3]>> {
+        if let Some(pair) = self.plain_pair() {
+            return Some(pair.into_iter().collect());
+        }
+        let Ends::Many(many) = &self.ends else {
+            return None;
+        };
+        many.iter()
+            .map(|p| p.extra.is_none().then_some((p.names(), p.span)))
+            .collect()
+    }
+
     /// The number of ends.
     pub fn len(&self) -> usize {
         match &self.ends {

@@ -159,9 +159,11 @@ pub(super) enum Pending<'d> {
     /// and where the end is written. The declaration is freed here, before the instances are
     /// placed: a large scheme's connections are most of its syntax tree (`docs/performance.md`).
     Pair(FileId, [PairEnd; 2]),
+    /// Three or more such ends (`connect r0.p2 = v0.p = r1.p1;`), found as a pair's are.
+    Ends(FileId, Box<[PairEnd]>),
 }
 
-/// An end of a [`Pending::Pair`], in the connection's file.
+/// An end of a [`Pending::Pair`] or [`Pending::Ends`], in the connection's file.
 #[derive(Clone, Copy)]
 pub(super) struct PairEnd {
     child: u32,
@@ -170,17 +172,21 @@ pub(super) struct PairEnd {
     end: u32,
 }
 
-/// The scheme's connections of two plain ends, written at once where their bindings will be
-/// while every connection before them was one too (at a million instances, a list of them
-/// waiting for the instances, [`Pending::Pair`], was 320 MB written and read once). Each is a
-/// [`Binding`] whose ends hold the children's places, and its second end; what else it needs
-/// once the instances are placed is here. The first connection of another kind ends the
-/// writing: those written become pending pairs before it, so that every connection is bound
-/// in the order written.
+/// The scheme's connections of plain ends, written at once where their bindings will be while
+/// every connection before them was one too (at a million instances, a list of them waiting
+/// for the instances, [`Pending::Pair`], was 320 MB written and read once). Each pair of ends
+/// is a [`Binding`] whose ends hold the children's places, and its second end; what else it
+/// needs once the instances are placed is here. A connection of more ends is written as the
+/// bindings of each end with the next, and kept as one group: once placed, its ends are bound
+/// as `bind_all` binds them (an end left out joins its neighbours). The first connection of
+/// another kind ends the writing: those written become pending pairs and ends before it, so
+/// that every connection is bound in the order written.
 #[derive(Default)]
 struct Written {
     direct: bool,
     rest: Vec<WrittenRest>,
+    /// The connections of more than two ends: the first of their bindings, and how many.
+    groups: Vec<(u32, u32)>,
 }
 
 /// What a written pair's binding does not hold: its ends' members, and where its first end
@@ -555,10 +561,14 @@ impl<'a> Flattener<'a> {
         // scheme's connection of two ends `instance.member` is found at once, and while every
         // connection before it was one too, it is written where its binding will be (see
         // `Written`).
+        // Room for a binding per pair of ends written (more in loops, fewer for repeats).
         let wires = wiring
             .iter()
-            .filter(|w| matches!(w, Wire::Connect(_)))
-            .count();
+            .map(|w| match w {
+                Wire::Connect(c) => c.len().saturating_sub(1),
+                _ => 0,
+            })
+            .sum();
         let scheme = matches!(ns.own, Own::Scheme) && ns.prefix.is_empty();
         let mut written = Written::default();
         let mut connects: Vec<Pending<'d>> = Vec::new();
@@ -577,16 +587,31 @@ impl<'a> Flattener<'a> {
                 Wire::Connect(c) if scheme => {
                     let mut end =
                         |(p, at)| self.pair_end(p, at, &names, &mut recent, &children, &state);
+                    let file = c.span.file;
                     match c.plain_pair().map(|[a, b]| (end(a), end(b))) {
                         Some((Some(x), Some(y))) if written.direct => {
-                            self.write_pair(c.span.file, [x, y], &mut written)
+                            self.write_pair(file, [x, y], &mut written)
                         }
-                        Some((Some(x), Some(y))) => {
-                            connects.push(Pending::Pair(c.span.file, [x, y]))
-                        }
-                        _ => {
+                        Some((Some(x), Some(y))) => connects.push(Pending::Pair(file, [x, y])),
+                        Some(_) => {
                             self.stop_writing(&mut written, &mut connects, wires);
                             connects.push(Pending::Decl(c, None))
+                        }
+                        // More ends: found as a pair's are, or waiting as written.
+                        None => {
+                            let found: Option<SmallVec<[PairEnd; 3]>> = c
+                                .plain_ends()
+                                .and_then(|e| e.into_iter().map(end).collect());
+                            match found {
+                                Some(ends) if written.direct => {
+                                    self.write_ends(file, &ends, &mut written)
+                                }
+                                Some(ends) => connects.push(Pending::Ends(file, ends[..].into())),
+                                None => {
+                                    self.stop_writing(&mut written, &mut connects, wires);
+                                    connects.push(Pending::Decl(c, None))
+                                }
+                            }
                         }
                     }
                 }
@@ -609,7 +634,11 @@ impl<'a> Flattener<'a> {
         // once placed, if it was taken out of the library.
         const NONE: u32 = u32::MAX;
         let mut base_of: Vec<u32> = Vec::new();
-        if !written.rest.is_empty() || connects.iter().any(|p| matches!(p, Pending::Pair(..))) {
+        if !written.rest.is_empty()
+            || connects
+                .iter()
+                .any(|p| matches!(p, Pending::Pair(..) | Pending::Ends(..)))
+        {
             base_of = vec![NONE; children.len()];
         }
         // The pairs written are set aside while the instances are placed: the bindings made
@@ -678,40 +707,56 @@ impl<'a> Flattener<'a> {
         // bindings made inside the instances.
         if let Some((mut bindings, mut seconds)) = own {
             let mut kept = 0;
-            for (k, rest) in written.rest.iter().enumerate() {
-                let (children, second) = ([bindings[k].a, bindings[k].b], seconds[k]);
-                let first = Span {
-                    end: rest.end,
-                    ..bindings[k].span
-                };
-                let var = |i: usize| {
-                    let base = base_of[children[i].index()];
-                    (base != NONE).then(|| VarId(base + rest.locals[i]))
-                };
-                let pole = |v: VarId| self.model.var(v).kind().connectable();
-                let bound = match (var(0), var(1)) {
-                    // Nearly every pair: both instances placed, two poles, not the same one.
-                    (Some(x), Some(y)) if x != y && pole(x) && pole(y) => Some((x, y)),
-                    (x, y) => {
-                        let ends = [(x, first), (y, second)]
-                            .into_iter()
-                            .filter_map(|(v, at)| Some((v?, at)));
-                        match self.bindable(ends)[..] {
-                            [(x, _), (y, _)] => Some((x, y)),
-                            _ => None,
-                        }
+            let mut groups = written.groups.iter().peekable();
+            let mut k = 0;
+            while k < written.rest.len() {
+                // A connection of m + 1 ends is m bindings written, bound as one.
+                let m = match groups.peek() {
+                    Some(&&(first, m)) if first as usize == k => {
+                        groups.next();
+                        m as usize
                     }
+                    _ => 1,
                 };
-                // Both ends kept: the binding is the pair as written.
-                if let Some((a, b)) = bound {
-                    bindings[kept] = Binding {
-                        a,
-                        b,
-                        span: first.to(second),
+                // End `side` of binding `j`: its variable, if its instance was placed, and where
+                // it is written.
+                let end = |j: usize, side: usize| {
+                    let (rest, b) = (&written.rest[j], &bindings[j]);
+                    let base = base_of[[b.a, b.b][side].index()];
+                    let var = (base != NONE).then(|| VarId(base + rest.locals[side]));
+                    let at = match side {
+                        0 => Span {
+                            end: rest.end,
+                            ..b.span
+                        },
+                        _ => seconds[j],
                     };
-                    seconds[kept] = second;
+                    (var, at)
+                };
+                let ends: SmallVec<[(Option<VarId>, Span); 3]> = std::iter::once(end(k, 0))
+                    .chain((k..k + m).map(|j| end(j, 1)))
+                    .collect();
+                let pole =
+                    |v: &Option<VarId>| v.is_some_and(|v| self.model.var(v).kind().connectable());
+                // Nearly every connection: its instances placed, its ends poles, no two the same.
+                let plain = ends.iter().all(|(v, _)| pole(v))
+                    && ends.len() <= 16
+                    && (1..ends.len()).all(|i| ends[..i].iter().all(|e| e.0 != ends[i].0));
+                let chosen: SmallVec<[(VarId, Span); 4]> = match plain {
+                    true => ends.iter().filter_map(|&(v, at)| Some((v?, at))).collect(),
+                    false => self.bindable(ends.iter().filter_map(|&(v, at)| Some((v?, at)))),
+                };
+                // Each end kept bound to the next (no more than were written).
+                for w in chosen.windows(2) {
+                    bindings[kept] = Binding {
+                        a: w[0].0,
+                        b: w[1].0,
+                        span: w[0].1.to(w[1].1),
+                    };
+                    seconds[kept] = w[1].1;
                     kept += 1;
                 }
+                k += m;
             }
             bindings.truncate(kept);
             seconds.truncate(kept);
@@ -731,29 +776,32 @@ impl<'a> Flattener<'a> {
             .map(|p| match p {
                 Pending::Decl(c, _) => c.len().saturating_sub(1),
                 Pending::Pair(..) => 1,
+                Pending::Ends(_, ends) => ends.len() - 1,
             })
             .sum();
         self.model.bindings.reserve(pairs);
         self.second_ends.reserve(pairs);
-        // Each is freed once connected, if it was taken out of the library.
+        // Each is freed once connected, if it was taken out of the library. The ends found
+        // before the instances were placed are bound as `connect_ends` binds them: an end whose
+        // instance was not placed (its class has errors, or it is one too many) is left out,
+        // already reported.
+        let found = |file: FileId, ends: &[PairEnd]| -> SmallVec<[(VarId, Span); 4]> {
+            ends.iter()
+                .filter(|e| base_of[e.child as usize] != NONE)
+                .map(|e| {
+                    let (start, end) = (e.start, e.end);
+                    let var = VarId(base_of[e.child as usize] + e.local);
+                    (var, Span { file, start, end })
+                })
+                .collect()
+        };
         for p in connects {
             match p {
                 Pending::Decl(decl, loops) => {
                     self.connect_ends(ns, &decl, loops.as_deref().unwrap_or(&Vec::new()))
                 }
-                // As `connect_ends` binds them: an end whose instance was not placed (its
-                // class has errors, or it is one too many) is left out, already reported.
-                Pending::Pair(file, ends) => {
-                    let vars = ends
-                        .iter()
-                        .filter(|e| base_of[e.child as usize] != NONE)
-                        .map(|e| {
-                            let (start, end) = (e.start, e.end);
-                            let var = VarId(base_of[e.child as usize] + e.local);
-                            (var, Span { file, start, end })
-                        });
-                    self.bind_all(vars);
-                }
+                Pending::Pair(file, pair) => self.bind_all(found(file, &pair)),
+                Pending::Ends(file, ends) => self.bind_all(found(file, &ends)),
             }
         }
 
@@ -914,6 +962,20 @@ impl<'a> Flattener<'a> {
         });
     }
 
+    /// Writes a scheme's connection of more than two plain ends found (`Written`): the binding
+    /// of each end with the next, kept as one group.
+    fn write_ends(&mut self, file: FileId, ends: &[PairEnd], written: &mut Written) {
+        if let &[x, y] = ends {
+            return self.write_pair(file, [x, y], written);
+        }
+        written
+            .groups
+            .push((written.rest.len() as u32, ends.len() as u32 - 1));
+        for w in ends.windows(2) {
+            self.write_pair(file, [w[0], w[1]], written);
+        }
+    }
+
     /// Ends the writing of pairs (`Written`): those written so far become the first of the
     /// connections waiting, before those in `connects`, room made for `wires` of them.
     fn stop_writing<'d>(
@@ -930,21 +992,37 @@ impl<'a> Flattener<'a> {
         let seconds = std::mem::take(&mut self.second_ends);
         let rest = std::mem::take(&mut written.rest);
         let mut pending = Vec::with_capacity(wires);
-        pending.extend(bindings.iter().zip(&seconds).zip(&rest).map(|((b, s), r)| {
-            let x = PairEnd {
-                child: b.a.0,
-                local: r.locals[0],
-                start: b.span.start,
-                end: r.end,
+        let end = |k: usize, side: usize| {
+            let (b, r) = (&bindings[k], &rest[k]);
+            let (start, end) = match side {
+                0 => (b.span.start, r.end),
+                _ => (seconds[k].start, seconds[k].end),
             };
-            let y = PairEnd {
-                child: b.b.0,
-                local: r.locals[1],
-                start: s.start,
-                end: s.end,
-            };
-            Pending::Pair(b.span.file, [x, y])
-        }));
+            PairEnd {
+                child: [b.a, b.b][side].0,
+                local: r.locals[side],
+                start,
+                end,
+            }
+        };
+        let mut groups = written.groups.drain(..).peekable();
+        let mut k = 0;
+        while k < rest.len() {
+            let file = bindings[k].span.file;
+            match groups.peek() {
+                Some(&(first, m)) if first as usize == k => {
+                    groups.next();
+                    let m = m as usize;
+                    let ends = std::iter::once(end(k, 0)).chain((k..k + m).map(|j| end(j, 1)));
+                    pending.push(Pending::Ends(file, ends.collect()));
+                    k += m;
+                }
+                _ => {
+                    pending.push(Pending::Pair(file, [end(k, 0), end(k, 1)]));
+                    k += 1;
+                }
+            }
+        }
         pending.append(connects);
         *connects = pending;
     }
