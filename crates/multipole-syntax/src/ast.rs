@@ -567,11 +567,12 @@ pub struct NamedArg {
 
 /// `connect a.p2 = b.p1;` (two or more ends, all bound together).
 ///
-/// A large scheme has millions, nearly all of two plain ends (`a.p2 = b.p1`, no index, each
-/// written without space). Those keep both names in one string, inline when short, and where
-/// each starts: 56 bytes and no allocation of their own, against 128 for two [`Path`]s. The ends
-/// are read through [`ConnectDecl::ends`], as paths either way. Compared, printed and serialised
-/// as the paths they stand for.
+/// A large scheme has millions, nearly all of two or three plain ends (`a.p2 = b.p1`, no index,
+/// each written without space). Those keep their names in one string, inline when short, and
+/// where each starts: 64 bytes and no allocation of their own for two (against 128 for two
+/// [`Path`]s), 64 and the string for three (against 144 for three paths). The ends are read
+/// through [`ConnectDecl::ends`], as paths either way. Compared, printed and serialised as the
+/// paths they stand for.
 #[derive(Clone, Serialize, Deserialize)]
 #[serde(from = "ConnectText", into = "ConnectText")]
 pub struct ConnectDecl {
@@ -582,9 +583,9 @@ pub struct ConnectDecl {
 
 #[derive(Clone)]
 enum Ends {
-    /// Two plain paths in the connection's file: their names joined by `=` (which no name has),
-    /// and where each starts.
-    Two { names: Name, starts: [u32; 2] },
+    /// Two or three plain paths in the connection's file: their names joined by `=` (which no
+    /// name has), and where each starts (the third start unused for two).
+    Joined { names: Name, starts: [u32; 3] },
     /// Any other: exactly as many paths as written.
     Many(Box<[Path]>),
 }
@@ -592,7 +593,7 @@ enum Ends {
 /// The ends of a [`ConnectDecl`], as paths: made for a compact pair, borrowed otherwise.
 #[derive(Debug)]
 pub enum ConnectEnds<'a> {
-    Two([Path; 2]),
+    Made(smallvec::SmallVec<[Path; 3]>),
     Many(&'a [Path]),
 }
 
@@ -601,7 +602,7 @@ impl std::ops::Deref for ConnectEnds<'_> {
 
     fn deref(&self) -> &[Path] {
         match self {
-            ConnectEnds::Two(two) => two,
+            ConnectEnds::Made(made) => made,
             ConnectEnds::Many(many) => many,
         }
     }
@@ -618,13 +619,14 @@ impl ConnectDecl {
                 && !p.names.contains('=')
         };
         let ends = match &ends[..] {
-            [a, b] if plain(a) && plain(b) => {
-                let names = joined(&a.names, &b.names);
-                Ends::Two {
-                    names,
-                    starts: [a.span.start, b.span.start],
-                }
-            }
+            [a, b] if plain(a) && plain(b) => Ends::Joined {
+                names: joined(&[&a.names, &b.names]),
+                starts: [a.span.start, b.span.start, 0],
+            },
+            [a, b, c] if plain(a) && plain(b) && plain(c) => Ends::Joined {
+                names: joined(&[&a.names, &b.names, &c.names]),
+                starts: [a.span.start, b.span.start, c.span.start],
+            },
             _ => Ends::Many(ends.into_vec().into_boxed_slice()),
         };
         ConnectDecl { docs, ends, span }
@@ -632,27 +634,50 @@ impl ConnectDecl {
 
     /// The ends, in the order written.
     pub fn ends(&self) -> ConnectEnds<'_> {
-        if let Some(pair) = self.plain_pair() {
-            return ConnectEnds::Two(pair.map(|(names, span)| Path {
-                names: Name::from(names),
-                extra: None,
-                span,
-            }));
-        }
         match &self.ends {
             Ends::Many(many) => ConnectEnds::Many(many),
-            // Never: a pair's names always hold the `=` that joins them.
-            Ends::Two { .. } => ConnectEnds::Many(&[]),
+            Ends::Joined { .. } => ConnectEnds::Made(
+                self.joined()
+                    .map(|(names, span)| Path {
+                        names: Name::from(names),
+                        extra: None,
+                        span,
+                    })
+                    .collect(),
+            ),
         }
+    }
+
+    /// The names and places of joined ends (none for others).
+    fn joined(&self) -> impl Iterator<Item = (&str, Span)> + '_ {
+        let (names, starts) = match &self.ends {
+            Ends::Joined { names, starts } => (names.as_str(), &starts[..]),
+            Ends::Many(_) => ("", &[][..]),
+        };
+        names
+            .split('=')
+            .zip(starts)
+            .filter(|_| !names.is_empty())
+            .map(|(name, &start)| {
+                let span = Span {
+                    file: self.span.file,
+                    start,
+                    end: start + name.len() as u32,
+                };
+                (name, span)
+            })
     }
 
     /// The two ends' names and places, borrowed, when the connection is of two plain paths in
     /// its own file (what a large scheme's connections nearly all are).
     pub fn plain_pair(&self) -> Option<[(&str, Span); 2]> {
-        let Ends::Two { names, starts } = &self.ends else {
+        let Ends::Joined { names, starts } = &self.ends else {
             return None;
         };
         let (a, b) = names.split_once('=')?;
+        if b.contains('=') {
+            return None;
+        }
         let at = |name: &str, start: u32| Span {
             file: self.span.file,
             start,
@@ -665,11 +690,8 @@ impl ConnectDecl {
     /// segments one after another): a pair as [`ConnectDecl::plain_pair`] gives it, or each of
     /// more ends (`connect r0.p2 = v0.p = r1.p1;`).
     pub fn plain_ends(&self) -> Option<smallvec::SmallVec<[(&str, Span); 3]>> {
-        if let Some(pair) = self.plain_pair() {
-            return Some(pair.into_iter().collect());
-        }
         let Ends::Many(many) = &self.ends else {
-            return None;
+            return Some(self.joined().collect());
         };
         many.iter()
             .map(|p| p.extra.is_none().then_some((p.names(), p.span)))
@@ -679,7 +701,7 @@ impl ConnectDecl {
     /// The number of ends.
     pub fn len(&self) -> usize {
         match &self.ends {
-            Ends::Two { .. } => 2,
+            Ends::Joined { names, .. } => 1 + names.bytes().filter(|&b| b == b'=').count(),
             Ends::Many(many) => many.len(),
         }
     }
@@ -690,24 +712,33 @@ impl ConnectDecl {
     }
 }
 
-/// `a=b`, made inline where it fits without growing a string piece by piece (a large scheme
-/// has millions).
-fn joined(a: &str, b: &str) -> Name {
+/// `a=b` or `a=b=c`, made inline where it fits, or at once in a string of its length, without
+/// growing a string piece by piece (a large scheme has millions).
+fn joined(parts: &[&str]) -> Name {
     const INLINE: usize = std::mem::size_of::<Name>();
-    let n = a.len() + 1 + b.len();
+    let n = parts.iter().map(|p| p.len() + 1).sum::<usize>() - 1;
     if n <= INLINE {
         let mut buf = [0u8; INLINE];
-        buf[..a.len()].copy_from_slice(a.as_bytes());
-        buf[a.len()] = b'=';
-        buf[a.len() + 1..n].copy_from_slice(b.as_bytes());
+        let mut at = 0;
+        for (i, p) in parts.iter().enumerate() {
+            if i > 0 {
+                buf[at] = b'=';
+                at += 1;
+            }
+            buf[at..at + p.len()].copy_from_slice(p.as_bytes());
+            at += p.len();
+        }
         if let Ok(text) = std::str::from_utf8(&buf[..n]) {
             return Name::from(text);
         }
     }
     let mut names = Name::with_capacity(n);
-    names.push_str(a);
-    names.push('=');
-    names.push_str(b);
+    for (i, p) in parts.iter().enumerate() {
+        if i > 0 {
+            names.push('=');
+        }
+        names.push_str(p);
+    }
     names
 }
 
@@ -908,7 +939,8 @@ pub enum RecordRate {
 #[cfg(target_pointer_width = "64")]
 const _: () = {
     assert!(std::mem::size_of::<SchemeItem>() <= 16);
-    assert!(std::mem::size_of::<ConnectDecl>() <= 56);
+    // Five to eight words take one 64-byte block of the allocator alike.
+    assert!(std::mem::size_of::<ConnectDecl>() <= 64);
     assert!(std::mem::size_of::<InstanceDecl>() <= 128);
     assert!(std::mem::size_of::<Docs>() <= 8);
 };
@@ -946,9 +978,21 @@ mod tests {
             assert_eq!(format!("{:?}", two.docs), "[]");
             let names = |c: &ConnectDecl| c.ends().iter().map(Path::dotted).collect::<Vec<_>>();
             assert_eq!(names(three), ["a.p", "b.p", "c.p"]);
-            assert!(matches!(three.ends, Ends::Many(_)));
+            assert!(matches!(three.ends, Ends::Joined { .. }));
+            assert_eq!(three.len(), 3);
+            assert!(three.plain_pair().is_none());
+            let plain = three.plain_ends().expect("three plain ends");
+            fn at((name, span): (&str, Span), src: &str) -> String {
+                assert_eq!(&src[span.start as usize..span.end as usize], name);
+                name.to_string()
+            }
+            let plain: Vec<String> = plain.into_iter().map(|e| at(e, src)).collect();
+            assert_eq!(plain, ["a.p", "b.p", "c.p"]);
             assert_eq!(names(two), ["a.q", "b.q"]);
-            assert!(matches!(two.ends, Ends::Two { .. }));
+            assert!(matches!(two.ends, Ends::Joined { .. }));
+            assert_eq!(two.len(), 2);
+            let pair = two.plain_pair().expect("a plain pair");
+            assert_eq!(pair.map(|e| at(e, src)), ["a.q", "b.q"]);
         }
     }
 
