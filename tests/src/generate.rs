@@ -58,6 +58,16 @@ pub fn resistor_volume_chain(n: usize) -> String {
 /// resistors into a tank, with time constants from 2 µs (each volume with its resistor) to about
 /// a millisecond (the whole chain). `method` and `step` as in the language.
 pub fn stiff_chain(n: usize, method: &str, step: f64, until: f64) -> String {
+    chain_written(n, method, step, until, false)
+}
+
+/// [`stiff_chain`] with its pressures joined as issue 20 writes them, three ends a connection
+/// (`connect r{i}.p2 = v{i}.p = r{i+1}.p1;`): the same model.
+pub fn stiff_chain_joined(n: usize, method: &str, step: f64, until: f64) -> String {
+    chain_written(n, method, step, until, true)
+}
+
+fn chain_written(n: usize, method: &str, step: f64, until: f64, joined: bool) -> String {
     let mut s = String::from(
         "class ResL {\n    param R: Pa*s/m3 = 1e9;\n    pole p1: Pa;\n    pole p2: Pa;\n    pole Q: m3/s;\n    p1 - p2 = R * Q;\n}\n\
          class Volume {\n    param C: m3/Pa = 2e-15;\n    pole Qin: m3/s;\n    pole Qout: m3/s;\n    state p: Pa = 0;\n    der p = (Qin - Qout) / C;\n}\n\
@@ -70,14 +80,20 @@ pub fn stiff_chain(n: usize, method: &str, step: f64, until: f64) -> String {
     }
     s.push_str("    rt: ResL;\n    connect src.p = r0.p1;\n");
     for i in 0..n {
-        s.push_str(&format!(
-            "    connect r{i}.p2 = v{i}.p;\n    connect r{i}.Q = v{i}.Qin;\n"
-        ));
         let next = if i + 1 < n {
             format!("r{}", i + 1)
         } else {
             "rt".to_string()
         };
+        if joined {
+            s.push_str(&format!(
+                "    connect r{i}.p2 = v{i}.p = {next}.p1;\n    connect r{i}.Q = v{i}.Qin;\n    connect v{i}.Qout = {next}.Q;\n"
+            ));
+            continue;
+        }
+        s.push_str(&format!(
+            "    connect r{i}.p2 = v{i}.p;\n    connect r{i}.Q = v{i}.Qin;\n"
+        ));
         s.push_str(&format!(
             "    connect v{i}.p = {next}.p1;\n    connect v{i}.Qout = {next}.Q;\n"
         ));

@@ -440,3 +440,35 @@ scheme S {
     assert!(close(value(&m, &x, "k2.b"), 4.0, 1e-12));
     assert!(close(value(&m, &x, "k3.b"), 3.0, 1e-9));
 }
+
+/// The chain written with three ends a connection, as issue 20 writes it (each written as one
+/// group before the instances are placed), is the chain of two ends a connection: the same
+/// bindings (each in the order its text has it) and the same plan.
+#[test]
+fn a_chain_joined_three_ends_a_connection_is_the_chain_joined_two_by_two() {
+    let n = 2_000;
+    let [two, three] = [
+        multipole_tests::generate::stiff_chain(n, "bdf", 1e-7, 1e-3),
+        multipole_tests::generate::stiff_chain_joined(n, "bdf", 1e-7, 1e-3),
+    ]
+    .map(|text| {
+        let mut c = multipole_tests::check_text(&text);
+        assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+        let (model, plan) = (c.models.remove(0), c.plans.remove(0));
+        let mut bound: Vec<(String, String)> = model
+            .bindings
+            .iter()
+            .map(|b| {
+                (
+                    model.var_name(b.a).to_string(),
+                    model.var_name(b.b).to_string(),
+                )
+            })
+            .collect();
+        bound.sort();
+        (bound, plan_ron(&plan))
+    });
+    assert_eq!(two.0.len(), 4 * n + 2);
+    assert!(two.0 == three.0, "the bindings differ");
+    assert!(two.1 == three.1, "the plans differ");
+}

@@ -1,7 +1,8 @@
 //! Scale through the real command: `multipole check` and `multipole run` (with `--timings`) on
 //! generated chains (issue 20's shape: N volumes, N + 1 laminar resistors, BDF over 0.01 s)
 //! and meshes (k x k volumes with four neighbours each), printing each phase's time, the peak
-//! memory and the growth between sizes. `cargo bench -p multipole-cli --bench scale`; the
+//! memory and the growth between sizes. The chain is written with two ends a connection
+//! (`chain`) and, checked only, with three as the issue writes it (`chain3`). `cargo bench -p multipole-cli --bench scale`; the
 //! largest chain is `SCALE_MAX` volumes (100,000 by default; 1,000,000 adds the 10⁶ chain and
 //! the 1,000 x 1,000 mesh), and sizes above `SCALE_RUN_MAX` are only checked, not run. Each
 //! phase shows its time and, where the peak memory grew in it, the peak when it ended.
@@ -18,7 +19,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use multipole_tests::generate::{mesh, stiff_chain};
+use multipole_tests::generate::{mesh, stiff_chain, stiff_chain_joined};
 
 /// (phase, a figure): its seconds, or the peak MB when it ended.
 type Phases = Vec<(String, f64)>;
@@ -119,14 +120,15 @@ type Prev = Option<(usize, f64, f64, f64)>;
 /// fresh memory (NaN after a `run`).
 type Sample = (Phases, f64, Phases, Vec<f64>, f64);
 
-/// The commands measured at a size: `check`, and `run` up to `SCALE_RUN_MAX`.
-fn commands(size: usize) -> Vec<&'static str> {
+/// The commands measured at a size: `check`, and `run` up to `SCALE_RUN_MAX` (never when
+/// `check_only`).
+fn commands(size: usize, check_only: bool) -> Vec<&'static str> {
     let run_max: usize = std::env::var("SCALE_RUN_MAX")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(usize::MAX);
     let mut cmds = vec!["check"];
-    if size <= run_max {
+    if size <= run_max && !check_only {
         cmds.push("run");
     }
     cmds
@@ -156,7 +158,7 @@ fn total(phases: &Phases) -> f64 {
 /// (the smallest to the largest, then again), so that the fastest run of each size comes from
 /// the same stretch of the machine's time as the others' and their growth is a ratio within one
 /// run; then prints a row for each size and command, its fastest run.
-fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)]) {
+fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)], check_only: bool) {
     let repeat: usize = std::env::var("SCALE_REPEAT")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -164,11 +166,11 @@ fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)])
         .max(1);
     let mut best: Vec<Vec<Option<Sample>>> = sizes
         .iter()
-        .map(|(n, _, _)| vec![None; commands(*n).len()])
+        .map(|(n, _, _)| vec![None; commands(*n, check_only).len()])
         .collect();
     for _ in 0..repeat {
         for ((size, file, out), best) in sizes.iter().zip(&mut best) {
-            for (cmd, best) in commands(*size).into_iter().zip(best) {
+            for (cmd, best) in commands(*size, check_only).into_iter().zip(best) {
                 let s = sample(cmd, file, out);
                 if best.as_ref().is_none_or(|b| total(&s.0) < total(&b.0)) {
                     *best = Some(s);
@@ -178,7 +180,11 @@ fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)])
     }
     let mut prev = [None, None];
     for ((size, _, _), best) in sizes.iter().zip(best) {
-        for (k, (cmd, s)) in commands(*size).into_iter().zip(best).enumerate() {
+        for (k, (cmd, s)) in commands(*size, check_only)
+            .into_iter()
+            .zip(best)
+            .enumerate()
+        {
             if let Some(s) = s {
                 row(label, *size, cmd, repeat, s, &mut prev[k]);
             }
@@ -234,12 +240,12 @@ fn row(label: &str, size: usize, cmd: &str, repeat: usize, s: Sample, prev: &mut
         _ => String::new(),
     };
     println!(
-        "{label} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}{kernel}",
+        "{label:<6} {size:>7} {cmd:>5}: {total:7.3} s, {peak:7.1} MB{best}  [{}]{growth}{kernel}",
         text.join(", ")
     );
     if fresh.is_finite() {
         println!(
-            "{label} {size:>7} fresh pages: {peak:.0} MB written in {fresh:.3} s ({:.1} GB/s) just after",
+            "{label:<6} {size:>7} fresh pages: {peak:.0} MB written in {fresh:.3} s ({:.1} GB/s) just after",
             peak * (1 << 20) as f64 / 1e9 / fresh
         );
     }
@@ -274,7 +280,19 @@ fn main() {
         write_synced(&file, &stiff_chain(n, "bdf", 1e-6, 0.01));
         chains.push((n, file, dir.join(format!("chain{n}"))));
     }
-    shape("chain", &chains);
+    shape("chain", &chains, false);
+    // The same chain written as the issue writes it, three ends a connection: the same model
+    // and plan (a test says so), so only its check is measured.
+    let mut joined = Vec::new();
+    for n in [1_000usize, 10_000, 100_000, 1_000_000]
+        .into_iter()
+        .filter(|&n| n <= max)
+    {
+        let file = dir.join(format!("joined{n}.spec"));
+        write_synced(&file, &stiff_chain_joined(n, "bdf", 1e-6, 0.01));
+        joined.push((n, file, dir.join(format!("joined{n}"))));
+    }
+    shape("chain3", &joined, true);
     let mut meshes = Vec::new();
     for k in [32usize, 100, 316, 1000]
         .into_iter()
@@ -284,5 +302,5 @@ fn main() {
         write_synced(&file, &mesh(k, "bdf", 0.01));
         meshes.push((k * k, file, dir.join(format!("mesh{k}"))));
     }
-    shape("mesh ", &meshes);
+    shape("mesh", &meshes, false);
 }
