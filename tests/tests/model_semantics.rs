@@ -494,3 +494,62 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
     );
     assert_eq!(direct, looped);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(96))]
+
+    /// Random connections of two to five ends, now and then a mistake among them (a parameter,
+    /// an unknown member or instance, an instance whose class has errors, an array's element,
+    /// an end repeated), with a loop among them or not: written as they are (found before the
+    /// instances are placed, and written where their bindings will be while they can be) and
+    /// each inside a one-turn loop (resolved as written once the instances are placed), they
+    /// bind and report the same.
+    #[test]
+    fn random_connections_bind_as_they_would_once_the_instances_are_placed(
+        connects in proptest::collection::vec(
+            proptest::collection::vec(0usize..30, 2..=5),
+            1..12,
+        ),
+        with_loop in proptest::prelude::any::<bool>(),
+        bad_class in proptest::prelude::any::<bool>(),
+    ) {
+        let classes = "
+class R { param k = 1; pole p1; pole p2; pole Q; Q = (p1 - p2) / k; }
+class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }
+class Two { r: R; s: R; connect r.p2 = s.p1; }
+class Bad { pole p; p = nosuch; }";
+        let mut ends: Vec<String> = Vec::new();
+        for i in ["r1", "r2", "r3"] {
+            ends.extend(["p1", "p2", "Q"].map(|m| format!("{i}.{m}")));
+        }
+        for i in ["v", "w"] {
+            ends.extend(["p", "Qa", "Qb", "x"].map(|m| format!("{i}.{m}")));
+        }
+        ends.extend(["tw.r.p1", "tw.s.p2", "r1.k", "r2.nope", "zz.p", "x.p", "t[1].p1"].map(String::from));
+        // The first 23 are the poles of placed instances: most ends are one of them.
+        let text: Vec<String> = connects
+            .iter()
+            .map(|c| {
+                let names: Vec<&str> = c
+                    .iter()
+                    .map(|&k| match k {
+                        k if k < ends.len() && (k < 17 || k % 3 == 0) => ends[k].as_str(),
+                        k => ends[k % 17].as_str(),
+                    })
+                    .collect();
+                format!("connect {};", names.join(" = "))
+            })
+            .collect();
+        let mut connects: Vec<&str> = text.iter().map(String::as_str).collect();
+        if with_loop {
+            connects.insert(connects.len() / 2, "for i in 1..2 { connect t[i].p2 = r3.p2; }");
+        }
+        let instances = match bad_class {
+            true => "tw: Two; r1: R; r2: R; r3: R; v: V; w: V; t: R[2]; x: Bad;",
+            false => "tw: Two; r1: R; r2: R; r3: R; v: V; w: V; t: R[2];",
+        };
+        let [direct, looped] = connected_both_ways(classes, instances, &connects, "")
+            .map(|text| bound_and_reported(&text));
+        proptest::prop_assert_eq!(direct, looped);
+    }
+}
