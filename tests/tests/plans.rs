@@ -472,3 +472,58 @@ fn a_chain_joined_three_ends_a_connection_is_the_chain_joined_two_by_two() {
     assert!(two.0 == three.0, "the bindings differ");
     assert!(two.1 == three.1, "the plans differ");
 }
+
+/// The chain written with arrays and a loop over its volumes (`r: ResL[n + 1]; v: Volume[n];
+/// for i in 1..n { connect r[i].p2 = v[i].p = r[i + 1].p1; ... }`), as an engineer would write
+/// a large one, is the chain written instance by instance: element `r[k]` is `r{k-1}` (the last
+/// `rt`), `v[k]` is `v{k-1}`, and the bindings are the same.
+#[test]
+fn a_chain_written_with_arrays_and_a_loop_binds_as_the_chain_written_out() {
+    let n = 1_000;
+    let written = multipole_tests::generate::stiff_chain(n, "bdf", 1e-7, 1e-3);
+    let classes = &written[..written.find("scheme Stiff").expect("a scheme")];
+    let looped = format!(
+        "{classes}scheme Stiff {{
+    src: Source;
+    tank: Tank;
+    r: ResL[{}];
+    v: Volume[{n}];
+    connect src.p = r[1].p1;
+    for i in 1..{n} {{
+        connect r[i].p2 = v[i].p = r[i + 1].p1;
+        connect r[i].Q = v[i].Qin;
+        connect v[i].Qout = r[i + 1].Q;
+    }}
+    connect r[{}].p2 = tank.p;
+}}
+",
+        n + 1,
+        n + 1
+    );
+    // An element's name as the chain written out has it.
+    let renamed = |name: &str| -> String {
+        let Some((array, rest)) = name.split_once('[') else {
+            return name.to_string();
+        };
+        let (k, member) = rest.split_once(']').expect("an index closed");
+        let k: usize = k.parse().expect("an index");
+        match (array, k) {
+            ("r", k) if k == n + 1 => format!("rt{member}"),
+            (a, k) => format!("{a}{}{member}", k - 1),
+        }
+    };
+    let [two, three] = [written, looped].map(|text| {
+        let c = multipole_tests::check_text(&text);
+        assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+        let model = &c.models[0];
+        let mut bound: Vec<(String, String)> = model
+            .bindings
+            .iter()
+            .map(|b| (renamed(&model.var_name(b.a)), renamed(&model.var_name(b.b))))
+            .collect();
+        bound.sort();
+        bound
+    });
+    assert_eq!(two.len(), 4 * n + 2);
+    assert!(two == three, "the bindings differ");
+}

@@ -107,6 +107,7 @@ fn flatten_entry(
         diags: &mut diags,
         instances: instances::InstanceTable::default(),
         arrays: FnvHashMap::default(),
+        scratch: String::new(),
         mods: FnvHashMap::default(),
         mod_count: 0,
         unrolled: 0,
@@ -196,22 +197,6 @@ fn flatten_entry(
             },
         })
         .collect();
-    // Room for the scheme's own instances and their members at once: a large scheme is mostly
-    // these, and growing by doubling moves every one of them several times.
-    let (mut vars, mut rels, mut states) = (0, 0, 0);
-    for t in children
-        .iter()
-        .filter_map(|c| lib.templates.get(c.class? as usize)?.as_ref())
-    {
-        vars += t.vars.len();
-        rels += t.relations.len();
-        states += t.states.len();
-    }
-    cx.instances.reserve(children.len());
-    cx.model.instances.reserve(children.len());
-    cx.model.vars.reserve(vars);
-    cx.model.relations.reserve(rels);
-    cx.model.states.reserve(states);
     let shared: HashMap<String, VarId> = cx
         .scheme_shared
         .iter()
@@ -530,6 +515,9 @@ struct Flattener<'a> {
     instances: instances::InstanceTable<'a>,
     /// Arrays of instances by full name: their sizes and where they are declared.
     arrays: FnvHashMap<String, (u32, Span)>,
+    /// Room for an array's full name while it is looked up in `arrays` (a loop's connections
+    /// look one up for each end, millions in a large scheme).
+    scratch: String,
     /// Modifications by the full name of the instance they change.
     mods: FnvHashMap<String, Vec<Modification>>,
     /// How many modifications were recorded: their order.

@@ -557,6 +557,39 @@ impl<'a> Flattener<'a> {
             state.push(size.map_or(Child::One, Child::Array));
         }
 
+        // Room for the scheme's own instances, its arrays' elements and their members at once: a
+        // large scheme is mostly these, and growing by doubling moves every one of them several
+        // times (and takes fresh pages for each copy).
+        if matches!(ns.own, Own::Scheme) && ns.prefix.is_empty() {
+            let (mut instances, mut elements, mut vars, mut rels, mut states) = (0, 0, 0, 0, 0);
+            for (c, size) in children.iter().zip(&state) {
+                let n = match size {
+                    Child::Skipped => continue,
+                    Child::One => 1,
+                    Child::Array(n) => {
+                        elements += *n as usize;
+                        *n as usize
+                    }
+                };
+                instances += n;
+                let Some(t) = c
+                    .class
+                    .and_then(|c| self.lib.templates.get(c as usize)?.as_ref())
+                else {
+                    continue;
+                };
+                vars += n * t.vars.len();
+                rels += n * t.relations.len();
+                states += n * t.states.len();
+            }
+            self.instances
+                .reserve(&self.model.instances, instances, elements);
+            self.model.instances.reserve(instances);
+            self.model.vars.reserve(vars);
+            self.model.relations.reserve(rels);
+            self.model.states.reserve(states);
+        }
+
         // 2. Loops unrolled: modifications recorded by target, connections kept for step 4. A
         // scheme's connection of two ends `instance.member` is found at once, and while every
         // connection before it was one too, it is written where its binding will be (see
@@ -1140,8 +1173,14 @@ impl<'a> Flattener<'a> {
             }
             return Some(smallvec::smallvec![c]);
         }
+        if let Some(c) = self.expand_one(prefix, p, loops) {
+            return Some(smallvec::smallvec![c]);
+        }
         // Each path so far with its full name (`prefix` and the names, each ended by a dot).
-        let mut out = vec![(first, prefix.to_string())];
+        // Nearly every path names one element (`r[i + 1].p1`): it is made where it is, without
+        // moving it from list to list.
+        let mut out: SmallVec<[(CPath<'p>, String); 1]> =
+            smallvec::smallvec![(first, prefix.to_string())];
         for (i, (name, span)) in p.parts().enumerate() {
             let Some(index) = p.index(i) else {
                 for (c, full) in &mut out {
@@ -1152,20 +1191,22 @@ impl<'a> Flattener<'a> {
                 }
                 continue;
             };
-            let mut next = Vec::with_capacity(out.len());
-            for (c, full) in out {
-                let mut array = full.clone();
-                array.push_str(name);
-                let size = self.arrays.get(&array).map(|x| x.0);
-                if size.is_none() && self.instances.contains(&self.model.instances, &array) {
+            let mut next: SmallVec<[(CPath<'p>, String); 1]> = SmallVec::new();
+            let one = matches!(index, Index::One(_));
+            for (c, mut full) in std::mem::take(&mut out) {
+                // `full` is the array's name while its elements are found, then the path's.
+                let at = full.len();
+                full.push_str(name);
+                let size = self.arrays.get(full.as_str()).map(|x| x.0);
+                if size.is_none() && self.instances.contains(&self.model.instances, &full) {
                     self.diags.push(
                         Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
                             .with_primary_label("an index on a single instance"),
                     );
                     return None;
                 }
-                let ks: Vec<i64> = match index {
-                    Index::One(e) => vec![self.whole(own, e, loops, "an index")?],
+                let ks: SmallVec<[i64; 1]> = match index {
+                    Index::One(e) => smallvec::smallvec![self.whole(own, e, loops, "an index")?],
                     Index::All => match size {
                         Some(n) => (1..=i64::from(n)).collect(),
                         None => return self.unknown_array(name, span, "[*]"),
@@ -1192,20 +1233,25 @@ impl<'a> Flattener<'a> {
                             .with_primary_label(format!(
                                 "`{name}` has {n} elements, numbered from 1 to {n}"
                             ))
-                            .with_label(self.arrays[&array].1, "declared here"),
+                            .with_label(self.arrays[full.as_str()].1, "declared here"),
                         );
                         return None;
                     }
                 }
-                let last = ks.len().saturating_sub(1);
-                let mut c = Some(c);
-                for (j, k) in ks.into_iter().enumerate() {
-                    let mut d = if j == last {
-                        c.take().expect("the last element takes the path")
-                    } else {
-                        c.clone().expect("the path is kept until the last element")
-                    };
-                    let element = format!("{name}[{k}]");
+                full.truncate(at);
+                let element = |k: i64| format!("{name}[{k}]");
+                if one {
+                    let (mut c, element) = (c, element(ks[0]));
+                    full.push_str(&element);
+                    full.push('.');
+                    c.names.push(Cow::Owned(element));
+                    c.spans.push(span);
+                    next.push((c, full));
+                    continue;
+                }
+                for &k in &ks {
+                    let mut d = c.clone();
+                    let element = element(k);
                     let mut f = full.clone();
                     f.push_str(&element);
                     f.push('.');
@@ -1217,6 +1263,59 @@ impl<'a> Flattener<'a> {
             out = next;
         }
         Some(out.into_iter().map(|(c, _)| c).collect())
+    }
+
+    /// What [`Flattener::expand`] makes of a path of one index, on its first segment, that is
+    /// a whole number where the loops are (`r[i + 1].p1` in a loop over `i`) and names an element
+    /// of an array declared: the path through that element, made at once (a large scheme
+    /// written with loops has millions). `None` for any other path, which `expand` finds, and
+    /// reports where it must, as before.
+    fn expand_one<'p>(
+        &mut self,
+        prefix: &str,
+        p: &'p ast::Path,
+        loops: &Loops,
+    ) -> Option<CPath<'p>> {
+        let Some(Index::One(e)) = p.index(0) else {
+            return None;
+        };
+        if (1..p.len()).any(|i| p.index(i).is_some()) {
+            return None;
+        }
+        // As `whole` takes it without lowering it.
+        let x = literal(e, loops)?;
+        if x.fract() != 0.0 || x.abs() > MAX_ELEMENTS {
+            return None;
+        }
+        let k = x as i64;
+        let mut parts = p.parts();
+        let (name, span) = parts.next()?;
+        let mut key = std::mem::take(&mut self.scratch);
+        key.clear();
+        key.push_str(prefix);
+        key.push_str(name);
+        let size = self.arrays.get(key.as_str()).map(|a| a.0);
+        self.scratch = key;
+        if !(1..=i64::from(size?)).contains(&k) {
+            return None;
+        }
+        let mut element = String::with_capacity(name.len() + 12);
+        element.push_str(name);
+        element.push('[');
+        push_decimal(&mut element, k as u64);
+        element.push(']');
+        let mut c = CPath {
+            names: SmallVec::new(),
+            spans: SmallVec::new(),
+            span: p.span,
+        };
+        c.names.push(Cow::Owned(element));
+        c.spans.push(span);
+        for (name, span) in parts {
+            c.names.push(Cow::Borrowed(name));
+            c.spans.push(span);
+        }
+        Some(c)
     }
 
     /// Reports, once, a scheme that makes more than `most` of something ([`MAX_INSTANCES`],
@@ -1758,6 +1857,21 @@ fn literal(e: &ast::Expr, loops: &Loops) -> Option<f64> {
         }
         _ => None,
     }
+}
+
+/// `k` in decimal, as `format!("{k}")` writes it, at the end of `s`.
+fn push_decimal(s: &mut String, mut k: u64) {
+    let mut digits = [0u8; 20];
+    let mut at = digits.len();
+    loop {
+        at -= 1;
+        digits[at] = b'0' + (k % 10) as u8;
+        k /= 10;
+        if k == 0 {
+            break;
+        }
+    }
+    s.extend(digits[at..].iter().map(|&d| char::from(d)));
 }
 
 /// `a.b[2].` for the names `a`, `b[2]`: the start of a full name.

@@ -88,12 +88,17 @@ pub(super) fn hash(name: &str) -> u64 {
 
 impl<'a> InstanceTable<'a> {
     /// Room for `n` more instances (in the order entered: the scheme's own ones are hashed by
-    /// its body, [`InstanceTable::adopt`]).
-    pub(super) fn reserve(&mut self, n: usize) {
+    /// its body, [`InstanceTable::adopt`]), of which `hashed` are entered by name (an array's
+    /// elements).
+    pub(super) fn reserve(&mut self, instances: &[Instance], n: usize, hashed: usize) {
         if self.recent.is_empty() && self.entries.len() + n > RECENT {
             self.recent = (0..RECENT).map(|_| Cell::new(0)).collect();
         }
         self.entries.reserve(n);
+        let (entries, unplaced) = (&self.entries, &self.unplaced);
+        self.index.reserve(hashed, |&i| {
+            hash(name(entries[i as usize], instances, unplaced))
+        });
     }
 
     /// Takes over the scheme's body's table of its `n` children's places hashed by name
@@ -283,10 +288,13 @@ mod tests {
         let n = 3 * RECENT;
         let instances = mesh(n);
         let mut table = InstanceTable::default();
-        table.reserve(n);
-        assert!(!table.recent.is_empty());
         let mut expected = HashMap::new();
+        // Some entered before room is made for the rest: those are hashed again as it is made.
         for (i, inst) in instances.iter().enumerate() {
+            if i == 100 {
+                table.reserve(&instances[..i], n - i, n - i);
+                assert!(!table.recent.is_empty());
+            }
             table.placed(&instances, InstanceId(i as u32), &t, 7 * i as u32, None);
             expected.insert(inst.name.to_string(), 7 * i as u32);
         }
@@ -363,7 +371,7 @@ mod tests {
                 children.insert_unique(hash(name), i as u32, |&j| hash(&names[j as usize]));
             }
             let mut table = InstanceTable::default();
-            table.reserve(n);
+            table.reserve(&[], n, n / 7 * 2 + n / 13);
             table.adopt(children, n);
             let mut instances: Vec<Instance> = Vec::new();
             let mut expected: HashMap<String, Option<u32>> = HashMap::new();
