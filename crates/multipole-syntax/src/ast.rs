@@ -584,11 +584,15 @@ pub struct ConnectDecl {
 #[derive(Clone)]
 enum Ends {
     /// Two or three plain paths in the connection's file: their names joined by `=` (which no
-    /// name has), and where each starts (the third start unused for two).
+    /// name has), and where each starts (the third [`NO_THIRD`] for two).
     Joined { names: Name, starts: [u32; 3] },
     /// Any other: exactly as many paths as written.
     Many(Box<[Path]>),
 }
+
+/// The third start of two joined ends: no end starts there (it would end past the largest
+/// offset).
+const NO_THIRD: u32 = u32::MAX;
 
 /// The ends of a [`ConnectDecl`], as paths: made for a compact pair, borrowed otherwise.
 #[derive(Debug)]
@@ -620,11 +624,11 @@ impl ConnectDecl {
         };
         let ends = match &ends[..] {
             [a, b] if plain(a) && plain(b) => Ends::Joined {
-                names: joined(&[&a.names, &b.names]),
-                starts: [a.span.start, b.span.start, 0],
+                names: joined([&a.names, &b.names]),
+                starts: [a.span.start, b.span.start, NO_THIRD],
             },
             [a, b, c] if plain(a) && plain(b) && plain(c) => Ends::Joined {
-                names: joined(&[&a.names, &b.names, &c.names]),
+                names: joined([&a.names, &b.names, &c.names]),
                 starts: [a.span.start, b.span.start, c.span.start],
             },
             _ => Ends::Many(ends.into_vec().into_boxed_slice()),
@@ -674,10 +678,10 @@ impl ConnectDecl {
         let Ends::Joined { names, starts } = &self.ends else {
             return None;
         };
-        let (a, b) = names.split_once('=')?;
-        if b.contains('=') {
+        if starts[2] != NO_THIRD {
             return None;
         }
+        let (a, b) = names.split_once('=')?;
         let at = |name: &str, start: u32| Span {
             file: self.span.file,
             start,
@@ -701,7 +705,7 @@ impl ConnectDecl {
     /// The number of ends.
     pub fn len(&self) -> usize {
         match &self.ends {
-            Ends::Joined { names, .. } => 1 + names.bytes().filter(|&b| b == b'=').count(),
+            Ends::Joined { starts, .. } => 2 + usize::from(starts[2] != NO_THIRD),
             Ends::Many(many) => many.len(),
         }
     }
@@ -714,7 +718,8 @@ impl ConnectDecl {
 
 /// `a=b` or `a=b=c`, made inline where it fits, or at once in a string of its length, without
 /// growing a string piece by piece (a large scheme has millions).
-fn joined(parts: &[&str]) -> Name {
+#[inline]
+fn joined<const N: usize>(parts: [&str; N]) -> Name {
     const INLINE: usize = std::mem::size_of::<Name>();
     let n = parts.iter().map(|p| p.len() + 1).sum::<usize>() - 1;
     if n <= INLINE {

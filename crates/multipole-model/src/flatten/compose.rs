@@ -766,12 +766,40 @@ impl<'a> Flattener<'a> {
                     };
                     (var, at)
                 };
+                let pole =
+                    |v: &Option<VarId>| v.is_some_and(|v| self.model.var(v).kind().connectable());
+                if m == 1 {
+                    // A pair, nearly every one of a large scheme: bound without lists when its
+                    // instances are placed and its ends are two poles, not the same one.
+                    let ((x, first), (y, second)) = (end(k, 0), end(k, 1));
+                    let bound = match (x, y) {
+                        (Some(a), Some(b)) if a != b && pole(&x) && pole(&y) => Some((a, b)),
+                        _ => {
+                            let ends = [(x, first), (y, second)]
+                                .into_iter()
+                                .filter_map(|(v, at)| Some((v?, at)));
+                            match self.bindable(ends)[..] {
+                                [(a, _), (b, _)] => Some((a, b)),
+                                _ => None,
+                            }
+                        }
+                    };
+                    if let Some((a, b)) = bound {
+                        bindings[kept] = Binding {
+                            a,
+                            b,
+                            span: first.to(second),
+                        };
+                        seconds[kept] = second;
+                        kept += 1;
+                    }
+                    k += 1;
+                    continue;
+                }
                 let ends: SmallVec<[(Option<VarId>, Span); 3]> = std::iter::once(end(k, 0))
                     .chain((k..k + m).map(|j| end(j, 1)))
                     .collect();
-                let pole =
-                    |v: &Option<VarId>| v.is_some_and(|v| self.model.var(v).kind().connectable());
-                // Nearly every connection: its instances placed, its ends poles, no two the same.
+                // Nearly every group: its instances placed, its ends poles, no two the same.
                 let plain = ends.iter().all(|(v, _)| pole(v))
                     && ends.len() <= 16
                     && (1..ends.len()).all(|i| ends[..i].iter().all(|e| e.0 != ends[i].0));
