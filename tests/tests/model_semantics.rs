@@ -284,6 +284,11 @@ fn connected_both_ways(
     [direct, looped].map(|body| format!("{classes}\nscheme S {{\n{instances}\n{body}{after}\n}}\n"))
 }
 
+/// The codes of what [`bound_and_reported`] reports, in order.
+fn codes_of(r: &(Vec<(String, String)>, Vec<String>)) -> Vec<&str> {
+    r.1.iter().filter_map(|d| d.split(' ').next()).collect()
+}
+
 /// What a text flattens to, for comparing two texts: each binding by its ends' names, and each
 /// diagnostic by its code, its message and the text under its caret.
 fn bound_and_reported(text: &str) -> (Vec<(String, String)>, Vec<String>) {
@@ -426,13 +431,8 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
         "connect v.x = r2.k;",
     ];
     let [direct, looped] = both(&mistaken);
-    let codes: Vec<&str> = direct
-        .1
-        .iter()
-        .filter_map(|d| d.split(' ').next())
-        .collect();
     assert_eq!(
-        codes,
+        codes_of(&direct),
         ["NotAPole", "SelfConnection", "NotAPole"],
         "{direct:#?}"
     );
@@ -482,13 +482,8 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
     ]);
     // A model with errors has no bindings to show: the mistakes, in the order written (the
     // instance not placed reported at its class, once).
-    let codes: Vec<&str> = direct
-        .1
-        .iter()
-        .filter_map(|d| d.split(' ').next())
-        .collect();
     assert_eq!(
-        codes,
+        codes_of(&direct),
         ["UnknownName", "NotAPole", "SelfConnection", "NotAPole"],
         "{direct:#?}"
     );

@@ -252,6 +252,24 @@ fn row(label: &str, size: usize, cmd: &str, repeat: usize, s: Sample, prev: &mut
     *prev = Some((size, total, peak, user));
 }
 
+/// A shape's specs, written in `dir` as `{name}{k}.spec` for each (volumes, k) of `sizes`
+/// (`make` of k), each with its volumes and the folder for its run's results.
+fn specs(
+    dir: &Path,
+    name: &str,
+    sizes: impl IntoIterator<Item = (usize, usize)>,
+    make: impl Fn(usize) -> String,
+) -> Vec<(usize, std::path::PathBuf, std::path::PathBuf)> {
+    sizes
+        .into_iter()
+        .map(|(n, k)| {
+            let file = dir.join(format!("{name}{k}.spec"));
+            write_synced(&file, &make(k));
+            (n, file, dir.join(format!("{name}{k}")))
+        })
+        .collect()
+}
+
 /// Writes a generated spec and waits until it is on disk: the kernel would otherwise write
 /// the 10⁶ mesh's 364 MB back about 30 s later, in the middle of the runs measured.
 fn write_synced(file: &Path, text: &str) {
@@ -271,36 +289,20 @@ fn main() {
         .unwrap_or(100_000);
     let dir = std::env::temp_dir().join("multipole-scale");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut chains = Vec::new();
-    for n in [1_000usize, 10_000, 100_000, 1_000_000]
-        .into_iter()
-        .filter(|&n| n <= max)
-    {
-        let file = dir.join(format!("chain{n}.spec"));
-        write_synced(&file, &stiff_chain(n, "bdf", 1e-6, 0.01));
-        chains.push((n, file, dir.join(format!("chain{n}"))));
-    }
-    shape("chain", &chains, false);
+    let chains = [1_000usize, 10_000, 100_000, 1_000_000].map(|n| (n, n));
+    let chains = chains.into_iter().filter(|&(n, _)| n <= max);
+    let written = specs(&dir, "chain", chains.clone(), |n| {
+        stiff_chain(n, "bdf", 1e-6, 0.01)
+    });
+    shape("chain", &written, false);
     // The same chain written as the issue writes it, three ends a connection: the same model
     // and plan (a test says so), so only its check is measured.
-    let mut joined = Vec::new();
-    for n in [1_000usize, 10_000, 100_000, 1_000_000]
-        .into_iter()
-        .filter(|&n| n <= max)
-    {
-        let file = dir.join(format!("joined{n}.spec"));
-        write_synced(&file, &stiff_chain_joined(n, "bdf", 1e-6, 0.01));
-        joined.push((n, file, dir.join(format!("joined{n}"))));
-    }
+    let joined = specs(&dir, "joined", chains, |n| {
+        stiff_chain_joined(n, "bdf", 1e-6, 0.01)
+    });
     shape("chain3", &joined, true);
-    let mut meshes = Vec::new();
-    for k in [32usize, 100, 316, 1000]
-        .into_iter()
-        .filter(|&k| k * k <= max)
-    {
-        let file = dir.join(format!("mesh{k}.spec"));
-        write_synced(&file, &mesh(k, "bdf", 0.01));
-        meshes.push((k * k, file, dir.join(format!("mesh{k}"))));
-    }
+    let meshes = [32usize, 100, 316, 1000].map(|k| (k * k, k));
+    let meshes = meshes.into_iter().filter(|&(n, _)| n <= max);
+    let meshes = specs(&dir, "mesh", meshes, |k| mesh(k, "bdf", 0.01));
     shape("mesh", &meshes, false);
 }
