@@ -591,10 +591,10 @@ impl<'a> Flattener<'a> {
         }
 
         // 2. Loops unrolled: modifications recorded by target, connections kept for step 4. A
-        // scheme's connection of two ends `instance.member` is found at once, and while every
-        // connection before it was one too, it is written where its binding will be (see
-        // `Written`).
-        // Room for a binding per pair of ends written (more in loops, fewer for repeats).
+        // scheme's connection of plain ends `instance.member` is found at once, and while every
+        // connection before it was one too, it is written where its bindings will be (see
+        // `Written`), room made for a binding per pair of ends written (more in loops, fewer for
+        // repeats).
         let wires = wiring
             .iter()
             .map(|w| match w {
