@@ -1201,149 +1201,109 @@ impl<'a> Flattener<'a> {
             }
             return Some(smallvec::smallvec![c]);
         }
-        if let Some(c) = self.expand_one(prefix, p, loops) {
-            return Some(smallvec::smallvec![c]);
-        }
-        // Each path so far with its full name (`prefix` and the names, each ended by a dot).
-        // Nearly every path names one element (`r[i + 1].p1`): it is made where it is, without
-        // moving it from list to list.
-        let mut out: SmallVec<[(CPath<'p>, String); 1]> =
-            smallvec::smallvec![(first, prefix.to_string())];
+        // Each path so far. An index names an element of the array the path has reached, whose
+        // full name is `prefix`, the names so far and the segment's (`Flattener::array`).
+        let mut out: Paths<'p> = smallvec::smallvec![first];
         for (i, (name, span)) in p.parts().enumerate() {
             let Some(index) = p.index(i) else {
-                for (c, full) in &mut out {
+                for c in &mut out {
                     c.names.push(Cow::Borrowed(name));
                     c.spans.push(span);
-                    full.push_str(name);
-                    full.push('.');
                 }
                 continue;
             };
-            let mut next: SmallVec<[(CPath<'p>, String); 1]> = SmallVec::new();
-            let one = matches!(index, Index::One(_));
-            for (c, mut full) in std::mem::take(&mut out) {
-                // `full` is the array's name while its elements are found, then the path's.
-                let at = full.len();
-                full.push_str(name);
-                let size = self.arrays.get(full.as_str()).map(|x| x.0);
-                if size.is_none() && self.instances.contains(&self.model.instances, &full) {
-                    self.diags.push(
-                        Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
-                            .with_primary_label("an index on a single instance"),
-                    );
-                    return None;
+            // One element, nearly every index (`r[i + 1].p1`): each path goes on through it.
+            if let Index::One(e) = index {
+                for c in &mut out {
+                    let array = self.array(prefix, &c.names, name, span)?;
+                    let k = self.whole(own, e, loops, "an index")?;
+                    self.in_range(k, array, name, p.span)?;
+                    c.names.push(Cow::Owned(element(name, k)));
+                    c.spans.push(span);
                 }
-                let ks: SmallVec<[i64; 1]> = match index {
-                    Index::One(e) => smallvec::smallvec![self.whole(own, e, loops, "an index")?],
-                    Index::All => match size {
-                        Some(n) => (1..=i64::from(n)).collect(),
+                continue;
+            }
+            // Several: each path becomes one through each.
+            let mut next: Paths<'p> = SmallVec::new();
+            for c in std::mem::take(&mut out) {
+                let array = self.array(prefix, &c.names, name, span)?;
+                let ks: Vec<i64> = match index {
+                    Index::All => match array {
+                        Some((n, _)) => (1..=i64::from(n)).collect(),
                         None => return self.unknown_array(name, span, "[*]"),
                     },
                     Index::Range(a, b) => {
                         let a = self.whole(own, a, loops, "an index")?;
                         let b = self.whole(own, b, loops, "an index")?;
-                        if size.is_none() {
+                        if array.is_none() {
                             return self.unknown_array(name, span, "a range");
                         }
                         (a..=b).collect()
                     }
+                    Index::One(_) => unreachable!("one element is taken above"),
                 };
                 for &k in &ks {
-                    if let Some(n) = size
-                        && (k < 1 || k > i64::from(n))
-                    {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::BadIndex,
-                                p.span,
-                                format!("index {k} is out of range"),
-                            )
-                            .with_primary_label(format!(
-                                "`{name}` has {n} elements, numbered from 1 to {n}"
-                            ))
-                            .with_label(self.arrays[full.as_str()].1, "declared here"),
-                        );
-                        return None;
-                    }
+                    self.in_range(k, array, name, p.span)?;
                 }
-                full.truncate(at);
-                let element = |k: i64| format!("{name}[{k}]");
-                if one {
-                    let (mut c, element) = (c, element(ks[0]));
-                    full.push_str(&element);
-                    full.push('.');
-                    c.names.push(Cow::Owned(element));
-                    c.spans.push(span);
-                    next.push((c, full));
-                    continue;
-                }
-                for &k in &ks {
+                for k in ks {
                     let mut d = c.clone();
-                    let element = element(k);
-                    let mut f = full.clone();
-                    f.push_str(&element);
-                    f.push('.');
-                    d.names.push(Cow::Owned(element));
+                    d.names.push(Cow::Owned(element(name, k)));
                     d.spans.push(span);
-                    next.push((d, f));
+                    next.push(d);
                 }
             }
             out = next;
         }
-        Some(out.into_iter().map(|(c, _)| c).collect())
+        Some(out)
     }
 
-    /// What [`Flattener::expand`] makes of a path of one index, on its first segment, that is
-    /// a whole number where the loops are (`r[i + 1].p1` in a loop over `i`) and names an element
-    /// of an array declared: the path through that element, made at once (a large scheme
-    /// written with loops has millions). `None` for any other path, which `expand` finds, and
-    /// reports where it must, as before.
-    fn expand_one<'p>(
+    /// The array `name` that a path reaches after `names`, under `prefix`: its size and where
+    /// it is declared, `None` where there is no such array (the path is reported where it is
+    /// resolved). A single instance of that name is reported here (`None` returned): it has no
+    /// elements. The full name is made in `scratch`, not in a string of its own.
+    fn array(
         &mut self,
         prefix: &str,
-        p: &'p ast::Path,
-        loops: &Loops,
-    ) -> Option<CPath<'p>> {
-        let Some(Index::One(e)) = p.index(0) else {
+        names: &[Cow<'_, str>],
+        name: &str,
+        span: Span,
+    ) -> Option<Option<(u32, Span)>> {
+        let mut full = std::mem::take(&mut self.scratch);
+        full.clear();
+        full.push_str(prefix);
+        for n in names {
+            full.push_str(n);
+            full.push('.');
+        }
+        full.push_str(name);
+        let array = self.arrays.get(full.as_str()).copied();
+        let single = array.is_none() && self.instances.contains(&self.model.instances, &full);
+        self.scratch = full;
+        if single {
+            self.diags.push(
+                Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
+                    .with_primary_label("an index on a single instance"),
+            );
             return None;
+        }
+        Some(array)
+    }
+
+    /// Whether `k` names an element of `array` (any does of an array not found), reported
+    /// where it does not.
+    fn in_range(&mut self, k: i64, array: Option<(u32, Span)>, name: &str, at: Span) -> Option<()> {
+        let Some((n, declared)) = array else {
+            return Some(());
         };
-        if (1..p.len()).any(|i| p.index(i).is_some()) {
-            return None;
+        if (1..=i64::from(n)).contains(&k) {
+            return Some(());
         }
-        // As `whole` takes it without lowering it.
-        let x = literal(e, loops)?;
-        if x.fract() != 0.0 || x.abs() > MAX_ELEMENTS {
-            return None;
-        }
-        let k = x as i64;
-        let mut parts = p.parts();
-        let (name, span) = parts.next()?;
-        let mut key = std::mem::take(&mut self.scratch);
-        key.clear();
-        key.push_str(prefix);
-        key.push_str(name);
-        let size = self.arrays.get(key.as_str()).map(|a| a.0);
-        self.scratch = key;
-        if !(1..=i64::from(size?)).contains(&k) {
-            return None;
-        }
-        let mut element = String::with_capacity(name.len() + 12);
-        element.push_str(name);
-        element.push('[');
-        push_decimal(&mut element, k as u64);
-        element.push(']');
-        let mut c = CPath {
-            names: SmallVec::new(),
-            spans: SmallVec::new(),
-            span: p.span,
-        };
-        c.names.push(Cow::Owned(element));
-        c.spans.push(span);
-        for (name, span) in parts {
-            c.names.push(Cow::Borrowed(name));
-            c.spans.push(span);
-        }
-        Some(c)
+        self.diags.push(
+            Diagnostic::new(Code::BadIndex, at, format!("index {k} is out of range"))
+                .with_primary_label(format!("`{name}` has {n} elements, numbered from 1 to {n}"))
+                .with_label(declared, "declared here"),
+        );
+        None
     }
 
     /// Reports, once, a scheme that makes more than `most` of something ([`MAX_INSTANCES`],
@@ -1887,19 +1847,17 @@ fn literal(e: &ast::Expr, loops: &Loops) -> Option<f64> {
     }
 }
 
-/// `k` in decimal, as `format!("{k}")` writes it, at the end of `s`.
-fn push_decimal(s: &mut String, mut k: u64) {
-    let mut digits = [0u8; 20];
-    let mut at = digits.len();
-    loop {
-        at -= 1;
-        digits[at] = b'0' + (k % 10) as u8;
-        k /= 10;
-        if k == 0 {
-            break;
-        }
-    }
-    s.extend(digits[at..].iter().map(|&d| char::from(d)));
+/// `name[k]`, an element's segment, as `format!("{name}[{k}]")` writes it, without the
+/// formatting machinery (a scheme written with loops names millions).
+fn element(name: &str, k: i64) -> String {
+    let mut digits = itoa::Buffer::new();
+    let digits = digits.format(k);
+    let mut s = String::with_capacity(name.len() + digits.len() + 2);
+    s.push_str(name);
+    s.push('[');
+    s.push_str(digits);
+    s.push(']');
+    s
 }
 
 /// `a.b[2].` for the names `a`, `b[2]`: the start of a full name.
