@@ -284,6 +284,11 @@ fn connected_both_ways(
     [direct, looped].map(|body| format!("{classes}\nscheme S {{\n{instances}\n{body}{after}\n}}\n"))
 }
 
+/// The bindings [`bound_and_reported`] found, each as `a = b`, in order.
+fn bound_of(r: &(Vec<(String, String)>, Vec<String>)) -> Vec<String> {
+    r.0.iter().map(|(a, b)| format!("{a} = {b}")).collect()
+}
+
 /// The codes of what [`bound_and_reported`] reports, in order.
 fn codes_of(r: &(Vec<(String, String)>, Vec<String>)) -> Vec<&str> {
     r.1.iter().filter_map(|d| d.split(' ').next()).collect()
@@ -411,9 +416,8 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
             .map(|text| bound_and_reported(&text))
     };
     let [direct, looped] = both(&pairs);
-    let bound: Vec<String> = direct.0.iter().map(|(a, b)| format!("{a} = {b}")).collect();
     assert_eq!(
-        bound,
+        bound_of(&direct),
         [
             "tw.r.p2 = tw.s.p1",
             "r1.p2 = v.p",
@@ -450,9 +454,6 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
         )
         .map(|text| bound_and_reported(&text))
     };
-    let names = |r: &(Vec<(String, String)>, Vec<String>)| -> Vec<String> {
-        r.0.iter().map(|(a, b)| format!("{a} = {b}")).collect()
-    };
     let [direct, looped] = groups(&[
         "connect r1.p2 = v.p = r2.p1;",
         "connect r1.Q = v.Qa;",
@@ -460,7 +461,7 @@ class V { pole p; pole Qa; pole Qb; state x = 0; der x = Qa - Qb; p = x; }";
         "connect w.p = r2.p2;",
     ]);
     assert_eq!(
-        names(&direct),
+        bound_of(&direct),
         [
             "tw.r.p2 = tw.s.p1",
             "r1.p2 = v.p",
@@ -521,7 +522,9 @@ class Bad { pole p; p = nosuch; }";
             ends.extend(["p", "Qa", "Qb", "x"].map(|m| format!("{i}.{m}")));
         }
         ends.extend(["tw.r.p1", "tw.s.p2", "r1.k", "r2.nope", "zz.p", "x.p", "t[1].p1"].map(String::from));
-        // The first 23 are the poles of placed instances: most ends are one of them.
+        // The first 17 are poles of the scheme's own instances, the next two of a subsystem's,
+        // the last five mistakes; past the 17, only every third number takes its own end (the
+        // others one of the 17), so that most ends are poles.
         let text: Vec<String> = connects
             .iter()
             .map(|c| {

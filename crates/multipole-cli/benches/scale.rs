@@ -164,13 +164,19 @@ fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)],
         .and_then(|s| s.parse().ok())
         .unwrap_or(1)
         .max(1);
-    let mut best: Vec<Vec<Option<Sample>>> = sizes
+    // For each size, each command with its fastest run so far.
+    let mut best: Vec<Vec<(&str, Option<Sample>)>> = sizes
         .iter()
-        .map(|(n, _, _)| vec![None; commands(*n, check_only).len()])
+        .map(|(n, _, _)| {
+            commands(*n, check_only)
+                .into_iter()
+                .map(|cmd| (cmd, None))
+                .collect()
+        })
         .collect();
     for _ in 0..repeat {
-        for ((size, file, out), best) in sizes.iter().zip(&mut best) {
-            for (cmd, best) in commands(*size, check_only).into_iter().zip(best) {
+        for ((_, file, out), best) in sizes.iter().zip(&mut best) {
+            for (cmd, best) in best {
                 let s = sample(cmd, file, out);
                 if best.as_ref().is_none_or(|b| total(&s.0) < total(&b.0)) {
                     *best = Some(s);
@@ -180,11 +186,7 @@ fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)],
     }
     let mut prev = [None, None];
     for ((size, _, _), best) in sizes.iter().zip(best) {
-        for (k, (cmd, s)) in commands(*size, check_only)
-            .into_iter()
-            .zip(best)
-            .enumerate()
-        {
+        for (k, (cmd, s)) in best.into_iter().enumerate() {
             if let Some(s) = s {
                 row(label, *size, cmd, repeat, s, &mut prev[k]);
             }
@@ -192,6 +194,8 @@ fn shape(label: &str, sizes: &[(usize, std::path::PathBuf, std::path::PathBuf)],
     }
 }
 
+/// Prints a command's run at a size (the fastest of `repeat`), with its growth from `prev`,
+/// the previous size's, which it then becomes.
 fn row(label: &str, size: usize, cmd: &str, repeat: usize, s: Sample, prev: &mut Prev) {
     let (phases, peak, memory, cpu, fresh) = s;
     let total = total(&phases);

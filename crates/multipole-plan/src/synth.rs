@@ -402,9 +402,9 @@ impl Synth<'_, '_> {
                 self.report_missing(r, &why, &unconnected);
             }
         }
-        let mut needed = Vec::with_capacity(node_needed.iter().filter(|&&b| b).count());
-        needed.extend((0..self.p.nodes.len()).filter(|&n| node_needed[n]));
-        needed
+        (0..self.p.nodes.len())
+            .filter(|&n| node_needed[n])
+            .collect()
     }
 
     fn report_missing(

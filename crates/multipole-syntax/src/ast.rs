@@ -658,18 +658,15 @@ impl ConnectDecl {
             Ends::Joined { names, starts } => (names.as_str(), &starts[..]),
             Ends::Many(_) => ("", &[][..]),
         };
-        names
-            .split('=')
-            .zip(starts)
-            .filter(|_| !names.is_empty())
-            .map(|(name, &start)| {
-                let span = Span {
-                    file: self.span.file,
-                    start,
-                    end: start + name.len() as u32,
-                };
-                (name, span)
-            })
+        // Two or three names, each with its start (none for other ends: no start to pair with).
+        names.split('=').zip(starts).map(|(name, &start)| {
+            let span = Span {
+                file: self.span.file,
+                start,
+                end: start + name.len() as u32,
+            };
+            (name, span)
+        })
     }
 
     /// The two ends' names and places, borrowed, when the connection is of two plain paths in

@@ -197,6 +197,57 @@ struct WrittenRest {
     end: u32,
 }
 
+impl Written {
+    /// The connections written, in order: each one's first binding and how many it has (one
+    /// for a pair).
+    fn connections(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let mut groups = self.groups.iter().peekable();
+        let mut k = 0;
+        std::iter::from_fn(move || {
+            if k >= self.rest.len() {
+                return None;
+            }
+            let m = match groups.peek() {
+                Some(&&(first, m)) if first as usize == k => {
+                    groups.next();
+                    m as usize
+                }
+                _ => 1,
+            };
+            let first = k;
+            k += m;
+            Some((first, m))
+        })
+    }
+
+    /// End `side` (0 or 1) of the written binding `k` (of `bindings`, with its `seconds`), as
+    /// it was found.
+    fn end(&self, bindings: &[Binding], seconds: &[Span], k: usize, side: usize) -> PairEnd {
+        let (b, r) = (&bindings[k], &self.rest[k]);
+        let (start, end) = match side {
+            0 => (b.span.start, r.end),
+            _ => (seconds[k].start, seconds[k].end),
+        };
+        PairEnd {
+            child: [b.a, b.b][side].0,
+            local: r.locals[side],
+            start,
+            end,
+        }
+    }
+}
+
+impl PairEnd {
+    /// Where it is written, in `file`.
+    fn at(self, file: FileId) -> Span {
+        Span {
+            file,
+            start: self.start,
+            end: self.end,
+        }
+    }
+}
+
 /// What the first step of [`Flattener::body`] made of each child.
 #[derive(Clone, Copy)]
 enum Child {
@@ -740,31 +791,15 @@ impl<'a> Flattener<'a> {
         // bindings made inside the instances.
         if let Some((mut bindings, mut seconds)) = own {
             let mut kept = 0;
-            let mut groups = written.groups.iter().peekable();
-            let mut k = 0;
-            while k < written.rest.len() {
-                // A connection of m + 1 ends is m bindings written, bound as one.
-                let m = match groups.peek() {
-                    Some(&&(first, m)) if first as usize == k => {
-                        groups.next();
-                        m as usize
-                    }
-                    _ => 1,
-                };
+            // A connection of m + 1 ends is m bindings written, bound as one.
+            for (k, m) in written.connections() {
                 // End `side` of binding `j`: its variable, if its instance was placed, and where
                 // it is written.
                 let end = |j: usize, side: usize| {
-                    let (rest, b) = (&written.rest[j], &bindings[j]);
-                    let base = base_of[[b.a, b.b][side].index()];
-                    let var = (base != NONE).then(|| VarId(base + rest.locals[side]));
-                    let at = match side {
-                        0 => Span {
-                            end: rest.end,
-                            ..b.span
-                        },
-                        _ => seconds[j],
-                    };
-                    (var, at)
+                    let e = written.end(&bindings, &seconds, j, side);
+                    let base = base_of[e.child as usize];
+                    let var = (base != NONE).then(|| VarId(base + e.local));
+                    (var, e.at(bindings[j].span.file))
                 };
                 let pole =
                     |v: &Option<VarId>| v.is_some_and(|v| self.model.var(v).kind().connectable());
@@ -793,7 +828,6 @@ impl<'a> Flattener<'a> {
                         seconds[kept] = second;
                         kept += 1;
                     }
-                    k += 1;
                     continue;
                 }
                 let ends: SmallVec<[(Option<VarId>, Span); 3]> = std::iter::once(end(k, 0))
@@ -817,7 +851,6 @@ impl<'a> Flattener<'a> {
                     seconds[kept] = w[1].1;
                     kept += 1;
                 }
-                k += m;
             }
             bindings.truncate(kept);
             seconds.truncate(kept);
@@ -849,11 +882,7 @@ impl<'a> Flattener<'a> {
         let found = |file: FileId, ends: &[PairEnd]| -> SmallVec<[(VarId, Span); 4]> {
             ends.iter()
                 .filter(|e| base_of[e.child as usize] != NONE)
-                .map(|e| {
-                    let (start, end) = (e.start, e.end);
-                    let var = VarId(base_of[e.child as usize] + e.local);
-                    (var, Span { file, start, end })
-                })
+                .map(|e| (VarId(base_of[e.child as usize] + e.local), e.at(file)))
                 .collect()
         };
         for p in connects {
@@ -1051,39 +1080,20 @@ impl<'a> Flattener<'a> {
         written.direct = false;
         let bindings = std::mem::take(&mut self.model.bindings);
         let seconds = std::mem::take(&mut self.second_ends);
-        let rest = std::mem::take(&mut written.rest);
         let mut pending = Vec::with_capacity(wires);
-        let end = |k: usize, side: usize| {
-            let (b, r) = (&bindings[k], &rest[k]);
-            let (start, end) = match side {
-                0 => (b.span.start, r.end),
-                _ => (seconds[k].start, seconds[k].end),
-            };
-            PairEnd {
-                child: [b.a, b.b][side].0,
-                local: r.locals[side],
-                start,
-                end,
-            }
-        };
-        let mut groups = written.groups.drain(..).peekable();
-        let mut k = 0;
-        while k < rest.len() {
+        for (k, m) in written.connections() {
             let file = bindings[k].span.file;
-            match groups.peek() {
-                Some(&(first, m)) if first as usize == k => {
-                    groups.next();
-                    let m = m as usize;
-                    let ends = std::iter::once(end(k, 0)).chain((k..k + m).map(|j| end(j, 1)));
-                    pending.push(Pending::Ends(file, ends.collect()));
-                    k += m;
-                }
+            let end = |j, side| written.end(&bindings, &seconds, j, side);
+            pending.push(match m {
+                1 => Pending::Pair(file, [end(k, 0), end(k, 1)]),
                 _ => {
-                    pending.push(Pending::Pair(file, [end(k, 0), end(k, 1)]));
-                    k += 1;
+                    let ends = std::iter::once(end(k, 0)).chain((k..k + m).map(|j| end(j, 1)));
+                    Pending::Ends(file, ends.collect())
                 }
-            }
+            });
         }
+        written.rest = Vec::new();
+        written.groups = Vec::new();
         pending.append(connects);
         *connects = pending;
     }
