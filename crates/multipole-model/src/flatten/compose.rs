@@ -603,6 +603,7 @@ impl<'a> Flattener<'a> {
             }
             if let Some(n) = size {
                 let full = format!("{}{}", ns.prefix, c.decl.name.name);
+                self.instances.array(&full, n);
                 self.arrays.insert(full, (n, c.decl.name.span));
             }
             state.push(size.map_or(Child::One, Child::Array));
@@ -612,15 +613,12 @@ impl<'a> Flattener<'a> {
         // large scheme is mostly these, and growing by doubling moves every one of them several
         // times (and takes fresh pages for each copy).
         if matches!(ns.own, Own::Scheme) && ns.prefix.is_empty() {
-            let (mut instances, mut elements, mut vars, mut rels, mut states) = (0, 0, 0, 0, 0);
+            let (mut instances, mut vars, mut rels, mut states) = (0, 0, 0, 0);
             for (c, size) in children.iter().zip(&state) {
                 let n = match size {
                     Child::Skipped => continue,
                     Child::One => 1,
-                    Child::Array(n) => {
-                        elements += *n as usize;
-                        *n as usize
-                    }
+                    Child::Array(n) => *n as usize,
                 };
                 instances += n;
                 let Some(t) = c
@@ -633,8 +631,7 @@ impl<'a> Flattener<'a> {
                 rels += n * t.relations.len();
                 states += n * t.states.len();
             }
-            self.instances
-                .reserve(&self.model.instances, instances, elements);
+            self.instances.reserve(instances);
             self.model.instances.reserve(instances);
             self.model.vars.reserve(vars);
             self.model.relations.reserve(rels);

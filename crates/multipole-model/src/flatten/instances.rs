@@ -18,6 +18,17 @@
 //!
 //! [`adopt`]: InstanceTable::adopt
 //!
+//! An array's elements (`line.t[3]`) are not hashed: each array declared has a run of slots,
+//! one an element, holding its entries' indices ([`InstanceTable::array`]), so that the element
+//! `k` is found from its array's name (a small table: a scheme has few arrays, or arrays of
+//! few elements) and `k`. A scheme written with arrays and loops names its elements in order,
+//! and their slots are read one after another, where at a million elements each probe of a
+//! hash table of names was a miss of the caches (the element's name, `r[123456]`, hashed,
+//! then its bucket, its entry and its name, each somewhere else). Only a name that ends in an
+//! index written as the flattener writes it (`[k]`, `k` from 1 without a leading zero) is
+//! looked for there; an element of an array not declared, or past its declared size, is
+//! hashed like any other name.
+//!
 //! Beside the hash table, a small table of the names found last: connections written one after
 //! another name the same few instances again and again (a resistor's four ends, a volume's
 //! neighbours), and at a million instances every probe of the large table is a miss of the
@@ -51,6 +62,11 @@ pub(super) struct InstanceTable<'a> {
     entry_of: Vec<u32>,
     /// The names of the instances not placed.
     unplaced: Vec<Name>,
+    /// Each array's run of `slots`, by its full name: where it starts and its length.
+    arrays: hashbrown::HashMap<Box<str>, (u32, u32), FnvBuildHasher>,
+    /// The arrays' elements' indices into `entries`, [`NONE`] for an element not (yet)
+    /// entered.
+    slots: Vec<u32>,
     /// The entries found last, by their names' keys ([`tag`]): in each, the key and the entry's
     /// index plus one (zero for none). Empty until the table is large enough to need it.
     recent: Box<[Cell<u64>]>,
@@ -87,18 +103,36 @@ pub(super) fn hash(name: &str) -> u64 {
 }
 
 impl<'a> InstanceTable<'a> {
-    /// Room for `n` more instances (in the order entered: the scheme's own ones are hashed by
-    /// its body, [`InstanceTable::adopt`]), of which `hashed` are entered by name (an array's
-    /// elements).
-    pub(super) fn reserve(&mut self, instances: &[Instance], n: usize, hashed: usize) {
+    /// Room for `n` more instances, in the order entered (the scheme's own ones are hashed by
+    /// its body, [`InstanceTable::adopt`], and its arrays' elements have their slots,
+    /// [`InstanceTable::array`]).
+    pub(super) fn reserve(&mut self, n: usize) {
         if self.recent.is_empty() && self.entries.len() + n > RECENT {
             self.recent = (0..RECENT).map(|_| Cell::new(0)).collect();
         }
         self.entries.reserve(n);
-        let (entries, unplaced) = (&self.entries, &self.unplaced);
-        self.index.reserve(hashed, |&i| {
-            hash(name(entries[i as usize], instances, unplaced))
-        });
+    }
+
+    /// The array named `full` (a full name) with `n` elements: a slot for each, so that its
+    /// elements are entered and found by their index, not hashed. A name declared an array
+    /// again keeps its first slots (its elements past them are hashed).
+    pub(super) fn array(&mut self, full: &str, n: u32) {
+        if self.arrays.contains_key(full) {
+            return;
+        }
+        let start = self.slots.len();
+        self.slots.resize(start + n as usize, NONE);
+        self.arrays.insert(full.into(), (start as u32, n));
+    }
+
+    /// The slot of `full` when it names an element of an array declared (within its size).
+    fn slot(&self, full: &str) -> Option<usize> {
+        if self.arrays.is_empty() {
+            return None;
+        }
+        let (array, k) = element_of(full)?;
+        let &(start, len) = self.arrays.get(array)?;
+        (k <= len).then(|| (start + k - 1) as usize)
     }
 
     /// Takes over the scheme's body's table of its `n` children's places hashed by name
@@ -152,8 +186,19 @@ impl<'a> InstanceTable<'a> {
     /// child's name, having neither dot nor index, is no other instance's.)
     fn enter(&mut self, instances: &[Instance], full: &str, entry: Entry<'a>) {
         debug_assert!(self.child(instances, hash(full), full).is_none());
-        let (entries, unplaced) = (&self.entries, &self.unplaced);
         let at = self.entries.len() as u32;
+        if let Some(slot) = self.slot(full) {
+            match self.slots[slot] {
+                NONE => {
+                    self.slots[slot] = at;
+                    self.entries.push(entry);
+                }
+                // Its slot names it alone: `element_of` takes only the index as written here.
+                e => self.entries[e as usize] = entry,
+            }
+            return;
+        }
+        let (entries, unplaced) = (&self.entries, &self.unplaced);
         match self.index.entry(
             hash(full),
             |&i| name(entries[i as usize], instances, unplaced) == full,
@@ -197,6 +242,13 @@ impl<'a> InstanceTable<'a> {
 
     /// The index of the entry named `full`.
     fn find(&self, instances: &[Instance], full: &str) -> Option<usize> {
+        if let Some(slot) = self.slot(full) {
+            match self.slots[slot] {
+                // Not entered by its slot: entered, if at all, before its array was declared.
+                NONE => {}
+                e => return Some(e as usize),
+            }
+        }
         let h = hash(full);
         if self.recent.is_empty() {
             return self.lookup(instances, h, full);
@@ -250,6 +302,21 @@ fn tag(h: u64) -> u64 {
     h.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32
 }
 
+/// The array's full name and the index `k` of an element's full name (`line.t[3]`: `line.t`,
+/// 3), when its index is written as the flattener writes an element's (`compose`'s `element`): digits from 1, no
+/// leading zero, within `u32`. Any other name is none.
+fn element_of(full: &str) -> Option<(&str, u32)> {
+    let inside = full.strip_suffix(']')?;
+    let open = inside.rfind('[')?;
+    let digits = &inside[open + 1..];
+    if digits.starts_with('0') || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    // Empty, or past `u32`, is no element.
+    let k = digits.parse().ok()?;
+    Some((&inside[..open], k))
+}
+
 /// The full name of `e`.
 fn name<'s>(e: Entry<'_>, instances: &'s [Instance], unplaced: &'s [Name]) -> &'s str {
     match e.template {
@@ -289,10 +356,10 @@ mod tests {
         let instances = mesh(n);
         let mut table = InstanceTable::default();
         let mut expected = HashMap::new();
-        // Some entered before room is made for the rest: those are hashed again as it is made.
+        // Some entered before room is made for the rest.
         for (i, inst) in instances.iter().enumerate() {
             if i == 100 {
-                table.reserve(&instances[..i], n - i, n - i);
+                table.reserve(n - i);
                 assert!(!table.recent.is_empty());
             }
             table.placed(&instances, InstanceId(i as u32), &t, 7 * i as u32, None);
@@ -356,9 +423,10 @@ mod tests {
     }
 
     /// A scheme's children adopted from its body's table answer what a map by name answers:
-    /// each placed child by its place, an array's elements and the instances inside by the
-    /// hash table, a child not placed as not placed, and an array's own name as none; in the
-    /// order entered, with the small table of names found last in front of both.
+    /// each placed child by its place, an array's elements by their slots (or by the hash
+    /// table, for an array not declared, or past the slots declared), the instances inside by
+    /// the hash table, a child not placed as not placed, and an array's own name as none; in
+    /// the order entered, with the small table of names found last in front of all.
     #[test]
     fn adopted_children_answer_what_a_map_by_name_answers() {
         let t = Template::default();
@@ -371,7 +439,7 @@ mod tests {
                 children.insert_unique(hash(name), i as u32, |&j| hash(&names[j as usize]));
             }
             let mut table = InstanceTable::default();
-            table.reserve(&[], n, n / 7 * 2 + n / 13);
+            table.reserve(n);
             table.adopt(children, n);
             let mut instances: Vec<Instance> = Vec::new();
             let mut expected: HashMap<String, Option<u32>> = HashMap::new();
@@ -396,6 +464,12 @@ mod tests {
             for (i, name) in names.iter().enumerate() {
                 let mut entered = vec![];
                 if i % 7 == 3 {
+                    // Declared with its two elements, with one (the second hashed), or not.
+                    match i % 3 {
+                        0 => table.array(name, 2),
+                        1 => table.array(name, 1),
+                        _ => {}
+                    }
                     for k in 1..=2 {
                         entered.push((format!("{name}[{k}]"), None));
                     }
@@ -415,6 +489,10 @@ mod tests {
                     order.push(name);
                 }
             }
+            // An element entered again is replaced in place: the same order, its new place.
+            let again = "c3[2]".to_string();
+            let base = place(&mut table, &mut instances, &t, &again, None);
+            expected.insert(again, Some(base));
             let check = |name: &str| {
                 let got = table.get(&instances, name).map(|p| p.map(|(_, base)| base));
                 assert_eq!(got, expected.get(name).copied(), "{name}");
@@ -429,6 +507,24 @@ mod tests {
             for name in ["c3", "c", "", "c0.", "c1[3]", "inner"] {
                 check(name);
             }
+            // Indices not written as an element's are no element (a map by name has none).
+            for k in [
+                "0",
+                "01",
+                "3",
+                "",
+                "-1",
+                "+1",
+                "1 ",
+                "4294967297",
+                "99999999999999999999",
+            ] {
+                check(&format!("c3[{k}]"));
+                check(&format!("c10[{k}]"));
+            }
+            check("c3[1]]");
+            check("c3[[1]");
+            check("[1]");
             let entered: Vec<&str> = table.iter(&instances).map(|(name, _)| name).collect();
             assert_eq!(entered, order);
         }
