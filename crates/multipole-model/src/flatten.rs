@@ -106,7 +106,6 @@ fn flatten_entry(
         },
         diags: &mut diags,
         instances: instances::InstanceTable::default(),
-        arrays: FnvHashMap::default(),
         scratch: String::new(),
         mods: FnvHashMap::default(),
         mod_count: 0,
@@ -513,9 +512,7 @@ struct Flattener<'a> {
     /// none when its class has errors (reported where the class is), so that paths through it
     /// are not reported again. In the order placed.
     instances: instances::InstanceTable<'a>,
-    /// Arrays of instances by full name: their sizes and where they are declared.
-    arrays: FnvHashMap<String, (u32, Span)>,
-    /// Room for an array's full name while it is looked up in `arrays` (a loop's connections
+    /// Room for an array's full name while it is looked up in `instances` (a loop's connections
     /// look one up for each end, millions in a large scheme).
     scratch: String,
     /// Modifications by the full name of the instance they change.
@@ -827,9 +824,10 @@ impl<'a> Flattener<'a> {
     }
 
     /// Places instance `name` of class `class`, declared by `i`, with `args`: its variables,
-    /// relations, states and the like, then its own body if its class has one. `child` is its
-    /// place among the scheme's children when it is one of them, found by that
-    /// ([`InstanceTable::adopt`](instances::InstanceTable::adopt)). Its first variable, or
+    /// relations, states and the like, then its own body if its class has one. It is `entered`
+    /// by its place among the scheme's children when it is one of them
+    /// ([`InstanceTable::adopt`](instances::InstanceTable::adopt)), in its slot when it is an
+    /// array's element, by its name otherwise. Its first variable, or
     /// none when it is not placed (reported).
     fn place(
         &mut self,
@@ -838,12 +836,17 @@ impl<'a> Flattener<'a> {
         i: &ast::InstanceDecl,
         class: usize,
         args: Vec<Arg>,
-        child: Option<u32>,
+        entered: instances::At,
     ) -> Option<u32> {
+        // A child not placed is entered by its name (only placed ones by their place).
+        let unplaced_at = match entered {
+            instances::At::Child(_) => instances::At::Name,
+            at => at,
+        };
         // A class with errors was reported where it is declared.
         let Some(t) = &self.lib.templates[class] else {
             self.instances
-                .not_placed(&self.model.instances, name.into());
+                .not_placed(&self.model.instances, name.into(), unplaced_at);
             return None;
         };
         if ns.depth >= compose::MAX_DEPTH {
@@ -862,13 +865,13 @@ impl<'a> Flattener<'a> {
                 .with_note("each class here holds an instance of the next: shorten the chain"),
             );
             self.instances
-                .not_placed(&self.model.instances, name.into());
+                .not_placed(&self.model.instances, name.into(), unplaced_at);
             return None;
         }
         if self.model.instances.len() >= compose::MAX_INSTANCES {
             self.too_big(i.span, "makes", compose::MAX_INSTANCES, "instances");
             self.instances
-                .not_placed(&self.model.instances, name.into());
+                .not_placed(&self.model.instances, name.into(), unplaced_at);
             return None;
         }
         let id = InstanceId(self.model.instances.len() as u32);
@@ -880,7 +883,7 @@ impl<'a> Flattener<'a> {
         });
         let base = self.model.vars.len() as u32;
         self.instances
-            .placed(&self.model.instances, id, t, base, child);
+            .placed(&self.model.instances, id, t, base, entered);
         let at = |v: VarId| VarId(v.0 + base);
 
         // Overrides, as constants; a parameter given by the scheme's parameters keeps that

@@ -21,6 +21,7 @@ use multipole_syntax::{Code, Diagnostic, FileId, Span};
 use petgraph::unionfind::UnionFind;
 
 use super::Flattener;
+use super::instances::{Array, At, Element};
 use crate::classes::Template;
 use crate::eval;
 use crate::flat::*;
@@ -362,6 +363,11 @@ pub(super) struct CPath<'p> {
     pub names: SmallVec<[Cow<'p, str>; 4]>,
     pub spans: SmallVec<[Span; 4]>,
     pub span: Span,
+    /// The last element the path goes through, found as its index was evaluated: the
+    /// segment's place in `names` and the element's slot ([`InstanceTable::element`]).
+    ///
+    /// [`InstanceTable::element`]: super::instances::InstanceTable::element
+    pub element: Option<(u32, Element)>,
 }
 
 impl CPath<'_> {
@@ -597,14 +603,13 @@ impl<'a> Flattener<'a> {
                 // Reported; paths through it are not reported again.
                 let full = format!("{}{}", ns.prefix, c.decl.name.name);
                 self.instances
-                    .not_placed(&self.model.instances, full.into());
+                    .not_placed(&self.model.instances, full.into(), At::Name);
                 state.push(Child::Skipped);
                 continue;
             }
             if let Some(n) = size {
                 let full = format!("{}{}", ns.prefix, c.decl.name.name);
-                self.instances.array(&full, n);
-                self.arrays.insert(full, (n, c.decl.name.span));
+                self.instances.declare_array(&full, n, c.decl.name.span);
             }
             state.push(size.map_or(Child::One, Child::Array));
         }
@@ -742,12 +747,14 @@ impl<'a> Flattener<'a> {
                 match size {
                     None => {
                         self.instances
-                            .not_placed(&self.model.instances, full.into());
+                            .not_placed(&self.model.instances, full.into(), At::Name);
                     }
                     Some(n) => {
+                        let array = self.instances.array(&full);
                         for k in 1..=n {
-                            self.instances
-                                .not_placed(&self.model.instances, format!("{full}[{k}]").into());
+                            let at = element_at(array, k);
+                            let name = format!("{full}[{k}]").into();
+                            self.instances.not_placed(&self.model.instances, name, at);
                         }
                     }
                 }
@@ -765,18 +772,23 @@ impl<'a> Flattener<'a> {
             match size {
                 None => {
                     let args = self.modified(&full, args);
-                    if let Some(base) =
-                        self.place(ns, full, &c.decl, class, args, scheme.then_some(i as u32))
+                    let at = if scheme {
+                        At::Child(i as u32)
+                    } else {
+                        At::Name
+                    };
+                    if let Some(base) = self.place(ns, full, &c.decl, class, args, at)
                         && let Some(b) = base_of.get_mut(i)
                     {
                         *b = base;
                     }
                 }
                 Some(n) => {
+                    let array = self.instances.array(&full);
                     for k in 1..=n {
                         let name = format!("{full}[{k}]");
                         let args = self.modified(&name, args.clone());
-                        self.place(ns, name, &c.decl, class, args, None);
+                        self.place(ns, name, &c.decl, class, args, element_at(array, k));
                     }
                 }
             }
@@ -1199,6 +1211,7 @@ impl<'a> Flattener<'a> {
             names: SmallVec::new(),
             spans: SmallVec::new(),
             span: p.span,
+            element: None,
         };
         if !p.has_indices() {
             let mut c = first;
@@ -1225,6 +1238,7 @@ impl<'a> Flattener<'a> {
                     let array = self.array(prefix, &c.names, name, span)?;
                     let k = self.whole(own, e, loops, "an index")?;
                     self.in_range(k, array, name, p.span)?;
+                    c.element = through(array, c.names.len(), k);
                     c.names.push(Cow::Owned(element(name, k)));
                     c.spans.push(span);
                 }
@@ -1236,7 +1250,7 @@ impl<'a> Flattener<'a> {
                 let array = self.array(prefix, &c.names, name, span)?;
                 let ks: Vec<i64> = match index {
                     Index::All => match array {
-                        Some((n, _)) => (1..=i64::from(n)).collect(),
+                        Some(a) => (1..=i64::from(a.n)).collect(),
                         None => return self.unknown_array(name, span, "[*]"),
                     },
                     Index::Range(a, b) => {
@@ -1254,6 +1268,7 @@ impl<'a> Flattener<'a> {
                 }
                 for k in ks {
                     let mut d = c.clone();
+                    d.element = through(array, d.names.len(), k);
                     d.names.push(Cow::Owned(element(name, k)));
                     d.spans.push(span);
                     next.push(d);
@@ -1274,7 +1289,7 @@ impl<'a> Flattener<'a> {
         names: &[Cow<'_, str>],
         name: &str,
         span: Span,
-    ) -> Option<Option<(u32, Span)>> {
+    ) -> Option<Option<Array>> {
         let mut full = std::mem::take(&mut self.scratch);
         full.clear();
         full.push_str(prefix);
@@ -1283,7 +1298,7 @@ impl<'a> Flattener<'a> {
             full.push('.');
         }
         full.push_str(name);
-        let array = self.arrays.get(full.as_str()).copied();
+        let array = self.instances.array(&full);
         let single = array.is_none() && self.instances.contains(&self.model.instances, &full);
         self.scratch = full;
         if single {
@@ -1298,8 +1313,11 @@ impl<'a> Flattener<'a> {
 
     /// Whether `k` names an element of `array` (any does of an array not found), reported
     /// where it does not.
-    fn in_range(&mut self, k: i64, array: Option<(u32, Span)>, name: &str, at: Span) -> Option<()> {
-        let Some((n, declared)) = array else {
+    fn in_range(&mut self, k: i64, array: Option<Array>, name: &str, at: Span) -> Option<()> {
+        let Some(Array {
+            n, span: declared, ..
+        }) = array
+        else {
             return Some(());
         };
         if (1..=i64::from(n)).contains(&k) {
@@ -1381,7 +1399,13 @@ impl<'a> Flattener<'a> {
             } else {
                 Cow::Owned(format!("{ns_prefix}{}", cp.names[..last].join(".")))
             };
-            match self.instances.get(&self.model.instances, inst.as_ref()) {
+            // An instance reached through an element found as its index was evaluated needs
+            // no name to be found.
+            let found = match cp.element {
+                Some((seg, e)) if seg as usize + 1 == last => self.instances.element(e),
+                _ => self.instances.get(&self.model.instances, inst.as_ref()),
+            };
+            match found {
                 Some(Some((t, base))) => (t, base, inst),
                 // An instance whose class has errors: already reported.
                 Some(None) => return None,
@@ -1431,8 +1455,7 @@ impl<'a> Flattener<'a> {
     fn unknown_instance(&mut self, ns_prefix: &str, cp: &CPath<'_>, k: usize) -> Option<End> {
         let name = &cp.names[k];
         let within = format!("{ns_prefix}{}", prefix_of(&cp.names[..k]));
-        if self.arrays.contains_key(&format!("{within}{name}")) {
-            let n = self.arrays[&format!("{within}{name}")].0;
+        if let Some(Array { n, .. }) = self.instances.array(&format!("{within}{name}")) {
             self.diags.push(
                 Diagnostic::new(
                     Code::BadIndex,
@@ -1453,7 +1476,7 @@ impl<'a> Flattener<'a> {
                 .instances
                 .iter(&self.model.instances)
                 .map(|(n, _)| n)
-                .chain(self.arrays.keys().map(String::as_str))
+                .chain(self.instances.array_names())
                 .filter_map(|n| n.strip_prefix(&within))
                 .filter(|n| !n.contains('.'))
                 .collect();
@@ -1852,6 +1875,20 @@ fn literal(e: &ast::Expr, loops: &Loops) -> Option<f64> {
         }
         _ => None,
     }
+}
+
+/// Where element `k` of `array` is entered: in its slot (by its name if, as cannot be, its
+/// array was not declared).
+fn element_at(array: Option<Array>, k: u32) -> At {
+    array
+        .and_then(|a| a.element(i64::from(k)))
+        .map_or(At::Name, At::Element)
+}
+
+/// The element `k` of `array` that a path goes through at segment `seg` (none when the array
+/// is not found, or `k` is not its element).
+fn through(array: Option<Array>, seg: usize, k: i64) -> Option<(u32, Element)> {
+    Some((seg as u32, array?.element(k)?))
 }
 
 /// `name[k]`, an element's segment, as `format!("{name}[{k}]")` writes it, without the

@@ -14,20 +14,21 @@
 //! each child's entry once it is placed. At a million instances each of those probes is a
 //! miss of the caches, and the two tables were where flattening grew faster than the scheme.
 //! A child that is an array, or is not placed, has no entry of its own there: its name is not
-//! matched, and its elements, or its name as not placed, are in the hash table like any other.
+//! matched; its elements are in their slots (below), its name as not placed in the hash table
+//! like any other's.
 //!
 //! [`adopt`]: InstanceTable::adopt
 //!
-//! An array's elements (`line.t[3]`) are not hashed: each array declared has a run of slots,
-//! one an element, holding its entries' indices ([`InstanceTable::array`]), so that the element
-//! `k` is found from its array's name (a small table: a scheme has few arrays, or arrays of
-//! few elements) and `k`. A scheme written with arrays and loops names its elements in order,
-//! and their slots are read one after another, where at a million elements each probe of a
-//! hash table of names was a miss of the caches (the element's name, `r[123456]`, hashed,
-//! then its bucket, its entry and its name, each somewhere else). Only a name that ends in an
-//! index written as the flattener writes it (`[k]`, `k` from 1 without a leading zero) is
-//! looked for there; an element of an array not declared, or past its declared size, is
-//! hashed like any other name.
+//! The arrays of instances are here too, by full name ([`Array`]: size, where declared, and
+//! a run of slots, one an element, holding the elements' entries). An array's elements are
+//! entered in their slots, not hashed ([`At::Element`]), and a path through an element found
+//! when its index was evaluated carries its slot, so that it finds its instance with no name
+//! at all ([`InstanceTable::element`]): a scheme written with arrays and loops names millions
+//! of elements, and at a million each probe of a hash table of names was a miss of the caches
+//! (the name, `r[123456]`, hashed, then its bucket, its entry and its name, each elsewhere),
+//! where the slots are read one after another. An element's name given alone (`r[3]`, in a
+//! process) is found from its array's name and its index (`k` from 1 without a leading zero,
+//! as the flattener writes it).
 //!
 //! Beside the hash table, a small table of the names found last: connections written one after
 //! another name the same few instances again and again (a resistor's four ends, a volume's
@@ -41,6 +42,7 @@ use std::hash::BuildHasher;
 use fnv::FnvBuildHasher;
 use hashbrown::{HashTable, hash_table};
 
+use multipole_syntax::Span;
 use multipole_syntax::ast::Name;
 
 use super::Placed;
@@ -62,8 +64,8 @@ pub(super) struct InstanceTable<'a> {
     entry_of: Vec<u32>,
     /// The names of the instances not placed.
     unplaced: Vec<Name>,
-    /// Each array's run of `slots`, by its full name: where it starts and its length.
-    arrays: hashbrown::HashMap<Box<str>, (u32, u32), FnvBuildHasher>,
+    /// The arrays of instances, by full name.
+    arrays: hashbrown::HashMap<Box<str>, Array, FnvBuildHasher>,
     /// The arrays' elements' indices into `entries`, [`NONE`] for an element not (yet)
     /// entered.
     slots: Vec<u32>,
@@ -79,6 +81,36 @@ const RECENT: usize = 1 << 14;
 
 /// No entry: a scheme's child not (or not yet) placed as one instance.
 const NONE: u32 = u32::MAX;
+
+/// An array of instances: its size, where it is declared, and its elements' run of slots.
+#[derive(Clone, Copy)]
+pub(super) struct Array {
+    pub n: u32,
+    pub span: Span,
+    first: u32,
+}
+
+impl Array {
+    /// The slot of element `k` (from 1), if it is one.
+    pub(super) fn element(self, k: i64) -> Option<Element> {
+        (1..=i64::from(self.n))
+            .contains(&k)
+            .then(|| Element(self.first + k as u32 - 1))
+    }
+}
+
+/// An array element's slot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Element(u32);
+
+/// Where an instance is entered: among the scheme's children (adopted) by its place, in its
+/// array's slot, or by its name.
+#[derive(Clone, Copy)]
+pub(super) enum At {
+    Child(u32),
+    Element(Element),
+    Name,
+}
 
 #[derive(Clone, Copy)]
 struct Entry<'a> {
@@ -104,8 +136,7 @@ pub(super) fn hash(name: &str) -> u64 {
 
 impl<'a> InstanceTable<'a> {
     /// Room for `n` more instances, in the order entered (the scheme's own ones are hashed by
-    /// its body, [`InstanceTable::adopt`], and its arrays' elements have their slots,
-    /// [`InstanceTable::array`]).
+    /// its body, [`InstanceTable::adopt`], and its arrays' elements have their slots).
     pub(super) fn reserve(&mut self, n: usize) {
         if self.recent.is_empty() && self.entries.len() + n > RECENT {
             self.recent = (0..RECENT).map(|_| Cell::new(0)).collect();
@@ -113,26 +144,47 @@ impl<'a> InstanceTable<'a> {
         self.entries.reserve(n);
     }
 
-    /// The array named `full` (a full name) with `n` elements: a slot for each, so that its
-    /// elements are entered and found by their index, not hashed. A name declared an array
-    /// again keeps its first slots (its elements past them are hashed).
-    pub(super) fn array(&mut self, full: &str, n: u32) {
-        if self.arrays.contains_key(full) {
-            return;
-        }
-        let start = self.slots.len();
-        self.slots.resize(start + n as usize, NONE);
-        self.arrays.insert(full.into(), (start as u32, n));
+    /// Declares the array named `full` (a full name) with `n` elements, declared at `span`: a
+    /// slot for each. A name is declared an array once (a second instance of a name is
+    /// reported and skipped before).
+    pub(super) fn declare_array(&mut self, full: &str, n: u32, span: Span) {
+        debug_assert!(!self.arrays.contains_key(full), "declared once");
+        let first = self.slots.len();
+        self.slots.resize(first + n as usize, NONE);
+        let array = Array {
+            n,
+            span,
+            first: first as u32,
+        };
+        self.arrays.insert(full.into(), array);
     }
 
-    /// The slot of `full` when it names an element of an array declared (within its size).
-    fn slot(&self, full: &str) -> Option<usize> {
+    /// The array named `full`, if there is one.
+    pub(super) fn array(&self, full: &str) -> Option<Array> {
+        self.arrays.get(full).copied()
+    }
+
+    /// The arrays' full names, in no particular order.
+    pub(super) fn array_names(&self) -> impl Iterator<Item = &str> {
+        self.arrays.keys().map(|name| &**name)
+    }
+
+    /// The element in slot `e`: its template and first variable, or none when it was not
+    /// placed; `None` when it is not entered. What [`InstanceTable::get`] answers for its name.
+    pub(super) fn element(&self, e: Element) -> Option<Option<Placed<'a>>> {
+        match self.slots[e.0 as usize] {
+            NONE => None,
+            i => Some(self.entries[i as usize].placed()),
+        }
+    }
+
+    /// The slot of `full` when it names an element of an array (`line.t[3]`).
+    fn slot(&self, full: &str) -> Option<Element> {
         if self.arrays.is_empty() {
             return None;
         }
         let (array, k) = element_of(full)?;
-        let &(start, len) = self.arrays.get(array)?;
-        (k <= len).then(|| (start + k - 1) as usize)
+        self.arrays.get(array)?.element(k)
     }
 
     /// Takes over the scheme's body's table of its `n` children's places hashed by name
@@ -145,59 +197,65 @@ impl<'a> InstanceTable<'a> {
         self.entry_of = vec![NONE; n];
     }
 
-    /// Instance `id` of the model, placed from template `t` with its first variable at `base`;
-    /// `child` is its place among the scheme's children when it is one of those (adopted).
+    /// Instance `id` of the model, placed from template `t` with its first variable at `base`,
+    /// entered `at`.
     pub(super) fn placed(
         &mut self,
         instances: &[Instance],
         id: InstanceId,
         t: &'a Template,
         base: u32,
-        child: Option<u32>,
+        at: At,
     ) {
         let entry = Entry {
             template: Some(t),
             at: id.0,
             base,
         };
-        match child {
-            Some(c) => {
-                debug_assert_eq!(self.entry_of[c as usize], NONE, "placed once");
-                self.entry_of[c as usize] = self.entries.len() as u32;
-                self.entries.push(entry);
-            }
-            None => self.enter(instances, &instances[id.0 as usize].name, entry),
-        }
+        self.enter(instances, &instances[id.0 as usize].name, entry, at);
     }
 
-    /// An instance named `full` that was not placed: paths through it are not reported again.
-    pub(super) fn not_placed(&mut self, instances: &[Instance], full: Name) {
+    /// An instance named `full` that was not placed, entered `at` (never among the children,
+    /// which are entered only once placed): paths through it are not reported again.
+    pub(super) fn not_placed(&mut self, instances: &[Instance], full: Name, at: At) {
+        debug_assert!(!matches!(at, At::Child(_)));
         let entry = Entry {
             template: None,
             at: self.unplaced.len() as u32,
             base: 0,
         };
-        self.enter(instances, &full, entry);
+        self.enter(instances, &full, entry, at);
         self.unplaced.push(full);
     }
 
-    /// Enters `entry` under `full`, in the place of an entry of that name if there is one.
-    /// (None is one of the scheme's children: those are entered once, by their place, and a
-    /// child's name, having neither dot nor index, is no other instance's.)
-    fn enter(&mut self, instances: &[Instance], full: &str, entry: Entry<'a>) {
-        debug_assert!(self.child(instances, hash(full), full).is_none());
-        let at = self.entries.len() as u32;
-        if let Some(slot) = self.slot(full) {
-            match self.slots[slot] {
-                NONE => {
-                    self.slots[slot] = at;
-                    self.entries.push(entry);
-                }
-                // Its slot names it alone: `element_of` takes only the index as written here.
-                e => self.entries[e as usize] = entry,
+    /// Enters `entry` under `full` `at` its place, in the place of an entry of that name if
+    /// there is one. (None is one of the scheme's children: those are entered once, by their
+    /// place, and a child's name, having neither dot nor index, is no other instance's. An
+    /// element is entered in its slot alone.)
+    fn enter(&mut self, instances: &[Instance], full: &str, entry: Entry<'a>, at: At) {
+        let i = self.entries.len() as u32;
+        match at {
+            At::Child(c) => {
+                debug_assert_eq!(self.entry_of[c as usize], NONE, "placed once");
+                self.entry_of[c as usize] = i;
+                self.entries.push(entry);
+                return;
             }
-            return;
+            At::Element(e) => {
+                debug_assert_eq!(self.slot(full), Some(e), "{full}");
+                match self.slots[e.0 as usize] {
+                    NONE => {
+                        self.slots[e.0 as usize] = i;
+                        self.entries.push(entry);
+                    }
+                    had => self.entries[had as usize] = entry,
+                }
+                return;
+            }
+            At::Name => {}
         }
+        debug_assert!(self.child(instances, hash(full), full).is_none());
+        debug_assert!(self.slot(full).is_none(), "{full} is an element");
         let (entries, unplaced) = (&self.entries, &self.unplaced);
         match self.index.entry(
             hash(full),
@@ -206,7 +264,7 @@ impl<'a> InstanceTable<'a> {
         ) {
             hash_table::Entry::Occupied(e) => self.entries[*e.get() as usize] = entry,
             hash_table::Entry::Vacant(e) => {
-                e.insert(at);
+                e.insert(i);
                 self.entries.push(entry);
             }
         }
@@ -242,12 +300,11 @@ impl<'a> InstanceTable<'a> {
 
     /// The index of the entry named `full`.
     fn find(&self, instances: &[Instance], full: &str) -> Option<usize> {
-        if let Some(slot) = self.slot(full) {
-            match self.slots[slot] {
-                // Not entered by its slot: entered, if at all, before its array was declared.
-                NONE => {}
-                e => return Some(e as usize),
-            }
+        if let Some(e) = self.slot(full) {
+            return match self.slots[e.0 as usize] {
+                NONE => None,
+                i => Some(i as usize),
+            };
         }
         let h = hash(full);
         if self.recent.is_empty() {
@@ -303,18 +360,29 @@ fn tag(h: u64) -> u64 {
 }
 
 /// The array's full name and the index `k` of an element's full name (`line.t[3]`: `line.t`,
-/// 3), when its index is written as the flattener writes an element's (`compose`'s `element`): digits from 1, no
-/// leading zero, within `u32`. Any other name is none.
-fn element_of(full: &str) -> Option<(&str, u32)> {
-    let inside = full.strip_suffix(']')?;
-    let open = inside.rfind('[')?;
-    let digits = &inside[open + 1..];
-    if digits.starts_with('0') || !digits.bytes().all(|b| b.is_ascii_digit()) {
+/// 3), when its index is written as the flattener writes an element's (`compose`'s `element`):
+/// digits from 1, no leading zero, within `u32`. Any other name is none.
+fn element_of(full: &str) -> Option<(&str, i64)> {
+    // Read from the end as bytes (digits are ASCII, so the array's name ends on a
+    // character's boundary).
+    let bytes = full.as_bytes();
+    let inside = bytes.strip_suffix(b"]")?;
+    let mut start = inside.len();
+    let mut k: i64 = 0;
+    let mut scale: i64 = 1;
+    while start > 0 && inside[start - 1].is_ascii_digit() {
+        // Past ten digits is past `u32`, and no element.
+        if inside.len() - start == 10 {
+            return None;
+        }
+        start -= 1;
+        k += i64::from(inside[start] - b'0') * scale;
+        scale *= 10;
+    }
+    if start == inside.len() || inside[start] == b'0' || start == 0 || inside[start - 1] != b'[' {
         return None;
     }
-    // Empty, or past `u32`, is no element.
-    let k = digits.parse().ok()?;
-    Some((&inside[..open], k))
+    Some((&full[..start - 1], k))
 }
 
 /// The full name of `e`.
@@ -362,13 +430,13 @@ mod tests {
                 table.reserve(n - i);
                 assert!(!table.recent.is_empty());
             }
-            table.placed(&instances, InstanceId(i as u32), &t, 7 * i as u32, None);
+            table.placed(&instances, InstanceId(i as u32), &t, 7 * i as u32, At::Name);
             expected.insert(inst.name.to_string(), 7 * i as u32);
         }
         // Replaced in place: the same index, the new first variable.
-        table.placed(&instances, InstanceId(5), &t, 1, None);
+        table.placed(&instances, InstanceId(5), &t, 1, At::Name);
         expected.insert(instances[5].name.to_string(), 1);
-        table.not_placed(&instances, "broken".into());
+        table.not_placed(&instances, "broken".into(), At::Name);
 
         let check = |name: &str| {
             let got = table.get(&instances, name).map(|p| p.map(|(_, base)| base));
@@ -405,7 +473,7 @@ mod tests {
             class: Arc::from("Node"),
             span: Span::NONE,
         });
-        table.placed(&with_a, InstanceId(n as u32), &t, 3, None);
+        table.placed(&with_a, InstanceId(n as u32), &t, 3, At::Name);
         assert_eq!(
             table.get(&with_a, &a).map(|p| p.map(|p| p.1)),
             Some(Some(3))
@@ -431,8 +499,9 @@ mod tests {
     fn adopted_children_answer_what_a_map_by_name_answers() {
         let t = Template::default();
         for n in [10, 3 * RECENT] {
-            // The scheme's children: `c{i}`; every seventh an array of two, every eleventh not
-            // placed, every thirteenth a composite with one instance inside.
+            // The scheme's children: `c{i}`; every seventh an array of two (every fourteenth
+            // with its second element not placed), every eleventh not placed, every thirteenth
+            // a composite with one instance and an array of one inside.
             let names: Vec<String> = (0..n).map(|i| format!("c{i}")).collect();
             let mut children = HashTable::new();
             for (i, name) in names.iter().enumerate() {
@@ -444,13 +513,14 @@ mod tests {
             let mut instances: Vec<Instance> = Vec::new();
             let mut expected: HashMap<String, Option<u32>> = HashMap::new();
             let mut order = Vec::new();
-            // Places `name` (one of the children when `child`), as the flattener does.
+            let mut elements = Vec::new();
+            // Places `name` entered `at`, as the flattener does.
             fn place<'a>(
                 table: &mut InstanceTable<'a>,
                 instances: &mut Vec<Instance>,
                 t: &'a Template,
                 name: &str,
-                child: Option<u32>,
+                at: At,
             ) -> u32 {
                 let id = InstanceId(instances.len() as u32);
                 instances.push(Instance {
@@ -458,41 +528,66 @@ mod tests {
                     class: Arc::from("Node"),
                     span: Span::NONE,
                 });
-                table.placed(instances, id, t, 3 * id.0, child);
+                table.placed(instances, id, t, 3 * id.0, at);
                 3 * id.0
             }
+            let slot = |table: &InstanceTable<'_>, array: &str, k: i64| {
+                table
+                    .array(array)
+                    .and_then(|a| a.element(k))
+                    .map(At::Element)
+            };
             for (i, name) in names.iter().enumerate() {
                 let mut entered = vec![];
                 if i % 7 == 3 {
-                    // Declared with its two elements, with one (the second hashed), or not.
-                    match i % 3 {
-                        0 => table.array(name, 2),
-                        1 => table.array(name, 1),
-                        _ => {}
-                    }
+                    table.declare_array(name, 2, Span::NONE);
                     for k in 1..=2 {
-                        entered.push((format!("{name}[{k}]"), None));
+                        let element = format!("{name}[{k}]");
+                        let at = slot(&table, name, k).expect("an element");
+                        if k == 2 && i % 14 == 3 {
+                            table.not_placed(&instances, element.as_str().into(), at);
+                            expected.insert(element.clone(), None);
+                            order.push(element.clone());
+                        } else {
+                            entered.push((element.clone(), at));
+                        }
+                        elements.push((element, at));
                     }
                 } else if i % 11 == 5 {
-                    table.not_placed(&instances, name.as_str().into());
+                    table.not_placed(&instances, name.as_str().into(), At::Name);
                     expected.insert(name.clone(), None);
                     order.push(name.clone());
                 } else {
-                    entered.push((name.clone(), Some(i as u32)));
+                    entered.push((name.clone(), At::Child(i as u32)));
                     if i % 13 == 0 {
-                        entered.push((format!("{name}.inner"), None));
+                        entered.push((format!("{name}.inner"), At::Name));
+                        let array = format!("{name}.t");
+                        table.declare_array(&array, 1, Span::NONE);
+                        let at = slot(&table, &array, 1).expect("an element");
+                        entered.push((format!("{array}[1]"), at));
+                        elements.push((format!("{array}[1]"), at));
                     }
                 }
-                for (name, child) in entered {
-                    let base = place(&mut table, &mut instances, &t, &name, child);
+                for (name, at) in entered {
+                    let base = place(&mut table, &mut instances, &t, &name, at);
                     expected.insert(name.clone(), Some(base));
                     order.push(name);
                 }
             }
             // An element entered again is replaced in place: the same order, its new place.
             let again = "c3[2]".to_string();
-            let base = place(&mut table, &mut instances, &t, &again, None);
+            let at = slot(&table, "c3", 2).expect("an element");
+            let base = place(&mut table, &mut instances, &t, &again, at);
             expected.insert(again, Some(base));
+            // An element found by its slot is what its name finds.
+            for (name, at) in &elements {
+                let At::Element(e) = *at else { unreachable!() };
+                let by_slot = table.element(e).map(|p| p.map(|(_, base)| base));
+                assert_eq!(by_slot, expected.get(name).copied(), "{name}");
+            }
+            assert!(slot(&table, "c3", 0).is_none());
+            assert!(slot(&table, "c3", 3).is_none());
+            assert!(slot(&table, "c4", 1).is_none());
             let check = |name: &str| {
                 let got = table.get(&instances, name).map(|p| p.map(|(_, base)| base));
                 assert_eq!(got, expected.get(name).copied(), "{name}");
@@ -502,9 +597,12 @@ mod tests {
                     check(name);
                     check(&format!("{name}[1]"));
                     check(&format!("{name}.inner"));
+                    check(&format!("{name}.t[1]"));
                 }
             }
-            for name in ["c3", "c", "", "c0.", "c1[3]", "inner"] {
+            for name in [
+                "c3", "c", "", "c0.", "c1[3]", "inner", "c0.t[1]", "c13.t", "c13.t[2]",
+            ] {
                 check(name);
             }
             // Indices not written as an element's are no element (a map by name has none).
