@@ -67,14 +67,52 @@ pub fn stiff_chain_joined(n: usize, method: &str, step: f64, until: f64) -> Stri
     chain_written(n, method, step, until, true)
 }
 
+/// [`stiff_chain`] written as an engineer writes a large one, with arrays and a loop
+/// (`r: ResL[n + 1]; v: Volume[n]; for i in 1..n { connect r[i].p2 = v[i].p = r[i + 1].p1; ...
+/// }`): the same model, element `r[k]` being `r{k-1}` (the last `rt`) and `v[k]` `v{k-1}`.
+pub fn stiff_chain_arrays(n: usize, method: &str, step: f64, until: f64) -> String {
+    let mut s = format!("{CHAIN_CLASSES}scheme Stiff {{\n    src: Source;\n    tank: Tank;\n");
+    s.push_str(&format!(
+        "    r: ResL[{}];\n    v: Volume[{n}];\n    connect src.p = r[1].p1;\n",
+        n + 1
+    ));
+    s.push_str(&format!(
+        "    for i in 1..{n} {{\n        connect r[i].p2 = v[i].p = r[i + 1].p1;\n        connect r[i].Q = v[i].Qin;\n        connect v[i].Qout = r[i + 1].Q;\n    }}\n"
+    ));
+    s.push_str(&format!("    connect r[{}].p2 = tank.p;\n", n + 1));
+    s.push_str(&chain_process(n, method, step, until, |i| {
+        format!("v[{}]", i + 1)
+    }));
+    s
+}
+
+/// The chain's classes: a laminar resistor, a volume, a pressure source and a tank.
+const CHAIN_CLASSES: &str = "class ResL {\n    param R: Pa*s/m3 = 1e9;\n    pole p1: Pa;\n    pole p2: Pa;\n    pole Q: m3/s;\n    p1 - p2 = R * Q;\n}\n\
+     class Volume {\n    param C: m3/Pa = 2e-15;\n    pole Qin: m3/s;\n    pole Qout: m3/s;\n    state p: Pa = 0;\n    der p = (Qin - Qout) / C;\n}\n\
+     class Source {\n    param p0: Pa = 1e7;\n    pole p: Pa;\n    p = p0;\n}\n\
+     class Tank {\n    pole p: Pa;\n    p = 0;\n}\n";
+
+/// The chain's dynamic process, recording five volumes' pressures (`volume(i)` names the
+/// volume numbered `i` from 0), and the scheme's end.
+fn chain_process(
+    n: usize,
+    method: &str,
+    step: f64,
+    until: f64,
+    volume: impl Fn(usize) -> String,
+) -> String {
+    let recorded: Vec<String> = (0..n)
+        .step_by((n / 5).max(1))
+        .map(|i| format!("{}.p", volume(i)))
+        .collect();
+    format!(
+        "    dynamic {{\n        method {method};\n        step {step:?};\n        until {until:?};\n        record {} every 1e-4;\n    }}\n}}\n",
+        recorded.join(", ")
+    )
+}
+
 fn chain_written(n: usize, method: &str, step: f64, until: f64, joined: bool) -> String {
-    let mut s = String::from(
-        "class ResL {\n    param R: Pa*s/m3 = 1e9;\n    pole p1: Pa;\n    pole p2: Pa;\n    pole Q: m3/s;\n    p1 - p2 = R * Q;\n}\n\
-         class Volume {\n    param C: m3/Pa = 2e-15;\n    pole Qin: m3/s;\n    pole Qout: m3/s;\n    state p: Pa = 0;\n    der p = (Qin - Qout) / C;\n}\n\
-         class Source {\n    param p0: Pa = 1e7;\n    pole p: Pa;\n    p = p0;\n}\n\
-         class Tank {\n    pole p: Pa;\n    p = 0;\n}\n\
-         scheme Stiff {\n    src: Source;\n    tank: Tank;\n",
-    );
+    let mut s = format!("{CHAIN_CLASSES}scheme Stiff {{\n    src: Source;\n    tank: Tank;\n");
     for i in 0..n {
         s.push_str(&format!("    r{i}: ResL;\n    v{i}: Volume;\n"));
     }
@@ -99,14 +137,7 @@ fn chain_written(n: usize, method: &str, step: f64, until: f64, joined: bool) ->
         ));
     }
     s.push_str("    connect rt.p2 = tank.p;\n");
-    let recorded: Vec<String> = (0..n)
-        .step_by((n / 5).max(1))
-        .map(|i| format!("v{i}.p"))
-        .collect();
-    s.push_str(&format!(
-        "    dynamic {{\n        method {method};\n        step {step:?};\n        until {until:?};\n        record {} every 1e-4;\n    }}\n}}\n",
-        recorded.join(", ")
-    ));
+    s.push_str(&chain_process(n, method, step, until, |i| format!("v{i}")));
     s
 }
 

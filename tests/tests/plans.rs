@@ -481,25 +481,7 @@ fn a_chain_joined_three_ends_a_connection_is_the_chain_joined_two_by_two() {
 fn a_chain_written_with_arrays_and_a_loop_binds_as_the_chain_written_out() {
     let n = 1_000;
     let written = multipole_tests::generate::stiff_chain(n, "bdf", 1e-7, 1e-3);
-    let classes = &written[..written.find("scheme Stiff").expect("a scheme")];
-    let looped = format!(
-        "{classes}scheme Stiff {{
-    src: Source;
-    tank: Tank;
-    r: ResL[{}];
-    v: Volume[{n}];
-    connect src.p = r[1].p1;
-    for i in 1..{n} {{
-        connect r[i].p2 = v[i].p = r[i + 1].p1;
-        connect r[i].Q = v[i].Qin;
-        connect v[i].Qout = r[i + 1].Q;
-    }}
-    connect r[{}].p2 = tank.p;
-}}
-",
-        n + 1,
-        n + 1
-    );
+    let looped = multipole_tests::generate::stiff_chain_arrays(n, "bdf", 1e-7, 1e-3);
     // An element's name as the chain written out has it.
     let renamed = |name: &str| -> String {
         let Some((array, rest)) = name.split_once('[') else {

@@ -2,7 +2,8 @@
 //! generated chains (issue 20's shape: N volumes, N + 1 laminar resistors, BDF over 0.01 s)
 //! and meshes (k x k volumes with four neighbours each), printing each phase's time, the peak
 //! memory and the growth between sizes. The chain is written with two ends a connection
-//! (`chain`) and, checked only, with three as the issue writes it (`chain3`). `cargo bench -p multipole-cli --bench scale`; the
+//! (`chain`) and, checked only, with three as the issue writes it (`chain3`) and with arrays
+//! and a loop (`arrays`). `cargo bench -p multipole-cli --bench scale`; the
 //! largest chain is `SCALE_MAX` volumes (100,000 by default; 1,000,000 adds the 10⁶ chain and
 //! the 1,000 x 1,000 mesh), and sizes above `SCALE_RUN_MAX` are only checked, not run. Each
 //! phase shows its time and, where the peak memory grew in it, the peak when it ended.
@@ -19,7 +20,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use multipole_tests::generate::{mesh, stiff_chain, stiff_chain_joined};
+use multipole_tests::generate::{mesh, stiff_chain, stiff_chain_arrays, stiff_chain_joined};
 
 /// (phase, a figure): its seconds, or the peak MB when it ended.
 type Phases = Vec<(String, f64)>;
@@ -301,10 +302,16 @@ fn main() {
     shape("chain", &written, false);
     // The same chain written as the issue writes it, three ends a connection: the same model
     // and plan (a test says so), so only its check is measured.
-    let joined = specs(&dir, "joined", chains, |n| {
+    let joined = specs(&dir, "joined", chains.clone(), |n| {
         stiff_chain_joined(n, "bdf", 1e-6, 0.01)
     });
     shape("chain3", &joined, true);
+    // The same chain written with arrays and a loop, as an engineer writes a large one: the same
+    // model (a test says so), so only its check is measured.
+    let arrays = specs(&dir, "arrays", chains, |n| {
+        stiff_chain_arrays(n, "bdf", 1e-6, 0.01)
+    });
+    shape("arrays", &arrays, true);
     let meshes = [32usize, 100, 316, 1000].map(|k| (k * k, k));
     let meshes = meshes.into_iter().filter(|&(n, _)| n <= max);
     let meshes = specs(&dir, "mesh", meshes, |k| mesh(k, "bdf", 0.01));
