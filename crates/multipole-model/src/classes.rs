@@ -73,6 +73,12 @@ pub(crate) struct TChild {
     pub class: usize,
 }
 
+/// A persistent map by name, hashed with FNV: a template's members are found by name at every
+/// end of every connection (a million times in a large scheme), and the standard hasher (SipHash,
+/// `imbl::HashMap`'s) took 160 instructions a name, twice the rest of the lookup.
+pub(crate) type NameMap<V> =
+    imbl::GenericHashMap<String, V, fnv::FnvBuildHasher, imbl::shared_ptr::DefaultSharedPtr>;
+
 /// A class compiled: its variables (inherited first), relations and rules over local ids; for
 /// a composite class also its instances, its connections (with `for` loops and modifications,
 /// kept as written: they are expanded per instance, where the parameters are known) and its
@@ -85,7 +91,7 @@ pub(crate) struct Template {
     /// and a chunk of members was 8 KB for the few members most classes have (a library of 10⁵
     /// classes took 1.5 GB).
     pub vars: imbl::Vector<Arc<TVar>>,
-    pub by_name: imbl::HashMap<String, u32>,
+    pub by_name: NameMap<u32>,
     /// Shared by the instances (`flat::Shaped`).
     pub relations: imbl::Vector<(Arc<RelKind>, Span)>,
     pub states: imbl::Vector<TState>,
@@ -93,7 +99,7 @@ pub(crate) struct Template {
     pub modes: imbl::Vector<(VarId, Expr, Expr)>,
     pub children: imbl::Vector<TChild>,
     pub wiring: imbl::Vector<Arc<ast::ForItem>>,
-    pub ports: imbl::HashMap<String, Arc<ast::PortDecl>>,
+    pub ports: NameMap<Arc<ast::PortDecl>>,
     /// The own parameters declared `shared`.
     pub shared: imbl::Vector<u32>,
 }

@@ -124,15 +124,23 @@ fn flatten_entry(
         plain: vec![None; lib.templates.len()],
     };
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
-    // another file, with other imports).
-    let mut scopes: HashMap<usize, crate::classes::Scope> = HashMap::new();
+    // another file, with other imports). Found for each item: hashed with FNV, not SipHash.
+    let mut scopes: FnvHashMap<usize, crate::classes::Scope> = FnvHashMap::default();
     let (mut instances, mut wires) = (0, 0);
+    // The items of one scheme come one after another: its scope is looked for once a run.
+    let mut last = None;
     for (item, owner) in items.each(e) {
-        let scope = scopes
-            .entry(owner)
-            .or_insert_with(|| lib.scopes[lib.entries[owner].file].clone());
+        if last != Some(owner) || matches!(item, SchemeItem::Use(_)) {
+            last = Some(owner);
+            let scope = scopes
+                .entry(owner)
+                .or_insert_with(|| lib.scopes[lib.entries[owner].file].clone());
+            if let SchemeItem::Use(u) = item {
+                lib.add_use(scope, u, cx.diags);
+            }
+        }
         match item {
-            SchemeItem::Use(u) => lib.add_use(scope, u, cx.diags),
+            SchemeItem::Use(_) => {}
             SchemeItem::Instance(_) => instances += 1,
             SchemeItem::Connect(_) | SchemeItem::For(_) | SchemeItem::Modify(_) => wires += 1,
             SchemeItem::Param(_) | SchemeItem::Process(_) => {}
@@ -150,11 +158,17 @@ fn flatten_entry(
     let mut slots: Vec<Slot<'_>> = Vec::with_capacity(wires);
     let mut kept: Vec<SchemeItem> = Vec::new();
     let mut processes: Vec<ItemRef<'_>> = Vec::new();
+    // The scope of the run of items before, kept.
+    let mut run: Option<(usize, &crate::classes::Scope)> = None;
+    let mut scope_of = |owner: usize| match run {
+        Some((o, scope)) if o == owner => scope,
+        _ => run.insert((owner, &scopes[&owner])).1,
+    };
     for (item, owner) in items.into_each(e) {
         match item {
             ItemRef::File(item) => match item {
                 SchemeItem::Instance(i) => {
-                    let class = cx.scheme_class(&scopes[&owner], i);
+                    let class = cx.scheme_class(scope_of(owner), i);
                     children.push(ChildSpec {
                         decl: Held::Ref(i),
                         class: class.map(|c| c as u32),
@@ -168,7 +182,7 @@ fn flatten_entry(
             },
             ItemRef::Owned(item) => match item {
                 SchemeItem::Instance(i) => {
-                    let class = cx.scheme_class(&scopes[&owner], &i);
+                    let class = cx.scheme_class(scope_of(owner), &i);
                     children.push(ChildSpec {
                         decl: Held::Own(i),
                         class: class.map(|c| c as u32),

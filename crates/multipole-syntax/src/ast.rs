@@ -57,6 +57,35 @@ pub struct Path {
     pub span: Span,
 }
 
+/// `s.split_once(c)` for an ASCII `c`, by a plain scan of the bytes. The names split (a
+/// path's segments, a connection's ends) are a few bytes each, and the general searcher's setup
+/// cost more than the scan: 3 % of the 10⁶ chain's check, split at every end of every
+/// connection.
+pub fn split_once_ascii(s: &str, c: u8) -> Option<(&str, &str)> {
+    debug_assert!(c.is_ascii());
+    // An ASCII byte is a character of its own, so `i` and `i + 1` are boundaries.
+    let i = s.bytes().position(|b| b == c)?;
+    Some((&s[..i], &s[i + 1..]))
+}
+
+/// `s.split(c)` for an ASCII `c`, as [`split_once_ascii`] scans.
+pub fn split_ascii(s: &str, c: u8) -> impl Iterator<Item = &str> {
+    let mut rest = Some(s);
+    std::iter::from_fn(move || {
+        let s = rest?;
+        Some(match split_once_ascii(s, c) {
+            Some((first, after)) => {
+                rest = Some(after);
+                first
+            }
+            None => {
+                rest = None;
+                s
+            }
+        })
+    })
+}
+
 /// What a path with indices, or one not read from a source as written, keeps aside.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct PathExtra {
@@ -150,8 +179,7 @@ impl Path {
     pub fn parts(&self) -> impl Iterator<Item = (&str, Span)> + '_ {
         let n = self.len();
         let mut from = self.span.start;
-        self.names
-            .split('.')
+        split_ascii(&self.names, b'.')
             .take(n)
             .enumerate()
             .map(move |(i, name)| {
@@ -184,7 +212,7 @@ impl Path {
 
     /// The first segment's name (empty for a path without segments).
     pub fn first_name(&self) -> &str {
-        self.names.split('.').next().unwrap_or("")
+        split_once_ascii(&self.names, b'.').map_or(&self.names, |(first, _)| first)
     }
 
     /// The last segment's name (empty for a path without segments).
@@ -659,7 +687,7 @@ impl ConnectDecl {
             Ends::Many(_) => ("", &[][..]),
         };
         // Two or three names, each with its start (none for other ends: no start to pair with).
-        names.split('=').zip(starts).map(|(name, &start)| {
+        split_ascii(names, b'=').zip(starts).map(|(name, &start)| {
             let span = Span {
                 file: self.span.file,
                 start,
@@ -678,7 +706,7 @@ impl ConnectDecl {
         if starts[2] != NO_THIRD {
             return None;
         }
-        let (a, b) = names.split_once('=')?;
+        let (a, b) = split_once_ascii(names, b'=')?;
         let at = |name: &str, start: u32| Span {
             file: self.span.file,
             start,
@@ -951,6 +979,23 @@ const _: () = {
 mod tests {
     use super::*;
     use crate::FileId;
+
+    /// The plain scans split as `str::split` and `str::split_once` do, on every shape of
+    /// separators and on characters of more than one byte.
+    #[test]
+    fn the_plain_scans_split_as_the_standard_ones() {
+        for s in [
+            "", ".", "..", "a", "a.b", "a..b", "a.", ".a", "t[3].p1", "é.ü.ß", "ü", "=", "a=b=c",
+        ] {
+            for c in [b'.', b'='] {
+                let ch = c as char;
+                let ours: Vec<&str> = split_ascii(s, c).collect();
+                let theirs: Vec<&str> = s.split(ch).collect();
+                assert_eq!(ours, theirs, "{s:?} by {ch:?}");
+                assert_eq!(split_once_ascii(s, c), s.split_once(ch), "{s:?} by {ch:?}");
+            }
+        }
+    }
 
     /// A connection's ends and docs, from both parsers: two ends inline, more kept exactly, the
     /// docs as written, printed as their lines.

@@ -1014,7 +1014,7 @@ impl<'a> Flattener<'a> {
         children: &[ChildSpec<'_>],
         state: &[Child],
     ) -> Option<PairEnd> {
-        let (inst, member) = path.split_once('.')?;
+        let (inst, member) = ast::split_once_ascii(path, b'.')?;
         if member.contains('.') {
             return None;
         }
