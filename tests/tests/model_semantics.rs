@@ -551,3 +551,45 @@ class Bad { pole p; p = nosuch; }";
         proptest::prop_assert_eq!(direct, looped);
     }
 }
+
+/// Paths through elements of arrays, an array inside each element of another among them: each
+/// end binds the instance its path names (through the last element, or through an element to
+/// an instance inside it), written directly, in a loop, and three ends a connection; an index
+/// out of range, and one on a single instance, are reported where they are written.
+#[test]
+fn paths_through_elements_bind_the_instances_they_name() {
+    let classes = "
+class R { param k = 1; pole p1; pole p2; pole Q; Q = (p1 - p2) / k; }
+class Bank { l: R[3]; t: R; }";
+    let scheme = |connects: &str| {
+        format!("{classes}\nscheme S {{\n    b: Bank[2];\n    r: R[2];\n{connects}\n}}\n")
+    };
+    let ok = bound_and_reported(&scheme(
+        "    connect b[2].l[3].p1 = b[1].t.p2;
+    for i in 1..2 { connect r[i].p2 = b[i].l[i + 1].p1; }
+    connect b[1].t.p1 = r[1].p1 = b[2].l[1].p2;",
+    ));
+    assert_eq!(
+        bound_of(&ok),
+        [
+            "b[2].l[3].p1 = b[1].t.p2",
+            "r[1].p2 = b[1].l[2].p1",
+            "r[2].p2 = b[2].l[3].p1",
+            "b[1].t.p1 = r[1].p1",
+            "r[1].p1 = b[2].l[1].p2",
+        ],
+        "{ok:#?}"
+    );
+    let mistaken = bound_and_reported(&scheme(
+        "    connect b[1].l[4].p1 = r[1].p1;
+    connect b[1].t[1].p1 = r[2].p1;",
+    ));
+    assert_eq!(
+        mistaken.1,
+        [
+            "BadIndex index 4 is out of range at `b[1].l[4].p1`",
+            "BadIndex `t` is not an array at `t`",
+        ],
+        "{mistaken:#?}"
+    );
+}

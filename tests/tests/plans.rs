@@ -441,6 +441,23 @@ scheme S {
     assert!(close(value(&m, &x, "k3.b"), 3.0, 1e-9));
 }
 
+/// The bindings of a checked text's first model, sorted, each by its ends' names (`named` of
+/// each), the text checked without a diagnostic.
+fn sorted_bindings(
+    c: &multipole_tests::Checked,
+    named: impl Fn(&str) -> String,
+) -> Vec<(String, String)> {
+    assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
+    let model = &c.models[0];
+    let mut bound: Vec<(String, String)> = model
+        .bindings
+        .iter()
+        .map(|b| (named(&model.var_name(b.a)), named(&model.var_name(b.b))))
+        .collect();
+    bound.sort();
+    bound
+}
+
 /// The chain written with three ends a connection, as issue 20 writes it (each written as one
 /// group before the instances are placed), is the chain of two ends a connection: the same
 /// bindings (each in the order its text has it) and the same plan.
@@ -452,21 +469,8 @@ fn a_chain_joined_three_ends_a_connection_is_the_chain_joined_two_by_two() {
         multipole_tests::generate::stiff_chain_joined(n, "bdf", 1e-7, 1e-3),
     ]
     .map(|text| {
-        let mut c = multipole_tests::check_text(&text);
-        assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
-        let (model, plan) = (c.models.remove(0), c.plans.remove(0));
-        let mut bound: Vec<(String, String)> = model
-            .bindings
-            .iter()
-            .map(|b| {
-                (
-                    model.var_name(b.a).to_string(),
-                    model.var_name(b.b).to_string(),
-                )
-            })
-            .collect();
-        bound.sort();
-        (bound, plan_ron(&plan))
+        let c = multipole_tests::check_text(&text);
+        (sorted_bindings(&c, str::to_string), plan_ron(&c.plans[0]))
     });
     assert_eq!(two.0.len(), 4 * n + 2);
     assert!(two.0 == three.0, "the bindings differ");
@@ -494,18 +498,8 @@ fn a_chain_written_with_arrays_and_a_loop_binds_as_the_chain_written_out() {
             (a, k) => format!("{a}{}{member}", k - 1),
         }
     };
-    let [two, three] = [written, looped].map(|text| {
-        let c = multipole_tests::check_text(&text);
-        assert!(c.diags.is_empty(), "{:?}", &c.diags[..c.diags.len().min(3)]);
-        let model = &c.models[0];
-        let mut bound: Vec<(String, String)> = model
-            .bindings
-            .iter()
-            .map(|b| (renamed(&model.var_name(b.a)), renamed(&model.var_name(b.b))))
-            .collect();
-        bound.sort();
-        bound
-    });
+    let [two, three] =
+        [written, looped].map(|text| sorted_bindings(&multipole_tests::check_text(&text), renamed));
     assert_eq!(two.len(), 4 * n + 2);
     assert!(two == three, "the bindings differ");
 }

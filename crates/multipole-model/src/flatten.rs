@@ -124,7 +124,7 @@ fn flatten_entry(
         plain: vec![None; lib.templates.len()],
     };
     // Each item is seen from the scope of the scheme that declares it (a base scheme may be in
-    // another file, with other imports). Found for each item: hashed with FNV, not SipHash.
+    // another file, with other imports).
     let mut scopes: FnvHashMap<usize, crate::classes::Scope> = FnvHashMap::default();
     let (mut instances, mut wires) = (0, 0);
     // The items of one scheme come one after another: its scope is looked for once a run.
@@ -852,15 +852,10 @@ impl<'a> Flattener<'a> {
         args: Vec<Arg>,
         entered: instances::At,
     ) -> Option<u32> {
-        // A child not placed is entered by its name (only placed ones by their place).
-        let unplaced_at = match entered {
-            instances::At::Child(_) => instances::At::Name,
-            at => at,
-        };
         // A class with errors was reported where it is declared.
         let Some(t) = &self.lib.templates[class] else {
             self.instances
-                .not_placed(&self.model.instances, name.into(), unplaced_at);
+                .not_placed(&self.model.instances, name.into(), entered);
             return None;
         };
         if ns.depth >= compose::MAX_DEPTH {
@@ -879,13 +874,13 @@ impl<'a> Flattener<'a> {
                 .with_note("each class here holds an instance of the next: shorten the chain"),
             );
             self.instances
-                .not_placed(&self.model.instances, name.into(), unplaced_at);
+                .not_placed(&self.model.instances, name.into(), entered);
             return None;
         }
         if self.model.instances.len() >= compose::MAX_INSTANCES {
             self.too_big(i.span, "makes", compose::MAX_INSTANCES, "instances");
             self.instances
-                .not_placed(&self.model.instances, name.into(), unplaced_at);
+                .not_placed(&self.model.instances, name.into(), entered);
             return None;
         }
         let id = InstanceId(self.model.instances.len() as u32);

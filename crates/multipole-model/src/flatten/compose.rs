@@ -1237,8 +1237,8 @@ impl<'a> Flattener<'a> {
                 for c in &mut out {
                     let array = self.array(prefix, &c.names, name, span)?;
                     let k = self.whole(own, e, loops, "an index")?;
-                    self.in_range(k, array, name, p.span)?;
-                    c.element = through(array, c.names.len(), k);
+                    let slot = self.in_range(k, array, name, p.span)?;
+                    c.element = slot.map(|e| (c.names.len() as u32, e));
                     c.names.push(Cow::Owned(element(name, k)));
                     c.spans.push(span);
                 }
@@ -1263,12 +1263,13 @@ impl<'a> Flattener<'a> {
                     }
                     Index::One(_) => unreachable!("one element is taken above"),
                 };
-                for &k in &ks {
-                    self.in_range(k, array, name, p.span)?;
-                }
-                for k in ks {
+                let slots = ks
+                    .iter()
+                    .map(|&k| self.in_range(k, array, name, p.span))
+                    .collect::<Option<Vec<_>>>()?;
+                for (k, slot) in ks.into_iter().zip(slots) {
                     let mut d = c.clone();
-                    d.element = through(array, d.names.len(), k);
+                    d.element = slot.map(|e| (d.names.len() as u32, e));
                     d.names.push(Cow::Owned(element(name, k)));
                     d.spans.push(span);
                     next.push(d);
@@ -1311,22 +1312,27 @@ impl<'a> Flattener<'a> {
         Some(array)
     }
 
-    /// Whether `k` names an element of `array` (any does of an array not found), reported
-    /// where it does not.
-    fn in_range(&mut self, k: i64, array: Option<Array>, name: &str, at: Span) -> Option<()> {
-        let Some(Array {
-            n, span: declared, ..
-        }) = array
-        else {
-            return Some(());
+    /// The slot of element `k` of `array`: `Some(None)` where the array was not found (any
+    /// index passes here; the path is reported where it is resolved), `None` where `k` is not
+    /// one of its elements (reported).
+    fn in_range(
+        &mut self,
+        k: i64,
+        array: Option<Array>,
+        name: &str,
+        at: Span,
+    ) -> Option<Option<Element>> {
+        let Some(a) = array else {
+            return Some(None);
         };
-        if (1..=i64::from(n)).contains(&k) {
-            return Some(());
+        if let Some(e) = a.element(k) {
+            return Some(Some(e));
         }
+        let n = a.n;
         self.diags.push(
             Diagnostic::new(Code::BadIndex, at, format!("index {k} is out of range"))
                 .with_primary_label(format!("`{name}` has {n} elements, numbered from 1 to {n}"))
-                .with_label(declared, "declared here"),
+                .with_label(a.span, "declared here"),
         );
         None
     }
@@ -1883,12 +1889,6 @@ fn element_at(array: Option<Array>, k: u32) -> At {
     array
         .and_then(|a| a.element(i64::from(k)))
         .map_or(At::Name, At::Element)
-}
-
-/// The element `k` of `array` that a path goes through at segment `seg` (none when the array
-/// is not found, or `k` is not its element).
-fn through(array: Option<Array>, seg: usize, k: i64) -> Option<(u32, Element)> {
-    Some((seg as u32, array?.element(k)?))
 }
 
 /// `name[k]`, an element's segment, as `format!("{name}[{k}]")` writes it, without the

@@ -172,9 +172,14 @@ impl<'a> InstanceTable<'a> {
     /// The element in slot `e`: its template and first variable, or none when it was not
     /// placed; `None` when it is not entered. What [`InstanceTable::get`] answers for its name.
     pub(super) fn element(&self, e: Element) -> Option<Option<Placed<'a>>> {
+        Some(self.entries[self.in_slot(e)?].placed())
+    }
+
+    /// The index of the entry in slot `e`, if one is entered there.
+    fn in_slot(&self, e: Element) -> Option<usize> {
         match self.slots[e.0 as usize] {
             NONE => None,
-            i => Some(self.entries[i as usize].placed()),
+            i => Some(i as usize),
         }
     }
 
@@ -189,7 +194,7 @@ impl<'a> InstanceTable<'a> {
 
     /// Takes over the scheme's body's table of its `n` children's places hashed by name
     /// ([`hash`]), before any is placed: a child placed as one instance is then entered by its
-    /// place ([`InstanceTable::placed`]'s `child`), not hashed again. Its names must be the
+    /// place ([`At::Child`]), not hashed again. Its names must be the
     /// children's full names (a scheme's, not a class's), and none entered yet.
     pub(super) fn adopt(&mut self, children: HashTable<u32>, n: usize) {
         debug_assert!(self.entry_of.is_empty(), "one scheme's children");
@@ -215,10 +220,14 @@ impl<'a> InstanceTable<'a> {
         self.enter(instances, &instances[id.0 as usize].name, entry, at);
     }
 
-    /// An instance named `full` that was not placed, entered `at` (never among the children,
-    /// which are entered only once placed): paths through it are not reported again.
+    /// An instance named `full` that was not placed, entered `at`, or by its name if `at` is
+    /// among the scheme's children (those are entered by their place only once placed): paths
+    /// through it are not reported again.
     pub(super) fn not_placed(&mut self, instances: &[Instance], full: Name, at: At) {
-        debug_assert!(!matches!(at, At::Child(_)));
+        let at = match at {
+            At::Child(_) => At::Name,
+            at => at,
+        };
         let entry = Entry {
             template: None,
             at: self.unplaced.len() as u32,
@@ -301,10 +310,7 @@ impl<'a> InstanceTable<'a> {
     /// The index of the entry named `full`.
     fn find(&self, instances: &[Instance], full: &str) -> Option<usize> {
         if let Some(e) = self.slot(full) {
-            return match self.slots[e.0 as usize] {
-                NONE => None,
-                i => Some(i as usize),
-            };
+            return self.in_slot(e);
         }
         let h = hash(full);
         if self.recent.is_empty() {
