@@ -7,6 +7,7 @@
 //! largest chain is `SCALE_MAX` volumes (100,000 by default; 1,000,000 adds the 10⁶ chain and
 //! the 1,000 x 1,000 mesh), and sizes above `SCALE_RUN_MAX` are only checked, not run. Each
 //! phase shows its time and, where the peak memory grew in it, the peak when it ended.
+//! `SCALE_BIN=path` measures that build of `multipole` instead of the one built with the bench.
 //! `SCALE_REPEAT=n` runs each command `n` times and shows the fastest run (this machine's noise
 //! is a tenth of a run and more; the growth between sizes is then the fastest against the
 //! fastest); the rounds take the sizes in turn (all of a shape's sizes, then all again), so that
@@ -25,11 +26,18 @@ use multipole_tests::generate::{mesh, stiff_chain, stiff_chain_arrays, stiff_cha
 /// (phase, a figure): its seconds, or the peak MB when it ended.
 type Phases = Vec<(String, f64)>;
 
+/// The binary measured: `SCALE_BIN` when given (another build of `multipole`, to compare two in
+/// one run), else the one built with the bench.
+fn binary() -> std::ffi::OsString {
+    std::env::var_os("SCALE_BIN").unwrap_or_else(|| env!("CARGO_BIN_EXE_multipole").into())
+}
+
 /// The `timings:` line of a command's standard error, as each phase's seconds and the peak
 /// MB, its `memory:` line, as the peak MB when each phase ended, and its `cpu:` line, as the
-/// user and system seconds and the page faults (empty where the system does not say them).
+/// user and system seconds and the page faults (empty where the system does not say them),
+/// followed by its `thread:` line's system seconds and MB faulted in ahead, where it has one.
 fn timings(args: &[&str]) -> (Phases, f64, Phases, Vec<f64>) {
-    let out = Command::new(env!("CARGO_BIN_EXE_multipole"))
+    let out = Command::new(binary())
         .args(args)
         .arg("--timings")
         .output()
@@ -68,7 +76,7 @@ fn timings(args: &[&str]) -> (Phases, f64, Phases, Vec<f64>) {
                 .collect()
         })
         .unwrap_or_default();
-    let cpu = err
+    let mut cpu: Vec<f64> = err
         .lines()
         .find_map(|l| l.strip_prefix("cpu: "))
         .map(|line| {
@@ -77,6 +85,19 @@ fn timings(args: &[&str]) -> (Phases, f64, Phases, Vec<f64>) {
                 .collect()
         })
         .unwrap_or_default();
+    // The command's own thread's system seconds, and what the helper faulted in ahead of it.
+    if let Some(line) = err.lines().find_map(|l| l.strip_prefix("thread: ")) {
+        let system = line.split(", ").find_map(|p| {
+            p.strip_prefix("system ")?
+                .strip_suffix(" s")?
+                .parse::<f64>()
+                .ok()
+        });
+        let ahead = line
+            .split_once("; faulted in ahead ")
+            .and_then(|(_, rest)| rest.split_once(" MB")?.0.parse::<f64>().ok());
+        cpu.extend([system.unwrap_or(f64::NAN), ahead.unwrap_or(0.0)]);
+    }
     (phases, peak, memory, cpu)
 }
 
@@ -242,6 +263,9 @@ fn row(label: &str, size: usize, cmd: &str, repeat: usize, s: Sample, prev: &mut
         [user, system, faults] => {
             format!("  (user {user:.2} s, system {system:.2} s, {faults} page faults)")
         }
+        [user, system, faults, own, ahead] => format!(
+            "  (user {user:.2} s, system {system:.2} s, {faults} page faults; the command's thread's system {own:.2} s, {ahead:.0} MB faulted in ahead of it)"
+        ),
         _ => String::new(),
     };
     println!(

@@ -5,6 +5,16 @@
 //! severity error, a numerical failure); 2 a command-line usage error (clap's); 70 an internal
 //! error (a bug of multipole: please report it), as sysexits' EX_SOFTWARE.
 
+#[cfg(target_os = "linux")]
+mod heap;
+/// Elsewhere mimalloc is as it is: no region of the binary's own, no helper.
+#[cfg(not(target_os = "linux"))]
+mod heap {
+    pub fn pretouch() {}
+    pub fn progress() -> Option<(usize, usize)> {
+        None
+    }
+}
 mod load;
 mod mapped;
 mod render;
@@ -23,7 +33,8 @@ use multipole_plan::{
 use multipole_syntax::{Code, Diagnostic, Span};
 
 /// mimalloc instead of the system's allocator: a large scheme is millions of small allocations
-/// (names, expressions, paths), where it is markedly faster (`docs/performance.md`).
+/// (names, expressions, paths), where it is markedly faster (`docs/performance.md`); its memory
+/// faulted in ahead of use by a second thread (`heap.rs`).
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
@@ -318,6 +329,7 @@ fn emit(text: &str) {
 }
 
 fn main() -> ExitCode {
+    heap::pretouch();
     let cli = Cli::parse();
     // The compiler walks trees recursively; give it a stack that no bounded input can exhaust.
     let worker = std::thread::Builder::new()

@@ -4,7 +4,10 @@
 //! peak resident memory when each phase (its last part) ended, so that what each phase adds
 //! to the peak shows. A third line, `cpu: user SECONDS s, system SECONDS s, page faults N`, says
 //! how much of the time was the kernel's (at a million components mostly its clearing of fresh
-//! pages, `docs/performance.md`), where the system says it (Linux).
+//! pages, `docs/performance.md`), where the system says it (Linux); a fourth, `thread: user
+//! SECONDS s, system SECONDS s, page faults N; faulted in ahead MB of the allocator's MB`, the
+//! same for the command's own thread, apart from the helper that faults memory in ahead of it,
+//! and how much of the allocator's memory that helper faulted in (`heap.rs`).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -56,8 +59,8 @@ fn peak_kb() -> Option<u64> {
 /// This process's user and system time in seconds and its page faults (minor and major), from
 /// `/proc/self/stat` (Linux), whose times are in ticks of 1/100 s on every Linux the command
 /// runs on (`USER_HZ`).
-fn cpu() -> Option<(f64, f64, u64)> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+fn cpu(stat: &str) -> Option<(f64, f64, u64)> {
+    let stat = std::fs::read_to_string(stat).ok()?;
     // The fields after the command's name, which is in parentheses and may hold spaces: the
     // state is the 3rd field of the line, the faults the 10th and 12th, the times the 14th and
     // 15th.
@@ -93,7 +96,21 @@ pub fn report() {
     if !memory.is_empty() {
         eprintln!("memory: {}", memory.join(", "));
     }
-    if let Some((user, system, faults)) = cpu() {
+    if let Some((user, system, faults)) = cpu("/proc/self/stat") {
         eprintln!("cpu: user {user:.2} s, system {system:.2} s, page faults {faults}");
+    }
+    // The command's own thread (this one), apart from the helper that faults memory in ahead
+    // of it (`heap.rs`), and how much that helper did.
+    if let Some((user, system, faults)) = cpu("/proc/thread-self/stat") {
+        let ahead = crate::heap::progress()
+            .map(|(used, faulted)| {
+                format!(
+                    "; faulted in ahead {} of the allocator's {}",
+                    mb((faulted >> 10) as u64),
+                    mb((used >> 10) as u64)
+                )
+            })
+            .unwrap_or_default();
+        eprintln!("thread: user {user:.2} s, system {system:.2} s, page faults {faults}{ahead}");
     }
 }

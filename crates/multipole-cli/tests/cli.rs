@@ -558,6 +558,66 @@ fn timings_report_every_phase() {
     }
 }
 
+/// A check large enough for the helper that faults memory in ahead of the command (`heap.rs`)
+/// to start: the check's memory comes from the allocator's region, and its output is byte for
+/// byte that of the same check with the helper off (`MULTIPOLE_PRETOUCH=0`), which has no region.
+#[test]
+fn memory_faulted_in_ahead_changes_no_output() {
+    let dir = multipole_tests::out_path("pretouch");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("chain.spec");
+    std::fs::write(
+        &spec,
+        multipole_tests::generate::stiff_chain(100_000, "bdf", 1e-6, 1e-3),
+    )
+    .unwrap();
+    let check = |pretouch: &str| {
+        Command::new(env!("CARGO_BIN_EXE_multipole"))
+            .args([
+                "check",
+                spec.to_str().unwrap(),
+                "--no-default-lib",
+                "--timings",
+            ])
+            .env("MULTIPOLE_PRETOUCH", pretouch)
+            .output()
+            .expect("the binary runs")
+    };
+    let (on, off) = (check("1"), check("0"));
+    assert!(on.status.success() && off.status.success());
+    assert_eq!(on.stdout, off.stdout);
+    // (MB faulted in ahead, MB the allocator took from the region), from the `thread:` line.
+    let ahead = |out: &Output| -> Option<(f64, f64)> {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let line = err
+            .lines()
+            .find_map(|l| l.strip_prefix("thread: "))?
+            .to_string();
+        let (faulted, rest) = line
+            .split_once("; faulted in ahead ")?
+            .1
+            .split_once(" MB of the allocator's ")?;
+        Some((
+            faulted.parse().ok()?,
+            rest.strip_suffix(" MB")?.parse().ok()?,
+        ))
+    };
+    if cfg!(target_os = "linux") {
+        // The check's memory came from the region (how much the helper faulted in depends on
+        // when it got the second core; `heap.rs`'s own test waits for it).
+        let (faulted, used) = ahead(&on).unwrap_or((f64::NAN, 0.0));
+        let err = String::from_utf8_lossy(&on.stderr);
+        assert!(faulted >= 0.0 && faulted <= used, "{err}");
+        assert!(used > 64.0, "{err}");
+        assert_eq!(
+            ahead(&off),
+            None,
+            "{}",
+            String::from_utf8_lossy(&off.stderr)
+        );
+    }
+}
+
 /// A run whose dense matrices cannot fit is refused before it allocates them, with the size it
 /// needs (issue 20): 100,000 states with `--jacobian dense` would need 240 GB.
 #[test]
