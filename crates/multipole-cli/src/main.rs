@@ -44,6 +44,9 @@ Library: classes are found in the files given, in `--lib DIR` folders, in the fo
 MULTIPOLE_LIB (separated like PATH), in the first `lib` or `specs/lib` folder above the first file,
 or else in the standard library built into multipole (`--no-default-lib` turns off the last two).
 
+Memory: on Linux a second thread faults fresh memory in ahead of the command once it has grown
+past 64 MB (MULTIPOLE_PRETOUCH=0 turns it off).
+
 Exit codes: 0 success; 1 an error in the input or a run that failed; 2 a command-line usage
 error; 70 an internal error (a bug: please report it with the input).";
 
