@@ -375,6 +375,31 @@ mod tests {
         rc == 0 && r & 1 == 1
     }
 
+    /// Whether this kernel has `MADV_POPULATE_WRITE` (Linux 5.14 and later): without it the
+    /// helper stops at its first request, and the command faults its pages in itself.
+    fn populates() -> bool {
+        // SAFETY: a fresh private mapping of one page, populated and unmapped here.
+        unsafe {
+            let p = libc::mmap(
+                null_mut(),
+                4096,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+                -1,
+                0,
+            );
+            if p == libc::MAP_FAILED {
+                return false;
+            }
+            let ok = libc::madvise(p, 4096, libc::MADV_POPULATE_WRITE) == 0;
+            libc::munmap(p, 4096);
+            if !ok {
+                eprintln!("this kernel has no MADV_POPULATE_WRITE: nothing is faulted in ahead");
+            }
+            ok
+        }
+    }
+
     /// The function before `main` ran before the first allocation, and mimalloc made the region
     /// its first arena: small and large blocks both come from it.
     #[test]
@@ -399,7 +424,7 @@ mod tests {
     /// not the one after it (a vector's capacity past what is written stays untouched).
     #[test]
     fn the_chunk_after_one_touched_is_faulted_in_and_no_more() {
-        if off() {
+        if off() || !populates() {
             return;
         }
         // Grow the process past where the helper starts.

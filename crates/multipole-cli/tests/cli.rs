@@ -558,12 +558,10 @@ fn timings_report_every_phase() {
     }
 }
 
-/// A check large enough for the helper that faults memory in ahead of the command (`heap.rs`)
-/// to start: the check's memory comes from the allocator's region, and its output is byte for
-/// byte that of the same check with the helper off (`MULTIPOLE_PRETOUCH=0`), which has no region.
-#[test]
-fn memory_faulted_in_ahead_changes_no_output() {
-    let dir = multipole_tests::out_path("pretouch");
+/// Issue 20's chain of 100,000 volumes (BDF over 1 ms) written into a folder of the tests'
+/// output named `name`: the folder and the spec.
+fn chain_100000(name: &str) -> (PathBuf, PathBuf) {
+    let dir = multipole_tests::out_path(name);
     std::fs::create_dir_all(&dir).unwrap();
     let spec = dir.join("chain.spec");
     std::fs::write(
@@ -571,6 +569,15 @@ fn memory_faulted_in_ahead_changes_no_output() {
         multipole_tests::generate::stiff_chain(100_000, "bdf", 1e-6, 1e-3),
     )
     .unwrap();
+    (dir, spec)
+}
+
+/// A check large enough for the helper that faults memory in ahead of the command (`heap.rs`)
+/// to start: the check's memory comes from the allocator's region, and its output is byte for
+/// byte that of the same check with the helper off (`MULTIPOLE_PRETOUCH=0`), which has no region.
+#[test]
+fn memory_faulted_in_ahead_changes_no_output() {
+    let (_, spec) = chain_100000("pretouch");
     let check = |pretouch: &str| {
         Command::new(env!("CARGO_BIN_EXE_multipole"))
             .args([
@@ -622,14 +629,7 @@ fn memory_faulted_in_ahead_changes_no_output() {
 /// needs (issue 20): 100,000 states with `--jacobian dense` would need 240 GB.
 #[test]
 fn a_run_that_cannot_get_its_memory_says_how_much_it_needs() {
-    let dir = multipole_tests::out_path("memory");
-    std::fs::create_dir_all(&dir).unwrap();
-    let spec = dir.join("chain.spec");
-    std::fs::write(
-        &spec,
-        multipole_tests::generate::stiff_chain(100_000, "bdf", 1e-6, 1e-3),
-    )
-    .unwrap();
+    let (dir, spec) = chain_100000("memory");
     let out = multipole(&[
         "run",
         spec.to_str().unwrap(),
