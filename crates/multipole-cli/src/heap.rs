@@ -2,7 +2,7 @@
 //!
 //! A page of memory the process has never touched costs a fault when it is first written: the
 //! kernel clears it, and on a virtual machine the host must first back it. On this machine that
-//! is up to 1.3 to 1.8 s a GB of fresh memory, as long as the 10⁶-volume chain's whole `check`
+//! is as much as 1.3 to 1.8 s a GB of fresh memory, as long as the 10⁶-volume chain's whole `check`
 //! spends in its own work (`docs/performance.md`, "Session 33"). A machine of more than one
 //! core has one to spare while the compiler runs on another, so a helper thread asks the kernel
 //! to fault in the pages the compiler is about to write (`madvise(MADV_POPULATE_WRITE)`: the
@@ -53,7 +53,7 @@ use std::time::Duration;
 
 /// The address space reserved for the arena (an arena of 16 GiB, mimalloc's largest, needs more
 /// room for its bitmaps than mimalloc allows one). Only what is used is ever backed.
-pub const REGION: usize = 8 << 30;
+const REGION: usize = 8 << 30;
 
 /// A chunk of the region: one transparent huge page, and the step of each request to the
 /// kernel.
@@ -63,12 +63,12 @@ const CHUNK: usize = 2 << 20;
 const CHUNKS: usize = REGION / CHUNK;
 
 /// How many chunks in use the helper faults in past each one the compiler touched itself.
-pub const LEAD: usize = 1;
+const LEAD: usize = 1;
 
 /// The resident memory from which the helper starts: below it, fresh memory costs a command
 /// little, and what the helper faults in ahead would be a large part of a small command's
 /// memory.
-pub const ACTIVATE_AT: usize = 64 << 20;
+const ACTIVATE_AT: usize = 64 << 20;
 
 /// How often the helper looks at the resident memory until then, and, once started and idle,
 /// at the chunks: first after [`POLL`], then twice as long after each look that found nothing
@@ -258,9 +258,13 @@ fn resident() -> usize {
         .split_ascii_whitespace()
         .nth(1)
         .and_then(|p| p.parse::<usize>().ok());
+    pages.unwrap_or(0) * page_size()
+}
+
+/// The system's page size (4096 where it cannot be had).
+fn page_size() -> usize {
     // SAFETY: sysconf has no preconditions.
-    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
-    pages.unwrap_or(0) * usize::try_from(page).unwrap_or(0)
+    usize::try_from(unsafe { libc::sysconf(libc::_SC_PAGESIZE) }).unwrap_or(4096)
 }
 
 /// Starts the helper, once, if the arena was made.
@@ -278,7 +282,8 @@ pub fn pretouch() {
 }
 
 /// The helper: from when the process has grown to [`ACTIVATE_AT`], looks at the chunks in use
-/// and faults in those ahead of the compiler, until there is nothing to do for a while.
+/// and faults in those ahead of the compiler, for the process's life, or until the kernel
+/// refuses.
 fn helper() {
     let mut wait = POLL;
     while resident() < ACTIVATE_AT {
@@ -287,8 +292,7 @@ fn helper() {
     }
     let base = BASE.load(Ordering::Acquire);
     let first = FIRST.load(Ordering::Acquire);
-    // SAFETY: sysconf has no preconditions.
-    let page = usize::try_from(unsafe { libc::sysconf(libc::_SC_PAGESIZE) }).unwrap_or(4096);
+    let page = page_size();
     let mut residency: Vec<u8> = Vec::new();
     let mut wait = POLL;
     loop {
@@ -371,7 +375,7 @@ mod tests {
     fn resident_at(at: usize) -> bool {
         let mut r = 0u8;
         // SAFETY: one page of the region, which stays mapped; mincore writes one byte.
-        let rc = unsafe { libc::mincore((at & !4095) as *mut c_void, 1, &mut r) };
+        let rc = unsafe { libc::mincore((at & !(page_size() - 1)) as *mut c_void, 1, &mut r) };
         rc == 0 && r & 1 == 1
     }
 

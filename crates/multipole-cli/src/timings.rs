@@ -56,9 +56,9 @@ fn peak_kb() -> Option<u64> {
         .ok()
 }
 
-/// This process's user and system time in seconds and its page faults (minor and major), from
-/// `/proc/self/stat` (Linux), whose times are in ticks of 1/100 s on every Linux the command
-/// runs on (`USER_HZ`).
+/// User and system time in seconds and page faults (minor and major) from `stat`, a process's or
+/// a thread's `stat` file (`/proc/self/stat`, `/proc/thread-self/stat`; Linux), whose times are
+/// in ticks of 1/100 s on every Linux the command runs on (`USER_HZ`).
 fn cpu(stat: &str) -> Option<(f64, f64, u64)> {
     let stat = std::fs::read_to_string(stat).ok()?;
     // The fields after the command's name, which is in parentheses and may hold spaces: the

@@ -9,10 +9,16 @@ fn root() -> PathBuf {
 }
 
 fn multipole(args: &[&str]) -> Output {
+    multipole_with(args, &[])
+}
+
+/// [`multipole`] with these variables set in its environment.
+fn multipole_with(args: &[&str], vars: &[(&str, &str)]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_multipole"))
         .args(args)
         .current_dir(root())
         .env_remove("MULTIPOLE_LIB")
+        .envs(vars.iter().copied())
         .output()
         .expect("the binary runs")
 }
@@ -572,27 +578,26 @@ fn chain_100000(name: &str) -> (PathBuf, PathBuf) {
     (dir, spec)
 }
 
-/// A check large enough for the helper that faults memory in ahead of the command (`heap.rs`)
-/// to start: the check's memory comes from the allocator's region, and its output is byte for
-/// byte that of the same check with the helper off (`MULTIPOLE_PRETOUCH=0`), which has no region.
+/// A plan large enough for the helper that faults memory in ahead of the command (`heap.rs`)
+/// to start: the command's memory comes from the allocator's region, and the plan (30 MB of
+/// it) is byte for byte the plan made with the helper off (`MULTIPOLE_PRETOUCH=0`), which has
+/// no region.
 #[test]
 fn memory_faulted_in_ahead_changes_no_output() {
     let (_, spec) = chain_100000("pretouch");
-    let check = |pretouch: &str| {
-        Command::new(env!("CARGO_BIN_EXE_multipole"))
-            .args([
-                "check",
-                spec.to_str().unwrap(),
-                "--no-default-lib",
-                "--timings",
-            ])
-            .env("MULTIPOLE_PRETOUCH", pretouch)
-            .output()
-            .expect("the binary runs")
+    let plan = |pretouch: &str| {
+        let args = [
+            "plan",
+            spec.to_str().unwrap(),
+            "--no-default-lib",
+            "--timings",
+        ];
+        multipole_with(&args, &[("MULTIPOLE_PRETOUCH", pretouch)])
     };
-    let (on, off) = (check("1"), check("0"));
+    let (on, off) = (plan("1"), plan("0"));
     assert!(on.status.success() && off.status.success());
-    assert_eq!(on.stdout, off.stdout);
+    assert!(on.stdout.len() > 10 << 20, "a plan of every step");
+    assert!(on.stdout == off.stdout, "the plans differ");
     // (MB faulted in ahead, MB the allocator took from the region), from the `thread:` line.
     let ahead = |out: &Output| -> Option<(f64, f64)> {
         let err = String::from_utf8_lossy(&out.stderr);
@@ -610,7 +615,7 @@ fn memory_faulted_in_ahead_changes_no_output() {
         ))
     };
     if cfg!(target_os = "linux") {
-        // The check's memory came from the region (how much the helper faulted in depends on
+        // The plan's memory came from the region (how much the helper faulted in depends on
         // when it got the second core; `heap.rs`'s own test waits for it).
         let (faulted, used) = ahead(&on).unwrap_or((f64::NAN, 0.0));
         let err = String::from_utf8_lossy(&on.stderr);

@@ -127,20 +127,20 @@ fn flatten_entry(
     // another file, with other imports).
     let mut scopes: FnvHashMap<usize, crate::classes::Scope> = FnvHashMap::default();
     let (mut instances, mut wires) = (0, 0);
-    // The items of one scheme come one after another: its scope is looked for once a run.
+    // The items of one scheme come one after another: its scope is made once a run, and looked
+    // for again only by its `use` items, which are few.
     let mut last = None;
+    let scope_of = |owner: usize| lib.scopes[lib.entries[owner].file].clone();
     for (item, owner) in items.each(e) {
-        if last != Some(owner) || matches!(item, SchemeItem::Use(_)) {
+        if last != Some(owner) {
             last = Some(owner);
-            let scope = scopes
-                .entry(owner)
-                .or_insert_with(|| lib.scopes[lib.entries[owner].file].clone());
-            if let SchemeItem::Use(u) = item {
-                lib.add_use(scope, u, cx.diags);
-            }
+            scopes.entry(owner).or_insert_with(|| scope_of(owner));
         }
         match item {
-            SchemeItem::Use(_) => {}
+            SchemeItem::Use(u) => {
+                let scope = scopes.entry(owner).or_insert_with(|| scope_of(owner));
+                lib.add_use(scope, u, cx.diags);
+            }
             SchemeItem::Instance(_) => instances += 1,
             SchemeItem::Connect(_) | SchemeItem::For(_) | SchemeItem::Modify(_) => wires += 1,
             SchemeItem::Param(_) | SchemeItem::Process(_) => {}
