@@ -339,7 +339,7 @@ impl Library {
     }
 
     /// Takes scheme `e`'s own items out of its declaration, which is left without them.
-    pub(crate) fn take_scheme_items(&mut self, e: usize) -> Vec<ast::SchemeItem> {
+    pub(crate) fn take_scheme_items(&mut self, e: usize) -> ast::SchemeItems {
         let entry = &self.entries[e];
         match &mut self.files[entry.file].ast.items[entry.item] {
             Item::Scheme(s) => std::mem::take(&mut s.items),

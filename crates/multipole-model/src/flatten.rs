@@ -1,6 +1,7 @@
 //! Instantiation of a scheme: instances from templates, parameter overrides, connections and
 //! processes, into a [`FlatModel`].
 
+use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};
 use std::rc::Rc;
 
@@ -72,14 +73,24 @@ fn unknown_scheme(lib: &Library, scheme: &str) -> Diagnostic {
 fn flatten_entry(
     lib: &Library,
     e: usize,
-    own: Option<Vec<SchemeItem>>,
+    own: Option<ast::SchemeItems>,
 ) -> (Option<FlatModel>, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let decl = lib.scheme_decl(e);
+    // The names of the scheme's own plain items, when they were taken: kept while it is
+    // flattened, which reads them where they are.
+    let mut taken_names = ast::PlainNames::default();
     let items = if decl.base.is_none() {
         match own {
-            Some(own) => SchemeItems::Own(own),
-            None => SchemeItems::File(&decl.items),
+            Some(own) => {
+                let (list, names) = own.into_parts();
+                taken_names = names;
+                SchemeItems::Own(list, &taken_names)
+            }
+            None => {
+                let (list, names) = decl.items.parts();
+                SchemeItems::File(list, names)
+            }
         }
     } else {
         match scheme_items(lib, e, own, &mut Vec::new(), &mut diags) {
@@ -137,23 +148,25 @@ fn flatten_entry(
             scopes.entry(owner).or_insert_with(|| scope_of(owner));
         }
         match item {
-            SchemeItem::Use(u) => {
+            Seen::Item(SchemeItem::Use(u)) => {
                 let scope = scopes.entry(owner).or_insert_with(|| scope_of(owner));
                 lib.add_use(scope, u, cx.diags);
             }
-            SchemeItem::Instance(_) => instances += 1,
-            SchemeItem::Connect(_) | SchemeItem::For(_) | SchemeItem::Modify(_) => wires += 1,
-            SchemeItem::Param(_) | SchemeItem::Process(_) => {}
+            Seen::Item(SchemeItem::Instance(_)) | Seen::Instance => instances += 1,
+            Seen::Item(SchemeItem::Connect(_) | SchemeItem::For(_) | SchemeItem::Modify(_))
+            | Seen::Connect => wires += 1,
+            Seen::Item(SchemeItem::Param(_) | SchemeItem::Process(_)) => {}
         }
     }
     for (item, _) in items.each(e) {
-        if let SchemeItem::Param(m) = item {
+        if let Seen::Item(SchemeItem::Param(m)) = item {
             cx.scheme_param(&decl.name, m);
         }
     }
     // The items taken apart: the instances to place, the wiring in the order written, the
     // processes for the end. An owned instance or connection moves to where it is used, and is
-    // freed there; an owned loop or modification is kept aside and borrowed.
+    // freed there; a plain one is read where its names are, which are freed once the scheme's
+    // body is made; an owned loop or modification is kept aside and borrowed.
     let mut children = Vec::with_capacity(instances);
     let mut slots: Vec<Slot<'_>> = Vec::with_capacity(wires);
     let mut kept: Vec<SchemeItem> = Vec::new();
@@ -166,9 +179,9 @@ fn flatten_entry(
     };
     for (item, owner) in items.into_each(e) {
         match item {
-            ItemRef::File(item) => match item {
+            Taken::Kept(ItemRef::File(item)) => match item {
                 SchemeItem::Instance(i) => {
-                    let class = cx.scheme_class(scope_of(owner), i);
+                    let class = cx.scheme_class(scope_of(owner), &i.class);
                     children.push(ChildSpec {
                         decl: Held::Ref(i),
                         class: class.map(|c| c as u32),
@@ -180,9 +193,9 @@ fn flatten_entry(
                 SchemeItem::Process(_) => processes.push(ItemRef::File(item)),
                 SchemeItem::Use(_) | SchemeItem::Param(_) => {}
             },
-            ItemRef::Owned(item) => match item {
+            Taken::Kept(ItemRef::Owned(item)) => match item {
                 SchemeItem::Instance(i) => {
-                    let class = cx.scheme_class(scope_of(owner), &i);
+                    let class = cx.scheme_class(scope_of(owner), &i.class);
                     children.push(ChildSpec {
                         decl: Held::Own(i),
                         class: class.map(|c| c as u32),
@@ -196,7 +209,19 @@ fn flatten_entry(
                 SchemeItem::Process(_) => processes.push(ItemRef::Owned(item)),
                 SchemeItem::Use(_) | SchemeItem::Param(_) => {}
             },
-            ItemRef::Amended(_) => processes.push(item),
+            Taken::Kept(item @ ItemRef::Amended(_)) => processes.push(item),
+            Taken::Instance(names, p) => {
+                let i = names.instance(p);
+                let class =
+                    cx.scheme_class(scope_of(owner), &ast::Path::written(i.class, i.class_span));
+                children.push(ChildSpec {
+                    decl: Held::Plain(names, p),
+                    class: class.map(|c| c as u32),
+                });
+            }
+            Taken::Connect(names, p) => {
+                slots.push(Slot::Wire(Wire::Connect(Held::Plain(names, p))))
+            }
         }
     }
     let wiring: Vec<Wire<'_>> = slots
@@ -257,6 +282,9 @@ fn flatten_entry(
             cx.process(p);
         }
     }
+    drop(processes);
+    // Nothing reads the plain items' names from here: their memory is there for what follows.
+    drop(std::mem::take(&mut taken_names));
     let mut model = cx.model;
     // The vectors grew by doubling; what follows (planning, the run) keeps the model, and at a
     // million components the spare capacity is hundreds of MB.
@@ -307,12 +335,12 @@ fn dedup(diags: &mut Vec<Diagnostic>) {
 fn scheme_items<'l>(
     lib: &'l Library,
     e: usize,
-    own: Option<Vec<SchemeItem>>,
+    own: Option<ast::SchemeItems>,
     stack: &mut Vec<usize>,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Vec<(ItemRef<'l>, usize)>> {
     let decl = lib.scheme_decl(e);
-    let count = own.as_ref().map_or(decl.items.len(), Vec::len);
+    let count = own.as_ref().map_or(decl.items.len(), ast::SchemeItems::len);
     let mut items: Vec<(ItemRef<'l>, usize)> = Vec::with_capacity(count);
     if let Some(base) = &decl.base {
         let scope = &lib.scopes[lib.entries[e].file];
@@ -384,9 +412,13 @@ fn scheme_items<'l>(
             inherited.entry(k).or_insert(at);
         }
     }
+    // A derived scheme's items are read as declarations, its plain ones made into them.
     let mine: Box<dyn Iterator<Item = ItemRef<'l>>> = match own {
-        Some(own) => Box::new(own.into_iter().map(ItemRef::Owned)),
-        None => Box::new(decl.items.iter().map(ItemRef::File)),
+        Some(own) => Box::new(own.into_full().map(ItemRef::Owned)),
+        None => Box::new(decl.items.full().map(|item| match item {
+            Cow::Borrowed(item) => ItemRef::File(item),
+            Cow::Owned(item) => ItemRef::Owned(item),
+        })),
     };
     for item in mine {
         let replaced = if inherited.is_empty() {
@@ -413,32 +445,57 @@ fn scheme_items<'l>(
 }
 
 /// A scheme's items as flattening reads them: its own when it has no base (taken out of the
-/// library, or the file's), else its bases' merged with its own ([`scheme_items`]). Read in
-/// place, without a list of references to them: a large scheme has tens of millions of items.
+/// library, or the file's, with the names their plain items are read through), else its
+/// bases' merged with its own ([`scheme_items`]). Read in place, without a list of references
+/// to them: a large scheme has tens of millions of items.
 enum SchemeItems<'l> {
-    Own(Vec<SchemeItem>),
-    File(&'l [SchemeItem]),
+    Own(Vec<ast::Stored>, &'l ast::PlainNames),
+    File(&'l [ast::Stored], &'l ast::PlainNames),
     Merged(Vec<(ItemRef<'l>, usize)>),
 }
 
 impl<'l> SchemeItems<'l> {
-    /// Each item with the scheme that declares it (`e` for a scheme's own).
-    fn each(&self, e: usize) -> Box<dyn Iterator<Item = (&SchemeItem, usize)> + '_> {
+    /// Each item with the scheme that declares it (`e` for a scheme's own): a plain one only
+    /// as what it is, not read.
+    fn each(&self, e: usize) -> Box<dyn Iterator<Item = (Seen<'_>, usize)> + '_> {
+        fn seen(i: &ast::Stored) -> Seen<'_> {
+            match i {
+                ast::Stored::Item(item) => Seen::Item(item),
+                ast::Stored::Instance(_) => Seen::Instance,
+                ast::Stored::Connect(_) => Seen::Connect,
+            }
+        }
         match self {
-            SchemeItems::Own(items) => Box::new(items.iter().map(move |i| (i, e))),
-            SchemeItems::File(items) => Box::new(items.iter().map(move |i| (i, e))),
-            SchemeItems::Merged(items) => Box::new(items.iter().map(|(i, o)| (i.get(), *o))),
+            SchemeItems::Own(items, _) => Box::new(items.iter().map(move |i| (seen(i), e))),
+            SchemeItems::File(items, _) => Box::new(items.iter().map(move |i| (seen(i), e))),
+            SchemeItems::Merged(items) => {
+                Box::new(items.iter().map(|(i, o)| (Seen::Item(i.get()), *o)))
+            }
         }
     }
 
     /// The items, taken.
-    fn into_each(self, e: usize) -> Box<dyn Iterator<Item = (ItemRef<'l>, usize)> + 'l> {
+    fn into_each(self, e: usize) -> Box<dyn Iterator<Item = (Taken<'l>, usize)> + 'l> {
         match self {
-            SchemeItems::Own(items) => {
-                Box::new(items.into_iter().map(move |i| (ItemRef::Owned(i), e)))
+            SchemeItems::Own(items, names) => Box::new(items.into_iter().map(move |i| {
+                let item = match i {
+                    ast::Stored::Item(item) => Taken::Kept(ItemRef::Owned(item)),
+                    ast::Stored::Instance(p) => Taken::Instance(names, p),
+                    ast::Stored::Connect(p) => Taken::Connect(names, p),
+                };
+                (item, e)
+            })),
+            SchemeItems::File(items, names) => Box::new(items.iter().map(move |i| {
+                let item = match i {
+                    ast::Stored::Item(item) => Taken::Kept(ItemRef::File(item)),
+                    ast::Stored::Instance(p) => Taken::Instance(names, *p),
+                    ast::Stored::Connect(p) => Taken::Connect(names, *p),
+                };
+                (item, e)
+            })),
+            SchemeItems::Merged(items) => {
+                Box::new(items.into_iter().map(|(i, o)| (Taken::Kept(i), o)))
             }
-            SchemeItems::File(items) => Box::new(items.iter().map(move |i| (ItemRef::File(i), e))),
-            SchemeItems::Merged(items) => Box::new(items.into_iter()),
         }
     }
 }
@@ -450,8 +507,9 @@ enum Slot<'l> {
     Kept(usize),
 }
 
-/// A scheme's item as flattening reads it: the file's own, one taken out of the library, or a
-/// base's process amended by a derived scheme. Three words: a large scheme has millions.
+/// A scheme's item kept as a declaration, as flattening reads it: the file's own, one taken
+/// out of the library, or a base's process amended by a derived scheme. Three words: a large
+/// scheme has millions.
 enum ItemRef<'l> {
     File(&'l SchemeItem),
     Owned(SchemeItem),
@@ -466,6 +524,22 @@ impl ItemRef<'_> {
             ItemRef::Amended(item) => item,
         }
     }
+}
+
+/// A scheme's item as its items are counted: kept as a declaration, or a plain instance or
+/// connection.
+enum Seen<'l> {
+    Item(&'l SchemeItem),
+    Instance,
+    Connect,
+}
+
+/// A scheme's item as its items are taken apart: kept as a declaration, or a plain instance or
+/// connection read where its names are.
+enum Taken<'l> {
+    Kept(ItemRef<'l>),
+    Instance(&'l ast::PlainNames, ast::Plain),
+    Connect(&'l ast::PlainNames, ast::Plain),
 }
 
 /// A base scheme's process amended by a derived one's: a setting, a sweep or a source given
@@ -761,11 +835,7 @@ impl<'a> Flattener<'a> {
 
     /// The class of a scheme's instance; none when it cannot be used (reported once per
     /// class name).
-    fn scheme_class(
-        &mut self,
-        scope: &crate::classes::Scope,
-        i: &ast::InstanceDecl,
-    ) -> Option<usize> {
+    fn scheme_class(&mut self, scope: &crate::classes::Scope, path: &ast::Path) -> Option<usize> {
         // A class not found in this scope is not looked for again: its diagnostic, with its
         // hints over every class, was 37 µs an instance (10⁵ instances of a misspelt class,
         // 3.7 s; with a library of 10⁵ classes, hours).
@@ -773,18 +843,18 @@ impl<'a> Flattener<'a> {
         if self
             .unresolvable
             .get(&scope_at)
-            .is_some_and(|names| names.contains(i.class.names()))
+            .is_some_and(|names| names.contains(path.names()))
         {
-            if let Some(seen) = self.unresolved.get_mut(&i.class.dotted()) {
+            if let Some(seen) = self.unresolved.get_mut(&path.dotted()) {
                 seen.1 += 1;
             }
             return None;
         }
-        let class = match self.lib.resolve(scope, &i.class) {
+        let class = match self.lib.resolve(scope, path) {
             Ok(c) => c,
             Err(d) => {
                 let n = self.diags.len();
-                let seen = self.unresolved.entry(i.class.dotted()).or_insert((n, 0));
+                let seen = self.unresolved.entry(path.dotted()).or_insert((n, 0));
                 seen.1 += 1;
                 if seen.0 == n {
                     self.diags.push(d);
@@ -792,7 +862,7 @@ impl<'a> Flattener<'a> {
                 self.unresolvable
                     .entry(scope_at)
                     .or_default()
-                    .insert(i.class.names().to_string());
+                    .insert(path.names().to_string());
                 return None;
             }
         };
@@ -800,8 +870,8 @@ impl<'a> Flattener<'a> {
             self.diags.push(
                 Diagnostic::new(
                     Code::NotAClass,
-                    i.class.span,
-                    format!("`{}` is a scheme, not a class", i.class.dotted()),
+                    path.span,
+                    format!("`{}` is a scheme, not a class", path.dotted()),
                 )
                 .with_label(self.lib.entries[class].name_span, "declared here")
                 .with_note(

@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::Span;
 
+mod items;
+
+pub use items::{Entry, Plain, PlainConnect, PlainInstance, PlainNames, SchemeItems, Stored};
+
 /// A name in the tree: a string kept inline when it is short, as nearly every name is.
 pub type Name = compact_str::CompactString;
 
@@ -155,6 +159,16 @@ impl Path {
             })
         });
         Path { names, extra, span }
+    }
+
+    /// Whether it can be kept as its names and start in a connection written at `span`
+    /// (joined with the connection's other ends by `=`): no index, its segments one after
+    /// another, in the connection's file.
+    pub(crate) fn joinable(&self, span: Span) -> bool {
+        self.extra.is_none()
+            && self.span.file == span.file
+            && self.span.end == self.span.start + self.names.len() as u32
+            && !self.names.contains('=')
     }
 
     /// The number of segments.
@@ -552,14 +566,15 @@ pub struct SchemeDecl {
     /// `scheme B extends A { ... }`
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base: Option<Path>,
-    pub items: Vec<SchemeItem>,
+    pub items: SchemeItems,
     pub span: Span,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 ///
 /// The rarer and larger items are boxed, so that a scheme of a million connections keeps each
-/// in 72 bytes.
+/// in 16 bytes and its box; the plain instances and connections that a large scheme is made of
+/// are kept without a box ([`SchemeItems`]).
 pub enum SchemeItem {
     Use(Box<UseDecl>),
     /// `param temp: degC = 40;`: a parameter of the scheme, which instance arguments may read.
@@ -643,13 +658,7 @@ impl std::ops::Deref for ConnectEnds<'_> {
 impl ConnectDecl {
     /// A connection of `ends` (two or more), kept compact where it can be.
     pub fn new(docs: Docs, ends: smallvec::SmallVec<[Path; 2]>, span: Span) -> ConnectDecl {
-        // Its place is its start and its names' length: the ends are made again from those.
-        let plain = |p: &Path| {
-            p.extra.is_none()
-                && p.span.file == span.file
-                && p.span.end == p.span.start + p.names.len() as u32
-                && !p.names.contains('=')
-        };
+        let plain = |p: &Path| p.joinable(span);
         let ends = match &ends[..] {
             [a, b] if plain(a) && plain(b) => Ends::Joined {
                 names: joined([&a.names, &b.names]),
@@ -680,39 +689,27 @@ impl ConnectDecl {
         }
     }
 
+    /// The joined ends, when they are.
+    fn joint(&self) -> Option<items::Joint<'_>> {
+        match &self.ends {
+            Ends::Joined { names, starts } => Some(items::Joint {
+                names,
+                starts: *starts,
+                span: self.span,
+            }),
+            Ends::Many(_) => None,
+        }
+    }
+
     /// The names and places of joined ends (none for others).
     fn joined(&self) -> impl Iterator<Item = (&str, Span)> + '_ {
-        let (names, starts) = match &self.ends {
-            Ends::Joined { names, starts } => (names.as_str(), &starts[..]),
-            Ends::Many(_) => ("", &[][..]),
-        };
-        // Two or three names, each with its start (none for other ends: no start to pair with).
-        split_ascii(names, b'=').zip(starts).map(|(name, &start)| {
-            let span = Span {
-                file: self.span.file,
-                start,
-                end: start + name.len() as u32,
-            };
-            (name, span)
-        })
+        self.joint().into_iter().flat_map(items::Joint::each)
     }
 
     /// The two ends' names and places, borrowed, when the connection is of two plain paths in
     /// its own file (what a large scheme's connections nearly all are).
     pub fn plain_pair(&self) -> Option<[(&str, Span); 2]> {
-        let Ends::Joined { names, starts } = &self.ends else {
-            return None;
-        };
-        if starts[2] != NO_THIRD {
-            return None;
-        }
-        let (a, b) = split_once_ascii(names, b'=')?;
-        let at = |name: &str, start: u32| Span {
-            file: self.span.file,
-            start,
-            end: start + name.len() as u32,
-        };
-        Some([(a, at(a, starts[0])), (b, at(b, starts[1]))])
+        self.joint()?.pair()
     }
 
     /// The ends' names and places, borrowed, when every end is a plain path (no index, its
@@ -1009,16 +1006,16 @@ mod tests {
             let Some(Item::Scheme(s)) = tree.items.into_iter().next() else {
                 panic!("a scheme first");
             };
-            let connects: Vec<&ConnectDecl> = s
+            let connects: Vec<ConnectDecl> = s
                 .items
-                .iter()
+                .into_full()
                 .filter_map(|i| match i {
-                    SchemeItem::Connect(c) => Some(&**c),
+                    SchemeItem::Connect(c) => Some(*c),
                     _ => None,
                 })
                 .collect();
             assert_eq!(connects.len(), 2);
-            let (three, two) = (connects[0], connects[1]);
+            let (three, two) = (&connects[0], &connects[1]);
             assert_eq!(&*three.docs, ["joins", "", "three"]);
             assert_eq!(format!("{:?}", three.docs), r#"["joins", "", "three"]"#);
             assert!(two.docs.is_empty());
@@ -1055,7 +1052,7 @@ mod tests {
                     panic!("a scheme first");
                 };
                 s.items
-                    .into_iter()
+                    .into_full()
                     .flat_map(|i| match i {
                         SchemeItem::Connect(c) => c.ends().to_vec(),
                         _ => Vec::new(),

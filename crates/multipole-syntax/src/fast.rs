@@ -1039,6 +1039,12 @@ impl<'s> P<'s> {
 
     /// `connect_decl = { docs ~ kw_connect ~ ref_path ~ ("=" ~ ref_path)+ ~ ";" }` after its docs.
     fn connect_decl(&mut self, start: usize, docs: Vec<String>) -> R<ConnectDecl> {
+        let (ends, span) = self.connect_ends(start)?;
+        Ok(ConnectDecl::new(docs.into(), ends, span))
+    }
+
+    /// A connection's ends and span, after its docs.
+    fn connect_ends(&mut self, start: usize) -> R<(SmallVec<[Path; 2]>, Span)> {
         self.keyword("connect")?;
         let mut ends: SmallVec<[Path; 2]> = SmallVec::new();
         ends.push(self.ref_path().map_err(|_| Stop::Bail)?);
@@ -1056,7 +1062,7 @@ impl<'s> P<'s> {
                 _ => return Err(Stop::Bail),
             }
         }
-        Ok(ConnectDecl::new(docs.into(), ends, self.span(start)))
+        Ok((ends, self.span(start)))
     }
 
     /// `modify_decl = { docs ~ ref_path ~ args ~ ";" }` after its docs.
@@ -1206,14 +1212,22 @@ impl<'s> P<'s> {
         };
         self.expect(b"{")?;
         // An item ends in a `;` of its own or holds some (a block, a loop): room for them
-        // all. A list that outgrows it (empty blocks) grows as any list does.
+        // all. A list that outgrows it (empty blocks) grows as any list does. The plain items'
+        // names are some of the text left.
         let room = self.semicolons.after(self.src, self.pos);
-        let mut items = self.until_close_in(Vec::with_capacity(room), Self::scheme_item)?;
+        let left = self.src.len() - self.pos;
+        let mut items = SchemeItems::with_capacity(self.file, room, left);
+        loop {
+            self.skip();
+            if self.peek() == Some(b'}') {
+                self.pos += 1;
+                break;
+            }
+            self.scheme_item(&mut items)?;
+        }
         // The room beyond the items was never written (a scheme followed by classes in its
         // file): given back where it is most of the list.
-        if items.capacity() > 2 * items.len() + 16 {
-            items.shrink_to_fit();
-        }
+        items.shrink_if_sparse();
         Ok(SchemeDecl {
             docs,
             name,
@@ -1225,32 +1239,35 @@ impl<'s> P<'s> {
 
     /// One `scheme_item`, chosen as pest's ordered choice would; one that does not parse is
     /// left to pest.
-    fn scheme_item(&mut self) -> R<SchemeItem> {
+    fn scheme_item(&mut self, items: &mut SchemeItems) -> R<()> {
         let start = self.pos;
         let docs = self.docs();
         let bail = |_| Stop::Bail;
         let word = self.word();
-        Ok(if self.word_then(b':') {
-            SchemeItem::Instance(Box::new(self.instance_decl(start, docs).map_err(bail)?))
-        } else {
-            match word {
-                "connect" => SchemeItem::Connect(Box::new(self.connect_decl(start, docs)?)),
-                "use" => SchemeItem::Use(Box::new(self.use_decl(start, docs).map_err(bail)?)),
-                "shared" | "param" => {
-                    let kind = MemberKind::Decl(self.decl(word).map_err(bail)?);
-                    SchemeItem::Param(Box::new(Member {
-                        docs,
-                        kind,
-                        span: self.span(start),
-                    }))
-                }
-                "static" | "dynamic" => {
-                    SchemeItem::Process(Box::new(self.process_block(start, docs)?))
-                }
-                "for" => SchemeItem::For(Box::new(self.for_decl(start, docs)?)),
-                _ => SchemeItem::Modify(Box::new(self.modify_decl(start, docs).map_err(bail)?)),
+        if self.word_then(b':') {
+            items.push_instance(self.instance_decl(start, docs).map_err(bail)?);
+            return Ok(());
+        }
+        if word == "connect" {
+            let (ends, span) = self.connect_ends(start)?;
+            items.push_connect_ends(docs.into(), ends, span);
+            return Ok(());
+        }
+        items.push(match word {
+            "use" => SchemeItem::Use(Box::new(self.use_decl(start, docs).map_err(bail)?)),
+            "shared" | "param" => {
+                let kind = MemberKind::Decl(self.decl(word).map_err(bail)?);
+                SchemeItem::Param(Box::new(Member {
+                    docs,
+                    kind,
+                    span: self.span(start),
+                }))
             }
-        })
+            "static" | "dynamic" => SchemeItem::Process(Box::new(self.process_block(start, docs)?)),
+            "for" => SchemeItem::For(Box::new(self.for_decl(start, docs)?)),
+            _ => SchemeItem::Modify(Box::new(self.modify_decl(start, docs).map_err(bail)?)),
+        });
+        Ok(())
     }
 
     fn process_block(&mut self, start: usize, docs: Vec<String>) -> R<ProcessBlock> {
@@ -1983,7 +2000,8 @@ mod tests {
             let Item::Scheme(scheme) = &tree.items[1] else {
                 panic!("a scheme")
             };
-            let SchemeItem::Instance(c) = &scheme.items[0] else {
+            let first = scheme.items.full().next().expect("an item");
+            let SchemeItem::Instance(c) = &*first else {
                 panic!("an instance")
             };
             let args: Vec<&str> = c.args.iter().map(|a| &src[a.span.range()]).collect();

@@ -1075,7 +1075,7 @@ impl Cx<'_> {
         inner.next(); // kw_scheme
         let name = self.ident(inner.next());
         let mut base = None;
-        let mut items = Vec::new();
+        let mut items = SchemeItems::with_capacity(span.file, 0, 0);
         for p in inner {
             if p.as_rule() == Rule::scheme_base {
                 base = Some(self.path(p.into_inner().nth(1)));

@@ -288,8 +288,8 @@ impl Printer {
             None => self.line(&format!("scheme {} {{", s.name.name)),
         }
         self.indent += 1;
-        for item in &s.items {
-            match item {
+        for item in s.items.full() {
+            match &*item {
                 SchemeItem::Use(u) => self.use_decl(u),
                 SchemeItem::Param(m) => self.member(m),
                 SchemeItem::Instance(i) => self.instance(i),

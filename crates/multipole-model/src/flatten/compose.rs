@@ -84,18 +84,112 @@ impl Ns<'_> {
 /// A declaration borrowed from where it is written, or owned: the items of the scheme flattened
 /// last are taken out of the library ([`super::flatten_taking`]), so that each is freed once it
 /// is placed or connected (a large scheme's declarations are most of its syntax tree).
+/// A plain instance or connection of the scheme is read where its names are kept
+/// ([`ast::SchemeItems`]), with nothing of its own to free.
 pub(super) enum Held<'d, T> {
     Ref(&'d T),
     Own(Box<T>),
+    Plain(&'d ast::PlainNames, ast::Plain),
 }
 
-impl<T> std::ops::Deref for Held<'_, T> {
-    type Target = T;
-
-    fn deref(&self) -> &T {
+impl<T> Held<'_, T> {
+    /// The declaration, when it is held as one.
+    fn held(&self) -> Option<&T> {
         match self {
-            Held::Ref(t) => t,
-            Held::Own(t) => t,
+            Held::Ref(t) => Some(t),
+            Held::Own(t) => Some(t),
+            Held::Plain(..) => None,
+        }
+    }
+}
+
+impl Held<'_, ast::InstanceDecl> {
+    /// The instance's name as written.
+    #[inline]
+    pub(super) fn name(&self) -> &str {
+        match self {
+            Held::Plain(names, p) => names.instance_name(*p),
+            _ => self.held().map_or("", |d| &d.name.name),
+        }
+    }
+
+    /// Whether its name is `name` (compared as bytes: the test of every end of a scheme's
+    /// connections against the children named last).
+    #[inline]
+    pub(super) fn is_named(&self, name: &str) -> bool {
+        match self {
+            Held::Plain(names, p) => {
+                let (mine, name) = (names.instance_name_bytes(*p), name.as_bytes());
+                // Names of a scheme mostly differ in their first byte or their length.
+                mine.len() == name.len() && mine.first() == name.first() && mine == name
+            }
+            _ => self.held().is_some_and(|d| d.name.name == name),
+        }
+    }
+
+    /// Where its name is written.
+    pub(super) fn name_span(&self) -> Span {
+        match self {
+            Held::Plain(names, p) => names.instance(*p).name_span,
+            _ => self.held().map_or(Span::NONE, |d| d.name.span),
+        }
+    }
+
+    /// Its array's size, if it is an array (a plain instance is none).
+    pub(super) fn size(&self) -> Option<&ast::Expr> {
+        self.held().and_then(|d| d.size.as_deref())
+    }
+
+    /// The declaration: borrowed, or made for a plain instance.
+    pub(super) fn decl(&self) -> Cow<'_, ast::InstanceDecl> {
+        match self {
+            Held::Plain(names, p) => Cow::Owned(names.instance(*p).to_decl()),
+            Held::Ref(t) => Cow::Borrowed(t),
+            Held::Own(t) => Cow::Borrowed(t),
+        }
+    }
+}
+
+impl<'d> Held<'d, ast::ConnectDecl> {
+    /// The number of ends.
+    pub(super) fn len(&self) -> usize {
+        match self {
+            Held::Plain(names, p) => names.connect_len(*p),
+            _ => self.held().map_or(0, ast::ConnectDecl::len),
+        }
+    }
+
+    /// The file the connection is written in.
+    pub(super) fn file(&self) -> FileId {
+        match self {
+            Held::Plain(names, _) => names.file(),
+            _ => self.held().map_or(Span::NONE.file, |c| c.span.file),
+        }
+    }
+
+    /// The two ends' names and places, when it has two plain ends
+    /// ([`ast::ConnectDecl::plain_pair`]).
+    pub(super) fn plain_pair(&self) -> Option<[(&str, Span); 2]> {
+        match self {
+            Held::Plain(names, p) => names.connect(*p).plain_pair(),
+            _ => self.held()?.plain_pair(),
+        }
+    }
+
+    /// Every end's name and place, when every end is plain ([`ast::ConnectDecl::plain_ends`]).
+    pub(super) fn plain_ends(&self) -> Option<SmallVec<[(&str, Span); 3]>> {
+        match self {
+            Held::Plain(names, p) => Some(names.connect(*p).plain_ends()),
+            _ => self.held()?.plain_ends(),
+        }
+    }
+
+    /// The declaration: borrowed, or made for a plain connection.
+    pub(super) fn decl(&self) -> Cow<'_, ast::ConnectDecl> {
+        match self {
+            Held::Plain(names, p) => Cow::Owned(names.connect(*p).to_decl()),
+            Held::Ref(t) => Cow::Borrowed(t),
+            Held::Own(t) => Cow::Borrowed(t),
         }
     }
 }
@@ -133,12 +227,23 @@ struct Recent {
 }
 
 impl Recent {
+    /// The child named `name` among those seen last and the one after each, the last seen
+    /// first (which an end names most often). At most one child not skipped has a name, so the
+    /// order changes only how soon it is found.
     fn find(&self, name: &str, children: &[ChildSpec<'_>], state: &[Child]) -> Option<u32> {
-        self.at.iter().flat_map(|&k| [k, k + 1]).find(|&j| {
-            let j = j as usize;
-            children.get(j).is_some_and(|c| c.decl.name.name == name)
-                && !matches!(state[j], Child::Skipped)
-        })
+        let n = self.at.len();
+        for back in 1..=n {
+            let k = self.at[(self.next + n - back) % n];
+            for j in [k, k + 1] {
+                let found = children
+                    .get(j as usize)
+                    .is_some_and(|c| c.decl.is_named(name));
+                if found && !matches!(state[j as usize], Child::Skipped) {
+                    return Some(j);
+                }
+            }
+        }
+        None
     }
 
     fn saw(&mut self, i: u32) {
@@ -554,14 +659,14 @@ impl<'a> Flattener<'a> {
         // 1. Names and array sizes. The names are looked up in a table of the children's places
         // hashed by name, not a map of copies of them (at a million instances, 5 bytes a
         // bucket against 40).
-        let hash_of = |i: u32| super::instances::hash(&children[i as usize].decl.name.name);
+        let hash_of = |i: u32| super::instances::hash(children[i as usize].decl.name());
         let mut names: hashbrown::HashTable<u32> =
             hashbrown::HashTable::with_capacity(children.len());
         let mut state: Vec<Child> = Vec::with_capacity(children.len());
         for (i, c) in children.iter().enumerate() {
-            let name = c.decl.name.name.as_str();
+            let name = c.decl.name();
             let hash = super::instances::hash(name);
-            let named = |&j: &u32| children[j as usize].decl.name.name == name;
+            let named = |&j: &u32| children[j as usize].decl.is_named(name);
             // One probe of the table both finds a first of the name and makes room for it.
             match names.entry(hash, named, |&j| hash_of(j)) {
                 hashbrown::hash_table::Entry::Vacant(e) => {
@@ -572,16 +677,16 @@ impl<'a> Flattener<'a> {
                     self.diags.push(
                         Diagnostic::new(
                             Code::DuplicateInstance,
-                            c.decl.name.span,
-                            format!("a second instance named `{}`", c.decl.name.name),
+                            c.decl.name_span(),
+                            format!("a second instance named `{}`", c.decl.name()),
                         )
-                        .with_label(children[prev].decl.name.span, "the first one"),
+                        .with_label(children[prev].decl.name_span(), "the first one"),
                     );
                     state.push(Child::Skipped);
                     continue;
                 }
             }
-            let size = match &c.decl.size {
+            let size = match &c.decl.size() {
                 None => None,
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
                     Some(n) if n >= 0 => Some(n as u32),
@@ -599,17 +704,17 @@ impl<'a> Flattener<'a> {
                     None => None,
                 },
             };
-            if c.decl.size.is_some() && size.is_none() {
+            if c.decl.size().is_some() && size.is_none() {
                 // Reported; paths through it are not reported again.
-                let full = format!("{}{}", ns.prefix, c.decl.name.name);
+                let full = format!("{}{}", ns.prefix, c.decl.name());
                 self.instances
                     .not_placed(&self.model.instances, full.into(), At::Name);
                 state.push(Child::Skipped);
                 continue;
             }
             if let Some(n) = size {
-                let full = format!("{}{}", ns.prefix, c.decl.name.name);
-                self.instances.declare_array(&full, n, c.decl.name.span);
+                let full = format!("{}{}", ns.prefix, c.decl.name());
+                self.instances.declare_array(&full, n, c.decl.name_span());
             }
             state.push(size.map_or(Child::One, Child::Array));
         }
@@ -673,7 +778,7 @@ impl<'a> Flattener<'a> {
                 Wire::Connect(c) if scheme => {
                     let mut end =
                         |(p, at)| self.pair_end(p, at, &names, &mut recent, &children, &state);
-                    let file = c.span.file;
+                    let file = c.file();
                     match c.plain_pair().map(|[a, b]| (end(a), end(b))) {
                         Some((Some(x), Some(y))) if written.direct => {
                             self.write_pair(file, [x, y], &mut written)
@@ -741,7 +846,7 @@ impl<'a> Flattener<'a> {
                 Child::One => None,
                 Child::Array(n) => Some(n),
             };
-            let full = format!("{}{}", ns.prefix, c.decl.name.name);
+            let full = format!("{}{}", ns.prefix, c.decl.name());
             let Some(class) = c.class.map(|c| c as usize) else {
                 // Paths through it, or its elements, are not reported again.
                 match size {
@@ -760,9 +865,10 @@ impl<'a> Flattener<'a> {
                 }
                 continue;
             };
-            self.check_arg_units(ns, &c.decl, class);
-            let mut args = Vec::with_capacity(c.decl.args.len());
-            for a in &c.decl.args {
+            let decl = c.decl.decl();
+            self.check_arg_units(ns, &decl, class);
+            let mut args = Vec::with_capacity(decl.args.len());
+            for a in &decl.args {
                 args.push(Arg {
                     name: a.name.clone(),
                     value: self.ns_expr(ns.own, &a.value, &Vec::new()),
@@ -777,7 +883,7 @@ impl<'a> Flattener<'a> {
                     } else {
                         At::Name
                     };
-                    if let Some(base) = self.place(ns, full, &c.decl, class, args, at)
+                    if let Some(base) = self.place(ns, full, &decl, class, args, at)
                         && let Some(b) = base_of.get_mut(i)
                     {
                         *b = base;
@@ -788,7 +894,7 @@ impl<'a> Flattener<'a> {
                     for k in 1..=n {
                         let name = format!("{full}[{k}]");
                         let args = self.modified(&name, args.clone());
-                        self.place(ns, name, &c.decl, class, args, element_at(array, k));
+                        self.place(ns, name, &decl, class, args, element_at(array, k));
                     }
                 }
             }
@@ -897,7 +1003,7 @@ impl<'a> Flattener<'a> {
         for p in connects {
             match p {
                 Pending::Decl(decl, loops) => {
-                    self.connect_ends(ns, &decl, loops.as_deref().unwrap_or(&Vec::new()))
+                    self.connect_ends(ns, &decl.decl(), loops.as_deref().unwrap_or(&Vec::new()))
                 }
                 Pending::Pair(file, pair) => self.bind_all(found(file, &pair)),
                 Pending::Ends(file, ends) => self.bind_all(found(file, &ends)),
@@ -1021,7 +1127,7 @@ impl<'a> Flattener<'a> {
         let i = match recent.find(inst, children, state) {
             Some(i) => i,
             None => *names.find(super::instances::hash(inst), |&j| {
-                children[j as usize].decl.name.name == inst
+                children[j as usize].decl.is_named(inst)
             })?,
         };
         recent.saw(i);
