@@ -4,9 +4,10 @@
 //! `connect r12.p2 = v12.p;` (or with three ends), with no doc comment, argument, size or
 //! index. Boxed, each was an allocation of its own (128 bytes an instance, 64 a connection):
 //! at the 10⁶-volume mesh, 3 million instances and 8 million connections made 900 MB of the
-//! tree, written by the parser and read once by the flattener. Here such an item is 12 bytes
-//! in the list ([`Stored`]): where it starts, where its names are in the scheme's string of
-//! names ([`PlainNames`]), and the lengths and gaps that place each name in the file. Read
+//! tree, written by the parser and read once by the flattener. Here such an item is its slot
+//! in the list and no box ([`Stored`], 16 bytes as a boxed item's slot is): where it starts,
+//! and where it is in the scheme's string of names ([`PlainNames`]), which holds the lengths
+//! and gaps that place each name in the file, then the names. Read
 //! back ([`Entry`]), it gives the same names and places as the declaration it was made from;
 //! compared, printed and serialised, it is that declaration.
 
@@ -174,6 +175,7 @@ impl<'a> PlainConnect<'a> {
         false
     }
 
+    /// Where the connection is written, from `connect` to its `;`.
     pub fn span(&self) -> Span {
         self.joint.span
     }
