@@ -437,10 +437,17 @@ mod tests {
             ballast[i] = 1;
         }
         pretouch();
-        let mut v: Vec<u8> = Vec::with_capacity(32 << 20);
-        // A chunk well inside the vector's memory: the allocator writes at its start, and the
-        // helper may fault in the chunk after that.
-        let touched = (v.as_ptr() as usize).next_multiple_of(CHUNK) + 8 * CHUNK;
+        let mut v: Vec<u8> = Vec::with_capacity(64 << 20);
+        // A chunk well inside the vector's memory (the allocator writes at its start, and the
+        // helper may fault in the chunk after that), with five after it neither resident nor
+        // faulted in: the vector's memory may have been another test's, written and freed.
+        let base = BASE.load(Ordering::Acquire);
+        let clean = |at: usize| !resident_at(at) && !get(&FAULTED, (at - base) / CHUNK);
+        let first = (v.as_ptr() as usize).next_multiple_of(CHUNK) + 8 * CHUNK;
+        let touched = (0..20)
+            .map(|k| first + k * CHUNK)
+            .find(|&at| (0..6).all(|k| clean(at + k * CHUNK)))
+            .expect("six chunks of fresh memory in the vector");
         let offset = touched - v.as_ptr() as usize;
         v.spare_capacity_mut()[offset].write(1);
         let next = touched + CHUNK;

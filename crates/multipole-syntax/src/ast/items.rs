@@ -54,8 +54,13 @@ pub struct Plain {
 #[derive(Clone, Debug, Default)]
 pub struct PlainNames {
     text: String,
+    /// The room to make once the string outgrows its first ([`SchemeItems::with_capacity`]).
+    room: usize,
     file: FileId,
 }
+
+/// The names' first room, in bytes.
+const FIRST_ROOM: usize = 4096;
 
 /// An item read: one kept boxed, or a plain instance or connection.
 #[derive(Clone, Copy, Debug)]
@@ -323,7 +328,11 @@ impl PlainNames {
         let at = u32::try_from(self.text.len()).ok()?;
         let len = N + names.iter().map(|n| n.len() + 1).sum::<usize>();
         u32::try_from(self.text.len() + len).ok()?;
-        self.text.reserve(len);
+        if self.text.len() + len > self.text.capacity() {
+            // Outgrown: the room expected, or as a string grows when that is outgrown too.
+            let room = std::mem::take(&mut self.room).saturating_sub(self.text.len());
+            self.text.reserve(room.max(len));
+        }
         // Bytes below 128 are ASCII characters of their own.
         for b in bytes {
             self.text.push(char::from(b as u8));
@@ -400,11 +409,17 @@ impl PlainNames {
 impl SchemeItems {
     /// No items yet, for a scheme in `file`, with room for `items` items and `names` bytes of
     /// plain items' names (room never written costs no memory).
+    ///
+    /// The names' room is made when the first few kilobytes are outgrown, at once: a large
+    /// scheme's string is not grown by doubling (each time a copy, and twice the memory
+    /// touched), and each of many small schemes in a large file does not reserve the rest of
+    /// the file.
     pub fn with_capacity(file: FileId, items: usize, names: usize) -> SchemeItems {
         SchemeItems {
             list: Vec::with_capacity(items),
             names: PlainNames {
-                text: String::with_capacity(names),
+                text: String::with_capacity(names.min(FIRST_ROOM)),
+                room: names,
                 file,
             },
         }
@@ -469,7 +484,7 @@ impl SchemeItems {
             self.list.shrink_to_fit();
         }
         let text = &mut self.names.text;
-        if text.capacity() > 2 * text.len() + 4096 {
+        if text.capacity() > 2 * text.len() + 16 {
             text.shrink_to_fit();
         }
     }
@@ -640,6 +655,27 @@ mod tests {
                 .collect()
         };
         assert_eq!(places(fast), places(pest));
+    }
+
+    /// A small scheme early in a large file keeps room for its own names only, and a large
+    /// scheme's string is made room for once, not grown by doubling.
+    #[test]
+    fn the_names_room_is_the_schemes() {
+        let class = "class V {\n    pole p: Pa;\n}\n".repeat(20_000);
+        let small = format!("scheme A {{\n    a: V;\n    connect a.p = a.p;\n}}\n{class}");
+        let scheme = schemes(&small).remove(0);
+        let names = &scheme.items.names.text;
+        assert!(!names.is_empty() && names.capacity() <= 2 * names.len() + 16);
+        let body: String = (0..20_000)
+            .map(|k| format!("    v{k}: V;\n    connect v{k}.p = v{k}.p;\n"))
+            .collect();
+        let large = format!("scheme B {{\n{body}}}\n");
+        let scheme = schemes(&large).remove(0);
+        let names = &scheme.items.names.text;
+        assert!(names.len() > 400_000, "{}", names.len());
+        // Made once from the room expected (the rest of the file), which the names do not fill.
+        let (cap, len) = (names.capacity(), large.len());
+        assert!((len - 16..=len).contains(&cap), "{cap} for {len}");
     }
 
     /// Serialised, a scheme's items are its declarations, and read back they compare equal.
