@@ -213,23 +213,24 @@ impl<'s> P<'s> {
 
     /// Items, each read by `item` from its first character, up to and including the `}` that
     /// closes them.
-    fn until_close<T>(&mut self, item: impl FnMut(&mut Self) -> R<T>) -> R<Vec<T>> {
-        self.until_close_in(Vec::new(), item)
+    fn until_close<T>(&mut self, mut item: impl FnMut(&mut Self) -> R<T>) -> R<Vec<T>> {
+        let mut items = Vec::new();
+        self.each_until_close(|p| {
+            items.push(item(p)?);
+            Ok(())
+        })?;
+        Ok(items)
     }
 
-    /// [`Self::until_close`] into `items` (which may have room reserved).
-    fn until_close_in<T>(
-        &mut self,
-        mut items: Vec<T>,
-        mut item: impl FnMut(&mut Self) -> R<T>,
-    ) -> R<Vec<T>> {
+    /// [`Self::until_close`], each item read by `item` wherever it keeps it.
+    fn each_until_close(&mut self, mut item: impl FnMut(&mut Self) -> R<()>) -> R<()> {
         loop {
             self.skip();
             if self.peek() == Some(b'}') {
                 self.pos += 1;
-                return Ok(items);
+                return Ok(());
             }
-            items.push(item(self)?);
+            item(self)?;
         }
     }
 
@@ -1217,14 +1218,7 @@ impl<'s> P<'s> {
         let room = self.semicolons.after(self.src, self.pos);
         let left = self.src.len() - self.pos;
         let mut items = SchemeItems::with_capacity(self.file, room, left);
-        loop {
-            self.skip();
-            if self.peek() == Some(b'}') {
-                self.pos += 1;
-                break;
-            }
-            self.scheme_item(&mut items)?;
-        }
+        self.each_until_close(|p| p.scheme_item(&mut items))?;
         // The room beyond the items was never written (a scheme followed by classes in its
         // file): given back where it is most of the list.
         items.shrink_if_sparse();

@@ -84,6 +84,7 @@ impl Ns<'_> {
 /// A declaration borrowed from where it is written, or owned: the items of the scheme flattened
 /// last are taken out of the library ([`super::flatten_taking`]), so that each is freed once it
 /// is placed or connected (a large scheme's declarations are most of its syntax tree).
+///
 /// A plain instance or connection of the scheme is read where its names are kept
 /// ([`ast::SchemeItems`]), with nothing of its own to free.
 pub(super) enum Held<'d, T> {
@@ -92,13 +93,13 @@ pub(super) enum Held<'d, T> {
     Plain(&'d ast::PlainNames, ast::Plain),
 }
 
-impl<T> Held<'_, T> {
-    /// The declaration, when it is held as one.
-    fn held(&self) -> Option<&T> {
+impl<'d, T> Held<'d, T> {
+    /// The declaration held, or the plain item's names and place.
+    fn view(&self) -> Result<&T, (&'d ast::PlainNames, ast::Plain)> {
         match self {
-            Held::Ref(t) => Some(t),
-            Held::Own(t) => Some(t),
-            Held::Plain(..) => None,
+            Held::Ref(t) => Ok(t),
+            Held::Own(t) => Ok(t),
+            Held::Plain(names, p) => Err((names, *p)),
         }
     }
 }
@@ -107,9 +108,9 @@ impl Held<'_, ast::InstanceDecl> {
     /// The instance's name as written.
     #[inline]
     pub(super) fn name(&self) -> &str {
-        match self {
-            Held::Plain(names, p) => names.instance_name(*p),
-            _ => self.held().map_or("", |d| &d.name.name),
+        match self.view() {
+            Ok(d) => &d.name.name,
+            Err((names, p)) => names.instance_name(p),
         }
     }
 
@@ -117,79 +118,77 @@ impl Held<'_, ast::InstanceDecl> {
     /// connections against the children named last).
     #[inline]
     pub(super) fn is_named(&self, name: &str) -> bool {
-        match self {
-            Held::Plain(names, p) => {
-                let (mine, name) = (names.instance_name_bytes(*p), name.as_bytes());
+        match self.view() {
+            Ok(d) => d.name.name == name,
+            Err((names, p)) => {
+                let (mine, name) = (names.instance_name_bytes(p), name.as_bytes());
                 // Names of a scheme mostly differ in their first byte or their length.
                 mine.len() == name.len() && mine.first() == name.first() && mine == name
             }
-            _ => self.held().is_some_and(|d| d.name.name == name),
         }
     }
 
     /// Where its name is written.
     pub(super) fn name_span(&self) -> Span {
-        match self {
-            Held::Plain(names, p) => names.instance(*p).name_span,
-            _ => self.held().map_or(Span::NONE, |d| d.name.span),
+        match self.view() {
+            Ok(d) => d.name.span,
+            Err((names, p)) => names.instance(p).name_span,
         }
     }
 
     /// Its array's size, if it is an array (a plain instance is none).
     pub(super) fn size(&self) -> Option<&ast::Expr> {
-        self.held().and_then(|d| d.size.as_deref())
+        self.view().ok().and_then(|d| d.size.as_deref())
     }
 
     /// The declaration: borrowed, or made for a plain instance.
     pub(super) fn decl(&self) -> Cow<'_, ast::InstanceDecl> {
-        match self {
-            Held::Plain(names, p) => Cow::Owned(names.instance(*p).to_decl()),
-            Held::Ref(t) => Cow::Borrowed(t),
-            Held::Own(t) => Cow::Borrowed(t),
+        match self.view() {
+            Ok(d) => Cow::Borrowed(d),
+            Err((names, p)) => Cow::Owned(names.instance(p).to_decl()),
         }
     }
 }
 
-impl<'d> Held<'d, ast::ConnectDecl> {
+impl Held<'_, ast::ConnectDecl> {
     /// The number of ends.
     pub(super) fn len(&self) -> usize {
-        match self {
-            Held::Plain(names, p) => names.connect_len(*p),
-            _ => self.held().map_or(0, ast::ConnectDecl::len),
+        match self.view() {
+            Ok(c) => c.len(),
+            Err((names, p)) => names.connect_len(p),
         }
     }
 
     /// The file the connection is written in.
     pub(super) fn file(&self) -> FileId {
-        match self {
-            Held::Plain(names, _) => names.file(),
-            _ => self.held().map_or(Span::NONE.file, |c| c.span.file),
+        match self.view() {
+            Ok(c) => c.span.file,
+            Err((names, _)) => names.file(),
         }
     }
 
     /// The two ends' names and places, when it has two plain ends
     /// ([`ast::ConnectDecl::plain_pair`]).
     pub(super) fn plain_pair(&self) -> Option<[(&str, Span); 2]> {
-        match self {
-            Held::Plain(names, p) => names.connect(*p).plain_pair(),
-            _ => self.held()?.plain_pair(),
+        match self.view() {
+            Ok(c) => c.plain_pair(),
+            Err((names, p)) => names.connect(p).plain_pair(),
         }
     }
 
     /// Every end's name and place, when every end is plain ([`ast::ConnectDecl::plain_ends`]).
     pub(super) fn plain_ends(&self) -> Option<SmallVec<[(&str, Span); 3]>> {
-        match self {
-            Held::Plain(names, p) => Some(names.connect(*p).plain_ends()),
-            _ => self.held()?.plain_ends(),
+        match self.view() {
+            Ok(c) => c.plain_ends(),
+            Err((names, p)) => Some(names.connect(p).plain_ends()),
         }
     }
 
     /// The declaration: borrowed, or made for a plain connection.
     pub(super) fn decl(&self) -> Cow<'_, ast::ConnectDecl> {
-        match self {
-            Held::Plain(names, p) => Cow::Owned(names.connect(*p).to_decl()),
-            Held::Ref(t) => Cow::Borrowed(t),
-            Held::Own(t) => Cow::Borrowed(t),
+        match self.view() {
+            Ok(c) => Cow::Borrowed(c),
+            Err((names, p)) => Cow::Owned(names.connect(p).to_decl()),
         }
     }
 }
@@ -686,7 +685,7 @@ impl<'a> Flattener<'a> {
                     continue;
                 }
             }
-            let size = match &c.decl.size() {
+            let size = match c.decl.size() {
                 None => None,
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
                     Some(n) if n >= 0 => Some(n as u32),

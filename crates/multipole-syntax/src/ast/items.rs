@@ -434,7 +434,7 @@ impl SchemeItems {
     }
 
     /// A connection, kept plain when it is one.
-    pub fn push_connect(&mut self, decl: ConnectDecl) {
+    fn push_connect(&mut self, decl: ConnectDecl) {
         let ends = decl.ends();
         let plain = self.names.plain_connect(&decl.docs, &ends, decl.span);
         drop(ends);
