@@ -369,3 +369,109 @@ fn a_pole_repeated_in_a_connection_of_a_thousand_ends_is_reported_at_its_repeat(
     assert_eq!(d.primary.start as usize, again, "{d:?}");
     assert_eq!(d.labels[0].span.start as usize, first, "{d:?}");
 }
+
+/// A name has at most 255 characters: one longer is an error where it is written (the fast
+/// parser leaves it to pest's, which reports it), and one of 255 is a name like any other. A
+/// name of 10,000 letters in a connection that a loop repeats 10⁷ times made the check run out
+/// of time and memory, since each full name and each message copies it.
+#[test]
+fn a_name_past_255_characters_is_an_error_where_it_is_written() {
+    for len in [255, 256, 10_000] {
+        let name = "v".repeat(len);
+        let text = format!(
+            "class Src {{ pole p: Pa; p = 1e5; }}\n\
+             class Load {{ pole p: Pa; var q: Pa = 2 * p; }}\n\
+             scheme S {{\n    {name}: Src;\n    w: Load;\n    connect w.p = {name}.p;\n}}\n"
+        );
+        let c = check_text(&text);
+        let long: Vec<(usize, usize)> = c
+            .diags
+            .iter()
+            .filter(|d| d.code.as_str() == "E0001")
+            .map(|d| {
+                assert_eq!(d.message, format!("a name of {len} characters"));
+                assert_eq!(d.primary.end - d.primary.start, len as u32);
+                multipole_tests::line_col(&text, d.primary.start as usize)
+            })
+            .collect();
+        if len <= 255 {
+            assert!(c.diags.is_empty(), "{len}: {:?}", c.diags);
+        } else {
+            assert_eq!(long, [(4, 5), (6, 19)], "{len}: {:?}", c.diags);
+        }
+    }
+}
+
+/// A mistake in a loop's body fails once an iteration: at most three diagnostics are kept at
+/// one place, and the first says how many there were. A loop of 2 × 10⁶ made as many
+/// diagnostics, 1.3 GB and 8 s; with the 10⁷ items a scheme's loops may unroll, more memory
+/// than there is where each message was long.
+#[test]
+fn a_mistake_repeated_by_a_loop_is_kept_three_times_and_counted() {
+    let n = 100_000;
+    let scheme = |body: &str| {
+        format!(
+            "class T {{ pole a: Pa; pole b: Pa; a = b; }}\n\
+             scheme S {{\n    t: T[2];\n    for i in 1..{n} {{\n        {body}\n    }}\n}}\n"
+        )
+    };
+    // Past the end from the third iteration on: a message of its own each time.
+    let c = check_text(&scheme("connect t[i].b = t[1].a;"));
+    let past: Vec<_> = c
+        .diags
+        .iter()
+        .filter(|d| d.code.as_str() == "E0129")
+        .collect();
+    let messages: Vec<&str> = past.iter().map(|d| d.message.as_str()).collect();
+    assert_eq!(
+        messages,
+        [
+            "index 3 is out of range",
+            "index 4 is out of range",
+            "index 5 is out of range"
+        ]
+    );
+    let count = format!("{} like this one here in all", n - 2);
+    assert!(
+        past[0].notes.iter().any(|m| m.starts_with(&count)),
+        "{:?}",
+        past[0].notes
+    );
+    assert!(past[1..].iter().all(|d| d.notes.is_empty()));
+    // The same message each time: one, with the count of all.
+    let c = check_text(&scheme("connect u.b = t[1].a;"));
+    let unknown: Vec<_> = c
+        .diags
+        .iter()
+        .filter(|d| d.code.as_str() == "E0120")
+        .collect();
+    assert_eq!(unknown.len(), 1, "{:?}", c.diags);
+    let count = format!("{n} like this one here in all");
+    assert!(
+        unknown[0].notes.iter().any(|m| m.starts_with(&count)),
+        "{:?}",
+        unknown[0].notes
+    );
+    // A mistake in a class is found once for each instance of it, and counted the same way.
+    let mut text = String::from(
+        "class T { pole a: Pa; pole b: Pa; a = b; }\nclass Pair { x: T; connect x.a = y.b; }\nscheme P {\n",
+    );
+    for i in 0..1000 {
+        text.push_str(&format!("    p{i}: Pair;\n"));
+    }
+    text.push_str("}\n");
+    let c = check_text(&text);
+    let unknown: Vec<_> = c
+        .diags
+        .iter()
+        .filter(|d| d.code.as_str() == "E0120")
+        .collect();
+    assert!(
+        (1..=3).contains(&unknown.len())
+            && unknown[0]
+                .notes
+                .iter()
+                .any(|m| m.starts_with("1000 like this one here in all")),
+        "{unknown:?}"
+    );
+}

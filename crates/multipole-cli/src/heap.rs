@@ -439,15 +439,21 @@ mod tests {
         pretouch();
         let mut v: Vec<u8> = Vec::with_capacity(64 << 20);
         // A chunk well inside the vector's memory (the allocator writes at its start, and the
-        // helper may fault in the chunk after that), with five after it neither resident nor
-        // faulted in: the vector's memory may have been another test's, written and freed.
+        // helper may fault in the chunk after that), with the one before it and five after it
+        // neither resident (no page of them) nor faulted in: the vector's memory may have been
+        // another test's, written and freed, and a resident page in the chunk before would let
+        // the helper fault this one in ahead of the write, and then not the next.
         let base = BASE.load(Ordering::Acquire);
-        let clean = |at: usize| !resident_at(at) && !get(&FAULTED, (at - base) / CHUNK);
+        let page = page_size();
+        let clean = |at: usize| {
+            !get(&FAULTED, (at - base) / CHUNK)
+                && (0..CHUNK).step_by(page).all(|p| !resident_at(at + p))
+        };
         let first = (v.as_ptr() as usize).next_multiple_of(CHUNK) + 8 * CHUNK;
         let touched = (0..20)
             .map(|k| first + k * CHUNK)
-            .find(|&at| (0..6).all(|k| clean(at + k * CHUNK)))
-            .expect("six chunks of fresh memory in the vector");
+            .find(|&at| (0..7).all(|k| clean(at - CHUNK + k * CHUNK)))
+            .expect("seven chunks of fresh memory in the vector");
         let offset = touched - v.as_ptr() as usize;
         v.spare_capacity_mut()[offset].write(1);
         let next = touched + CHUNK;

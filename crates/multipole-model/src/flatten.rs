@@ -122,6 +122,7 @@ fn flatten_entry(
         mod_count: 0,
         unrolled: 0,
         reported_size: false,
+        at_place: AtPlace::default(),
         flow_links: Vec::new(),
         scheme_shared: Vec::new(),
         shared_used: HashSet::new(),
@@ -282,6 +283,7 @@ fn flatten_entry(
             cx.process(p);
         }
     }
+    cx.note_repeats();
     drop(processes);
     // Nothing reads the plain items' names from here: their memory is there for what follows.
     drop(std::mem::take(&mut taken_names));
@@ -611,6 +613,9 @@ struct Flattener<'a> {
     unrolled: usize,
     /// Whether a scheme too big to make was reported.
     reported_size: bool,
+    /// How many diagnostics of a code each place of the text has had, where one item can fail
+    /// many times over (see [`MAX_AT_ONE_PLACE`]).
+    at_place: AtPlace,
     /// Flows joined by port connections (each pair with its signs), closed into nodes at the
     /// end.
     flow_links: Vec<(VarId, FlowSign, VarId, FlowSign, Span)>,
@@ -662,7 +667,53 @@ struct Plain<'a> {
 /// check when each had its hint. The diagnostics after these are reported without one.
 const MAX_INSTANCE_HINTS: u32 = 100;
 
+/// The diagnostics of one code kept at one place of the text, at most. An item of a loop is
+/// resolved once for each iteration, and an item of a class once for each of its instances, so a
+/// mistake in one (`connect t[i].b = u.a;` with no `u`, an index past the end) fails as many
+/// times over: a loop of 10⁶ iterations made 10⁶ diagnostics, 1.3 GB and 5 s at 2 × 10⁶, and
+/// with a long name in each message more than the memory there is. The rest are counted, not
+/// made, and the first one says how many there were.
+const MAX_AT_ONE_PLACE: u32 = 3;
+
+/// How many diagnostics of each code each place of the text has had ([`MAX_AT_ONE_PLACE`]).
+#[derive(Default)]
+struct AtPlace(FnvHashMap<(Code, u32, u32, u32), u32>);
+
+impl AtPlace {
+    /// Whether a diagnostic of `code` at `at` is one too many there: then it is only counted,
+    /// and the caller makes nothing.
+    fn repeated(&mut self, code: Code, at: Span) -> bool {
+        let n = self
+            .0
+            .entry((code, at.file.0, at.start, at.end))
+            .or_insert(0);
+        *n += 1;
+        *n > MAX_AT_ONE_PLACE
+    }
+}
+
 impl Flattener<'_> {
+    /// Tells, on the first diagnostic of each place that had more than it kept, how many it had.
+    fn note_repeats(&mut self) {
+        let mut over: FnvHashMap<(Code, u32, u32, u32), u32> = std::mem::take(&mut self.at_place.0)
+            .into_iter()
+            .filter(|&(_, n)| n > MAX_AT_ONE_PLACE)
+            .collect();
+        if over.is_empty() {
+            return;
+        }
+        for d in self.diags.iter_mut() {
+            let at = d.primary;
+            if let Some(n) = over.remove(&(d.code, at.file.0, at.start, at.end)) {
+                d.notes.push(format!(
+                    "{n} like this one here in all, one each time a loop repeats the item or \
+                     an instance of its class places it; only the first {MAX_AT_ONE_PLACE} are \
+                     kept"
+                ));
+            }
+        }
+    }
+
     /// Whether one more diagnostic may look through every instance for its hint.
     fn instance_hint(&mut self) -> bool {
         let left = self.instance_hints > 0;
@@ -708,18 +759,20 @@ impl<'a> Flattener<'a> {
     /// Reading another instance's member is an error (E0106).
     fn scheme_expr(&mut self, e: &ast::Expr) -> Option<Expr> {
         if let Some(p) = dotted_name(e) {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::UnknownName,
-                    p.span,
-                    format!("`{}` cannot be read here", p.dotted()),
-                )
-                .with_primary_label("a member of an instance")
-                .with_note(
-                    "an argument or a scheme parameter may read the scheme's parameters only; \
+            if !self.at_place.repeated(Code::UnknownName, p.span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::UnknownName,
+                        p.span,
+                        format!("`{}` cannot be read here", p.dotted()),
+                    )
+                    .with_primary_label("a member of an instance")
+                    .with_note(
+                        "an argument or a scheme parameter may read the scheme's parameters only; \
                      connect poles to pass values between instances",
-                ),
-            );
+                    ),
+                );
+            }
             return None;
         }
         let before = self.diags.len();
@@ -746,29 +799,33 @@ impl<'a> Flattener<'a> {
         };
         if let Some(&prev) = self.scheme_params.get(d.name.name.as_str()) {
             let prev = self.model.var_span(prev);
-            self.diags.push(
-                Diagnostic::new(
-                    Code::DuplicateMember,
-                    d.name.span,
-                    format!("a second scheme parameter named `{}`", d.name.name),
-                )
-                .with_label(prev, "the first one"),
-            );
+            if !self.at_place.repeated(Code::DuplicateMember, d.name.span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateMember,
+                        d.name.span,
+                        format!("a second scheme parameter named `{}`", d.name.name),
+                    )
+                    .with_label(prev, "the first one"),
+                );
+            }
             return;
         }
         if let Some(bad) = d.unit.as_ref().and_then(units::check_declared) {
             self.diags.push(bad);
         }
         let Some(value) = &d.value else {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::BadParameter,
-                    d.name.span,
-                    format!("scheme parameter `{}` has no value", d.name.name),
-                )
-                .with_primary_label("declared without a value")
-                .with_note(format!("give it one: `param {} = ...;`", d.name.name)),
-            );
+            if !self.at_place.repeated(Code::BadParameter, d.name.span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::BadParameter,
+                        d.name.span,
+                        format!("scheme parameter `{}` has no value", d.name.name),
+                    )
+                    .with_primary_label("declared without a value")
+                    .with_note(format!("give it one: `param {} = ...;`", d.name.name)),
+                );
+            }
             return;
         };
         let Some(e) = self.scheme_expr(value) else {
@@ -867,17 +924,19 @@ impl<'a> Flattener<'a> {
             }
         };
         if self.lib.entries[class].kind == EntryKind::Scheme {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::NotAClass,
-                    path.span,
-                    format!("`{}` is a scheme, not a class", path.dotted()),
-                )
-                .with_label(self.lib.entries[class].name_span, "declared here")
-                .with_note(
-                    "schemes cannot be nested; make the circuit a class, or extend the scheme",
-                ),
-            );
+            if !self.at_place.repeated(Code::NotAClass, path.span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::NotAClass,
+                        path.span,
+                        format!("`{}` is a scheme, not a class", path.dotted()),
+                    )
+                    .with_label(self.lib.entries[class].name_span, "declared here")
+                    .with_note(
+                        "schemes cannot be nested; make the circuit a class, or extend the scheme",
+                    ),
+                );
+            }
             return None;
         }
         Some(class)
@@ -896,14 +955,16 @@ impl<'a> Flattener<'a> {
         let Some(prev) = given.insert(name, span) else {
             return true;
         };
-        self.diags.push(
-            Diagnostic::new(
-                Code::DuplicateInstance,
-                span,
-                format!("`{name}` given twice"),
-            )
-            .with_label(prev, "first given here"),
-        );
+        if !self.at_place.repeated(Code::DuplicateInstance, span) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::DuplicateInstance,
+                    span,
+                    format!("`{name}` given twice"),
+                )
+                .with_label(prev, "first given here"),
+            );
+        }
         false
     }
 
@@ -929,20 +990,22 @@ impl<'a> Flattener<'a> {
             return None;
         };
         if ns.depth >= compose::MAX_DEPTH {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::CyclicComposition,
-                    i.name.span,
-                    format!(
-                        "`{}` would be nested {} levels deep, more than the {} there may be",
-                        i.name.name,
-                        ns.depth + 1,
-                        compose::MAX_DEPTH
-                    ),
-                )
-                .with_primary_label("one level of composition too many")
-                .with_note("each class here holds an instance of the next: shorten the chain"),
-            );
+            if !self.at_place.repeated(Code::CyclicComposition, i.name.span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::CyclicComposition,
+                        i.name.span,
+                        format!(
+                            "`{}` would be nested {} levels deep, more than the {} there may be",
+                            i.name.name,
+                            ns.depth + 1,
+                            compose::MAX_DEPTH
+                        ),
+                    )
+                    .with_primary_label("one level of composition too many")
+                    .with_note("each class here holds an instance of the next: shorten the chain"),
+                );
+            }
             self.instances
                 .not_placed(&self.model.instances, name.into(), entered);
             return None;
@@ -1067,20 +1130,25 @@ impl<'a> Flattener<'a> {
             ) && !units::same(a, b)
             {
                 let shared = &self.model.view(sh);
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::ConflictingConnection,
-                        shared.span,
-                        format!(
-                            "shared {} cannot set `{name}.{}` [{}]",
-                            named(shared),
-                            tv.name,
-                            tv.unit.as_deref().unwrap_or("")
-                        ),
-                    )
-                    .with_primary_label("different units")
-                    .with_label(tv.span, "the parameter it would set"),
-                );
+                if !self
+                    .at_place
+                    .repeated(Code::ConflictingConnection, shared.span)
+                {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::ConflictingConnection,
+                            shared.span,
+                            format!(
+                                "shared {} cannot set `{name}.{}` [{}]",
+                                named(shared),
+                                tv.name,
+                                tv.unit.as_deref().unwrap_or("")
+                            ),
+                        )
+                        .with_primary_label("different units")
+                        .with_label(tv.span, "the parameter it would set"),
+                    );
+                }
                 continue;
             }
             let value = self.model.var(sh).value.get();
@@ -1225,14 +1293,16 @@ impl<'a> Flattener<'a> {
             return values[v];
         }
         if state[v] == 1 {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::BadParameter,
-                    vars[v].span,
-                    format!("parameter `{}` depends on itself", vars[v].name),
-                )
-                .with_label(inst.name.span, "in this instance"),
-            );
+            if !self.at_place.repeated(Code::BadParameter, vars[v].span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::BadParameter,
+                        vars[v].span,
+                        format!("parameter `{}` depends on itself", vars[v].name),
+                    )
+                    .with_label(inst.name.span, "in this instance"),
+                );
+            }
             state[v] = 2;
             return None;
         }
@@ -1250,23 +1320,25 @@ impl<'a> Flattener<'a> {
             }
             ok.then(|| eval(e, &|p| values[p.index()].unwrap_or(f64::NAN), &[]))
         } else {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::BadParameter,
-                    inst.name.span,
-                    format!(
-                        "parameter `{}` of `{}` has no value",
-                        vars[v].name, inst.name.name
-                    ),
-                )
-                .with_label(vars[v].span, "declared without a default")
-                .with_note(format!(
-                    "give it in the instance: `{}: {}({} = ...)`",
-                    inst.name.name,
-                    inst.class.dotted(),
-                    vars[v].name
-                )),
-            );
+            if !self.at_place.repeated(Code::BadParameter, inst.name.span) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::BadParameter,
+                        inst.name.span,
+                        format!(
+                            "parameter `{}` of `{}` has no value",
+                            vars[v].name, inst.name.name
+                        ),
+                    )
+                    .with_label(vars[v].span, "declared without a default")
+                    .with_note(format!(
+                        "give it in the instance: `{}: {}({} = ...)`",
+                        inst.name.name,
+                        inst.class.dotted(),
+                        vars[v].name
+                    )),
+                );
+            }
             None
         };
         values[v] = value;
@@ -1280,14 +1352,16 @@ impl<'a> Flattener<'a> {
         match vars.as_slice() {
             [v] => Some(*v),
             _ => {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::BadIndex,
-                        p.span,
-                        format!("`{}` names {} variables", p.dotted(), vars.len()),
-                    )
-                    .with_primary_label("one variable is needed here"),
-                );
+                if !self.at_place.repeated(Code::BadIndex, p.span) {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::BadIndex,
+                            p.span,
+                            format!("`{}` names {} variables", p.dotted(), vars.len()),
+                        )
+                        .with_primary_label("one variable is needed here"),
+                    );
+                }
                 None
             }
         }
@@ -1304,15 +1378,17 @@ impl<'a> Flattener<'a> {
                         .iter()
                         .map(|(v, _)| format!("`{}`", self.model.var_name(*v)))
                         .collect();
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::NotAPole,
-                            p.span,
-                            format!("`{}` is a port", p.dotted()),
-                        )
-                        .with_primary_label("a port, where a variable is needed")
-                        .with_note(format!("its members are {}", names.join(", "))),
-                    );
+                    if !self.at_place.repeated(Code::NotAPole, p.span) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::NotAPole,
+                                p.span,
+                                format!("`{}` is a port", p.dotted()),
+                            )
+                            .with_primary_label("a port, where a variable is needed")
+                            .with_note(format!("its members are {}", names.join(", "))),
+                        );
+                    }
                     return None;
                 }
             }
@@ -1379,17 +1455,21 @@ impl<'a> Flattener<'a> {
     #[inline(never)]
     fn refuse_end(&mut self, v: VarId, span: Span, prev: Option<Span>) {
         if !self.model.var(v).kind().connectable() {
-            let var = self.model.view(v);
-            self.diags.push(
-                Diagnostic::new(
-                    Code::NotAPole,
-                    span,
-                    format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
-                )
-                .with_label(var.span, "declared here")
-                .with_note("only poles, states and splits can be connected"),
-            );
-        } else if let Some(prev) = prev {
+            if !self.at_place.repeated(Code::NotAPole, span) {
+                let var = self.model.view(v);
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::NotAPole,
+                        span,
+                        format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
+                    )
+                    .with_label(var.span, "declared here")
+                    .with_note("only poles, states and splits can be connected"),
+                );
+            }
+        } else if let Some(prev) = prev
+            && !self.at_place.repeated(Code::SelfConnection, span)
+        {
             self.diags.push(
                 Diagnostic::new(
                     Code::SelfConnection,
@@ -1436,18 +1516,23 @@ impl<'a> Flattener<'a> {
         }
         for &(i, first) in &repeats {
             let b = &bindings[i as usize];
-            self.diags.push(
-                Diagnostic::new(
-                    Code::DuplicateConnection,
-                    second_ends[i as usize],
-                    format!(
-                        "`{}` and `{}` are already connected",
-                        self.model.var_name(b.a),
-                        self.model.var_name(b.b)
-                    ),
-                )
-                .with_label(bindings[first as usize].span, "connected here"),
-            );
+            if !self
+                .at_place
+                .repeated(Code::DuplicateConnection, second_ends[i as usize])
+            {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateConnection,
+                        second_ends[i as usize],
+                        format!(
+                            "`{}` and `{}` are already connected",
+                            self.model.var_name(b.a),
+                            self.model.var_name(b.b)
+                        ),
+                    )
+                    .with_label(bindings[first as usize].span, "connected here"),
+                );
+            }
         }
         let mut next = repeats.iter().map(|r| r.0 as usize).peekable();
         let mut i = 0;
@@ -1517,7 +1602,11 @@ impl<'a> Flattener<'a> {
                 .filter(|v| self.model.var(*v).kind() == VarKind::State);
             if let (Some(s0), Some(s1)) = (states.next(), states.next()) {
                 let (a, b) = (self.model.view(s0), self.model.view(s1));
-                self.diags.push(
+                if !self
+                    .at_place
+                    .repeated(Code::ConflictingConnection, first_span(s1))
+                {
+                    self.diags.push(
                     Diagnostic::new(
                         Code::ConflictingConnection,
                         first_span(s1),
@@ -1526,6 +1615,7 @@ impl<'a> Flattener<'a> {
                     .with_label(first_span(s0), format!("`{}` is connected here", a.name))
                     .with_note("each state is integrated on its own; connect a state to poles that read it"),
                 );
+                }
             }
             let mut unit_of: Option<(VarId, units::Dimension)> = None;
             for &v in g {

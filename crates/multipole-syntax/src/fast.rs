@@ -25,7 +25,7 @@
 use smallvec::SmallVec;
 
 use crate::ast::*;
-use crate::parse::{MAX_NESTING, is_reserved, skip_blank};
+use crate::parse::{MAX_NAME, MAX_NESTING, is_reserved, skip_blank};
 use crate::{FileId, Span};
 
 /// Parses one file, or returns `None` for pest to parse it (see the module's documentation).
@@ -297,7 +297,8 @@ impl<'s> P<'s> {
     fn word_here(&mut self) -> R<&'s str> {
         let end = self.word_end().ok_or(Stop::Fail)?;
         let word = &self.text[self.pos..end];
-        if is_reserved(word) {
+        // A reserved word, or a name too long, is pest's to report.
+        if is_reserved(word) || word.len() > MAX_NAME {
             return Err(Stop::Bail);
         }
         self.pos = end;
@@ -1642,6 +1643,9 @@ impl<'s> P<'s> {
             Some(c) if ident_start(c) => {
                 let end = self.word_end().unwrap_or(self.pos);
                 let word = &self.text[start..end];
+                if word.len() > MAX_NAME {
+                    return Err(Stop::Bail);
+                }
                 if word == "if" {
                     self.pos = end;
                     self.skip();

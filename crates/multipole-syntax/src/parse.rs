@@ -356,6 +356,13 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
 /// the stack, far above what any model needs.
 pub const MAX_NESTING: usize = 1000;
 
+/// The longest name, in bytes (a name is ASCII: a letter or `_`, then letters, digits and `_`).
+/// Flattening copies a name into every full name that goes through it (`line.t[3].Q1`) and
+/// into messages, so a name of 10,000 letters given to an array of 10⁶, or to a connection
+/// that a loop of 10⁷ repeats, is gigabytes; no name a person or a generator writes is near
+/// this.
+pub const MAX_NAME: usize = 255;
+
 struct Cx<'s> {
     file: FileId,
     src: &'s str,
@@ -443,6 +450,24 @@ impl Cx<'_> {
                     .with_note(format!("rename it, say `{name}_`")),
             );
         }
+        let name = if name.len() > MAX_NAME {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::Syntax,
+                    span,
+                    format!("a name of {} characters", name.len()),
+                )
+                .with_primary_label(format!("a name has at most {MAX_NAME} characters")),
+            );
+            // What follows reads the name cut to the longest there may be (the error stands).
+            let mut end = MAX_NAME;
+            while !name.is_char_boundary(end) {
+                end -= 1;
+            }
+            &name[..end]
+        } else {
+            name
+        };
         Ident {
             name: Name::from(name),
             span,

@@ -636,14 +636,16 @@ impl<'a> Flattener<'a> {
         } else {
             format!("it is {x}; at most {MAX_ELEMENTS:e} are allowed")
         };
-        self.diags.push(
-            Diagnostic::new(
-                Code::BadIndex,
-                e.span,
-                format!("{what} must be a whole number"),
-            )
-            .with_primary_label(why),
-        );
+        if !self.at_place.repeated(Code::BadIndex, e.span) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::BadIndex,
+                    e.span,
+                    format!("{what} must be a whole number"),
+                )
+                .with_primary_label(why),
+            );
+        }
         None
     }
 
@@ -673,14 +675,19 @@ impl<'a> Flattener<'a> {
                 }
                 hashbrown::hash_table::Entry::Occupied(e) => {
                     let prev = *e.get() as usize;
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::DuplicateInstance,
-                            c.decl.name_span(),
-                            format!("a second instance named `{}`", c.decl.name()),
-                        )
-                        .with_label(children[prev].decl.name_span(), "the first one"),
-                    );
+                    if !self
+                        .at_place
+                        .repeated(Code::DuplicateInstance, c.decl.name_span())
+                    {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::DuplicateInstance,
+                                c.decl.name_span(),
+                                format!("a second instance named `{}`", c.decl.name()),
+                            )
+                            .with_label(children[prev].decl.name_span(), "the first one"),
+                        );
+                    }
                     state.push(Child::Skipped);
                     continue;
                 }
@@ -690,14 +697,16 @@ impl<'a> Flattener<'a> {
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
                     Some(n) if n >= 0 => Some(n as u32),
                     Some(n) => {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::BadIndex,
-                                e.span,
-                                "an array's size must not be negative",
-                            )
-                            .with_primary_label(format!("it is {n}")),
-                        );
+                        if !self.at_place.repeated(Code::BadIndex, e.span) {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::BadIndex,
+                                    e.span,
+                                    "an array's size must not be negative",
+                                )
+                                .with_primary_label(format!("it is {n}")),
+                            );
+                        }
                         None
                     }
                     None => None,
@@ -813,6 +822,12 @@ impl<'a> Flattener<'a> {
                     }
                 }
             }
+        }
+        // A scheme whose loops unroll more than they may is rejected as a whole: what they made
+        // before it was found is a part of the loops, and resolving it (10⁷ items, each
+        // failing again where the loop's body has a mistake) would only delay that error.
+        if self.reported_size {
+            connects.retain(|p| !matches!(p, Pending::Decl(_, Some(_))));
         }
         // The scheme's own names are its instances' full names: the table of instances takes
         // them over, and finds each child by its place once placed.
@@ -1085,6 +1100,9 @@ impl<'a> Flattener<'a> {
             .collect();
         unused.sort_by_key(|(s, _)| (s.file.0, s.start));
         for (span, name) in unused {
+            if self.at_place.repeated(Code::UnknownInstance, span) {
+                continue;
+            }
             let mut d = Diagnostic::new(
                 Code::UnknownInstance,
                 span,
@@ -1264,28 +1282,38 @@ impl<'a> Flattener<'a> {
                     return;
                 };
                 if to < from {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::EmptyLoop,
-                            f.from.span.to(f.to.span),
-                            format!("the range {from}..{to} is empty"),
-                        )
-                        .with_primary_label("the end comes before the start")
-                        .with_note(
-                            "a range counts up and includes both ends; the loop makes nothing",
-                        ),
-                    );
+                    if !self
+                        .at_place
+                        .repeated(Code::EmptyLoop, f.from.span.to(f.to.span))
+                    {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::EmptyLoop,
+                                f.from.span.to(f.to.span),
+                                format!("the range {from}..{to} is empty"),
+                            )
+                            .with_primary_label("the end comes before the start")
+                            .with_note(
+                                "a range counts up and includes both ends; the loop makes nothing",
+                            ),
+                        );
+                    }
                     return;
                 }
                 if (to - from) as f64 >= MAX_ELEMENTS {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::BadIndex,
-                            f.from.span.to(f.to.span),
-                            format!("a loop of {} iterations", to - from + 1),
-                        )
-                        .with_primary_label(format!("at most {MAX_ELEMENTS:e} are allowed")),
-                    );
+                    if !self
+                        .at_place
+                        .repeated(Code::BadIndex, f.from.span.to(f.to.span))
+                    {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::BadIndex,
+                                f.from.span.to(f.to.span),
+                                format!("a loop of {} iterations", to - from + 1),
+                            )
+                            .with_primary_label(format!("at most {MAX_ELEMENTS:e} are allowed")),
+                        );
+                    }
                     return;
                 }
                 for i in from..=to {
@@ -1408,10 +1436,12 @@ impl<'a> Flattener<'a> {
         let single = array.is_none() && self.instances.contains(&self.model.instances, &full);
         self.scratch = full;
         if single {
-            self.diags.push(
-                Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
-                    .with_primary_label("an index on a single instance"),
-            );
+            if !self.at_place.repeated(Code::BadIndex, span) {
+                self.diags.push(
+                    Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
+                        .with_primary_label("an index on a single instance"),
+                );
+            }
             return None;
         }
         Some(array)
@@ -1434,11 +1464,15 @@ impl<'a> Flattener<'a> {
             return Some(Some(e));
         }
         let n = a.n;
-        self.diags.push(
-            Diagnostic::new(Code::BadIndex, at, format!("index {k} is out of range"))
-                .with_primary_label(format!("`{name}` has {n} elements, numbered from 1 to {n}"))
-                .with_label(a.span, "declared here"),
-        );
+        if !self.at_place.repeated(Code::BadIndex, at) {
+            self.diags.push(
+                Diagnostic::new(Code::BadIndex, at, format!("index {k} is out of range"))
+                    .with_primary_label(format!(
+                        "`{name}` has {n} elements, numbered from 1 to {n}"
+                    ))
+                    .with_label(a.span, "declared here"),
+            );
+        }
         None
     }
 
@@ -1459,14 +1493,16 @@ impl<'a> Flattener<'a> {
     }
 
     fn unknown_array<T>(&mut self, name: &str, span: Span, what: &str) -> Option<T> {
-        self.diags.push(
-            Diagnostic::new(
-                Code::BadIndex,
-                span,
-                format!("`{name}` is not an array of this namespace"),
-            )
-            .with_primary_label(format!("{what} needs an array whose size is known here")),
-        );
+        if !self.at_place.repeated(Code::BadIndex, span) {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::BadIndex,
+                    span,
+                    format!("`{name}` is not an array of this namespace"),
+                )
+                .with_primary_label(format!("{what} needs an array whose size is known here")),
+            );
+        }
         None
     }
 
@@ -1489,14 +1525,19 @@ impl<'a> Flattener<'a> {
                         .instances
                         .contains(&self.model.instances, cp.names[0].as_ref())
                     {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::UnknownMember,
-                                cp.span,
-                                format!("`{}` is not of the form `instance.member`", cp.dotted()),
-                            )
-                            .with_primary_label("write an instance and one of its members"),
-                        );
+                        if !self.at_place.repeated(Code::UnknownMember, cp.span) {
+                            self.diags.push(
+                                Diagnostic::new(
+                                    Code::UnknownMember,
+                                    cp.span,
+                                    format!(
+                                        "`{}` is not of the form `instance.member`",
+                                        cp.dotted()
+                                    ),
+                                )
+                                .with_primary_label("write an instance and one of its members"),
+                            );
+                        }
                         return None;
                     }
                     return self.unknown_instance(ns_prefix, cp, 0);
@@ -1543,6 +1584,9 @@ impl<'a> Flattener<'a> {
             let port = port.clone();
             return self.port_ends(&inst, t, base, &port, cp.spans[last], depth);
         }
+        if self.at_place.repeated(Code::UnknownMember, cp.spans[last]) {
+            return None;
+        }
         let mut cands: Vec<String> = t.vars.iter().map(|v| v.name.clone()).collect();
         cands.extend(t.ports.keys().cloned());
         let class = self
@@ -1567,21 +1611,26 @@ impl<'a> Flattener<'a> {
         let name = &cp.names[k];
         let within = format!("{ns_prefix}{}", prefix_of(&cp.names[..k]));
         if let Some(Array { n, .. }) = self.instances.array(&format!("{within}{name}")) {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::BadIndex,
-                    cp.spans[k],
-                    format!("`{name}` is an array of {n} instances"),
-                )
-                .with_primary_label("an array used without an index")
-                .with_note(format!(
-                    "name one element, `{name}[1]`, or all of them, `{name}[*]`"
-                )),
-            );
+            if !self.at_place.repeated(Code::BadIndex, cp.spans[k]) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::BadIndex,
+                        cp.spans[k],
+                        format!("`{name}` is an array of {n} instances"),
+                    )
+                    .with_primary_label("an array used without an index")
+                    .with_note(format!(
+                        "name one element, `{name}[1]`, or all of them, `{name}[*]`"
+                    )),
+                );
+            }
             return None;
         }
         // The names in the namespace, the scheme's parameters too where a name alone is
         // written (the hint's order does not depend on theirs).
+        if self.at_place.repeated(Code::UnknownInstance, cp.spans[k]) {
+            return None;
+        }
         let note = self.instance_hint().then(|| {
             let mut names: Vec<&str> = self
                 .instances
@@ -1625,15 +1674,17 @@ impl<'a> Flattener<'a> {
         depth: u32,
     ) -> Option<End> {
         if depth > 32 {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::PortMismatch,
-                    at,
-                    format!("port `{}` is made of itself", port.name.name),
-                )
-                .with_label(port.name.span, "declared here")
-                .with_note("a port's members must end in poles"),
-            );
+            if !self.at_place.repeated(Code::PortMismatch, at) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::PortMismatch,
+                        at,
+                        format!("port `{}` is made of itself", port.name.name),
+                    )
+                    .with_label(port.name.span, "declared here")
+                    .with_note("a port's members must end in poles"),
+                );
+            }
             return None;
         }
         let prefix = format!("{inst}.");
@@ -1645,33 +1696,37 @@ impl<'a> Flattener<'a> {
                     End::Var(v) => {
                         if !self.model.var(v).kind().connectable() {
                             let var = self.model.view(v);
-                            self.diags.push(
-                                Diagnostic::new(
-                                    Code::NotAPole,
-                                    m.span,
-                                    format!(
-                                        "port `{}`: `{}` is a {}, not a pole",
-                                        port.name.name,
-                                        var.name,
-                                        var.kind.keyword()
-                                    ),
-                                )
-                                .with_label(var.span, "declared here"),
-                            );
+                            if !self.at_place.repeated(Code::NotAPole, m.span) {
+                                self.diags.push(
+                                    Diagnostic::new(
+                                        Code::NotAPole,
+                                        m.span,
+                                        format!(
+                                            "port `{}`: `{}` is a {}, not a pole",
+                                            port.name.name,
+                                            var.name,
+                                            var.kind.keyword()
+                                        ),
+                                    )
+                                    .with_label(var.span, "declared here"),
+                                );
+                            }
                             return None;
                         }
                         out.push((v, m.flow));
                     }
                     End::Port(inner) => {
                         if m.flow.is_some() {
-                            self.diags.push(
-                                Diagnostic::new(
-                                    Code::PortMismatch,
-                                    m.span,
-                                    format!("`flow` on the port `{}`", m.path.dotted()),
-                                )
-                                .with_primary_label("only a pole can be a flow"),
-                            );
+                            if !self.at_place.repeated(Code::PortMismatch, m.span) {
+                                self.diags.push(
+                                    Diagnostic::new(
+                                        Code::PortMismatch,
+                                        m.span,
+                                        format!("`flow` on the port `{}`", m.path.dotted()),
+                                    )
+                                    .with_primary_label("only a pole can be a flow"),
+                                );
+                            }
                             return None;
                         }
                         out.extend(inner);
@@ -1713,7 +1768,9 @@ impl<'a> Flattener<'a> {
         if ports != resolved.len() {
             let port = resolved.iter().find(|e| matches!(e.0, End::Port(_)));
             let pole = resolved.iter().find(|e| matches!(e.0, End::Var(_)));
-            if let (Some(port), Some(pole)) = (port, pole) {
+            if let (Some(port), Some(pole)) = (port, pole)
+                && !self.at_place.repeated(Code::PortMismatch, pole.1)
+            {
                 self.diags.push(
                     Diagnostic::new(
                         Code::PortMismatch,
@@ -1735,32 +1792,38 @@ impl<'a> Flattener<'a> {
             .collect();
         for w in lists.windows(2) {
             if w[0].0 == w[1].0 {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::SelfConnection,
-                        w[1].1,
-                        format!("port `{}` is connected to itself", w[1].2.dotted()),
-                    )
-                    .with_label(w[0].1, "the same port"),
-                );
+                if !self.at_place.repeated(Code::SelfConnection, w[1].1) {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::SelfConnection,
+                            w[1].1,
+                            format!("port `{}` is connected to itself", w[1].2.dotted()),
+                        )
+                        .with_label(w[0].1, "the same port"),
+                    );
+                }
                 return;
             }
             if w[0].0.len() != w[1].0.len() {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::PortMismatch,
-                        w[1].1,
-                        format!(
-                            "port `{}` has {} members, `{}` has {}",
-                            w[0].2.dotted(),
-                            w[0].0.len(),
-                            w[1].2.dotted(),
-                            w[1].0.len()
+                if !self.at_place.repeated(Code::PortMismatch, w[1].1) {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::PortMismatch,
+                            w[1].1,
+                            format!(
+                                "port `{}` has {} members, `{}` has {}",
+                                w[0].2.dotted(),
+                                w[0].0.len(),
+                                w[1].2.dotted(),
+                                w[1].0.len()
+                            ),
+                        )
+                        .with_label(w[0].1, format!("{} members", w[0].0.len()))
+                        .with_note(
+                            "ports are connected member by member, so they need the same shape",
                         ),
-                    )
-                    .with_label(w[0].1, format!("{} members", w[0].0.len()))
-                    .with_note("ports are connected member by member, so they need the same shape"),
-                );
+                    );
+                }
                 return;
             }
             for (j, (a, b)) in w[0].0.iter().zip(&w[1].0).enumerate() {
@@ -1796,20 +1859,22 @@ impl<'a> Flattener<'a> {
                     }
                 };
                 if let Some(m) = mismatch {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::PortMismatch,
-                            w[1].1,
-                            format!(
-                                "ports `{}` and `{}` do not match",
-                                w[0].2.dotted(),
-                                w[1].2.dotted()
-                            ),
-                        )
-                        .with_primary_label("the first mismatch is here")
-                        .with_label(w[0].1, "connected to this")
-                        .with_note(m),
-                    );
+                    if !self.at_place.repeated(Code::PortMismatch, w[1].1) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::PortMismatch,
+                                w[1].1,
+                                format!(
+                                    "ports `{}` and `{}` do not match",
+                                    w[0].2.dotted(),
+                                    w[1].2.dotted()
+                                ),
+                            )
+                            .with_primary_label("the first mismatch is here")
+                            .with_label(w[0].1, "connected to this")
+                            .with_note(m),
+                        );
+                    }
                     return;
                 }
             }
