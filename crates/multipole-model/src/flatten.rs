@@ -122,6 +122,7 @@ fn flatten_entry(
         mod_count: 0,
         unrolled: 0,
         reported_size: false,
+        last_loops: None,
         at_place: AtPlace::default(),
         flow_links: Vec::new(),
         scheme_shared: Vec::new(),
@@ -613,6 +614,9 @@ struct Flattener<'a> {
     unrolled: usize,
     /// Whether a scheme too big to make was reported.
     reported_size: bool,
+    /// The loop variables the last connection made by a loop was given, shared with the next
+    /// one while they are the same (the connections of one iteration).
+    last_loops: Option<Rc<compose::Loops>>,
     /// How many diagnostics of a code each place of the text has had, where one item can fail
     /// many times over (see [`MAX_AT_ONE_PLACE`]).
     at_place: AtPlace,

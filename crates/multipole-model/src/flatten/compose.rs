@@ -258,7 +258,7 @@ impl Recent {
 pub(super) enum Pending<'d> {
     /// As written, with the variables of the loops it is inside (none outside loops: nothing is
     /// allocated for them).
-    Decl(Held<'d, ast::ConnectDecl>, Option<Box<Loops>>),
+    Decl(Held<'d, ast::ConnectDecl>, Option<Rc<Loops>>),
     /// Two ends `instance.member` of the scheme's own instances, found before they are placed:
     /// each the instance's place among the scheme's children, the member's id in its class,
     /// and where the end is written. The declaration is freed here, before the instances are
@@ -494,7 +494,7 @@ pub(super) enum End {
 type Members = Vec<(VarId, Option<FlowSign>)>;
 
 /// A loop variable and its value.
-type Loops = Vec<(String, f64)>;
+pub(super) type Loops = Vec<(String, f64)>;
 
 /// The names an expression in a namespace may read: its parameters (the scheme's, or the
 /// instance's own).
@@ -1239,10 +1239,19 @@ impl<'a> Flattener<'a> {
         connects: &mut Vec<Pending<'d>>,
     ) {
         match item {
-            Wire::Connect(c) => connects.push(Pending::Decl(
-                c,
-                (!loops.is_empty()).then(|| Box::new(loops.clone())),
-            )),
+            Wire::Connect(c) => {
+                // The connections of one iteration share its loop variables: a loop of 10⁶
+                // with three connections in its body made 3 × 10⁶ copies of them.
+                let vars = (!loops.is_empty()).then(|| match &self.last_loops {
+                    Some(shared) if **shared == *loops => shared.clone(),
+                    _ => {
+                        let shared = Rc::new(loops.clone());
+                        self.last_loops = Some(shared.clone());
+                        shared
+                    }
+                });
+                connects.push(Pending::Decl(c, vars))
+            }
             Wire::Modify(m) => {
                 let Some(targets) = self.expand(&ns.prefix, ns.own, &m.target, loops) else {
                     return;
