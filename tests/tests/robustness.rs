@@ -252,11 +252,7 @@ fn misspelt_instances_by_the_thousand_are_reported_each_and_hinted_a_hundred_tim
         .collect();
     assert_eq!(wrong, 40 * 39);
     let c = check_text(&text);
-    let unknown: Vec<_> = c
-        .diags
-        .iter()
-        .filter(|d| d.code.as_str() == "E0120")
-        .collect();
+    let unknown: Vec<_> = with_code(&c, "E0120");
     assert_eq!(unknown.len(), wrong, "{:?}", &c.diags[..3]);
     let hinted: Vec<usize> = (0..unknown.len())
         .filter(|&i| {
@@ -402,6 +398,14 @@ fn a_name_past_255_characters_is_an_error_where_it_is_written() {
     }
 }
 
+/// The diagnostics of one code.
+fn with_code<'c>(
+    c: &'c multipole_tests::Checked,
+    code: &str,
+) -> Vec<&'c multipole_syntax::Diagnostic> {
+    c.diags.iter().filter(|d| d.code.as_str() == code).collect()
+}
+
 /// A mistake in a loop's body fails once an iteration: at most three diagnostics are kept at
 /// one place, and the first says how many there were. A loop of 2 × 10⁶ made as many
 /// diagnostics, 1.3 GB and 8 s; with the 10⁷ items a scheme's loops may unroll, more memory
@@ -417,11 +421,7 @@ fn a_mistake_repeated_by_a_loop_is_kept_three_times_and_counted() {
     };
     // Past the end from the third iteration on: a message of its own each time.
     let c = check_text(&scheme("connect t[i].b = t[1].a;"));
-    let past: Vec<_> = c
-        .diags
-        .iter()
-        .filter(|d| d.code.as_str() == "E0129")
-        .collect();
+    let past: Vec<_> = with_code(&c, "E0129");
     let messages: Vec<&str> = past.iter().map(|d| d.message.as_str()).collect();
     assert_eq!(
         messages,
@@ -440,11 +440,7 @@ fn a_mistake_repeated_by_a_loop_is_kept_three_times_and_counted() {
     assert!(past[1..].iter().all(|d| d.notes.is_empty()));
     // The same message each time: one, with the count of all.
     let c = check_text(&scheme("connect u.b = t[1].a;"));
-    let unknown: Vec<_> = c
-        .diags
-        .iter()
-        .filter(|d| d.code.as_str() == "E0120")
-        .collect();
+    let unknown: Vec<_> = with_code(&c, "E0120");
     assert_eq!(unknown.len(), 1, "{:?}", c.diags);
     let count = format!("{n} like this one here in all");
     assert!(
@@ -461,11 +457,7 @@ fn a_mistake_repeated_by_a_loop_is_kept_three_times_and_counted() {
     }
     text.push_str("}\n");
     let c = check_text(&text);
-    let unknown: Vec<_> = c
-        .diags
-        .iter()
-        .filter(|d| d.code.as_str() == "E0120")
-        .collect();
+    let unknown: Vec<_> = with_code(&c, "E0120");
     assert!(
         (1..=3).contains(&unknown.len())
             && unknown[0]

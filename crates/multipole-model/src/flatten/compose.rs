@@ -1290,15 +1290,13 @@ impl<'a> Flattener<'a> {
                 ) else {
                     return;
                 };
+                let range = f.from.span.to(f.to.span);
                 if to < from {
-                    if !self
-                        .at_place
-                        .repeated(Code::EmptyLoop, f.from.span.to(f.to.span))
-                    {
+                    if !self.at_place.repeated(Code::EmptyLoop, range) {
                         self.diags.push(
                             Diagnostic::new(
                                 Code::EmptyLoop,
-                                f.from.span.to(f.to.span),
+                                range,
                                 format!("the range {from}..{to} is empty"),
                             )
                             .with_primary_label("the end comes before the start")
@@ -1310,14 +1308,11 @@ impl<'a> Flattener<'a> {
                     return;
                 }
                 if (to - from) as f64 >= MAX_ELEMENTS {
-                    if !self
-                        .at_place
-                        .repeated(Code::BadIndex, f.from.span.to(f.to.span))
-                    {
+                    if !self.at_place.repeated(Code::BadIndex, range) {
                         self.diags.push(
                             Diagnostic::new(
                                 Code::BadIndex,
-                                f.from.span.to(f.to.span),
+                                range,
                                 format!("a loop of {} iterations", to - from + 1),
                             )
                             .with_primary_label(format!("at most {MAX_ELEMENTS:e} are allowed")),
