@@ -694,9 +694,24 @@ impl AtPlace {
         *n += 1;
         *n > MAX_AT_ONE_PLACE
     }
+
+    /// Keeps `d` in `diags`, unless it is one too many at its place ([`Self::repeated`]).
+    fn keep(&mut self, diags: &mut Vec<Diagnostic>, d: Diagnostic) {
+        if !self.repeated(d.code, d.primary) {
+            diags.push(d);
+        }
+    }
 }
 
 impl Flattener<'_> {
+    /// Keeps a diagnostic, unless its place has had [`MAX_AT_ONE_PLACE`] of its code already:
+    /// then it is only counted. Where making one costs a search (a hint among every
+    /// instance's name, or a member's), the place is asked first ([`AtPlace::repeated`]) and
+    /// nothing is made.
+    fn report(&mut self, d: Diagnostic) {
+        self.at_place.keep(self.diags, d);
+    }
+
     /// Tells, on the first diagnostic of each place that had more than it kept, how many it had.
     fn note_repeats(&mut self) {
         let mut over: FnvHashMap<(Code, u32, u32, u32), u32> = std::mem::take(&mut self.at_place.0)
@@ -763,20 +778,18 @@ impl<'a> Flattener<'a> {
     /// Reading another instance's member is an error (E0106).
     fn scheme_expr(&mut self, e: &ast::Expr) -> Option<Expr> {
         if let Some(p) = dotted_name(e) {
-            if !self.at_place.repeated(Code::UnknownName, p.span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::UnknownName,
-                        p.span,
-                        format!("`{}` cannot be read here", p.dotted()),
-                    )
-                    .with_primary_label("a member of an instance")
-                    .with_note(
-                        "an argument or a scheme parameter may read the scheme's parameters only; \
+            self.report(
+                Diagnostic::new(
+                    Code::UnknownName,
+                    p.span,
+                    format!("`{}` cannot be read here", p.dotted()),
+                )
+                .with_primary_label("a member of an instance")
+                .with_note(
+                    "an argument or a scheme parameter may read the scheme's parameters only; \
                      connect poles to pass values between instances",
-                    ),
-                );
-            }
+                ),
+            );
             return None;
         }
         let before = self.diags.len();
@@ -803,33 +816,29 @@ impl<'a> Flattener<'a> {
         };
         if let Some(&prev) = self.scheme_params.get(d.name.name.as_str()) {
             let prev = self.model.var_span(prev);
-            if !self.at_place.repeated(Code::DuplicateMember, d.name.span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::DuplicateMember,
-                        d.name.span,
-                        format!("a second scheme parameter named `{}`", d.name.name),
-                    )
-                    .with_label(prev, "the first one"),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::DuplicateMember,
+                    d.name.span,
+                    format!("a second scheme parameter named `{}`", d.name.name),
+                )
+                .with_label(prev, "the first one"),
+            );
             return;
         }
         if let Some(bad) = d.unit.as_ref().and_then(units::check_declared) {
             self.diags.push(bad);
         }
         let Some(value) = &d.value else {
-            if !self.at_place.repeated(Code::BadParameter, d.name.span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::BadParameter,
-                        d.name.span,
-                        format!("scheme parameter `{}` has no value", d.name.name),
-                    )
-                    .with_primary_label("declared without a value")
-                    .with_note(format!("give it one: `param {} = ...;`", d.name.name)),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::BadParameter,
+                    d.name.span,
+                    format!("scheme parameter `{}` has no value", d.name.name),
+                )
+                .with_primary_label("declared without a value")
+                .with_note(format!("give it one: `param {} = ...;`", d.name.name)),
+            );
             return;
         };
         let Some(e) = self.scheme_expr(value) else {
@@ -928,19 +937,17 @@ impl<'a> Flattener<'a> {
             }
         };
         if self.lib.entries[class].kind == EntryKind::Scheme {
-            if !self.at_place.repeated(Code::NotAClass, path.span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::NotAClass,
-                        path.span,
-                        format!("`{}` is a scheme, not a class", path.dotted()),
-                    )
-                    .with_label(self.lib.entries[class].name_span, "declared here")
-                    .with_note(
-                        "schemes cannot be nested; make the circuit a class, or extend the scheme",
-                    ),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::NotAClass,
+                    path.span,
+                    format!("`{}` is a scheme, not a class", path.dotted()),
+                )
+                .with_label(self.lib.entries[class].name_span, "declared here")
+                .with_note(
+                    "schemes cannot be nested; make the circuit a class, or extend the scheme",
+                ),
+            );
             return None;
         }
         Some(class)
@@ -959,16 +966,14 @@ impl<'a> Flattener<'a> {
         let Some(prev) = given.insert(name, span) else {
             return true;
         };
-        if !self.at_place.repeated(Code::DuplicateInstance, span) {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::DuplicateInstance,
-                    span,
-                    format!("`{name}` given twice"),
-                )
-                .with_label(prev, "first given here"),
-            );
-        }
+        self.report(
+            Diagnostic::new(
+                Code::DuplicateInstance,
+                span,
+                format!("`{name}` given twice"),
+            )
+            .with_label(prev, "first given here"),
+        );
         false
     }
 
@@ -994,22 +999,20 @@ impl<'a> Flattener<'a> {
             return None;
         };
         if ns.depth >= compose::MAX_DEPTH {
-            if !self.at_place.repeated(Code::CyclicComposition, i.name.span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::CyclicComposition,
-                        i.name.span,
-                        format!(
-                            "`{}` would be nested {} levels deep, more than the {} there may be",
-                            i.name.name,
-                            ns.depth + 1,
-                            compose::MAX_DEPTH
-                        ),
-                    )
-                    .with_primary_label("one level of composition too many")
-                    .with_note("each class here holds an instance of the next: shorten the chain"),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::CyclicComposition,
+                    i.name.span,
+                    format!(
+                        "`{}` would be nested {} levels deep, more than the {} there may be",
+                        i.name.name,
+                        ns.depth + 1,
+                        compose::MAX_DEPTH
+                    ),
+                )
+                .with_primary_label("one level of composition too many")
+                .with_note("each class here holds an instance of the next: shorten the chain"),
+            );
             self.instances
                 .not_placed(&self.model.instances, name.into(), entered);
             return None;
@@ -1134,25 +1137,20 @@ impl<'a> Flattener<'a> {
             ) && !units::same(a, b)
             {
                 let shared = &self.model.view(sh);
-                if !self
-                    .at_place
-                    .repeated(Code::ConflictingConnection, shared.span)
-                {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::ConflictingConnection,
-                            shared.span,
-                            format!(
-                                "shared {} cannot set `{name}.{}` [{}]",
-                                named(shared),
-                                tv.name,
-                                tv.unit.as_deref().unwrap_or("")
-                            ),
-                        )
-                        .with_primary_label("different units")
-                        .with_label(tv.span, "the parameter it would set"),
-                    );
-                }
+                self.report(
+                    Diagnostic::new(
+                        Code::ConflictingConnection,
+                        shared.span,
+                        format!(
+                            "shared {} cannot set `{name}.{}` [{}]",
+                            named(shared),
+                            tv.name,
+                            tv.unit.as_deref().unwrap_or("")
+                        ),
+                    )
+                    .with_primary_label("different units")
+                    .with_label(tv.span, "the parameter it would set"),
+                );
                 continue;
             }
             let value = self.model.var(sh).value.get();
@@ -1297,16 +1295,14 @@ impl<'a> Flattener<'a> {
             return values[v];
         }
         if state[v] == 1 {
-            if !self.at_place.repeated(Code::BadParameter, vars[v].span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::BadParameter,
-                        vars[v].span,
-                        format!("parameter `{}` depends on itself", vars[v].name),
-                    )
-                    .with_label(inst.name.span, "in this instance"),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::BadParameter,
+                    vars[v].span,
+                    format!("parameter `{}` depends on itself", vars[v].name),
+                )
+                .with_label(inst.name.span, "in this instance"),
+            );
             state[v] = 2;
             return None;
         }
@@ -1324,25 +1320,23 @@ impl<'a> Flattener<'a> {
             }
             ok.then(|| eval(e, &|p| values[p.index()].unwrap_or(f64::NAN), &[]))
         } else {
-            if !self.at_place.repeated(Code::BadParameter, inst.name.span) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::BadParameter,
-                        inst.name.span,
-                        format!(
-                            "parameter `{}` of `{}` has no value",
-                            vars[v].name, inst.name.name
-                        ),
-                    )
-                    .with_label(vars[v].span, "declared without a default")
-                    .with_note(format!(
-                        "give it in the instance: `{}: {}({} = ...)`",
-                        inst.name.name,
-                        inst.class.dotted(),
-                        vars[v].name
-                    )),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::BadParameter,
+                    inst.name.span,
+                    format!(
+                        "parameter `{}` of `{}` has no value",
+                        vars[v].name, inst.name.name
+                    ),
+                )
+                .with_label(vars[v].span, "declared without a default")
+                .with_note(format!(
+                    "give it in the instance: `{}: {}({} = ...)`",
+                    inst.name.name,
+                    inst.class.dotted(),
+                    vars[v].name
+                )),
+            );
             None
         };
         values[v] = value;
@@ -1356,16 +1350,14 @@ impl<'a> Flattener<'a> {
         match vars.as_slice() {
             [v] => Some(*v),
             _ => {
-                if !self.at_place.repeated(Code::BadIndex, p.span) {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::BadIndex,
-                            p.span,
-                            format!("`{}` names {} variables", p.dotted(), vars.len()),
-                        )
-                        .with_primary_label("one variable is needed here"),
-                    );
-                }
+                self.report(
+                    Diagnostic::new(
+                        Code::BadIndex,
+                        p.span,
+                        format!("`{}` names {} variables", p.dotted(), vars.len()),
+                    )
+                    .with_primary_label("one variable is needed here"),
+                );
                 None
             }
         }
@@ -1382,17 +1374,15 @@ impl<'a> Flattener<'a> {
                         .iter()
                         .map(|(v, _)| format!("`{}`", self.model.var_name(*v)))
                         .collect();
-                    if !self.at_place.repeated(Code::NotAPole, p.span) {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::NotAPole,
-                                p.span,
-                                format!("`{}` is a port", p.dotted()),
-                            )
-                            .with_primary_label("a port, where a variable is needed")
-                            .with_note(format!("its members are {}", names.join(", "))),
-                        );
-                    }
+                    self.report(
+                        Diagnostic::new(
+                            Code::NotAPole,
+                            p.span,
+                            format!("`{}` is a port", p.dotted()),
+                        )
+                        .with_primary_label("a port, where a variable is needed")
+                        .with_note(format!("its members are {}", names.join(", "))),
+                    );
                     return None;
                 }
             }
@@ -1459,22 +1449,18 @@ impl<'a> Flattener<'a> {
     #[inline(never)]
     fn refuse_end(&mut self, v: VarId, span: Span, prev: Option<Span>) {
         if !self.model.var(v).kind().connectable() {
-            if !self.at_place.repeated(Code::NotAPole, span) {
-                let var = self.model.view(v);
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::NotAPole,
-                        span,
-                        format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
-                    )
-                    .with_label(var.span, "declared here")
-                    .with_note("only poles, states and splits can be connected"),
-                );
-            }
-        } else if let Some(prev) = prev
-            && !self.at_place.repeated(Code::SelfConnection, span)
-        {
-            self.diags.push(
+            let var = self.model.view(v);
+            self.report(
+                Diagnostic::new(
+                    Code::NotAPole,
+                    span,
+                    format!("`{}` is a {}, not a pole", var.name, var.kind.keyword()),
+                )
+                .with_label(var.span, "declared here")
+                .with_note("only poles, states and splits can be connected"),
+            );
+        } else if let Some(prev) = prev {
+            self.report(
                 Diagnostic::new(
                     Code::SelfConnection,
                     span,
@@ -1520,23 +1506,19 @@ impl<'a> Flattener<'a> {
         }
         for &(i, first) in &repeats {
             let b = &bindings[i as usize];
-            if !self
-                .at_place
-                .repeated(Code::DuplicateConnection, second_ends[i as usize])
-            {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::DuplicateConnection,
-                        second_ends[i as usize],
-                        format!(
-                            "`{}` and `{}` are already connected",
-                            self.model.var_name(b.a),
-                            self.model.var_name(b.b)
-                        ),
-                    )
-                    .with_label(bindings[first as usize].span, "connected here"),
-                );
-            }
+            self.at_place.keep(
+                self.diags,
+                Diagnostic::new(
+                    Code::DuplicateConnection,
+                    second_ends[i as usize],
+                    format!(
+                        "`{}` and `{}` are already connected",
+                        self.model.var_name(b.a),
+                        self.model.var_name(b.b)
+                    ),
+                )
+                .with_label(bindings[first as usize].span, "connected here"),
+            );
         }
         let mut next = repeats.iter().map(|r| r.0 as usize).peekable();
         let mut i = 0;
@@ -1606,11 +1588,8 @@ impl<'a> Flattener<'a> {
                 .filter(|v| self.model.var(*v).kind() == VarKind::State);
             if let (Some(s0), Some(s1)) = (states.next(), states.next()) {
                 let (a, b) = (self.model.view(s0), self.model.view(s1));
-                if !self
-                    .at_place
-                    .repeated(Code::ConflictingConnection, first_span(s1))
-                {
-                    self.diags.push(
+                self.at_place.keep(
+                    self.diags,
                     Diagnostic::new(
                         Code::ConflictingConnection,
                         first_span(s1),
@@ -1619,7 +1598,6 @@ impl<'a> Flattener<'a> {
                     .with_label(first_span(s0), format!("`{}` is connected here", a.name))
                     .with_note("each state is integrated on its own; connect a state to poles that read it"),
                 );
-                }
             }
             let mut unit_of: Option<(VarId, units::Dimension)> = None;
             for &v in g {

@@ -1643,9 +1643,6 @@ impl<'s> P<'s> {
             Some(c) if ident_start(c) => {
                 let end = self.word_end().unwrap_or(self.pos);
                 let word = &self.text[start..end];
-                if word.len() > MAX_NAME {
-                    return Err(Stop::Bail);
-                }
                 if word == "if" {
                     self.pos = end;
                     self.skip();

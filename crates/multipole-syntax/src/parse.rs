@@ -459,12 +459,9 @@ impl Cx<'_> {
                 )
                 .with_primary_label(format!("a name has at most {MAX_NAME} characters")),
             );
-            // What follows reads the name cut to the longest there may be (the error stands).
-            let mut end = MAX_NAME;
-            while !name.is_char_boundary(end) {
-                end -= 1;
-            }
-            &name[..end]
+            // What follows reads the name cut to the longest there may be (the error stands);
+            // a name is ASCII, so any length is a character's end.
+            name.get(..MAX_NAME).unwrap_or(name)
         } else {
             name
         };

@@ -636,16 +636,14 @@ impl<'a> Flattener<'a> {
         } else {
             format!("it is {x}; at most {MAX_ELEMENTS:e} are allowed")
         };
-        if !self.at_place.repeated(Code::BadIndex, e.span) {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::BadIndex,
-                    e.span,
-                    format!("{what} must be a whole number"),
-                )
-                .with_primary_label(why),
-            );
-        }
+        self.report(
+            Diagnostic::new(
+                Code::BadIndex,
+                e.span,
+                format!("{what} must be a whole number"),
+            )
+            .with_primary_label(why),
+        );
         None
     }
 
@@ -675,19 +673,14 @@ impl<'a> Flattener<'a> {
                 }
                 hashbrown::hash_table::Entry::Occupied(e) => {
                     let prev = *e.get() as usize;
-                    if !self
-                        .at_place
-                        .repeated(Code::DuplicateInstance, c.decl.name_span())
-                    {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::DuplicateInstance,
-                                c.decl.name_span(),
-                                format!("a second instance named `{}`", c.decl.name()),
-                            )
-                            .with_label(children[prev].decl.name_span(), "the first one"),
-                        );
-                    }
+                    self.report(
+                        Diagnostic::new(
+                            Code::DuplicateInstance,
+                            c.decl.name_span(),
+                            format!("a second instance named `{}`", c.decl.name()),
+                        )
+                        .with_label(children[prev].decl.name_span(), "the first one"),
+                    );
                     state.push(Child::Skipped);
                     continue;
                 }
@@ -697,16 +690,14 @@ impl<'a> Flattener<'a> {
                 Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
                     Some(n) if n >= 0 => Some(n as u32),
                     Some(n) => {
-                        if !self.at_place.repeated(Code::BadIndex, e.span) {
-                            self.diags.push(
-                                Diagnostic::new(
-                                    Code::BadIndex,
-                                    e.span,
-                                    "an array's size must not be negative",
-                                )
-                                .with_primary_label(format!("it is {n}")),
-                            );
-                        }
+                        self.report(
+                            Diagnostic::new(
+                                Code::BadIndex,
+                                e.span,
+                                "an array's size must not be negative",
+                            )
+                            .with_primary_label(format!("it is {n}")),
+                        );
                         None
                     }
                     None => None,
@@ -1292,32 +1283,28 @@ impl<'a> Flattener<'a> {
                 };
                 let range = f.from.span.to(f.to.span);
                 if to < from {
-                    if !self.at_place.repeated(Code::EmptyLoop, range) {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::EmptyLoop,
-                                range,
-                                format!("the range {from}..{to} is empty"),
-                            )
-                            .with_primary_label("the end comes before the start")
-                            .with_note(
-                                "a range counts up and includes both ends; the loop makes nothing",
-                            ),
-                        );
-                    }
+                    self.report(
+                        Diagnostic::new(
+                            Code::EmptyLoop,
+                            range,
+                            format!("the range {from}..{to} is empty"),
+                        )
+                        .with_primary_label("the end comes before the start")
+                        .with_note(
+                            "a range counts up and includes both ends; the loop makes nothing",
+                        ),
+                    );
                     return;
                 }
                 if (to - from) as f64 >= MAX_ELEMENTS {
-                    if !self.at_place.repeated(Code::BadIndex, range) {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::BadIndex,
-                                range,
-                                format!("a loop of {} iterations", to - from + 1),
-                            )
-                            .with_primary_label(format!("at most {MAX_ELEMENTS:e} are allowed")),
-                        );
-                    }
+                    self.report(
+                        Diagnostic::new(
+                            Code::BadIndex,
+                            range,
+                            format!("a loop of {} iterations", to - from + 1),
+                        )
+                        .with_primary_label(format!("at most {MAX_ELEMENTS:e} are allowed")),
+                    );
                     return;
                 }
                 for i in from..=to {
@@ -1440,12 +1427,10 @@ impl<'a> Flattener<'a> {
         let single = array.is_none() && self.instances.contains(&self.model.instances, &full);
         self.scratch = full;
         if single {
-            if !self.at_place.repeated(Code::BadIndex, span) {
-                self.diags.push(
-                    Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
-                        .with_primary_label("an index on a single instance"),
-                );
-            }
+            self.report(
+                Diagnostic::new(Code::BadIndex, span, format!("`{name}` is not an array"))
+                    .with_primary_label("an index on a single instance"),
+            );
             return None;
         }
         Some(array)
@@ -1468,15 +1453,11 @@ impl<'a> Flattener<'a> {
             return Some(Some(e));
         }
         let n = a.n;
-        if !self.at_place.repeated(Code::BadIndex, at) {
-            self.diags.push(
-                Diagnostic::new(Code::BadIndex, at, format!("index {k} is out of range"))
-                    .with_primary_label(format!(
-                        "`{name}` has {n} elements, numbered from 1 to {n}"
-                    ))
-                    .with_label(a.span, "declared here"),
-            );
-        }
+        self.report(
+            Diagnostic::new(Code::BadIndex, at, format!("index {k} is out of range"))
+                .with_primary_label(format!("`{name}` has {n} elements, numbered from 1 to {n}"))
+                .with_label(a.span, "declared here"),
+        );
         None
     }
 
@@ -1497,16 +1478,14 @@ impl<'a> Flattener<'a> {
     }
 
     fn unknown_array<T>(&mut self, name: &str, span: Span, what: &str) -> Option<T> {
-        if !self.at_place.repeated(Code::BadIndex, span) {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::BadIndex,
-                    span,
-                    format!("`{name}` is not an array of this namespace"),
-                )
-                .with_primary_label(format!("{what} needs an array whose size is known here")),
-            );
-        }
+        self.report(
+            Diagnostic::new(
+                Code::BadIndex,
+                span,
+                format!("`{name}` is not an array of this namespace"),
+            )
+            .with_primary_label(format!("{what} needs an array whose size is known here")),
+        );
         None
     }
 
@@ -1529,19 +1508,14 @@ impl<'a> Flattener<'a> {
                         .instances
                         .contains(&self.model.instances, cp.names[0].as_ref())
                     {
-                        if !self.at_place.repeated(Code::UnknownMember, cp.span) {
-                            self.diags.push(
-                                Diagnostic::new(
-                                    Code::UnknownMember,
-                                    cp.span,
-                                    format!(
-                                        "`{}` is not of the form `instance.member`",
-                                        cp.dotted()
-                                    ),
-                                )
-                                .with_primary_label("write an instance and one of its members"),
-                            );
-                        }
+                        self.report(
+                            Diagnostic::new(
+                                Code::UnknownMember,
+                                cp.span,
+                                format!("`{}` is not of the form `instance.member`", cp.dotted()),
+                            )
+                            .with_primary_label("write an instance and one of its members"),
+                        );
                         return None;
                     }
                     return self.unknown_instance(ns_prefix, cp, 0);
@@ -1615,19 +1589,17 @@ impl<'a> Flattener<'a> {
         let name = &cp.names[k];
         let within = format!("{ns_prefix}{}", prefix_of(&cp.names[..k]));
         if let Some(Array { n, .. }) = self.instances.array(&format!("{within}{name}")) {
-            if !self.at_place.repeated(Code::BadIndex, cp.spans[k]) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::BadIndex,
-                        cp.spans[k],
-                        format!("`{name}` is an array of {n} instances"),
-                    )
-                    .with_primary_label("an array used without an index")
-                    .with_note(format!(
-                        "name one element, `{name}[1]`, or all of them, `{name}[*]`"
-                    )),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::BadIndex,
+                    cp.spans[k],
+                    format!("`{name}` is an array of {n} instances"),
+                )
+                .with_primary_label("an array used without an index")
+                .with_note(format!(
+                    "name one element, `{name}[1]`, or all of them, `{name}[*]`"
+                )),
+            );
             return None;
         }
         // The names in the namespace, the scheme's parameters too where a name alone is
@@ -1678,17 +1650,15 @@ impl<'a> Flattener<'a> {
         depth: u32,
     ) -> Option<End> {
         if depth > 32 {
-            if !self.at_place.repeated(Code::PortMismatch, at) {
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::PortMismatch,
-                        at,
-                        format!("port `{}` is made of itself", port.name.name),
-                    )
-                    .with_label(port.name.span, "declared here")
-                    .with_note("a port's members must end in poles"),
-                );
-            }
+            self.report(
+                Diagnostic::new(
+                    Code::PortMismatch,
+                    at,
+                    format!("port `{}` is made of itself", port.name.name),
+                )
+                .with_label(port.name.span, "declared here")
+                .with_note("a port's members must end in poles"),
+            );
             return None;
         }
         let prefix = format!("{inst}.");
@@ -1700,37 +1670,33 @@ impl<'a> Flattener<'a> {
                     End::Var(v) => {
                         if !self.model.var(v).kind().connectable() {
                             let var = self.model.view(v);
-                            if !self.at_place.repeated(Code::NotAPole, m.span) {
-                                self.diags.push(
-                                    Diagnostic::new(
-                                        Code::NotAPole,
-                                        m.span,
-                                        format!(
-                                            "port `{}`: `{}` is a {}, not a pole",
-                                            port.name.name,
-                                            var.name,
-                                            var.kind.keyword()
-                                        ),
-                                    )
-                                    .with_label(var.span, "declared here"),
-                                );
-                            }
+                            self.report(
+                                Diagnostic::new(
+                                    Code::NotAPole,
+                                    m.span,
+                                    format!(
+                                        "port `{}`: `{}` is a {}, not a pole",
+                                        port.name.name,
+                                        var.name,
+                                        var.kind.keyword()
+                                    ),
+                                )
+                                .with_label(var.span, "declared here"),
+                            );
                             return None;
                         }
                         out.push((v, m.flow));
                     }
                     End::Port(inner) => {
                         if m.flow.is_some() {
-                            if !self.at_place.repeated(Code::PortMismatch, m.span) {
-                                self.diags.push(
-                                    Diagnostic::new(
-                                        Code::PortMismatch,
-                                        m.span,
-                                        format!("`flow` on the port `{}`", m.path.dotted()),
-                                    )
-                                    .with_primary_label("only a pole can be a flow"),
-                                );
-                            }
+                            self.report(
+                                Diagnostic::new(
+                                    Code::PortMismatch,
+                                    m.span,
+                                    format!("`flow` on the port `{}`", m.path.dotted()),
+                                )
+                                .with_primary_label("only a pole can be a flow"),
+                            );
                             return None;
                         }
                         out.extend(inner);
@@ -1772,10 +1738,8 @@ impl<'a> Flattener<'a> {
         if ports != resolved.len() {
             let port = resolved.iter().find(|e| matches!(e.0, End::Port(_)));
             let pole = resolved.iter().find(|e| matches!(e.0, End::Var(_)));
-            if let (Some(port), Some(pole)) = (port, pole)
-                && !self.at_place.repeated(Code::PortMismatch, pole.1)
-            {
-                self.diags.push(
+            if let (Some(port), Some(pole)) = (port, pole) {
+                self.report(
                     Diagnostic::new(
                         Code::PortMismatch,
                         pole.1,
@@ -1796,38 +1760,32 @@ impl<'a> Flattener<'a> {
             .collect();
         for w in lists.windows(2) {
             if w[0].0 == w[1].0 {
-                if !self.at_place.repeated(Code::SelfConnection, w[1].1) {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::SelfConnection,
-                            w[1].1,
-                            format!("port `{}` is connected to itself", w[1].2.dotted()),
-                        )
-                        .with_label(w[0].1, "the same port"),
-                    );
-                }
+                self.report(
+                    Diagnostic::new(
+                        Code::SelfConnection,
+                        w[1].1,
+                        format!("port `{}` is connected to itself", w[1].2.dotted()),
+                    )
+                    .with_label(w[0].1, "the same port"),
+                );
                 return;
             }
             if w[0].0.len() != w[1].0.len() {
-                if !self.at_place.repeated(Code::PortMismatch, w[1].1) {
-                    self.diags.push(
-                        Diagnostic::new(
-                            Code::PortMismatch,
-                            w[1].1,
-                            format!(
-                                "port `{}` has {} members, `{}` has {}",
-                                w[0].2.dotted(),
-                                w[0].0.len(),
-                                w[1].2.dotted(),
-                                w[1].0.len()
-                            ),
-                        )
-                        .with_label(w[0].1, format!("{} members", w[0].0.len()))
-                        .with_note(
-                            "ports are connected member by member, so they need the same shape",
+                self.report(
+                    Diagnostic::new(
+                        Code::PortMismatch,
+                        w[1].1,
+                        format!(
+                            "port `{}` has {} members, `{}` has {}",
+                            w[0].2.dotted(),
+                            w[0].0.len(),
+                            w[1].2.dotted(),
+                            w[1].0.len()
                         ),
-                    );
-                }
+                    )
+                    .with_label(w[0].1, format!("{} members", w[0].0.len()))
+                    .with_note("ports are connected member by member, so they need the same shape"),
+                );
                 return;
             }
             for (j, (a, b)) in w[0].0.iter().zip(&w[1].0).enumerate() {
@@ -1863,22 +1821,20 @@ impl<'a> Flattener<'a> {
                     }
                 };
                 if let Some(m) = mismatch {
-                    if !self.at_place.repeated(Code::PortMismatch, w[1].1) {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::PortMismatch,
-                                w[1].1,
-                                format!(
-                                    "ports `{}` and `{}` do not match",
-                                    w[0].2.dotted(),
-                                    w[1].2.dotted()
-                                ),
-                            )
-                            .with_primary_label("the first mismatch is here")
-                            .with_label(w[0].1, "connected to this")
-                            .with_note(m),
-                        );
-                    }
+                    self.report(
+                        Diagnostic::new(
+                            Code::PortMismatch,
+                            w[1].1,
+                            format!(
+                                "ports `{}` and `{}` do not match",
+                                w[0].2.dotted(),
+                                w[1].2.dotted()
+                            ),
+                        )
+                        .with_primary_label("the first mismatch is here")
+                        .with_label(w[0].1, "connected to this")
+                        .with_note(m),
+                    );
                     return;
                 }
             }
