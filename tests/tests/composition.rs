@@ -254,6 +254,91 @@ fn an_outer_modification_wins_over_an_inner_one() {
     assert_eq!(value("two.b.k"), 4.0);
 }
 
+/// Modifications of array elements written in loops, inside a class and in the scheme: each
+/// element's values worked out by hand from the order of the text (an inner namespace's first,
+/// then the outer one's; within one, the later word wins).
+#[test]
+fn modifications_written_by_loops_apply_in_the_order_of_the_text() {
+    let text = "
+        class T { param k = 1; param c = 0; pole p; p = k + c; }
+        class Line {
+            param n = 3;
+            t: T[4];
+            for i in 1..4 { t[i](k = n * i); }
+            t[2](k = 50);
+            for i in 3..4 { t[i](c = i); }
+        }
+        scheme S {
+            param a = 2;
+            l: Line[2];
+            for j in 1..2 { l[j](n = j + 10); }
+            l[2].t[4](k = 100);
+            for j in 1..2 { for i in 1..2 { l[j].t[i](c = a * j); } }
+            w: T[5];
+            for i in 1..5 { w[i](k = a + i); }
+            w[2..3](k = 7);
+            for i in 4..5 { w[i](c = 9); }
+            w[5](k = 0);
+        }
+    ";
+    let c = multipole_tests::check_text(text);
+    assert!(c.diags.is_empty(), "{:#?}", c.diags);
+    let m = &c.models[0];
+    let value = |name: &str| m.var(m.var_by_name(name).unwrap()).value.get().unwrap();
+    let values = |names: &[String]| names.iter().map(|n| value(n)).collect::<Vec<f64>>();
+    let of = |array: &str, n: usize, member: &str| {
+        (1..=n)
+            .map(|i| format!("{array}[{i}].{member}"))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(values(&of("l", 2, "n")), [11.0, 12.0]);
+    assert_eq!(values(&of("l[1].t", 4, "k")), [11.0, 50.0, 33.0, 44.0]);
+    assert_eq!(values(&of("l[2].t", 4, "k")), [12.0, 50.0, 36.0, 100.0]);
+    assert_eq!(values(&of("l[1].t", 4, "c")), [2.0, 2.0, 3.0, 4.0]);
+    assert_eq!(values(&of("l[2].t", 4, "c")), [4.0, 4.0, 3.0, 4.0]);
+    assert_eq!(values(&of("w", 5, "k")), [3.0, 7.0, 7.0, 6.0, 0.0]);
+    assert_eq!(values(&of("w", 5, "c")), [0.0, 0.0, 0.0, 9.0, 9.0]);
+}
+
+/// A loop's modifications flatten to the model of the same modifications written out one
+/// element at a time.
+#[test]
+fn a_loop_of_modifications_is_the_modifications_written_out() {
+    let n = 200;
+    let head = format!(
+        "class T {{ param k = 1; param c = 0; pole p; p = k + c; }}\n\
+         scheme S {{\n    param a = 2;\n    w: T[{n}];\n    v: T[{n}];\n"
+    );
+    let mut looped = head.clone();
+    looped.push_str(&format!(
+        "    for i in 1..{n} {{ w[i](k = a * i); v[i](c = 5); }}\n\
+         for i in 1..{n} {{ w[i](c = i + 1); }}\n    v[7](c = 1);\n}}\n"
+    ));
+    let mut written = head;
+    for i in 1..=n {
+        written.push_str(&format!("    w[{i}](k = a * {i});\n    v[{i}](c = 5);\n"));
+    }
+    for i in 1..=n {
+        written.push_str(&format!("    w[{i}](c = {i} + 1);\n"));
+    }
+    written.push_str("    v[7](c = 1);\n}\n");
+    let (a, b) = (
+        multipole_tests::check_text(&looped),
+        multipole_tests::check_text(&written),
+    );
+    assert!(
+        a.diags.is_empty() && b.diags.is_empty(),
+        "{:#?}",
+        (a.diags, b.diags)
+    );
+    assert_eq!(flat_text(&a.models[0]), flat_text(&b.models[0]));
+    let m = &a.models[0];
+    let value = |name: &str| m.var(m.var_by_name(name).unwrap()).value.get().unwrap();
+    assert_eq!(value("w[150].k"), 300.0);
+    assert_eq!(value("w[150].c"), 151.0);
+    assert_eq!((value("v[7].c"), value("v[8].c")), (1.0, 5.0));
+}
+
 #[test]
 fn an_array_inside_two_subsystems_is_the_flat_chain() {
     let nested = multipole_tests::check_text(&multipole_tests::generate::cell_chain(50, true));

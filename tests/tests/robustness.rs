@@ -448,6 +448,34 @@ fn a_mistake_repeated_by_a_loop_is_kept_three_times_and_counted() {
         "{:?}",
         unknown[0].notes
     );
+    // A modification's argument that reads the loop's variable is lowered each iteration, and
+    // its mistake kept once, counted; one that reads none is lowered once for the loop.
+    for body in ["t[i](b = zz * i);", "t[i](b = zz);"] {
+        let c = check_text(
+            &scheme(body)
+                .replace("T[2]", &format!("T[{n}]"))
+                .replace("pole b: Pa;", "param b: Pa = 1;")
+                .replace("a = b;", "a = b * 2;"),
+        );
+        let unknown: Vec<_> = with_code(&c, "E0106");
+        assert_eq!(unknown.len(), 1, "{body}: {:?}", c.diags);
+        let notes = &unknown[0].notes;
+        let count = format!("{n} like this one here in all");
+        match body.contains('*') {
+            true => assert!(notes.iter().any(|m| m.starts_with(&count)), "{notes:?}"),
+            false => assert!(
+                !notes.iter().any(|m| m.contains("like this one")),
+                "{notes:?}"
+            ),
+        }
+    }
+    // A modification of an instance whose class is unknown is not reported again.
+    let c = check_text(
+        "scheme S {\n    v: Nope[3];\n    for i in 1..3 { v[i](k = 1); }\n    v[2](k = 2);\n    \
+         u: Nope;\n    u(k = 3);\n}\n",
+    );
+    let codes: Vec<&str> = c.diags.iter().map(|d| d.code.as_str()).collect();
+    assert_eq!(codes, ["E0101"], "{:#?}", c.diags);
     // A mistake in a class is found once for each instance of it, and counted the same way.
     let mut text = String::from(
         "class T { pole a: Pa; pole b: Pa; a = b; }\nclass Pair { x: T; connect x.a = y.b; }\nscheme P {\n",

@@ -23,7 +23,7 @@ mod compose;
 mod instances;
 mod processes;
 
-use compose::{Arg, ChildSpec, Held, Modification, Ns, Own, Wire};
+use compose::{Arg, ChildSpec, Held, Mods, Ns, Own, Wire};
 
 /// Flattens the scheme named `scheme` (qualified, or simple when that is unique).
 /// Returns the model when there were no errors, and every diagnostic found.
@@ -118,8 +118,8 @@ fn flatten_entry(
         diags: &mut diags,
         instances: instances::InstanceTable::default(),
         scratch: String::new(),
-        mods: FnvHashMap::default(),
-        mod_count: 0,
+        mods: Mods::default(),
+        loop_args: FnvHashMap::default(),
         unrolled: 0,
         reported_size: false,
         last_loops: None,
@@ -606,10 +606,12 @@ struct Flattener<'a> {
     /// Room for an array's full name while it is looked up in `instances` (a loop's connections
     /// look one up for each end, millions in a large scheme).
     scratch: String,
-    /// Modifications by the full name of the instance they change.
-    mods: FnvHashMap<String, Vec<Modification>>,
-    /// How many modifications were recorded: their order.
-    mod_count: usize,
+    /// The modifications waiting for their instances.
+    mods: Mods,
+    /// The arguments of each modification in a loop that reads no loop variable (by the
+    /// address of its syntax), lowered in the namespace whose loops are being unrolled: the
+    /// iterations after the first share them. Cleared as each namespace's loops are unrolled.
+    loop_args: FnvHashMap<usize, Rc<[Arg]>>,
     /// How many items the loops have unrolled, for [`compose::MAX_UNROLLED`].
     unrolled: usize,
     /// Whether a scheme too big to make was reported.
@@ -712,6 +714,16 @@ impl Flattener<'_> {
         self.at_place.keep(self.diags, d);
     }
 
+    /// Keeps each of `found` as [`Self::report`] does (a lowered expression's, which a loop
+    /// may make once an iteration); whether there were none.
+    fn report_all(&mut self, found: Vec<Diagnostic>) -> bool {
+        let none = found.is_empty();
+        for d in found {
+            self.report(d);
+        }
+        none
+    }
+
     /// Tells, on the first diagnostic of each place that had more than it kept, how many it had.
     fn note_repeats(&mut self) {
         let mut over: FnvHashMap<(Code, u32, u32, u32), u32> = std::mem::take(&mut self.at_place.0)
@@ -792,10 +804,13 @@ impl<'a> Flattener<'a> {
             );
             return None;
         }
-        let before = self.diags.len();
-        let mut lw = Lowerer { diags: self.diags };
-        let lowered = lw.expr(e, &SchemeNames(&self.scheme_params), &Scopes::default());
-        (self.diags.len() == before).then_some(lowered)
+        let mut found = Vec::new();
+        let lowered = Lowerer { diags: &mut found }.expr(
+            e,
+            &SchemeNames(&self.scheme_params),
+            &Scopes::default(),
+        );
+        self.report_all(found).then_some(lowered)
     }
 
     /// The value of a scheme expression from the scheme's parameters.

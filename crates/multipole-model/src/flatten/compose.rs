@@ -456,9 +456,146 @@ pub(super) struct Arg {
 pub(super) struct Modification {
     pub depth: u32,
     pub order: usize,
-    pub args: Vec<Arg>,
+    /// Shared by the targets of one written modification, and by the iterations of a loop
+    /// whose arguments read no loop variable.
+    pub args: Rc<[Arg]>,
     pub span: Span,
     pub used: bool,
+}
+
+/// A modification found for an instance: the order it is applied in (an inner namespace's
+/// first, then by the text's order) and where it is kept, the index in its name's list or in
+/// [`Mods::of_slots`].
+struct Found {
+    key: (std::cmp::Reverse<u32>, usize),
+    at: Result<usize, usize>,
+}
+
+impl Found {
+    fn new(m: &Modification, at: Result<usize, usize>) -> Found {
+        Found {
+            key: (std::cmp::Reverse(m.depth), m.order),
+            at,
+        }
+    }
+}
+
+/// The modifications waiting for their instances: an element of an array declared where the
+/// modification is written (a loop's `t[i](R = 2)`, millions of them in a large scheme) by its
+/// slot, any other instance by its full name. A map of the elements' names, a string and a
+/// list each, cost a scheme of 2 × 10⁶ modified elements 750 MB and four times the flattening
+/// time of the same values given as the array's arguments.
+#[derive(Default)]
+pub(super) struct Mods {
+    by_name: FnvHashMap<String, Vec<Modification>>,
+    /// For each slot, one more than the index in `of_slots` of its last modification (zero
+    /// for none); empty until an element is modified.
+    last: Vec<u32>,
+    /// The elements' modifications, each with the index plus one of the one before it of the
+    /// same slot (zero for none).
+    of_slots: Vec<(u32, Modification)>,
+    /// How many were recorded: their order.
+    count: usize,
+}
+
+impl Mods {
+    /// Records `args` for the instance `full`, or for the element in `slot` (below `slots`,
+    /// the slots declared so far) when there is one.
+    fn add(
+        &mut self,
+        full: impl FnOnce() -> String,
+        slot: Option<(Element, usize)>,
+        depth: u32,
+        args: Rc<[Arg]>,
+        span: Span,
+    ) {
+        let m = Modification {
+            depth,
+            order: self.count,
+            args,
+            span,
+            used: false,
+        };
+        self.count += 1;
+        match slot {
+            Some((e, slots)) => {
+                if self.last.len() <= e.index() {
+                    self.last.resize(slots.max(e.index() + 1), 0);
+                }
+                let before = self.last[e.index()];
+                self.of_slots.push((before, m));
+                self.last[e.index()] = self.of_slots.len() as u32;
+            }
+            None => self.by_name.entry(full()).or_default().push(m),
+        }
+    }
+
+    /// `args` with the modifications of instance `full` (the element in `slot`, if it is
+    /// one) applied, marked used: inner namespaces' first, so that an outer namespace's word
+    /// is the last.
+    fn apply(&mut self, full: &str, slot: Option<Element>, mut args: Vec<Arg>) -> Vec<Arg> {
+        // Each by its place in the order applied, and where it is.
+        let mut found: SmallVec<[Found; 2]> = SmallVec::new();
+        if let Some(ms) = self.by_name.get(full) {
+            for (i, m) in ms.iter().enumerate() {
+                found.push(Found::new(m, Ok(i)));
+            }
+        }
+        let mut next = slot.and_then(|e| self.last.get(e.index())).copied();
+        while let Some(k) = next.filter(|&k| k > 0).map(|k| k as usize - 1) {
+            let (before, m) = &self.of_slots[k];
+            found.push(Found::new(m, Err(k)));
+            next = Some(*before);
+        }
+        found.sort_by_key(|f| f.key);
+        for f in found {
+            let m = match f.at {
+                Ok(i) => &mut self.by_name.get_mut(full).expect("found above")[i],
+                Err(k) => &mut self.of_slots[k].1,
+            };
+            m.used = true;
+            for a in m.args.iter() {
+                args.retain(|x| x.name.name != a.name.name);
+                args.push(a.clone());
+            }
+        }
+        args
+    }
+
+    /// Marks the modifications of `full` (the element in `slot`, if it is one) used without
+    /// applying them: its instance is not placed, its class reported.
+    fn skip(&mut self, full: &str, slot: Option<Element>) {
+        self.apply(full, slot, Vec::new());
+    }
+
+    /// The modifications that named no instance: where each is written and the instance's
+    /// full name (an element's from `name_of`), in the order of the text.
+    fn unused(&self, name_of: impl Fn(Element) -> Option<String>) -> Vec<(Span, String)> {
+        let mut unused: Vec<(Span, String)> = self
+            .by_name
+            .iter()
+            .flat_map(|(name, ms)| {
+                ms.iter()
+                    .filter(|m| !m.used)
+                    .map(move |m| (m.span, name.clone()))
+            })
+            .collect();
+        if self.of_slots.iter().any(|(_, m)| !m.used) {
+            for (slot, &last) in self.last.iter().enumerate() {
+                let mut next = last;
+                while next > 0 {
+                    let (before, m) = &self.of_slots[next as usize - 1];
+                    if !m.used {
+                        let e = Element::from_index(slot);
+                        unused.push((m.span, name_of(e).unwrap_or_default()));
+                    }
+                    next = *before;
+                }
+            }
+        }
+        unused.sort_by(|(a, x), (b, y)| (a.file.0, a.start, x).cmp(&(b.file.0, b.start, y)));
+        unused
+    }
 }
 
 /// A path with its indices evaluated: `t[3].p1` is the names `t[3]`, `p1`.
@@ -537,10 +674,30 @@ impl Names for NsNames<'_, '_> {
     }
 }
 
-/// `e` with every loop variable replaced by its value (borrowed outside loops).
-fn substitute<'e>(e: &'e ast::Expr, loops: &Loops) -> Cow<'e, ast::Expr> {
+/// Whether `e` reads a loop variable.
+fn reads(e: &ast::Expr, loops: &Loops) -> bool {
     use ast::ExprKind as K;
     if loops.is_empty() {
+        return false;
+    }
+    match &e.kind {
+        K::Path(p) => p.len() == 1 && loops.iter().any(|(n, _)| *n == p.first_name()),
+        K::Number { .. } | K::Bool(_) => false,
+        K::Call { args, .. } | K::List(args) => args.iter().any(|a| reads(a, loops)),
+        K::Unary { operand, .. } => reads(operand, loops),
+        K::Binary { lhs, rhs, .. } => reads(lhs, loops) || reads(rhs, loops),
+        K::If {
+            cond,
+            then,
+            otherwise,
+        } => reads(cond, loops) || reads(then, loops) || reads(otherwise, loops),
+    }
+}
+
+/// `e` with every loop variable replaced by its value (borrowed where it reads none).
+fn substitute<'e>(e: &'e ast::Expr, loops: &Loops) -> Cow<'e, ast::Expr> {
+    use ast::ExprKind as K;
+    if !reads(e, loops) {
         return Cow::Borrowed(e);
     }
     let mut e = e.clone();
@@ -585,14 +742,13 @@ impl<'a> Flattener<'a> {
         if matches!(own, Own::Scheme) {
             return self.scheme_expr(&e);
         }
-        let before = self.diags.len();
         let names = NsNames {
             own,
             scheme_params: &self.scheme_params,
         };
-        let mut lw = Lowerer { diags: self.diags };
-        let lowered = lw.expr(&e, &names, &Scopes::default());
-        (self.diags.len() == before).then_some(lowered)
+        let mut found = Vec::new();
+        let lowered = Lowerer { diags: &mut found }.expr(&e, &names, &Scopes::default());
+        self.report_all(found).then_some(lowered)
     }
 
     /// The value of a lowered expression from the values known so far.
@@ -771,6 +927,7 @@ impl<'a> Flattener<'a> {
             connects.reserve(wires);
         }
         let mut loops: Loops = Vec::new();
+        self.loop_args.clear();
         let mut recent = Recent::default();
         for w in wiring {
             match w {
@@ -853,9 +1010,11 @@ impl<'a> Flattener<'a> {
             };
             let full = format!("{}{}", ns.prefix, c.decl.name());
             let Some(class) = c.class.map(|c| c as usize) else {
-                // Paths through it, or its elements, are not reported again.
+                // Paths through it, or its elements, and its modifications are not reported
+                // again.
                 match size {
                     None => {
+                        self.mods.skip(&full, None);
                         self.instances
                             .not_placed(&self.model.instances, full.into(), At::Name);
                     }
@@ -863,8 +1022,12 @@ impl<'a> Flattener<'a> {
                         let array = self.instances.array(&full);
                         for k in 1..=n {
                             let at = element_at(array, k);
-                            let name = format!("{full}[{k}]").into();
-                            self.instances.not_placed(&self.model.instances, name, at);
+                            let name = format!("{full}[{k}]");
+                            if let At::Element(e) = at {
+                                self.mods.skip(&name, Some(e));
+                            }
+                            self.instances
+                                .not_placed(&self.model.instances, name.into(), at);
                         }
                     }
                 }
@@ -882,7 +1045,7 @@ impl<'a> Flattener<'a> {
             }
             match size {
                 None => {
-                    let args = self.modified(&full, args);
+                    let args = self.modified(&full, None, args);
                     let at = if scheme {
                         At::Child(i as u32)
                     } else {
@@ -898,8 +1061,13 @@ impl<'a> Flattener<'a> {
                     let array = self.instances.array(&full);
                     for k in 1..=n {
                         let name = format!("{full}[{k}]");
-                        let args = self.modified(&name, args.clone());
-                        self.place(ns, name, &decl, class, args, element_at(array, k));
+                        let at = element_at(array, k);
+                        let slot = match at {
+                            At::Element(e) => Some(e),
+                            _ => None,
+                        };
+                        let args = self.modified(&name, slot, args.clone());
+                        self.place(ns, name, &decl, class, args, at);
                     }
                 }
             }
@@ -1061,35 +1229,16 @@ impl<'a> Flattener<'a> {
         names
     }
 
-    /// The arguments of instance `full`: `args`, then the modifications that name it, inner
-    /// namespaces' first, so that an outer namespace's word is the last.
-    fn modified(&mut self, full: &str, mut args: Vec<Arg>) -> Vec<Arg> {
-        let Some(mods) = self.mods.get_mut(full) else {
-            return args;
-        };
-        mods.sort_by_key(|m| (std::cmp::Reverse(m.depth), m.order));
-        for m in mods.iter_mut() {
-            m.used = true;
-            for a in &m.args {
-                args.retain(|x| x.name.name != a.name.name);
-                args.push(a.clone());
-            }
-        }
-        args
+    /// The arguments of instance `full` (the element in `slot`, if it is one): `args`, then
+    /// the modifications that name it, inner namespaces' first, so that an outer namespace's
+    /// word is the last.
+    fn modified(&mut self, full: &str, slot: Option<Element>, args: Vec<Arg>) -> Vec<Arg> {
+        self.mods.apply(full, slot, args)
     }
 
     /// Reports the modifications that named no instance.
     pub(super) fn unused_modifications(&mut self) {
-        let mut unused: Vec<(Span, String)> = self
-            .mods
-            .iter()
-            .flat_map(|(name, ms)| {
-                ms.iter()
-                    .filter(|m| !m.used)
-                    .map(move |m| (m.span, name.clone()))
-            })
-            .collect();
-        unused.sort_by_key(|(s, _)| (s.file.0, s.start));
+        let unused = self.mods.unused(|e| self.instances.element_name(e));
         for (span, name) in unused {
             if self.at_place.repeated(Code::UnknownInstance, span) {
                 continue;
@@ -1247,31 +1396,40 @@ impl<'a> Flattener<'a> {
                 let Some(targets) = self.expand(&ns.prefix, ns.own, &m.target, loops) else {
                     return;
                 };
-                let mut args = Vec::with_capacity(m.args.len());
-                let mut given: FnvHashMap<&str, Span> = FnvHashMap::default();
-                for a in &m.args {
-                    if !self.first_given(&mut given, &a.name.name, a.span) {
-                        continue;
+                // The arguments of the loop's first iteration, when they read no loop
+                // variable.
+                let at = std::ptr::from_ref(m) as usize;
+                let args = match self.loop_args.get(&at) {
+                    Some(args) => args.clone(),
+                    None => {
+                        let mut args = Vec::with_capacity(m.args.len());
+                        let mut given: FnvHashMap<&str, Span> = FnvHashMap::default();
+                        for a in &m.args {
+                            if !self.first_given(&mut given, &a.name.name, a.span) {
+                                continue;
+                            }
+                            args.push(Arg {
+                                name: a.name.clone(),
+                                value: self.ns_expr(ns.own, &a.value, loops),
+                                span: a.span,
+                            });
+                        }
+                        let args: Rc<[Arg]> = args.into();
+                        if !loops.is_empty() && !m.args.iter().any(|a| reads(&a.value, loops)) {
+                            self.loop_args.insert(at, args.clone());
+                        }
+                        args
                     }
-                    args.push(Arg {
-                        name: a.name.clone(),
-                        value: self.ns_expr(ns.own, &a.value, loops),
-                        span: a.span,
-                    });
-                }
+                };
+                let slots = self.instances.slot_count();
                 for t in targets {
-                    let order = self.mod_count;
-                    self.mod_count += 1;
-                    self.mods
-                        .entry(format!("{}{}", ns.prefix, t.dotted()))
-                        .or_default()
-                        .push(Modification {
-                            depth: ns.depth,
-                            order,
-                            args: args.clone(),
-                            span: m.span,
-                            used: false,
-                        });
+                    // An element named alone, of an array declared here.
+                    let slot = t
+                        .element
+                        .filter(|&(at, _)| at as usize + 1 == t.names.len())
+                        .map(|(_, e)| (e, slots));
+                    let full = || format!("{}{}", ns.prefix, t.dotted());
+                    self.mods.add(full, slot, ns.depth, args.clone(), m.span);
                 }
             }
             Wire::For(f) => {

@@ -103,6 +103,18 @@ impl Array {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct Element(u32);
 
+impl Element {
+    /// The slot's place among every array's elements, from 0.
+    pub(super) fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// The slot at `index` (of [`InstanceTable::slot_count`]).
+    pub(super) fn from_index(index: usize) -> Element {
+        Element(index as u32)
+    }
+}
+
 /// Where an instance is entered: among the scheme's children (adopted) by its place, in its
 /// array's slot, or by its name.
 #[derive(Clone, Copy)]
@@ -162,6 +174,21 @@ impl<'a> InstanceTable<'a> {
     /// The array named `full`, if there is one.
     pub(super) fn array(&self, full: &str) -> Option<Array> {
         self.arrays.get(full).copied()
+    }
+
+    /// How many slots the arrays declared so far have: each slot's [`Element::index`] is
+    /// below it.
+    pub(super) fn slot_count(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// The full name of the element in slot `e` (`line.t[3]`), found among the arrays: for a
+    /// diagnostic, not for a scheme's every element.
+    pub(super) fn element_name(&self, e: Element) -> Option<String> {
+        self.arrays.iter().find_map(|(name, a)| {
+            let k = e.0.checked_sub(a.first).filter(|&k| k < a.n)?;
+            Some(format!("{name}[{}]", k + 1))
+        })
     }
 
     /// The arrays' full names, in no particular order.
