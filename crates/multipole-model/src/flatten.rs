@@ -1381,7 +1381,7 @@ impl<'a> Flattener<'a> {
     /// Resolves a scheme's path to its variables: one, or several where it has `[*]` or a range.
     fn paths(&mut self, p: &ast::Path) -> Option<Vec<VarId>> {
         let mut out = Vec::new();
-        for cp in self.expand("", Own::Scheme, p, &Vec::new())? {
+        for cp in self.expand("", Own::Scheme, p, &[])? {
             match self.resolve("", Own::Scheme, &cp, 0)? {
                 compose::End::Var(v) => out.push(v),
                 compose::End::Port(members) => {

@@ -630,8 +630,11 @@ pub(super) enum End {
 /// A port's members with their flow signs.
 type Members = Vec<(VarId, Option<FlowSign>)>;
 
-/// A loop variable and its value.
-pub(super) type Loops = Vec<(String, f64)>;
+/// A loop variable's name (made once for its loop, not once an iteration) and its value.
+pub(super) type LoopVar = (Rc<str>, f64);
+
+/// The loop variables in scope, the innermost last.
+pub(super) type Loops = [LoopVar];
 
 /// The names an expression in a namespace may read: its parameters (the scheme's, or the
 /// instance's own).
@@ -681,7 +684,7 @@ fn reads(e: &ast::Expr, loops: &Loops) -> bool {
         return false;
     }
     match &e.kind {
-        K::Path(p) => p.len() == 1 && loops.iter().any(|(n, _)| *n == p.first_name()),
+        K::Path(p) => p.len() == 1 && loops.iter().any(|(n, _)| **n == *p.first_name()),
         K::Number { .. } | K::Bool(_) => false,
         K::Call { args, .. } | K::List(args) => args.iter().any(|a| reads(a, loops)),
         K::Unary { operand, .. } => reads(operand, loops),
@@ -704,7 +707,7 @@ fn substitute<'e>(e: &'e ast::Expr, loops: &Loops) -> Cow<'e, ast::Expr> {
     fn walk(e: &mut ast::Expr, loops: &Loops) {
         match &mut e.kind {
             K::Path(p) if p.len() == 1 => {
-                if let Some((_, v)) = loops.iter().rev().find(|(n, _)| *n == p.first_name()) {
+                if let Some((_, v)) = loops.iter().rev().find(|(n, _)| **n == *p.first_name()) {
                     e.kind = K::Number {
                         value: *v,
                         text: v.to_string(),
@@ -843,7 +846,7 @@ impl<'a> Flattener<'a> {
             }
             let size = match c.decl.size() {
                 None => None,
-                Some(e) => match self.whole(ns.own, e, &Vec::new(), "an array's size") {
+                Some(e) => match self.whole(ns.own, e, &[], "an array's size") {
                     Some(n) if n >= 0 => Some(n as u32),
                     Some(n) => {
                         self.report(
@@ -926,7 +929,7 @@ impl<'a> Flattener<'a> {
         } else {
             connects.reserve(wires);
         }
-        let mut loops: Loops = Vec::new();
+        let mut loops: Vec<LoopVar> = Vec::new();
         self.loop_args.clear();
         let mut recent = Recent::default();
         for w in wiring {
@@ -1039,7 +1042,7 @@ impl<'a> Flattener<'a> {
             for a in &decl.args {
                 args.push(Arg {
                     name: a.name.clone(),
-                    value: self.ns_expr(ns.own, &a.value, &Vec::new()),
+                    value: self.ns_expr(ns.own, &a.value, &[]),
                     span: a.span,
                 });
             }
@@ -1176,7 +1179,7 @@ impl<'a> Flattener<'a> {
         for p in connects {
             match p {
                 Pending::Decl(decl, loops) => {
-                    self.connect_ends(ns, &decl.decl(), loops.as_deref().unwrap_or(&Vec::new()))
+                    self.connect_ends(ns, &decl.decl(), loops.as_deref().unwrap_or(&[]))
                 }
                 Pending::Pair(file, pair) => self.bind_all(found(file, &pair)),
                 Pending::Ends(file, ends) => self.bind_all(found(file, &ends)),
@@ -1375,7 +1378,7 @@ impl<'a> Flattener<'a> {
         &mut self,
         ns: &Ns<'a>,
         item: Wire<'d>,
-        loops: &mut Loops,
+        loops: &mut Vec<LoopVar>,
         connects: &mut Vec<Pending<'d>>,
     ) {
         match item {
@@ -1385,7 +1388,7 @@ impl<'a> Flattener<'a> {
                 let vars = (!loops.is_empty()).then(|| match &self.last_loops {
                     Some(shared) if **shared == *loops => shared.clone(),
                     _ => {
-                        let shared = Rc::new(loops.clone());
+                        let shared: Rc<Loops> = Rc::from(&loops[..]);
                         self.last_loops = Some(shared.clone());
                         shared
                     }
@@ -1465,13 +1468,14 @@ impl<'a> Flattener<'a> {
                     );
                     return;
                 }
+                let var: Rc<str> = Rc::from(&*f.var.name);
                 for i in from..=to {
                     self.unrolled += f.body.len();
                     if self.unrolled > MAX_UNROLLED {
                         self.too_big(f.span, "unrolls", MAX_UNROLLED, "loop items");
                         return;
                     }
-                    loops.push((f.var.name.to_string(), i as f64));
+                    loops.push((var.clone(), i as f64));
                     for item in &f.body {
                         self.unroll(ns, item.into(), loops, connects);
                     }
@@ -1823,7 +1827,7 @@ impl<'a> Flattener<'a> {
         let own = Own::Class(t, base);
         let mut out = Vec::new();
         for m in &port.members {
-            for cp in self.expand(&prefix, own, &m.path, &Vec::new())? {
+            for cp in self.expand(&prefix, own, &m.path, &[])? {
                 match self.resolve(&prefix, own, &cp, depth + 1)? {
                     End::Var(v) => {
                         if !self.model.var(v).kind().connectable() {
@@ -2151,7 +2155,7 @@ fn literal(e: &ast::Expr, loops: &Loops) -> Option<f64> {
         K::Path(p) if p.len() == 1 && !p.has_indices() => loops
             .iter()
             .rev()
-            .find(|(n, _)| *n == p.first_name())
+            .find(|(n, _)| **n == *p.first_name())
             .map(|(_, v)| *v),
         K::Unary {
             op: ast::UnaryOp::Neg,
