@@ -181,16 +181,16 @@ enum Command {
         #[arg(long, value_enum)]
         method: Option<MethodArg>,
         /// The time step of the dynamic process [s].
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         step: Option<f64>,
         /// The end time of the dynamic process [s].
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         until: Option<f64>,
         /// The relative tolerance of the adaptive methods (bdf, dopri5; default 1e-9).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         rtol: Option<f64>,
         /// The absolute tolerance of the adaptive methods (default 1e-12).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         atol: Option<f64>,
         /// How BDF holds its Jacobian: sparse (a sparse LU over the plan's pattern: a band LU
         /// where the pattern is banded, faer's otherwise) or dense (nalgebra's LU); by default

@@ -358,7 +358,15 @@ fn report(
         }
         Err(e) => {
             render::emit(sources, &[render::run_failure(model, plan, &e)]);
-            if partial && name.exists() {
+            // A file of an earlier run, not written by this one (its settings were refused
+            // before it started), holds none of this run's rows. A file's time is the kernel's
+            // coarse clock, a tick behind: a second's slack.
+            let slack = std::time::Duration::from_secs(1);
+            let begun = std::time::SystemTime::now() - started.elapsed() - slack;
+            let written = std::fs::metadata(name)
+                .and_then(|m| m.modified())
+                .is_ok_and(|at| at >= begun);
+            if partial && written {
                 eprintln!(
                     "note: the rows computed before the failure are in `{}`",
                     name.display()

@@ -266,6 +266,16 @@ fn command_line_time_settings_are_checked_and_none_is_no_process_to_run() {
         ("--until=-1", "", "until must be a positive number"),
         ("--until", "NaN", "until must be a positive number"),
         ("--step", "1e-300", "steps, more than 1e10"),
+        // A negative number is the value of its option, not an option of its own.
+        ("--until", "-1", "until must be a positive number, not -1"),
+        (
+            "--atol",
+            "-1e-300",
+            "atol must be a positive number, not -1e-300",
+        ),
+        ("--rtol", "-0.5", "rtol must be a positive number, not -0.5"),
+        // A number of many digits is shown with its exponent.
+        ("--step", "1e-300", "a step of 1e-300 s until"),
     ] {
         let mut args = vec!["run", scheme, "--out", &out_dir, flag];
         if !value.is_empty() {
@@ -276,6 +286,18 @@ fn command_line_time_settings_are_checked_and_none_is_no_process_to_run() {
         assert_eq!(out.status.code(), Some(1), "{flag} {value}: {err}");
         assert!(err.contains(says), "{flag} {value}: {err}");
     }
+    // A refused setting ran nothing: the file an earlier run left is not this run's rows.
+    let out = multipole(&["run", scheme, "--out", &out_dir]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let out = multipole(&["run", scheme, "--out", &out_dir, "--until", "inf"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(!err.contains("rows computed before the failure"), "{err}");
     let out = multipole(&["run", scheme, "--out", &out_dir, "--process", "none"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("invalid value 'none'"));

@@ -198,17 +198,34 @@ fn check_times(until: f64, h: f64, opts: &DynamicOptions) -> Result<(), RunError
             && !(v.is_finite() && v > 0.0)
         {
             return Err(RunError::Setup(format!(
-                "{name} must be a positive number, not {v}"
+                "{name} must be a positive number, not {}",
+                short(v)
             )));
         }
     }
-    if until / h > MAX_STEPS {
+    let steps = until / h;
+    if steps > MAX_STEPS {
+        let steps = match steps.is_finite() {
+            true => format!("{steps:.1e} steps"),
+            false => "more steps than a number holds".to_string(),
+        };
         return Err(RunError::Setup(format!(
-            "a step of {h} s until {until} s is {:.1e} steps, more than {MAX_STEPS:e}: give a longer step",
-            until / h
+            "a step of {} s until {} s is {steps}, more than {MAX_STEPS:e}: give a longer step",
+            short(h),
+            short(until)
         )));
     }
     Ok(())
+}
+
+/// `v` as a message shows a setting: in plain digits for the usual ones (`0.001`, `2.5`), with
+/// an exponent where they would be many (`1e-300`, not three hundred digits).
+fn short(v: f64) -> String {
+    let plain = v.to_string();
+    match plain.len() > 12 {
+        true => format!("{v:e}"),
+        false => plain,
+    }
 }
 
 /// Who is handed a transient's rows one by one; `false` back stops the run.
