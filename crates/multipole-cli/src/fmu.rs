@@ -46,6 +46,14 @@ pub fn export(
         Path::to_path_buf,
     );
     let dir = build.join(&id);
+    // Found before the build, which takes a minute the first time.
+    if let Err(e) = writable(&out) {
+        eprintln!(
+            "error: the FMU cannot be written to `{}`: {e}",
+            out.display()
+        );
+        return ExitCode::from(1);
+    }
     match build_fmu(&files, &dir, &build.join("target"), &id, &out) {
         Ok(()) => {
             outln!("wrote {}", out.display());
@@ -56,6 +64,23 @@ pub fn export(
             ExitCode::from(1)
         }
     }
+}
+
+/// Whether the FMU `out` can be written: its folder made, the file opened to append to (an FMU
+/// already there left as it is, a new file removed again).
+fn writable(out: &Path) -> std::io::Result<()> {
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)?;
+    }
+    let existed = out.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(out)?;
+    if !existed {
+        let _ = std::fs::remove_file(out);
+    }
+    Ok(())
 }
 
 /// Writes the crate into `dir`, builds it into `target` and packs the FMU into `out`.
@@ -73,16 +98,17 @@ fn build_fmu(
     // Two `multipole fmu` of the same model identifier share the crate's folder and its
     // library: the second waits for the first (an advisory lock, released when the file is
     // closed, at the end of this function or of the process).
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
     let lock_path = dir.with_extension("lock");
     let held = std::fs::File::create(&lock_path)
         .and_then(|f| f.lock().map(|()| f))
-        .map_err(|e| format!("{}: {e}", lock_path.display()))?;
+        .map_err(|e| format!("cannot lock `{}`: {e}", lock_path.display()))?;
     let _ = std::fs::remove_dir_all(dir.join("src"));
-    multipole_codegen::write_crate(dir, &sources).map_err(|e| format!("{}: {e}", dir.display()))?;
+    multipole_codegen::write_crate(dir, &sources).map_err(|e| e.to_string())?;
     let lock = dir.join("Cargo.lock");
     if !lock.exists() {
-        std::fs::write(&lock, LOCK).map_err(|e| format!("{}: {e}", lock.display()))?;
+        std::fs::write(&lock, LOCK)
+            .map_err(|e| format!("cannot write `{}`: {e}", lock.display()))?;
     }
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
     eprintln!(
@@ -110,10 +136,11 @@ fn build_fmu(
         .map(|(_, t)| t.clone())
         .ok_or("internal error: no model description")?;
     if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        std::fs::create_dir_all(parent)
+            .map_err(|e| format!("cannot create `{}`: {e}", parent.display()))?;
     }
-    let io = |e: std::io::Error| format!("{}: {e}", out.display());
-    let zipped = |e: zip::result::ZipError| format!("{}: {e}", out.display());
+    let io = |e: std::io::Error| format!("cannot write `{}`: {e}", out.display());
+    let zipped = |e: zip::result::ZipError| format!("cannot write `{}`: {e}", out.display());
     let file = std::fs::File::create(out).map_err(io)?;
     let mut zip = zip::ZipWriter::new(file);
     let stored = zip::write::SimpleFileOptions::default()

@@ -603,7 +603,10 @@ fn gen_crate(
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("error: {}: {e}", dir.display());
+            eprintln!(
+                "error: the solver crate cannot be written into `{}`: {e}",
+                dir.display()
+            );
             ExitCode::from(1)
         }
     }

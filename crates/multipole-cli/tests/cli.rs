@@ -863,3 +863,28 @@ fn a_mistake_on_a_very_long_line_is_shown_around_its_place() {
     assert!(stderr.len() < 2_000, "{} bytes", stderr.len());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A solver crate or an FMU that cannot be written where asked is an error that names the
+/// place, found before anything is built (an FMU's build takes a minute the first time).
+#[test]
+fn an_output_that_cannot_be_written_is_named_before_the_build() {
+    let scheme = "specs/schemes/volume_discharge.spec";
+    let dir = multipole_tests::out_path("unwritable");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let inside = file.join("x");
+    let out = multipole(&["gen", scheme, "--crate", inside.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the solver crate cannot be written into") && err.contains("a-file"),
+        "{err}"
+    );
+    let fmu = file.join("x.fmu");
+    let out = multipole(&["fmu", scheme, "--out", fmu.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("the FMU cannot be written to"), "{err}");
+    assert!(!err.contains("building the FMU's crate"), "{err}");
+}

@@ -368,20 +368,24 @@ pub fn rustfmt_or_plain(text: &str) -> Result<String, FormatError> {
     }
 }
 
-/// Writes a crate's files under `dir` (Rust files formatted); returns the paths written.
+/// Writes a crate's files under `dir` (Rust files formatted); returns the paths written. An
+/// error names the folder or file that could not be made.
 pub fn write_crate(dir: &Path, files: &[(String, String)]) -> std::io::Result<Vec<String>> {
+    let named = |what: &str, path: &Path, e: std::io::Error| {
+        std::io::Error::new(e.kind(), format!("cannot {what} `{}`: {e}", path.display()))
+    };
     let mut written = Vec::new();
     for (path, text) in files {
         let full = dir.join(path);
         if let Some(parent) = full.parent() {
-            std::fs::create_dir_all(parent)?;
+            std::fs::create_dir_all(parent).map_err(|e| named("create", parent, e))?;
         }
         let text = if path.ends_with(".rs") {
             rustfmt_or_plain(text).map_err(std::io::Error::other)?
         } else {
             text.clone()
         };
-        std::fs::write(&full, text)?;
+        std::fs::write(&full, text).map_err(|e| named("write", &full, e))?;
         written.push(full.display().to_string());
     }
     Ok(written)
