@@ -27,7 +27,15 @@
 //! fills are faulted in for nothing (a vector's capacity past its length). Past the region's
 //! end mimalloc reserves arenas of its own, as it would have from the start.
 //!
-//! `MULTIPOLE_PRETOUCH=0` leaves mimalloc as it is, with no region and no helper.
+//! The same function sets how long mimalloc keeps freed memory before it gives it back to the
+//! system ([`PURGE_DELAY_MS`], 10 ms against mimalloc's own second, unless
+//! `MIMALLOC_PURGE_DELAY` is set): a check's phases free much of what the one before made (the
+//! syntax tree, flattening's scratch), and a second's worth of it stayed resident at the peak.
+//! A run's steps, which free and make the same buffers again and again, have mimalloc's own
+//! delay back ([`running`]).
+//!
+//! `MULTIPOLE_PRETOUCH=0` leaves mimalloc as it is, with no region, no helper and its own purge
+//! delay.
 //!
 //! This module's `unsafe` (the crate denies `unsafe_code`; this module allows it) keeps these
 //! invariants:
@@ -94,7 +102,28 @@ static FAULTED_BYTES: AtomicUsize = AtomicUsize::new(0);
 /// The helper thread, unparked when the arena starts to use memory.
 static HELPER: OnceLock<Thread> = OnceLock::new();
 
+/// How long mimalloc keeps memory freed before it gives it back to the system, in
+/// milliseconds, where `MIMALLOC_PURGE_DELAY` does not say: its own 1,000 kept a second's worth
+/// of freed memory resident, the 10⁶ mesh's syntax tree and flattening's scratch among it, so
+/// that its peak came to 1,737 MB, against 1,506 MB with 10 (`docs/performance.md`, Session
+/// 38).
+const PURGE_DELAY_MS: std::ffi::c_long = 10;
+
+/// mimalloc 3's own purge delay, in milliseconds, given back for a run's steps ([`running`]).
+const MIMALLOC_PURGE_DELAY_MS: std::ffi::c_long = 1000;
+
+/// `mi_option_purge_delay` in mimalloc 3's `mi_option_t` (`mimalloc.h`; the `-sys` crate
+/// names no constant for it).
+const MI_OPTION_PURGE_DELAY: std::ffi::c_int = 15;
+
 unsafe extern "C" {
+    /// Sets one of mimalloc's options (`mimalloc.h`).
+    fn mi_option_set(option: std::ffi::c_int, value: std::ffi::c_long);
+
+    /// One of mimalloc's options (`mimalloc.h`).
+    #[cfg(test)]
+    fn mi_option_get(option: std::ffi::c_int) -> std::ffi::c_long;
+
     /// mimalloc 3's arena over memory of the caller's, with a callback for its commits
     /// (`mimalloc.h`; not among the `-sys` crate's declarations).
     fn mi_manage_memory(
@@ -171,6 +200,24 @@ unsafe extern "C" fn commit(
     }
 }
 
+/// Whether the purge delay is the environment's, which is left as it is.
+fn purge_delay_given() -> bool {
+    // SAFETY: a NUL-terminated name; the environment is not changed while this reads it.
+    unsafe { !libc::getenv(c"MIMALLOC_PURGE_DELAY".as_ptr()).is_null() }
+}
+
+/// Tells the allocator that the compiler's phases are over and a run's steps begin: they free
+/// and make the same buffers again and again, and giving them back after 10 ms cost the 10⁵
+/// chain's run 0.3 s of system time (faulting them in again); freed memory is kept for
+/// mimalloc's own second from here.
+pub fn running() {
+    if BASE.load(Ordering::Acquire) == 0 || purge_delay_given() {
+        return;
+    }
+    // SAFETY: mimalloc's options may be set at any time.
+    unsafe { mi_option_set(MI_OPTION_PURGE_DELAY, MIMALLOC_PURGE_DELAY_MS) };
+}
+
 /// Registered to run before `main`, before Rust's runtime first allocates.
 #[used]
 #[unsafe(link_section = ".init_array")]
@@ -182,6 +229,10 @@ static BEFORE_MAIN: extern "C" fn() = arena;
 extern "C" fn arena() {
     if off() {
         return;
+    }
+    if !purge_delay_given() {
+        // SAFETY: mimalloc's options may be set at any time.
+        unsafe { mi_option_set(MI_OPTION_PURGE_DELAY, PURGE_DELAY_MS) };
     }
     // Room to align the region to a chunk.
     let len = REGION + CHUNK;
@@ -401,6 +452,20 @@ mod tests {
                 eprintln!("this kernel has no MADV_POPULATE_WRITE: nothing is faulted in ahead");
             }
             ok
+        }
+    }
+
+    /// The function before `main` set mimalloc's purge delay to [`PURGE_DELAY_MS`], unless the
+    /// environment gives one (what the delay does to the peak is measured by the scale bench).
+    #[test]
+    fn the_purge_delay_is_ours_unless_the_environment_gives_one() {
+        if off() {
+            return;
+        }
+        // SAFETY: reads an option.
+        let delay = unsafe { mi_option_get(MI_OPTION_PURGE_DELAY) };
+        if !purge_delay_given() {
+            assert_eq!(delay, PURGE_DELAY_MS);
         }
     }
 

@@ -11,6 +11,7 @@ mod heap;
 #[cfg(not(target_os = "linux"))]
 mod heap {
     pub fn pretouch() {}
+    pub fn running() {}
     pub fn progress() -> Option<(usize, usize)> {
         None
     }

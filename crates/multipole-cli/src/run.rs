@@ -217,6 +217,7 @@ pub(crate) fn run_scheme(
             Ok(plan) => plan,
             Err(code) => return code,
         };
+        crate::heap::running();
         let started = std::time::Instant::now();
         let progress = multipole_run::Progress::default();
         let bar = crate::progress_bar(progress.clone(), progress_text(&model, process, &opts));
