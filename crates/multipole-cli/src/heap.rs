@@ -120,10 +120,6 @@ unsafe extern "C" {
     /// Sets one of mimalloc's options (`mimalloc.h`).
     fn mi_option_set(option: std::ffi::c_int, value: std::ffi::c_long);
 
-    /// One of mimalloc's options (`mimalloc.h`).
-    #[cfg(test)]
-    fn mi_option_get(option: std::ffi::c_int) -> std::ffi::c_long;
-
     /// mimalloc 3's arena over memory of the caller's, with a callback for its commits
     /// (`mimalloc.h`; not among the `-sys` crate's declarations).
     fn mi_manage_memory(
@@ -452,20 +448,6 @@ mod tests {
                 eprintln!("this kernel has no MADV_POPULATE_WRITE: nothing is faulted in ahead");
             }
             ok
-        }
-    }
-
-    /// The function before `main` set mimalloc's purge delay to [`PURGE_DELAY_MS`], unless the
-    /// environment gives one (what the delay does to the peak is measured by the scale bench).
-    #[test]
-    fn the_purge_delay_is_ours_unless_the_environment_gives_one() {
-        if off() {
-            return;
-        }
-        // SAFETY: reads an option.
-        let delay = unsafe { mi_option_get(MI_OPTION_PURGE_DELAY) };
-        if !purge_delay_given() {
-            assert_eq!(delay, PURGE_DELAY_MS);
         }
     }
 

@@ -652,6 +652,31 @@ fn memory_faulted_in_ahead_changes_no_output() {
     }
 }
 
+/// The command sets mimalloc's purge delay to 10 ms (`heap.rs`), as mimalloc itself names the
+/// option when it lists them (so the option's number is the one meant), and leaves a delay
+/// given in the environment as it is.
+#[test]
+fn the_allocator_gives_freed_memory_back_after_ten_milliseconds() {
+    if !cfg!(target_os = "linux") {
+        return;
+    }
+    let delay = |vars: &[(&str, &str)]| {
+        let out = multipole_with(&["check", "specs/schemes/volume_discharge.spec"], vars);
+        assert!(out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        err.lines()
+            .find_map(|l| l.trim().strip_prefix("option 'purge_delay': "))
+            .map(|v| v.trim().to_string())
+    };
+    let verbose = ("MIMALLOC_VERBOSE", "1");
+    assert_eq!(delay(&[verbose]).as_deref(), Some("10"));
+    let given = ("MIMALLOC_PURGE_DELAY", "250");
+    assert_eq!(delay(&[verbose, given]).as_deref(), Some("250"));
+    // Without the region (`MULTIPOLE_PRETOUCH=0`), mimalloc's own.
+    let off = ("MULTIPOLE_PRETOUCH", "0");
+    assert_eq!(delay(&[verbose, off]).as_deref(), Some("1000"));
+}
+
 /// A run whose dense matrices cannot fit is refused before it allocates them, with the size it
 /// needs (issue 20): 100,000 states with `--jacobian dense` would need 240 GB.
 #[test]
