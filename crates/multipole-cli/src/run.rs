@@ -222,6 +222,12 @@ pub(crate) fn run_scheme(
         let progress = multipole_run::Progress::default();
         let bar = crate::progress_bar(progress.clone(), progress_text(&model, process, &opts));
         let csv = csv_of(&dir, process);
+        // A shard's results are in its file; the CSV is merge's.
+        let name = match shard {
+            None => csv.clone(),
+            Some(_) => multipole_run::shard_path(&csv),
+        };
+        let before = modified(&name);
         let result = timings::phase("run", || match process {
             PlanProcess::Static => {
                 let o = multipole_run::StaticOptions {
@@ -240,12 +246,8 @@ pub(crate) fn run_scheme(
             }
         });
         bar.finish();
-        // A shard's results are in its file; the CSV is merge's.
-        let name = match shard {
-            None => csv.clone(),
-            Some(_) => multipole_run::shard_path(&csv),
-        };
-        if let Err(code) = report(&sources, &model, &plan, &name, started, result, true) {
+        let wrote = modified(&name).is_some_and(|at| before != Some(at));
+        if let Err(code) = report(&sources, &model, &plan, &name, started, result, wrote) {
             return code;
         }
     }
@@ -294,9 +296,15 @@ fn progress_text(
     Box::new(move |f| format!("t = {:.4} s of {until} s simulated", f * until))
 }
 
+/// When `path` was last written, if it is there.
+fn modified(path: &Path) -> Option<std::time::SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
 /// Prints what a run (or a merge) wrote, and its failures; `Err` with the exit code when it
-/// failed or some of its points did. `partial`: whether a failure leaves the rows computed
-/// before it in `name` (a run's do; a merge that fails has written nothing of this run).
+/// failed or some of its points did. `wrote`: whether the command wrote `name`, so that after a
+/// failure it holds the rows computed before it (a run that started does; a run whose settings
+/// were refused, or a merge that fails, wrote nothing, and a file there is an earlier run's).
 fn report(
     sources: &crate::load::Sources,
     model: &FlatModel,
@@ -304,7 +312,7 @@ fn report(
     name: &Path,
     started: std::time::Instant,
     result: Result<multipole_run::RunSummary, multipole_run::RunError>,
-    partial: bool,
+    wrote: bool,
 ) -> Result<(), ExitCode> {
     let say = |text: String| emit(&format!("{text}\n"));
     match result {
@@ -359,15 +367,7 @@ fn report(
         }
         Err(e) => {
             render::emit(sources, &[render::run_failure(model, plan, &e)]);
-            // A file of an earlier run, not written by this one (its settings were refused
-            // before it started), holds none of this run's rows. A file's time is the kernel's
-            // coarse clock, a tick behind: a second's slack.
-            let slack = std::time::Duration::from_secs(1);
-            let begun = std::time::SystemTime::now() - started.elapsed() - slack;
-            let written = std::fs::metadata(name)
-                .and_then(|m| m.modified())
-                .is_ok_and(|at| at >= begun);
-            if partial && written {
+            if wrote {
                 eprintln!(
                     "note: the rows computed before the failure are in `{}`",
                     name.display()

@@ -293,7 +293,6 @@ fn command_line_time_settings_are_checked_and_none_is_no_process_to_run() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    std::thread::sleep(std::time::Duration::from_millis(1500));
     let out = multipole(&["run", scheme, "--out", &out_dir, "--until", "inf"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");

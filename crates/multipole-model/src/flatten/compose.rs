@@ -453,31 +453,14 @@ pub(super) struct Arg {
 }
 
 /// A modification waiting for its instance.
-pub(super) struct Modification {
-    pub depth: u32,
-    pub order: usize,
+struct Modification {
+    depth: u32,
+    order: usize,
     /// Shared by the targets of one written modification, and by the iterations of a loop
     /// whose arguments read no loop variable.
-    pub args: Rc<[Arg]>,
-    pub span: Span,
-    pub used: bool,
-}
-
-/// A modification found for an instance: the order it is applied in (an inner namespace's
-/// first, then by the text's order) and where it is kept, the index in its name's list or in
-/// [`Mods::of_slots`].
-struct Found {
-    key: (std::cmp::Reverse<u32>, usize),
-    at: Result<usize, usize>,
-}
-
-impl Found {
-    fn new(m: &Modification, at: Result<usize, usize>) -> Found {
-        Found {
-            key: (std::cmp::Reverse(m.depth), m.order),
-            at,
-        }
-    }
+    args: Rc<[Arg]>,
+    span: Span,
+    used: bool,
 }
 
 /// The modifications waiting for their instances: an element of an array declared where the
@@ -491,20 +474,38 @@ pub(super) struct Mods {
     /// For each slot, one more than the index in `of_slots` of its last modification (zero
     /// for none); empty until an element is modified.
     last: Vec<u32>,
-    /// The elements' modifications, each with the index plus one of the one before it of the
-    /// same slot (zero for none).
-    of_slots: Vec<(u32, Modification)>,
+    /// The elements' modifications, in the order recorded.
+    of_slots: Vec<SlotMod>,
     /// How many were recorded: their order.
     count: usize,
 }
 
+/// A modification of the element in `slot`, with the index plus one in [`Mods::of_slots`] of
+/// the one before it of the same slot (zero for none).
+struct SlotMod {
+    before: u32,
+    slot: Element,
+    m: Modification,
+}
+
+/// The order modifications apply in: an inner namespace's (deeper) first, then the text's.
+type Order = (std::cmp::Reverse<u32>, usize);
+
+/// Where a modification found for an instance is kept.
+#[derive(Clone, Copy)]
+enum Kept {
+    /// Its index in its instance's list in [`Mods::by_name`].
+    Named(usize),
+    /// Its index in [`Mods::of_slots`].
+    OfSlot(usize),
+}
+
 impl Mods {
-    /// Records `args` for the instance `full`, or for the element in `slot` (below `slots`,
-    /// the slots declared so far) when there is one.
+    /// Records `args` for the instance `full`, or for the element in `slot` when there is one.
     fn add(
         &mut self,
         full: impl FnOnce() -> String,
-        slot: Option<(Element, usize)>,
+        slot: Option<Element>,
         depth: u32,
         args: Rc<[Arg]>,
         span: Span,
@@ -518,15 +519,49 @@ impl Mods {
         };
         self.count += 1;
         match slot {
-            Some((e, slots)) => {
-                if self.last.len() <= e.index() {
-                    self.last.resize(slots.max(e.index() + 1), 0);
+            Some(slot) => {
+                let i = slot.index();
+                if self.last.len() <= i {
+                    self.last.resize(i + 1, 0);
                 }
-                let before = self.last[e.index()];
-                self.of_slots.push((before, m));
-                self.last[e.index()] = self.of_slots.len() as u32;
+                let before = self.last[i];
+                self.of_slots.push(SlotMod { before, slot, m });
+                self.last[i] = self.of_slots.len() as u32;
             }
             None => self.by_name.entry(full()).or_default().push(m),
+        }
+    }
+
+    /// The modifications of instance `full` (the element in `slot`, if it is one), in the
+    /// order they apply: inner namespaces' first, then the text's.
+    fn of(&self, full: &str, slot: Option<Element>) -> impl Iterator<Item = Kept> + use<> {
+        let order = |m: &Modification| (std::cmp::Reverse(m.depth), m.order);
+        let mut found: SmallVec<[(Order, Kept); 2]> = SmallVec::new();
+        if let Some(ms) = self.by_name.get(full) {
+            found.extend(
+                ms.iter()
+                    .enumerate()
+                    .map(|(i, m)| (order(m), Kept::Named(i))),
+            );
+        }
+        let mut next = slot
+            .and_then(|e| self.last.get(e.index()))
+            .map_or(0, |&k| k);
+        while next > 0 {
+            let k = next as usize - 1;
+            found.push((order(&self.of_slots[k].m), Kept::OfSlot(k)));
+            next = self.of_slots[k].before;
+        }
+        if found.len() > 1 {
+            found.sort_by_key(|&(o, _)| o);
+        }
+        found.into_iter().map(|(_, at)| at)
+    }
+
+    fn get_mut(&mut self, full: &str, at: Kept) -> &mut Modification {
+        match at {
+            Kept::Named(i) => &mut self.by_name.get_mut(full).expect("found by `of`")[i],
+            Kept::OfSlot(k) => &mut self.of_slots[k].m,
         }
     }
 
@@ -534,25 +569,8 @@ impl Mods {
     /// one) applied, marked used: inner namespaces' first, so that an outer namespace's word
     /// is the last.
     fn apply(&mut self, full: &str, slot: Option<Element>, mut args: Vec<Arg>) -> Vec<Arg> {
-        // Each by its place in the order applied, and where it is.
-        let mut found: SmallVec<[Found; 2]> = SmallVec::new();
-        if let Some(ms) = self.by_name.get(full) {
-            for (i, m) in ms.iter().enumerate() {
-                found.push(Found::new(m, Ok(i)));
-            }
-        }
-        let mut next = slot.and_then(|e| self.last.get(e.index())).copied();
-        while let Some(k) = next.filter(|&k| k > 0).map(|k| k as usize - 1) {
-            let (before, m) = &self.of_slots[k];
-            found.push(Found::new(m, Err(k)));
-            next = Some(*before);
-        }
-        found.sort_by_key(|f| f.key);
-        for f in found {
-            let m = match f.at {
-                Ok(i) => &mut self.by_name.get_mut(full).expect("found above")[i],
-                Err(k) => &mut self.of_slots[k].1,
-            };
+        for at in self.of(full, slot) {
+            let m = self.get_mut(full, at);
             m.used = true;
             for a in m.args.iter() {
                 args.retain(|x| x.name.name != a.name.name);
@@ -565,34 +583,23 @@ impl Mods {
     /// Marks the modifications of `full` (the element in `slot`, if it is one) used without
     /// applying them: its instance is not placed, its class reported.
     fn skip(&mut self, full: &str, slot: Option<Element>) {
-        self.apply(full, slot, Vec::new());
+        for at in self.of(full, slot) {
+            self.get_mut(full, at).used = true;
+        }
     }
 
     /// The modifications that named no instance: where each is written and the instance's
     /// full name (an element's from `name_of`), in the order of the text.
     fn unused(&self, name_of: impl Fn(Element) -> Option<String>) -> Vec<(Span, String)> {
-        let mut unused: Vec<(Span, String)> = self
-            .by_name
-            .iter()
-            .flat_map(|(name, ms)| {
-                ms.iter()
-                    .filter(|m| !m.used)
-                    .map(move |m| (m.span, name.clone()))
-            })
+        let named = self.by_name.iter().flat_map(|(name, ms)| {
+            ms.iter()
+                .filter(|m| !m.used)
+                .map(move |m| (m.span, name.clone()))
+        });
+        let of_slots = self.of_slots.iter().filter(|s| !s.m.used);
+        let mut unused: Vec<(Span, String)> = named
+            .chain(of_slots.map(|s| (s.m.span, name_of(s.slot).unwrap_or_default())))
             .collect();
-        if self.of_slots.iter().any(|(_, m)| !m.used) {
-            for (slot, &last) in self.last.iter().enumerate() {
-                let mut next = last;
-                while next > 0 {
-                    let (before, m) = &self.of_slots[next as usize - 1];
-                    if !m.used {
-                        let e = Element::from_index(slot);
-                        unused.push((m.span, name_of(e).unwrap_or_default()));
-                    }
-                    next = *before;
-                }
-            }
-        }
         unused.sort_by(|(a, x), (b, y)| (a.file.0, a.start, x).cmp(&(b.file.0, b.start, y)));
         unused
     }
@@ -1424,13 +1431,12 @@ impl<'a> Flattener<'a> {
                         args
                     }
                 };
-                let slots = self.instances.slot_count();
                 for t in targets {
                     // An element named alone, of an array declared here.
                     let slot = t
                         .element
                         .filter(|&(at, _)| at as usize + 1 == t.names.len())
-                        .map(|(_, e)| (e, slots));
+                        .map(|(_, e)| e);
                     let full = || format!("{}{}", ns.prefix, t.dotted());
                     self.mods.add(full, slot, ns.depth, args.clone(), m.span);
                 }

@@ -108,11 +108,6 @@ impl Element {
     pub(super) fn index(self) -> usize {
         self.0 as usize
     }
-
-    /// The slot at `index` (of [`InstanceTable::slot_count`]).
-    pub(super) fn from_index(index: usize) -> Element {
-        Element(index as u32)
-    }
 }
 
 /// Where an instance is entered: among the scheme's children (adopted) by its place, in its
@@ -174,12 +169,6 @@ impl<'a> InstanceTable<'a> {
     /// The array named `full`, if there is one.
     pub(super) fn array(&self, full: &str) -> Option<Array> {
         self.arrays.get(full).copied()
-    }
-
-    /// How many slots the arrays declared so far have: each slot's [`Element::index`] is
-    /// below it.
-    pub(super) fn slot_count(&self) -> usize {
-        self.slots.len()
     }
 
     /// The full name of the element in slot `e` (`line.t[3]`), found among the arrays: for a
